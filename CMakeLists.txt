@@ -1,0 +1,50 @@
+cmake_minimum_required(VERSION 3.22)
+project(vpsim VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type (Release or Debug)" FORCE)
+endif()
+
+option(VPSIM_WERROR "Treat compiler warnings as errors" ON)
+add_compile_options(-Wall -Wextra)
+if(VPSIM_WERROR)
+  add_compile_options(-Werror)
+endif()
+
+# Third-party libraries: all Debian packages (see scripts/setup.sh).
+find_package(glm REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(OpenEXR REQUIRED)
+find_package(PNG REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(GDCM REQUIRED)
+# Debian's NIFTIConfig.cmake points at files that are not installed; find the libraries directly.
+find_path(NIFTI_INCLUDE_DIR nifti1_io.h PATH_SUFFIXES nifti REQUIRED)
+find_library(NIFTI_IO_LIBRARY niftiio REQUIRED)
+find_library(NIFTI_ZNZ_LIBRARY znz REQUIRED)
+add_library(vpsim_nifti INTERFACE)
+target_include_directories(vpsim_nifti INTERFACE ${NIFTI_INCLUDE_DIR})
+target_link_libraries(vpsim_nifti INTERFACE ${NIFTI_IO_LIBRARY} ${NIFTI_ZNZ_LIBRARY} ZLIB::ZLIB m)
+find_package(GTest REQUIRED)
+
+enable_testing()
+set(VPSIM_SOURCE_ROOT ${CMAKE_CURRENT_SOURCE_DIR})
+
+# One library per folder; the dependency direction is checked by scripts/check_layering.py.
+add_subdirectory(sim)
+add_subdirectory(rtl_models)
+add_subdirectory(memory)
+add_subdirectory(pipelines)
+add_subdirectory(sequencer)
+add_subdirectory(testbench)
+
+add_test(NAME layering
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_layering.py
+                 ${CMAKE_CURRENT_SOURCE_DIR})

@@ -1,0 +1,11 @@
+# memory/: see ARCHITECTURE.md §2. Sources are picked up from this folder.
+file(GLOB_RECURSE SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+if(SRCS)
+  add_library(vpsim_memory STATIC ${SRCS})
+  target_include_directories(vpsim_memory PUBLIC ${VPSIM_SOURCE_ROOT})
+  target_link_libraries(vpsim_memory PUBLIC vpsim_sim)
+else()
+  add_library(vpsim_memory INTERFACE)
+  target_include_directories(vpsim_memory INTERFACE ${VPSIM_SOURCE_ROOT})
+  target_link_libraries(vpsim_memory INTERFACE vpsim_sim)
+endif()

@@ -1,0 +1,11 @@
+# pipelines/: see ARCHITECTURE.md §2. Sources are picked up from this folder.
+file(GLOB_RECURSE SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+if(SRCS)
+  add_library(vpsim_pipelines STATIC ${SRCS})
+  target_include_directories(vpsim_pipelines PUBLIC ${VPSIM_SOURCE_ROOT})
+  target_link_libraries(vpsim_pipelines PUBLIC vpsim_sim)
+else()
+  add_library(vpsim_pipelines INTERFACE)
+  target_include_directories(vpsim_pipelines INTERFACE ${VPSIM_SOURCE_ROOT})
+  target_link_libraries(vpsim_pipelines INTERFACE vpsim_sim)
+endif()

@@ -1,0 +1,11 @@
+# rtl_models/: see ARCHITECTURE.md §2. Sources are picked up from this folder.
+file(GLOB_RECURSE SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+if(SRCS)
+  add_library(vpsim_rtl_models STATIC ${SRCS})
+  target_include_directories(vpsim_rtl_models PUBLIC ${VPSIM_SOURCE_ROOT})
+  target_link_libraries(vpsim_rtl_models PUBLIC vpsim_sim)
+else()
+  add_library(vpsim_rtl_models INTERFACE)
+  target_include_directories(vpsim_rtl_models INTERFACE ${VPSIM_SOURCE_ROOT})
+  target_link_libraries(vpsim_rtl_models INTERFACE vpsim_sim)
+endif()

@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Installs what is missing (Debian packages), configures and builds vpsim in ./build.
+# A second run on a machine that is already set up only re-runs the (incremental) build.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+PACKAGES=(
+  cmake ninja-build g++ python3
+  libglm-dev libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libfmt-dev
+  libopenexr-dev python3-imath libpng-dev zlib1g-dev
+  libgdcm-dev libgdcm-tools libnifti2-dev
+  libgtest-dev libbenchmark-dev clang-format
+)
+# python3-imath and libgdcm-tools are needed only because Debian's CMake config files of
+# Imath and GDCM refer to files those packages install.
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup: installing ${missing[*]}"
+  SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO=sudo
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+BUILD_TYPE=${VPSIM_BUILD_TYPE:-Release}
+if [ ! -f build/build.ninja ]; then
+  cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE="$BUILD_TYPE"
+fi
+cmake --build build --parallel "$(nproc)"

@@ -1,0 +1,128 @@
+// vpsim::Scene — one render job: volume, field layout, view, classification, lighting,
+// blending. Every tier (golden, raycast, functional, cycle) renders from this description.
+// It is plain data; the YAML reader (testbench/scene) fills it and docs/scene.md documents it.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "sim/math.h"
+#include "sim/volume.h"
+
+namespace vpsim {
+
+// A voxel field: `bits` bits at bit `position` of the voxel word (VLI: 4..16 bits).
+enum class FieldFormat { UnsignedFraction, UnsignedInteger };
+struct Field {
+  int position = 0;
+  int bits = 8;
+  FieldFormat format = FieldFormat::UnsignedFraction;
+};
+
+// Lookup table of 256 or 4096 entries: 8-bit R, G, B and 12-bit alpha (VLI format).
+struct ClassTable {
+  struct Entry {
+    uint8_t r = 0, g = 0, b = 0;
+    uint16_t a = 0;  // 0..4095
+  };
+  std::vector<Entry> entries;
+  int size() const { return static_cast<int>(entries.size()); }
+};
+
+enum class ClassifyOrder { InterpolateFirst, ClassifyFirst };
+
+struct Classification {
+  ClassifyOrder order = ClassifyOrder::InterpolateFirst;
+  int field = 0;                  // index into Scene::fields
+  bool opacity_weighted = false;  // classify-first: interpolate alpha*colour, then divide
+  ClassTable table;
+};
+
+// Directional light in world space; `direction` points from the scene towards the light.
+struct Light {
+  dvec3 direction{0.0, 0.0, 1.0};
+  double intensity = 1.0;
+};
+
+struct Material {
+  double emissive = 0.2;
+  double diffuse = 0.7;
+  double specular = 0.3;
+  double exponent = 20.0;
+  dvec3 specular_color{1.0, 1.0, 1.0};
+};
+
+struct Shading {
+  bool enabled = false;
+  bool bidirectional = true;  // |N.L| (both faces lit) instead of max(0, N.L)
+  std::vector<Light> lights;
+  Material material;
+};
+
+enum class BlendMode { FrontToBack, BackToFront, Mip, MinIp, SumAndCount };
+enum class DepthOutput { FirstNonZero, Termination };
+
+struct Blend {
+  BlendMode mode = BlendMode::FrontToBack;
+  // Compositing modes: colour is weighted by the sample's alpha in the blend equation
+  // (C += (1-A) a c). When false the sample colour is taken as already weighted (C += (1-A) c).
+  bool opacity_weighted = true;
+  int extremum_channel = 3;  // MIP / MinIP: 0=R 1=G 2=B 3=A (MIP = max alpha)
+};
+
+struct EarlyRayTermination {
+  bool enabled = false;
+  double threshold = 1.0;  // accumulated alpha at which a ray stops (0..1)
+};
+
+struct OpacityCorrection {
+  bool enabled = true;
+  // Sample spacing (object units) for which the table's alphas are meant; 0 = smallest voxel
+  // spacing of the volume. alpha' = 1 - (1 - alpha)^(spacing / reference).
+  double reference_spacing = 0.0;
+};
+
+// Crop box in voxel coordinates (unpermuted), inclusive; samples outside are skipped.
+struct CropBox {
+  bool enabled = false;
+  dvec3 lo{0.0, 0.0, 0.0};
+  dvec3 hi{0.0, 0.0, 0.0};
+};
+
+// Camera transforms (OpenGL conventions, parallel projection). Image space: pixel centres at
+// integer (x_i, y_i), x_i in [0, width), y_i in [0, height), depth D in the viewport range.
+struct Camera {
+  dmat4 model{1.0};
+  dmat4 view{1.0};
+  dmat4 projection{1.0};
+  dmat4 viewport{1.0};
+  int width = 0;
+  int height = 0;
+  // The product VP * P * V * M (object -> image).
+  dmat4 object_to_image() const { return viewport * projection * view * model; }
+};
+
+struct Scene {
+  std::string name;
+  std::string source;  // scene file, or "<embedded>"
+  std::shared_ptr<const Volume> volume;
+  dmat4 correction{1.0};  // voxel -> object
+  std::vector<Field> fields{Field{}};
+  Camera camera;
+  Classification classification;
+  Shading shading;
+  Blend blend;
+  EarlyRayTermination ert;
+  OpacityCorrection opacity_correction;
+  double z_sampling = 1.0;  // samples per voxel step along the permuted z axis (0.5..8)
+  CropBox crop;
+  DepthOutput depth_output = DepthOutput::FirstNonZero;
+
+  // VP * P * V * M * C (voxel -> image), Eq. 1's left-hand side.
+  dmat4 voxel_to_image() const { return camera.object_to_image() * correction; }
+};
+
+}  // namespace vpsim

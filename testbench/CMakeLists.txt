@@ -1,0 +1,33 @@
+# testbench/: executables, golden reference, readers/writers, tests, benchmarks.
+# Each subfolder is one library; sources are globbed so a new file needs no edit here.
+function(vpsim_folder_library name dir)
+  file(GLOB SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cpp)
+  add_library(${name} STATIC ${SRCS})
+  target_include_directories(${name} PUBLIC ${VPSIM_SOURCE_ROOT})
+endfunction()
+
+# golden/: double-precision references; uses sim/ only (checked by the layering test).
+vpsim_folder_library(vpsim_golden golden)
+target_link_libraries(vpsim_golden PUBLIC vpsim_sim)
+
+# volume_io/: readers for NRRD, NIfTI, DICOM, raw, VTI, VTK, SLC.
+vpsim_folder_library(vpsim_volume_io volume_io)
+target_link_libraries(vpsim_volume_io PUBLIC vpsim_sim PRIVATE ZLIB::ZLIB vpsim_nifti
+                      gdcmMSFF gdcmDSED gdcmCommon)
+
+# image_io/: OpenEXR and PNG output, image comparison.
+vpsim_folder_library(vpsim_image_io image_io)
+target_link_libraries(vpsim_image_io PUBLIC vpsim_sim PRIVATE OpenEXR::OpenEXR PNG::PNG)
+
+# scene/: YAML scene files, procedural phantoms, transfer-function tables.
+vpsim_folder_library(vpsim_scene scene)
+target_link_libraries(vpsim_scene PUBLIC vpsim_sim vpsim_volume_io PRIVATE yaml-cpp)
+
+# cli/: the vpsim executable.
+file(GLOB CLI_SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
+add_executable(vpsim ${CLI_SRCS})
+target_link_libraries(vpsim PRIVATE vpsim_scene vpsim_golden vpsim_image_io vpsim_volume_io
+                      vpsim_sequencer CLI11::CLI11 nlohmann_json::nlohmann_json)
+set_target_properties(vpsim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+add_subdirectory(tests)
