@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <cstring>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <string>
 #include <vector>
@@ -246,6 +247,15 @@ TEST_F(ImageIoTest, PngHasSizeBytesAndTopRowFirst) {
   EXPECT_EQ(at(2, 1, 1), 255);
   EXPECT_EQ(at(2, 1, 2), 51);
   EXPECT_EQ(at(2, 1, 3), 64);
+}
+
+TEST_F(ImageIoTest, PngCarriesMetadataAsText) {
+  Image img(2, 2);
+  img.metadata["vpsim.mode"] = "golden";
+  write_png(img, file("m.png"));
+  std::ifstream in(file("m.png"), std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(bytes.find(std::string("tEXtvpsim.mode\0golden", 21)), std::string::npos);
 }
 
 TEST_F(ImageIoTest, PngUnwritablePathIsNamedError) {
