@@ -108,6 +108,7 @@ struct Camera {
 struct Scene {
   std::string name;
   std::string source;  // scene file, or "<embedded>"
+  std::string hash;    // 64-bit FNV-1a of the scene text after overrides, hex
   std::shared_ptr<const Volume> volume;
   dmat4 correction{1.0};  // voxel -> object
   std::vector<Field> fields{Field{}};

@@ -1,1 +1,68 @@
-int main() { return 0; }
+// vpsim — command-line entry point.
+//
+//   vpsim                         render the embedded default scene (golden), write
+//                                 vpsim-default.exr / .png in the working directory
+//   vpsim render SCENE.yaml ...   render a scene file
+//   vpsim info FILE|DIR           describe a volume file or DICOM series
+//   vpsim compare A.exr B.exr     image difference report and error image
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include <cstdio>
+#include <iostream>
+
+#include "sim/error.h"
+#include "testbench/cli/commands.h"
+
+int main(int argc, char** argv) {
+  using namespace vpsim;
+  CLI::App app{"vpsim: cycle- and bit-accurate simulator of the VolumePro 1000 (see README.md)"};
+  app.require_subcommand(0, 1);
+
+  RenderArgs render_args;
+  auto* render = app.add_subcommand("render", "Render a scene file");
+  add_render_options(*render, render_args, /*scene_required=*/true);
+
+  InfoArgs info_args;
+  auto* info = app.add_subcommand("info", "Describe a volume file or a DICOM series folder");
+  info->add_option("path", info_args.path, "Volume file or DICOM directory")->required();
+  info->add_option("--float-bits", info_args.float_bits,
+                   "Width float volumes are quantised to (8..16)")
+      ->default_val(16);
+
+  CompareArgs cmp_args;
+  auto* compare = app.add_subcommand("compare", "Compare two EXR images");
+  compare->add_option("a", cmp_args.a, "First image (EXR)")->required();
+  compare->add_option("b", cmp_args.b, "Second image (EXR)")->required();
+  compare->add_option("--tolerance", cmp_args.tolerance,
+                      "Largest acceptable max |delta| over RGBA (exit 1 above it)")
+      ->default_val(0.0);
+  compare->add_option("--pixel-threshold", cmp_args.pixel_threshold,
+                      "A pixel counts as differing when a channel differs by more than this")
+      ->default_val(0.0);
+  compare->add_option("--error-image", cmp_args.error_image,
+                      "Where to write the error image (default: <a>-vs-<b>-error.png)");
+  compare->add_option("--gain", cmp_args.gain, "Error-image gain (|delta| x gain)")
+      ->default_val(0.0);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+
+  try {
+    if (*render) return run_render(render_args);
+    if (*info) return run_info(info_args);
+    if (*compare) return run_compare(cmp_args);
+    return run_default();
+  } catch (const Error& e) {
+    std::fflush(stdout);
+    fmt::print(stderr, "vpsim: error [{}]: {}\n", e.code(), e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fflush(stdout);
+    fmt::print(stderr, "vpsim: error [Internal]: {}\n", e.what());
+    return 3;
+  }
+}

@@ -1,0 +1,38 @@
+// The vpsim subcommands. Each returns the process exit code; errors are thrown as vpsim::Error.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <string>
+#include <vector>
+
+namespace vpsim {
+
+struct RenderArgs {
+  std::string scene;                   // scene file; empty = embedded default scene
+  std::string mode = "golden";         // golden | raycast | functional | cycle
+  std::string output;                  // EXR path; empty = <scene name>-<mode>.exr
+  std::string hw_config;               // -c HW.yaml (cycle mode)
+  std::vector<std::string> overrides;  // -p key=value
+  bool no_png = false;
+  bool quiet = false;
+};
+void add_render_options(CLI::App& cmd, RenderArgs& args, bool scene_required);
+int run_render(const RenderArgs& args);
+int run_default();
+
+struct InfoArgs {
+  std::string path;
+  int float_bits = 16;
+};
+int run_info(const InfoArgs& args);
+
+struct CompareArgs {
+  std::string a, b, error_image;
+  double tolerance = 0.0;
+  double pixel_threshold = 0.0;
+  double gain = 0.0;
+};
+int run_compare(const CompareArgs& args);
+
+}  // namespace vpsim

@@ -1,0 +1,92 @@
+// `vpsim render` and the default run: load a scene, render it in the chosen tier, write the
+// EXR (with metadata) and the PNG preview, print a summary and the end-of-run line.
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+
+#include "sim/error.h"
+#include "testbench/cli/commands.h"
+#include "testbench/golden/golden.h"
+#include "testbench/image_io/image_io.h"
+#include "testbench/scene/scene_file.h"
+
+namespace vpsim {
+namespace fs = std::filesystem;
+
+void add_render_options(CLI::App& cmd, RenderArgs& a, bool scene_required) {
+  auto* s = cmd.add_option("scene", a.scene, "Scene file (YAML, see docs/scene.md)");
+  if (scene_required) s->required();
+  cmd.add_option("--mode,-m", a.mode,
+                 "golden (shear-image order, double), raycast (full image order, double), "
+                 "functional (bit-true), cycle (cycle-accurate)")
+      ->check(CLI::IsMember({"golden", "raycast", "functional", "cycle"}))
+      ->default_val("golden");
+  cmd.add_option("-o,--output", a.output, "Output EXR (default <scene name>-<mode>.exr)");
+  cmd.add_option("-c,--hw-config", a.hw_config, "Hardware configuration (YAML; cycle mode)");
+  cmd.add_option("-p,--param", a.overrides, "Scene override key.path=value (repeatable)");
+  cmd.add_flag("--no-png", a.no_png, "Do not write the PNG preview");
+  cmd.add_flag("-q,--quiet", a.quiet, "Print only the end-of-run line");
+}
+
+namespace {
+
+int render_scene(const Scene& scene, const RenderArgs& a, const fs::path& exr) {
+  if (a.mode == "functional" || a.mode == "cycle")
+    fail("ModeUnavailable", "mode '{}' is not part of this build yet; use golden or raycast",
+         a.mode);
+  if (!a.hw_config.empty())
+    fail("ModeUnavailable", "-c {}: a hardware configuration applies to --mode cycle only",
+         a.hw_config);
+  if (!a.quiet) fmt::print("{}\n", describe_scene(scene));
+
+  GoldenStats stats;
+  const auto t0 = std::chrono::steady_clock::now();
+  Image img = a.mode == "raycast" ? render_raycast(scene, &stats) : render_golden(scene, &stats);
+  const double secs =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  img.metadata["vpsim.scene"] = scene.source;
+  img.metadata["vpsim.scene_hash"] = scene.hash;
+  img.metadata["vpsim.mode"] = a.mode;
+  img.metadata["vpsim.samples"] = std::to_string(stats.samples);
+  img.metadata["vpsim.host_seconds"] = fmt::format("{:.6f}", secs);
+  write_exr(img, exr);
+  fs::path png = exr;
+  png.replace_extension(".png");
+  if (!a.no_png) write_png(img, png);
+
+  const double rate = secs > 0 ? stats.samples / secs : 0.0;
+  if (!a.quiet) {
+    fmt::print("rendered {}x{} in mode {}: {} samples ({} skipped by early termination)\n",
+               img.width, img.height, a.mode, stats.samples, stats.skipped_ert);
+    fmt::print("wrote {}{}\n", exr.string(), a.no_png ? "" : " and " + png.string());
+  }
+  // End-of-run line (ARCHITECTURE §6). Untimed tiers have no simulated cycles.
+  fmt::print("vpsim: cycles n/a ({} is untimed), samples {}, host {:.3f} s, {:.3g} samples/s, "
+             "{:.3g}x slower than silicon (1e9 samples/s)\n",
+             a.mode, stats.samples, secs, rate, rate > 0 ? 1e9 / rate : 0.0);
+  return 0;
+}
+
+fs::path default_output(const Scene& s, const RenderArgs& a) {
+  if (!a.output.empty()) return a.output;
+  return fs::path(s.name + "-" + a.mode + ".exr");
+}
+
+}  // namespace
+
+int run_render(const RenderArgs& a) {
+  const Scene scene = load_scene(a.scene, a.overrides);
+  return render_scene(scene, a, default_output(scene, a));
+}
+
+int run_default() {
+  RenderArgs a;
+  const Scene scene = default_scene();
+  return render_scene(scene, a, fs::path("vpsim-default.exr"));
+}
+
+}  // namespace vpsim

@@ -1,0 +1,34 @@
+// Scene files (YAML; schema in docs/scene.md) and the embedded default scene.
+//
+// Every key is read or refused: an unknown or unread key is an error naming the key, the file
+// and the line. Relative paths are looked up from the working directory first, then from the
+// scene file's folder and each of its parents (so a scene under testbench/regress/<case>/
+// can name ../shared/data/... relative to the project root).
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "sim/scene.h"
+
+namespace vpsim {
+
+// Loads a scene file; `overrides` are "key.path=value" assignments applied before parsing.
+Scene load_scene(const std::filesystem::path& file, const std::vector<std::string>& overrides = {});
+
+// Parses scene text; `source` names it in messages, `base_dir` anchors relative paths.
+Scene parse_scene(const std::string& yaml_text, const std::string& source,
+                  const std::filesystem::path& base_dir,
+                  const std::vector<std::string>& overrides = {});
+
+// The text of the embedded default scene (a procedural phantom; no files needed).
+const std::string& default_scene_text();
+Scene default_scene(const std::vector<std::string>& overrides = {});
+
+// Human-readable one-paragraph summary of a scene.
+std::string describe_scene(const Scene& s);
+
+std::string to_string(BlendMode m);
+
+}  // namespace vpsim

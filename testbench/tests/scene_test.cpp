@@ -1,0 +1,202 @@
+// Scene files: strict keys, helpers, tables, phantoms, overrides.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+
+#include "sim/error.h"
+#include "test_support.h"
+#include "testbench/scene/camera.h"
+#include "testbench/scene/phantom.h"
+#include "testbench/scene/scene_file.h"
+#include "testbench/scene/transfer_function.h"
+
+using namespace vpsim;
+
+namespace {
+
+const char* kMinimal = R"(name: t
+volume:
+  phantom: {kind: sphere, size: [16, 16, 16]}
+camera:
+  image: [32, 24]
+classification:
+  table:
+    size: 256
+    points: [[0, 0, 0, 0, 0], [1, 1, 1, 1, 1]]
+)";
+
+std::string error_code(const std::function<void()>& f, std::string* message = nullptr) {
+  try {
+    f();
+  } catch (const Error& e) {
+    if (message) *message = e.what();
+    return e.code();
+  }
+  return "none";
+}
+
+}  // namespace
+
+TEST(Scene, MinimalSceneHasDocumentedDefaults) {
+  const Scene s = parse_scene(kMinimal, "t.yaml", ".");
+  EXPECT_EQ(s.volume->dims, (std::array<int, 3>{16, 16, 16}));
+  EXPECT_EQ(s.camera.width, 32);
+  EXPECT_EQ(s.camera.height, 24);
+  EXPECT_EQ(s.blend.mode, BlendMode::FrontToBack);
+  EXPECT_FALSE(s.shading.enabled);
+  EXPECT_TRUE(s.opacity_correction.enabled);
+  EXPECT_EQ(s.z_sampling, 1.0);
+  EXPECT_EQ(s.classification.table.size(), 256);
+  ASSERT_EQ(s.fields.size(), 1u);
+  EXPECT_EQ(s.fields[0].bits, 8);
+  EXPECT_EQ(s.hash.size(), 16u);
+}
+
+TEST(Scene, UnknownKeyIsNamedWithItsLine) {
+  std::string text = kMinimal;
+  text += "blend: {mode: mip, colour: red}\n";
+  std::string msg;
+  EXPECT_EQ(error_code([&] { parse_scene(text, "t.yaml", "."); }, &msg), "UnknownKey");
+  EXPECT_NE(msg.find("blend.colour"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("line 10"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("t.yaml"), std::string::npos) << msg;
+}
+
+TEST(Scene, TopLevelTypoIsRefused) {
+  std::string msg;
+  EXPECT_EQ(error_code([&] { parse_scene(std::string(kMinimal) + "z_smapling: 2\n", "t.yaml", "."); },
+                       &msg),
+            "UnknownKey");
+  EXPECT_NE(msg.find("z_smapling"), std::string::npos);
+}
+
+TEST(Scene, BadValuesAreNamed) {
+  EXPECT_EQ(error_code([&] { parse_scene(std::string(kMinimal) + "z_sampling: 9\n", "t", "."); }),
+            "BadSamplingFactor");
+  EXPECT_EQ(error_code([&] { parse_scene(std::string(kMinimal) + "z_sampling: abc\n", "t", "."); }),
+            "BadValue");
+  EXPECT_EQ(error_code([&] { parse_scene(std::string(kMinimal) + "blend: {mode: maximum}\n", "t", "."); }),
+            "BadValue");
+  EXPECT_EQ(error_code([&] {
+              parse_scene(std::string(kMinimal) +
+                              "blend: {mode: back_to_front}\nearly_ray_termination: {threshold: 0.9}\n",
+                          "t", ".");
+            }),
+            "ErtNeedsFrontToBack");
+  EXPECT_EQ(error_code([&] { parse_scene("volume: [1, 2\n", "t", "."); }), "MalformedFile");
+  EXPECT_EQ(error_code([&] { parse_scene("", "t", "."); }), "MalformedFile");
+  EXPECT_EQ(error_code([&] { load_scene("no/such/scene.yaml"); }), "MissingFile");
+  // A field wider than the 8-bit voxel word cannot exist.
+  EXPECT_EQ(error_code([&] { parse_scene(std::string(kMinimal) + "fields: [{bits: 12}]\n", "t", "."); }),
+            "BadValue");
+  // NaN in a given matrix.
+  EXPECT_EQ(error_code([&] {
+              parse_scene(std::string(kMinimal) +
+                              "correction: [[.nan,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]\n",
+                          "t", ".");
+            }),
+            "BadValue");
+}
+
+TEST(Scene, OverridesApplyBeforeParsingAndTyposStillFail) {
+  Scene s = parse_scene(kMinimal, "t", ".", {"camera.image=[64, 48]", "blend.mode=mip"});
+  EXPECT_EQ(s.camera.width, 64);
+  EXPECT_EQ(s.blend.mode, BlendMode::Mip);
+  EXPECT_EQ(error_code([&] { parse_scene(kMinimal, "t", ".", {"camera.imgae=[64, 48]"}); }),
+            "UnknownKey");
+  EXPECT_EQ(error_code([&] { parse_scene(kMinimal, "t", ".", {"noequals"}); }), "BadOverride");
+  // The hash follows the text after overrides.
+  EXPECT_NE(parse_scene(kMinimal, "t", ".").hash, s.hash);
+}
+
+TEST(Scene, ViewportPutsPixelCentresOnIntegers) {
+  const dmat4 vp = viewport_matrix(8, 4, 0.0, 1.0);
+  // NDC -1 is the left edge of pixel 0 (x_i = -0.5); NDC +1 the right edge of pixel 7.
+  EXPECT_DOUBLE_EQ((vp * dvec4(-1, -1, -1, 1)).x, -0.5);
+  EXPECT_DOUBLE_EQ((vp * dvec4(1, 1, 1, 1)).x, 7.5);
+  EXPECT_DOUBLE_EQ((vp * dvec4(1, 1, 1, 1)).y, 3.5);
+  EXPECT_DOUBLE_EQ((vp * dvec4(0, 0, -1, 1)).z, 0.0);
+  EXPECT_DOUBLE_EQ((vp * dvec4(0, 0, 1, 1)).z, 1.0);
+}
+
+TEST(Scene, OrbitCameraFramesTheBoundingSphere) {
+  // 16^3 unit-spacing volume: centre (7.5,7.5,7.5), radius sqrt(3)*7.5. With zoom 1 the
+  // smaller image side spans the sphere's diameter, so the centre lands on the image centre
+  // and a point at distance r to the right lands on the right image edge.
+  const Scene s = parse_scene(std::string(kMinimal) + "", "t", ".", {"camera.azimuth=30"});
+  const dmat4 t = s.voxel_to_image();
+  const dvec4 c = t * dvec4(7.5, 7.5, 7.5, 1.0);
+  EXPECT_NEAR(c.x, (32 - 1) / 2.0, 1e-12);
+  EXPECT_NEAR(c.y, (24 - 1) / 2.0, 1e-12);
+  EXPECT_NEAR(c.z, 0.5, 1e-12);
+}
+
+TEST(TransferFunction, SamplesControlPointsIntoVliFormat) {
+  const ClassTable t = build_table({{0.0, 0, 0, 0, 0}, {1.0, 1, 0.5, 0.25, 1}}, 256);
+  ASSERT_EQ(t.size(), 256);
+  EXPECT_EQ(t.entries[0].a, 0);
+  EXPECT_EQ(t.entries[255].r, 255);
+  EXPECT_EQ(t.entries[255].a, 4095);
+  // entry 51 samples x = 51/255 = 0.2: r = round(255*0.2) = 51, g = round(127.5*0.2)=round(25.5)=26,
+  // a = round(4095*0.2) = 819
+  EXPECT_EQ(t.entries[51].r, 51);
+  EXPECT_EQ(t.entries[51].g, 26);
+  EXPECT_EQ(t.entries[51].a, 819);
+  EXPECT_THROW(build_table({{0.5, 0, 0, 0, 0}, {0.2, 0, 0, 0, 0}}, 256), Error);
+  EXPECT_THROW(build_table({{0.0, 0, 0, 0, 2.0}}, 256), Error);
+  EXPECT_THROW(build_table({{0.0, 0, 0, 0, 0}}, 1000), Error);
+}
+
+TEST(TransferFunction, TableFileIsStrict) {
+  const auto dir = std::filesystem::temp_directory_path() / "vpsim_tf_test";
+  std::filesystem::create_directories(dir);
+  {
+    std::ofstream f(dir / "good.txt");
+    f << "# r g b a\n";
+    for (int i = 0; i < 256; ++i) f << i << " 0 0 " << i * 16 << "\n";
+  }
+  EXPECT_EQ(read_table_file(dir / "good.txt").entries[255].a, 255 * 16);
+  {
+    std::ofstream f(dir / "short.txt");
+    f << "1 2 3 4\n";
+  }
+  EXPECT_EQ(error_code([&] { read_table_file(dir / "short.txt"); }), "MalformedFile");
+  {
+    std::ofstream f(dir / "range.txt");
+    for (int i = 0; i < 256; ++i) f << "0 0 0 5000\n";
+  }
+  EXPECT_EQ(error_code([&] { read_table_file(dir / "range.txt"); }), "MalformedFile");
+}
+
+TEST(Phantom, SheppLoganHasItsDocumentedStructure) {
+  const Volume v = make_phantom({"shepp-logan", {64, 64, 64}, 8, {1, 1, 1}, 0.8});
+  // Centre of the head (0,0,0): inside ellipsoids 1 and 2 only -> 1.0 - 0.8 = 0.2 -> code 51.
+  EXPECT_EQ(v.at(32, 32, 32), 51);  // voxel 32 is at +0.016, still inside only 1 and 2
+  // Corner: outside everything.
+  EXPECT_EQ(v.at(0, 0, 0), 0);
+  EXPECT_NO_THROW(v.validate());
+  EXPECT_THROW(make_phantom({"nonsense", {8, 8, 8}, 8, {1, 1, 1}, 0.8}), Error);
+  EXPECT_THROW(make_phantom({"sphere", {0, 8, 8}, 8, {1, 1, 1}, 0.8}), Error);
+}
+
+TEST(Scene, DefaultSceneParses) {
+  const Scene s = default_scene();
+  EXPECT_EQ(s.volume->dims, (std::array<int, 3>{128, 128, 128}));
+  EXPECT_TRUE(s.shading.enabled);
+  EXPECT_EQ(s.classification.table.size(), 4096);
+}
+
+TEST(Scene, RegressionScenesAllParse) {
+  const auto root = vpsim::test::source_root() / "testbench" / "regress";
+  VPSIM_REQUIRE_DATA(vpsim::test::data_dir());
+  int n = 0;
+  for (const auto& d : std::filesystem::directory_iterator(root)) {
+    const auto f = d.path() / "scene.yaml";
+    if (!std::filesystem::exists(f)) continue;
+    SCOPED_TRACE(f.string());
+    EXPECT_NO_THROW(load_scene(f));
+    ++n;
+  }
+  EXPECT_GT(n, 0);
+}
