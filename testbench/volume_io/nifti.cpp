@@ -1,0 +1,139 @@
+// NIfTI-1 reader (.nii, .nii.gz) through niftilib: sform when sform_code > 0, else qform when
+// qform_code > 0, else pixdim; scl_slope / scl_inter applied.
+#include <nifti1_io.h>
+
+#include <cmath>
+#include <memory>
+
+#include "sim/error.h"
+#include "testbench/volume_io/io_detail.h"
+
+namespace vpsim {
+
+namespace fs = std::filesystem;
+using namespace io;
+
+namespace {
+
+const char* xform_name(int code) {
+  switch (code) {
+    case NIFTI_XFORM_SCANNER_ANAT:
+      return "scanner anatomical";
+    case NIFTI_XFORM_ALIGNED_ANAT:
+      return "aligned anatomical";
+    case NIFTI_XFORM_TALAIRACH:
+      return "Talairach";
+    case NIFTI_XFORM_MNI_152:
+      return "MNI-152";
+    default:
+      return "unknown";
+  }
+}
+
+dmat4 to_dmat4(const mat44& m) {
+  dmat4 out(1.0);
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) out[c][r] = static_cast<double>(m.m[r][c]);
+  return out;
+}
+
+dmat4 uniform_scale(double k) {
+  dmat4 m(1.0);
+  for (int a = 0; a < 3; ++a) m[a][a] = k;
+  return m;
+}
+
+}  // namespace
+
+Volume load_nifti(const fs::path& file, const LoadOptions& options) {
+  const std::string source = file.string();
+  std::error_code ec;
+  if (!fs::exists(file, ec)) fail("FileNotFound", "{}: no such file", source);
+  nifti_set_debug_level(0);
+  std::unique_ptr<nifti_image, void (*)(nifti_image*)> nim(nifti_image_read(source.c_str(), 0),
+                                                           nifti_image_free);
+  if (!nim) fail("MalformedFile", "{}: not a readable NIfTI-1 header", source);
+  for (int k = 4; k <= nim->dim[0] && k <= 7; ++k)
+    if (nim->dim[k] > 1)
+      fail("UnsupportedFormat", "{}: {}-D image (dim[{}] = {}); only 3-D volumes are supported",
+           source, nim->dim[0], k, nim->dim[k]);
+  const std::array<long long, 3> d{nim->nx, nim->ny, nim->dim[0] >= 3 ? nim->nz : 1};
+  const std::size_t n = checked_voxel_count(d, source);
+  Scalar type;
+  switch (nim->datatype) {
+    case DT_UINT8:
+      type = Scalar::u8;
+      break;
+    case DT_INT8:
+      type = Scalar::i8;
+      break;
+    case DT_UINT16:
+      type = Scalar::u16;
+      break;
+    case DT_INT16:
+      type = Scalar::i16;
+      break;
+    case DT_UINT32:
+      type = Scalar::u32;
+      break;
+    case DT_INT32:
+      type = Scalar::i32;
+      break;
+    case DT_FLOAT32:
+      type = Scalar::f32;
+      break;
+    case DT_FLOAT64:
+      type = Scalar::f64;
+      break;
+    default:
+      fail("UnsupportedType", "{}: NIfTI datatype {} ({}) not supported", source, nim->datatype,
+           nifti_datatype_string(nim->datatype));
+  }
+  if (nifti_image_load(nim.get()) != 0 || !nim->data)
+    fail("TruncatedFile", "{}: voxel data could not be read (truncated or corrupt)", source);
+
+  Volume v;
+  v.source = source;
+  v.format = nim->nifti_type == NIFTI_FTYPE_ANALYZE ? "ANALYZE 7.5" : "NIfTI-1";
+  v.dims = {int(d[0]), int(d[1]), int(d[2])};
+  Samples s;
+  s.type = type;
+  s.big_endian = false;  // niftilib swaps to host order
+  s.data = static_cast<const uint8_t*>(nim->data);
+  s.count = n;
+  if (nim->scl_slope != 0.0f && std::isfinite(nim->scl_slope) && std::isfinite(nim->scl_inter)) {
+    s.slope = nim->scl_slope;
+    s.inter = nim->scl_inter;
+    s.scale_source = "scl_slope/scl_inter";
+  }
+  encode_samples(v, s, options);
+
+  if (nim->sform_code > 0) {
+    v.correction = to_dmat4(nim->sto_xyz);
+    v.notes.push_back(fmt::format("voxel -> object from the sform (code {}, {})", nim->sform_code,
+                                  xform_name(nim->sform_code)));
+  } else if (nim->qform_code > 0) {
+    v.correction = to_dmat4(nim->qto_xyz);
+    v.notes.push_back(fmt::format("voxel -> object from the qform (code {}, {})", nim->qform_code,
+                                  xform_name(nim->qform_code)));
+  } else {
+    dvec3 sp;
+    for (int a = 0; a < 3; ++a) sp[a] = nim->pixdim[a + 1] > 0 ? nim->pixdim[a + 1] : 1.0;
+    v.correction = make_correction({sp.x, 0, 0}, {0, sp.y, 0}, {0, 0, sp.z}, {0, 0, 0});
+    v.notes.push_back("no sform or qform: voxel -> object from pixdim only");
+  }
+  for (int a = 0; a < 3; ++a) v.spacing[a] = glm::length(dvec3(v.correction[a]));
+  if (nim->xyz_units == NIFTI_UNITS_METER) {
+    v.notes.push_back("xyz units are metres: converted to mm");
+    v.correction = uniform_scale(1000.0) * v.correction;
+    v.spacing *= 1000.0;
+  } else if (nim->xyz_units == NIFTI_UNITS_MICRON) {
+    v.notes.push_back("xyz units are microns: converted to mm");
+    v.correction = uniform_scale(0.001) * v.correction;
+    v.spacing *= 0.001;
+  }
+  v.validate();
+  return v;
+}
+
+}  // namespace vpsim
