@@ -61,7 +61,7 @@ int render_scene(const Scene& scene, const RenderArgs& a, const fs::path& exr) {
   const double rate = secs > 0 ? stats.samples / secs : 0.0;
   if (!a.quiet) {
     fmt::print("rendered {}x{} in mode {}: {} samples ({} skipped by early termination)\n",
-               img.width, img.height, a.mode, stats.samples, stats.skipped_ert);
+               img.width, img.height, a.mode, stats.samples, stats.samples_skipped_ert);
     fmt::print("wrote {}{}\n", exr.string(), a.no_png ? "" : " and " + png.string());
   }
   // End-of-run line (ARCHITECTURE §6). Untimed tiers have no simulated cycles.
