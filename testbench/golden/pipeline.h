@@ -1,0 +1,401 @@
+// The per-sample code shared by both golden renderers: field values and gradients at voxels,
+// classification, Phong shading, opacity correction and compositing. Only sample positioning
+// and the interpolation structure differ between render_golden and render_raycast.
+// Internal to testbench/golden.
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "sim/image.h"
+#include "sim/scene.h"
+#include "testbench/golden/golden.h"
+
+namespace vpsim::golden::detail {
+
+// A sample is inside the volume when its permuted voxel coordinates lie in [0, N-1] with
+// this allowance (voxels); it is then clamped into range.
+constexpr double kInsideEps = 1e-9;
+// Coordinates within this distance of an integer are taken as that integer, so that both
+// renderers give exactly-zero interpolation weights for samples on voxel planes.
+constexpr double kSnapEps = 1e-10;
+
+// Linear interpolation, exact when a == b (plateaus), relatively accurate for a, b >= 0.
+inline double lerp(double a, double b, double f) {
+  return a == b ? a : a * (1.0 - f) + b * f;
+}
+
+inline double snap(double c) {
+  const double r = std::nearbyint(c);
+  return std::abs(c - r) <= kSnapEps ? r : c;
+}
+
+// Interpolation cell along one axis of n voxels for coordinate c in [0, n-1].
+struct Cell {
+  int i0, i1;
+  double f;
+};
+inline Cell cell(double c, int n) {
+  int i0 = static_cast<int>(std::floor(c));
+  i0 = std::clamp(i0, 0, n - 1);
+  const int i1 = std::min(i0 + 1, n - 1);
+  return {i0, i1, c - i0};
+}
+
+// x^e for e >= 0; integer exponents up to 64 by repeated squaring.
+inline double power(double x, double e, int ie) {
+  if (ie < 0) return std::pow(x, e);
+  double r = 1.0, b = x;
+  for (int k = ie; k; k >>= 1, b *= b)
+    if (k & 1) r *= b;
+  return r;
+}
+
+// Channel layout of an interpolated sample: interpolate-first {v, gx, gy, gz};
+// classify-first {r, g, b, a, gx, gy, gz} (r, g, b multiplied by a when opacity-weighted).
+// Gradients are in unpermuted voxel axes, field-value units per voxel.
+constexpr int kChannels = 8;
+using Rec = std::array<double, kChannels>;
+
+// Per-pixel accumulator.
+struct Pixel {
+  double c[4] = {0.0, 0.0, 0.0, 0.0};
+  double depth = 0.0;
+  bool done = false;         // ray terminated
+  bool have_depth = false;   // depth has been written
+  bool have_sample = false;  // MIP / MinIP: an extremum has been recorded
+};
+
+struct Lamp {
+  dvec3 l;  // unit, towards the light
+  dvec3 h;  // normalise(l + v), or 0
+  double intensity;
+};
+
+// Everything the per-sample code needs, precomputed once per render.
+struct Pipeline {
+  // volume access
+  const Volume* vol = nullptr;
+  std::array<int, 3> dims{0, 0, 0};
+  std::array<std::ptrdiff_t, 3> stride{1, 0, 0};
+  std::vector<double> value_of;  // field value of each voxel word
+  std::vector<Rec> rgba_of;      // classify-first: classified (weighted) RGBA of each word
+
+  // classification
+  bool classify_first = false;
+  bool cf_weighted = false;
+  std::vector<std::array<double, 4>> table;
+  double table_scale = 1.0;  // table position = field value * table_scale
+
+  // shading
+  bool shade = false;
+  bool bidirectional = true;
+  std::vector<Lamp> lamps;
+  double emissive = 0, diffuse = 0, specular = 0, exponent = 0;
+  int int_exponent = -1;
+  dvec3 spec_color{1.0};
+  dmat3 g2w{1.0};
+
+  // compositing
+  BlendMode mode = BlendMode::FrontToBack;
+  bool blend_weighted = true;
+  int ext = 3;
+  bool ert = false;
+  double ert_threshold = 1.0;
+  bool correct = false;
+  double oc_exponent = 1.0;
+  DepthOutput depth_mode = DepthOutput::FirstNonZero;
+  double depth_far = 1.0;
+
+  // crop box (unpermuted voxel coordinates)
+  bool crop = false;
+  dvec3 crop_lo{0.0}, crop_hi{0.0};
+
+  // view
+  ViewSetup view;
+};
+
+inline void classify(const Pipeline& p, double v, double out[4]) {
+  const int n = static_cast<int>(p.table.size());
+  if (n == 1) {
+    for (int k = 0; k < 4; ++k) out[k] = p.table[0][k];
+    return;
+  }
+  const double t = std::clamp(v * p.table_scale, 0.0, static_cast<double>(n - 1));
+  const int i0 = std::min(static_cast<int>(t), n - 2);
+  const double f = t - i0;
+  const auto& a = p.table[i0];
+  const auto& b = p.table[i0 + 1];
+  for (int k = 0; k < 4; ++k) out[k] = lerp(a[k], b[k], f);
+}
+
+inline Pipeline make_pipeline(const Scene& s, const ViewSetup& view) {
+  Pipeline p;
+  p.view = view;
+  const Volume& vol = *s.volume;
+  p.vol = &vol;
+  p.dims = vol.dims;
+  p.stride = {1, vol.dims[0], static_cast<std::ptrdiff_t>(vol.dims[0]) * vol.dims[1]};
+
+  const Field& f = s.fields[s.classification.field];
+  const uint32_t mask = (f.bits >= 32) ? ~0u : ((1u << f.bits) - 1u);
+  const double maxcode = static_cast<double>(mask);
+  const bool frac = f.format == FieldFormat::UnsignedFraction;
+  const std::size_t nwords = std::size_t{1} << vol.word_bits;
+  p.value_of.resize(nwords);
+  for (std::size_t w = 0; w < nwords; ++w) {
+    const uint32_t code = (static_cast<uint32_t>(w) >> f.position) & mask;
+    p.value_of[w] = frac ? code / maxcode : static_cast<double>(code);
+  }
+
+  const auto& entries = s.classification.table.entries;
+  p.table.resize(entries.size());
+  for (std::size_t i = 0; i < entries.size(); ++i)
+    p.table[i] = {entries[i].r / 255.0, entries[i].g / 255.0, entries[i].b / 255.0,
+                  entries[i].a / 4095.0};
+  p.table_scale = frac ? static_cast<double>(entries.size() - 1) : 1.0;
+
+  p.classify_first = s.classification.order == ClassifyOrder::ClassifyFirst;
+  p.cf_weighted = s.classification.opacity_weighted;
+  if (p.classify_first) {
+    p.rgba_of.resize(nwords);
+    for (std::size_t w = 0; w < nwords; ++w) {
+      double c[4];
+      classify(p, p.value_of[w], c);
+      Rec r{};
+      for (int k = 0; k < 3; ++k) r[k] = p.cf_weighted ? c[3] * c[k] : c[k];
+      r[3] = c[3];
+      p.rgba_of[w] = r;
+    }
+  }
+
+  p.shade = s.shading.enabled;
+  p.bidirectional = s.shading.bidirectional;
+  for (const Light& l : s.shading.lights) {
+    Lamp lamp;
+    lamp.l = glm::normalize(l.direction);
+    const dvec3 hv = lamp.l + view.to_viewer_world;
+    const double hn = glm::length(hv);
+    lamp.h = hn > 0.0 ? hv / hn : dvec3(0.0);
+    lamp.intensity = l.intensity;
+    p.lamps.push_back(lamp);
+  }
+  const Material& m = s.shading.material;
+  p.emissive = m.emissive;
+  p.diffuse = m.diffuse;
+  p.specular = m.specular;
+  p.exponent = m.exponent;
+  p.int_exponent = (m.exponent == std::floor(m.exponent) && m.exponent <= 64.0)
+                       ? static_cast<int>(m.exponent)
+                       : -1;
+  p.spec_color = m.specular_color;
+  p.g2w = view.gradient_to_world;
+
+  p.mode = s.blend.mode;
+  p.blend_weighted = s.blend.opacity_weighted;
+  p.ext = s.blend.extremum_channel;
+  p.ert = s.ert.enabled && s.blend.mode == BlendMode::FrontToBack;
+  p.ert_threshold = s.ert.threshold;
+  p.correct = s.opacity_correction.enabled &&
+              (s.blend.mode == BlendMode::FrontToBack || s.blend.mode == BlendMode::BackToFront);
+  p.oc_exponent = view.opacity_exponent;
+  p.depth_mode = s.depth_output;
+  p.depth_far = view.depth_far;
+
+  p.crop = s.crop.enabled;
+  p.crop_lo = s.crop.lo;
+  p.crop_hi = s.crop.hi;
+  return p;
+}
+
+// Field value at voxel (x, y, z), and its central-difference gradient (clamp to edge).
+inline void voxel_record(const Pipeline& p, int x, int y, int z, Rec& out) {
+  const uint16_t* w = p.vol->words.data();
+  const std::ptrdiff_t i = x * p.stride[0] + y * p.stride[1] + z * p.stride[2];
+  const double* val = p.value_of.data();
+  const int u[3] = {x, y, z};
+  double g[3];
+  for (int a = 0; a < 3; ++a) {
+    const std::ptrdiff_t up = u[a] + 1 < p.dims[a] ? p.stride[a] : 0;
+    const std::ptrdiff_t dn = u[a] > 0 ? p.stride[a] : 0;
+    g[a] = 0.5 * (val[w[i + up]] - val[w[i - dn]]);
+  }
+  if (p.classify_first) {
+    const Rec& c = p.rgba_of[w[i]];
+    out[0] = c[0];
+    out[1] = c[1];
+    out[2] = c[2];
+    out[3] = c[3];
+    out[4] = g[0];
+    out[5] = g[1];
+    out[6] = g[2];
+    out[7] = 0.0;
+  } else {
+    out[0] = val[w[i]];
+    out[1] = g[0];
+    out[2] = g[1];
+    out[3] = g[2];
+    out[4] = out[5] = out[6] = out[7] = 0.0;
+  }
+}
+
+// Inside the volume (permuted coordinates, with allowance) and the crop box.
+inline bool inside_volume(const Pipeline& p, double xv, double yv, double zv) {
+  const auto& d = p.view.dims_p;
+  return xv >= -kInsideEps && xv <= d[0] - 1 + kInsideEps && yv >= -kInsideEps &&
+         yv <= d[1] - 1 + kInsideEps && zv >= -kInsideEps && zv <= d[2] - 1 + kInsideEps;
+}
+
+// z_v -> unpermuted coordinate along axis[2].
+inline double unpermute_z(const Pipeline& p, double zv) {
+  return p.view.flip_z ? (p.view.dims_p[2] - 1) - zv : zv;
+}
+
+inline bool inside_crop(const Pipeline& p, double xv, double yv, double zv) {
+  if (!p.crop) return true;
+  double u[3];
+  u[p.view.axis[0]] = xv;
+  u[p.view.axis[1]] = yv;
+  u[p.view.axis[2]] = unpermute_z(p, zv);
+  for (int a = 0; a < 3; ++a)
+    if (u[a] < p.crop_lo[a] - kInsideEps || u[a] > p.crop_hi[a] + kInsideEps) return false;
+  return true;
+}
+
+// Phong shading of colour c (in place) with voxel-space gradient g.
+inline void shade(const Pipeline& p, const double* g, double* c) {
+  const dvec3 gw = p.g2w * dvec3(g[0], g[1], g[2]);
+  const double n2 = glm::dot(gw, gw);
+  if (!(n2 > 0.0)) {
+    for (int k = 0; k < 3; ++k) c[k] = std::clamp(c[k] * p.emissive, 0.0, 1.0);
+    return;
+  }
+  const dvec3 n = gw / std::sqrt(n2);
+  double sd = 0.0, ss = 0.0;
+  for (const Lamp& l : p.lamps) {
+    double nl = glm::dot(n, l.l);
+    double nh = glm::dot(n, l.h);
+    if (p.bidirectional) {
+      nl = std::abs(nl);
+      nh = std::abs(nh);
+    } else {
+      nl = std::max(0.0, nl);
+      nh = std::max(0.0, nh);
+    }
+    sd += l.intensity * nl;
+    ss += l.intensity * power(nh, p.exponent, p.int_exponent);
+  }
+  const double kd = p.emissive + p.diffuse * sd;
+  const double ks = p.specular * ss;
+  for (int k = 0; k < 3; ++k) c[k] = std::clamp(c[k] * kd + ks * p.spec_color[k], 0.0, 1.0);
+}
+
+// Classifies, shades, corrects and composites one interpolated sample at depth D into px.
+// Returns true when the ray terminates at this sample.
+inline bool process_sample(const Pipeline& p, Pixel& px, const Rec& s, double depth) {
+  double c[4];
+  const double* g;
+  if (p.classify_first) {
+    c[3] = s[3];
+    if (p.cf_weighted) {
+      const double inv = s[3] > 0.0 ? 1.0 / s[3] : 0.0;
+      for (int k = 0; k < 3; ++k) c[k] = s[3] > 0.0 ? s[k] * inv : 0.0;
+    } else {
+      for (int k = 0; k < 3; ++k) c[k] = s[k];
+    }
+    g = &s[4];
+  } else {
+    classify(p, s[0], c);
+    g = &s[1];
+  }
+
+  switch (p.mode) {
+    case BlendMode::FrontToBack:
+    case BlendMode::BackToFront: {
+      double a = c[3];
+      if (p.correct && a > 0.0 && a < 1.0) a = -std::expm1(p.oc_exponent * std::log1p(-a));
+      const bool contributes = a > 0.0 || !p.blend_weighted;
+      if (contributes && p.shade) shade(p, g, c);
+      if (p.mode == BlendMode::FrontToBack) {
+        const double t = 1.0 - px.c[3];
+        const double w = p.blend_weighted ? t * a : t;
+        for (int k = 0; k < 3; ++k) px.c[k] += w * c[k];
+        px.c[3] += t * a;
+        if (p.depth_mode == DepthOutput::Termination) {
+          px.depth = depth;
+          px.have_depth = true;
+        } else if (!px.have_depth && a > 0.0) {
+          px.depth = depth;
+          px.have_depth = true;
+        }
+        if (p.ert && px.c[3] >= p.ert_threshold) {
+          px.done = true;
+          return true;
+        }
+      } else {
+        const double t = 1.0 - a;
+        for (int k = 0; k < 3; ++k) px.c[k] = (p.blend_weighted ? a * c[k] : c[k]) + t * px.c[k];
+        px.c[3] = a + t * px.c[3];
+        // Back to front: the front-most sample with alpha > 0 is the last one seen; the
+        // ray's last (farthest) sample is the first one seen.
+        if (p.depth_mode == DepthOutput::Termination) {
+          if (!px.have_depth) {
+            px.depth = depth;
+            px.have_depth = true;
+          }
+        } else if (a > 0.0) {
+          px.depth = depth;
+          px.have_depth = true;
+        }
+      }
+      return false;
+    }
+    case BlendMode::Mip:
+    case BlendMode::MinIp: {
+      if (p.shade) shade(p, g, c);
+      const bool better = !px.have_sample || (p.mode == BlendMode::Mip ? c[p.ext] > px.c[p.ext]
+                                                                       : c[p.ext] < px.c[p.ext]);
+      if (better) {
+        for (int k = 0; k < 4; ++k) px.c[k] = c[k];
+        px.have_sample = true;
+      }
+      break;
+    }
+    case BlendMode::SumAndCount:
+      px.c[0] += c[3];
+      px.c[1] += 1.0;
+      break;
+  }
+  if (p.depth_mode == DepthOutput::Termination) {
+    px.depth = depth;
+    px.have_depth = true;
+  } else if (!px.have_depth && c[3] > 0.0) {
+    px.depth = depth;
+    px.have_depth = true;
+  }
+  return false;
+}
+
+// Writes the accumulators into an image with metadata.
+inline Image finish_image(const Pipeline& p, const std::vector<Pixel>& px, int w, int h,
+                          const char* mode, const GoldenStats& st) {
+  Image img(w, h);
+  for (std::size_t i = 0; i < px.size(); ++i) {
+    for (int k = 0; k < 4; ++k) img.rgba[4 * i + k] = px[i].c[k];
+    img.depth[i] = px[i].have_depth ? px[i].depth : p.depth_far;
+  }
+  img.metadata["mode"] = mode;
+  img.metadata["samples"] = std::to_string(st.samples);
+  img.metadata["samples_skipped_ert"] = std::to_string(st.samples_skipped_ert);
+  img.metadata["rays_terminated"] = std::to_string(st.rays_terminated);
+  img.metadata["slices"] = std::to_string(st.slices);
+  img.metadata["permutation"] = std::string(1, "xyz"[p.view.axis[0]]) + "xyz"[p.view.axis[1]] +
+                                (p.view.flip_z ? "-" : "") + "xyz"[p.view.axis[2]];
+  img.metadata["host_seconds"] = std::to_string(st.seconds);
+  return img;
+}
+
+}  // namespace vpsim::golden::detail

@@ -1,0 +1,90 @@
+// render_raycast: full image order in double precision. One ray per pixel centre, from the
+// inverse of VP·P·V·M·C, intersected with the sample slices z_v = z_s / z_sampling of the
+// shear-image renderer; at each intersection the 8 surrounding voxels (unpermuted voxel
+// space) are interpolated trilinearly. Classification, shading and compositing are the same
+// code as render_golden's (pipeline.h).
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "testbench/golden/golden.h"
+#include "testbench/golden/pipeline.h"
+
+namespace vpsim {
+namespace {
+
+using golden::ViewSetup;
+using namespace golden::detail;
+
+// Trilinear interpolation at unpermuted voxel position u (inside the volume).
+void trilinear(const Pipeline& p, const double u[3], Rec& out) {
+  const Cell cx = cell(u[0], p.dims[0]);
+  const Cell cy = cell(u[1], p.dims[1]);
+  const Cell cz = cell(u[2], p.dims[2]);
+  Rec v[2][2][2];
+  for (int k = 0; k < 2; ++k)
+    for (int j = 0; j < 2; ++j)
+      for (int i = 0; i < 2; ++i)
+        voxel_record(p, i ? cx.i1 : cx.i0, j ? cy.i1 : cy.i0, k ? cz.i1 : cz.i0, v[k][j][i]);
+  for (int c = 0; c < kChannels; ++c) {
+    const double y0 = lerp(lerp(v[0][0][0][c], v[0][0][1][c], cx.f),
+                           lerp(v[0][1][0][c], v[0][1][1][c], cx.f), cy.f);
+    const double y1 = lerp(lerp(v[1][0][0][c], v[1][0][1][c], cx.f),
+                           lerp(v[1][1][0][c], v[1][1][1][c], cx.f), cy.f);
+    out[c] = lerp(y0, y1, cz.f);
+  }
+}
+
+}  // namespace
+
+Image render_raycast(const Scene& scene, GoldenStats* stats) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const ViewSetup view = golden::make_view_setup(scene);
+  const Pipeline p = make_pipeline(scene, view);
+  const int w = scene.camera.width, h = scene.camera.height;
+  std::vector<Pixel> px(static_cast<std::size_t>(w) * h);
+  GoldenStats st;
+  st.rays = px.size();
+  st.slices = view.slices;
+  st.z_axis = view.axis[2];
+  st.z_flipped = view.flip_z;
+
+  const bool btf = p.mode == BlendMode::BackToFront;
+  const int za = view.axis[2], xa = view.axis[0], ya = view.axis[1];
+  const dvec3 d = view.ray_dir_voxel;  // one unit of image depth D along the ray
+  const double nxm = view.dims_p[0] - 1, nym = view.dims_p[1] - 1;
+  Rec s{};
+  for (int yi = 0; yi < h; ++yi) {
+    for (int xi = 0; xi < w; ++xi) {
+      // Ray through the pixel centre: o + t·d in voxel space, with D = t.
+      const dvec3 o = dvec3(view.image_to_voxel * dvec4(xi, yi, 0.0, 1.0));
+      Pixel& pix = px[static_cast<std::size_t>(yi) * w + xi];
+      for (int k = 0; k < view.slices; ++k) {
+        const int zs = btf ? view.slices - 1 - k : k;
+        const double zv = zs / view.z_sampling;
+        const double uz = unpermute_z(p, zv);
+        const double t = (uz - o[za]) / d[za];  // intersection with the slice plane
+        const double xv = o[xa] + t * d[xa];
+        const double yv = o[ya] + t * d[ya];
+        if (!inside_volume(p, xv, yv, zv) || !inside_crop(p, xv, yv, zv)) continue;
+        if (pix.done) {
+          ++st.samples_skipped_ert;
+          continue;
+        }
+        double u[3];
+        u[xa] = std::clamp(snap(xv), 0.0, nxm);
+        u[ya] = std::clamp(snap(yv), 0.0, nym);
+        u[za] = unpermute_z(p, std::clamp(zv, 0.0, static_cast<double>(view.dims_p[2] - 1)));
+        trilinear(p, u, s);
+        ++st.samples;
+        if (process_sample(p, pix, s, t)) ++st.rays_terminated;
+      }
+    }
+  }
+  st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  Image img = finish_image(p, px, w, h, "raycast", st);
+  if (stats) *stats = st;
+  return img;
+}
+
+}  // namespace vpsim

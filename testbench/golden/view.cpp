@@ -1,0 +1,189 @@
+// Scene checks and the view factorisation of the golden renderers (paper Eq. 1–7).
+#include <algorithm>
+#include <cmath>
+
+#include "sim/error.h"
+#include "testbench/golden/golden.h"
+
+namespace vpsim::golden {
+namespace {
+
+// Relative tolerance under which two components of the ray direction count as tied.
+constexpr double kTieTolerance = 1e-12;
+
+void require_finite(const dmat4& m, const char* what) {
+  if (!all_finite(m)) fail("NonFiniteMatrix", "golden: the {} matrix has a non-finite entry", what);
+}
+
+double col_norm(const dmat4& m, int c) {
+  return std::sqrt(m[c][0] * m[c][0] + m[c][1] * m[c][1] + m[c][2] * m[c][2]);
+}
+
+}  // namespace
+
+void check_scene(const Scene& s) {
+  if (!s.volume) fail("NoVolume", "golden: scene '{}' has no volume", s.name);
+  s.volume->validate();
+  const Volume& vol = *s.volume;
+  const int nf = static_cast<int>(s.fields.size());
+  if (s.classification.field < 0 || s.classification.field >= nf)
+    fail("BadField", "golden: classification uses field {} but the scene has {} field(s)",
+         s.classification.field, nf);
+  const Field& f = s.fields[s.classification.field];
+  if (f.bits < 1 || f.bits > 16 || f.position < 0 || f.position + f.bits > vol.word_bits)
+    fail("BadField", "golden: field of {} bits at bit {} does not fit a {}-bit voxel word", f.bits,
+         f.position, vol.word_bits);
+  if (s.classification.table.entries.empty())
+    fail("EmptyTable", "golden: the classification table has no entries");
+
+  require_finite(s.camera.model, "model");
+  require_finite(s.camera.view, "view");
+  require_finite(s.camera.projection, "projection");
+  require_finite(s.camera.viewport, "viewport");
+  require_finite(s.correction, "correction");
+
+  if (s.camera.width <= 0 || s.camera.height <= 0)
+    fail("EmptyViewport", "golden: image of {}x{} pixels is empty", s.camera.width,
+         s.camera.height);
+  if (!(s.z_sampling >= 0.5 && s.z_sampling <= 8.0))
+    fail("BadSamplingFactor", "golden: z sampling factor {} outside [0.5, 8]", s.z_sampling);
+  if (s.ert.enabled && s.blend.mode == BlendMode::BackToFront)
+    fail("ErtNeedsFrontToBack",
+         "golden: early ray termination needs front-to-back compositing (blend is back-to-front)");
+  if (s.ert.enabled && !(s.ert.threshold >= 0.0 && s.ert.threshold <= 1.0))
+    fail("BadThreshold", "golden: early ray termination threshold {} outside [0, 1]",
+         s.ert.threshold);
+  if (s.blend.extremum_channel < 0 || s.blend.extremum_channel > 3)
+    fail("BadBlend", "golden: extremum channel {} (0..3)", s.blend.extremum_channel);
+  if (!(s.opacity_correction.reference_spacing >= 0.0) ||
+      !std::isfinite(s.opacity_correction.reference_spacing))
+    fail("BadReferenceSpacing", "golden: opacity-correction reference spacing {} must be >= 0",
+         s.opacity_correction.reference_spacing);
+  if (s.shading.enabled) {
+    for (const Light& l : s.shading.lights) {
+      const double n = glm::length(l.direction);
+      if (!(n > 0.0) || !std::isfinite(n) || !std::isfinite(l.intensity))
+        fail("BadLight", "golden: light direction ({}, {}, {}) / intensity {} unusable",
+             l.direction.x, l.direction.y, l.direction.z, l.intensity);
+    }
+    const Material& m = s.shading.material;
+    if (!std::isfinite(m.emissive) || !std::isfinite(m.diffuse) || !std::isfinite(m.specular) ||
+        !(m.exponent >= 0.0) || !std::isfinite(m.exponent))
+      fail("BadLight", "golden: material coefficients must be finite, exponent >= 0");
+  }
+  if (s.crop.enabled)
+    for (int a = 0; a < 3; ++a)
+      if (!(s.crop.lo[a] <= s.crop.hi[a]))
+        fail("BadCropBox", "golden: crop box axis {}: lo {} > hi {}", "xyz"[a], s.crop.lo[a],
+             s.crop.hi[a]);
+
+  // Orthographic only: the bottom row of T must be (0, 0, 0, w), w != 0.
+  const dmat4 t = s.voxel_to_image();
+  const double extent = std::max({vol.dims[0], vol.dims[1], vol.dims[2]});
+  const double w = t[3][3];
+  const double persp = std::max({std::abs(t[0][3]), std::abs(t[1][3]), std::abs(t[2][3])});
+  if (w == 0.0 || persp * extent > 1e-12 * std::abs(w))
+    fail("PerspectiveUnsupported",
+         "golden: the projection is not parallel (bottom row of VP·P·V·M·C is {} {} {} {})",
+         t[0][3], t[1][3], t[2][3], w);
+  const double det = glm::determinant(dmat3(t));
+  const double scale = col_norm(t, 0) * col_norm(t, 1) * col_norm(t, 2);
+  if (!std::isfinite(det) || !(std::abs(det) > 1e-12 * scale) || !(scale > 0.0))
+    fail("SingularTransform", "golden: VP·P·V·M·C is singular (det {})", det / w);
+}
+
+ViewSetup make_view_setup(const Scene& s) {
+  check_scene(s);
+  const Volume& vol = *s.volume;
+  ViewSetup v;
+  dmat4 t = s.voxel_to_image();
+  t = t * (1.0 / t[3][3]);
+  v.voxel_to_image = t;
+  v.image_to_voxel = glm::inverse(t);
+  const dvec4 d4 = v.image_to_voxel * dvec4(0.0, 0.0, 1.0, 0.0);
+  v.ray_dir_voxel = dvec3(d4);
+  const dvec3 ad = glm::abs(v.ray_dir_voxel);
+
+  // Permutation: z_v = the axis with the largest |d| (ties prefer z, then y, then x).
+  const double big = std::max({ad.x, ad.y, ad.z});
+  int zax = 0;
+  if (ad.z >= big * (1.0 - kTieTolerance))
+    zax = 2;
+  else if (ad.y >= big * (1.0 - kTieTolerance))
+    zax = 1;
+  v.axis = {(zax + 1) % 3, (zax + 2) % 3, zax};
+  v.flip_z = v.ray_dir_voxel[zax] < 0.0;
+  for (int k = 0; k < 3; ++k) v.dims_p[k] = vol.dims[v.axis[k]];
+
+  dmat4 p(0.0);  // voxel -> permuted voxel; m[col][row]
+  p[v.axis[0]][0] = 1.0;
+  p[v.axis[1]][1] = 1.0;
+  p[v.axis[2]][2] = v.flip_z ? -1.0 : 1.0;
+  p[3][2] = v.flip_z ? static_cast<double>(v.dims_p[2] - 1) : 0.0;
+  p[3][3] = 1.0;
+  v.permute = p;
+
+  // Eq. 1–2: M_p = VP·P·V·M·C·Perm⁻¹.
+  const dmat4 mp = t * glm::inverse(p);
+  v.mp = mp;
+
+  // Eq. 4: the first two rows of R are those of M_p; z_s = z_sampling·z_v.
+  v.z_sampling = s.z_sampling;
+  dmat4 r(0.0);
+  for (int c = 0; c < 4; ++c) {
+    r[c][0] = mp[c][0];
+    r[c][1] = mp[c][1];
+  }
+  r[2][2] = s.z_sampling;
+  r[3][3] = 1.0;
+  v.r = r;
+
+  // Eq. 5: [dDxs dDys]ᵀ = [[dxs_xv dys_xv] [dxs_yv dys_yv]]⁻¹ [dDxv dDyv]ᵀ.
+  const double a11 = mp[0][0], a12 = mp[0][1];  // dx_s x_v, dy_s x_v
+  const double a21 = mp[1][0], a22 = mp[1][1];  // dx_s y_v, dy_s y_v
+  const double det2 = a11 * a22 - a12 * a21;
+  if (!(std::abs(det2) > 0.0))
+    fail("SingularTransform", "golden: the slice-to-image mapping is singular");
+  const double dDxv = mp[0][2], dDyv = mp[1][2], dDzv = mp[2][2];
+  v.dDxs = (a22 * dDxv - a12 * dDyv) / det2;
+  v.dDys = (-a21 * dDxv + a11 * dDyv) / det2;
+  // Eq. 6 with Z⁰_{s,v} = 0 (slice 0 on z_v = 0) solved for dDz_s and depth0.
+  v.dDzs = (dDzv - v.dDxs * mp[2][0] - v.dDys * mp[2][1]) / s.z_sampling;
+  v.depth0 = mp[3][2] - v.dDxs * mp[3][0] - v.dDys * mp[3][1];
+  dmat4 dw(1.0);  // Eq. 3
+  dw[0][2] = v.dDxs;
+  dw[1][2] = v.dDys;
+  dw[2][2] = v.dDzs;
+  dw[3][2] = v.depth0;
+  v.dw = dw;
+  v.r_inv = glm::inverse(r);  // Eq. 7
+
+  // Slices z_s = 0, 1, ... with z_v = z_s / z_sampling <= N_z - 1.
+  v.slices = static_cast<int>(std::floor((v.dims_p[2] - 1) * s.z_sampling + 1e-9)) + 1;
+
+  // Sample spacing: |C·Perm⁻¹·(step per z_s)| in object units.
+  const dvec4 step_p(v.r_inv[2][0], v.r_inv[2][1], v.r_inv[2][2], 0.0);
+  const dvec4 step_obj = s.correction * (glm::inverse(p) * step_p);
+  v.sample_spacing = glm::length(dvec3(step_obj));
+  if (s.opacity_correction.reference_spacing > 0.0) {
+    v.reference_spacing = s.opacity_correction.reference_spacing;
+  } else {
+    v.reference_spacing =
+        std::min({col_norm(s.correction, 0), col_norm(s.correction, 1), col_norm(s.correction, 2)});
+  }
+  v.opacity_exponent = v.sample_spacing / v.reference_spacing;
+
+  // Lighting: gradients map to world space by ((M·C)⁻¹)ᵀ; the viewer is at -D.
+  const dmat3 mc(s.camera.model * s.correction);
+  v.gradient_to_world = glm::transpose(glm::inverse(mc));
+  const dmat4 world_to_image = s.camera.viewport * s.camera.projection * s.camera.view;
+  const dvec3 ray_world = dvec3(glm::inverse(world_to_image) * dvec4(0.0, 0.0, 1.0, 0.0));
+  v.to_viewer_world = -glm::normalize(ray_world);
+  const dvec4 near4 = s.camera.viewport * dvec4(0.0, 0.0, -1.0, 1.0);
+  const dvec4 far4 = s.camera.viewport * dvec4(0.0, 0.0, 1.0, 1.0);
+  v.depth_near = near4.z / near4.w;
+  v.depth_far = far4.z / far4.w;
+  return v;
+}
+
+}  // namespace vpsim::golden
