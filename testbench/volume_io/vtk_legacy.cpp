@@ -81,7 +81,7 @@ Volume load_vtk_legacy(const fs::path& file, const LoadOptions& options) {
   if (magic.rfind("# vtk DataFile Version", 0) != 0)
     fail("MalformedFile", "{}: missing '# vtk DataFile Version' line", source);
   const std::string title = c.line();
-  const std::string mode = lower(trim(c.line()));
+  const std::string mode = lower(c.need_token("ASCII or BINARY"));  // blank lines may precede it
   if (mode != "binary" && mode != "ascii")
     fail("MalformedFile", "{}: third line '{}' (ASCII or BINARY)", source, mode);
   const bool binary = mode == "binary";
