@@ -22,6 +22,8 @@ constexpr double kInsideEps = 1e-9;
 // Coordinates within this distance of an integer are taken as that integer, so that both
 // renderers give exactly-zero interpolation weights for samples on voxel planes.
 constexpr double kSnapEps = 1e-10;
+// MIP / MinIP: relative difference under which two samples' extremum channels are tied.
+constexpr double kTieRel = 1e-12;
 
 // Linear interpolation, exact when a == b (plateaus), relatively accurate for a, b >= 0.
 inline double lerp(double a, double b, double f) {
@@ -356,8 +358,11 @@ inline bool process_sample(const Pipeline& p, Pixel& px, const Rec& s, double de
     case BlendMode::Mip:
     case BlendMode::MinIp: {
       if (p.shade) shade(p, g, c);
-      const bool better = !px.have_sample || (p.mode == BlendMode::Mip ? c[p.ext] > px.c[p.ext]
-                                                                       : c[p.ext] < px.c[p.ext]);
+      // A later sample replaces the kept one only when its channel is larger (smaller) by
+      // more than rounding: values equal to kTieRel relative are a tie and the first is kept.
+      const double kept = px.c[p.ext], tol = kTieRel * std::abs(kept);
+      const bool better = !px.have_sample || (p.mode == BlendMode::Mip ? c[p.ext] > kept + tol
+                                                                       : c[p.ext] < kept - tol);
       if (better) {
         for (int k = 0; k < 4; ++k) px.c[k] = c[k];
         px.have_sample = true;
