@@ -61,9 +61,10 @@ void expect_error(const std::string& code, F&& f) {
 class TempDir {
  public:
   TempDir() {
-    path_ = fs::temp_directory_path() /
-            ("vpsim_volume_io_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
-             "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    path_ =
+        fs::temp_directory_path() /
+        ("vpsim_volume_io_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
+         "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(path_);
     fs::create_directories(path_);
   }
@@ -244,11 +245,15 @@ TEST_P(VtiUint8, Reads) {
 
 INSTANTIATE_TEST_SUITE_P(
     Datasets, VtiUint8,
-    ::testing::Values(VtiCase{"aneurism", "aneurism.vti", {256, 256, 256}, 1.0692098736763, {1, 1, 1}},
-                      VtiCase{"engine", "engine.vti", {256, 256, 128}, 22.34876835346222, {1, 1, 1}},
-                      VtiCase{"bonsai", "bonsai.vti", {256, 256, 256}, 13.711380004882812, {1, 1, 1}},
-                      VtiCase{"ct_lung_lidc2", "LIDC2.vti", {256, 256, 133}, 7.054514261116659,
-                              {1.40625, 1.40625, 2.5}}),
+    ::testing::Values(
+        VtiCase{"aneurism", "aneurism.vti", {256, 256, 256}, 1.0692098736763, {1, 1, 1}},
+        VtiCase{"engine", "engine.vti", {256, 256, 128}, 22.34876835346222, {1, 1, 1}},
+        VtiCase{"bonsai", "bonsai.vti", {256, 256, 256}, 13.711380004882812, {1, 1, 1}},
+        VtiCase{"ct_lung_lidc2",
+                "LIDC2.vti",
+                {256, 256, 133},
+                7.054514261116659,
+                {1.40625, 1.40625, 2.5}}),
     [](const auto& info) { return std::string(info.param.dir); });
 
 TEST(VolumeIo, HeadsqRaw) {
@@ -259,7 +264,8 @@ TEST(VolumeIo, HeadsqRaw) {
   spec.type = "uint16";
   spec.mask = 0x7fff;
   spec.spacing = {3.2, 3.2, 1.5};
-  for (int k = 1; k <= 93; ++k) spec.files.push_back((dir / ("quarter." + std::to_string(k))).string());
+  for (int k = 1; k <= 93; ++k)
+    spec.files.push_back((dir / ("quarter." + std::to_string(k))).string());
   const Volume v = vpsim::load_raw(spec);
   expect_basic(v, {64, 64, 93}, "uint16", 0, 3926, {3.2, 3.2, 1.5});
   expect_mean(v, 507.6873241137433);
@@ -302,15 +308,22 @@ TEST_P(Nifti, SformCorrection) {
 
 INSTANTIATE_TEST_SUITE_P(
     Datasets, Nifti,
-    ::testing::Values(
-        NiftiCase{"ct_head_pitch", "CT_pitch.nii.gz", {175, 248, 58}, 255, 38.0100095344033,
-                  {0.8125, 0.8125, 2.3970494270324707},
-                  {0.8125, 0, 0, -69.0208, 0, 0.779, 0.6808, -134.3856, 0, -0.2308, 2.2983,
-                   -13.5688}},
-        NiftiCase{"mri_pd_aniso", "chris_PD.nii.gz", {191, 256, 54}, 252, 47.433965665600155,
-                  {0.8578751087188721, 0.8593749403953552, 2.3999972343444824},
-                  {0.8579, -0.0052, 0.0084, -80.8311, 0.0047, 0.8498, 0.3568, -131.4941, -0.0038,
-                   -0.1277, 2.3733, -30.3499}}),
+    ::testing::Values(NiftiCase{"ct_head_pitch",
+                                "CT_pitch.nii.gz",
+                                {175, 248, 58},
+                                255,
+                                38.0100095344033,
+                                {0.8125, 0.8125, 2.3970494270324707},
+                                {0.8125, 0, 0, -69.0208, 0, 0.779, 0.6808, -134.3856, 0, -0.2308,
+                                 2.2983, -13.5688}},
+                      NiftiCase{"mri_pd_aniso",
+                                "chris_PD.nii.gz",
+                                {191, 256, 54},
+                                252,
+                                47.433965665600155,
+                                {0.8578751087188721, 0.8593749403953552, 2.3999972343444824},
+                                {0.8579, -0.0052, 0.0084, -80.8311, 0.0047, 0.8498, 0.3568,
+                                 -131.4941, -0.0038, -0.1277, 2.3733, -30.3499}}),
     [](const auto& info) { return std::string(info.param.dir); });
 
 TEST(VolumeIo, DicomGantryTiltAndIrregularSpacing) {
@@ -353,9 +366,10 @@ TEST(VolumeIo, DescribeVolume) {
   const fs::path f = data_dir() / "hydrogen" / "hydrogen.vti";
   VPSIM_REQUIRE_DATA(f);
   const std::string text = vpsim::describe_volume(vpsim::load_volume(f));
-  for (const char* key : {"source:", "format:", "dims:         64 x 64 x 64", "native type:  float32",
-                          "native range: 0 .. 1", "codes:", "16 value bits", "mapping:",
-                          "quantised to 16 bits", "spacing:", "correction"})
+  for (const char* key :
+       {"source:", "format:", "dims:         64 x 64 x 64", "native type:  float32",
+        "native range: 0 .. 1", "codes:", "16 value bits", "mapping:", "quantised to 16 bits",
+        "spacing:", "correction"})
     EXPECT_NE(text.find(key), std::string::npos) << key << "\n" << text;
 }
 
@@ -438,10 +452,12 @@ TEST(VolumeIo, NrrdGzipDetachedAndAttached) {
   });
   std::string zero = raw_header;
   zero.replace(zero.find("sizes: 4 3 2"), 12, "sizes: 4 0 2");
-  expect_error("ImpossibleSize", [&] { vpsim::load_volume(t.write("z.nrrd", zero + "\n" + data)); });
+  expect_error("ImpossibleSize",
+               [&] { vpsim::load_volume(t.write("z.nrrd", zero + "\n" + data)); });
   std::string huge = raw_header;
   huge.replace(huge.find("sizes: 4 3 2"), 12, "sizes: 4000000 3000000 2");
-  expect_error("ImpossibleSize", [&] { vpsim::load_volume(t.write("h.nrrd", huge + "\n" + data)); });
+  expect_error("ImpossibleSize",
+               [&] { vpsim::load_volume(t.write("h.nrrd", huge + "\n" + data)); });
   std::string badtype = raw_header;
   badtype.replace(badtype.find("unsigned short"), 14, "complex");
   expect_error("UnsupportedType",
@@ -457,11 +473,6 @@ TEST(VolumeIo, MalformedSlc) {
   std::string ok = "11111\n2 2 2 8\n1.0 1.0 1.0\n1 3 0 1\n0 0 X";
   ok += "3 X";
   ok += std::string("\x04\x07\x00", 3);
-  const Volume half_ok_check = [&] {
-    std::string full = ok + "3 X" + std::string("\x84\x01\x02\x03", 4);  // size mismatch
-    return Volume{};
-  }();
-  (void)half_ok_check;
   expect_error("TruncatedFile", [&] { vpsim::load_volume(t.write("trunc.slc", ok + "9 X\x84")); });
   // A complete file decodes: slice 0 = four 7s, slice 1 = 1 2 3 4.
   const std::string full = ok + "6 X" + std::string("\x84\x01\x02\x03\x04\x00", 6);
@@ -495,9 +506,12 @@ TEST(VolumeIo, MalformedVti) {
   EXPECT_EQ(v.words[7], 70);
   EXPECT_DOUBLE_EQ(v.correction[3][2], 3.0);
   EXPECT_DOUBLE_EQ(v.spacing.z, 2.0);
-  expect_error("MalformedFile", [&] { vpsim::load_volume(t.write("a.vti", vti("0 1 0 1 0 1", 7, 8))); });
-  expect_error("TruncatedFile", [&] { vpsim::load_volume(t.write("b.vti", vti("0 1 0 1 0 1", 8, 5))); });
-  expect_error("ImpossibleSize", [&] { vpsim::load_volume(t.write("c.vti", vti("0 1 0 -1 0 1", 0, 0))); });
+  expect_error("MalformedFile",
+               [&] { vpsim::load_volume(t.write("a.vti", vti("0 1 0 1 0 1", 7, 8))); });
+  expect_error("TruncatedFile",
+               [&] { vpsim::load_volume(t.write("b.vti", vti("0 1 0 1 0 1", 8, 5))); });
+  expect_error("ImpossibleSize",
+               [&] { vpsim::load_volume(t.write("c.vti", vti("0 1 0 -1 0 1", 0, 0))); });
 }
 
 TEST(VolumeIo, MalformedLegacyVtkAndRaw) {
@@ -506,7 +520,8 @@ TEST(VolumeIo, MalformedLegacyVtkAndRaw) {
       "# vtk DataFile Version 3.0\nx\nBINARY\nDATASET STRUCTURED_POINTS\nDIMENSIONS 2 2 2\n"
       "SPACING 1 1 1\nORIGIN 0 0 0\nPOINT_DATA 8\nSCALARS s short 1\nLOOKUP_TABLE default\n";
   expect_error("TruncatedFile", [&] { vpsim::load_volume(t.write("t.vtk", head + "abc")); });
-  const Volume v = vpsim::load_volume(t.write("ok.vtk", head + std::string("\xff\xfe", 2) + std::string(14, '\0')));
+  const Volume v = vpsim::load_volume(
+      t.write("ok.vtk", head + std::string("\xff\xfe", 2) + std::string(14, '\0')));
   EXPECT_EQ(v.native_min, -2.0);  // big-endian 0xfffe
   expect_error("UnsupportedType", [&] {
     std::string h = head;
@@ -528,7 +543,8 @@ TEST(VolumeIo, MalformedLegacyVtkAndRaw) {
   expect_error("UnsupportedType", [&] { vpsim::load_raw(spec); });
   spec.type = "float32";
   const float nan_data[8] = {0, 1, NAN, 2, 3, 4, 5, 6};
-  spec.files = {t.write("nan.raw", std::string(reinterpret_cast<const char*>(nan_data), 32)).string()};
+  spec.files = {
+      t.write("nan.raw", std::string(reinterpret_cast<const char*>(nan_data), 32)).string()};
   expect_error("NonFiniteValue", [&] { vpsim::load_raw(spec); });
   spec.files = {(t.path() / "missing.raw").string()};
   expect_error("FileNotFound", [&] { vpsim::load_raw(spec); });
@@ -543,5 +559,6 @@ TEST(VolumeIo, TruncatedNifti) {
   const std::string bytes = file_bytes(f);
   const fs::path cut = t.write("cut.nii.gz", bytes.substr(0, bytes.size() / 2));
   expect_error("TruncatedFile", [&] { vpsim::load_volume(cut); });
-  expect_error("MalformedFile", [&] { vpsim::load_volume(t.write("junk.nii", std::string(400, 'x'))); });
+  expect_error("MalformedFile",
+               [&] { vpsim::load_volume(t.write("junk.nii", std::string(400, 'x'))); });
 }

@@ -1,6 +1,7 @@
 // NIfTI-1 reader (.nii, .nii.gz) through niftilib: sform when sform_code > 0, else qform when
 // qform_code > 0, else pixdim; scl_slope / scl_inter applied.
 #include <nifti1_io.h>
+#include <zlib.h>
 
 #include <cmath>
 #include <memory>
@@ -41,6 +42,36 @@ dmat4 uniform_scale(double k) {
   dmat4 m(1.0);
   for (int a = 0; a < 3; ++a) m[a][a] = k;
   return m;
+}
+
+// niftilib accepts a short or cut-off gzip stream without complaint: check the image file
+// holds the whole voxel block first.
+void check_data_present(const nifti_image& nim, const std::string& source) {
+  const std::string iname = nim.iname ? nim.iname : source;
+  const std::size_t need = static_cast<std::size_t>(nim.iname_offset) + nim.nvox * nim.nbyper;
+  const std::string low = lower(iname);
+  if (low.size() > 3 && low.compare(low.size() - 3, 3, ".gz") == 0) {
+    gzFile g = gzopen(iname.c_str(), "rb");
+    if (!g) fail("FileNotFound", "{}: cannot open", iname);
+    std::vector<char> chunk(1 << 20);
+    std::size_t total = 0;
+    int got;
+    while ((got = gzread(g, chunk.data(), static_cast<unsigned>(chunk.size()))) > 0) total += got;
+    int err = Z_OK;
+    const char* msg = gzerror(g, &err);
+    gzclose(g);
+    if (got < 0 || err != Z_OK)
+      fail(total < need ? "TruncatedFile" : "MalformedFile",
+           "{}: gzip stream is damaged after {} bytes ({}); {} needed", iname, total,
+           msg ? msg : "error", need);
+    if (total < need)
+      fail("TruncatedFile", "{}: {} bytes after decompression, need {}", iname, total, need);
+  } else {
+    std::error_code ec;
+    const auto size = std::filesystem::file_size(iname, ec);
+    if (ec) fail("FileNotFound", "{}: cannot read the image file", iname);
+    if (size < need) fail("TruncatedFile", "{}: {} bytes, need {}", iname, size, need);
+  }
 }
 
 }  // namespace
@@ -89,6 +120,7 @@ Volume load_nifti(const fs::path& file, const LoadOptions& options) {
       fail("UnsupportedType", "{}: NIfTI datatype {} ({}) not supported", source, nim->datatype,
            nifti_datatype_string(nim->datatype));
   }
+  check_data_present(*nim, source);
   if (nifti_image_load(nim.get()) != 0 || !nim->data)
     fail("TruncatedFile", "{}: voxel data could not be read (truncated or corrupt)", source);
 

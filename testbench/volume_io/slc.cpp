@@ -63,8 +63,7 @@ void decode_rle(const uint8_t* in, std::size_t in_size, uint8_t* out, std::size_
     const std::size_t count = c & 0x7f;
     if (count == 0) break;
     if (o + count > out_size)
-      fail("MalformedFile", "{}: slice {} decodes to more than {} voxels", source, slice,
-           out_size);
+      fail("MalformedFile", "{}: slice {} decodes to more than {} voxels", source, slice, out_size);
     if (c & 0x80) {
       if (i + count > in_size)
         fail("TruncatedFile", "{}: slice {} literal run is cut short", source, slice);
@@ -82,29 +81,40 @@ void decode_rle(const uint8_t* in, std::size_t in_size, uint8_t* out, std::size_
 
 const char* unit_name(long long u) {
   switch (u) {
-    case 0: return "metre";
-    case 1: return "millimetre";
-    case 2: return "micron";
-    case 3: return "foot";
-    case 4: return "inch";
-    default: return nullptr;
+    case 0:
+      return "metre";
+    case 1:
+      return "millimetre";
+    case 2:
+      return "micron";
+    case 3:
+      return "foot";
+    case 4:
+      return "inch";
+    default:
+      return nullptr;
   }
 }
 
 double unit_mm(long long u) {
   switch (u) {
-    case 0: return 1000.0;
-    case 2: return 0.001;
-    case 3: return 304.8;
-    case 4: return 25.4;
-    default: return 1.0;
+    case 0:
+      return 1000.0;
+    case 2:
+      return 0.001;
+    case 3:
+      return 304.8;
+    case 4:
+      return 25.4;
+    default:
+      return 1.0;
   }
 }
 
 const char* origin_name(long long o) {
-  static const char* names[] = {"BioRad confocal", "magnetic resonance", "computed tomography",
-                                "simulation",      "binary voxelized",   "fuzzy voxelized",
-                                "function voxelized", "other"};
+  static const char* names[] = {
+      "BioRad confocal",  "magnetic resonance", "computed tomography", "simulation",
+      "binary voxelized", "fuzzy voxelized",    "function voxelized",  "other"};
   return o >= 0 && o < 8 ? names[o] : "unknown";
 }
 
@@ -131,8 +141,7 @@ Volume load_slc(const fs::path& file, const LoadOptions& options) {
   const long long compression = t.integer("the compression");
   const std::size_t n = checked_voxel_count(d, source);
   if (bits != 8)
-    fail("UnsupportedFormat", "{}: {} bits per voxel (only 8-bit SLC is supported)", source,
-         bits);
+    fail("UnsupportedFormat", "{}: {} bits per voxel (only 8-bit SLC is supported)", source, bits);
   if (compression != 0 && compression != 1)
     fail("UnsupportedFormat", "{}: compression {} (0 none, 1 run-length)", source, compression);
   for (int a = 0; a < 3; ++a)

@@ -172,11 +172,10 @@ std::vector<uint8_t> decode_binary(const uint8_t* p, std::size_t size, std::size
   const uint64_t last = r.header_int();
   if (nblocks > size / header_bytes)
     fail("MalformedFile", "{}: {} compressed blocks cannot fit in the data", source, nblocks);
-  const uint64_t total =
-      nblocks == 0 ? 0 : (nblocks - 1) * block + (last != 0 ? last : block);
+  const uint64_t total = nblocks == 0 ? 0 : (nblocks - 1) * block + (last != 0 ? last : block);
   if (total != expected)
-    fail("MalformedFile", "{}: compressed array holds {} bytes, the extent needs {}", source,
-         total, expected);
+    fail("MalformedFile", "{}: compressed array holds {} bytes, the extent needs {}", source, total,
+         expected);
   std::vector<uint64_t> csize(nblocks);
   for (auto& c : csize) c = r.header_int();
   std::vector<uint8_t> out;
@@ -195,8 +194,8 @@ std::vector<uint8_t> decode_binary(const uint8_t* p, std::size_t size, std::size
 
 bool vti_type(const std::string& t, Scalar& out) {
   static const std::map<std::string, Scalar> table = {
-      {"Int8", Scalar::i8},     {"UInt8", Scalar::u8},     {"Int16", Scalar::i16},
-      {"UInt16", Scalar::u16},  {"Int32", Scalar::i32},    {"UInt32", Scalar::u32},
+      {"Int8", Scalar::i8},     {"UInt8", Scalar::u8},   {"Int16", Scalar::i16},
+      {"UInt16", Scalar::u16},  {"Int32", Scalar::i32},  {"UInt32", Scalar::u32},
       {"Float32", Scalar::f32}, {"Float64", Scalar::f64}};
   auto it = table.find(t);
   if (it == table.end()) return false;
@@ -232,8 +231,9 @@ Volume load_vti(const fs::path& file, const LoadOptions& options) {
   const Tag image = find_tag(text, "ImageData", vtk.end, xml_end, source);
   if (!image.found()) fail("MalformedFile", "{}: no <ImageData> element", source);
   const auto ext = numbers(image.get("WholeExtent"), 6, source, "WholeExtent");
-  const auto origin = image.attrs.count("Origin") ? numbers(image.get("Origin"), 3, source, "Origin")
-                                                  : std::vector<double>{0, 0, 0};
+  const auto origin = image.attrs.count("Origin")
+                          ? numbers(image.get("Origin"), 3, source, "Origin")
+                          : std::vector<double>{0, 0, 0};
   const auto spacing = image.attrs.count("Spacing")
                            ? numbers(image.get("Spacing"), 3, source, "Spacing")
                            : std::vector<double>{1, 1, 1};
@@ -315,9 +315,12 @@ Volume load_vti(const fs::path& file, const LoadOptions& options) {
     if (start > buf.size())
       fail("TruncatedFile", "{}: array offset {} is beyond the end of the file", source, offset);
     const std::string enc = app.get("encoding", "raw");
+    // The appended block ends at the closing tag (the last one in the file).
+    std::size_t stop_raw = text.rfind("</AppendedData>");
+    if (stop_raw == std::string::npos || stop_raw < start) stop_raw = buf.size();
     if (enc == "raw") {
-      raw = decode_binary(buf.data() + start, buf.size() - start, bytes, compressed,
-                          header_bytes, swap, source);
+      raw = decode_binary(buf.data() + start, stop_raw - start, bytes, compressed, header_bytes,
+                          swap, source);
     } else if (enc == "base64") {
       std::size_t stop = text.find_first_of("<", start);
       if (stop == std::string::npos) stop = text.size();
@@ -333,8 +336,8 @@ Volume load_vti(const fs::path& file, const LoadOptions& options) {
 
   Volume v;
   v.source = source;
-  v.format = fmt::format("VTK XML ImageData ({}{}{})", format,
-                         compressed ? ", zlib" : "", format == "ascii" ? "" : ", " + header_type);
+  v.format = fmt::format("VTK XML ImageData ({}{}{})", format, compressed ? ", zlib" : "",
+                         format == "ascii" ? "" : ", " + header_type);
   v.dims = {int(d[0]), int(d[1]), int(d[2])};
   Samples s;
   s.type = type;

@@ -44,8 +44,7 @@ struct Cursor {
   double number(const char* what) {
     const std::string t = need_token(what);
     double v;
-    if (!parse_double(t, v))
-      fail("MalformedFile", "{}: {}: '{}' is not a number", source, what, t);
+    if (!parse_double(t, v)) fail("MalformedFile", "{}: {}: '{}' is not a number", source, what, t);
     return v;
   }
   long long integer(const char* what) {
@@ -62,9 +61,11 @@ struct Cursor {
 
 bool legacy_type(const std::string& t, Scalar& out) {
   static const std::map<std::string, Scalar> table = {
-      {"unsigned_char", Scalar::u8}, {"char", Scalar::i8},           {"signed_char", Scalar::i8},
-      {"unsigned_short", Scalar::u16}, {"short", Scalar::i16},       {"unsigned_int", Scalar::u32},
-      {"int", Scalar::i32},          {"float", Scalar::f32},         {"double", Scalar::f64}};
+      {"unsigned_char", Scalar::u8}, {"char", Scalar::i8},
+      {"signed_char", Scalar::i8},   {"unsigned_short", Scalar::u16},
+      {"short", Scalar::i16},        {"unsigned_int", Scalar::u32},
+      {"int", Scalar::i32},          {"float", Scalar::f32},
+      {"double", Scalar::f64}};
   auto it = table.find(lower(t));
   if (it == table.end()) return false;
   out = it->second;
@@ -137,8 +138,7 @@ Volume load_vtk_legacy(const fs::path& file, const LoadOptions& options) {
       if (!rest.empty() && (!parse_ll(rest[0], ncomp) || rest.size() > 1))
         fail("MalformedFile", "{}: SCALARS {}: unexpected '{}'", source, name, rest.back());
       if (ncomp != 1)
-        fail("UnsupportedFormat", "{}: SCALARS {} has {} components (only 1)", source, name,
-             ncomp);
+        fail("UnsupportedFormat", "{}: SCALARS {} has {} components (only 1)", source, name, ncomp);
       const std::size_t save = c.pos;
       const auto lut = split_ws(c.line());
       if (lut.empty() || lower(lut[0]) != "lookup_table") c.pos = save;
@@ -179,8 +179,8 @@ Volume load_vtk_legacy(const fs::path& file, const LoadOptions& options) {
   }
   Volume v;
   v.source = source;
-  v.format = fmt::format("legacy VTK STRUCTURED_POINTS ({})", binary ? "binary, big-endian"
-                                                                     : "ASCII");
+  v.format =
+      fmt::format("legacy VTK STRUCTURED_POINTS ({})", binary ? "binary, big-endian" : "ASCII");
   v.dims = {int(d[0]), int(d[1]), int(d[2])};
   encode_samples(v, s, options);
   v.notes.push_back(fmt::format("SCALARS '{}' (title: {})", name, trim(title)));
