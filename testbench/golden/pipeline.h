@@ -30,21 +30,30 @@ inline double lerp(double a, double b, double f) {
   return a == b ? a : a * (1.0 - f) + b * f;
 }
 
-inline double snap(double c) {
-  const double r = std::nearbyint(c);
-  return std::abs(c - r) <= kSnapEps ? r : c;
-}
-
-// Interpolation cell along one axis of n voxels for coordinate c in [0, n-1].
+// Interpolation cell along one axis of n voxels for coordinate c in [0, n-1] (already
+// clamped). Coordinates within kSnapEps of an integer are taken as that integer.
 struct Cell {
   int i0, i1;
   double f;
 };
 inline Cell cell(double c, int n) {
-  int i0 = static_cast<int>(std::floor(c));
-  i0 = std::clamp(i0, 0, n - 1);
+  int i0 = static_cast<int>(c);  // c >= 0: truncation is floor
+  double f = c - i0;
+  if (f <= kSnapEps) {
+    f = 0.0;
+  } else if (f >= 1.0 - kSnapEps) {
+    ++i0;
+    f = 0.0;
+  }
+  i0 = std::min(i0, n - 1);
   const int i1 = std::min(i0 + 1, n - 1);
-  return {i0, i1, c - i0};
+  return {i0, i1, f};
+}
+
+// Opacity correction 1 - (1 - a)^e, accurate for small a as well.
+inline double correct_opacity(double a, double e) {
+  if (a < 0.0625) return -std::expm1(e * std::log1p(-a));
+  return 1.0 - std::exp(e * std::log(1.0 - a));
 }
 
 // x^e for e >= 0; integer exponents up to 64 by repeated squaring.
@@ -318,7 +327,7 @@ inline bool process_sample(const Pipeline& p, Pixel& px, const Rec& s, double de
     case BlendMode::FrontToBack:
     case BlendMode::BackToFront: {
       double a = c[3];
-      if (p.correct && a > 0.0 && a < 1.0) a = -std::expm1(p.oc_exponent * std::log1p(-a));
+      if (p.correct && a > 0.0 && a < 1.0) a = correct_opacity(a, p.oc_exponent);
       const bool contributes = a > 0.0 || !p.blend_weighted;
       if (contributes && p.shade) shade(p, g, c);
       if (p.mode == BlendMode::FrontToBack) {

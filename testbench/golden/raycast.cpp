@@ -72,8 +72,8 @@ Image render_raycast(const Scene& scene, GoldenStats* stats) {
           continue;
         }
         double u[3];
-        u[xa] = std::clamp(snap(xv), 0.0, nxm);
-        u[ya] = std::clamp(snap(yv), 0.0, nym);
+        u[xa] = std::clamp(xv, 0.0, nxm);
+        u[ya] = std::clamp(yv, 0.0, nym);
         u[za] = unpermute_z(p, std::clamp(zv, 0.0, static_cast<double>(view.dims_p[2] - 1)));
         trilinear(p, u, s);
         ++st.samples;

@@ -95,8 +95,13 @@ class ShearImageRenderer {
     const Cell cz = cell(std::clamp(zv, 0.0, static_cast<double>(nz_ - 1)), nz_);
     const double* s0 = voxel_slice(cz.i0, cz.i1);
     const double* s1 = voxel_slice(cz.i1, cz.i0);
+    if (cz.f == 0.0) {  // the slice lies on a voxel slice: its data as it is
+      slice_ = s0;
+      return;
+    }
     const std::size_t n = bzs_.size();
     for (std::size_t i = 0; i < n; ++i) bzs_[i] = lerp(s0[i], s1[i], cz.f);
+    slice_ = bzs_.data();
   }
 
   // sampleStepper for slice z_s.
@@ -150,12 +155,12 @@ class ShearImageRenderer {
           built = true;
         }
         // Bilinear interpolation in x_v, y_v of the z-interpolated slice.
-        const Cell cx = cell(std::clamp(snap(xv), 0.0, static_cast<double>(nx_ - 1)), nx_);
-        const Cell cy = cell(std::clamp(snap(yv), 0.0, static_cast<double>(ny_ - 1)), ny_);
-        const double* b00 = &bzs_[(static_cast<std::size_t>(cy.i0) * nx_ + cx.i0) * NC];
-        const double* b01 = &bzs_[(static_cast<std::size_t>(cy.i0) * nx_ + cx.i1) * NC];
-        const double* b10 = &bzs_[(static_cast<std::size_t>(cy.i1) * nx_ + cx.i0) * NC];
-        const double* b11 = &bzs_[(static_cast<std::size_t>(cy.i1) * nx_ + cx.i1) * NC];
+        const Cell cx = cell(std::clamp(xv, 0.0, static_cast<double>(nx_ - 1)), nx_);
+        const Cell cy = cell(std::clamp(yv, 0.0, static_cast<double>(ny_ - 1)), ny_);
+        const double* b00 = &slice_[(static_cast<std::size_t>(cy.i0) * nx_ + cx.i0) * NC];
+        const double* b01 = &slice_[(static_cast<std::size_t>(cy.i0) * nx_ + cx.i1) * NC];
+        const double* b10 = &slice_[(static_cast<std::size_t>(cy.i1) * nx_ + cx.i0) * NC];
+        const double* b11 = &slice_[(static_cast<std::size_t>(cy.i1) * nx_ + cx.i1) * NC];
         for (int k = 0; k < NC; ++k)
           s[k] = lerp(lerp(b00[k], b01[k], cx.f), lerp(b10[k], b11[k], cx.f), cy.f);
         ++st.samples;
@@ -170,6 +175,7 @@ class ShearImageRenderer {
   int nx_ = 0, ny_ = 0, nz_ = 0;
   VoxelSlice cache_[2];
   std::vector<double> bzs_;
+  const double* slice_ = nullptr;  // Bzs of the current slice (bzs_ or a cached voxel slice)
 };
 
 }  // namespace
