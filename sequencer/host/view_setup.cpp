@@ -125,7 +125,7 @@ void set_lighting(ViewSetup& v, const dmat3& mc) {
         if (r != c) ls[c][r] = 0.0;
   v.lighting_rotation = q;
   v.lighting_shear_scale = ls;
-  // G = (LS⁻¹)ᵀ; LS⁻¹ is lower-triangular, so G is upper-triangular. Back substitution keeps
+  // G = (LS⁻¹)ᵀ; LS⁻¹ is lower-triangular, so G is upper-triangular. Forward substitution keeps
   // the zeros exact.
   dmat3 inv(0.0);
   for (int c = 0; c < 3; ++c) {

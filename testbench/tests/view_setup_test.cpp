@@ -513,12 +513,13 @@ TEST(ViewSetup, PropertiesOverRandomViews) {
     if (v.gradient_correction_diagonal != (vc.shear_deg == 0.0) && fail_here("G diagonal flag"))
       break;
   }
-  std::cout << std::setprecision(10) << "views " << worst.views << " (exact or near ties " << worst.ties << ", sheared "
-            << worst.sheared << ", z_v = x/y/z " << worst.zv_counts[0] << "/" << worst.zv_counts[1]
-            << "/" << worst.zv_counts[2] << ", flipped " << worst.flipped << ", zoom not at target "
-            << worst.zoom_retries << ")\n  worst Eq. 1 relative error " << worst.eq1
-            << "\n  worst R·R⁻¹ error " << worst.rrinv << "\n  worst sample-position error "
-            << worst.origin << "\n  worst spacing relative error " << worst.spacing
+  std::cout << std::setprecision(10) << "views " << worst.views << " (exact or near ties "
+            << worst.ties << ", sheared " << worst.sheared << ", z_v = x/y/z " << worst.zv_counts[0]
+            << "/" << worst.zv_counts[1] << "/" << worst.zv_counts[2] << ", flipped "
+            << worst.flipped << ", zoom not at target " << worst.zoom_retries
+            << ")\n  worst Eq. 1 relative error " << worst.eq1 << "\n  worst R·R⁻¹ error "
+            << worst.rrinv << "\n  worst sample-position error " << worst.origin
+            << "\n  worst spacing relative error " << worst.spacing
             << "\n  worst lighting factorisation error " << worst.lighting << "\n  worst κ(A) "
             << worst.kappa_a << " (bound " << kEq5Bound << ")"
             << "\n  worst κ(A) / (√3 κ(B)) " << worst.kappa_ratio << "\n  worst κ(B) / (κ(C) κ(W)) "
@@ -540,6 +541,76 @@ TEST(ViewSetup, ShearConditionFormula) {
   EXPECT_NEAR(cond3(sh), kShear30Cond, 1e-12);
   EXPECT_NEAR(cond3(dmat3(1, 0, 0, 0, 10, 0, 0, 0, 1)), 10.0, 1e-12);
   EXPECT_NEAR(kEq5Bound, 30.6156, 1e-4);
+  // The submultiplicative κ₂(shear)·κ₂(scale) over-estimates sup κ₂(C) on the domain; a grid
+  // over spacings (decade box, 21 steps per axis), sheared axis and shear direction gives the
+  // figure quoted in docs/view-setup.md.
+  double sup_c = 0;
+  const double t = std::tan(kPi / 6);
+  for (int i = 0; i <= 20; ++i)
+    for (int j = 0; j <= 20; ++j)
+      for (int k = 0; k <= 20; ++k)
+        for (int a = 0; a < 3; ++a)
+          for (int f = 0; f < 36; ++f) {
+            dmat3 s(1.0);
+            s[a][(a + 1) % 3] = t * std::cos(f * kPi / 18);
+            s[a][(a + 2) % 3] = t * std::sin(f * kPi / 18);
+            const dmat3 c = s * dmat3(std::pow(10, i / 20.0), 0, 0, 0, std::pow(10, j / 20.0), 0, 0,
+                                      0, std::pow(10, k / 20.0));
+            sup_c = std::max(sup_c, cond3(c));
+          }
+  std::cout << std::setprecision(10) << "grid sup κ(C) " << sup_c << ", √3·sup κ(C) "
+            << std::sqrt(3.0) * sup_c << "\n";
+  EXPECT_LE(sup_c, 10 * kShear30Cond);
+  EXPECT_GE(sup_c, 13.7);
+}
+
+// An adversarial search of the tested domain for the largest κ₂(A): the worst corners of the
+// anisotropy box, a 30° shear of each axis in several directions, and view directions refined
+// by a local random search from the voxel diagonals and edge ties.
+TEST(ViewSetup, Eq5BoundAdversarialSearch) {
+  ViewGen gen(77);
+  double worst = 0;
+  const dvec3 corners[] = {{1, 1, 10},  {1, 10, 1},  {10, 1, 1},
+                           {1, 10, 10}, {10, 1, 10}, {10, 10, 1}};
+  const auto kappa = [](const dmat3& c3, const dvec3& dir_voxel) {
+    // Orthographic square-pixel view whose rays run along C·dir_voxel in object space.
+    const dvec3 f = glm::normalize(c3 * dir_voxel);
+    const dvec3 up = std::abs(f.x) < 0.9 ? dvec3(1, 0, 0) : dvec3(0, 1, 0);
+    const dvec3 sd = glm::normalize(glm::cross(f, up)), u = glm::cross(sd, f);
+    dmat3 v;
+    for (int c = 0; c < 3; ++c) {
+      v[c][0] = sd[c];
+      v[c][1] = u[c];
+      v[c][2] = -f[c];
+    }
+    const Scene s = make_scene({64, 64, 64}, dmat4(1.0), affine(v), ortho(-8, 8, -8, 8, -500, 500),
+                               viewport(256, 256), affine(c3), 256, 256);
+    return derive_view(s).eq5_condition;
+  };
+  for (const dvec3& sp : corners)
+    for (int a = 0; a < 3; ++a)
+      for (int k = 0; k < 8; ++k) {
+        dmat3 sh(1.0);
+        const double t = std::tan(kPi / 6), phi = k * kPi / 4;
+        sh[a][(a + 1) % 3] = t * std::cos(phi);
+        sh[a][(a + 2) % 3] = t * std::sin(phi);
+        const dmat3 c3 = sh * dmat3(sp.x, 0, 0, 0, sp.y, 0, 0, 0, sp.z);
+        for (int start = 0; start < 8; ++start) {
+          dvec3 best(start & 1 ? -1 : 1, start & 2 ? -1 : 1, start & 4 ? -1 : 1);
+          double kbest = kappa(c3, best);
+          for (int step = 0; step < 60; ++step) {
+            const double r = 0.3 * std::pow(0.93, step);
+            const dvec3 trial = best + r * gen.random_unit();
+            const double kt = kappa(c3, trial);
+            if (kt > kbest) kbest = kt, best = trial;
+          }
+          worst = std::max(worst, kbest);
+        }
+      }
+  std::cout << std::setprecision(10) << "adversarial worst κ(A) " << worst << " (bound "
+            << kEq5Bound << ")\n";
+  RecordProperty("adversarial_worst_kappa_a", std::to_string(worst));
+  EXPECT_LE(worst, kEq5Bound);
 }
 
 // --- A view computed by hand ----------------------------------------------------------------
