@@ -1,0 +1,128 @@
+// vpsim clocked units, a multi-domain driver, and the deadlock detector.
+//
+// A Clocked unit models one piece of hardware in one clock domain. The driver owns time:
+// it calls tick(cycle) on the unit's edges, and the unit reports whether it made progress
+// (moved data, issued a command, changed state). A unit that knows it has nothing to do
+// until a later cycle says so through next_event(); the driver then skips the idle edges,
+// so idle hardware costs nothing per cycle.
+//
+// DeadlockDetector counts consecutive edges without progress from any unit while work is
+// outstanding; past its limit it throws Error("Deadlock") with every unit's queue dump.
+#pragma once
+
+#include <algorithm>
+#include <cstdint>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "sim/clock.h"
+#include "sim/error.h"
+
+namespace vpsim {
+
+class Clocked {
+ public:
+  virtual ~Clocked() = default;
+  virtual const std::string& name() const = 0;
+  // Advance one cycle of this unit's domain. Returns true if anything changed.
+  virtual bool tick(Cycle cycle) = 0;
+  // Earliest cycle >= `now` at which tick() could make progress; kNever when idle with
+  // nothing pending. The default (every cycle) is always correct, only slower.
+  virtual Cycle next_event(Cycle now) const { return now; }
+  // True while the unit holds work (queued requests, data in flight).
+  virtual bool busy() const = 0;
+  // Human-readable state of every queue, for deadlock reports.
+  virtual void describe(std::ostream& os) const = 0;
+};
+
+class DeadlockDetector {
+ public:
+  explicit DeadlockDetector(std::uint64_t limit = 100000) : limit_(limit) {}
+  void watch(const Clocked* unit) { units_.push_back(unit); }
+
+  // Called once per driver step; `progress` = some unit made progress, `now` the time.
+  void observe(bool progress, Tick now) {
+    if (progress) {
+      idle_steps_ = 0;
+      return;
+    }
+    bool any_busy = std::any_of(units_.begin(), units_.end(), [](auto* u) { return u->busy(); });
+    if (!any_busy) {
+      idle_steps_ = 0;
+      return;
+    }
+    if (++idle_steps_ >= limit_) fail("Deadlock", "{}", report(now));
+  }
+  std::string report(Tick now) const {
+    std::ostringstream os;
+    os << "no progress for " << idle_steps_ << " steps at t=" << now << " ps\n";
+    for (auto* u : units_) {
+      os << "  [" << u->name() << "]" << (u->busy() ? " busy" : " idle") << "\n";
+      u->describe(os);
+    }
+    return os.str();
+  }
+  std::uint64_t idle_steps() const { return idle_steps_; }
+
+ private:
+  std::uint64_t limit_;
+  std::uint64_t idle_steps_ = 0;
+  std::vector<const Clocked*> units_;
+};
+
+// Drives units of several clock domains in global time order. Each step goes to the
+// earliest pending edge (an edge is pending when some unit of that domain has an event
+// there), ticks those units, and reports progress to the deadlock detector. Domains
+// are ticked in registration order when edges coincide.
+class ClockedDriver {
+ public:
+  explicit ClockedDriver(std::uint64_t deadlock_limit = 100000) : detector_(deadlock_limit) {}
+
+  void add(Clocked* unit, const ClockDomain* domain) {
+    entries_.push_back({unit, domain});
+    detector_.watch(unit);
+  }
+  Tick now() const { return now_; }
+
+  // Runs until every unit is idle (not busy) or time would pass `until`. Returns the time
+  // of the last step taken.
+  Tick run(Tick until = kTickMax) {
+    while (true) {
+      Tick next = kTickMax;
+      for (auto& e : entries_) {
+        Cycle from = e.domain->cycle_at_or_after(started_ ? now_ + 1 : now_);
+        Cycle c = e.unit->next_event(from);
+        if (c != kNever) next = std::min(next, e.domain->time_of(std::max(c, from)));
+      }
+      bool any_busy = std::any_of(entries_.begin(), entries_.end(),
+                                  [](const Entry& e) { return e.unit->busy(); });
+      if (!any_busy || next > until) break;
+      if (next == kTickMax)  // busy, yet no unit expects any event: nothing can ever move
+        fail("Deadlock", "{}", detector_.report(now_));
+      now_ = next;
+      started_ = true;
+      bool progress = false;
+      for (auto& e : entries_) {
+        if (now_ % e.domain->period_ps() != 0) continue;
+        Cycle c = e.domain->cycle_at(now_);
+        if (e.unit->next_event(c) == c) progress |= e.unit->tick(c);
+      }
+      detector_.observe(progress, now_);
+    }
+    return now_;
+  }
+  const DeadlockDetector& detector() const { return detector_; }
+
+ private:
+  struct Entry {
+    Clocked* unit;
+    const ClockDomain* domain;
+  };
+  std::vector<Entry> entries_;
+  DeadlockDetector detector_;
+  Tick now_ = 0;
+  bool started_ = false;
+};
+
+}  // namespace vpsim
