@@ -253,9 +253,9 @@ ViewSetup derive_view(const Scene& scene) {
   v.dyv_xs = -a01 / det_a;
   v.dyv_ys = a00 / det_a;
   v.dzv_zs = 1.0 / dzs_zv;
-  v.origin_zv = -z0_s * v.dzv_zs;
-  const double cx = dxi_zv * v.dzv_zs,
-               cy = dyi_zv * v.dzv_zs;  // x_s, y_s per z_s step at x_v=y_v=0
+  v.origin_zv = (0.0 - z0_s) * v.dzv_zs;  // +0, not −0
+  // (x_s, y_s) moved by one z_s step at fixed x_v, y_v.
+  const double cx = dxi_zv * v.dzv_zs, cy = dyi_zv * v.dzv_zs;
   v.dxv_zs = -(v.dxv_xs * cx + v.dxv_ys * cy);
   v.dyv_zs = -(v.dyv_xs * cx + v.dyv_ys * cy);
   const double tx = x0_i + dxi_zv * v.origin_zv, ty = y0_i + dyi_zv * v.origin_zv;
