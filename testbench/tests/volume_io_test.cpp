@@ -562,3 +562,49 @@ TEST(VolumeIo, TruncatedNifti) {
   expect_error("MalformedFile",
                [&] { vpsim::load_volume(t.write("junk.nii", std::string(400, 'x'))); });
 }
+
+namespace {
+
+// A minimal single-file NIfTI-1 (348-byte header, empty extension) holding 2x2x2 uint8 0..7.
+std::string tiny_nifti(float slope, float inter) {
+  std::string h(352, '\0');
+  auto put = [&](std::size_t at, auto v) { std::memcpy(&h[at], &v, sizeof v); };
+  put(0, int32_t(348));
+  const int16_t dim[8] = {3, 2, 2, 2, 1, 1, 1, 1};
+  std::memcpy(&h[40], dim, sizeof dim);
+  put(70, int16_t(2));  // DT_UINT8
+  put(72, int16_t(8));
+  const float pixdim[8] = {1, 0.5f, 0.5f, 2, 1, 1, 1, 1};
+  std::memcpy(&h[76], pixdim, sizeof pixdim);
+  put(108, 352.0f);
+  put(112, slope);
+  put(116, inter);
+  h[123] = 2;  // mm
+  std::memcpy(&h[344], "n+1\0", 4);
+  for (char c = 0; c < 8; ++c) h += c;
+  return h;
+}
+
+}  // namespace
+
+TEST(VolumeIo, NiftiScaledValuesAndPixdimFallback) {
+  TempDir t;
+  const Volume q = vpsim::load_volume(t.write("q.nii", tiny_nifti(0.5f, 1.0f)));
+  EXPECT_EQ(q.native_min, 1.0);
+  EXPECT_EQ(q.native_max, 4.5);
+  EXPECT_EQ(q.word_bits, 16);
+  EXPECT_NE(q.mapping.description.find("quantised to 16 bits"), std::string::npos);
+  EXPECT_NE(q.mapping.description.find("scl_slope/scl_inter"), std::string::npos);
+  for (int i = 0; i < 8; ++i)
+    EXPECT_NEAR(q.mapping.to_native(q.words[i]), 1.0 + 0.5 * i, q.mapping.scale / 2);
+  EXPECT_DOUBLE_EQ(q.spacing.z, 2.0);
+  EXPECT_DOUBLE_EQ(q.correction[0][0], 0.5);
+  EXPECT_NE(q.notes.front().find("pixdim"), std::string::npos);
+
+  const Volume s = vpsim::load_volume(t.write("s.nii", tiny_nifti(2.0f, -3.0f)));
+  EXPECT_EQ(s.native_min, -3.0);
+  EXPECT_EQ(s.native_max, 11.0);
+  EXPECT_DOUBLE_EQ(s.mapping.offset, -32768.0);
+  EXPECT_EQ(s.words[0], 32768 - 3);
+  EXPECT_DOUBLE_EQ(s.mapping.to_native(s.words[7]), 11.0);
+}
