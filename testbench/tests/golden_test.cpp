@@ -665,10 +665,33 @@ TEST(Golden, DISABLED_Speed) {
   Scene s = base_scene(vol);
   s.shading.enabled = true;
   set_camera(s, rotation(31, {0.3, 1, 0.2}), 512, 512, 512.0 / (n * 1.45));
-  GoldenStats st;
-  render_golden(s, &st);
-  std::printf("shear-image golden: %llu samples in %.3f s = %.2f M samples/s (%d slices)\n",
-              (unsigned long long)st.samples, st.seconds, st.samples / st.seconds / 1e6, st.slices);
+  auto run = [&](const char* what) {
+    GoldenStats st;
+    render_golden(s, &st);
+    std::printf("shear-image golden, %s: %llu samples in %.3f s = %.2f M samples/s\n", what,
+                (unsigned long long)st.samples, st.seconds, st.samples / st.seconds / 1e6);
+  };
+  run("dense, shaded, opacity correction on");
+  s.opacity_correction.enabled = false;
+  run("dense, shaded, opacity correction off");
+  s.shading.enabled = false;
+  run("dense, unshaded, opacity correction off");
+  s.shading.enabled = true;
+  s.opacity_correction.enabled = true;
+  s.classification.order = ClassifyOrder::ClassifyFirst;
+  run("dense, shaded, classify-first");
+  // Blobs in air (about 70% of the samples transparent): shading is skipped where alpha = 0.
+  s.classification.order = ClassifyOrder::InterpolateFirst;
+  s.volume = make_volume({n, n, n}, 8, [&](int x, int y, int z) {
+    double v = 0.0;
+    for (int k = 0; k < 6; ++k) {
+      const double cx = n * (0.25 + 0.1 * k), cy = n * (0.7 - 0.08 * k), cz = n * (0.3 + 0.07 * k);
+      const double r2 = (x - cx) * (x - cx) + (y - cy) * (y - cy) + (z - cz) * (z - cz);
+      v += 0.6 * std::exp(-r2 / (2.0 * (n / 9.0) * (n / 9.0)));
+    }
+    return v;
+  });
+  run("blobs in air, shaded, opacity correction on");
 }
 
 }  // namespace
