@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <functional>
 #include <random>
 
@@ -667,9 +668,12 @@ TEST(Golden, DISABLED_Speed) {
   set_camera(s, rotation(31, {0.3, 1, 0.2}), 512, 512, 512.0 / (n * 1.45));
   auto run = [&](const char* what) {
     GoldenStats st;
+    const std::clock_t c0 = std::clock();
     render_golden(s, &st);
-    std::printf("shear-image golden, %s: %llu samples in %.3f s = %.2f M samples/s\n", what,
-                (unsigned long long)st.samples, st.seconds, st.samples / st.seconds / 1e6);
+    const double cpu = double(std::clock() - c0) / CLOCKS_PER_SEC;
+    std::printf(
+        "shear-image golden, %s: %llu samples, wall %.3f s, cpu %.3f s = %.2f M samples/cpu-s\n",
+        what, (unsigned long long)st.samples, st.seconds, cpu, st.samples / cpu / 1e6);
   };
   run("dense, shaded, opacity correction on");
   s.opacity_correction.enabled = false;
