@@ -8,9 +8,6 @@
 namespace vpsim::golden {
 namespace {
 
-// Relative tolerance under which two components of the ray direction count as tied.
-constexpr double kTieTolerance = 1e-12;
-
 void require_finite(const dmat4& m, const char* what) {
   if (!all_finite(m)) fail("NonFiniteMatrix", "golden: the {} matrix has a non-finite entry", what);
 }
@@ -100,16 +97,17 @@ ViewSetup make_view_setup(const Scene& s) {
   t = t * (1.0 / t[3][3]);
   v.voxel_to_image = t;
   v.image_to_voxel = glm::inverse(t);
-  const dvec4 d4 = v.image_to_voxel * dvec4(0.0, 0.0, 1.0, 0.0);
-  v.ray_dir_voxel = dvec3(d4);
+  // Ray direction d = T⁻¹·(0,0,1,0) = L⁻¹·e_z, L the 3×3 part of T: the cross product of L's
+  // x_i and y_i rows over det L (orthogonal to both rows by construction).
+  const dvec3 b0(t[0][0], t[1][0], t[2][0]), b1(t[0][1], t[1][1], t[2][1]);
+  v.ray_dir_voxel = glm::cross(b0, b1) / glm::determinant(dmat3(t));
   const dvec3 ad = glm::abs(v.ray_dir_voxel);
 
-  // Permutation: z_v = the axis with the largest |d| (ties prefer z, then y, then x).
-  const double big = std::max({ad.x, ad.y, ad.z});
+  // Permutation: z_v = the axis with the largest |d| (exact ties prefer z, then y, then x).
   int zax = 0;
-  if (ad.z >= big * (1.0 - kTieTolerance))
+  if (ad.z >= ad.x && ad.z >= ad.y)
     zax = 2;
-  else if (ad.y >= big * (1.0 - kTieTolerance))
+  else if (ad.y >= ad.x)
     zax = 1;
   v.axis = {(zax + 1) % 3, (zax + 2) % 3, zax};
   v.flip_z = v.ray_dir_voxel[zax] < 0.0;

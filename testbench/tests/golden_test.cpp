@@ -285,15 +285,30 @@ TEST(Golden, ViewFactorisation) {
   auto v = golden::make_view_setup(s);
   EXPECT_EQ(v.axis[2], 2);
   EXPECT_TRUE(v.flip_z);
-  set_camera(s, rotation(45, {0, 1, 0}), 48, 44, 1.0);  // |d_x| = |d_z|: tie prefers z
+  // Exact ties: rotations whose entries are the same number h = sqrt(1/2) (or sqrt(1/3)) up to
+  // sign, so the components of d are exactly equal in magnitude.
+  const double h = std::sqrt(0.5);
+  dmat3 tie_xz(1.0);  // rows: object -> world; world +z (towards viewer) = (h, 0, h)
+  tie_xz[0][0] = h;
+  tie_xz[2][0] = -h;
+  tie_xz[0][2] = h;
+  tie_xz[2][2] = h;
+  set_camera(s, tie_xz, 48, 44, 1.0);  // |d_x| = |d_z|: z
   v = golden::make_view_setup(s);
+  EXPECT_EQ(std::abs(v.ray_dir_voxel.x), std::abs(v.ray_dir_voxel.z));
   EXPECT_EQ(v.axis[2], 2);
-  set_camera(s, look_along({1, 1, 1}), 48, 44, 1.0);  // three-way tie: z
+  dmat3 tie_xy(1.0);  // world +z = (h, h, 0): |d_x| = |d_y|: y
+  tie_xy[0][0] = h;
+  tie_xy[1][0] = -h;
+  tie_xy[0][1] = 0.0;
+  tie_xy[1][1] = 0.0;
+  tie_xy[2][1] = -1.0;
+  tie_xy[0][2] = h;
+  tie_xy[1][2] = h;
+  tie_xy[2][2] = 0.0;
+  set_camera(s, tie_xy, 48, 44, 1.0);
   v = golden::make_view_setup(s);
-  EXPECT_EQ(v.axis[2], 2);
-  EXPECT_TRUE(v.flip_z);
-  set_camera(s, look_along({1, 1, 0}), 48, 44, 1.0);  // x/y tie: y
-  v = golden::make_view_setup(s);
+  EXPECT_EQ(std::abs(v.ray_dir_voxel.x), std::abs(v.ray_dir_voxel.y));
   EXPECT_EQ(v.axis[2], 1);
   EXPECT_EQ(v.axis[0], 2);  // z_v = y -> x_v = z, y_v = x
   EXPECT_EQ(v.axis[1], 0);
