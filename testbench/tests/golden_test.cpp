@@ -185,45 +185,46 @@ TEST(Golden, ShearImageAgreesWithRaycast) {
   for (int bits : {8, 16}) {
     const auto vol = blobs(bits);
     for (const ViewCase& vc : agreement_views()) {
-      for (int m = 0; m < 5; ++m) {
-        const int i = n++;
-        Scene s = base_scene(vol);
-        s.correction = vc.correction;
-        const dvec3 ext = dvec3(s.correction * dvec4(40, 36, 30, 0));
-        set_camera(s, vc.rot, 48, 44, 44.0 / glm::length(ext));
-        s.blend.mode = modes[m];
-        s.blend.opacity_weighted = (i % 5) != 3;
-        s.blend.extremum_channel = (i % 3 == 0) ? 0 : 3;
-        s.classification.order =
-            (i % 2) ? ClassifyOrder::ClassifyFirst : ClassifyOrder::InterpolateFirst;
-        s.classification.opacity_weighted = (i % 4) < 2;
-        s.shading.enabled = ((i / 2) % 2) == 0;
-        s.shading.bidirectional = (i % 3) != 1;
-        s.z_sampling = zsf[i % 4];
-        s.ert.enabled = s.blend.mode != BlendMode::BackToFront && (i % 2 == 0);
-        s.ert.threshold = 0.9;
-        s.depth_output = (i % 3 == 2) ? DepthOutput::Termination : DepthOutput::FirstNonZero;
-        s.crop.enabled = (i % 7) == 5;
-        s.crop.lo = dvec3(3, 4, 2);
-        s.crop.hi = dvec3(30, 33, 25);
-        GoldenStats sa, sb;
-        const Image a = render_golden(s, &sa);
-        const Image b = render_raycast(s, &sb);
-        const Diff d = compare(a, b, 1e-9);
-        const std::string what = fmt::format(
-            "{}-bit, {}, mode {}, {}, shading {}, zs {}, ert {}", bits, vc.name, m,
-            s.classification.order == ClassifyOrder::ClassifyFirst ? "classify-first"
-                                                                   : "interpolate-first",
-            s.shading.enabled, s.z_sampling, s.ert.enabled);
-        EXPECT_EQ(d.bad, 0u) << what << ": max relative difference " << d.max_rel;
-        EXPECT_EQ(sa.samples, sb.samples) << what;
-        EXPECT_EQ(sa.samples_skipped_ert, sb.samples_skipped_ert) << what;
-        EXPECT_GT(sa.samples, 1000u) << what;
-        if (d.max_rel > worst) {
-          worst = d.max_rel;
-          worst_case = what;
+      for (int m = 0; m < 5; ++m)
+        for (int cf = 0; cf < 2; ++cf) {
+          const int i = n++;
+          Scene s = base_scene(vol);
+          s.correction = vc.correction;
+          const dvec3 ext = dvec3(s.correction * dvec4(40, 36, 30, 0));
+          set_camera(s, vc.rot, 48, 44, 44.0 / glm::length(ext));
+          s.blend.mode = modes[m];
+          s.blend.opacity_weighted = (i % 5) != 3;
+          s.blend.extremum_channel = (i % 3 == 0) ? 0 : 3;
+          s.classification.order =
+              cf ? ClassifyOrder::ClassifyFirst : ClassifyOrder::InterpolateFirst;
+          s.classification.opacity_weighted = (i % 4) < 2;
+          s.shading.enabled = ((i / 4) % 2) == (cf ? 1 : 0);
+          s.shading.bidirectional = (i % 3) != 1;
+          s.z_sampling = zsf[i % 4];
+          s.ert.enabled = s.blend.mode != BlendMode::BackToFront && ((i / 2) % 2 == 0);
+          s.ert.threshold = 0.9;
+          s.depth_output = (i % 3 == 2) ? DepthOutput::Termination : DepthOutput::FirstNonZero;
+          s.crop.enabled = (i % 7) == 5;
+          s.crop.lo = dvec3(3, 4, 2);
+          s.crop.hi = dvec3(30, 33, 25);
+          GoldenStats sa, sb;
+          const Image a = render_golden(s, &sa);
+          const Image b = render_raycast(s, &sb);
+          const Diff d = compare(a, b, 1e-9);
+          const std::string what = fmt::format(
+              "{}-bit, {}, mode {}, {}, shading {}, zs {}, ert {}", bits, vc.name, m,
+              s.classification.order == ClassifyOrder::ClassifyFirst ? "classify-first"
+                                                                     : "interpolate-first",
+              s.shading.enabled, s.z_sampling, s.ert.enabled);
+          EXPECT_EQ(d.bad, 0u) << what << ": max relative difference " << d.max_rel;
+          EXPECT_EQ(sa.samples, sb.samples) << what;
+          EXPECT_EQ(sa.samples_skipped_ert, sb.samples_skipped_ert) << what;
+          EXPECT_GT(sa.samples, 1000u) << what;
+          if (d.max_rel > worst) {
+            worst = d.max_rel;
+            worst_case = what;
+          }
         }
-      }
     }
   }
   // Each z sampling factor with both orders and shading on at a fixed oblique view as well.
