@@ -58,12 +58,12 @@ void check_data_present(const nifti_image& nim, const std::string& source) {
     int got;
     while ((got = gzread(g, chunk.data(), static_cast<unsigned>(chunk.size()))) > 0) total += got;
     int err = Z_OK;
-    const char* msg = gzerror(g, &err);
+    const char* m = gzerror(g, &err);
+    const std::string msg = m ? m : "error";  // owned by g: copy before closing
     gzclose(g);
     if (got < 0 || err != Z_OK)
       fail(total < need ? "TruncatedFile" : "MalformedFile",
-           "{}: gzip stream is damaged after {} bytes ({}); {} needed", iname, total,
-           msg ? msg : "error", need);
+           "{}: gzip stream is damaged after {} bytes ({}); {} needed", iname, total, msg, need);
     if (total < need)
       fail("TruncatedFile", "{}: {} bytes after decompression, need {}", iname, total, need);
   } else {

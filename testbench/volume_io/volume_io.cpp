@@ -2,6 +2,7 @@
 #include "testbench/volume_io/volume_io.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "sim/error.h"
 #include "testbench/volume_io/io_detail.h"
@@ -119,8 +120,9 @@ std::string describe_volume(const Volume& v) {
   const auto cr = v.code_range();
   line("codes:", fmt::format("{} .. {} in {}-bit words, {} value bits", cr[0], cr[1], v.word_bits,
                              v.value_bits));
-  line("mapping:", fmt::format("{} [value = code * {:.9g} + {:.9g}]", v.mapping.description,
-                               v.mapping.scale, v.mapping.offset));
+  line("mapping:",
+       fmt::format("{} [value = code * {:.9g} {} {:.9g}]", v.mapping.description, v.mapping.scale,
+                   v.mapping.offset < 0 ? '-' : '+', std::abs(v.mapping.offset)));
   line("spacing:",
        fmt::format("{:.7g} x {:.7g} x {:.7g} mm", v.spacing.x, v.spacing.y, v.spacing.z));
   out += "correction (voxel -> object, mm):\n";
