@@ -291,12 +291,14 @@ Volume load_vti(const fs::path& file, const LoadOptions& options) {
   bool big = swap;
   if (format == "ascii") {
     const std::size_t close = text.find("</DataArray>", array.end);
-    if (close == std::string::npos) fail("MalformedFile", "{}: unterminated DataArray", source);
+    if (close == std::string::npos)
+      fail("TruncatedFile", "{}: file ends inside a DataArray", source);
     raw = parse_ascii_samples(text.data() + array.end, text.data() + close, n, type, source);
     big = false;
   } else if (format == "binary") {
     const std::size_t close = text.find("</DataArray>", array.end);
-    if (close == std::string::npos) fail("MalformedFile", "{}: unterminated DataArray", source);
+    if (close == std::string::npos)
+      fail("TruncatedFile", "{}: file ends inside a DataArray", source);
     const auto decoded = base64_decode(text.data() + array.end, text.data() + close, source);
     raw = decode_binary(decoded.data(), decoded.size(), bytes, compressed, header_bytes, swap,
                         source);
