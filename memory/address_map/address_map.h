@@ -1,0 +1,74 @@
+// AddressMap — which bits of a physical byte address choose channel, bank, row and column.
+//
+// Swappable by name ("memory.address_map"). Every map interleaves channels at burst
+// granularity: a physical address is
+//     [ row | bank | column-high | channel | column-low + byte ]
+// where column-low + byte is one burst (bus width x BL bytes). The channel-local byte
+// offset `local` (everything but the channel field) is split into column, bank and row;
+// maps differ in that split. compose() is the inverse: it builds the physical address of
+// byte `local` of channel `channel`, which is how the mini-block layouts place data.
+// docs/memory.md lists the bits.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+namespace vpsim::memory {
+
+struct DramAddr {
+  int channel = 0, bank = 0, row = 0, column = 0;  // column in bus-width words
+};
+
+struct MapGeometry {
+  int channels = 8;
+  int banks = 4, rows = 8192, columns = 512;
+  int bytes_per_column = 2;  // bus width in bytes
+  int burst_length = 8;
+  std::uint64_t burst_bytes() const {
+    return std::uint64_t(bytes_per_column) * std::uint64_t(burst_length);
+  }
+  std::uint64_t row_bytes() const {
+    return std::uint64_t(bytes_per_column) * std::uint64_t(columns);
+  }
+  std::uint64_t channel_bytes() const {
+    return row_bytes() * std::uint64_t(banks) * std::uint64_t(rows);
+  }
+  std::uint64_t total_bytes() const { return channel_bytes() * std::uint64_t(channels); }
+};
+
+class AddressMap {
+ public:
+  explicit AddressMap(const MapGeometry& g);
+  virtual ~AddressMap() = default;
+  virtual const char* name() const = 0;
+
+  DramAddr decode(std::uint64_t phys) const {
+    DramAddr a = split_local(local_of(phys));
+    a.channel = static_cast<int>((phys >> burst_bits_) & channel_mask_);
+    return a;
+  }
+  std::uint64_t compose(int channel, std::uint64_t local) const {
+    return ((local >> burst_bits_) << (burst_bits_ + channel_bits_)) |
+           (std::uint64_t(channel) << burst_bits_) | (local & burst_mask_);
+  }
+  std::uint64_t local_of(std::uint64_t phys) const {
+    return ((phys >> (burst_bits_ + channel_bits_)) << burst_bits_) | (phys & burst_mask_);
+  }
+  const MapGeometry& geometry() const { return g_; }
+  // One line per field: which physical address bits hold it.
+  virtual std::string describe() const;
+
+ protected:
+  // Column, bank and row of channel-local byte `local`.
+  virtual DramAddr split_local(std::uint64_t local) const = 0;
+  MapGeometry g_;
+  int burst_bits_, channel_bits_, col_bits_, bank_bits_, row_bits_, byte_bits_;
+  std::uint64_t burst_mask_, channel_mask_;
+};
+
+// Names: "ro-ba-co-ch" (linear) and "ro-ba^ro-co-ch" (bank XOR row, the default).
+std::unique_ptr<AddressMap> make_address_map(const std::string& name, const MapGeometry& g);
+const char* default_address_map();
+
+}  // namespace vpsim::memory

@@ -1,0 +1,222 @@
+#include "memory/controller/ddr_controller.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+
+#include "sim/error.h"
+#include "sim/stats.h"
+
+namespace vpsim::memory {
+
+DdrController::DdrController(int channel, const DdrPart& part, int burst_length,
+                             const ControllerConfig& cfg)
+    : channel_(channel),
+      dev_(part, burst_length),
+      depth_(static_cast<std::size_t>(cfg.queue_depth)),
+      refresh_on_(cfg.refresh),
+      sched_(make_scheduler(cfg.scheduler)),
+      policy_(make_row_policy(cfg.row_policy)),
+      window_(sched_->window()),
+      protect_(sched_->protects_open_rows()),
+      hits_(static_cast<std::size_t>(part.banks), 0),
+      refresh_due_(cfg.refresh ? static_cast<Cycle>(part.trefi) : kNever) {
+  if (cfg.queue_depth < 1) fail("BadParam", "queue depth {} < 1", cfg.queue_depth);
+  queue_.reserve(depth_);
+  cand_.resize(depth_);
+  next_ = refresh_due_;
+}
+
+bool DdrController::enqueue(const MemRequest& r, Cycle now) {
+  if (full()) {
+    ++c_.queue_full_refusals;
+    return false;
+  }
+  occupancy(now);
+  queue_.push_back({r});
+  if (dev_.open_row(r.loc.bank) == r.loc.row) ++hits_[static_cast<std::size_t>(r.loc.bank)];
+  next_ = std::min(next_, now);
+  return true;
+}
+
+void DdrController::trace(Cycle t, DdrCmd cmd, int bank, int row, int col) {
+  *cmd_trace_ << fmt::format("{} {} {} {} {} {}\n", t, to_string(cmd), channel_, bank, row, col);
+}
+
+bool DdrController::refresh_step(Cycle t) {
+  if (dev_.open_banks() > 0) {
+    Cycle e = dev_.earliest(DdrCmd::PREA, 0);
+    if (e > t) return next_ = e, false;
+    c_.precharges += static_cast<std::uint64_t>(dev_.open_banks());
+    dev_.issue(DdrCmd::PREA, 0, 0, t);
+    std::fill(hits_.begin(), hits_.end(), 0);
+    if (cmd_trace_) trace(t, DdrCmd::PREA, 0, 0, 0);
+    next_ = t + 1;
+    return true;
+  }
+  Cycle e = dev_.earliest(DdrCmd::REF, 0);
+  if (e > t) return next_ = e, false;
+  dev_.issue(DdrCmd::REF, 0, 0, t);
+  if (cmd_trace_) trace(t, DdrCmd::REF, 0, 0, 0);
+  ++c_.refreshes;
+  refresh_due_ += static_cast<Cycle>(dev_.part().trefi);
+  next_ = t + 1;
+  return true;
+}
+
+bool DdrController::tick(Cycle t) {
+  if (t < next_) return false;
+  if (t >= refresh_due_) return refresh_step(t);
+  if (queue_.empty()) {
+    next_ = refresh_due_;
+    return false;
+  }
+  // List the next command of each request the scheduler looks at.
+  const int n = std::min(static_cast<int>(queue_.size()), window_);
+  for (int i = 0; i < n; ++i) {
+    const DramAddr& a = queue_[static_cast<std::size_t>(i)].req.loc;
+    const bool wr = queue_[static_cast<std::size_t>(i)].req.write;
+    const int open = dev_.open_row(a.bank);
+    Candidate& c = cand_[static_cast<std::size_t>(i)];
+    if (open == a.row) {
+      c.cmd = wr ? DdrCmd::WR : DdrCmd::RD;
+      c.hit = true;
+    } else {
+      c.cmd = open < 0 ? DdrCmd::ACT : DdrCmd::PRE;
+      c.hit = false;
+    }
+    c.ready = dev_.earliest(c.cmd, a.bank);
+    if (c.cmd == DdrCmd::PRE && protect_ && hits_[static_cast<std::size_t>(a.bank)] > 0)
+      c.ready = kNever;
+  }
+  Cycle wake = kNever;
+  int pick = sched_->pick(cand_.data(), n, t, &wake);
+  if (pick < 0) {
+    next_ = std::min(wake, refresh_due_);
+    return false;
+  }
+  issue(static_cast<std::size_t>(pick), cand_[static_cast<std::size_t>(pick)].cmd, t);
+  next_ = t + 1;
+  return true;
+}
+
+void DdrController::issue(std::size_t i, DdrCmd cmd, Cycle t) {
+  Entry& e = queue_[i];
+  const DramAddr a = e.req.loc;
+  const auto b = static_cast<std::size_t>(a.bank);
+  if (cmd == DdrCmd::ACT) {
+    dev_.issue(cmd, a.bank, a.row, t);
+    e.needed_act = true;
+    ++c_.activates;
+    int h = 0;
+    for (const Entry& q : queue_) h += (q.req.loc.bank == a.bank && q.req.loc.row == a.row);
+    hits_[b] = h;
+    if (cmd_trace_) trace(t, cmd, a.bank, a.row, 0);
+    return;
+  }
+  if (cmd == DdrCmd::PRE) {
+    if (cmd_trace_) trace(t, cmd, a.bank, dev_.open_row(a.bank), 0);
+    dev_.issue(cmd, a.bank, a.row, t);
+    e.needed_pre = true;
+    ++c_.precharges;
+    hits_[b] = 0;
+    return;
+  }
+  // Column access: the policy may close the row with auto-precharge.
+  --hits_[b];
+  if (policy_->auto_precharge(hits_[b])) {
+    cmd = e.req.write ? DdrCmd::WRA : DdrCmd::RDA;
+    ++c_.precharges;
+  }
+  const std::uint64_t done = dev_.issue(cmd, a.bank, a.row, t);
+  if (cmd_trace_) trace(t, cmd, a.bank, a.row, a.column);
+  const std::uint64_t bytes =
+      std::uint64_t(dev_.part().bytes_per_beat()) * std::uint64_t(dev_.burst_length());
+  if (e.req.write) {
+    ++c_.writes;
+    c_.bytes_written += bytes;
+  } else {
+    ++c_.reads;
+    c_.bytes_read += bytes;
+  }
+  if (!e.needed_act)
+    ++c_.row_hits;
+  else if (e.needed_pre)
+    ++c_.row_conflicts;
+  else
+    ++c_.row_misses;
+  c_.bus_busy_cycles += static_cast<std::uint64_t>(dev_.burst_cycles());
+  const std::uint64_t lat = done - 2 * e.req.arrive;
+  c_.latency_sum_half += lat;
+  c_.latency_max_half = std::max(c_.latency_max_half, lat);
+  const std::uint64_t bin = ((lat + 1) / 2) / ChannelCounters::kLatencyBin;
+  ++c_.latency_hist[std::min<std::size_t>(bin, c_.latency_hist.size() - 1)];
+  if (on_done_) on_done_({e.req.id, e.req.addr, e.req.write, e.req.arrive, done});
+  occupancy(t);
+  queue_.erase(queue_.begin() + static_cast<long>(i));
+}
+
+void DdrController::sync(Cycle now) {
+  if (now > occ_t_) occupancy(now);
+  c_.cycles = std::max(c_.cycles, now);
+}
+
+void DdrController::bind_stats(StatsRegistry& r, const std::string& p) const {
+  r.counter(p + ".reads", c_.reads, "requests", "read bursts served");
+  r.counter(p + ".writes", c_.writes, "requests", "write bursts served");
+  r.counter(p + ".bytes_read", c_.bytes_read, "bytes", "bytes read over the data bus");
+  r.counter(p + ".bytes_written", c_.bytes_written, "bytes", "bytes written over the data bus");
+  r.counter(p + ".row_hits", c_.row_hits, "requests", "served without ACTIVATE");
+  r.counter(p + ".row_misses", c_.row_misses, "requests", "needed ACTIVATE of a closed bank");
+  r.counter(p + ".row_conflicts", c_.row_conflicts, "requests",
+            "needed PRECHARGE of another row, then ACTIVATE");
+  r.counter(p + ".activates", c_.activates, "commands", "ACTIVATE commands");
+  r.counter(p + ".precharges", c_.precharges, "banks",
+            "bank precharges (PRE, banks closed by PREA, auto-precharge)");
+  r.counter(p + ".refreshes", c_.refreshes, "commands", "AUTO REFRESH commands");
+  r.counter(p + ".queue_full_refusals", c_.queue_full_refusals, "requests",
+            "requests refused because the queue was full");
+  r.counter(p + ".queue_occupancy_integral", c_.occupancy_integral, "request*cycles",
+            "queued requests summed over cycles (divide by cycles for the mean)");
+  r.counter(p + ".bus_busy_cycles", c_.bus_busy_cycles, "cycles", "data bus cycles with a burst");
+  r.counter(p + ".latency_sum_half", c_.latency_sum_half, "half-cycles",
+            "sum of arrival-to-last-beat latencies");
+  r.counter(p + ".latency_max_half", c_.latency_max_half, "half-cycles", "largest latency");
+  r.counter(p + ".cycles", c_.cycles, "cycles", "elapsed memory cycles");
+  r.histogram(p + ".latency", c_.latency_hist, ChannelCounters::kLatencyBin, "cycles",
+              "arrival-to-last-beat latency distribution");
+  const Tick tck = dev_.part().tck_ps;
+  r.formula(p + ".bandwidth", "GB/s", "bytes moved over elapsed time, idle included",
+            [p, tck](const StatsView& v) {
+              double s = double(v[p + ".cycles"]) * double(tck) * 1e-12;
+              return s > 0 ? double(v[p + ".bytes_read"] + v[p + ".bytes_written"]) / s * 1e-9
+                           : 0.0;
+            });
+  r.formula(p + ".row_hit_rate", "1", "row hits / requests served", [p](const StatsView& v) {
+    double n = double(v[p + ".reads"] + v[p + ".writes"]);
+    return n > 0 ? double(v[p + ".row_hits"]) / n : 0.0;
+  });
+  r.formula(p + ".mean_latency", "cycles", "mean arrival-to-last-beat latency",
+            [p](const StatsView& v) {
+              double n = double(v[p + ".reads"] + v[p + ".writes"]);
+              return n > 0 ? double(v[p + ".latency_sum_half"]) / 2.0 / n : 0.0;
+            });
+  r.formula(p + ".mean_queue_occupancy", "requests", "mean queued requests",
+            [p](const StatsView& v) {
+              double c = double(v[p + ".cycles"]);
+              return c > 0 ? double(v[p + ".queue_occupancy_integral"]) / c : 0.0;
+            });
+}
+
+void DdrController::describe(std::ostream& os) const {
+  os << fmt::format("    channel {}: {}/{} queued, next event {}, next refresh {}, open rows:",
+                    channel_, queue_.size(), depth_, next_, refresh_due_);
+  for (int b = 0; b < dev_.banks(); ++b) os << " " << dev_.open_row(b);
+  os << "\n";
+  for (const Entry& e : queue_)
+    os << fmt::format("      id {} 0x{:x} {} bank {} row {} col {} arrived {}\n", e.req.id,
+                      e.req.addr, e.req.write ? "WRITE" : "READ", e.req.loc.bank, e.req.loc.row,
+                      e.req.loc.column, e.req.arrive);
+}
+
+}  // namespace vpsim::memory

@@ -1,0 +1,131 @@
+// DdrController — the memory controller of one DDR channel, with its DdrDevice.
+//
+// Ports: enqueue() accepts a request into a bounded queue (false = full: back-pressure);
+// one DDR command per memory clock goes to the device; read data is complete when the last
+// beat leaves the data bus (CL + BL/2 after READ, half-clock exact), which is when the
+// completion callback reports it. Requests leave the queue when their column command
+// issues. Refresh: one AUTO REFRESH is due every tREFI; it takes priority, closing open
+// rows with PRECHARGE ALL first. The scheduler and row policy are swappable by name.
+//
+// Event-driven: tick(t) does nothing unless t >= next_event(); a channel with an empty
+// queue sleeps until its next refresh. Counters are plain integers (bind_stats()).
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "memory/address_map/address_map.h"
+#include "memory/controller/row_policy.h"
+#include "memory/controller/scheduler.h"
+#include "memory/ddr/ddr_device.h"
+
+namespace vpsim {
+class StatsRegistry;
+}
+
+namespace vpsim::memory {
+
+struct MemRequest {
+  std::uint64_t addr = 0;
+  std::uint64_t id = 0;
+  Cycle arrive = 0;
+  DramAddr loc;
+  bool write = false;
+};
+
+struct Completion {
+  std::uint64_t id, addr;
+  bool write;
+  Cycle arrive;
+  std::uint64_t done_half;  // half clock at which the burst has left the data bus
+};
+
+struct ChannelCounters {
+  std::uint64_t reads = 0, writes = 0, bytes_read = 0, bytes_written = 0;
+  std::uint64_t row_hits = 0, row_misses = 0, row_conflicts = 0;
+  std::uint64_t activates = 0, precharges = 0, refreshes = 0;
+  std::uint64_t queue_full_refusals = 0;
+  std::uint64_t occupancy_integral = 0;  // sum over cycles of queued requests
+  std::uint64_t bus_busy_cycles = 0;     // data bus cycles carrying bursts
+  std::uint64_t latency_sum_half = 0, latency_max_half = 0;
+  std::uint64_t cycles = 0;  // elapsed memory cycles (set by sync())
+  std::vector<std::uint64_t> latency_hist = std::vector<std::uint64_t>(64, 0);  // 4-cycle bins
+  static constexpr std::uint64_t kLatencyBin = 4;
+};
+
+struct ControllerConfig {
+  int queue_depth = 16;
+  bool refresh = true;
+  std::string scheduler = "fr-fcfs";
+  std::string row_policy = "open";
+};
+
+class DdrController {
+ public:
+  DdrController(int channel, const DdrPart& part, int burst_length, const ControllerConfig& cfg);
+
+  int channel() const { return channel_; }
+  bool full() const { return queue_.size() >= depth_; }
+  std::size_t queued() const { return queue_.size(); }
+  bool busy() const { return !queue_.empty(); }
+
+  // Accepts a decoded request at cycle `now` (its arrival). False when the queue is full.
+  bool enqueue(const MemRequest& r, Cycle now);
+  // Earliest cycle at which tick() can do anything.
+  Cycle next_event() const { return next_; }
+  // Issues at most one command at cycle t (t >= next_event()). True if one issued.
+  bool tick(Cycle t);
+  // Brings the time-integrated counters up to cycle `now`.
+  void sync(Cycle now);
+
+  void set_completion_callback(std::function<void(const Completion&)> cb) {
+    on_done_ = std::move(cb);
+  }
+  // Command trace: "cycle command channel bank row column" per command.
+  void set_command_trace(std::ostream* os) { cmd_trace_ = os; }
+
+  const DdrDevice& device() const { return dev_; }
+  const ChannelCounters& counters() const { return c_; }
+  const Scheduler& scheduler() const { return *sched_; }
+  const RowPolicy& row_policy() const { return *policy_; }
+  Cycle next_refresh() const { return refresh_due_; }
+  void bind_stats(StatsRegistry& r, const std::string& prefix) const;
+  void describe(std::ostream& os) const;
+
+ private:
+  struct Entry {
+    MemRequest req;
+    bool needed_act = false, needed_pre = false;
+  };
+  bool refresh_step(Cycle t);
+  void issue(std::size_t i, DdrCmd cmd, Cycle t);
+  void trace(Cycle t, DdrCmd cmd, int bank, int row, int col);
+  void occupancy(Cycle t) {
+    c_.occupancy_integral += queue_.size() * (t - occ_t_);
+    occ_t_ = t;
+  }
+
+  int channel_;
+  DdrDevice dev_;
+  std::size_t depth_;
+  bool refresh_on_;
+  std::unique_ptr<Scheduler> sched_;
+  std::unique_ptr<RowPolicy> policy_;
+  int window_;
+  bool protect_;
+  std::vector<Entry> queue_;
+  std::vector<Candidate> cand_;
+  std::vector<int> hits_;  // per bank: queued requests hitting the open row
+  Cycle next_ = kNever;
+  Cycle refresh_due_;
+  Cycle occ_t_ = 0;
+  ChannelCounters c_;
+  std::function<void(const Completion&)> on_done_;
+  std::ostream* cmd_trace_ = nullptr;
+};
+
+}  // namespace vpsim::memory
