@@ -436,7 +436,7 @@ Scene load_scene(const fs::path& file, const std::vector<std::string>& overrides
 const std::string& default_scene_text() {
   static const std::string text = R"(# The embedded default scene of `vpsim` with no arguments.
 name: default-shepp-logan
-description: 3-D Shepp-Logan head phantom, 128^3 8-bit, shaded, oblique view
+description: 3-D Shepp-Logan head phantom, 128^3 8-bit, classify-first, shaded, oblique view
 volume:
   phantom: {kind: shepp-logan, size: [128, 128, 128], bits: 8}
 camera:
@@ -444,21 +444,22 @@ camera:
   azimuth: 35
   elevation: -25
   roll: 0
-  zoom: 1.0
+  zoom: 1.1
 classification:
-  order: interpolate_first
+  # classify-first interpolates colours, so the skull-to-brain edge (1.0 -> 0.2) does not
+  # pass through the orange band of the small ellipsoids (0.3) as interpolate-first would.
+  order: classify_first
+  opacity_weighted: true
   table:
     size: 4096
     points:   # [field value 0..1, r, g, b, alpha]
       - [0.00, 0.0, 0.0, 0.0, 0.0]
-      - [0.14, 0.0, 0.0, 0.0, 0.0]
-      - [0.20, 0.85, 0.55, 0.45, 0.015]
-      - [0.25, 0.85, 0.55, 0.45, 0.015]
-      - [0.30, 1.00, 0.45, 0.10, 0.60]
-      - [0.42, 1.00, 0.45, 0.10, 0.60]
-      - [0.50, 0.0, 0.0, 0.0, 0.0]
-      - [0.85, 0.0, 0.0, 0.0, 0.0]
-      - [1.00, 0.90, 0.92, 1.00, 0.08]
+      - [0.23, 0.0, 0.0, 0.0, 0.0]
+      - [0.28, 1.00, 0.55, 0.20, 0.60]
+      - [0.34, 1.00, 0.55, 0.20, 0.60]
+      - [0.39, 0.0, 0.0, 0.0, 0.0]
+      - [0.80, 0.0, 0.0, 0.0, 0.0]
+      - [1.00, 0.85, 0.90, 1.00, 0.12]
 shading:
   enabled: true
   lights:
@@ -466,7 +467,7 @@ shading:
   material: {emissive: 0.25, diffuse: 0.7, specular: 0.35, exponent: 24}
 blend: {mode: front_to_back}
 opacity_correction: {enabled: true}
-z_sampling: 1.0
+z_sampling: 2.0
 )";
   return text;
 }

@@ -10,6 +10,8 @@
 
 #include <cmath>
 
+#include <fmt/format.h>
+
 #include "test_support.h"
 #include "testbench/golden/golden.h"
 #include "testbench/scene/scene_file.h"

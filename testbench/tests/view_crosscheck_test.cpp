@@ -20,7 +20,7 @@ const char* kScene = R"(name: cross
 volume:
   phantom: {kind: gaussians, size: [40, 36, 30], spacing: [1.0, 1.2, 2.5]}
 camera:
-  image: [64, 48]
+  image: [128, 96]
 classification:
   table:
     size: 256
