@@ -140,8 +140,10 @@ constexpr A sat_sub(A a, A b) {
 
 // a + w * (b - a) quantised into T, for a weight w of any non-negative-fraction format
 // (typically Fixed<Ww, false, Ww, ...>: w in [0, 1 - 2^-Ww]). The value is exact before the
-// one rounding into T; when T holds a exactly (T's grid contains A's) this is bit-identical
-// to the usual hardware form a + round_T(w * (b - a)).
+// one rounding into T. When T's grid contains A's (F_T >= F_A), T does not overflow and T
+// rounds by Truncate or RoundHalfUp, this is bit-identical to the usual hardware form
+// a + round_T(w * (b - a)); with RoundHalfEven the two differ on ties when a's last bit in T
+// is odd (the exact form is the unbiased one).
 template <FixedType T, FixedType A, FixedType B, FixedType Wt>
 constexpr T lerp(A a, B b, Wt w) {
   static_assert(Wt::frac_bits >= 0, "lerp: weight needs F >= 0");
