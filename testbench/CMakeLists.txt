@@ -31,3 +31,7 @@ target_link_libraries(vpsim PRIVATE vpsim_scene vpsim_golden vpsim_image_io vpsi
 set_target_properties(vpsim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 add_subdirectory(tests)
+
+# End-to-end checks of the executable.
+add_test(NAME cli_smoke COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli_smoke.sh
+                                $<TARGET_FILE:vpsim> ${VPSIM_SOURCE_ROOT})

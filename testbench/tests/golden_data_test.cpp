@@ -26,6 +26,9 @@ struct Case {
   std::vector<std::string> views;   // orbit overrides, one render pair each
 };
 
+// Test names in ctest listings show the dataset, not the bytes of the parameter.
+void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
+
 double worst_seen = 0.0;
 
 void compare_pair(const Case& c, const std::string& view) {

@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# End-to-end checks of the vpsim executable: default run, render, compare exit codes, errors.
+# Usage: cli_smoke.sh <vpsim binary> <project root>
+set -u
+VPSIM=$1
+ROOT=$2
+WORK=$(mktemp -d)
+trap 'rm -rf "$WORK"' EXIT
+cd "$WORK"
+fails=0
+passes=0
+check() {  # check "description" expected_rc actual_rc
+  if [ "$2" != "$3" ]; then echo "FAIL: $1 (exit $3, expected $2)"; fails=$((fails + 1));
+  else echo "ok:   $1"; passes=$((passes + 1)); fi
+}
+
+"$VPSIM" > default.log 2>&1; check "default run succeeds" 0 $?
+[ -s vpsim-default.exr ] && [ -s vpsim-default.png ]; check "default run writes EXR and PNG" 0 $?
+grep -q "samples/s" default.log; check "default run prints the end-of-run line" 0 $?
+
+cat > s.yaml <<'YAML'
+volume: {phantom: {kind: sphere, size: [24, 24, 24]}}
+camera: {image: [48, 48], azimuth: 20, elevation: 10}
+classification: {table: {size: 256, points: [[0, 0, 0, 0, 0], [1, 1, 0.5, 0.2, 0.8]]}}
+YAML
+"$VPSIM" render s.yaml -o g.exr -q > /dev/null; check "render golden" 0 $?
+"$VPSIM" render s.yaml --mode raycast -o r.exr -q > /dev/null; check "render raycast" 0 $?
+"$VPSIM" compare g.exr g.exr > same.log; check "compare identical images exits 0" 0 $?
+grep -q "inf" same.log; check "identical images report PSNR inf" 0 $?
+"$VPSIM" render s.yaml -p blend.mode=mip -o m.exr -q > /dev/null; check "render with override" 0 $?
+"$VPSIM" compare g.exr m.exr --tolerance 0 > diff.log; check "compare different images exits 1" 1 $?
+[ -s g-vs-m-error.png ]; check "compare writes an error image" 0 $?
+"$VPSIM" compare g.exr r.exr --tolerance 1e-6 > gr.log; check "golden and raycast agree to 1e-6 in the EXR" 0 $?
+
+echo "blend: {mode: mip, colour: red}" >> s.yaml
+"$VPSIM" render s.yaml -q 2> err.log; check "unknown key exits 2" 2 $?
+grep -q "UnknownKey.*blend.colour.*line 4" err.log; check "unknown key is named with its line" 0 $?
+"$VPSIM" render nonexistent.yaml 2> /dev/null; check "missing scene exits 2" 2 $?
+"$VPSIM" info "$ROOT/CMakeLists.txt" 2> info.log; check "info on a non-volume exits 2" 2 $?
+"$VPSIM" render "$ROOT/testbench/regress/neghip/scene.yaml" --mode cycle -q 2> /dev/null
+check "unavailable mode is refused" 2 $?
+
+echo "$passes passed, $fails failed"
+[ "$fails" -eq 0 ]
