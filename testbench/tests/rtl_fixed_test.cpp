@@ -266,6 +266,37 @@ TEST(RtlFixed, ExhaustiveLerpFourBitWeight) {
   EXPECT_EQ(t.failures, 0u) << t.first;
 }
 
+TEST(RtlFixed, LerpEqualsHardwareFormOnSameGrid) {
+  // a + round_T(w * (b - a)) with T on a's grid and wide enough not to overflow.
+  using A = Fixed<6, true, 4, Rd::Truncate, Ov::Wrap>;
+  using Wt = Fixed<4, false, 4, Rd::Truncate, Ov::Wrap>;
+  int even_differs = 0;
+  Tally t;
+  auto run = [&]<typename T>() {
+    for (int x = -32; x < 32; ++x)
+      for (int y = -32; y < 32; ++y)
+        for (int w = 0; w < 16; ++w) {
+          const A a = A::from_raw(x), b = A::from_raw(y);
+          const Wt wt = Wt::from_raw(w);
+          const T hw = add<T>(a, mul<T>(wt, sub<FullDiff<A, A>>(b, a)));
+          const T ex = lerp<T>(a, b, wt);
+          if constexpr (T::rounding == Rd::RoundHalfEven) {
+            even_differs += hw != ex;
+          } else {
+            t.check(code(ex), code(hw), "lerp vs hardware form " + name<T>());
+          }
+        }
+  };
+  run.template operator()<Fixed<10, true, 5, Rd::Truncate, Ov::Wrap>>();
+  run.template operator()<Fixed<10, true, 5, Rd::RoundHalfUp, Ov::Saturate>>();
+  run.template operator()<Fixed<12, true, 6, Rd::RoundHalfUp, Ov::Wrap>>();
+  run.template operator()<Fixed<10, true, 5, Rd::RoundHalfEven, Ov::Wrap>>();  // a even in T
+  EXPECT_EQ(even_differs, 0);
+  run.template operator()<Fixed<10, true, 4, Rd::RoundHalfEven, Ov::Wrap>>();  // a may be odd
+  EXPECT_EQ(t.failures, 0u) << t.first;
+  EXPECT_GT(even_differs, 0);  // documented: ties differ when a's last bit is odd
+}
+
 TEST(RtlFixed, FullPrecisionFormatsNeverRoundOrOverflow) {
   Tally t;
   auto run = [&]<typename A, typename B>() {
