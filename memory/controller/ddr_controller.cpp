@@ -4,6 +4,7 @@
 
 #include <algorithm>
 
+#include "memory/memory_system.h"
 #include "sim/error.h"
 #include "sim/stats.h"
 
@@ -148,6 +149,7 @@ void DdrController::issue(std::size_t i, DdrCmd cmd, Cycle t) {
   c_.bus_busy_cycles += static_cast<std::uint64_t>(dev_.burst_cycles());
   const std::uint64_t lat = done - 2 * e.req.arrive;
   c_.latency_sum_half += lat;
+  c_.last_data_half = std::max(c_.last_data_half, done);
   c_.latency_max_half = std::max(c_.latency_max_half, lat);
   const std::uint64_t bin = ((lat + 1) / 2) / ChannelCounters::kLatencyBin;
   ++c_.latency_hist[std::min<std::size_t>(bin, c_.latency_hist.size() - 1)];
@@ -162,50 +164,7 @@ void DdrController::sync(Cycle now) {
 }
 
 void DdrController::bind_stats(StatsRegistry& r, const std::string& p) const {
-  r.counter(p + ".reads", c_.reads, "requests", "read bursts served");
-  r.counter(p + ".writes", c_.writes, "requests", "write bursts served");
-  r.counter(p + ".bytes_read", c_.bytes_read, "bytes", "bytes read over the data bus");
-  r.counter(p + ".bytes_written", c_.bytes_written, "bytes", "bytes written over the data bus");
-  r.counter(p + ".row_hits", c_.row_hits, "requests", "served without ACTIVATE");
-  r.counter(p + ".row_misses", c_.row_misses, "requests", "needed ACTIVATE of a closed bank");
-  r.counter(p + ".row_conflicts", c_.row_conflicts, "requests",
-            "needed PRECHARGE of another row, then ACTIVATE");
-  r.counter(p + ".activates", c_.activates, "commands", "ACTIVATE commands");
-  r.counter(p + ".precharges", c_.precharges, "banks",
-            "bank precharges (PRE, banks closed by PREA, auto-precharge)");
-  r.counter(p + ".refreshes", c_.refreshes, "commands", "AUTO REFRESH commands");
-  r.counter(p + ".queue_full_refusals", c_.queue_full_refusals, "requests",
-            "requests refused because the queue was full");
-  r.counter(p + ".queue_occupancy_integral", c_.occupancy_integral, "request*cycles",
-            "queued requests summed over cycles (divide by cycles for the mean)");
-  r.counter(p + ".bus_busy_cycles", c_.bus_busy_cycles, "cycles", "data bus cycles with a burst");
-  r.counter(p + ".latency_sum_half", c_.latency_sum_half, "half-cycles",
-            "sum of arrival-to-last-beat latencies");
-  r.counter(p + ".latency_max_half", c_.latency_max_half, "half-cycles", "largest latency");
-  r.counter(p + ".cycles", c_.cycles, "cycles", "elapsed memory cycles");
-  r.histogram(p + ".latency", c_.latency_hist, ChannelCounters::kLatencyBin, "cycles",
-              "arrival-to-last-beat latency distribution");
-  const Tick tck = dev_.part().tck_ps;
-  r.formula(p + ".bandwidth", "GB/s", "bytes moved over elapsed time, idle included",
-            [p, tck](const StatsView& v) {
-              double s = double(v[p + ".cycles"]) * double(tck) * 1e-12;
-              return s > 0 ? double(v[p + ".bytes_read"] + v[p + ".bytes_written"]) / s * 1e-9
-                           : 0.0;
-            });
-  r.formula(p + ".row_hit_rate", "1", "row hits / requests served", [p](const StatsView& v) {
-    double n = double(v[p + ".reads"] + v[p + ".writes"]);
-    return n > 0 ? double(v[p + ".row_hits"]) / n : 0.0;
-  });
-  r.formula(p + ".mean_latency", "cycles", "mean arrival-to-last-beat latency",
-            [p](const StatsView& v) {
-              double n = double(v[p + ".reads"] + v[p + ".writes"]);
-              return n > 0 ? double(v[p + ".latency_sum_half"]) / 2.0 / n : 0.0;
-            });
-  r.formula(p + ".mean_queue_occupancy", "requests", "mean queued requests",
-            [p](const StatsView& v) {
-              double c = double(v[p + ".cycles"]);
-              return c > 0 ? double(v[p + ".queue_occupancy_integral"]) / c : 0.0;
-            });
+  bind_channel_counters(r, p, c_, dev_.part().tck_ps, 1);
 }
 
 void DdrController::describe(std::ostream& os) const {

@@ -52,7 +52,8 @@ struct ChannelCounters {
   std::uint64_t occupancy_integral = 0;  // sum over cycles of queued requests
   std::uint64_t bus_busy_cycles = 0;     // data bus cycles carrying bursts
   std::uint64_t latency_sum_half = 0, latency_max_half = 0;
-  std::uint64_t cycles = 0;  // elapsed memory cycles (set by sync())
+  std::uint64_t cycles = 0;          // elapsed memory cycles (set by sync())
+  std::uint64_t last_data_half = 0;  // end of the latest data burst, half clocks
   std::vector<std::uint64_t> latency_hist = std::vector<std::uint64_t>(64, 0);  // 4-cycle bins
   static constexpr std::uint64_t kLatencyBin = 4;
 };

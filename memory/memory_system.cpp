@@ -1,0 +1,168 @@
+#include "memory/memory_system.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+
+#include "sim/error.h"
+#include "sim/stats.h"
+
+namespace vpsim::memory {
+
+MemorySystem::MemorySystem(const MemoryConfig& cfg)
+    : cfg_(cfg),
+      clock_("memory", cfg.part.tck_ps),
+      map_(make_address_map(cfg.address_map, cfg.geometry())) {
+  for (int c = 0; c < cfg.channels; ++c)
+    ctrl_.push_back(std::make_unique<DdrController>(c, cfg.part, cfg.burst_length, cfg.controller));
+}
+
+bool MemorySystem::send(std::uint64_t addr, bool write, Cycle now) {
+  if (addr >= map_->geometry().total_bytes())
+    fail("BadAddress", "address 0x{:x} is beyond the {} bytes of memory", addr,
+         map_->geometry().total_bytes());
+  MemRequest r;
+  r.addr = addr;
+  r.write = write;
+  r.arrive = now;
+  r.loc = map_->decode(addr);
+  r.id = next_id_;
+  if (!ctrl_[static_cast<std::size_t>(r.loc.channel)]->enqueue(r, now)) return false;
+  ++next_id_;
+  if (req_trace_) *req_trace_ << fmt::format("0x{:x} {} {}\n", addr, write ? "WRITE" : "READ", now);
+  return true;
+}
+
+bool MemorySystem::tick(Cycle t) {
+  bool progress = false;
+  for (auto& c : ctrl_)
+    if (c->next_event() <= t) progress |= c->tick(t);
+  return progress;
+}
+
+Cycle MemorySystem::next_event(Cycle now) const {
+  Cycle n = kNever;
+  for (const auto& c : ctrl_) n = std::min(n, c->next_event());
+  return n == kNever ? kNever : std::max(n, now);
+}
+
+bool MemorySystem::busy() const {
+  return std::any_of(ctrl_.begin(), ctrl_.end(), [](const auto& c) { return c->busy(); });
+}
+
+Cycle MemorySystem::drain(Cycle now) {
+  Cycle last = now;
+  DeadlockDetector dd(100000);
+  dd.watch(this);
+  for (Cycle t = now; busy();) {
+    bool p = tick(t);
+    if (p) last = t + 1;
+    dd.observe(p, clock_.time_of(t));
+    t = next_event(t + 1);
+    if (t == kNever && busy())
+      fail("Deadlock", "memory has queued requests and no event\n{}", dd.report(0));
+  }
+  return last;
+}
+
+void MemorySystem::describe(std::ostream& os) const {
+  for (const auto& c : ctrl_) c->describe(os);
+}
+
+void MemorySystem::set_command_trace(std::ostream* os) {
+  for (auto& c : ctrl_) c->set_command_trace(os);
+}
+
+void MemorySystem::set_completion_callback(const std::function<void(const Completion&)>& cb) {
+  for (auto& c : ctrl_) c->set_completion_callback(cb);
+}
+
+void MemorySystem::sync(Cycle now) {
+  std::vector<std::uint64_t> hist(total_.latency_hist.size(), 0);
+  ChannelCounters t;
+  for (auto& c : ctrl_) {
+    c->sync(now);
+    const ChannelCounters& k = c->counters();
+    t.reads += k.reads, t.writes += k.writes;
+    t.bytes_read += k.bytes_read, t.bytes_written += k.bytes_written;
+    t.row_hits += k.row_hits, t.row_misses += k.row_misses, t.row_conflicts += k.row_conflicts;
+    t.activates += k.activates, t.precharges += k.precharges, t.refreshes += k.refreshes;
+    t.queue_full_refusals += k.queue_full_refusals;
+    t.occupancy_integral += k.occupancy_integral;
+    t.bus_busy_cycles += k.bus_busy_cycles;
+    t.latency_sum_half += k.latency_sum_half;
+    t.latency_max_half = std::max(t.latency_max_half, k.latency_max_half);
+    t.cycles = std::max(t.cycles, k.cycles);
+    t.last_data_half = std::max(t.last_data_half, k.last_data_half);
+    for (std::size_t i = 0; i < hist.size(); ++i) hist[i] += k.latency_hist[i];
+  }
+  // Copy in place: the histogram vector is bound by reference and must not move.
+  auto keep = std::move(total_.latency_hist);
+  total_ = t;
+  total_.latency_hist = std::move(keep);
+  std::copy(hist.begin(), hist.end(), total_.latency_hist.begin());
+}
+
+void bind_channel_counters(StatsRegistry& r, const std::string& p, const ChannelCounters& c,
+                           Tick tck, int channels) {
+  r.counter(p + ".reads", c.reads, "requests", "read bursts served");
+  r.counter(p + ".writes", c.writes, "requests", "write bursts served");
+  r.counter(p + ".bytes_read", c.bytes_read, "bytes", "bytes read over the data bus");
+  r.counter(p + ".bytes_written", c.bytes_written, "bytes", "bytes written over the data bus");
+  r.counter(p + ".row_hits", c.row_hits, "requests", "served without ACTIVATE");
+  r.counter(p + ".row_misses", c.row_misses, "requests", "needed ACTIVATE of a closed bank");
+  r.counter(p + ".row_conflicts", c.row_conflicts, "requests",
+            "needed PRECHARGE of another row, then ACTIVATE");
+  r.counter(p + ".activates", c.activates, "commands", "ACTIVATE commands");
+  r.counter(p + ".precharges", c.precharges, "banks",
+            "bank precharges (PRE, banks closed by PREA, auto-precharge)");
+  r.counter(p + ".refreshes", c.refreshes, "commands", "AUTO REFRESH commands");
+  r.counter(p + ".queue_full_refusals", c.queue_full_refusals, "requests",
+            "requests refused because the queue was full");
+  r.counter(p + ".queue_occupancy_integral", c.occupancy_integral, "request*cycles",
+            "queued requests summed over cycles");
+  r.counter(p + ".bus_busy_cycles", c.bus_busy_cycles, "cycles",
+            "data bus cycles carrying bursts (summed over channels in total)");
+  r.counter(p + ".latency_sum_half", c.latency_sum_half, "half-cycles",
+            "sum of arrival-to-last-beat latencies");
+  r.counter(p + ".latency_max_half", c.latency_max_half, "half-cycles", "largest latency");
+  r.counter(p + ".cycles", c.cycles, "cycles", "elapsed memory cycles");
+  r.histogram(p + ".latency", c.latency_hist, ChannelCounters::kLatencyBin, "cycles",
+              "arrival-to-last-beat latency distribution");
+  r.formula(p + ".bandwidth", "GB/s", "bytes moved over elapsed time, idle time included",
+            [p, tck](const StatsView& v) {
+              double s = double(v[p + ".cycles"]) * double(tck) * 1e-12;
+              return s > 0 ? double(v[p + ".bytes_read"] + v[p + ".bytes_written"]) / s * 1e-9
+                           : 0.0;
+            });
+  r.formula(p + ".bus_utilisation", "1", "data bus busy cycles / elapsed cycles",
+            [p, channels](const StatsView& v) {
+              double c = double(v[p + ".cycles"]) * channels;
+              return c > 0 ? double(v[p + ".bus_busy_cycles"]) / c : 0.0;
+            });
+  r.formula(p + ".row_hit_rate", "1", "row hits / requests served", [p](const StatsView& v) {
+    double n = double(v[p + ".reads"] + v[p + ".writes"]);
+    return n > 0 ? double(v[p + ".row_hits"]) / n : 0.0;
+  });
+  r.formula(p + ".mean_latency", "cycles", "mean arrival-to-last-beat latency",
+            [p](const StatsView& v) {
+              double n = double(v[p + ".reads"] + v[p + ".writes"]);
+              return n > 0 ? double(v[p + ".latency_sum_half"]) / 2.0 / n : 0.0;
+            });
+  r.formula(p + ".mean_queue_occupancy", "requests", "mean queued requests",
+            [p](const StatsView& v) {
+              double c = double(v[p + ".cycles"]);
+              return c > 0 ? double(v[p + ".queue_occupancy_integral"]) / c : 0.0;
+            });
+}
+
+void MemorySystem::bind_stats(StatsRegistry& r, const std::string& prefix) const {
+  const Tick tck = cfg_.part.tck_ps;
+  for (int c = 0; c < cfg_.channels; ++c)
+    bind_channel_counters(r, fmt::format("{}.ch{}", prefix, c), channel_counters(c), tck, 1);
+  bind_channel_counters(r, prefix + ".total", total_, tck, cfg_.channels);
+  r.formula(prefix + ".peak_bandwidth", "GB/s", "channels x bus width x 2 beats per clock",
+            [peak = cfg_.peak_gbs()](const StatsView&) { return peak; });
+}
+
+}  // namespace vpsim::memory

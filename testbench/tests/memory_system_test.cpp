@@ -1,0 +1,238 @@
+// The 8-channel memory system: address map bits, mini-block layouts, peak sequential
+// bandwidth with refresh, random-read row-hit rate against its closed form, and channel
+// balance of slice and oblique footprint reads.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <set>
+
+#include "memory/memory_system.h"
+#include "memory/traffic/stream.h"
+#include "sim/error.h"
+#include "sim/params.h"
+
+namespace vpsim::memory {
+namespace {
+
+MemoryConfig config(const std::string& yaml) {
+  Params p = Params::from_yaml_string(yaml);
+  MemoryConfig c = MemoryConfig::from_params(p.scope("memory"));
+  p.check_all_used();
+  return c;
+}
+
+TEST(AddressMap, BitsAndRoundTrip) {
+  MemoryConfig c;
+  auto lin = make_address_map("ro-ba-co-ch", c.geometry());
+  // bits 0..3 burst, 4..6 channel, 7..12 column-high, 13..14 bank, 15..27 row.
+  std::uint64_t a = (std::uint64_t(5) << 15) | (std::uint64_t(2) << 13) | (std::uint64_t(3) << 7) |
+                    (std::uint64_t(6) << 4) | 0x6;
+  DramAddr d = lin->decode(a);
+  EXPECT_EQ(d.channel, 6);
+  EXPECT_EQ(d.bank, 2);
+  EXPECT_EQ(d.row, 5);
+  EXPECT_EQ(d.column, 3 * 8 + 3);
+  auto x = make_address_map("ro-ba^ro-co-ch", c.geometry());
+  EXPECT_EQ(x->decode(a).bank, 2 ^ (5 & 3));
+  EXPECT_EQ(c.geometry().total_bytes(), std::uint64_t(256) << 20);
+  for (std::uint64_t local : {0ull, 16ull, 1024ull, 4096ull, 123456ull * 16})
+    for (int ch = 0; ch < 8; ++ch) {
+      std::uint64_t p = x->compose(ch, local);
+      EXPECT_EQ(x->decode(p).channel, ch);
+      EXPECT_EQ(x->local_of(p), local);
+    }
+  EXPECT_NE(lin->describe().find("channel      bits  4..6"), std::string::npos) << lin->describe();
+  EXPECT_THROW(make_address_map("nope", c.geometry()), Error);
+}
+
+TEST(Layout, MiniBlocksAndStampsAreBijectiveBursts) {
+  MemoryConfig c;
+  auto map = make_address_map(c.address_map, c.geometry());
+  for (int bits : {16, 32}) {
+    auto lay = make_block_layout("skewed", *map, volume_grid(20, 14, 6, bits), 0);
+    std::set<std::uint64_t> seen;
+    const auto& g = lay->grid();
+    for (int z = 0; z < g.nz; ++z)
+      for (int y = 0; y < g.ny; ++y)
+        for (int x = 0; x < g.nx; ++x)
+          for (int k = 0; k < lay->bursts_per_block(); ++k) {
+            std::uint64_t a = lay->burst_address(x, y, z, k);
+            EXPECT_EQ(map->decode(a).channel, lay->channel_of(x, y, z));
+            EXPECT_TRUE(seen.insert(a).second);
+          }
+    EXPECT_EQ(lay->bursts_per_block(), bits / 16);
+  }
+  auto stamps = make_block_layout("skewed", *map, image_grid(64, 64, 64), 1 << 20);
+  EXPECT_EQ(stamps->bursts_per_block(), 2);
+  // 8-bit mini-blocks are one BL4 burst; with BL8 they are refused.
+  EXPECT_THROW(make_block_layout("skewed", *map, volume_grid(8, 8, 8, 8), 0), Error);
+  MemoryConfig c4 = config("memory:\n  burst_length: 4\n");
+  auto map4 = make_address_map(c4.address_map, c4.geometry());
+  EXPECT_EQ(make_block_layout("skewed", *map4, volume_grid(8, 8, 8, 8), 0)->bursts_per_block(), 1);
+}
+
+struct SeqFigures {
+  double gbs, peak;
+  std::uint64_t refreshes;
+  Cycle elapsed;
+  int trefi;
+};
+
+SeqFigures sequential(const std::string& part, std::uint64_t blocks) {
+  MemoryConfig c = config("memory:\n  part: " + part + "\n");
+  MemorySystem m(c);
+  auto lay = make_block_layout("skewed", m.map(), volume_grid(256, 256, 256, 16), 0);
+  SlicePattern p(*lay, 2, 0, static_cast<int>(blocks / (128 * 128)));
+  StreamResult r = run_stream(m, p);
+  const auto& t = m.totals();
+  EXPECT_EQ(t.reads, r.requests);
+  double secs = double(r.elapsed()) * double(c.part.tck_ps) * 1e-12;
+  // Every refresh that came due was issued, except one due during the final burst's drain,
+  // which is still pending at the end.
+  for (int ch = 0; ch < 8; ++ch) {
+    std::uint64_t pending = m.controller(ch).next_refresh() <= r.end ? 1 : 0;
+    EXPECT_EQ(m.channel_counters(ch).refreshes + pending, r.elapsed() / Cycle(c.part.trefi)) << ch;
+    if (pending) {
+      EXPECT_LE(r.end - m.controller(ch).next_refresh(), 16u) << ch;
+    }
+  }
+  return {double(t.bytes_read) / secs * 1e-9, c.peak_gbs(), m.channel_counters(0).refreshes,
+          r.elapsed(), c.part.trefi};
+}
+
+TEST(MemorySystem, SequentialMiniBlocksReachPeakWithRefresh) {
+  // 24 z-slabs of a 256^3 16-bit volume: 393216 mini-blocks, one BL8 burst each.
+  SeqFigures f = sequential("DDR-266-75E", 24 * 128 * 128);
+  EXPECT_NEAR(f.peak, 4.2667, 1e-3);
+  EXPECT_GE(f.gbs, 0.97 * f.peak) << f.gbs << " GB/s";
+  EXPECT_GT(f.refreshes, 150u);
+  RecordProperty("ddr266_gbs", std::to_string(f.gbs));
+  std::printf("DDR-266-75E: %.4f GB/s = %.2f%% of %.4f, %llu refreshes in %llu cycles\n", f.gbs,
+              100 * f.gbs / f.peak, f.peak, (unsigned long long)f.refreshes,
+              (unsigned long long)f.elapsed);
+  SeqFigures g = sequential("DDR-333-6T", 24 * 128 * 128);
+  EXPECT_NEAR(g.peak, 5.3333, 1e-3);
+  EXPECT_GE(g.gbs, 0.97 * g.peak) << g.gbs << " GB/s";
+  std::printf("DDR-333-6T: %.4f GB/s = %.2f%% of %.4f, %llu refreshes in %llu cycles\n", g.gbs,
+              100 * g.gbs / g.peak, g.peak, (unsigned long long)g.refreshes,
+              (unsigned long long)g.elapsed);
+  SeqFigures z = sequential("DDR-266-75Z", 24 * 128 * 128);
+  EXPECT_GE(z.gbs, 0.97 * z.peak) << z.gbs << " GB/s";
+}
+
+TEST(MemorySystem, RandomReadRowHitRateMatchesClosedForm) {
+  // FCFS, open page: a request hits iff the previous request to its bank chose the same
+  // row, except the first request to each bank after a refresh (PREA closed it). Uniform
+  // addresses over R rows per bank: E[hits] = (requests - banks * refreshes) / R.
+  for (std::uint64_t region_kb : {512u, 2048u}) {
+    MemoryConfig c = config("memory:\n  scheduler: fcfs\n");
+    MemorySystem m(c);
+    const std::uint64_t n = 200000;
+    RandomPattern p(region_kb * 1024, 16, n);
+    run_stream(m, p);
+    const auto& t = m.totals();
+    const double rows_per_bank = double(region_kb * 1024) / 8 / 4 / 1024;
+    const double expect = (double(n) - 4.0 * double(t.refreshes)) / rows_per_bank / double(n);
+    const double got = double(t.row_hits) / double(n);
+    const double sigma = std::sqrt(expect * (1 - expect) / double(n));
+    EXPECT_NEAR(got, expect, 4 * sigma) << region_kb << " KB";
+    std::printf("random %llu KB, fcfs/open: row-hit %.5f, closed form %.5f (4 sigma %.5f)\n",
+                (unsigned long long)region_kb, got, expect, 4 * sigma);
+  }
+}
+
+// Bytes per channel of a set of mini-blocks; returns busiest / mean.
+struct Balance {
+  std::vector<double> bytes;
+  explicit Balance(int n) : bytes(std::size_t(n), 0.0) {}
+  double ratio() const {
+    double mean = std::accumulate(bytes.begin(), bytes.end(), 0.0) / double(bytes.size());
+    return *std::max_element(bytes.begin(), bytes.end()) / mean;
+  }
+};
+
+TEST(MemorySystem, ChannelBalanceOfSliceReadsAlongEveryAxis) {
+  MemoryConfig c;
+  auto map = make_address_map(c.address_map, c.geometry());
+  auto lay = make_block_layout("skewed", *map, volume_grid(256, 256, 256, 16), 0);
+  auto lin = make_block_layout("linear", *map, volume_grid(256, 256, 256, 16), 0);
+  for (int axis = 0; axis < 3; ++axis) {
+    double worst = 0, worst_lin = 0;
+    for (int s = 0; s < 128; ++s) {  // every slab on its own
+      Balance b(8), bl(8);
+      for (int i = 0; i < 128; ++i)
+        for (int j = 0; j < 128; ++j) {
+          int xyz[3];
+          xyz[axis] = s, xyz[(axis + 1) % 3] = i, xyz[(axis + 2) % 3] = j;
+          b.bytes[std::size_t(lay->channel_of(xyz[0], xyz[1], xyz[2]))] += 16;
+          bl.bytes[std::size_t(lin->channel_of(xyz[0], xyz[1], xyz[2]))] += 16;
+        }
+      worst = std::max(worst, b.ratio());
+      worst_lin = std::max(worst_lin, bl.ratio());
+    }
+    EXPECT_LE(worst, 1.05) << "axis " << axis;
+    std::printf("axis %d slabs: busiest/mean skewed %.4f, linear %.4f\n", axis, worst, worst_lin);
+    if (axis == 0) {
+      EXPECT_GT(worst_lin, 4.0);  // unskewed: an x-slab sits in one channel
+    }
+  }
+}
+
+TEST(MemorySystem, ChannelBalanceOfObliqueFootprints) {
+  // A section of 64 x 32 rays of an oblique view meets voxel slice z in a parallelogram:
+  // x in [x0 + sx*z + a*y, +64), y in [y0 + sy*z, +32) (voxels, y = 0..31 within the
+  // section). The hardware reads the 2x2 interpolation neighbourhood of every ray, so the
+  // footprint in a slab of mini-blocks (two voxel slices) is the set of blocks those
+  // neighbourhoods touch. The ratio is taken per (section, slab) and the worst counts;
+  // footprints clipped by the volume edge are left out (they are small and ragged).
+  MemoryConfig c;
+  auto map = make_address_map(c.address_map, c.geometry());
+  auto lay = make_block_layout("skewed", *map, volume_grid(256, 256, 256, 16), 0);
+  struct View {
+    double sx, sy, a;
+  } views[3] = {{0.364, 0.0, 0.0}, {0.577, 0.268, 0.268}, {-0.839, 0.466, -0.577}};
+  std::vector<std::uint8_t> mark(128 * 128);
+  for (const View& v : views) {
+    double worst = 0;
+    std::size_t worst_n = 0, footprints = 0;
+    for (int x0 = 32; x0 < 224; x0 += 48)
+      for (int y0 = 32; y0 < 224; y0 += 40)
+        for (int bz = 0; bz < 128; ++bz) {
+          Balance b(8);
+          std::fill(mark.begin(), mark.end(), 0);
+          bool clipped = false;
+          std::size_t n = 0;
+          for (int z = 2 * bz; z < 2 * bz + 2 && !clipped; ++z)
+            for (int y = 0; y < 32 && !clipped; ++y)
+              for (int x = 0; x < 64; ++x) {
+                double vx = x0 + v.sx * (z - 128) + v.a * y + x, vy = y0 + v.sy * (z - 128) + y;
+                int ix = int(std::floor(vx)), iy = int(std::floor(vy));
+                if (ix < 0 || iy < 0 || ix > 254 || iy > 254) {
+                  clipped = true;
+                  break;
+                }
+                for (int dy = 0; dy < 2; ++dy)
+                  for (int dx = 0; dx < 2; ++dx) {
+                    int bx = (ix + dx) / 2, by = (iy + dy) / 2;
+                    auto& m = mark[std::size_t(by * 128 + bx)];
+                    if (m) continue;
+                    m = 1, ++n;
+                    b.bytes[std::size_t(lay->channel_of(bx, by, bz))] += 16;
+                  }
+              }
+          if (clipped) continue;
+          ++footprints;
+          if (b.ratio() > worst) worst = b.ratio(), worst_n = n;
+        }
+    EXPECT_GT(footprints, 1000u);
+    EXPECT_LE(worst, 1.05) << v.sx << " " << v.sy << " " << v.a;
+    std::printf(
+        "oblique (%.3f, %.3f, %.3f): %zu footprints, worst busiest/mean %.4f (%zu blocks)\n", v.sx,
+        v.sy, v.a, footprints, worst, worst_n);
+  }
+}
+
+}  // namespace
+}  // namespace vpsim::memory
