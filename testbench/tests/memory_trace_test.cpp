@@ -1,0 +1,79 @@
+// Memory exports: the DRAMsim3-format request trace, the command trace, completion times,
+// and the statistics (per channel, total, JSON, region of interest).
+#include <gtest/gtest.h>
+
+#include <sstream>
+
+#include "memory/memory_system.h"
+#include "memory/traffic/stream.h"
+#include "sim/stats.h"
+
+namespace vpsim::memory {
+namespace {
+
+TEST(MemoryTrace, RequestAndCommandTraces) {
+  MemoryConfig c;
+  MemorySystem m(c);
+  std::ostringstream req, cmd;
+  m.set_request_trace(&req);
+  m.set_command_trace(&cmd);
+  std::vector<Completion> done;
+  m.set_completion_callback([&](const Completion& d) { done.push_back(d); });
+  // Two bursts in channel 0 (same row), one write in channel 1.
+  ASSERT_TRUE(m.send(0x0, false, 0));
+  ASSERT_TRUE(m.send(0x80, false, 0));
+  ASSERT_TRUE(m.send(0x10, true, 1));
+  m.drain(0);
+  EXPECT_EQ(req.str(), "0x0 READ 0\n0x80 READ 0\n0x10 WRITE 1\n");
+  EXPECT_EQ(cmd.str(), "0 ACT 0 0 0 0\n1 ACT 1 0 0 0\n2 RD 0 0 0 0\n3 WR 1 0 0 0\n6 RD 0 0 0 8\n");
+  ASSERT_EQ(done.size(), 3u);
+  EXPECT_EQ(done[0].done_half, 2u * 2 + 4 + 8);  // RD at 2: CL 2 + 4 clocks of data
+  EXPECT_EQ(done[1].write, true);
+  EXPECT_EQ(done[1].done_half, 2u * (3 + 1) + 8);  // WR at 3: WL 1 + 4 clocks of data
+  EXPECT_EQ(done[2].done_half, 2u * 6 + 4 + 8);
+}
+
+TEST(MemoryTrace, CountersJsonAndRegionOfInterest) {
+  MemoryConfig c;
+  MemorySystem m(c);
+  StatsRegistry reg;
+  m.bind_stats(reg);
+  SequentialPattern a(0, 16, 8000);
+  StreamResult r1 = run_stream(m, a);
+  StatsSnapshot s1 = reg.snapshot();
+  SequentialPattern b(1 << 20, 16, 16000);
+  StreamResult r2 = run_stream(m, b, r1.end);
+  StatsSnapshot roi = reg.snapshot() - s1;
+  EXPECT_EQ(reg.value(s1, "memory.total.reads"), 8000u);
+  EXPECT_EQ(reg.value(roi, "memory.total.reads"), 16000u);
+  EXPECT_EQ(reg.value(roi, "memory.ch3.bytes_read"), 2000u * 16);
+  EXPECT_EQ(reg.value(roi, "memory.total.cycles"), r2.elapsed());
+  // Bandwidth is bytes over elapsed time, idle included.
+  double secs = double(r2.elapsed()) * 7.5e-9;
+  EXPECT_NEAR(reg.formula_value(roi, "memory.total.bandwidth"), 16000.0 * 16 / secs * 1e-9, 1e-9);
+  EXPECT_NEAR(reg.formula_value(roi, "memory.ch0.bandwidth") * 8,
+              reg.formula_value(roi, "memory.total.bandwidth"), 1e-6);
+  EXPECT_GT(reg.formula_value(roi, "memory.total.row_hit_rate"), 0.95);
+  EXPECT_GT(reg.formula_value(roi, "memory.total.bus_utilisation"), 0.9);
+  EXPECT_GT(reg.formula_value(roi, "memory.total.mean_latency"), 4.0);
+  auto j = reg.to_json(roi);
+  EXPECT_EQ(j["memory"]["total"]["reads"]["unit"], "requests");
+  EXPECT_EQ(j["memory"]["ch7"]["reads"]["value"], 2000);
+  EXPECT_TRUE(j["memory"]["total"]["latency"]["bins"].is_array());
+  std::uint64_t hist = 0;
+  for (auto& v : j["memory"]["total"]["latency"]["bins"]) hist += v.get<std::uint64_t>();
+  EXPECT_EQ(hist, 16000u);
+}
+
+TEST(MemoryTrace, DeadlockReportListsQueues) {
+  MemoryConfig c;
+  MemorySystem m(c);
+  m.send(0x40, false, 0);
+  std::ostringstream os;
+  m.describe(os);
+  EXPECT_NE(os.str().find("channel 4: 1/16 queued"), std::string::npos) << os.str();
+  EXPECT_NE(os.str().find("0x40 READ bank 0 row 0 col 0"), std::string::npos) << os.str();
+}
+
+}  // namespace
+}  // namespace vpsim::memory
