@@ -1,0 +1,76 @@
+// Classifier — one field, one lookup table (256 or 4096 entries: 8-bit R, G, B, 12-bit A).
+//
+// Ports: in  = an interpolated (interpolate-first) or voxel (classify-first) field value V
+//              with `in_frac` fraction bits below the 16-bit internal value;
+//        out = R, G, B, A as unsigned U1.F codes (F = color_frac, 1.0 = 2^F).
+// Table scaler: unsigned-fraction field — index = round(V · (N-1) / (65535 · 2^in_frac)) by a
+// constant multiplier (a 40-bit-fraction constant, round half up), saturated at N-1;
+// unsigned-integer field — index = round(V / 2^in_frac) saturated at N-1 (table position
+// = value, as in the golden). Table expander (one per channel, a small ROM in hardware):
+// c8 -> round(c8 · 2^F / 255), a12 -> round(a12 · 2^F / 4095); 0 and full scale are exact.
+// Opacity-weighted colour (classify-first): (a·c) per channel rounded half even to F bits at
+// the voxel, and after interpolation c = (a·c) / a by a divider (exact quotient, round half
+// up, saturated at 1.0; a = 0 gives c = 0).
+// exact(): the table as the piecewise-linear function of the golden (attribution only).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "pipelines/datapath.h"
+#include "sim/scene.h"
+
+namespace vpsim::pipelines {
+
+using Rgba = std::array<int64_t, 4>;
+
+class Classifier {
+ public:
+  Classifier() = default;
+  Classifier(const ClassTable& table, bool fraction_field, int in_frac, int color_frac);
+
+  int index(int64_t v) const {
+    int64_t i;
+    if (fraction_) {
+      i = static_cast<int64_t>((static_cast<unsigned __int128>(v) * scale_ +
+                                (static_cast<unsigned __int128>(1) << (kScaleShift - 1))) >>
+                               kScaleShift);
+    } else {
+      i = round_shift<rtl::Rounding::RoundHalfUp>(v, in_frac_);
+    }
+    return static_cast<int>(i > last_ ? last_ : i);
+  }
+  const Rgba& lookup(int64_t v) const { return entries_[index(v)]; }
+
+  // Golden form: the table as a piecewise-linear function of the value (V / 2^in_frac in
+  // internal units), RGBA in [0, 1].
+  std::array<double, 4> exact(double v_internal) const;
+
+  int size() const { return static_cast<int>(entries_.size()); }
+  const Rgba& entry(int i) const { return entries_[i]; }
+
+ private:
+  static constexpr int kScaleShift = 40;
+  std::vector<Rgba> entries_;
+  std::vector<std::array<double, 4>> real_;
+  bool fraction_ = true;
+  int in_frac_ = 0;
+  int64_t last_ = 0;
+  uint64_t scale_ = 0;  // round((N-1) · 2^40 / (65535 · 2^in_frac))
+};
+
+// Opacity weighting at a voxel: (a·c) rounded half even to F bits.
+inline int64_t weight_color(int64_t a, int64_t c, int f) {
+  return round_shift<rtl::Rounding::RoundHalfEven>(a * c, f);
+}
+
+// The divider after interpolation: (a·c) / a rounded half up, saturated at 1.0; 0 when a = 0.
+inline int64_t unweight_color(int64_t ac, int64_t a, int f) {
+  if (a <= 0) return 0;
+  const int64_t one = int64_t{1} << f;
+  const int64_t q = ((ac << (f + 1)) / a + 1) >> 1;
+  return q > one ? one : q;
+}
+
+}  // namespace vpsim::pipelines

@@ -1,0 +1,49 @@
+// Interpolator — the linear-interpolation units of the two interpolation steps.
+//
+// z in the voxelStepper (one lerp per channel per voxel of a z-interpolated slice) and x, y
+// in the sampleStepper (three lerps per channel per sample: two in x, one in y; four
+// multiplies per sample per channel pair counted as "four multiplies per sample" of the
+// bilinear stage when written a(1-w) + b w, three when written a + w(b - a) as here).
+//
+// Weights: the fixed-point sample position (position_frac fraction bits) rounded half-even to
+// weight_bits fraction bits, then split into the cell index and the weight w in
+// [0, 2^weight_bits). A position that rounds to the next integer takes the next cell with
+// w = 0; the last voxel of an axis always has w = 0 (no neighbour is read).
+// Lerp: r = round((a·2^wb + w·(b - a)) · 2^-(wb - up)), round half even, exact before the one
+// rounding (rtl::lerp's form); `up` extra fraction bits may be kept (z step: the 16-bit voxel
+// values gain interp_extra_frac bits).
+#pragma once
+
+#include <algorithm>
+#include <cstdint>
+
+#include "pipelines/datapath.h"
+
+namespace vpsim::pipelines {
+
+struct CellWeight {
+  int i0 = 0;
+  int i1 = 0;
+  int32_t w = 0;
+};
+
+// Cell and weight of position `pos` (pf fraction bits, 0 <= pos <= (n-1)·2^pf) on an axis of
+// n voxels, with wb-bit weights.
+inline CellWeight cell_weight(int64_t pos, int pf, int wb, int n) {
+  const int64_t q = round_shift<rtl::Rounding::RoundHalfEven>(pos, pf - wb);
+  const int64_t hi = static_cast<int64_t>(n - 1) << wb;
+  const int64_t c = std::clamp<int64_t>(q, 0, hi);
+  CellWeight r;
+  r.i0 = static_cast<int>(c >> wb);
+  r.w = static_cast<int32_t>(c & ((int64_t{1} << wb) - 1));
+  r.i1 = r.w ? r.i0 + 1 : r.i0;
+  return r;
+}
+
+// a + w (b - a) with wb-bit weight, `up` extra fraction bits in the result, round half even.
+inline int64_t lerp_code(int64_t a, int64_t b, int64_t w, int wb, int up = 0) {
+  const int64_t num = (a << wb) + w * (b - a);
+  return round_shift<rtl::Rounding::RoundHalfEven>(num, wb - up);
+}
+
+}  // namespace vpsim::pipelines

@@ -1,0 +1,86 @@
+// ReflectanceMap and Shader — illumination by diffuse and specular reflectance maps.
+//
+// Host side (build): a cube map of 6 faces × S × S entries (S = rmap_size) over directions in
+// lighting space; texel (i, j) of face ±a is the direction (±1 on axis a, u, v on the next two
+// axes cyclically) with u = -1 + 2i/(S-1), v = -1 + 2j/(S-1) (edge texels lie on the cube
+// edges, so neighbouring faces agree there). Each entry holds, in double then rounded half
+// even to U4.F (F = rmap_frac, saturated at 16 - 2^-F):
+//   kd = emissive + diffuse · Σ_l I_l · f(N·L_l)        f = |x| bidirectional, max(0, x) else
+//   ks = specular · Σ_l I_l · f(N·H_l)^exponent
+// with lights and the eye vector rotated into lighting space by LR⁻¹ (Eq. 10).
+// Lookup (per sample, from the 16-bit block-normalised direction n): face = the axis of the
+// largest |n_a| (ties: x, then y, then z) and its sign; u = n_b / |n_a| by the reciprocal
+// unit (rtl::Reciprocal, 8-bit seed table, one Newton iteration, 28 internal fraction bits);
+// texel coordinate t = (u + 1)(S - 1)/2 with rmap_coord_frac fraction bits (round half
+// even); nearest entry or bilinear of four (lerps rounded half even to F).
+// Shader: c'_k = min(1, round(c_k · kd) + round(ks · sc_k)) in U1.color_frac, sc the specular
+// colour register; a zero gradient uses kd = emissive, ks = 0. Alpha passes unchanged.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "pipelines/datapath.h"
+#include "rtl_models/fixed.h"
+#include "rtl_models/recip.h"
+#include "sim/math.h"
+#include "sim/scene.h"
+
+namespace vpsim::pipelines {
+
+struct Reflectance {
+  int64_t kd = 0;  // U4.rmap_frac
+  int64_t ks = 0;
+};
+
+// Phong terms of a unit normal in lighting space, in double (the map's source and the exact
+// form used for attribution).
+struct PhongTerms {
+  std::vector<dvec3> l, h;  // unit light and half vectors in lighting space
+  std::vector<double> intensity;
+  bool bidirectional = true;
+  double emissive = 0, diffuse = 0, specular = 0, exponent = 1;
+  Reflectance evaluate_fixed(const dvec3& n, int frac) const;
+  void evaluate(const dvec3& n, double& kd, double& ks) const;
+};
+
+// Lights and eye vector (world space) rotated into lighting space by lr⁻¹ = lrᵀ.
+PhongTerms make_phong_terms(const Shading& shading, const dvec3& to_viewer_world,
+                            const dmat3& lighting_rotation);
+
+class ReflectanceMap {
+ public:
+  using RecipIn = rtl::Fixed<15, false, 0, rtl::Rounding::Truncate, rtl::Overflow::Wrap>;
+  using Recip = rtl::Reciprocal<RecipIn, 8, 1, 28>;
+
+  ReflectanceMap() = default;
+  ReflectanceMap(const PhongTerms& terms, const DatapathConfig& c);
+
+  // Reflectance for a block-normalised direction (largest |n_a| in [2^14, 2^15)).
+  Reflectance lookup(const std::array<int32_t, 3>& n);
+
+  int size() const { return s_; }
+  const Reflectance& texel(int face, int i, int j) const {
+    return map_[(static_cast<std::size_t>(face) * s_ + j) * s_ + i];
+  }
+  uint64_t reciprocal_reads() const { return recip_.seed_table().reads(); }
+
+ private:
+  int s_ = 32;
+  bool bilinear_ = true;
+  int frac_ = 12;
+  int cf_ = 8;
+  std::vector<Reflectance> map_;
+  Recip recip_;
+};
+
+// Shader arithmetic: colour channel c (U1.cf) by kd, plus ks · sc (sc: U1.cf register).
+inline int64_t shade_channel(int64_t c, int64_t sc, const Reflectance& r, int cf, int rf) {
+  const int64_t v = round_shift<rtl::Rounding::RoundHalfEven>(c * r.kd, rf) +
+                    round_shift<rtl::Rounding::RoundHalfEven>(sc * r.ks, rf);
+  const int64_t one = int64_t{1} << cf;
+  return v > one ? one : v;
+}
+
+}  // namespace vpsim::pipelines
