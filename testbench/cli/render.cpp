@@ -8,6 +8,7 @@
 #include <filesystem>
 
 #include "sim/error.h"
+#include "sequencer/host/view_setup.h"
 #include "testbench/cli/commands.h"
 #include "testbench/golden/golden.h"
 #include "testbench/image_io/image_io.h"
@@ -40,7 +41,15 @@ int render_scene(const Scene& scene, const RenderArgs& a, const fs::path& exr) {
   if (!a.hw_config.empty())
     fail("ModeUnavailable", "-c {}: a hardware configuration applies to --mode cycle only",
          a.hw_config);
-  if (!a.quiet) fmt::print("{}\n", describe_scene(scene));
+  // Every tier renders only views the chip accepts (the host view setup refuses the rest:
+  // CantSubsample, SingularTransform, ...), so all tiers can be compared on the same scenes.
+  const ViewSetup view = derive_view(scene);
+  if (!a.quiet) {
+    fmt::print("{}\n", describe_scene(scene));
+    fmt::print("view: z_v = voxel {}{}, {} slices, {:.4g} voxels per pixel, sample spacing {:.4g}\n",
+               "xyz"[view.axis[2]], view.flip[2] ? " (flipped)" : "", view.last_slice,
+               view.voxels_per_pixel, view.sample_spacing_object);
+  }
 
   GoldenStats stats;
   const auto t0 = std::chrono::steady_clock::now();

@@ -479,12 +479,15 @@ Scene default_scene(const std::vector<std::string>& overrides) {
 
 std::string describe_scene(const Scene& s) {
   const Volume& v = *s.volume;
+  const std::string values =
+      v.mapping.description == "identity" ? "" : "\nvalues: " + v.mapping.description;
   return fmt::format(
       "scene '{}' ({}): volume {}x{}x{} {} from {}, image {}x{}, blend {}, {}, {} table, "
-      "z sampling {}",
+      "z sampling {}{}",
       s.name, s.source, v.dims[0], v.dims[1], v.dims[2], v.native_type, v.source,
       s.camera.width, s.camera.height, to_string(s.blend.mode),
-      s.shading.enabled ? "shaded" : "unshaded", s.classification.table.size(), s.z_sampling);
+      s.shading.enabled ? "shaded" : "unshaded", s.classification.table.size(), s.z_sampling,
+      values);
 }
 
 }  // namespace vpsim

@@ -3,6 +3,9 @@
 
 #include <cmath>
 #include <fstream>
+#include <functional>
+
+#include <fmt/format.h>
 
 #include "sim/error.h"
 #include "test_support.h"
@@ -199,4 +202,46 @@ TEST(Scene, RegressionScenesAllParse) {
     ++n;
   }
   EXPECT_GT(n, 0);
+}
+
+namespace {
+double max_abs_diff(const dmat4& a, const dmat4& b) {
+  double m = 0.0;
+  for (int c = 0; c < 4; ++c)
+    for (int r = 0; r < 4; ++r) m = std::max(m, std::abs(a[c][r] - b[c][r]));
+  return m;
+}
+}  // namespace
+
+TEST(Scene, LookAtFromFrontEqualsOrbitAtZero) {
+  // A look-at from the +z side of the volume centre at distance d, up = y, frames the same
+  // sphere as the orbit view with all angles 0: the two voxel->image maps are equal up to
+  // rounding (entries are O(10); double rounding leaves ~1e-13).
+  const Scene orbit = parse_scene(kMinimal, "t", ".", {"camera.azimuth=0"});
+  const Scene look = parse_scene(kMinimal, "t", ".",
+                                 {"camera.look_at={eye: [7.5, 7.5, 50], center: [7.5, 7.5, 7.5]}"});
+  EXPECT_LT(max_abs_diff(orbit.voxel_to_image(), look.voxel_to_image()), 1e-12);
+}
+
+TEST(Scene, ExplicitMatricesOverrideHelpers) {
+  const Scene orbit = parse_scene(kMinimal, "t", ".", {"camera.azimuth=0"});
+  auto rows = [](const dmat4& m) {
+    std::string s = "[";
+    for (int r = 0; r < 4; ++r) {
+      s += r ? ", [" : "[";
+      for (int c = 0; c < 4; ++c) s += fmt::format("{}{:.17g}", c ? ", " : "", m[c][r]);
+      s += "]";
+    }
+    return s + "]";
+  };
+  const Scene given = parse_scene(kMinimal, "t", ".",
+                                  {"camera.model=" + rows(orbit.camera.model),
+                                   "camera.projection=" + rows(orbit.camera.projection)});
+  EXPECT_EQ(max_abs_diff(orbit.voxel_to_image(), given.voxel_to_image()), 0.0);
+  // orbit helpers and a model matrix together are a conflict, not a silent choice
+  EXPECT_EQ(error_code([&] {
+              parse_scene(kMinimal, "t", ".",
+                          {"camera.azimuth=10", "camera.model=" + rows(orbit.camera.model)});
+            }),
+            "ConflictingKeys");
 }
