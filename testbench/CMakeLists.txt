@@ -23,11 +23,15 @@ target_link_libraries(vpsim_image_io PUBLIC vpsim_sim PRIVATE OpenEXR::OpenEXR P
 vpsim_folder_library(vpsim_scene scene)
 target_link_libraries(vpsim_scene PUBLIC vpsim_sim vpsim_volume_io PRIVATE yaml-cpp)
 
+# functional/: the bit-true functional renderer (tier 2) and its error report.
+vpsim_folder_library(vpsim_functional functional)
+target_link_libraries(vpsim_functional PUBLIC vpsim_sim vpsim_pipelines vpsim_sequencer vpsim_golden)
+
 # cli/: the vpsim executable.
 file(GLOB CLI_SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 add_executable(vpsim ${CLI_SRCS})
 target_link_libraries(vpsim PRIVATE vpsim_scene vpsim_golden vpsim_image_io vpsim_volume_io
-                      vpsim_sequencer CLI11::CLI11 nlohmann_json::nlohmann_json)
+                      vpsim_sequencer vpsim_functional CLI11::CLI11 nlohmann_json::nlohmann_json)
 set_target_properties(vpsim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 add_subdirectory(tests)

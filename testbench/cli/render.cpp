@@ -7,15 +7,27 @@
 #include <cstdio>
 #include <filesystem>
 
-#include "sim/error.h"
 #include "sequencer/host/view_setup.h"
+#include "sim/error.h"
 #include "testbench/cli/commands.h"
+#include "testbench/functional/functional.h"
 #include "testbench/golden/golden.h"
 #include "testbench/image_io/image_io.h"
 #include "testbench/scene/scene_file.h"
 
 namespace vpsim {
 namespace fs = std::filesystem;
+
+namespace {
+// Options of --mode functional (kept here until RenderArgs carries them).
+struct FunctionalOptions {
+  std::string reference;              // "" or "golden"
+  std::vector<std::string> datapath;  // -d name=value
+  bool attribution = false;           // per-stage error attribution
+  std::string error_image;            // error image path (default <output>-error.png)
+};
+FunctionalOptions g_fn;
+}  // namespace
 
 void add_render_options(CLI::App& cmd, RenderArgs& a, bool scene_required) {
   auto* s = cmd.add_option("scene", a.scene, "Scene file (YAML, see docs/scene.md)");
@@ -30,12 +42,93 @@ void add_render_options(CLI::App& cmd, RenderArgs& a, bool scene_required) {
   cmd.add_option("-p,--param", a.overrides, "Scene override key.path=value (repeatable)");
   cmd.add_flag("--no-png", a.no_png, "Do not write the PNG preview");
   cmd.add_flag("-q,--quiet", a.quiet, "Print only the end-of-run line");
+  cmd.add_option("--reference", g_fn.reference,
+                 "functional: compare with a reference render and print the error report")
+      ->check(CLI::IsMember({"golden"}));
+  cmd.add_option("-d,--datapath", g_fn.datapath,
+                 "functional: datapath parameter name=value (repeatable, docs/datapath.md)");
+  cmd.add_flag("--attribution", g_fn.attribution,
+               "functional with --reference: per-stage error attribution (one re-render per "
+               "stage)");
+  cmd.add_option("--error-image", g_fn.error_image,
+                 "functional with --reference: error image (default <output>-error.png)");
 }
 
 namespace {
 
+void print_error(const char* what, const ErrorStats& e) {
+  fmt::print(
+      "{}: MAE {:.4f} LSB, RMSE {:.4f} LSB, PSNR {:.2f} dB, max |d| {:.3f} LSB at ({}, {}) "
+      "channel {}\n",
+      what, e.mae, e.rmse, e.psnr, e.max_lsb, e.max_x, e.max_y, "RGBA"[e.max_channel]);
+}
+
+int render_functional_mode(const Scene& scene, const RenderArgs& a, const fs::path& exr) {
+  pipelines::DatapathConfig cfg;
+  for (const std::string& d : g_fn.datapath) pipelines::set_datapath_param(cfg, d);
+  if (!a.quiet) fmt::print("{}\ndatapath: {}\n", describe_scene(scene), cfg.describe());
+  const auto t0 = std::chrono::steady_clock::now();
+  FunctionalResult res = render_functional(scene, cfg);
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  Image& img = res.image;
+  img.metadata["vpsim.scene"] = scene.source;
+  img.metadata["vpsim.scene_hash"] = scene.hash;
+  img.metadata["vpsim.mode"] = a.mode;
+  img.metadata["vpsim.samples"] = std::to_string(res.stats.samples);
+  img.metadata["vpsim.host_seconds"] = fmt::format("{:.6f}", secs);
+  img.metadata["vpsim.digest"] = digest_hex(res.digest);
+  write_exr(img, exr);
+  fs::path png = exr;
+  png.replace_extension(".png");
+  if (!a.no_png) write_png(img, png);
+  if (!a.quiet) {
+    fmt::print(
+        "rendered {}x{} in mode functional: {} samples ({} skipped by early "
+        "termination), {} shaded\n",
+        img.width, img.height, res.stats.samples, res.stats.samples_skipped_ert, res.stats.shaded);
+    fmt::print("digest {}\n", digest_hex(res.digest));
+    fmt::print("wrote {}{}\n", exr.string(), a.no_png ? "" : " and " + png.string());
+  }
+  if (g_fn.reference == "golden") {
+    GoldenStats gs;
+    const Image ref = render_golden(scene, &gs);
+    Image err;
+    const bool sum = scene.blend.mode == BlendMode::SumAndCount;
+    const ErrorStats e = compare_images(img, ref, cfg.output_bits, sum, &err);
+    fs::path ep = g_fn.error_image;
+    if (ep.empty()) ep = fs::path(exr).replace_extension("").string() + "-error.png";
+    write_png(err, ep);
+    print_error("error vs golden", e);
+    fmt::print("wrote error image {} (|d| x16)\n", ep.string());
+    if (g_fn.attribution) {
+      fmt::print("per-stage attribution (each stage alone in its exact form):\n");
+      fmt::print("  {:<15} {:>10} {:>10} {:>8}  {}\n", "stage", "RMSE", "max LSB", "share",
+                 "exact form");
+      for (const StageShare& s : attribute_error(scene, cfg, ref, e))
+        fmt::print("  {:<15} {:>10.4f} {:>10.3f} {:>7.1f}%  {}\n", s.stage, s.error.rmse,
+                   s.error.max_lsb, 100.0 * s.share, s.description);
+    }
+  } else if (g_fn.attribution) {
+    fail("BadOption", "--attribution needs --reference golden");
+  }
+  const double rate = secs > 0 ? res.stats.samples / secs : 0.0;
+  fmt::print(
+      "vpsim: cycles n/a ({} is untimed), samples {}, host {:.3f} s, {:.3g} samples/s, "
+      "{:.3g}x slower than silicon (1e9 samples/s)\n",
+      a.mode, res.stats.samples, secs, rate, rate > 0 ? 1e9 / rate : 0.0);
+  return 0;
+}
+
 int render_scene(const Scene& scene, const RenderArgs& a, const fs::path& exr) {
-  if (a.mode == "functional" || a.mode == "cycle")
+  if (a.mode == "functional") {
+    if (!a.hw_config.empty())
+      fail("ModeUnavailable", "-c {}: a hardware configuration applies to --mode cycle only",
+           a.hw_config);
+    return render_functional_mode(scene, a, exr);
+  }
+  if (!g_fn.reference.empty() || !g_fn.datapath.empty() || g_fn.attribution)
+    fail("BadOption", "--reference, --datapath and --attribution apply to --mode functional");
+  if (a.mode == "cycle")
     fail("ModeUnavailable", "mode '{}' is not part of this build yet; use golden or raycast",
          a.mode);
   if (!a.hw_config.empty())
@@ -46,16 +139,16 @@ int render_scene(const Scene& scene, const RenderArgs& a, const fs::path& exr) {
   const ViewSetup view = derive_view(scene);
   if (!a.quiet) {
     fmt::print("{}\n", describe_scene(scene));
-    fmt::print("view: z_v = voxel {}{}, {} slices, {:.4g} voxels per pixel, sample spacing {:.4g}\n",
-               "xyz"[view.axis[2]], view.flip[2] ? " (flipped)" : "", view.last_slice,
-               view.voxels_per_pixel, view.sample_spacing_object);
+    fmt::print(
+        "view: z_v = voxel {}{}, {} slices, {:.4g} voxels per pixel, sample spacing {:.4g}\n",
+        "xyz"[view.axis[2]], view.flip[2] ? " (flipped)" : "", view.last_slice,
+        view.voxels_per_pixel, view.sample_spacing_object);
   }
 
   GoldenStats stats;
   const auto t0 = std::chrono::steady_clock::now();
   Image img = a.mode == "raycast" ? render_raycast(scene, &stats) : render_golden(scene, &stats);
-  const double secs =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   img.metadata["vpsim.scene"] = scene.source;
   img.metadata["vpsim.scene_hash"] = scene.hash;
@@ -74,9 +167,10 @@ int render_scene(const Scene& scene, const RenderArgs& a, const fs::path& exr) {
     fmt::print("wrote {}{}\n", exr.string(), a.no_png ? "" : " and " + png.string());
   }
   // End-of-run line (ARCHITECTURE §6). Untimed tiers have no simulated cycles.
-  fmt::print("vpsim: cycles n/a ({} is untimed), samples {}, host {:.3f} s, {:.3g} samples/s, "
-             "{:.3g}x slower than silicon (1e9 samples/s)\n",
-             a.mode, stats.samples, secs, rate, rate > 0 ? 1e9 / rate : 0.0);
+  fmt::print(
+      "vpsim: cycles n/a ({} is untimed), samples {}, host {:.3f} s, {:.3g} samples/s, "
+      "{:.3g}x slower than silicon (1e9 samples/s)\n",
+      a.mode, stats.samples, secs, rate, rate > 0 ? 1e9 / rate : 0.0);
   return 0;
 }
 

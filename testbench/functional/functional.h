@@ -1,0 +1,82 @@
+// The functional bit-true renderer (tier 2, ARCHITECTURE §3): the pure stage functions of
+// pipelines/ called in a fixed order, no timing.
+//
+// Traversal is the golden shear-image renderer's (paper Fig. 6): for each sample slice z_s
+// (front to back; back to front for BackToFront) the voxelStepper z-interpolates the two
+// voxel slices around z_v into a slice buffer, and the sampleStepper walks the slice's
+// footprint x_s fastest, then y_s, with fixed-point DDA positions built from the increments
+// of sequencer/host ViewSetup (R⁻¹, Eq. 7), interpolating bilinearly in x_v, y_v.
+// docs/functional.md describes the renderer, docs/datapath.md every signal.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "pipelines/datapath.h"
+#include "sim/image.h"
+#include "sim/scene.h"
+
+namespace vpsim {
+
+struct FunctionalStats {
+  uint64_t samples = 0;              // inside samples processed
+  uint64_t samples_skipped_ert = 0;  // inside samples of rays that had terminated
+  uint64_t rays = 0;
+  uint64_t rays_terminated = 0;
+  uint64_t shaded = 0;               // samples through gradient correction and illumination
+  uint64_t xy_multiplies = 0;        // lerp multiplies of the x,y bilinear stage
+  uint64_t z_multiplies = 0;         // lerp multiplies of the voxelStepper
+  uint64_t gradient_multiplies = 0;  // gradient-correction multiplies (6 or 3 per shaded)
+  int slices = 0;
+  double seconds = 0.0;
+};
+
+struct FunctionalResult {
+  Image image;  // output codes as values (code / (2^bits - 1)); depth code / (2^24 - 1)
+  // Output codes per pixel: R, G, B, A (output_bits each; sum-and-count: sum, count, 0, 0)
+  // and the depth code (0xFFFFFF... for rays that recorded no depth: the far-plane code).
+  std::vector<uint64_t> codes;
+  uint64_t digest = 0;  // FNV-1a 64 of `codes` (the bit-true identity of the image)
+  FunctionalStats stats;
+};
+
+FunctionalResult render_functional(const Scene& scene, const pipelines::DatapathConfig& config);
+
+// Hex form of a digest (16 digits).
+std::string digest_hex(uint64_t digest);
+
+// ---- Error against a reference ---------------------------------------------------------
+
+struct ErrorStats {
+  double mae = 0.0;      // mean |Δ| over all RGBA values, in output LSB
+  double rmse = 0.0;     // in output LSB
+  double psnr = 0.0;     // dB, peak = 2^bits - 1 LSB (inf when identical)
+  double max_lsb = 0.0;  // largest |Δ| in output LSB
+  int max_x = 0, max_y = 0, max_channel = 0;
+  double lsb = 255.0;  // LSB per unit of value used for the figures
+};
+
+// `test` against `reference` (same size), in LSB of `bits`-bit output channels; for
+// sum-and-count images (`sum_and_count`) the sum channel is compared in 12-bit alpha LSB and
+// the count exactly. Optionally writes a grey error image: |Δ| (max over channels) · gain.
+ErrorStats compare_images(const Image& test, const Image& reference, int bits, bool sum_and_count,
+                          Image* error_image = nullptr, double gain = 16.0);
+
+// Per-stage attribution: the functional image re-rendered with one stage at a time in its
+// exact form; each stage's share is the fraction of the squared error it removes.
+struct StageShare {
+  std::string stage;
+  std::string description;
+  ErrorStats error;    // with that stage exact
+  double share = 0.0;  // (RMSE_full² - RMSE_exact²) / RMSE_full²
+};
+std::vector<StageShare> attribute_error(const Scene& scene, const pipelines::DatapathConfig& base,
+                                        const Image& reference, const ErrorStats& full);
+
+// The stage names attribute_error uses and the config change each stands for.
+std::vector<std::string> attribution_stages();
+pipelines::DatapathConfig exact_stage(const pipelines::DatapathConfig& base,
+                                      const std::string& stage);
+
+}  // namespace vpsim

@@ -1,0 +1,467 @@
+// render_functional: the bit-true shear-image renderer (see functional.h).
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include "pipelines/classifier.h"
+#include "pipelines/compositor.h"
+#include "pipelines/field.h"
+#include "pipelines/gradient_correction.h"
+#include "pipelines/interpolate.h"
+#include "pipelines/opacity_correction.h"
+#include "pipelines/reflectance_map.h"
+#include "sequencer/host/view_setup.h"
+#include "sim/error.h"
+#include "testbench/functional/functional.h"
+#include "testbench/golden/golden.h"
+
+namespace vpsim {
+namespace {
+
+using namespace pipelines;
+using rtl::Rounding;
+
+// Host rounding of a double register value to f fraction bits (round half even).
+int64_t to_code(double x, int f) {
+  return static_cast<int64_t>(std::nearbyint(std::ldexp(x, f)));
+}
+
+// Columns x in [0, n-1] with lo <= a0 + a1·x <= hi, widened by two samples each side (the
+// fixed-point inside test decides). Sequencer control, not datapath: double is fine here.
+void footprint(double a0, double a1, double lo, double hi, int n, int& first, int& last) {
+  if (a1 == 0.0) {
+    if (!(a0 >= lo - 1e-6 && a0 <= hi + 1e-6)) {
+      first = 0;
+      last = -1;
+    }
+    return;
+  }
+  double x0 = (lo - a0) / a1, x1 = (hi - a0) / a1;
+  if (x0 > x1) std::swap(x0, x1);
+  const double f = std::clamp(std::ceil(x0) - 2.0, -1.0, static_cast<double>(n));
+  const double l = std::clamp(std::floor(x1) + 2.0, -1.0, static_cast<double>(n));
+  first = std::max(first, static_cast<int>(f));
+  last = std::min(last, static_cast<int>(l));
+}
+
+// Everything the per-sample datapath needs, built once per render by the host.
+struct Datapath {
+  DatapathConfig cfg;
+  ViewSetup view;
+  int nx = 0, ny = 0, nz = 0;
+  int pf = 20, wb = 12, up = 4, cf = 16;
+  bool classify_first = false, cf_weighted = false, shade = false, correct = false;
+  std::vector<uint16_t> value_of;  // internal 16-bit value of each voxel word
+  std::vector<Rgba> rgba_of;       // classify-first: classified (weighted) RGBA of each word
+  Classifier classifier;
+  OpacityCorrector opacity;
+  GradientCorrector gcorr;
+  PhongTerms phong;
+  ReflectanceMap rmap;
+  Reflectance emissive_only;
+  int64_t spec_color[3] = {0, 0, 0};
+  CompositorConfig comp;
+  dmat3 g_double{1.0};
+  double depth_far = 1.0;
+  // fixed-point DDA registers
+  int64_t ox = 0, oy = 0, oz = 0, dxx = 0, dxy = 0, dxz = 0, dyx = 0, dyy = 0, dyz = 0, dzz = 0;
+  int64_t d0 = 0, dDx = 0, dDy = 0, dDz = 0;
+  int64_t xmax = 0, ymax = 0;
+  bool crop = false;
+  int64_t crop_lo[3] = {0, 0, 0}, crop_hi[3] = {0, 0, 0};
+};
+
+Datapath make_datapath(const Scene& s, const DatapathConfig& cfg) {
+  cfg.validate();
+  golden::check_scene(s);
+  Datapath p;
+  p.cfg = cfg;
+  p.view = derive_view(s);
+  const ViewSetup& v = p.view;
+  p.nx = v.permuted_dims[0];
+  p.ny = v.permuted_dims[1];
+  p.nz = v.permuted_dims[2];
+  p.pf = cfg.position_frac;
+  p.wb = cfg.weight_bits;
+  p.up = cfg.interp_extra_frac;
+  p.cf = cfg.color_frac;
+
+  // Field extraction, per voxel word (a pure function of the word).
+  const Field& f = s.fields[s.classification.field];
+  const FieldExtractor fx{f.position, f.bits, f.format == FieldFormat::UnsignedFraction};
+  const Volume& vol = *s.volume;
+  const std::size_t nwords = std::size_t{1} << vol.word_bits;
+  p.value_of.resize(nwords);
+  for (std::size_t w = 0; w < nwords; ++w) p.value_of[w] = static_cast<uint16_t>(fx(w));
+
+  // Classification.
+  p.classify_first = s.classification.order == ClassifyOrder::ClassifyFirst;
+  p.cf_weighted = s.classification.opacity_weighted;
+  p.classifier = Classifier(s.classification.table, fx.fraction, p.classify_first ? 0 : p.up, p.cf);
+  if (p.classify_first) {
+    p.rgba_of.resize(nwords);
+    for (std::size_t w = 0; w < nwords; ++w) {
+      Rgba c;
+      if (cfg.exact_classification) {
+        const auto e = p.classifier.exact(p.value_of[w]);
+        for (int k = 0; k < 4; ++k) c[k] = to_code(e[k], p.cf);
+      } else {
+        c = p.classifier.lookup(p.value_of[w]);
+      }
+      if (p.cf_weighted)
+        for (int k = 0; k < 3; ++k) c[k] = weight_color(c[3], c[k], p.cf);
+      p.rgba_of[w] = c;
+    }
+  }
+
+  // Opacity correction: exponent Δ/Δ₀ as the golden defines it.
+  double ref = s.opacity_correction.reference_spacing;
+  if (!(ref > 0.0)) {
+    ref = std::numeric_limits<double>::infinity();
+    for (int c = 0; c < 3; ++c) ref = std::min(ref, glm::length(dvec3(s.correction[c])));
+  }
+  p.correct = s.opacity_correction.enabled &&
+              (s.blend.mode == BlendMode::FrontToBack || s.blend.mode == BlendMode::BackToFront);
+  p.opacity =
+      OpacityCorrector(p.correct, v.sample_spacing_object / ref, cfg.opacity_index_bits, p.cf);
+
+  // Gradient correction and illumination.
+  p.shade = s.shading.enabled;
+  p.gcorr =
+      GradientCorrector(v.gradient_correction, v.gradient_correction_diagonal, cfg.gcorr_frac);
+  p.g_double = v.gradient_correction;
+  const dmat4 world_to_image = s.camera.viewport * s.camera.projection * s.camera.view;
+  const dvec3 ray_world = dvec3(glm::inverse(world_to_image) * dvec4(0.0, 0.0, 1.0, 0.0));
+  p.phong = make_phong_terms(s.shading, -glm::normalize(ray_world), v.lighting_rotation);
+  if (p.shade) p.rmap = ReflectanceMap(p.phong, cfg);
+  p.emissive_only = {to_code(std::clamp(s.shading.material.emissive, 0.0, 15.0), cfg.rmap_frac), 0};
+  for (int k = 0; k < 3; ++k)
+    p.spec_color[k] = to_code(std::max(0.0, s.shading.material.specular_color[k]), p.cf);
+
+  p.comp = CompositorConfig::make(s, cfg);
+  const dvec4 far4 = s.camera.viewport * dvec4(0.0, 0.0, 1.0, 1.0);
+  p.depth_far = far4.z / far4.w;
+
+  // DDA registers (Fig. 6), rounded once by the host.
+  p.ox = to_code(v.origin_xv, p.pf);
+  p.oy = to_code(v.origin_yv, p.pf);
+  p.oz = to_code(v.origin_zv, p.pf);
+  p.dxx = to_code(v.dxv_xs, p.pf);
+  p.dxy = to_code(v.dxv_ys, p.pf);
+  p.dxz = to_code(v.dxv_zs, p.pf);
+  p.dyx = to_code(v.dyv_xs, p.pf);
+  p.dyy = to_code(v.dyv_ys, p.pf);
+  p.dyz = to_code(v.dyv_zs, p.pf);
+  p.dzz = to_code(v.dzv_zs, p.pf);
+  p.d0 = to_code(v.depth0, cfg.depth_frac);
+  p.dDx = to_code(v.dD_xs, cfg.depth_frac);
+  p.dDy = to_code(v.dD_ys, cfg.depth_frac);
+  p.dDz = to_code(v.dD_zs, cfg.depth_frac);
+  p.xmax = static_cast<int64_t>(p.nx - 1) << p.pf;
+  p.ymax = static_cast<int64_t>(p.ny - 1) << p.pf;
+  p.crop = s.crop.enabled;
+  for (int a = 0; a < 3; ++a) {
+    p.crop_lo[a] = to_code(s.crop.lo[a], p.pf);
+    p.crop_hi[a] = to_code(s.crop.hi[a], p.pf);
+  }
+  return p;
+}
+
+template <int NC>
+class FunctionalRenderer {
+ public:
+  FunctionalRenderer(Datapath& p, const Volume& vol, int w, int h)
+      : p_(p), vol_(vol), w_(w), h_(h) {
+    const std::size_t n = static_cast<std::size_t>(p.nx) * p.ny * NC;
+    for (auto& c : cache_) c.data.resize(n);
+    bzs_.resize(n);
+    for (int k = 0; k < NC; ++k) up_[k] = (NC == 7 && k < 4) ? 0 : p.up;
+  }
+
+  void render(std::vector<RayAccumulator>& px, FunctionalStats& st) {
+    const bool btf = p_.comp.mode == BlendMode::BackToFront;
+    const int slices = p_.view.last_slice;
+    for (int k = 0; k < slices; ++k) sample_stepper(btf ? slices - 1 - k : k, px, st);
+  }
+
+ private:
+  struct VoxelSlice {
+    int index = -1;
+    std::vector<int32_t> data;
+  };
+
+  // The voxelStepper's per-voxel records of permuted voxel slice zv: field value (or
+  // classified RGBA) and the three central differences, unpermuted axes.
+  const int32_t* voxel_slice(int zv, int keep) {
+    for (auto& c : cache_)
+      if (c.index == zv) return c.data.data();
+    VoxelSlice& c = cache_[0].index == keep ? cache_[1] : cache_[0];
+    c.index = zv;
+    const auto& ax = p_.view.axis;
+    int u[3];
+    u[ax[2]] = p_.view.flip[2] ? p_.nz - 1 - zv : zv;
+    const std::ptrdiff_t stride[3] = {1, vol_.dims[0],
+                                      static_cast<std::ptrdiff_t>(vol_.dims[0]) * vol_.dims[1]};
+    const uint16_t* words = vol_.words.data();
+    const uint16_t* val = p_.value_of.data();
+    int32_t* out = c.data.data();
+    for (int yv = 0; yv < p_.ny; ++yv) {
+      u[ax[1]] = yv;
+      for (int xv = 0; xv < p_.nx; ++xv, out += NC) {
+        u[ax[0]] = xv;
+        const std::ptrdiff_t i = u[0] * stride[0] + u[1] * stride[1] + u[2] * stride[2];
+        int32_t d[3];
+        for (int a = 0; a < 3; ++a) {
+          const std::ptrdiff_t upo = u[a] + 1 < vol_.dims[a] ? stride[a] : 0;
+          const std::ptrdiff_t dno = u[a] > 0 ? stride[a] : 0;
+          d[a] = central_difference(val[words[i + upo]], val[words[i - dno]]);
+        }
+        if constexpr (NC == 7) {
+          const Rgba& c4 = p_.rgba_of[words[i]];
+          for (int k = 0; k < 4; ++k) out[k] = static_cast<int32_t>(c4[k]);
+          for (int a = 0; a < 3; ++a) out[4 + a] = d[a];
+        } else {
+          out[0] = val[words[i]];
+          for (int a = 0; a < 3; ++a) out[1 + a] = d[a];
+        }
+      }
+    }
+    return c.data.data();
+  }
+
+  // voxelStepper: slice buffer of z-interpolated records at z_v (code, pf fraction bits).
+  void voxel_stepper(int64_t zv, FunctionalStats& st) {
+    const CellWeight cz = cell_weight(
+        std::clamp<int64_t>(zv, 0, static_cast<int64_t>(p_.nz - 1) << p_.pf), p_.pf, p_.wb, p_.nz);
+    const int32_t* s0 = voxel_slice(cz.i0, cz.i1);
+    const int32_t* s1 = voxel_slice(cz.i1, cz.i0);
+    const std::size_t n = bzs_.size() / NC;
+    int32_t* o = bzs_.data();
+    const int wb = p_.wb;
+    for (std::size_t i = 0; i < n; ++i, s0 += NC, s1 += NC, o += NC)
+      for (int k = 0; k < NC; ++k)
+        o[k] = static_cast<int32_t>(lerp_code(s0[k], s1[k], cz.w, wb, up_[k]));
+    st.z_multiplies += n * NC;
+  }
+
+  void shade(Rgba& c, const int32_t* d, FunctionalStats& st) {
+    ++st.shaded;
+    st.gradient_multiplies += p_.gcorr.multiplies();
+    if (p_.cfg.exact_shading) {
+      const dvec3 g = p_.g_double * dvec3(d[0], d[1], d[2]);
+      const double n2 = glm::dot(g, g);
+      double kd = p_.phong.emissive, ks = 0.0;
+      if (n2 > 0.0) p_.phong.evaluate(g / std::sqrt(n2), kd, ks);
+      const double one = std::ldexp(1.0, p_.cf);
+      for (int k = 0; k < 3; ++k) {
+        const double v = c[k] * kd + ks * p_.spec_color[k];
+        c[k] = static_cast<int64_t>(std::nearbyint(std::clamp(v, 0.0, one)));
+      }
+      return;
+    }
+    const auto g = p_.gcorr.apply(d);
+    std::array<int32_t, 3> n;
+    const Reflectance r = block_normalise(g, n) ? p_.rmap.lookup(n) : p_.emissive_only;
+    for (int k = 0; k < 3; ++k)
+      c[k] = shade_channel(c[k], p_.spec_color[k], r, p_.cf, p_.cfg.rmap_frac);
+  }
+
+  // One interpolated sample through classification, correction, illumination, compositing.
+  bool process(RayAccumulator& px, const int32_t* s, int64_t depth, FunctionalStats& st) {
+    Rgba c;
+    const int32_t* d;
+    if constexpr (NC == 7) {
+      c = {s[0], s[1], s[2], s[3]};
+      if (p_.cf_weighted)
+        for (int k = 0; k < 3; ++k) c[k] = unweight_color(s[k], s[3], p_.cf);
+      d = s + 4;
+    } else {
+      if (p_.cfg.exact_classification) {
+        const auto e = p_.classifier.exact(std::ldexp(static_cast<double>(s[0]), -p_.up));
+        for (int k = 0; k < 4; ++k) c[k] = to_code(e[k], p_.cf);
+      } else {
+        c = p_.classifier.lookup(s[0]);
+      }
+      d = s + 1;
+    }
+    switch (p_.comp.mode) {
+      case BlendMode::FrontToBack:
+      case BlendMode::BackToFront: {
+        if (p_.correct) c[3] = p_.cfg.exact_opacity ? p_.opacity.exact(c[3]) : p_.opacity(c[3]);
+        if (p_.shade && (c[3] > 0 || !p_.comp.weighted)) shade(c, d, st);
+        break;
+      }
+      case BlendMode::Mip:
+      case BlendMode::MinIp:
+        if (p_.shade) shade(c, d, st);
+        break;
+      case BlendMode::SumAndCount:
+        break;
+    }
+    return composite(px, c, depth, p_.comp);
+  }
+
+  bool inside_crop(int64_t xv, int64_t yv, int64_t zv) const {
+    int64_t u[3];
+    const auto& ax = p_.view.axis;
+    u[ax[0]] = xv;
+    u[ax[1]] = yv;
+    u[ax[2]] = p_.view.flip[2] ? (static_cast<int64_t>(p_.nz - 1) << p_.pf) - zv : zv;
+    for (int a = 0; a < 3; ++a)
+      if (u[a] < p_.crop_lo[a] || u[a] > p_.crop_hi[a]) return false;
+    return true;
+  }
+
+  // sampleStepper for slice z_s.
+  void sample_stepper(int zs, std::vector<RayAccumulator>& px, FunctionalStats& st) {
+    const ViewSetup& v = p_.view;
+    const int64_t zv = p_.oz + zs * p_.dzz;
+    const double zvd = v.origin_zv + v.dzv_zs * zs;
+    // Footprint rows (control, double): the slice rectangle mapped to sample space.
+    const dmat4& r = v.resample;
+    double ylo = std::numeric_limits<double>::infinity(), yhi = -ylo;
+    for (int c = 0; c < 4; ++c) {
+      const double xv = (c & 1) ? p_.nx - 1 : 0, yv = (c & 2) ? p_.ny - 1 : 0;
+      const double ys = r[0][1] * xv + r[1][1] * yv + r[2][1] * zvd + r[3][1];
+      ylo = std::min(ylo, ys);
+      yhi = std::max(yhi, ys);
+    }
+    const int y_first = std::max(0, static_cast<int>(std::ceil(ylo)) - 2);
+    const int y_last = std::min(h_ - 1, static_cast<int>(std::floor(yhi)) + 2);
+    if (y_first > y_last) return;
+
+    bool built = false;
+    const int pf = p_.pf, wb = p_.wb, nx = p_.nx, ny = p_.ny;
+    const int64_t xslice = p_.ox + zs * p_.dxz, yslice = p_.oy + zs * p_.dyz;
+    const int64_t dslice = p_.d0 + zs * p_.dDz;
+    int32_t s[NC];
+    for (int ys = y_first; ys <= y_last; ++ys) {
+      const int64_t xrow = xslice + ys * p_.dxy, yrow = yslice + ys * p_.dyy;
+      const int64_t drow = dslice + ys * p_.dDy;
+      int first = 0, last = w_ - 1;
+      const double sc = std::ldexp(1.0, -pf);
+      footprint(xrow * sc, p_.dxx * sc, 0.0, nx - 1.0, w_, first, last);
+      footprint(yrow * sc, p_.dyx * sc, 0.0, ny - 1.0, w_, first, last);
+      if (first > last) continue;
+      int64_t xv = xrow + first * p_.dxx, yv = yrow + first * p_.dyx;
+      int64_t d = drow + first * p_.dDx;
+      RayAccumulator* prow = px.data() + static_cast<std::size_t>(ys) * w_;
+      for (int xs = first; xs <= last; ++xs, xv += p_.dxx, yv += p_.dyx, d += p_.dDx) {
+        if (xv < 0 || xv > p_.xmax || yv < 0 || yv > p_.ymax) continue;
+        if (p_.crop && !inside_crop(xv, yv, zv)) continue;
+        RayAccumulator& pix = prow[xs];
+        if (pix.done) {
+          ++st.samples_skipped_ert;
+          continue;
+        }
+        if (!built) {
+          voxel_stepper(zv, st);
+          built = true;
+        }
+        const CellWeight cx = cell_weight(xv, pf, wb, nx);
+        const CellWeight cy = cell_weight(yv, pf, wb, ny);
+        const int32_t* b00 = &bzs_[(static_cast<std::size_t>(cy.i0) * nx + cx.i0) * NC];
+        const int32_t* b01 = &bzs_[(static_cast<std::size_t>(cy.i0) * nx + cx.i1) * NC];
+        const int32_t* b10 = &bzs_[(static_cast<std::size_t>(cy.i1) * nx + cx.i0) * NC];
+        const int32_t* b11 = &bzs_[(static_cast<std::size_t>(cy.i1) * nx + cx.i1) * NC];
+        for (int k = 0; k < NC; ++k)
+          s[k] = static_cast<int32_t>(lerp_code(lerp_code(b00[k], b01[k], cx.w, wb),
+                                                lerp_code(b10[k], b11[k], cx.w, wb), cy.w, wb));
+        ++st.samples;
+        if (process(pix, s, d, st)) ++st.rays_terminated;
+      }
+    }
+  }
+
+  Datapath& p_;
+  const Volume& vol_;
+  int w_, h_;
+  int up_[NC];
+  VoxelSlice cache_[2];
+  std::vector<int32_t> bzs_;
+};
+
+uint64_t fnv1a(const std::vector<uint64_t>& v) {
+  uint64_t h = 1469598103934665603ull;
+  for (uint64_t x : v)
+    for (int b = 0; b < 8; ++b) {
+      h ^= (x >> (8 * b)) & 0xFF;
+      h *= 1099511628211ull;
+    }
+  return h;
+}
+
+}  // namespace
+
+std::string digest_hex(uint64_t digest) {
+  static const char* hex = "0123456789abcdef";
+  std::string s(16, '0');
+  for (int i = 0; i < 16; ++i) s[15 - i] = hex[(digest >> (4 * i)) & 15];
+  return s;
+}
+
+FunctionalResult render_functional(const Scene& scene, const DatapathConfig& config) {
+  const auto t0 = std::chrono::steady_clock::now();
+  Datapath p = make_datapath(scene, config);
+  const int w = scene.camera.width, h = scene.camera.height;
+  std::vector<RayAccumulator> px(static_cast<std::size_t>(w) * h);
+  FunctionalResult res;
+  FunctionalStats& st = res.stats;
+  st.rays = px.size();
+  st.slices = p.view.last_slice;
+  if (p.classify_first) {
+    FunctionalRenderer<7> r(p, *scene.volume, w, h);
+    r.render(px, st);
+  } else {
+    FunctionalRenderer<4> r(p, *scene.volume, w, h);
+    r.render(px, st);
+  }
+  st.xy_multiplies = st.samples * (p.classify_first ? 7 : 4) * 3;
+
+  // Output pixels.
+  Image& img = res.image;
+  img = Image(w, h);
+  res.codes.resize(px.size() * 5);
+  const int ob = config.output_bits;
+  const double full = static_cast<double>((int64_t{1} << ob) - 1);
+  const double dfull = static_cast<double>((int64_t{1} << config.depth_bits) - 1);
+  const bool sum = scene.blend.mode == BlendMode::SumAndCount;
+  const int64_t far_code =
+      std::clamp<int64_t>(to_code(p.depth_far * dfull, 0), 0, static_cast<int64_t>(dfull));
+  for (std::size_t i = 0; i < px.size(); ++i) {
+    const RayAccumulator& a = px[i];
+    for (int k = 0; k < 4; ++k) {
+      uint64_t code;
+      double value;
+      if (sum) {
+        code = k < 2 ? static_cast<uint64_t>(a.c[k]) : 0;
+        value = k == 0 ? a.c[0] / 4095.0 : (k == 1 ? static_cast<double>(a.c[1]) : 0.0);
+      } else if (config.exact_output) {
+        code = static_cast<uint64_t>(a.c[k]);
+        value = std::ldexp(static_cast<double>(a.c[k]), -p.cf);
+      } else {
+        code = static_cast<uint64_t>(output_code(a.c[k], p.cf, ob));
+        value = code / full;
+      }
+      res.codes[5 * i + k] = code;
+      img.rgba[4 * i + k] = value;
+    }
+    const int64_t dc = a.have_depth ? a.depth : far_code;
+    res.codes[5 * i + 4] = static_cast<uint64_t>(dc);
+    img.depth[i] = a.have_depth ? dc / dfull : p.depth_far;
+  }
+  res.digest = fnv1a(res.codes);
+  st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  img.metadata["mode"] = "functional";
+  img.metadata["samples"] = std::to_string(st.samples);
+  img.metadata["samples_skipped_ert"] = std::to_string(st.samples_skipped_ert);
+  img.metadata["rays_terminated"] = std::to_string(st.rays_terminated);
+  img.metadata["slices"] = std::to_string(st.slices);
+  img.metadata["datapath"] = config.describe();
+  img.metadata["digest"] = digest_hex(res.digest);
+  img.metadata["host_seconds"] = std::to_string(st.seconds);
+  return res;
+}
+
+}  // namespace vpsim
