@@ -20,11 +20,12 @@ DdrController::DdrController(int channel, const DdrPart& part, int burst_length,
       policy_(make_row_policy(cfg.row_policy)),
       window_(sched_->window()),
       protect_(sched_->protects_open_rows()),
+      prio_hit_(sched_->priority(true)),
+      prio_other_(sched_->priority(false)),
       hits_(static_cast<std::size_t>(part.banks), 0),
       refresh_due_(cfg.refresh ? static_cast<Cycle>(part.trefi) : kNever) {
   if (cfg.queue_depth < 1) fail("BadParam", "queue depth {} < 1", cfg.queue_depth);
   queue_.reserve(depth_);
-  cand_.resize(depth_);
   next_ = refresh_due_;
 }
 
@@ -35,8 +36,25 @@ bool DdrController::enqueue(const MemRequest& r, Cycle now) {
   }
   occupancy(now);
   queue_.push_back({r});
-  if (dev_.open_row(r.loc.bank) == r.loc.row) ++hits_[static_cast<std::size_t>(r.loc.bank)];
-  next_ = std::min(next_, now);
+  const bool hit = dev_.open_row(r.loc.bank) == r.loc.row;
+  if (hit) ++hits_[static_cast<std::size_t>(r.loc.bank)];
+  const int idx = static_cast<int>(queue_.size()) - 1;
+  if (plan_dirty_) {
+    // replanned at the next tick
+  } else if (hit && plan_.index >= 0 && plan_.cmd == DdrCmd::PRE && protect_ &&
+             queue_[static_cast<std::size_t>(plan_.index)].req.loc.bank == r.loc.bank) {
+    plan_dirty_ = true;  // the planned PRE would now close a row this request hits
+  } else if (idx < window_) {
+    // The newcomer is the youngest: it wins only by being ready earlier or by priority.
+    DdrCmd cmd;
+    Cycle at;
+    bool h;
+    candidate(queue_.back(), now, cmd, at, h);
+    const int prio = h ? prio_hit_ : prio_other_;
+    if (plan_.index < 0 || at < plan_.at || (at == plan_.at && prio < plan_.prio))
+      plan_ = {idx, at, cmd, prio};
+  }
+  next_ = plan_dirty_ ? now : std::min(next_, plan_.at);
   return true;
 }
 
@@ -65,39 +83,73 @@ bool DdrController::refresh_step(Cycle t) {
   return true;
 }
 
-bool DdrController::tick(Cycle t) {
-  if (t < next_) return false;
-  if (t >= refresh_due_) return refresh_step(t);
-  if (queue_.empty()) {
-    next_ = refresh_due_;
-    return false;
+void DdrController::candidate(const Entry& e, Cycle from, DdrCmd& cmd, Cycle& at, bool& hit) const {
+  const DramAddr& a = e.req.loc;
+  const int open = dev_.open_row(a.bank);
+  hit = open == a.row;
+  if (hit)
+    cmd = e.req.write ? DdrCmd::WR : DdrCmd::RD;
+  else
+    cmd = open < 0 ? DdrCmd::ACT : DdrCmd::PRE;
+  at = std::max(from, dev_.earliest(cmd, a.bank));
+  if (cmd == DdrCmd::PRE && protect_ && hits_[static_cast<std::size_t>(a.bank)] > 0) at = kNever;
+}
+
+void DdrController::replan(Cycle from) {
+  plan_ = Plan{};
+  plan_dirty_ = false;
+  // Per bank, once: the earliest cycle of each command kind.
+  struct BankNext {
+    int open;
+    Cycle rd, wr, act, pre;
+  };
+  BankNext bn[64];
+  const int banks = dev_.banks();
+  for (int b = 0; b < banks; ++b) {
+    BankNext& x = bn[b];
+    x.open = dev_.open_row(b);
+    x.rd = std::max(from, dev_.earliest(DdrCmd::RD, b));
+    x.wr = std::max(from, dev_.earliest(DdrCmd::WR, b));
+    x.act = std::max(from, dev_.earliest(DdrCmd::ACT, b));
+    x.pre = protect_ && hits_[static_cast<std::size_t>(b)] > 0
+                ? kNever
+                : std::max(from, dev_.earliest(DdrCmd::PRE, b));
   }
-  // List the next command of each request the scheduler looks at.
   const int n = std::min(static_cast<int>(queue_.size()), window_);
   for (int i = 0; i < n; ++i) {
-    const DramAddr& a = queue_[static_cast<std::size_t>(i)].req.loc;
-    const bool wr = queue_[static_cast<std::size_t>(i)].req.write;
-    const int open = dev_.open_row(a.bank);
-    Candidate& c = cand_[static_cast<std::size_t>(i)];
-    if (open == a.row) {
-      c.cmd = wr ? DdrCmd::WR : DdrCmd::RD;
-      c.hit = true;
+    const Entry& e = queue_[static_cast<std::size_t>(i)];
+    const BankNext& x = bn[e.req.loc.bank];
+    DdrCmd cmd;
+    Cycle at;
+    int prio;
+    if (x.open == e.req.loc.row) {
+      cmd = e.req.write ? DdrCmd::WR : DdrCmd::RD;
+      at = e.req.write ? x.wr : x.rd;
+      prio = prio_hit_;
+    } else if (x.open < 0) {
+      cmd = DdrCmd::ACT, at = x.act, prio = prio_other_;
     } else {
-      c.cmd = open < 0 ? DdrCmd::ACT : DdrCmd::PRE;
-      c.hit = false;
+      cmd = DdrCmd::PRE, at = x.pre, prio = prio_other_;
     }
-    c.ready = dev_.earliest(c.cmd, a.bank);
-    if (c.cmd == DdrCmd::PRE && protect_ && hits_[static_cast<std::size_t>(a.bank)] > 0)
-      c.ready = kNever;
+    if (at < plan_.at || (at == plan_.at && prio < plan_.prio)) plan_ = {i, at, cmd, prio};
   }
-  Cycle wake = kNever;
-  int pick = sched_->pick(cand_.data(), n, t, &wake);
-  if (pick < 0) {
-    next_ = std::min(wake, refresh_due_);
+}
+
+bool DdrController::tick(Cycle t) {
+  if (t < next_) return false;
+  if (t >= refresh_due_) {
+    bool issued = refresh_step(t);
+    if (issued) plan_dirty_ = true;
+    return issued;
+  }
+  if (plan_dirty_) replan(t);
+  if (plan_.index < 0 || plan_.at > t) {
+    next_ = std::min(plan_.at, refresh_due_);
     return false;
   }
-  issue(static_cast<std::size_t>(pick), cand_[static_cast<std::size_t>(pick)].cmd, t);
-  next_ = t + 1;
+  issue(static_cast<std::size_t>(plan_.index), plan_.cmd, t);
+  replan(t + 1);
+  next_ = std::min(plan_.at, refresh_due_);
   return true;
 }
 

@@ -102,7 +102,16 @@ class DdrController {
     MemRequest req;
     bool needed_act = false, needed_pre = false;
   };
+  struct Plan {
+    int index = -1;  // request to serve, -1 when the queue is empty
+    Cycle at = kNever;
+    DdrCmd cmd = DdrCmd::ACT;
+    int prio = 0;
+  };
   bool refresh_step(Cycle t);
+  // Next command of request i and the cycle it can issue (>= from).
+  void candidate(const Entry& e, Cycle from, DdrCmd& cmd, Cycle& at, bool& hit) const;
+  void replan(Cycle from);
   void issue(std::size_t i, DdrCmd cmd, Cycle t);
   void trace(Cycle t, DdrCmd cmd, int bank, int row, int col);
   void occupancy(Cycle t) {
@@ -118,8 +127,10 @@ class DdrController {
   std::unique_ptr<RowPolicy> policy_;
   int window_;
   bool protect_;
+  int prio_hit_, prio_other_;
   std::vector<Entry> queue_;
-  std::vector<Candidate> cand_;
+  Plan plan_;
+  bool plan_dirty_ = false;
   std::vector<int> hits_;  // per bank: queued requests hitting the open row
   Cycle next_ = kNever;
   Cycle refresh_due_;

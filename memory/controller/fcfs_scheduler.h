@@ -12,12 +12,7 @@ class FcfsScheduler final : public Scheduler {
   const char* name() const override { return kName; }
   int window() const override { return 1; }
   bool protects_open_rows() const override { return false; }
-  int pick(const Candidate* c, int n, Cycle now, Cycle* wake) const override {
-    if (n == 0) return *wake = kNever, -1;
-    if (c[0].ready <= now) return 0;
-    *wake = c[0].ready;
-    return -1;
-  }
+  int priority(bool) const override { return 0; }
 };
 
 }  // namespace vpsim::memory

@@ -22,7 +22,8 @@ StreamResult run_stream(MemorySystem& mem, Pattern& pattern, Cycle start) {
     }
     bool progress = mem.tick(t) || sent;
     dd.observe(progress, mem.clock().time_of(t));
-    Cycle nt = mem.next_event(t + 1);
+    // A slot freed this cycle lets the waiting head in at the next one.
+    Cycle nt = have && mem.can_accept(addr) ? t + 1 : mem.next_event(t + 1);
     if (nt == kNever) {
       if (have || mem.busy())
         fail("Deadlock", "memory stream stalled at cycle {}\n{}", t, dd.report(0));
