@@ -33,9 +33,9 @@ class Classifier {
   int index(int64_t v) const {
     int64_t i;
     if (fraction_) {
-      i = static_cast<int64_t>((static_cast<unsigned __int128>(v) * scale_ +
-                                (static_cast<unsigned __int128>(1) << (kScaleShift - 1))) >>
-                               kScaleShift);
+      // v < 2^(16 + in_frac) and scale < 2^(36 - in_frac): the product fits 52 bits.
+      i = static_cast<int64_t>(
+          (static_cast<uint64_t>(v) * scale_ + (uint64_t{1} << (kScaleShift - 1))) >> kScaleShift);
     } else {
       i = round_shift<rtl::Rounding::RoundHalfUp>(v, in_frac_);
     }

@@ -50,7 +50,7 @@ struct CompositorConfig {
 };
 
 inline int64_t mul_round(int64_t a, int64_t b, int f) {
-  return round_shift<rtl::Rounding::RoundHalfEven>(a * b, f);
+  return round_shift_half_even(a * b, f);
 }
 
 // Depth DDA value -> depth_bits code of [0, 1].
@@ -63,7 +63,8 @@ inline int64_t depth_code(int64_t d, const CompositorConfig& k) {
 }
 
 // Composites one classified, shaded, corrected sample; returns true when the ray terminates.
-inline bool composite(RayAccumulator& px, const Rgba& c, int64_t depth, const CompositorConfig& k) {
+[[gnu::always_inline]] inline bool composite(RayAccumulator& px, const Rgba& c, int64_t depth,
+                                             const CompositorConfig& k) {
   const int64_t one = int64_t{1} << k.f;
   const int64_t a = c[3];
   switch (k.mode) {

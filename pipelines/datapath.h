@@ -73,6 +73,12 @@ inline int64_t round_shift(int64_t num, int d) {
   return rtl::detail::shift_right_round<R>(num, d);
 }
 
+// num · 2^-d rounded half even, d >= 1, branch-free: floor((num + 2^(d-1) - 1 + q0) / 2^d)
+// with q0 the last bit of floor(num / 2^d). Bit-identical to round_shift<RoundHalfEven>.
+inline int64_t round_shift_half_even(int64_t num, int d) {
+  return (num + (int64_t{1} << (d - 1)) - 1 + ((num >> d) & 1)) >> d;
+}
+
 // Saturation to an unsigned range [0, hi] / a signed range [lo, hi].
 inline int64_t saturate(int64_t v, int64_t lo, int64_t hi) {
   return v < lo ? lo : (v > hi ? hi : v);

@@ -27,12 +27,11 @@ struct CellWeight {
   int32_t w = 0;
 };
 
-// Cell and weight of position `pos` (pf fraction bits, 0 <= pos <= (n-1)·2^pf) on an axis of
-// n voxels, with wb-bit weights.
+// Cell and weight of position `pos` (pf fraction bits, 0 <= pos <= (n-1)·2^pf: the caller's
+// inside test) on an axis of n voxels, with wb-bit weights.
 inline CellWeight cell_weight(int64_t pos, int pf, int wb, int n) {
-  const int64_t q = round_shift<rtl::Rounding::RoundHalfEven>(pos, pf - wb);
-  const int64_t hi = static_cast<int64_t>(n - 1) << wb;
-  const int64_t c = std::clamp<int64_t>(q, 0, hi);
+  const int64_t q = pf > wb ? round_shift_half_even(pos, pf - wb) : pos;
+  const int64_t c = n > 1 ? q : 0;  // 0 <= q <= (n-1)·2^wb for an inside position
   CellWeight r;
   r.i0 = static_cast<int>(c >> wb);
   r.w = static_cast<int32_t>(c & ((int64_t{1} << wb) - 1));
@@ -43,7 +42,8 @@ inline CellWeight cell_weight(int64_t pos, int pf, int wb, int n) {
 // a + w (b - a) with wb-bit weight, `up` extra fraction bits in the result, round half even.
 inline int64_t lerp_code(int64_t a, int64_t b, int64_t w, int wb, int up = 0) {
   const int64_t num = (a << wb) + w * (b - a);
-  return round_shift<rtl::Rounding::RoundHalfEven>(num, wb - up);
+  const int d = wb - up;
+  return d > 0 ? round_shift_half_even(num, d) : num << (-d);
 }
 
 }  // namespace vpsim::pipelines

@@ -177,6 +177,11 @@ class FunctionalRenderer {
     for (auto& c : cache_) c.data.resize(n);
     bzs_.resize(n);
     for (int k = 0; k < NC; ++k) up_[k] = (NC == 7 && k < 4) ? 0 : p.up;
+    const CompositorConfig& k = p.comp;
+    skip_zero_alpha_ = k.weighted && k.depth_mode == DepthOutput::FirstNonZero &&
+                       (k.mode == BlendMode::FrontToBack || k.mode == BlendMode::BackToFront) &&
+                       !(k.ert && k.ert_code == 0);
+    ert_ = k.ert;
   }
 
   void render(std::vector<RayAccumulator>& px, FunctionalStats& st) {
@@ -199,24 +204,25 @@ class FunctionalRenderer {
     VoxelSlice& c = cache_[0].index == keep ? cache_[1] : cache_[0];
     c.index = zv;
     const auto& ax = p_.view.axis;
-    int u[3];
-    u[ax[2]] = p_.view.flip[2] ? p_.nz - 1 - zv : zv;
+    const int uz = p_.view.flip[2] ? p_.nz - 1 - zv : zv;
     const std::ptrdiff_t stride[3] = {1, vol_.dims[0],
                                       static_cast<std::ptrdiff_t>(vol_.dims[0]) * vol_.dims[1]};
+    const std::ptrdiff_t sx = stride[ax[0]], sy = stride[ax[1]], sz = stride[ax[2]];
+    // Neighbour offsets along the unpermuted axes of y_v and z_v (clamped at the edges).
+    const std::ptrdiff_t z_up = uz + 1 < vol_.dims[ax[2]] ? sz : 0, z_dn = uz > 0 ? sz : 0;
     const uint16_t* words = vol_.words.data();
     const uint16_t* val = p_.value_of.data();
     int32_t* out = c.data.data();
+    const int nx = p_.nx;
     for (int yv = 0; yv < p_.ny; ++yv) {
-      u[ax[1]] = yv;
-      for (int xv = 0; xv < p_.nx; ++xv, out += NC) {
-        u[ax[0]] = xv;
-        const std::ptrdiff_t i = u[0] * stride[0] + u[1] * stride[1] + u[2] * stride[2];
+      const std::ptrdiff_t y_up = yv + 1 < p_.ny ? sy : 0, y_dn = yv > 0 ? sy : 0;
+      std::ptrdiff_t i = yv * sy + uz * sz;
+      for (int xv = 0; xv < nx; ++xv, out += NC, i += sx) {
+        const std::ptrdiff_t x_up = xv + 1 < nx ? sx : 0, x_dn = xv > 0 ? sx : 0;
         int32_t d[3];
-        for (int a = 0; a < 3; ++a) {
-          const std::ptrdiff_t upo = u[a] + 1 < vol_.dims[a] ? stride[a] : 0;
-          const std::ptrdiff_t dno = u[a] > 0 ? stride[a] : 0;
-          d[a] = central_difference(val[words[i + upo]], val[words[i - dno]]);
-        }
+        d[ax[0]] = central_difference(val[words[i + x_up]], val[words[i - x_dn]]);
+        d[ax[1]] = central_difference(val[words[i + y_up]], val[words[i - y_dn]]);
+        d[ax[2]] = central_difference(val[words[i + z_up]], val[words[i - z_dn]]);
         if constexpr (NC == 7) {
           const Rgba& c4 = p_.rgba_of[words[i]];
           for (int k = 0; k < 4; ++k) out[k] = static_cast<int32_t>(c4[k]);
@@ -239,6 +245,11 @@ class FunctionalRenderer {
     const std::size_t n = bzs_.size() / NC;
     int32_t* o = bzs_.data();
     const int wb = p_.wb;
+    if (cz.w == 0) {  // the slice lies on a voxel slice: its records, widened
+      for (std::size_t i = 0; i < n; ++i, s0 += NC, o += NC)
+        for (int k = 0; k < NC; ++k) o[k] = s0[k] << up_[k];
+      return;
+    }
     for (std::size_t i = 0; i < n; ++i, s0 += NC, s1 += NC, o += NC)
       for (int k = 0; k < NC; ++k)
         o[k] = static_cast<int32_t>(lerp_code(s0[k], s1[k], cz.w, wb, up_[k]));
@@ -267,6 +278,14 @@ class FunctionalRenderer {
       c[k] = shade_channel(c[k], p_.spec_color[k], r, p_.cf, p_.cfg.rmap_frac);
   }
 
+  Rgba classify(int32_t v) const {
+    if (!p_.cfg.exact_classification) return p_.classifier.lookup(v);
+    const auto e = p_.classifier.exact(std::ldexp(static_cast<double>(v), -p_.up));
+    Rgba c;
+    for (int k = 0; k < 4; ++k) c[k] = to_code(e[k], p_.cf);
+    return c;
+  }
+
   // One interpolated sample through classification, correction, illumination, compositing.
   bool process(RayAccumulator& px, const int32_t* s, int64_t depth, FunctionalStats& st) {
     Rgba c;
@@ -277,12 +296,7 @@ class FunctionalRenderer {
         for (int k = 0; k < 3; ++k) c[k] = unweight_color(s[k], s[3], p_.cf);
       d = s + 4;
     } else {
-      if (p_.cfg.exact_classification) {
-        const auto e = p_.classifier.exact(std::ldexp(static_cast<double>(s[0]), -p_.up));
-        for (int k = 0; k < 4; ++k) c[k] = to_code(e[k], p_.cf);
-      } else {
-        c = p_.classifier.lookup(s[0]);
-      }
+      c = classify(s[0]);
       d = s + 1;
     }
     switch (p_.comp.mode) {
@@ -351,7 +365,7 @@ class FunctionalRenderer {
         if (xv < 0 || xv > p_.xmax || yv < 0 || yv > p_.ymax) continue;
         if (p_.crop && !inside_crop(xv, yv, zv)) continue;
         RayAccumulator& pix = prow[xs];
-        if (pix.done) {
+        if (ert_ && pix.done) {
           ++st.samples_skipped_ert;
           continue;
         }
@@ -365,10 +379,21 @@ class FunctionalRenderer {
         const int32_t* b01 = &bzs_[(static_cast<std::size_t>(cy.i0) * nx + cx.i1) * NC];
         const int32_t* b10 = &bzs_[(static_cast<std::size_t>(cy.i1) * nx + cx.i0) * NC];
         const int32_t* b11 = &bzs_[(static_cast<std::size_t>(cy.i1) * nx + cx.i1) * NC];
-        for (int k = 0; k < NC; ++k)
-          s[k] = static_cast<int32_t>(lerp_code(lerp_code(b00[k], b01[k], cx.w, wb),
+        auto channel = [&](int k) {
+          return static_cast<int32_t>(lerp_code(lerp_code(b00[k], b01[k], cx.w, wb),
                                                 lerp_code(b10[k], b11[k], cx.w, wb), cy.w, wb));
+        };
         ++st.samples;
+        // A sample whose alpha is 0 leaves the ray unchanged in these blend modes (the stages
+        // are pure functions): its remaining channels are not needed.
+        if (skip_zero_alpha_) {
+          if constexpr (NC == 7) {
+            if (channel(3) == 0) continue;
+          } else {
+            if (classify(channel(0))[3] == 0) continue;
+          }
+        }
+        for (int k = 0; k < NC; ++k) s[k] = channel(k);
         if (process(pix, s, d, st)) ++st.rays_terminated;
       }
     }
@@ -378,6 +403,8 @@ class FunctionalRenderer {
   const Volume& vol_;
   int w_, h_;
   int up_[NC];
+  bool skip_zero_alpha_ = false;
+  bool ert_ = false;
   VoxelSlice cache_[2];
   std::vector<int32_t> bzs_;
 };

@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Functional bit-true renderer speed: aneurism 256^3 -> 512^2, oblique, shaded (the benchmark
+# scene testbench/regress/aneurism/scene.yaml), single thread, release build. Runs the render
+# five times and prints each run's simulated samples per host second and the median.
+#
+# Usage: scripts/bench_functional.sh [BUILD_DIR] [SCENE] [extra vpsim render args...]
+#   BUILD_DIR defaults to build; the vpsim binary must exist there (cmake --build BUILD_DIR
+#   --target vpsim). Host time is the render's own (volume loading excluded).
+set -euo pipefail
+root="$(cd "$(dirname "$0")/.." && pwd)"
+build="${1:-$root/build}"
+scene="${2:-$root/testbench/regress/aneurism/scene.yaml}"
+shift $(( $# > 2 ? 2 : $# ))
+vpsim="$build/vpsim"
+[ -x "$vpsim" ] || { echo "no $vpsim: build the vpsim target first" >&2; exit 2; }
+out="$(mktemp -d)"
+trap 'rm -rf "$out"' EXIT
+cd "$root"
+rates=()
+for i in 1 2 3 4 5; do
+  line="$("$vpsim" render "$scene" --mode functional --no-png -q -o "$out/bench.exr" "$@" | tail -1)"
+  rate="$(sed -E 's/.*, ([0-9.e+]+) samples\/s.*/\1/' <<<"$line")"
+  samples="$(sed -E 's/.*samples ([0-9]+),.*/\1/' <<<"$line")"
+  echo "run $i: $samples samples, $rate samples/s"
+  rates+=("$rate")
+done
+median="$(printf '%s\n' "${rates[@]}" | sort -g | sed -n 3p)"
+echo "functional median of 5: $median samples/s (target 5e7, stretch 1e8)"
