@@ -21,6 +21,8 @@ Classifier::Classifier(const ClassTable& table, bool fraction_field, int in_frac
                    expand(std::min<int64_t>(e.a, 4095), 4095)};
     real_[i] = {e.r / 255.0, e.g / 255.0, e.b / 255.0, e.a / 4095.0};
   }
+  alpha_.resize(n);
+  for (int i = 0; i < n; ++i) alpha_[i] = static_cast<int32_t>(entries_[i][3]);
   last_ = n - 1;
   const unsigned __int128 num = static_cast<unsigned __int128>(n - 1) << kScaleShift;
   const unsigned __int128 den = static_cast<unsigned __int128>(65535) << in_frac;

@@ -42,6 +42,8 @@ class Classifier {
     return static_cast<int>(i > last_ ? last_ : i);
   }
   const Rgba& lookup(int64_t v) const { return entries_[index(v)]; }
+  // Alpha alone (the same entry's A; a compact copy for the zero-alpha test).
+  int32_t alpha(int64_t v) const { return alpha_[index(v)]; }
 
   // Golden form: the table as a piecewise-linear function of the value (V / 2^in_frac in
   // internal units), RGBA in [0, 1].
@@ -53,6 +55,7 @@ class Classifier {
  private:
   static constexpr int kScaleShift = 40;
   std::vector<Rgba> entries_;
+  std::vector<int32_t> alpha_;
   std::vector<std::array<double, 4>> real_;
   bool fraction_ = true;
   int in_frac_ = 0;

@@ -176,7 +176,6 @@ class FunctionalRenderer {
     const std::size_t n = static_cast<std::size_t>(p.nx) * p.ny * NC;
     for (auto& c : cache_) c.data.resize(n);
     bzs_.resize(n);
-    for (int k = 0; k < NC; ++k) up_[k] = (NC == 7 && k < 4) ? 0 : p.up;
     const CompositorConfig& k = p.comp;
     skip_zero_alpha_ = k.weighted && k.depth_mode == DepthOutput::FirstNonZero &&
                        (k.mode == BlendMode::FrontToBack || k.mode == BlendMode::BackToFront) &&
@@ -196,40 +195,74 @@ class FunctionalRenderer {
     std::vector<int32_t> data;
   };
 
+  // A permuted voxel slice as read from memory: words and field values, x_v fastest.
+  struct Plane {
+    int index = -1;
+    std::vector<uint16_t> word, value;
+  };
+  const Plane& plane(int zv) {
+    Plane& pl = planes_[zv & 3];  // z_v - 1, z_v, z_v + 1 never share a slot
+    if (pl.index == zv) return pl;
+    pl.index = zv;
+    const std::size_t n = static_cast<std::size_t>(p_.nx) * p_.ny;
+    pl.word.resize(n);
+    pl.value.resize(n);
+    const auto& ax = p_.view.axis;
+    const std::ptrdiff_t stride[3] = {1, vol_.dims[0],
+                                      static_cast<std::ptrdiff_t>(vol_.dims[0]) * vol_.dims[1]};
+    const std::ptrdiff_t sx = stride[ax[0]], sy = stride[ax[1]];
+    const int uz = p_.view.flip[2] ? p_.nz - 1 - zv : zv;
+    const uint16_t* words = vol_.words.data() + uz * stride[ax[2]];
+    const uint16_t* val = p_.value_of.data();
+    std::size_t o = 0;
+    for (int yv = 0; yv < p_.ny; ++yv) {
+      const uint16_t* w = words + yv * sy;
+      for (int xv = 0; xv < p_.nx; ++xv, ++o, w += sx) {
+        pl.word[o] = *w;
+        pl.value[o] = val[*w];
+      }
+    }
+    return pl;
+  }
+
   // The voxelStepper's per-voxel records of permuted voxel slice zv: field value (or
-  // classified RGBA) and the three central differences, unpermuted axes.
+  // classified RGBA) and the three central differences, unpermuted axes; value and differences
+  // carry interp_extra_frac fraction bits (appended zeros), so a z lerp needs no shift.
   const int32_t* voxel_slice(int zv, int keep) {
     for (auto& c : cache_)
       if (c.index == zv) return c.data.data();
     VoxelSlice& c = cache_[0].index == keep ? cache_[1] : cache_[0];
     c.index = zv;
     const auto& ax = p_.view.axis;
-    const int uz = p_.view.flip[2] ? p_.nz - 1 - zv : zv;
-    const std::ptrdiff_t stride[3] = {1, vol_.dims[0],
-                                      static_cast<std::ptrdiff_t>(vol_.dims[0]) * vol_.dims[1]};
-    const std::ptrdiff_t sx = stride[ax[0]], sy = stride[ax[1]], sz = stride[ax[2]];
-    // Neighbour offsets along the unpermuted axes of y_v and z_v (clamped at the edges).
-    const std::ptrdiff_t z_up = uz + 1 < vol_.dims[ax[2]] ? sz : 0, z_dn = uz > 0 ? sz : 0;
-    const uint16_t* words = vol_.words.data();
-    const uint16_t* val = p_.value_of.data();
+    const bool flip = p_.view.flip[2];
+    // Unpermuted neighbours along z_v's axis: u + 1 is z_v - 1 when the axis is flipped.
+    const int zu = flip ? zv - 1 : zv + 1, zd = flip ? zv + 1 : zv - 1;
+    const Plane& pc = plane(zv);
+    const Plane& pu = plane(zu >= 0 && zu < p_.nz ? zu : zv);
+    const Plane& pd = plane(zd >= 0 && zd < p_.nz ? zd : zv);
     int32_t* out = c.data.data();
-    const int nx = p_.nx;
-    for (int yv = 0; yv < p_.ny; ++yv) {
-      const std::ptrdiff_t y_up = yv + 1 < p_.ny ? sy : 0, y_dn = yv > 0 ? sy : 0;
-      std::ptrdiff_t i = yv * sy + uz * sz;
-      for (int xv = 0; xv < nx; ++xv, out += NC, i += sx) {
-        const std::ptrdiff_t x_up = xv + 1 < nx ? sx : 0, x_dn = xv > 0 ? sx : 0;
+    const int nx = p_.nx, ny = p_.ny, up = p_.up;
+    const int a0 = ax[0], a1 = ax[1], a2 = ax[2];
+    for (int yv = 0; yv < ny; ++yv) {
+      const std::size_t row = static_cast<std::size_t>(yv) * nx;
+      const uint16_t* v = pc.value.data() + row;
+      const uint16_t* vyu = v + (yv + 1 < ny ? nx : 0);
+      const uint16_t* vyd = v - (yv > 0 ? nx : 0);
+      const uint16_t* vzu = pu.value.data() + row;
+      const uint16_t* vzd = pd.value.data() + row;
+      for (int xv = 0; xv < nx; ++xv, out += NC) {
+        const int xu = xv + 1 < nx ? xv + 1 : xv, xd = xv > 0 ? xv - 1 : xv;
         int32_t d[3];
-        d[ax[0]] = central_difference(val[words[i + x_up]], val[words[i - x_dn]]);
-        d[ax[1]] = central_difference(val[words[i + y_up]], val[words[i - y_dn]]);
-        d[ax[2]] = central_difference(val[words[i + z_up]], val[words[i - z_dn]]);
+        d[a0] = central_difference(v[xu], v[xd]);
+        d[a1] = central_difference(vyu[xv], vyd[xv]);
+        d[a2] = central_difference(vzu[xv], vzd[xv]);
         if constexpr (NC == 7) {
-          const Rgba& c4 = p_.rgba_of[words[i]];
+          const Rgba& c4 = p_.rgba_of[pc.word[row + xv]];
           for (int k = 0; k < 4; ++k) out[k] = static_cast<int32_t>(c4[k]);
-          for (int a = 0; a < 3; ++a) out[4 + a] = d[a];
+          for (int a = 0; a < 3; ++a) out[4 + a] = d[a] << up;
         } else {
-          out[0] = val[words[i]];
-          for (int a = 0; a < 3; ++a) out[1 + a] = d[a];
+          out[0] = static_cast<int32_t>(v[xv]) << up;
+          for (int a = 0; a < 3; ++a) out[1 + a] = d[a] << up;
         }
       }
     }
@@ -245,14 +278,13 @@ class FunctionalRenderer {
     const std::size_t n = bzs_.size() / NC;
     int32_t* o = bzs_.data();
     const int wb = p_.wb;
-    if (cz.w == 0) {  // the slice lies on a voxel slice: its records, widened
-      for (std::size_t i = 0; i < n; ++i, s0 += NC, o += NC)
-        for (int k = 0; k < NC; ++k) o[k] = s0[k] << up_[k];
+    if (cz.w == 0) {  // the slice lies on a voxel slice: its records as they are
+      slice_ = s0;
       return;
     }
     for (std::size_t i = 0; i < n; ++i, s0 += NC, s1 += NC, o += NC)
-      for (int k = 0; k < NC; ++k)
-        o[k] = static_cast<int32_t>(lerp_code(s0[k], s1[k], cz.w, wb, up_[k]));
+      for (int k = 0; k < NC; ++k) o[k] = static_cast<int32_t>(lerp_code(s0[k], s1[k], cz.w, wb));
+    slice_ = bzs_.data();
     st.z_multiplies += n * NC;
   }
 
@@ -375,10 +407,10 @@ class FunctionalRenderer {
         }
         const CellWeight cx = cell_weight(xv, pf, wb, nx);
         const CellWeight cy = cell_weight(yv, pf, wb, ny);
-        const int32_t* b00 = &bzs_[(static_cast<std::size_t>(cy.i0) * nx + cx.i0) * NC];
-        const int32_t* b01 = &bzs_[(static_cast<std::size_t>(cy.i0) * nx + cx.i1) * NC];
-        const int32_t* b10 = &bzs_[(static_cast<std::size_t>(cy.i1) * nx + cx.i0) * NC];
-        const int32_t* b11 = &bzs_[(static_cast<std::size_t>(cy.i1) * nx + cx.i1) * NC];
+        const int32_t* b00 = &slice_[(static_cast<std::size_t>(cy.i0) * nx + cx.i0) * NC];
+        const int32_t* b01 = &slice_[(static_cast<std::size_t>(cy.i0) * nx + cx.i1) * NC];
+        const int32_t* b10 = &slice_[(static_cast<std::size_t>(cy.i1) * nx + cx.i0) * NC];
+        const int32_t* b11 = &slice_[(static_cast<std::size_t>(cy.i1) * nx + cx.i1) * NC];
         auto channel = [&](int k) {
           return static_cast<int32_t>(lerp_code(lerp_code(b00[k], b01[k], cx.w, wb),
                                                 lerp_code(b10[k], b11[k], cx.w, wb), cy.w, wb));
@@ -390,7 +422,9 @@ class FunctionalRenderer {
           if constexpr (NC == 7) {
             if (channel(3) == 0) continue;
           } else {
-            if (classify(channel(0))[3] == 0) continue;
+            const int32_t v = channel(0);
+            if ((p_.cfg.exact_classification ? classify(v)[3] : p_.classifier.alpha(v)) == 0)
+              continue;
           }
         }
         for (int k = 0; k < NC; ++k) s[k] = channel(k);
@@ -402,11 +436,12 @@ class FunctionalRenderer {
   Datapath& p_;
   const Volume& vol_;
   int w_, h_;
-  int up_[NC];
   bool skip_zero_alpha_ = false;
   bool ert_ = false;
   VoxelSlice cache_[2];
+  Plane planes_[4];
   std::vector<int32_t> bzs_;
+  const int32_t* slice_ = nullptr;  // the z-interpolated slice (bzs_ or a voxel slice)
 };
 
 uint64_t fnv1a(const std::vector<uint64_t>& v) {
