@@ -26,7 +26,7 @@ Classifier::Classifier(const ClassTable& table, bool fraction_field, int in_frac
   last_ = n - 1;
   const unsigned __int128 num = static_cast<unsigned __int128>(n - 1) << kScaleShift;
   const unsigned __int128 den = static_cast<unsigned __int128>(65535) << in_frac;
-  scale_ = static_cast<uint64_t>((2 * num + den) / (2 * den));
+  scale_ = static_cast<uint64_t>((num + den - 1) / den);
 }
 
 std::array<double, 4> Classifier::exact(double v) const {

@@ -4,7 +4,8 @@
 //              with `in_frac` fraction bits below the 16-bit internal value;
 //        out = R, G, B, A as unsigned U1.F codes (F = color_frac, 1.0 = 2^F).
 // Table scaler: unsigned-fraction field — index = round(V · (N-1) / (65535 · 2^in_frac)) by a
-// constant multiplier (a 40-bit-fraction constant, round half up), saturated at N-1;
+// constant multiplier (a 64-bit-fraction constant rounded up, then round half up; bit-identical
+// to rounding the exact position), saturated at N-1;
 // unsigned-integer field — index = round(V / 2^in_frac) saturated at N-1 (table position
 // = value, as in the golden). Table expander (one per channel, a small ROM in hardware):
 // c8 -> round(c8 · 2^F / 255), a12 -> round(a12 · 2^F / 4095); 0 and full scale are exact.
@@ -33,9 +34,9 @@ class Classifier {
   int index(int64_t v) const {
     int64_t i;
     if (fraction_) {
-      // v < 2^(16 + in_frac) and scale < 2^(36 - in_frac): the product fits 52 bits.
-      i = static_cast<int64_t>(
-          (static_cast<uint64_t>(v) * scale_ + (uint64_t{1} << (kScaleShift - 1))) >> kScaleShift);
+      using u128 = unsigned __int128;
+      const u128 p = static_cast<u128>(static_cast<uint64_t>(v)) * scale_;
+      i = static_cast<int64_t>((p + (static_cast<u128>(1) << (kScaleShift - 1))) >> kScaleShift);
     } else {
       i = round_shift<rtl::Rounding::RoundHalfUp>(v, in_frac_);
     }
@@ -53,14 +54,17 @@ class Classifier {
   const Rgba& entry(int i) const { return entries_[i]; }
 
  private:
-  static constexpr int kScaleShift = 40;
+  static constexpr int kScaleShift = 64;
   std::vector<Rgba> entries_;
   std::vector<int32_t> alpha_;
   std::vector<std::array<double, 4>> real_;
   bool fraction_ = true;
   int in_frac_ = 0;
   int64_t last_ = 0;
-  uint64_t scale_ = 0;  // round((N-1) · 2^40 / (65535 · 2^in_frac))
+  // ceil((N-1) · 2^64 / (65535 · 2^in_frac)): the product overshoots the exact position by
+  // at most 2^-36 of an entry, less than the 2^-21 that separates a non-tie from a half, so
+  // the rounding is that of the exact position (ties up).
+  uint64_t scale_ = 0;
 };
 
 // Opacity weighting at a voxel: (a·c) rounded half even to F bits.

@@ -6,6 +6,7 @@
 
 #include "pipelines/classifier.h"
 #include "pipelines/compositor.h"
+#include "pipelines/dda.h"
 #include "pipelines/field.h"
 #include "pipelines/gradient_correction.h"
 #include "pipelines/interpolate.h"
@@ -22,9 +23,8 @@ namespace {
 using namespace pipelines;
 using rtl::Rounding;
 
-// Host rounding of a double register value to f fraction bits (round half even).
 int64_t to_code(double x, int f) {
-  return static_cast<int64_t>(std::nearbyint(std::ldexp(x, f)));
+  return register_code(x, f);
 }
 
 // Columns x in [0, n-1] with lo <= a0 + a1·x <= hi, widened by two samples each side (the
