@@ -1,0 +1,199 @@
+// Stiff and extreme cases of the functional renderer (issue list in docs/datapath.md,
+// "Extreme cases"): alpha at 0 and 1 and one LSB away, sampling factors 0.5 and 8 with
+// near-opaque tables, saturating accumulations, zero and maximal gradients, 4- and 16-bit
+// fields, table ends, early-ray-termination thresholds 0 and 1.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <string>
+
+#include "testbench/functional/functional.h"
+#include "testbench/golden/golden.h"
+#include "testbench/scene/scene_file.h"
+
+namespace vpsim {
+namespace {
+
+using pipelines::DatapathConfig;
+
+Scene base_scene(const std::string& extra = "") {
+  const std::string text = R"(name: extreme
+volume:
+  phantom: {kind: sphere, size: [24, 24, 24], bits: 8, radius: 0.7}
+camera: {image: [48, 48], azimuth: 27, elevation: 14, zoom: 1.2}
+classification:
+  table:
+    size: 4096
+    points: [[0, 0, 0, 0, 0], [0.3, 0.2, 0.5, 1.0, 0.2], [1.0, 1.0, 0.9, 0.4, 0.8]]
+shading:
+  enabled: true
+  lights: [{direction: [-0.4, 0.5, 1.0], intensity: 1.0}]
+  material: {emissive: 0.25, diffuse: 0.7, specular: 0.3, exponent: 20}
+blend: {mode: front_to_back}
+)" + extra;
+  return parse_scene(text, "<extreme test>", ".");
+}
+
+void set_uniform_table(Scene& s, uint8_t r, uint8_t g, uint8_t b, uint16_t a) {
+  for (auto& e : s.classification.table.entries) e = {r, g, b, a};
+}
+
+double max_lsb(const Image& f, const Image& g) {
+  double m = 0.0;
+  for (std::size_t i = 0; i < f.rgba.size(); ++i)
+    m = std::max(m, std::abs(f.rgba[i] - g.rgba[i]) * 255.0);
+  return m;
+}
+
+TEST(FunctionalExtreme, AlphaZeroGivesAnEmptyImageAsTheGolden) {
+  Scene s = base_scene();
+  set_uniform_table(s, 255, 255, 255, 0);
+  const FunctionalResult f = render_functional(s, DatapathConfig{});
+  for (double v : f.image.rgba) ASSERT_EQ(v, 0.0);
+  EXPECT_EQ(max_lsb(f.image, render_golden(s)), 0.0);
+}
+
+TEST(FunctionalExtreme, AlphaOneAndOneLsbAway) {
+  for (uint16_t a : {uint16_t{1}, uint16_t{4094}, uint16_t{4095}}) {
+    Scene s = base_scene();
+    set_uniform_table(s, 200, 100, 50, a);
+    const FunctionalResult f = render_functional(s, DatapathConfig{});
+    const Image g = render_golden(s);
+    EXPECT_LE(max_lsb(f.image, g), 2.0) << "alpha code " << a;
+  }
+}
+
+TEST(FunctionalExtreme, SamplingHalfAndEightWithNearOpaqueTables) {
+  for (const char* zs : {"0.5", "8"})
+    for (uint16_t a : {uint16_t{3900}, uint16_t{4094}, uint16_t{1}}) {
+      Scene s = base_scene(std::string("z_sampling: ") + zs + "\n");
+      set_uniform_table(s, 255, 128, 0, a);
+      const FunctionalResult f = render_functional(s, DatapathConfig{});
+      const Image g = render_golden(s);
+      EXPECT_LE(max_lsb(f.image, g), 4.0) << "z_sampling " << zs << " alpha " << a;
+    }
+}
+
+TEST(FunctionalExtreme, SaturatingAccumulations) {
+  // Colour not weighted by alpha: C += (1 - A) c overshoots 1 and saturates at 1.0.
+  Scene s = base_scene("z_sampling: 4\n");
+  set_uniform_table(s, 255, 255, 255, 40);
+  s.blend.opacity_weighted = false;
+  s.shading.enabled = false;
+  const FunctionalResult f = render_functional(s, DatapathConfig{});
+  double top = 0.0;
+  for (std::size_t i = 0; i < f.image.rgba.size(); i += 4) top = std::max(top, f.image.rgba[i]);
+  EXPECT_EQ(top, 1.0);
+  // Sum-and-count with a 12-bit sum register saturates at 4095.
+  Scene t = base_scene("z_sampling: 8\n");
+  set_uniform_table(t, 0, 0, 0, 4095);
+  t.blend.mode = BlendMode::SumAndCount;
+  DatapathConfig c;
+  c.sum_bits = 12;
+  const FunctionalResult r = render_functional(t, c);
+  uint64_t top_sum = 0;
+  for (std::size_t i = 0; i < r.codes.size(); i += 5) top_sum = std::max(top_sum, r.codes[i]);
+  EXPECT_EQ(top_sum, 4095u);
+}
+
+TEST(FunctionalExtreme, ZeroGradientLightsOnlyTheEmissiveTerm) {
+  Scene s = base_scene();
+  auto vol = std::make_shared<Volume>(*s.volume);
+  std::fill(vol->words.begin(), vol->words.end(), uint16_t{200});
+  s.volume = vol;
+  const FunctionalResult f = render_functional(s, DatapathConfig{});
+  const Image g = render_golden(s);
+  EXPECT_LE(max_lsb(f.image, g), 1.0);
+  EXPECT_GT(f.stats.shaded, 0u);
+}
+
+TEST(FunctionalExtreme, MaximalGradientsAreFiniteAndWithinBudget) {
+  Scene s = base_scene();
+  auto vol = std::make_shared<Volume>(*s.volume);
+  for (int z = 0; z < vol->dims[2]; ++z)
+    for (int y = 0; y < vol->dims[1]; ++y)
+      for (int x = 0; x < vol->dims[0]; ++x)
+        vol->words[vol->index(x, y, z)] = ((x / 2 + y / 2 + z / 2) & 1) ? 255 : 0;
+  s.volume = vol;
+  const FunctionalResult f = render_functional(s, DatapathConfig{});
+  for (double v : f.image.rgba) ASSERT_TRUE(std::isfinite(v));
+  // Gradients flip between neighbouring voxels: shading is steep, so the budget is the
+  // reflectance-map resolution (diffuse · h / 2 ≈ 6 LSB) on top of the composite one.
+  EXPECT_LE(max_lsb(f.image, render_golden(s)), 10.0);
+}
+
+TEST(FunctionalExtreme, FourAndSixteenBitFields) {
+  // 16-bit words; field A = top 4 bits, field B = all 16 bits.
+  Scene s = base_scene();
+  auto vol = std::make_shared<Volume>(*s.volume);
+  vol->word_bits = 16;
+  vol->value_bits = 16;
+  for (auto& w : vol->words) w = static_cast<uint16_t>(w * 257);
+  s.volume = vol;
+  s.fields = {Field{12, 4, FieldFormat::UnsignedFraction},
+              Field{0, 16, FieldFormat::UnsignedFraction}};
+  // Unshaded: the sphere's plateau has exactly-zero gradients next to tiny ones, where the
+  // golden normalises any non-zero gradient and a 12-bit weight may round the tiny
+  // contribution away (docs/datapath.md, "Zero and tiny gradients").
+  s.shading.enabled = false;
+  for (int field : {0, 1}) {
+    s.classification.field = field;
+    const FunctionalResult f = render_functional(s, DatapathConfig{});
+    EXPECT_LE(max_lsb(f.image, render_golden(s)), 4.0) << "field " << field;
+  }
+}
+
+TEST(FunctionalExtreme, TableEndsAreExact) {
+  // Values 0 and 255 only, unshaded MIP: each pixel shows exactly entry 0 or entry 4095.
+  Scene s = base_scene();
+  auto vol = std::make_shared<Volume>(*s.volume);
+  for (auto& w : vol->words) w = w > 127 ? 255 : 0;
+  s.volume = vol;
+  set_uniform_table(s, 10, 20, 30, 0);
+  s.classification.table.entries.front() = {1, 2, 3, 7};
+  s.classification.table.entries.back() = {251, 252, 253, 4090};
+  s.shading.enabled = false;
+  s.blend.mode = BlendMode::Mip;
+  const FunctionalResult f = render_functional(s, DatapathConfig{});
+  bool saw_end = false;
+  for (std::size_t i = 0; i < f.codes.size(); i += 5) {
+    if (f.codes[i] == 251) {
+      saw_end = true;
+      EXPECT_EQ(f.codes[i + 1], 252u);
+      EXPECT_EQ(f.codes[i + 3], 255u);  // round(4090 / 4095 · 255) = round(254.69)
+    }
+  }
+  EXPECT_TRUE(saw_end);
+}
+
+TEST(FunctionalExtreme, EarlyRayTerminationThresholdsZeroAndOne) {
+  Scene s = base_scene("early_ray_termination: {enabled: true, threshold: 0}\n");
+  GoldenStats gs;
+  const Image g = render_golden(s, &gs);
+  const FunctionalResult f = render_functional(s, DatapathConfig{});
+  EXPECT_EQ(f.stats.rays_terminated, gs.rays_terminated);  // every ray after one sample
+  EXPECT_EQ(f.stats.samples_skipped_ert, gs.samples_skipped_ert);
+  EXPECT_LE(max_lsb(f.image, g), 4.0);
+  Scene t = base_scene("early_ray_termination: {enabled: true, threshold: 1}\n");
+  set_uniform_table(t, 255, 255, 255, 4095);
+  GoldenStats gt;
+  const Image g1 = render_golden(t, &gt);
+  const FunctionalResult f1 = render_functional(t, DatapathConfig{});
+  EXPECT_EQ(f1.stats.rays_terminated, gt.rays_terminated);  // alpha 1 reaches A = 1 exactly
+  EXPECT_LE(max_lsb(f1.image, g1), 1.0);
+}
+
+TEST(FunctionalExtreme, DigestIsStableAndDatapathSensitive) {
+  const Scene s = base_scene();
+  const FunctionalResult a = render_functional(s, DatapathConfig{});
+  const FunctionalResult b = render_functional(s, DatapathConfig{});
+  EXPECT_EQ(a.digest, b.digest);
+  DatapathConfig c;
+  c.weight_bits = 6;
+  EXPECT_NE(render_functional(s, c).digest, a.digest);
+}
+
+}  // namespace
+}  // namespace vpsim
