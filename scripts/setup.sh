@@ -30,3 +30,10 @@ if [ ! -f build/build.ninja ]; then
   cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE="$BUILD_TYPE"
 fi
 cmake --build build --parallel "$(nproc)"
+
+# scripts/error_vs_runtime.py plots with matplotlib (and numpy) for the python3 on PATH;
+# installed only when missing, so a second run costs one import.
+if ! python3 -c "import matplotlib, numpy" 2>/dev/null; then
+  echo "setup: installing matplotlib and numpy (pip)"
+  python3 -m pip install -q matplotlib numpy || echo "setup: pip install failed; error_vs_runtime.py will write its table without the plot"
+fi
