@@ -1,7 +1,8 @@
-// XorBankMap "ro-ba^ro-co-ch": like LinearMap, but the bank is the bank field XOR the low
-// row bits (permutation-based page interleaving). Rows that are a multiple of `banks`
-// apart in the linear map — the stride of a slice read across a volume — land in
-// different banks, so their row conflicts become misses that overlap.
+// XorBankMap "ro-ba^ro-co-ch": like LinearMap, but the bank is the bank field XOR the row
+// folded onto bank-width chunks (row[1:0] ^ row[3:2] ^ ... for 4 banks; permutation-based
+// page interleaving). Rows any power-of-two stride apart — the stride of a slice read
+// across a volume — then land in different banks, so their row conflicts become misses
+// whose ACTIVATEs overlap instead of serialising on one bank's tRC.
 #pragma once
 
 #include "memory/address_map/address_map.h"
@@ -14,8 +15,8 @@ class XorBankMap : public AddressMap {
   using AddressMap::AddressMap;
   const char* name() const override { return kName; }
   std::string describe() const override {
-    return AddressMap::describe() + "  bank used = bank field XOR row bits 0.." +
-           std::to_string(bank_bits_ - 1) + "\n";
+    return AddressMap::describe() + "  bank used = bank field XOR the row folded into " +
+           std::to_string(bank_bits_) + "-bit chunks\n";
   }
 
  protected:
@@ -26,7 +27,9 @@ class XorBankMap : public AddressMap {
     w >>= col_bits_;
     std::uint64_t bank_mask = std::uint64_t(g_.banks) - 1;
     std::uint64_t row = (w >> bank_bits_) & (std::uint64_t(g_.rows) - 1);
-    a.bank = static_cast<int>((w ^ row) & bank_mask);
+    std::uint64_t fold = 0;
+    for (std::uint64_t r = row; r; r >>= bank_bits_) fold ^= r & bank_mask;
+    a.bank = static_cast<int>((w ^ fold) & bank_mask);
     a.row = static_cast<int>(row);
     return a;
   }

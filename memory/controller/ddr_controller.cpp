@@ -23,9 +23,13 @@ DdrController::DdrController(int channel, const DdrPart& part, int burst_length,
       prio_hit_(sched_->priority(true)),
       prio_other_(sched_->priority(false)),
       hits_(static_cast<std::size_t>(part.banks), 0),
+      write_hits_(static_cast<std::size_t>(part.banks), 0),
       refresh_due_(cfg.refresh ? static_cast<Cycle>(part.trefi) : kNever) {
   if (cfg.queue_depth < 1) fail("BadParam", "queue depth {} < 1", cfg.queue_depth);
-  queue_.reserve(depth_);
+  slots_.resize(depth_);
+  for (std::size_t i = depth_; i-- > 0;) free_.push_back(static_cast<int>(i));
+  bank_q_.resize(static_cast<std::size_t>(part.banks));
+  for (auto& q : bank_q_) q.reserve(depth_);
   next_ = refresh_due_;
 }
 
@@ -35,24 +39,28 @@ bool DdrController::enqueue(const MemRequest& r, Cycle now) {
     return false;
   }
   occupancy(now);
-  queue_.push_back({r});
+  const int slot = free_.back();
+  free_.pop_back();
+  slots_[static_cast<std::size_t>(slot)] = Entry{r, seq_++};
+  bank_q_[static_cast<std::size_t>(r.loc.bank)].push_back(slot);
+  ++count_;
   const bool hit = dev_.open_row(r.loc.bank) == r.loc.row;
-  if (hit) ++hits_[static_cast<std::size_t>(r.loc.bank)];
-  const int idx = static_cast<int>(queue_.size()) - 1;
+  if (hit) {
+    ++hits_[static_cast<std::size_t>(r.loc.bank)];
+    if (r.write) ++write_hits_[static_cast<std::size_t>(r.loc.bank)];
+  }
   if (plan_dirty_) {
     // replanned at the next tick
-  } else if (hit && plan_.index >= 0 && plan_.cmd == DdrCmd::PRE && protect_ &&
-             queue_[static_cast<std::size_t>(plan_.index)].req.loc.bank == r.loc.bank) {
+  } else if (hit && plan_.slot >= 0 && plan_.cmd == DdrCmd::PRE && protect_ &&
+             slots_[static_cast<std::size_t>(plan_.slot)].req.loc.bank == r.loc.bank) {
     plan_dirty_ = true;  // the planned PRE would now close a row this request hits
-  } else if (idx < window_) {
+  } else if (window_ > 1 || count_ == 1) {
     // The newcomer is the youngest: it wins only by being ready earlier or by priority.
     DdrCmd cmd;
     Cycle at;
     bool h;
-    candidate(queue_.back(), now, cmd, at, h);
-    const int prio = h ? prio_hit_ : prio_other_;
-    if (plan_.index < 0 || at < plan_.at || (at == plan_.at && prio < plan_.prio))
-      plan_ = {idx, at, cmd, prio};
+    candidate(slot, now, cmd, at, h);
+    consider(slot, cmd, at, h ? prio_hit_ : prio_other_);
   }
   next_ = plan_dirty_ ? now : std::min(next_, plan_.at);
   return true;
@@ -69,6 +77,7 @@ bool DdrController::refresh_step(Cycle t) {
     c_.precharges += static_cast<std::uint64_t>(dev_.open_banks());
     dev_.issue(DdrCmd::PREA, 0, 0, t);
     std::fill(hits_.begin(), hits_.end(), 0);
+    std::fill(write_hits_.begin(), write_hits_.end(), 0);
     if (cmd_trace_) trace(t, DdrCmd::PREA, 0, 0, 0);
     next_ = t + 1;
     return true;
@@ -83,7 +92,8 @@ bool DdrController::refresh_step(Cycle t) {
   return true;
 }
 
-void DdrController::candidate(const Entry& e, Cycle from, DdrCmd& cmd, Cycle& at, bool& hit) const {
+void DdrController::candidate(int slot, Cycle from, DdrCmd& cmd, Cycle& at, bool& hit) const {
+  const Entry& e = slots_[static_cast<std::size_t>(slot)];
   const DramAddr& a = e.req.loc;
   const int open = dev_.open_row(a.bank);
   hit = open == a.row;
@@ -98,40 +108,54 @@ void DdrController::candidate(const Entry& e, Cycle from, DdrCmd& cmd, Cycle& at
 void DdrController::replan(Cycle from) {
   plan_ = Plan{};
   plan_dirty_ = false;
-  // Per bank, once: the earliest cycle of each command kind.
-  struct BankNext {
-    int open;
-    Cycle rd, wr, act, pre;
-  };
-  BankNext bn[64];
-  const int banks = dev_.banks();
-  for (int b = 0; b < banks; ++b) {
-    BankNext& x = bn[b];
-    x.open = dev_.open_row(b);
-    x.rd = std::max(from, dev_.earliest(DdrCmd::RD, b));
-    x.wr = std::max(from, dev_.earliest(DdrCmd::WR, b));
-    x.act = std::max(from, dev_.earliest(DdrCmd::ACT, b));
-    x.pre = protect_ && hits_[static_cast<std::size_t>(b)] > 0
-                ? kNever
-                : std::max(from, dev_.earliest(DdrCmd::PRE, b));
-  }
-  const int n = std::min(static_cast<int>(queue_.size()), window_);
-  for (int i = 0; i < n; ++i) {
-    const Entry& e = queue_[static_cast<std::size_t>(i)];
-    const BankNext& x = bn[e.req.loc.bank];
+  if (count_ == 0) return;
+  if (window_ == 1) {  // only the oldest request competes
+    int oldest = -1;
+    for (const auto& q : bank_q_)
+      if (!q.empty() && (oldest < 0 || slots_[static_cast<std::size_t>(q[0])].seq <
+                                           slots_[static_cast<std::size_t>(oldest)].seq))
+        oldest = q[0];
     DdrCmd cmd;
     Cycle at;
-    int prio;
-    if (x.open == e.req.loc.row) {
-      cmd = e.req.write ? DdrCmd::WR : DdrCmd::RD;
-      at = e.req.write ? x.wr : x.rd;
-      prio = prio_hit_;
-    } else if (x.open < 0) {
-      cmd = DdrCmd::ACT, at = x.act, prio = prio_other_;
-    } else {
-      cmd = DdrCmd::PRE, at = x.pre, prio = prio_other_;
+    bool h;
+    candidate(oldest, from, cmd, at, h);
+    consider(oldest, cmd, at, h ? prio_hit_ : prio_other_);
+    return;
+  }
+  const int banks = dev_.banks();
+  for (int b = 0; b < banks; ++b) {
+    const auto& q = bank_q_[static_cast<std::size_t>(b)];
+    if (q.empty()) continue;
+    const int open = dev_.open_row(b);
+    if (open < 0) {  // every request of the bank needs ACT; the oldest competes
+      consider(q[0], DdrCmd::ACT, std::max(from, dev_.earliest(DdrCmd::ACT, b)), prio_other_);
+      continue;
     }
-    if (at < plan_.at || (at == plan_.at && prio < plan_.prio)) plan_ = {i, at, cmd, prio};
+    // Open bank: the oldest read hit, the oldest write hit and the oldest other request.
+    // The per-bank hit counts say which kinds exist, so the scan stops once all are found.
+    int rd = -1, wr = -1, other = -1;
+    const int nh = hits_[static_cast<std::size_t>(b)];
+    const int nw = write_hits_[static_cast<std::size_t>(b)];
+    if (nh == 0) {
+      other = q[0];
+    } else {
+      const bool any_other = nh < static_cast<int>(q.size());
+      for (int s : q) {
+        const MemRequest& r = slots_[static_cast<std::size_t>(s)].req;
+        if (r.loc.row != open) {
+          if (other < 0) other = s;
+        } else if (r.write) {
+          if (wr < 0) wr = s;
+        } else if (rd < 0) {
+          rd = s;
+        }
+        if ((other >= 0 || !any_other) && (rd >= 0 || nh == nw) && (wr >= 0 || nw == 0)) break;
+      }
+    }
+    if (rd >= 0) consider(rd, DdrCmd::RD, std::max(from, dev_.earliest(DdrCmd::RD, b)), prio_hit_);
+    if (wr >= 0) consider(wr, DdrCmd::WR, std::max(from, dev_.earliest(DdrCmd::WR, b)), prio_hit_);
+    if (other >= 0 && !(protect_ && hits_[static_cast<std::size_t>(b)] > 0))
+      consider(other, DdrCmd::PRE, std::max(from, dev_.earliest(DdrCmd::PRE, b)), prio_other_);
   }
 }
 
@@ -143,27 +167,32 @@ bool DdrController::tick(Cycle t) {
     return issued;
   }
   if (plan_dirty_) replan(t);
-  if (plan_.index < 0 || plan_.at > t) {
+  if (plan_.slot < 0 || plan_.at > t) {
     next_ = std::min(plan_.at, refresh_due_);
     return false;
   }
-  issue(static_cast<std::size_t>(plan_.index), plan_.cmd, t);
+  issue(static_cast<std::size_t>(plan_.slot), plan_.cmd, t);
   replan(t + 1);
   next_ = std::min(plan_.at, refresh_due_);
   return true;
 }
 
 void DdrController::issue(std::size_t i, DdrCmd cmd, Cycle t) {
-  Entry& e = queue_[i];
+  Entry& e = slots_[i];
   const DramAddr a = e.req.loc;
   const auto b = static_cast<std::size_t>(a.bank);
   if (cmd == DdrCmd::ACT) {
     dev_.issue(cmd, a.bank, a.row, t);
     e.needed_act = true;
     ++c_.activates;
-    int h = 0;
-    for (const Entry& q : queue_) h += (q.req.loc.bank == a.bank && q.req.loc.row == a.row);
+    int h = 0, hw = 0;
+    for (int s : bank_q_[b]) {
+      const MemRequest& r = slots_[static_cast<std::size_t>(s)].req;
+      h += r.loc.row == a.row;
+      hw += r.loc.row == a.row && r.write;
+    }
     hits_[b] = h;
+    write_hits_[b] = hw;
     if (cmd_trace_) trace(t, cmd, a.bank, a.row, 0);
     return;
   }
@@ -173,10 +202,12 @@ void DdrController::issue(std::size_t i, DdrCmd cmd, Cycle t) {
     e.needed_pre = true;
     ++c_.precharges;
     hits_[b] = 0;
+    write_hits_[b] = 0;
     return;
   }
   // Column access: the policy may close the row with auto-precharge.
   --hits_[b];
+  if (e.req.write) --write_hits_[b];
   if (policy_->auto_precharge(hits_[b])) {
     cmd = e.req.write ? DdrCmd::WRA : DdrCmd::RDA;
     ++c_.precharges;
@@ -207,7 +238,10 @@ void DdrController::issue(std::size_t i, DdrCmd cmd, Cycle t) {
   ++c_.latency_hist[std::min<std::size_t>(bin, c_.latency_hist.size() - 1)];
   if (on_done_) on_done_({e.req.id, e.req.addr, e.req.write, e.req.arrive, done});
   occupancy(t);
-  queue_.erase(queue_.begin() + static_cast<long>(i));
+  auto& q = bank_q_[b];
+  q.erase(std::find(q.begin(), q.end(), static_cast<int>(i)));
+  free_.push_back(static_cast<int>(i));
+  --count_;
 }
 
 void DdrController::sync(Cycle now) {
@@ -221,13 +255,17 @@ void DdrController::bind_stats(StatsRegistry& r, const std::string& p) const {
 
 void DdrController::describe(std::ostream& os) const {
   os << fmt::format("    channel {}: {}/{} queued, next event {}, next refresh {}, open rows:",
-                    channel_, queue_.size(), depth_, next_, refresh_due_);
+                    channel_, count_, depth_, next_, refresh_due_);
   for (int b = 0; b < dev_.banks(); ++b) os << " " << dev_.open_row(b);
   os << "\n";
-  for (const Entry& e : queue_)
-    os << fmt::format("      id {} 0x{:x} {} bank {} row {} col {} arrived {}\n", e.req.id,
-                      e.req.addr, e.req.write ? "WRITE" : "READ", e.req.loc.bank, e.req.loc.row,
-                      e.req.loc.column, e.req.arrive);
+  std::vector<const Entry*> live;
+  for (const auto& q : bank_q_)
+    for (int s : q) live.push_back(&slots_[static_cast<std::size_t>(s)]);
+  std::sort(live.begin(), live.end(), [](auto* a, auto* b) { return a->seq < b->seq; });
+  for (const Entry* e : live)
+    os << fmt::format("      id {} 0x{:x} {} bank {} row {} col {} arrived {}\n", e->req.id,
+                      e->req.addr, e->req.write ? "WRITE" : "READ", e->req.loc.bank, e->req.loc.row,
+                      e->req.loc.column, e->req.arrive);
 }
 
 }  // namespace vpsim::memory

@@ -70,9 +70,9 @@ class DdrController {
   DdrController(int channel, const DdrPart& part, int burst_length, const ControllerConfig& cfg);
 
   int channel() const { return channel_; }
-  bool full() const { return queue_.size() >= depth_; }
-  std::size_t queued() const { return queue_.size(); }
-  bool busy() const { return !queue_.empty(); }
+  bool full() const { return count_ >= depth_; }
+  std::size_t queued() const { return count_; }
+  bool busy() const { return count_ != 0; }
 
   // Accepts a decoded request at cycle `now` (its arrival). False when the queue is full.
   bool enqueue(const MemRequest& r, Cycle now);
@@ -100,22 +100,32 @@ class DdrController {
  private:
   struct Entry {
     MemRequest req;
+    std::uint64_t seq = 0;  // arrival order
     bool needed_act = false, needed_pre = false;
   };
   struct Plan {
-    int index = -1;  // request to serve, -1 when the queue is empty
+    int slot = -1;  // request to serve, -1 when the queue is empty
     Cycle at = kNever;
     DdrCmd cmd = DdrCmd::ACT;
     int prio = 0;
+    std::uint64_t seq = 0;
+    // Serve (at, prio, seq) before this plan?
+    bool beaten_by(Cycle a, int p, std::uint64_t s) const {
+      return a < at || (a == at && (p < prio || (p == prio && s < seq)));
+    }
   };
   bool refresh_step(Cycle t);
-  // Next command of request i and the cycle it can issue (>= from).
-  void candidate(const Entry& e, Cycle from, DdrCmd& cmd, Cycle& at, bool& hit) const;
+  // Next command of the request in `slot` and the cycle it can issue (>= from).
+  void candidate(int slot, Cycle from, DdrCmd& cmd, Cycle& at, bool& hit) const;
   void replan(Cycle from);
+  void consider(int slot, DdrCmd cmd, Cycle at, int prio) {
+    const std::uint64_t s = slots_[static_cast<std::size_t>(slot)].seq;
+    if (plan_.beaten_by(at, prio, s)) plan_ = {slot, at, cmd, prio, s};
+  }
   void issue(std::size_t i, DdrCmd cmd, Cycle t);
   void trace(Cycle t, DdrCmd cmd, int bank, int row, int col);
   void occupancy(Cycle t) {
-    c_.occupancy_integral += queue_.size() * (t - occ_t_);
+    c_.occupancy_integral += count_ * (t - occ_t_);
     occ_t_ = t;
   }
 
@@ -128,10 +138,19 @@ class DdrController {
   int window_;
   bool protect_;
   int prio_hit_, prio_other_;
-  std::vector<Entry> queue_;
+  // Requests live in fixed slots; each bank keeps its slots in arrival order. Requests of
+  // one bank that need the same command are ready at the same cycle, so the scheduler's
+  // choice is among the oldest of each kind per bank: planning costs O(banks), not
+  // O(queue).
+  std::vector<Entry> slots_;
+  std::vector<int> free_;
+  std::vector<std::vector<int>> bank_q_;
+  std::size_t count_ = 0;
+  std::uint64_t seq_ = 0;
   Plan plan_;
   bool plan_dirty_ = false;
-  std::vector<int> hits_;  // per bank: queued requests hitting the open row
+  std::vector<int> hits_;        // per bank: queued requests hitting the open row
+  std::vector<int> write_hits_;  // ... of which writes
   Cycle next_ = kNever;
   Cycle refresh_due_;
   Cycle occ_t_ = 0;

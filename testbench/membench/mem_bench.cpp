@@ -95,11 +95,23 @@ MemBenchResult measure_mem_bench(const std::string& pattern, const std::string& 
     auto t0 = std::chrono::steady_clock::now();
     StreamResult total;
     Cycle t = 0;
-    for (auto& part : run.parts) {
-      StreamResult s = run_stream(*run.mem, *part, t);
+    static const char* kAxis[3] = {"x", "y", "z"};
+    std::vector<std::string> lines;
+    for (std::size_t i = 0; i < run.parts.size(); ++i) {
+      StatsSnapshot before = rep == 0 ? reg.snapshot() : StatsSnapshot{};
+      StreamResult s = run_stream(*run.mem, *run.parts[i], t);
       total.requests += s.requests;
       t = s.end;
+      if (rep == 0 && run.parts.size() > 1) {
+        StatsSnapshot d = reg.snapshot() - before;
+        lines.push_back(
+            fmt::format("{}-slabs: {:.4f} GB/s = {:.2f}% of peak, row-hit rate {:.4f}",
+                        kAxis[i % 3], reg.formula_value(d, "memory.total.bandwidth"),
+                        100.0 * reg.formula_value(d, "memory.total.bandwidth") / cfg.peak_gbs(),
+                        reg.formula_value(d, "memory.total.row_hit_rate")));
+      }
     }
+    if (rep == 0) res.part_lines = lines;
     total.end = t;
     double host = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     res.requests_per_host_second.push_back(double(total.requests) / host);
@@ -139,6 +151,7 @@ int run_mem_bench(const std::string& pattern, const std::string& hw_config_path,
       r.gbs, 100.0 * r.gbs / r.peak_gbs, r.peak_gbs, r.min_channel_gbs, r.max_channel_gbs);
   fmt::print("  row-hit rate  {:.4f}; mean latency {:.2f} cycles; {} refreshes per channel\n",
              r.row_hit_rate, r.mean_latency_cycles, r.refreshes_per_channel);
+  for (const auto& l : r.part_lines) fmt::print("  {}\n", l);
   fmt::print("  host speed    {:.2f} M requests/s (median of {}: {:.2f})\n",
              r.median_requests_per_host_second * 1e-6, r.requests_per_host_second.size(),
              fmt::join(r.requests_per_host_second |

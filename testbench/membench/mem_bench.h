@@ -32,6 +32,7 @@ struct MemBenchResult {
   double min_channel_gbs = 0, max_channel_gbs = 0;
   std::vector<double> requests_per_host_second;  // one per repeat
   double median_requests_per_host_second = 0;
+  std::vector<std::string> part_lines;  // slices: one line per axis
   std::string config_summary;
 };
 

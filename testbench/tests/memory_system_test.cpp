@@ -35,7 +35,7 @@ TEST(AddressMap, BitsAndRoundTrip) {
   EXPECT_EQ(d.row, 5);
   EXPECT_EQ(d.column, 3 * 8 + 3);
   auto x = make_address_map("ro-ba^ro-co-ch", c.geometry());
-  EXPECT_EQ(x->decode(a).bank, 2 ^ (5 & 3));
+  EXPECT_EQ(x->decode(a).bank, 2 ^ (5 & 3) ^ ((5 >> 2) & 3));  // row folded: 01 ^ 01
   EXPECT_EQ(c.geometry().total_bytes(), std::uint64_t(256) << 20);
   for (std::uint64_t local : {0ull, 16ull, 1024ull, 4096ull, 123456ull * 16})
     for (int ch = 0; ch < 8; ++ch) {
