@@ -27,11 +27,16 @@ target_link_libraries(vpsim_scene PUBLIC vpsim_sim vpsim_volume_io PRIVATE yaml-
 vpsim_folder_library(vpsim_functional functional)
 target_link_libraries(vpsim_functional PUBLIC vpsim_sim vpsim_pipelines vpsim_sequencer vpsim_golden)
 
+# cycle/: the cycle-accurate chip run (--mode cycle).
+vpsim_folder_library(vpsim_cycle cycle)
+target_link_libraries(vpsim_cycle PUBLIC vpsim_sequencer vpsim_sim CLI11::CLI11)
+
 # cli/: the vpsim executable.
 file(GLOB CLI_SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 add_executable(vpsim ${CLI_SRCS})
 target_link_libraries(vpsim PRIVATE vpsim_scene vpsim_golden vpsim_image_io vpsim_volume_io
-                      vpsim_sequencer vpsim_functional CLI11::CLI11 nlohmann_json::nlohmann_json)
+                      vpsim_sequencer vpsim_functional vpsim_cycle CLI11::CLI11
+                      nlohmann_json::nlohmann_json)
 set_target_properties(vpsim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 add_subdirectory(tests)

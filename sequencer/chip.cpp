@@ -1,0 +1,294 @@
+#include "sequencer/chip.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <sstream>
+
+#include "sim/error.h"
+
+namespace vpsim::sequencer {
+
+Chip::Chip(const Scene& scene, const ChipConfig& cfg, const pipelines::DatapathConfig& dp,
+           DatapathPayload& payload)
+    : cfg_(cfg),
+      geo_(derive_view(scene), scene, dp),
+      payload_(payload),
+      shaded_(scene.shading.enabled),
+      core_(ClockDomain::from_mhz("core", cfg.core_mhz)),
+      dd_(cfg.deadlock_limit) {
+  if (!scene.volume) fail("InvalidVolume", "the scene has no volume");
+  mem_ = std::make_unique<memory::MemorySystem>(cfg_.memory);
+  const FetchGrid grid = make_fetch_grid(scene.volume->dims, scene.volume->word_bits,
+                                         static_cast<int>(mem_->burst_bytes()));
+  host_ = std::make_unique<HostDriver>(*mem_, grid, geo_.width(), geo_.height());
+  plan_ = plan_sections(geo_, cfg_, grid, shaded_, scene.blend.mode == BlendMode::BackToFront);
+
+  // Flatten the plan into the global fetch and processing orders.
+  f_.plan = &plan_;
+  for (const Section& s : plan_.sections) {
+    const int base = static_cast<int>(f_.slabs.size());
+    for (std::size_t i = 0; i < s.slabs.size(); ++i) {
+      SlabState st;
+      st.section = s.index;
+      st.slab = static_cast<int>(i);
+      st.bursts = static_cast<std::uint32_t>(
+          s.slabs[i].units() * std::uint64_t(host_->volume_layout().bursts_per_block()));
+      f_.slabs.push_back(st);
+    }
+    for (std::size_t i = 0; i < s.slices.size(); ++i)
+      f_.slices.push_back({s.index, static_cast<int>(i), base + s.slices[i].slab_first,
+                           base + s.slices[i].slab_last});
+  }
+  f_.max_slab_words = plan_.max_slab_units * std::uint64_t(std::max(1, grid.unit_bytes / 16));
+  voxel_ = std::make_unique<VoxelStepper>(cfg_, f_, *mem_, host_->volume_layout());
+  zi_ = std::make_unique<ZInterpolator>(cfg_, f_);
+  stepper_ = std::make_unique<SampleStepper>(cfg_, f_, geo_, payload_, shaded_);
+  writer_ = std::make_unique<PixelWriter>(cfg_, f_, *mem_, host_->image_layout());
+  positions_ =
+      std::uint64_t(geo_.width()) * std::uint64_t(geo_.height()) * std::uint64_t(geo_.slices());
+  dd_.watch(this);
+  dd_.watch(mem_.get());
+  mem_->set_completion_callback([this](const memory::Completion& c) { on_completion(c); });
+  bind_stats();
+}
+
+Chip::~Chip() = default;
+
+void Chip::on_completion(const memory::Completion& c) {
+  if (c.id < id_base_) return;  // the host's load
+  const Tick t = c.done_half * mem_->clock().period_ps() / 2;
+  last_data_ps_ = std::max(last_data_ps_, t);
+  const std::int32_t owner = f_.burst_owner[static_cast<std::size_t>(c.id - id_base_)];
+  if (owner >= 0) voxel_->on_read(owner, t);
+}
+
+bool Chip::tick(Cycle c) {
+  const Tick now = core_.time_of(c);
+  bool progress = writer_->tick(c, now);
+  finished_sections_.clear();
+  progress |= stepper_->tick(c, zi_->last(), finished_sections_) > 0;
+  for (const SectionDone& d : finished_sections_) {
+    writer_->enqueue(d);
+    progress = true;
+    if (progress_)
+      progress_(static_cast<int>(stepper_->sections_done), static_cast<int>(plan_.sections.size()));
+  }
+  progress |= zi_->tick(c, now);
+  progress |= voxel_->tick(c, now);
+  if (vcd_.writer) trace(c);
+  dd_.observe(progress, now);
+  if (stepper_->done() && writer_->done() && voxel_->done() && zi_->done()) {
+    finished_ = true;
+    done_cycle_ = c + 1;
+  }
+  return progress;
+}
+
+void Chip::trace(Cycle c) {
+  const Cycle rel = c - start_cycle_;
+  if (rel < vcd_.start || rel >= vcd_.end) return;
+  const Tick t = core_.time_of(c);
+  // Valid of pipeline p this cycle: p < samples issued this cycle.
+  const std::uint64_t n = stepper_->samples - vcd_samples_;
+  vcd_samples_ = stepper_->samples;
+  for (std::size_t p = 0; p < sig_valid_.size(); ++p)
+    vcd_.writer->change(sig_valid_[p], t, p < n ? 1 : 0);
+  vcd_.writer->change(sig_stepper_, t, static_cast<std::uint64_t>(stepper_->last()));
+  vcd_.writer->change(sig_voxel_, t, static_cast<std::uint64_t>(voxel_->last()));
+  vcd_.writer->change(sig_zi_, t, static_cast<std::uint64_t>(zi_->last()));
+  vcd_.writer->change(sig_writer_, t, static_cast<std::uint64_t>(writer_->last()));
+  vcd_.writer->change(sig_outstanding_, t, voxel_->outstanding());
+  for (int ch = 0; ch < mem_->channels(); ++ch)
+    vcd_.writer->change(sig_queue_[static_cast<std::size_t>(ch)], t, mem_->controller(ch).queued());
+}
+
+FrameReport Chip::run(const VcdOptions& vcd, const std::function<void(int, int)>& progress) {
+  progress_ = progress;
+  FrameReport r;
+  // Host: load the volume (not part of the frame).
+  r.load = host_->load_volume(cfg_.timed_load);
+  id_base_ = cfg_.timed_load ? r.load.bursts : 0;
+  load_bursts_ = r.load.bursts;
+  load_cycles_ = r.load.memory_cycles;
+  start_cycle_ = core_.cycle_at_or_after(r.load.end_ps);
+  const Tick start_ps = core_.time_of(start_cycle_);
+  mem_->sync(mem_->clock().cycle_at(start_ps));
+  start_ = stats_.snapshot();
+
+  vcd_ = vcd;
+  if (vcd_.writer) {
+    for (int p = 0; p < cfg_.pipelines; ++p)
+      sig_valid_.push_back(vcd_.writer->add_signal(fmt::format("chip.pipe{}", p), "valid", 1));
+    sig_stepper_ = vcd_.writer->add_signal("chip.sample_stepper", "state", 4);
+    sig_voxel_ = vcd_.writer->add_signal("chip.voxel_stepper", "state", 4);
+    sig_zi_ = vcd_.writer->add_signal("chip.zinterp", "state", 4);
+    sig_writer_ = vcd_.writer->add_signal("chip.pixel_writer", "state", 4);
+    sig_outstanding_ = vcd_.writer->add_signal("chip.voxel_stepper", "outstanding", 16);
+    for (int ch = 0; ch < mem_->channels(); ++ch)
+      sig_queue_.push_back(vcd_.writer->add_signal(fmt::format("memory.ch{}", ch), "queued", 8));
+  }
+
+  ClockedDriver driver(cfg_.deadlock_limit);
+  driver.add(this, &core_);
+  driver.add(mem_.get(), &mem_->clock());
+  // The driver starts at time 0; the chip's first event is its start cycle.
+  driver.run();
+
+  const Tick end_ps = std::max(core_.time_of(done_cycle_), last_data_ps_);
+  const Cycle end_cycle = core_.cycle_at_or_after(end_ps);
+  cycles_ = end_cycle - start_cycle_;
+  frame_ps_ = core_.time_of(end_cycle) - start_ps;
+  // Cycles after a unit's last tick (the memory draining the last writes) are idle.
+  auto top_up = [&](UnitCycles& u) {
+    if (u.total() < cycles_) u.add(Cause::Idle, cycles_ - u.total());
+  };
+  top_up(voxel_->cycles);
+  top_up(zi_->cycles);
+  top_up(stepper_->cycles);
+  top_up(writer_->cycles);
+  for (auto& p : stepper_->pipeline) top_up(p);
+  mem_->sync(mem_->clock().cycle_at_or_after(core_.time_of(end_cycle)));
+  if (vcd_.writer) vcd_.writer->flush();
+  frame_ = stats_.snapshot() - start_;
+
+  r.cycles = cycles_;
+  r.frame_ps = frame_ps_;
+  r.samples = stepper_->samples;
+  r.skipped_ert = stepper_->skipped_ert;
+  r.skipped_leap = stepper_->skipped_leap;
+  r.positions = positions_;
+  r.rays_terminated = stepper_->rays_terminated;
+  r.samples_per_cycle = cycles_ ? double(r.samples) / double(cycles_) : 0.0;
+  const auto v = [&](const std::string& n) { return double(stats_.value(frame_, n)); };
+  const double mcycles = v("memory.total.cycles");
+  r.ddr_utilisation =
+      mcycles > 0 ? v("memory.total.bus_busy_cycles") / (mcycles * mem_->channels()) : 0.0;
+  const double bytes = v("memory.total.bytes_read") + v("memory.total.bytes_written");
+  r.ddr_efficiency =
+      frame_ps_ ? bytes / (double(frame_ps_) * 1e-12 * cfg_.memory.peak_gbs() * 1e9) : 0.0;
+  const double acc =
+      v("memory.total.row_hits") + v("memory.total.row_misses") + v("memory.total.row_conflicts");
+  r.row_hit_rate = acc > 0 ? v("memory.total.row_hits") / acc : 0.0;
+  return r;
+}
+
+void Chip::describe(std::ostream& os) const {
+  os << "    chip: cycle " << (done_cycle_) << ", sections " << stepper_->sections_done << "/"
+     << plan_.sections.size() << "\n";
+  voxel_->describe(os);
+  zi_->describe(os);
+  stepper_->describe(os);
+  writer_->describe(os);
+}
+
+void Chip::bind_stats() {
+  StatsRegistry& r = stats_;
+  mem_->bind_stats(r, "memory");
+  r.counter("chip.cycles", cycles_, "cycles", "core cycles of the frame (load excluded)");
+  r.counter("chip.frame_ps", frame_ps_, "ps", "frame time at the core clock");
+  r.counter("chip.samples.positions", positions_, "samples",
+            "sample positions of the frame: width x height x slices");
+  r.counter("chip.samples.processed", stepper_->samples, "samples", "samples through a pipeline");
+  r.counter("chip.samples.skipped_ert", stepper_->skipped_ert, "samples",
+            "inside samples of terminated rays (early ray termination)");
+  r.counter("chip.samples.skipped_leap", stepper_->skipped_leap, "samples",
+            "positions outside the volume or crop box (space leaping)");
+  r.counter("chip.rays_terminated", stepper_->rays_terminated, "rays", "rays ended by ERT");
+  r.counter("chip.load.bursts", load_bursts_, "bursts", "host volume load (before the frame)");
+  r.counter("chip.load.memory_cycles", load_cycles_, "cycles", "host volume load time");
+  const int n = cfg_.pipelines;
+  r.formula("chip.samples_per_cycle", "samples/cycle", "processed samples per core cycle",
+            [](const StatsView& v) {
+              const double c = double(v["chip.cycles"]);
+              return c > 0 ? double(v["chip.samples.processed"]) / c : 0.0;
+            });
+  r.formula("chip.samples_per_cycle_per_pipeline", "samples/cycle",
+            "processed samples per core cycle per pipeline", [n](const StatsView& v) {
+              const double c = double(v["chip.cycles"]);
+              return c > 0 ? double(v["chip.samples.processed"]) / c / n : 0.0;
+            });
+  voxel_->cycles.bind(r, "chip.voxel_stepper");
+  r.counter("chip.voxel_stepper.bursts", voxel_->bursts_read, "bursts", "read bursts sent");
+  r.counter("chip.voxel_stepper.fetch_units", voxel_->units_fetched, "units",
+            "fetch units (bursts of mini-blocks) read");
+  r.counter("chip.voxel_stepper.mini_blocks", voxel_->mini_blocks_fetched, "mini-blocks",
+            "2x2x2 voxel mini-blocks read");
+  r.counter("chip.voxel_stepper.bytes", voxel_->bytes_read, "bytes", "voxel bytes read");
+  r.counter("chip.voxel_stepper.queue_high_water", voxel_->queue_high_water, "bursts",
+            "largest number of outstanding read bursts");
+  zi_->cycles.bind(r, "chip.zinterp");
+  r.counter("chip.zinterp.slices", zi_->slices_made, "slices", "z-interpolated slices");
+  r.counter("chip.zinterp.voxels", zi_->voxels_made, "voxels", "z-interpolated voxels");
+  stepper_->cycles.bind(r, "chip.sample_stepper");
+  r.counter("chip.sample_stepper.slices", stepper_->slices_sampled, "slices", "slices sampled");
+  for (int p = 0; p < n; ++p)
+    stepper_->pipeline[static_cast<std::size_t>(p)].bind(r, fmt::format("chip.pipe{}", p));
+  writer_->cycles.bind(r, "chip.pixel_writer");
+  r.counter("chip.pixel_writer.stamps", writer_->stamps, "stamps", "2x2 stamps written");
+  r.counter("chip.pixel_writer.pixels", writer_->pixels, "pixels", "pixels written");
+  r.counter("chip.pixel_writer.bytes", writer_->bytes_written, "bytes", "image bytes written");
+  auto sram = [&](const rtl::Sram& s, const std::string& key) {
+    r.counter("chip.sram." + key + ".reads", s.counters().reads, "words", s.name() + " reads");
+    r.counter("chip.sram." + key + ".writes", s.counters().writes, "words", s.name() + " writes");
+    r.counter("chip.sram." + key + ".high_water", s.counters().high_water, "words",
+              s.name() + " occupancy high-water mark");
+  };
+  sram(voxel_->buffer, "voxel_slice");
+  sram(zi_->buffer, "zslice");
+  sram(stepper_->accumulators, "accumulators");
+  sram(stepper_->bitmap, "termination_bitmap");
+}
+
+std::string Chip::table(const FrameReport& r) const {
+  std::ostringstream os;
+  const auto v = [&](const std::string& n) { return stats_.value(frame_, n); };
+  os << fmt::format("cycle model: {}\n", cfg_.describe());
+  os << fmt::format("  frame: {} cycles = {:.3f} ms at {:g} MHz; {} sections, {} slabs\n", r.cycles,
+                    double(r.frame_ps) * 1e-9, core_.mhz(), plan_.sections.size(), plan_.slabs);
+  os << fmt::format("  load (not in the frame): {} bursts, {} memory cycles\n", r.load.bursts,
+                    r.load.memory_cycles);
+  os << fmt::format(
+      "  samples: {} processed, {} skipped by early termination, {} skipped by space leaping "
+      "(of {} positions)\n",
+      r.samples, r.skipped_ert, r.skipped_leap, r.positions);
+  os << fmt::format("  samples per cycle: {:.3f} ({:.3f} per pipeline)\n", r.samples_per_cycle,
+                    r.samples_per_cycle / cfg_.pipelines);
+  os << fmt::format("  {:<22}{:>12}{:>10}{:>10}{:>10}{:>10}{:>10}{:>10}{:>10}\n", "unit (cycles)",
+                    "busy", "memory", "buf_full", "downstr", "section", "upstream", "hazard",
+                    "idle");
+  auto row = [&](const std::string& name, const std::string& key) {
+    os << fmt::format("  {:<22}", name);
+    for (int i = 0; i < kCauses; ++i)
+      os << fmt::format("{:>{}}", v(key + "." + cause_name(static_cast<Cause>(i))),
+                        i == 0 ? 12 : 10);
+    os << "\n";
+  };
+  row("voxel stepper", "chip.voxel_stepper");
+  row("z-interpolator", "chip.zinterp");
+  row("sample stepper", "chip.sample_stepper");
+  for (int p = 0; p < cfg_.pipelines; ++p)
+    row(fmt::format("pipeline {}", p), fmt::format("chip.pipe{}", p));
+  row("pixel writer", "chip.pixel_writer");
+  os << fmt::format("  moved: {} mini-blocks ({} bytes) read, {} pixels ({} bytes) written\n",
+                    v("chip.voxel_stepper.mini_blocks"), v("chip.voxel_stepper.bytes"),
+                    v("chip.pixel_writer.pixels"), v("chip.pixel_writer.bytes"));
+  os << "  bytes per channel:";
+  for (int ch = 0; ch < mem_->channels(); ++ch)
+    os << " "
+       << (v(fmt::format("memory.ch{}.bytes_read", ch)) +
+           v(fmt::format("memory.ch{}.bytes_written", ch)));
+  os << "\n";
+  os << fmt::format(
+      "  DDR: data bus {:.1f}% busy, {:.1f}% of peak {:.2f} GB/s, row-hit rate {:.1f}%\n",
+      100 * r.ddr_utilisation, 100 * r.ddr_efficiency, cfg_.memory.peak_gbs(),
+      100 * r.row_hit_rate);
+  os << fmt::format(
+      "  buffer high-water: voxel slice {} words, z-slice {} voxels, accumulators {} rays, "
+      "read queue {} bursts\n",
+      v("chip.sram.voxel_slice.high_water"), v("chip.sram.zslice.high_water"),
+      v("chip.sram.accumulators.high_water"), v("chip.voxel_stepper.queue_high_water"));
+  return os.str();
+}
+
+}  // namespace vpsim::sequencer

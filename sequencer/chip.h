@@ -1,0 +1,124 @@
+// Chip — the VolumePro 1000 chip top for one frame: host driver, board memory, Sequencer
+// (section plan, VoxelStepper, z-interpolator, SampleStepper with termination bitmap and
+// space leaping), N timed pipelines and the pixel writer, in the core clock domain, driven
+// with the memory by sim::ClockedDriver. docs/cycle-model.md is the design.
+//
+// The datapath arithmetic is the DatapathPayload's; the chip decides only when each slice
+// and sample happens. Every unit's cycles are counted busy / stalled by cause / idle and sum
+// to the frame's cycles. A chip-level deadlock detector (progress = a burst sent or
+// arrived, a slice or sample made, a stamp written) stops a stuck frame with a report of
+// every queue.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "memory/memory_system.h"
+#include "pipelines/datapath.h"
+#include "sequencer/chip_config.h"
+#include "sequencer/datapath_payload.h"
+#include "sequencer/frame_state.h"
+#include "sequencer/host_driver.h"
+#include "sequencer/pixel_writer.h"
+#include "sequencer/sample_geometry.h"
+#include "sequencer/sample_stepper.h"
+#include "sequencer/section_plan.h"
+#include "sequencer/voxel_stepper.h"
+#include "sim/clocked.h"
+#include "sim/scene.h"
+#include "sim/stats.h"
+#include "sim/vcd.h"
+
+namespace vpsim::sequencer {
+
+struct FrameReport {
+  Cycle cycles = 0;   // core cycles of the frame (load excluded)
+  Tick frame_ps = 0;  // frame time
+  LoadReport load;
+  std::uint64_t samples = 0, skipped_ert = 0, skipped_leap = 0, positions = 0;
+  std::uint64_t rays_terminated = 0;
+  double samples_per_cycle = 0.0;  // all pipelines
+  double ddr_utilisation = 0.0;    // data-bus busy / elapsed, all channels, frame
+  double ddr_efficiency = 0.0;     // bytes moved / (frame time x peak)
+  double row_hit_rate = 0.0;
+};
+
+struct VcdOptions {
+  VcdWriter* writer = nullptr;
+  Cycle start = 0, end = kNever;  // core-cycle window (relative to the frame start)
+};
+
+class Chip final : public Clocked {
+ public:
+  Chip(const Scene& scene, const ChipConfig& cfg, const pipelines::DatapathConfig& dp,
+       DatapathPayload& payload);
+  ~Chip() override;
+
+  // Loads the volume, runs the frame to its end. `progress(done, total)` after each section.
+  FrameReport run(const VcdOptions& vcd = {},
+                  const std::function<void(int, int)>& progress = nullptr);
+
+  // Clocked (core domain).
+  const std::string& name() const override { return name_; }
+  bool tick(Cycle c) override;
+  Cycle next_event(Cycle now) const override {
+    return finished_ ? kNever : std::max(now, start_cycle_);
+  }
+  bool busy() const override { return !finished_; }
+  void describe(std::ostream& os) const override;
+
+  const ChipConfig& config() const { return cfg_; }
+  const SectionPlan& plan() const { return plan_; }
+  const ViewSetup& view() const { return geo_.view(); }
+  const memory::MemorySystem& memory() const { return *mem_; }
+  const VoxelStepper& voxel_stepper() const { return *voxel_; }
+  const ZInterpolator& zinterp() const { return *zi_; }
+  const SampleStepper& sample_stepper() const { return *stepper_; }
+  const PixelWriter& pixel_writer() const { return *writer_; }
+  const ClockDomain& clock() const { return core_; }
+  bool shaded() const { return shaded_; }
+
+  // Counters of the frame (load excluded) as JSON, and a readable table.
+  const StatsRegistry& stats() const { return stats_; }
+  const StatsSnapshot& frame_stats() const { return frame_; }
+  std::string table(const FrameReport& r) const;
+
+ private:
+  void bind_stats();
+  void on_completion(const memory::Completion& c);
+  void trace(Cycle c);
+
+  std::string name_ = "chip";
+  ChipConfig cfg_;
+  SampleGeometry geo_;
+  DatapathPayload& payload_;
+  bool shaded_ = false;
+  ClockDomain core_;
+  std::unique_ptr<memory::MemorySystem> mem_;
+  std::unique_ptr<HostDriver> host_;
+  SectionPlan plan_;
+  FrameState f_;
+  std::unique_ptr<VoxelStepper> voxel_;
+  std::unique_ptr<ZInterpolator> zi_;
+  std::unique_ptr<SampleStepper> stepper_;
+  std::unique_ptr<PixelWriter> writer_;
+  DeadlockDetector dd_;
+  std::uint64_t id_base_ = ~std::uint64_t{0};  // first request id of the frame
+  Cycle start_cycle_ = 0, done_cycle_ = 0;
+  bool finished_ = false;
+  Tick last_data_ps_ = 0;
+  std::vector<SectionDone> finished_sections_;
+  std::function<void(int, int)> progress_;
+  // Stats.
+  StatsRegistry stats_;
+  StatsSnapshot start_, frame_;
+  std::uint64_t cycles_ = 0, frame_ps_ = 0, positions_ = 0, load_bursts_ = 0, load_cycles_ = 0;
+  // VCD.
+  VcdOptions vcd_;
+  std::vector<int> sig_valid_, sig_queue_;
+  std::uint64_t vcd_samples_ = 0;
+  int sig_stepper_ = -1, sig_voxel_ = -1, sig_zi_ = -1, sig_writer_ = -1, sig_outstanding_ = -1;
+};
+
+}  // namespace vpsim::sequencer

@@ -1,0 +1,72 @@
+#include "sequencer/chip_config.h"
+
+#include <fmt/format.h>
+
+#include "sim/error.h"
+#include "sim/params.h"
+
+namespace vpsim::sequencer {
+
+ChipConfig ChipConfig::from_params(const Params& p) {
+  ChipConfig c;
+  c.pipelines = p.get<int>("pipelines", 4, {"number of pipelines", "pipelines", 1, 64});
+  c.core_mhz = p.get<double>("core_mhz", 250.0, {"core clock", "MHz", 1.0, 5000.0});
+  c.section_width =
+      p.get<int>("section.width", 32, {"section width (rays along x_s, even)", "rays", 2, 4096});
+  c.section_height =
+      p.get<int>("section.height", 32, {"section height (rays along y_s, even)", "rays", 2, 4096});
+  if (c.section_width % 2 || c.section_height % 2)
+    fail("BadParam", "section {}x{}: sections are whole 2x2 stamps (even sizes)", c.section_width,
+         c.section_height);
+  c.voxel_slice_bytes = p.get<int>("buffers.voxel_slice_bytes", 96 * 1024,
+                                   {"voxel slice buffer size", "bytes", 16, 1 << 30});
+  c.slabs_ahead =
+      p.get<int>("buffers.slabs_ahead", 3,
+                 {"k: mini-block slabs fetched ahead (buffer holds k+1)", "slabs", 0, 64});
+  c.zslice_entries = p.get<int>("buffers.zslice_entries", 8192,
+                                {"z-interpolated slice buffer, both halves", "voxels", 2, 1 << 26});
+  c.accumulator_rays = p.get<int>("buffers.accumulator_rays", 4096,
+                                  {"rays per ray-accumulator set (two sets)", "rays", 4, 1 << 24});
+  c.request_queue = p.get<int>("voxel_stepper.request_queue", 64,
+                               {"outstanding voxel read bursts", "bursts", 1, 1 << 20});
+  c.voxel_issue_per_cycle = p.get<int>("voxel_stepper.issue_per_cycle", 2,
+                                       {"read bursts sent per core cycle", "bursts", 1, 64});
+  c.zinterp_voxels_per_cycle =
+      p.get<int>("zinterp.voxels_per_cycle", 16, {"z-interpolation throughput", "voxels", 1, 4096});
+  c.pixel_issue_per_cycle = p.get<int>("pixel_writer.issue_per_cycle", 1,
+                                       {"stamp writes sent per core cycle", "stamps", 1, 64});
+  auto lat = [&](const char* k, int d, const char* what) {
+    return p.get<int>(std::string("latency.") + k, d, {what, "cycles", 1, 1000});
+  };
+  c.latency.gradient = lat("gradient", 4, "gradient estimation and correction");
+  c.latency.interpolation = lat("interpolation", 3, "bilinear interpolation");
+  c.latency.classification = lat("classification", 2, "classification and opacity correction");
+  c.latency.shading = lat("shading", 6, "illumination");
+  c.latency.compositing = lat("compositing", 3, "compositing");
+  c.deadlock_limit = p.get<unsigned long long>(
+      "deadlock_limit", 200000,
+      {"driver steps without progress before the deadlock report", "steps", 10, 1e12});
+  c.timed_load = p.get<bool>("host.timed_load", true,
+                             {"simulate the volume load through the DDR model (not in the frame)"});
+  c.memory = memory::MemoryConfig::from_params(p.scope("memory"));
+  return c;
+}
+
+ChipConfig ChipConfig::load(const std::string& path, const std::vector<std::string>& overrides) {
+  Params p = path.empty() ? Params() : Params::from_yaml_file(path);
+  for (const auto& o : overrides) p.set_override(o);
+  ChipConfig c = from_params(p);
+  p.check_all_used();
+  return c;
+}
+
+std::string ChipConfig::describe() const {
+  return fmt::format(
+      "{} pipelines at {:g} MHz; sections {}x{}; voxel slice buffer {} B (k={}), z-slice {} "
+      "voxels, accumulators 2x{} rays; memory {} x {} ({}, {}, {})",
+      pipelines, core_mhz, section_width, section_height, voxel_slice_bytes, slabs_ahead,
+      zslice_entries, accumulator_rays, memory.channels, memory.part.name,
+      memory.controller.scheduler, memory.controller.row_policy, memory.address_map);
+}
+
+}  // namespace vpsim::sequencer

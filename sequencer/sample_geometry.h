@@ -1,0 +1,63 @@
+// SampleGeometry — the SampleStepper's fixed-point DDA (Fig. 6) and its inside test.
+//
+// The host rounds the R⁻¹ increments and the origin of the view setup once into DDA
+// registers of `position_frac` fraction bits (round half to even). Sample (x_s, y_s, z_s) is
+// at x_v = ox + z_s·dxz + y_s·dxy + x_s·dxx (and y_v, z_v alike), in permuted voxel codes. A
+// sample is inside when 0 ≤ x_v ≤ (N_x−1), 0 ≤ y_v ≤ (N_y−1) and, with a crop box, inside it on
+// every unpermuted axis. Along a row every condition is linear in x_s, so the inside samples
+// of a row form one span [first, last], solved exactly in integers: this is how the
+// SampleStepper leaps over the rest (space leaping) without visiting it.
+#pragma once
+
+#include <cstdint>
+
+#include "pipelines/datapath.h"
+#include "sequencer/host/view_setup.h"
+#include "sim/scene.h"
+
+namespace vpsim::sequencer {
+
+struct RowSpan {
+  int first = 0, last = -1;  // inclusive; empty when first > last
+  bool empty() const { return first > last; }
+  int size() const { return empty() ? 0 : last - first + 1; }
+};
+
+class SampleGeometry {
+ public:
+  SampleGeometry(const ViewSetup& view, const Scene& scene, const pipelines::DatapathConfig& cfg);
+
+  const ViewSetup& view() const { return v_; }
+  int frac() const { return pf_; }
+  int width() const { return v_.last_column; }
+  int height() const { return v_.last_row; }
+  int slices() const { return v_.last_slice; }
+  int nx() const { return n_[0]; }
+  int ny() const { return n_[1]; }
+  int nz() const { return n_[2]; }
+
+  // z_v code of slice z_s; whether the slice lies inside the crop box along z.
+  std::int64_t zv(int zs) const { return oz_ + std::int64_t(zs) * dzz_; }
+  bool slice_inside(int zs) const;
+  // Inside samples of row y_s of slice z_s, restricted to columns [x0, x1].
+  RowSpan row_span(int zs, int ys, int x0, int x1) const;
+  // x_v, y_v codes of sample (x_s, y_s, z_s).
+  std::int64_t xv(int xs, int ys, int zs) const {
+    return ox_ + std::int64_t(zs) * dxz_ + std::int64_t(ys) * dxy_ + std::int64_t(xs) * dxx_;
+  }
+  std::int64_t yv(int xs, int ys, int zs) const {
+    return oy_ + std::int64_t(zs) * dyz_ + std::int64_t(ys) * dyy_ + std::int64_t(xs) * dyx_;
+  }
+
+ private:
+  ViewSetup v_;
+  int pf_ = 20;
+  int n_[3] = {1, 1, 1};
+  std::int64_t ox_ = 0, oy_ = 0, oz_ = 0, dxx_ = 0, dxy_ = 0, dxz_ = 0, dyx_ = 0, dyy_ = 0,
+               dyz_ = 0, dzz_ = 0;
+  std::int64_t xmax_ = 0, ymax_ = 0, zmax_ = 0;
+  bool crop_ = false;
+  std::int64_t crop_lo_[3] = {0, 0, 0}, crop_hi_[3] = {0, 0, 0};  // unpermuted axes
+};
+
+}  // namespace vpsim::sequencer

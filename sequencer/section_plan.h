@@ -1,0 +1,78 @@
+// Section planner — cuts the image into sections of rays and lists, per section, the sample
+// slices it steps and the mini-block slabs the VoxelStepper must fetch for them.
+//
+// A section is a tile of section.width x section.height rays. For each sample slice the
+// planner finds the permuted-voxel box of the section's inside samples (from the DDA of
+// SampleGeometry), widened by the interpolation neighbour and, when gradients are needed, by
+// the central-difference neighbours. The box's voxel slices fall into slabs: one fetch unit
+// thick along the unpermuted axis of z_v (a fetch unit is one burst: a 2x2x2 mini-block, or
+// two x-adjacent mini-blocks of 8-bit voxels). A slab's footprint is the union of the boxes
+// of the slices that need it. Slices without an inside sample are skipped (space leaping).
+// The plan is checked against the on-chip SRAMs; a section that does not fit is
+// Error("BufferTooSmall") naming the buffer and the shortfall.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "sequencer/chip_config.h"
+#include "sequencer/sample_geometry.h"
+
+namespace vpsim::sequencer {
+
+// Fetch units along the unpermuted axes: voxels per unit and units per axis.
+struct FetchGrid {
+  int unit_voxels[3] = {2, 2, 2};
+  int units[3] = {1, 1, 1};
+  int unit_bytes = 16;
+  int mini_blocks_per_unit = 1;
+  int mini_block_bytes = 16;
+};
+FetchGrid make_fetch_grid(const std::array<int, 3>& dims, int voxel_bits, int burst_bytes);
+
+struct SlabWork {
+  int lo[3] = {0, 0, 0}, hi[3] = {-1, -1, -1};  // fetch-unit box, unpermuted axes (inclusive)
+  int last_use = 0;                             // index of the last slice that needs it
+  std::uint64_t units() const {
+    std::uint64_t n = 1;
+    for (int a = 0; a < 3; ++a) n *= std::uint64_t(hi[a] - lo[a] + 1);
+    return n;
+  }
+};
+
+struct SliceWork {
+  int zs = 0;
+  int slab_first = 0, slab_last = 0;  // slabs (indices into Section::slabs) it reads
+  std::uint32_t voxels = 0;           // footprint voxels the z-interpolator produces
+};
+
+struct Section {
+  int index = 0;
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;      // rays, inclusive
+  std::vector<SliceWork> slices;           // non-empty slices in processing order
+  std::vector<SlabWork> slabs;             // in fetch order
+  std::uint64_t leaped_slice_samples = 0;  // sample positions of skipped slices
+  int rays() const { return (x1 - x0 + 1) * (y1 - y0 + 1); }
+};
+
+struct SectionPlan {
+  std::vector<Section> sections;
+  FetchGrid grid;
+  bool gradients = false;
+  bool back_to_front = false;
+  int sections_x = 0, sections_y = 0;
+  std::uint64_t max_slab_units = 0;    // largest slab footprint, fetch units
+  std::uint64_t max_slice_voxels = 0;  // largest z-interpolated slice
+  int max_slabs_per_slice = 0;
+  int max_rays = 0;
+  std::uint64_t slabs = 0, units = 0;  // totals over the frame
+};
+
+SectionPlan plan_sections(const SampleGeometry& geo, const ChipConfig& cfg, const FetchGrid& grid,
+                          bool gradients, bool back_to_front);
+
+// Checks the plan against the buffer sizes of `cfg` (BufferTooSmall naming the buffer).
+void check_plan(const SectionPlan& plan, const ChipConfig& cfg);
+
+}  // namespace vpsim::sequencer

@@ -1,0 +1,101 @@
+#include "testbench/cycle/cycle.h"
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+
+#include "sim/error.h"
+#include "sim/vcd.h"
+
+namespace vpsim {
+namespace {
+CycleOptions g_cycle;
+
+void parse_window(const std::string& w, Cycle& start, Cycle& end) {
+  if (w.empty()) return;
+  const auto colon = w.find(':');
+  if (colon == std::string::npos) fail("BadOption", "--vcd-window {}: expected START:END", w);
+  try {
+    start = std::stoull(w.substr(0, colon));
+    end = std::stoull(w.substr(colon + 1));
+  } catch (const std::exception&) {
+    fail("BadOption", "--vcd-window {}: START and END are core cycles", w);
+  }
+  if (end <= start) fail("BadOption", "--vcd-window {}: END must be after START", w);
+}
+}  // namespace
+
+void add_cycle_options(CLI::App& cmd) {
+  cmd.add_option("--stats", g_cycle.stats_json, "cycle: write the frame's counters as JSON");
+  cmd.add_option("--vcd", g_cycle.vcd, "cycle: VCD trace of pipeline valid/stall and memory");
+  cmd.add_option("--vcd-window", g_cycle.vcd_window,
+                 "cycle: START:END core cycles of the frame to trace (default all)");
+  cmd.add_option("--hw", g_cycle.hw_overrides,
+                 "cycle: hardware parameter override key=value (repeatable)");
+}
+
+const CycleOptions& cycle_options() {
+  return g_cycle;
+}
+
+CycleRun run_cycle(const Scene& scene, const sequencer::ChipConfig& cfg,
+                   sequencer::DatapathPayload& payload, const CycleOptions& o) {
+  CycleRun run;
+  const auto t0 = std::chrono::steady_clock::now();
+  pipelines::DatapathConfig dp;
+  sequencer::Chip chip(scene, cfg, dp, payload);
+  std::unique_ptr<VcdWriter> vcd;
+  sequencer::VcdOptions vo;
+  if (!o.vcd.empty()) {
+    vcd = std::make_unique<VcdWriter>(o.vcd);
+    vo.writer = vcd.get();
+    parse_window(o.vcd_window, vo.start, vo.end);
+  }
+  const bool tty = o.progress && !o.quiet && isatty(fileno(stdout));
+  std::function<void(int, int)> progress;
+  if (tty)
+    progress = [](int done, int total) {
+      fmt::print("\rsection {}/{}", done, total);
+      std::fflush(stdout);
+    };
+  const auto t1 = std::chrono::steady_clock::now();
+  run.report = chip.run(vo, progress);
+  const auto t2 = std::chrono::steady_clock::now();
+  if (tty) fmt::print("\r\033[K");
+  run.setup_seconds = std::chrono::duration<double>(t1 - t0).count();
+  run.seconds = std::chrono::duration<double>(t2 - t1).count();
+  run.table = chip.table(run.report);
+  if (!o.stats_json.empty()) chip.stats().write_json(o.stats_json, chip.frame_stats());
+  return run;
+}
+
+int run_cycle_render(const Scene& scene, const std::string& hw_config, const std::string& exr,
+                     bool quiet) {
+  CycleOptions o = g_cycle;
+  o.hw_config = hw_config;
+  o.quiet = quiet;
+  const sequencer::ChipConfig cfg = sequencer::ChipConfig::load(hw_config, o.hw_overrides);
+  sequencer::GeometryPayload payload;
+  const CycleRun r = run_cycle(scene, cfg, payload, o);
+  if (!quiet) {
+    fmt::print("{}", r.table);
+    fmt::print(
+        "datapath payload '{}': no image is written ({} not produced); the chip's "
+        "timing and counters are complete\n",
+        payload.name(), exr);
+    if (!o.stats_json.empty()) fmt::print("wrote {}\n", o.stats_json);
+    if (!o.vcd.empty()) fmt::print("wrote {}\n", o.vcd);
+  }
+  const double rate = r.seconds > 0 ? double(r.report.samples) / r.seconds : 0.0;
+  fmt::print(
+      "vpsim: cycles {}, samples {}, host {:.3f} s, {:.3g} samples/s, {:.3g}x slower than "
+      "silicon (1e9 samples/s)\n",
+      r.report.cycles, r.report.samples, r.seconds, rate, rate > 0 ? 1e9 / rate : 0.0);
+  return 0;
+}
+
+}  // namespace vpsim

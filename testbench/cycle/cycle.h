@@ -1,0 +1,49 @@
+// `vpsim render --mode cycle`: the cycle-accurate chip (sequencer::Chip) on a scene, with the
+// hardware configuration (-c HW.yaml), --stats JSON, --vcd trace with --vcd-window, a
+// readable end-of-run table, progress by section on a terminal, and the end-of-run line.
+//
+// The datapath payload: until the functional renderer exposes its per-slice and per-sample
+// steps, the chip runs with sequencer::GeometryPayload (timing and counters, no colour) and
+// writes no image; the run says so.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <string>
+#include <vector>
+
+#include "sequencer/chip.h"
+#include "sim/scene.h"
+
+namespace vpsim {
+
+struct CycleOptions {
+  std::string hw_config;                  // -c HW.yaml ("" = defaults)
+  std::vector<std::string> hw_overrides;  // --hw key=value
+  std::string stats_json;                 // --stats
+  std::string vcd;                        // --vcd
+  std::string vcd_window;                 // --vcd-window START:END (core cycles)
+  bool quiet = false;
+  bool progress = true;  // progress by section, only when stdout is a terminal
+};
+
+// Registers --stats, --vcd, --vcd-window and --hw on `cmd` (stored for run_cycle_render).
+void add_cycle_options(CLI::App& cmd);
+const CycleOptions& cycle_options();
+
+struct CycleRun {
+  sequencer::FrameReport report;
+  std::string table;
+  double seconds = 0.0;  // host seconds of the frame (load and setup excluded)
+  double setup_seconds = 0.0;
+};
+
+// Runs the frame with a payload of the caller's.
+CycleRun run_cycle(const Scene& scene, const sequencer::ChipConfig& cfg,
+                   sequencer::DatapathPayload& payload, const CycleOptions& o);
+
+// The CLI entry point; returns the exit code. `exr` is where the image would go.
+int run_cycle_render(const Scene& scene, const std::string& hw_config, const std::string& exr,
+                     bool quiet);
+
+}  // namespace vpsim

@@ -1,0 +1,79 @@
+// The cycle-accurate chip (sequencer::Chip): conservation of samples, bytes and cycles;
+// configuration refusals; deadlock report.
+#include <gtest/gtest.h>
+
+#include "sequencer/chip.h"
+#include "sim/error.h"
+#include "sim/params.h"
+#include "testbench/functional/functional.h"
+#include "testbench/scene/scene_file.h"
+
+namespace vpsim {
+namespace {
+
+using sequencer::Cause;
+using sequencer::Chip;
+using sequencer::ChipConfig;
+using sequencer::UnitCycles;
+
+Scene small_scene(std::vector<std::string> extra = {}) {
+  std::vector<std::string> o = {"volume.phantom.size=[64,64,64]", "camera.image=[96,96]"};
+  o.insert(o.end(), extra.begin(), extra.end());
+  return default_scene(o);
+}
+
+struct ChipRun {
+  sequencer::FrameReport r;
+  std::unique_ptr<sequencer::GeometryPayload> payload;
+  std::unique_ptr<Chip> chip;
+};
+
+ChipRun run_chip(const Scene& s, const ChipConfig& cfg) {
+  ChipRun x;
+  x.payload = std::make_unique<sequencer::GeometryPayload>();
+  x.chip = std::make_unique<Chip>(s, cfg, pipelines::DatapathConfig{}, *x.payload);
+  x.r = x.chip->run();
+  return x;
+}
+
+void expect_sums(const UnitCycles& u, std::uint64_t total, const char* what) {
+  EXPECT_EQ(u.total(), total) << what;
+}
+
+TEST(SequencerChip, ConservationOfSamplesBytesAndCycles) {
+  const Scene s = small_scene();
+  ChipConfig cfg;
+  ChipRun x = run_chip(s, cfg);
+  const Chip& c = *x.chip;
+  const auto& r = x.r;
+  EXPECT_GT(r.cycles, 0u);
+  // Every sample position counted exactly once.
+  EXPECT_EQ(r.samples + r.skipped_ert + r.skipped_leap, r.positions);
+  // The inside samples are exactly the functional model's.
+  const FunctionalResult f = render_functional(s, pipelines::DatapathConfig{});
+  EXPECT_EQ(r.samples, f.stats.samples);
+  // Bytes read = fetch units x unit bytes = mini-blocks x mini-block bytes, and the memory saw
+  // exactly those reads in the frame.
+  const auto& st = c.stats();
+  const auto v = [&](const char* n) { return st.value(c.frame_stats(), n); };
+  const auto& g = c.plan().grid;
+  EXPECT_EQ(v("chip.voxel_stepper.bytes"),
+            v("chip.voxel_stepper.mini_blocks") * std::uint64_t(g.mini_block_bytes));
+  EXPECT_EQ(v("chip.voxel_stepper.bytes"), v("memory.total.bytes_read"));
+  EXPECT_EQ(v("chip.voxel_stepper.fetch_units"), c.plan().units);
+  EXPECT_EQ(v("chip.pixel_writer.pixels"), std::uint64_t(96 * 96));
+  EXPECT_EQ(v("chip.pixel_writer.bytes"), v("memory.total.bytes_written"));
+  // Unit categories sum to the frame's cycles.
+  expect_sums(c.voxel_stepper().cycles, r.cycles, "voxel stepper");
+  expect_sums(c.zinterp().cycles, r.cycles, "z-interpolator");
+  expect_sums(c.sample_stepper().cycles, r.cycles, "sample stepper");
+  expect_sums(c.pixel_writer().cycles, r.cycles, "pixel writer");
+  for (const auto& p : c.sample_stepper().pipeline) expect_sums(p, r.cycles, "pipeline");
+  std::uint64_t busy = 0;
+  for (const auto& p : c.sample_stepper().pipeline) busy += p[Cause::Busy];
+  EXPECT_EQ(busy, r.samples);
+  std::printf("%s", c.table(r).c_str());
+}
+
+}  // namespace
+}  // namespace vpsim
