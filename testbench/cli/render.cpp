@@ -10,6 +10,7 @@
 #include "sequencer/host/view_setup.h"
 #include "sim/error.h"
 #include "testbench/cli/commands.h"
+#include "testbench/cycle/cycle.h"
 #include "testbench/functional/functional.h"
 #include "testbench/golden/golden.h"
 #include "testbench/image_io/image_io.h"
@@ -50,6 +51,7 @@ void add_render_options(CLI::App& cmd, RenderArgs& a, bool scene_required) {
   cmd.add_flag("--attribution", g_fn.attribution,
                "functional with --reference: per-stage error attribution (one re-render per "
                "stage)");
+  add_cycle_options(cmd);  // --stats, --vcd, --vcd-window, --hw (testbench/cycle)
   cmd.add_option("--error-image", g_fn.error_image,
                  "functional with --reference: error image (default <output>-error.png)");
 }
@@ -128,9 +130,7 @@ int render_scene(const Scene& scene, const RenderArgs& a, const fs::path& exr) {
   }
   if (!g_fn.reference.empty() || !g_fn.datapath.empty() || g_fn.attribution)
     fail("BadOption", "--reference, --datapath and --attribution apply to --mode functional");
-  if (a.mode == "cycle")
-    fail("ModeUnavailable", "mode '{}' is not part of this build yet; use golden or raycast",
-         a.mode);
+  if (a.mode == "cycle") return run_cycle_render(scene, a.hw_config, exr.string(), a.quiet);
   if (!a.hw_config.empty())
     fail("ModeUnavailable", "-c {}: a hardware configuration applies to --mode cycle only",
          a.hw_config);

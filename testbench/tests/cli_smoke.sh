@@ -37,8 +37,9 @@ echo "blend: {mode: mip, colour: red}" >> s.yaml
 grep -q "UnknownKey.*blend.colour.*line 4" err.log; check "unknown key is named with its line" 0 $?
 "$VPSIM" render nonexistent.yaml 2> /dev/null; check "missing scene exits 2" 2 $?
 "$VPSIM" info "$ROOT/CMakeLists.txt" 2> info.log; check "info on a non-volume exits 2" 2 $?
-"$VPSIM" render "$ROOT/testbench/regress/neghip/scene.yaml" --mode cycle -q 2> /dev/null
-check "unavailable mode is refused" 2 $?
+"$VPSIM" render "$ROOT/testbench/regress/neghip/scene.yaml" --mode cycle -q > cyc.log 2> /dev/null
+check "cycle mode runs" 0 $?
+grep -q "^vpsim: cycles [0-9]" cyc.log; check "cycle mode ends with simulated cycles" 0 $?
 
 echo "$passes passed, $fails failed"
 [ "$fails" -eq 0 ]
