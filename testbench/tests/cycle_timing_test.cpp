@@ -1,0 +1,189 @@
+// The cycle model behaves like hardware: compute-bound sections sustain one sample per
+// pipeline per cycle, the image 2x coarser than the volume is memory-bound (DDR busy > 90%,
+// cycles scale with the channels), early ray termination saves cycles and counts the
+// samples, a mis-sized buffer is a deadlock report (not a hang), and configurations that
+// cannot fit or name unknown keys are refused.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "sequencer/chip.h"
+#include "sim/error.h"
+#include "testbench/scene/scene_file.h"
+
+namespace vpsim {
+namespace {
+
+using sequencer::Cause;
+using sequencer::Chip;
+using sequencer::ChipConfig;
+
+Scene scene_with(std::vector<std::string> o) {
+  return default_scene(o);
+}
+
+// 128³ 16-bit volume onto 100² pixels: 1.95 voxels per pixel, the hardware's limit.
+Scene memory_bound_scene() {
+  return scene_with({"volume.phantom.size=[128,128,128]", "volume.phantom.bits=16",
+                     "camera.image=[100,100]", "shading.enabled=false",
+                     "classification.order=interpolate_first", "camera.azimuth=0",
+                     "camera.elevation=0", "z_sampling=1"});
+}
+
+// 64³ 8-bit volume onto 160² pixels: far finer than the volume, little voxel traffic.
+Scene compute_bound_scene() {
+  return scene_with({"volume.phantom.size=[64,64,64]", "camera.image=[160,160]",
+                     "shading.enabled=false", "classification.order=interpolate_first"});
+}
+
+ChipConfig config(std::vector<std::string> o = {}) {
+  return ChipConfig::load("", o);
+}
+
+sequencer::FrameReport run(const Scene& s, const ChipConfig& cfg,
+                           sequencer::DatapathPayload* payload = nullptr,
+                           std::unique_ptr<Chip>* keep = nullptr) {
+  sequencer::GeometryPayload geo;
+  auto chip = std::make_unique<Chip>(s, cfg, pipelines::DatapathConfig{}, payload ? *payload : geo);
+  const auto r = chip->run();
+  if (keep) *keep = std::move(chip);
+  return r;
+}
+
+// Pipeline busy fraction over the cycles the pipelines spent inside sections (everything
+// but section switches and idle time).
+double in_section_rate(const Chip& c) {
+  double busy = 0, in = 0;
+  for (const auto& p : c.sample_stepper().pipeline) {
+    busy += double(p[Cause::Busy]);
+    in += double(p.total() - p[Cause::SectionSwitch] - p[Cause::Idle]);
+  }
+  return in > 0 ? busy / in : 0.0;
+}
+
+TEST(CycleTiming, ComputeBoundSustainsOneSamplePerPipelinePerCycle) {
+  std::unique_ptr<Chip> chip;
+  const auto r = run(compute_bound_scene(), config(), nullptr, &chip);
+  const double rate = in_section_rate(*chip);
+  std::printf(
+      "compute-bound: %.4f of 4 pipelines x 1 sample/cycle inside sections, %.4f overall, "
+      "DDR %.1f%% busy\n",
+      rate, r.samples_per_cycle / 4, 100 * r.ddr_utilisation);
+  EXPECT_GE(rate, 0.95);
+  EXPECT_LT(r.ddr_utilisation, 0.5);
+}
+
+TEST(CycleTiming, MemoryBoundScalesWithChannels) {
+  const Scene s = memory_bound_scene();
+  const auto r8 = run(s, config());
+  const auto r4 = run(s, config({"memory.channels=4"}));
+  const auto r16 = run(s, config({"memory.channels=16"}));
+  std::printf(
+      "memory-bound: 8 ch %llu cycles (%.3f samples/cycle, DDR %.1f%% busy); 4 ch %llu "
+      "(x%.3f); 16 ch %llu (x%.3f, %.3f samples/cycle)\n",
+      (unsigned long long)r8.cycles, r8.samples_per_cycle, 100 * r8.ddr_utilisation,
+      (unsigned long long)r4.cycles, double(r4.cycles) / double(r8.cycles),
+      (unsigned long long)r16.cycles, double(r16.cycles) / double(r8.cycles),
+      r16.samples_per_cycle);
+  EXPECT_GT(r8.ddr_utilisation, 0.90);
+  EXPECT_LT(r8.samples_per_cycle, 0.75 * 4);  // cycles per sample rise above compute-bound
+  EXPECT_GE(double(r4.cycles) / double(r8.cycles), 1.6);
+  EXPECT_LT(r16.cycles, r8.cycles);  // doubling helps ...
+  const auto r32 = run(s, config({"memory.channels=32"}));
+  EXPECT_GE(double(r32.cycles), 0.9 * double(r16.cycles));  // ... until compute-bound
+  EXPECT_EQ(r4.samples, r8.samples);
+}
+
+// Rays end after `depth` samples: an opaque scene for the timing shell.
+class OpaquePayload final : public sequencer::DatapathPayload {
+ public:
+  OpaquePayload(int w, int h, int depth) : w_(w), n_(std::size_t(w) * std::size_t(h)), d_(depth) {}
+  const char* name() const override { return "opaque"; }
+  void prepare_slice(int) override {}
+  bool sample(int xs, int ys, int) override {
+    return ++n_[std::size_t(ys) * std::size_t(w_) + std::size_t(xs)] >= d_;
+  }
+
+ private:
+  int w_;
+  std::vector<int> n_;
+  int d_;
+};
+
+TEST(CycleTiming, EarlyTerminationSavesCyclesAndCountsSamples) {
+  const Scene s = compute_bound_scene();
+  const auto clear = run(s, config());
+  OpaquePayload opaque(s.camera.width, s.camera.height, 8);
+  const auto early = run(s, config(), &opaque);
+  std::printf(
+      "early termination: %llu cycles transparent, %llu opaque (%.1f%% saved), %llu "
+      "samples skipped, %llu rays terminated\n",
+      (unsigned long long)clear.cycles, (unsigned long long)early.cycles,
+      100.0 * (1.0 - double(early.cycles) / double(clear.cycles)),
+      (unsigned long long)early.skipped_ert, (unsigned long long)early.rays_terminated);
+  EXPECT_LT(early.cycles, clear.cycles);
+  EXPECT_GT(early.skipped_ert, 0u);
+  EXPECT_EQ(clear.skipped_ert, 0u);
+  // The saved samples are exactly the ones not processed.
+  EXPECT_EQ(early.samples + early.skipped_ert, clear.samples);
+  EXPECT_EQ(early.samples + early.skipped_ert + early.skipped_leap, early.positions);
+}
+
+TEST(CycleTiming, MisSizedBufferIsADeadlockReport) {
+  // A shaded slice reads up to three slabs; a buffer of one slab (k = 0) can never hold them.
+  const Scene s = scene_with({"volume.phantom.size=[32,32,32]", "camera.image=[48,48]"});
+  ChipConfig cfg = config({"buffers.slabs_ahead=0", "deadlock_limit=2000"});
+  cfg.check_slab_slots = false;
+  try {
+    run(s, cfg);
+    FAIL() << "no deadlock";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), "Deadlock");
+    const std::string m = e.what();
+    EXPECT_NE(m.find("voxel stepper"), std::string::npos) << m;
+    EXPECT_NE(m.find("slab slots used"), std::string::npos) << m;
+    EXPECT_NE(m.find("z-interpolator"), std::string::npos) << m;
+  }
+  // With the plan check on, the same buffer is refused before the frame.
+  try {
+    run(s, config({"buffers.slabs_ahead=0"}));
+    FAIL() << "not refused";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), "BufferTooSmall");
+    EXPECT_NE(std::string(e.what()).find("short by"), std::string::npos) << e.what();
+  }
+}
+
+TEST(CycleTiming, SectionThatDoesNotFitNamesTheBuffer) {
+  const Scene s = compute_bound_scene();
+  try {
+    run(s, config({"buffers.voxel_slice_bytes=1024"}));
+    FAIL() << "not refused";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), "BufferTooSmall");
+    const std::string m = e.what();
+    EXPECT_NE(m.find("voxel slice buffer"), std::string::npos) << m;
+    EXPECT_NE(m.find("short by"), std::string::npos) << m;
+  }
+  try {
+    run(s, config({"section.width=128", "section.height=128", "buffers.accumulator_rays=4096",
+                   "buffers.voxel_slice_bytes=1048576", "buffers.zslice_entries=1048576"}));
+    FAIL() << "not refused";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), "BufferTooSmall");
+    EXPECT_NE(std::string(e.what()).find("ray accumulators"), std::string::npos) << e.what();
+  }
+}
+
+TEST(CycleTiming, UnknownHardwareKeyIsRefused) {
+  try {
+    config({"memory.chanels=4"});
+    FAIL() << "not refused";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), "UnknownKey");
+    EXPECT_NE(std::string(e.what()).find("memory.chanels"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace vpsim
