@@ -122,6 +122,25 @@ TEST(MemorySystem, SequentialMiniBlocksReachPeakWithRefresh) {
   EXPECT_GE(z.gbs, 0.97 * z.peak) << z.gbs << " GB/s";
 }
 
+TEST(MemorySystem, SlabReadsAlongEveryAxisReachPeak) {
+  // 8 slabs of mini-blocks along x, y and z: the bank-XOR map keeps x- and y-slabs (no row
+  // hits at all) at the bus limit by overlapping activations in all four banks.
+  MemoryConfig c;
+  MemorySystem m(c);
+  auto lay = make_block_layout("skewed", m.map(), volume_grid(256, 256, 256, 16), 0);
+  Cycle t = 0;
+  for (int axis = 0; axis < 3; ++axis) {
+    std::uint64_t bytes0 = m.totals().bytes_read;
+    SlicePattern p(*lay, axis, 60, 8);
+    StreamResult r = run_stream(m, p, t);
+    double secs = double(r.elapsed()) * 7.5e-9;
+    double gbs = double(m.totals().bytes_read - bytes0) / secs * 1e-9;
+    EXPECT_GE(gbs, 0.97 * c.peak_gbs()) << "axis " << axis;
+    std::printf("axis %d slabs: %.4f GB/s = %.2f%% of peak\n", axis, gbs, 100 * gbs / c.peak_gbs());
+    t = r.end;
+  }
+}
+
 TEST(MemorySystem, RandomReadRowHitRateMatchesClosedForm) {
   // FCFS, open page: a request hits iff the previous request to its bank chose the same
   // row, except the first request to each bank after a refresh (PREA closed it). Uniform
