@@ -85,6 +85,41 @@ struct OpacityCorrection {
   double reference_spacing = 0.0;
 };
 
+// Gradient-magnitude modulation (VLI): factors in [0, 1] from a short table indexed by the
+// gradient magnitude m = |∇v| in world space (field-value units per world unit, the length
+// of the gradient the shading uses), table position m / full_scale · (n - 1), the table a
+// piecewise-linear function of its entries, clamped beyond its ends. Each enabled term is
+// multiplied by the factor: the sample's opacity (before opacity correction), and the
+// emissive, diffuse and specular coefficients of the shading.
+struct GradientModulation {
+  bool opacity = false;
+  bool emissive = false;
+  bool diffuse = false;
+  bool specular = false;
+  double full_scale = 1.0;              // magnitude at the last entry (> 0)
+  std::vector<double> table{0.0, 1.0};  // at least 2 entries in [0, 1]; a linear ramp
+  bool any() const { return opacity || emissive || diffuse || specular; }
+};
+
+// Sample filters (VLI): a sample is composited (and may set depth) only when every enabled
+// range holds, inclusive: the gradient magnitude (units of GradientModulation), the sample's
+// alpha after classification, modulation and opacity correction, and the ray's accumulated
+// alpha before the sample.
+struct FilterRange {
+  bool enabled = false;
+  double lo = 0.0;
+  double hi = 1.0;
+  bool pass(double v) const { return !enabled || (v >= lo && v <= hi); }
+};
+struct SampleFilters {
+  FilterRange gradient_magnitude;
+  FilterRange sample_alpha;
+  FilterRange accumulated_alpha;
+  bool any() const {
+    return gradient_magnitude.enabled || sample_alpha.enabled || accumulated_alpha.enabled;
+  }
+};
+
 // Crop box in voxel coordinates (unpermuted), inclusive; samples outside are skipped.
 struct CropBox {
   bool enabled = false;
@@ -120,6 +155,8 @@ struct Scene {
   OpacityCorrection opacity_correction;
   double z_sampling = 1.0;  // samples per voxel step along the permuted z axis (0.5..8)
   CropBox crop;
+  GradientModulation gradient_modulation;
+  SampleFilters filters;
   DepthOutput depth_output = DepthOutput::FirstNonZero;
 
   // VP * P * V * M * C (voxel -> image), Eq. 1's left-hand side.
