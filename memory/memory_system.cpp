@@ -27,17 +27,62 @@ bool MemorySystem::send(std::uint64_t addr, bool write, Cycle now) {
   r.arrive = now;
   r.loc = map_->decode(addr);
   r.id = next_id_;
-  if (!ctrl_[static_cast<std::size_t>(r.loc.channel)]->enqueue(r, now)) return false;
+  auto& ctrl = *ctrl_[static_cast<std::size_t>(r.loc.channel)];
+  if (!ctrl.enqueue(r, now)) return false;
   ++next_id_;
+  if (vcd_) {
+    vcd_flush(now);
+    vcd_->change(vcd_sig_[static_cast<std::size_t>(r.loc.channel)].queue, clock_.time_of(now),
+                 ctrl.queued());
+  }
   if (req_trace_) *req_trace_ << fmt::format("0x{:x} {} {}\n", addr, write ? "WRITE" : "READ", now);
   return true;
 }
 
 bool MemorySystem::tick(Cycle t) {
   bool progress = false;
+  if (vcd_) {
+    vcd_flush(t);
+    for (std::size_t i = 0; i < ctrl_.size(); ++i) {
+      DdrController& c = *ctrl_[i];
+      if (c.next_event() > t || !c.tick(t)) continue;
+      progress = true;
+      const auto& last = c.last_command();
+      VcdChannel& v = vcd_sig_[i];
+      const Tick now = clock_.time_of(t);
+      vcd_->change(v.cmd, now, static_cast<std::uint64_t>(last.cmd) + 1);
+      vcd_->change(v.bank, now, static_cast<std::uint64_t>(last.bank));
+      vcd_->change(v.row, now, static_cast<std::uint64_t>(last.row));
+      vcd_->change(v.queue, now, c.queued());
+      v.pulse = t;
+    }
+    return progress;
+  }
   for (auto& c : ctrl_)
     if (c->next_event() <= t) progress |= c->tick(t);
   return progress;
+}
+
+void MemorySystem::attach_vcd(VcdWriter& vcd, const std::string& scope) {
+  vcd_ = &vcd;
+  vcd_sig_.clear();
+  for (int c = 0; c < cfg_.channels; ++c) {
+    const std::string s = fmt::format("{}.ch{}", scope, c);
+    VcdChannel v;
+    v.queue = vcd.add_signal(s, "queue", 16);
+    v.cmd = vcd.add_signal(s, "cmd", 4);
+    v.bank = vcd.add_signal(s, "bank", 6);
+    v.row = vcd.add_signal(s, "row", 20);
+    vcd_sig_.push_back(v);
+  }
+}
+
+void MemorySystem::vcd_flush(Cycle now) {
+  for (auto& v : vcd_sig_)
+    if (v.pulse < now) {
+      vcd_->change(v.cmd, clock_.time_of(v.pulse + 1), 0);
+      v.pulse = kNever;
+    }
 }
 
 Cycle MemorySystem::next_event(Cycle now) const {

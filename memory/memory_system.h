@@ -16,6 +16,7 @@
 
 #include "memory/memory_config.h"
 #include "sim/clocked.h"
+#include "sim/vcd.h"
 
 namespace vpsim::memory {
 
@@ -46,6 +47,10 @@ class MemorySystem final : public Clocked {
   void set_request_trace(std::ostream* os) { req_trace_ = os; }
   void set_command_trace(std::ostream* os);
   void set_completion_callback(const std::function<void(const Completion&)>& cb);
+  // Waveforms: per channel `queue` (requests queued), `cmd` (a one-cycle pulse of the
+  // command code: 1 ACT, 2 PRE, 3 PREA, 4 RD, 5 RDA, 6 WR, 7 WRA, 8 REF, 9 MRS), `bank`,
+  // `row`, under scope `<scope>.chN`. Attach before the first request.
+  void attach_vcd(VcdWriter& vcd, const std::string& scope = "memory");
 
   // Brings elapsed-time counters and totals up to cycle `now`; call before reading stats.
   void sync(Cycle now);
@@ -65,6 +70,13 @@ class MemorySystem final : public Clocked {
   ChannelCounters total_;
   std::ostream* req_trace_ = nullptr;
   std::uint64_t next_id_ = 0;
+  struct VcdChannel {
+    int queue, cmd, bank, row;
+    Cycle pulse = kNever;
+  };
+  void vcd_flush(Cycle now);
+  VcdWriter* vcd_ = nullptr;
+  std::vector<VcdChannel> vcd_sig_;
 };
 
 // Binds one ChannelCounters under `prefix` (counters plus bandwidth, rates, means).

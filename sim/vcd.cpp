@@ -36,22 +36,32 @@ int VcdWriter::add_signal(const std::string& scope, const std::string& name, int
 
 void VcdWriter::write_header() {
   *os_ << "$timescale 1ps $end\n";
-  // Group signals by scope; each dotted scope becomes nested modules.
+  // Group signals by scope; dotted scopes become nested modules, shared prefixes opened once.
   std::map<std::string, std::vector<const Signal*>> by_scope;
   for (const auto& s : signals_) by_scope[s.scope].push_back(&s);
-  for (const auto& [scope, sigs] : by_scope) {
-    int depth = 0;
+  auto split = [](const std::string& scope) {
+    std::vector<std::string> parts;
     std::size_t pos = 0;
-    while (pos <= scope.size() && !scope.empty()) {
+    while (!scope.empty() && pos <= scope.size()) {
       std::size_t dot = std::min(scope.find('.', pos), scope.size());
-      *os_ << "$scope module " << scope.substr(pos, dot - pos) << " $end\n";
-      ++depth;
+      parts.push_back(scope.substr(pos, dot - pos));
       pos = dot + 1;
     }
+    return parts;
+  };
+  std::vector<std::string> open;
+  for (const auto& [scope, sigs] : by_scope) {
+    std::vector<std::string> want = split(scope);
+    std::size_t common = 0;
+    while (common < open.size() && common < want.size() && open[common] == want[common]) ++common;
+    for (std::size_t i = open.size(); i > common; --i) *os_ << "$upscope $end\n";
+    for (std::size_t i = common; i < want.size(); ++i)
+      *os_ << "$scope module " << want[i] << " $end\n";
+    open = want;
     for (const Signal* s : sigs)
       *os_ << "$var wire " << s->width << " " << s->code << " " << s->name << " $end\n";
-    for (int i = 0; i < depth; ++i) *os_ << "$upscope $end\n";
   }
+  for (std::size_t i = open.size(); i > 0; --i) *os_ << "$upscope $end\n";
   *os_ << "$enddefinitions $end\n#0\n$dumpvars\n";
   for (auto& s : signals_) {
     write_value(s);

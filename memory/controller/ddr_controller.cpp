@@ -67,6 +67,8 @@ bool DdrController::enqueue(const MemRequest& r, Cycle now) {
 }
 
 void DdrController::trace(Cycle t, DdrCmd cmd, int bank, int row, int col) {
+  last_ = {cmd, bank, row, t};
+  if (!cmd_trace_) return;
   *cmd_trace_ << fmt::format("{} {} {} {} {} {}\n", t, to_string(cmd), channel_, bank, row, col);
 }
 
@@ -78,14 +80,14 @@ bool DdrController::refresh_step(Cycle t) {
     dev_.issue(DdrCmd::PREA, 0, 0, t);
     std::fill(hits_.begin(), hits_.end(), 0);
     std::fill(write_hits_.begin(), write_hits_.end(), 0);
-    if (cmd_trace_) trace(t, DdrCmd::PREA, 0, 0, 0);
+    trace(t, DdrCmd::PREA, 0, 0, 0);
     next_ = t + 1;
     return true;
   }
   Cycle e = dev_.earliest(DdrCmd::REF, 0);
   if (e > t) return next_ = e, false;
   dev_.issue(DdrCmd::REF, 0, 0, t);
-  if (cmd_trace_) trace(t, DdrCmd::REF, 0, 0, 0);
+  trace(t, DdrCmd::REF, 0, 0, 0);
   ++c_.refreshes;
   refresh_due_ += static_cast<Cycle>(dev_.part().trefi);
   next_ = t + 1;
@@ -193,11 +195,11 @@ void DdrController::issue(std::size_t i, DdrCmd cmd, Cycle t) {
     }
     hits_[b] = h;
     write_hits_[b] = hw;
-    if (cmd_trace_) trace(t, cmd, a.bank, a.row, 0);
+    trace(t, cmd, a.bank, a.row, 0);
     return;
   }
   if (cmd == DdrCmd::PRE) {
-    if (cmd_trace_) trace(t, cmd, a.bank, dev_.open_row(a.bank), 0);
+    trace(t, cmd, a.bank, dev_.open_row(a.bank), 0);
     dev_.issue(cmd, a.bank, a.row, t);
     e.needed_pre = true;
     ++c_.precharges;
@@ -213,7 +215,7 @@ void DdrController::issue(std::size_t i, DdrCmd cmd, Cycle t) {
     ++c_.precharges;
   }
   const std::uint64_t done = dev_.issue(cmd, a.bank, a.row, t);
-  if (cmd_trace_) trace(t, cmd, a.bank, a.row, a.column);
+  trace(t, cmd, a.bank, a.row, a.column);
   const std::uint64_t bytes =
       std::uint64_t(dev_.part().bytes_per_beat()) * std::uint64_t(dev_.burst_length());
   if (e.req.write) {

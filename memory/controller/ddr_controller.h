@@ -94,6 +94,13 @@ class DdrController {
   const Scheduler& scheduler() const { return *sched_; }
   const RowPolicy& row_policy() const { return *policy_; }
   Cycle next_refresh() const { return refresh_due_; }
+  // The most recent command issued (for waveforms); `at` is kNever before the first.
+  struct LastCommand {
+    DdrCmd cmd = DdrCmd::ACT;
+    int bank = 0, row = 0;
+    Cycle at = kNever;
+  };
+  const LastCommand& last_command() const { return last_; }
   void bind_stats(StatsRegistry& r, const std::string& prefix) const;
   void describe(std::ostream& os) const;
 
@@ -157,6 +164,7 @@ class DdrController {
   ChannelCounters c_;
   std::function<void(const Completion&)> on_done_;
   std::ostream* cmd_trace_ = nullptr;
+  LastCommand last_;
 };
 
 }  // namespace vpsim::memory

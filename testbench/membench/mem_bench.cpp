@@ -13,6 +13,7 @@
 #include "sim/error.h"
 #include "sim/params.h"
 #include "sim/stats.h"
+#include "sim/vcd.h"
 
 namespace vpsim {
 
@@ -89,6 +90,11 @@ MemBenchResult measure_mem_bench(const std::string& pattern, const std::string& 
       cmd_os.open(opt.command_trace);
       if (!cmd_os) fail("CantWrite", "cannot write '{}'", opt.command_trace);
       run.mem->set_command_trace(&cmd_os);
+    }
+    std::unique_ptr<VcdWriter> vcd;
+    if (rep == 0 && !opt.vcd.empty()) {
+      vcd = std::make_unique<VcdWriter>(opt.vcd);
+      run.mem->attach_vcd(*vcd);
     }
     StatsRegistry reg;
     run.mem->bind_stats(reg);

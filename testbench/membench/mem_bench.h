@@ -23,6 +23,7 @@ struct MemBenchOptions {
   std::string stats_json;              // write the first run's counters here
   std::string request_trace;           // DRAMsim3-format request trace of the first run
   std::string command_trace;           // command trace of the first run
+  std::string vcd;                     // waveforms of the first run (per-channel queue, cmd)
 };
 
 struct MemBenchResult {

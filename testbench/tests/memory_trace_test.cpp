@@ -7,6 +7,7 @@
 #include "memory/memory_system.h"
 #include "memory/traffic/stream.h"
 #include "sim/stats.h"
+#include "sim/vcd.h"
 
 namespace vpsim::memory {
 namespace {
@@ -63,6 +64,24 @@ TEST(MemoryTrace, CountersJsonAndRegionOfInterest) {
   std::uint64_t hist = 0;
   for (auto& v : j["memory"]["total"]["latency"]["bins"]) hist += v.get<std::uint64_t>();
   EXPECT_EQ(hist, 16000u);
+}
+
+TEST(MemoryTrace, VcdShowsCommandsAndQueues) {
+  MemoryConfig c;
+  MemorySystem m(c);
+  std::ostringstream os;
+  {
+    VcdWriter vcd(os);
+    m.attach_vcd(vcd);
+    m.send(0x0, false, 0);
+    m.send(0x80, false, 0);
+    m.drain(0);
+  }
+  const std::string s = os.str();
+  EXPECT_NE(s.find("$scope module memory $end\n$scope module ch0 $end"), std::string::npos);
+  // ch0 signals are ! (queue) \" (cmd) # (bank) $ (row): the queue fills to 2 at 0 ps, ACT
+  // (code 1) at 0, back to 0 at 7500 ps, RD (code 4) at 15000 ps with the queue down to 1.
+  EXPECT_NE(s.find("b10 !\nb1 \"\n#7500\nb0 \"\n#15000\nb100 \"\nb1 !\n"), std::string::npos) << s;
 }
 
 TEST(MemoryTrace, DeadlockReportListsQueues) {
