@@ -29,6 +29,7 @@ void DatapathConfig::validate() const {
   range("rmap_size", rmap_size, 2, 64);
   range("rmap_frac", rmap_frac, 4, 20);
   range("rmap_coord_frac", rmap_coord_frac, 1, 12);
+  range("gm_table_size", gm_table_size, 2, 4096);
   range("sum_bits", sum_bits, 12, 40);
   range("count_bits", count_bits, 1, 40);
   range("ert_threshold_bits", ert_threshold_bits, 1, 16);
@@ -41,11 +42,11 @@ std::string DatapathConfig::describe() const {
   std::string s = fmt::format(
       "position_frac={} depth_frac={} weight_bits={} interp_extra_frac={} color_frac={} "
       "opacity_index_bits={} gcorr_frac={} rmap_size={} rmap_bilinear={} rmap_frac={} "
-      "rmap_coord_frac={} sum_bits={} count_bits={} ert_threshold_bits={} depth_bits={} "
-      "output_bits={}",
+      "rmap_coord_frac={} gm_table_size={} sum_bits={} count_bits={} ert_threshold_bits={} "
+      "depth_bits={} output_bits={}",
       position_frac, depth_frac, weight_bits, interp_extra_frac, color_frac, opacity_index_bits,
-      gcorr_frac, rmap_size, rmap_bilinear ? 1 : 0, rmap_frac, rmap_coord_frac, sum_bits,
-      count_bits, ert_threshold_bits, depth_bits, output_bits);
+      gcorr_frac, rmap_size, rmap_bilinear ? 1 : 0, rmap_frac, rmap_coord_frac, gm_table_size,
+      sum_bits, count_bits, ert_threshold_bits, depth_bits, output_bits);
   if (exact_classification) s += " exact_classification=1";
   if (exact_opacity) s += " exact_opacity=1";
   if (exact_shading) s += " exact_shading=1";
@@ -77,6 +78,7 @@ void set_datapath_param(DatapathConfig& c, const std::string& assignment) {
                              {"rmap_size", &DatapathConfig::rmap_size},
                              {"rmap_frac", &DatapathConfig::rmap_frac},
                              {"rmap_coord_frac", &DatapathConfig::rmap_coord_frac},
+                             {"gm_table_size", &DatapathConfig::gm_table_size},
                              {"sum_bits", &DatapathConfig::sum_bits},
                              {"count_bits", &DatapathConfig::count_bits},
                              {"ert_threshold_bits", &DatapathConfig::ert_threshold_bits},

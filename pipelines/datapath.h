@@ -41,6 +41,7 @@ struct DatapathConfig {
   bool rmap_bilinear = true;
   int rmap_frac = 12;       // reflectance entries U4.F (emissive+diffuse sum, specular sum)
   int rmap_coord_frac = 8;  // bilinear weights of the cube-map lookup
+  int gm_table_size = 256;  // gradient-magnitude modulation table entries (U1.12)
 
   // --- Compositing and output --------------------------------------------------------------
   int sum_bits = 24;    // sum-and-count: sum of 12-bit alphas, saturating

@@ -46,11 +46,13 @@ class GradientCorrector {
 
 // Block-float normaliser: false for a zero vector; otherwise n scaled to 16-bit signed
 // components with the largest magnitude in [2^14, 2^15).
-inline bool block_normalise(const std::array<int64_t, 3>& g, std::array<int32_t, 3>& n) {
+inline bool block_normalise(const std::array<int64_t, 3>& g, std::array<int32_t, 3>& n,
+                            int* shift = nullptr) {
   const uint64_t m = static_cast<uint64_t>(
       std::max({g[0] < 0 ? -g[0] : g[0], g[1] < 0 ? -g[1] : g[1], g[2] < 0 ? -g[2] : g[2]}));
   if (m == 0) return false;
   const int s = rtl::detail::msb_index(m) - 14;
+  if (shift) *shift = s;
   for (int i = 0; i < 3; ++i)
     n[i] = static_cast<int32_t>(
         saturate(round_shift<rtl::Rounding::RoundHalfEven>(g[i], s), -32767, 32767));

@@ -25,7 +25,7 @@ int64_t quantise_u4(double v, int frac) {
 
 }  // namespace
 
-void PhongTerms::evaluate(const dvec3& n, double& kd, double& ks) const {
+void PhongTerms::sums(const dvec3& n, double& d, double& s) const {
   double sd = 0.0, ss = 0.0;
   for (std::size_t k = 0; k < l.size(); ++k) {
     double nl = glm::dot(n, l[k]), nh = glm::dot(n, h[k]);
@@ -39,14 +39,14 @@ void PhongTerms::evaluate(const dvec3& n, double& kd, double& ks) const {
     sd += intensity[k] * nl;
     ss += intensity[k] * power(nh, exponent);
   }
-  kd = emissive + diffuse * sd;
-  ks = specular * ss;
+  d = sd;
+  s = ss;
 }
 
-Reflectance PhongTerms::evaluate_fixed(const dvec3& n, int frac) const {
-  double kd, ks;
-  evaluate(n, kd, ks);
-  return {quantise_u4(kd, frac), quantise_u4(ks, frac)};
+Reflectance PhongTerms::sums_fixed(const dvec3& n, int frac) const {
+  double d, s;
+  sums(n, d, s);
+  return {quantise_u4(d, frac), quantise_u4(s, frac)};
 }
 
 PhongTerms make_phong_terms(const Shading& s, const dvec3& to_viewer_world, const dmat3& lr) {
@@ -82,7 +82,7 @@ ReflectanceMap::ReflectanceMap(const PhongTerms& terms, const DatapathConfig& c)
         d[(a + 1) % 3] = -1.0 + 2.0 * i / (s_ - 1);
         d[(a + 2) % 3] = -1.0 + 2.0 * j / (s_ - 1);
         map_[(static_cast<std::size_t>(face) * s_ + j) * s_ + i] =
-            terms.evaluate_fixed(glm::normalize(d), frac_);
+            terms.sums_fixed(glm::normalize(d), frac_);
       }
   }
 }

@@ -4,17 +4,21 @@
 // lighting space; texel (i, j) of face ±a is the direction (±1 on axis a, u, v on the next two
 // axes cyclically) with u = -1 + 2i/(S-1), v = -1 + 2j/(S-1) (edge texels lie on the cube
 // edges, so neighbouring faces agree there). Each entry holds, in double then rounded half
-// even to U4.F (F = rmap_frac, saturated at 16 - 2^-F):
-//   kd = emissive + diffuse · Σ_l I_l · f(N·L_l)        f = |x| bidirectional, max(0, x) else
-//   ks = specular · Σ_l I_l · f(N·H_l)^exponent
-// with lights and the eye vector rotated into lighting space by LR⁻¹ (Eq. 10).
+// even to U4.F (F = rmap_frac, saturated at 16 - 2^-F), the light sums of that direction
+//   D = Σ_l I_l · f(N·L_l)        f = |x| bidirectional, max(0, x) else
+//   S = Σ_l I_l · f(N·H_l)^exponent
+// with lights and the eye vector rotated into lighting space by LR⁻¹ (Eq. 10). The material
+// is applied after the lookup (apply_material), so that gradient-magnitude modulation can
+// scale the emissive, diffuse and specular terms separately.
 // Lookup (per sample, from the 16-bit block-normalised direction n): face = the axis of the
 // largest |n_a| (ties: x, then y, then z) and its sign; u = n_b / |n_a| by the reciprocal
 // unit (rtl::Reciprocal, 8-bit seed table, one Newton iteration, 28 internal fraction bits);
 // texel coordinate t = (u + 1)(S - 1)/2 with rmap_coord_frac fraction bits (round half
 // even); nearest entry or bilinear of four (lerps rounded half even to F).
+// Material: kd = round(E·f_e) + round(round(K_d·D)·f_d), ks = round(round(K_s·S)·f_s)
+// (registers E, K_d, K_s in U4.F; modulation factors f in U1.gm_frac, 1.0 when off).
 // Shader: c'_k = min(1, round(c_k · kd) + round(ks · sc_k)) in U1.color_frac, sc the specular
-// colour register; a zero gradient uses kd = emissive, ks = 0. Alpha passes unchanged.
+// colour register; a zero gradient uses D = S = 0 (kd = emissive). Alpha passes unchanged.
 #pragma once
 
 #include <array>
@@ -29,10 +33,24 @@
 
 namespace vpsim::pipelines {
 
+// Light sums (D, S) of a map entry, or the coefficients (kd, ks) after apply_material.
 struct Reflectance {
   int64_t kd = 0;  // U4.rmap_frac
   int64_t ks = 0;
 };
+
+struct MaterialRegisters {
+  int64_t emissive = 0, diffuse = 0, specular = 0;  // U4.rmap_frac
+};
+
+inline Reflectance apply_material(const Reflectance& sums, const MaterialRegisters& m, int64_t fe,
+                                  int64_t fd, int64_t fs, int rf, int gf) {
+  Reflectance r;
+  r.kd = round_shift_half_even(m.emissive * fe, gf) +
+         round_shift_half_even(round_shift_half_even(m.diffuse * sums.kd, rf) * fd, gf);
+  r.ks = round_shift_half_even(round_shift_half_even(m.specular * sums.ks, rf) * fs, gf);
+  return r;
+}
 
 // Phong terms of a unit normal in lighting space, in double (the map's source and the exact
 // form used for attribution).
@@ -41,8 +59,9 @@ struct PhongTerms {
   std::vector<double> intensity;
   bool bidirectional = true;
   double emissive = 0, diffuse = 0, specular = 0, exponent = 1;
-  Reflectance evaluate_fixed(const dvec3& n, int frac) const;
-  void evaluate(const dvec3& n, double& kd, double& ks) const;
+  // Light sums D, S of unit normal n (no material).
+  void sums(const dvec3& n, double& d, double& s) const;
+  Reflectance sums_fixed(const dvec3& n, int frac) const;
 };
 
 // Lights and eye vector (world space) rotated into lighting space by lr⁻¹ = lrᵀ.

@@ -9,6 +9,7 @@
 #include "pipelines/dda.h"
 #include "pipelines/field.h"
 #include "pipelines/gradient_correction.h"
+#include "pipelines/gradient_magnitude.h"
 #include "pipelines/interpolate.h"
 #include "pipelines/opacity_correction.h"
 #include "pipelines/reflectance_map.h"
@@ -59,7 +60,14 @@ struct Datapath {
   GradientCorrector gcorr;
   PhongTerms phong;
   ReflectanceMap rmap;
-  Reflectance emissive_only;
+  MaterialRegisters material;
+  GradientModulation gm;
+  bool need_magnitude = false;
+  GradientMagnitudeUnit gmu;
+  struct Filters {
+    bool any = false, gm = false, alpha = false, acc = false;
+    int64_t gm_lo = 0, gm_hi = 0, alpha_lo = 0, alpha_hi = 0, acc_lo = 0, acc_hi = 0;
+  } filters;
   int64_t spec_color[3] = {0, 0, 0};
   CompositorConfig comp;
   dmat3 g_double{1.0};
@@ -135,7 +143,32 @@ Datapath make_datapath(const Scene& s, const DatapathConfig& cfg) {
   const dvec3 ray_world = dvec3(glm::inverse(world_to_image) * dvec4(0.0, 0.0, 1.0, 0.0));
   p.phong = make_phong_terms(s.shading, -glm::normalize(ray_world), v.lighting_rotation);
   if (p.shade) p.rmap = ReflectanceMap(p.phong, cfg);
-  p.emissive_only = {to_code(std::clamp(s.shading.material.emissive, 0.0, 15.0), cfg.rmap_frac), 0};
+  auto reg = [&](double v) { return to_code(std::clamp(v, 0.0, 15.0), cfg.rmap_frac); };
+  p.material = {reg(s.shading.material.emissive), reg(s.shading.material.diffuse),
+                reg(s.shading.material.specular)};
+
+  // Gradient magnitude: world units per unit of G'·D (scale of G', of the extra fraction
+  // bits, the 1/2 of the central difference and the value scale).
+  p.gm = s.gradient_modulation;
+  p.need_magnitude = p.gm.any() || s.filters.gradient_magnitude.enabled;
+  if (p.need_magnitude) {
+    const double value_scale = fx.fraction ? 1.0 / 65535.0 : 1.0;
+    const double scale = std::ldexp(0.5 * value_scale, p.gcorr.exponent() - cfg.gcorr_frac - p.up);
+    p.gmu = GradientMagnitudeUnit(scale, p.gm, cfg.gm_table_size);
+  }
+  const SampleFilters& sf = s.filters;
+  p.filters.any = sf.any();
+  p.filters.gm = sf.gradient_magnitude.enabled;
+  p.filters.alpha = sf.sample_alpha.enabled;
+  p.filters.acc = sf.accumulated_alpha.enabled;
+  if (p.filters.gm) {
+    p.filters.gm_lo = p.gmu.to_u(sf.gradient_magnitude.lo);
+    p.filters.gm_hi = p.gmu.to_u(sf.gradient_magnitude.hi);
+  }
+  p.filters.alpha_lo = to_code(sf.sample_alpha.lo, p.cf);
+  p.filters.alpha_hi = to_code(sf.sample_alpha.hi, p.cf);
+  p.filters.acc_lo = to_code(sf.accumulated_alpha.lo, p.cf);
+  p.filters.acc_hi = to_code(sf.accumulated_alpha.hi, p.cf);
   for (int k = 0; k < 3; ++k)
     p.spec_color[k] = to_code(std::max(0.0, s.shading.material.specular_color[k]), p.cf);
 
@@ -288,14 +321,34 @@ class FunctionalRenderer {
     st.z_multiplies += n * NC;
   }
 
-  void shade(Rgba& c, const int32_t* d, FunctionalStats& st) {
-    ++st.shaded;
+  // The gradient path of one sample, computed once when first needed: correction, block
+  // normalisation and (for modulation and the filter) the relative magnitude.
+  struct GradientPath {
+    std::array<int32_t, 3> n{};
+    int shift = 0;
+    bool nonzero = false;
+    int64_t u = 0;
+    bool done = false;
+  };
+  void gradient_path(const int32_t* d, GradientPath& gp, FunctionalStats& st) {
+    if (gp.done) return;
+    gp.done = true;
     st.gradient_multiplies += p_.gcorr.multiplies();
+    gp.nonzero = block_normalise(p_.gcorr.apply(d), gp.n, &gp.shift);
+    if (p_.need_magnitude && gp.nonzero) gp.u = p_.gmu.relative_magnitude(gp.n, gp.shift);
+  }
+
+  void shade(Rgba& c, const int32_t* d, GradientPath& gp, int64_t fe, int64_t fd, int64_t fs,
+             FunctionalStats& st) {
+    ++st.shaded;
     if (p_.cfg.exact_shading) {
       const dvec3 g = p_.g_double * dvec3(d[0], d[1], d[2]);
       const double n2 = glm::dot(g, g);
-      double kd = p_.phong.emissive, ks = 0.0;
-      if (n2 > 0.0) p_.phong.evaluate(g / std::sqrt(n2), kd, ks);
+      double sd = 0.0, ss = 0.0;
+      if (n2 > 0.0) p_.phong.sums(g / std::sqrt(n2), sd, ss);
+      const double u = std::ldexp(1.0, -GradientMagnitudeUnit::kFactorFrac);
+      const double kd = p_.phong.emissive * fe * u + p_.phong.diffuse * fd * u * sd;
+      const double ks = p_.phong.specular * fs * u * ss;
       const double one = std::ldexp(1.0, p_.cf);
       for (int k = 0; k < 3; ++k) {
         const double v = c[k] * kd + ks * p_.spec_color[k];
@@ -303,11 +356,19 @@ class FunctionalRenderer {
       }
       return;
     }
-    const auto g = p_.gcorr.apply(d);
-    std::array<int32_t, 3> n;
-    const Reflectance r = block_normalise(g, n) ? p_.rmap.lookup(n) : p_.emissive_only;
+    gradient_path(d, gp, st);
+    const Reflectance sums = gp.nonzero ? p_.rmap.lookup(gp.n) : Reflectance{};
+    const Reflectance r = apply_material(sums, p_.material, fe, fd, fs, p_.cfg.rmap_frac,
+                                         GradientMagnitudeUnit::kFactorFrac);
     for (int k = 0; k < 3; ++k)
       c[k] = shade_channel(c[k], p_.spec_color[k], r, p_.cf, p_.cfg.rmap_frac);
+  }
+
+  bool filters_pass(int64_t a, int64_t u, const RayAccumulator& px) const {
+    const Datapath::Filters& f = p_.filters;
+    return (!f.gm || (u >= f.gm_lo && u <= f.gm_hi)) &&
+           (!f.alpha || (a >= f.alpha_lo && a <= f.alpha_hi)) &&
+           (!f.acc || (px.c[3] >= f.acc_lo && px.c[3] <= f.acc_hi));
   }
 
   Rgba classify(int32_t v) const {
@@ -331,18 +392,35 @@ class FunctionalRenderer {
       c = classify(s[0]);
       d = s + 1;
     }
+    // Gradient-magnitude modulation of the opacity (and the factors of the shading terms).
+    GradientPath gp;
+    constexpr int64_t kOne = int64_t{1} << GradientMagnitudeUnit::kFactorFrac;
+    int64_t fe = kOne, fd = kOne, fs = kOne;
+    if (p_.need_magnitude) {
+      gradient_path(d, gp, st);
+      const GradientModulation& gm = p_.gm;
+      const int64_t f = gm.any() ? p_.gmu.factor(gp.u) : kOne;
+      if (gm.opacity) c[3] = round_shift_half_even(c[3] * f, GradientMagnitudeUnit::kFactorFrac);
+      if (gm.emissive) fe = f;
+      if (gm.diffuse) fd = f;
+      if (gm.specular) fs = f;
+    }
+    const bool filtered = p_.filters.any;
     switch (p_.comp.mode) {
       case BlendMode::FrontToBack:
       case BlendMode::BackToFront: {
         if (p_.correct) c[3] = p_.cfg.exact_opacity ? p_.opacity.exact(c[3]) : p_.opacity(c[3]);
-        if (p_.shade && (c[3] > 0 || !p_.comp.weighted)) shade(c, d, st);
+        if (filtered && !filters_pass(c[3], gp.u, px)) return false;
+        if (p_.shade && (c[3] > 0 || !p_.comp.weighted)) shade(c, d, gp, fe, fd, fs, st);
         break;
       }
       case BlendMode::Mip:
       case BlendMode::MinIp:
-        if (p_.shade) shade(c, d, st);
+        if (filtered && !filters_pass(c[3], gp.u, px)) return false;
+        if (p_.shade) shade(c, d, gp, fe, fd, fs, st);
         break;
       case BlendMode::SumAndCount:
+        if (filtered && !filters_pass(c[3], gp.u, px)) return false;
         break;
     }
     return composite(px, c, depth, p_.comp);

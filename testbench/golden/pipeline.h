@@ -121,6 +121,11 @@ struct Pipeline {
   DepthOutput depth_mode = DepthOutput::FirstNonZero;
   double depth_far = 1.0;
 
+  // gradient-magnitude modulation and sample filters
+  GradientModulation gm;
+  bool need_magnitude = false;
+  SampleFilters filters;
+
   // crop box (unpermuted voxel coordinates)
   bool crop = false;
   dvec3 crop_lo{0.0}, crop_hi{0.0};
@@ -219,6 +224,10 @@ inline Pipeline make_pipeline(const Scene& s, const ViewSetup& view) {
   p.crop = s.crop.enabled;
   p.crop_lo = s.crop.lo;
   p.crop_hi = s.crop.hi;
+
+  p.gm = s.gradient_modulation;
+  p.filters = s.filters;
+  p.need_magnitude = p.gm.any() || p.filters.gradient_magnitude.enabled;
   return p;
 }
 
@@ -276,12 +285,28 @@ inline bool inside_crop(const Pipeline& p, double xv, double yv, double zv) {
   return true;
 }
 
-// Phong shading of colour c (in place) with voxel-space gradient g.
-inline void shade(const Pipeline& p, const double* g, double* c) {
+// Gradient magnitude |G_w·g| (world space) of a voxel-space gradient.
+inline double gradient_magnitude(const Pipeline& p, const double* g) {
+  return glm::length(p.g2w * dvec3(g[0], g[1], g[2]));
+}
+
+// The modulation table as a piecewise-linear function of the magnitude, clamped.
+inline double modulation(const Pipeline& p, double m) {
+  const int n = static_cast<int>(p.gm.table.size());
+  const double t = std::clamp(m / p.gm.full_scale * (n - 1), 0.0, static_cast<double>(n - 1));
+  const int i0 = std::min(static_cast<int>(t), n - 2);
+  return lerp(p.gm.table[i0], p.gm.table[i0 + 1], t - i0);
+}
+
+// Phong shading of colour c (in place) with voxel-space gradient g; f = the modulation
+// factor (1 when modulation is off).
+inline void shade(const Pipeline& p, const double* g, double* c, double f = 1.0) {
+  const double fe = p.gm.emissive ? f : 1.0, fd = p.gm.diffuse ? f : 1.0,
+               fs = p.gm.specular ? f : 1.0;
   const dvec3 gw = p.g2w * dvec3(g[0], g[1], g[2]);
   const double n2 = glm::dot(gw, gw);
   if (!(n2 > 0.0)) {
-    for (int k = 0; k < 3; ++k) c[k] = std::clamp(c[k] * p.emissive, 0.0, 1.0);
+    for (int k = 0; k < 3; ++k) c[k] = std::clamp(c[k] * p.emissive * fe, 0.0, 1.0);
     return;
   }
   const dvec3 n = gw / std::sqrt(n2);
@@ -299,8 +324,8 @@ inline void shade(const Pipeline& p, const double* g, double* c) {
     sd += l.intensity * nl;
     ss += l.intensity * power(nh, p.exponent, p.int_exponent);
   }
-  const double kd = p.emissive + p.diffuse * sd;
-  const double ks = p.specular * ss;
+  const double kd = p.emissive * fe + p.diffuse * fd * sd;
+  const double ks = p.specular * fs * ss;
   for (int k = 0; k < 3; ++k) c[k] = std::clamp(c[k] * kd + ks * p.spec_color[k], 0.0, 1.0);
 }
 
@@ -323,13 +348,27 @@ inline bool process_sample(const Pipeline& p, Pixel& px, const Rec& s, double de
     g = &s[1];
   }
 
+  // Gradient-magnitude modulation of the opacity, and the sample filters.
+  double mag = 0.0, f = 1.0;
+  if (p.need_magnitude) {
+    mag = gradient_magnitude(p, g);
+    if (p.gm.any()) f = modulation(p, mag);
+    if (p.gm.opacity) c[3] *= f;
+  }
+  const bool filtered = p.filters.any();
+  auto passes = [&](double a) {
+    return p.filters.gradient_magnitude.pass(mag) && p.filters.sample_alpha.pass(a) &&
+           p.filters.accumulated_alpha.pass(px.c[3]);
+  };
+
   switch (p.mode) {
     case BlendMode::FrontToBack:
     case BlendMode::BackToFront: {
       double a = c[3];
       if (p.correct && a > 0.0 && a < 1.0) a = correct_opacity(a, p.oc_exponent);
+      if (filtered && !passes(a)) return false;
       const bool contributes = a > 0.0 || !p.blend_weighted;
-      if (contributes && p.shade) shade(p, g, c);
+      if (contributes && p.shade) shade(p, g, c, f);
       if (p.mode == BlendMode::FrontToBack) {
         const double t = 1.0 - px.c[3];
         const double w = p.blend_weighted ? t * a : t;
@@ -366,7 +405,8 @@ inline bool process_sample(const Pipeline& p, Pixel& px, const Rec& s, double de
     }
     case BlendMode::Mip:
     case BlendMode::MinIp: {
-      if (p.shade) shade(p, g, c);
+      if (filtered && !passes(c[3])) return false;
+      if (p.shade) shade(p, g, c, f);
       // A later sample replaces the kept one only when its channel is larger (smaller) by
       // more than rounding: values equal to kTieRel relative are a tie and the first is kept.
       const double kept = px.c[p.ext], tol = kTieRel * std::abs(kept);
@@ -379,6 +419,7 @@ inline bool process_sample(const Pipeline& p, Pixel& px, const Rec& s, double de
       break;
     }
     case BlendMode::SumAndCount:
+      if (filtered && !passes(c[3])) return false;
       px.c[0] += c[3];
       px.c[1] += 1.0;
       break;

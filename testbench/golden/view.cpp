@@ -68,6 +68,15 @@ void check_scene(const Scene& s) {
         !(m.exponent >= 0.0) || !std::isfinite(m.exponent))
       fail("BadLight", "golden: material coefficients must be finite, exponent >= 0");
   }
+  {
+    const GradientModulation& g = s.gradient_modulation;
+    if (g.any() && (!(g.full_scale > 0.0) || !std::isfinite(g.full_scale) || g.table.size() < 2))
+      fail("BadModulation",
+           "golden: gradient modulation needs full_scale > 0 and at least 2 table entries");
+    for (double v : g.table)
+      if (g.any() && !(v >= 0.0 && v <= 1.0))
+        fail("BadModulation", "golden: gradient modulation entry {} outside [0, 1]", v);
+  }
   if (s.crop.enabled)
     for (int a = 0; a < 3; ++a)
       if (!(s.crop.lo[a] <= s.crop.hi[a]))

@@ -71,7 +71,9 @@ dmat4 read_matrix(MapReader& r, const std::string& key) {
   return mat4_from_rows(a);
 }
 
-dvec3 to_vec3(const std::array<double, 3>& a) { return dvec3(a[0], a[1], a[2]); }
+dvec3 to_vec3(const std::array<double, 3>& a) {
+  return dvec3(a[0], a[1], a[2]);
+}
 
 // ---- sections ---------------------------------------------------------------------------
 
@@ -118,8 +120,8 @@ std::shared_ptr<Volume> read_volume(MapReader r, const fs::path& base) {
   } else {
     MapReader q = r.section("phantom");
     PhantomSpec spec;
-    spec.kind = q.choice("kind", {"shepp-logan", "marschner-lobb", "sphere", "gaussians"},
-                         "shepp-logan");
+    spec.kind =
+        q.choice("kind", {"shepp-logan", "marschner-lobb", "sphere", "gaussians"}, "shepp-logan");
     auto d = get_array<3>(q, "size", {128, 128, 128});
     for (int a = 0; a < 3; ++a) spec.dims[a] = static_cast<int>(d[a]);
     spec.bits = q.get<int>("bits", 8);
@@ -165,8 +167,8 @@ std::vector<Field> read_fields(MapReader& top, const Volume& vol) {
       fail("BadValue", "{}: fields[{}].bits = {} (VLI fields are 4..16 bits)", top.file(), i,
            fd.bits);
     if (fd.position < 0 || fd.position + fd.bits > vol.word_bits)
-      fail("BadValue", "{}: fields[{}] (bits {}..{}) does not fit the {}-bit voxel", top.file(),
-           i, fd.position, fd.position + fd.bits - 1, vol.word_bits);
+      fail("BadValue", "{}: fields[{}] (bits {}..{}) does not fit the {}-bit voxel", top.file(), i,
+           fd.position, fd.position + fd.bits - 1, vol.word_bits);
     out.push_back(fd);
   }
   return out;
@@ -194,8 +196,10 @@ Camera read_camera(MapReader r, const Volume& vol, const dmat4& correction) {
     fail("ConflictingKeys", "{}: camera: use either azimuth/elevation/roll or look_at (line {})",
          r.file(), r.line_of("look_at"));
   if ((orbit || look) && (r.has("model") || r.has("view")))
-    fail("ConflictingKeys", "{}: camera: model/view matrices conflict with the orbit or look_at "
-         "helpers", r.file());
+    fail("ConflictingKeys",
+         "{}: camera: model/view matrices conflict with the orbit or look_at "
+         "helpers",
+         r.file());
 
   double distance = 0.0;
   if (look) {
@@ -207,8 +211,10 @@ Camera read_camera(MapReader r, const Volume& vol, const dmat4& correction) {
     la.finish();
     const dvec3 f = l.center - l.eye;
     if (glm::length(f) == 0.0 || glm::length(glm::cross(f, l.up)) == 0.0)
-      fail("SingularTransform", "{}: camera.look_at: eye equals center or up is parallel to the "
-           "viewing direction", r.file());
+      fail("SingularTransform",
+           "{}: camera.look_at: eye equals center or up is parallel to the "
+           "viewing direction",
+           r.file());
     cam.view = glm::lookAt(l.eye, l.center, l.up);
     distance = glm::length(f);
     // the sphere to frame is the volume's, seen from the eye
@@ -228,15 +234,17 @@ Camera read_camera(MapReader r, const Volume& vol, const dmat4& correction) {
   cam.viewport = r.has("viewport") ? read_matrix(r, "viewport")
                                    : viewport_matrix(cam.width, cam.height, depth[0], depth[1]);
   r.finish();
-  for (auto [m, name] : {std::pair{&cam.model, "model"}, {&cam.view, "view"},
-                         {&cam.projection, "projection"}, {&cam.viewport, "viewport"}})
+  for (auto [m, name] : {std::pair{&cam.model, "model"},
+                         {&cam.view, "view"},
+                         {&cam.projection, "projection"},
+                         {&cam.viewport, "viewport"}})
     if (!all_finite(*m))
       fail("NonFiniteMatrix", "{}: camera.{} has a non-finite entry", r.file(), name);
   return cam;
 }
 
-Classification read_classification(MapReader r, const Volume& vol,
-                                   const std::vector<Field>& fields, const fs::path& base) {
+Classification read_classification(MapReader r, const Volume& vol, const std::vector<Field>& fields,
+                                   const fs::path& base) {
   Classification c;
   c.order = r.choice("order", {"interpolate_first", "classify_first"}, "interpolate_first") ==
                     "classify_first"
@@ -244,8 +252,8 @@ Classification read_classification(MapReader r, const Volume& vol,
                 : ClassifyOrder::InterpolateFirst;
   c.field = r.get<int>("field", 0);
   if (c.field < 0 || c.field >= static_cast<int>(fields.size()))
-    fail("BadValue", "{}: classification.field = {} but {} field(s) are defined", r.file(),
-         c.field, fields.size());
+    fail("BadValue", "{}: classification.field = {} but {} field(s) are defined", r.file(), c.field,
+         fields.size());
   c.opacity_weighted = r.get<bool>("opacity_weighted", false);
   MapReader t = r.section("table");
   if (t.has("file")) {
@@ -255,26 +263,32 @@ Classification read_classification(MapReader r, const Volume& vol,
     const std::string domain = t.choice("domain", {"fraction", "native"}, "fraction");
     const Field& f = fields[c.field];
     if (domain == "native" && (f.position != 0 || f.bits != vol.value_bits))
-      fail("BadValue", "{}: classification.table.domain native needs a field covering the whole "
-           "value (position 0, {} bits)", t.file(), vol.value_bits);
+      fail("BadValue",
+           "{}: classification.table.domain native needs a field covering the whole "
+           "value (position 0, {} bits)",
+           t.file(), vol.value_bits);
     YAML::Node pts = t.raw("points");
     if (!pts.IsSequence() || pts.size() == 0)
-      fail("BadValue", "{}: classification.table.points (line {}) must be a list of "
-           "[x, r, g, b, a]", t.file(), t.line_of("points"));
+      fail("BadValue",
+           "{}: classification.table.points (line {}) must be a list of "
+           "[x, r, g, b, a]",
+           t.file(), t.line_of("points"));
     std::vector<ControlPoint> cps;
     const double maxcode = std::ldexp(1.0, f.bits) - 1.0;
     for (const auto& p : pts) {
       auto v = t.convert<std::vector<double>>("points", p);
       if (v.size() != 5)
-        fail("BadValue", "{}: classification.table.points line {}: need [x, r, g, b, a]",
-             t.file(), p.Mark().line + 1);
+        fail("BadValue", "{}: classification.table.points line {}: need [x, r, g, b, a]", t.file(),
+             p.Mark().line + 1);
       double x = v[0];
       if (domain == "native") {
         x = (x - vol.mapping.offset) / vol.mapping.scale / maxcode;
         if (x < 0.0 || x > 1.0)
-          fail("BadValue", "{}: classification.table.points line {}: native value {} is outside "
-               "the field's range [{}, {}]", t.file(), p.Mark().line + 1, v[0],
-               vol.mapping.to_native(0), vol.mapping.to_native(maxcode));
+          fail("BadValue",
+               "{}: classification.table.points line {}: native value {} is outside "
+               "the field's range [{}, {}]",
+               t.file(), p.Mark().line + 1, v[0], vol.mapping.to_native(0),
+               vol.mapping.to_native(maxcode));
       }
       cps.push_back({x, v[1], v[2], v[3], v[4]});
     }
@@ -365,11 +379,16 @@ Shading read_shading(MapReader r) {
 
 std::string to_string(BlendMode m) {
   switch (m) {
-    case BlendMode::FrontToBack: return "front_to_back";
-    case BlendMode::BackToFront: return "back_to_front";
-    case BlendMode::Mip: return "mip";
-    case BlendMode::MinIp: return "minip";
-    case BlendMode::SumAndCount: return "sum_and_count";
+    case BlendMode::FrontToBack:
+      return "front_to_back";
+    case BlendMode::BackToFront:
+      return "back_to_front";
+    case BlendMode::Mip:
+      return "mip";
+    case BlendMode::MinIp:
+      return "minip";
+    case BlendMode::SumAndCount:
+      return "sum_and_count";
   }
   return "?";
 }
@@ -417,12 +436,12 @@ Scene parse_scene(const std::string& text, const std::string& source, const fs::
 
   if (top.has("blend")) {
     MapReader b = top.section("blend");
-    const std::string mode = b.choice(
-        "mode", {"front_to_back", "back_to_front", "mip", "minip", "sum_and_count"},
-        "front_to_back");
-    s.blend.mode = mode == "back_to_front" ? BlendMode::BackToFront
-                   : mode == "mip"         ? BlendMode::Mip
-                   : mode == "minip"       ? BlendMode::MinIp
+    const std::string mode =
+        b.choice("mode", {"front_to_back", "back_to_front", "mip", "minip", "sum_and_count"},
+                 "front_to_back");
+    s.blend.mode = mode == "back_to_front"   ? BlendMode::BackToFront
+                   : mode == "mip"           ? BlendMode::Mip
+                   : mode == "minip"         ? BlendMode::MinIp
                    : mode == "sum_and_count" ? BlendMode::SumAndCount
                                              : BlendMode::FrontToBack;
     s.blend.opacity_weighted = b.get<bool>("opacity_weighted", true);
@@ -436,8 +455,7 @@ Scene parse_scene(const std::string& text, const std::string& source, const fs::
     s.ert.threshold = e.get<double>("threshold", 0.95);
     e.finish();
     if (s.ert.threshold < 0.0 || s.ert.threshold > 1.0)
-      fail("BadValue", "{}: early_ray_termination.threshold = {} (0..1)", source,
-           s.ert.threshold);
+      fail("BadValue", "{}: early_ray_termination.threshold = {} (0..1)", source, s.ert.threshold);
     if (s.ert.enabled && s.blend.mode != BlendMode::FrontToBack)
       fail("ErtNeedsFrontToBack", "{}: early ray termination needs blend mode front_to_back",
            source);
@@ -458,17 +476,17 @@ Scene parse_scene(const std::string& text, const std::string& source, const fs::
     MapReader c = top.section("crop");
     s.crop.enabled = c.get<bool>("enabled", true);
     s.crop.lo = to_vec3(get_array<3>(c, "lo", {0, 0, 0}));
-    s.crop.hi = to_vec3(get_array<3>(c, "hi", {vol.dims[0] - 1.0, vol.dims[1] - 1.0,
-                                               vol.dims[2] - 1.0}));
+    s.crop.hi =
+        to_vec3(get_array<3>(c, "hi", {vol.dims[0] - 1.0, vol.dims[1] - 1.0, vol.dims[2] - 1.0}));
     c.finish();
     for (int a = 0; a < 3; ++a)
       if (s.crop.lo[a] > s.crop.hi[a])
         fail("BadValue", "{}: crop.lo[{}] > crop.hi[{}] (empty crop box)", source, a, a);
   }
-  s.depth_output = top.choice("depth_output", {"first_nonzero", "termination"},
-                              "first_nonzero") == "termination"
-                       ? DepthOutput::Termination
-                       : DepthOutput::FirstNonZero;
+  s.depth_output =
+      top.choice("depth_output", {"first_nonzero", "termination"}, "first_nonzero") == "termination"
+          ? DepthOutput::Termination
+          : DepthOutput::FirstNonZero;
   top.finish();
   return s;
 }
@@ -532,10 +550,9 @@ std::string describe_scene(const Scene& s) {
   return fmt::format(
       "scene '{}' ({}): volume {}x{}x{} {} from {}, image {}x{}, blend {}, {}, {} table, "
       "z sampling {}{}",
-      s.name, s.source, v.dims[0], v.dims[1], v.dims[2], v.native_type, v.source,
-      s.camera.width, s.camera.height, to_string(s.blend.mode),
-      s.shading.enabled ? "shaded" : "unshaded", s.classification.table.size(), s.z_sampling,
-      values);
+      s.name, s.source, v.dims[0], v.dims[1], v.dims[2], v.native_type, v.source, s.camera.width,
+      s.camera.height, to_string(s.blend.mode), s.shading.enabled ? "shaded" : "unshaded",
+      s.classification.table.size(), s.z_sampling, values);
 }
 
 }  // namespace vpsim

@@ -10,6 +10,7 @@
 #include "pipelines/dda.h"
 #include "pipelines/field.h"
 #include "pipelines/gradient_correction.h"
+#include "pipelines/gradient_magnitude.h"
 #include "pipelines/interpolate.h"
 #include "pipelines/opacity_correction.h"
 #include "pipelines/reflectance_map.h"
@@ -283,17 +284,17 @@ TEST(ReflectanceMap, LookupNearTheExactPhongTerms) {
     std::array<int32_t, 3> c;
     for (int i = 0; i < 3; ++i) c[i] = static_cast<int32_t>(std::lround(n[i] / m * 32000.0));
     const Reflectance r = map.lookup(c);
-    double kd, ks;
-    terms.evaluate(n, kd, ks);
+    double kd, ks;  // light sums: diffuse D and specular S (no material)
+    terms.sums(n, kd, ks);
     worst_kd = std::max(worst_kd, std::abs(std::ldexp(double(r.kd), -cfg.rmap_frac) - kd));
     worst_ks = std::max(worst_ks, std::abs(std::ldexp(double(r.ks), -cfg.rmap_frac) - ks));
   }
   // Bilinear on a 32×32 face: texel step h = 2/31 (at most h in angle). Smooth parts: |f''| h²/8;
-  // the bidirectional |N·L| has a kink at N·L = 0 where the error is up to diffuse·h/2
-  // (kd); ks: 0.3·p(p-1) h²/8 at the lobe peak with p = 20.
+  // the bidirectional |N·L| has a kink at N·L = 0 where the error is up to I·h/2 (D);
+  // S: p(p-1) h²/8 at the lobe peak with p = 20.
   const double h = 2.0 / 31.0;
-  EXPECT_LE(worst_kd, 0.7 * h / 2 + 1e-3);
-  EXPECT_LE(worst_ks, 0.3 * 20 * 19 * h * h / 8 + 1e-3);
+  EXPECT_LE(worst_kd, h / 2 + 1e-3);
+  EXPECT_LE(worst_ks, 20 * 19 * h * h / 8 + 1e-3);
   RecordProperty("worst_kd", std::to_string(worst_kd));
   RecordProperty("worst_ks", std::to_string(worst_ks));
 }
@@ -405,6 +406,53 @@ TEST(DatapathConfig, SetAndValidate) {
   EXPECT_THROW(set_datapath_param(c, "nonsense=1"), Error);
   set_datapath_param(c, "exact_opacity=1");
   EXPECT_TRUE(c.exact_opacity);
+}
+
+}  // namespace
+}  // namespace vpsim::pipelines
+
+namespace vpsim::pipelines {
+namespace {
+
+TEST(Shader, MaterialAndModulationFactors) {
+  const MaterialRegisters m{int64_t{1} << 10, int64_t{3} << 10, int64_t{1} << 11};  // .25 .75 .5
+  const Reflectance sums{int64_t{1} << 12, int64_t{1} << 11};                       // D 1, S .5
+  const int64_t one = 1 << 12;
+  const Reflectance r = apply_material(sums, m, one, one, one, 12, 12);
+  EXPECT_EQ(r.kd, int64_t{1} << 12);  // 0.25 + 0.75
+  EXPECT_EQ(r.ks, int64_t{1} << 10);  // 0.5 · 0.5
+  const Reflectance h = apply_material(sums, m, one / 2, 0, one / 2, 12, 12);
+  EXPECT_EQ(h.kd, int64_t{1} << 9);  // 0.125
+  EXPECT_EQ(h.ks, int64_t{1} << 9);
+}
+
+TEST(GradientMagnitudeUnit, MagnitudeAndFactorNearExact) {
+  GradientModulation gm;
+  gm.opacity = true;
+  gm.full_scale = 2.0;
+  gm.table = {0.0, 0.5, 1.0};
+  const double scale = std::ldexp(1.0, -20);
+  GradientMagnitudeUnit u(scale, gm, 256);
+  std::mt19937 rng(29);
+  std::uniform_int_distribution<int32_t> c(-32767, 32767);
+  std::uniform_int_distribution<int> sh(0, 24);
+  for (int t = 0; t < 20000; ++t) {
+    std::array<int32_t, 3> n{c(rng), c(rng), c(rng)};
+    const int s = sh(rng);
+    const double m = std::sqrt(double(n[0]) * n[0] + double(n[1]) * n[1] + double(n[2]) * n[2]) *
+                     std::ldexp(scale, s);
+    const int64_t code = u.relative_magnitude(n, s);
+    const double exact = std::min(std::ldexp(m / gm.full_scale, 16), std::ldexp(1.0, 30));
+    // |n| to 2^-9 (8 fraction bits, rsqrt error < 2^-30), K to 2^-25 relative, u rounded.
+    ASSERT_LE(std::abs(code - exact), 0.5 + exact * 1e-6 + std::ldexp(scale, s + 16 - 9) / 2.0)
+        << t;
+    // Factor: nearest of 256 entries of the ramp: ≤ 1/510 + 2^-13 from the exact ramp.
+    const double r = std::min(m / gm.full_scale, 1.0);
+    ASSERT_LE(std::abs(u.factor(code) / 4096.0 - r), 1.0 / 510 + std::ldexp(1.0, -13) + 1e-6);
+  }
+  EXPECT_EQ(u.relative_magnitude({0, 0, 0}, 5), 0);
+  EXPECT_EQ(u.factor(0), 0);
+  EXPECT_EQ(u.factor(int64_t{1} << 30), 4096);
 }
 
 }  // namespace
