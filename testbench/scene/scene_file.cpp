@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -71,9 +72,7 @@ dmat4 read_matrix(MapReader& r, const std::string& key) {
   return mat4_from_rows(a);
 }
 
-dvec3 to_vec3(const std::array<double, 3>& a) {
-  return dvec3(a[0], a[1], a[2]);
-}
+dvec3 to_vec3(const std::array<double, 3>& a) { return dvec3(a[0], a[1], a[2]); }
 
 // ---- sections ---------------------------------------------------------------------------
 
@@ -120,8 +119,8 @@ std::shared_ptr<Volume> read_volume(MapReader r, const fs::path& base) {
   } else {
     MapReader q = r.section("phantom");
     PhantomSpec spec;
-    spec.kind =
-        q.choice("kind", {"shepp-logan", "marschner-lobb", "sphere", "gaussians"}, "shepp-logan");
+    spec.kind = q.choice("kind", {"shepp-logan", "marschner-lobb", "sphere", "gaussians"},
+                         "shepp-logan");
     auto d = get_array<3>(q, "size", {128, 128, 128});
     for (int a = 0; a < 3; ++a) spec.dims[a] = static_cast<int>(d[a]);
     spec.bits = q.get<int>("bits", 8);
@@ -167,8 +166,8 @@ std::vector<Field> read_fields(MapReader& top, const Volume& vol) {
       fail("BadValue", "{}: fields[{}].bits = {} (VLI fields are 4..16 bits)", top.file(), i,
            fd.bits);
     if (fd.position < 0 || fd.position + fd.bits > vol.word_bits)
-      fail("BadValue", "{}: fields[{}] (bits {}..{}) does not fit the {}-bit voxel", top.file(), i,
-           fd.position, fd.position + fd.bits - 1, vol.word_bits);
+      fail("BadValue", "{}: fields[{}] (bits {}..{}) does not fit the {}-bit voxel", top.file(),
+           i, fd.position, fd.position + fd.bits - 1, vol.word_bits);
     out.push_back(fd);
   }
   return out;
@@ -196,10 +195,8 @@ Camera read_camera(MapReader r, const Volume& vol, const dmat4& correction) {
     fail("ConflictingKeys", "{}: camera: use either azimuth/elevation/roll or look_at (line {})",
          r.file(), r.line_of("look_at"));
   if ((orbit || look) && (r.has("model") || r.has("view")))
-    fail("ConflictingKeys",
-         "{}: camera: model/view matrices conflict with the orbit or look_at "
-         "helpers",
-         r.file());
+    fail("ConflictingKeys", "{}: camera: model/view matrices conflict with the orbit or look_at "
+         "helpers", r.file());
 
   double distance = 0.0;
   if (look) {
@@ -211,10 +208,8 @@ Camera read_camera(MapReader r, const Volume& vol, const dmat4& correction) {
     la.finish();
     const dvec3 f = l.center - l.eye;
     if (glm::length(f) == 0.0 || glm::length(glm::cross(f, l.up)) == 0.0)
-      fail("SingularTransform",
-           "{}: camera.look_at: eye equals center or up is parallel to the "
-           "viewing direction",
-           r.file());
+      fail("SingularTransform", "{}: camera.look_at: eye equals center or up is parallel to the "
+           "viewing direction", r.file());
     cam.view = glm::lookAt(l.eye, l.center, l.up);
     distance = glm::length(f);
     // the sphere to frame is the volume's, seen from the eye
@@ -234,17 +229,15 @@ Camera read_camera(MapReader r, const Volume& vol, const dmat4& correction) {
   cam.viewport = r.has("viewport") ? read_matrix(r, "viewport")
                                    : viewport_matrix(cam.width, cam.height, depth[0], depth[1]);
   r.finish();
-  for (auto [m, name] : {std::pair{&cam.model, "model"},
-                         {&cam.view, "view"},
-                         {&cam.projection, "projection"},
-                         {&cam.viewport, "viewport"}})
+  for (auto [m, name] : {std::pair{&cam.model, "model"}, {&cam.view, "view"},
+                         {&cam.projection, "projection"}, {&cam.viewport, "viewport"}})
     if (!all_finite(*m))
       fail("NonFiniteMatrix", "{}: camera.{} has a non-finite entry", r.file(), name);
   return cam;
 }
 
-Classification read_classification(MapReader r, const Volume& vol, const std::vector<Field>& fields,
-                                   const fs::path& base) {
+Classification read_classification(MapReader r, const Volume& vol,
+                                   const std::vector<Field>& fields, const fs::path& base) {
   Classification c;
   c.order = r.choice("order", {"interpolate_first", "classify_first"}, "interpolate_first") ==
                     "classify_first"
@@ -252,8 +245,8 @@ Classification read_classification(MapReader r, const Volume& vol, const std::ve
                 : ClassifyOrder::InterpolateFirst;
   c.field = r.get<int>("field", 0);
   if (c.field < 0 || c.field >= static_cast<int>(fields.size()))
-    fail("BadValue", "{}: classification.field = {} but {} field(s) are defined", r.file(), c.field,
-         fields.size());
+    fail("BadValue", "{}: classification.field = {} but {} field(s) are defined", r.file(),
+         c.field, fields.size());
   c.opacity_weighted = r.get<bool>("opacity_weighted", false);
   MapReader t = r.section("table");
   if (t.has("file")) {
@@ -263,32 +256,26 @@ Classification read_classification(MapReader r, const Volume& vol, const std::ve
     const std::string domain = t.choice("domain", {"fraction", "native"}, "fraction");
     const Field& f = fields[c.field];
     if (domain == "native" && (f.position != 0 || f.bits != vol.value_bits))
-      fail("BadValue",
-           "{}: classification.table.domain native needs a field covering the whole "
-           "value (position 0, {} bits)",
-           t.file(), vol.value_bits);
+      fail("BadValue", "{}: classification.table.domain native needs a field covering the whole "
+           "value (position 0, {} bits)", t.file(), vol.value_bits);
     YAML::Node pts = t.raw("points");
     if (!pts.IsSequence() || pts.size() == 0)
-      fail("BadValue",
-           "{}: classification.table.points (line {}) must be a list of "
-           "[x, r, g, b, a]",
-           t.file(), t.line_of("points"));
+      fail("BadValue", "{}: classification.table.points (line {}) must be a list of "
+           "[x, r, g, b, a]", t.file(), t.line_of("points"));
     std::vector<ControlPoint> cps;
     const double maxcode = std::ldexp(1.0, f.bits) - 1.0;
     for (const auto& p : pts) {
       auto v = t.convert<std::vector<double>>("points", p);
       if (v.size() != 5)
-        fail("BadValue", "{}: classification.table.points line {}: need [x, r, g, b, a]", t.file(),
-             p.Mark().line + 1);
+        fail("BadValue", "{}: classification.table.points line {}: need [x, r, g, b, a]",
+             t.file(), p.Mark().line + 1);
       double x = v[0];
       if (domain == "native") {
         x = (x - vol.mapping.offset) / vol.mapping.scale / maxcode;
         if (x < 0.0 || x > 1.0)
-          fail("BadValue",
-               "{}: classification.table.points line {}: native value {} is outside "
-               "the field's range [{}, {}]",
-               t.file(), p.Mark().line + 1, v[0], vol.mapping.to_native(0),
-               vol.mapping.to_native(maxcode));
+          fail("BadValue", "{}: classification.table.points line {}: native value {} is outside "
+               "the field's range [{}, {}]", t.file(), p.Mark().line + 1, v[0],
+               vol.mapping.to_native(0), vol.mapping.to_native(maxcode));
       }
       cps.push_back({x, v[1], v[2], v[3], v[4]});
     }
@@ -297,6 +284,43 @@ Classification read_classification(MapReader r, const Volume& vol, const std::ve
   t.finish();
   r.finish();
   return c;
+}
+
+GradientModulation read_gradient_modulation(MapReader r) {
+  GradientModulation g;
+  g.opacity = r.get<bool>("opacity", false);
+  g.emissive = r.get<bool>("emissive", false);
+  g.diffuse = r.get<bool>("diffuse", false);
+  g.specular = r.get<bool>("specular", false);
+  g.full_scale = r.get<double>("full_scale", 1.0);
+  if (r.has("table")) g.table = r.convert<std::vector<double>>("table", r.raw("table"));
+  r.finish();
+  if (!(g.full_scale > 0.0) || !std::isfinite(g.full_scale))
+    fail("BadValue", "{}: gradient_modulation.full_scale = {} (must be > 0)", r.file(),
+         g.full_scale);
+  if (g.table.size() < 2 || g.table.size() > 4096)
+    fail("BadValue", "{}: gradient_modulation.table has {} entries (2..4096)", r.file(),
+         g.table.size());
+  for (double v : g.table)
+    if (!(v >= 0.0 && v <= 1.0))
+      fail("BadValue", "{}: gradient_modulation.table entry {} outside [0, 1]", r.file(), v);
+  return g;
+}
+
+SampleFilters read_filters(MapReader r) {
+  SampleFilters f;
+  auto range = [&](const char* key, FilterRange& out) {
+    if (!r.has(key)) return;
+    const auto v = get_array<2>(r, key, {0, 1});
+    out = {true, v[0], v[1]};
+    if (!(v[0] <= v[1]))
+      fail("BadValue", "{}: filters.{} = [{}, {}] is empty", r.file(), key, v[0], v[1]);
+  };
+  range("gradient_magnitude", f.gradient_magnitude);
+  range("sample_alpha", f.sample_alpha);
+  range("accumulated_alpha", f.accumulated_alpha);
+  r.finish();
+  return f;
 }
 
 GradientModulation read_gradient_modulation(MapReader r) {
@@ -379,16 +403,11 @@ Shading read_shading(MapReader r) {
 
 std::string to_string(BlendMode m) {
   switch (m) {
-    case BlendMode::FrontToBack:
-      return "front_to_back";
-    case BlendMode::BackToFront:
-      return "back_to_front";
-    case BlendMode::Mip:
-      return "mip";
-    case BlendMode::MinIp:
-      return "minip";
-    case BlendMode::SumAndCount:
-      return "sum_and_count";
+    case BlendMode::FrontToBack: return "front_to_back";
+    case BlendMode::BackToFront: return "back_to_front";
+    case BlendMode::Mip: return "mip";
+    case BlendMode::MinIp: return "minip";
+    case BlendMode::SumAndCount: return "sum_and_count";
   }
   return "?";
 }
@@ -433,15 +452,18 @@ Scene parse_scene(const std::string& text, const std::string& source, const fs::
   if (top.has("gradient_modulation"))
     s.gradient_modulation = read_gradient_modulation(top.section("gradient_modulation"));
   if (top.has("filters")) s.filters = read_filters(top.section("filters"));
+  if (top.has("gradient_modulation"))
+    s.gradient_modulation = read_gradient_modulation(top.section("gradient_modulation"));
+  if (top.has("filters")) s.filters = read_filters(top.section("filters"));
 
   if (top.has("blend")) {
     MapReader b = top.section("blend");
-    const std::string mode =
-        b.choice("mode", {"front_to_back", "back_to_front", "mip", "minip", "sum_and_count"},
-                 "front_to_back");
-    s.blend.mode = mode == "back_to_front"   ? BlendMode::BackToFront
-                   : mode == "mip"           ? BlendMode::Mip
-                   : mode == "minip"         ? BlendMode::MinIp
+    const std::string mode = b.choice(
+        "mode", {"front_to_back", "back_to_front", "mip", "minip", "sum_and_count"},
+        "front_to_back");
+    s.blend.mode = mode == "back_to_front" ? BlendMode::BackToFront
+                   : mode == "mip"         ? BlendMode::Mip
+                   : mode == "minip"       ? BlendMode::MinIp
                    : mode == "sum_and_count" ? BlendMode::SumAndCount
                                              : BlendMode::FrontToBack;
     s.blend.opacity_weighted = b.get<bool>("opacity_weighted", true);
@@ -455,7 +477,8 @@ Scene parse_scene(const std::string& text, const std::string& source, const fs::
     s.ert.threshold = e.get<double>("threshold", 0.95);
     e.finish();
     if (s.ert.threshold < 0.0 || s.ert.threshold > 1.0)
-      fail("BadValue", "{}: early_ray_termination.threshold = {} (0..1)", source, s.ert.threshold);
+      fail("BadValue", "{}: early_ray_termination.threshold = {} (0..1)", source,
+           s.ert.threshold);
     if (s.ert.enabled && s.blend.mode != BlendMode::FrontToBack)
       fail("ErtNeedsFrontToBack", "{}: early ray termination needs blend mode front_to_back",
            source);
@@ -476,17 +499,17 @@ Scene parse_scene(const std::string& text, const std::string& source, const fs::
     MapReader c = top.section("crop");
     s.crop.enabled = c.get<bool>("enabled", true);
     s.crop.lo = to_vec3(get_array<3>(c, "lo", {0, 0, 0}));
-    s.crop.hi =
-        to_vec3(get_array<3>(c, "hi", {vol.dims[0] - 1.0, vol.dims[1] - 1.0, vol.dims[2] - 1.0}));
+    s.crop.hi = to_vec3(get_array<3>(c, "hi", {vol.dims[0] - 1.0, vol.dims[1] - 1.0,
+                                               vol.dims[2] - 1.0}));
     c.finish();
     for (int a = 0; a < 3; ++a)
       if (s.crop.lo[a] > s.crop.hi[a])
         fail("BadValue", "{}: crop.lo[{}] > crop.hi[{}] (empty crop box)", source, a, a);
   }
-  s.depth_output =
-      top.choice("depth_output", {"first_nonzero", "termination"}, "first_nonzero") == "termination"
-          ? DepthOutput::Termination
-          : DepthOutput::FirstNonZero;
+  s.depth_output = top.choice("depth_output", {"first_nonzero", "termination"},
+                              "first_nonzero") == "termination"
+                       ? DepthOutput::Termination
+                       : DepthOutput::FirstNonZero;
   top.finish();
   return s;
 }
@@ -550,9 +573,10 @@ std::string describe_scene(const Scene& s) {
   return fmt::format(
       "scene '{}' ({}): volume {}x{}x{} {} from {}, image {}x{}, blend {}, {}, {} table, "
       "z sampling {}{}",
-      s.name, s.source, v.dims[0], v.dims[1], v.dims[2], v.native_type, v.source, s.camera.width,
-      s.camera.height, to_string(s.blend.mode), s.shading.enabled ? "shaded" : "unshaded",
-      s.classification.table.size(), s.z_sampling, values);
+      s.name, s.source, v.dims[0], v.dims[1], v.dims[2], v.native_type, v.source,
+      s.camera.width, s.camera.height, to_string(s.blend.mode),
+      s.shading.enabled ? "shaded" : "unshaded", s.classification.table.size(), s.z_sampling,
+      values);
 }
 
 }  // namespace vpsim
