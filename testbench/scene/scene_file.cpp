@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -323,43 +322,6 @@ SampleFilters read_filters(MapReader r) {
   return f;
 }
 
-GradientModulation read_gradient_modulation(MapReader r) {
-  GradientModulation g;
-  g.opacity = r.get<bool>("opacity", false);
-  g.emissive = r.get<bool>("emissive", false);
-  g.diffuse = r.get<bool>("diffuse", false);
-  g.specular = r.get<bool>("specular", false);
-  g.full_scale = r.get<double>("full_scale", 1.0);
-  if (r.has("table")) g.table = r.convert<std::vector<double>>("table", r.raw("table"));
-  r.finish();
-  if (!(g.full_scale > 0.0) || !std::isfinite(g.full_scale))
-    fail("BadValue", "{}: gradient_modulation.full_scale = {} (must be > 0)", r.file(),
-         g.full_scale);
-  if (g.table.size() < 2 || g.table.size() > 4096)
-    fail("BadValue", "{}: gradient_modulation.table has {} entries (2..4096)", r.file(),
-         g.table.size());
-  for (double v : g.table)
-    if (!(v >= 0.0 && v <= 1.0))
-      fail("BadValue", "{}: gradient_modulation.table entry {} outside [0, 1]", r.file(), v);
-  return g;
-}
-
-SampleFilters read_filters(MapReader r) {
-  SampleFilters f;
-  auto range = [&](const char* key, FilterRange& out) {
-    if (!r.has(key)) return;
-    const auto v = get_array<2>(r, key, {0, 1});
-    out = {true, v[0], v[1]};
-    if (!(v[0] <= v[1]))
-      fail("BadValue", "{}: filters.{} = [{}, {}] is empty", r.file(), key, v[0], v[1]);
-  };
-  range("gradient_magnitude", f.gradient_magnitude);
-  range("sample_alpha", f.sample_alpha);
-  range("accumulated_alpha", f.accumulated_alpha);
-  r.finish();
-  return f;
-}
-
 Shading read_shading(MapReader r) {
   Shading s;
   s.enabled = r.get<bool>("enabled", true);
@@ -449,9 +411,6 @@ Scene parse_scene(const std::string& text, const std::string& source, const fs::
   s.camera = read_camera(top.section("camera"), vol, s.correction);
   s.classification = read_classification(top.section("classification"), vol, s.fields, base);
   if (top.has("shading")) s.shading = read_shading(top.section("shading"));
-  if (top.has("gradient_modulation"))
-    s.gradient_modulation = read_gradient_modulation(top.section("gradient_modulation"));
-  if (top.has("filters")) s.filters = read_filters(top.section("filters"));
   if (top.has("gradient_modulation"))
     s.gradient_modulation = read_gradient_modulation(top.section("gradient_modulation"));
   if (top.has("filters")) s.filters = read_filters(top.section("filters"));
