@@ -5,6 +5,8 @@
 // whose ACTIVATEs overlap instead of serialising on one bank's tRC.
 #pragma once
 
+#include <vector>
+
 #include "memory/address_map/address_map.h"
 
 namespace vpsim::memory {
@@ -12,7 +14,14 @@ namespace vpsim::memory {
 class XorBankMap : public AddressMap {
  public:
   static constexpr const char* kName = "ro-ba^ro-co-ch";
-  using AddressMap::AddressMap;
+  explicit XorBankMap(const MapGeometry& g) : AddressMap(g), fold_(std::size_t(g.rows)) {
+    const std::uint64_t bank_mask = std::uint64_t(g.banks) - 1;
+    for (std::size_t row = 0; row < fold_.size(); ++row) {
+      std::uint64_t f = 0;
+      for (std::uint64_t r = row; r; r >>= bank_bits_) f ^= r & bank_mask;
+      fold_[row] = static_cast<std::uint8_t>(f);
+    }
+  }
   const char* name() const override { return kName; }
   std::string describe() const override {
     return AddressMap::describe() + "  bank used = bank field XOR the row folded into " +
@@ -27,12 +36,13 @@ class XorBankMap : public AddressMap {
     w >>= col_bits_;
     std::uint64_t bank_mask = std::uint64_t(g_.banks) - 1;
     std::uint64_t row = (w >> bank_bits_) & (std::uint64_t(g_.rows) - 1);
-    std::uint64_t fold = 0;
-    for (std::uint64_t r = row; r; r >>= bank_bits_) fold ^= r & bank_mask;
-    a.bank = static_cast<int>((w ^ fold) & bank_mask);
+    a.bank = static_cast<int>((w ^ fold_[row]) & bank_mask);
     a.row = static_cast<int>(row);
     return a;
   }
+
+ private:
+  std::vector<std::uint8_t> fold_;  // per row: the row folded onto bank-width chunks
 };
 
 }  // namespace vpsim::memory
