@@ -57,6 +57,12 @@ DdrPart ddr_part_from_params(const Params& p) {
   ov("tWTR", part.twtr, "internal write to read");
   ov("tCCD", part.tccd, "column to column");
   ov("tREFI", part.trefi, "average refresh interval");
+  Params g = p.scope("geometry");
+  part.banks = g.get<int>("banks", part.banks, {"banks per device (power of two)", "banks", 1, 64});
+  part.rows = g.get<int>("rows", part.rows, {"rows per bank (power of two)", "rows", 1, 1 << 20});
+  part.columns =
+      g.get<int>("columns", part.columns,
+                 {"columns per row (power of two; 1024 for 512 Mb x16)", "columns", 8, 1 << 16});
   if (part.cl_half < 2) fail("BadParam", "CL_half {} is below 1 clock", part.cl_half);
   return part;
 }

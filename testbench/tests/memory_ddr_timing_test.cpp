@@ -119,8 +119,10 @@ TEST(DdrTiming, StateRules) {
 }
 
 TEST(DdrTiming, TimingOverridesFromParams) {
-  Params p = Params::from_yaml_string("part: DDR-333-6T\ntiming:\n  tRCD: 4\n  tREFI: 1000\n");
+  Params p = Params::from_yaml_string(
+      "part: DDR-333-6T\ntiming:\n  tRCD: 4\n  tREFI: 1000\ngeometry:\n  columns: 1024\n");
   DdrPart part = ddr_part_from_params(p);
+  EXPECT_EQ(part.row_bytes(), 2048u);  // 512 Mb x16: 2 KB rows
   EXPECT_EQ(part.trcd, 4);
   EXPECT_EQ(part.trefi, 1000);
   EXPECT_EQ(part.trp, 3);
