@@ -18,12 +18,12 @@ ChipConfig ChipConfig::from_params(const Params& p) {
   if (c.section_width % 2 || c.section_height % 2)
     fail("BadParam", "section {}x{}: sections are whole 2x2 stamps (even sizes)", c.section_width,
          c.section_height);
-  c.voxel_slice_bytes = p.get<int>("buffers.voxel_slice_bytes", 96 * 1024,
+  c.voxel_slice_bytes = p.get<int>("buffers.voxel_slice_bytes", 160 * 1024,
                                    {"voxel slice buffer size", "bytes", 16, 1 << 30});
   c.slabs_ahead =
       p.get<int>("buffers.slabs_ahead", 3,
                  {"k: mini-block slabs fetched ahead (buffer holds k+1)", "slabs", 0, 64});
-  c.zslice_entries = p.get<int>("buffers.zslice_entries", 8192,
+  c.zslice_entries = p.get<int>("buffers.zslice_entries", 20480,
                                 {"z-interpolated slice buffer, both halves", "voxels", 2, 1 << 26});
   c.accumulator_rays = p.get<int>("buffers.accumulator_rays", 4096,
                                   {"rays per ray-accumulator set (two sets)", "rays", 4, 1 << 24});

@@ -31,10 +31,10 @@ struct ChipConfig {
   int section_width = 32;   // rays per section along x_s
   int section_height = 32;  // rays per section along y_s
   // On-chip buffers.
-  int voxel_slice_bytes = 96 * 1024;  // voxel slice buffer (k+1 slabs of a footprint)
-  int slabs_ahead = 3;                // k
-  int zslice_entries = 8192;          // z-interpolated slice buffer, both halves, voxels
-  int accumulator_rays = 4096;        // one ray-accumulator set (there are two)
+  int voxel_slice_bytes = 160 * 1024;  // voxel slice buffer (k+1 slabs of a footprint)
+  int slabs_ahead = 3;                 // k
+  int zslice_entries = 20480;          // z-interpolated slice buffer, both halves, voxels
+  int accumulator_rays = 4096;         // one ray-accumulator set (there are two)
   // Sequencer rates and queues.
   int request_queue = 64;         // outstanding voxel read bursts
   int voxel_issue_per_cycle = 2;  // read bursts sent per core cycle

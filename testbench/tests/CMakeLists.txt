@@ -6,9 +6,15 @@ foreach(src ${TEST_SRCS})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE vpsim_scene vpsim_golden vpsim_image_io vpsim_volume_io
-                        vpsim_sequencer vpsim_functional vpsim_cycle GTest::gtest
+                        vpsim_sequencer vpsim_functional vpsim_cycle vpsim_cycle_check GTest::gtest
                         GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE VPSIM_SOURCE_ROOT="${VPSIM_SOURCE_ROOT}"
                              VPSIM_BINARY_DIR="${CMAKE_BINARY_DIR}")
-  gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_BINARY_DIR} DISCOVERY_TIMEOUT 60)
+  # cycle_heavy_test is labelled "heavy" and skips itself unless VPSIM_HEAVY=1
+  # (run it with: VPSIM_HEAVY=1 ctest -L heavy).
+  set(props)
+  if(name STREQUAL "cycle_heavy_test")
+    set(props PROPERTIES LABELS heavy)
+  endif()
+  gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_BINARY_DIR} DISCOVERY_TIMEOUT 60 ${props})
 endforeach()
