@@ -134,6 +134,7 @@ void MemorySystem::sync(Cycle now) {
     t.activates += k.activates, t.precharges += k.precharges, t.refreshes += k.refreshes;
     t.queue_full_refusals += k.queue_full_refusals;
     t.occupancy_integral += k.occupancy_integral;
+    t.queue_max = std::max(t.queue_max, k.queue_max);
     t.bus_busy_cycles += k.bus_busy_cycles;
     t.latency_sum_half += k.latency_sum_half;
     t.latency_max_half = std::max(t.latency_max_half, k.latency_max_half);
@@ -166,6 +167,8 @@ void bind_channel_counters(StatsRegistry& r, const std::string& p, const Channel
             "requests refused because the queue was full");
   r.counter(p + ".queue_occupancy_integral", c.occupancy_integral, "request*cycles",
             "queued requests summed over cycles");
+  r.counter(p + ".queue_max", c.queue_max, "requests",
+            "most requests queued at once (a maximum: not meaningful as a difference)");
   r.counter(p + ".bus_busy_cycles", c.bus_busy_cycles, "cycles",
             "data bus cycles carrying bursts (summed over channels in total)");
   r.counter(p + ".latency_sum_half", c.latency_sum_half, "half-cycles",

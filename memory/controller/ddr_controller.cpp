@@ -44,6 +44,7 @@ bool DdrController::enqueue(const MemRequest& r, Cycle now) {
   slots_[static_cast<std::size_t>(slot)] = Entry{r, seq_++};
   bank_q_[static_cast<std::size_t>(r.loc.bank)].push_back(slot);
   ++count_;
+  c_.queue_max = std::max<std::uint64_t>(c_.queue_max, count_);
   const bool hit = dev_.open_row(r.loc.bank) == r.loc.row;
   if (hit) {
     ++hits_[static_cast<std::size_t>(r.loc.bank)];

@@ -50,6 +50,7 @@ struct ChannelCounters {
   std::uint64_t activates = 0, precharges = 0, refreshes = 0;
   std::uint64_t queue_full_refusals = 0;
   std::uint64_t occupancy_integral = 0;  // sum over cycles of queued requests
+  std::uint64_t queue_max = 0;           // most requests queued at once
   std::uint64_t bus_busy_cycles = 0;     // data bus cycles carrying bursts
   std::uint64_t latency_sum_half = 0, latency_max_half = 0;
   std::uint64_t cycles = 0;          // elapsed memory cycles (set by sync())

@@ -46,6 +46,7 @@ TEST(MemoryTrace, CountersJsonAndRegionOfInterest) {
   StreamResult r2 = run_stream(m, b, r1.end);
   StatsSnapshot roi = reg.snapshot() - s1;
   EXPECT_EQ(reg.value(s1, "memory.total.reads"), 8000u);
+  EXPECT_EQ(reg.value(s1, "memory.ch2.queue_max"), 16u);  // the stream keeps queues full
   EXPECT_EQ(reg.value(roi, "memory.total.reads"), 16000u);
   EXPECT_EQ(reg.value(roi, "memory.ch3.bytes_read"), 2000u * 16);
   EXPECT_EQ(reg.value(roi, "memory.total.cycles"), r2.elapsed());
