@@ -2,9 +2,10 @@
 // behind one physical address map, in the memory clock domain.
 //
 // Ports: send(addr, write, cycle) takes one burst-sized request (false when the channel's
-// queue is full: back-pressure); the completion callback reports each burst when its last
-// beat has left the data bus. tick() visits only channels with an event due, so idle
-// channels cost nothing. Optional exports: a request trace in DRAMsim3's text format
+// queue is full: back-pressure); the completion callback reports each burst as its column
+// command issues, with the half clock at which its last beat leaves the data bus. tick() visits
+// only channels with an event due, so idle channels cost nothing. Optional exports: a request trace
+// in DRAMsim3's text format
 // ("0x<hex address> READ|WRITE <memory cycle>") and a command trace ("cycle command channel
 // bank row column"). Counters per channel and in total (memory.chN.*, memory.total.*).
 #pragma once

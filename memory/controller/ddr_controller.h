@@ -1,11 +1,12 @@
 // DdrController — the memory controller of one DDR channel, with its DdrDevice.
 //
 // Ports: enqueue() accepts a request into a bounded queue (false = full: back-pressure);
-// one DDR command per memory clock goes to the device; read data is complete when the last
-// beat leaves the data bus (CL + BL/2 after READ, half-clock exact), which is when the
-// completion callback reports it. Requests leave the queue when their column command
-// issues. Refresh: one AUTO REFRESH is due every tREFI; it takes priority, closing open
-// rows with PRECHARGE ALL first. The scheduler and row policy are swappable by name.
+// one DDR command per memory clock goes to the device. Requests leave the queue when their
+// column command issues; the completion callback is called then, with `done_half`, the half
+// clock at which the last beat leaves the data bus (CL + BL/2 after READ, WL + BL/2 after
+// WRITE, half-clock exact) — the consumer takes the data at that time. Refresh: one AUTO REFRESH is
+// due every tREFI; it takes priority, closing open rows with PRECHARGE ALL first. The scheduler and
+// row policy are swappable by name.
 //
 // Event-driven: tick(t) does nothing unless t >= next_event(); a channel with an empty
 // queue sleeps until its next refresh. Counters are plain integers (bind_stats()).
