@@ -106,7 +106,7 @@ class ClockedDriver {
       for (auto& e : entries_) {
         if (now_ % e.domain->period_ps() != 0) continue;
         Cycle c = e.domain->cycle_at(now_);
-        if (e.unit->next_event(c) == c) progress |= e.unit->tick(c);
+        if (e.unit->next_event(c) <= c) progress |= e.unit->tick(c);
       }
       detector_.observe(progress, now_);
     }

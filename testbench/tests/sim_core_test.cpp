@@ -81,6 +81,38 @@ TEST(ClockedDriver, TwoDomainsAndSkippedIdleEdges) {
   EXPECT_EQ(p.counters().max_occupancy, 2u);
 }
 
+// A unit with work only every 100 cycles: the driver visits just those edges.
+struct Periodic : Clocked {
+  std::string n = "periodic";
+  int left = 10, ticks = 0;
+  Cycle last = 0;
+  const std::string& name() const override { return n; }
+  bool tick(Cycle c) override {
+    ++ticks;
+    last = c;
+    --left;
+    return true;
+  }
+  Cycle next_event(Cycle now) const override {
+    if (left == 0) return kNever;
+    Cycle want = (10 - left + 1) * 100;
+    return std::max(now, want);
+  }
+  bool busy() const override { return left > 0; }
+  void describe(std::ostream&) const override {}
+};
+
+TEST(ClockedDriver, IdleEdgesCostNothing) {
+  ClockDomain clk("clk", 7500);
+  Periodic p;
+  ClockedDriver d;
+  d.add(&p, &clk);
+  Tick end = d.run();
+  EXPECT_EQ(p.ticks, 10);
+  EXPECT_EQ(p.last, 1000u);
+  EXPECT_EQ(end, 1000u * 7500);
+}
+
 TEST(ClockedDriver, DeadlockReportNamesEveryQueue) {
   ClockDomain clk("clk", 1000);
   Port<int> p("stuck_fifo", 1);
