@@ -99,8 +99,6 @@ void Chip::trace(Cycle c) {
   vcd_.writer->change(sig_zi_, t, static_cast<std::uint64_t>(zi_->last()));
   vcd_.writer->change(sig_writer_, t, static_cast<std::uint64_t>(writer_->last()));
   vcd_.writer->change(sig_outstanding_, t, voxel_->outstanding());
-  for (int ch = 0; ch < mem_->channels(); ++ch)
-    vcd_.writer->change(sig_queue_[static_cast<std::size_t>(ch)], t, mem_->controller(ch).queued());
 }
 
 FrameReport Chip::run(const VcdOptions& vcd, const std::function<void(int, int)>& progress) {
@@ -125,9 +123,9 @@ FrameReport Chip::run(const VcdOptions& vcd, const std::function<void(int, int)>
     sig_zi_ = vcd_.writer->add_signal("chip.zinterp", "state", 4);
     sig_writer_ = vcd_.writer->add_signal("chip.pixel_writer", "state", 4);
     sig_outstanding_ = vcd_.writer->add_signal("chip.voxel_stepper", "outstanding", 16);
-    for (int ch = 0; ch < mem_->channels(); ++ch)
-      sig_queue_.push_back(vcd_.writer->add_signal(fmt::format("memory.ch{}", ch), "queued", 8));
   }
+  // The memory's own waveforms per channel (queue, command, bank, row), whole frame.
+  if (vcd_.memory_writer) mem_->attach_vcd(*vcd_.memory_writer, "memory");
 
   ClockedDriver driver(cfg_.deadlock_limit);
   driver.add(this, &core_);
@@ -150,6 +148,7 @@ FrameReport Chip::run(const VcdOptions& vcd, const std::function<void(int, int)>
   for (auto& p : stepper_->pipeline) top_up(p);
   mem_->sync(mem_->clock().cycle_at_or_after(core_.time_of(end_cycle)));
   if (vcd_.writer) vcd_.writer->flush();
+  if (vcd_.memory_writer) vcd_.memory_writer->flush();
   frame_ = stats_.snapshot() - start_;
 
   r.cycles = cycles_;

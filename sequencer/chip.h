@@ -45,8 +45,10 @@ struct FrameReport {
 };
 
 struct VcdOptions {
-  VcdWriter* writer = nullptr;
-  Cycle start = 0, end = kNever;  // core-cycle window (relative to the frame start)
+  VcdWriter* writer = nullptr;         // chip signals, in the window
+  VcdWriter* memory_writer = nullptr;  // the memory's own waveforms, whole frame (own file:
+                                       // the memory writes its command pulses late)
+  Cycle start = 0, end = kNever;       // core-cycle window (relative to the frame start)
 };
 
 class Chip final : public Clocked {
@@ -116,7 +118,7 @@ class Chip final : public Clocked {
   std::uint64_t cycles_ = 0, frame_ps_ = 0, positions_ = 0, load_bursts_ = 0, load_cycles_ = 0;
   // VCD.
   VcdOptions vcd_;
-  std::vector<int> sig_valid_, sig_queue_;
+  std::vector<int> sig_valid_;
   std::uint64_t vcd_samples_ = 0;
   int sig_stepper_ = -1, sig_voxel_ = -1, sig_zi_ = -1, sig_writer_ = -1, sig_outstanding_ = -1;
 };

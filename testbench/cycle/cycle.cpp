@@ -15,6 +15,11 @@ namespace vpsim {
 namespace {
 CycleOptions g_cycle;
 
+std::string memory_vcd_path(const std::string& vcd) {
+  const auto dot = vcd.rfind('.');
+  return (dot == std::string::npos ? vcd : vcd.substr(0, dot)) + ".memory.vcd";
+}
+
 void parse_window(const std::string& w, Cycle& start, Cycle& end) {
   if (w.empty()) return;
   const auto colon = w.find(':');
@@ -48,11 +53,13 @@ CycleRun run_cycle(const Scene& scene, const sequencer::ChipConfig& cfg,
   const auto t0 = std::chrono::steady_clock::now();
   pipelines::DatapathConfig dp;
   sequencer::Chip chip(scene, cfg, dp, payload);
-  std::unique_ptr<VcdWriter> vcd;
+  std::unique_ptr<VcdWriter> vcd, mem_vcd;
   sequencer::VcdOptions vo;
   if (!o.vcd.empty()) {
     vcd = std::make_unique<VcdWriter>(o.vcd);
     vo.writer = vcd.get();
+    mem_vcd = std::make_unique<VcdWriter>(memory_vcd_path(o.vcd));
+    vo.memory_writer = mem_vcd.get();
     parse_window(o.vcd_window, vo.start, vo.end);
   }
   const bool tty = o.progress && !o.quiet && isatty(fileno(stdout));
@@ -88,7 +95,7 @@ int run_cycle_render(const Scene& scene, const std::string& hw_config, const std
         "timing and counters are complete\n",
         payload.name(), exr);
     if (!o.stats_json.empty()) fmt::print("wrote {}\n", o.stats_json);
-    if (!o.vcd.empty()) fmt::print("wrote {}\n", o.vcd);
+    if (!o.vcd.empty()) fmt::print("wrote {} and {}\n", o.vcd, memory_vcd_path(o.vcd));
   }
   const double rate = r.seconds > 0 ? double(r.report.samples) / r.seconds : 0.0;
   fmt::print(
