@@ -34,11 +34,79 @@ struct ClassTable {
 
 enum class ClassifyOrder { InterpolateFirst, ClassifyFirst };
 
+// Combining-unit opcodes (VLI: 64, one per colour channel, every result clamped to [0, 1]).
+// A and B are the unit's two inputs, values in [0, 1].
+//  * 16 logic ops: the two-input Boolean functions applied bit by bit to the channel codes
+//    (8-bit R, G, B; 12-bit A: code = round(v·(2^n - 1)), half up): Zero, And, AAndNotB, A,
+//    NotAAndB, B, Xor, Or, Nor, Xnor, NotB, AOrNotB, NotA, NotAOrB, Nand, One (A, B, Zero,
+//    One pass or set values exactly).
+//  * 8 clamped add/subtract forms: A+B, A+1-B, 1-A+B, 2-A-B, 1-A-B, B-A, A-B, A+B-1.
+//  * 8 min/max forms: min or max of (A or 1-A) against (B or 1-B).
+//  * 32 multiply forms (final unit only): k·X·Y and 1 - k·X·Y for X = A or 1-A, Y = B or 1-B,
+//    k = 1, 2, 4, 8.
+enum class CombineOp : uint8_t {
+  Zero,
+  And,
+  AAndNotB,
+  A,
+  NotAAndB,
+  B,
+  Xor,
+  Or,
+  Nor,
+  Xnor,
+  NotB,
+  AOrNotB,
+  NotA,
+  NotAOrB,
+  Nand,
+  One,
+  APlusB,
+  APlus1MinusB,
+  OneMinusAPlusB,
+  TwoMinusAMinusB,
+  OneMinusAMinusB,
+  BMinusA,
+  AMinusB,
+  APlusBMinus1,
+  MinAB,
+  Min1AB,
+  MinA1B,
+  Min1A1B,
+  MaxAB,
+  Max1AB,
+  MaxA1B,
+  Max1A1B,
+  Mul1AB,  // first of 32: index = Mul1AB + 8·log2(k) + 4·(1 - x form) + 2·(1-A) + (1-B)
+  MulLast = Mul1AB + 31,
+};
+inline bool is_multiply(CombineOp op) {
+  return op >= CombineOp::Mul1AB;
+}
+
+// One more leaf of the classifier tree: a lookup table indexed by its own field.
+struct ClassLeaf {
+  int field = 0;
+  ClassTable table;
+};
+
 struct Classification {
   ClassifyOrder order = ClassifyOrder::InterpolateFirst;
   int field = 0;                  // index into Scene::fields
   bool opacity_weighted = false;  // classify-first: interpolate alpha*colour, then divide
   ClassTable table;
+  // Multi-field classification (VLI): leaves 1..3 in `more` (up to 4 tables; only one may
+  // have 4096 entries). The tree: 2 leaves: final(L0, L1); 3: final(unit0(L0, L1), L2);
+  // 4: final(unit0(L0, L1), unit1(L2, L3)). ops[u][c]: the opcode of unit u (0, 1, 2 = final)
+  // for channel c (R, G, B, A); multiplies only in the final unit.
+  std::vector<ClassLeaf> more;
+  std::array<std::array<CombineOp, 4>, 3> ops{
+      {{CombineOp::A, CombineOp::A, CombineOp::A, CombineOp::A},
+       {CombineOp::A, CombineOp::A, CombineOp::A, CombineOp::A},
+       {CombineOp::A, CombineOp::A, CombineOp::A, CombineOp::A}}};
+  int gradient_field = -1;  // field whose central differences shade the sample; -1 = `field`
+  int leaves() const { return 1 + static_cast<int>(more.size()); }
+  int shading_field() const { return gradient_field >= 0 ? gradient_field : field; }
 };
 
 // Directional light in world space; `direction` points from the scene towards the light.

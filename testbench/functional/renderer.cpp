@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "pipelines/classifier.h"
+#include "pipelines/combiner.h"
 #include "pipelines/compositor.h"
 #include "pipelines/dda.h"
 #include "pipelines/field.h"
@@ -56,6 +57,13 @@ struct Datapath {
   std::vector<uint16_t> value_of;  // internal 16-bit value of each voxel word
   std::vector<Rgba> rgba_of;       // classify-first: classified (weighted) RGBA of each word
   Classifier classifier;
+  // multi-field classification: leaves 1..3, the tree's opcodes, the gradient field's values
+  int leaves = 1;
+  bool multi = false;  // interpolate-first with several fields: channels {v0..v3, g}
+  std::vector<std::vector<uint16_t>> leaf_value_of;
+  std::vector<Classifier> leaf_classifier;
+  Classification cls;
+  std::vector<uint16_t> grad_value_of;
   OpacityCorrector opacity;
   GradientCorrector gcorr;
   PhongTerms phong;
@@ -107,16 +115,38 @@ Datapath make_datapath(const Scene& s, const DatapathConfig& cfg) {
   p.classify_first = s.classification.order == ClassifyOrder::ClassifyFirst;
   p.cf_weighted = s.classification.opacity_weighted;
   p.classifier = Classifier(s.classification.table, fx.fraction, p.classify_first ? 0 : p.up, p.cf);
+  p.cls = s.classification;
+  p.leaves = p.cls.leaves();
+  p.multi = p.leaves > 1 && !p.classify_first;
+  for (const ClassLeaf& leaf : p.cls.more) {
+    const Field& lf = s.fields[leaf.field];
+    const FieldExtractor lx{lf.position, lf.bits, lf.format == FieldFormat::UnsignedFraction};
+    std::vector<uint16_t> v(nwords);
+    for (std::size_t w = 0; w < nwords; ++w) v[w] = static_cast<uint16_t>(lx(w));
+    p.leaf_value_of.push_back(std::move(v));
+    p.leaf_classifier.emplace_back(leaf.table, lx.fraction, p.classify_first ? 0 : p.up, p.cf);
+  }
+  {
+    const Field& gf = s.fields[p.cls.shading_field()];
+    const FieldExtractor gx{gf.position, gf.bits, gf.format == FieldFormat::UnsignedFraction};
+    p.grad_value_of.resize(nwords);
+    for (std::size_t w = 0; w < nwords; ++w) p.grad_value_of[w] = static_cast<uint16_t>(gx(w));
+  }
   if (p.classify_first) {
     p.rgba_of.resize(nwords);
     for (std::size_t w = 0; w < nwords; ++w) {
-      Rgba c;
-      if (cfg.exact_classification) {
-        const auto e = p.classifier.exact(p.value_of[w]);
-        for (int k = 0; k < 4; ++k) c[k] = to_code(e[k], p.cf);
-      } else {
-        c = p.classifier.lookup(p.value_of[w]);
+      Rgba leaf[4];
+      for (int l = 0; l < p.leaves; ++l) {
+        const Classifier& cl = l == 0 ? p.classifier : p.leaf_classifier[l - 1];
+        const uint16_t v = l == 0 ? p.value_of[w] : p.leaf_value_of[l - 1][w];
+        if (cfg.exact_classification) {
+          const auto e = cl.exact(v);
+          for (int k = 0; k < 4; ++k) leaf[l][k] = to_code(e[k], p.cf);
+        } else {
+          leaf[l] = cl.lookup(v);
+        }
       }
+      Rgba c = combine_tree(p.cls, leaf, p.leaves, p.cf);
       if (p.cf_weighted)
         for (int k = 0; k < 3; ++k) c[k] = weight_color(c[3], c[k], p.cf);
       p.rgba_of[w] = c;
@@ -214,6 +244,7 @@ class FunctionalRenderer {
                        (k.mode == BlendMode::FrontToBack || k.mode == BlendMode::BackToFront) &&
                        !(k.ert && k.ert_code == 0);
     ert_ = k.ert;
+    same_field_ = p.cls.shading_field() == p.cls.field;
   }
 
   void render(std::vector<RayAccumulator>& px, FunctionalStats& st) {
@@ -246,7 +277,7 @@ class FunctionalRenderer {
     const std::ptrdiff_t sx = stride[ax[0]], sy = stride[ax[1]];
     const int uz = p_.view.flip[2] ? p_.nz - 1 - zv : zv;
     const uint16_t* words = vol_.words.data() + uz * stride[ax[2]];
-    const uint16_t* val = p_.value_of.data();
+    const uint16_t* val = p_.grad_value_of.data();
     std::size_t o = 0;
     for (int yv = 0; yv < p_.ny; ++yv) {
       const uint16_t* w = words + yv * sy;
@@ -290,11 +321,20 @@ class FunctionalRenderer {
         d[a1] = central_difference(vyu[xv], vyd[xv]);
         d[a2] = central_difference(vzu[xv], vzd[xv]);
         if constexpr (NC == 7) {
-          const Rgba& c4 = p_.rgba_of[pc.word[row + xv]];
-          for (int k = 0; k < 4; ++k) out[k] = static_cast<int32_t>(c4[k]);
+          const uint16_t word = pc.word[row + xv];
+          if (p_.multi) {
+            out[0] = static_cast<int32_t>(p_.value_of[word]) << up;
+            for (int l = 1; l < 4; ++l)
+              out[l] =
+                  l < p_.leaves ? static_cast<int32_t>(p_.leaf_value_of[l - 1][word]) << up : 0;
+          } else {
+            const Rgba& c4 = p_.rgba_of[word];
+            for (int k = 0; k < 4; ++k) out[k] = static_cast<int32_t>(c4[k]);
+          }
           for (int a = 0; a < 3; ++a) out[4 + a] = d[a] << up;
         } else {
-          out[0] = static_cast<int32_t>(v[xv]) << up;
+          const int32_t value = same_field_ ? v[xv] : p_.value_of[pc.word[row + xv]];
+          out[0] = value << up;
           for (int a = 0; a < 3; ++a) out[1 + a] = d[a] << up;
         }
       }
@@ -371,12 +411,20 @@ class FunctionalRenderer {
            (!f.acc || (px.c[3] >= f.acc_lo && px.c[3] <= f.acc_hi));
   }
 
-  Rgba classify(int32_t v) const {
-    if (!p_.cfg.exact_classification) return p_.classifier.lookup(v);
-    const auto e = p_.classifier.exact(std::ldexp(static_cast<double>(v), -p_.up));
+  Rgba classify_leaf(const Classifier& cl, int32_t v) const {
+    if (!p_.cfg.exact_classification) return cl.lookup(v);
+    const auto e = cl.exact(std::ldexp(static_cast<double>(v), -p_.up));
     Rgba c;
     for (int k = 0; k < 4; ++k) c[k] = to_code(e[k], p_.cf);
     return c;
+  }
+  Rgba classify(int32_t v) const { return classify_leaf(p_.classifier, v); }
+  // Interpolate-first with several fields: each leaf's table at its value, then the tree.
+  Rgba classify_multi(const int32_t* v) const {
+    Rgba leaf[4];
+    leaf[0] = classify(v[0]);
+    for (int l = 1; l < p_.leaves; ++l) leaf[l] = classify_leaf(p_.leaf_classifier[l - 1], v[l]);
+    return combine_tree(p_.cls, leaf, p_.leaves, p_.cf);
   }
 
   // One interpolated sample through classification, correction, illumination, compositing.
@@ -384,9 +432,13 @@ class FunctionalRenderer {
     Rgba c;
     const int32_t* d;
     if constexpr (NC == 7) {
-      c = {s[0], s[1], s[2], s[3]};
-      if (p_.cf_weighted)
-        for (int k = 0; k < 3; ++k) c[k] = unweight_color(s[k], s[3], p_.cf);
+      if (p_.multi) {
+        c = classify_multi(s);
+      } else {
+        c = {s[0], s[1], s[2], s[3]};
+        if (p_.cf_weighted)
+          for (int k = 0; k < 3; ++k) c[k] = unweight_color(s[k], s[3], p_.cf);
+      }
       d = s + 4;
     } else {
       c = classify(s[0]);
@@ -498,7 +550,13 @@ class FunctionalRenderer {
         // are pure functions): its remaining channels are not needed.
         if (skip_zero_alpha_) {
           if constexpr (NC == 7) {
-            if (channel(3) == 0) continue;
+            if (p_.multi) {
+              int32_t v[4] = {0, 0, 0, 0};
+              for (int l = 0; l < p_.leaves; ++l) v[l] = channel(l);
+              if (classify_multi(v)[3] == 0) continue;
+            } else if (channel(3) == 0) {
+              continue;
+            }
           } else {
             const int32_t v = channel(0);
             if ((p_.cfg.exact_classification ? classify(v)[3] : p_.classifier.alpha(v)) == 0)
@@ -516,6 +574,7 @@ class FunctionalRenderer {
   int w_, h_;
   bool skip_zero_alpha_ = false;
   bool ert_ = false;
+  bool same_field_ = true;  // gradient from the classified field (plane values reusable)
   VoxelSlice cache_[2];
   Plane planes_[4];
   std::vector<int32_t> bzs_;
@@ -550,14 +609,14 @@ FunctionalResult render_functional(const Scene& scene, const DatapathConfig& con
   FunctionalStats& st = res.stats;
   st.rays = px.size();
   st.slices = p.view.last_slice;
-  if (p.classify_first) {
+  if (p.classify_first || p.multi) {
     FunctionalRenderer<7> r(p, *scene.volume, w, h);
     r.render(px, st);
   } else {
     FunctionalRenderer<4> r(p, *scene.volume, w, h);
     r.render(px, st);
   }
-  st.xy_multiplies = st.samples * (p.classify_first ? 7 : 4) * 3;
+  st.xy_multiplies = st.samples * (p.classify_first || p.multi ? 7 : 4) * 3;
 
   // Output pixels.
   Image& img = res.image;

@@ -65,8 +65,9 @@ inline double power(double x, double e, int ie) {
   return r;
 }
 
-// Channel layout of an interpolated sample: interpolate-first {v, gx, gy, gz};
-// classify-first {r, g, b, a, gx, gy, gz} (r, g, b multiplied by a when opacity-weighted).
+// Channel layout of an interpolated sample: interpolate-first {v, gx, gy, gz} (several
+// fields: {v0, v1, v2, v3, gx, gy, gz}); classify-first {r, g, b, a, gx, gy, gz} (r, g, b
+// multiplied by a when opacity-weighted).
 // Gradients are in unpermuted voxel axes, field-value units per voxel.
 constexpr int kChannels = 8;
 using Rec = std::array<double, kChannels>;
@@ -100,6 +101,14 @@ struct Pipeline {
   bool cf_weighted = false;
   std::vector<std::array<double, 4>> table;
   double table_scale = 1.0;  // table position = field value * table_scale
+  // multi-field classification: leaves 1..3 (their field values per word, tables, scales),
+  // the combining opcodes, and the field whose differences give the gradient
+  int leaves = 1;
+  std::vector<std::vector<double>> leaf_value_of;
+  std::vector<std::vector<std::array<double, 4>>> leaf_table;
+  std::vector<double> leaf_scale;
+  std::array<std::array<CombineOp, 4>, 3> ops{};
+  std::vector<double> grad_value_of;  // field value of each word for the gradient
 
   // shading
   bool shade = false;
@@ -134,18 +143,104 @@ struct Pipeline {
   ViewSetup view;
 };
 
-inline void classify(const Pipeline& p, double v, double out[4]) {
-  const int n = static_cast<int>(p.table.size());
+inline void classify_table(const std::vector<std::array<double, 4>>& table, double scale, double v,
+                           double out[4]) {
+  const int n = static_cast<int>(table.size());
   if (n == 1) {
-    for (int k = 0; k < 4; ++k) out[k] = p.table[0][k];
+    for (int k = 0; k < 4; ++k) out[k] = table[0][k];
     return;
   }
-  const double t = std::clamp(v * p.table_scale, 0.0, static_cast<double>(n - 1));
+  const double t = std::clamp(v * scale, 0.0, static_cast<double>(n - 1));
   const int i0 = std::min(static_cast<int>(t), n - 2);
   const double f = t - i0;
-  const auto& a = p.table[i0];
-  const auto& b = p.table[i0 + 1];
+  const auto& a = table[i0];
+  const auto& b = table[i0 + 1];
   for (int k = 0; k < 4; ++k) out[k] = lerp(a[k], b[k], f);
+}
+
+inline void classify(const Pipeline& p, double v, double out[4]) {
+  classify_table(p.table, p.table_scale, v, out);
+}
+
+// One combining-unit channel (sim/scene.h CombineOp), values in [0, 1]; logic ops on the
+// n-bit codes round(v·(2^n - 1)).
+inline double combine_value(CombineOp op, double a, double b, int bits) {
+  auto cl = [](double v) { return std::clamp(v, 0.0, 1.0); };
+  const int o = static_cast<int>(op);
+  if (o < 16) {
+    if (op == CombineOp::Zero) return 0.0;
+    if (op == CombineOp::One) return 1.0;
+    if (op == CombineOp::A) return a;
+    if (op == CombineOp::B) return b;
+    const int64_t full = (int64_t{1} << bits) - 1;
+    const int64_t ca = static_cast<int64_t>(std::floor(a * full + 0.5));
+    const int64_t cb = static_cast<int64_t>(std::floor(b * full + 0.5));
+    int64_t r = 0;
+    if (o & 1) r |= ca & cb;
+    if (o & 2) r |= ca & ~cb;
+    if (o & 4) r |= ~ca & cb;
+    if (o & 8) r |= ~ca & ~cb;
+    return static_cast<double>(r & full) / full;
+  }
+  switch (op) {
+    case CombineOp::APlusB:
+      return cl(a + b);
+    case CombineOp::APlus1MinusB:
+      return cl(a + 1.0 - b);
+    case CombineOp::OneMinusAPlusB:
+      return cl(1.0 - a + b);
+    case CombineOp::TwoMinusAMinusB:
+      return cl(2.0 - a - b);
+    case CombineOp::OneMinusAMinusB:
+      return cl(1.0 - a - b);
+    case CombineOp::BMinusA:
+      return cl(b - a);
+    case CombineOp::AMinusB:
+      return cl(a - b);
+    case CombineOp::APlusBMinus1:
+      return cl(a + b - 1.0);
+    default:
+      break;
+  }
+  if (o < 32) {
+    const int i = o - 24;
+    const double x = (i & 1) ? 1.0 - a : a, y = (i & 2) ? 1.0 - b : b;
+    return (i & 4) ? std::max(x, y) : std::min(x, y);
+  }
+  const int i = o - 32;
+  const double x = (i & 2) ? 1.0 - a : a, y = (i & 1) ? 1.0 - b : b;
+  const double v = cl(static_cast<double>(1 << (i >> 3)) * x * y);
+  return (i & 4) ? 1.0 - v : v;
+}
+
+// The classifier tree over the leaves' RGBA (n = 1..4).
+inline void combine_leaves(const Pipeline& p, const double (*leaf)[4], int n, double out[4]) {
+  auto unit = [&](int u, const double* a, const double* b, double* r) {
+    for (int c = 0; c < 4; ++c) r[c] = combine_value(p.ops[u][c], a[c], b[c], c < 3 ? 8 : 12);
+  };
+  if (n == 1) {
+    for (int c = 0; c < 4; ++c) out[c] = leaf[0][c];
+    return;
+  }
+  if (n == 2) return unit(2, leaf[0], leaf[1], out);
+  double u0[4], u1[4];
+  unit(0, leaf[0], leaf[1], u0);
+  if (n == 4) {
+    unit(1, leaf[2], leaf[3], u1);
+  } else {
+    for (int c = 0; c < 4; ++c) u1[c] = leaf[2][c];
+  }
+  unit(2, u0, u1, out);
+}
+
+// Classification of a sample (or voxel) from the leaves' field values v[0..leaves-1].
+inline void classify_multi(const Pipeline& p, const double* v, double out[4]) {
+  if (p.leaves == 1) return classify(p, v[0], out);
+  double leaf[4][4];
+  classify(p, v[0], leaf[0]);
+  for (int l = 1; l < p.leaves; ++l)
+    classify_table(p.leaf_table[l - 1], p.leaf_scale[l - 1], v[l], leaf[l]);
+  combine_leaves(p, leaf, p.leaves, out);
 }
 
 inline Pipeline make_pipeline(const Scene& s, const ViewSetup& view) {
@@ -174,13 +269,48 @@ inline Pipeline make_pipeline(const Scene& s, const ViewSetup& view) {
                   entries[i].a / 4095.0};
   p.table_scale = frac ? static_cast<double>(entries.size() - 1) : 1.0;
 
+  // Field values of each word for any field index.
+  auto values_of = [&](const Field& fl, std::vector<double>& out) {
+    const uint32_t m = (fl.bits >= 32) ? ~0u : ((1u << fl.bits) - 1u);
+    const bool fr = fl.format == FieldFormat::UnsignedFraction;
+    out.resize(nwords);
+    for (std::size_t w = 0; w < nwords; ++w) {
+      const uint32_t code = (static_cast<uint32_t>(w) >> fl.position) & m;
+      out[w] = fr ? code / static_cast<double>(m) : static_cast<double>(code);
+    }
+  };
+  const Classification& cls = s.classification;
+  p.leaves = cls.leaves();
+  p.ops = cls.ops;
+  for (const ClassLeaf& leaf : cls.more) {
+    const Field& lf = s.fields[leaf.field];
+    p.leaf_value_of.emplace_back();
+    values_of(lf, p.leaf_value_of.back());
+    std::vector<std::array<double, 4>> t(leaf.table.entries.size());
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      const auto& e = leaf.table.entries[i];
+      t[i] = {e.r / 255.0, e.g / 255.0, e.b / 255.0, e.a / 4095.0};
+    }
+    p.leaf_table.push_back(std::move(t));
+    p.leaf_scale.push_back(lf.format == FieldFormat::UnsignedFraction
+                               ? static_cast<double>(leaf.table.entries.size() - 1)
+                               : 1.0);
+  }
+  if (cls.shading_field() == cls.field) {
+    p.grad_value_of = p.value_of;
+  } else {
+    values_of(s.fields[cls.shading_field()], p.grad_value_of);
+  }
+
   p.classify_first = s.classification.order == ClassifyOrder::ClassifyFirst;
   p.cf_weighted = s.classification.opacity_weighted;
   if (p.classify_first) {
     p.rgba_of.resize(nwords);
     for (std::size_t w = 0; w < nwords; ++w) {
       double c[4];
-      classify(p, p.value_of[w], c);
+      double v[4] = {p.value_of[w], 0.0, 0.0, 0.0};
+      for (int l = 1; l < p.leaves; ++l) v[l] = p.leaf_value_of[l - 1][w];
+      classify_multi(p, v, c);
       Rec r{};
       for (int k = 0; k < 3; ++k) r[k] = p.cf_weighted ? c[3] * c[k] : c[k];
       r[3] = c[3];
@@ -236,12 +366,13 @@ inline void voxel_record(const Pipeline& p, int x, int y, int z, Rec& out) {
   const uint16_t* w = p.vol->words.data();
   const std::ptrdiff_t i = x * p.stride[0] + y * p.stride[1] + z * p.stride[2];
   const double* val = p.value_of.data();
+  const double* gval = p.grad_value_of.data();
   const int u[3] = {x, y, z};
   double g[3];
   for (int a = 0; a < 3; ++a) {
     const std::ptrdiff_t up = u[a] + 1 < p.dims[a] ? p.stride[a] : 0;
     const std::ptrdiff_t dn = u[a] > 0 ? p.stride[a] : 0;
-    g[a] = 0.5 * (val[w[i + up]] - val[w[i - dn]]);
+    g[a] = 0.5 * (gval[w[i + up]] - gval[w[i - dn]]);
   }
   if (p.classify_first) {
     const Rec& c = p.rgba_of[w[i]];
@@ -249,6 +380,13 @@ inline void voxel_record(const Pipeline& p, int x, int y, int z, Rec& out) {
     out[1] = c[1];
     out[2] = c[2];
     out[3] = c[3];
+    out[4] = g[0];
+    out[5] = g[1];
+    out[6] = g[2];
+    out[7] = 0.0;
+  } else if (p.leaves > 1) {  // interpolate-first, several fields: {v0, v1, v2, v3, g}
+    out[0] = val[w[i]];
+    for (int l = 1; l < 4; ++l) out[l] = l < p.leaves ? p.leaf_value_of[l - 1][w[i]] : 0.0;
     out[4] = g[0];
     out[5] = g[1];
     out[6] = g[2];
@@ -342,6 +480,9 @@ inline bool process_sample(const Pipeline& p, Pixel& px, const Rec& s, double de
     } else {
       for (int k = 0; k < 3; ++k) c[k] = s[k];
     }
+    g = &s[4];
+  } else if (p.leaves > 1) {
+    classify_multi(p, &s[0], c);
     g = &s[4];
   } else {
     classify(p, s[0], c);

@@ -191,7 +191,7 @@ Image render_golden(const Scene& scene, GoldenStats* stats) {
   st.slices = view.slices;
   st.z_axis = view.axis[2];
   st.z_flipped = view.flip_z;
-  if (p.classify_first) {
+  if (p.classify_first || p.leaves > 1) {
     ShearImageRenderer<7> r(p, w, h);
     r.render(px, st);
   } else {

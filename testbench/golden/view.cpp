@@ -32,6 +32,29 @@ void check_scene(const Scene& s) {
          f.position, vol.word_bits);
   if (s.classification.table.entries.empty())
     fail("EmptyTable", "golden: the classification table has no entries");
+  {
+    const Classification& c = s.classification;
+    if (c.more.size() > 3)
+      fail("BadClassifier", "golden: {} lookup tables (at most 4)", c.leaves());
+    int big = c.table.size() == 4096 ? 1 : 0;
+    for (const ClassLeaf& l : c.more) {
+      if (l.field < 0 || l.field >= nf)
+        fail("BadField", "golden: a classifier table uses field {} of {}", l.field, nf);
+      const Field& lf = s.fields[l.field];
+      if (lf.bits < 1 || lf.bits > 16 || lf.position < 0 || lf.position + lf.bits > vol.word_bits)
+        fail("BadField", "golden: field of {} bits at bit {} does not fit a {}-bit voxel word",
+             lf.bits, lf.position, vol.word_bits);
+      if (l.table.entries.empty()) fail("EmptyTable", "golden: a classifier table is empty");
+      big += l.table.size() == 4096 ? 1 : 0;
+    }
+    if (big > 1) fail("BadClassifier", "golden: only one lookup table may have 4096 entries");
+    for (int u = 0; u < 2; ++u)
+      for (CombineOp op : c.ops[u])
+        if (is_multiply(op))
+          fail("BadClassifier", "golden: multiply opcodes only in the final combining unit");
+    if (c.gradient_field < -1 || c.gradient_field >= nf)
+      fail("BadField", "golden: gradient field {} of {}", c.gradient_field, nf);
+  }
 
   require_finite(s.camera.model, "model");
   require_finite(s.camera.view, "view");
