@@ -1,0 +1,128 @@
+// Section planner and sample geometry: row spans equal the per-sample fixed-point inside
+// test; every voxel an inside sample reads (interpolation cell and central-difference
+// neighbours) lies in a slab the slice's plan fetches; slabs are listed in the order
+// slices need them; skipped slices are exactly those without an inside sample.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+
+#include "sequencer/chip_config.h"
+#include "sequencer/section_plan.h"
+#include "testbench/scene/scene_file.h"
+
+namespace vpsim {
+namespace {
+
+using namespace sequencer;
+
+struct Case {
+  std::vector<std::string> overrides;
+};
+
+std::vector<Case> cases() {
+  return {{{"volume.phantom.size=[40,36,32]", "camera.image=[64,64]"}},
+          {{"volume.phantom.size=[40,36,32]", "camera.image=[60,62]", "camera.azimuth=100",
+            "camera.elevation=50"}},
+          {{"volume.phantom.size=[32,32,32]", "camera.image=[48,48]", "shading.enabled=false",
+            "classification.order=interpolate_first", "blend.mode=back_to_front"}},
+          {{"volume.phantom.size=[32,32,32]", "camera.image=[56,56]", "crop.enabled=true",
+            "crop.lo=[4,6,8]", "crop.hi=[20,28,24]"}}};
+}
+
+bool inside(const SampleGeometry& g, const Scene& s, int xs, int ys, int zs) {
+  const std::int64_t xv = g.xv(xs, ys, zs), yv = g.yv(xs, ys, zs);
+  const std::int64_t xmax = std::int64_t(g.nx() - 1) << g.frac();
+  const std::int64_t ymax = std::int64_t(g.ny() - 1) << g.frac();
+  if (xv < 0 || xv > xmax || yv < 0 || yv > ymax) return false;
+  if (!s.crop.enabled) return true;
+  const auto& v = g.view();
+  std::int64_t u[3];
+  u[v.axis[0]] = xv;
+  u[v.axis[1]] = yv;
+  const std::int64_t zmax = std::int64_t(g.nz() - 1) << g.frac();
+  u[v.axis[2]] = v.flip[2] ? zmax - g.zv(zs) : g.zv(zs);
+  for (int a = 0; a < 3; ++a) {
+    const auto lo = static_cast<std::int64_t>(std::nearbyint(std::ldexp(s.crop.lo[a], g.frac())));
+    const auto hi = static_cast<std::int64_t>(std::nearbyint(std::ldexp(s.crop.hi[a], g.frac())));
+    if (u[a] < lo || u[a] > hi) return false;
+  }
+  return true;
+}
+
+TEST(SequencerPlan, RowSpansAreTheInsideTest) {
+  for (const Case& c : cases()) {
+    const Scene s = default_scene(c.overrides);
+    const SampleGeometry g(derive_view(s), s, pipelines::DatapathConfig{});
+    for (int zs = 0; zs < g.slices(); ++zs)
+      for (int ys = 0; ys < g.height(); ++ys) {
+        const RowSpan sp = g.row_span(zs, ys, 0, g.width() - 1);
+        for (int xs = 0; xs < g.width(); ++xs)
+          ASSERT_EQ(inside(g, s, xs, ys, zs), !sp.empty() && xs >= sp.first && xs <= sp.last)
+              << "sample " << xs << "," << ys << "," << zs;
+      }
+  }
+}
+
+TEST(SequencerPlan, SlabsCoverEveryVoxelASampleReads) {
+  for (const Case& c : cases()) {
+    const Scene s = default_scene(c.overrides);
+    const SampleGeometry g(derive_view(s), s, pipelines::DatapathConfig{});
+    ChipConfig cfg;
+    cfg.section_width = cfg.section_height = 16;
+    const FetchGrid grid = make_fetch_grid(s.volume->dims, s.volume->word_bits, 16);
+    const bool grad = s.shading.enabled;
+    const bool btf = s.blend.mode == BlendMode::BackToFront;
+    const SectionPlan plan = plan_sections(g, cfg, grid, grad, btf);
+    const auto& v = g.view();
+    const int n[3] = {g.nx(), g.ny(), g.nz()};
+    const int pf = g.frac(), m = grad ? 1 : 0;
+    for (const Section& sec : plan.sections) {
+      // Slab order along the z axis is monotone.
+      for (std::size_t i = 1; i < sec.slabs.size(); ++i)
+        EXPECT_NE(sec.slabs[i].lo[v.axis[2]], sec.slabs[i - 1].lo[v.axis[2]]);
+      std::size_t k = 0;
+      for (int j = 0; j < g.slices(); ++j) {
+        const int zs = btf ? g.slices() - 1 - j : j;
+        bool any = false;
+        for (int ys = sec.y0; ys <= sec.y1; ++ys)
+          any |= !g.row_span(zs, ys, sec.x0, sec.x1).empty();
+        if (!any) continue;
+        ASSERT_LT(k, sec.slices.size());
+        const SliceWork& w = sec.slices[k++];
+        ASSERT_EQ(w.zs, zs);
+        for (int ys = sec.y0; ys <= sec.y1; ++ys) {
+          const RowSpan sp = g.row_span(zs, ys, sec.x0, sec.x1);
+          for (int xs = sp.first; xs <= sp.last; ++xs) {
+            const std::int64_t p[3] = {
+                g.xv(xs, ys, zs), g.yv(xs, ys, zs),
+                std::clamp<std::int64_t>(g.zv(zs), 0, std::int64_t(n[2] - 1) << pf)};
+            // Every permuted voxel of the cell and its neighbours, unpermuted, in a slab.
+            for (int dz = -m; dz <= 1 + m; ++dz)
+              for (int dy = -m; dy <= 1 + m; ++dy)
+                for (int dx = -m; dx <= 1 + m; ++dx) {
+                  const int d[3] = {dx, dy, dz};
+                  int u[3];
+                  for (int a = 0; a < 3; ++a) {
+                    int q = std::clamp(int(p[a] >> pf) + d[a], 0, n[a] - 1);
+                    if (a == 2 && v.flip[2]) q = n[2] - 1 - q;
+                    u[v.axis[a]] = q / grid.unit_voxels[v.axis[a]];
+                  }
+                  bool found = false;
+                  for (int sl = w.slab_first; sl <= w.slab_last && !found; ++sl) {
+                    const SlabWork& b = sec.slabs[std::size_t(sl)];
+                    found = true;
+                    for (int a = 0; a < 3; ++a) found &= u[a] >= b.lo[a] && u[a] <= b.hi[a];
+                  }
+                  ASSERT_TRUE(found) << "sample " << xs << "," << ys << "," << zs << " unit "
+                                     << u[0] << "," << u[1] << "," << u[2];
+                }
+          }
+        }
+      }
+      EXPECT_EQ(k, sec.slices.size());
+    }
+  }
+}
+
+}  // namespace
+}  // namespace vpsim
