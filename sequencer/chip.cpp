@@ -207,6 +207,13 @@ void Chip::bind_stats() {
               const double c = double(v["chip.cycles"]);
               return c > 0 ? double(v["chip.samples.processed"]) / c / n : 0.0;
             });
+  r.formula("chip.ddr_efficiency", "1", "bytes moved / (frame time x peak bandwidth)",
+            [peak = cfg_.memory.peak_gbs()](const StatsView& v) {
+              const double t = double(v["chip.frame_ps"]) * 1e-12;
+              const double b =
+                  double(v["memory.total.bytes_read"]) + double(v["memory.total.bytes_written"]);
+              return t > 0 ? b / (t * peak * 1e9) : 0.0;
+            });
   voxel_->cycles.bind(r, "chip.voxel_stepper");
   r.counter("chip.voxel_stepper.bursts", voxel_->bursts_read, "bursts", "read bursts sent");
   r.counter("chip.voxel_stepper.fetch_units", voxel_->units_fetched, "units",

@@ -2,9 +2,13 @@
 // configuration refusals; deadlock report.
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <nlohmann/json.hpp>
+
 #include "sequencer/chip.h"
 #include "sim/error.h"
 #include "sim/params.h"
+#include "testbench/cycle/cycle.h"
 #include "testbench/functional/functional.h"
 #include "testbench/scene/scene_file.h"
 
@@ -73,6 +77,36 @@ TEST(SequencerChip, ConservationOfSamplesBytesAndCycles) {
   for (const auto& p : c.sample_stepper().pipeline) busy += p[Cause::Busy];
   EXPECT_EQ(busy, r.samples);
   std::printf("%s", c.table(r).c_str());
+}
+
+}  // namespace
+}  // namespace vpsim
+
+namespace vpsim {
+namespace {
+
+TEST(SequencerChip, StatsJsonHasTheFrameCounters) {
+  const Scene s = default_scene({"volume.phantom.size=[32,32,32]", "camera.image=[48,48]"});
+  const std::string path = std::string(VPSIM_BINARY_DIR) + "/sequencer_chip_stats.json";
+  CycleOptions o;
+  o.stats_json = path;
+  o.quiet = true;
+  sequencer::GeometryPayload payload;
+  const CycleRun r = run_cycle(s, ChipConfig{}, payload, o);
+  std::ifstream in(path);
+  const nlohmann::json j = nlohmann::json::parse(in);
+  const auto& c = j["chip"];
+  EXPECT_EQ(c["cycles"]["value"].get<std::uint64_t>(), r.report.cycles);
+  EXPECT_EQ(c["samples"]["processed"]["value"].get<std::uint64_t>(), r.report.samples);
+  for (const char* unit : {"voxel_stepper", "zinterp", "sample_stepper", "pipe0", "pixel_writer"}) {
+    std::uint64_t sum = 0;
+    for (int i = 0; i < sequencer::kCauses; ++i)
+      sum += c[unit][sequencer::cause_name(static_cast<Cause>(i))]["value"].get<std::uint64_t>();
+    EXPECT_EQ(sum, r.report.cycles) << unit;
+  }
+  EXPECT_GT(j["memory"]["total"]["bytes_read"]["value"].get<std::uint64_t>(), 0u);
+  EXPECT_GT(c["ddr_efficiency"]["value"].get<double>(), 0.0);
+  EXPECT_NE(r.table.find("pixel writer"), std::string::npos);
 }
 
 }  // namespace
