@@ -235,6 +235,28 @@ Camera read_camera(MapReader r, const Volume& vol, const dmat4& correction) {
   return cam;
 }
 
+ClassTable read_table(MapReader t, const Volume& vol, const Field& f, const fs::path& base);
+
+// Combining-unit opcode by name (docs/scene.md lists them; sim/scene.h defines them).
+CombineOp combine_op(const std::string& name, const std::string& file) {
+  static const char* fixed[32] = {
+      "zero", "and", "a_and_not_b", "a", "not_a_and_b", "b", "xor", "or", "nor", "xnor",
+      "not_b", "a_or_not_b", "not_a", "not_a_or_b", "nand", "one", "a_plus_b",
+      "a_plus_1_minus_b", "1_minus_a_plus_b", "2_minus_a_minus_b", "1_minus_a_minus_b",
+      "b_minus_a", "a_minus_b", "a_plus_b_minus_1", "min_a_b", "min_1a_b", "min_a_1b",
+      "min_1a_1b", "max_a_b", "max_1a_b", "max_a_1b", "max_1a_1b"};
+  for (int i = 0; i < 32; ++i)
+    if (name == fixed[i]) return static_cast<CombineOp>(i);
+  // mul{k}_{a|1a}_{b|1b} and one_minus_mul{k}_..., k = 1, 2, 4, 8
+  for (int i = 0; i < 32; ++i) {
+    const int k = 1 << (i >> 3);
+    const std::string n = fmt::format("{}mul{}_{}_{}", (i & 4) ? "one_minus_" : "", k,
+                                      (i & 2) ? "1a" : "a", (i & 1) ? "1b" : "b");
+    if (name == n) return static_cast<CombineOp>(32 + i);
+  }
+  fail("BadValue", "{}: unknown combining opcode '{}' (docs/scene.md lists the 64)", file, name);
+}
+
 Classification read_classification(MapReader r, const Volume& vol,
                                    const std::vector<Field>& fields, const fs::path& base) {
   Classification c;
@@ -247,13 +269,71 @@ Classification read_classification(MapReader r, const Volume& vol,
     fail("BadValue", "{}: classification.field = {} but {} field(s) are defined", r.file(),
          c.field, fields.size());
   c.opacity_weighted = r.get<bool>("opacity_weighted", false);
-  MapReader t = r.section("table");
+  c.table = read_table(r.section("table"), vol, fields[c.field], base);
+  if (r.has("tables")) {
+    YAML::Node list = r.raw("tables");
+    if (!list.IsSequence() || list.size() > 3)
+      fail("BadValue", "{}: classification.tables (line {}) must list 1 to 3 more tables",
+           r.file(), r.line_of("tables"));
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      MapReader l(list[i], r.file(), fmt::format("classification.tables[{}]", i));
+      ClassLeaf leaf;
+      leaf.field = l.get<int>("field", 0);
+      if (leaf.field < 0 || leaf.field >= static_cast<int>(fields.size()))
+        fail("BadValue", "{}: classification.tables[{}].field = {} but {} field(s) are defined",
+             r.file(), i, leaf.field, fields.size());
+      leaf.table = read_table(l.section("table"), vol, fields[leaf.field], base);
+      l.finish();
+      c.more.push_back(std::move(leaf));
+    }
+  }
+  if (r.has("combine")) {
+    MapReader m = r.section("combine");
+    const char* units[3] = {"unit0", "unit1", "final"};
+    for (int u = 0; u < 3; ++u) {
+      if (!m.has(units[u])) continue;
+      YAML::Node n = m.raw(units[u]);
+      std::vector<std::string> names;
+      if (n.IsScalar()) {
+        names.assign(4, n.Scalar());
+      } else {
+        names = m.convert<std::vector<std::string>>(units[u], n);
+        if (names.size() != 4)
+          fail("BadValue", "{}: classification.combine.{}: one opcode or four (r, g, b, a)",
+               r.file(), units[u]);
+      }
+      for (int ch = 0; ch < 4; ++ch) {
+        c.ops[u][ch] = combine_op(names[ch], r.file());
+        if (u < 2 && is_multiply(c.ops[u][ch]))
+          fail("BadValue", "{}: classification.combine.{}: multiply opcode {} is for the final "
+               "unit only", r.file(), units[u], names[ch]);
+      }
+    }
+    m.finish();
+  }
+  c.gradient_field = r.get<int>("gradient_field", -1);
+  if (c.gradient_field < -1 || c.gradient_field >= static_cast<int>(fields.size()))
+    fail("BadValue", "{}: classification.gradient_field = {} but {} field(s) are defined",
+         r.file(), c.gradient_field, fields.size());
+  {
+    int big = 0;
+    for (const ClassTable* t : {&c.table}) big += t->size() == 4096;
+    for (const ClassLeaf& l : c.more) big += l.table.size() == 4096;
+    if (big > 1)
+      fail("BadValue", "{}: classification: only one table may have 4096 entries (VLI)",
+           r.file());
+  }
+  r.finish();
+  return c;
+}
+
+ClassTable read_table(MapReader t, const Volume& vol, const Field& f, const fs::path& base) {
+  ClassTable table;
   if (t.has("file")) {
-    c.table = read_table_file(resolve(t.require<std::string>("file"), base));
+    table = read_table_file(resolve(t.require<std::string>("file"), base));
   } else {
     const int size = t.get<int>("size", 4096);
     const std::string domain = t.choice("domain", {"fraction", "native"}, "fraction");
-    const Field& f = fields[c.field];
     if (domain == "native" && (f.position != 0 || f.bits != vol.value_bits))
       fail("BadValue", "{}: classification.table.domain native needs a field covering the whole "
            "value (position 0, {} bits)", t.file(), vol.value_bits);
@@ -278,11 +358,10 @@ Classification read_classification(MapReader r, const Volume& vol,
       }
       cps.push_back({x, v[1], v[2], v[3], v[4]});
     }
-    c.table = build_table(cps, size, t.file() + ": classification.table");
+    table = build_table(cps, size, t.file() + ": classification.table");
   }
   t.finish();
-  r.finish();
-  return c;
+  return table;
 }
 
 GradientModulation read_gradient_modulation(MapReader r) {
