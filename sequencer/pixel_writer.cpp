@@ -5,6 +5,11 @@
 namespace vpsim::sequencer {
 
 bool PixelWriter::tick(Cycle c, Tick now_ps) {
+  if (queue_.empty()) {  // the common case: nothing to write
+    cycles.add(Cause::Idle);
+    last_ = Cause::Idle;
+    return false;
+  }
   Cause cause = Cause::Idle;
   int sent = 0;
   const Cycle mcycle = mem_.clock().cycle_at_or_after(now_ps);

@@ -26,7 +26,7 @@ bool VoxelStepper::tick(Cycle c, Tick now_ps) {
   bool progress = false;
   retire(now_ps, progress);
   const std::uint64_t slots = std::uint64_t(cfg_.slabs_ahead) + 1;
-  const Cycle mcycle = mem_.clock().cycle_at_or_after(now_ps);
+  Cycle mcycle = kNever;  // memory cycle of this edge, computed when first needed
   const int bpb = layout_.bursts_per_block();
   const int unit_words = f_.plan->grid.unit_bytes / 16 > 0 ? f_.plan->grid.unit_bytes / 16 : 1;
   Cause cause = Cause::Idle;
@@ -50,6 +50,7 @@ bool VoxelStepper::tick(Cycle c, Tick now_ps) {
       break;
     }
     const std::uint64_t addr = layout_.burst_address(cur_[0], cur_[1], cur_[2], burst_);
+    if (mcycle == kNever) mcycle = mem_.clock().cycle_at_or_after(now_ps);
     if (!mem_.send(addr, false, mcycle)) {
       cause = Cause::Memory;
       break;
