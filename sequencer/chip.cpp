@@ -15,6 +15,8 @@ Chip::Chip(const Scene& scene, const ChipConfig& cfg, const pipelines::DatapathC
       geo_(derive_view(scene), scene, dp),
       payload_(payload),
       shaded_(scene.shading.enabled),
+      gradients_(scene.shading.enabled || scene.gradient_modulation.any() ||
+                 scene.filters.gradient_magnitude.enabled),
       core_(ClockDomain::from_mhz("core", cfg.core_mhz)),
       dd_(cfg.deadlock_limit) {
   if (!scene.volume) fail("InvalidVolume", "the scene has no volume");
@@ -22,7 +24,7 @@ Chip::Chip(const Scene& scene, const ChipConfig& cfg, const pipelines::DatapathC
   const FetchGrid grid = make_fetch_grid(scene.volume->dims, scene.volume->word_bits,
                                          static_cast<int>(mem_->burst_bytes()));
   host_ = std::make_unique<HostDriver>(*mem_, grid, geo_.width(), geo_.height());
-  plan_ = plan_sections(geo_, cfg_, grid, shaded_, scene.blend.mode == BlendMode::BackToFront);
+  plan_ = plan_sections(geo_, cfg_, grid, gradients_, scene.blend.mode == BlendMode::BackToFront);
 
   // Flatten the plan into the global fetch and processing orders.
   f_.plan = &plan_;
@@ -43,7 +45,7 @@ Chip::Chip(const Scene& scene, const ChipConfig& cfg, const pipelines::DatapathC
   f_.max_slab_words = plan_.max_slab_units * std::uint64_t(std::max(1, grid.unit_bytes / 16));
   voxel_ = std::make_unique<VoxelStepper>(cfg_, f_, *mem_, host_->volume_layout());
   zi_ = std::make_unique<ZInterpolator>(cfg_, f_);
-  stepper_ = std::make_unique<SampleStepper>(cfg_, f_, geo_, payload_, shaded_);
+  stepper_ = std::make_unique<SampleStepper>(cfg_, f_, geo_, payload_, gradients_, shaded_);
   writer_ = std::make_unique<PixelWriter>(cfg_, f_, *mem_, host_->image_layout());
   positions_ =
       std::uint64_t(geo_.width()) * std::uint64_t(geo_.height()) * std::uint64_t(geo_.slices());

@@ -96,6 +96,7 @@ class Chip final : public Clocked {
   SampleGeometry geo_;
   DatapathPayload& payload_;
   bool shaded_ = false;
+  bool gradients_ = false;  // central differences needed (shading, modulation, filter)
   ClockDomain core_;
   std::unique_ptr<memory::MemorySystem> mem_;
   std::unique_ptr<HostDriver> host_;

@@ -19,9 +19,12 @@ struct StageLatency {
   int classification = 2;  // lookup tables, opacity correction
   int shading = 6;         // reflectance-map lookup and Phong combination (shaded only)
   int compositing = 3;     // blend into the ray accumulator
-  // Cycles from issue until the compositor has written the ray accumulator.
-  int total(bool shaded) const {
-    return interpolation + classification + compositing + (shaded ? gradient + shading : 0);
+  // Cycles from issue until the compositor has written the ray accumulator. The gradient
+  // stage exists when gradients are needed (shading, gradient-magnitude modulation or
+  // filter), the shading stage only when shading.
+  int total(bool gradients, bool shaded) const {
+    return interpolation + classification + compositing + (gradients ? gradient : 0) +
+           (shaded ? shading : 0);
   }
 };
 

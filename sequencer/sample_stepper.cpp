@@ -5,9 +5,9 @@
 namespace vpsim::sequencer {
 
 SampleStepper::SampleStepper(const ChipConfig& cfg, FrameState& f, const SampleGeometry& geo,
-                             DatapathPayload& payload, bool shaded)
+                             DatapathPayload& payload, bool gradients, bool shaded)
     : cfg_(cfg), f_(f), geo_(geo), payload_(payload) {
-  latency_ = cfg.latency.total(shaded);
+  latency_ = cfg.latency.total(gradients, shaded);
   pipeline.resize(static_cast<std::size_t>(cfg.pipelines));
   accumulators =
       rtl::Sram("ray accumulators", 2 * std::uint64_t(cfg.accumulator_rays), 8, cfg.pipelines);

@@ -31,7 +31,7 @@ struct SectionDone {
 class SampleStepper {
  public:
   SampleStepper(const ChipConfig& cfg, FrameState& f, const SampleGeometry& geo,
-                DatapathPayload& payload, bool shaded);
+                DatapathPayload& payload, bool gradients, bool shaded);
   // One core cycle. `upstream` is the z-interpolator's state (the cause when starved).
   // Finished sections are appended to `out`. Returns the number of samples issued.
   int tick(Cycle c, Cause upstream, std::vector<SectionDone>& out);
