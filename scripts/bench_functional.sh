@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Functional bit-true renderer speed: aneurism 256^3 -> 512^2, oblique, shaded (the benchmark
 # scene testbench/regress/aneurism/scene.yaml), single thread, release build. Runs the render
-# five times and prints each run's simulated samples per host second and the median.
+# five times and prints each run's simulated samples per host second (wall clock, the
+# end-of-run line) and per CPU second (immune to other load on the machine), and the medians.
 #
 # Usage: scripts/bench_functional.sh [BUILD_DIR] [SCENE] [extra vpsim render args...]
 #   BUILD_DIR defaults to build; the vpsim binary must exist there (cmake --build BUILD_DIR
@@ -17,12 +18,17 @@ out="$(mktemp -d)"
 trap 'rm -rf "$out"' EXIT
 cd "$root"
 rates=()
+cpu_rates=()
 for i in 1 2 3 4 5; do
-  line="$("$vpsim" render "$scene" --mode functional --no-png -q -o "$out/bench.exr" "$@" | tail -1)"
+  text="$("$vpsim" render "$scene" --mode functional --no-png -o "$out/bench.exr" "$@")"
+  line="$(tail -1 <<<"$text")"
   rate="$(sed -E 's/.*, ([0-9.e+]+) samples\/s.*/\1/' <<<"$line")"
   samples="$(sed -E 's/.*samples ([0-9]+),.*/\1/' <<<"$line")"
-  echo "run $i: $samples samples, $rate samples/s"
+  cpu_rate="$(sed -n -E 's/^functional host time .*\(([0-9.e+]+) samples per CPU second\)$/\1/p' <<<"$text")"
+  echo "run $i: $samples samples, $rate samples/s (wall), $cpu_rate samples per CPU second"
   rates+=("$rate")
+  cpu_rates+=("$cpu_rate")
 done
 median="$(printf '%s\n' "${rates[@]}" | sort -g | sed -n 3p)"
-echo "functional median of 5: $median samples/s (target 5e7, stretch 1e8)"
+cpu_median="$(printf '%s\n' "${cpu_rates[@]}" | sort -g | sed -n 3p)"
+echo "functional median of 5: $median samples/s wall, $cpu_median samples per CPU second (target 5e7, stretch 1e8)"

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <filesystem>
 
@@ -70,7 +71,9 @@ int render_functional_mode(const Scene& scene, const RenderArgs& a, const fs::pa
   for (const std::string& d : g_fn.datapath) pipelines::set_datapath_param(cfg, d);
   if (!a.quiet) fmt::print("{}\ndatapath: {}\n", describe_scene(scene), cfg.describe());
   const auto t0 = std::chrono::steady_clock::now();
+  const std::clock_t c0 = std::clock();
   FunctionalResult res = render_functional(scene, cfg);
+  const double cpu = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   Image& img = res.image;
   img.metadata["vpsim.scene"] = scene.source;
@@ -89,6 +92,9 @@ int render_functional_mode(const Scene& scene, const RenderArgs& a, const fs::pa
         "termination), {} shaded\n",
         img.width, img.height, res.stats.samples, res.stats.samples_skipped_ert, res.stats.shaded);
     fmt::print("digest {}\n", digest_hex(res.digest));
+    fmt::print("functional host time {:.3f} s wall, {:.3f} s CPU ({:.3g} samples per CPU "
+               "second)\n",
+               secs, cpu, cpu > 0 ? res.stats.samples / cpu : 0.0);
     fmt::print("wrote {}{}\n", exr.string(), a.no_png ? "" : " and " + png.string());
   }
   if (g_fn.reference == "golden") {
