@@ -61,7 +61,10 @@ void Chip::on_completion(const memory::Completion& c) {
   if (c.id < id_base_) return;  // the host's load
   const Tick t = c.done_half * mem_->clock().period_ps() / 2;
   last_data_ps_ = std::max(last_data_ps_, t);
-  const std::int32_t owner = f_.burst_owner[static_cast<std::size_t>(c.id - id_base_)];
+  const std::size_t k = static_cast<std::size_t>(c.id - id_base_);
+  if (k >= f_.burst_owner.size())
+    fail("BadCompletion", "memory completed request {} that the chip did not send", c.id);
+  const std::int32_t owner = f_.burst_owner[k];
   if (owner >= 0) voxel_->on_read(owner, t);
 }
 
@@ -106,15 +109,13 @@ void Chip::trace(Cycle c) {
 FrameReport Chip::run(const VcdOptions& vcd, const std::function<void(int, int)>& progress) {
   progress_ = progress;
   FrameReport r;
-  // Host: load the volume (not part of the frame).
-  r.load = host_->load_volume(cfg_.timed_load);
-  id_base_ = cfg_.timed_load ? r.load.bursts : 0;
-  load_bursts_ = r.load.bursts;
-  load_cycles_ = r.load.memory_cycles;
+  if (!loaded_) load();
+  r.load = load_;
   start_cycle_ = core_.cycle_at_or_after(r.load.end_ps);
   const Tick start_ps = core_.time_of(start_cycle_);
   mem_->sync(mem_->clock().cycle_at(start_ps));
   start_ = stats_.snapshot();
+  if (request_trace_) mem_->set_request_trace(request_trace_);  // the frame's requests only
 
   vcd_ = vcd;
   if (vcd_.writer) {
@@ -172,6 +173,16 @@ FrameReport Chip::run(const VcdOptions& vcd, const std::function<void(int, int)>
       v("memory.total.row_hits") + v("memory.total.row_misses") + v("memory.total.row_conflicts");
   r.row_hit_rate = acc > 0 ? v("memory.total.row_hits") / acc : 0.0;
   return r;
+}
+
+const LoadReport& Chip::load() {
+  if (loaded_) return load_;
+  load_ = host_->load_volume(cfg_.timed_load);
+  id_base_ = cfg_.timed_load ? load_.bursts : 0;
+  load_bursts_ = load_.bursts;
+  load_cycles_ = load_.memory_cycles;
+  loaded_ = true;
+  return load_;
 }
 
 void Chip::describe(std::ostream& os) const {

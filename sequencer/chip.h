@@ -57,9 +57,15 @@ class Chip final : public Clocked {
        DatapathPayload& payload);
   ~Chip() override;
 
-  // Loads the volume, runs the frame to its end. `progress(done, total)` after each section.
+  // The host loads the volume into board memory (before the frame; run() does it if not
+  // done yet).
+  const LoadReport& load();
+  // Runs the frame to its end. `progress(done, total)` after each section.
   FrameReport run(const VcdOptions& vcd = {},
                   const std::function<void(int, int)>& progress = nullptr);
+
+  // DRAMsim3-format request trace of the frame ("0x<addr> READ|WRITE <memory cycle>").
+  void set_request_trace(std::ostream* os) { request_trace_ = os; }
 
   // Clocked (core domain).
   const std::string& name() const override { return name_; }
@@ -113,6 +119,9 @@ class Chip final : public Clocked {
   Tick last_data_ps_ = 0;
   std::vector<SectionDone> finished_sections_;
   std::function<void(int, int)> progress_;
+  std::ostream* request_trace_ = nullptr;
+  LoadReport load_;
+  bool loaded_ = false;
   // Stats.
   StatsRegistry stats_;
   StatsSnapshot start_, frame_;

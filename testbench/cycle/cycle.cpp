@@ -39,6 +39,8 @@ void add_cycle_options(CLI::App& cmd) {
   cmd.add_option("--vcd", g_cycle.vcd, "cycle: VCD trace of pipeline valid/stall and memory");
   cmd.add_option("--vcd-window", g_cycle.vcd_window,
                  "cycle: START:END core cycles of the frame to trace (default all)");
+  cmd.add_option("--mem-trace", g_cycle.mem_trace,
+                 "cycle: memory-request trace of the frame (DRAMsim3 text format)");
   cmd.add_option("--hw", g_cycle.hw_overrides,
                  "cycle: hardware parameter override key=value (repeatable)");
 }
@@ -62,6 +64,12 @@ CycleRun run_cycle(const Scene& scene, const sequencer::ChipConfig& cfg,
     vo.memory_writer = mem_vcd.get();
     parse_window(o.vcd_window, vo.start, vo.end);
   }
+  std::ofstream trace;
+  if (!o.mem_trace.empty()) {
+    trace.open(o.mem_trace);
+    if (!trace) fail("CantWrite", "--mem-trace {}: cannot open for writing", o.mem_trace);
+    chip.set_request_trace(&trace);
+  }
   const bool tty = o.progress && !o.quiet && isatty(fileno(stdout));
   std::function<void(int, int)> progress;
   if (tty)
@@ -69,6 +77,7 @@ CycleRun run_cycle(const Scene& scene, const sequencer::ChipConfig& cfg,
       fmt::print("\rsection {}/{}", done, total);
       std::fflush(stdout);
     };
+  chip.load();
   const auto t1 = std::chrono::steady_clock::now();
   run.report = chip.run(vo, progress);
   const auto t2 = std::chrono::steady_clock::now();
@@ -96,6 +105,9 @@ int run_cycle_render(const Scene& scene, const std::string& hw_config, const std
         payload.name(), exr);
     if (!o.stats_json.empty()) fmt::print("wrote {}\n", o.stats_json);
     if (!o.vcd.empty()) fmt::print("wrote {} and {}\n", o.vcd, memory_vcd_path(o.vcd));
+    if (!o.mem_trace.empty()) fmt::print("wrote {}\n", o.mem_trace);
+    fmt::print("host: setup and volume load {:.3f} s, frame {:.3f} s\n", r.setup_seconds,
+               r.seconds);
   }
   const double rate = r.seconds > 0 ? double(r.report.samples) / r.seconds : 0.0;
   fmt::print(

@@ -23,11 +23,13 @@ struct CycleOptions {
   std::string stats_json;                 // --stats
   std::string vcd;                        // --vcd
   std::string vcd_window;                 // --vcd-window START:END (core cycles)
+  std::string mem_trace;                  // --mem-trace (DRAMsim3 request trace of the frame)
   bool quiet = false;
   bool progress = true;  // progress by section, only when stdout is a terminal
 };
 
-// Registers --stats, --vcd, --vcd-window and --hw on `cmd` (stored for run_cycle_render).
+// Registers --stats, --vcd, --vcd-window, --mem-trace and --hw on `cmd` (stored for
+// run_cycle_render).
 void add_cycle_options(CLI::App& cmd);
 const CycleOptions& cycle_options();
 
