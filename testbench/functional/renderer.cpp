@@ -237,8 +237,12 @@ class FunctionalRenderer {
   FunctionalRenderer(Datapath& p, const Volume& vol, int w, int h)
       : p_(p), vol_(vol), w_(w), h_(h) {
     const std::size_t n = static_cast<std::size_t>(p.nx) * p.ny * NC;
-    for (auto& c : cache_) c.data.resize(n);
+    for (auto& c : cache_) {
+      c.data.resize(n);
+      c.key.resize(n / NC);
+    }
     bzs_.resize(n);
+    bkey_.resize(n / NC);
     const CompositorConfig& k = p.comp;
     skip_zero_alpha_ = k.weighted && k.depth_mode == DepthOutput::FirstNonZero &&
                        (k.mode == BlendMode::FrontToBack || k.mode == BlendMode::BackToFront) &&
@@ -254,9 +258,13 @@ class FunctionalRenderer {
   }
 
  private:
+  // Records of one voxel slice (NC channels per voxel), and a compact copy of the channel the
+  // zero-alpha test reads (value; classify-first: alpha) so that test touches less memory.
+  static constexpr int kKey = NC == 4 ? 0 : 3;
   struct VoxelSlice {
     int index = -1;
     std::vector<int32_t> data;
+    std::vector<int32_t> key;
   };
 
   // A permuted voxel slice as read from memory: words and field values, x_v fastest.
@@ -292,9 +300,9 @@ class FunctionalRenderer {
   // The voxelStepper's per-voxel records of permuted voxel slice zv: field value (or
   // classified RGBA) and the three central differences, unpermuted axes; value and differences
   // carry interp_extra_frac fraction bits (appended zeros), so a z lerp needs no shift.
-  const int32_t* voxel_slice(int zv, int keep) {
+  const VoxelSlice& voxel_slice(int zv, int keep) {
     for (auto& c : cache_)
-      if (c.index == zv) return c.data.data();
+      if (c.index == zv) return c;
     VoxelSlice& c = cache_[0].index == keep ? cache_[1] : cache_[0];
     c.index = zv;
     const auto& ax = p_.view.axis;
@@ -339,25 +347,32 @@ class FunctionalRenderer {
         }
       }
     }
-    return c.data.data();
+    const std::size_t nv = c.key.size();
+    for (std::size_t i = 0; i < nv; ++i) c.key[i] = c.data[i * NC + kKey];
+    return c;
   }
 
   // voxelStepper: slice buffer of z-interpolated records at z_v (code, pf fraction bits).
   void voxel_stepper(int64_t zv, FunctionalStats& st) {
     const CellWeight cz = cell_weight(
         std::clamp<int64_t>(zv, 0, static_cast<int64_t>(p_.nz - 1) << p_.pf), p_.pf, p_.wb, p_.nz);
-    const int32_t* s0 = voxel_slice(cz.i0, cz.i1);
-    const int32_t* s1 = voxel_slice(cz.i1, cz.i0);
+    const VoxelSlice& v0 = voxel_slice(cz.i0, cz.i1);
+    const VoxelSlice& v1 = voxel_slice(cz.i1, cz.i0);
     const std::size_t n = bzs_.size() / NC;
-    int32_t* o = bzs_.data();
     const int wb = p_.wb;
     if (cz.w == 0) {  // the slice lies on a voxel slice: its records as they are
-      slice_ = s0;
+      slice_ = v0.data.data();
+      key_ = v0.key.data();
       return;
     }
-    for (std::size_t i = 0; i < n; ++i, s0 += NC, s1 += NC, o += NC)
+    const int32_t *s0 = v0.data.data(), *s1 = v1.data.data();
+    int32_t* o = bzs_.data();
+    for (std::size_t i = 0; i < n; ++i, s0 += NC, s1 += NC, o += NC) {
       for (int k = 0; k < NC; ++k) o[k] = static_cast<int32_t>(lerp_code(s0[k], s1[k], cz.w, wb));
+      bkey_[i] = o[kKey];
+    }
     slice_ = bzs_.data();
+    key_ = bkey_.data();
     st.z_multiplies += n * NC;
   }
 
@@ -537,10 +552,20 @@ class FunctionalRenderer {
         }
         const CellWeight cx = cell_weight(xv, pf, wb, nx);
         const CellWeight cy = cell_weight(yv, pf, wb, ny);
-        const int32_t* b00 = &slice_[(static_cast<std::size_t>(cy.i0) * nx + cx.i0) * NC];
-        const int32_t* b01 = &slice_[(static_cast<std::size_t>(cy.i0) * nx + cx.i1) * NC];
-        const int32_t* b10 = &slice_[(static_cast<std::size_t>(cy.i1) * nx + cx.i0) * NC];
-        const int32_t* b11 = &slice_[(static_cast<std::size_t>(cy.i1) * nx + cx.i1) * NC];
+        const std::size_t i00 = static_cast<std::size_t>(cy.i0) * nx + cx.i0;
+        const std::size_t i01 = static_cast<std::size_t>(cy.i0) * nx + cx.i1;
+        const std::size_t i10 = static_cast<std::size_t>(cy.i1) * nx + cx.i0;
+        const std::size_t i11 = static_cast<std::size_t>(cy.i1) * nx + cx.i1;
+        const int32_t* b00 = &slice_[i00 * NC];
+        const int32_t* b01 = &slice_[i01 * NC];
+        const int32_t* b10 = &slice_[i10 * NC];
+        const int32_t* b11 = &slice_[i11 * NC];
+        // The key channel from its compact copy (the same numbers as channel(kKey)).
+        auto key = [&]() {
+          return static_cast<int32_t>(lerp_code(lerp_code(key_[i00], key_[i01], cx.w, wb),
+                                                lerp_code(key_[i10], key_[i11], cx.w, wb), cy.w,
+                                                wb));
+        };
         auto channel = [&](int k) {
           return static_cast<int32_t>(lerp_code(lerp_code(b00[k], b01[k], cx.w, wb),
                                                 lerp_code(b10[k], b11[k], cx.w, wb), cy.w, wb));
@@ -554,11 +579,11 @@ class FunctionalRenderer {
               int32_t v[4] = {0, 0, 0, 0};
               for (int l = 0; l < p_.leaves; ++l) v[l] = channel(l);
               if (classify_multi(v)[3] == 0) continue;
-            } else if (channel(3) == 0) {
+            } else if (key() == 0) {
               continue;
             }
           } else {
-            const int32_t v = channel(0);
+            const int32_t v = key();
             if ((p_.cfg.exact_classification ? classify(v)[3] : p_.classifier.alpha(v)) == 0)
               continue;
           }
@@ -579,6 +604,8 @@ class FunctionalRenderer {
   Plane planes_[4];
   std::vector<int32_t> bzs_;
   const int32_t* slice_ = nullptr;  // the z-interpolated slice (bzs_ or a voxel slice)
+  std::vector<int32_t> bkey_;
+  const int32_t* key_ = nullptr;  // its key channel
 };
 
 uint64_t fnv1a(const std::vector<uint64_t>& v) {
