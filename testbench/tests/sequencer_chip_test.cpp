@@ -111,3 +111,20 @@ TEST(SequencerChip, StatsJsonHasTheFrameCounters) {
 
 }  // namespace
 }  // namespace vpsim
+
+namespace vpsim {
+namespace {
+
+TEST(SequencerChip, ShippedConfigIsTheDefaults) {
+  const ChipConfig d;
+  const ChipConfig c =
+      ChipConfig::load(std::string(VPSIM_SOURCE_ROOT) + "/sequencer/configs/vp1000.yaml");
+  EXPECT_EQ(c.describe(), d.describe());
+  EXPECT_EQ(c.latency.total(true, true), d.latency.total(true, true));
+  EXPECT_EQ(c.request_queue, d.request_queue);
+  EXPECT_EQ(c.zinterp_voxels_per_cycle, d.zinterp_voxels_per_cycle);
+  EXPECT_EQ(c.memory.controller.queue_depth, d.memory.controller.queue_depth);
+}
+
+}  // namespace
+}  // namespace vpsim

@@ -1,0 +1,38 @@
+# The VolumePro 1000 as modelled by default (vpsim render SCENE --mode cycle -c this file).
+# Every key is optional; unknown keys are errors. docs/cycle-model.md explains each unit.
+pipelines: 4              # one sample per cycle each
+core_mhz: 250
+section:
+  width: 32               # rays along x_s (even)
+  height: 32              # rays along y_s (even)
+buffers:
+  voxel_slice_bytes: 163840   # k+1 slabs of a section's footprint
+  slabs_ahead: 3              # k
+  zslice_entries: 20480       # z-interpolated voxels, both halves of the double buffer
+  accumulator_rays: 4096      # rays per ray-accumulator set (two sets)
+voxel_stepper:
+  request_queue: 64       # outstanding read bursts
+  issue_per_cycle: 2      # read bursts sent per core cycle
+zinterp:
+  voxels_per_cycle: 16
+pixel_writer:
+  issue_per_cycle: 1      # stamp writes per core cycle
+latency:                  # core cycles per stage
+  gradient: 4
+  interpolation: 3
+  classification: 2
+  shading: 6
+  compositing: 3
+deadlock_limit: 200000    # cycles without progress before the deadlock report
+host:
+  timed_load: true        # load the volume through the DDR model (outside the frame)
+memory:
+  channels: 8             # power of two
+  part: DDR-266-75E       # DDR-266-75E, DDR-266-75Z, DDR-333-6T
+  channel_width: 16
+  burst_length: 8
+  address_map: ro-ba^ro-co-ch
+  queue_depth: 16
+  refresh: true
+  scheduler: fr-fcfs      # fr-fcfs | fcfs
+  row_policy: open        # open | closed
