@@ -64,6 +64,9 @@ struct Datapath {
   std::vector<Classifier> leaf_classifier;
   Classification cls;
   std::vector<uint16_t> grad_value_of;
+  // Interpolate-first, one table: bit v set when the table alpha at interpolated value v is 0
+  // (a host-side image of classifier.alpha(v) == 0 over every value code; empty when not used).
+  std::vector<uint64_t> zero_alpha;
   OpacityCorrector opacity;
   GradientCorrector gcorr;
   PhongTerms phong;
@@ -131,6 +134,13 @@ Datapath make_datapath(const Scene& s, const DatapathConfig& cfg) {
     const FieldExtractor gx{gf.position, gf.bits, gf.format == FieldFormat::UnsignedFraction};
     p.grad_value_of.resize(nwords);
     for (std::size_t w = 0; w < nwords; ++w) p.grad_value_of[w] = static_cast<uint16_t>(gx(w));
+  }
+  if (!p.classify_first && p.leaves == 1 && !cfg.exact_classification && p.up <= 8) {
+    const std::size_t nv = std::size_t{1} << (16 + p.up);
+    p.zero_alpha.assign(nv / 64, 0);
+    for (std::size_t v = 0; v < nv; ++v)
+      if (p.classifier.alpha(static_cast<int64_t>(v)) == 0)
+        p.zero_alpha[v >> 6] |= uint64_t{1} << (v & 63);
   }
   if (p.classify_first) {
     p.rgba_of.resize(nwords);
@@ -584,7 +594,9 @@ class FunctionalRenderer {
             }
           } else {
             const int32_t v = key();
-            if ((p_.cfg.exact_classification ? classify(v)[3] : p_.classifier.alpha(v)) == 0)
+            if (!p_.zero_alpha.empty()) {
+              if ((p_.zero_alpha[static_cast<uint32_t>(v) >> 6] >> (v & 63)) & 1) continue;
+            } else if ((p_.cfg.exact_classification ? classify(v)[3] : p_.classifier.alpha(v)) == 0)
               continue;
           }
         }
