@@ -75,7 +75,7 @@ struct ViewSetup {
 // Checks that the golden can render the scene; throws vpsim::Error with one of the codes
 // NoVolume, InvalidVolume, BadField, EmptyTable, NonFiniteMatrix, SingularTransform,
 // PerspectiveUnsupported, EmptyViewport, BadSamplingFactor, ErtNeedsFrontToBack, BadLight,
-// BadReferenceSpacing, BadCropBox.
+// BadReferenceSpacing, BadCropBox, BadModulation, BadClassifier.
 void check_scene(const Scene& scene);
 
 // check_scene, then the factorisation.
