@@ -19,7 +19,17 @@ RecordingPayload::RecordingPayload(int w, int h, bool btf)
       h_(std::size_t(w) * std::size_t(h), 1469598103934665603ull),
       last_(std::size_t(w) * std::size_t(h), btf ? 1 << 30 : -1) {}
 
+void RecordingPayload::begin_section(int x0, int y0, int x1, int y1) {
+  sx0_ = x0, sy0_ = y0, sx1_ = x1, sy1_ = y1;
+  prepared_ = -1;
+}
+
+void RecordingPayload::prepare_slice(int zs) {
+  prepared_ = zs;
+}
+
 bool RecordingPayload::sample(int xs, int ys, int zs) {
+  if (zs != prepared_ || xs < sx0_ || xs > sx1_ || ys < sy0_ || ys > sy1_) ++contract_violations;
   const std::size_t i = std::size_t(ys) * std::size_t(w_) + std::size_t(xs);
   if (btf_ ? zs >= last_[i] : zs <= last_[i]) ++out_of_order;
   last_[i] = zs;
@@ -82,6 +92,7 @@ void check_scene(const Scene& s) {
     EXPECT_EQ(rec.samples, f.stats.samples + f.stats.samples_skipped_ert);
     EXPECT_EQ(r.samples, rec.samples);
     EXPECT_EQ(rec.out_of_order, 0u);
+    EXPECT_EQ(rec.contract_violations, 0u);
     EXPECT_EQ(r.samples + r.skipped_ert + r.skipped_leap, r.positions);
     if (first) ref = rec.digest();
     EXPECT_EQ(rec.digest(), ref);

@@ -19,16 +19,20 @@ class RecordingPayload final : public sequencer::DatapathPayload {
  public:
   RecordingPayload(int w, int h, bool btf);
   const char* name() const override { return "recording"; }
-  void prepare_slice(int) override {}
+  void begin_section(int x0, int y0, int x1, int y1) override;
+  void prepare_slice(int zs) override;
   bool sample(int xs, int ys, int zs) override;
   std::uint64_t digest() const;
   std::uint64_t samples = 0, out_of_order = 0;
+  // Samples outside the current section or of a slice other than the last one prepared.
+  std::uint64_t contract_violations = 0;
 
  private:
   int w_;
   bool btf_;
   std::vector<std::uint64_t> h_;
   std::vector<int> last_;
+  int sx0_ = 0, sy0_ = 0, sx1_ = -1, sy1_ = -1, prepared_ = -1;
 };
 
 // 24 configurations: pipelines 1, 2, 4, 8; channels 4, 8, 16; DDR-266 -75E/-75Z and DDR-333;
