@@ -3,6 +3,7 @@
 // and event-driven idling.
 #include <gtest/gtest.h>
 
+#include <random>
 #include <sstream>
 
 #include "memory/controller/ddr_controller.h"
@@ -44,6 +45,36 @@ std::string run(const std::vector<Req>& reqs, ControllerConfig cfg, Cycle until 
   }
   if (ticks) *ticks = n;
   // Drop the channel column ("cycle cmd ch bank row col" -> "cycle cmd bank row col").
+  std::istringstream in(os.str());
+  std::string line, out;
+  while (std::getline(in, line)) {
+    std::istringstream l(line);
+    std::string cyc, cmd, ch, bank, row, col;
+    l >> cyc >> cmd >> ch >> bank >> row >> col;
+    out += cyc + " " + cmd + " " + bank + " " + row + " " + col + "\n";
+  }
+  return out;
+}
+
+// Like run(), but an arrival that finds the queue full waits and retries every cycle.
+std::string run_backpressured(const std::vector<Req>& reqs, const ControllerConfig& cfg,
+                              Cycle until) {
+  DdrController c(0, find_ddr_part("DDR-266-75E"), 8, cfg);
+  std::ostringstream os;
+  c.set_command_trace(&os);
+  std::size_t next = 0;
+  for (Cycle t = 0; t <= until; ++t) {
+    while (next < reqs.size() && reqs[next].at <= t) {
+      MemRequest r;
+      r.id = next;
+      r.write = reqs[next].write;
+      r.arrive = t;
+      r.loc = {0, reqs[next].bank, reqs[next].row, reqs[next].col};
+      if (!c.enqueue(r, t)) break;
+      ++next;
+    }
+    if (t >= c.next_event()) c.tick(t);
+  }
   std::istringstream in(os.str());
   std::string line, out;
   while (std::getline(in, line)) {
@@ -113,6 +144,106 @@ TEST(Controller, RefreshAtTrefiClosesRowsAndIdleCostsNothing) {
   std::string idle = run({}, cfg("fr-fcfs", "open", true), 10 * 1040, "DDR-266-75E", &ticks);
   EXPECT_EQ(std::count(idle.begin(), idle.end(), '\n'), 10);
   EXPECT_LE(ticks, 20);  // two wake-ups per refresh, none in between
+}
+
+// A reference controller that decides afresh every cycle, written straight from the rules:
+// refresh first (PREA, then REF); then, among requests whose next command the device allows
+// now, FR-FCFS takes the oldest row hit, else the oldest; FCFS only the oldest. A PRE that
+// would close a row queued requests still hit is held back under FR-FCFS; the closed policy
+// auto-precharges the last queued access to a row. The planning controller must issue
+// exactly the same commands.
+std::string reference(const std::vector<Req>& reqs, const ControllerConfig& cfg, Cycle until) {
+  const DdrPart& part = find_ddr_part("DDR-266-75E");
+  DdrDevice dev(part, 8);
+  std::vector<Req> q;
+  std::size_t next = 0;
+  Cycle due = cfg.refresh ? Cycle(part.trefi) : kNever;
+  const bool fr = cfg.scheduler == "fr-fcfs";
+  std::string out;
+  auto hits_of = [&](int bank, int row) {
+    int n = 0;
+    for (const Req& r : q) n += r.bank == bank && r.row == row;
+    return n;
+  };
+  auto emit = [&](Cycle t, DdrCmd c, int b, int r, int col) {
+    out += std::to_string(t) + " " + to_string(c) + " " + std::to_string(b) + " " +
+           std::to_string(r) + " " + std::to_string(col) + "\n";
+  };
+  for (Cycle t = 0; t <= until; ++t) {
+    while (next < reqs.size() && reqs[next].at <= t && q.size() < std::size_t(cfg.queue_depth))
+      q.push_back(reqs[next++]);
+    if (t >= due) {
+      if (dev.open_banks() > 0) {
+        if (dev.earliest(DdrCmd::PREA, 0) <= t)
+          dev.issue(DdrCmd::PREA, 0, 0, t), emit(t, DdrCmd::PREA, 0, 0, 0);
+      } else if (dev.earliest(DdrCmd::REF, 0) <= t) {
+        dev.issue(DdrCmd::REF, 0, 0, t), emit(t, DdrCmd::REF, 0, 0, 0);
+        due += Cycle(part.trefi);
+      }
+      continue;
+    }
+    int pick = -1;
+    DdrCmd pick_cmd = DdrCmd::ACT;
+    const std::size_t n = fr ? q.size() : std::min<std::size_t>(1, q.size());
+    for (std::size_t i = 0; i < n; ++i) {
+      const Req& r = q[i];
+      const int open = dev.open_row(r.bank);
+      DdrCmd c = open == r.row ? (r.write ? DdrCmd::WR : DdrCmd::RD)
+                               : (open < 0 ? DdrCmd::ACT : DdrCmd::PRE);
+      if (c == DdrCmd::PRE && fr && hits_of(r.bank, open) > 0) continue;
+      if (dev.earliest(c, r.bank) > t) continue;
+      const bool hit = is_column(c);
+      if (hit && fr) {
+        pick = int(i), pick_cmd = c;
+        break;
+      }
+      if (pick < 0) pick = int(i), pick_cmd = c;
+    }
+    if (pick < 0) continue;
+    Req r = q[std::size_t(pick)];
+    if (pick_cmd == DdrCmd::PRE) {
+      emit(t, pick_cmd, r.bank, dev.open_row(r.bank), 0);
+      dev.issue(pick_cmd, r.bank, r.row, t);
+      continue;
+    }
+    if (pick_cmd == DdrCmd::ACT) {
+      dev.issue(pick_cmd, r.bank, r.row, t), emit(t, pick_cmd, r.bank, r.row, 0);
+      continue;
+    }
+    if (cfg.row_policy == "closed" && hits_of(r.bank, r.row) == 1)
+      pick_cmd = r.write ? DdrCmd::WRA : DdrCmd::RDA;
+    dev.issue(pick_cmd, r.bank, r.row, t), emit(t, pick_cmd, r.bank, r.row, r.col);
+    q.erase(q.begin() + pick);
+  }
+  return out;
+}
+
+TEST(Controller, PlanningMatchesDecidingEveryCycle) {
+  std::mt19937 rng(7);
+  for (const char* sched : {"fr-fcfs", "fcfs"})
+    for (const char* policy : {"open", "closed"}) {
+      // Bursty mixed traffic over 4 banks x 6 rows, 30% writes, queue of 8, refresh on.
+      std::vector<Req> reqs;
+      Cycle at = 0;
+      for (int i = 0; i < 3000; ++i) {
+        at += (rng() % 4 == 0) ? rng() % 12 : 0;
+        reqs.push_back({rng() % 10 < 3, int(rng() % 4), int(rng() % 6), int(rng() % 64) * 8, at});
+      }
+      ControllerConfig c = cfg(sched, policy, true);
+      c.queue_depth = 8;
+      const Cycle until = 40000;
+      std::string ref = reference(reqs, c, until);
+      std::string dut = run_backpressured(reqs, c, until);
+      // Every request was served well before the end.
+      std::istringstream lines(dut);
+      std::string cyc, cmd, rest;
+      int columns = 0;
+      while (lines >> cyc >> cmd && std::getline(lines, rest))
+        columns += cmd.rfind("RD", 0) == 0 || cmd.rfind("WR", 0) == 0;
+      EXPECT_EQ(columns, 3000) << sched << " " << policy;
+      EXPECT_GT(std::count(ref.begin(), ref.end(), '\n'), 4000) << sched << " " << policy;
+      EXPECT_EQ(dut, ref) << sched << " " << policy;
+    }
 }
 
 }  // namespace
