@@ -12,13 +12,14 @@ namespace vpsim::memory {
 MemorySystem::MemorySystem(const MemoryConfig& cfg)
     : cfg_(cfg),
       clock_("memory", cfg.part.tck_ps),
-      map_(make_address_map(cfg.address_map, cfg.geometry())) {
+      map_(make_address_map(cfg.address_map, cfg.geometry())),
+      total_bytes_(map_->geometry().total_bytes()) {
   for (int c = 0; c < cfg.channels; ++c)
     ctrl_.push_back(std::make_unique<DdrController>(c, cfg.part, cfg.burst_length, cfg.controller));
 }
 
 bool MemorySystem::send(std::uint64_t addr, bool write, Cycle now) {
-  if (addr >= map_->geometry().total_bytes())
+  if (addr >= total_bytes_) [[unlikely]]
     fail("BadAddress", "address 0x{:x} is beyond the {} bytes of memory", addr,
          map_->geometry().total_bytes());
   MemRequest r;

@@ -67,6 +67,7 @@ class MemorySystem final : public Clocked {
   MemoryConfig cfg_;
   ClockDomain clock_;
   std::unique_ptr<AddressMap> map_;
+  std::uint64_t total_bytes_;
   std::vector<std::unique_ptr<DdrController>> ctrl_;
   ChannelCounters total_;
   std::ostream* req_trace_ = nullptr;

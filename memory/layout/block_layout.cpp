@@ -1,11 +1,17 @@
 #include "memory/layout/block_layout.h"
 
+#include <bit>
+
 #include "sim/error.h"
 
 namespace vpsim::memory {
 
 BlockLayout::BlockLayout(const AddressMap& map, const BlockGrid& grid, std::uint64_t base_local)
-    : map_(map), grid_(grid), base_(base_local), channels_(map.geometry().channels) {
+    : map_(map),
+      grid_(grid),
+      base_(base_local),
+      channels_(map.geometry().channels),
+      channel_shift_(std::countr_zero(static_cast<unsigned>(map.geometry().channels))) {
   const std::uint64_t burst = map.geometry().burst_bytes();
   if (grid.nx < 1 || grid.ny < 1 || grid.nz < 1 || grid.block_bytes < 1)
     fail("BadParam", "empty block grid {}x{}x{}", grid.nx, grid.ny, grid.nz);

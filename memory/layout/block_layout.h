@@ -39,6 +39,7 @@ class BlockLayout {
   std::uint64_t base_;
   int bursts_;
   int channels_;
+  int channel_shift_;  // log2(channels_)
 };
 
 // SkewedBlockLayout "skewed": block (bx, by, bz) goes to channel (bx + by + bz) mod N; in
@@ -52,7 +53,7 @@ class SkewedBlockLayout final : public BlockLayout {
   const char* name() const override { return kName; }
   int channel_of(int bx, int by, int bz) const override { return (bx + by + bz) & (channels_ - 1); }
   std::uint64_t burst_address(int bx, int by, int bz, int k) const override {
-    std::uint64_t g = std::uint64_t(bx / channels_) +
+    std::uint64_t g = (std::uint64_t(bx) >> channel_shift_) +
                       groups_x_ * (std::uint64_t(by) + std::uint64_t(grid_.ny) * std::uint64_t(bz));
     std::uint64_t local = base_ + g * std::uint64_t(grid_.block_bytes) +
                           std::uint64_t(k) * map_.geometry().burst_bytes();
