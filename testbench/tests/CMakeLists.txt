@@ -10,10 +10,10 @@ foreach(src ${TEST_SRCS})
                         GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE VPSIM_SOURCE_ROOT="${VPSIM_SOURCE_ROOT}"
                              VPSIM_BINARY_DIR="${CMAKE_BINARY_DIR}")
-  # cycle_heavy_test is labelled "heavy" and skips itself unless VPSIM_HEAVY=1
+  # *_heavy_test executables are labelled "heavy" and skip themselves unless VPSIM_HEAVY=1
   # (run it with: VPSIM_HEAVY=1 ctest -L heavy).
   set(props)
-  if(name STREQUAL "cycle_heavy_test")
+  if(name MATCHES "_heavy_test$")
     set(props PROPERTIES LABELS heavy)
   endif()
   gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_BINARY_DIR} DISCOVERY_TIMEOUT 60 ${props})
