@@ -34,11 +34,19 @@ target_link_libraries(vpsim_cycle PUBLIC vpsim_sequencer vpsim_sim CLI11::CLI11)
 vpsim_folder_library(vpsim_cycle_check cycle/check)
 target_link_libraries(vpsim_cycle_check PUBLIC vpsim_cycle vpsim_functional vpsim_scene GTest::gtest)
 
+# membench/: the memory system on its own (`vpsim mem-bench`, `vpsim-mem-bench`).
+add_library(vpsim_membench STATIC ${CMAKE_CURRENT_SOURCE_DIR}/membench/mem_bench.cpp)
+target_include_directories(vpsim_membench PUBLIC ${VPSIM_SOURCE_ROOT})
+target_link_libraries(vpsim_membench PUBLIC vpsim_memory vpsim_sim)
+add_executable(vpsim-mem-bench ${CMAKE_CURRENT_SOURCE_DIR}/membench/mem_bench_main.cpp)
+target_link_libraries(vpsim-mem-bench PRIVATE vpsim_membench CLI11::CLI11)
+set_target_properties(vpsim-mem-bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
 # cli/: the vpsim executable.
 file(GLOB CLI_SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 add_executable(vpsim ${CLI_SRCS})
 target_link_libraries(vpsim PRIVATE vpsim_scene vpsim_golden vpsim_image_io vpsim_volume_io
-                      vpsim_sequencer vpsim_functional vpsim_cycle CLI11::CLI11
+                      vpsim_sequencer vpsim_functional vpsim_cycle vpsim_membench CLI11::CLI11
                       nlohmann_json::nlohmann_json)
 set_target_properties(vpsim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 

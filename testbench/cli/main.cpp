@@ -13,6 +13,7 @@
 
 #include "sim/error.h"
 #include "testbench/cli/commands.h"
+#include "testbench/membench/mem_bench.h"
 
 int main(int argc, char** argv) {
   using namespace vpsim;
@@ -45,6 +46,23 @@ int main(int argc, char** argv) {
   compare->add_option("--gain", cmp_args.gain, "Error-image gain (|delta| x gain)")
       ->default_val(0.0);
 
+  std::string mb_pattern = "seq", mb_config;
+  MemBenchOptions mb_opt;
+  auto* mem_bench =
+      app.add_subcommand("mem-bench", "Drive the board memory alone: bandwidth, row hits, speed");
+  mem_bench->add_option("--pattern", mb_pattern, "Traffic: seq | random | slices")
+      ->check(CLI::IsMember({"seq", "random", "slices"}))
+      ->default_val("seq");
+  mem_bench->add_option("-c,--config", mb_config, "Hardware configuration YAML (memory: section)");
+  mem_bench->add_option("-p,--param", mb_opt.overrides, "Override memory.key=value");
+  mem_bench->add_option("--repeats", mb_opt.repeats, "Runs for the host-speed median")
+      ->default_val(5);
+  mem_bench->add_option("--requests", mb_opt.requests, "Requests per run (0 = pattern default)");
+  mem_bench->add_option("--stats", mb_opt.stats_json, "Write the counters as JSON");
+  mem_bench->add_option("--mem-trace", mb_opt.request_trace, "DRAMsim3-format request trace");
+  mem_bench->add_option("--cmd-trace", mb_opt.command_trace, "DDR command trace");
+  mem_bench->add_option("--vcd", mb_opt.vcd, "Waveforms of the memory channels");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -55,6 +73,7 @@ int main(int argc, char** argv) {
     if (*render) return run_render(render_args);
     if (*info) return run_info(info_args);
     if (*compare) return run_compare(cmp_args);
+    if (*mem_bench) return run_mem_bench(mb_pattern, mb_config, mb_opt);
     return run_default();
   } catch (const Error& e) {
     std::fflush(stdout);
