@@ -13,7 +13,10 @@
 #include <string>
 #include <vector>
 
+#include <memory>
+
 #include "pipelines/datapath.h"
+#include "sequencer/datapath_payload.h"
 #include "sim/image.h"
 #include "sim/scene.h"
 
@@ -42,6 +45,31 @@ struct FunctionalResult {
 };
 
 FunctionalResult render_functional(const Scene& scene, const pipelines::DatapathConfig& config);
+
+// The functional datapath driven slice by slice and sample by sample by someone else's
+// traversal (the cycle model's sequencer::DatapathPayload): prepare_slice(z_s) before a
+// slice's samples, sample(x_s, y_s, z_s) once per inside sample of a live ray, every ray's
+// samples in slice order. Each sample is computed exactly as render_functional computes it
+// (positions from the same DDA registers, the same stages), so a traversal that delivers the
+// functional model's inside samples in per-ray slice order yields the same codes and digest.
+class FunctionalPayload final : public sequencer::DatapathPayload {
+ public:
+  FunctionalPayload(const Scene& scene, const pipelines::DatapathConfig& config);
+  ~FunctionalPayload() override;
+  const char* name() const override { return "functional"; }
+  void prepare_slice(int zs) override;
+  bool sample(int xs, int ys, int zs) override;
+  // The functional model's inside test of sample (x_s, y_s, z_s): volume and crop box, on the
+  // fixed-point DDA position (for traversals that want to check their own).
+  bool inside(int xs, int ys, int zs) const;
+  int slices() const;  // sample slices z_s = 0 .. slices() - 1
+  // The image of what was composited so far (output codes, digest, stats).
+  FunctionalResult result() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 // Hex form of a digest (16 digits).
 std::string digest_hex(uint64_t digest);

@@ -532,11 +532,10 @@ class FunctionalRenderer {
     const int y_last = std::min(h_ - 1, static_cast<int>(std::floor(yhi)) + 2);
     if (y_first > y_last) return;
 
-    bool built = false;
-    const int pf = p_.pf, wb = p_.wb, nx = p_.nx, ny = p_.ny;
+    begin_slice(zs);
+    const int pf = p_.pf, nx = p_.nx, ny = p_.ny;
     const int64_t xslice = p_.ox + zs * p_.dxz, yslice = p_.oy + zs * p_.dyz;
     const int64_t dslice = p_.d0 + zs * p_.dDz;
-    int32_t s[NC];
     for (int ys = y_first; ys <= y_last; ++ys) {
       const int64_t xrow = xslice + ys * p_.dxy, yrow = yslice + ys * p_.dyy;
       const int64_t drow = dslice + ys * p_.dDy;
@@ -556,61 +555,100 @@ class FunctionalRenderer {
           ++st.samples_skipped_ert;
           continue;
         }
-        if (!built) {
-          voxel_stepper(zv, st);
-          built = true;
-        }
-        const CellWeight cx = cell_weight(xv, pf, wb, nx);
-        const CellWeight cy = cell_weight(yv, pf, wb, ny);
-        const std::size_t i00 = static_cast<std::size_t>(cy.i0) * nx + cx.i0;
-        const std::size_t i01 = static_cast<std::size_t>(cy.i0) * nx + cx.i1;
-        const std::size_t i10 = static_cast<std::size_t>(cy.i1) * nx + cx.i0;
-        const std::size_t i11 = static_cast<std::size_t>(cy.i1) * nx + cx.i1;
-        const int32_t* b00 = &slice_[i00 * NC];
-        const int32_t* b01 = &slice_[i01 * NC];
-        const int32_t* b10 = &slice_[i10 * NC];
-        const int32_t* b11 = &slice_[i11 * NC];
-        // The key channel from its compact copy (the same numbers as channel(kKey)).
-        auto key = [&]() {
-          return static_cast<int32_t>(lerp_code(lerp_code(key_[i00], key_[i01], cx.w, wb),
-                                                lerp_code(key_[i10], key_[i11], cx.w, wb), cy.w,
-                                                wb));
-        };
-        auto channel = [&](int k) {
-          return static_cast<int32_t>(lerp_code(lerp_code(b00[k], b01[k], cx.w, wb),
-                                                lerp_code(b10[k], b11[k], cx.w, wb), cy.w, wb));
-        };
-        ++st.samples;
-        // A sample whose alpha is 0 leaves the ray unchanged in these blend modes (the stages
-        // are pure functions): its remaining channels are not needed.
-        if (skip_zero_alpha_) {
-          if constexpr (NC == 7) {
-            if (p_.multi) {
-              int32_t v[4] = {0, 0, 0, 0};
-              for (int l = 0; l < p_.leaves; ++l) v[l] = channel(l);
-              if (classify_multi(v)[3] == 0) continue;
-            } else if (key() == 0) {
-              continue;
-            }
-          } else {
-            const int32_t v = key();
-            if (!p_.zero_alpha.empty()) {
-              if ((p_.zero_alpha[static_cast<uint32_t>(v) >> 6] >> (v & 63)) & 1) continue;
-            } else if ((p_.cfg.exact_classification ? classify(v)[3] : p_.classifier.alpha(v)) == 0)
-              continue;
-          }
-        }
-        for (int k = 0; k < NC; ++k) s[k] = channel(k);
-        if (process(pix, s, d, st)) ++st.rays_terminated;
+        if (sample_at(pix, xv, yv, d, st)) ++st.rays_terminated;
       }
     }
   }
 
+  // ---- Per-slice and per-sample steps (also the cycle model's payload) -------------------
+ public:
+  // The slice z_s whose samples follow (the voxelStepper runs at its first sample).
+  void begin_slice(int zs) {
+    if (zs == cur_zs_) return;
+    cur_zs_ = zs;
+    cur_zv_ = p_.oz + zs * p_.dzz;
+    built_ = false;
+  }
+
+  // One inside sample of a live ray at fixed-point position (x_v, y_v) and depth d of the
+  // current slice: interpolation and the per-sample pipeline. True when the ray terminates.
+  [[gnu::always_inline]] bool sample_at(RayAccumulator& pix, int64_t xv, int64_t yv, int64_t d,
+                                        FunctionalStats& st) {
+    const int pf = p_.pf, wb = p_.wb, nx = p_.nx, ny = p_.ny;
+    int32_t s[NC];
+    if (!built_) {
+      voxel_stepper(cur_zv_, st);
+      built_ = true;
+    }
+    const CellWeight cx = cell_weight(xv, pf, wb, nx);
+    const CellWeight cy = cell_weight(yv, pf, wb, ny);
+    const std::size_t i00 = static_cast<std::size_t>(cy.i0) * nx + cx.i0;
+    const std::size_t i01 = static_cast<std::size_t>(cy.i0) * nx + cx.i1;
+    const std::size_t i10 = static_cast<std::size_t>(cy.i1) * nx + cx.i0;
+    const std::size_t i11 = static_cast<std::size_t>(cy.i1) * nx + cx.i1;
+    const int32_t* b00 = &slice_[i00 * NC];
+    const int32_t* b01 = &slice_[i01 * NC];
+    const int32_t* b10 = &slice_[i10 * NC];
+    const int32_t* b11 = &slice_[i11 * NC];
+    // The key channel from its compact copy (the same numbers as channel(kKey)).
+    auto key = [&]() {
+      return static_cast<int32_t>(lerp_code(lerp_code(key_[i00], key_[i01], cx.w, wb),
+                                            lerp_code(key_[i10], key_[i11], cx.w, wb), cy.w, wb));
+    };
+    auto channel = [&](int k) {
+      return static_cast<int32_t>(lerp_code(lerp_code(b00[k], b01[k], cx.w, wb),
+                                            lerp_code(b10[k], b11[k], cx.w, wb), cy.w, wb));
+    };
+    ++st.samples;
+    // A sample whose alpha is 0 leaves the ray unchanged in these blend modes (the stages
+    // are pure functions): its remaining channels are not needed.
+    if (skip_zero_alpha_) {
+      if constexpr (NC == 7) {
+        if (p_.multi) {
+          int32_t v[4] = {0, 0, 0, 0};
+          for (int l = 0; l < p_.leaves; ++l) v[l] = channel(l);
+          if (classify_multi(v)[3] == 0) return false;
+        } else if (key() == 0) {
+          return false;
+        }
+      } else {
+        const int32_t v = key();
+        if (!p_.zero_alpha.empty()) {
+          if ((p_.zero_alpha[static_cast<uint32_t>(v) >> 6] >> (v & 63)) & 1) return false;
+        } else if ((p_.cfg.exact_classification ? classify(v)[3] : p_.classifier.alpha(v)) == 0)
+          return false;
+      }
+    }
+    for (int k = 0; k < NC; ++k) s[k] = channel(k);
+    return process(pix, s, d, st);
+  }
+
+  // The same for a sample given by its sample-space coordinates (the cycle model's payload):
+  // positions and depth from the DDA registers, exactly as the stepper reaches them.
+  bool sample_xyz(std::vector<RayAccumulator>& px, int xs, int ys, int zs, FunctionalStats& st) {
+    begin_slice(zs);
+    const int64_t xv = p_.ox + zs * p_.dxz + ys * p_.dxy + xs * p_.dxx;
+    const int64_t yv = p_.oy + zs * p_.dyz + ys * p_.dyy + xs * p_.dyx;
+    const int64_t d = p_.d0 + zs * p_.dDz + ys * p_.dDy + xs * p_.dDx;
+    RayAccumulator& pix = px[static_cast<std::size_t>(ys) * w_ + xs];
+    if (pix.done) {
+      ++st.samples_skipped_ert;
+      return true;
+    }
+    const bool t = sample_at(pix, xv, yv, d, st);
+    if (t) ++st.rays_terminated;
+    return t;
+  }
+
+ private:
   Datapath& p_;
   const Volume& vol_;
   int w_, h_;
   bool skip_zero_alpha_ = false;
   bool ert_ = false;
+  int cur_zs_ = -1;
+  int64_t cur_zv_ = 0;
+  bool built_ = false;
   bool same_field_ = true;  // gradient from the classified field (plane values reusable)
   VoxelSlice cache_[2];
   Plane planes_[4];
@@ -639,22 +677,11 @@ std::string digest_hex(uint64_t digest) {
   return s;
 }
 
-FunctionalResult render_functional(const Scene& scene, const DatapathConfig& config) {
-  const auto t0 = std::chrono::steady_clock::now();
-  Datapath p = make_datapath(scene, config);
-  const int w = scene.camera.width, h = scene.camera.height;
-  std::vector<RayAccumulator> px(static_cast<std::size_t>(w) * h);
-  FunctionalResult res;
+// Output pixels, codes, digest and metadata from the ray accumulators.
+void finish_result(const Datapath& p, const Scene& scene, const DatapathConfig& config,
+                   const std::vector<RayAccumulator>& px, FunctionalResult& res) {
   FunctionalStats& st = res.stats;
-  st.rays = px.size();
-  st.slices = p.view.last_slice;
-  if (p.classify_first || p.multi) {
-    FunctionalRenderer<7> r(p, *scene.volume, w, h);
-    r.render(px, st);
-  } else {
-    FunctionalRenderer<4> r(p, *scene.volume, w, h);
-    r.render(px, st);
-  }
+  const int w = scene.camera.width, h = scene.camera.height;
   st.xy_multiplies = st.samples * (p.classify_first || p.multi ? 7 : 4) * 3;
 
   // Output pixels.
@@ -690,7 +717,6 @@ FunctionalResult render_functional(const Scene& scene, const DatapathConfig& con
     img.depth[i] = a.have_depth ? dc / dfull : p.depth_far;
   }
   res.digest = fnv1a(res.codes);
-  st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   img.metadata["mode"] = "functional";
   img.metadata["samples"] = std::to_string(st.samples);
   img.metadata["samples_skipped_ert"] = std::to_string(st.samples_skipped_ert);
@@ -698,7 +724,95 @@ FunctionalResult render_functional(const Scene& scene, const DatapathConfig& con
   img.metadata["slices"] = std::to_string(st.slices);
   img.metadata["datapath"] = config.describe();
   img.metadata["digest"] = digest_hex(res.digest);
-  img.metadata["host_seconds"] = std::to_string(st.seconds);
+}
+
+FunctionalResult render_functional(const Scene& scene, const DatapathConfig& config) {
+  const auto t0 = std::chrono::steady_clock::now();
+  Datapath p = make_datapath(scene, config);
+  const int w = scene.camera.width, h = scene.camera.height;
+  std::vector<RayAccumulator> px(static_cast<std::size_t>(w) * h);
+  FunctionalResult res;
+  FunctionalStats& st = res.stats;
+  st.rays = px.size();
+  st.slices = p.view.last_slice;
+  if (p.classify_first || p.multi) {
+    FunctionalRenderer<7> r(p, *scene.volume, w, h);
+    r.render(px, st);
+  } else {
+    FunctionalRenderer<4> r(p, *scene.volume, w, h);
+    r.render(px, st);
+  }
+  finish_result(p, scene, config, px, res);
+  res.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  res.image.metadata["host_seconds"] = std::to_string(res.stats.seconds);
+  return res;
+}
+
+struct FunctionalPayload::Impl {
+  const Scene& scene;
+  DatapathConfig config;
+  Datapath p;
+  std::vector<RayAccumulator> px;
+  FunctionalStats st;
+  std::unique_ptr<FunctionalRenderer<4>> r4;
+  std::unique_ptr<FunctionalRenderer<7>> r7;
+  Impl(const Scene& s, const DatapathConfig& c)
+      : scene(s),
+        config(c),
+        p(make_datapath(s, c)),
+        px(static_cast<std::size_t>(s.camera.width) * s.camera.height) {
+    st.rays = px.size();
+    st.slices = p.view.last_slice;
+    if (p.classify_first || p.multi) {
+      r7 = std::make_unique<FunctionalRenderer<7>>(p, *s.volume, s.camera.width, s.camera.height);
+    } else {
+      r4 = std::make_unique<FunctionalRenderer<4>>(p, *s.volume, s.camera.width, s.camera.height);
+    }
+  }
+};
+
+FunctionalPayload::FunctionalPayload(const Scene& scene, const DatapathConfig& config)
+    : impl_(std::make_unique<Impl>(scene, config)) {}
+FunctionalPayload::~FunctionalPayload() = default;
+
+void FunctionalPayload::prepare_slice(int zs) {
+  if (impl_->r4) {
+    impl_->r4->begin_slice(zs);
+  } else {
+    impl_->r7->begin_slice(zs);
+  }
+}
+
+bool FunctionalPayload::sample(int xs, int ys, int zs) {
+  Impl& m = *impl_;
+  return m.r4 ? m.r4->sample_xyz(m.px, xs, ys, zs, m.st) : m.r7->sample_xyz(m.px, xs, ys, zs, m.st);
+}
+
+bool FunctionalPayload::inside(int xs, int ys, int zs) const {
+  const Datapath& p = impl_->p;
+  const int64_t xv = p.ox + zs * p.dxz + ys * p.dxy + xs * p.dxx;
+  const int64_t yv = p.oy + zs * p.dyz + ys * p.dyy + xs * p.dyx;
+  const int64_t zv = p.oz + zs * p.dzz;
+  if (xv < 0 || xv > p.xmax || yv < 0 || yv > p.ymax) return false;
+  if (!p.crop) return true;
+  int64_t u[3];
+  const auto& ax = p.view.axis;
+  u[ax[0]] = xv;
+  u[ax[1]] = yv;
+  u[ax[2]] = p.view.flip[2] ? (static_cast<int64_t>(p.nz - 1) << p.pf) - zv : zv;
+  for (int a = 0; a < 3; ++a)
+    if (u[a] < p.crop_lo[a] || u[a] > p.crop_hi[a]) return false;
+  return true;
+}
+
+int FunctionalPayload::slices() const {
+  return impl_->p.view.last_slice;
+}
+
+FunctionalResult FunctionalPayload::result() const {
+  FunctionalResult res;
+  res.stats = impl_->st;
+  finish_result(impl_->p, impl_->scene, impl_->config, impl_->px, res);
   return res;
 }
 
