@@ -133,6 +133,11 @@ struct Shading {
 enum class BlendMode { FrontToBack, BackToFront, Mip, MinIp, SumAndCount };
 enum class DepthOutput { FirstNonZero, Termination };
 
+// Gradient filter at voxels, per axis, neighbours clamped to the volume:
+//   CentralDifference  (v(u + 1) - v(u - 1)) / 2
+//   ForwardDifference  v(u + 1) - v(u)          (intermediate difference, half a voxel ahead)
+enum class GradientFilter { CentralDifference, ForwardDifference };
+
 struct Blend {
   BlendMode mode = BlendMode::FrontToBack;
   // Compositing modes: colour is weighted by the sample's alpha in the blend equation
@@ -226,6 +231,7 @@ struct Scene {
   GradientModulation gradient_modulation;
   SampleFilters filters;
   DepthOutput depth_output = DepthOutput::FirstNonZero;
+  GradientFilter gradient_filter = GradientFilter::CentralDifference;
 
   // VP * P * V * M * C (voxel -> image), Eq. 1's left-hand side.
   dmat4 voxel_to_image() const { return camera.object_to_image() * correction; }

@@ -67,6 +67,7 @@ struct Datapath {
   // Interpolate-first, one table: bit v set when the table alpha at interpolated value v is 0
   // (a host-side image of classifier.alpha(v) == 0 over every value code; empty when not used).
   std::vector<uint64_t> zero_alpha;
+  bool forward_gradient = false;
   OpacityCorrector opacity;
   GradientCorrector gcorr;
   PhongTerms phong;
@@ -113,6 +114,8 @@ Datapath make_datapath(const Scene& s, const DatapathConfig& cfg) {
   const std::size_t nwords = std::size_t{1} << vol.word_bits;
   p.value_of.resize(nwords);
   for (std::size_t w = 0; w < nwords; ++w) p.value_of[w] = static_cast<uint16_t>(fx(w));
+
+  p.forward_gradient = s.gradient_filter == GradientFilter::ForwardDifference;
 
   // Classification.
   p.classify_first = s.classification.order == ClassifyOrder::ClassifyFirst;
@@ -192,8 +195,12 @@ Datapath make_datapath(const Scene& s, const DatapathConfig& cfg) {
   p.gm = s.gradient_modulation;
   p.need_magnitude = p.gm.any() || s.filters.gradient_magnitude.enabled;
   if (p.need_magnitude) {
-    const double value_scale = fx.fraction ? 1.0 / 65535.0 : 1.0;
-    const double scale = std::ldexp(0.5 * value_scale, p.gcorr.exponent() - cfg.gcorr_frac - p.up);
+    // the gradient field's value scale, the filter's factor (1/2 for central differences)
+    const bool gfrac = s.fields[p.cls.shading_field()].format == FieldFormat::UnsignedFraction;
+    const double value_scale = gfrac ? 1.0 / 65535.0 : 1.0;
+    const double filter_scale = p.forward_gradient ? 1.0 : 0.5;
+    const double scale =
+        std::ldexp(filter_scale * value_scale, p.gcorr.exponent() - cfg.gcorr_frac - p.up);
     p.gmu = GradientMagnitudeUnit(scale, p.gm, cfg.gm_table_size);
   }
   const SampleFilters& sf = s.filters;
@@ -259,6 +266,7 @@ class FunctionalRenderer {
                        !(k.ert && k.ert_code == 0);
     ert_ = k.ert;
     same_field_ = p.cls.shading_field() == p.cls.field;
+    forward_ = p.forward_gradient;
   }
 
   void render(std::vector<RayAccumulator>& px, FunctionalStats& st) {
@@ -335,9 +343,15 @@ class FunctionalRenderer {
       for (int xv = 0; xv < nx; ++xv, out += NC) {
         const int xu = xv + 1 < nx ? xv + 1 : xv, xd = xv > 0 ? xv - 1 : xv;
         int32_t d[3];
-        d[a0] = central_difference(v[xu], v[xd]);
-        d[a1] = central_difference(vyu[xv], vyd[xv]);
-        d[a2] = central_difference(vzu[xv], vzd[xv]);
+        if (forward_) {  // forward (intermediate) difference: up - centre
+          d[a0] = central_difference(v[xu], v[xv]);
+          d[a1] = central_difference(vyu[xv], v[xv]);
+          d[a2] = central_difference(vzu[xv], v[xv]);
+        } else {
+          d[a0] = central_difference(v[xu], v[xd]);
+          d[a1] = central_difference(vyu[xv], vyd[xv]);
+          d[a2] = central_difference(vzu[xv], vzd[xv]);
+        }
         if constexpr (NC == 7) {
           const uint16_t word = pc.word[row + xv];
           if (p_.multi) {
@@ -649,7 +663,9 @@ class FunctionalRenderer {
   int cur_zs_ = -1;
   int64_t cur_zv_ = 0;
   bool built_ = false;
-  bool same_field_ = true;  // gradient from the classified field (plane values reusable)
+  bool same_field_ = true;
+  bool forward_ = false;  // GradientFilter::ForwardDifference  // gradient from the classified
+                          // field (plane values reusable)
   VoxelSlice cache_[2];
   Plane planes_[4];
   std::vector<int32_t> bzs_;

@@ -109,6 +109,7 @@ struct Pipeline {
   std::vector<double> leaf_scale;
   std::array<std::array<CombineOp, 4>, 3> ops{};
   std::vector<double> grad_value_of;  // field value of each word for the gradient
+  bool forward_gradient = false;      // GradientFilter::ForwardDifference
 
   // shading
   bool shade = false;
@@ -302,6 +303,7 @@ inline Pipeline make_pipeline(const Scene& s, const ViewSetup& view) {
     values_of(s.fields[cls.shading_field()], p.grad_value_of);
   }
 
+  p.forward_gradient = s.gradient_filter == GradientFilter::ForwardDifference;
   p.classify_first = s.classification.order == ClassifyOrder::ClassifyFirst;
   p.cf_weighted = s.classification.opacity_weighted;
   if (p.classify_first) {
@@ -372,7 +374,8 @@ inline void voxel_record(const Pipeline& p, int x, int y, int z, Rec& out) {
   for (int a = 0; a < 3; ++a) {
     const std::ptrdiff_t up = u[a] + 1 < p.dims[a] ? p.stride[a] : 0;
     const std::ptrdiff_t dn = u[a] > 0 ? p.stride[a] : 0;
-    g[a] = 0.5 * (gval[w[i + up]] - gval[w[i - dn]]);
+    g[a] = p.forward_gradient ? gval[w[i + up]] - gval[w[i]]
+                              : 0.5 * (gval[w[i + up]] - gval[w[i - dn]]);
   }
   if (p.classify_first) {
     const Rec& c = p.rgba_of[w[i]];

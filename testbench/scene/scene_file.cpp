@@ -548,6 +548,9 @@ Scene parse_scene(const std::string& text, const std::string& source, const fs::
                               "first_nonzero") == "termination"
                        ? DepthOutput::Termination
                        : DepthOutput::FirstNonZero;
+  s.gradient_filter = top.choice("gradient_filter", {"central", "forward"}, "central") == "forward"
+                          ? GradientFilter::ForwardDifference
+                          : GradientFilter::CentralDifference;
   top.finish();
   return s;
 }

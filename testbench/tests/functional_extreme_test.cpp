@@ -197,3 +197,22 @@ TEST(FunctionalExtreme, DigestIsStableAndDatapathSensitive) {
 
 }  // namespace
 }  // namespace vpsim
+
+namespace vpsim {
+namespace {
+
+TEST(FunctionalGradientFilter, ForwardDifferenceAgainstTheGolden) {
+  Scene s = base_scene("gradient_filter: forward\n");
+  ASSERT_EQ(s.gradient_filter, GradientFilter::ForwardDifference);
+  s.gradient_modulation.opacity = true;  // exercises the magnitude scale of the filter
+  s.gradient_modulation.full_scale = 0.05;
+  const Image g = render_golden(s);
+  EXPECT_LE(max_lsb(render_functional(s, DatapathConfig{}).image, g), 4.0);
+  Scene c = s;
+  c.gradient_filter = GradientFilter::CentralDifference;
+  EXPECT_GT(max_lsb(render_golden(c), g), 4.0);  // the filter matters
+  EXPECT_LE(max_lsb(render_functional(c, DatapathConfig{}).image, render_golden(c)), 4.0);
+}
+
+}  // namespace
+}  // namespace vpsim
