@@ -337,21 +337,18 @@ class FunctionalRenderer {
       const std::size_t row = static_cast<std::size_t>(yv) * nx;
       const uint16_t* v = pc.value.data() + row;
       const uint16_t* vyu = v + (yv + 1 < ny ? nx : 0);
-      const uint16_t* vyd = v - (yv > 0 ? nx : 0);
+      // The "down" neighbours: u - 1 for central differences, u itself for forward ones.
+      const bool fw = forward_;
+      const uint16_t* vyd = fw ? v : v - (yv > 0 ? nx : 0);
       const uint16_t* vzu = pu.value.data() + row;
-      const uint16_t* vzd = pd.value.data() + row;
+      const uint16_t* vzd = (fw ? pc : pd).value.data() + row;
+      const int back = fw ? 0 : 1;
       for (int xv = 0; xv < nx; ++xv, out += NC) {
-        const int xu = xv + 1 < nx ? xv + 1 : xv, xd = xv > 0 ? xv - 1 : xv;
+        const int xu = xv + 1 < nx ? xv + 1 : xv, xd = xv >= back ? xv - back : xv;
         int32_t d[3];
-        if (forward_) {  // forward (intermediate) difference: up - centre
-          d[a0] = central_difference(v[xu], v[xv]);
-          d[a1] = central_difference(vyu[xv], v[xv]);
-          d[a2] = central_difference(vzu[xv], v[xv]);
-        } else {
-          d[a0] = central_difference(v[xu], v[xd]);
-          d[a1] = central_difference(vyu[xv], vyd[xv]);
-          d[a2] = central_difference(vzu[xv], vzd[xv]);
-        }
+        d[a0] = central_difference(v[xu], v[xd]);
+        d[a1] = central_difference(vyu[xv], vyd[xv]);
+        d[a2] = central_difference(vzu[xv], vzd[xv]);
         if constexpr (NC == 7) {
           const uint16_t word = pc.word[row + xv];
           if (p_.multi) {
