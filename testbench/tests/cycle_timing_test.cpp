@@ -129,6 +129,31 @@ TEST(CycleTiming, EarlyTerminationSavesCyclesAndCountsSamples) {
   EXPECT_EQ(early.samples + early.skipped_ert + early.skipped_leap, early.positions);
 }
 
+TEST(CycleTiming, PipelineLatencyIsHiddenByLargeSectionsAndExposedBySmallOnes) {
+  // Sections of 2x2 rays: a ray's next sample waits for the previous one to leave the
+  // compositor, so every extra cycle of latency costs the same number of frame cycles.
+  const Scene tiny = scene_with({"volume.phantom.size=[16,16,16]", "camera.image=[16,16]"});
+  auto cycles = [&](const Scene& s, int lat, std::vector<std::string> o) {
+    o.push_back("latency.compositing=" + std::to_string(lat));
+    return run(s, config(o)).cycles;
+  };
+  const std::vector<std::string> small = {"section.width=2", "section.height=2"};
+  const auto a = cycles(tiny, 3, small), b = cycles(tiny, 13, small), c = cycles(tiny, 23, small);
+  std::printf("2x2 sections: %llu, %llu, %llu cycles at compositing latency 3, 13, 23\n",
+              (unsigned long long)a, (unsigned long long)b, (unsigned long long)c);
+  EXPECT_GT(b, a + 10 * 64);  // at least 10 cycles per section
+  EXPECT_EQ(c - b, b - a);    // exactly linear in the latency
+  // 32x32 sections on the compute-bound scene: the latency hides behind the other rays of
+  // the section; it shows only in sections at the volume's silhouette, where few rays are
+  // inside, and at section ends.
+  const Scene s = compute_bound_scene();
+  const auto d = cycles(s, 3, {}), e = cycles(s, 23, {});
+  std::printf("32x32 sections: %llu, %llu cycles at compositing latency 3, 23\n",
+              (unsigned long long)d, (unsigned long long)e);
+  EXPECT_GT(e, d);
+  EXPECT_LT(double(e - d), 0.03 * double(d));
+}
+
 TEST(CycleTiming, MisSizedBufferIsADeadlockReport) {
   // A shaded slice reads up to three slabs; a buffer of one slab (k = 0) can never hold them.
   const Scene s = scene_with({"volume.phantom.size=[32,32,32]", "camera.image=[48,48]"});
