@@ -54,7 +54,12 @@ ChipConfig ChipConfig::from_params(const Params& p) {
 
 ChipConfig ChipConfig::load(const std::string& path, const std::vector<std::string>& overrides) {
   Params p = path.empty() ? Params() : Params::from_yaml_file(path);
-  for (const auto& o : overrides) p.set_override(o);
+  for (const auto& o : overrides) {
+    const auto eq = o.find('=');
+    if (eq == std::string::npos || eq == 0)
+      fail("BadParam", "hardware override '{}' is not of the form key=value", o);
+    p.set(o.substr(0, eq), o.substr(eq + 1), "--hw " + o);
+  }
   ChipConfig c = from_params(p);
   p.check_all_used();
   return c;
