@@ -26,3 +26,18 @@ TEST(CycleIdentity, EmbeddedDefaultSceneOverArchitecturalConfigurations) {
 
 }  // namespace
 }  // namespace vpsim
+
+namespace vpsim {
+namespace {
+
+TEST(CycleIdentity, BackToFrontCroppedAndThinSlicesOverArchitecturalConfigurations) {
+  cycle_check::check_scene(default_scene({"volume.phantom.size=[64,64,64]", "camera.image=[80,80]",
+                                          "blend.mode=back_to_front", "crop.lo=[8,4,10]",
+                                          "crop.hi=[50,60,40]", "z_sampling=0.7"}));
+  cycle_check::check_scene(
+      default_scene({"volume.phantom.size=[48,40,56]", "camera.image=[72,64]", "camera.azimuth=160",
+                     "camera.elevation=70", "z_sampling=3", "shading.enabled=false"}));
+}
+
+}  // namespace
+}  // namespace vpsim
