@@ -16,6 +16,11 @@ struct RenderArgs {
   std::vector<std::string> overrides;  // -p key=value
   bool no_png = false;
   bool quiet = false;
+  // Bit-true tiers (functional, cycle):
+  std::vector<std::string> datapath;  // -d name=value (docs/datapath.md)
+  std::string reference;              // --reference golden: error report against the golden
+  bool attribution = false;           // --attribution: per-stage error attribution
+  std::string error_image;            // --error-image (default <output>-error.png)
 };
 void add_render_options(CLI::App& cmd, RenderArgs& args, bool scene_required);
 int run_render(const RenderArgs& args);

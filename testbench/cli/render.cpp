@@ -1,11 +1,10 @@
 // `vpsim render` and the default run: load a scene, render it in the chosen tier, write the
 // EXR (with metadata) and the PNG preview, print a summary and the end-of-run line.
 #include <fmt/format.h>
-#include <unistd.h>
 
 #include <chrono>
-#include <ctime>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 
 #include "sequencer/host/view_setup.h"
@@ -20,17 +19,6 @@
 namespace vpsim {
 namespace fs = std::filesystem;
 
-namespace {
-// Options of --mode functional (kept here until RenderArgs carries them).
-struct FunctionalOptions {
-  std::string reference;              // "" or "golden"
-  std::vector<std::string> datapath;  // -d name=value
-  bool attribution = false;           // per-stage error attribution
-  std::string error_image;            // error image path (default <output>-error.png)
-};
-FunctionalOptions g_fn;
-}  // namespace
-
 void add_render_options(CLI::App& cmd, RenderArgs& a, bool scene_required) {
   auto* s = cmd.add_option("scene", a.scene, "Scene file (YAML, see docs/scene.md)");
   if (scene_required) s->required();
@@ -44,20 +32,46 @@ void add_render_options(CLI::App& cmd, RenderArgs& a, bool scene_required) {
   cmd.add_option("-p,--param", a.overrides, "Scene override key.path=value (repeatable)");
   cmd.add_flag("--no-png", a.no_png, "Do not write the PNG preview");
   cmd.add_flag("-q,--quiet", a.quiet, "Print only the end-of-run line");
-  cmd.add_option("--reference", g_fn.reference,
-                 "functional: compare with a reference render and print the error report")
+  cmd.add_option("--reference", a.reference,
+                 "functional/cycle: compare with a golden render and print the error report")
       ->check(CLI::IsMember({"golden"}));
-  cmd.add_option("-d,--datapath", g_fn.datapath,
-                 "functional: datapath parameter name=value (repeatable, docs/datapath.md)");
-  cmd.add_flag("--attribution", g_fn.attribution,
-               "functional with --reference: per-stage error attribution (one re-render per "
-               "stage)");
-  add_cycle_options(cmd);  // --stats, --vcd, --vcd-window, --hw (testbench/cycle)
-  cmd.add_option("--error-image", g_fn.error_image,
-                 "functional with --reference: error image (default <output>-error.png)");
+  cmd.add_option("-d,--datapath", a.datapath,
+                 "functional/cycle: datapath parameter name=value (repeatable, docs/datapath.md)");
+  cmd.add_flag("--attribution", a.attribution,
+               "with --reference: per-stage error attribution (one re-render per stage)");
+  cmd.add_option("--error-image", a.error_image,
+                 "with --reference: error image (default <output>-error.png)");
+  add_cycle_options(cmd);  // --stats, --vcd, --vcd-window, --mem-trace, --hw (testbench/cycle)
 }
 
 namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Metadata every tier records, then the EXR and (unless --no-png) the PNG beside it.
+void write_outputs(Image& img, const Scene& scene, const RenderArgs& a, uint64_t samples,
+                   double secs, const fs::path& exr) {
+  img.metadata["vpsim.scene"] = scene.source;
+  img.metadata["vpsim.scene_hash"] = scene.hash;
+  img.metadata["vpsim.mode"] = a.mode;
+  img.metadata["vpsim.samples"] = std::to_string(samples);
+  img.metadata["vpsim.host_seconds"] = fmt::format("{:.6f}", secs);
+  write_exr(img, exr);
+  fs::path png = exr;
+  png.replace_extension(".png");
+  if (!a.no_png) write_png(img, png);
+  if (!a.quiet) fmt::print("wrote {}{}\n", exr.string(), a.no_png ? "" : " and " + png.string());
+}
+
+// End-of-run line (ARCHITECTURE §6). Untimed tiers have no simulated cycles.
+void print_end_of_run(const std::string& cycles, uint64_t samples, double secs) {
+  const double rate = secs > 0 ? samples / secs : 0.0;
+  fmt::print("vpsim: cycles {}, samples {}, host {:.3f} s, {:.3g} samples/s, {:.3g}x slower "
+             "than silicon (1e9 samples/s)\n",
+             cycles, samples, secs, rate, rate > 0 ? 1e9 / rate : 0.0);
+}
 
 void print_error(const char* what, const ErrorStats& e) {
   fmt::print(
@@ -66,78 +80,88 @@ void print_error(const char* what, const ErrorStats& e) {
       what, e.mae, e.rmse, e.psnr, e.max_lsb, e.max_x, e.max_y, "RGBA"[e.max_channel]);
 }
 
-int render_functional_mode(const Scene& scene, const RenderArgs& a, const fs::path& exr) {
+// --reference golden for the bit-true tiers: error report, error image, attribution.
+void report_against_golden(const Scene& scene, const RenderArgs& a,
+                           const pipelines::DatapathConfig& cfg, const Image& img,
+                           const fs::path& exr) {
+  if (a.reference != "golden") {
+    if (a.attribution) fail("BadOption", "--attribution needs --reference golden");
+    return;
+  }
+  GoldenStats gs;
+  const Image ref = render_golden(scene, &gs);
+  Image err;
+  const bool sum = scene.blend.mode == BlendMode::SumAndCount;
+  const ErrorStats e = compare_images(img, ref, cfg.output_bits, sum, &err);
+  fs::path ep = a.error_image;
+  if (ep.empty()) ep = fs::path(exr).replace_extension("").string() + "-error.png";
+  write_png(err, ep);
+  print_error("error vs golden", e);
+  fmt::print("wrote error image {} (|d| x16)\n", ep.string());
+  if (!a.attribution) return;
+  fmt::print("per-stage attribution (each stage alone in its exact form):\n");
+  fmt::print("  {:<15} {:>10} {:>10} {:>8}  {}\n", "stage", "RMSE", "max LSB", "share",
+             "exact form");
+  for (const StageShare& s : attribute_error(scene, cfg, ref, e))
+    fmt::print("  {:<15} {:>10.4f} {:>10.3f} {:>7.1f}%  {}\n", s.stage, s.error.rmse,
+               s.error.max_lsb, 100.0 * s.share, s.description);
+}
+
+pipelines::DatapathConfig datapath_config(const RenderArgs& a) {
   pipelines::DatapathConfig cfg;
-  for (const std::string& d : g_fn.datapath) pipelines::set_datapath_param(cfg, d);
-  if (!a.quiet) fmt::print("{}\ndatapath: {}\n", describe_scene(scene), cfg.describe());
+  for (const std::string& d : a.datapath) pipelines::set_datapath_param(cfg, d);
+  return cfg;
+}
+
+int render_functional_mode(const Scene& scene, const RenderArgs& a, const fs::path& exr) {
+  const pipelines::DatapathConfig cfg = datapath_config(a);
+  if (!a.quiet) fmt::print("datapath: {}\n", cfg.describe());
   const auto t0 = std::chrono::steady_clock::now();
   const std::clock_t c0 = std::clock();
   FunctionalResult res = render_functional(scene, cfg);
   const double cpu = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
-  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  Image& img = res.image;
-  img.metadata["vpsim.scene"] = scene.source;
-  img.metadata["vpsim.scene_hash"] = scene.hash;
-  img.metadata["vpsim.mode"] = a.mode;
-  img.metadata["vpsim.samples"] = std::to_string(res.stats.samples);
-  img.metadata["vpsim.host_seconds"] = fmt::format("{:.6f}", secs);
-  img.metadata["vpsim.digest"] = digest_hex(res.digest);
-  write_exr(img, exr);
-  fs::path png = exr;
-  png.replace_extension(".png");
-  if (!a.no_png) write_png(img, png);
+  const double secs = seconds_since(t0);
+  res.image.metadata["vpsim.digest"] = digest_hex(res.digest);
   if (!a.quiet) {
     fmt::print(
         "rendered {}x{} in mode functional: {} samples ({} skipped by early "
         "termination), {} shaded\n",
-        img.width, img.height, res.stats.samples, res.stats.samples_skipped_ert, res.stats.shaded);
+        res.image.width, res.image.height, res.stats.samples, res.stats.samples_skipped_ert,
+        res.stats.shaded);
     fmt::print("digest {}\n", digest_hex(res.digest));
     fmt::print("functional host time {:.3f} s wall, {:.3f} s CPU ({:.3g} samples per CPU "
                "second)\n",
                secs, cpu, cpu > 0 ? res.stats.samples / cpu : 0.0);
-    fmt::print("wrote {}{}\n", exr.string(), a.no_png ? "" : " and " + png.string());
   }
-  if (g_fn.reference == "golden") {
-    GoldenStats gs;
-    const Image ref = render_golden(scene, &gs);
-    Image err;
-    const bool sum = scene.blend.mode == BlendMode::SumAndCount;
-    const ErrorStats e = compare_images(img, ref, cfg.output_bits, sum, &err);
-    fs::path ep = g_fn.error_image;
-    if (ep.empty()) ep = fs::path(exr).replace_extension("").string() + "-error.png";
-    write_png(err, ep);
-    print_error("error vs golden", e);
-    fmt::print("wrote error image {} (|d| x16)\n", ep.string());
-    if (g_fn.attribution) {
-      fmt::print("per-stage attribution (each stage alone in its exact form):\n");
-      fmt::print("  {:<15} {:>10} {:>10} {:>8}  {}\n", "stage", "RMSE", "max LSB", "share",
-                 "exact form");
-      for (const StageShare& s : attribute_error(scene, cfg, ref, e))
-        fmt::print("  {:<15} {:>10.4f} {:>10.3f} {:>7.1f}%  {}\n", s.stage, s.error.rmse,
-                   s.error.max_lsb, 100.0 * s.share, s.description);
-    }
-  } else if (g_fn.attribution) {
-    fail("BadOption", "--attribution needs --reference golden");
-  }
-  const double rate = secs > 0 ? res.stats.samples / secs : 0.0;
-  fmt::print(
-      "vpsim: cycles n/a ({} is untimed), samples {}, host {:.3f} s, {:.3g} samples/s, "
-      "{:.3g}x slower than silicon (1e9 samples/s)\n",
-      a.mode, res.stats.samples, secs, rate, rate > 0 ? 1e9 / rate : 0.0);
+  write_outputs(res.image, scene, a, res.stats.samples, secs, exr);
+  report_against_golden(scene, a, cfg, res.image, exr);
+  print_end_of_run(fmt::format("n/a ({} is untimed)", a.mode), res.stats.samples, secs);
+  return 0;
+}
+
+// The chip runs the functional model's per-slice and per-sample steps as its datapath
+// payload, so the image is bit-identical to --mode functional (cycle_image_identity_test).
+int render_cycle_mode(const Scene& scene, const RenderArgs& a, const fs::path& exr) {
+  const pipelines::DatapathConfig cfg = datapath_config(a);
+  if (!a.quiet) fmt::print("datapath: {}\n", cfg.describe());
+  FunctionalPayload payload(scene, cfg);
+  const CycleRun r = run_cycle_render(scene, a.hw_config, cfg, payload, a.quiet);
+  FunctionalResult res = payload.result();
+  res.image.metadata["vpsim.digest"] = digest_hex(res.digest);
+  res.image.metadata["vpsim.cycles"] = std::to_string(r.report.cycles);
+  if (!a.quiet) fmt::print("digest {}\n", digest_hex(res.digest));
+  write_outputs(res.image, scene, a, r.report.samples, r.seconds, exr);
+  report_against_golden(scene, a, cfg, res.image, exr);
+  print_end_of_run(std::to_string(r.report.cycles), r.report.samples, r.seconds);
   return 0;
 }
 
 int render_scene(const Scene& scene, const RenderArgs& a, const fs::path& exr) {
-  if (a.mode == "functional") {
-    if (!a.hw_config.empty())
-      fail("ModeUnavailable", "-c {}: a hardware configuration applies to --mode cycle only",
-           a.hw_config);
-    return render_functional_mode(scene, a, exr);
-  }
-  if (!g_fn.reference.empty() || !g_fn.datapath.empty() || g_fn.attribution)
-    fail("BadOption", "--reference, --datapath and --attribution apply to --mode functional");
-  if (a.mode == "cycle") return run_cycle_render(scene, a.hw_config, exr.string(), a.quiet);
-  if (!a.hw_config.empty())
+  const bool bit_true = a.mode == "functional" || a.mode == "cycle";
+  if (!bit_true && (!a.reference.empty() || !a.datapath.empty() || a.attribution))
+    fail("BadOption", "--reference, --datapath and --attribution apply to the bit-true modes "
+         "(functional, cycle)");
+  if (a.mode != "cycle" && !a.hw_config.empty())
     fail("ModeUnavailable", "-c {}: a hardware configuration applies to --mode cycle only",
          a.hw_config);
   // Every tier renders only views the chip accepts (the host view setup refuses the rest:
@@ -150,33 +174,18 @@ int render_scene(const Scene& scene, const RenderArgs& a, const fs::path& exr) {
         "xyz"[view.axis[2]], view.flip[2] ? " (flipped)" : "", view.last_slice,
         view.voxels_per_pixel, view.sample_spacing_object);
   }
+  if (a.mode == "functional") return render_functional_mode(scene, a, exr);
+  if (a.mode == "cycle") return render_cycle_mode(scene, a, exr);
 
   GoldenStats stats;
   const auto t0 = std::chrono::steady_clock::now();
   Image img = a.mode == "raycast" ? render_raycast(scene, &stats) : render_golden(scene, &stats);
-  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-
-  img.metadata["vpsim.scene"] = scene.source;
-  img.metadata["vpsim.scene_hash"] = scene.hash;
-  img.metadata["vpsim.mode"] = a.mode;
-  img.metadata["vpsim.samples"] = std::to_string(stats.samples);
-  img.metadata["vpsim.host_seconds"] = fmt::format("{:.6f}", secs);
-  write_exr(img, exr);
-  fs::path png = exr;
-  png.replace_extension(".png");
-  if (!a.no_png) write_png(img, png);
-
-  const double rate = secs > 0 ? stats.samples / secs : 0.0;
-  if (!a.quiet) {
+  const double secs = seconds_since(t0);
+  if (!a.quiet)
     fmt::print("rendered {}x{} in mode {}: {} samples ({} skipped by early termination)\n",
                img.width, img.height, a.mode, stats.samples, stats.samples_skipped_ert);
-    fmt::print("wrote {}{}\n", exr.string(), a.no_png ? "" : " and " + png.string());
-  }
-  // End-of-run line (ARCHITECTURE §6). Untimed tiers have no simulated cycles.
-  fmt::print(
-      "vpsim: cycles n/a ({} is untimed), samples {}, host {:.3f} s, {:.3g} samples/s, "
-      "{:.3g}x slower than silicon (1e9 samples/s)\n",
-      a.mode, stats.samples, secs, rate, rate > 0 ? 1e9 / rate : 0.0);
+  write_outputs(img, scene, a, stats.samples, secs, exr);
+  print_end_of_run(fmt::format("n/a ({} is untimed)", a.mode), stats.samples, secs);
   return 0;
 }
 

@@ -50,10 +50,10 @@ const CycleOptions& cycle_options() {
 }
 
 CycleRun run_cycle(const Scene& scene, const sequencer::ChipConfig& cfg,
-                   sequencer::DatapathPayload& payload, const CycleOptions& o) {
+                   sequencer::DatapathPayload& payload, const CycleOptions& o,
+                   const pipelines::DatapathConfig& dp) {
   CycleRun run;
   const auto t0 = std::chrono::steady_clock::now();
-  pipelines::DatapathConfig dp;
   sequencer::Chip chip(scene, cfg, dp, payload);
   std::unique_ptr<VcdWriter> vcd, mem_vcd;
   sequencer::VcdOptions vo;
@@ -89,32 +89,23 @@ CycleRun run_cycle(const Scene& scene, const sequencer::ChipConfig& cfg,
   return run;
 }
 
-int run_cycle_render(const Scene& scene, const std::string& hw_config, const std::string& exr,
-                     bool quiet) {
+CycleRun run_cycle_render(const Scene& scene, const std::string& hw_config,
+                          const pipelines::DatapathConfig& dp,
+                          sequencer::DatapathPayload& payload, bool quiet) {
   CycleOptions o = g_cycle;
   o.hw_config = hw_config;
   o.quiet = quiet;
   const sequencer::ChipConfig cfg = sequencer::ChipConfig::load(hw_config, o.hw_overrides);
-  sequencer::GeometryPayload payload;
-  const CycleRun r = run_cycle(scene, cfg, payload, o);
+  CycleRun r = run_cycle(scene, cfg, payload, o, dp);
   if (!quiet) {
     fmt::print("{}", r.table);
-    fmt::print(
-        "datapath payload '{}': no image is written ({} not produced); the chip's "
-        "timing and counters are complete\n",
-        payload.name(), exr);
     if (!o.stats_json.empty()) fmt::print("wrote {}\n", o.stats_json);
     if (!o.vcd.empty()) fmt::print("wrote {} and {}\n", o.vcd, memory_vcd_path(o.vcd));
     if (!o.mem_trace.empty()) fmt::print("wrote {}\n", o.mem_trace);
     fmt::print("host: setup and volume load {:.3f} s, frame {:.3f} s\n", r.setup_seconds,
                r.seconds);
   }
-  const double rate = r.seconds > 0 ? double(r.report.samples) / r.seconds : 0.0;
-  fmt::print(
-      "vpsim: cycles {}, samples {}, host {:.3f} s, {:.3g} samples/s, {:.3g}x slower than "
-      "silicon (1e9 samples/s)\n",
-      r.report.cycles, r.report.samples, r.seconds, rate, rate > 0 ? 1e9 / rate : 0.0);
-  return 0;
+  return r;
 }
 
 }  // namespace vpsim

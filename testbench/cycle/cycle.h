@@ -2,9 +2,10 @@
 // hardware configuration (-c HW.yaml), --stats JSON, --vcd trace with --vcd-window, a
 // readable end-of-run table, progress by section on a terminal, and the end-of-run line.
 //
-// The datapath payload: until the functional renderer exposes its per-slice and per-sample
-// steps, the chip runs with sequencer::GeometryPayload (timing and counters, no colour) and
-// writes no image; the run says so.
+// The datapath payload: the CLI runs the chip with the functional model's per-slice and
+// per-sample steps (FunctionalPayload, testbench/functional), so the cycle image is computed
+// by the same stage functions in the same order as --mode functional; tests may run the
+// timing alone with sequencer::GeometryPayload.
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -42,10 +43,14 @@ struct CycleRun {
 
 // Runs the frame with a payload of the caller's.
 CycleRun run_cycle(const Scene& scene, const sequencer::ChipConfig& cfg,
-                   sequencer::DatapathPayload& payload, const CycleOptions& o);
+                   sequencer::DatapathPayload& payload, const CycleOptions& o,
+                   const pipelines::DatapathConfig& dp = {});
 
-// The CLI entry point; returns the exit code. `exr` is where the image would go.
-int run_cycle_render(const Scene& scene, const std::string& hw_config, const std::string& exr,
-                     bool quiet);
+// The CLI's cycle run: loads the hardware configuration (-c, --hw), runs the frame with
+// `payload`, prints the end-of-run table and what was written (unless quiet). The caller
+// writes the image and prints the end-of-run line.
+CycleRun run_cycle_render(const Scene& scene, const std::string& hw_config,
+                          const pipelines::DatapathConfig& dp,
+                          sequencer::DatapathPayload& payload, bool quiet);
 
 }  // namespace vpsim

@@ -1,0 +1,80 @@
+// Bit-identity of the cycle-accurate chip and the functional model (ARCHITECTURE §3): for
+// every case of the bit-true regression set (testbench/regress_bittrue/), the image the chip
+// produces — the functional datapath driven by the chip's own traversal, sections, memory
+// timing and termination bitmap — has exactly the functional model's digest (and therefore
+// the case's expected digest) under each of the architectural configurations of
+// cycle_check::configurations(): pipelines 1/2/4/8, channels 4/8/16, DDR-266 -75E/-75Z and
+// DDR-333, sections 16/32/64, two buffer sizes, both schedulers and both row policies.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "pipelines/datapath.h"
+#include "testbench/cycle/check/identity_check.h"
+#include "testbench/cycle/cycle.h"
+#include "testbench/functional/functional.h"
+#include "testbench/scene/scene_file.h"
+#include "testbench/tests/test_support.h"
+
+namespace vpsim {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path set_dir() { return test::source_root() / "testbench" / "regress_bittrue"; }
+
+std::vector<std::string> case_names() {
+  std::vector<std::string> v;
+  for (const auto& e : fs::directory_iterator(set_dir()))
+    if (e.is_directory() && fs::exists(e.path() / "scene.yaml"))
+      v.push_back(e.path().filename().string());
+  std::sort(v.begin(), v.end());
+  return v;
+}
+
+pipelines::DatapathConfig case_datapath(const fs::path& dir) {
+  pipelines::DatapathConfig cfg;
+  std::ifstream in(dir / "datapath");
+  std::string line;
+  while (std::getline(in, line))
+    if (!line.empty()) pipelines::set_datapath_param(cfg, line);
+  return cfg;
+}
+
+class CycleImageIdentity : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(CycleImageIdentity, ChipImageEqualsFunctionalImageOverConfigurations) {
+  const fs::path dir = set_dir() / GetParam();
+  VPSIM_REQUIRE_DATA(test::data_dir());
+  const pipelines::DatapathConfig dp = case_datapath(dir);
+  const Scene s = load_scene(dir / "scene.yaml");
+  const FunctionalResult f = render_functional(s, dp);
+  CycleOptions quiet;
+  quiet.quiet = true;
+  quiet.progress = false;
+  int runs = 0;
+  for (const auto& o : cycle_check::configurations()) {
+    std::string name;
+    for (const auto& k : o) name += k + " ";
+    SCOPED_TRACE(GetParam() + ": " + (name.empty() ? "defaults" : name));
+    FunctionalPayload payload(s, dp);
+    const CycleRun r = run_cycle(s, sequencer::ChipConfig::load("", o), payload, quiet, dp);
+    const FunctionalResult c = payload.result();
+    EXPECT_EQ(digest_hex(c.digest), digest_hex(f.digest));
+    EXPECT_EQ(r.report.samples, f.stats.samples);
+    EXPECT_GT(r.report.cycles, 0u);
+    ++runs;
+  }
+  EXPECT_GE(runs, 20);
+}
+
+INSTANTIATE_TEST_SUITE_P(Cases, CycleImageIdentity, ::testing::ValuesIn(case_names()),
+                         [](const auto& info) { return info.param; });
+
+}  // namespace
+}  // namespace vpsim
