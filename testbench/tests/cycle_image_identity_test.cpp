@@ -7,51 +7,25 @@
 // DDR-333, sections 16/32/64, two buffer sizes, both schedulers and both row policies.
 #include <gtest/gtest.h>
 
-#include <algorithm>
-#include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <string>
-#include <vector>
 
-#include "pipelines/datapath.h"
 #include "testbench/cycle/check/identity_check.h"
 #include "testbench/cycle/cycle.h"
 #include "testbench/functional/functional.h"
 #include "testbench/scene/scene_file.h"
-#include "testbench/tests/test_support.h"
+#include "testbench/tests/bittrue_cases.h"
 
 namespace vpsim {
 namespace {
 
 namespace fs = std::filesystem;
 
-fs::path set_dir() { return test::source_root() / "testbench" / "regress_bittrue"; }
-
-std::vector<std::string> case_names() {
-  std::vector<std::string> v;
-  for (const auto& e : fs::directory_iterator(set_dir()))
-    if (e.is_directory() && fs::exists(e.path() / "scene.yaml"))
-      v.push_back(e.path().filename().string());
-  std::sort(v.begin(), v.end());
-  return v;
-}
-
-pipelines::DatapathConfig case_datapath(const fs::path& dir) {
-  pipelines::DatapathConfig cfg;
-  std::ifstream in(dir / "datapath");
-  std::string line;
-  while (std::getline(in, line))
-    if (!line.empty()) pipelines::set_datapath_param(cfg, line);
-  return cfg;
-}
-
 class CycleImageIdentity : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(CycleImageIdentity, ChipImageEqualsFunctionalImageOverConfigurations) {
-  const fs::path dir = set_dir() / GetParam();
+  const fs::path dir = test::bittrue_dir() / GetParam();
   VPSIM_REQUIRE_DATA(test::data_dir());
-  const pipelines::DatapathConfig dp = case_datapath(dir);
+  const pipelines::DatapathConfig dp = test::bittrue_datapath(dir);
   const Scene s = load_scene(dir / "scene.yaml");
   const FunctionalResult f = render_functional(s, dp);
   CycleOptions quiet;
@@ -73,7 +47,7 @@ TEST_P(CycleImageIdentity, ChipImageEqualsFunctionalImageOverConfigurations) {
   EXPECT_GE(runs, 20);
 }
 
-INSTANTIATE_TEST_SUITE_P(Cases, CycleImageIdentity, ::testing::ValuesIn(case_names()),
+INSTANTIATE_TEST_SUITE_P(Cases, CycleImageIdentity, ::testing::ValuesIn(test::bittrue_cases()),
                          [](const auto& info) { return info.param; });
 
 }  // namespace
