@@ -578,6 +578,16 @@ inline bool process_sample(const Pipeline& p, Pixel& px, const Rec& s, double de
   return false;
 }
 
+// The counters of a render before its first sample: rays and the view's slices/permutation.
+inline GoldenStats start_stats(const ViewSetup& view, std::size_t rays) {
+  GoldenStats st;
+  st.rays = rays;
+  st.slices = view.slices;
+  st.z_axis = view.axis[2];
+  st.z_flipped = view.flip_z;
+  return st;
+}
+
 // Writes the accumulators into an image with metadata.
 inline Image finish_image(const Pipeline& p, const std::vector<Pixel>& px, int w, int h,
                           const char* mode, const GoldenStats& st) {

@@ -43,11 +43,7 @@ Image render_raycast(const Scene& scene, GoldenStats* stats) {
   const Pipeline p = make_pipeline(scene, view);
   const int w = scene.camera.width, h = scene.camera.height;
   std::vector<Pixel> px(static_cast<std::size_t>(w) * h);
-  GoldenStats st;
-  st.rays = px.size();
-  st.slices = view.slices;
-  st.z_axis = view.axis[2];
-  st.z_flipped = view.flip_z;
+  GoldenStats st = start_stats(view, px.size());
 
   const bool btf = p.mode == BlendMode::BackToFront;
   const int za = view.axis[2], xa = view.axis[0], ya = view.axis[1];

@@ -186,11 +186,7 @@ Image render_golden(const Scene& scene, GoldenStats* stats) {
   const Pipeline p = make_pipeline(scene, view);
   const int w = scene.camera.width, h = scene.camera.height;
   std::vector<Pixel> px(static_cast<std::size_t>(w) * h);
-  GoldenStats st;
-  st.rays = px.size();
-  st.slices = view.slices;
-  st.z_axis = view.axis[2];
-  st.z_flipped = view.flip_z;
+  GoldenStats st = start_stats(view, px.size());
   if (p.classify_first || p.leaves > 1) {
     ShearImageRenderer<7> r(p, w, h);
     r.render(px, st);
