@@ -57,6 +57,8 @@ class FunctionalPayload final : public sequencer::DatapathPayload {
   FunctionalPayload(const Scene& scene, const pipelines::DatapathConfig& config);
   ~FunctionalPayload() override;
   const char* name() const override { return "functional"; }
+  // Slice buffers are then built only over the section's footprint (the same numbers).
+  void begin_section(int x0, int y0, int x1, int y1) override;
   void prepare_slice(int zs) override;
   bool sample(int xs, int ys, int zs) override;
   // The functional model's inside test of sample (x_s, y_s, z_s): volume and crop box, on the

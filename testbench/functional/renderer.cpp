@@ -279,8 +279,42 @@ class FunctionalRenderer {
   // Records of one voxel slice (NC channels per voxel), and a compact copy of the channel the
   // zero-alpha test reads (value; classify-first: alpha) so that test touches less memory.
   static constexpr int kKey = NC == 4 ? 0 : 3;
+
+  // A rectangle of voxel positions (x_v, y_v inclusive) of a slice: the part of a slice
+  // buffer that holds data. Buffers keep the whole slice's layout (index y_v · n_x + x_v) and
+  // are filled only over the rectangle the current samples reach (a section's footprint).
+  struct Box {
+    int x0 = 0, y0 = 0, x1 = -1, y1 = -1;
+    bool empty() const { return x0 > x1 || y0 > y1; }
+    bool contains(const Box& b) const {
+      return b.empty() || (!empty() && b.x0 >= x0 && b.x1 <= x1 && b.y0 >= y0 && b.y1 <= y1);
+    }
+  };
+  // The smallest rectangle holding `have` and `want`; f(y, xa, xb) for each row segment of it
+  // that `have` does not hold.
+  template <class F>
+  static Box extend(const Box& have, const Box& want, F&& f) {
+    if (have.empty()) {
+      for (int y = want.y0; y <= want.y1; ++y) f(y, want.x0, want.x1);
+      return want;
+    }
+    const Box u{std::min(have.x0, want.x0), std::min(have.y0, want.y0),
+                std::max(have.x1, want.x1), std::max(have.y1, want.y1)};
+    for (int y = u.y0; y <= u.y1; ++y) {
+      if (y < have.y0 || y > have.y1) {
+        f(y, u.x0, u.x1);
+        continue;
+      }
+      if (u.x0 < have.x0) f(y, u.x0, have.x0 - 1);
+      if (have.x1 < u.x1) f(y, have.x1 + 1, u.x1);
+    }
+    return u;
+  }
+
   struct VoxelSlice {
     int index = -1;
+    uint64_t epoch = 0;
+    Box box;
     std::vector<int32_t> data;
     std::vector<int32_t> key;
   };
@@ -288,15 +322,22 @@ class FunctionalRenderer {
   // A permuted voxel slice as read from memory: words and field values, x_v fastest.
   struct Plane {
     int index = -1;
+    uint64_t epoch = 0;
+    Box box;
     std::vector<uint16_t> word, value;
   };
-  const Plane& plane(int zv) {
+  const Plane& plane(int zv, const Box& want) {
     Plane& pl = planes_[zv & 3];  // z_v - 1, z_v, z_v + 1 never share a slot
-    if (pl.index == zv) return pl;
-    pl.index = zv;
+    const bool same = pl.index == zv && pl.epoch == epoch_;
+    if (same && pl.box.contains(want)) return pl;
     const std::size_t n = static_cast<std::size_t>(p_.nx) * p_.ny;
-    pl.word.resize(n);
-    pl.value.resize(n);
+    if (pl.word.size() != n) {
+      pl.word.resize(n);
+      pl.value.resize(n);
+    }
+    const Box have = same ? pl.box : Box{};
+    pl.index = zv;
+    pl.epoch = epoch_;
     const auto& ax = p_.view.axis;
     const std::ptrdiff_t stride[3] = {1, vol_.dims[0],
                                       static_cast<std::ptrdiff_t>(vol_.dims[0]) * vol_.dims[1]};
@@ -304,46 +345,62 @@ class FunctionalRenderer {
     const int uz = p_.view.flip[2] ? p_.nz - 1 - zv : zv;
     const uint16_t* words = vol_.words.data() + uz * stride[ax[2]];
     const uint16_t* val = p_.grad_value_of.data();
-    std::size_t o = 0;
-    for (int yv = 0; yv < p_.ny; ++yv) {
-      const uint16_t* w = words + yv * sy;
-      for (int xv = 0; xv < p_.nx; ++xv, ++o, w += sx) {
+    const int nx = p_.nx;
+    pl.box = extend(have, want, [&](int yv, int xa, int xb) {
+      const uint16_t* w = words + yv * sy + xa * sx;
+      std::size_t o = static_cast<std::size_t>(yv) * nx + xa;
+      for (int xv = xa; xv <= xb; ++xv, ++o, w += sx) {
         pl.word[o] = *w;
         pl.value[o] = val[*w];
       }
-    }
+    });
     return pl;
   }
 
   // The voxelStepper's per-voxel records of permuted voxel slice zv: field value (or
   // classified RGBA) and the three central differences, unpermuted axes; value and differences
   // carry interp_extra_frac fraction bits (appended zeros), so a z lerp needs no shift.
-  const VoxelSlice& voxel_slice(int zv, int keep) {
+  // Built over `want` (and kept over what was built before in this section).
+  const VoxelSlice& voxel_slice(int zv, int keep, const Box& want) {
+    VoxelSlice* slot = nullptr;
     for (auto& c : cache_)
-      if (c.index == zv) return c;
-    VoxelSlice& c = cache_[0].index == keep ? cache_[1] : cache_[0];
+      if (c.index == zv && c.epoch == epoch_) slot = &c;
+    if (slot && slot->box.contains(want)) return *slot;
+    VoxelSlice& c =
+        slot ? *slot
+             : (cache_[0].index == keep && cache_[0].epoch == epoch_ ? cache_[1] : cache_[0]);
+    const Box have = slot ? c.box : Box{};
     c.index = zv;
+    c.epoch = epoch_;
     const auto& ax = p_.view.axis;
     const bool flip = p_.view.flip[2];
+    const int nx = p_.nx, ny = p_.ny, up = p_.up;
+    // The planes over the new rectangle and its neighbours.
+    const Box grown{std::min(have.empty() ? want.x0 : have.x0, want.x0),
+                    std::min(have.empty() ? want.y0 : have.y0, want.y0),
+                    std::max(have.empty() ? want.x1 : have.x1, want.x1),
+                    std::max(have.empty() ? want.y1 : have.y1, want.y1)};
+    const Box margin{std::max(0, grown.x0 - 1), std::max(0, grown.y0 - 1),
+                     std::min(nx - 1, grown.x1 + 1), std::min(ny - 1, grown.y1 + 1)};
     // Unpermuted neighbours along z_v's axis: u + 1 is z_v - 1 when the axis is flipped.
     const int zu = flip ? zv - 1 : zv + 1, zd = flip ? zv + 1 : zv - 1;
-    const Plane& pc = plane(zv);
-    const Plane& pu = plane(zu >= 0 && zu < p_.nz ? zu : zv);
-    const Plane& pd = plane(zd >= 0 && zd < p_.nz ? zd : zv);
-    int32_t* out = c.data.data();
-    const int nx = p_.nx, ny = p_.ny, up = p_.up;
+    const Plane& pc = plane(zv, margin);
+    const Plane& pu = plane(zu >= 0 && zu < p_.nz ? zu : zv, margin);
+    const Plane& pd = plane(zd >= 0 && zd < p_.nz ? zd : zv, margin);
     const int a0 = ax[0], a1 = ax[1], a2 = ax[2];
-    for (int yv = 0; yv < ny; ++yv) {
+    const bool fw = forward_;
+    const int back = fw ? 0 : 1;
+    c.box = extend(have, want, [&](int yv, int xa, int xb) {
       const std::size_t row = static_cast<std::size_t>(yv) * nx;
       const uint16_t* v = pc.value.data() + row;
       const uint16_t* vyu = v + (yv + 1 < ny ? nx : 0);
       // The "down" neighbours: u - 1 for central differences, u itself for forward ones.
-      const bool fw = forward_;
       const uint16_t* vyd = fw ? v : v - (yv > 0 ? nx : 0);
       const uint16_t* vzu = pu.value.data() + row;
       const uint16_t* vzd = (fw ? pc : pd).value.data() + row;
-      const int back = fw ? 0 : 1;
-      for (int xv = 0; xv < nx; ++xv, out += NC) {
+      int32_t* out = c.data.data() + (row + xa) * NC;
+      int32_t* key = c.key.data() + row;
+      for (int xv = xa; xv <= xb; ++xv, out += NC) {
         const int xu = xv + 1 < nx ? xv + 1 : xv, xd = xv >= back ? xv - back : xv;
         int32_t d[3];
         d[a0] = central_difference(v[xu], v[xd]);
@@ -366,35 +423,68 @@ class FunctionalRenderer {
           out[0] = value << up;
           for (int a = 0; a < 3; ++a) out[1 + a] = d[a] << up;
         }
+        key[xv] = out[kKey];
       }
-    }
-    const std::size_t nv = c.key.size();
-    for (std::size_t i = 0; i < nv; ++i) c.key[i] = c.data[i * NC + kKey];
+    });
     return c;
+  }
+
+  // The rectangle of voxel positions the samples of the current slice can reach: the whole
+  // slice, or within a section the cells around the DDA positions of its corner rays (the
+  // positions are affine in x_s, y_s; cell_weight is monotonic in the position).
+  Box slice_box() const {
+    const int nx = p_.nx, ny = p_.ny;
+    if (!sectioned_) return Box{0, 0, nx - 1, ny - 1};
+    const int64_t xslice = p_.ox + cur_zs_ * p_.dxz, yslice = p_.oy + cur_zs_ * p_.dyz;
+    int64_t xlo = std::numeric_limits<int64_t>::max(), xhi = std::numeric_limits<int64_t>::min();
+    int64_t ylo = xlo, yhi = xhi;
+    for (int k = 0; k < 4; ++k) {
+      const int64_t xs = (k & 1) ? sec_.x1 : sec_.x0, ys = (k & 2) ? sec_.y1 : sec_.y0;
+      const int64_t xv = xslice + ys * p_.dxy + xs * p_.dxx;
+      const int64_t yv = yslice + ys * p_.dyy + xs * p_.dyx;
+      xlo = std::min(xlo, xv);
+      xhi = std::max(xhi, xv);
+      ylo = std::min(ylo, yv);
+      yhi = std::max(yhi, yv);
+    }
+    const int pf = p_.pf, wb = p_.wb;
+    auto cells = [&](int64_t lo, int64_t hi, int64_t pmax, int n, int& c0, int& c1) {
+      c0 = cell_weight(std::clamp<int64_t>(lo, 0, pmax), pf, wb, n).i0;
+      c1 = std::min(n - 1, cell_weight(std::clamp<int64_t>(hi, 0, pmax), pf, wb, n).i0 + 1);
+    };
+    Box b;
+    cells(xlo, xhi, p_.xmax, nx, b.x0, b.x1);
+    cells(ylo, yhi, p_.ymax, ny, b.y0, b.y1);
+    return b;
   }
 
   // voxelStepper: slice buffer of z-interpolated records at z_v (code, pf fraction bits).
   void voxel_stepper(int64_t zv, FunctionalStats& st) {
     const CellWeight cz = cell_weight(
         std::clamp<int64_t>(zv, 0, static_cast<int64_t>(p_.nz - 1) << p_.pf), p_.pf, p_.wb, p_.nz);
-    const VoxelSlice& v0 = voxel_slice(cz.i0, cz.i1);
-    const VoxelSlice& v1 = voxel_slice(cz.i1, cz.i0);
-    const std::size_t n = bzs_.size() / NC;
-    const int wb = p_.wb;
+    const Box box = slice_box();
+    const VoxelSlice& v0 = voxel_slice(cz.i0, cz.i1, box);
+    const VoxelSlice& v1 = voxel_slice(cz.i1, cz.i0, box);
+    const int wb = p_.wb, nx = p_.nx;
     if (cz.w == 0) {  // the slice lies on a voxel slice: its records as they are
       slice_ = v0.data.data();
       key_ = v0.key.data();
       return;
     }
-    const int32_t *s0 = v0.data.data(), *s1 = v1.data.data();
-    int32_t* o = bzs_.data();
-    for (std::size_t i = 0; i < n; ++i, s0 += NC, s1 += NC, o += NC) {
-      for (int k = 0; k < NC; ++k) o[k] = static_cast<int32_t>(lerp_code(s0[k], s1[k], cz.w, wb));
-      bkey_[i] = o[kKey];
+    for (int y = box.y0; y <= box.y1; ++y) {
+      const std::size_t first = static_cast<std::size_t>(y) * nx + box.x0;
+      const int32_t *s0 = v0.data.data() + first * NC, *s1 = v1.data.data() + first * NC;
+      int32_t* o = bzs_.data() + first * NC;
+      int32_t* key = bkey_.data() + first;
+      for (int x = box.x0; x <= box.x1; ++x, s0 += NC, s1 += NC, o += NC) {
+        for (int k = 0; k < NC; ++k)
+          o[k] = static_cast<int32_t>(lerp_code(s0[k], s1[k], cz.w, wb));
+        *key++ = o[kKey];
+      }
     }
     slice_ = bzs_.data();
     key_ = bkey_.data();
-    st.z_multiplies += n * NC;
+    st.z_multiplies += static_cast<uint64_t>(box.x1 - box.x0 + 1) * (box.y1 - box.y0 + 1) * NC;
   }
 
   // The gradient path of one sample, computed once when first needed: correction, block
@@ -573,6 +663,16 @@ class FunctionalRenderer {
 
   // ---- Per-slice and per-sample steps (also the cycle model's payload) -------------------
  public:
+  // A section (x_s0..x_s1, y_s0..y_s1 inclusive) starts: the slice buffers are built only
+  // over its footprint from now on.
+  void begin_section(int x0, int y0, int x1, int y1) {
+    sectioned_ = true;
+    sec_ = Box{x0, y0, x1, y1};
+    ++epoch_;
+    cur_zs_ = -1;
+    built_ = false;
+  }
+
   // The slice z_s whose samples follow (the voxelStepper runs at its first sample).
   void begin_slice(int zs) {
     if (zs == cur_zs_) return;
@@ -663,6 +763,9 @@ class FunctionalRenderer {
   bool same_field_ = true;
   bool forward_ = false;  // GradientFilter::ForwardDifference  // gradient from the classified
                           // field (plane values reusable)
+  bool sectioned_ = false;  // begin_section was called: buffers over the section's footprint
+  Box sec_;                 // the current section, sample space
+  uint64_t epoch_ = 0;      // sections begun (buffer contents are kept within one)
   VoxelSlice cache_[2];
   Plane planes_[4];
   std::vector<int32_t> bzs_;
@@ -787,6 +890,14 @@ struct FunctionalPayload::Impl {
 FunctionalPayload::FunctionalPayload(const Scene& scene, const DatapathConfig& config)
     : impl_(std::make_unique<Impl>(scene, config)) {}
 FunctionalPayload::~FunctionalPayload() = default;
+
+void FunctionalPayload::begin_section(int x0, int y0, int x1, int y1) {
+  if (impl_->r4) {
+    impl_->r4->begin_section(x0, y0, x1, y1);
+  } else {
+    impl_->r7->begin_section(x0, y0, x1, y1);
+  }
+}
 
 void FunctionalPayload::prepare_slice(int zs) {
   if (impl_->r4) {
