@@ -7,7 +7,7 @@ namespace vpsim::memory {
 
 MemoryConfig MemoryConfig::from_params(const Params& p) {
   MemoryConfig c;
-  c.channels = p.get<int>("channels", 8, {"memory channels (power of two)", "channels", 1, 64});
+  c.channels = p.get<int>("channels", 8, {"memory channels (any count)", "channels", 1, 64});
   c.part = ddr_part_from_params(p);
   c.part.width_bits =
       p.get<int>("channel_width", 16, {"data bus width of one channel", "bits", 8, 64});

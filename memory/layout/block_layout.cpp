@@ -1,6 +1,8 @@
 #include "memory/layout/block_layout.h"
 
 #include <bit>
+#include <cstdlib>
+#include <numeric>
 
 #include "sim/error.h"
 
@@ -11,7 +13,9 @@ BlockLayout::BlockLayout(const AddressMap& map, const BlockGrid& grid, std::uint
       grid_(grid),
       base_(base_local),
       channels_(map.geometry().channels),
-      channel_shift_(std::countr_zero(static_cast<unsigned>(map.geometry().channels))) {
+      channel_shift_(std::has_single_bit(static_cast<unsigned>(map.geometry().channels))
+                         ? std::countr_zero(static_cast<unsigned>(map.geometry().channels))
+                         : -1) {
   const std::uint64_t burst = map.geometry().burst_bytes();
   if (grid.nx < 1 || grid.ny < 1 || grid.nz < 1 || grid.block_bytes < 1)
     fail("BadParam", "empty block grid {}x{}x{}", grid.nx, grid.ny, grid.nz);
@@ -27,8 +31,18 @@ BlockLayout::BlockLayout(const AddressMap& map, const BlockGrid& grid, std::uint
 SkewedBlockLayout::SkewedBlockLayout(const AddressMap& map, const BlockGrid& grid,
                                      std::uint64_t base_local)
     : BlockLayout(map, grid, base_local),
-      groups_x_((std::uint64_t(grid.nx) + std::uint64_t(channels_) - 1) /
-                std::uint64_t(channels_)) {
+      groups_x_((std::uint64_t(grid.nx) + std::uint64_t(channels_) - 1) / std::uint64_t(channels_)),
+      skew_y_(1) {
+  if (channel_shift_ < 0) {
+    // The y step: coprime to N (so a line along y visits every channel), nearest 0.382 N
+    // = N (1 - 1/phi); ties go to the smaller step. 1000 * |s - 0.382 N| in integers.
+    long best = -1;
+    for (int s = 1; s < channels_; ++s) {
+      if (std::gcd(s, channels_) != 1) continue;
+      const long d = std::labs(1000L * s - 382L * channels_);
+      if (best < 0 || d < best) best = d, skew_y_ = s;
+    }
+  }
   if (base_ + local_span() > map.geometry().channel_bytes())
     fail("BadLayout", "region of {} bytes per channel at 0x{:x} does not fit in {} bytes",
          local_span(), base_, map.geometry().channel_bytes());
@@ -40,9 +54,12 @@ std::uint64_t SkewedBlockLayout::local_span() const {
 }
 
 std::uint64_t LinearBlockLayout::local_span() const {
-  std::uint64_t total = std::uint64_t(grid_.nx) * std::uint64_t(grid_.ny) *
-                        std::uint64_t(grid_.nz) * std::uint64_t(grid_.block_bytes);
-  return (total + std::uint64_t(channels_) - 1) / std::uint64_t(channels_);
+  // Burst i of the region is in channel i mod N at local base + (i / N) bursts, so every
+  // channel spans ceil(bursts / N) bursts (a whole number, so the next region is aligned).
+  const std::uint64_t bursts = std::uint64_t(grid_.nx) * std::uint64_t(grid_.ny) *
+                               std::uint64_t(grid_.nz) * std::uint64_t(bursts_);
+  const std::uint64_t n = std::uint64_t(channels_);
+  return (bursts + n - 1) / n * map_.geometry().burst_bytes();
 }
 
 std::unique_ptr<BlockLayout> make_block_layout(const std::string& name, const AddressMap& map,

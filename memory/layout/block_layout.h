@@ -39,22 +39,30 @@ class BlockLayout {
   std::uint64_t base_;
   int bursts_;
   int channels_;
-  int channel_shift_;  // log2(channels_)
+  int channel_shift_;  // log2(channels_) for a power of two, else -1 (modulo and division)
 };
 
-// SkewedBlockLayout "skewed": block (bx, by, bz) goes to channel (bx + by + bz) mod N; in
+// SkewedBlockLayout "skewed": block (bx, by, bz) goes to channel (bx + s * by + bz) mod N; in
 // that channel it is group g = bx / N + ceil(nx / N) * (by + ny * bz), at channel-local byte
-// base + g * block_bytes. Every line of blocks along x, y or z visits all N channels in
-// turn, so slices along any axis spread evenly, and x-runs stay in one DRAM row.
+// base + g * block_bytes. The y step s is 1 when N is a power of two (the modulo and the
+// division are then a mask and a shift); for any other N it is the number coprime to N
+// nearest 0.382 N (the golden-ratio step: 5 for 12), so consecutive rows of a footprint
+// start far apart in the channel cycle. Every line of blocks along x, y or z visits all N
+// channels in turn, so slices along any axis spread evenly, and x-runs stay in one DRAM row.
 class SkewedBlockLayout final : public BlockLayout {
  public:
   static constexpr const char* kName = "skewed";
   SkewedBlockLayout(const AddressMap& map, const BlockGrid& grid, std::uint64_t base_local);
   const char* name() const override { return kName; }
-  int channel_of(int bx, int by, int bz) const override { return (bx + by + bz) & (channels_ - 1); }
+  int channel_of(int bx, int by, int bz) const override {
+    return channel_shift_ >= 0 ? (bx + by + bz) & (channels_ - 1)
+                               : (bx + skew_y_ * by + bz) % channels_;
+  }
   std::uint64_t burst_address(int bx, int by, int bz, int k) const override {
-    std::uint64_t g = (std::uint64_t(bx) >> channel_shift_) +
-                      groups_x_ * (std::uint64_t(by) + std::uint64_t(grid_.ny) * std::uint64_t(bz));
+    const std::uint64_t gx = channel_shift_ >= 0 ? std::uint64_t(bx) >> channel_shift_
+                                                 : std::uint64_t(bx) / std::uint64_t(channels_);
+    std::uint64_t g =
+        gx + groups_x_ * (std::uint64_t(by) + std::uint64_t(grid_.ny) * std::uint64_t(bz));
     std::uint64_t local = base_ + g * std::uint64_t(grid_.block_bytes) +
                           std::uint64_t(k) * map_.geometry().burst_bytes();
     return map_.compose(channel_of(bx, by, bz), local);
@@ -63,6 +71,7 @@ class SkewedBlockLayout final : public BlockLayout {
 
  private:
   std::uint64_t groups_x_;
+  int skew_y_;
 };
 
 // LinearBlockLayout "linear": blocks in x-fastest order at consecutive physical addresses

@@ -1,9 +1,11 @@
-// The 8-channel memory system: address map bits, mini-block layouts, peak sequential
-// bandwidth with refresh, random-read row-hit rate against its closed form, and channel
-// balance of slice and oblique footprint reads.
+// The memory system (8 channels, and 12 for a channel count that is not a power of two):
+// address map bits, mini-block layouts, peak sequential bandwidth with refresh, random-read
+// row-hit rate against its closed form, and channel balance of slice and oblique footprint
+// reads.
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <numeric>
 #include <set>
@@ -47,7 +49,101 @@ TEST(AddressMap, BitsAndRoundTrip) {
   EXPECT_THROW(make_address_map("nope", c.geometry()), Error);
 }
 
+TEST(AddressMap, TwelveChannelsDecodeByResidue) {
+  MemoryConfig c = config("memory:\n  channels: 12\n");
+  EXPECT_EQ(c.geometry().total_bytes(), std::uint64_t(12 * 32) << 20);
+  auto lin = make_address_map("ro-ba-co-ch", c.geometry());
+  // q = address >> 4; channel = q mod 12; q / 12 holds column-high (bits 0..5), bank
+  // field (6..7) and row (8..20).
+  const std::uint64_t lq = (std::uint64_t(5) << 8) | (std::uint64_t(2) << 6) | 3;
+  const std::uint64_t a = ((lq * 12 + 11) << 4) | 0x6;
+  DramAddr d = lin->decode(a);
+  EXPECT_EQ(d.channel, 11);
+  EXPECT_EQ(d.bank, 2);
+  EXPECT_EQ(d.row, 5);
+  EXPECT_EQ(d.column, 3 * 8 + 3);
+  EXPECT_EQ(lin->local_of(a), (lq << 4) | 0x6);
+  auto x = make_address_map("ro-ba^ro-co-ch", c.geometry());
+  EXPECT_EQ(x->decode(a).bank, 2 ^ (5 & 3) ^ ((5 >> 2) & 3));
+  DramAddr last = x->decode(c.geometry().total_bytes() - 1);  // top byte of the last channel
+  EXPECT_EQ(last.channel, 11);
+  EXPECT_EQ(last.row, 8191);
+  EXPECT_EQ(last.column, 511);
+  EXPECT_NE(lin->describe().find("channel      q mod 12"), std::string::npos) << lin->describe();
+  EXPECT_NE(lin->describe().find("row          bits  8..20 of q / 12"), std::string::npos)
+      << lin->describe();
+}
+
+TEST(AddressMap, EveryChannelCountRoundTrips) {
+  // 1..16 channels, both maps: compose and decode are inverse, consecutive bursts visit the
+  // channels in turn, and for a power of two the address is the bit slicing of the default
+  // 8-channel table (channel field above the burst, the channel-local offset around it).
+  for (int n = 1; n <= 16; ++n)
+    for (const char* name : {"ro-ba-co-ch", "ro-ba^ro-co-ch"}) {
+      MemoryConfig c = config("memory:\n  channels: " + std::to_string(n) + "\n");
+      auto m = make_address_map(name, c.geometry());
+      const std::uint64_t total = c.geometry().total_bytes();
+      const std::uint64_t span = c.geometry().channel_bytes();
+      const std::uint64_t locals[] = {0, 6, 16, 1040, 4096, 123456 * 16 + 9, span - 16, span - 1};
+      for (std::uint64_t local : locals)
+        for (int ch = 0; ch < n; ++ch) {
+          const std::uint64_t p = m->compose(ch, local);
+          ASSERT_LT(p, total) << n << " " << name;
+          EXPECT_EQ(m->channel_of(p), ch);
+          EXPECT_EQ(m->decode(p).channel, ch);
+          ASSERT_EQ(m->local_of(p), local) << n << " " << name << " ch " << ch;
+          if (std::has_single_bit(unsigned(n))) {
+            const int cb = std::countr_zero(unsigned(n));
+            EXPECT_EQ(p, ((local >> 4) << (4 + cb)) | (std::uint64_t(ch) << 4) | (local & 15));
+          }
+        }
+      std::uint64_t seed = 12345;
+      for (int i = 0; i < 2000; ++i) {  // decode then compose gives the address back
+        seed = seed * 6364136223846793005ull + 1442695040888963407ull;
+        const std::uint64_t p = (seed >> 11) % total;
+        DramAddr d = m->decode(p);
+        EXPECT_EQ(m->compose(d.channel, m->local_of(p)), p);
+        EXPECT_EQ(d.channel, int((p >> 4) % std::uint64_t(n)));
+        EXPECT_LT(d.row, c.geometry().rows);
+      }
+      for (std::uint64_t b = 0; b < 64; ++b)
+        EXPECT_EQ(m->channel_of(b * 16 + 3), int(b % std::uint64_t(n)));
+    }
+}
+
 TEST(Layout, MiniBlocksAndStampsAreBijectiveBursts) {
+  for (int n : {12, 3}) {  // channel counts that are not a power of two, both layouts
+    MemoryConfig cn = config("memory:\n  channels: " + std::to_string(n) + "\n");
+    auto map = make_address_map(cn.address_map, cn.geometry());
+    for (const char* name : {"skewed", "linear"})
+      for (int bits : {16, 32}) {
+        auto lay = make_block_layout(name, *map, volume_grid(50, 14, 6, bits), 0);
+        auto next = make_block_layout(name, *map, image_grid(30, 22, 32), lay->local_span());
+        if (std::string(name) == "skewed") {  // y step: coprime to N, nearest 0.382 N
+          EXPECT_EQ(lay->channel_of(0, 1, 0), n == 12 ? 5 : 1);
+          EXPECT_EQ(lay->channel_of(1, 0, 1), 2);
+        }
+        std::set<std::uint64_t> seen;
+        for (const BlockLayout* l : {lay.get(), next.get()}) {
+          const auto& g = l->grid();
+          for (int z = 0; z < g.nz; ++z)
+            for (int y = 0; y < g.ny; ++y)
+              for (int x = 0; x < g.nx; ++x)
+                for (int k = 0; k < l->bursts_per_block(); ++k) {
+                  std::uint64_t a = l->burst_address(x, y, z, k);
+                  // A linear block's bursts run on through the channels; its channel is
+                  // that of burst 0.
+                  if (k == 0 || std::string(name) == "skewed") {
+                    EXPECT_EQ(map->decode(a).channel, l->channel_of(x, y, z));
+                  }
+                  if (l == lay.get()) {
+                    EXPECT_LT(map->local_of(a), lay->local_span()) << n << " " << name;
+                  }
+                  EXPECT_TRUE(seen.insert(a).second) << n << " " << name;
+                }
+        }
+      }
+  }
   MemoryConfig c;
   auto map = make_address_map(c.address_map, c.geometry());
   for (int bits : {16, 32}) {
@@ -80,8 +176,9 @@ struct SeqFigures {
   int trefi;
 };
 
-SeqFigures sequential(const std::string& part, std::uint64_t blocks) {
-  MemoryConfig c = config("memory:\n  part: " + part + "\n");
+SeqFigures sequential(const std::string& part, std::uint64_t blocks, int channels = 8) {
+  MemoryConfig c =
+      config("memory:\n  part: " + part + "\n  channels: " + std::to_string(channels) + "\n");
   MemorySystem m(c);
   auto lay = make_block_layout("skewed", m.map(), volume_grid(256, 256, 256, 16), 0);
   SlicePattern p(*lay, 2, 0, static_cast<int>(blocks / (128 * 128)));
@@ -91,7 +188,7 @@ SeqFigures sequential(const std::string& part, std::uint64_t blocks) {
   double secs = double(r.elapsed()) * double(c.part.tck_ps) * 1e-12;
   // Every refresh that came due was issued, except one due during the final burst's drain,
   // which is still pending at the end.
-  for (int ch = 0; ch < 8; ++ch) {
+  for (int ch = 0; ch < channels; ++ch) {
     std::uint64_t pending = m.controller(ch).next_refresh() <= r.end ? 1 : 0;
     EXPECT_EQ(m.channel_counters(ch).refreshes + pending, r.elapsed() / Cycle(c.part.trefi)) << ch;
     if (pending) {
@@ -122,10 +219,22 @@ TEST(MemorySystem, SequentialMiniBlocksReachPeakWithRefresh) {
   EXPECT_GE(z.gbs, 0.97 * z.peak) << z.gbs << " GB/s";
 }
 
-TEST(MemorySystem, SlabReadsAlongEveryAxisReachPeak) {
-  // 8 slabs of mini-blocks along x, y and z: the bank-XOR map keeps x- and y-slabs (no row
-  // hits at all) at the bus limit by overlapping activations in all four banks.
-  MemoryConfig c;
+TEST(MemorySystem, SequentialMiniBlocksOnTwelveChannelsReachPeak) {
+  // 12 channels: 128 mini-blocks per x-run is not a multiple of 12, so runs start in a
+  // different channel on every line; the peak is 12/8 of the 8-channel one.
+  SeqFigures f = sequential("DDR-266-75E", 24 * 128 * 128, 12);
+  EXPECT_NEAR(f.peak, 12.0 / 8.0 * 4.2667, 1e-3);
+  EXPECT_GE(f.gbs, 0.97 * f.peak) << f.gbs << " GB/s";
+  std::printf("12 x DDR-266-75E: %.4f GB/s = %.2f%% of %.4f, %llu refreshes in %llu cycles\n",
+              f.gbs, 100 * f.gbs / f.peak, f.peak, (unsigned long long)f.refreshes,
+              (unsigned long long)f.elapsed);
+  SeqFigures g = sequential("DDR-333-6T", 24 * 128 * 128, 12);
+  EXPECT_GE(g.gbs, 0.97 * g.peak) << g.gbs << " GB/s";
+  std::printf("12 x DDR-333-6T: %.4f GB/s = %.2f%% of %.4f\n", g.gbs, 100 * g.gbs / g.peak, g.peak);
+}
+
+void slab_reads(int channels) {
+  MemoryConfig c = config("memory:\n  channels: " + std::to_string(channels) + "\n");
   MemorySystem m(c);
   auto lay = make_block_layout("skewed", m.map(), volume_grid(256, 256, 256, 16), 0);
   Cycle t = 0;
@@ -135,10 +244,18 @@ TEST(MemorySystem, SlabReadsAlongEveryAxisReachPeak) {
     StreamResult r = run_stream(m, p, t);
     double secs = double(r.elapsed()) * 7.5e-9;
     double gbs = double(m.totals().bytes_read - bytes0) / secs * 1e-9;
-    EXPECT_GE(gbs, 0.97 * c.peak_gbs()) << "axis " << axis;
-    std::printf("axis %d slabs: %.4f GB/s = %.2f%% of peak\n", axis, gbs, 100 * gbs / c.peak_gbs());
+    EXPECT_GE(gbs, 0.97 * c.peak_gbs()) << channels << " channels, axis " << axis;
+    std::printf("%d channels, axis %d slabs: %.4f GB/s = %.2f%% of peak\n", channels, axis, gbs,
+                100 * gbs / c.peak_gbs());
     t = r.end;
   }
+}
+
+TEST(MemorySystem, SlabReadsAlongEveryAxisReachPeak) {
+  // 8 slabs of mini-blocks along x, y and z: the bank-XOR map keeps x- and y-slabs (no row
+  // hits at all) at the bus limit by overlapping activations in all four banks.
+  slab_reads(8);
+  slab_reads(12);
 }
 
 TEST(MemorySystem, RandomReadRowHitRateMatchesClosedForm) {
@@ -172,15 +289,15 @@ struct Balance {
   }
 };
 
-TEST(MemorySystem, ChannelBalanceOfSliceReadsAlongEveryAxis) {
-  MemoryConfig c;
+void slice_balance(int channels) {
+  MemoryConfig c = config("memory:\n  channels: " + std::to_string(channels) + "\n");
   auto map = make_address_map(c.address_map, c.geometry());
   auto lay = make_block_layout("skewed", *map, volume_grid(256, 256, 256, 16), 0);
   auto lin = make_block_layout("linear", *map, volume_grid(256, 256, 256, 16), 0);
   for (int axis = 0; axis < 3; ++axis) {
     double worst = 0, worst_lin = 0;
     for (int s = 0; s < 128; ++s) {  // every slab on its own
-      Balance b(8), bl(8);
+      Balance b(channels), bl(channels);
       for (int i = 0; i < 128; ++i)
         for (int j = 0; j < 128; ++j) {
           int xyz[3];
@@ -191,22 +308,28 @@ TEST(MemorySystem, ChannelBalanceOfSliceReadsAlongEveryAxis) {
       worst = std::max(worst, b.ratio());
       worst_lin = std::max(worst_lin, bl.ratio());
     }
-    EXPECT_LE(worst, 1.05) << "axis " << axis;
-    std::printf("axis %d slabs: busiest/mean skewed %.4f, linear %.4f\n", axis, worst, worst_lin);
-    if (axis == 0) {
+    EXPECT_LE(worst, 1.05) << channels << " channels, axis " << axis;
+    std::printf("%d channels, axis %d slabs: busiest/mean skewed %.4f, linear %.4f\n", channels,
+                axis, worst, worst_lin);
+    if (axis == 0 && channels == 8) {
       EXPECT_GT(worst_lin, 4.0);  // unskewed: an x-slab sits in one channel
     }
   }
 }
 
-TEST(MemorySystem, ChannelBalanceOfObliqueFootprints) {
+TEST(MemorySystem, ChannelBalanceOfSliceReadsAlongEveryAxis) {
+  slice_balance(8);
+  slice_balance(12);  // 128 blocks per line: 8 channels get one block more than the other 4
+}
+
+void oblique_balance(int channels) {
   // A section of 64 x 32 rays of an oblique view meets voxel slice z in a parallelogram:
   // x in [x0 + sx*z + a*y, +64), y in [y0 + sy*z, +32) (voxels, y = 0..31 within the
   // section). The hardware reads the 2x2 interpolation neighbourhood of every ray, so the
   // footprint in a slab of mini-blocks (two voxel slices) is the set of blocks those
   // neighbourhoods touch. The ratio is taken per (section, slab) and the worst counts;
   // footprints clipped by the volume edge are left out (they are small and ragged).
-  MemoryConfig c;
+  MemoryConfig c = config("memory:\n  channels: " + std::to_string(channels) + "\n");
   auto map = make_address_map(c.address_map, c.geometry());
   auto lay = make_block_layout("skewed", *map, volume_grid(256, 256, 256, 16), 0);
   struct View {
@@ -219,7 +342,7 @@ TEST(MemorySystem, ChannelBalanceOfObliqueFootprints) {
     for (int x0 = 32; x0 < 224; x0 += 48)
       for (int y0 = 32; y0 < 224; y0 += 40)
         for (int bz = 0; bz < 128; ++bz) {
-          Balance b(8);
+          Balance b(channels);
           std::fill(mark.begin(), mark.end(), 0);
           bool clipped = false;
           std::size_t n = 0;
@@ -246,11 +369,17 @@ TEST(MemorySystem, ChannelBalanceOfObliqueFootprints) {
           if (b.ratio() > worst) worst = b.ratio(), worst_n = n;
         }
     EXPECT_GT(footprints, 1000u);
-    EXPECT_LE(worst, 1.05) << v.sx << " " << v.sy << " " << v.a;
+    EXPECT_LE(worst, 1.05) << channels << " channels, " << v.sx << " " << v.sy << " " << v.a;
     std::printf(
-        "oblique (%.3f, %.3f, %.3f): %zu footprints, worst busiest/mean %.4f (%zu blocks)\n", v.sx,
-        v.sy, v.a, footprints, worst, worst_n);
+        "%d channels, oblique (%.3f, %.3f, %.3f): %zu footprints, worst busiest/mean %.4f (%zu "
+        "blocks)\n",
+        channels, v.sx, v.sy, v.a, footprints, worst, worst_n);
   }
+}
+
+TEST(MemorySystem, ChannelBalanceOfObliqueFootprints) {
+  oblique_balance(8);
+  oblique_balance(12);
 }
 
 }  // namespace
