@@ -73,6 +73,8 @@ std::vector<std::vector<std::string>> configurations() {
        "buffers.voxel_slice_bytes=393216"},
       {"core_mhz=200", "memory.part=DDR-333-6T", "memory.channels=16"},
       {"voxel_stepper.request_queue=8", "memory.queue_depth=4"},
+      {"memory.channels=12"},
+      {"pipelines=2", "memory.channels=12", "memory.part=DDR-333-6T"},
   };
 }
 

@@ -35,7 +35,7 @@ class RecordingPayload final : public sequencer::DatapathPayload {
   int sx0_ = 0, sy0_ = 0, sx1_ = -1, sy1_ = -1, prepared_ = -1;
 };
 
-// 24 configurations: pipelines 1, 2, 4, 8; channels 4, 8, 16; DDR-266 -75E/-75Z and DDR-333;
+// 26 configurations: pipelines 1, 2, 4, 8; channels 4, 8, 12, 16; DDR-266 -75E/-75Z and DDR-333;
 // sections 16, 32, 64; two buffer sizes; both schedulers and row policies.
 std::vector<std::vector<std::string>> configurations();
 
