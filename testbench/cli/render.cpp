@@ -190,7 +190,13 @@ int render_scene(const Scene& scene, const RenderArgs& a, const fs::path& exr) {
 }
 
 fs::path default_output(const Scene& s, const RenderArgs& a) {
-  if (!a.output.empty()) return a.output;
+  if (!a.output.empty()) {
+    // The PNG preview goes beside the EXR with the extension replaced, so -o must be an EXR.
+    if (fs::path(a.output).extension() != ".exr")
+      fail("BadOption", "-o {}: the output is an OpenEXR file and must end in .exr (the PNG "
+           "preview is written beside it)", a.output);
+    return a.output;
+  }
   return fs::path(s.name + "-" + a.mode + ".exr");
 }
 

@@ -28,6 +28,8 @@ YAML
 "$VPSIM" compare g.exr g.exr > same.log; check "compare identical images exits 0" 0 $?
 grep -q "inf" same.log; check "identical images report PSNR inf" 0 $?
 "$VPSIM" render s.yaml -p blend.mode=mip -o m.exr -q > /dev/null; check "render with override" 0 $?
+"$VPSIM" render s.yaml -o out.png -q 2> png.log; check "-o must name an EXR" 2 $?
+grep -q "BadOption.*out.png" png.log; check "-o refusal names the file" 0 $?
 "$VPSIM" compare g.exr m.exr --tolerance 0 > diff.log; check "compare different images exits 1" 1 $?
 [ -s g-vs-m-error.png ]; check "compare writes an error image" 0 $?
 "$VPSIM" compare g.exr r.exr --tolerance 1e-6 > gr.log; check "golden and raycast agree to 1e-6 in the EXR" 0 $?

@@ -1,5 +1,5 @@
 // What makes cycle images bit-identical to functional ones, checked over the regression
-// scenes and 24 architectural configurations (pipelines 1, 2, 4, 8; channels 4, 8, 16;
+// scenes and 26 architectural configurations (pipelines 1, 2, 4, 8; channels 4, 8, 12, 16;
 // DDR-266 -75E/-75Z and DDR-333; sections 16, 32, 64; two buffer sizes; both schedulers and
 // row policies): the chip hands exactly the functional model's inside samples to the
 // datapath payload, each once, and every ray's samples in slice order. A recording payload

@@ -3,8 +3,8 @@
 // produces — the functional datapath driven by the chip's own traversal, sections, memory
 // timing and termination bitmap — has exactly the functional model's digest (and therefore
 // the case's expected digest) under each of the architectural configurations of
-// cycle_check::configurations(): pipelines 1/2/4/8, channels 4/8/16, DDR-266 -75E/-75Z and
-// DDR-333, sections 16/32/64, two buffer sizes, both schedulers and both row policies.
+// cycle_check::configurations(): pipelines 1/2/4/8, channels 4/8/12/16, DDR-266 -75E/-75Z
+// and DDR-333, sections 16/32/64, two buffer sizes, both schedulers and both row policies.
 #include <gtest/gtest.h>
 
 #include <string>
