@@ -20,6 +20,7 @@ struct HeavyCase {
   double max_lsb;
   double rmse;
 };
+void PrintTo(const HeavyCase& c, std::ostream* os) { *os << c.dataset; }
 
 class FunctionalHeavy : public ::testing::TestWithParam<HeavyCase> {};
 
