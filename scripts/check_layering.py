@@ -2,7 +2,8 @@
 """Checks that #include directives follow the dependency direction of ARCHITECTURE §2.
 
 Usage:
-  check_layering.py PROJECT_ROOT   run the self-test, then check the project (CTest runs this)
+  check_layering.py [PROJECT_ROOT] run the self-test, then check the project (CTest runs this;
+                                   default root: the folder above scripts/)
   check_layering.py --self-test    run only the self-test
 
 Layers (a file's layer is its top-level folder; testbench/golden/** is its own layer):
@@ -246,10 +247,11 @@ def run_self_test():
 def main(argv):
     if len(argv) == 2 and argv[1] == "--self-test":
         return 0 if run_self_test() else 1
-    if len(argv) != 2 or argv[1].startswith("-"):
+    if len(argv) > 2 or (len(argv) == 2 and argv[1].startswith("-")):
         print(__doc__.strip().split("\n\n")[1], file=sys.stderr)
         return 2
-    root = argv[1]
+    # Without an argument: the project this script belongs to.
+    root = argv[1] if len(argv) == 2 else os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     if not all(os.path.isdir(os.path.join(root, d)) for d in ("sim", "testbench")):
         print("layering: %s does not look like the project root (no sim/ or testbench/)" % root,
               file=sys.stderr)
