@@ -118,8 +118,9 @@ namespace {
 
 TEST(SequencerChip, ShippedConfigIsTheDefaults) {
   const ChipConfig d;
-  const ChipConfig c =
-      ChipConfig::load((std::filesystem::path(VPSIM_SOURCE_ROOT) / "sequencer" / "configs" / "vp1000.yaml").string());
+  const ChipConfig c = ChipConfig::load(
+      (std::filesystem::path(VPSIM_SOURCE_ROOT) / "sequencer" / "configs" / "vp1000.yaml")
+          .string());
   EXPECT_EQ(c.describe(), d.describe());
   EXPECT_EQ(c.latency.total(true, true), d.latency.total(true, true));
   EXPECT_EQ(c.request_queue, d.request_queue);
