@@ -40,16 +40,14 @@ struct Volume {
   dmat4 correction{1.0};         // voxel -> object: spacing, origin, shear (gantry tilt)
 
   // What the reader noticed: gantry tilt, irregular slice spacing, border, etc.
-  double gantry_tilt_deg = 0.0;               // 0 when none
-  bool irregular_spacing = false;             // slice steps differ (DICOM series)
-  std::vector<double> slice_steps;            // measured slice-to-slice steps when known (mm)
-  std::vector<std::string> notes;             // human-readable remarks, printed by `vpsim info`
-  std::string source;                         // file or directory it came from
-  std::string format;                         // reader that produced it
+  double gantry_tilt_deg = 0.0;     // 0 when none
+  bool irregular_spacing = false;   // slice steps differ (DICOM series)
+  std::vector<double> slice_steps;  // measured slice-to-slice steps when known (mm)
+  std::vector<std::string> notes;   // human-readable remarks, printed by `vpsim info`
+  std::string source;               // file or directory it came from
+  std::string format;               // reader that produced it
 
-  std::size_t voxel_count() const {
-    return static_cast<std::size_t>(dims[0]) * dims[1] * dims[2];
-  }
+  std::size_t voxel_count() const { return static_cast<std::size_t>(dims[0]) * dims[1] * dims[2]; }
   std::size_t index(int x, int y, int z) const {
     return (static_cast<std::size_t>(z) * dims[1] + y) * dims[0] + x;
   }

@@ -25,9 +25,8 @@ int run_compare(const CompareArgs& args) {
   fmt::print("{}", format_compare(r));
   std::string err = args.error_image;
   if (err.empty())
-    err = (fs::path(args.a).parent_path() /
-           (fs::path(args.a).stem().string() + "-vs-" + fs::path(args.b).stem().string() +
-            "-error.png"))
+    err = (fs::path(args.a).parent_path() / (fs::path(args.a).stem().string() + "-vs-" +
+                                             fs::path(args.b).stem().string() + "-error.png"))
               .string();
   // gain 0 = automatic: the largest difference maps to full scale
   const double gain = args.gain > 0.0 ? args.gain : (r.max_abs > 0.0 ? 1.0 / r.max_abs : 1.0);

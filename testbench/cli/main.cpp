@@ -5,8 +5,8 @@
 //   vpsim render SCENE.yaml ...   render a scene file
 //   vpsim info FILE|DIR           describe a volume file or DICOM series
 //   vpsim compare A.exr B.exr     image difference report and error image
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <CLI/CLI.hpp>
 
 #include <cstdio>
 #include <iostream>
@@ -35,11 +35,13 @@ int main(int argc, char** argv) {
   auto* compare = app.add_subcommand("compare", "Compare two EXR images");
   compare->add_option("a", cmp_args.a, "First image (EXR)")->required();
   compare->add_option("b", cmp_args.b, "Second image (EXR)")->required();
-  compare->add_option("--tolerance", cmp_args.tolerance,
-                      "Largest acceptable max |delta| over RGBA (exit 1 above it)")
+  compare
+      ->add_option("--tolerance", cmp_args.tolerance,
+                   "Largest acceptable max |delta| over RGBA (exit 1 above it)")
       ->default_val(0.0);
-  compare->add_option("--pixel-threshold", cmp_args.pixel_threshold,
-                      "A pixel counts as differing when a channel differs by more than this")
+  compare
+      ->add_option("--pixel-threshold", cmp_args.pixel_threshold,
+                   "A pixel counts as differing when a channel differs by more than this")
       ->default_val(0.0);
   compare->add_option("--error-image", cmp_args.error_image,
                       "Where to write the error image (default: <a>-vs-<b>-error.png)");

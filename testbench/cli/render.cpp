@@ -68,9 +68,10 @@ void write_outputs(Image& img, const Scene& scene, const RenderArgs& a, uint64_t
 // End-of-run line (ARCHITECTURE §6). Untimed tiers have no simulated cycles.
 void print_end_of_run(const std::string& cycles, uint64_t samples, double secs) {
   const double rate = secs > 0 ? samples / secs : 0.0;
-  fmt::print("vpsim: cycles {}, samples {}, host {:.3f} s, {:.3g} samples/s, {:.3g}x slower "
-             "than silicon (1e9 samples/s)\n",
-             cycles, samples, secs, rate, rate > 0 ? 1e9 / rate : 0.0);
+  fmt::print(
+      "vpsim: cycles {}, samples {}, host {:.3f} s, {:.3g} samples/s, {:.3g}x slower "
+      "than silicon (1e9 samples/s)\n",
+      cycles, samples, secs, rate, rate > 0 ? 1e9 / rate : 0.0);
 }
 
 void print_error(const char* what, const ErrorStats& e) {
@@ -129,9 +130,10 @@ int render_functional_mode(const Scene& scene, const RenderArgs& a, const fs::pa
         res.image.width, res.image.height, res.stats.samples, res.stats.samples_skipped_ert,
         res.stats.shaded);
     fmt::print("digest {}\n", digest_hex(res.digest));
-    fmt::print("functional host time {:.3f} s wall, {:.3f} s CPU ({:.3g} samples per CPU "
-               "second)\n",
-               secs, cpu, cpu > 0 ? res.stats.samples / cpu : 0.0);
+    fmt::print(
+        "functional host time {:.3f} s wall, {:.3f} s CPU ({:.3g} samples per CPU "
+        "second)\n",
+        secs, cpu, cpu > 0 ? res.stats.samples / cpu : 0.0);
   }
   write_outputs(res.image, scene, a, res.stats.samples, secs, exr);
   report_against_golden(scene, a, cfg, res.image, exr);
@@ -159,7 +161,8 @@ int render_cycle_mode(const Scene& scene, const RenderArgs& a, const fs::path& e
 int render_scene(const Scene& scene, const RenderArgs& a, const fs::path& exr) {
   const bool bit_true = a.mode == "functional" || a.mode == "cycle";
   if (!bit_true && (!a.reference.empty() || !a.datapath.empty() || a.attribution))
-    fail("BadOption", "--reference, --datapath and --attribution apply to the bit-true modes "
+    fail("BadOption",
+         "--reference, --datapath and --attribution apply to the bit-true modes "
          "(functional, cycle)");
   if (a.mode != "cycle" && !a.hw_config.empty())
     fail("ModeUnavailable", "-c {}: a hardware configuration applies to --mode cycle only",
@@ -193,8 +196,10 @@ fs::path default_output(const Scene& s, const RenderArgs& a) {
   if (!a.output.empty()) {
     // The PNG preview goes beside the EXR with the extension replaced, so -o must be an EXR.
     if (fs::path(a.output).extension() != ".exr")
-      fail("BadOption", "-o {}: the output is an OpenEXR file and must end in .exr (the PNG "
-           "preview is written beside it)", a.output);
+      fail("BadOption",
+           "-o {}: the output is an OpenEXR file and must end in .exr (the PNG "
+           "preview is written beside it)",
+           a.output);
     return a.output;
   }
   return fs::path(s.name + "-" + a.mode + ".exr");

@@ -90,8 +90,8 @@ CycleRun run_cycle(const Scene& scene, const sequencer::ChipConfig& cfg,
 }
 
 CycleRun run_cycle_render(const Scene& scene, const std::string& hw_config,
-                          const pipelines::DatapathConfig& dp,
-                          sequencer::DatapathPayload& payload, bool quiet) {
+                          const pipelines::DatapathConfig& dp, sequencer::DatapathPayload& payload,
+                          bool quiet) {
   CycleOptions o = g_cycle;
   o.hw_config = hw_config;
   o.quiet = quiet;

@@ -50,7 +50,7 @@ CycleRun run_cycle(const Scene& scene, const sequencer::ChipConfig& cfg,
 // `payload`, prints the end-of-run table and what was written (unless quiet). The caller
 // writes the image and prints the end-of-run line.
 CycleRun run_cycle_render(const Scene& scene, const std::string& hw_config,
-                          const pipelines::DatapathConfig& dp,
-                          sequencer::DatapathPayload& payload, bool quiet);
+                          const pipelines::DatapathConfig& dp, sequencer::DatapathPayload& payload,
+                          bool quiet);
 
 }  // namespace vpsim

@@ -298,8 +298,8 @@ class FunctionalRenderer {
       for (int y = want.y0; y <= want.y1; ++y) f(y, want.x0, want.x1);
       return want;
     }
-    const Box u{std::min(have.x0, want.x0), std::min(have.y0, want.y0),
-                std::max(have.x1, want.x1), std::max(have.y1, want.y1)};
+    const Box u{std::min(have.x0, want.x0), std::min(have.y0, want.y0), std::max(have.x1, want.x1),
+                std::max(have.y1, want.y1)};
     for (int y = u.y0; y <= u.y1; ++y) {
       if (y < have.y0 || y > have.y1) {
         f(y, u.x0, u.x1);
@@ -477,8 +477,7 @@ class FunctionalRenderer {
       int32_t* o = bzs_.data() + first * NC;
       int32_t* key = bkey_.data() + first;
       for (int x = box.x0; x <= box.x1; ++x, s0 += NC, s1 += NC, o += NC) {
-        for (int k = 0; k < NC; ++k)
-          o[k] = static_cast<int32_t>(lerp_code(s0[k], s1[k], cz.w, wb));
+        for (int k = 0; k < NC; ++k) o[k] = static_cast<int32_t>(lerp_code(s0[k], s1[k], cz.w, wb));
         *key++ = o[kKey];
       }
     }
@@ -761,8 +760,8 @@ class FunctionalRenderer {
   int64_t cur_zv_ = 0;
   bool built_ = false;
   bool same_field_ = true;
-  bool forward_ = false;  // GradientFilter::ForwardDifference  // gradient from the classified
-                          // field (plane values reusable)
+  bool forward_ = false;    // GradientFilter::ForwardDifference  // gradient from the classified
+                            // field (plane values reusable)
   bool sectioned_ = false;  // begin_section was called: buffers over the section's footprint
   Box sec_;                 // the current section, sample space
   uint64_t epoch_ = 0;      // sections begun (buffer contents are kept within one)

@@ -71,7 +71,9 @@ dmat4 read_matrix(MapReader& r, const std::string& key) {
   return mat4_from_rows(a);
 }
 
-dvec3 to_vec3(const std::array<double, 3>& a) { return dvec3(a[0], a[1], a[2]); }
+dvec3 to_vec3(const std::array<double, 3>& a) {
+  return dvec3(a[0], a[1], a[2]);
+}
 
 // ---- sections ---------------------------------------------------------------------------
 
@@ -118,8 +120,8 @@ std::shared_ptr<Volume> read_volume(MapReader r, const fs::path& base) {
   } else {
     MapReader q = r.section("phantom");
     PhantomSpec spec;
-    spec.kind = q.choice("kind", {"shepp-logan", "marschner-lobb", "sphere", "gaussians"},
-                         "shepp-logan");
+    spec.kind =
+        q.choice("kind", {"shepp-logan", "marschner-lobb", "sphere", "gaussians"}, "shepp-logan");
     auto d = get_array<3>(q, "size", {128, 128, 128});
     for (int a = 0; a < 3; ++a) spec.dims[a] = static_cast<int>(d[a]);
     spec.bits = q.get<int>("bits", 8);
@@ -165,8 +167,8 @@ std::vector<Field> read_fields(MapReader& top, const Volume& vol) {
       fail("BadValue", "{}: fields[{}].bits = {} (VLI fields are 4..16 bits)", top.file(), i,
            fd.bits);
     if (fd.position < 0 || fd.position + fd.bits > vol.word_bits)
-      fail("BadValue", "{}: fields[{}] (bits {}..{}) does not fit the {}-bit voxel", top.file(),
-           i, fd.position, fd.position + fd.bits - 1, vol.word_bits);
+      fail("BadValue", "{}: fields[{}] (bits {}..{}) does not fit the {}-bit voxel", top.file(), i,
+           fd.position, fd.position + fd.bits - 1, vol.word_bits);
     out.push_back(fd);
   }
   return out;
@@ -194,8 +196,10 @@ Camera read_camera(MapReader r, const Volume& vol, const dmat4& correction) {
     fail("ConflictingKeys", "{}: camera: use either azimuth/elevation/roll or look_at (line {})",
          r.file(), r.line_of("look_at"));
   if ((orbit || look) && (r.has("model") || r.has("view")))
-    fail("ConflictingKeys", "{}: camera: model/view matrices conflict with the orbit or look_at "
-         "helpers", r.file());
+    fail("ConflictingKeys",
+         "{}: camera: model/view matrices conflict with the orbit or look_at "
+         "helpers",
+         r.file());
 
   double distance = 0.0;
   if (look) {
@@ -207,8 +211,10 @@ Camera read_camera(MapReader r, const Volume& vol, const dmat4& correction) {
     la.finish();
     const dvec3 f = l.center - l.eye;
     if (glm::length(f) == 0.0 || glm::length(glm::cross(f, l.up)) == 0.0)
-      fail("SingularTransform", "{}: camera.look_at: eye equals center or up is parallel to the "
-           "viewing direction", r.file());
+      fail("SingularTransform",
+           "{}: camera.look_at: eye equals center or up is parallel to the "
+           "viewing direction",
+           r.file());
     cam.view = glm::lookAt(l.eye, l.center, l.up);
     distance = glm::length(f);
     // the sphere to frame is the volume's, seen from the eye
@@ -228,8 +234,10 @@ Camera read_camera(MapReader r, const Volume& vol, const dmat4& correction) {
   cam.viewport = r.has("viewport") ? read_matrix(r, "viewport")
                                    : viewport_matrix(cam.width, cam.height, depth[0], depth[1]);
   r.finish();
-  for (auto [m, name] : {std::pair{&cam.model, "model"}, {&cam.view, "view"},
-                         {&cam.projection, "projection"}, {&cam.viewport, "viewport"}})
+  for (auto [m, name] : {std::pair{&cam.model, "model"},
+                         {&cam.view, "view"},
+                         {&cam.projection, "projection"},
+                         {&cam.viewport, "viewport"}})
     if (!all_finite(*m))
       fail("NonFiniteMatrix", "{}: camera.{} has a non-finite entry", r.file(), name);
   return cam;
@@ -239,12 +247,38 @@ ClassTable read_table(MapReader t, const Volume& vol, const Field& f, const fs::
 
 // Combining-unit opcode by name (docs/scene.md lists them; sim/scene.h defines them).
 CombineOp combine_op(const std::string& name, const std::string& file) {
-  static const char* fixed[32] = {
-      "zero", "and", "a_and_not_b", "a", "not_a_and_b", "b", "xor", "or", "nor", "xnor",
-      "not_b", "a_or_not_b", "not_a", "not_a_or_b", "nand", "one", "a_plus_b",
-      "a_plus_1_minus_b", "1_minus_a_plus_b", "2_minus_a_minus_b", "1_minus_a_minus_b",
-      "b_minus_a", "a_minus_b", "a_plus_b_minus_1", "min_a_b", "min_1a_b", "min_a_1b",
-      "min_1a_1b", "max_a_b", "max_1a_b", "max_a_1b", "max_1a_1b"};
+  static const char* fixed[32] = {"zero",
+                                  "and",
+                                  "a_and_not_b",
+                                  "a",
+                                  "not_a_and_b",
+                                  "b",
+                                  "xor",
+                                  "or",
+                                  "nor",
+                                  "xnor",
+                                  "not_b",
+                                  "a_or_not_b",
+                                  "not_a",
+                                  "not_a_or_b",
+                                  "nand",
+                                  "one",
+                                  "a_plus_b",
+                                  "a_plus_1_minus_b",
+                                  "1_minus_a_plus_b",
+                                  "2_minus_a_minus_b",
+                                  "1_minus_a_minus_b",
+                                  "b_minus_a",
+                                  "a_minus_b",
+                                  "a_plus_b_minus_1",
+                                  "min_a_b",
+                                  "min_1a_b",
+                                  "min_a_1b",
+                                  "min_1a_1b",
+                                  "max_a_b",
+                                  "max_1a_b",
+                                  "max_a_1b",
+                                  "max_1a_1b"};
   for (int i = 0; i < 32; ++i)
     if (name == fixed[i]) return static_cast<CombineOp>(i);
   // mul{k}_{a|1a}_{b|1b} and one_minus_mul{k}_..., k = 1, 2, 4, 8
@@ -257,8 +291,8 @@ CombineOp combine_op(const std::string& name, const std::string& file) {
   fail("BadValue", "{}: unknown combining opcode '{}' (docs/scene.md lists the 64)", file, name);
 }
 
-Classification read_classification(MapReader r, const Volume& vol,
-                                   const std::vector<Field>& fields, const fs::path& base) {
+Classification read_classification(MapReader r, const Volume& vol, const std::vector<Field>& fields,
+                                   const fs::path& base) {
   Classification c;
   c.order = r.choice("order", {"interpolate_first", "classify_first"}, "interpolate_first") ==
                     "classify_first"
@@ -266,15 +300,15 @@ Classification read_classification(MapReader r, const Volume& vol,
                 : ClassifyOrder::InterpolateFirst;
   c.field = r.get<int>("field", 0);
   if (c.field < 0 || c.field >= static_cast<int>(fields.size()))
-    fail("BadValue", "{}: classification.field = {} but {} field(s) are defined", r.file(),
-         c.field, fields.size());
+    fail("BadValue", "{}: classification.field = {} but {} field(s) are defined", r.file(), c.field,
+         fields.size());
   c.opacity_weighted = r.get<bool>("opacity_weighted", false);
   c.table = read_table(r.section("table"), vol, fields[c.field], base);
   if (r.has("tables")) {
     YAML::Node list = r.raw("tables");
     if (!list.IsSequence() || list.size() > 3)
-      fail("BadValue", "{}: classification.tables (line {}) must list 1 to 3 more tables",
-           r.file(), r.line_of("tables"));
+      fail("BadValue", "{}: classification.tables (line {}) must list 1 to 3 more tables", r.file(),
+           r.line_of("tables"));
     for (std::size_t i = 0; i < list.size(); ++i) {
       MapReader l(list[i], r.file(), fmt::format("classification.tables[{}]", i));
       ClassLeaf leaf;
@@ -305,23 +339,24 @@ Classification read_classification(MapReader r, const Volume& vol,
       for (int ch = 0; ch < 4; ++ch) {
         c.ops[u][ch] = combine_op(names[ch], r.file());
         if (u < 2 && is_multiply(c.ops[u][ch]))
-          fail("BadValue", "{}: classification.combine.{}: multiply opcode {} is for the final "
-               "unit only", r.file(), units[u], names[ch]);
+          fail("BadValue",
+               "{}: classification.combine.{}: multiply opcode {} is for the final "
+               "unit only",
+               r.file(), units[u], names[ch]);
       }
     }
     m.finish();
   }
   c.gradient_field = r.get<int>("gradient_field", -1);
   if (c.gradient_field < -1 || c.gradient_field >= static_cast<int>(fields.size()))
-    fail("BadValue", "{}: classification.gradient_field = {} but {} field(s) are defined",
-         r.file(), c.gradient_field, fields.size());
+    fail("BadValue", "{}: classification.gradient_field = {} but {} field(s) are defined", r.file(),
+         c.gradient_field, fields.size());
   {
     int big = 0;
     for (const ClassTable* t : {&c.table}) big += t->size() == 4096;
     for (const ClassLeaf& l : c.more) big += l.table.size() == 4096;
     if (big > 1)
-      fail("BadValue", "{}: classification: only one table may have 4096 entries (VLI)",
-           r.file());
+      fail("BadValue", "{}: classification: only one table may have 4096 entries (VLI)", r.file());
   }
   r.finish();
   return c;
@@ -335,26 +370,32 @@ ClassTable read_table(MapReader t, const Volume& vol, const Field& f, const fs::
     const int size = t.get<int>("size", 4096);
     const std::string domain = t.choice("domain", {"fraction", "native"}, "fraction");
     if (domain == "native" && (f.position != 0 || f.bits != vol.value_bits))
-      fail("BadValue", "{}: classification.table.domain native needs a field covering the whole "
-           "value (position 0, {} bits)", t.file(), vol.value_bits);
+      fail("BadValue",
+           "{}: classification.table.domain native needs a field covering the whole "
+           "value (position 0, {} bits)",
+           t.file(), vol.value_bits);
     YAML::Node pts = t.raw("points");
     if (!pts.IsSequence() || pts.size() == 0)
-      fail("BadValue", "{}: classification.table.points (line {}) must be a list of "
-           "[x, r, g, b, a]", t.file(), t.line_of("points"));
+      fail("BadValue",
+           "{}: classification.table.points (line {}) must be a list of "
+           "[x, r, g, b, a]",
+           t.file(), t.line_of("points"));
     std::vector<ControlPoint> cps;
     const double maxcode = std::ldexp(1.0, f.bits) - 1.0;
     for (const auto& p : pts) {
       auto v = t.convert<std::vector<double>>("points", p);
       if (v.size() != 5)
-        fail("BadValue", "{}: classification.table.points line {}: need [x, r, g, b, a]",
-             t.file(), p.Mark().line + 1);
+        fail("BadValue", "{}: classification.table.points line {}: need [x, r, g, b, a]", t.file(),
+             p.Mark().line + 1);
       double x = v[0];
       if (domain == "native") {
         x = (x - vol.mapping.offset) / vol.mapping.scale / maxcode;
         if (x < 0.0 || x > 1.0)
-          fail("BadValue", "{}: classification.table.points line {}: native value {} is outside "
-               "the field's range [{}, {}]", t.file(), p.Mark().line + 1, v[0],
-               vol.mapping.to_native(0), vol.mapping.to_native(maxcode));
+          fail("BadValue",
+               "{}: classification.table.points line {}: native value {} is outside "
+               "the field's range [{}, {}]",
+               t.file(), p.Mark().line + 1, v[0], vol.mapping.to_native(0),
+               vol.mapping.to_native(maxcode));
       }
       cps.push_back({x, v[1], v[2], v[3], v[4]});
     }
@@ -444,11 +485,16 @@ Shading read_shading(MapReader r) {
 
 std::string to_string(BlendMode m) {
   switch (m) {
-    case BlendMode::FrontToBack: return "front_to_back";
-    case BlendMode::BackToFront: return "back_to_front";
-    case BlendMode::Mip: return "mip";
-    case BlendMode::MinIp: return "minip";
-    case BlendMode::SumAndCount: return "sum_and_count";
+    case BlendMode::FrontToBack:
+      return "front_to_back";
+    case BlendMode::BackToFront:
+      return "back_to_front";
+    case BlendMode::Mip:
+      return "mip";
+    case BlendMode::MinIp:
+      return "minip";
+    case BlendMode::SumAndCount:
+      return "sum_and_count";
   }
   return "?";
 }
@@ -496,12 +542,12 @@ Scene parse_scene(const std::string& text, const std::string& source, const fs::
 
   if (top.has("blend")) {
     MapReader b = top.section("blend");
-    const std::string mode = b.choice(
-        "mode", {"front_to_back", "back_to_front", "mip", "minip", "sum_and_count"},
-        "front_to_back");
-    s.blend.mode = mode == "back_to_front" ? BlendMode::BackToFront
-                   : mode == "mip"         ? BlendMode::Mip
-                   : mode == "minip"       ? BlendMode::MinIp
+    const std::string mode =
+        b.choice("mode", {"front_to_back", "back_to_front", "mip", "minip", "sum_and_count"},
+                 "front_to_back");
+    s.blend.mode = mode == "back_to_front"   ? BlendMode::BackToFront
+                   : mode == "mip"           ? BlendMode::Mip
+                   : mode == "minip"         ? BlendMode::MinIp
                    : mode == "sum_and_count" ? BlendMode::SumAndCount
                                              : BlendMode::FrontToBack;
     s.blend.opacity_weighted = b.get<bool>("opacity_weighted", true);
@@ -515,8 +561,7 @@ Scene parse_scene(const std::string& text, const std::string& source, const fs::
     s.ert.threshold = e.get<double>("threshold", 0.95);
     e.finish();
     if (s.ert.threshold < 0.0 || s.ert.threshold > 1.0)
-      fail("BadValue", "{}: early_ray_termination.threshold = {} (0..1)", source,
-           s.ert.threshold);
+      fail("BadValue", "{}: early_ray_termination.threshold = {} (0..1)", source, s.ert.threshold);
     if (s.ert.enabled && s.blend.mode != BlendMode::FrontToBack)
       fail("ErtNeedsFrontToBack", "{}: early ray termination needs blend mode front_to_back",
            source);
@@ -537,17 +582,17 @@ Scene parse_scene(const std::string& text, const std::string& source, const fs::
     MapReader c = top.section("crop");
     s.crop.enabled = c.get<bool>("enabled", true);
     s.crop.lo = to_vec3(get_array<3>(c, "lo", {0, 0, 0}));
-    s.crop.hi = to_vec3(get_array<3>(c, "hi", {vol.dims[0] - 1.0, vol.dims[1] - 1.0,
-                                               vol.dims[2] - 1.0}));
+    s.crop.hi =
+        to_vec3(get_array<3>(c, "hi", {vol.dims[0] - 1.0, vol.dims[1] - 1.0, vol.dims[2] - 1.0}));
     c.finish();
     for (int a = 0; a < 3; ++a)
       if (s.crop.lo[a] > s.crop.hi[a])
         fail("BadValue", "{}: crop.lo[{}] > crop.hi[{}] (empty crop box)", source, a, a);
   }
-  s.depth_output = top.choice("depth_output", {"first_nonzero", "termination"},
-                              "first_nonzero") == "termination"
-                       ? DepthOutput::Termination
-                       : DepthOutput::FirstNonZero;
+  s.depth_output =
+      top.choice("depth_output", {"first_nonzero", "termination"}, "first_nonzero") == "termination"
+          ? DepthOutput::Termination
+          : DepthOutput::FirstNonZero;
   s.gradient_filter = top.choice("gradient_filter", {"central", "forward"}, "central") == "forward"
                           ? GradientFilter::ForwardDifference
                           : GradientFilter::CentralDifference;
@@ -614,10 +659,9 @@ std::string describe_scene(const Scene& s) {
   return fmt::format(
       "scene '{}' ({}): volume {}x{}x{} {} from {}, image {}x{}, blend {}, {}, {} table, "
       "z sampling {}{}",
-      s.name, s.source, v.dims[0], v.dims[1], v.dims[2], v.native_type, v.source,
-      s.camera.width, s.camera.height, to_string(s.blend.mode),
-      s.shading.enabled ? "shaded" : "unshaded", s.classification.table.size(), s.z_sampling,
-      values);
+      s.name, s.source, v.dims[0], v.dims[1], v.dims[2], v.native_type, v.source, s.camera.width,
+      s.camera.height, to_string(s.blend.mode), s.shading.enabled ? "shaded" : "unshaded",
+      s.classification.table.size(), s.z_sampling, values);
 }
 
 }  // namespace vpsim

@@ -64,8 +64,8 @@ ClassTable read_table_file(const std::filesystem::path& file) {
     if (r < 0 || r > 255 || g < 0 || g > 255 || b < 0 || b > 255 || a < 0 || a > 4095)
       fail("MalformedFile", "{}:{}: entry out of range (r,g,b 0..255, a 0..4095)", file.string(),
            lineno);
-    t.entries.push_back({static_cast<uint8_t>(r), static_cast<uint8_t>(g),
-                         static_cast<uint8_t>(b), static_cast<uint16_t>(a)});
+    t.entries.push_back({static_cast<uint8_t>(r), static_cast<uint8_t>(g), static_cast<uint8_t>(b),
+                         static_cast<uint16_t>(a)});
   }
   if (t.size() != 256 && t.size() != 4096)
     fail("MalformedFile", "{}: {} entries (a table has 256 or 4096)", file.string(), t.size());

@@ -11,7 +11,9 @@ MapReader::MapReader(YAML::Node node, std::string file, std::string where)
          where_.empty() ? "<document>" : where_, node_.Mark().line + 1);
 }
 
-bool MapReader::has(const std::string& key) const { return static_cast<bool>(node_[key]); }
+bool MapReader::has(const std::string& key) const {
+  return static_cast<bool>(node_[key]);
+}
 
 YAML::Node MapReader::raw(const std::string& key) {
   read_.insert(key);
@@ -50,8 +52,7 @@ void MapReader::finish() const {
 
 void MapReader::type_error(const std::string& key, const YAML::Node& n,
                            const char* expected) const {
-  fail("BadValue", "{}: '{}' (line {}) must be {}", file_, path(key), n.Mark().line + 1,
-       expected);
+  fail("BadValue", "{}: '{}' (line {}) must be {}", file_, path(key), n.Mark().line + 1, expected);
 }
 
 template <>
@@ -126,7 +127,8 @@ void apply_override(YAML::Node& root, const std::string& assignment) {
   for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
     if (parts[i].empty()) fail("BadOverride", "override '{}': empty key component", assignment);
     YAML::Node next = chain.back()[parts[i]];
-    if (!next.IsDefined() || next.IsNull()) chain.back()[parts[i]] = YAML::Node(YAML::NodeType::Map);
+    if (!next.IsDefined() || next.IsNull())
+      chain.back()[parts[i]] = YAML::Node(YAML::NodeType::Map);
     next = chain.back()[parts[i]];
     if (!next.IsMap())
       fail("BadOverride", "override '{}': '{}' is not a mapping", assignment, parts[i]);

@@ -21,7 +21,9 @@ struct Case {
   std::vector<std::string> overrides;
 };
 // ctest listings show the dataset, not the bytes of the parameter.
-void PrintTo(const Case& c, std::ostream* os) { *os << c.dataset; }
+void PrintTo(const Case& c, std::ostream* os) {
+  *os << c.dataset;
+}
 
 // Per-channel error figures of one functional image against the golden, in 8-bit LSB.
 struct ChannelErrors {

@@ -20,7 +20,9 @@ struct HeavyCase {
   double max_lsb;
   double rmse;
 };
-void PrintTo(const HeavyCase& c, std::ostream* os) { *os << c.dataset; }
+void PrintTo(const HeavyCase& c, std::ostream* os) {
+  *os << c.dataset;
+}
 
 class FunctionalHeavy : public ::testing::TestWithParam<HeavyCase> {};
 

@@ -22,12 +22,14 @@ namespace {
 
 struct Case {
   const char* name;
-  int image;                        // image side for this test (smaller than the scene's)
-  std::vector<std::string> views;   // orbit overrides, one render pair each
+  int image;                       // image side for this test (smaller than the scene's)
+  std::vector<std::string> views;  // orbit overrides, one render pair each
 };
 
 // Test names in ctest listings show the dataset, not the bytes of the parameter.
-void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
+void PrintTo(const Case& c, std::ostream* os) {
+  *os << c.name;
+}
 
 double worst_seen = 0.0;
 
@@ -52,8 +54,8 @@ void compare_pair(const Case& c, const std::string& view) {
   double worst = 0.0;
   std::size_t bad = 0;
   for (std::size_t i = 0; i < g.rgba.size(); ++i) {
-    const double d = std::abs(g.rgba[i] - r.rgba[i]) /
-                     std::max({1.0, std::abs(g.rgba[i]), std::abs(r.rgba[i])});
+    const double d =
+        std::abs(g.rgba[i] - r.rgba[i]) / std::max({1.0, std::abs(g.rgba[i]), std::abs(r.rgba[i])});
     worst = std::max(worst, d);
     if (d > 1e-9) ++bad;
   }
@@ -64,8 +66,8 @@ void compare_pair(const Case& c, const std::string& view) {
     if (d > 1e-9) ++bad;
   }
   worst_seen = std::max(worst_seen, worst);
-  std::printf("[ agreement ] %-20s %-34s samples %10llu  max relative difference %.3g\n",
-              c.name, view.c_str(), static_cast<unsigned long long>(gs.samples), worst);
+  std::printf("[ agreement ] %-20s %-34s samples %10llu  max relative difference %.3g\n", c.name,
+              view.c_str(), static_cast<unsigned long long>(gs.samples), worst);
   EXPECT_EQ(bad, 0u) << c.name << " " << view << ": values differing by more than 1e-9 relative";
 }
 
@@ -86,8 +88,7 @@ INSTANTIATE_TEST_SUITE_P(
     SmallDatasets, GoldenAgreement,
     ::testing::Values(Case{"neghip", 96, kThreeViews}, Case{"ironprot", 96, kThreeViews},
                       Case{"hydrogen", 96, kThreeViews}, Case{"tooth", 128, kThreeViews},
-                      Case{"ct_head_headsq", 128, kThreeViews},
-                      Case{"carotid", 96, kThreeViews}),
+                      Case{"ct_head_headsq", 128, kThreeViews}, Case{"carotid", 96, kThreeViews}),
     [](const auto& info) { return std::string(info.param.name); });
 
 INSTANTIATE_TEST_SUITE_P(

@@ -68,9 +68,10 @@ TEST(Scene, UnknownKeyIsNamedWithItsLine) {
 
 TEST(Scene, TopLevelTypoIsRefused) {
   std::string msg;
-  EXPECT_EQ(error_code([&] { parse_scene(std::string(kMinimal) + "z_smapling: 2\n", "t.yaml", "."); },
-                       &msg),
-            "UnknownKey");
+  EXPECT_EQ(
+      error_code([&] { parse_scene(std::string(kMinimal) + "z_smapling: 2\n", "t.yaml", "."); },
+                 &msg),
+      "UnknownKey");
   EXPECT_NE(msg.find("z_smapling"), std::string::npos);
 }
 
@@ -79,20 +80,23 @@ TEST(Scene, BadValuesAreNamed) {
             "BadSamplingFactor");
   EXPECT_EQ(error_code([&] { parse_scene(std::string(kMinimal) + "z_sampling: abc\n", "t", "."); }),
             "BadValue");
-  EXPECT_EQ(error_code([&] { parse_scene(std::string(kMinimal) + "blend: {mode: maximum}\n", "t", "."); }),
+  EXPECT_EQ(error_code(
+                [&] { parse_scene(std::string(kMinimal) + "blend: {mode: maximum}\n", "t", "."); }),
             "BadValue");
   EXPECT_EQ(error_code([&] {
-              parse_scene(std::string(kMinimal) +
-                              "blend: {mode: back_to_front}\nearly_ray_termination: {threshold: 0.9}\n",
-                          "t", ".");
+              parse_scene(
+                  std::string(kMinimal) +
+                      "blend: {mode: back_to_front}\nearly_ray_termination: {threshold: 0.9}\n",
+                  "t", ".");
             }),
             "ErtNeedsFrontToBack");
   EXPECT_EQ(error_code([&] { parse_scene("volume: [1, 2\n", "t", "."); }), "MalformedFile");
   EXPECT_EQ(error_code([&] { parse_scene("", "t", "."); }), "MalformedFile");
   EXPECT_EQ(error_code([&] { load_scene("no/such/scene.yaml"); }), "MissingFile");
   // A field wider than the 8-bit voxel word cannot exist.
-  EXPECT_EQ(error_code([&] { parse_scene(std::string(kMinimal) + "fields: [{bits: 12}]\n", "t", "."); }),
-            "BadValue");
+  EXPECT_EQ(
+      error_code([&] { parse_scene(std::string(kMinimal) + "fields: [{bits: 12}]\n", "t", "."); }),
+      "BadValue");
   // NaN in a given matrix.
   EXPECT_EQ(error_code([&] {
               parse_scene(std::string(kMinimal) +
@@ -141,8 +145,8 @@ TEST(TransferFunction, SamplesControlPointsIntoVliFormat) {
   EXPECT_EQ(t.entries[0].a, 0);
   EXPECT_EQ(t.entries[255].r, 255);
   EXPECT_EQ(t.entries[255].a, 4095);
-  // entry 51 samples x = 51/255 = 0.2: r = round(255*0.2) = 51, g = round(127.5*0.2)=round(25.5)=26,
-  // a = round(4095*0.2) = 819
+  // entry 51 samples x = 51/255 = 0.2: r = round(255*0.2) = 51, g =
+  // round(127.5*0.2)=round(25.5)=26, a = round(4095*0.2) = 819
   EXPECT_EQ(t.entries[51].r, 51);
   EXPECT_EQ(t.entries[51].g, 26);
   EXPECT_EQ(t.entries[51].a, 819);

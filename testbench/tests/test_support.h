@@ -15,14 +15,16 @@ inline std::filesystem::path data_dir() {
   return std::filesystem::path(VPSIM_SOURCE_ROOT) / ".." / "shared" / "data";
 }
 
-inline std::filesystem::path source_root() { return VPSIM_SOURCE_ROOT; }
+inline std::filesystem::path source_root() {
+  return VPSIM_SOURCE_ROOT;
+}
 
 }  // namespace vpsim::test
 
 // Skips the current test with a clear message when a data file or folder is missing.
-#define VPSIM_REQUIRE_DATA(path)                                                    \
-  do {                                                                              \
-    if (!std::filesystem::exists(path))                                             \
-      GTEST_SKIP() << "data not found: " << (path).string()                         \
+#define VPSIM_REQUIRE_DATA(path)                                                           \
+  do {                                                                                     \
+    if (!std::filesystem::exists(path))                                                    \
+      GTEST_SKIP() << "data not found: " << (path).string()                                \
                    << " (expected ../shared/data beside the project; set VPSIM_DATA_DIR)"; \
   } while (0)

@@ -229,7 +229,9 @@ struct VtiCase {
   double mean;
   vpsim::dvec3 spacing;
 };
-void PrintTo(const VtiCase& c, std::ostream* os) { *os << c.dir; }
+void PrintTo(const VtiCase& c, std::ostream* os) {
+  *os << c.dir;
+}
 
 class VtiUint8 : public ::testing::TestWithParam<VtiCase> {};
 
@@ -291,7 +293,9 @@ struct NiftiCase {
   vpsim::dvec3 spacing;
   std::array<double, 12> affine;  // rows 0..2 of PROVENANCE "affine" (4 decimals)
 };
-void PrintTo(const NiftiCase& c, std::ostream* os) { *os << c.dir; }
+void PrintTo(const NiftiCase& c, std::ostream* os) {
+  *os << c.dir;
+}
 
 class Nifti : public ::testing::TestWithParam<NiftiCase> {};
 
