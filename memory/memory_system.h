@@ -35,7 +35,7 @@ class MemorySystem final : public Clocked {
   // One burst at physical address `addr`, arriving at memory cycle `now`.
   bool send(std::uint64_t addr, bool write, Cycle now);
   bool can_accept(std::uint64_t addr) const {
-    return !ctrl_[static_cast<std::size_t>(map_->decode(addr).channel)]->full();
+    return !ctrl_[static_cast<std::size_t>(map_->channel_of(addr))]->full();
   }
 
   bool tick(Cycle t) override;
