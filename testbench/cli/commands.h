@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "testbench/cycle/cycle_options.h"
+
 namespace vpsim {
 
 struct RenderArgs {
@@ -21,6 +23,9 @@ struct RenderArgs {
   std::string reference;              // --reference golden: error report against the golden
   bool attribution = false;           // --attribution: per-stage error attribution
   std::string error_image;            // --error-image (default <output>-error.png)
+  // Cycle tier: --stats, --vcd, --vcd-window, --mem-trace, --hw (hw_config and quiet are
+  // copied from the fields above when the run starts).
+  CycleOptions cycle;
 };
 void add_render_options(CLI::App& cmd, RenderArgs& args, bool scene_required);
 int run_render(const RenderArgs& args);

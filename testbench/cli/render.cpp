@@ -41,7 +41,7 @@ void add_render_options(CLI::App& cmd, RenderArgs& a, bool scene_required) {
                "with --reference: per-stage error attribution (one re-render per stage)");
   cmd.add_option("--error-image", a.error_image,
                  "with --reference: error image (default <output>-error.png)");
-  add_cycle_options(cmd);  // --stats, --vcd, --vcd-window, --mem-trace, --hw (testbench/cycle)
+  add_cycle_options(cmd, a.cycle);  // --stats, --vcd, --vcd-window, --mem-trace, --hw
 }
 
 namespace {
@@ -147,7 +147,10 @@ int render_cycle_mode(const Scene& scene, const RenderArgs& a, const fs::path& e
   const pipelines::DatapathConfig cfg = datapath_config(a);
   if (!a.quiet) fmt::print("datapath: {}\n", cfg.describe());
   FunctionalPayload payload(scene, cfg);
-  const CycleRun r = run_cycle_render(scene, a.hw_config, cfg, payload, a.quiet);
+  CycleOptions o = a.cycle;
+  o.hw_config = a.hw_config;
+  o.quiet = a.quiet;
+  const CycleRun r = run_cycle_render(scene, o, cfg, payload);
   FunctionalResult res = payload.result();
   res.image.metadata["vpsim.digest"] = digest_hex(res.digest);
   res.image.metadata["vpsim.cycles"] = std::to_string(r.report.cycles);
@@ -164,9 +167,19 @@ int render_scene(const Scene& scene, const RenderArgs& a, const fs::path& exr) {
     fail("BadOption",
          "--reference, --datapath and --attribution apply to the bit-true modes "
          "(functional, cycle)");
-  if (a.mode != "cycle" && !a.hw_config.empty())
-    fail("ModeUnavailable", "-c {}: a hardware configuration applies to --mode cycle only",
-         a.hw_config);
+  if (a.mode != "cycle") {
+    const CycleOptions& c = a.cycle;
+    const char* opt = !a.hw_config.empty()       ? "-c"
+                      : !c.hw_overrides.empty()  ? "--hw"
+                      : !c.stats_json.empty()    ? "--stats"
+                      : !c.vcd.empty()           ? "--vcd"
+                      : !c.vcd_window.empty()    ? "--vcd-window"
+                      : !c.mem_trace.empty()     ? "--mem-trace"
+                                                 : nullptr;
+    if (opt)
+      fail("ModeUnavailable", "{}: this option applies to --mode cycle only (mode is {})", opt,
+           a.mode);
+  }
   // Every tier renders only views the chip accepts (the host view setup refuses the rest:
   // CantSubsample, SingularTransform, ...), so all tiers can be compared on the same scenes.
   const ViewSetup view = derive_view(scene);

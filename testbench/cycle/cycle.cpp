@@ -13,8 +13,6 @@
 
 namespace vpsim {
 namespace {
-CycleOptions g_cycle;
-
 std::string memory_vcd_path(const std::string& vcd) {
   const auto dot = vcd.rfind('.');
   return (dot == std::string::npos ? vcd : vcd.substr(0, dot)) + ".memory.vcd";
@@ -34,19 +32,15 @@ void parse_window(const std::string& w, Cycle& start, Cycle& end) {
 }
 }  // namespace
 
-void add_cycle_options(CLI::App& cmd) {
-  cmd.add_option("--stats", g_cycle.stats_json, "cycle: write the frame's counters as JSON");
-  cmd.add_option("--vcd", g_cycle.vcd, "cycle: VCD trace of pipeline valid/stall and memory");
-  cmd.add_option("--vcd-window", g_cycle.vcd_window,
+void add_cycle_options(CLI::App& cmd, CycleOptions& o) {
+  cmd.add_option("--stats", o.stats_json, "cycle: write the frame's counters as JSON");
+  cmd.add_option("--vcd", o.vcd, "cycle: VCD trace of pipeline valid/stall and memory");
+  cmd.add_option("--vcd-window", o.vcd_window,
                  "cycle: START:END core cycles of the frame to trace (default all)");
-  cmd.add_option("--mem-trace", g_cycle.mem_trace,
+  cmd.add_option("--mem-trace", o.mem_trace,
                  "cycle: memory-request trace of the frame (DRAMsim3 text format)");
-  cmd.add_option("--hw", g_cycle.hw_overrides,
+  cmd.add_option("--hw", o.hw_overrides,
                  "cycle: hardware parameter override key=value (repeatable)");
-}
-
-const CycleOptions& cycle_options() {
-  return g_cycle;
 }
 
 CycleRun run_cycle(const Scene& scene, const sequencer::ChipConfig& cfg,
@@ -55,6 +49,8 @@ CycleRun run_cycle(const Scene& scene, const sequencer::ChipConfig& cfg,
   CycleRun run;
   const auto t0 = std::chrono::steady_clock::now();
   sequencer::Chip chip(scene, cfg, dp, payload);
+  if (o.vcd.empty() && !o.vcd_window.empty())
+    fail("BadOption", "--vcd-window {}: needs --vcd FILE", o.vcd_window);
   std::unique_ptr<VcdWriter> vcd, mem_vcd;
   sequencer::VcdOptions vo;
   if (!o.vcd.empty()) {
@@ -89,15 +85,11 @@ CycleRun run_cycle(const Scene& scene, const sequencer::ChipConfig& cfg,
   return run;
 }
 
-CycleRun run_cycle_render(const Scene& scene, const std::string& hw_config,
-                          const pipelines::DatapathConfig& dp, sequencer::DatapathPayload& payload,
-                          bool quiet) {
-  CycleOptions o = g_cycle;
-  o.hw_config = hw_config;
-  o.quiet = quiet;
-  const sequencer::ChipConfig cfg = sequencer::ChipConfig::load(hw_config, o.hw_overrides);
+CycleRun run_cycle_render(const Scene& scene, const CycleOptions& o,
+                          const pipelines::DatapathConfig& dp, sequencer::DatapathPayload& payload) {
+  const sequencer::ChipConfig cfg = sequencer::ChipConfig::load(o.hw_config, o.hw_overrides);
   CycleRun r = run_cycle(scene, cfg, payload, o, dp);
-  if (!quiet) {
+  if (!o.quiet) {
     fmt::print("{}", r.table);
     if (!o.stats_json.empty()) fmt::print("wrote {}\n", o.stats_json);
     if (!o.vcd.empty()) fmt::print("wrote {} and {}\n", o.vcd, memory_vcd_path(o.vcd));

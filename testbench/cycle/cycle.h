@@ -8,31 +8,13 @@
 // timing alone with sequencer::GeometryPayload.
 #pragma once
 
-#include <CLI/CLI.hpp>
-
 #include <string>
-#include <vector>
 
 #include "sequencer/chip.h"
 #include "sim/scene.h"
+#include "testbench/cycle/cycle_options.h"
 
 namespace vpsim {
-
-struct CycleOptions {
-  std::string hw_config;                  // -c HW.yaml ("" = defaults)
-  std::vector<std::string> hw_overrides;  // --hw key=value
-  std::string stats_json;                 // --stats
-  std::string vcd;                        // --vcd
-  std::string vcd_window;                 // --vcd-window START:END (core cycles)
-  std::string mem_trace;                  // --mem-trace (DRAMsim3 request trace of the frame)
-  bool quiet = false;
-  bool progress = true;  // progress by section, only when stdout is a terminal
-};
-
-// Registers --stats, --vcd, --vcd-window, --mem-trace and --hw on `cmd` (stored for
-// run_cycle_render).
-void add_cycle_options(CLI::App& cmd);
-const CycleOptions& cycle_options();
 
 struct CycleRun {
   sequencer::FrameReport report;
@@ -46,11 +28,10 @@ CycleRun run_cycle(const Scene& scene, const sequencer::ChipConfig& cfg,
                    sequencer::DatapathPayload& payload, const CycleOptions& o,
                    const pipelines::DatapathConfig& dp = {});
 
-// The CLI's cycle run: loads the hardware configuration (-c, --hw), runs the frame with
-// `payload`, prints the end-of-run table and what was written (unless quiet). The caller
-// writes the image and prints the end-of-run line.
-CycleRun run_cycle_render(const Scene& scene, const std::string& hw_config,
-                          const pipelines::DatapathConfig& dp, sequencer::DatapathPayload& payload,
-                          bool quiet);
+// The CLI's cycle run: loads the hardware configuration (o.hw_config, o.hw_overrides), runs
+// the frame with `payload`, prints the end-of-run table and what was written (unless
+// o.quiet). The caller writes the image and prints the end-of-run line.
+CycleRun run_cycle_render(const Scene& scene, const CycleOptions& o,
+                          const pipelines::DatapathConfig& dp, sequencer::DatapathPayload& payload);
 
 }  // namespace vpsim

@@ -42,6 +42,14 @@ grep -q "UnknownKey.*blend.colour.*line 4" err.log; check "unknown key is named 
 "$VPSIM" render "$ROOT/testbench/regress/neghip/scene.yaml" --mode cycle -q > cyc.log 2> /dev/null
 check "cycle mode runs" 0 $?
 grep -q "^vpsim: cycles [0-9]" cyc.log; check "cycle mode ends with simulated cycles" 0 $?
+"$VPSIM" render "$ROOT/testbench/regress/neghip/scene.yaml" --stats st.json -q 2> st.log
+check "--stats outside cycle mode exits 2" 2 $?
+grep -q "ModeUnavailable.*--stats" st.log; check "--stats refusal names the option" 0 $?
+"$VPSIM" render "$ROOT/testbench/regress/neghip/scene.yaml" --mode cycle --vcd-window 0:10 -q 2> vw.log
+check "--vcd-window without --vcd exits 2" 2 $?
+"$VPSIM" render "$ROOT/testbench/regress/neghip/scene.yaml" --mode cycle --hw pipelinez=2 -q 2> hw.log
+check "unknown hardware key exits 2" 2 $?
+grep -q "pipelinez" hw.log; check "unknown hardware key is named" 0 $?
 
 echo "$passes passed, $fails failed"
 [ "$fails" -eq 0 ]
