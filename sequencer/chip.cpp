@@ -14,9 +14,7 @@ Chip::Chip(const Scene& scene, const ChipConfig& cfg, const pipelines::DatapathC
     : cfg_(cfg),
       geo_(derive_view(scene), scene, dp),
       payload_(payload),
-      shaded_(scene.shading.enabled),
-      gradients_(scene.shading.enabled || scene.gradient_modulation.any() ||
-                 scene.filters.gradient_magnitude.enabled),
+      units_(SceneUnits::of(scene, cfg.all_units)),
       core_(ClockDomain::from_mhz("core", cfg.core_mhz)),
       dd_(cfg.deadlock_limit) {
   if (!scene.volume) fail("InvalidVolume", "the scene has no volume");
@@ -24,7 +22,7 @@ Chip::Chip(const Scene& scene, const ChipConfig& cfg, const pipelines::DatapathC
   const FetchGrid grid = make_fetch_grid(scene.volume->dims, scene.volume->word_bits,
                                          static_cast<int>(mem_->burst_bytes()));
   host_ = std::make_unique<HostDriver>(*mem_, grid, geo_.width(), geo_.height());
-  plan_ = plan_sections(geo_, cfg_, grid, gradients_, scene.blend.mode == BlendMode::BackToFront);
+  plan_ = plan_sections(geo_, cfg_, grid, units_.gradients, scene.blend.mode == BlendMode::BackToFront);
 
   // Flatten the plan into the global fetch and processing orders.
   f_.plan = &plan_;
@@ -45,7 +43,7 @@ Chip::Chip(const Scene& scene, const ChipConfig& cfg, const pipelines::DatapathC
   f_.max_slab_words = plan_.max_slab_units * std::uint64_t(std::max(1, grid.unit_bytes / 16));
   voxel_ = std::make_unique<VoxelStepper>(cfg_, f_, *mem_, host_->volume_layout());
   zi_ = std::make_unique<ZInterpolator>(cfg_, f_);
-  stepper_ = std::make_unique<SampleStepper>(cfg_, f_, geo_, payload_, gradients_, shaded_);
+  stepper_ = std::make_unique<SampleStepper>(cfg_, f_, geo_, payload_, units_);
   writer_ = std::make_unique<PixelWriter>(cfg_, f_, *mem_, host_->image_layout());
   positions_ =
       std::uint64_t(geo_.width()) * std::uint64_t(geo_.height()) * std::uint64_t(geo_.slices());
@@ -72,7 +70,7 @@ bool Chip::tick(Cycle c) {
   const Tick now = core_.time_of(c);
   bool progress = writer_->tick(c, now);
   finished_sections_.clear();
-  progress |= stepper_->tick(c, zi_->last(), finished_sections_) > 0;
+  progress |= stepper_->tick(c, zi_->last(), finished_sections_);
   for (const SectionDone& d : finished_sections_) {
     writer_->enqueue(d);
     progress = true;
@@ -94,11 +92,16 @@ void Chip::trace(Cycle c) {
   const Cycle rel = c - start_cycle_;
   if (rel < vcd_.start || rel >= vcd_.end) return;
   const Tick t = core_.time_of(c);
-  // Valid of pipeline p this cycle: p < samples issued this cycle.
-  const std::uint64_t n = stepper_->samples - vcd_samples_;
-  vcd_samples_ = stepper_->samples;
-  for (std::size_t p = 0; p < sig_valid_.size(); ++p)
-    vcd_.writer->change(sig_valid_[p], t, p < n ? 1 : 0);
+  const pipelines::TimedPipelines& pipes = stepper_->pipes;
+  const int stages = static_cast<int>(pipes.stages().size());
+  for (int p = 0; p < pipes.pipelines(); ++p) {
+    const std::size_t pi = static_cast<std::size_t>(p);
+    vcd_.writer->change(sig_valid_[pi], t, pipes.valid(p, 0) ? 1 : 0);
+    vcd_.writer->change(sig_stall_[pi], t, pipes.stalled(p) ? 1 : 0);
+    for (int s = 0; s < stages; ++s)
+      vcd_.writer->change(sig_stage_[pi * std::size_t(stages) + std::size_t(s)], t,
+                          std::uint64_t(pipes.stage_occupancy(p, s)));
+  }
   vcd_.writer->change(sig_stepper_, t, static_cast<std::uint64_t>(stepper_->last()));
   vcd_.writer->change(sig_voxel_, t, static_cast<std::uint64_t>(voxel_->last()));
   vcd_.writer->change(sig_zi_, t, static_cast<std::uint64_t>(zi_->last()));
@@ -119,8 +122,17 @@ FrameReport Chip::run(const VcdOptions& vcd, const std::function<void(int, int)>
 
   vcd_ = vcd;
   if (vcd_.writer) {
-    for (int p = 0; p < cfg_.pipelines; ++p)
-      sig_valid_.push_back(vcd_.writer->add_signal(fmt::format("chip.pipe{}", p), "valid", 1));
+    const auto& stages = stepper_->pipes.stages();
+    for (int p = 0; p < cfg_.pipelines; ++p) {
+      const std::string scope = fmt::format("chip.pipe{}", p);
+      sig_valid_.push_back(vcd_.writer->add_signal(scope, "valid", 1));
+      sig_stall_.push_back(vcd_.writer->add_signal(scope, "stall", 1));
+      for (const auto& st : stages) {
+        int bits = 1;
+        while ((1 << bits) <= st.latency) ++bits;
+        sig_stage_.push_back(vcd_.writer->add_signal(scope + "." + st.name, "valid", bits));
+      }
+    }
     sig_stepper_ = vcd_.writer->add_signal("chip.sample_stepper", "state", 4);
     sig_voxel_ = vcd_.writer->add_signal("chip.voxel_stepper", "state", 4);
     sig_zi_ = vcd_.writer->add_signal("chip.zinterp", "state", 4);

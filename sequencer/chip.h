@@ -85,7 +85,8 @@ class Chip final : public Clocked {
   const SampleStepper& sample_stepper() const { return *stepper_; }
   const PixelWriter& pixel_writer() const { return *writer_; }
   const ClockDomain& clock() const { return core_; }
-  bool shaded() const { return shaded_; }
+  bool shaded() const { return units_.shading; }
+  const SceneUnits& units() const { return units_; }
 
   // Counters of the frame (load excluded) as JSON, and a readable table.
   const StatsRegistry& stats() const { return stats_; }
@@ -101,8 +102,7 @@ class Chip final : public Clocked {
   ChipConfig cfg_;
   SampleGeometry geo_;
   DatapathPayload& payload_;
-  bool shaded_ = false;
-  bool gradients_ = false;  // central differences needed (shading, modulation, filter)
+  SceneUnits units_;  // the units built for this scene (cfg.all_units: every unit)
   ClockDomain core_;
   std::unique_ptr<memory::MemorySystem> mem_;
   std::unique_ptr<HostDriver> host_;
@@ -128,8 +128,8 @@ class Chip final : public Clocked {
   std::uint64_t cycles_ = 0, frame_ps_ = 0, positions_ = 0, load_bursts_ = 0, load_cycles_ = 0;
   // VCD.
   VcdOptions vcd_;
-  std::vector<int> sig_valid_;
-  std::uint64_t vcd_samples_ = 0;
+  std::vector<int> sig_valid_, sig_stall_;  // per pipeline: sample entered / input held
+  std::vector<int> sig_stage_;               // per pipeline and stage: tokens in the stage
   int sig_stepper_ = -1, sig_voxel_ = -1, sig_zi_ = -1, sig_writer_ = -1, sig_outstanding_ = -1;
 };
 

@@ -35,14 +35,35 @@ ChipConfig ChipConfig::from_params(const Params& p) {
       p.get<int>("zinterp.voxels_per_cycle", 16, {"z-interpolation throughput", "voxels", 1, 4096});
   c.pixel_issue_per_cycle = p.get<int>("pixel_writer.issue_per_cycle", 1,
                                        {"stamp writes sent per core cycle", "stamps", 1, 64});
+  c.accumulator_banks =
+      p.get<int>("buffers.accumulator_banks", 0,
+                 {"SRAM banks per ray-accumulator set, one read and one write port each (0 = two "
+                  "per pipeline)",
+                  "banks", 0, 1024});
+  c.voxel_slice_write_ports =
+      p.get<int>("buffers.voxel_slice_write_ports", 2,
+                 {"voxel slice buffer write ports (one arriving burst each per cycle)", "ports",
+                  1, 64});
+  c.voxel_slice_read_ports =
+      p.get<int>("buffers.voxel_slice_read_ports", 4,
+                 {"voxel slice buffer read ports (one word each per cycle, for the "
+                  "z-interpolator)",
+                  "ports", 1, 256});
   auto lat = [&](const char* k, int d, const char* what) {
     return p.get<int>(std::string("latency.") + k, d, {what, "cycles", 1, 1000});
   };
-  c.latency.gradient = lat("gradient", 4, "gradient estimation and correction");
+  c.latency.gradient = lat("gradient", 4, "gradient estimation, correction and magnitude");
   c.latency.interpolation = lat("interpolation", 3, "bilinear interpolation");
-  c.latency.classification = lat("classification", 2, "classification and opacity correction");
+  c.latency.classification = lat("classification", 1, "lookup tables and combining units");
+  c.latency.opacity_correction = lat("opacity_correction", 1, "opacity-correction table");
   c.latency.shading = lat("shading", 6, "illumination");
+  c.latency.filters = lat("filters", 1, "sample filters");
   c.latency.compositing = lat("compositing", 3, "compositing");
+  const std::string units = p.choice(
+      "units", "needed", {"needed", "all"},
+      {"needed: build only the units the scene uses; all: build every unit (for measuring the "
+       "difference)"});
+  c.all_units = units == "all";
   c.deadlock_limit = p.get<unsigned long long>(
       "deadlock_limit", 200000,
       {"driver steps without progress before the deadlock report", "steps", 10, 1e12});
@@ -65,12 +86,37 @@ ChipConfig ChipConfig::load(const std::string& path, const std::vector<std::stri
   return c;
 }
 
+SceneUnits SceneUnits::of(const Scene& s, bool all) {
+  SceneUnits u;
+  u.magnitude = all || s.gradient_modulation.any() || s.filters.gradient_magnitude.enabled;
+  u.gradients = u.magnitude || all || s.shading.enabled;
+  u.shading = all || s.shading.enabled;
+  u.opacity_correction = all || (s.opacity_correction.enabled &&
+                                 (s.blend.mode == BlendMode::FrontToBack ||
+                                  s.blend.mode == BlendMode::BackToFront));
+  u.filters = all || s.filters.any();
+  u.tables = all ? 4 : s.classification.leaves();
+  return u;
+}
+
+std::vector<pipelines::StageSpec> ChipConfig::stages(const SceneUnits& u) const {
+  std::vector<pipelines::StageSpec> st;
+  if (u.gradients) st.push_back({"gradient", latency.gradient});
+  st.push_back({"interpolation", latency.interpolation});
+  st.push_back({"classification", latency.classification});
+  if (u.opacity_correction) st.push_back({"opacity_correction", latency.opacity_correction});
+  if (u.shading) st.push_back({"shading", latency.shading});
+  if (u.filters) st.push_back({"filters", latency.filters});
+  st.push_back({"compositing", latency.compositing});
+  return st;
+}
+
 std::string ChipConfig::describe() const {
   return fmt::format(
       "{} pipelines at {:g} MHz; sections {}x{}; voxel slice buffer {} B (k={}), z-slice {} "
-      "voxels, accumulators 2x{} rays; memory {} x {} ({}, {}, {})",
+      "voxels, accumulators 2x{} rays in {} banks; units {}; memory {} x {} ({}, {}, {})",
       pipelines, core_mhz, section_width, section_height, voxel_slice_bytes, slabs_ahead,
-      zslice_entries, accumulator_rays, memory.channels, memory.part.name,
+      zslice_entries, accumulator_rays, banks(), all_units ? "all" : "needed", memory.channels, memory.part.name,
       memory.controller.scheduler, memory.controller.row_policy, memory.address_map);
 }
 

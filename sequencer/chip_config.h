@@ -6,6 +6,8 @@
 #include <string>
 
 #include "memory/memory_config.h"
+#include "pipelines/timed/timed_pipelines.h"
+#include "sim/scene.h"
 
 namespace vpsim {
 class Params;
@@ -13,19 +15,29 @@ class Params;
 
 namespace vpsim::sequencer {
 
+// The units a scene needs (docs/cycle-model.md, "Only what the scene needs"). A unit it
+// leaves off is not built: no pipeline stage, no registers, no SRAM, no counters.
+struct SceneUnits {
+  bool gradients = false;           // central differences + gradient correction: shading,
+                                    // gradient-magnitude modulation or filter
+  bool magnitude = false;           // gradient magnitude: modulation or filter
+  bool shading = false;             // reflectance maps and Phong combination
+  bool opacity_correction = false;  // composite modes with opacity correction on
+  bool filters = false;             // sample filters (gradient magnitude, alpha ranges)
+  int tables = 1;                   // classification lookup tables (fields classified)
+  // all = true: every unit is built whatever the scene uses (units: all, for measuring what
+  // building only the needed ones saves).
+  static SceneUnits of(const Scene& scene, bool all);
+};
+
 struct StageLatency {
-  int gradient = 4;        // gradient estimation and correction (shaded scenes only)
-  int interpolation = 3;   // bilinear x,y interpolation
-  int classification = 2;  // lookup tables, opacity correction
-  int shading = 6;         // reflectance-map lookup and Phong combination (shaded only)
-  int compositing = 3;     // blend into the ray accumulator
-  // Cycles from issue until the compositor has written the ray accumulator. The gradient
-  // stage exists when gradients are needed (shading, gradient-magnitude modulation or
-  // filter), the shading stage only when shading.
-  int total(bool gradients, bool shaded) const {
-    return interpolation + classification + compositing + (gradients ? gradient : 0) +
-           (shaded ? shading : 0);
-  }
+  int gradient = 4;            // gradient estimation, correction and magnitude
+  int interpolation = 3;       // bilinear x,y interpolation
+  int classification = 1;      // lookup tables and combining units
+  int opacity_correction = 1;  // opacity-correction table
+  int shading = 6;             // reflectance-map lookup and Phong combination
+  int filters = 1;             // sample filters
+  int compositing = 3;         // read, blend and write the ray accumulator
 };
 
 struct ChipConfig {
@@ -38,12 +50,16 @@ struct ChipConfig {
   int slabs_ahead = 3;                 // k
   int zslice_entries = 20480;          // z-interpolated slice buffer, both halves, voxels
   int accumulator_rays = 4096;         // one ray-accumulator set (there are two)
+  int accumulator_banks = 0;           // banks per ray-accumulator set (0 = 2 x pipelines)
+  int voxel_slice_write_ports = 2;     // voxel slice buffer: bursts written per cycle
+  int voxel_slice_read_ports = 4;      // voxel slice buffer: words read per cycle (z-interp)
   // Sequencer rates and queues.
   int request_queue = 64;         // outstanding voxel read bursts
   int voxel_issue_per_cycle = 2;  // read bursts sent per core cycle
   int zinterp_voxels_per_cycle = 16;
   int pixel_issue_per_cycle = 1;  // stamp writes sent per core cycle
   StageLatency latency;
+  bool all_units = false;  // units: all (build every unit, for measurement)
   std::uint64_t deadlock_limit = 200000;
   bool timed_load = true;  // simulate the host's volume load through the DDR model
   // Refuse plans whose slices need more slabs than the buffer holds (tests switch this off
@@ -57,6 +73,11 @@ struct ChipConfig {
   // keys.
   static ChipConfig load(const std::string& path, const std::vector<std::string>& overrides = {});
   std::string describe() const;
+  // Banks of one ray-accumulator set (the two sets are separate SRAMs: 2 x banks() banks).
+  int banks() const { return accumulator_banks > 0 ? accumulator_banks : 2 * pipelines; }
+  // The pipeline stages of a scene with units `u`, in datapath order; the last is the
+  // compositor.
+  std::vector<pipelines::StageSpec> stages(const SceneUnits& u) const;
 };
 
 }  // namespace vpsim::sequencer

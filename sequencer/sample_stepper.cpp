@@ -4,20 +4,30 @@
 
 namespace vpsim::sequencer {
 
-SampleStepper::SampleStepper(const ChipConfig& cfg, FrameState& f, const SampleGeometry& geo,
-                             DatapathPayload& payload, bool gradients, bool shaded)
-    : cfg_(cfg), f_(f), geo_(geo), payload_(payload) {
-  latency_ = cfg.latency.total(gradients, shaded);
-  pipeline.resize(static_cast<std::size_t>(cfg.pipelines));
-  accumulators =
-      rtl::Sram("ray accumulators", 2 * std::uint64_t(cfg.accumulator_rays), 8, cfg.pipelines);
-  bitmap =
-      rtl::Sram("termination bitmap", 2 * std::uint64_t(cfg.accumulator_rays), 1, cfg.pipelines);
-  term_.resize(static_cast<std::size_t>(cfg.accumulator_rays));
-  retire_.resize(static_cast<std::size_t>(cfg.accumulator_rays));
+namespace {
+constexpr std::uint8_t kTerminates = 1;  // token flag: the ray ends with this sample
 }
 
-bool SampleStepper::start_section(Cycle c, std::vector<SectionDone>& out) {
+SampleStepper::SampleStepper(const ChipConfig& cfg, FrameState& f, const SampleGeometry& geo,
+                             DatapathPayload& payload, const SceneUnits& units)
+    : pipes(cfg.pipelines, cfg.stages(units), static_cast<int>(cfg.stages(units).size()) - 1,
+            2 * cfg.banks()),
+      cfg_(cfg),
+      f_(f),
+      geo_(geo),
+      payload_(payload) {
+  pipeline.resize(static_cast<std::size_t>(cfg.pipelines));
+  accumulators = rtl::Sram("ray accumulators", 2 * std::uint64_t(cfg.accumulator_rays), 8,
+                           2 * cfg.banks());
+  bitmap =
+      rtl::Sram("termination bitmap", 2 * std::uint64_t(cfg.accumulator_rays), 1, cfg.pipelines);
+  for (AccumulatorSet& s : sets_) {
+    s.terminated.resize(static_cast<std::size_t>(cfg.accumulator_rays));
+    s.busy.resize(static_cast<std::size_t>(cfg.accumulator_rays));
+  }
+}
+
+bool SampleStepper::start_section(Cycle c) {
   const Section& s = f_.plan->sections[section_];
   if (f_.accumulator_sets_busy >= 2) return false;
   ++f_.accumulator_sets_busy;
@@ -26,16 +36,22 @@ bool SampleStepper::start_section(Cycle c, std::vector<SectionDone>& out) {
   have_slice_ = false;
   slice_ = 0;
   width_ = s.x1 - s.x0 + 1;
-  std::fill(term_.begin(), term_.begin() + s.rays(), 0);
-  std::fill(retire_.begin(), retire_.begin() + s.rays(), 0);
-  max_retire_ = c;
+  // Sections alternate between the two sets: the pixel writer frees them in order, so the
+  // set of section i is free again once section i - 2 is written out.
+  set_ = static_cast<int>(section_ % 2);
+  AccumulatorSet& a = sets_[set_];
+  a.section = s.index;
+  a.in_flight = 0;
+  a.issued_all = false;
+  std::fill(a.terminated.begin(), a.terminated.begin() + s.rays(), 0);
+  std::fill(a.busy.begin(), a.busy.begin() + s.rays(), 0);
   skipped_leap += s.leaped_slice_samples;
   payload_.begin_section(s.x0, s.y0, s.x1, s.y1);
-  if (s.slices.empty()) {
-    out.push_back({s.index, c});
+  if (s.slices.empty()) {  // nothing to sample (space leaping): final at once
+    a.issued_all = true;
+    finish(a, c);
     active_ = false;
     ++section_;
-    ++sections_done;
   }
   return true;
 }
@@ -47,30 +63,41 @@ void SampleStepper::start_row() {
   xs_ = span_.first;
 }
 
-int SampleStepper::tick(Cycle c, Cause upstream, std::vector<SectionDone>& out) {
-  const int n = cfg_.pipelines;
-  int issued = 0;
-  Cause cause = Cause::Idle;
-  while (issued < n) {
+void SampleStepper::finish(AccumulatorSet& a, Cycle ready) {
+  a.finished = true;
+  a.ready = ready;
+}
+
+void SampleStepper::retire(const pipelines::Token& t, Cycle c) {
+  AccumulatorSet& a = sets_[t.set];
+  accumulators.write(1);
+  a.busy[t.ray] = 0;
+  if (t.flags & kTerminates) {
+    a.terminated[t.ray] = 1;
+    ++rays_terminated;
+    bitmap.write(1);
+  }
+  if (--a.in_flight == 0 && a.issued_all) finish(a, c + 1);
+}
+
+bool SampleStepper::next_sample(Cause upstream, std::size_t& ray, Cause& cause) {
+  for (;;) {
     if (!active_) {
       if (section_ >= f_.plan->sections.size()) {
         cause = Cause::Idle;
-        break;
+        return false;
       }
-      if (!start_section(c, out)) {
-        cause = Cause::SectionSwitch;
-        break;
-      }
-      continue;
+      cause = Cause::SectionSwitch;
+      return false;  // the caller starts the next section
     }
     const Section& s = f_.plan->sections[section_];
     if (!have_slice_) {
-      if (f_.zslices.empty() || f_.zslices.front() > c) {
+      if (f_.zslices.empty() || f_.zslices.front() > now_) {
         cause = upstream == Cause::Busy ? Cause::Upstream
                 : slice_ == 0           ? Cause::SectionSwitch
                 : upstream == Cause::Memory || upstream == Cause::SectionSwitch ? Cause::Memory
                                                                                 : Cause::Upstream;
-        break;
+        return false;
       }
       have_slice_ = true;
       zs_ = s.slices[slice_].zs;
@@ -78,7 +105,6 @@ int SampleStepper::tick(Cycle c, Cause upstream, std::vector<SectionDone>& out) 
       ys_ = s.y0;
       start_row();
     }
-    // Next sample position of the slice.
     if (xs_ > span_.last) {
       if (ys_ < s.y1) {
         ++ys_;
@@ -89,46 +115,97 @@ int SampleStepper::tick(Cycle c, Cause upstream, std::vector<SectionDone>& out) 
       f_.zslices.pop_front();
       have_slice_ = false;
       ++slices_sampled;
-      ++gslice_;
       if (++slice_ == s.slices.size()) {
-        out.push_back({s.index, max_retire_});
+        AccumulatorSet& a = sets_[set_];
+        a.issued_all = true;
         active_ = false;
         ++section_;
-        ++sections_done;
+        if (a.in_flight == 0) finish(a, now_);  // every sample has already retired
       }
       continue;
     }
-    const std::size_t ray = std::size_t(ys_ - s.y0) * std::size_t(width_) + std::size_t(xs_ - s.x0);
-    if (term_[ray]) {
+    ray = std::size_t(ys_ - s.y0) * std::size_t(width_) + std::size_t(xs_ - s.x0);
+    const AccumulatorSet& a = sets_[set_];
+    if (a.terminated[ray]) {
       ++skipped_ert;
       bitmap.read(1);
       ++xs_;
       continue;
     }
-    if (retire_[ray] > c) {
+    if (a.busy[ray]) {
       cause = Cause::Hazard;
-      break;
+      return false;
     }
-    // Issue into pipeline `issued`.
-    if (payload_.sample(xs_, ys_, zs_)) {
-      term_[ray] = 1;
-      ++rays_terminated;
-      bitmap.write(1);
+    return true;
+  }
+}
+
+bool SampleStepper::tick(Cycle c, Cause upstream, std::vector<SectionDone>& out) {
+  now_ = c;
+  retired_.clear();
+  pipes.advance(retired_);
+  for (const pipelines::Token& t : retired_) retire(t, c);
+  const int n = cfg_.pipelines;
+  int issued = 0, held = 0;
+  Cause cause = Cause::Idle;
+  bool starved = false;
+  for (int p = 0; p < n; ++p) {
+    UnitCycles& pc = pipeline[static_cast<std::size_t>(p)];
+    if (!pipes.can_accept(p)) {
+      pc.add(Cause::Downstream);
+      ++held;
+      continue;
     }
-    retire_[ray] = c + Cycle(latency_);
-    max_retire_ = std::max(max_retire_, retire_[ray]);
+    std::size_t ray = 0;
+    while (!starved && !next_sample(upstream, ray, cause)) {
+      if (cause == Cause::SectionSwitch && !active_ && section_ < f_.plan->sections.size() &&
+          start_section(c))
+        continue;
+      starved = true;
+    }
+    if (starved) {
+      pc.add(cause);
+      continue;
+    }
+    // Into pipeline p: the payload computes the sample now; the token carries the result's
+    // effect on the termination bitmap to the compositor.
+    AccumulatorSet& a = sets_[set_];
+    pipelines::Token t;
+    t.seq = samples;
+    t.ray = static_cast<std::uint32_t>(ray);
+    t.bank = static_cast<std::uint16_t>(std::size_t(set_ * cfg_.banks()) +
+                                        ray % std::size_t(cfg_.banks()));
+    t.set = static_cast<std::uint8_t>(set_);
+    t.flags = payload_.sample(xs_, ys_, zs_) ? kTerminates : 0;
+    pipes.issue(p, t);
+    a.busy[ray] = 1;
+    ++a.in_flight;
     accumulators.read(1);
-    accumulators.write(1);
     ++samples;
     ++issued;
     ++xs_;
+    pc.add(Cause::Busy);
   }
-  for (int p = 0; p < n; ++p)
-    pipeline[static_cast<std::size_t>(p)].add(p < issued ? Cause::Busy : cause);
-  if (issued > 0) cause = Cause::Busy;
+  // Hand finished sections to the pixel writer in section order.
+  for (bool more = true; more;) {
+    more = false;
+    for (AccumulatorSet& a : sets_)
+      if (a.finished && a.section == hand_over_) {
+        out.push_back({a.section, a.ready});
+        a.finished = false;
+        ++hand_over_;
+        ++sections_done;
+        more = true;
+      }
+  }
+  if (issued > 0)
+    cause = Cause::Busy;
+  else if (held == n)
+    cause = Cause::Downstream;
   cycles.add(cause);
   last_ = cause;
-  return issued;
+  issued_last_ = std::uint64_t(issued);
+  return issued > 0 || !retired_.empty();
 }
 
 void SampleStepper::describe(std::ostream& os) const {
@@ -136,6 +213,7 @@ void SampleStepper::describe(std::ostream& os) const {
      << (active_ ? ", active" : "") << ", slice " << slice_ << (have_slice_ ? " (held)" : "")
      << ", row " << ys_ << ", accumulator sets busy " << f_.accumulator_sets_busy << "/2, last "
      << cause_name(last_) << "\n";
+  pipes.describe(os);
 }
 
 }  // namespace vpsim::sequencer

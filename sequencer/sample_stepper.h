@@ -7,7 +7,9 @@
 // skipped at no cost (termination bitmap). A ray's next sample may issue only after its
 // previous one has left the compositor (read-after-write interlock on the accumulator),
 // which also makes the bitmap exact when the next sample is considered. The pipelines are
-// timed wrappers: a sample issued at cycle c retires at c + the sum of the stage latencies.
+// pipelines::TimedPipelines: stage registers with valid/stall; a pipeline whose input
+// register is held (back-pressure from the ray-accumulator bank ports) takes no sample that
+// cycle. The compositor writes the termination bitmap when a sample retires.
 #pragma once
 
 #include <cstdint>
@@ -25,46 +27,62 @@ namespace vpsim::sequencer {
 
 struct SectionDone {
   int section = 0;
-  Cycle ready = 0;  // cycle by which its last sample has left the compositor
+  Cycle ready = 0;  // cycle from which its ray accumulators are final
 };
 
 class SampleStepper {
  public:
   SampleStepper(const ChipConfig& cfg, FrameState& f, const SampleGeometry& geo,
-                DatapathPayload& payload, bool gradients, bool shaded);
-  // One core cycle. `upstream` is the z-interpolator's state (the cause when starved).
-  // Finished sections are appended to `out`. Returns the number of samples issued.
-  int tick(Cycle c, Cause upstream, std::vector<SectionDone>& out);
-  bool done() const { return section_ >= f_.plan->sections.size(); }
-  int latency() const { return latency_; }
+                DatapathPayload& payload, const SceneUnits& units);
+  // One core cycle: the pipelines move (retiring samples), then up to one sample enters each
+  // pipeline that can accept. `upstream` is the z-interpolator's state (the cause when
+  // starved). Finished sections are appended to `out`. Returns whether anything moved.
+  bool tick(Cycle c, Cause upstream, std::vector<SectionDone>& out);
+  bool done() const { return section_ >= f_.plan->sections.size() && pipes.empty(); }
   Cause last() const { return last_; }
+  std::uint64_t issued_last() const { return issued_last_; }
   void describe(std::ostream& os) const;
 
   UnitCycles cycles;                 // the stepper itself
   std::vector<UnitCycles> pipeline;  // per pipeline
   std::uint64_t samples = 0, skipped_ert = 0, skipped_leap = 0, rays_terminated = 0;
   std::uint64_t slices_sampled = 0, sections_done = 0;
+  pipelines::TimedPipelines pipes;
   rtl::Sram accumulators, bitmap;
 
  private:
-  bool start_section(Cycle c, std::vector<SectionDone>& out);
+  // Ray-accumulator set state: the section using it, samples in flight, per-ray bits.
+  struct AccumulatorSet {
+    int section = -1;
+    std::uint64_t in_flight = 0;
+    bool issued_all = false;
+    bool finished = false;  // every sample retired; waiting to be handed over in order
+    Cycle ready = 0;
+    std::vector<std::uint8_t> terminated, busy;  // termination bitmap, sample in flight
+  };
+  bool start_section(Cycle c);
   void start_row();
+  // Walks to the next sample that can issue; false with the cause when there is none.
+  bool next_sample(Cause upstream, std::size_t& ray, Cause& cause);
+  void retire(const pipelines::Token& t, Cycle c);
+  void finish(AccumulatorSet& a, Cycle ready);
   const ChipConfig& cfg_;
   FrameState& f_;
   const SampleGeometry& geo_;
   DatapathPayload& payload_;
-  int latency_ = 1;
   // Position.
   std::size_t section_ = 0;
   bool active_ = false, have_slice_ = false;
-  std::size_t slice_ = 0;   // within the section
-  std::size_t gslice_ = 0;  // global slice index of the next slice
+  std::size_t slice_ = 0;  // within the section
   int zs_ = 0, ys_ = 0, xs_ = 0;
   RowSpan span_;
   int width_ = 0;  // section width in rays
-  Cycle max_retire_ = 0;
-  std::vector<std::uint8_t> term_;  // termination bitmap of the section
-  std::vector<Cycle> retire_;       // per ray: cycle its last sample leaves the compositor
+  int set_ = 0;    // accumulator set of the current section
+  AccumulatorSet sets_[2];
+  std::vector<pipelines::Token> retired_;
+  Cycle now_ = 0;
+  int hand_over_ = 0;  // next section to hand to the pixel writer (sections go in order)
+  std::uint64_t issued_last_ = 0;
   Cause last_ = Cause::Idle;
 };
 

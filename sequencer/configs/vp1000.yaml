@@ -10,6 +10,9 @@ buffers:
   slabs_ahead: 3              # k
   zslice_entries: 20480       # z-interpolated voxels, both halves of the double buffer
   accumulator_rays: 4096      # rays per ray-accumulator set (two sets)
+  accumulator_banks: 0        # banks per accumulator set, 1 read + 1 write port each (0 = 2 x pipelines)
+  voxel_slice_write_ports: 2  # arriving bursts written per cycle
+  voxel_slice_read_ports: 4   # words (mini-blocks) read per cycle by the z-interpolator
 voxel_stepper:
   request_queue: 64       # outstanding read bursts
   issue_per_cycle: 2      # read bursts sent per core cycle
@@ -17,12 +20,15 @@ zinterp:
   voxels_per_cycle: 16
 pixel_writer:
   issue_per_cycle: 1      # stamp writes per core cycle
-latency:                  # core cycles per stage
-  gradient: 4
+latency:                  # core cycles (registers) per pipeline stage
+  gradient: 4             # only when the scene needs gradients
   interpolation: 3
-  classification: 2
-  shading: 6
+  classification: 1
+  opacity_correction: 1   # only in composite modes with opacity correction
+  shading: 6              # only when shaded
+  filters: 1              # only when a sample filter is enabled
   compositing: 3
+units: needed             # needed: build only the units the scene uses; all: every unit
 deadlock_limit: 200000    # cycles without progress before the deadlock report
 host:
   timed_load: true        # load the volume through the DDR model (outside the frame)

@@ -5,6 +5,7 @@
 // cannot fit or name unknown keys are refused.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 
 #include "sequencer/chip.h"
@@ -142,7 +143,14 @@ TEST(CycleTiming, PipelineLatencyIsHiddenByLargeSectionsAndExposedBySmallOnes) {
   std::printf("2x2 sections: %llu, %llu, %llu cycles at compositing latency 3, 13, 23\n",
               (unsigned long long)a, (unsigned long long)b, (unsigned long long)c);
   EXPECT_GT(b, a + 10 * 64);  // at least 10 cycles per section
-  EXPECT_EQ(c - b, b - a);    // exactly linear in the latency
+  // Linear in the latency: every sample of these hazard-bound sections waits for the whole
+  // pipeline. The only other term is where a DDR refresh falls relative to the slab fetches
+  // of the frame's first slices, which the latency shifts; one refresh landing on a
+  // critical fetch in one run and not in the other moves the frame by at most tRFC.
+  const ChipConfig dc = config();
+  const double trfc_core =
+      std::ceil(double(dc.memory.part.trfc) * double(dc.memory.part.tck_ps) * dc.core_mhz * 1e-6);
+  EXPECT_NEAR(double(c - b), double(b - a), trfc_core);
   // 32x32 sections on the compute-bound scene: the latency hides behind the other rays of
   // the section; it shows only in sections at the volume's silhouette, where few rays are
   // inside, and at section ends.

@@ -19,6 +19,7 @@ namespace {
 using sequencer::Cause;
 using sequencer::Chip;
 using sequencer::ChipConfig;
+using sequencer::SceneUnits;
 using sequencer::UnitCycles;
 
 Scene small_scene(std::vector<std::string> extra = {}) {
@@ -122,7 +123,17 @@ TEST(SequencerChip, ShippedConfigIsTheDefaults) {
       (std::filesystem::path(VPSIM_SOURCE_ROOT) / "sequencer" / "configs" / "vp1000.yaml")
           .string());
   EXPECT_EQ(c.describe(), d.describe());
-  EXPECT_EQ(c.latency.total(true, true), d.latency.total(true, true));
+  SceneUnits all;
+  all.gradients = all.magnitude = all.shading = all.opacity_correction = all.filters = true;
+  const auto cs = c.stages(all), ds = d.stages(all);
+  ASSERT_EQ(cs.size(), ds.size());
+  for (std::size_t i = 0; i < cs.size(); ++i) {
+    EXPECT_EQ(cs[i].name, ds[i].name);
+    EXPECT_EQ(cs[i].latency, ds[i].latency) << cs[i].name;
+  }
+  EXPECT_EQ(c.banks(), d.banks());
+  EXPECT_EQ(c.voxel_slice_write_ports, d.voxel_slice_write_ports);
+  EXPECT_EQ(c.voxel_slice_read_ports, d.voxel_slice_read_ports);
   EXPECT_EQ(c.request_queue, d.request_queue);
   EXPECT_EQ(c.zinterp_voxels_per_cycle, d.zinterp_voxels_per_cycle);
   EXPECT_EQ(c.memory.controller.queue_depth, d.memory.controller.queue_depth);

@@ -1,0 +1,112 @@
+// TimedPipelines — the timed wrappers of the pipeline stages: N pipelines, each a chain of
+// stage registers (a stage of latency L is L registers), one token per register, with a valid
+// bit per register and a valid/stall handshake between neighbours.
+//
+// The stages are whatever the scene needs, in datapath order (the caller builds the list:
+// stages a scene leaves off are not built and add no registers). One stage is the
+// compositor: on entering it, a token reads its ray accumulator, which lives in one of
+// `banks` ray-accumulator SRAM banks with one read port each; the compositor writes the
+// result back `compositing latency` cycles later through the bank's write port. A token that
+// does not get its bank's read port this cycle stays in the last register before the
+// compositor (stall), and the stall travels upstream register by register: a register holds
+// when the one after it holds a valid token, bubbles are squeezed out, and when no bubble is
+// left the pipeline's input register holds and the pipeline cannot accept a sample
+// (back-pressure on the SampleStepper). Inside the compositor nothing stalls: the write of a
+// token happens a fixed number of cycles after its granted read, so two writes to one bank
+// in one cycle would need two reads granted in one cycle, which arbitration forbids.
+//
+// Arbitration per bank and cycle: the oldest requesting token (lowest issue number) wins.
+// Per cycle, advance() first moves every pipeline (retiring the tokens that leave the
+// compositor), then the caller may issue() into each pipeline whose input register is free.
+// The pipeline holds tokens, not data: the arithmetic is the datapath payload's, done at
+// issue; the token carries what the compositor stage must apply at retire time.
+#pragma once
+
+#include <cstdint>
+#include <ostream>
+#include <string>
+#include <vector>
+
+namespace vpsim::pipelines {
+
+struct StageSpec {
+  std::string name;  // "gradient", "interpolation", ..., "compositing"
+  int latency = 1;   // registers (cycles) of the stage, >= 1
+};
+
+// A sample in flight. `ray` and `set` name its ray accumulator; `bank` its SRAM bank;
+// `flags` is carried to retirement untouched (the caller's: e.g. "ray terminated").
+struct Token {
+  std::uint64_t seq = 0;  // issue order (arbitration priority: lower is older)
+  std::uint32_t ray = 0;
+  std::uint16_t bank = 0;
+  std::uint8_t set = 0;
+  std::uint8_t flags = 0;
+};
+
+struct PipelineCounters {
+  std::uint64_t entered = 0;         // tokens accepted
+  std::uint64_t retired = 0;         // tokens that left the compositor
+  std::uint64_t input_held = 0;      // cycles the input register could not accept
+  std::uint64_t port_conflicts = 0;  // cycles its compositor request lost arbitration
+};
+
+class TimedPipelines {
+ public:
+  // `stages` in order; `compositor` is the index of the stage whose entry reads the
+  // accumulator (normally the last). `banks` accumulator banks (>= 1).
+  TimedPipelines(int pipelines, std::vector<StageSpec> stages, int compositor, int banks);
+
+  int pipelines() const { return n_; }
+  int depth() const { return depth_; }  // registers per pipeline (sum of the latencies)
+  int banks() const { return banks_; }
+  const std::vector<StageSpec>& stages() const { return stages_; }
+
+  // One cycle: retires into `retired` (appended) the tokens leaving the compositor, grants
+  // the accumulator read ports, moves every register that can move. Afterwards
+  // can_accept(p) says whether pipeline p's input register is free this cycle.
+  void advance(std::vector<Token>& retired);
+  bool can_accept(int p) const { return accept_[static_cast<std::size_t>(p)] != 0; }
+  // Puts a token into pipeline p's input register (only after advance() and if can_accept).
+  void issue(int p, const Token& t);
+  // Whether any token is in flight.
+  bool empty() const { return in_flight_ == 0; }
+  std::uint64_t in_flight() const { return in_flight_; }
+
+  // Waveforms and reports: whether register r (0 = input) of pipeline p holds a token, the
+  // number of valid tokens in stage s, and whether p's input held this cycle.
+  bool valid(int p, int r) const { return slot(p, r).valid; }
+  int stage_occupancy(int p, int s) const;
+  bool stalled(int p) const { return !can_accept(p); }
+  const PipelineCounters& counters(int p) const { return c_[static_cast<std::size_t>(p)]; }
+  void describe(std::ostream& os) const;
+
+ private:
+  struct Slot {
+    Token t;
+    bool valid = false;
+  };
+  // Register r of pipeline p: a ring per pipeline, rotated by one per full shift.
+  std::size_t index(int p, int r) const {
+    int i = head_[std::size_t(p)] + r;
+    if (i >= depth_) i -= depth_;
+    return std::size_t(p) * std::size_t(depth_) + std::size_t(i);
+  }
+  Slot& slot(int p, int r) { return ring_[index(p, r)]; }
+  const Slot& slot(int p, int r) const { return ring_[index(p, r)]; }
+
+  int n_ = 0, depth_ = 0, banks_ = 1;
+  int wait_reg_ = 0;  // the last register before the compositor (-1: compositor is first)
+  std::vector<StageSpec> stages_;
+  std::vector<int> stage_first_;  // first register of each stage
+  std::vector<Slot> ring_;
+  std::vector<int> head_;               // per pipeline: ring index of register 0
+  std::vector<std::uint8_t> accept_;    // per pipeline: input register free this cycle
+  std::vector<std::uint8_t> granted_;   // per pipeline: compositor read granted this cycle
+  std::vector<std::uint64_t> bank_seq_; // per bank: oldest requester this cycle
+  std::vector<int> bank_winner_;
+  std::vector<PipelineCounters> c_;
+  std::uint64_t in_flight_ = 0;
+};
+
+}  // namespace vpsim::pipelines
