@@ -1,7 +1,5 @@
 #include "pipelines/timed/timed_pipelines.h"
 
-#include <limits>
-
 #include "sim/error.h"
 
 namespace vpsim::pipelines {
@@ -25,8 +23,8 @@ TimedPipelines::TimedPipelines(int pipelines, std::vector<StageSpec> stages, int
   ring_.resize(std::size_t(n_) * std::size_t(depth_));
   head_.assign(static_cast<std::size_t>(n_), 0);
   accept_.assign(static_cast<std::size_t>(n_), 1);
-  granted_.assign(static_cast<std::size_t>(n_), 0);
-  bank_seq_.assign(static_cast<std::size_t>(banks_), std::numeric_limits<std::uint64_t>::max());
+  bank_epoch_.assign(static_cast<std::size_t>(banks_), 0);
+  bank_seq_.assign(static_cast<std::size_t>(banks_), 0);
   bank_winner_.assign(static_cast<std::size_t>(banks_), -1);
   c_.resize(static_cast<std::size_t>(n_));
 }
@@ -36,28 +34,17 @@ void TimedPipelines::advance(std::vector<Token>& retired) {
     for (auto& a : accept_) a = 1;
     return;
   }
-  // Arbitration for the accumulator read ports: the oldest request per bank wins.
+  // Arbitration for the accumulator read ports: the oldest request per bank wins. A bank is
+  // claimed this cycle when its stamp equals the cycle's epoch.
+  ++epoch_;
   for (int p = 0; p < n_; ++p) {
     const Slot& w = slot(p, wait_reg_);
-    granted_[std::size_t(p)] = 0;
     if (!w.valid) continue;
     const std::size_t b = w.t.bank;
-    if (w.t.seq < bank_seq_[b]) {
+    if (bank_epoch_[b] != epoch_ || w.t.seq < bank_seq_[b]) {
+      bank_epoch_[b] = epoch_;
       bank_seq_[b] = w.t.seq;
       bank_winner_[b] = p;
-    }
-  }
-  for (int p = 0; p < n_; ++p) {
-    const Slot& w = slot(p, wait_reg_);
-    if (!w.valid) continue;
-    const std::size_t b = w.t.bank;
-    if (bank_winner_[b] == p) granted_[std::size_t(p)] = 1;
-  }
-  for (int p = 0; p < n_; ++p) {
-    const Slot& w = slot(p, wait_reg_);
-    if (w.valid) {
-      bank_seq_[w.t.bank] = std::numeric_limits<std::uint64_t>::max();
-      bank_winner_[w.t.bank] = -1;
     }
   }
   // Move.
@@ -70,7 +57,8 @@ void TimedPipelines::advance(std::vector<Token>& retired) {
       --in_flight_;
       ++c_[pi].retired;
     }
-    const bool held = slot(p, wait_reg_).valid && !granted_[pi];
+    const Slot& w = slot(p, wait_reg_);
+    const bool held = w.valid && bank_winner_[w.t.bank] != p;
     if (!held) {
       // Every register moves on: rotate the ring; the freed last register becomes the input.
       head_[pi] = head_[pi] == 0 ? depth_ - 1 : head_[pi] - 1;
@@ -95,15 +83,8 @@ void TimedPipelines::advance(std::vector<Token>& retired) {
   }
 }
 
-void TimedPipelines::issue(int p, const Token& t) {
-  Slot& in = slot(p, 0);
-  if (!accept_[static_cast<std::size_t>(p)] || in.valid)
-    fail("PipelineOverrun", "pipeline {}: a sample was issued while its input register is held",
-         p);
-  in.t = t;
-  in.valid = true;
-  ++in_flight_;
-  ++c_[static_cast<std::size_t>(p)].entered;
+void TimedPipelines::overrun(int p) const {
+  fail("PipelineOverrun", "pipeline {}: a sample was issued while its input register is held", p);
 }
 
 int TimedPipelines::stage_occupancy(int p, int s) const {

@@ -68,7 +68,14 @@ class TimedPipelines {
   void advance(std::vector<Token>& retired);
   bool can_accept(int p) const { return accept_[static_cast<std::size_t>(p)] != 0; }
   // Puts a token into pipeline p's input register (only after advance() and if can_accept).
-  void issue(int p, const Token& t);
+  void issue(int p, const Token& t) {
+    Slot& in = slot(p, 0);
+    if (!accept_[static_cast<std::size_t>(p)] || in.valid) overrun(p);
+    in.t = t;
+    in.valid = true;
+    ++in_flight_;
+    ++c_[static_cast<std::size_t>(p)].entered;
+  }
   // Whether any token is in flight.
   bool empty() const { return in_flight_ == 0; }
   std::uint64_t in_flight() const { return in_flight_; }
@@ -93,6 +100,7 @@ class TimedPipelines {
     return std::size_t(p) * std::size_t(depth_) + std::size_t(i);
   }
   Slot& slot(int p, int r) { return ring_[index(p, r)]; }
+  [[noreturn]] void overrun(int p) const;
   const Slot& slot(int p, int r) const { return ring_[index(p, r)]; }
 
   int n_ = 0, depth_ = 0, banks_ = 1;
@@ -102,8 +110,9 @@ class TimedPipelines {
   std::vector<Slot> ring_;
   std::vector<int> head_;               // per pipeline: ring index of register 0
   std::vector<std::uint8_t> accept_;    // per pipeline: input register free this cycle
-  std::vector<std::uint8_t> granted_;   // per pipeline: compositor read granted this cycle
-  std::vector<std::uint64_t> bank_seq_; // per bank: oldest requester this cycle
+  // Per bank, this cycle's arbitration: claimed when the stamp is the epoch; oldest request.
+  std::uint64_t epoch_ = 0;
+  std::vector<std::uint64_t> bank_epoch_, bank_seq_;
   std::vector<int> bank_winner_;
   std::vector<PipelineCounters> c_;
   std::uint64_t in_flight_ = 0;
