@@ -41,8 +41,9 @@ Chip::Chip(const Scene& scene, const ChipConfig& cfg, const pipelines::DatapathC
                            base + s.slices[i].slab_last});
   }
   f_.max_slab_words = plan_.max_slab_units * std::uint64_t(std::max(1, grid.unit_bytes / 16));
-  voxel_ = std::make_unique<VoxelStepper>(cfg_, f_, *mem_, host_->volume_layout());
-  zi_ = std::make_unique<ZInterpolator>(cfg_, f_);
+  voxel_ = std::make_unique<VoxelStepper>(cfg_, f_, *mem_, host_->volume_layout(),
+                                          core_.period_ps());
+  zi_ = std::make_unique<ZInterpolator>(cfg_, f_, voxel_->buffer);
   stepper_ = std::make_unique<SampleStepper>(cfg_, f_, geo_, payload_, units_);
   writer_ = std::make_unique<PixelWriter>(cfg_, f_, *mem_, host_->image_layout());
   positions_ =
@@ -251,6 +252,10 @@ void Chip::bind_stats() {
   zi_->cycles.bind(r, "chip.zinterp");
   r.counter("chip.zinterp.slices", zi_->slices_made, "slices", "z-interpolated slices");
   r.counter("chip.zinterp.voxels", zi_->voxels_made, "voxels", "z-interpolated voxels");
+  r.counter("chip.zinterp.port_limited_cycles", zi_->port_limited_cycles, "cycles",
+            "busy cycles added by the voxel slice buffer's read ports");
+  r.counter("chip.voxel_stepper.write_port_waits", voxel_->write_port_waits, "cycles",
+            "cycles an arrived burst waited for a voxel slice buffer write port");
   stepper_->cycles.bind(r, "chip.sample_stepper");
   r.counter("chip.sample_stepper.slices", stepper_->slices_sampled, "slices", "slices sampled");
   for (int p = 0; p < n; ++p)

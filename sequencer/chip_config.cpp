@@ -45,7 +45,7 @@ ChipConfig ChipConfig::from_params(const Params& p) {
                  {"voxel slice buffer write ports (one arriving burst each per cycle)", "ports",
                   1, 64});
   c.voxel_slice_read_ports =
-      p.get<int>("buffers.voxel_slice_read_ports", 4,
+      p.get<int>("buffers.voxel_slice_read_ports", 8,
                  {"voxel slice buffer read ports (one word each per cycle, for the "
                   "z-interpolator)",
                   "ports", 1, 256});
@@ -97,6 +97,28 @@ SceneUnits SceneUnits::of(const Scene& s, bool all) {
   u.filters = all || s.filters.any();
   u.tables = all ? 4 : s.classification.leaves();
   return u;
+}
+
+rtl::Sram ChipConfig::voxel_slice_sram() const {
+  return rtl::Sram("voxel slice buffer", std::uint64_t(voxel_slice_bytes) / 16, 16,
+                   voxel_slice_read_ports, voxel_slice_write_ports);
+}
+
+rtl::Sram ChipConfig::zslice_sram() const {
+  // The z-interpolator writes voxels_per_cycle voxels a cycle; each pipeline reads the 2x2
+  // neighbourhood of its sample (four banks by x and y parity, one read port per pipeline).
+  return rtl::Sram("z-slice buffer", std::uint64_t(zslice_entries), 8, 4 * pipelines,
+                   zinterp_voxels_per_cycle);
+}
+
+rtl::Sram ChipConfig::accumulator_sram() const {
+  return rtl::Sram("ray accumulators", 2 * std::uint64_t(accumulator_rays), 8, 2 * banks(),
+                   2 * banks());
+}
+
+rtl::Sram ChipConfig::bitmap_sram() const {
+  return rtl::Sram("termination bitmap", 2 * std::uint64_t(accumulator_rays), 1, pipelines,
+                   pipelines);
 }
 
 std::vector<pipelines::StageSpec> ChipConfig::stages(const SceneUnits& u) const {

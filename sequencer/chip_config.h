@@ -7,6 +7,7 @@
 
 #include "memory/memory_config.h"
 #include "pipelines/timed/timed_pipelines.h"
+#include "rtl_models/sram.h"
 #include "sim/scene.h"
 
 namespace vpsim {
@@ -52,7 +53,7 @@ struct ChipConfig {
   int accumulator_rays = 4096;         // one ray-accumulator set (there are two)
   int accumulator_banks = 0;           // banks per ray-accumulator set (0 = 2 x pipelines)
   int voxel_slice_write_ports = 2;     // voxel slice buffer: bursts written per cycle
-  int voxel_slice_read_ports = 4;      // voxel slice buffer: words read per cycle (z-interp)
+  int voxel_slice_read_ports = 8;      // voxel slice buffer: words read per cycle (z-interp)
   // Sequencer rates and queues.
   int request_queue = 64;         // outstanding voxel read bursts
   int voxel_issue_per_cycle = 2;  // read bursts sent per core cycle
@@ -75,6 +76,12 @@ struct ChipConfig {
   std::string describe() const;
   // Banks of one ray-accumulator set (the two sets are separate SRAMs: 2 x banks() banks).
   int banks() const { return accumulator_banks > 0 ? accumulator_banks : 2 * pipelines; }
+  // The on-chip buffers of this configuration (sizes and ports), one definition for the
+  // planner's checks and the units that use them.
+  rtl::Sram voxel_slice_sram() const;   // 16-byte words (one burst each)
+  rtl::Sram zslice_sram() const;        // one z-interpolated voxel (value + gradient) per word
+  rtl::Sram accumulator_sram() const;   // both sets; one ray accumulator (RGBA + depth) per word
+  rtl::Sram bitmap_sram() const;        // both sets; one termination bit per ray
   // The pipeline stages of a scene with units `u`, in datapath order; the last is the
   // compositor.
   std::vector<pipelines::StageSpec> stages(const SceneUnits& u) const;

@@ -17,10 +17,8 @@ SampleStepper::SampleStepper(const ChipConfig& cfg, FrameState& f, const SampleG
       geo_(geo),
       payload_(payload) {
   pipeline.resize(static_cast<std::size_t>(cfg.pipelines));
-  accumulators = rtl::Sram("ray accumulators", 2 * std::uint64_t(cfg.accumulator_rays), 8,
-                           2 * cfg.banks());
-  bitmap =
-      rtl::Sram("termination bitmap", 2 * std::uint64_t(cfg.accumulator_rays), 1, cfg.pipelines);
+  accumulators = cfg.accumulator_sram();
+  bitmap = cfg.bitmap_sram();
   for (AccumulatorSet& s : sets_) {
     s.terminated.resize(static_cast<std::size_t>(cfg.accumulator_rays));
     s.busy.resize(static_cast<std::size_t>(cfg.accumulator_rays));

@@ -152,16 +152,18 @@ SectionPlan plan_sections(const SampleGeometry& geo, const ChipConfig& cfg, cons
 
 void check_plan(const SectionPlan& p, const ChipConfig& cfg) {
   const int k1 = cfg.slabs_ahead + 1;
-  const rtl::Sram voxel("voxel slice buffer", std::uint64_t(cfg.voxel_slice_bytes) / 16, 16, 2);
-  voxel.require(std::uint64_t(k1) * p.max_slab_units * std::uint64_t(p.grid.unit_bytes) / 16,
+  cfg.voxel_slice_sram().require(std::uint64_t(k1) * p.max_slab_units * std::uint64_t(p.grid.unit_bytes) / 16,
                 std::to_string(k1) + " slabs of the largest section footprint (" +
                     std::to_string(p.max_slab_units) + " fetch units of " +
                     std::to_string(p.grid.unit_bytes) + " bytes each)");
-  const rtl::Sram zslice("z-slice buffer", std::uint64_t(cfg.zslice_entries), 8, 2);
-  zslice.require(2 * p.max_slice_voxels, "two halves of the largest z-interpolated slice (" +
+  cfg.zslice_sram().require(2 * p.max_slice_voxels, "two halves of the largest z-interpolated slice (" +
                                              std::to_string(p.max_slice_voxels) + " voxels each)");
-  const rtl::Sram acc("ray accumulators", std::uint64_t(cfg.accumulator_rays), 8, 2);
-  acc.require(std::uint64_t(p.max_rays), "one section of rays");
+  // Each section uses one of the two sets, so one set must hold a section.
+  if (p.max_rays > cfg.accumulator_rays)
+    fail("BufferTooSmall",
+         "one section of rays needs {} ray accumulators of SRAM 'ray accumulators', whose sets "
+         "hold {} each (buffers.accumulator_rays): short by {} rays",
+         p.max_rays, cfg.accumulator_rays, p.max_rays - cfg.accumulator_rays);
   if (cfg.check_slab_slots && p.max_slabs_per_slice > k1)
     fail("BufferTooSmall",
          "a slice reads {} slabs at once but the voxel slice buffer holds k+1 = {} "

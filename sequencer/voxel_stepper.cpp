@@ -5,16 +5,22 @@
 namespace vpsim::sequencer {
 
 VoxelStepper::VoxelStepper(const ChipConfig& cfg, FrameState& f, memory::MemorySystem& mem,
-                           const memory::BlockLayout& layout)
-    : cfg_(cfg), f_(f), mem_(mem), layout_(layout) {
-  buffer = rtl::Sram("voxel slice buffer", std::uint64_t(cfg.voxel_slice_bytes) / 16, 16, 2);
+                           const memory::BlockLayout& layout, Tick core_period_ps)
+    : period_ps_(core_period_ps), cfg_(cfg), f_(f), mem_(mem), layout_(layout) {
+  buffer = cfg.voxel_slice_sram();
 }
 
 void VoxelStepper::retire(Tick now_ps, bool& progress) {
+  int ports = cfg_.voxel_slice_write_ports;
   while (!arrivals_.empty() && arrivals_.top().ready <= now_ps) {
+    if (ports == 0) {  // arrived, but every write port is taken this cycle
+      ++write_port_waits;
+      break;
+    }
+    --ports;
     SlabState& s = f_.slabs[static_cast<std::size_t>(arrivals_.top().slab)];
     ++s.done;
-    s.ready_ps = std::max(s.ready_ps, arrivals_.top().ready);
+    s.ready_ps = now_ps + period_ps_;  // written this cycle, readable from the next
     arrivals_.pop();
     --outstanding_;
     progress = true;
@@ -93,6 +99,14 @@ void VoxelStepper::describe(std::ostream& os) const {
      << "/" << (cfg_.slabs_ahead + 1) << " slab slots used, last " << cause_name(last_) << "\n";
 }
 
+ZInterpolator::ZInterpolator(const ChipConfig& cfg, FrameState& f, rtl::Sram& voxels)
+    : cfg_(cfg), f_(f), voxels_(voxels) {
+  buffer = cfg.zslice_sram();
+  // A 16-byte word holds 16 / b voxels of b bytes, two along z: 8 / b columns.
+  const int voxel_bytes = std::max(1, f.plan->grid.mini_block_bytes / 8);
+  columns_per_word_ = std::uint32_t(std::max(1, 8 / voxel_bytes));
+}
+
 bool ZInterpolator::tick(Cycle c, Tick now_ps) {
   Cause cause = Cause::Idle;
   bool progress = false;
@@ -109,9 +123,15 @@ bool ZInterpolator::tick(Cycle c, Tick now_ps) {
       const SliceWork& w = f_.plan->sections[static_cast<std::size_t>(r.section)]
                                .slices[static_cast<std::size_t>(r.slice)];
       cur_voxels_ = w.voxels;
-      remaining_ = (w.voxels + std::uint64_t(cfg_.zinterp_voxels_per_cycle) - 1) /
-                   std::uint64_t(cfg_.zinterp_voxels_per_cycle);
-      if (remaining_ == 0) remaining_ = 1;
+      const std::uint64_t words = (std::uint64_t(w.voxels) + columns_per_word_ - 1) /
+                                  columns_per_word_ *
+                                  std::uint64_t(r.last_slab - r.first_slab + 1);
+      voxels_.read(words);
+      const std::uint64_t compute = (w.voxels + std::uint64_t(cfg_.zinterp_voxels_per_cycle) - 1) /
+                                    std::uint64_t(cfg_.zinterp_voxels_per_cycle);
+      const std::uint64_t ports = voxels_.read_cycles(words);
+      if (ports > compute) port_limited_cycles += ports - compute;
+      remaining_ = std::max<std::uint64_t>({compute, ports, 1});
     }
   }
   if (remaining_ > 0) {

@@ -1,13 +1,16 @@
 // VoxelStepper — reads the voxel slabs of every section, in the plan's fetch order, through
 // the board memory into the voxel slice buffer, up to k+1 slabs resident or in flight.
 // Each core cycle it sends up to issue_per_cycle read bursts, bounded by its request queue
-// (outstanding bursts) and the channel queues (back-pressure). A burst's data is usable from
-// the time its last beat leaves the DDR data bus.
+// (outstanding bursts) and the channel queues (back-pressure). A burst whose last beat has
+// left the DDR data bus is written into the voxel slice buffer through one of its write
+// ports (voxel_slice_write_ports per cycle, in arrival order; the rest wait) and is readable
+// from the next cycle.
 //
 // ZInterpolator — the VoxelStepper's compute half: for each slice in processing order, once
-// its slabs are resident and a z-slice buffer half is free, spends
-// ceil(footprint voxels / voxels_per_cycle) cycles producing the z-interpolated slice, then
-// releases the slabs no later slice needs.
+// its slabs are resident and a z-slice buffer half is free, produces the z-interpolated slice
+// in max(ceil(voxels / voxels_per_cycle), ceil(words / voxel_slice_read_ports)) cycles, where
+// words are the voxel slice buffer words it reads (the footprint's columns, per slab the
+// slice touches), then releases the slabs no later slice needs.
 #pragma once
 
 #include <functional>
@@ -27,7 +30,7 @@ namespace vpsim::sequencer {
 class VoxelStepper {
  public:
   VoxelStepper(const ChipConfig& cfg, FrameState& f, memory::MemorySystem& mem,
-               const memory::BlockLayout& layout);
+               const memory::BlockLayout& layout, Tick core_period_ps);
   // One core cycle at time now_ps; true if a burst was sent or data arrived.
   bool tick(Cycle c, Tick now_ps);
   // A read burst of slab `slab` completes at `ready_ps` (from the memory callback).
@@ -40,10 +43,12 @@ class VoxelStepper {
   UnitCycles cycles;
   std::uint64_t bursts_read = 0, units_fetched = 0, mini_blocks_fetched = 0, bytes_read = 0;
   std::uint64_t queue_high_water = 0;
+  std::uint64_t write_port_waits = 0;  // cycles an arrived burst waited for a write port
   rtl::Sram buffer;
 
  private:
   void retire(Tick now_ps, bool& progress);
+  Tick period_ps_ = 1;
   const ChipConfig& cfg_;
   FrameState& f_;
   memory::MemorySystem& mem_;
@@ -65,9 +70,8 @@ class VoxelStepper {
 
 class ZInterpolator {
  public:
-  ZInterpolator(const ChipConfig& cfg, FrameState& f) : cfg_(cfg), f_(f) {
-    buffer = rtl::Sram("z-slice buffer", std::uint64_t(cfg.zslice_entries), 8, 2);
-  }
+  // Reads `voxels` (the voxel slice buffer) for its words.
+  ZInterpolator(const ChipConfig& cfg, FrameState& f, rtl::Sram& voxels);
   bool tick(Cycle c, Tick now_ps);
   bool done() const { return next_ >= f_.slices.size() && remaining_ == 0; }
   Cause last() const { return last_; }
@@ -75,12 +79,15 @@ class ZInterpolator {
 
   UnitCycles cycles;
   std::uint64_t slices_made = 0, voxels_made = 0;
+  std::uint64_t port_limited_cycles = 0;  // cycles added by the voxel slice buffer's read ports
   rtl::Sram buffer;
 
  private:
   void finish(Cycle c);
   const ChipConfig& cfg_;
   FrameState& f_;
+  rtl::Sram& voxels_;
+  std::uint32_t columns_per_word_ = 4;  // voxel columns (x, y) of one buffer word
   std::size_t next_ = 0;  // next slice to start
   std::uint64_t remaining_ = 0;
   std::uint32_t cur_voxels_ = 0;

@@ -12,7 +12,7 @@ buffers:
   accumulator_rays: 4096      # rays per ray-accumulator set (two sets)
   accumulator_banks: 0        # banks per accumulator set, 1 read + 1 write port each (0 = 2 x pipelines)
   voxel_slice_write_ports: 2  # arriving bursts written per cycle
-  voxel_slice_read_ports: 4   # words (mini-blocks) read per cycle by the z-interpolator
+  voxel_slice_read_ports: 8   # 16-byte words read per cycle by the z-interpolator
 voxel_stepper:
   request_queue: 64       # outstanding read bursts
   issue_per_cycle: 2      # read bursts sent per core cycle

@@ -78,7 +78,9 @@ TEST(CycleTiming, MemoryBoundScalesWithChannels) {
   const Scene s = memory_bound_scene();
   const auto r8 = run(s, config());
   const auto r4 = run(s, config({"memory.channels=4"}));
-  const auto r16 = run(s, config({"memory.channels=16"}));
+  // 16 channels deliver up to 2.1 bursts per core cycle, more than the default two write
+  // ports of the voxel slice buffer take (that limit is its own test below): widen them.
+  const auto r16 = run(s, config({"memory.channels=16", "buffers.voxel_slice_write_ports=4"}));
   std::printf(
       "memory-bound: 8 ch %llu cycles (%.3f samples/cycle, DDR %.1f%% busy); 4 ch %llu "
       "(x%.3f); 16 ch %llu (x%.3f, %.3f samples/cycle)\n",
@@ -90,11 +92,39 @@ TEST(CycleTiming, MemoryBoundScalesWithChannels) {
   EXPECT_LT(r8.samples_per_cycle, 0.75 * 4);  // cycles per sample rise above compute-bound
   EXPECT_GE(double(r4.cycles) / double(r8.cycles), 1.6);
   EXPECT_LT(r16.cycles, r8.cycles);  // doubling helps ...
-  const auto r32 = run(s, config({"memory.channels=32"}));
+  const auto r32 = run(s, config({"memory.channels=32", "buffers.voxel_slice_write_ports=8"}));
   EXPECT_GE(double(r32.cycles), 0.9 * double(r16.cycles));  // ... until compute-bound
   EXPECT_EQ(r4.samples, r8.samples);
 }
 
+TEST(CycleTiming, VoxelSliceBufferWritePortsLimitTheFetch) {
+  // 8 x DDR-266 channels: each delivers a 16-byte burst per 4 memory clocks (30 ns), so 8
+  // deliver 8 x 4 / 30 = 1.07 bursts per 4 ns core cycle at peak. One write port takes 1:
+  // bursts wait for it and the memory-bound frame takes longer than with the default 2.
+  const Scene s = memory_bound_scene();
+  std::unique_ptr<Chip> one, two;
+  const auto r1 = run(s, config({"buffers.voxel_slice_write_ports=1"}), nullptr, &one);
+  const auto r2 = run(s, config(), nullptr, &two);
+  std::printf("8 channels: %llu cycles with 1 write port (%llu port waits), %llu with 2 (%llu)\n",
+              (unsigned long long)r1.cycles,
+              (unsigned long long)one->voxel_stepper().write_port_waits,
+              (unsigned long long)r2.cycles,
+              (unsigned long long)two->voxel_stepper().write_port_waits);
+  EXPECT_GT(one->voxel_stepper().write_port_waits, two->voxel_stepper().write_port_waits);
+  // One port writes at most one burst per cycle, so the frame lasts at least as many cycles
+  // as it reads bursts; with two ports it read more than one per cycle.
+  const auto bursts = one->voxel_stepper().bursts_read;
+  EXPECT_GE(r1.cycles, bursts);
+  EXPECT_GT(double(bursts) / double(r2.cycles), 1.0);
+  EXPECT_GT(r1.cycles, r2.cycles);
+  EXPECT_EQ(r1.samples, r2.samples);
+  // The z-interpolator's reads: one read port instead of eight makes it read a word per
+  // cycle; the cycles this adds are counted.
+  std::unique_ptr<Chip> rd;
+  run(s, config({"buffers.voxel_slice_read_ports=1"}), nullptr, &rd);
+  EXPECT_GT(rd->zinterp().port_limited_cycles, 0u);
+  EXPECT_EQ(two->zinterp().port_limited_cycles, 0u);  // 8 ports: 16 voxels per cycle
+}
 // Rays end after `depth` samples: an opaque scene for the timing shell.
 class OpaquePayload final : public sequencer::DatapathPayload {
  public:
