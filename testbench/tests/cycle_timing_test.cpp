@@ -125,6 +125,39 @@ TEST(CycleTiming, VoxelSliceBufferWritePortsLimitTheFetch) {
   EXPECT_GT(rd->zinterp().port_limited_cycles, 0u);
   EXPECT_EQ(two->zinterp().port_limited_cycles, 0u);  // 8 ports: 16 voxels per cycle
 }
+TEST(CycleTiming, AccumulatorBankConflictsBackPressureThePipelines) {
+  // One ray-accumulator bank per set: one compositor read per cycle per set, so at most one
+  // sample a cycle enters the compositors, except while the previous section's samples
+  // drain into the other set's bank (at most the pipeline depth in cycles per section).
+  // The other pipelines' tokens wait before the compositor, the stall travels back to
+  // their input registers, and the SampleStepper sees pipelines that cannot accept.
+  const Scene s = compute_bound_scene();
+  std::unique_ptr<Chip> chip;
+  const auto r = run(s, config({"buffers.accumulator_banks=1"}), nullptr, &chip);
+  const auto& pipes = chip->sample_stepper().pipes;
+  std::uint64_t held = 0, conflicts = 0, downstream = 0;
+  for (int p = 0; p < pipes.pipelines(); ++p) {
+    held += pipes.counters(p).input_held;
+    conflicts += pipes.counters(p).port_conflicts;
+    downstream += chip->sample_stepper().pipeline[std::size_t(p)][Cause::Downstream];
+    EXPECT_EQ(chip->sample_stepper().pipeline[std::size_t(p)].total(), r.cycles);
+    EXPECT_EQ(pipes.counters(p).entered, pipes.counters(p).retired);
+  }
+  const std::uint64_t sections = chip->plan().sections.size();
+  std::printf(
+      "1 accumulator bank: %llu cycles, %.3f samples/cycle, %llu port conflicts, %llu "
+      "pipeline-cycles back-pressured\n",
+      (unsigned long long)r.cycles, r.samples_per_cycle, (unsigned long long)conflicts,
+      (unsigned long long)downstream);
+  EXPECT_LE(r.samples, r.cycles + sections * std::uint64_t(pipes.depth()));
+  EXPECT_GT(conflicts, 0u);
+  EXPECT_GT(held, 0u);
+  EXPECT_EQ(downstream, held);  // a held input register is a downstream stall, and only that
+  const auto free = run(s, config());
+  EXPECT_EQ(free.samples, r.samples);
+  EXPECT_GT(r.cycles, free.cycles);
+}
+
 // Rays end after `depth` samples: an opaque scene for the timing shell.
 class OpaquePayload final : public sequencer::DatapathPayload {
  public:

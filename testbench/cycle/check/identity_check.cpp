@@ -75,6 +75,11 @@ std::vector<std::vector<std::string>> configurations() {
       {"voxel_stepper.request_queue=8", "memory.queue_depth=4"},
       {"memory.channels=12"},
       {"pipelines=2", "memory.channels=12", "memory.part=DDR-333-6T"},
+      // Back-pressure: one accumulator bank per set, so pipelines stall behind the compositor.
+      {"pipelines=8", "buffers.accumulator_banks=1"},
+      // Every unit built (gradients fetched and interpolated even when unshaded) and
+      // single-ported voxel slice buffers.
+      {"units=all", "buffers.voxel_slice_write_ports=1", "buffers.voxel_slice_read_ports=1"},
   };
 }
 
