@@ -46,6 +46,7 @@ Chip::Chip(const Scene& scene, const ChipConfig& cfg, const pipelines::DatapathC
   zi_ = std::make_unique<ZInterpolator>(cfg_, f_, voxel_->buffer);
   stepper_ = std::make_unique<SampleStepper>(cfg_, f_, geo_, payload_, units_);
   writer_ = std::make_unique<PixelWriter>(cfg_, f_, *mem_, host_->image_layout());
+  tables_ = std::make_unique<TableMemories>(scene, units_, dp, cfg_);
   positions_ =
       std::uint64_t(geo_.width()) * std::uint64_t(geo_.height()) * std::uint64_t(geo_.slices());
   dd_.watch(this);
@@ -78,7 +79,12 @@ bool Chip::tick(Cycle c) {
     if (progress_)
       progress_(static_cast<int>(stepper_->sections_done), static_cast<int>(plan_.sections.size()));
   }
+  tables_->samples(stepper_->issued_last());
   progress |= zi_->tick(c, now);
+  if (zi_->voxels_made != zinterp_voxels_seen_) {  // classify-first: the voxels it read
+    tables_->voxels(2 * (zi_->voxels_made - zinterp_voxels_seen_));
+    zinterp_voxels_seen_ = zi_->voxels_made;
+  }
   progress |= voxel_->tick(c, now);
   if (vcd_.writer) trace(c);
   dd_.observe(progress, now);
@@ -191,9 +197,8 @@ FrameReport Chip::run(const VcdOptions& vcd, const std::function<void(int, int)>
 const LoadReport& Chip::load() {
   if (loaded_) return load_;
   load_ = host_->load_volume(cfg_.timed_load);
+  load_.table_words = tables_->load();
   id_base_ = cfg_.timed_load ? load_.bursts : 0;
-  load_bursts_ = load_.bursts;
-  load_cycles_ = load_.memory_cycles;
   loaded_ = true;
   return load_;
 }
@@ -220,8 +225,14 @@ void Chip::bind_stats() {
   r.counter("chip.samples.skipped_leap", stepper_->skipped_leap, "samples",
             "positions outside the volume or crop box (space leaping)");
   r.counter("chip.rays_terminated", stepper_->rays_terminated, "rays", "rays ended by ERT");
-  r.counter("chip.load.bursts", load_bursts_, "bursts", "host volume load (before the frame)");
-  r.counter("chip.load.memory_cycles", load_cycles_, "cycles", "host volume load time");
+  // The load happens before the frame's region of interest starts, so its figures are
+  // formulas over the load report rather than frame counters.
+  r.formula("chip.load.bursts", "bursts", "host volume load (before the frame)",
+            [this](const StatsView&) { return double(load_.bursts); });
+  r.formula("chip.load.memory_cycles", "cycles", "host volume load time",
+            [this](const StatsView&) { return double(load_.memory_cycles); });
+  r.formula("chip.load.table_words", "words", "per-view table words loaded into their SRAMs",
+            [this](const StatsView&) { return double(load_.table_words); });
   const int n = cfg_.pipelines;
   r.formula("chip.samples_per_cycle", "samples/cycle", "processed samples per core cycle",
             [](const StatsView& v) {
@@ -270,6 +281,20 @@ void Chip::bind_stats() {
     r.counter("chip.sram." + key + ".high_water", s.counters().high_water, "words",
               s.name() + " occupancy high-water mark");
   };
+  tables_->bind(r);
+  for (int p = 0; p < n; ++p) {
+    const auto& pc = stepper_->pipes.counters(p);
+    const std::string k = fmt::format("chip.pipe{}.", p);
+    r.counter(k + "entered", pc.entered, "samples", "samples that entered the pipeline");
+    r.counter(k + "retired", pc.retired, "samples", "samples that left the compositor");
+    r.counter(k + "input_held", pc.input_held, "cycles",
+              "cycles its input register was held by back-pressure");
+    r.counter(k + "port_conflicts", pc.port_conflicts, "cycles",
+              "cycles its compositor request lost the accumulator bank's read port");
+  }
+  r.formula("chip.pipeline_depth", "registers",
+            "registers per pipeline (the latencies of the stages the scene needs)",
+            [d = stepper_->pipes.depth()](const StatsView&) { return double(d); });
   sram(voxel_->buffer, "voxel_slice");
   sram(zi_->buffer, "zslice");
   sram(stepper_->accumulators, "accumulators");
@@ -290,6 +315,20 @@ std::string Chip::table(const FrameReport& r) const {
       r.samples, r.skipped_ert, r.skipped_leap, r.positions);
   os << fmt::format("  samples per cycle: {:.3f} ({:.3f} per pipeline)\n", r.samples_per_cycle,
                     r.samples_per_cycle / cfg_.pipelines);
+  const pipelines::TimedPipelines& pipes = stepper_->pipes;
+  std::string st;
+  for (const auto& s : pipes.stages()) st += fmt::format(" {}({})", s.name, s.latency);
+  std::uint64_t conflicts = 0, held = 0;
+  for (int p = 0; p < pipes.pipelines(); ++p) {
+    conflicts += v(fmt::format("chip.pipe{}.port_conflicts", p));
+    held += v(fmt::format("chip.pipe{}.input_held", p));
+  }
+  os << fmt::format("  pipeline stages (units {}):{} = {} registers\n",
+                    cfg_.all_units ? "all" : "the scene needs", st, pipes.depth());
+  os << fmt::format(
+      "  accumulator banks: 2 x {}; {} compositor port conflicts, {} pipeline-cycles of "
+      "back-pressure\n",
+      cfg_.banks(), conflicts, held);
   os << fmt::format("  {:<22}{:>12}{:>10}{:>10}{:>10}{:>10}{:>10}{:>10}{:>10}\n", "unit (cycles)",
                     "busy", "memory", "buf_full", "downstr", "section", "upstream", "hazard",
                     "idle");
@@ -324,6 +363,14 @@ std::string Chip::table(const FrameReport& r) const {
       "read queue {} bursts\n",
       v("chip.sram.voxel_slice.high_water"), v("chip.sram.zslice.high_water"),
       v("chip.sram.accumulators.high_water"), v("chip.voxel_stepper.queue_high_water"));
+  os << "  table lookups:";
+  for (const TableMemory& t : tables_->tables())
+    os << fmt::format(" {} {}", t.key, v("chip.sram." + t.key + ".reads"));
+  os << fmt::format(" (host loaded {} table words)\n", r.load.table_words);
+  os << fmt::format(
+      "  SRAM ports: {} burst-cycles waiting for a voxel slice buffer write port, {} "
+      "z-interpolator cycles added by its read ports\n",
+      v("chip.voxel_stepper.write_port_waits"), v("chip.zinterp.port_limited_cycles"));
   return os.str();
 }
 

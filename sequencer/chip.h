@@ -24,6 +24,7 @@
 #include "sequencer/sample_geometry.h"
 #include "sequencer/sample_stepper.h"
 #include "sequencer/section_plan.h"
+#include "sequencer/table_memories.h"
 #include "sequencer/voxel_stepper.h"
 #include "sim/clocked.h"
 #include "sim/scene.h"
@@ -84,6 +85,7 @@ class Chip final : public Clocked {
   const ZInterpolator& zinterp() const { return *zi_; }
   const SampleStepper& sample_stepper() const { return *stepper_; }
   const PixelWriter& pixel_writer() const { return *writer_; }
+  const TableMemories& tables() const { return *tables_; }
   const ClockDomain& clock() const { return core_; }
   bool shaded() const { return units_.shading; }
   const SceneUnits& units() const { return units_; }
@@ -112,6 +114,8 @@ class Chip final : public Clocked {
   std::unique_ptr<ZInterpolator> zi_;
   std::unique_ptr<SampleStepper> stepper_;
   std::unique_ptr<PixelWriter> writer_;
+  std::unique_ptr<TableMemories> tables_;
+  std::uint64_t zinterp_voxels_seen_ = 0;  // z-interpolated voxels already classified
   DeadlockDetector dd_;
   std::uint64_t id_base_ = ~std::uint64_t{0};  // first request id of the frame
   Cycle start_cycle_ = 0, done_cycle_ = 0;
@@ -125,7 +129,7 @@ class Chip final : public Clocked {
   // Stats.
   StatsRegistry stats_;
   StatsSnapshot start_, frame_;
-  std::uint64_t cycles_ = 0, frame_ps_ = 0, positions_ = 0, load_bursts_ = 0, load_cycles_ = 0;
+  std::uint64_t cycles_ = 0, frame_ps_ = 0, positions_ = 0;
   // VCD.
   VcdOptions vcd_;
   std::vector<int> sig_valid_, sig_stall_;  // per pipeline: sample entered / input held

@@ -49,6 +49,17 @@ ChipConfig ChipConfig::from_params(const Params& p) {
                  {"voxel slice buffer read ports (one word each per cycle, for the "
                   "z-interpolator)",
                   "ports", 1, 256});
+  auto table = [&](const char* k, int d, const char* what) {
+    return p.get<int>(std::string("tables.") + k, d, {what, "entries", 1, 1 << 24});
+  };
+  c.lut_large_entries =
+      table("lut_large_entries", 4096, "classification table SRAM that may hold 4096 entries");
+  c.lut_small_entries = table("lut_small_entries", 256, "each other classification table SRAM");
+  c.lut_small_count = p.get<int>("tables.lut_small_count", 3,
+                                 {"classification table SRAMs of the small size", "tables", 0, 3});
+  c.opacity_entries = table("opacity_entries", 4096, "opacity-correction table SRAM");
+  c.gm_entries = table("gm_entries", 256, "gradient-magnitude modulation table SRAM");
+  c.rmap_entries = table("rmap_entries", 6144, "each reflectance cube map SRAM (6 faces)");
   auto lat = [&](const char* k, int d, const char* what) {
     return p.get<int>(std::string("latency.") + k, d, {what, "cycles", 1, 1000});
   };

@@ -53,6 +53,13 @@ struct ChipConfig {
   int accumulator_rays = 4096;         // one ray-accumulator set (there are two)
   int accumulator_banks = 0;           // banks per ray-accumulator set (0 = 2 x pipelines)
   int voxel_slice_write_ports = 2;     // voxel slice buffer: bursts written per cycle
+  // Table SRAMs (entries; replicated per pipeline).
+  int lut_large_entries = 4096;  // the one classification table that may have 4096 entries
+  int lut_small_entries = 256;   // the other classification tables
+  int lut_small_count = 3;
+  int opacity_entries = 4096;    // opacity-correction table
+  int gm_entries = 256;          // gradient-magnitude modulation table
+  int rmap_entries = 6144;       // each reflectance cube map (6 faces x 32 x 32)
   int voxel_slice_read_ports = 8;      // voxel slice buffer: words read per cycle (z-interp)
   // Sequencer rates and queues.
   int request_queue = 64;         // outstanding voxel read bursts

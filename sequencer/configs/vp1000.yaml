@@ -13,6 +13,13 @@ buffers:
   accumulator_banks: 0        # banks per accumulator set, 1 read + 1 write port each (0 = 2 x pipelines)
   voxel_slice_write_ports: 2  # arriving bursts written per cycle
   voxel_slice_read_ports: 8   # 16-byte words read per cycle by the z-interpolator
+tables:                   # per-view table SRAMs, entries (replicated per pipeline)
+  lut_large_entries: 4096 # the one classification table that may have 4096 entries
+  lut_small_entries: 256  # the other classification tables
+  lut_small_count: 3
+  opacity_entries: 4096   # opacity-correction table
+  gm_entries: 256         # gradient-magnitude modulation table
+  rmap_entries: 6144      # each reflectance cube map (6 faces x 32 x 32)
 voxel_stepper:
   request_queue: 64       # outstanding read bursts
   issue_per_cycle: 2      # read bursts sent per core cycle

@@ -141,3 +141,67 @@ TEST(SequencerChip, ShippedConfigIsTheDefaults) {
 
 }  // namespace
 }  // namespace vpsim
+
+namespace vpsim {
+namespace {
+
+// Only what the scene needs: an unshaded MIP scene has no gradient, shading or
+// opacity-correction stage and no reflectance-map or opacity-table SRAM, and their counters
+// are absent; units: all builds them all on the same scene.
+TEST(SequencerChip, OnlyTheUnitsTheSceneNeedsAreBuilt) {
+  const Scene s = small_scene({"shading.enabled=false", "blend.mode=mip",
+                               "classification.order=interpolate_first"});
+  ChipRun lean = run_chip(s, ChipConfig{});
+  ChipRun all = run_chip(s, ChipConfig::load("", {"units=all"}));
+  auto names = [](const Chip& c) {
+    std::string n;
+    for (const auto& st : c.sample_stepper().pipes.stages()) n += st.name + " ";
+    return n;
+  };
+  EXPECT_EQ(names(*lean.chip), "interpolation classification compositing ");
+  EXPECT_EQ(names(*all.chip),
+            "gradient interpolation classification opacity_correction shading filters "
+            "compositing ");
+  const StatsRegistry& ls = lean.chip->stats();
+  EXPECT_TRUE(ls.has("chip.sram.lut_large.reads"));
+  for (const char* k : {"chip.sram.opacity_table.reads", "chip.sram.rmap_diffuse.reads",
+                        "chip.sram.rmap_specular.reads", "chip.sram.gm_table.reads"}) {
+    EXPECT_FALSE(ls.has(k)) << k;
+    EXPECT_TRUE(all.chip->stats().has(k)) << k;
+  }
+  // Interpolate-first: one lookup per table per sample that entered a pipeline.
+  EXPECT_EQ(ls.value(lean.chip->frame_stats(), "chip.sram.lut_large.reads"), lean.r.samples);
+  // The units change when, never what: same samples; the all-units chip also fetches the
+  // central-difference margin.
+  EXPECT_EQ(all.r.samples, lean.r.samples);
+  EXPECT_GT(all.chip->voxel_stepper().bytes_read, lean.chip->voxel_stepper().bytes_read);
+  EXPECT_GT(all.chip->sample_stepper().pipes.depth(), lean.chip->sample_stepper().pipes.depth());
+}
+
+TEST(SequencerChip, TableThatDoesNotFitItsSramIsRefusedWithTheShortfall) {
+  const Scene s = small_scene();  // a 4096-entry table
+  sequencer::GeometryPayload payload;
+  try {
+    Chip chip(s, ChipConfig::load("", {"tables.lut_large_entries=2048"}),
+              pipelines::DatapathConfig{}, payload);
+    FAIL() << "a 4096-entry table was accepted by a 2048-entry SRAM";
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    EXPECT_EQ(e.code(), "BufferTooSmall") << m;
+    EXPECT_NE(m.find("classification table 0 (4096 entries"), std::string::npos) << m;
+    EXPECT_NE(m.find("short by 2048 words"), std::string::npos) << m;
+  }
+  // The reflectance maps of a larger datapath map.
+  pipelines::DatapathConfig dp;
+  dp.rmap_size = 64;
+  try {
+    Chip chip(s, ChipConfig{}, dp, payload);
+    FAIL() << "64x64 reflectance maps were accepted by 6144-entry SRAMs";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("diffuse reflectance map"), std::string::npos)
+        << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace vpsim
