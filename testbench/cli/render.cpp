@@ -146,11 +146,12 @@ int render_functional_mode(const Scene& scene, const RenderArgs& a, const fs::pa
 int render_cycle_mode(const Scene& scene, const RenderArgs& a, const fs::path& exr) {
   const pipelines::DatapathConfig cfg = datapath_config(a);
   if (!a.quiet) fmt::print("datapath: {}\n", cfg.describe());
-  FunctionalPayload payload(scene, cfg);
   CycleOptions o = a.cycle;
   o.hw_config = a.hw_config;
   o.quiet = a.quiet;
-  const CycleRun r = run_cycle_render(scene, o, cfg, payload);
+  const sequencer::ChipConfig hw = sequencer::ChipConfig::load(o.hw_config, o.hw_overrides);
+  FunctionalPayload payload(scene, cfg, hw.all_units);
+  const CycleRun r = run_cycle_render(scene, hw, o, cfg, payload);
   FunctionalResult res = payload.result();
   res.image.metadata["vpsim.digest"] = digest_hex(res.digest);
   res.image.metadata["vpsim.cycles"] = std::to_string(r.report.cycles);

@@ -85,9 +85,9 @@ CycleRun run_cycle(const Scene& scene, const sequencer::ChipConfig& cfg,
   return run;
 }
 
-CycleRun run_cycle_render(const Scene& scene, const CycleOptions& o,
-                          const pipelines::DatapathConfig& dp, sequencer::DatapathPayload& payload) {
-  const sequencer::ChipConfig cfg = sequencer::ChipConfig::load(o.hw_config, o.hw_overrides);
+CycleRun run_cycle_render(const Scene& scene, const sequencer::ChipConfig& cfg,
+                          const CycleOptions& o, const pipelines::DatapathConfig& dp,
+                          sequencer::DatapathPayload& payload) {
   CycleRun r = run_cycle(scene, cfg, payload, o, dp);
   if (!o.quiet) {
     fmt::print("{}", r.table);

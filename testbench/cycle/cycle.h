@@ -28,10 +28,12 @@ CycleRun run_cycle(const Scene& scene, const sequencer::ChipConfig& cfg,
                    sequencer::DatapathPayload& payload, const CycleOptions& o,
                    const pipelines::DatapathConfig& dp = {});
 
-// The CLI's cycle run: loads the hardware configuration (o.hw_config, o.hw_overrides), runs
-// the frame with `payload`, prints the end-of-run table and what was written (unless
-// o.quiet). The caller writes the image and prints the end-of-run line.
-CycleRun run_cycle_render(const Scene& scene, const CycleOptions& o,
-                          const pipelines::DatapathConfig& dp, sequencer::DatapathPayload& payload);
+// The CLI's cycle run: runs the frame with `payload` on the hardware configuration `cfg`
+// (loaded from o.hw_config and o.hw_overrides by the caller, who needs it to build the
+// payload), prints the end-of-run table and what was written (unless o.quiet). The caller
+// writes the image and prints the end-of-run line.
+CycleRun run_cycle_render(const Scene& scene, const sequencer::ChipConfig& cfg,
+                          const CycleOptions& o, const pipelines::DatapathConfig& dp,
+                          sequencer::DatapathPayload& payload);
 
 }  // namespace vpsim

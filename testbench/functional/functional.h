@@ -54,7 +54,10 @@ FunctionalResult render_functional(const Scene& scene, const pipelines::Datapath
 // functional model's inside samples in per-ray slice order yields the same codes and digest.
 class FunctionalPayload final : public sequencer::DatapathPayload {
  public:
-  FunctionalPayload(const Scene& scene, const pipelines::DatapathConfig& config);
+  // all_units: compute the gradient channels even when nothing reads them (the chip's
+  // `units: all`, for measuring what computing only the needed ones saves).
+  FunctionalPayload(const Scene& scene, const pipelines::DatapathConfig& config,
+                    bool all_units = false);
   ~FunctionalPayload() override;
   const char* name() const override { return "functional"; }
   // Slice buffers are then built only over the section's footprint (the same numbers).

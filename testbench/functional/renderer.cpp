@@ -3,6 +3,8 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <memory>
+#include <variant>
 
 #include "pipelines/classifier.h"
 #include "pipelines/combiner.h"
@@ -248,8 +250,14 @@ Datapath make_datapath(const Scene& s, const DatapathConfig& cfg) {
   return p;
 }
 
-template <int NC>
+// NCOL: interpolated colour channels (1: the value, interpolate-first with one field; 4:
+// RGBA classify-first, or up to four field values interpolate-first). GRAD: the three
+// gradient channels are computed and interpolated (only when the scene needs gradients:
+// shading, gradient-magnitude modulation or filter, or every unit is asked for).
+template <int NCOL, bool GRAD>
 class FunctionalRenderer {
+  static constexpr int NC = NCOL + (GRAD ? 3 : 0);
+
  public:
   FunctionalRenderer(Datapath& p, const Volume& vol, int w, int h)
       : p_(p), vol_(vol), w_(w), h_(h) {
@@ -278,7 +286,7 @@ class FunctionalRenderer {
  private:
   // Records of one voxel slice (NC channels per voxel), and a compact copy of the channel the
   // zero-alpha test reads (value; classify-first: alpha) so that test touches less memory.
-  static constexpr int kKey = NC == 4 ? 0 : 3;
+  static constexpr int kKey = NCOL == 1 ? 0 : 3;
 
   // A rectangle of voxel positions (x_v, y_v inclusive) of a slice: the part of a slice
   // buffer that holds data. Buffers keep the whole slice's layout (index y_v · n_x + x_v) and
@@ -385,8 +393,8 @@ class FunctionalRenderer {
     // Unpermuted neighbours along z_v's axis: u + 1 is z_v - 1 when the axis is flipped.
     const int zu = flip ? zv - 1 : zv + 1, zd = flip ? zv + 1 : zv - 1;
     const Plane& pc = plane(zv, margin);
-    const Plane& pu = plane(zu >= 0 && zu < p_.nz ? zu : zv, margin);
-    const Plane& pd = plane(zd >= 0 && zd < p_.nz ? zd : zv, margin);
+    const Plane& pu = GRAD ? plane(zu >= 0 && zu < p_.nz ? zu : zv, margin) : pc;
+    const Plane& pd = GRAD ? plane(zd >= 0 && zd < p_.nz ? zd : zv, margin) : pc;
     const int a0 = ax[0], a1 = ax[1], a2 = ax[2];
     const bool fw = forward_;
     const int back = fw ? 0 : 1;
@@ -401,12 +409,14 @@ class FunctionalRenderer {
       int32_t* out = c.data.data() + (row + xa) * NC;
       int32_t* key = c.key.data() + row;
       for (int xv = xa; xv <= xb; ++xv, out += NC) {
-        const int xu = xv + 1 < nx ? xv + 1 : xv, xd = xv >= back ? xv - back : xv;
-        int32_t d[3];
-        d[a0] = central_difference(v[xu], v[xd]);
-        d[a1] = central_difference(vyu[xv], vyd[xv]);
-        d[a2] = central_difference(vzu[xv], vzd[xv]);
-        if constexpr (NC == 7) {
+        int32_t d[3] = {0, 0, 0};
+        if constexpr (GRAD) {
+          const int xu = xv + 1 < nx ? xv + 1 : xv, xd = xv >= back ? xv - back : xv;
+          d[a0] = central_difference(v[xu], v[xd]);
+          d[a1] = central_difference(vyu[xv], vyd[xv]);
+          d[a2] = central_difference(vzu[xv], vzd[xv]);
+        }
+        if constexpr (NCOL == 4) {
           const uint16_t word = pc.word[row + xv];
           if (p_.multi) {
             out[0] = static_cast<int32_t>(p_.value_of[word]) << up;
@@ -417,12 +427,12 @@ class FunctionalRenderer {
             const Rgba& c4 = p_.rgba_of[word];
             for (int k = 0; k < 4; ++k) out[k] = static_cast<int32_t>(c4[k]);
           }
-          for (int a = 0; a < 3; ++a) out[4 + a] = d[a] << up;
         } else {
           const int32_t value = same_field_ ? v[xv] : p_.value_of[pc.word[row + xv]];
           out[0] = value << up;
-          for (int a = 0; a < 3; ++a) out[1 + a] = d[a] << up;
         }
+        if constexpr (GRAD)
+          for (int a = 0; a < 3; ++a) out[NCOL + a] = d[a] << up;
         key[xv] = out[kKey];
       }
     });
@@ -555,8 +565,10 @@ class FunctionalRenderer {
   // One interpolated sample through classification, correction, illumination, compositing.
   bool process(RayAccumulator& px, const int32_t* s, int64_t depth, FunctionalStats& st) {
     Rgba c;
-    const int32_t* d;
-    if constexpr (NC == 7) {
+    // The gradient channels (read only by the shading and magnitude paths, which exist only
+    // when GRAD).
+    const int32_t* d = GRAD ? s + NCOL : nullptr;
+    if constexpr (NCOL == 4) {
       if (p_.multi) {
         c = classify_multi(s);
       } else {
@@ -564,10 +576,8 @@ class FunctionalRenderer {
         if (p_.cf_weighted)
           for (int k = 0; k < 3; ++k) c[k] = unweight_color(s[k], s[3], p_.cf);
       }
-      d = s + 4;
     } else {
       c = classify(s[0]);
-      d = s + 1;
     }
     // Gradient-magnitude modulation of the opacity (and the factors of the shading terms).
     GradientPath gp;
@@ -713,7 +723,7 @@ class FunctionalRenderer {
     // A sample whose alpha is 0 leaves the ray unchanged in these blend modes (the stages
     // are pure functions): its remaining channels are not needed.
     if (skip_zero_alpha_) {
-      if constexpr (NC == 7) {
+      if constexpr (NCOL == 4) {
         if (p_.multi) {
           int32_t v[4] = {0, 0, 0, 0};
           for (int l = 0; l < p_.leaves; ++l) v[l] = channel(l);
@@ -841,6 +851,26 @@ void finish_result(const Datapath& p, const Scene& scene, const DatapathConfig& 
   img.metadata["digest"] = digest_hex(res.digest);
 }
 
+// The renderer a datapath needs: four colour channels (classify-first or several fields) or
+// one, and gradient channels only when something reads them (or all units are asked for).
+using AnyRenderer = std::variant<std::unique_ptr<FunctionalRenderer<1, false>>,
+                                 std::unique_ptr<FunctionalRenderer<1, true>>,
+                                 std::unique_ptr<FunctionalRenderer<4, false>>,
+                                 std::unique_ptr<FunctionalRenderer<4, true>>>;
+
+AnyRenderer make_renderer(Datapath& p, const Scene& s, bool all_units) {
+  const bool four = p.classify_first || p.multi;
+  const bool grad = all_units || p.shade || p.need_magnitude;
+  const Volume& v = *s.volume;
+  const int w = s.camera.width, h = s.camera.height;
+  if (four) {
+    if (grad) return std::make_unique<FunctionalRenderer<4, true>>(p, v, w, h);
+    return std::make_unique<FunctionalRenderer<4, false>>(p, v, w, h);
+  }
+  if (grad) return std::make_unique<FunctionalRenderer<1, true>>(p, v, w, h);
+  return std::make_unique<FunctionalRenderer<1, false>>(p, v, w, h);
+}
+
 FunctionalResult render_functional(const Scene& scene, const DatapathConfig& config) {
   const auto t0 = std::chrono::steady_clock::now();
   Datapath p = make_datapath(scene, config);
@@ -850,13 +880,8 @@ FunctionalResult render_functional(const Scene& scene, const DatapathConfig& con
   FunctionalStats& st = res.stats;
   st.rays = px.size();
   st.slices = p.view.last_slice;
-  if (p.classify_first || p.multi) {
-    FunctionalRenderer<7> r(p, *scene.volume, w, h);
-    r.render(px, st);
-  } else {
-    FunctionalRenderer<4> r(p, *scene.volume, w, h);
-    r.render(px, st);
-  }
+  AnyRenderer renderer = make_renderer(p, scene, false);
+  std::visit([&](auto& r) { r->render(px, st); }, renderer);
   finish_result(p, scene, config, px, res);
   res.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   res.image.metadata["host_seconds"] = std::to_string(res.stats.seconds);
@@ -869,46 +894,34 @@ struct FunctionalPayload::Impl {
   Datapath p;
   std::vector<RayAccumulator> px;
   FunctionalStats st;
-  std::unique_ptr<FunctionalRenderer<4>> r4;
-  std::unique_ptr<FunctionalRenderer<7>> r7;
-  Impl(const Scene& s, const DatapathConfig& c)
+  AnyRenderer r;
+  Impl(const Scene& s, const DatapathConfig& c, bool all_units)
       : scene(s),
         config(c),
         p(make_datapath(s, c)),
-        px(static_cast<std::size_t>(s.camera.width) * s.camera.height) {
+        px(static_cast<std::size_t>(s.camera.width) * s.camera.height),
+        r(make_renderer(p, s, all_units)) {
     st.rays = px.size();
     st.slices = p.view.last_slice;
-    if (p.classify_first || p.multi) {
-      r7 = std::make_unique<FunctionalRenderer<7>>(p, *s.volume, s.camera.width, s.camera.height);
-    } else {
-      r4 = std::make_unique<FunctionalRenderer<4>>(p, *s.volume, s.camera.width, s.camera.height);
-    }
   }
 };
 
-FunctionalPayload::FunctionalPayload(const Scene& scene, const DatapathConfig& config)
-    : impl_(std::make_unique<Impl>(scene, config)) {}
+FunctionalPayload::FunctionalPayload(const Scene& scene, const DatapathConfig& config,
+                                     bool all_units)
+    : impl_(std::make_unique<Impl>(scene, config, all_units)) {}
 FunctionalPayload::~FunctionalPayload() = default;
 
 void FunctionalPayload::begin_section(int x0, int y0, int x1, int y1) {
-  if (impl_->r4) {
-    impl_->r4->begin_section(x0, y0, x1, y1);
-  } else {
-    impl_->r7->begin_section(x0, y0, x1, y1);
-  }
+  std::visit([&](auto& r) { r->begin_section(x0, y0, x1, y1); }, impl_->r);
 }
 
 void FunctionalPayload::prepare_slice(int zs) {
-  if (impl_->r4) {
-    impl_->r4->begin_slice(zs);
-  } else {
-    impl_->r7->begin_slice(zs);
-  }
+  std::visit([&](auto& r) { r->begin_slice(zs); }, impl_->r);
 }
 
 bool FunctionalPayload::sample(int xs, int ys, int zs) {
   Impl& m = *impl_;
-  return m.r4 ? m.r4->sample_xyz(m.px, xs, ys, zs, m.st) : m.r7->sample_xyz(m.px, xs, ys, zs, m.st);
+  return std::visit([&](auto& r) { return r->sample_xyz(m.px, xs, ys, zs, m.st); }, m.r);
 }
 
 bool FunctionalPayload::inside(int xs, int ys, int zs) const {
