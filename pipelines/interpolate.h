@@ -29,7 +29,7 @@ struct CellWeight {
 
 // Cell and weight of position `pos` (pf fraction bits, 0 <= pos <= (n-1)·2^pf: the caller's
 // inside test) on an axis of n voxels, with wb-bit weights.
-inline CellWeight cell_weight(int64_t pos, int pf, int wb, int n) {
+[[gnu::always_inline]] inline CellWeight cell_weight(int64_t pos, int pf, int wb, int n) {
   const int64_t q = pf > wb ? round_shift_half_even(pos, pf - wb) : pos;
   const int64_t c = n > 1 ? q : 0;  // 0 <= q <= (n-1)·2^wb for an inside position
   CellWeight r;

@@ -17,6 +17,8 @@ SampleStepper::SampleStepper(const ChipConfig& cfg, FrameState& f, const SampleG
       geo_(geo),
       payload_(payload) {
   pipeline.resize(static_cast<std::size_t>(cfg.pipelines));
+  const auto banks = static_cast<std::size_t>(cfg.banks());
+  bank_mask_ = (banks & (banks - 1)) == 0 ? banks - 1 : 0;
   accumulators = cfg.accumulator_sram();
   bitmap = cfg.bitmap_sram();
   for (AccumulatorSet& s : sets_) {
@@ -171,8 +173,8 @@ bool SampleStepper::tick(Cycle c, Cause upstream, std::vector<SectionDone>& out)
     pipelines::Token t;
     t.seq = samples;
     t.ray = static_cast<std::uint32_t>(ray);
-    t.bank = static_cast<std::uint16_t>(std::size_t(set_ * cfg_.banks()) +
-                                        ray % std::size_t(cfg_.banks()));
+    const std::size_t bank = bank_mask_ ? (ray & bank_mask_) : ray % std::size_t(cfg_.banks());
+    t.bank = static_cast<std::uint16_t>(std::size_t(set_ * cfg_.banks()) + bank);
     t.set = static_cast<std::uint8_t>(set_);
     t.flags = payload_.sample(xs_, ys_, zs_) ? kTerminates : 0;
     pipes.issue(p, t);

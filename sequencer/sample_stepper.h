@@ -78,6 +78,7 @@ class SampleStepper {
   RowSpan span_;
   int width_ = 0;  // section width in rays
   int set_ = 0;    // accumulator set of the current section
+  std::size_t bank_mask_ = 0;  // banks - 1 when the bank count is a power of two (else 0)
   AccumulatorSet sets_[2];
   std::vector<pipelines::Token> retired_;
   Cycle now_ = 0;
