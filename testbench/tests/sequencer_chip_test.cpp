@@ -5,10 +5,12 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "sequencer/chip.h"
 #include "sim/error.h"
 #include "sim/params.h"
+#include "sim/vcd.h"
 #include "testbench/cycle/cycle.h"
 #include "testbench/functional/functional.h"
 #include "testbench/scene/scene_file.h"
@@ -201,6 +203,66 @@ TEST(SequencerChip, TableThatDoesNotFitItsSramIsRefusedWithTheShortfall) {
     EXPECT_NE(std::string(e.what()).find("diffuse reflectance map"), std::string::npos)
         << e.what();
   }
+}
+
+}  // namespace
+}  // namespace vpsim
+
+namespace vpsim {
+namespace {
+
+// --vcd: pipeline valid/stall and per-stage occupancy, the units' states, in the window only.
+TEST(SequencerChip, VcdHasPipelineValidStallAndStagesInTheWindow) {
+  const Scene s = small_scene({"shading.enabled=false"});
+  sequencer::GeometryPayload payload;
+  // One accumulator bank per set, so the stall signal toggles.
+  Chip chip(s, ChipConfig::load("", {"buffers.accumulator_banks=1"}), pipelines::DatapathConfig{},
+            payload);
+  std::ostringstream os, mem;
+  {
+    VcdWriter w(os), m(mem);
+    sequencer::VcdOptions vo;
+    vo.writer = &w;
+    vo.memory_writer = &m;
+    vo.start = 2000;
+    vo.end = 3000;
+    chip.run(vo);
+  }
+  const std::string v = os.str();
+  for (const char* sig : {"valid", "stall", "state", "outstanding"})
+    EXPECT_NE(v.find(std::string(" ") + sig + " $end"), std::string::npos) << sig;
+  EXPECT_NE(v.find("$scope module interpolation $end"), std::string::npos);
+  EXPECT_NE(v.find("$scope module compositing $end"), std::string::npos);
+  EXPECT_EQ(v.find("$scope module shading $end"), std::string::npos);  // unshaded: not built
+  // Timestamps (ps) lie inside the window: frame cycles 2000..3000 at 4 ns, after the load.
+  const Tick start_ps = chip.clock().time_of(chip.clock().cycle_at_or_after(
+      chip.load().end_ps));
+  std::istringstream in(v);
+  std::string line;
+  int stamps = 0, stall_changes = 0;
+  std::string stall_code;
+  Tick first = 0, last = 0;
+  while (std::getline(in, line)) {
+    if (line.rfind("$var", 0) == 0 && line.find(" stall $end") != std::string::npos &&
+        stall_code.empty()) {
+      std::istringstream f(line);
+      std::string var, type, width;
+      f >> var >> type >> width >> stall_code;
+    }
+    if (!line.empty() && line[0] == '#' && line != "#0") {  // #0: the initial values
+      const Tick t = std::stoull(line.substr(1));
+      if (stamps++ == 0) first = t;
+      last = t;
+    }
+    if (!stall_code.empty() && line.size() == 1 + stall_code.size() &&
+        line.substr(1) == stall_code)
+      ++stall_changes;
+  }
+  EXPECT_GT(stamps, 10);
+  EXPECT_GE(first, start_ps + 2000 * 4000);
+  EXPECT_LT(last, start_ps + 3000 * 4000);
+  EXPECT_GT(stall_changes, 1);
+  EXPECT_FALSE(mem.str().empty());
 }
 
 }  // namespace
