@@ -80,7 +80,9 @@ class ClockedDriver {
   explicit ClockedDriver(std::uint64_t deadlock_limit = 100000) : detector_(deadlock_limit) {}
 
   void add(Clocked* unit, const ClockDomain* domain) {
-    entries_.push_back({unit, domain});
+    Entry e{unit, domain->period_ps()};
+    e.seek_exact(started_ ? now_ + 1 : now_);
+    entries_.push_back(e);
     detector_.watch(unit);
   }
   Tick now() const { return now_; }
@@ -89,11 +91,11 @@ class ClockedDriver {
   // of the last step taken.
   Tick run(Tick until = kTickMax) {
     while (true) {
+      // Every entry's cached edge is the first one the next step may use (after now_).
       Tick next = kTickMax;
-      for (auto& e : entries_) {
-        Cycle from = e.domain->cycle_at_or_after(started_ ? now_ + 1 : now_);
-        Cycle c = e.unit->next_event(from);
-        if (c != kNever) next = std::min(next, e.domain->time_of(std::max(c, from)));
+      for (const Entry& e : entries_) {
+        Cycle c = e.unit->next_event(e.edge_cycle);
+        if (c != kNever) next = std::min(next, c <= e.edge_cycle ? e.edge_time : c * e.period);
       }
       bool any_busy = std::any_of(entries_.begin(), entries_.end(),
                                   [](const Entry& e) { return e.unit->busy(); });
@@ -103,10 +105,12 @@ class ClockedDriver {
       now_ = next;
       started_ = true;
       bool progress = false;
-      for (auto& e : entries_) {
-        if (now_ % e.domain->period_ps() != 0) continue;
-        Cycle c = e.domain->cycle_at(now_);
+      for (Entry& e : entries_) {
+        e.seek(now_);
+        if (e.edge_time != now_) continue;  // now_ is not an edge of this domain
+        const Cycle c = e.edge_cycle;
         if (e.unit->next_event(c) <= c) progress |= e.unit->tick(c);
+        e.seek(now_ + 1);
       }
       detector_.observe(progress, now_);
     }
@@ -115,9 +119,30 @@ class ClockedDriver {
   const DeadlockDetector& detector() const { return detector_; }
 
  private:
+  // A unit, its domain's period and a cache of the domain's first edge at or after the
+  // time last sought. Time only moves forward and mostly by less than a period, so
+  // seek() advances the cache by one edge instead of dividing picoseconds by the period
+  // on every step; it divides only after a jump of more than one period.
   struct Entry {
     Clocked* unit;
-    const ClockDomain* domain;
+    Tick period;
+    Cycle edge_cycle = 0;
+    Tick edge_time = 0;  // edge_cycle * period
+
+    // Moves the cache to the first edge at or after t (t >= the time last sought).
+    void seek(Tick t) {
+      if (edge_time >= t) return;
+      if (t - edge_time <= period) {
+        ++edge_cycle;
+        edge_time += period;
+      } else {
+        seek_exact(t);
+      }
+    }
+    void seek_exact(Tick t) {
+      edge_cycle = (t + period - 1) / period;
+      edge_time = edge_cycle * period;
+    }
   };
   std::vector<Entry> entries_;
   DeadlockDetector detector_;
