@@ -16,6 +16,12 @@ MemorySystem::MemorySystem(const MemoryConfig& cfg)
       total_bytes_(map_->geometry().total_bytes()) {
   for (int c = 0; c < cfg.channels; ++c)
     ctrl_.push_back(std::make_unique<DdrController>(c, cfg.part, cfg.burst_length, cfg.controller));
+  rescan_next();
+}
+
+void MemorySystem::rescan_next() {
+  next_ = kNever;
+  for (const auto& c : ctrl_) next_ = std::min(next_, c->next_event());
 }
 
 bool MemorySystem::send(std::uint64_t addr, bool write, Cycle now) {
@@ -29,8 +35,17 @@ bool MemorySystem::send(std::uint64_t addr, bool write, Cycle now) {
   r.loc = map_->decode(addr);
   r.id = next_id_;
   auto& ctrl = *ctrl_[static_cast<std::size_t>(r.loc.channel)];
+  const Cycle before = ctrl.next_event();
   if (!ctrl.enqueue(r, now)) return false;
   ++next_id_;
+  ++queued_;
+  // Keep next_ the exact minimum: a lowered channel lowers it; a raised one (a channel
+  // that was due and now replans at `now`) can only raise it if it held the minimum.
+  const Cycle after = ctrl.next_event();
+  if (after <= next_)
+    next_ = after;
+  else if (before == next_)
+    rescan_next();
   if (vcd_) {
     vcd_flush(now);
     vcd_->change(vcd_sig_[static_cast<std::size_t>(r.loc.channel)].queue, clock_.time_of(now),
@@ -44,9 +59,15 @@ bool MemorySystem::tick(Cycle t) {
   bool progress = false;
   if (vcd_) {
     vcd_flush(t);
+    if (t < next_) return false;
+    next_ = kNever;
     for (std::size_t i = 0; i < ctrl_.size(); ++i) {
       DdrController& c = *ctrl_[i];
-      if (c.next_event() > t || !c.tick(t)) continue;
+      const std::size_t q = c.queued();
+      const bool issued = c.next_event() <= t && c.tick(t);
+      next_ = std::min(next_, c.next_event());
+      if (!issued) continue;
+      queued_ -= q - c.queued();
       progress = true;
       const auto& last = c.last_command();
       VcdChannel& v = vcd_sig_[i];
@@ -59,8 +80,18 @@ bool MemorySystem::tick(Cycle t) {
     }
     return progress;
   }
-  for (auto& c : ctrl_)
-    if (c->next_event() <= t) progress |= c->tick(t);
+  if (t < next_) return false;  // no channel is due
+  next_ = kNever;
+  for (auto& c : ctrl_) {
+    if (c->next_event() <= t) {
+      const std::size_t q = c->queued();
+      if (c->tick(t)) {
+        progress = true;
+        queued_ -= q - c->queued();
+      }
+    }
+    next_ = std::min(next_, c->next_event());
+  }
   return progress;
 }
 
@@ -87,13 +118,7 @@ void MemorySystem::vcd_flush(Cycle now) {
 }
 
 Cycle MemorySystem::next_event(Cycle now) const {
-  Cycle n = kNever;
-  for (const auto& c : ctrl_) n = std::min(n, c->next_event());
-  return n == kNever ? kNever : std::max(n, now);
-}
-
-bool MemorySystem::busy() const {
-  return std::any_of(ctrl_.begin(), ctrl_.end(), [](const auto& c) { return c->busy(); });
+  return next_ == kNever ? kNever : std::max(next_, now);
 }
 
 Cycle MemorySystem::drain(Cycle now) {

@@ -40,7 +40,7 @@ class MemorySystem final : public Clocked {
 
   bool tick(Cycle t) override;
   Cycle next_event(Cycle now) const override;
-  bool busy() const override;
+  bool busy() const override { return queued_ != 0; }
   void describe(std::ostream& os) const override;
   // Runs from `now` until every queue is empty; returns the cycle of the last command + 1.
   Cycle drain(Cycle now);
@@ -72,6 +72,12 @@ class MemorySystem final : public Clocked {
   ChannelCounters total_;
   std::ostream* req_trace_ = nullptr;
   std::uint64_t next_id_ = 0;
+  // Caches of what would otherwise be a scan of every channel per query: the earliest
+  // channel event (min of next_event(), exact at all times) and the requests queued over
+  // all channels. send() and tick() are the only places a channel changes.
+  void rescan_next();
+  Cycle next_ = kNever;
+  std::size_t queued_ = 0;
   struct VcdChannel {
     int queue, cmd, bank, row;
     Cycle pulse = kNever;

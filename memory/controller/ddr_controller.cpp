@@ -33,15 +33,9 @@ DdrController::DdrController(int channel, const DdrPart& part, int burst_length,
   next_ = refresh_due_;
 }
 
-bool DdrController::enqueue(const MemRequest& r, Cycle now) {
-  if (full()) {
-    ++c_.queue_full_refusals;
-    return false;
-  }
+void DdrController::admit(int slot, Cycle now) {
+  const MemRequest& r = slots_[static_cast<std::size_t>(slot)].req;
   occupancy(now);
-  const int slot = free_.back();
-  free_.pop_back();
-  slots_[static_cast<std::size_t>(slot)] = Entry{r, seq_++};
   bank_q_[static_cast<std::size_t>(r.loc.bank)].push_back(slot);
   ++count_;
   c_.queue_max = std::max<std::uint64_t>(c_.queue_max, count_);
@@ -64,7 +58,6 @@ bool DdrController::enqueue(const MemRequest& r, Cycle now) {
     consider(slot, cmd, at, h ? prio_hit_ : prio_other_);
   }
   next_ = plan_dirty_ ? now : std::min(next_, plan_.at);
-  return true;
 }
 
 void DdrController::trace(Cycle t, DdrCmd cmd, int bank, int row, int col) {

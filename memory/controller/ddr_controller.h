@@ -77,7 +77,27 @@ class DdrController {
   bool busy() const { return count_ != 0; }
 
   // Accepts a decoded request at cycle `now` (its arrival). False when the queue is full.
-  bool enqueue(const MemRequest& r, Cycle now);
+  // Inline, so that the caller's request goes from registers straight into its slot.
+  bool enqueue(const MemRequest& r, Cycle now) {
+    if (full()) {
+      ++c_.queue_full_refusals;
+      return false;
+    }
+    const int slot = free_.back();
+    free_.pop_back();
+    Entry& e = slots_[static_cast<std::size_t>(slot)];
+    // Field by field: a whole-struct copy moves 16 bytes at a time across field (and
+    // padding) boundaries, which stalls on the separate stores that built `r`.
+    e.req.addr = r.addr;
+    e.req.id = r.id;
+    e.req.arrive = r.arrive;
+    e.req.loc = r.loc;
+    e.req.write = r.write;
+    e.seq = seq_++;
+    e.needed_act = e.needed_pre = false;
+    admit(slot, now);
+    return true;
+  }
   // Earliest cycle at which tick() can do anything.
   Cycle next_event() const { return next_; }
   // Issues at most one command at cycle t (t >= next_event()). True if one issued.
@@ -123,6 +143,8 @@ class DdrController {
       return a < at || (a == at && (p < prio || (p == prio && s < seq)));
     }
   };
+  // Queues the request just stored in `slot` and updates the plan (enqueue()'s slow part).
+  void admit(int slot, Cycle now);
   bool refresh_step(Cycle t);
   // Next command of the request in `slot` and the cycle it can issue (>= from).
   void candidate(int slot, Cycle from, DdrCmd& cmd, Cycle& at, bool& hit) const;

@@ -9,7 +9,8 @@ DdrDevice::DdrDevice(const DdrPart& part, int burst_length)
   if (part_.banks < 1 || part_.banks > 64) fail("BadParam", "{} banks not supported", part_.banks);
   for (std::size_t i = 0; i < table_.size(); ++i) {
     const auto& t = table_[i];
-    by_prev_[idx(t.prev)].push_back({t.next, t.scope, t.latency_half, static_cast<int>(i)});
+    auto& rules = t.scope == Scope::Bank ? bank_rules_ : chan_rules_;
+    rules[idx(t.prev)].push_back({t.next, t.latency_half, static_cast<int>(i)});
   }
   auto nb = static_cast<std::size_t>(part_.banks);
   bank_.assign(nb, Times{});
@@ -57,14 +58,17 @@ std::uint64_t DdrDevice::issue(DdrCmd c, int bank, int row, Cycle t) {
          bank, t, binding(c, bank), earliest(c, bank));
   const std::uint64_t now = 2 * t;
   const auto b = static_cast<std::size_t>(bank);
-  for (const Rule& r : by_prev_[idx(c)]) {
+  Times& bank_at = bank_[b];
+  Who& bank_who = bank_who_[b];
+  for (const Rule& r : bank_rules_[idx(c)]) {
     const std::uint64_t at = now + static_cast<std::uint64_t>(r.latency_half);
     const std::size_t n = idx(r.next);
-    if (r.scope == Scope::Bank) {
-      if (at > bank_[b][n]) bank_[b][n] = at, bank_who_[b][n] = r.index;
-    } else {
-      if (at > chan_[n]) chan_[n] = at, chan_who_[n] = r.index;
-    }
+    if (at > bank_at[n]) bank_at[n] = at, bank_who[n] = r.index;
+  }
+  for (const Rule& r : chan_rules_[idx(c)]) {
+    const std::uint64_t at = now + static_cast<std::uint64_t>(r.latency_half);
+    const std::size_t n = idx(r.next);
+    if (at > chan_[n]) chan_[n] = at, chan_who_[n] = r.index;
   }
   ++counts_[c];
   switch (c) {

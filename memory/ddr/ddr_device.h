@@ -61,16 +61,16 @@ class DdrDevice {
   static std::size_t idx(DdrCmd c) { return static_cast<std::size_t>(c); }
   struct Rule {
     DdrCmd next;
-    Scope scope;
     int latency_half;
-    int index;
+    int index;  // into table_
   };
   using Times = std::array<std::uint64_t, kDdrCmdCount>;
   using Who = std::array<int, kDdrCmdCount>;
   DdrPart part_;
   int bl_;
   std::vector<TimingConstraint> table_;
-  std::array<std::vector<Rule>, kDdrCmdCount> by_prev_;
+  // The table by previous command, split by scope: issue() tests no scope per rule.
+  std::array<std::vector<Rule>, kDdrCmdCount> bank_rules_, chan_rules_;
   Times chan_{};
   Who chan_who_{};
   std::vector<Times> bank_;
