@@ -67,17 +67,21 @@ struct DatapathConfig {
 // name or a value out of range.
 void set_datapath_param(DatapathConfig& c, const std::string& assignment);
 
-// num · 2^-d rounded to an integer by R (d >= 0). |num| < 2^62.
+// num · 2^-d rounded half even, 1 <= d <= 62, |num| < 2^62, branch-free:
+// floor((num + 2^(d-1) - 1 + q0) / 2^d) with q0 the last bit of floor(num / 2^d).
+// Bit-identical to rtl::detail::shift_right_round<RoundHalfEven> (pipelines_stages_test).
+inline int64_t round_shift_half_even(int64_t num, int d) {
+  return (num + (int64_t{1} << (d - 1)) - 1 + ((num >> d) & 1)) >> d;
+}
+
+// num · 2^-d rounded to an integer by R (d >= 0). |num| < 2^62. Half-even takes the
+// branch-free form above (the same numbers).
 template <rtl::Rounding R>
 inline int64_t round_shift(int64_t num, int d) {
   if (d <= 0) return num << (-d);
+  if constexpr (R == rtl::Rounding::RoundHalfEven)
+    if (d <= 62) return round_shift_half_even(num, d);
   return rtl::detail::shift_right_round<R>(num, d);
-}
-
-// num · 2^-d rounded half even, d >= 1, branch-free: floor((num + 2^(d-1) - 1 + q0) / 2^d)
-// with q0 the last bit of floor(num / 2^d). Bit-identical to round_shift<RoundHalfEven>.
-inline int64_t round_shift_half_even(int64_t num, int d) {
-  return (num + (int64_t{1} << (d - 1)) - 1 + ((num >> d) & 1)) >> d;
 }
 
 // Saturation to an unsigned range [0, hi] / a signed range [lo, hi].

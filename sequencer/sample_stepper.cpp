@@ -5,7 +5,7 @@
 namespace vpsim::sequencer {
 
 namespace {
-constexpr std::uint8_t kTerminates = 1;  // token flag: the ray ends with this sample
+constexpr std::uint32_t kTerminates = 1;  // token flag: the ray ends with this sample
 }
 
 SampleStepper::SampleStepper(const ChipConfig& cfg, FrameState& f, const SampleGeometry& geo,
@@ -17,13 +17,14 @@ SampleStepper::SampleStepper(const ChipConfig& cfg, FrameState& f, const SampleG
       geo_(geo),
       payload_(payload) {
   pipeline.resize(static_cast<std::size_t>(cfg.pipelines));
-  const auto banks = static_cast<std::size_t>(cfg.banks());
+  banks_ = cfg.banks();
+  const auto banks = static_cast<std::size_t>(banks_);
   bank_mask_ = (banks & (banks - 1)) == 0 ? banks - 1 : 0;
   accumulators = cfg.accumulator_sram();
   bitmap = cfg.bitmap_sram();
   for (AccumulatorSet& s : sets_) {
-    s.terminated.resize(static_cast<std::size_t>(cfg.accumulator_rays));
-    s.busy.resize(static_cast<std::size_t>(cfg.accumulator_rays));
+    s.terminated = std::make_unique<bool[]>(static_cast<std::size_t>(cfg.accumulator_rays));
+    s.busy = std::make_unique<bool[]>(static_cast<std::size_t>(cfg.accumulator_rays));
   }
 }
 
@@ -43,8 +44,13 @@ bool SampleStepper::start_section(Cycle c) {
   a.section = s.index;
   a.in_flight = 0;
   a.issued_all = false;
-  std::fill(a.terminated.begin(), a.terminated.begin() + s.rays(), 0);
-  std::fill(a.busy.begin(), a.busy.begin() + s.rays(), 0);
+  std::fill_n(a.terminated.get(), s.rays(), false);
+  std::fill_n(a.busy.get(), s.rays(), false);
+  term_ = a.terminated.get();
+  busy_ = a.busy.get();
+  bank_base_ = set_ * banks_;
+  span_ = RowSpan{};  // no row yet
+  xs_ = 0;
   skipped_leap += s.leaped_slice_samples;
   payload_.begin_section(s.x0, s.y0, s.x1, s.y1);
   if (s.slices.empty()) {  // nothing to sample (space leaping): final at once
@@ -61,6 +67,7 @@ void SampleStepper::start_row() {
   span_ = geo_.row_span(zs_, ys_, s.x0, s.x1);
   skipped_leap += std::uint64_t(width_ - span_.size());
   xs_ = span_.first;
+  row_base_ = std::ptrdiff_t(ys_ - s.y0) * width_ - s.x0;
 }
 
 void SampleStepper::finish(AccumulatorSet& a, Cycle ready) {
@@ -71,9 +78,9 @@ void SampleStepper::finish(AccumulatorSet& a, Cycle ready) {
 void SampleStepper::retire(const pipelines::Token& t, Cycle c) {
   AccumulatorSet& a = sets_[t.set];
   accumulators.write(1);
-  a.busy[t.ray] = 0;
+  a.busy[t.ray] = false;
   if (t.flags & kTerminates) {
-    a.terminated[t.ray] = 1;
+    a.terminated[t.ray] = true;
     ++rays_terminated;
     bitmap.write(1);
   }
@@ -81,6 +88,11 @@ void SampleStepper::retire(const pipelines::Token& t, Cycle c) {
 }
 
 bool SampleStepper::next_sample(Cause upstream, std::size_t& ray, Cause& cause) {
+  // The common case: the next position of the current row.
+  if (xs_ <= span_.last && have_slice_) {
+    ray = std::size_t(row_base_ + xs_);
+    if (!term_[ray] && !busy_[ray]) return true;
+  }
   for (;;) {
     if (!active_) {
       if (section_ >= f_.plan->sections.size()) {
@@ -124,15 +136,14 @@ bool SampleStepper::next_sample(Cause upstream, std::size_t& ray, Cause& cause) 
       }
       continue;
     }
-    ray = std::size_t(ys_ - s.y0) * std::size_t(width_) + std::size_t(xs_ - s.x0);
-    const AccumulatorSet& a = sets_[set_];
-    if (a.terminated[ray]) {
+    ray = std::size_t(row_base_ + xs_);
+    if (term_[ray]) {
       ++skipped_ert;
       bitmap.read(1);
       ++xs_;
       continue;
     }
-    if (a.busy[ray]) {
+    if (busy_[ray]) {
       cause = Cause::Hazard;
       return false;
     }
@@ -142,9 +153,11 @@ bool SampleStepper::next_sample(Cause upstream, std::size_t& ray, Cause& cause) 
 
 bool SampleStepper::tick(Cycle c, Cause upstream, std::vector<SectionDone>& out) {
   now_ = c;
-  retired_.clear();
-  pipes.advance(retired_);
-  for (const pipelines::Token& t : retired_) retire(t, c);
+  bool moved = false;
+  pipes.advance([&](const pipelines::Token& t) {
+    retire(t, c);
+    moved = true;
+  });
   const int n = cfg_.pipelines;
   int issued = 0, held = 0;
   Cause cause = Cause::Idle;
@@ -169,17 +182,16 @@ bool SampleStepper::tick(Cycle c, Cause upstream, std::vector<SectionDone>& out)
     }
     // Into pipeline p: the payload computes the sample now; the token carries the result's
     // effect on the termination bitmap to the compositor.
-    AccumulatorSet& a = sets_[set_];
     pipelines::Token t;
     t.seq = samples;
     t.ray = static_cast<std::uint32_t>(ray);
-    const std::size_t bank = bank_mask_ ? (ray & bank_mask_) : ray % std::size_t(cfg_.banks());
-    t.bank = static_cast<std::uint16_t>(std::size_t(set_ * cfg_.banks()) + bank);
-    t.set = static_cast<std::uint8_t>(set_);
+    const std::size_t bank = bank_mask_ ? (ray & bank_mask_) : ray % std::size_t(banks_);
+    t.bank = static_cast<std::uint16_t>(std::size_t(bank_base_) + bank);
+    t.set = static_cast<std::uint32_t>(set_);
     t.flags = payload_.sample(xs_, ys_, zs_) ? kTerminates : 0;
     pipes.issue(p, t);
-    a.busy[ray] = 1;
-    ++a.in_flight;
+    busy_[ray] = true;
+    ++sets_[set_].in_flight;
     accumulators.read(1);
     ++samples;
     ++issued;
@@ -205,7 +217,7 @@ bool SampleStepper::tick(Cycle c, Cause upstream, std::vector<SectionDone>& out)
   cycles.add(cause);
   last_ = cause;
   issued_last_ = std::uint64_t(issued);
-  return issued > 0 || !retired_.empty();
+  return issued > 0 || moved;
 }
 
 void SampleStepper::describe(std::ostream& os) const {

@@ -13,6 +13,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <ostream>
 #include <vector>
 
@@ -58,7 +59,7 @@ class SampleStepper {
     bool issued_all = false;
     bool finished = false;  // every sample retired; waiting to be handed over in order
     Cycle ready = 0;
-    std::vector<std::uint8_t> terminated, busy;  // termination bitmap, sample in flight
+    std::unique_ptr<bool[]> terminated, busy;  // termination bitmap, sample in flight
   };
   bool start_section(Cycle c);
   void start_row();
@@ -79,8 +80,11 @@ class SampleStepper {
   int width_ = 0;  // section width in rays
   int set_ = 0;    // accumulator set of the current section
   std::size_t bank_mask_ = 0;  // banks - 1 when the bank count is a power of two (else 0)
+  int banks_ = 1, bank_base_ = 0;  // banks per set; first bank of the current set
+  std::ptrdiff_t row_base_ = 0;    // ray index of (x_s = 0) in the current row
+  bool* term_ = nullptr;  // the current set's termination bitmap and in-flight bits
+  bool* busy_ = nullptr;
   AccumulatorSet sets_[2];
-  std::vector<pipelines::Token> retired_;
   Cycle now_ = 0;
   int hand_over_ = 0;  // next section to hand to the pixel writer (sections go in order)
   std::uint64_t issued_last_ = 0;

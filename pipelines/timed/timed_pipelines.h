@@ -36,12 +36,13 @@ struct StageSpec {
 
 // A sample in flight. `ray` and `set` name its ray accumulator; `bank` its SRAM bank;
 // `flags` is carried to retirement untouched (the caller's: e.g. "ray terminated").
+// (No character-typed members: stores through them would alias everything for the optimiser.)
 struct Token {
   std::uint64_t seq = 0;  // issue order (arbitration priority: lower is older)
   std::uint32_t ray = 0;
-  std::uint16_t bank = 0;
-  std::uint8_t set = 0;
-  std::uint8_t flags = 0;
+  std::uint32_t bank = 0;
+  std::uint32_t set = 0;
+  std::uint32_t flags = 0;
 };
 
 struct PipelineCounters {
@@ -62,15 +63,16 @@ class TimedPipelines {
   int banks() const { return banks_; }
   const std::vector<StageSpec>& stages() const { return stages_; }
 
-  // One cycle: retires into `retired` (appended) the tokens leaving the compositor, grants
-  // the accumulator read ports, moves every register that can move. Afterwards
-  // can_accept(p) says whether pipeline p's input register is free this cycle.
-  void advance(std::vector<Token>& retired);
-  bool can_accept(int p) const { return accept_[static_cast<std::size_t>(p)] != 0; }
+  // One cycle: calls retire(token) for each token leaving the compositor, grants the
+  // accumulator read ports, moves every register that can move. Afterwards can_accept(p)
+  // says whether pipeline p's input register is free this cycle.
+  template <class Retire>
+  void advance(Retire&& retire);
+  bool can_accept(int p) const { return pipe_[static_cast<std::size_t>(p)].accept; }
   // Puts a token into pipeline p's input register (only after advance() and if can_accept).
   void issue(int p, const Token& t) {
     Slot& in = slot(p, 0);
-    if (!accept_[static_cast<std::size_t>(p)] || in.valid) overrun(p);
+    if (!can_accept(p) || in.valid) overrun(p);
     in.t = t;
     in.valid = true;
     ++in_flight_;
@@ -93,23 +95,29 @@ class TimedPipelines {
     Token t;
     bool valid = false;
   };
+  struct PipeState {
+    int head = 0;        // ring index of register 0
+    bool accept = true;  // input register free this cycle
+  };
   // Register r of pipeline p: a ring per pipeline, rotated by one per full shift.
   std::size_t index(int p, int r) const {
-    int i = head_[std::size_t(p)] + r;
+    int i = pipe_[std::size_t(p)].head + r;
     if (i >= depth_) i -= depth_;
     return std::size_t(p) * std::size_t(depth_) + std::size_t(i);
   }
   Slot& slot(int p, int r) { return ring_[index(p, r)]; }
-  [[noreturn]] void overrun(int p) const;
   const Slot& slot(int p, int r) const { return ring_[index(p, r)]; }
+  [[noreturn]] void overrun(int p) const;
+  // A held token before the compositor: drains the compositor behind it and closes the
+  // registers before it up to the nearest bubble; returns whether the input is free.
+  bool hold(int p);
 
   int n_ = 0, depth_ = 0, banks_ = 1;
   int wait_reg_ = 0;  // the last register before the compositor (-1: compositor is first)
   std::vector<StageSpec> stages_;
   std::vector<int> stage_first_;  // first register of each stage
   std::vector<Slot> ring_;
-  std::vector<int> head_;               // per pipeline: ring index of register 0
-  std::vector<std::uint8_t> accept_;    // per pipeline: input register free this cycle
+  std::vector<PipeState> pipe_;
   // Per bank, this cycle's arbitration: claimed when the stamp is the epoch; oldest request.
   std::uint64_t epoch_ = 0;
   std::vector<std::uint64_t> bank_epoch_, bank_seq_;
@@ -117,5 +125,54 @@ class TimedPipelines {
   std::vector<PipelineCounters> c_;
   std::uint64_t in_flight_ = 0;
 };
+
+template <class Retire>
+void TimedPipelines::advance(Retire&& retire) {
+  if (in_flight_ == 0) {  // nothing moves; every input register is free
+    for (auto& ps : pipe_) ps.accept = true;
+    return;
+  }
+  Slot* ring = ring_.data();
+  // Arbitration for the accumulator read ports: the oldest request per bank wins. A bank is
+  // claimed this cycle when its stamp equals the cycle's epoch; `conflict` records whether
+  // any bank was asked for twice (otherwise every request is granted).
+  ++epoch_;
+  bool conflict = false;
+  for (int p = 0; p < n_; ++p) {
+    const Slot& w = ring[index(p, wait_reg_)];
+    if (!w.valid) continue;
+    const std::size_t b = w.t.bank;
+    if (bank_epoch_[b] == epoch_) {
+      conflict = true;
+      if (w.t.seq >= bank_seq_[b]) continue;
+    }
+    bank_epoch_[b] = epoch_;
+    bank_seq_[b] = w.t.seq;
+    bank_winner_[b] = p;
+  }
+  // Move.
+  for (int p = 0; p < n_; ++p) {
+    const std::size_t pi = static_cast<std::size_t>(p);
+    PipeState& ps = pipe_[pi];
+    const int next_head = ps.head == 0 ? depth_ - 1 : ps.head - 1;  // = the last register
+    Slot& out = ring[pi * std::size_t(depth_) + std::size_t(next_head)];
+    if (out.valid) {  // leaves the compositor: the accumulator is written
+      out.valid = false;
+      --in_flight_;
+      ++c_[pi].retired;
+      retire(out.t);
+    }
+    if (conflict) {
+      const Slot& w = ring[index(p, wait_reg_)];
+      if (w.valid && bank_winner_[w.t.bank] != p) {
+        ps.accept = hold(p);
+        continue;
+      }
+    }
+    // Every register moves on: rotate the ring; the freed last register becomes the input.
+    ps.head = next_head;
+    ps.accept = true;
+  }
+}
 
 }  // namespace vpsim::pipelines

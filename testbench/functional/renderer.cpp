@@ -747,9 +747,20 @@ class FunctionalRenderer {
   // positions and depth from the DDA registers, exactly as the stepper reaches them.
   bool sample_xyz(std::vector<RayAccumulator>& px, int xs, int ys, int zs, FunctionalStats& st) {
     begin_slice(zs);
-    const int64_t xv = p_.ox + zs * p_.dxz + ys * p_.dxy + xs * p_.dxx;
-    const int64_t yv = p_.oy + zs * p_.dyz + ys * p_.dyy + xs * p_.dyx;
-    const int64_t d = p_.d0 + zs * p_.dDz + ys * p_.dDy + xs * p_.dDx;
+    // The next x_s of the same row steps the DDA registers; any other position sets them.
+    if (xs == dda_xs_ + 1 && ys == dda_ys_ && zs == dda_zs_) {
+      dda_xv_ += p_.dxx;
+      dda_yv_ += p_.dyx;
+      dda_d_ += p_.dDx;
+    } else {
+      dda_xv_ = p_.ox + zs * p_.dxz + ys * p_.dxy + xs * p_.dxx;
+      dda_yv_ = p_.oy + zs * p_.dyz + ys * p_.dyy + xs * p_.dyx;
+      dda_d_ = p_.d0 + zs * p_.dDz + ys * p_.dDy + xs * p_.dDx;
+      dda_ys_ = ys;
+      dda_zs_ = zs;
+    }
+    dda_xs_ = xs;
+    const int64_t xv = dda_xv_, yv = dda_yv_, d = dda_d_;
     RayAccumulator& pix = px[static_cast<std::size_t>(ys) * w_ + xs];
     if (pix.done) {
       ++st.samples_skipped_ert;
@@ -768,6 +779,9 @@ class FunctionalRenderer {
   bool ert_ = false;
   int cur_zs_ = -1;
   int64_t cur_zv_ = 0;
+  // sample_xyz's DDA registers at (dda_xs_, dda_ys_, dda_zs_).
+  int dda_xs_ = -2, dda_ys_ = -1, dda_zs_ = -1;
+  int64_t dda_xv_ = 0, dda_yv_ = 0, dda_d_ = 0;
   bool built_ = false;
   bool same_field_ = true;
   bool forward_ = false;    // GradientFilter::ForwardDifference  // gradient from the classified

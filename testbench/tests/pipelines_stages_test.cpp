@@ -99,12 +99,22 @@ TEST(Interpolator, LerpIsTheExactValueRoundedHalfEven) {
 
 TEST(Interpolator, BranchFreeHalfEvenMatchesTheRtlQuantiser) {
   std::mt19937_64 rng(5);
-  std::uniform_int_distribution<int64_t> num(-(int64_t{1} << 50), int64_t{1} << 50);
-  for (int t = 0; t < 100000; ++t) {
-    const int64_t x = num(rng);
-    const int d = 1 + t % 30;
-    ASSERT_EQ(round_shift_half_even(x, d), round_shift<rtl::Rounding::RoundHalfEven>(x, d));
+  std::uniform_int_distribution<int64_t> num(-(int64_t{1} << 61), int64_t{1} << 61);
+  for (int t = 0; t < 200000; ++t) {
+    // Full-range values and small ones (where ties and the sign matter most).
+    const int64_t x = t % 2 ? num(rng) : num(rng) >> (t % 60);
+    const int d = 1 + t % 62;
+    ASSERT_EQ(round_shift_half_even(x, d),
+              rtl::detail::shift_right_round<rtl::Rounding::RoundHalfEven>(x, d))
+        << x << " / 2^" << d;
   }
+  // Exact ties on both sides of zero.
+  for (int d = 1; d <= 20; ++d)
+    for (int64_t k = -40; k <= 40; ++k) {
+      const int64_t x = (2 * k + 1) * (int64_t{1} << (d - 1));
+      ASSERT_EQ(round_shift_half_even(x, d),
+                rtl::detail::shift_right_round<rtl::Rounding::RoundHalfEven>(x, d));
+    }
 }
 
 TEST(Interpolator, CellWeightRoundsThePositionAndCarries) {
