@@ -1,8 +1,8 @@
 // Sram — an on-chip SRAM: a fixed capacity in words of a fixed width, read and write ports
-// (one word per port per cycle), and access counters. The model holds no data (the datapath payload does); it enforces the size
-// (a use beyond the capacity is a configuration error naming the SRAM and the shortfall) and
-// counts what the hardware would do: reads, writes, port-cycles and the occupancy high-water
-// mark in words.
+// (one word per port per cycle), and access counters. The model holds no data (the datapath payload
+// does); it enforces the size (a use beyond the capacity is a configuration error naming the SRAM
+// and the shortfall) and counts what the hardware would do: reads, writes, port-cycles and the
+// occupancy high-water mark in words.
 #pragma once
 
 #include <cstdint>
@@ -28,8 +28,9 @@ class Sram {
         read_ports_(read_ports),
         write_ports_(write_ports) {
     if (words_ == 0 || word_bytes_ <= 0 || read_ports_ <= 0 || write_ports_ <= 0)
-      fail("BadParam", "SRAM '{}': {} words of {} bytes, {} read and {} write ports is not a memory",
-           name_, words_, word_bytes_, read_ports_, write_ports_);
+      fail("BadParam",
+           "SRAM '{}': {} words of {} bytes, {} read and {} write ports is not a memory", name_,
+           words_, word_bytes_, read_ports_, write_ports_);
   }
 
   const std::string& name() const { return name_; }

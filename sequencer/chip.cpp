@@ -22,7 +22,8 @@ Chip::Chip(const Scene& scene, const ChipConfig& cfg, const pipelines::DatapathC
   const FetchGrid grid = make_fetch_grid(scene.volume->dims, scene.volume->word_bits,
                                          static_cast<int>(mem_->burst_bytes()));
   host_ = std::make_unique<HostDriver>(*mem_, grid, geo_.width(), geo_.height());
-  plan_ = plan_sections(geo_, cfg_, grid, units_.gradients, scene.blend.mode == BlendMode::BackToFront);
+  plan_ =
+      plan_sections(geo_, cfg_, grid, units_.gradients, scene.blend.mode == BlendMode::BackToFront);
 
   // Flatten the plan into the global fetch and processing orders.
   f_.plan = &plan_;
@@ -41,8 +42,8 @@ Chip::Chip(const Scene& scene, const ChipConfig& cfg, const pipelines::DatapathC
                            base + s.slices[i].slab_last});
   }
   f_.max_slab_words = plan_.max_slab_units * std::uint64_t(std::max(1, grid.unit_bytes / 16));
-  voxel_ = std::make_unique<VoxelStepper>(cfg_, f_, *mem_, host_->volume_layout(),
-                                          core_.period_ps());
+  voxel_ =
+      std::make_unique<VoxelStepper>(cfg_, f_, *mem_, host_->volume_layout(), core_.period_ps());
   zi_ = std::make_unique<ZInterpolator>(cfg_, f_, voxel_->buffer);
   stepper_ = std::make_unique<SampleStepper>(cfg_, f_, geo_, payload_, units_);
   writer_ = std::make_unique<PixelWriter>(cfg_, f_, *mem_, host_->image_layout());

@@ -133,7 +133,7 @@ class Chip final : public Clocked {
   // VCD.
   VcdOptions vcd_;
   std::vector<int> sig_valid_, sig_stall_;  // per pipeline: sample entered / input held
-  std::vector<int> sig_stage_;               // per pipeline and stage: tokens in the stage
+  std::vector<int> sig_stage_;              // per pipeline and stage: tokens in the stage
   int sig_stepper_ = -1, sig_voxel_ = -1, sig_zi_ = -1, sig_writer_ = -1, sig_outstanding_ = -1;
 };
 

@@ -40,10 +40,9 @@ ChipConfig ChipConfig::from_params(const Params& p) {
                  {"SRAM banks per ray-accumulator set, one read and one write port each (0 = two "
                   "per pipeline)",
                   "banks", 0, 1024});
-  c.voxel_slice_write_ports =
-      p.get<int>("buffers.voxel_slice_write_ports", 2,
-                 {"voxel slice buffer write ports (one arriving burst each per cycle)", "ports",
-                  1, 64});
+  c.voxel_slice_write_ports = p.get<int>(
+      "buffers.voxel_slice_write_ports", 2,
+      {"voxel slice buffer write ports (one arriving burst each per cycle)", "ports", 1, 64});
   c.voxel_slice_read_ports =
       p.get<int>("buffers.voxel_slice_read_ports", 8,
                  {"voxel slice buffer read ports (one word each per cycle, for the "
@@ -102,9 +101,9 @@ SceneUnits SceneUnits::of(const Scene& s, bool all) {
   u.magnitude = all || s.gradient_modulation.any() || s.filters.gradient_magnitude.enabled;
   u.gradients = u.magnitude || all || s.shading.enabled;
   u.shading = all || s.shading.enabled;
-  u.opacity_correction = all || (s.opacity_correction.enabled &&
-                                 (s.blend.mode == BlendMode::FrontToBack ||
-                                  s.blend.mode == BlendMode::BackToFront));
+  u.opacity_correction =
+      all || (s.opacity_correction.enabled &&
+              (s.blend.mode == BlendMode::FrontToBack || s.blend.mode == BlendMode::BackToFront));
   u.filters = all || s.filters.any();
   u.tables = all ? 4 : s.classification.leaves();
   return u;
@@ -149,8 +148,9 @@ std::string ChipConfig::describe() const {
       "{} pipelines at {:g} MHz; sections {}x{}; voxel slice buffer {} B (k={}), z-slice {} "
       "voxels, accumulators 2x{} rays in {} banks; units {}; memory {} x {} ({}, {}, {})",
       pipelines, core_mhz, section_width, section_height, voxel_slice_bytes, slabs_ahead,
-      zslice_entries, accumulator_rays, banks(), all_units ? "all" : "needed", memory.channels, memory.part.name,
-      memory.controller.scheduler, memory.controller.row_policy, memory.address_map);
+      zslice_entries, accumulator_rays, banks(), all_units ? "all" : "needed", memory.channels,
+      memory.part.name, memory.controller.scheduler, memory.controller.row_policy,
+      memory.address_map);
 }
 
 }  // namespace vpsim::sequencer

@@ -57,10 +57,10 @@ struct ChipConfig {
   int lut_large_entries = 4096;  // the one classification table that may have 4096 entries
   int lut_small_entries = 256;   // the other classification tables
   int lut_small_count = 3;
-  int opacity_entries = 4096;    // opacity-correction table
-  int gm_entries = 256;          // gradient-magnitude modulation table
-  int rmap_entries = 6144;       // each reflectance cube map (6 faces x 32 x 32)
-  int voxel_slice_read_ports = 8;      // voxel slice buffer: words read per cycle (z-interp)
+  int opacity_entries = 4096;      // opacity-correction table
+  int gm_entries = 256;            // gradient-magnitude modulation table
+  int rmap_entries = 6144;         // each reflectance cube map (6 faces x 32 x 32)
+  int voxel_slice_read_ports = 8;  // voxel slice buffer: words read per cycle (z-interp)
   // Sequencer rates and queues.
   int request_queue = 64;         // outstanding voxel read bursts
   int voxel_issue_per_cycle = 2;  // read bursts sent per core cycle
@@ -85,10 +85,10 @@ struct ChipConfig {
   int banks() const { return accumulator_banks > 0 ? accumulator_banks : 2 * pipelines; }
   // The on-chip buffers of this configuration (sizes and ports), one definition for the
   // planner's checks and the units that use them.
-  rtl::Sram voxel_slice_sram() const;   // 16-byte words (one burst each)
-  rtl::Sram zslice_sram() const;        // one z-interpolated voxel (value + gradient) per word
-  rtl::Sram accumulator_sram() const;   // both sets; one ray accumulator (RGBA + depth) per word
-  rtl::Sram bitmap_sram() const;        // both sets; one termination bit per ray
+  rtl::Sram voxel_slice_sram() const;  // 16-byte words (one burst each)
+  rtl::Sram zslice_sram() const;       // one z-interpolated voxel (value + gradient) per word
+  rtl::Sram accumulator_sram() const;  // both sets; one ray accumulator (RGBA + depth) per word
+  rtl::Sram bitmap_sram() const;       // both sets; one termination bit per ray
   // The pipeline stages of a scene with units `u`, in datapath order; the last is the
   // compositor.
   std::vector<pipelines::StageSpec> stages(const SceneUnits& u) const;

@@ -17,8 +17,8 @@ namespace vpsim::sequencer {
 struct LoadReport {
   std::uint64_t bursts = 0;
   std::uint64_t bytes = 0;
-  Cycle memory_cycles = 0;  // memory clock cycles the load took (0 when not timed)
-  Tick end_ps = 0;          // time at which the frame may start
+  Cycle memory_cycles = 0;        // memory clock cycles the load took (0 when not timed)
+  Tick end_ps = 0;                // time at which the frame may start
   std::uint64_t table_words = 0;  // words of the per-view tables written into their SRAMs
 };
 

@@ -77,12 +77,12 @@ class SampleStepper {
   std::size_t slice_ = 0;  // within the section
   int zs_ = 0, ys_ = 0, xs_ = 0;
   RowSpan span_;
-  int width_ = 0;  // section width in rays
-  int set_ = 0;    // accumulator set of the current section
-  std::size_t bank_mask_ = 0;  // banks - 1 when the bank count is a power of two (else 0)
+  int width_ = 0;                  // section width in rays
+  int set_ = 0;                    // accumulator set of the current section
+  std::size_t bank_mask_ = 0;      // banks - 1 when the bank count is a power of two (else 0)
   int banks_ = 1, bank_base_ = 0;  // banks per set; first bank of the current set
   std::ptrdiff_t row_base_ = 0;    // ray index of (x_s = 0) in the current row
-  bool* term_ = nullptr;  // the current set's termination bitmap and in-flight bits
+  bool* term_ = nullptr;           // the current set's termination bitmap and in-flight bits
   bool* busy_ = nullptr;
   AccumulatorSet sets_[2];
   Cycle now_ = 0;

@@ -152,12 +152,14 @@ SectionPlan plan_sections(const SampleGeometry& geo, const ChipConfig& cfg, cons
 
 void check_plan(const SectionPlan& p, const ChipConfig& cfg) {
   const int k1 = cfg.slabs_ahead + 1;
-  cfg.voxel_slice_sram().require(std::uint64_t(k1) * p.max_slab_units * std::uint64_t(p.grid.unit_bytes) / 16,
-                std::to_string(k1) + " slabs of the largest section footprint (" +
-                    std::to_string(p.max_slab_units) + " fetch units of " +
-                    std::to_string(p.grid.unit_bytes) + " bytes each)");
-  cfg.zslice_sram().require(2 * p.max_slice_voxels, "two halves of the largest z-interpolated slice (" +
-                                             std::to_string(p.max_slice_voxels) + " voxels each)");
+  cfg.voxel_slice_sram().require(
+      std::uint64_t(k1) * p.max_slab_units * std::uint64_t(p.grid.unit_bytes) / 16,
+      std::to_string(k1) + " slabs of the largest section footprint (" +
+          std::to_string(p.max_slab_units) + " fetch units of " +
+          std::to_string(p.grid.unit_bytes) + " bytes each)");
+  cfg.zslice_sram().require(2 * p.max_slice_voxels,
+                            "two halves of the largest z-interpolated slice (" +
+                                std::to_string(p.max_slice_voxels) + " voxels each)");
   // Each section uses one of the two sets, so one set must hold a section.
   if (p.max_rays > cfg.accumulator_rays)
     fail("BufferTooSmall",

@@ -31,10 +31,9 @@ TableMemories::TableMemories(const Scene& scene, const SceneUnits& u,
     const std::uint64_t need = std::uint64_t(sizes[i]);
     // A table of more than small entries, or any table once the small SRAMs are taken, needs
     // the large SRAM.
-    const bool large =
-        need > std::uint64_t(cfg.lut_small_entries) || small == cfg.lut_small_count;
-    const std::string what = fmt::format(
-        "classification table {} ({} entries of 8-bit RGB and 12-bit alpha)", i, need);
+    const bool large = need > std::uint64_t(cfg.lut_small_entries) || small == cfg.lut_small_count;
+    const std::string what =
+        fmt::format("classification table {} ({} entries of 8-bit RGB and 12-bit alpha)", i, need);
     if (large && large_used)
       fail("BufferTooSmall",
            "{} needs the large table SRAM, which another table uses: the chip has one table of "
@@ -43,8 +42,7 @@ TableMemories::TableMemories(const Scene& scene, const SceneUnits& u,
     const std::string key = large ? "lut_large" : fmt::format("lut_small{}", small);
     const std::string name =
         large ? "classification table (large)" : fmt::format("classification table {}", key);
-    const std::uint64_t cap =
-        std::uint64_t(large ? cfg.lut_large_entries : cfg.lut_small_entries);
+    const std::uint64_t cap = std::uint64_t(large ? cfg.lut_large_entries : cfg.lut_small_entries);
     if (large)
       large_used = true;
     else
@@ -53,8 +51,8 @@ TableMemories::TableMemories(const Scene& scene, const SceneUnits& u,
   }
   if (u.opacity_correction) {
     const std::uint64_t need = std::uint64_t{1} << dp.opacity_index_bits;
-    add("opacity_table", "opacity-correction table", std::uint64_t(cfg.opacity_entries), 2, need,
-        1, 0, fmt::format("the opacity-correction table (2^{} entries)", dp.opacity_index_bits));
+    add("opacity_table", "opacity-correction table", std::uint64_t(cfg.opacity_entries), 2, need, 1,
+        0, fmt::format("the opacity-correction table (2^{} entries)", dp.opacity_index_bits));
   }
   if (u.magnitude) {
     const std::uint64_t need = std::uint64_t(dp.gm_table_size);
@@ -80,12 +78,12 @@ std::uint64_t TableMemories::load() {
   return words;
 }
 
+// The host's writes happen before the frame (chip.load.table_words), so a table's frame
+// counters are its lookups and its size in use.
 void TableMemories::bind(StatsRegistry& r) const {
   for (const TableMemory& t : tables_) {
     const std::string k = "chip.sram." + t.key;
     r.counter(k + ".reads", t.sram.counters().reads, "words", t.sram.name() + " lookups");
-    r.counter(k + ".writes", t.sram.counters().writes, "words",
-              t.sram.name() + " words loaded by the host");
     r.counter(k + ".high_water", t.sram.counters().high_water, "words",
               t.sram.name() + " words in use");
   }

@@ -31,9 +31,9 @@ namespace vpsim::sequencer {
 struct TableMemory {
   std::string key;  // stats name: chip.sram.<key>
   rtl::Sram sram;
-  std::uint64_t loaded = 0;          // words the host writes per view
-  std::uint64_t per_sample = 0;      // words read per sample entering a pipeline
-  std::uint64_t per_voxel = 0;       // words read per voxel the z-interpolator reads
+  std::uint64_t loaded = 0;      // words the host writes per view
+  std::uint64_t per_sample = 0;  // words read per sample entering a pipeline
+  std::uint64_t per_voxel = 0;   // words read per voxel the z-interpolator reads
 };
 
 class TableMemories {

@@ -124,8 +124,7 @@ bool ZInterpolator::tick(Cycle c, Tick now_ps) {
                                .slices[static_cast<std::size_t>(r.slice)];
       cur_voxels_ = w.voxels;
       const std::uint64_t words = (std::uint64_t(w.voxels) + columns_per_word_ - 1) /
-                                  columns_per_word_ *
-                                  std::uint64_t(r.last_slab - r.first_slab + 1);
+                                  columns_per_word_ * std::uint64_t(r.last_slab - r.first_slab + 1);
       voxels_.read(words);
       const std::uint64_t compute = (w.voxels + std::uint64_t(cfg_.zinterp_voxels_per_cycle) - 1) /
                                     std::uint64_t(cfg_.zinterp_voxels_per_cycle);

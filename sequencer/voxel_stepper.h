@@ -88,7 +88,7 @@ class ZInterpolator {
   FrameState& f_;
   rtl::Sram& voxels_;
   std::uint32_t columns_per_word_ = 4;  // voxel columns (x, y) of one buffer word
-  std::size_t next_ = 0;  // next slice to start
+  std::size_t next_ = 0;                // next slice to start
   std::uint64_t remaining_ = 0;
   std::uint32_t cur_voxels_ = 0;
   Cause last_ = Cause::Idle;

@@ -10,8 +10,8 @@ TimedPipelines::TimedPipelines(int pipelines, std::vector<StageSpec> stages, int
   if (n_ < 1) fail("BadParam", "{} pipelines: at least one is needed", n_);
   if (banks_ < 1) fail("BadParam", "{} ray-accumulator banks: at least one is needed", banks_);
   if (compositor < 1 || compositor >= static_cast<int>(stages_.size()))
-    fail("BadParam", "the compositor must be a stage after the first (index {} of {})",
-         compositor, stages_.size());
+    fail("BadParam", "the compositor must be a stage after the first (index {} of {})", compositor,
+         stages_.size());
   for (const StageSpec& s : stages_) {
     if (s.latency < 1)
       fail("BadParam", "pipeline stage '{}' has latency {}: a stage is at least one register",

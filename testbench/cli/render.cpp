@@ -170,13 +170,13 @@ int render_scene(const Scene& scene, const RenderArgs& a, const fs::path& exr) {
          "(functional, cycle)");
   if (a.mode != "cycle") {
     const CycleOptions& c = a.cycle;
-    const char* opt = !a.hw_config.empty()       ? "-c"
-                      : !c.hw_overrides.empty()  ? "--hw"
-                      : !c.stats_json.empty()    ? "--stats"
-                      : !c.vcd.empty()           ? "--vcd"
-                      : !c.vcd_window.empty()    ? "--vcd-window"
-                      : !c.mem_trace.empty()     ? "--mem-trace"
-                                                 : nullptr;
+    const char* opt = !a.hw_config.empty()      ? "-c"
+                      : !c.hw_overrides.empty() ? "--hw"
+                      : !c.stats_json.empty()   ? "--stats"
+                      : !c.vcd.empty()          ? "--vcd"
+                      : !c.vcd_window.empty()   ? "--vcd-window"
+                      : !c.mem_trace.empty()    ? "--mem-trace"
+                                                : nullptr;
     if (opt)
       fail("ModeUnavailable", "{}: this option applies to --mode cycle only (mode is {})", opt,
            a.mode);

@@ -867,10 +867,9 @@ void finish_result(const Datapath& p, const Scene& scene, const DatapathConfig& 
 
 // The renderer a datapath needs: four colour channels (classify-first or several fields) or
 // one, and gradient channels only when something reads them (or all units are asked for).
-using AnyRenderer = std::variant<std::unique_ptr<FunctionalRenderer<1, false>>,
-                                 std::unique_ptr<FunctionalRenderer<1, true>>,
-                                 std::unique_ptr<FunctionalRenderer<4, false>>,
-                                 std::unique_ptr<FunctionalRenderer<4, true>>>;
+using AnyRenderer = std::variant<
+    std::unique_ptr<FunctionalRenderer<1, false>>, std::unique_ptr<FunctionalRenderer<1, true>>,
+    std::unique_ptr<FunctionalRenderer<4, false>>, std::unique_ptr<FunctionalRenderer<4, true>>>;
 
 AnyRenderer make_renderer(Datapath& p, const Scene& s, bool all_units) {
   const bool four = p.classify_first || p.multi;

@@ -105,11 +105,10 @@ TEST(CycleTiming, VoxelSliceBufferWritePortsLimitTheFetch) {
   std::unique_ptr<Chip> one, two;
   const auto r1 = run(s, config({"buffers.voxel_slice_write_ports=1"}), nullptr, &one);
   const auto r2 = run(s, config(), nullptr, &two);
-  std::printf("8 channels: %llu cycles with 1 write port (%llu port waits), %llu with 2 (%llu)\n",
-              (unsigned long long)r1.cycles,
-              (unsigned long long)one->voxel_stepper().write_port_waits,
-              (unsigned long long)r2.cycles,
-              (unsigned long long)two->voxel_stepper().write_port_waits);
+  std::printf(
+      "8 channels: %llu cycles with 1 write port (%llu port waits), %llu with 2 (%llu)\n",
+      (unsigned long long)r1.cycles, (unsigned long long)one->voxel_stepper().write_port_waits,
+      (unsigned long long)r2.cycles, (unsigned long long)two->voxel_stepper().write_port_waits);
   EXPECT_GT(one->voxel_stepper().write_port_waits, two->voxel_stepper().write_port_waits);
   // One port writes at most one burst per cycle, so the frame lasts at least as many cycles
   // as it reads bursts; with two ports it read more than one per cycle.

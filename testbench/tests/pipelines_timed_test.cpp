@@ -131,7 +131,7 @@ TEST(Sram, RequireNamesTheSramAndTheShortfall) {
         << m;
     EXPECT_NE(m.find("short by 30 words (240 bytes)"), std::string::npos) << m;
   }
-  EXPECT_EQ(s.read_cycles(9), 3u);  // 4 read ports
+  EXPECT_EQ(s.read_cycles(9), 3u);   // 4 read ports
   EXPECT_EQ(s.write_cycles(9), 5u);  // 2 write ports
   EXPECT_THROW(rtl::Sram("x", 0, 8, 1, 1), Error);
   EXPECT_THROW(rtl::Sram("x", 8, 8, 0, 1), Error);

@@ -151,8 +151,8 @@ namespace {
 // opacity-correction stage and no reflectance-map or opacity-table SRAM, and their counters
 // are absent; units: all builds them all on the same scene.
 TEST(SequencerChip, OnlyTheUnitsTheSceneNeedsAreBuilt) {
-  const Scene s = small_scene({"shading.enabled=false", "blend.mode=mip",
-                               "classification.order=interpolate_first"});
+  const Scene s = small_scene(
+      {"shading.enabled=false", "blend.mode=mip", "classification.order=interpolate_first"});
   ChipRun lean = run_chip(s, ChipConfig{});
   ChipRun all = run_chip(s, ChipConfig::load("", {"units=all"}));
   auto names = [](const Chip& c) {
@@ -200,8 +200,7 @@ TEST(SequencerChip, TableThatDoesNotFitItsSramIsRefusedWithTheShortfall) {
     Chip chip(s, ChipConfig{}, dp, payload);
     FAIL() << "64x64 reflectance maps were accepted by 6144-entry SRAMs";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("diffuse reflectance map"), std::string::npos)
-        << e.what();
+    EXPECT_NE(std::string(e.what()).find("diffuse reflectance map"), std::string::npos) << e.what();
   }
 }
 
@@ -235,8 +234,7 @@ TEST(SequencerChip, VcdHasPipelineValidStallAndStagesInTheWindow) {
   EXPECT_NE(v.find("$scope module compositing $end"), std::string::npos);
   EXPECT_EQ(v.find("$scope module shading $end"), std::string::npos);  // unshaded: not built
   // Timestamps (ps) lie inside the window: frame cycles 2000..3000 at 4 ns, after the load.
-  const Tick start_ps = chip.clock().time_of(chip.clock().cycle_at_or_after(
-      chip.load().end_ps));
+  const Tick start_ps = chip.clock().time_of(chip.clock().cycle_at_or_after(chip.load().end_ps));
   std::istringstream in(v);
   std::string line;
   int stamps = 0, stall_changes = 0;
@@ -254,8 +252,7 @@ TEST(SequencerChip, VcdHasPipelineValidStallAndStagesInTheWindow) {
       if (stamps++ == 0) first = t;
       last = t;
     }
-    if (!stall_code.empty() && line.size() == 1 + stall_code.size() &&
-        line.substr(1) == stall_code)
+    if (!stall_code.empty() && line.size() == 1 + stall_code.size() && line.substr(1) == stall_code)
       ++stall_changes;
   }
   EXPECT_GT(stamps, 10);
