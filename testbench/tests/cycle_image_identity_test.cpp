@@ -36,8 +36,10 @@ TEST_P(CycleImageIdentity, ChipImageEqualsFunctionalImageOverConfigurations) {
     std::string name;
     for (const auto& k : o) name += k + " ";
     SCOPED_TRACE(GetParam() + ": " + (name.empty() ? "defaults" : name));
-    FunctionalPayload payload(s, dp);
-    const CycleRun r = run_cycle(s, sequencer::ChipConfig::load("", o), payload, quiet, dp);
+    const sequencer::ChipConfig cfg = sequencer::ChipConfig::load("", o);
+    // units: all also makes the payload compute the gradient channels nothing reads.
+    FunctionalPayload payload(s, dp, cfg.all_units);
+    const CycleRun r = run_cycle(s, cfg, payload, quiet, dp);
     const FunctionalResult c = payload.result();
     EXPECT_EQ(digest_hex(c.digest), digest_hex(f.digest));
     EXPECT_EQ(r.report.samples, f.stats.samples);
