@@ -264,3 +264,49 @@ TEST(SequencerChip, VcdHasPipelineValidStallAndStagesInTheWindow) {
 
 }  // namespace
 }  // namespace vpsim
+
+namespace vpsim {
+namespace {
+
+// Which units a scene needs (SceneUnits::of), feature by feature.
+TEST(SequencerChip, SceneUnitsFollowTheFeaturesTheSceneUses) {
+  using U = SceneUnits;
+  auto of = [](std::vector<std::string> o) { return U::of(small_scene(o), false); };
+  const U shaded = of({});  // the default scene: shaded, front to back, one table
+  EXPECT_TRUE(shaded.gradients && shaded.shading && shaded.opacity_correction);
+  EXPECT_FALSE(shaded.magnitude || shaded.filters);
+  EXPECT_EQ(shaded.tables, 1);
+  const U plain = of({"shading.enabled=false"});
+  EXPECT_FALSE(plain.gradients || plain.shading || plain.magnitude || plain.filters);
+  EXPECT_TRUE(plain.opacity_correction);
+  // A gradient-magnitude filter needs gradients and the magnitude, not shading.
+  const U gm = of({"shading.enabled=false", "filters.gradient_magnitude=[0.1,1.0]"});
+  EXPECT_TRUE(gm.gradients && gm.magnitude && gm.filters);
+  EXPECT_FALSE(gm.shading);
+  // An alpha filter needs the filter stage only.
+  const U alpha = of({"shading.enabled=false", "filters.sample_alpha=[0.1,1.0]"});
+  EXPECT_TRUE(alpha.filters);
+  EXPECT_FALSE(alpha.gradients || alpha.magnitude);
+  // Opacity modulation needs the magnitude (and so gradients).
+  const U mod = of({"shading.enabled=false", "gradient_modulation.opacity=true"});
+  EXPECT_TRUE(mod.gradients && mod.magnitude);
+  // No opacity correction under MIP, MinIP, sum-and-count, or when switched off.
+  for (const char* m : {"mip", "minip", "sum_and_count"})
+    EXPECT_FALSE(of({std::string("blend.mode=") + m}).opacity_correction) << m;
+  EXPECT_TRUE(of({"blend.mode=back_to_front"}).opacity_correction);
+  EXPECT_FALSE(of({"opacity_correction.enabled=false"}).opacity_correction);
+  // One classification table per field classified.
+  const Scene multi =
+      load_scene(std::filesystem::path(VPSIM_SOURCE_ROOT) / "testbench" / "regress_bittrue" /
+                 "phantom_multifield_modulation" / "scene.yaml");
+  EXPECT_EQ(U::of(multi, false).tables, multi.classification.leaves());
+  EXPECT_GE(multi.classification.leaves(), 2);
+  // units: all is every unit and all four tables.
+  const U all = U::of(small_scene({"shading.enabled=false", "blend.mode=mip"}), true);
+  EXPECT_TRUE(all.gradients && all.magnitude && all.shading && all.opacity_correction &&
+              all.filters);
+  EXPECT_EQ(all.tables, 4);
+}
+
+}  // namespace
+}  // namespace vpsim
