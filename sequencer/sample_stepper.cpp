@@ -10,8 +10,9 @@ constexpr std::uint32_t kTerminates = 1;  // token flag: the ray ends with this 
 
 SampleStepper::SampleStepper(const ChipConfig& cfg, FrameState& f, const SampleGeometry& geo,
                              DatapathPayload& payload, const SceneUnits& units)
-    : pipes(cfg.pipelines, cfg.stages(units), static_cast<int>(cfg.stages(units).size()) - 1,
-            2 * cfg.banks()),
+    : pipes(cfg.pipelines, cfg.stages(units),
+            /*compositor=*/static_cast<int>(cfg.stages(units).size()) - 1,
+            /*banks (both sets)=*/2 * cfg.banks()),
       cfg_(cfg),
       f_(f),
       geo_(geo),
@@ -186,7 +187,7 @@ bool SampleStepper::tick(Cycle c, Cause upstream, std::vector<SectionDone>& out)
     t.seq = samples;
     t.ray = static_cast<std::uint32_t>(ray);
     const std::size_t bank = bank_mask_ ? (ray & bank_mask_) : ray % std::size_t(banks_);
-    t.bank = static_cast<std::uint16_t>(std::size_t(bank_base_) + bank);
+    t.bank = static_cast<std::uint32_t>(std::size_t(bank_base_) + bank);
     t.set = static_cast<std::uint32_t>(set_);
     t.flags = payload_.sample(xs_, ys_, zs_) ? kTerminates : 0;
     pipes.issue(p, t);

@@ -17,7 +17,7 @@ using pipelines::StageSpec;
 using pipelines::TimedPipelines;
 using pipelines::Token;
 
-Token token(std::uint64_t seq, std::uint16_t bank) {
+Token token(std::uint64_t seq, std::uint32_t bank) {
   Token t;
   t.seq = seq;
   t.ray = static_cast<std::uint32_t>(seq);
