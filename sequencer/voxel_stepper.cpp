@@ -12,16 +12,16 @@ VoxelStepper::VoxelStepper(const ChipConfig& cfg, FrameState& f, memory::MemoryS
 
 void VoxelStepper::retire(Tick now_ps, bool& progress) {
   int ports = cfg_.voxel_slice_write_ports;
-  while (!arrivals_.empty() && arrivals_.top().ready <= now_ps) {
+  while (!arrivals_.empty() && arrivals_.front().ready <= now_ps) {
     if (ports == 0) {  // arrived, but every write port is taken this cycle
       ++write_port_waits;
       break;
     }
     --ports;
-    SlabState& s = f_.slabs[static_cast<std::size_t>(arrivals_.top().slab)];
+    SlabState& s = f_.slabs[static_cast<std::size_t>(arrivals_.front().slab)];
     ++s.done;
     s.ready_ps = now_ps + period_ps_;  // written this cycle, readable from the next
-    arrivals_.pop();
+    arrivals_.pop_front();
     --outstanding_;
     progress = true;
   }

@@ -13,9 +13,10 @@
 // slice touches), then releases the slabs no later slice needs.
 #pragma once
 
+#include <deque>
 #include <functional>
+#include <iterator>
 #include <ostream>
-#include <queue>
 #include <vector>
 
 #include "memory/layout/block_layout.h"
@@ -34,7 +35,17 @@ class VoxelStepper {
   // One core cycle at time now_ps; true if a burst was sent or data arrived.
   bool tick(Cycle c, Tick now_ps);
   // A read burst of slab `slab` completes at `ready_ps` (from the memory callback).
-  void on_read(int slab, Tick ready_ps) { arrivals_.push({ready_ps, slab}); }
+  void on_read(int slab, Tick ready_ps) {
+    // Reads complete in the order the memory issued them (one latency for every read), so
+    // this is an append; a completion out of that order is inserted in its place.
+    if (arrivals_.empty() || arrivals_.back().ready <= ready_ps) {
+      arrivals_.push_back({ready_ps, slab});
+      return;
+    }
+    auto it = arrivals_.end();
+    while (it != arrivals_.begin() && std::prev(it)->ready > ready_ps) --it;
+    arrivals_.insert(it, {ready_ps, slab});
+  }
   bool done() const { return next_slab_ >= f_.slabs.size() && outstanding_ == 0; }
   std::uint64_t outstanding() const { return outstanding_; }
   Cause last() const { return last_; }
@@ -62,9 +73,8 @@ class VoxelStepper {
   struct Arrival {
     Tick ready;
     int slab;
-    bool operator>(const Arrival& o) const { return ready > o.ready; }
   };
-  std::priority_queue<Arrival, std::vector<Arrival>, std::greater<Arrival>> arrivals_;
+  std::deque<Arrival> arrivals_;  // by ready time
   Cause last_ = Cause::Idle;
 };
 
