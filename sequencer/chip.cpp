@@ -44,10 +44,10 @@ Chip::Chip(const Scene& scene, const ChipConfig& cfg, const pipelines::DatapathC
   f_.max_slab_words = plan_.max_slab_units * std::uint64_t(std::max(1, grid.unit_bytes / 16));
   voxel_ =
       std::make_unique<VoxelStepper>(cfg_, f_, *mem_, host_->volume_layout(), core_.period_ps());
-  zi_ = std::make_unique<ZInterpolator>(cfg_, f_, voxel_->buffer);
-  stepper_ = std::make_unique<SampleStepper>(cfg_, f_, geo_, payload_, units_);
-  writer_ = std::make_unique<PixelWriter>(cfg_, f_, *mem_, host_->image_layout());
   tables_ = std::make_unique<TableMemories>(scene, units_, dp, cfg_);
+  zi_ = std::make_unique<ZInterpolator>(cfg_, f_, voxel_->buffer, *tables_);
+  stepper_ = std::make_unique<SampleStepper>(cfg_, f_, geo_, payload_, units_, *tables_);
+  writer_ = std::make_unique<PixelWriter>(cfg_, f_, *mem_, host_->image_layout());
   positions_ =
       std::uint64_t(geo_.width()) * std::uint64_t(geo_.height()) * std::uint64_t(geo_.slices());
   dd_.watch(this);
@@ -80,12 +80,7 @@ bool Chip::tick(Cycle c) {
     if (progress_)
       progress_(static_cast<int>(stepper_->sections_done), static_cast<int>(plan_.sections.size()));
   }
-  tables_->samples(stepper_->issued_last());
   progress |= zi_->tick(c, now);
-  if (zi_->voxels_made != zinterp_voxels_seen_) {  // classify-first: the voxels it read
-    tables_->voxels(2 * (zi_->voxels_made - zinterp_voxels_seen_));
-    zinterp_voxels_seen_ = zi_->voxels_made;
-  }
   progress |= voxel_->tick(c, now);
   if (vcd_.writer) trace(c);
   dd_.observe(progress, now);

@@ -110,12 +110,11 @@ class Chip final : public Clocked {
   std::unique_ptr<HostDriver> host_;
   SectionPlan plan_;
   FrameState f_;
+  std::unique_ptr<TableMemories> tables_;
   std::unique_ptr<VoxelStepper> voxel_;
   std::unique_ptr<ZInterpolator> zi_;
   std::unique_ptr<SampleStepper> stepper_;
   std::unique_ptr<PixelWriter> writer_;
-  std::unique_ptr<TableMemories> tables_;
-  std::uint64_t zinterp_voxels_seen_ = 0;  // z-interpolated voxels already classified
   DeadlockDetector dd_;
   std::uint64_t id_base_ = ~std::uint64_t{0};  // first request id of the frame
   Cycle start_cycle_ = 0, done_cycle_ = 0;

@@ -9,14 +9,16 @@ constexpr std::uint32_t kTerminates = 1;  // token flag: the ray ends with this 
 }
 
 SampleStepper::SampleStepper(const ChipConfig& cfg, FrameState& f, const SampleGeometry& geo,
-                             DatapathPayload& payload, const SceneUnits& units)
+                             DatapathPayload& payload, const SceneUnits& units,
+                             TableMemories& tables)
     : pipes(cfg.pipelines, cfg.stages(units),
             /*compositor=*/static_cast<int>(cfg.stages(units).size()) - 1,
             /*banks (both sets)=*/2 * cfg.banks()),
       cfg_(cfg),
       f_(f),
       geo_(geo),
-      payload_(payload) {
+      payload_(payload),
+      tables_(tables) {
   pipeline.resize(static_cast<std::size_t>(cfg.pipelines));
   banks_ = cfg.banks();
   const auto banks = static_cast<std::size_t>(banks_);
@@ -217,7 +219,7 @@ bool SampleStepper::tick(Cycle c, Cause upstream, std::vector<SectionDone>& out)
     cause = Cause::Downstream;
   cycles.add(cause);
   last_ = cause;
-  issued_last_ = std::uint64_t(issued);
+  if (issued > 0) tables_.samples(std::uint64_t(issued));
   return issued > 0 || moved;
 }
 

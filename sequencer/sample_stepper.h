@@ -22,6 +22,7 @@
 #include "sequencer/datapath_payload.h"
 #include "sequencer/frame_state.h"
 #include "sequencer/sample_geometry.h"
+#include "sequencer/table_memories.h"
 #include "sequencer/unit_cycles.h"
 
 namespace vpsim::sequencer {
@@ -34,14 +35,13 @@ struct SectionDone {
 class SampleStepper {
  public:
   SampleStepper(const ChipConfig& cfg, FrameState& f, const SampleGeometry& geo,
-                DatapathPayload& payload, const SceneUnits& units);
+                DatapathPayload& payload, const SceneUnits& units, TableMemories& tables);
   // One core cycle: the pipelines move (retiring samples), then up to one sample enters each
   // pipeline that can accept. `upstream` is the z-interpolator's state (the cause when
   // starved). Finished sections are appended to `out`. Returns whether anything moved.
   bool tick(Cycle c, Cause upstream, std::vector<SectionDone>& out);
   bool done() const { return section_ >= f_.plan->sections.size() && pipes.empty(); }
   Cause last() const { return last_; }
-  std::uint64_t issued_last() const { return issued_last_; }
   void describe(std::ostream& os) const;
 
   UnitCycles cycles;                 // the stepper itself
@@ -71,6 +71,7 @@ class SampleStepper {
   FrameState& f_;
   const SampleGeometry& geo_;
   DatapathPayload& payload_;
+  TableMemories& tables_;  // lookups of the samples that enter the pipelines
   // Position.
   std::size_t section_ = 0;
   bool active_ = false, have_slice_ = false;
@@ -87,7 +88,6 @@ class SampleStepper {
   AccumulatorSet sets_[2];
   Cycle now_ = 0;
   int hand_over_ = 0;  // next section to hand to the pixel writer (sections go in order)
-  std::uint64_t issued_last_ = 0;
   Cause last_ = Cause::Idle;
 };
 

@@ -99,8 +99,9 @@ void VoxelStepper::describe(std::ostream& os) const {
      << "/" << (cfg_.slabs_ahead + 1) << " slab slots used, last " << cause_name(last_) << "\n";
 }
 
-ZInterpolator::ZInterpolator(const ChipConfig& cfg, FrameState& f, rtl::Sram& voxels)
-    : cfg_(cfg), f_(f), voxels_(voxels) {
+ZInterpolator::ZInterpolator(const ChipConfig& cfg, FrameState& f, rtl::Sram& voxels,
+                             TableMemories& tables)
+    : cfg_(cfg), f_(f), voxels_(voxels), tables_(tables) {
   buffer = cfg.zslice_sram();
   // A 16-byte word holds 16 / b voxels of b bytes, two along z: 8 / b columns.
   const int voxel_bytes = std::max(1, f.plan->grid.mini_block_bytes / 8);
@@ -150,6 +151,7 @@ void ZInterpolator::finish(Cycle c) {
   buffer.occupancy(std::uint64_t(cur_voxels_) * f_.zslices.size());
   ++slices_made;
   voxels_made += cur_voxels_;
+  tables_.voxels(2 * std::uint64_t(cur_voxels_));  // two voxel planes per output voxel
   // Release the slabs no later slice of this section reads (fetch order = release order).
   const Section& sec = f_.plan->sections[static_cast<std::size_t>(r.section)];
   while (f_.slabs_released < f_.slabs.size()) {

@@ -24,6 +24,7 @@
 #include "rtl_models/sram.h"
 #include "sequencer/chip_config.h"
 #include "sequencer/frame_state.h"
+#include "sequencer/table_memories.h"
 #include "sequencer/unit_cycles.h"
 
 namespace vpsim::sequencer {
@@ -80,8 +81,9 @@ class VoxelStepper {
 
 class ZInterpolator {
  public:
-  // Reads `voxels` (the voxel slice buffer) for its words.
-  ZInterpolator(const ChipConfig& cfg, FrameState& f, rtl::Sram& voxels);
+  // Reads `voxels` (the voxel slice buffer) for its words; classify-first, the voxels it
+  // reads are looked up in `tables`.
+  ZInterpolator(const ChipConfig& cfg, FrameState& f, rtl::Sram& voxels, TableMemories& tables);
   bool tick(Cycle c, Tick now_ps);
   bool done() const { return next_ >= f_.slices.size() && remaining_ == 0; }
   Cause last() const { return last_; }
@@ -97,6 +99,7 @@ class ZInterpolator {
   const ChipConfig& cfg_;
   FrameState& f_;
   rtl::Sram& voxels_;
+  TableMemories& tables_;
   std::uint32_t columns_per_word_ = 4;  // voxel columns (x, y) of one buffer word
   std::size_t next_ = 0;                // next slice to start
   std::uint64_t remaining_ = 0;
