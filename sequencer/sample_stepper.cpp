@@ -6,14 +6,19 @@ namespace vpsim::sequencer {
 
 namespace {
 constexpr std::uint32_t kTerminates = 1;  // token flag: the ray ends with this sample
+
+// The scene's stages, the compositor last, over the banks of both accumulator sets.
+pipelines::TimedPipelines make_pipelines(const ChipConfig& cfg, const SceneUnits& units) {
+  std::vector<pipelines::StageSpec> stages = cfg.stages(units);
+  const int compositor = static_cast<int>(stages.size()) - 1;
+  return pipelines::TimedPipelines(cfg.pipelines, std::move(stages), compositor, 2 * cfg.banks());
 }
+}  // namespace
 
 SampleStepper::SampleStepper(const ChipConfig& cfg, FrameState& f, const SampleGeometry& geo,
                              DatapathPayload& payload, const SceneUnits& units,
                              TableMemories& tables)
-    : pipes(cfg.pipelines, cfg.stages(units),
-            /*compositor=*/static_cast<int>(cfg.stages(units).size()) - 1,
-            /*banks (both sets)=*/2 * cfg.banks()),
+    : pipes(make_pipelines(cfg, units)),
       cfg_(cfg),
       f_(f),
       geo_(geo),
