@@ -16,7 +16,7 @@
 #include "pipelines/interpolate.h"
 #include "pipelines/opacity_correction.h"
 #include "pipelines/reflectance_map.h"
-#include "sequencer/host/view_setup.h"
+#include "sequencer/host/datapath_setup.h"
 #include "sim/error.h"
 #include "testbench/functional/functional.h"
 #include "testbench/golden/golden.h"
@@ -49,97 +49,33 @@ void footprint(double a0, double a1, double lo, double hi, int n, int& first, in
   last = std::min(last, static_cast<int>(l));
 }
 
-// Everything the per-sample datapath needs, built once per render by the host.
-struct Datapath {
-  DatapathConfig cfg;
-  ViewSetup view;
-  int nx = 0, ny = 0, nz = 0;
-  int pf = 20, wb = 12, up = 4, cf = 16;
-  bool classify_first = false, cf_weighted = false, shade = false, correct = false;
+// The host's programming of the datapath (sequencer/host/datapath_setup) and the renderer's
+// own per-word look-up tables, pure functions of the voxel word that save recomputing them
+// per voxel.
+struct Datapath : sequencer::DatapathSetup {
   std::vector<uint16_t> value_of;  // internal 16-bit value of each voxel word
   std::vector<Rgba> rgba_of;       // classify-first: classified (weighted) RGBA of each word
-  Classifier classifier;
-  // multi-field classification: leaves 1..3, the tree's opcodes, the gradient field's values
-  int leaves = 1;
-  bool multi = false;  // interpolate-first with several fields: channels {v0..v3, g}
   std::vector<std::vector<uint16_t>> leaf_value_of;
-  std::vector<Classifier> leaf_classifier;
-  Classification cls;
   std::vector<uint16_t> grad_value_of;
   // Interpolate-first, one table: bit v set when the table alpha at interpolated value v is 0
   // (a host-side image of classifier.alpha(v) == 0 over every value code; empty when not used).
   std::vector<uint64_t> zero_alpha;
-  bool forward_gradient = false;
-  OpacityCorrector opacity;
-  GradientCorrector gcorr;
-  PhongTerms phong;
-  ReflectanceMap rmap;
-  MaterialRegisters material;
-  GradientModulation gm;
-  bool need_magnitude = false;
-  GradientMagnitudeUnit gmu;
-  struct Filters {
-    bool any = false, gm = false, alpha = false, acc = false;
-    int64_t gm_lo = 0, gm_hi = 0, alpha_lo = 0, alpha_hi = 0, acc_lo = 0, acc_hi = 0;
-  } filters;
-  int64_t spec_color[3] = {0, 0, 0};
-  CompositorConfig comp;
-  dmat3 g_double{1.0};
-  double depth_far = 1.0;
-  // fixed-point DDA registers
-  int64_t ox = 0, oy = 0, oz = 0, dxx = 0, dxy = 0, dxz = 0, dyx = 0, dyy = 0, dyz = 0, dzz = 0;
-  int64_t d0 = 0, dDx = 0, dDy = 0, dDz = 0;
-  int64_t xmax = 0, ymax = 0;
-  bool crop = false;
-  int64_t crop_lo[3] = {0, 0, 0}, crop_hi[3] = {0, 0, 0};
 };
 
 Datapath make_datapath(const Scene& s, const DatapathConfig& cfg) {
-  cfg.validate();
   golden::check_scene(s);
   Datapath p;
-  p.cfg = cfg;
-  p.view = derive_view(s);
-  const ViewSetup& v = p.view;
-  p.nx = v.permuted_dims[0];
-  p.ny = v.permuted_dims[1];
-  p.nz = v.permuted_dims[2];
-  p.pf = cfg.position_frac;
-  p.wb = cfg.weight_bits;
-  p.up = cfg.interp_extra_frac;
-  p.cf = cfg.color_frac;
-
-  // Field extraction, per voxel word (a pure function of the word).
-  const Field& f = s.fields[s.classification.field];
-  const FieldExtractor fx{f.position, f.bits, f.format == FieldFormat::UnsignedFraction};
+  static_cast<sequencer::DatapathSetup&>(p) = sequencer::make_datapath_setup(s, cfg);
   const Volume& vol = *s.volume;
   const std::size_t nwords = std::size_t{1} << vol.word_bits;
-  p.value_of.resize(nwords);
-  for (std::size_t w = 0; w < nwords; ++w) p.value_of[w] = static_cast<uint16_t>(fx(w));
-
-  p.forward_gradient = s.gradient_filter == GradientFilter::ForwardDifference;
-
-  // Classification.
-  p.classify_first = s.classification.order == ClassifyOrder::ClassifyFirst;
-  p.cf_weighted = s.classification.opacity_weighted;
-  p.classifier = Classifier(s.classification.table, fx.fraction, p.classify_first ? 0 : p.up, p.cf);
-  p.cls = s.classification;
-  p.leaves = p.cls.leaves();
-  p.multi = p.leaves > 1 && !p.classify_first;
-  for (const ClassLeaf& leaf : p.cls.more) {
-    const Field& lf = s.fields[leaf.field];
-    const FieldExtractor lx{lf.position, lf.bits, lf.format == FieldFormat::UnsignedFraction};
-    std::vector<uint16_t> v(nwords);
-    for (std::size_t w = 0; w < nwords; ++w) v[w] = static_cast<uint16_t>(lx(w));
-    p.leaf_value_of.push_back(std::move(v));
-    p.leaf_classifier.emplace_back(leaf.table, lx.fraction, p.classify_first ? 0 : p.up, p.cf);
-  }
-  {
-    const Field& gf = s.fields[p.cls.shading_field()];
-    const FieldExtractor gx{gf.position, gf.bits, gf.format == FieldFormat::UnsignedFraction};
-    p.grad_value_of.resize(nwords);
-    for (std::size_t w = 0; w < nwords; ++w) p.grad_value_of[w] = static_cast<uint16_t>(gx(w));
-  }
+  auto table_of = [&](const FieldExtractor& fx) {
+    std::vector<uint16_t> t(nwords);
+    for (std::size_t w = 0; w < nwords; ++w) t[w] = static_cast<uint16_t>(fx(w));
+    return t;
+  };
+  p.value_of = table_of(p.field);
+  for (const FieldExtractor& lx : p.leaf_fields) p.leaf_value_of.push_back(table_of(lx));
+  p.grad_value_of = table_of(p.grad_field);
   if (!p.classify_first && p.leaves == 1 && !cfg.exact_classification && p.up <= 8) {
     const std::size_t nv = std::size_t{1} << (16 + p.up);
     p.zero_alpha.assign(nv / 64, 0);
@@ -166,86 +102,6 @@ Datapath make_datapath(const Scene& s, const DatapathConfig& cfg) {
         for (int k = 0; k < 3; ++k) c[k] = weight_color(c[3], c[k], p.cf);
       p.rgba_of[w] = c;
     }
-  }
-
-  // Opacity correction: exponent Δ/Δ₀ as the golden defines it.
-  double ref = s.opacity_correction.reference_spacing;
-  if (!(ref > 0.0)) {
-    ref = std::numeric_limits<double>::infinity();
-    for (int c = 0; c < 3; ++c) ref = std::min(ref, glm::length(dvec3(s.correction[c])));
-  }
-  p.correct = s.opacity_correction.enabled &&
-              (s.blend.mode == BlendMode::FrontToBack || s.blend.mode == BlendMode::BackToFront);
-  p.opacity =
-      OpacityCorrector(p.correct, v.sample_spacing_object / ref, cfg.opacity_index_bits, p.cf);
-
-  // Gradient correction and illumination.
-  p.shade = s.shading.enabled;
-  p.gcorr =
-      GradientCorrector(v.gradient_correction, v.gradient_correction_diagonal, cfg.gcorr_frac);
-  p.g_double = v.gradient_correction;
-  const dmat4 world_to_image = s.camera.viewport * s.camera.projection * s.camera.view;
-  const dvec3 ray_world = dvec3(glm::inverse(world_to_image) * dvec4(0.0, 0.0, 1.0, 0.0));
-  p.phong = make_phong_terms(s.shading, -glm::normalize(ray_world), v.lighting_rotation);
-  if (p.shade) p.rmap = ReflectanceMap(p.phong, cfg);
-  auto reg = [&](double v) { return to_code(std::clamp(v, 0.0, 15.0), cfg.rmap_frac); };
-  p.material = {reg(s.shading.material.emissive), reg(s.shading.material.diffuse),
-                reg(s.shading.material.specular)};
-
-  // Gradient magnitude: world units per unit of G'·D (scale of G', of the extra fraction
-  // bits, the 1/2 of the central difference and the value scale).
-  p.gm = s.gradient_modulation;
-  p.need_magnitude = p.gm.any() || s.filters.gradient_magnitude.enabled;
-  if (p.need_magnitude) {
-    // the gradient field's value scale, the filter's factor (1/2 for central differences)
-    const bool gfrac = s.fields[p.cls.shading_field()].format == FieldFormat::UnsignedFraction;
-    const double value_scale = gfrac ? 1.0 / 65535.0 : 1.0;
-    const double filter_scale = p.forward_gradient ? 1.0 : 0.5;
-    const double scale =
-        std::ldexp(filter_scale * value_scale, p.gcorr.exponent() - cfg.gcorr_frac - p.up);
-    p.gmu = GradientMagnitudeUnit(scale, p.gm, cfg.gm_table_size);
-  }
-  const SampleFilters& sf = s.filters;
-  p.filters.any = sf.any();
-  p.filters.gm = sf.gradient_magnitude.enabled;
-  p.filters.alpha = sf.sample_alpha.enabled;
-  p.filters.acc = sf.accumulated_alpha.enabled;
-  if (p.filters.gm) {
-    p.filters.gm_lo = p.gmu.to_u(sf.gradient_magnitude.lo);
-    p.filters.gm_hi = p.gmu.to_u(sf.gradient_magnitude.hi);
-  }
-  p.filters.alpha_lo = to_code(sf.sample_alpha.lo, p.cf);
-  p.filters.alpha_hi = to_code(sf.sample_alpha.hi, p.cf);
-  p.filters.acc_lo = to_code(sf.accumulated_alpha.lo, p.cf);
-  p.filters.acc_hi = to_code(sf.accumulated_alpha.hi, p.cf);
-  for (int k = 0; k < 3; ++k)
-    p.spec_color[k] = to_code(std::max(0.0, s.shading.material.specular_color[k]), p.cf);
-
-  p.comp = CompositorConfig::make(s, cfg);
-  const dvec4 far4 = s.camera.viewport * dvec4(0.0, 0.0, 1.0, 1.0);
-  p.depth_far = far4.z / far4.w;
-
-  // DDA registers (Fig. 6), rounded once by the host.
-  p.ox = to_code(v.origin_xv, p.pf);
-  p.oy = to_code(v.origin_yv, p.pf);
-  p.oz = to_code(v.origin_zv, p.pf);
-  p.dxx = to_code(v.dxv_xs, p.pf);
-  p.dxy = to_code(v.dxv_ys, p.pf);
-  p.dxz = to_code(v.dxv_zs, p.pf);
-  p.dyx = to_code(v.dyv_xs, p.pf);
-  p.dyy = to_code(v.dyv_ys, p.pf);
-  p.dyz = to_code(v.dyv_zs, p.pf);
-  p.dzz = to_code(v.dzv_zs, p.pf);
-  p.d0 = to_code(v.depth0, cfg.depth_frac);
-  p.dDx = to_code(v.dD_xs, cfg.depth_frac);
-  p.dDy = to_code(v.dD_ys, cfg.depth_frac);
-  p.dDz = to_code(v.dD_zs, cfg.depth_frac);
-  p.xmax = static_cast<int64_t>(p.nx - 1) << p.pf;
-  p.ymax = static_cast<int64_t>(p.ny - 1) << p.pf;
-  p.crop = s.crop.enabled;
-  for (int a = 0; a < 3; ++a) {
-    p.crop_lo[a] = to_code(s.crop.lo[a], p.pf);
-    p.crop_hi[a] = to_code(s.crop.hi[a], p.pf);
   }
   return p;
 }
@@ -540,7 +396,7 @@ class FunctionalRenderer {
   }
 
   bool filters_pass(int64_t a, int64_t u, const RayAccumulator& px) const {
-    const Datapath::Filters& f = p_.filters;
+    const sequencer::FilterRegisters& f = p_.filters;
     return (!f.gm || (u >= f.gm_lo && u <= f.gm_hi)) &&
            (!f.alpha || (a >= f.alpha_lo && a <= f.alpha_hi)) &&
            (!f.acc || (px.c[3] >= f.acc_lo && px.c[3] <= f.acc_hi));

@@ -1,0 +1,136 @@
+#include "sequencer/host/datapath_setup.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "pipelines/dda.h"
+
+namespace vpsim::sequencer {
+
+using namespace pipelines;
+
+namespace {
+FieldExtractor extractor(const Field& f) {
+  return FieldExtractor{f.position, f.bits, f.format == FieldFormat::UnsignedFraction};
+}
+}  // namespace
+
+DatapathSetup make_datapath_setup(const Scene& s, const DatapathConfig& cfg) {
+  cfg.validate();
+  DatapathSetup p;
+  p.cfg = cfg;
+  p.view = derive_view(s);
+  const ViewSetup& v = p.view;
+  p.nx = v.permuted_dims[0];
+  p.ny = v.permuted_dims[1];
+  p.nz = v.permuted_dims[2];
+  p.pf = cfg.position_frac;
+  p.wb = cfg.weight_bits;
+  p.up = cfg.interp_extra_frac;
+  p.cf = cfg.color_frac;
+
+  // Fields.
+  p.field = extractor(s.fields[s.classification.field]);
+  p.cls = s.classification;
+  p.leaves = p.cls.leaves();
+  for (const ClassLeaf& leaf : p.cls.more) p.leaf_fields.push_back(extractor(s.fields[leaf.field]));
+  p.grad_field = extractor(s.fields[p.cls.shading_field()]);
+  p.same_field = p.cls.shading_field() == p.cls.field;
+  p.forward_gradient = s.gradient_filter == GradientFilter::ForwardDifference;
+
+  // Classification.
+  p.classify_first = s.classification.order == ClassifyOrder::ClassifyFirst;
+  p.cf_weighted = s.classification.opacity_weighted;
+  p.multi = p.leaves > 1 && !p.classify_first;
+  const int in_frac = p.classify_first ? 0 : p.up;
+  p.classifier = Classifier(s.classification.table, p.field.fraction, in_frac, p.cf);
+  for (std::size_t l = 0; l < p.cls.more.size(); ++l)
+    p.leaf_classifier.emplace_back(p.cls.more[l].table, p.leaf_fields[l].fraction, in_frac, p.cf);
+
+  // Opacity correction: exponent Δ/Δ₀ as the golden defines it.
+  double ref = s.opacity_correction.reference_spacing;
+  if (!(ref > 0.0)) {
+    ref = std::numeric_limits<double>::infinity();
+    for (int c = 0; c < 3; ++c) ref = std::min(ref, glm::length(dvec3(s.correction[c])));
+  }
+  p.correct = s.opacity_correction.enabled &&
+              (s.blend.mode == BlendMode::FrontToBack || s.blend.mode == BlendMode::BackToFront);
+  p.opacity =
+      OpacityCorrector(p.correct, v.sample_spacing_object / ref, cfg.opacity_index_bits, p.cf);
+
+  // Gradient correction and illumination.
+  p.shade = s.shading.enabled;
+  p.gcorr =
+      GradientCorrector(v.gradient_correction, v.gradient_correction_diagonal, cfg.gcorr_frac);
+  p.g_double = v.gradient_correction;
+  const dmat4 world_to_image = s.camera.viewport * s.camera.projection * s.camera.view;
+  const dvec3 ray_world = dvec3(glm::inverse(world_to_image) * dvec4(0.0, 0.0, 1.0, 0.0));
+  p.phong = make_phong_terms(s.shading, -glm::normalize(ray_world), v.lighting_rotation);
+  if (p.shade) p.rmap = ReflectanceMap(p.phong, cfg);
+  auto reg = [&](double x) { return register_code(std::clamp(x, 0.0, 15.0), cfg.rmap_frac); };
+  p.material = {reg(s.shading.material.emissive), reg(s.shading.material.diffuse),
+                reg(s.shading.material.specular)};
+  for (int k = 0; k < 3; ++k)
+    p.spec_color[k] = register_code(std::max(0.0, s.shading.material.specular_color[k]), p.cf);
+
+  // Gradient magnitude: world units per unit of G'·D (scale of G', of the extra fraction
+  // bits, the 1/2 of the central difference and the value scale).
+  p.gm = s.gradient_modulation;
+  p.need_magnitude = p.gm.any() || s.filters.gradient_magnitude.enabled;
+  if (p.need_magnitude) {
+    const double value_scale = p.grad_field.fraction ? 1.0 / 65535.0 : 1.0;
+    const double filter_scale = p.forward_gradient ? 1.0 : 0.5;
+    const double scale =
+        std::ldexp(filter_scale * value_scale, p.gcorr.exponent() - cfg.gcorr_frac - p.up);
+    p.gmu = GradientMagnitudeUnit(scale, p.gm, cfg.gm_table_size);
+  }
+  const SampleFilters& sf = s.filters;
+  FilterRegisters& fr = p.filters;
+  fr.any = sf.any();
+  fr.gm = sf.gradient_magnitude.enabled;
+  fr.alpha = sf.sample_alpha.enabled;
+  fr.acc = sf.accumulated_alpha.enabled;
+  if (fr.gm) {
+    fr.gm_lo = p.gmu.to_u(sf.gradient_magnitude.lo);
+    fr.gm_hi = p.gmu.to_u(sf.gradient_magnitude.hi);
+  }
+  fr.alpha_lo = register_code(sf.sample_alpha.lo, p.cf);
+  fr.alpha_hi = register_code(sf.sample_alpha.hi, p.cf);
+  fr.acc_lo = register_code(sf.accumulated_alpha.lo, p.cf);
+  fr.acc_hi = register_code(sf.accumulated_alpha.hi, p.cf);
+
+  // Compositor and the depth of the far plane.
+  p.comp = CompositorConfig::make(s, cfg);
+  const dvec4 far4 = s.camera.viewport * dvec4(0.0, 0.0, 1.0, 1.0);
+  p.depth_far = far4.z / far4.w;
+  const std::int64_t dfull = (std::int64_t{1} << cfg.depth_bits) - 1;
+  p.far_code = std::clamp<std::int64_t>(register_code(p.depth_far * double(dfull), 0), 0, dfull);
+
+  // DDA registers (Fig. 6), rounded once by the host.
+  p.ox = register_code(v.origin_xv, p.pf);
+  p.oy = register_code(v.origin_yv, p.pf);
+  p.oz = register_code(v.origin_zv, p.pf);
+  p.dxx = register_code(v.dxv_xs, p.pf);
+  p.dxy = register_code(v.dxv_ys, p.pf);
+  p.dxz = register_code(v.dxv_zs, p.pf);
+  p.dyx = register_code(v.dyv_xs, p.pf);
+  p.dyy = register_code(v.dyv_ys, p.pf);
+  p.dyz = register_code(v.dyv_zs, p.pf);
+  p.dzz = register_code(v.dzv_zs, p.pf);
+  p.d0 = register_code(v.depth0, cfg.depth_frac);
+  p.dDx = register_code(v.dD_xs, cfg.depth_frac);
+  p.dDy = register_code(v.dD_ys, cfg.depth_frac);
+  p.dDz = register_code(v.dD_zs, cfg.depth_frac);
+  p.xmax = static_cast<std::int64_t>(p.nx - 1) << p.pf;
+  p.ymax = static_cast<std::int64_t>(p.ny - 1) << p.pf;
+  p.zmax = static_cast<std::int64_t>(p.nz - 1) << p.pf;
+  p.crop = s.crop.enabled;
+  for (int a = 0; a < 3; ++a) {
+    p.crop_lo[a] = register_code(s.crop.lo[a], p.pf);
+    p.crop_hi[a] = register_code(s.crop.hi[a], p.pf);
+  }
+  return p;
+}
+
+}  // namespace vpsim::sequencer

@@ -1,0 +1,106 @@
+// DatapathSetup — what the host ("controlling software") programs into the datapath for one
+// view, before a frame: the field extractors, the lookup tables and combining-unit opcodes of
+// the classifier, the opacity-correction table, the gradient-correction matrix, the
+// reflectance maps and material registers, the gradient-magnitude unit and its table, the
+// sample-filter bounds, the compositor's registers (blend mode, termination threshold, depth),
+// and the fixed-point DDA registers of the SampleStepper (Fig. 6), each rounded once from the
+// double-precision view setup (ViewSetup).
+//
+// Both bit-true tiers start from these register and table values, as a real chip and its
+// functional model would be given the same host programming: the functional renderer
+// (testbench/functional) reads them directly, the chip (sequencer::Chip) receives the tables
+// through its table SRAMs and the registers through its units. docs/datapath.md lists every
+// register's width; docs/cycle-model.md says what the two tiers share and what they do not.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "pipelines/classifier.h"
+#include "pipelines/compositor.h"
+#include "pipelines/datapath.h"
+#include "pipelines/field.h"
+#include "pipelines/gradient_correction.h"
+#include "pipelines/gradient_magnitude.h"
+#include "pipelines/opacity_correction.h"
+#include "pipelines/reflectance_map.h"
+#include "sequencer/host/view_setup.h"
+#include "sim/scene.h"
+
+namespace vpsim::sequencer {
+
+// Sample-filter registers: bounds as codes of the signal they compare (inclusive).
+struct FilterRegisters {
+  bool any = false, gm = false, alpha = false, acc = false;
+  std::int64_t gm_lo = 0, gm_hi = 0;        // relative gradient magnitude u (16 fraction bits)
+  std::int64_t alpha_lo = 0, alpha_hi = 0;  // sample alpha, U1.color_frac
+  std::int64_t acc_lo = 0, acc_hi = 0;      // accumulated alpha, U1.color_frac
+  bool pass(std::int64_t a, std::int64_t u, std::int64_t acc_alpha) const {
+    return (!gm || (u >= gm_lo && u <= gm_hi)) && (!alpha || (a >= alpha_lo && a <= alpha_hi)) &&
+           (!acc || (acc_alpha >= acc_lo && acc_alpha <= acc_hi));
+  }
+};
+
+struct DatapathSetup {
+  pipelines::DatapathConfig cfg;
+  ViewSetup view;
+  int nx = 0, ny = 0, nz = 0;             // permuted volume dimensions
+  int pf = 20, wb = 12, up = 4, cf = 16;  // position, weight, extra and colour fraction bits
+  // Voxel fields: the classified field (leaf 0), the other leaves' fields, the gradient field.
+  pipelines::FieldExtractor field;
+  std::vector<pipelines::FieldExtractor> leaf_fields;
+  pipelines::FieldExtractor grad_field;
+  bool same_field = true;  // the gradient field is the classified field
+  bool forward_gradient = false;
+  // Classification.
+  bool classify_first = false, cf_weighted = false;
+  pipelines::Classifier classifier;
+  std::vector<pipelines::Classifier> leaf_classifier;
+  Classification cls;
+  int leaves = 1;
+  bool multi = false;  // interpolate-first with several fields: channels {v0..v3, g}
+  // Opacity correction, gradient correction, illumination.
+  bool correct = false, shade = false;
+  pipelines::OpacityCorrector opacity;
+  pipelines::GradientCorrector gcorr;
+  dmat3 g_double{1.0};
+  pipelines::PhongTerms phong;
+  pipelines::ReflectanceMap rmap;
+  pipelines::MaterialRegisters material;
+  std::int64_t spec_color[3] = {0, 0, 0};
+  // Gradient magnitude (modulation and the magnitude filter).
+  GradientModulation gm;
+  bool need_magnitude = false;
+  pipelines::GradientMagnitudeUnit gmu;
+  FilterRegisters filters;
+  // Compositing and output.
+  pipelines::CompositorConfig comp;
+  double depth_far = 1.0;     // viewport depth of the far plane
+  std::int64_t far_code = 0;  // its depth code: the depth of rays that record none
+  // Fixed-point DDA registers (Fig. 6): origin and increments, pf fraction bits; depth DDA
+  // with depth_frac fraction bits.
+  std::int64_t ox = 0, oy = 0, oz = 0, dxx = 0, dxy = 0, dxz = 0, dyx = 0, dyy = 0, dyz = 0,
+               dzz = 0;
+  std::int64_t d0 = 0, dDx = 0, dDy = 0, dDz = 0;
+  std::int64_t xmax = 0, ymax = 0, zmax = 0;  // (N - 1) << pf per permuted axis
+  bool crop = false;
+  std::int64_t crop_lo[3] = {0, 0, 0}, crop_hi[3] = {0, 0, 0};  // unpermuted axes, pf bits
+
+  // Whether permuted position (x_v, y_v, z_v) (pf-bit codes) is inside the crop box.
+  bool inside_crop(std::int64_t xv, std::int64_t yv, std::int64_t zv) const {
+    std::int64_t u[3];
+    u[view.axis[0]] = xv;
+    u[view.axis[1]] = yv;
+    u[view.axis[2]] = view.flip[2] ? zmax - zv : zv;
+    for (int a = 0; a < 3; ++a)
+      if (u[a] < crop_lo[a] || u[a] > crop_hi[a]) return false;
+    return true;
+  }
+};
+
+// The host's programming for `scene` with datapath widths `cfg` (validated). The scene must
+// have passed the scene checks (fields, tables, matrices); the view setup's refusals
+// (CantSubsample, SingularTransform, ...) propagate.
+DatapathSetup make_datapath_setup(const Scene& scene, const pipelines::DatapathConfig& cfg);
+
+}  // namespace vpsim::sequencer
