@@ -13,7 +13,8 @@ MemorySystem::MemorySystem(const MemoryConfig& cfg)
     : cfg_(cfg),
       clock_("memory", cfg.part.tck_ps),
       map_(make_address_map(cfg.address_map, cfg.geometry())),
-      total_bytes_(map_->geometry().total_bytes()) {
+      total_bytes_(map_->geometry().total_bytes()),
+      burst_mask_(map_->geometry().burst_bytes() - 1) {
   for (int c = 0; c < cfg.channels; ++c)
     ctrl_.push_back(std::make_unique<DdrController>(c, cfg.part, cfg.burst_length, cfg.controller));
   rescan_next();
@@ -24,10 +25,47 @@ void MemorySystem::rescan_next() {
   for (const auto& c : ctrl_) next_ = std::min(next_, c->next_event());
 }
 
-bool MemorySystem::send(std::uint64_t addr, bool write, Cycle now) {
+void MemorySystem::attach_store() {
+  if (store_) return;
+  if (queued_ != 0)
+    fail("BadRequest", "attach_store() with {} requests queued: attach it before sending", queued_);
+  store_ = std::make_unique<BoardStore>(*map_);
+  for (auto& c : ctrl_) c->attach_store(store_.get());
+}
+
+void MemorySystem::refuse(std::uint64_t addr, bool write) const {
+  if (addr & burst_mask_)
+    fail("BadRequest", "{} at 0x{:x} is not aligned to the {}-byte burst (the memory holds data)",
+         write ? "write" : "read", addr, burst_bytes());
+  fail("BadRequest", "write at 0x{:x} without data: the memory holds data (a store is attached)",
+       addr);
+}
+
+void MemorySystem::poke(std::uint64_t addr, const std::uint8_t* data, std::size_t n) {
+  if (!store_) fail("NoStore", "poke of {} bytes at 0x{:x}: the memory has no store", n, addr);
+  store_->write(addr, data, n);
+}
+
+void MemorySystem::peek(std::uint64_t addr, std::uint8_t* out, std::size_t n) const {
+  if (!store_) fail("NoStore", "peek of {} bytes at 0x{:x}: the memory has no store", n, addr);
+  store_->read(addr, out, n);
+}
+
+bool MemorySystem::send(std::uint64_t addr, bool write, Cycle now, const std::uint8_t* data) {
   if (addr >= total_bytes_) [[unlikely]]
     fail("BadAddress", "address 0x{:x} is beyond the {} bytes of memory", addr,
          map_->geometry().total_bytes());
+  // Two copies of the body: the timing-only one has no data to look at.
+  if (store_) [[unlikely]] {
+    if ((addr & burst_mask_) || (write && !data)) [[unlikely]]
+      refuse(addr, write);
+    return admit<true>(addr, write, now, write ? data : nullptr);
+  }
+  return admit<false>(addr, write, now, nullptr);
+}
+
+template <bool kData>
+bool MemorySystem::admit(std::uint64_t addr, bool write, Cycle now, const std::uint8_t* data) {
   MemRequest r;
   r.addr = addr;
   r.write = write;
@@ -36,7 +74,7 @@ bool MemorySystem::send(std::uint64_t addr, bool write, Cycle now) {
   r.id = next_id_;
   auto& ctrl = *ctrl_[static_cast<std::size_t>(r.loc.channel)];
   const Cycle before = ctrl.next_event();
-  if (!ctrl.enqueue(r, now)) return false;
+  if (!ctrl.enqueue(r, now, kData ? data : nullptr)) return false;
   ++next_id_;
   ++queued_;
   // Keep next_ the exact minimum: a lowered channel lowers it; a raised one (a channel
@@ -63,11 +101,11 @@ bool MemorySystem::tick(Cycle t) {
     next_ = kNever;
     for (std::size_t i = 0; i < ctrl_.size(); ++i) {
       DdrController& c = *ctrl_[i];
-      const std::size_t q = c.queued();
+      const std::uint64_t served = c.served();
       const bool issued = c.next_event() <= t && c.tick(t);
       next_ = std::min(next_, c.next_event());
       if (!issued) continue;
-      queued_ -= q - c.queued();
+      queued_ -= c.served() - served;
       progress = true;
       const auto& last = c.last_command();
       VcdChannel& v = vcd_sig_[i];
@@ -84,10 +122,11 @@ bool MemorySystem::tick(Cycle t) {
   next_ = kNever;
   for (auto& c : ctrl_) {
     if (c->next_event() <= t) {
-      const std::size_t q = c->queued();
+      // Served, not the queue length: a completion callback may send more.
+      const std::uint64_t served = c->served();
       if (c->tick(t)) {
         progress = true;
-        queued_ -= q - c->queued();
+        queued_ -= c->served() - served;
       }
     }
     next_ = std::min(next_, c->next_event());

@@ -1,13 +1,22 @@
 // MemorySystem — the board memory: N DDR channels, each a DdrController with its DdrDevice,
 // behind one physical address map, in the memory clock domain.
 //
-// Ports: send(addr, write, cycle) takes one burst-sized request (false when the channel's
-// queue is full: back-pressure); the completion callback reports each burst as its column
-// command issues, with the half clock at which its last beat leaves the data bus. tick() visits
-// only channels with an event due, so idle channels cost nothing. Optional exports: a request trace
-// in DRAMsim3's text format
-// ("0x<hex address> READ|WRITE <memory cycle>") and a command trace ("cycle command channel
-// bank row column"). Counters per channel and in total (memory.chN.*, memory.total.*).
+// Ports: send(addr, write, cycle[, data]) takes one burst-sized request (false when the
+// channel's queue is full: back-pressure); the completion callback reports each burst as its
+// column command issues, with the half clock at which its last beat leaves the data bus (the
+// callback may send more requests, with the current cycle).
+// tick() visits only channels with an event due, so idle channels cost nothing. Optional
+// exports: a request trace in DRAMsim3's text format ("0x<hex address> READ|WRITE <memory
+// cycle>") and a command trace ("cycle command channel bank row column"). Counters per
+// channel and in total (memory.chN.*, memory.total.*).
+//
+// Data (attach_store()): the memory then holds real bytes in a BoardStore. A write carries
+// its burst at send (copied; the caller's buffer may be reused at once) and commits it when
+// its column command issues; a read returns the burst as stored at that moment
+// (Completion::data). Requests to one burst are never reordered against each other (read
+// vs write), so a read sent after a write returns the written bytes. poke()/peek() are the
+// host's untimed access. Without a store the memory is timing-only; timing is the same with
+// and without one.
 #pragma once
 
 #include <memory>
@@ -16,6 +25,7 @@
 #include <vector>
 
 #include "memory/memory_config.h"
+#include "memory/store/board_store.h"
 #include "sim/clocked.h"
 #include "sim/vcd.h"
 
@@ -31,9 +41,24 @@ class MemorySystem final : public Clocked {
   const ClockDomain& clock() const { return clock_; }
   int channels() const { return cfg_.channels; }
   std::uint64_t burst_bytes() const { return map_->geometry().burst_bytes(); }
+  // Bytes of the whole board (all channels).
+  std::uint64_t board_bytes() const { return total_bytes_; }
 
-  // One burst at physical address `addr`, arriving at memory cycle `now`.
-  bool send(std::uint64_t addr, bool write, Cycle now);
+  // Data: creates the BoardStore of the whole board (sparse; a no-op when attached already).
+  // Attach before any request is queued.
+  void attach_store();
+  BoardStore* store() { return store_.get(); }
+  const BoardStore* store() const { return store_.get(); }
+
+  // One burst at physical address `addr`, arriving at memory cycle `now`. With a store
+  // attached the address must be burst-aligned and a write must carry burst_bytes() of
+  // `data` (BadRequest otherwise); without one `data` is ignored.
+  bool send(std::uint64_t addr, bool write, Cycle now, const std::uint8_t* data = nullptr);
+  // Untimed host access to the store (NoStore without one): placing a volume, reading an
+  // image back. Neither sees nor disturbs queued requests (a queued write still commits at
+  // its column command). peek() of a burst never written fails with UnwrittenMemory.
+  void poke(std::uint64_t addr, const std::uint8_t* data, std::size_t n);
+  void peek(std::uint64_t addr, std::uint8_t* out, std::size_t n) const;
   bool can_accept(std::uint64_t addr) const {
     return !ctrl_[static_cast<std::size_t>(map_->channel_of(addr))]->full();
   }
@@ -68,10 +93,17 @@ class MemorySystem final : public Clocked {
   ClockDomain clock_;
   std::unique_ptr<AddressMap> map_;
   std::uint64_t total_bytes_;
+  std::uint64_t burst_mask_;           // burst_bytes() - 1
+  std::unique_ptr<BoardStore> store_;  // declared after map_: it refers to it
   std::vector<std::unique_ptr<DdrController>> ctrl_;
   ChannelCounters total_;
   std::ostream* req_trace_ = nullptr;
   std::uint64_t next_id_ = 0;
+  // send() with a store refuses an unaligned address or a write without data.
+  [[noreturn]] void refuse(std::uint64_t addr, bool write) const;
+  // send() after the checks: queues the request (with `data` when kData).
+  template <bool kData>
+  bool admit(std::uint64_t addr, bool write, Cycle now, const std::uint8_t* data);
   // Caches of what would otherwise be a scan of every channel per query: the earliest
   // channel event (min of next_event(), exact at all times) and the requests queued over
   // all channels. send() and tick() are the only places a channel changes.

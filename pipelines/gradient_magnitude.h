@@ -40,9 +40,11 @@ class GradientMagnitudeUnit {
   // u code (16 fraction bits) of a block-normalised gradient; 0 for the zero gradient.
   int64_t relative_magnitude(const std::array<int32_t, 3>& n, int shift);
   // Modulation factor (U1.12) of u.
-  int64_t factor(int64_t u) const {
+  int64_t factor(int64_t u) const { return table_[index(u)]; }
+  // The modulation-table index of u (the address the chip reads its table SRAM at).
+  std::size_t index(int64_t u) const {
     const int64_t i = (u * last_ + (int64_t{1} << (kUFrac - 1))) >> kUFrac;
-    return table_[static_cast<std::size_t>(i > last_ ? last_ : i)];
+    return static_cast<std::size_t>(i > last_ ? last_ : i);
   }
   // Host quantisation of a magnitude (world units) to a u code, for the filter bounds.
   int64_t to_u(double magnitude) const;

@@ -27,8 +27,12 @@ class OpacityCorrector {
 
   int64_t operator()(int64_t a) const {
     if (!enabled_) return a;
+    return table_[index(a)];
+  }
+  // The table index of alpha a (the address the chip reads its opacity-table SRAM at).
+  std::size_t index(int64_t a) const {
     const int64_t i = (a * max_index_ + half_) >> frac_;
-    return table_[static_cast<std::size_t>(i > max_index_ ? max_index_ : i)];
+    return static_cast<std::size_t>(i > max_index_ ? max_index_ : i);
   }
   // Golden form on the same input (attribution only): quantised once to F bits.
   int64_t exact(int64_t a) const;

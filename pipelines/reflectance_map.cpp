@@ -87,47 +87,4 @@ ReflectanceMap::ReflectanceMap(const PhongTerms& terms, const DatapathConfig& c)
   }
 }
 
-Reflectance ReflectanceMap::lookup(const std::array<int32_t, 3>& n) {
-  const int32_t ax = n[0] < 0 ? -n[0] : n[0], ay = n[1] < 0 ? -n[1] : n[1],
-                az = n[2] < 0 ? -n[2] : n[2];
-  int a = 0;
-  int32_t m = ax;
-  if (ay > m) {
-    a = 1;
-    m = ay;
-  }
-  if (az > m) {
-    a = 2;
-    m = az;
-  }
-  const int face = 2 * a + (n[a] < 0 ? 1 : 0);
-  const rtl::ScaledValue r = recip_.scaled(RecipIn::from_raw(m));
-  // t = (u + 1)(S - 1)/2 with cf fraction bits; half = (S - 1) · 2^(cf - 1).
-  const int64_t half = static_cast<int64_t>(s_ - 1) << (cf_ - 1);
-  const int64_t y = static_cast<int64_t>(r.y);
-  auto coord = [&](int32_t nb) {
-    const int64_t t = round_shift<rtl::Rounding::RoundHalfEven>(nb * y * half, r.frac) + half;
-    return saturate(t, 0, 2 * half);
-  };
-  const int64_t tu = coord(n[(a + 1) % 3]), tv = coord(n[(a + 2) % 3]);
-  const Reflectance* f = &map_[static_cast<std::size_t>(face) * s_ * s_];
-  if (!bilinear_) {
-    const int64_t i = round_shift<rtl::Rounding::RoundHalfUp>(tu, cf_);
-    const int64_t j = round_shift<rtl::Rounding::RoundHalfUp>(tv, cf_);
-    return f[j * s_ + i];
-  }
-  const int64_t mask = (int64_t{1} << cf_) - 1;
-  const int i0 = static_cast<int>(tu >> cf_), j0 = static_cast<int>(tv >> cf_);
-  const int64_t wu = tu & mask, wv = tv & mask;
-  const int i1 = wu ? i0 + 1 : i0, j1 = wv ? j0 + 1 : j0;
-  const Reflectance &p00 = f[j0 * s_ + i0], &p01 = f[j0 * s_ + i1], &p10 = f[j1 * s_ + i0],
-                    &p11 = f[j1 * s_ + i1];
-  Reflectance out;
-  out.kd =
-      lerp_code(lerp_code(p00.kd, p01.kd, wu, cf_), lerp_code(p10.kd, p11.kd, wu, cf_), wv, cf_);
-  out.ks =
-      lerp_code(lerp_code(p00.ks, p01.ks, wu, cf_), lerp_code(p10.ks, p11.ks, wu, cf_), wv, cf_);
-  return out;
-}
-
 }  // namespace vpsim::pipelines

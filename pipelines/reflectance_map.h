@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "pipelines/datapath.h"
+#include "pipelines/interpolate.h"
 #include "rtl_models/fixed.h"
 #include "rtl_models/recip.h"
 #include "sim/math.h"
@@ -77,7 +78,14 @@ class ReflectanceMap {
   ReflectanceMap(const PhongTerms& terms, const DatapathConfig& c);
 
   // Reflectance for a block-normalised direction (largest |n_a| in [2^14, 2^15)).
-  Reflectance lookup(const std::array<int32_t, 3>& n);
+  Reflectance lookup(const std::array<int32_t, 3>& n) {
+    return lookup(n, [this](std::size_t i) -> const Reflectance& { return map_[i]; });
+  }
+  // The same with the texels read through read_texel(i), i = (face · S + j) · S + i_u: the chip
+  // reads them from its reflectance-map SRAM (loaded with texels()).
+  template <class Texel>
+  Reflectance lookup(const std::array<int32_t, 3>& n, Texel&& read_texel);
+  const std::vector<Reflectance>& texels() const { return map_; }
 
   int size() const { return s_; }
   const Reflectance& texel(int face, int i, int j) const {
@@ -93,6 +101,52 @@ class ReflectanceMap {
   std::vector<Reflectance> map_;
   Recip recip_;
 };
+
+template <class Texel>
+Reflectance ReflectanceMap::lookup(const std::array<int32_t, 3>& n, Texel&& read_texel) {
+  const int32_t ax = n[0] < 0 ? -n[0] : n[0], ay = n[1] < 0 ? -n[1] : n[1],
+                az = n[2] < 0 ? -n[2] : n[2];
+  int a = 0;
+  int32_t m = ax;
+  if (ay > m) {
+    a = 1;
+    m = ay;
+  }
+  if (az > m) {
+    a = 2;
+    m = az;
+  }
+  const int face = 2 * a + (n[a] < 0 ? 1 : 0);
+  const rtl::ScaledValue r = recip_.scaled(RecipIn::from_raw(m));
+  // t = (u + 1)(S - 1)/2 with cf fraction bits; half = (S - 1) · 2^(cf - 1).
+  const int64_t half = static_cast<int64_t>(s_ - 1) << (cf_ - 1);
+  const int64_t y = static_cast<int64_t>(r.y);
+  auto coord = [&](int32_t nb) {
+    const int64_t t = round_shift<rtl::Rounding::RoundHalfEven>(nb * y * half, r.frac) + half;
+    return saturate(t, 0, 2 * half);
+  };
+  const int64_t tu = coord(n[(a + 1) % 3]), tv = coord(n[(a + 2) % 3]);
+  const std::size_t f = static_cast<std::size_t>(face) * std::size_t(s_) * std::size_t(s_);
+  if (!bilinear_) {
+    const int64_t i = round_shift<rtl::Rounding::RoundHalfUp>(tu, cf_);
+    const int64_t j = round_shift<rtl::Rounding::RoundHalfUp>(tv, cf_);
+    return read_texel(f + std::size_t(j * s_ + i));
+  }
+  const int64_t mask = (int64_t{1} << cf_) - 1;
+  const int i0 = static_cast<int>(tu >> cf_), j0 = static_cast<int>(tv >> cf_);
+  const int64_t wu = tu & mask, wv = tv & mask;
+  const int i1 = wu ? i0 + 1 : i0, j1 = wv ? j0 + 1 : j0;
+  const Reflectance p00 = read_texel(f + std::size_t(j0 * s_ + i0));
+  const Reflectance p01 = read_texel(f + std::size_t(j0 * s_ + i1));
+  const Reflectance p10 = read_texel(f + std::size_t(j1 * s_ + i0));
+  const Reflectance p11 = read_texel(f + std::size_t(j1 * s_ + i1));
+  Reflectance out;
+  out.kd =
+      lerp_code(lerp_code(p00.kd, p01.kd, wu, cf_), lerp_code(p10.kd, p11.kd, wu, cf_), wv, cf_);
+  out.ks =
+      lerp_code(lerp_code(p00.ks, p01.ks, wu, cf_), lerp_code(p10.ks, p11.ks, wu, cf_), wv, cf_);
+  return out;
+}
 
 // Shader arithmetic: colour channel c (U1.cf) by kd, plus ks · sc (sc: U1.cf register).
 inline int64_t shade_channel(int64_t c, int64_t sc, const Reflectance& r, int cf, int rf) {

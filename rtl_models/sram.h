@@ -1,13 +1,22 @@
 // Sram — an on-chip SRAM: a fixed capacity in words of a fixed width, read and write ports
-// (one word per port per cycle), and access counters. The model holds no data (the datapath payload
-// does); it enforces the size (a use beyond the capacity is a configuration error naming the SRAM
-// and the shortfall) and counts what the hardware would do: reads, writes, port-cycles and the
-// occupancy high-water mark in words.
+// (one word per port per cycle), and access counters. It enforces the size (a use beyond the
+// capacity is a configuration error naming the SRAM and the shortfall) and counts what the
+// hardware would do: reads, writes, port-cycles and the occupancy high-water mark in words.
+//
+// DataSram<Word> — the same SRAM holding its words. Every word carries an owner tag (0: holds
+// nothing, never written or released); a unit writes a word with the tag of what it stores
+// (a slab, a slice, a section) and reads it naming the tag it expects. A read of a word that
+// was never written, was released, holds another owner's data, or has a write in flight
+// (read-before-write) is a model error, Error("ModelError"), naming the SRAM, the unit, the
+// word, the cycle and what the word holds: a bug of the model (or an injected fault), never
+// a silent value.
 #pragma once
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
+#include "sim/clock.h"
 #include "sim/error.h"
 
 namespace vpsim::rtl {
@@ -42,12 +51,14 @@ class Sram {
 
   // Refuses a configuration that needs `need` words: Error("BufferTooSmall") naming `what`.
   void require(std::uint64_t need, const std::string& what) const {
-    if (need > words_)
-      fail("BufferTooSmall",
-           "{} needs {} words ({} bytes) of SRAM '{}', which has {} ({} bytes): short by {} "
-           "words ({} bytes)",
-           what, need, need * std::uint64_t(word_bytes_), name_, words_, bytes(), need - words_,
-           (need - words_) * std::uint64_t(word_bytes_));
+    if (need > words_) throw Error("BufferTooSmall", shortfall(need, what));
+  }
+  std::string shortfall(std::uint64_t need, const std::string& what) const {
+    return fmt::format(
+        "{} needs {} words ({} bytes) of SRAM '{}', which has {} ({} bytes): short by {} words "
+        "({} bytes)",
+        what, need, need * std::uint64_t(word_bytes_), name_, words_, bytes(), need - words_,
+        (need - words_) * std::uint64_t(word_bytes_));
   }
 
   void read(std::uint64_t n) { c_.reads += n; }
@@ -71,6 +82,117 @@ class Sram {
   static std::uint64_t ceil_div(std::uint64_t n, int d) {
     return (n + std::uint64_t(d) - 1) / std::uint64_t(d);
   }
+};
+
+// Where model errors go: by default each is thrown at once as Error("ModelError"); with
+// keep_going (fault-injection runs only) they are counted, the first is kept, and the model
+// goes on with whatever the word holds, as the hardware would.
+struct ModelErrors {
+  bool keep_going = false;
+  std::uint64_t count = 0;
+  std::string first;
+  void report(const std::string& message) {
+    if (!keep_going) throw Error("ModelError", message);
+    if (count++ == 0) first = message;
+  }
+};
+
+// Owner tag of a word: 0 = nothing; bit 31 = a read-for-update is waiting for its write.
+inline constexpr std::uint32_t kNoOwner = 0;
+inline constexpr std::uint32_t kWritePending = 0x80000000u;
+
+template <class Word>
+class DataSram : public Sram {
+ public:
+  DataSram() = default;
+  // `owner` names what a tag stands for in messages (tag t = owner t - 1: "slab 12").
+  DataSram(const Sram& geometry, std::string unit, std::string owner)
+      : Sram(geometry),
+        unit_(std::move(unit)),
+        owner_(std::move(owner)),
+        cells_(static_cast<std::size_t>(geometry.words())) {}
+
+  // The cycle reported in model errors (the chip's current core cycle) and where they go.
+  void set_clock(const Cycle* now) { now_ = now; }
+  void set_errors(ModelErrors* e) { errors_ = e; }
+
+  void write(std::uint64_t addr, const Word& w, std::uint32_t tag) {
+    Cell& c = cell(addr, "write");
+    c.tag = tag;
+    c.w = w;
+    Sram::write(1);
+  }
+  // The word at `addr`, which must hold `tag`'s data.
+  const Word& read(std::uint64_t addr, std::uint32_t tag) {
+    const Cell& c = cell(addr, "read");
+    if (c.tag != tag) [[unlikely]]
+      mismatch(addr, tag, c.tag);
+    Sram::read(1);
+    return c.w;
+  }
+  // The same check without counting an access: for a model's own copies of words it has
+  // already counted (a decoded slab), so that the counters stay the hardware's reads.
+  const Word& peek(std::uint64_t addr, std::uint32_t tag) {
+    const Cell& c = cell(addr, "read");
+    if (c.tag != tag) [[unlikely]]
+      mismatch(addr, tag, c.tag);
+    return c.w;
+  }
+  // A read whose write-back follows (read-modify-write): until write() the word is pending,
+  // and any other read of it is a read-before-write model error.
+  const Word& read_for_update(std::uint64_t addr, std::uint32_t tag) {
+    Cell& c = cell(addr, "read");
+    if (c.tag != tag) [[unlikely]]
+      mismatch(addr, tag, c.tag);
+    c.tag |= kWritePending;
+    Sram::read(1);
+    return c.w;
+  }
+  // Whether word `addr` holds `tag`'s data (no access: for checks that are not reads).
+  bool holds(std::uint64_t addr, std::uint32_t tag) const {
+    return addr < cells_.size() && cells_[static_cast<std::size_t>(addr)].tag == tag;
+  }
+  std::uint32_t tag(std::uint64_t addr) const { return cells_[static_cast<std::size_t>(addr)].tag; }
+  // Words [first, first + n) hold nothing from now on.
+  void release(std::uint64_t first, std::uint64_t n) {
+    for (std::uint64_t a = first; a < first + n && a < cells_.size(); ++a)
+      cells_[static_cast<std::size_t>(a)].tag = kNoOwner;
+  }
+  const std::string& unit() const { return unit_; }
+
+ private:
+  struct Cell {
+    std::uint32_t tag = kNoOwner;
+    Word w{};
+  };
+  Cell& cell(std::uint64_t addr, const char* what) {
+    if (addr >= cells_.size()) [[unlikely]] {
+      // Beyond the SRAM: never carried on, whatever the error policy (there is no word).
+      fail("ModelError", "{}: {} of word {} of SRAM '{}' (cycle {}), which has {} words", unit_,
+           what, addr, name(), now_ ? *now_ : 0, cells_.size());
+    }
+    return cells_[static_cast<std::size_t>(addr)];
+  }
+  std::string describe(std::uint32_t tag) const {
+    if (tag == kNoOwner) return "nothing (never written, or released)";
+    const std::string what = fmt::format("the data of {} {}", owner_, (tag & ~kWritePending) - 1);
+    return tag & kWritePending ? what + " with its write-back still in flight (read before write)"
+                               : what;
+  }
+  void mismatch(std::uint64_t addr, std::uint32_t want, std::uint32_t have) const {
+    const std::string m = fmt::format(
+        "{}: read of word {} of SRAM '{}' at cycle {} expected the data of {} {} but the word "
+        "holds {}",
+        unit_, addr, name(), now_ ? *now_ : 0, owner_, want - 1, describe(have));
+    if (errors_)
+      errors_->report(m);
+    else
+      throw Error("ModelError", m);
+  }
+  std::string unit_ = "unit", owner_ = "owner";
+  std::vector<Cell> cells_;
+  const Cycle* now_ = nullptr;
+  ModelErrors* errors_ = nullptr;
 };
 
 }  // namespace vpsim::rtl

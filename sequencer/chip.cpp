@@ -9,19 +9,34 @@
 
 namespace vpsim::sequencer {
 
-Chip::Chip(const Scene& scene, const ChipConfig& cfg, const pipelines::DatapathConfig& dp,
-           DatapathPayload& payload)
+namespace {
+DatapathSetup chip_setup(const Scene& scene, const pipelines::DatapathConfig& dp) {
+  if (!scene.volume) fail("InvalidVolume", "the scene has no volume");
+  if (dp.exact_classification || dp.exact_opacity || dp.exact_shading)
+    fail("BadDatapath",
+         "exact_classification, exact_opacity and exact_shading are attribution switches of the "
+         "functional tier; the chip computes only the bit-true forms");
+  return make_datapath_setup(scene, dp);
+}
+}  // namespace
+
+Chip::Chip(const Scene& scene, const ChipConfig& cfg, const pipelines::DatapathConfig& dp)
     : cfg_(cfg),
-      geo_(derive_view(scene), scene, dp),
-      payload_(payload),
+      setup_(chip_setup(scene, dp)),
+      geo_(setup_),
       units_(SceneUnits::of(scene, cfg.all_units)),
       core_(ClockDomain::from_mhz("core", cfg.core_mhz)),
       dd_(cfg.deadlock_limit) {
-  if (!scene.volume) fail("InvalidVolume", "the scene has no volume");
+  layout_.ncol = setup_.classify_first || setup_.multi ? 4 : 1;
+  layout_.grad = units_.gradients;
+  errors_.keep_going = cfg_.faults.keep_going;
+  const PixelFormat pixel = PixelFormat::of(dp, scene.blend.mode == BlendMode::SumAndCount);
   mem_ = std::make_unique<memory::MemorySystem>(cfg_.memory);
+  mem_->attach_store();
   const FetchGrid grid = make_fetch_grid(scene.volume->dims, scene.volume->word_bits,
                                          static_cast<int>(mem_->burst_bytes()));
-  host_ = std::make_unique<HostDriver>(*mem_, grid, geo_.width(), geo_.height());
+  host_ =
+      std::make_unique<HostDriver>(*mem_, grid, *scene.volume, geo_.width(), geo_.height(), pixel);
   plan_ =
       plan_sections(geo_, cfg_, grid, units_.gradients, scene.blend.mode == BlendMode::BackToFront);
 
@@ -29,6 +44,8 @@ Chip::Chip(const Scene& scene, const ChipConfig& cfg, const pipelines::DatapathC
   f_.plan = &plan_;
   for (const Section& s : plan_.sections) {
     const int base = static_cast<int>(f_.slabs.size());
+    f_.first_slab.push_back(base);
+    f_.first_slice.push_back(static_cast<int>(f_.slices.size()));
     for (std::size_t i = 0; i < s.slabs.size(); ++i) {
       SlabState st;
       st.section = s.index;
@@ -41,13 +58,25 @@ Chip::Chip(const Scene& scene, const ChipConfig& cfg, const pipelines::DatapathC
       f_.slices.push_back({s.index, static_cast<int>(i), base + s.slices[i].slab_first,
                            base + s.slices[i].slab_last});
   }
+  f_.section_ended.assign(plan_.sections.size(), 0);
   f_.max_slab_words = plan_.max_slab_units * std::uint64_t(std::max(1, grid.unit_bytes / 16));
+  f_.slots = std::uint64_t(cfg_.slabs_ahead) + 1;
   voxel_ =
       std::make_unique<VoxelStepper>(cfg_, f_, *mem_, host_->volume_layout(), core_.period_ps());
   tables_ = std::make_unique<TableMemories>(scene, units_, dp, cfg_);
-  zi_ = std::make_unique<ZInterpolator>(cfg_, f_, voxel_->buffer, *tables_);
-  stepper_ = std::make_unique<SampleStepper>(cfg_, f_, geo_, payload_, units_, *tables_);
-  writer_ = std::make_unique<PixelWriter>(cfg_, f_, *mem_, host_->image_layout());
+  zi_ = std::make_unique<ZInterpolator>(cfg_, f_, setup_, layout_, voxel_->buffer,
+                                        voxel_->slot_owner(), *tables_);
+  stepper_ = std::make_unique<SampleStepper>(cfg_, f_, geo_, setup_, units_, *tables_, layout_,
+                                             zi_->buffer);
+  writer_ =
+      std::make_unique<PixelWriter>(cfg_, f_, *mem_, host_->image_layout(), host_->depth_layout(),
+                                    pixel, setup_, stepper_->accumulators);
+  rtl::ModelErrors* errors = &errors_;
+  voxel_->set_errors(errors);
+  voxel_->set_clock(&now_);
+  zi_->set_errors(errors);
+  stepper_->set_errors(errors);
+  stepper_->set_clock(&now_);
   positions_ =
       std::uint64_t(geo_.width()) * std::uint64_t(geo_.height()) * std::uint64_t(geo_.slices());
   dd_.watch(this);
@@ -65,11 +94,12 @@ void Chip::on_completion(const memory::Completion& c) {
   const std::size_t k = static_cast<std::size_t>(c.id - id_base_);
   if (k >= f_.burst_owner.size())
     fail("BadCompletion", "memory completed request {} that the chip did not send", c.id);
-  const std::int32_t owner = f_.burst_owner[k];
-  if (owner >= 0) voxel_->on_read(owner, t);
+  const BurstOwner& owner = f_.burst_owner[k];
+  if (owner.slab >= 0) voxel_->on_read(owner, t, c.data);
 }
 
 bool Chip::tick(Cycle c) {
+  now_ = c;
   const Tick now = core_.time_of(c);
   bool progress = writer_->tick(c, now);
   finished_sections_.clear();
@@ -176,6 +206,9 @@ FrameReport Chip::run(const VcdOptions& vcd, const std::function<void(int, int)>
   r.skipped_leap = stepper_->skipped_leap;
   r.positions = positions_;
   r.rays_terminated = stepper_->rays_terminated;
+  r.sections_ended = stepper_->sections_ended;
+  r.bytes_read = voxel_->bytes_read;
+  r.model_errors = errors_.count;
   r.samples_per_cycle = cycles_ ? double(r.samples) / double(cycles_) : 0.0;
   const auto v = [&](const std::string& n) { return double(stats_.value(frame_, n)); };
   const double mcycles = v("memory.total.cycles");
@@ -193,7 +226,7 @@ FrameReport Chip::run(const VcdOptions& vcd, const std::function<void(int, int)>
 const LoadReport& Chip::load() {
   if (loaded_) return load_;
   load_ = host_->load_volume(cfg_.timed_load);
-  load_.table_words = tables_->load();
+  load_.table_words = tables_->load(setup_);
   id_base_ = cfg_.timed_load ? load_.bursts : 0;
   loaded_ = true;
   return load_;
@@ -221,6 +254,24 @@ void Chip::bind_stats() {
   r.counter("chip.samples.skipped_leap", stepper_->skipped_leap, "samples",
             "positions outside the volume or crop box (space leaping)");
   r.counter("chip.rays_terminated", stepper_->rays_terminated, "rays", "rays ended by ERT");
+  r.counter("chip.ert.sections_ended", stepper_->sections_ended, "sections",
+            "sections ended early: every ray that meets the volume had terminated");
+  r.counter("chip.ert.slices_skipped", zi_->slices_skipped, "slices",
+            "slices of ended sections the z-interpolator did not make");
+  r.counter("chip.ert.zinterp_cycles_saved", zi_->cycles_saved, "cycles",
+            "z-interpolator busy cycles the skipped slices would have taken");
+  r.counter("chip.ert.slabs_skipped", voxel_->slabs_skipped, "slabs",
+            "slabs of ended sections never fetched");
+  r.counter("chip.ert.bursts_skipped", voxel_->bursts_skipped, "bursts",
+            "read bursts of ended sections never sent");
+  r.counter("chip.ert.bursts_discarded", voxel_->bursts_discarded, "bursts",
+            "read bursts in flight when their section ended, discarded on arrival");
+  r.formula("chip.ert.bytes_saved", "bytes", "voxel bytes not read because sections ended early",
+            [b = mem_->burst_bytes()](const StatsView& v) {
+              return double(v["chip.ert.bursts_skipped"]) * double(b);
+            });
+  r.counter("chip.model_errors", errors_.count, "errors",
+            "model errors counted (fault-injection runs that go on after the first)");
   // The load happens before the frame's region of interest starts, so its figures are
   // formulas over the load report rather than frame counters.
   r.formula("chip.load.bursts", "bursts", "host volume load (before the frame)",
@@ -301,8 +352,10 @@ std::string Chip::table(const FrameReport& r) const {
   std::ostringstream os;
   const auto v = [&](const std::string& n) { return stats_.value(frame_, n); };
   os << fmt::format("cycle model: {}\n", cfg_.describe());
-  os << fmt::format("  frame: {} cycles = {:.3f} ms at {:g} MHz; {} sections, {} slabs\n", r.cycles,
-                    double(r.frame_ps) * 1e-9, core_.mhz(), plan_.sections.size(), plan_.slabs);
+  os << fmt::format(
+      "  frame: {} cycles = {:.3f} ms at {:g} MHz; {} sections of {}x{} rays{}, {} slabs\n",
+      r.cycles, double(r.frame_ps) * 1e-9, core_.mhz(), plan_.sections.size(), plan_.section_width,
+      plan_.section_height, plan_.auto_size ? " (auto)" : "", plan_.slabs);
   os << fmt::format("  load (not in the frame): {} bursts, {} memory cycles\n", r.load.bursts,
                     r.load.memory_cycles);
   os << fmt::format(
@@ -311,6 +364,14 @@ std::string Chip::table(const FrameReport& r) const {
       r.samples, r.skipped_ert, r.skipped_leap, r.positions);
   os << fmt::format("  samples per cycle: {:.3f} ({:.3f} per pipeline)\n", r.samples_per_cycle,
                     r.samples_per_cycle / cfg_.pipelines);
+  os << fmt::format(
+      "  early termination: {} rays terminated, {} sections ended early ({} slices, {} slabs "
+      "and {} bursts = {} bytes not read, {} bursts discarded in flight, {} z-interpolator "
+      "cycles saved)\n",
+      r.rays_terminated, r.sections_ended, v("chip.ert.slices_skipped"),
+      v("chip.ert.slabs_skipped"), v("chip.ert.bursts_skipped"),
+      v("chip.ert.bursts_skipped") * mem_->burst_bytes(), v("chip.ert.bursts_discarded"),
+      v("chip.ert.zinterp_cycles_saved"));
   const pipelines::TimedPipelines& pipes = stepper_->pipes;
   std::string st;
   for (const auto& s : pipes.stages()) st += fmt::format(" {}({})", s.name, s.latency);
@@ -325,9 +386,9 @@ std::string Chip::table(const FrameReport& r) const {
       "  accumulator banks: 2 x {}; {} compositor port conflicts, {} pipeline-cycles of "
       "back-pressure\n",
       cfg_.banks(), conflicts, held);
-  os << fmt::format("  {:<22}{:>12}{:>10}{:>10}{:>10}{:>10}{:>10}{:>10}{:>10}\n", "unit (cycles)",
-                    "busy", "memory", "buf_full", "downstr", "section", "upstream", "hazard",
-                    "idle");
+  os << fmt::format("  {:<22}{:>12}{:>10}{:>10}{:>10}{:>10}{:>10}{:>10}{:>10}{:>10}\n",
+                    "unit (cycles)", "busy", "memory", "buf_full", "downstr", "section", "upstream",
+                    "hazard", "termin", "idle");
   auto row = [&](const std::string& name, const std::string& key) {
     os << fmt::format("  {:<22}", name);
     for (int i = 0; i < kCauses; ++i)

@@ -3,11 +3,15 @@
 // space leaping), N timed pipelines and the pixel writer, in the core clock domain, driven
 // with the memory by sim::ClockedDriver. docs/cycle-model.md is the design.
 //
-// The datapath arithmetic is the DatapathPayload's; the chip decides only when each slice
-// and sample happens. Every unit's cycles are counted busy / stalled by cause / idle and sum
-// to the frame's cycles. A chip-level deadlock detector (progress = a burst sent or
-// arrived, a slice or sample made, a stamp written) stops a stuck frame with a report of
-// every queue.
+// Data flows through the modelled hardware: the host writes the volume into the board
+// memory's bytes and the per-view tables into their SRAMs; read bursts return the stored
+// bytes when the DDR model completes them; the voxel slice buffer, the z-slice buffer and the
+// ray accumulators hold their words; the pipelines compute on what those SRAMs hold; the
+// pixel writer writes the image into board memory, and image() reads it back from there.
+// Every unit's cycles are counted busy / stalled by cause / idle and sum to the frame's
+// cycles. A chip-level deadlock detector (progress = a burst sent or arrived, a slice or
+// sample made, a stamp written) stops a stuck frame with a report of every queue; a read of a
+// word that was never written, released, or holds other data is Error("ModelError").
 #pragma once
 
 #include <functional>
@@ -17,8 +21,8 @@
 #include "memory/memory_system.h"
 #include "pipelines/datapath.h"
 #include "sequencer/chip_config.h"
-#include "sequencer/datapath_payload.h"
 #include "sequencer/frame_state.h"
+#include "sequencer/host/datapath_setup.h"
 #include "sequencer/host_driver.h"
 #include "sequencer/pixel_writer.h"
 #include "sequencer/sample_geometry.h"
@@ -26,6 +30,7 @@
 #include "sequencer/section_plan.h"
 #include "sequencer/table_memories.h"
 #include "sequencer/voxel_stepper.h"
+#include "sequencer/z_interpolator.h"
 #include "sim/clocked.h"
 #include "sim/scene.h"
 #include "sim/stats.h"
@@ -39,9 +44,12 @@ struct FrameReport {
   LoadReport load;
   std::uint64_t samples = 0, skipped_ert = 0, skipped_leap = 0, positions = 0;
   std::uint64_t rays_terminated = 0;
-  double samples_per_cycle = 0.0;  // all pipelines
-  double ddr_utilisation = 0.0;    // data-bus busy / elapsed, all channels, frame
-  double ddr_efficiency = 0.0;     // bytes moved / (frame time x peak)
+  std::uint64_t sections_ended = 0;  // sections ended early by a full termination bitmap
+  std::uint64_t bytes_read = 0;      // voxel bytes read in the frame
+  std::uint64_t model_errors = 0;    // counted only when faults.keep_going
+  double samples_per_cycle = 0.0;    // all pipelines
+  double ddr_utilisation = 0.0;      // data-bus busy / elapsed, all channels, frame
+  double ddr_efficiency = 0.0;       // bytes moved / (frame time x peak)
   double row_hit_rate = 0.0;
 };
 
@@ -54,8 +62,7 @@ struct VcdOptions {
 
 class Chip final : public Clocked {
  public:
-  Chip(const Scene& scene, const ChipConfig& cfg, const pipelines::DatapathConfig& dp,
-       DatapathPayload& payload);
+  Chip(const Scene& scene, const ChipConfig& cfg, const pipelines::DatapathConfig& dp);
   ~Chip() override;
 
   // The host loads the volume into board memory (before the frame; run() does it if not
@@ -64,6 +71,11 @@ class Chip final : public Clocked {
   // Runs the frame to its end. `progress(done, total)` after each section.
   FrameReport run(const VcdOptions& vcd = {},
                   const std::function<void(int, int)>& progress = nullptr);
+
+  // The image as the host reads it back from board memory after the frame.
+  ChipImage image() const { return host_->read_image(setup_.cfg.depth_bits); }
+  // Model errors of a fault-injection run (faults.keep_going): count and the first message.
+  const rtl::ModelErrors& model_errors() const { return errors_; }
 
   // DRAMsim3-format request trace of the frame ("0x<addr> READ|WRITE <memory cycle>").
   void set_request_trace(std::ostream* os) { request_trace_ = os; }
@@ -83,6 +95,7 @@ class Chip final : public Clocked {
   const memory::MemorySystem& memory() const { return *mem_; }
   const VoxelStepper& voxel_stepper() const { return *voxel_; }
   const ZInterpolator& zinterp() const { return *zi_; }
+  const DatapathSetup& setup() const { return setup_; }
   const SampleStepper& sample_stepper() const { return *stepper_; }
   const PixelWriter& pixel_writer() const { return *writer_; }
   const TableMemories& tables() const { return *tables_; }
@@ -102,9 +115,10 @@ class Chip final : public Clocked {
 
   std::string name_ = "chip";
   ChipConfig cfg_;
+  DatapathSetup setup_;  // the host's programming of the datapath
   SampleGeometry geo_;
-  DatapathPayload& payload_;
   SceneUnits units_;  // the units built for this scene (cfg.all_units: every unit)
+  RecordLayout layout_;
   ClockDomain core_;
   std::unique_ptr<memory::MemorySystem> mem_;
   std::unique_ptr<HostDriver> host_;
@@ -113,6 +127,8 @@ class Chip final : public Clocked {
   std::unique_ptr<TableMemories> tables_;
   std::unique_ptr<VoxelStepper> voxel_;
   std::unique_ptr<ZInterpolator> zi_;
+  rtl::ModelErrors errors_;
+  Cycle now_ = 0;  // the current core cycle (for model-error messages)
   std::unique_ptr<SampleStepper> stepper_;
   std::unique_ptr<PixelWriter> writer_;
   DeadlockDetector dd_;

@@ -11,13 +11,28 @@ ChipConfig ChipConfig::from_params(const Params& p) {
   ChipConfig c;
   c.pipelines = p.get<int>("pipelines", 4, {"number of pipelines", "pipelines", 1, 64});
   c.core_mhz = p.get<double>("core_mhz", 250.0, {"core clock", "MHz", 1.0, 5000.0});
-  c.section_width =
-      p.get<int>("section.width", 32, {"section width (rays along x_s, even)", "rays", 2, 4096});
-  c.section_height =
-      p.get<int>("section.height", 32, {"section height (rays along y_s, even)", "rays", 2, 4096});
-  if (c.section_width % 2 || c.section_height % 2)
-    fail("BadParam", "section {}x{}: sections are whole 2x2 stamps (even sizes)", c.section_width,
-         c.section_height);
+  auto section = [&](const char* key, const char* what) {
+    const std::string v = p.get<std::string>(
+        key, "auto",
+        {fmt::format("section {} in rays, even, or auto (the largest that fits the buffers)", what),
+         "rays"});
+    if (v == "auto") return 0;
+    std::size_t end = 0;
+    int n = 0;
+    try {
+      n = std::stoi(v, &end);
+    } catch (const std::exception&) {
+      end = 0;
+    }
+    if (end != v.size() || n < 2 || n > 4096 || n % 2)
+      fail("BadParam",
+           "{} = '{}': a section size is auto or an even number of rays in [2, 4096] (sections "
+           "are whole 2x2 stamps)",
+           key, v);
+    return n;
+  };
+  c.section_width = section("section.width", "width (along x_s)");
+  c.section_height = section("section.height", "height (along y_s)");
   c.voxel_slice_bytes = p.get<int>("buffers.voxel_slice_bytes", 160 * 1024,
                                    {"voxel slice buffer size", "bytes", 16, 1 << 30});
   c.slabs_ahead =
@@ -35,6 +50,11 @@ ChipConfig ChipConfig::from_params(const Params& p) {
       p.get<int>("zinterp.voxels_per_cycle", 16, {"z-interpolation throughput", "voxels", 1, 4096});
   c.pixel_issue_per_cycle = p.get<int>("pixel_writer.issue_per_cycle", 1,
                                        {"stamp writes sent per core cycle", "stamps", 1, 64});
+  c.stepper_positions_per_cycle = p.get<int>(
+      "sample_stepper.positions_per_cycle", 0,
+      {"sample positions examined per cycle (terminated rays are skipped among them; 0 = 2 x "
+       "pipelines)",
+       "positions", 0, 4096});
   c.accumulator_banks =
       p.get<int>("buffers.accumulator_banks", 0,
                  {"SRAM banks per ray-accumulator set, one read and one write port each (0 = two "
@@ -133,24 +153,28 @@ rtl::Sram ChipConfig::bitmap_sram() const {
 
 std::vector<pipelines::StageSpec> ChipConfig::stages(const SceneUnits& u) const {
   std::vector<pipelines::StageSpec> st;
-  if (u.gradients) st.push_back({"gradient", latency.gradient});
   st.push_back({"interpolation", latency.interpolation});
+  if (u.gradients) st.push_back({"gradient", latency.gradient});
   st.push_back({"classification", latency.classification});
   if (u.opacity_correction) st.push_back({"opacity_correction", latency.opacity_correction});
-  if (u.shading) st.push_back({"shading", latency.shading});
   if (u.filters) st.push_back({"filters", latency.filters});
+  if (u.shading) st.push_back({"shading", latency.shading});
   st.push_back({"compositing", latency.compositing});
   return st;
 }
 
 std::string ChipConfig::describe() const {
+  const std::string sections =
+      section_width == 0 && section_height == 0
+          ? std::string("auto")
+          : fmt::format("{}x{}", section_width ? std::to_string(section_width) : "auto",
+                        section_height ? std::to_string(section_height) : "auto");
   return fmt::format(
-      "{} pipelines at {:g} MHz; sections {}x{}; voxel slice buffer {} B (k={}), z-slice {} "
+      "{} pipelines at {:g} MHz; sections {}; voxel slice buffer {} B (k={}), z-slice {} "
       "voxels, accumulators 2x{} rays in {} banks; units {}; memory {} x {} ({}, {}, {})",
-      pipelines, core_mhz, section_width, section_height, voxel_slice_bytes, slabs_ahead,
-      zslice_entries, accumulator_rays, banks(), all_units ? "all" : "needed", memory.channels,
-      memory.part.name, memory.controller.scheduler, memory.controller.row_policy,
-      memory.address_map);
+      pipelines, core_mhz, sections, voxel_slice_bytes, slabs_ahead, zslice_entries,
+      accumulator_rays, banks(), all_units ? "all" : "needed", memory.channels, memory.part.name,
+      memory.controller.scheduler, memory.controller.row_policy, memory.address_map);
 }
 
 }  // namespace vpsim::sequencer

@@ -41,11 +41,32 @@ struct StageLatency {
   int compositing = 3;         // read, blend and write the ray accumulator
 };
 
+// Faults a test can inject into the chip model to prove that the cycle = functional identity
+// catches them (set from C++ only: no configuration key reaches them). Each breaks one data
+// movement; docs/cycle-model.md lists what each does and how it shows.
+struct ChipFaults {
+  bool release_slab_early = false;   // the z-interpolator releases one slab more than it may
+  int fetch_address_bit = -1;        // the VoxelStepper's read addresses have this bit flipped
+  bool consume_burst_early = false;  // slabs count as resident one cycle before their last
+                                     // burst is written
+  bool zslice_swap_late = false;     // the z-slice double buffer swaps one slice late (once)
+  bool accumulator_read_before_write = false;  // no ray-accumulator interlock
+  // Count model errors and finish the frame (so the faulty image can be compared) instead of
+  // stopping at the first.
+  bool keep_going = false;
+  bool any() const {
+    return release_slab_early || fetch_address_bit >= 0 || consume_burst_early ||
+           zslice_swap_late || accumulator_read_before_write;
+  }
+};
+
 struct ChipConfig {
   int pipelines = 4;
   double core_mhz = 250.0;
-  int section_width = 32;   // rays per section along x_s
-  int section_height = 32;  // rays per section along y_s
+  // Section size in rays (even); 0 = auto: the largest section whose footprint fits the
+  // buffers for the view (sequencer/section_plan: choose_section).
+  int section_width = 0;   // rays per section along x_s
+  int section_height = 0;  // rays per section along y_s
   // On-chip buffers.
   int voxel_slice_bytes = 160 * 1024;  // voxel slice buffer (k+1 slabs of a footprint)
   int slabs_ahead = 3;                 // k
@@ -66,6 +87,9 @@ struct ChipConfig {
   int voxel_issue_per_cycle = 2;  // read bursts sent per core cycle
   int zinterp_voxels_per_cycle = 16;
   int pixel_issue_per_cycle = 1;  // stamp writes sent per core cycle
+  // Sample positions the SampleStepper examines per cycle (live ones issue, terminated ones
+  // are skipped); 0 = 2 x pipelines.
+  int stepper_positions_per_cycle = 0;
   StageLatency latency;
   bool all_units = false;  // units: all (build every unit, for measurement)
   std::uint64_t deadlock_limit = 200000;
@@ -74,6 +98,7 @@ struct ChipConfig {
   // to provoke the deadlock report).
   bool check_slab_slots = true;
   memory::MemoryConfig memory;
+  ChipFaults faults;  // tests only
 
   // Reads every key from `p` (the whole configuration; memory.* from its "memory" scope).
   static ChipConfig from_params(const Params& p);
@@ -83,6 +108,9 @@ struct ChipConfig {
   std::string describe() const;
   // Banks of one ray-accumulator set (the two sets are separate SRAMs: 2 x banks() banks).
   int banks() const { return accumulator_banks > 0 ? accumulator_banks : 2 * pipelines; }
+  int positions_per_cycle() const {
+    return stepper_positions_per_cycle > 0 ? stepper_positions_per_cycle : 2 * pipelines;
+  }
   // The on-chip buffers of this configuration (sizes and ports), one definition for the
   // planner's checks and the units that use them.
   rtl::Sram voxel_slice_sram() const;  // 16-byte words (one burst each)

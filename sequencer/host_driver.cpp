@@ -1,11 +1,16 @@
 #include "sequencer/host_driver.h"
 
+#include <fmt/format.h>
+
+#include <algorithm>
+
 #include "memory/traffic/stream.h"
+#include "sim/error.h"
 
 namespace vpsim::sequencer {
 namespace {
 
-// Every burst of every block of a layout, x fastest.
+// Every burst of every block of a layout, x fastest; remembers the unit of the last one.
 class LayoutWrites final : public memory::Pattern {
  public:
   explicit LayoutWrites(const memory::BlockLayout& l) : l_(l) {}
@@ -15,6 +20,7 @@ class LayoutWrites final : public memory::Pattern {
     if (z_ >= g.nz) return false;
     addr = l_.burst_address(x_, y_, z_, k_);
     write = true;
+    last_[0] = x_, last_[1] = y_, last_[2] = z_, last_[3] = k_;
     if (++k_ == l_.bursts_per_block()) {
       k_ = 0;
       if (++x_ == g.nx) {
@@ -27,34 +33,119 @@ class LayoutWrites final : public memory::Pattern {
     }
     return true;
   }
+  const int* last() const { return last_; }
 
  private:
   const memory::BlockLayout& l_;
   int x_ = 0, y_ = 0, z_ = 0, k_ = 0;
+  int last_[4] = {0, 0, 0, 0};
 };
+
+std::string mib(std::uint64_t bytes) {
+  return fmt::format("{:.1f} MiB", double(bytes) / double(1 << 20));
+}
 
 }  // namespace
 
-HostDriver::HostDriver(memory::MemorySystem& mem, const FetchGrid& grid, int width, int height)
-    : mem_(mem) {
-  memory::BlockGrid vg{grid.units[0], grid.units[1], grid.units[2], grid.unit_bytes};
-  volume_ = memory::make_block_layout("skewed", mem.map(), vg, 0);
-  image_ = memory::make_block_layout("skewed", mem.map(), memory::image_grid(width, height, 32),
-                                     volume_->local_span());
+HostDriver::HostDriver(memory::MemorySystem& mem, const FetchGrid& grid, const Volume& volume,
+                       int width, int height, const PixelFormat& pixel)
+    : mem_(mem), grid_(grid), vol_(volume), width_(width), height_(height), pixel_(pixel) {
+  const memory::BlockGrid vg{grid.units[0], grid.units[1], grid.units[2], grid.unit_bytes};
+  const memory::BlockGrid ig = memory::image_grid(width, height, 8 * pixel.bytes);
+  const memory::BlockGrid dg = memory::image_grid(width, height, 32);
+  try {
+    volume_ = memory::make_block_layout("skewed", mem.map(), vg, 0);
+    image_ = memory::make_block_layout("skewed", mem.map(), ig, volume_->local_span());
+    depth_ = memory::make_block_layout("skewed", mem.map(), dg,
+                                       volume_->local_span() + image_->local_span());
+  } catch (const Error& e) {
+    if (e.code() != "BadLayout") throw;
+    auto bytes = [](const memory::BlockGrid& g) {
+      return std::uint64_t(g.nx) * std::uint64_t(g.ny) * std::uint64_t(g.nz) *
+             std::uint64_t(g.block_bytes);
+    };
+    const auto& geo = mem.map().geometry();
+    fail("TooLarge",
+         "the volume ({}x{}x{} voxels of {} bits: {} as mini-blocks) and the {}x{} colour and "
+         "depth buffers ({}) do not fit the board memory of {} ({} channels of {}); enlarge "
+         "memory.geometry.rows or memory.geometry.columns, or add channels",
+         volume.dims[0], volume.dims[1], volume.dims[2], volume.word_bits, mib(bytes(vg)), width,
+         height, mib(bytes(ig) + bytes(dg)), mib(geo.total_bytes()), geo.channels,
+         mib(geo.channel_bytes()));
+  }
+}
+
+void HostDriver::unit_burst(int ux, int uy, int uz, int k, std::uint8_t* out) const {
+  const int bb = static_cast<int>(mem_.burst_bytes());
+  const int first = k * bb;
+  std::fill_n(out, bb, std::uint8_t{0});
+  const int x0 = ux * grid_.unit_voxels[0], y0 = uy * 2, z0 = uz * 2;
+  for (int vz = 0; vz < 2; ++vz)
+    for (int vy = 0; vy < 2; ++vy)
+      for (int vx = 0; vx < grid_.unit_voxels[0]; ++vx) {
+        const int b = grid_.byte_of(vx, vy, vz) - first;
+        if (b < 0 || b >= bb) continue;
+        const int x = x0 + vx, y = y0 + vy, z = z0 + vz;
+        // Voxels beyond the volume (odd sizes) pad their mini-block with zeros.
+        if (x >= vol_.dims[0] || y >= vol_.dims[1] || z >= vol_.dims[2]) continue;
+        const std::uint16_t w = vol_.at(x, y, z);
+        out[b] = static_cast<std::uint8_t>(w);
+        if (grid_.voxel_bytes == 2) out[b + 1] = static_cast<std::uint8_t>(w >> 8);
+      }
 }
 
 LoadReport HostDriver::load_volume(bool timed) {
   LoadReport r;
   const auto& g = volume_->grid();
-  r.bursts = std::uint64_t(g.nx) * std::uint64_t(g.ny) * std::uint64_t(g.nz) *
-             std::uint64_t(volume_->bursts_per_block());
+  const int bpb = volume_->bursts_per_block();
+  r.bursts = std::uint64_t(g.nx) * std::uint64_t(g.ny) * std::uint64_t(g.nz) * std::uint64_t(bpb);
   r.bytes = r.bursts * mem_.burst_bytes();
-  if (!timed) return r;
+  if (!timed) {
+    // Placed directly into the board store (no DDR traffic).
+    std::vector<std::uint8_t> buf(mem_.burst_bytes());
+    for (int z = 0; z < g.nz; ++z)
+      for (int y = 0; y < g.ny; ++y)
+        for (int x = 0; x < g.nx; ++x)
+          for (int k = 0; k < bpb; ++k) {
+            unit_burst(x, y, z, k, buf.data());
+            mem_.poke(volume_->burst_address(x, y, z, k), buf.data(), buf.size());
+          }
+    return r;
+  }
   LayoutWrites w(*volume_);
-  const memory::StreamResult s = memory::run_stream(mem_, w, 0);
+  const memory::StreamResult s =
+      memory::run_stream(mem_, w, 0, [&](std::uint64_t, std::uint8_t* out) {
+        const int* u = w.last();
+        unit_burst(u[0], u[1], u[2], u[3], out);
+      });
   r.memory_cycles = s.elapsed();
   r.end_ps = mem_.clock().time_of(s.end);
   return r;
+}
+
+ChipImage HostDriver::read_image(int depth_bits) const {
+  ChipImage img;
+  img.width = width_;
+  img.height = height_;
+  img.codes.assign(std::size_t(width_) * std::size_t(height_) * 5, 0);
+  const std::size_t bb = mem_.burst_bytes();
+  std::vector<std::uint8_t> colour(std::size_t(image_->bursts_per_block()) * bb);
+  std::vector<std::uint8_t> depth(std::size_t(depth_->bursts_per_block()) * bb);
+  for (int sy = 0; sy < image_->grid().ny; ++sy)
+    for (int sx = 0; sx < image_->grid().nx; ++sx) {
+      for (int k = 0; k < image_->bursts_per_block(); ++k)
+        mem_.peek(image_->burst_address(sx, sy, 0, k), colour.data() + std::size_t(k) * bb, bb);
+      for (int k = 0; k < depth_->bursts_per_block(); ++k)
+        mem_.peek(depth_->burst_address(sx, sy, 0, k), depth.data() + std::size_t(k) * bb, bb);
+      for (int i = 0; i < 4; ++i) {
+        const int x = 2 * sx + (i & 1), y = 2 * sy + (i >> 1);
+        if (x >= width_ || y >= height_) continue;
+        std::uint64_t* c = img.codes.data() + 5 * (std::size_t(y) * std::size_t(width_) + x);
+        pixel_.unpack(colour.data() + std::size_t(i) * std::size_t(pixel_.bytes), c);
+        c[4] = unpack_depth(depth.data() + std::size_t(i) * 4, depth_bits);
+      }
+    }
+  return img;
 }
 
 }  // namespace vpsim::sequencer

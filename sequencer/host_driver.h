@@ -1,16 +1,25 @@
 // HostDriver — the controlling software's side of a frame: places the volume in board memory
 // as fetch units (2x2x2 mini-blocks, or x-pairs of 8-bit mini-blocks so that a unit is one
-// burst) through a BlockLayout over the memory's AddressMap, places the image's 2x2 pixel
-// stamps after it, and loads the volume. The load is a stream of write bursts through the
-// DDR model (or, with host.timed_load off, only counted); it ends before the frame starts and
-// is reported apart from it.
+// burst) through a BlockLayout over the memory's AddressMap, places the colour and depth
+// image buffers (2x2 stamps) after it, loads the volume, and reads the image back after the
+// frame.
+//
+// The load writes the voxel bytes: each fetch unit as its mini-blocks (FetchGrid::byte_of),
+// through the DDR model as a stream of write bursts (or, with host.timed_load off, placed
+// directly into the board store); it ends before the frame starts and is reported apart from
+// it. A volume and image buffers that do not fit the board are Error("TooLarge") naming the
+// board's size. The read-back takes the pixel writer's stamps from the board store
+// (untimed, after the frame) and returns the output codes per pixel.
 #pragma once
 
 #include <memory>
+#include <vector>
 
 #include "memory/layout/block_layout.h"
 #include "memory/memory_system.h"
+#include "sequencer/pixel_format.h"
 #include "sequencer/section_plan.h"
+#include "sim/volume.h"
 
 namespace vpsim::sequencer {
 
@@ -22,18 +31,36 @@ struct LoadReport {
   std::uint64_t table_words = 0;  // words of the per-view tables written into their SRAMs
 };
 
+// The image as the host reads it back: per pixel R, G, B, A (sum-and-count: sum, count, 0, 0)
+// and the depth code, row-major from the top-left pixel.
+struct ChipImage {
+  int width = 0, height = 0;
+  std::vector<std::uint64_t> codes;  // 5 per pixel
+};
+
 class HostDriver {
  public:
-  HostDriver(memory::MemorySystem& mem, const FetchGrid& grid, int width, int height);
+  HostDriver(memory::MemorySystem& mem, const FetchGrid& grid, const Volume& volume, int width,
+             int height, const PixelFormat& pixel);
 
   const memory::BlockLayout& volume_layout() const { return *volume_; }
   const memory::BlockLayout& image_layout() const { return *image_; }
+  const memory::BlockLayout& depth_layout() const { return *depth_; }
+  const PixelFormat& pixel_format() const { return pixel_; }
   // Writes every fetch unit of the volume into board memory.
   LoadReport load_volume(bool timed);
+  // The bytes of burst k of fetch unit (ux, uy, uz) (burst_bytes of them).
+  void unit_burst(int ux, int uy, int uz, int k, std::uint8_t* out) const;
+  // Reads the colour and depth buffers back (after the frame).
+  ChipImage read_image(int depth_bits) const;
 
  private:
   memory::MemorySystem& mem_;
-  std::unique_ptr<memory::BlockLayout> volume_, image_;
+  FetchGrid grid_;
+  const Volume& vol_;
+  int width_, height_;
+  PixelFormat pixel_;
+  std::unique_ptr<memory::BlockLayout> volume_, image_, depth_;
 };
 
 }  // namespace vpsim::sequencer

@@ -4,6 +4,46 @@
 
 namespace vpsim::sequencer {
 
+PixelWriter::PixelWriter(const ChipConfig& cfg, FrameState& f, memory::MemorySystem& mem,
+                         const memory::BlockLayout& image, const memory::BlockLayout& depth,
+                         const PixelFormat& format, const DatapathSetup& host,
+                         rtl::DataSram<pipelines::RayAccumulator>& accumulators)
+    : cfg_(cfg),
+      f_(f),
+      mem_(mem),
+      image_(image),
+      depth_(depth),
+      format_(format),
+      host_(host),
+      acc_(accumulators) {
+  colour_.resize(std::size_t(image.bursts_per_block()) * mem.burst_bytes());
+  depth_bytes_.resize(std::size_t(depth.bursts_per_block()) * mem.burst_bytes());
+}
+
+// Reads the stamp's four accumulators and packs the colour and depth stamps.
+void PixelWriter::pack_stamp(const SectionDone& d, const Section& s) {
+  std::fill(colour_.begin(), colour_.end(), std::uint8_t{0});
+  std::fill(depth_bytes_.begin(), depth_bytes_.end(), std::uint8_t{0});
+  const int w = s.x1 - s.x0 + 1;
+  const bool sum = host_.comp.mode == BlendMode::SumAndCount;
+  const int cf = host_.cf, ob = host_.cfg.output_bits;
+  for (int i = 0; i < 4; ++i) {
+    const int x = 2 * sx_ + (i & 1), y = 2 * sy_ + (i >> 1);
+    if (x > s.x1 || y > s.y1) continue;  // beyond the image: zero
+    const std::uint64_t addr = std::uint64_t(d.set) * std::uint64_t(cfg_.accumulator_rays) +
+                               std::uint64_t((y - s.y0) * w + (x - s.x0));
+    const pipelines::RayAccumulator& a = acc_.read(addr, std::uint32_t(s.index) + 1);
+    std::uint64_t code[4];
+    for (int k = 0; k < 4; ++k)
+      code[k] = sum ? (k < 2 ? std::uint64_t(a.c[k]) : 0)
+                    : std::uint64_t(pipelines::output_code(a.c[k], cf, ob));
+    format_.pack(code, colour_.data() + std::size_t(i) * std::size_t(format_.bytes));
+    pack_depth(std::uint32_t(a.have_depth ? a.depth : host_.far_code),
+               depth_bytes_.data() + std::size_t(i) * 4);
+    ++pixels;
+  }
+}
+
 bool PixelWriter::tick(Cycle c, Tick now_ps) {
   if (queue_.empty()) {  // the common case: nothing to write
     cycles.add(Cause::Idle);
@@ -13,6 +53,9 @@ bool PixelWriter::tick(Cycle c, Tick now_ps) {
   Cause cause = Cause::Idle;
   int sent = 0;
   const Cycle mcycle = mem_.clock().cycle_at_or_after(now_ps);
+  const std::size_t bb = mem_.burst_bytes();
+  const int colour_bursts = image_.bursts_per_block();
+  const int bursts = colour_bursts + depth_.bursts_per_block();
   while (sent < cfg_.pixel_issue_per_cycle && !queue_.empty()) {
     const SectionDone& d = queue_.front();
     if (d.ready > c) {
@@ -26,23 +69,33 @@ bool PixelWriter::tick(Cycle c, Tick now_ps) {
       sy_ = s.y0 / 2;
       burst_ = 0;
     }
-    const std::uint64_t addr = image_.burst_address(sx_, sy_, 0, burst_);
-    if (!mem_.send(addr, true, mcycle)) {
+    if (!packed_) {
+      pack_stamp(d, s);
+      packed_ = true;
+    }
+    const bool colour = burst_ < colour_bursts;
+    const int k = colour ? burst_ : burst_ - colour_bursts;
+    const std::uint64_t addr =
+        colour ? image_.burst_address(sx_, sy_, 0, k) : depth_.burst_address(sx_, sy_, 0, k);
+    const std::uint8_t* data =
+        (colour ? colour_.data() : depth_bytes_.data()) + std::size_t(k) * bb;
+    if (!mem_.send(addr, true, mcycle, data)) {
       cause = Cause::Memory;
       break;
     }
-    f_.burst_owner.push_back(-1);
+    f_.burst_owner.push_back({});
     ++sent;
-    bytes_written += mem_.burst_bytes();
-    if (++burst_ < image_.bursts_per_block()) continue;
+    bytes_written += bb;
+    if (++burst_ < bursts) continue;
     burst_ = 0;
+    packed_ = false;
     ++stamps;
-    const int px = std::min(2, s.x1 + 1 - 2 * sx_), py = std::min(2, s.y1 + 1 - 2 * sy_);
-    pixels += std::uint64_t(px * py);
     if (++sx_ > s.x1 / 2) {
       sx_ = s.x0 / 2;
       if (++sy_ > s.y1 / 2) {
         open_ = false;
+        const std::uint64_t base = std::uint64_t(d.set) * std::uint64_t(cfg_.accumulator_rays);
+        acc_.release(base, std::uint64_t(s.rays()));
         queue_.pop_front();
         --f_.accumulator_sets_busy;
       }

@@ -6,11 +6,6 @@
 namespace vpsim::sequencer {
 namespace {
 
-// Register value of x with f fraction bits (round half to even, as the host rounds).
-std::int64_t to_code(double x, int f) {
-  return static_cast<std::int64_t>(std::nearbyint(std::ldexp(x, f)));
-}
-
 std::int64_t floor_div(std::int64_t a, std::int64_t b) {
   std::int64_t q = a / b;
   if ((a % b != 0) && ((a < 0) != (b < 0))) --q;
@@ -41,27 +36,17 @@ void clip(std::int64_t a, std::int64_t b, std::int64_t lo, std::int64_t hi, std:
 
 }  // namespace
 
-SampleGeometry::SampleGeometry(const ViewSetup& view, const Scene& scene,
-                               const pipelines::DatapathConfig& cfg)
-    : v_(view), pf_(cfg.position_frac) {
+SampleGeometry::SampleGeometry(const DatapathSetup& h) : v_(h.view), pf_(h.pf) {
   for (int a = 0; a < 3; ++a) n_[a] = v_.permuted_dims[a];
-  ox_ = to_code(v_.origin_xv, pf_);
-  oy_ = to_code(v_.origin_yv, pf_);
-  oz_ = to_code(v_.origin_zv, pf_);
-  dxx_ = to_code(v_.dxv_xs, pf_);
-  dxy_ = to_code(v_.dxv_ys, pf_);
-  dxz_ = to_code(v_.dxv_zs, pf_);
-  dyx_ = to_code(v_.dyv_xs, pf_);
-  dyy_ = to_code(v_.dyv_ys, pf_);
-  dyz_ = to_code(v_.dyv_zs, pf_);
-  dzz_ = to_code(v_.dzv_zs, pf_);
-  xmax_ = std::int64_t(n_[0] - 1) << pf_;
-  ymax_ = std::int64_t(n_[1] - 1) << pf_;
-  zmax_ = std::int64_t(n_[2] - 1) << pf_;
-  crop_ = scene.crop.enabled;
+  ox_ = h.ox, oy_ = h.oy, oz_ = h.oz;
+  dxx_ = h.dxx, dxy_ = h.dxy, dxz_ = h.dxz;
+  dyx_ = h.dyx, dyy_ = h.dyy, dyz_ = h.dyz;
+  dzz_ = h.dzz;
+  xmax_ = h.xmax, ymax_ = h.ymax, zmax_ = h.zmax;
+  crop_ = h.crop;
   for (int a = 0; a < 3; ++a) {
-    crop_lo_[a] = to_code(scene.crop.lo[a], pf_);
-    crop_hi_[a] = to_code(scene.crop.hi[a], pf_);
+    crop_lo_[a] = h.crop_lo[a];
+    crop_hi_[a] = h.crop_hi[a];
   }
 }
 

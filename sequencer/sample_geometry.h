@@ -1,19 +1,17 @@
 // SampleGeometry — the SampleStepper's fixed-point DDA (Fig. 6) and its inside test.
 //
 // The host rounds the R⁻¹ increments and the origin of the view setup once into DDA
-// registers of `position_frac` fraction bits (round half to even). Sample (x_s, y_s, z_s) is
-// at x_v = ox + z_s·dxz + y_s·dxy + x_s·dxx (and y_v, z_v alike), in permuted voxel codes. A
-// sample is inside when 0 ≤ x_v ≤ (N_x−1), 0 ≤ y_v ≤ (N_y−1) and, with a crop box, inside it on
-// every unpermuted axis. Along a row every condition is linear in x_s, so the inside samples
-// of a row form one span [first, last], solved exactly in integers: this is how the
+// registers of `position_frac` fraction bits (round half to even; DatapathSetup holds them). Sample
+// (x_s, y_s, z_s) is at x_v = ox + z_s·dxz + y_s·dxy + x_s·dxx (and y_v, z_v alike), in permuted
+// voxel codes. A sample is inside when 0 ≤ x_v ≤ (N_x−1), 0 ≤ y_v ≤ (N_y−1) and, with a crop box,
+// inside it on every unpermuted axis. Along a row every condition is linear in x_s, so the inside
+// samples of a row form one span [first, last], solved exactly in integers: this is how the
 // SampleStepper leaps over the rest (space leaping) without visiting it.
 #pragma once
 
 #include <cstdint>
 
-#include "pipelines/datapath.h"
-#include "sequencer/host/view_setup.h"
-#include "sim/scene.h"
+#include "sequencer/host/datapath_setup.h"
 
 namespace vpsim::sequencer {
 
@@ -25,7 +23,7 @@ struct RowSpan {
 
 class SampleGeometry {
  public:
-  SampleGeometry(const ViewSetup& view, const Scene& scene, const pipelines::DatapathConfig& cfg);
+  explicit SampleGeometry(const DatapathSetup& host);
 
   const ViewSetup& view() const { return v_; }
   int frac() const { return pf_; }

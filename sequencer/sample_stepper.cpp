@@ -1,12 +1,14 @@
 #include "sequencer/sample_stepper.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
+
+#include "pipelines/interpolate.h"
 
 namespace vpsim::sequencer {
 
 namespace {
-constexpr std::uint32_t kTerminates = 1;  // token flag: the ray ends with this sample
-
 // The scene's stages, the compositor last, over the banks of both accumulator sets.
 pipelines::TimedPipelines make_pipelines(const ChipConfig& cfg, const SceneUnits& units) {
   std::vector<pipelines::StageSpec> stages = cfg.stages(units);
@@ -16,24 +18,39 @@ pipelines::TimedPipelines make_pipelines(const ChipConfig& cfg, const SceneUnits
 }  // namespace
 
 SampleStepper::SampleStepper(const ChipConfig& cfg, FrameState& f, const SampleGeometry& geo,
-                             DatapathPayload& payload, const SceneUnits& units,
-                             TableMemories& tables)
+                             DatapathSetup& host, const SceneUnits& units, TableMemories& tables,
+                             const RecordLayout& layout, rtl::DataSram<ZRecord>& zslices)
     : pipes(make_pipelines(cfg, units)),
+      accumulators(cfg.accumulator_sram(), "compositor", "section"),
+      bitmap(cfg.bitmap_sram()),
       cfg_(cfg),
       f_(f),
       geo_(geo),
-      payload_(payload),
-      tables_(tables) {
+      host_(host),
+      tables_(tables),
+      dp_(host, tables, layout),
+      zbuf_(zslices) {
   pipeline.resize(static_cast<std::size_t>(cfg.pipelines));
   banks_ = cfg.banks();
   const auto banks = static_cast<std::size_t>(banks_);
   bank_mask_ = (banks & (banks - 1)) == 0 ? banks - 1 : 0;
-  accumulators = cfg.accumulator_sram();
-  bitmap = cfg.bitmap_sram();
   for (AccumulatorSet& s : sets_) {
     s.terminated = std::make_unique<bool[]>(static_cast<std::size_t>(cfg.accumulator_rays));
     s.busy = std::make_unique<bool[]>(static_cast<std::size_t>(cfg.accumulator_rays));
   }
+  for (const auto& st : pipes.stages()) kinds_.push_back(stage_kind(st.name));
+  // One register file entry per stage register: no more tokens can be in flight.
+  const std::size_t entries = std::size_t(cfg.pipelines) * std::size_t(pipes.depth());
+  regs_.resize(entries);
+  for (std::size_t i = entries; i-- > 0;) free_.push_back(static_cast<std::uint32_t>(i));
+}
+
+void SampleStepper::model_error(const std::string& m) {
+  const std::string msg = fmt::format("sample stepper at cycle {}: {}", now_, m);
+  if (errors_)
+    errors_->report(msg);
+  else
+    throw Error("ModelError", msg);
 }
 
 bool SampleStepper::start_section(Cycle c) {
@@ -52,15 +69,23 @@ bool SampleStepper::start_section(Cycle c) {
   a.section = s.index;
   a.in_flight = 0;
   a.issued_all = false;
-  std::fill_n(a.terminated.get(), s.rays(), false);
+  a.rays = s.rays();
+  a.bits_set = s.rays() - s.lit_rays;
+  for (int i = 0; i < s.rays(); ++i) a.terminated[i] = !s.lit[static_cast<std::size_t>(i)];
   std::fill_n(a.busy.get(), s.rays(), false);
+  // Flash clear of the set's accumulators (per-word valid bits): every word holds an empty
+  // ray of this section.
+  const std::uint64_t base = std::uint64_t(set_) * std::uint64_t(cfg_.accumulator_rays);
+  const pipelines::RayAccumulator empty;
+  for (int i = 0; i < s.rays(); ++i)
+    accumulators.write(base + std::uint64_t(i), empty, std::uint32_t(s.index) + 1);
   term_ = a.terminated.get();
   busy_ = a.busy.get();
   bank_base_ = set_ * banks_;
   span_ = RowSpan{};  // no row yet
   xs_ = 0;
+  end_early_ = false;
   skipped_leap += s.leaped_slice_samples;
-  payload_.begin_section(s.x0, s.y0, s.x1, s.y1);
   if (s.slices.empty()) {  // nothing to sample (space leaping): final at once
     a.issued_all = true;
     finish(a, c);
@@ -76,6 +101,19 @@ void SampleStepper::start_row() {
   skipped_leap += std::uint64_t(width_ - span_.size());
   xs_ = span_.first;
   row_base_ = std::ptrdiff_t(ys_ - s.y0) * width_ - s.x0;
+  if (span_.empty()) return;
+  // The DDA registers at the row's first inside sample (Fig. 6).
+  xv_ = geo_.xv(xs_, ys_, zs_);
+  yv_ = geo_.yv(xs_, ys_, zs_);
+  d_ = host_.d0 + std::int64_t(zs_) * host_.dDz + std::int64_t(ys_) * host_.dDy +
+       std::int64_t(xs_) * host_.dDx;
+}
+
+void SampleStepper::step_x(int n) {
+  xs_ += n;
+  xv_ += n * host_.dxx;
+  yv_ += n * host_.dyx;
+  d_ += n * host_.dDx;
 }
 
 void SampleStepper::finish(AccumulatorSet& a, Cycle ready) {
@@ -83,23 +121,74 @@ void SampleStepper::finish(AccumulatorSet& a, Cycle ready) {
   a.ready = ready;
 }
 
+void SampleStepper::enter(int stage, pipelines::Token& t) {
+  SampleRegs& r = regs_[t.data];
+  const StageKind k = kinds_[static_cast<std::size_t>(stage)];
+  if (k != StageKind::Compositing) {
+    dp_.run(k, r);
+    return;
+  }
+  // The granted accumulator read; the write-back happens at retire.
+  const AccumulatorSet& a = sets_[t.set];
+  const std::uint64_t addr = std::uint64_t(t.set) * std::uint64_t(cfg_.accumulator_rays) + t.ray;
+  dp_.composite(r, accumulators.read_for_update(addr, std::uint32_t(a.section) + 1));
+}
+
 void SampleStepper::retire(const pipelines::Token& t, Cycle c) {
   AccumulatorSet& a = sets_[t.set];
-  accumulators.write(1);
+  const SampleRegs& r = regs_[t.data];
+  const std::uint64_t addr = std::uint64_t(t.set) * std::uint64_t(cfg_.accumulator_rays) + t.ray;
+  accumulators.write(addr, r.acc, std::uint32_t(a.section) + 1);
   a.busy[t.ray] = false;
-  if (t.flags & kTerminates) {
+  if (r.terminated && !a.terminated[t.ray]) {
     a.terminated[t.ray] = true;
     ++rays_terminated;
     bitmap.write(1);
+    if (++a.bits_set == a.rays && active_ && &a == &sets_[set_]) end_early_ = true;
   }
+  free_.push_back(t.data);
   if (--a.in_flight == 0 && a.issued_all) finish(a, c + 1);
 }
 
-bool SampleStepper::next_sample(Cause upstream, std::size_t& ray, Cause& cause) {
+// The bitmap of the current section is full: every ray that meets the volume has terminated.
+void SampleStepper::end_section_early() {
+  const Section& s = f_.plan->sections[section_];
+  std::uint64_t ert = 0, leap = 0;
+  if (have_slice_) {
+    if (xs_ <= span_.last) ert += std::uint64_t(span_.last - xs_ + 1);
+    for (int y = ys_ + 1; y <= s.y1; ++y) {
+      const RowSpan sp = geo_.row_span(zs_, y, s.x0, s.x1);
+      ert += std::uint64_t(sp.size());
+      leap += std::uint64_t(width_ - sp.size());
+    }
+    ++slice_;
+    have_slice_ = false;
+  }
+  const bool more = slice_ < s.slices.size();
+  for (std::size_t k = slice_; k < s.slices.size(); ++k) {
+    ert += s.slices[k].inside;
+    leap += std::uint64_t(s.rays()) - s.slices[k].inside;
+  }
+  skipped_ert += ert;
+  skipped_leap += leap;
+  if (more || ert > 0) ++sections_ended;
+  f_.section_ended[static_cast<std::size_t>(s.index)] = 1;
+  // Its slices already in the z-slice buffer are of no use any more.
+  while (!f_.zslices.empty() &&
+         f_.slices[static_cast<std::size_t>(f_.zslices.front().slice)].section == s.index)
+    f_.zslices.pop_front();
+  AccumulatorSet& a = sets_[set_];
+  a.issued_all = true;
+  active_ = false;
+  ++section_;
+  if (a.in_flight == 0) finish(a, now_);
+}
+
+bool SampleStepper::next_sample(Cause upstream, std::size_t& ray, Cause& cause, int& budget) {
   // The common case: the next position of the current row.
-  if (xs_ <= span_.last && have_slice_) {
+  if (xs_ <= span_.last && have_slice_ && budget > 0) {
     ray = std::size_t(row_base_ + xs_);
-    if (!term_[ray] && !busy_[ray]) return true;
+    if (!term_[ray] && (!busy_[ray] || cfg_.faults.accumulator_read_before_write)) return true;
   }
   for (;;) {
     if (!active_) {
@@ -112,16 +201,27 @@ bool SampleStepper::next_sample(Cause upstream, std::size_t& ray, Cause& cause) 
     }
     const Section& s = f_.plan->sections[section_];
     if (!have_slice_) {
-      if (f_.zslices.empty() || f_.zslices.front() > now_) {
+      // Slices of sections that ended early, finished after the end: discarded.
+      while (!f_.zslices.empty() &&
+             f_.slices[static_cast<std::size_t>(f_.zslices.front().slice)].section != s.index)
+        f_.zslices.pop_front();
+      if (f_.zslices.empty() || f_.zslices.front().ready > now_) {
         cause = upstream == Cause::Busy ? Cause::Upstream
                 : slice_ == 0           ? Cause::SectionSwitch
                 : upstream == Cause::Memory || upstream == Cause::SectionSwitch ? Cause::Memory
                                                                                 : Cause::Upstream;
         return false;
       }
+      const ZSliceReady& z = f_.zslices.front();
+      const SliceRef& ref = f_.slices[static_cast<std::size_t>(z.slice)];
+      if (ref.slice != static_cast<int>(slice_))
+        model_error(fmt::format("z-slice half {} holds slice {} of section {}, but slice {} is due",
+                                z.half, ref.slice, ref.section, slice_));
       have_slice_ = true;
-      zs_ = s.slices[slice_].zs;
-      payload_.prepare_slice(zs_);
+      work_ = &s.slices[slice_];
+      zs_ = work_->zs;
+      zbase_ = std::uint64_t(z.half) * (zbuf_.words() / 2);
+      ztag_ = std::uint32_t(z.slice) + 1;
       ys_ = s.y0;
       start_row();
     }
@@ -131,7 +231,7 @@ bool SampleStepper::next_sample(Cause upstream, std::size_t& ray, Cause& cause) 
         start_row();
         continue;
       }
-      // Slice done: its z-slice half is free again.
+      // Slice done: its z-slice half is free again (every sample has read its records).
       f_.zslices.pop_front();
       have_slice_ = false;
       ++slices_sampled;
@@ -144,14 +244,19 @@ bool SampleStepper::next_sample(Cause upstream, std::size_t& ray, Cause& cause) 
       }
       continue;
     }
+    if (budget == 0) {
+      cause = Cause::Terminated;
+      return false;
+    }
     ray = std::size_t(row_base_ + xs_);
     if (term_[ray]) {
       ++skipped_ert;
       bitmap.read(1);
-      ++xs_;
+      --budget;
+      step_x(1);
       continue;
     }
-    if (busy_[ray]) {
+    if (busy_[ray] && !cfg_.faults.accumulator_read_before_write) {
       cause = Cause::Hazard;
       return false;
     }
@@ -159,15 +264,65 @@ bool SampleStepper::next_sample(Cause upstream, std::size_t& ray, Cause& cause) 
   }
 }
 
+void SampleStepper::issue(int p, std::size_t ray) {
+  const std::uint32_t slot = free_.back();
+  free_.pop_back();
+  SampleRegs& r = regs_[slot];
+  r.drop = false;
+  r.terminated = false;
+  r.nonzero = false;
+  r.u = 0;
+  r.depth = d_;
+  // Interpolation: the cell weights of the DDA position and the four records around it.
+  const SliceWork& w = *work_;
+  const pipelines::CellWeight cx = pipelines::cell_weight(xv_, host_.pf, host_.wb, host_.nx);
+  const pipelines::CellWeight cy = pipelines::cell_weight(yv_, host_.pf, host_.wb, host_.ny);
+  if (cx.i0 < w.x0 || cx.i1 > w.x1 || cy.i0 < w.y0 || cy.i1 > w.y1) [[unlikely]] {
+    model_error(
+        fmt::format("sample ({}, {}, {}) reads cells x_v {}..{}, y_v {}..{}, outside the slice's "
+                    "z-interpolated footprint x_v {}..{}, y_v {}..{}",
+                    xs_, ys_, zs_, cx.i0, cx.i1, cy.i0, cy.i1, w.x0, w.x1, w.y0, w.y1));
+  } else {
+    const std::uint64_t bw = std::uint64_t(w.x1 - w.x0 + 1);
+    const std::uint64_t row0 = zbase_ + std::uint64_t(cy.i0 - w.y0) * bw - std::uint64_t(w.x0);
+    const std::uint64_t row1 = zbase_ + std::uint64_t(cy.i1 - w.y0) * bw - std::uint64_t(w.x0);
+    dp_.interpolate(r, zbuf_.read(row0 + std::uint64_t(cx.i0), ztag_),
+                    zbuf_.read(row0 + std::uint64_t(cx.i1), ztag_),
+                    zbuf_.read(row1 + std::uint64_t(cx.i0), ztag_),
+                    zbuf_.read(row1 + std::uint64_t(cx.i1), ztag_), cx.w, cy.w);
+  }
+  pipelines::Token t;
+  t.seq = samples;
+  t.ray = static_cast<std::uint32_t>(ray);
+  const std::size_t bank = bank_mask_ ? (ray & bank_mask_) : ray % std::size_t(banks_);
+  t.bank = static_cast<std::uint32_t>(std::size_t(bank_base_) + bank);
+  t.set = static_cast<std::uint32_t>(set_);
+  t.data = slot;
+  pipes.issue(p, t);
+  busy_[ray] = true;
+  ++sets_[set_].in_flight;
+  ++samples;
+  step_x(1);
+}
+
 bool SampleStepper::tick(Cycle c, Cause upstream, std::vector<SectionDone>& out) {
   now_ = c;
   bool moved = false;
-  pipes.advance([&](const pipelines::Token& t) {
-    retire(t, c);
-    moved = true;
-  });
+  pipes.advance([&](int stage, pipelines::Token& t) { enter(stage, t); },
+                [&](const pipelines::Token& t) {
+                  retire(t, c);
+                  moved = true;
+                });
+  if (end_early_) {
+    end_early_ = false;
+    if (active_) {
+      end_section_early();
+      moved = true;
+    }
+  }
   const int n = cfg_.pipelines;
   int issued = 0, held = 0;
+  int budget = cfg_.positions_per_cycle();
   Cause cause = Cause::Idle;
   bool starved = false;
   for (int p = 0; p < n; ++p) {
@@ -178,7 +333,7 @@ bool SampleStepper::tick(Cycle c, Cause upstream, std::vector<SectionDone>& out)
       continue;
     }
     std::size_t ray = 0;
-    while (!starved && !next_sample(upstream, ray, cause)) {
+    while (!starved && !next_sample(upstream, ray, cause, budget)) {
       if (cause == Cause::SectionSwitch && !active_ && section_ < f_.plan->sections.size() &&
           start_section(c))
         continue;
@@ -188,35 +343,24 @@ bool SampleStepper::tick(Cycle c, Cause upstream, std::vector<SectionDone>& out)
       pc.add(cause);
       continue;
     }
-    // Into pipeline p: the payload computes the sample now; the token carries the result's
-    // effect on the termination bitmap to the compositor.
-    pipelines::Token t;
-    t.seq = samples;
-    t.ray = static_cast<std::uint32_t>(ray);
-    const std::size_t bank = bank_mask_ ? (ray & bank_mask_) : ray % std::size_t(banks_);
-    t.bank = static_cast<std::uint32_t>(std::size_t(bank_base_) + bank);
-    t.set = static_cast<std::uint32_t>(set_);
-    t.flags = payload_.sample(xs_, ys_, zs_) ? kTerminates : 0;
-    pipes.issue(p, t);
-    busy_[ray] = true;
-    ++sets_[set_].in_flight;
-    accumulators.read(1);
-    ++samples;
+    issue(p, ray);
+    --budget;
     ++issued;
-    ++xs_;
     pc.add(Cause::Busy);
   }
   // Hand finished sections to the pixel writer in section order.
   for (bool more = true; more;) {
     more = false;
-    for (AccumulatorSet& a : sets_)
+    for (int i = 0; i < 2; ++i) {
+      AccumulatorSet& a = sets_[i];
       if (a.finished && a.section == hand_over_) {
-        out.push_back({a.section, a.ready});
+        out.push_back({a.section, i, a.ready});
         a.finished = false;
         ++hand_over_;
         ++sections_done;
         more = true;
       }
+    }
   }
   if (issued > 0)
     cause = Cause::Busy;
@@ -224,7 +368,6 @@ bool SampleStepper::tick(Cycle c, Cause upstream, std::vector<SectionDone>& out)
     cause = Cause::Downstream;
   cycles.add(cause);
   last_ = cause;
-  if (issued > 0) tables_.samples(std::uint64_t(issued));
   return issued > 0 || moved;
 }
 

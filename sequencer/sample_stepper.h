@@ -1,15 +1,25 @@
 // SampleStepper — walks the sample slices of each section (x_s fastest, then y_s) and issues
-// up to one sample per pipeline per cycle into the timed pipelines.
+// up to one sample per pipeline per cycle into the timed pipelines, with the data it reads.
 //
-// A section starts when a ray-accumulator set is free; each slice starts when the
-// z-interpolator has finished it (the payload then z-interpolates it: prepare_slice). Rows
-// are visited only over their inside span (space leaping); samples of terminated rays are
-// skipped at no cost (termination bitmap). A ray's next sample may issue only after its
-// previous one has left the compositor (read-after-write interlock on the accumulator),
-// which also makes the bitmap exact when the next sample is considered. The pipelines are
-// pipelines::TimedPipelines: stage registers with valid/stall; a pipeline whose input
-// register is held (back-pressure from the ray-accumulator bank ports) takes no sample that
-// cycle. The compositor writes the termination bitmap when a sample retires.
+// A section starts when a ray-accumulator set is free: the set's words are cleared (a flash
+// clear: per-word valid bits, no cycles) and its termination bitmap starts with the bits of
+// the rays that have no inside sample in the section set. Each slice starts when the
+// z-interpolator has finished it. Rows are visited only over their inside span (space
+// leaping). The stepper examines up to positions_per_cycle positions a cycle: a live ray's
+// sample issues (interpolation: the fixed-point DDA position, the cell weights and the four
+// z-slice buffer records around it), a terminated ray's position is skipped at the cost of
+// its place in that budget (`stall_terminated` when a pipeline got nothing for it).
+//
+// A ray's next sample may issue only after its previous one has left the compositor
+// (read-after-write interlock on the accumulator), which also makes the bitmap exact when the
+// next sample is considered. The pipelines are pipelines::TimedPipelines: stage registers with
+// valid/stall; as a token enters a stage the stage's function runs on its data
+// (SampleDatapath); entering the compositor it reads its ray accumulator (read port
+// arbitration in the pipelines), and on retiring it writes the accumulator back and, if the
+// ray terminated, its bit of the bitmap. When the bitmap is full (every ray that meets the
+// volume has terminated) the section ends: its remaining positions are counted as skipped by
+// early termination, its remaining slices are dropped (FrameState::section_ended) and the
+// VoxelStepper stops fetching its slabs.
 #pragma once
 
 #include <cstdint>
@@ -19,8 +29,8 @@
 
 #include "rtl_models/sram.h"
 #include "sequencer/chip_config.h"
-#include "sequencer/datapath_payload.h"
 #include "sequencer/frame_state.h"
+#include "sequencer/sample_datapath.h"
 #include "sequencer/sample_geometry.h"
 #include "sequencer/table_memories.h"
 #include "sequencer/unit_cycles.h"
@@ -29,13 +39,15 @@ namespace vpsim::sequencer {
 
 struct SectionDone {
   int section = 0;
+  int set = 0;      // the ray-accumulator set holding its rays
   Cycle ready = 0;  // cycle from which its ray accumulators are final
 };
 
 class SampleStepper {
  public:
   SampleStepper(const ChipConfig& cfg, FrameState& f, const SampleGeometry& geo,
-                DatapathPayload& payload, const SceneUnits& units, TableMemories& tables);
+                DatapathSetup& host, const SceneUnits& units, TableMemories& tables,
+                const RecordLayout& layout, rtl::DataSram<ZRecord>& zslices);
   // One core cycle: the pipelines move (retiring samples), then up to one sample enters each
   // pipeline that can accept. `upstream` is the z-interpolator's state (the cause when
   // starved). Finished sections are appended to `out`. Returns whether anything moved.
@@ -43,13 +55,20 @@ class SampleStepper {
   bool done() const { return section_ >= f_.plan->sections.size() && pipes.empty(); }
   Cause last() const { return last_; }
   void describe(std::ostream& os) const;
+  void set_errors(rtl::ModelErrors* e) {
+    errors_ = e;
+    accumulators.set_errors(e);
+  }
+  void set_clock(const Cycle* now) { accumulators.set_clock(now); }
 
   UnitCycles cycles;                 // the stepper itself
   std::vector<UnitCycles> pipeline;  // per pipeline
   std::uint64_t samples = 0, skipped_ert = 0, skipped_leap = 0, rays_terminated = 0;
   std::uint64_t slices_sampled = 0, sections_done = 0;
+  std::uint64_t sections_ended = 0;  // sections ended early by a full termination bitmap
   pipelines::TimedPipelines pipes;
-  rtl::Sram accumulators, bitmap;
+  rtl::DataSram<pipelines::RayAccumulator> accumulators;  // two sets
+  rtl::Sram bitmap;
 
  private:
   // Ray-accumulator set state: the section using it, samples in flight, per-ray bits.
@@ -59,33 +78,50 @@ class SampleStepper {
     bool issued_all = false;
     bool finished = false;  // every sample retired; waiting to be handed over in order
     Cycle ready = 0;
+    int rays = 0, bits_set = 0;                // rays of the section; termination bits set
     std::unique_ptr<bool[]> terminated, busy;  // termination bitmap, sample in flight
   };
   bool start_section(Cycle c);
   void start_row();
+  void step_x(int n);
   // Walks to the next sample that can issue; false with the cause when there is none.
-  bool next_sample(Cause upstream, std::size_t& ray, Cause& cause);
+  bool next_sample(Cause upstream, std::size_t& ray, Cause& cause, int& budget);
+  void issue(int p, std::size_t ray);
+  void enter(int stage, pipelines::Token& t);
   void retire(const pipelines::Token& t, Cycle c);
   void finish(AccumulatorSet& a, Cycle ready);
+  void end_section_early();
+  void model_error(const std::string& m);
   const ChipConfig& cfg_;
   FrameState& f_;
   const SampleGeometry& geo_;
-  DatapathPayload& payload_;
-  TableMemories& tables_;  // lookups of the samples that enter the pipelines
+  DatapathSetup& host_;
+  TableMemories& tables_;
+  SampleDatapath dp_;
+  rtl::DataSram<ZRecord>& zbuf_;
+  rtl::ModelErrors* errors_ = nullptr;
+  std::vector<StageKind> kinds_;     // per pipeline stage
+  std::vector<SampleRegs> regs_;     // the sample register file (one entry per token)
+  std::vector<std::uint32_t> free_;  // free entries
   // Position.
   std::size_t section_ = 0;
   bool active_ = false, have_slice_ = false;
   std::size_t slice_ = 0;  // within the section
   int zs_ = 0, ys_ = 0, xs_ = 0;
   RowSpan span_;
-  int width_ = 0;                  // section width in rays
-  int set_ = 0;                    // accumulator set of the current section
+  std::int64_t xv_ = 0, yv_ = 0, d_ = 0;  // DDA registers at (xs_, ys_, zs_)
+  const SliceWork* work_ = nullptr;       // the current slice
+  std::uint64_t zbase_ = 0;               // its z-slice half's first word
+  std::uint32_t ztag_ = 0;                // its words' owner tag
+  int width_ = 0;                         // section width in rays
+  int set_ = 0;                           // accumulator set of the current section
   std::size_t bank_mask_ = 0;      // banks - 1 when the bank count is a power of two (else 0)
   int banks_ = 1, bank_base_ = 0;  // banks per set; first bank of the current set
   std::ptrdiff_t row_base_ = 0;    // ray index of (x_s = 0) in the current row
   bool* term_ = nullptr;           // the current set's termination bitmap and in-flight bits
   bool* busy_ = nullptr;
   AccumulatorSet sets_[2];
+  bool end_early_ = false;  // the current section's bitmap became full
   Cycle now_ = 0;
   int hand_over_ = 0;  // next section to hand to the pixel writer (sections go in order)
   Cause last_ = Cause::Idle;

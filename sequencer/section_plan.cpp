@@ -1,7 +1,10 @@
 #include "sequencer/section_plan.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
+
+#include <fmt/format.h>
 
 #include "rtl_models/sram.h"
 #include "sim/error.h"
@@ -11,6 +14,7 @@ namespace vpsim::sequencer {
 FetchGrid make_fetch_grid(const std::array<int, 3>& dims, int voxel_bits, int burst_bytes) {
   FetchGrid g;
   g.mini_block_bytes = voxel_bits;  // 8 voxels x bits / 8
+  g.voxel_bytes = voxel_bits / 8;
   g.mini_blocks_per_unit = std::max(1, burst_bytes / g.mini_block_bytes);
   g.unit_bytes = g.mini_block_bytes * g.mini_blocks_per_unit;
   g.unit_voxels[0] = 2 * g.mini_blocks_per_unit;
@@ -40,14 +44,22 @@ void plan_section(const SampleGeometry& geo, const FetchGrid& grid, bool gradien
   const int n[3] = {geo.nx(), geo.ny(), geo.nz()};
   const int slices = geo.slices();
   std::vector<int> slab_of(static_cast<std::size_t>(grid.units[v.axis[2]]), -1);
+  const int w = s.x1 - s.x0 + 1, h = s.y1 - s.y0 + 1;
+  // Rays with an inside sample: per row, +1 at a span's first ray and -1 after its last.
+  std::vector<int> edges(static_cast<std::size_t>(h) * std::size_t(w + 1), 0);
   for (int k = 0; k < slices; ++k) {
     const int zs = btf ? slices - 1 - k : k;
     Box b;
     bool any = false;
+    std::uint64_t inside = 0;
     for (int ys = s.y0; ys <= s.y1; ++ys) {
       const RowSpan sp = geo.row_span(zs, ys, s.x0, s.x1);
       if (sp.empty()) continue;
       any = true;
+      inside += std::uint64_t(sp.size());
+      int* row = edges.data() + std::size_t(ys - s.y0) * std::size_t(w + 1);
+      ++row[sp.first - s.x0];
+      --row[sp.last - s.x0 + 1];
       b.add(geo.xv(sp.first, ys, zs), geo.yv(sp.first, ys, zs));
       b.add(geo.xv(sp.last, ys, zs), geo.yv(sp.last, ys, zs));
     }
@@ -77,9 +89,15 @@ void plan_section(const SampleGeometry& geo, const FetchGrid& grid, bool gradien
       ulo[ua] = lo / grid.unit_voxels[ua];
       uhi[ua] = hi / grid.unit_voxels[ua];
     }
-    SliceWork w;
-    w.zs = zs;
-    w.voxels = static_cast<std::uint32_t>((phi[0] - plo[0] + 1) * (phi[1] - plo[1] + 1));
+    SliceWork sw;
+    sw.zs = zs;
+    sw.inside = inside;
+    // The cells the samples interpolate from (cell_weight: i0 >= floor(lo), i1 <= floor(hi) + 1).
+    sw.x0 = std::clamp(static_cast<int>(b.lo[0] >> pf), 0, n[0] - 1);
+    sw.y0 = std::clamp(static_cast<int>(b.lo[1] >> pf), 0, n[1] - 1);
+    sw.x1 = std::clamp(static_cast<int>(b.hi[0] >> pf) + 1, 0, n[0] - 1);
+    sw.y1 = std::clamp(static_cast<int>(b.hi[1] >> pf) + 1, 0, n[1] - 1);
+    sw.voxels = static_cast<std::uint32_t>((sw.x1 - sw.x0 + 1) * (sw.y1 - sw.y0 + 1));
     const int za = v.axis[2];
     const int slice_index = static_cast<int>(s.slices.size());
     int first = std::numeric_limits<int>::max(), last = -1;
@@ -90,49 +108,64 @@ void plan_section(const SampleGeometry& geo, const FetchGrid& grid, bool gradien
       int& si = slab_of[static_cast<std::size_t>(u)];
       if (si < 0) {
         si = static_cast<int>(s.slabs.size());
-        SlabWork sw;
+        SlabWork nw;
         for (int a = 0; a < 3; ++a) {
-          sw.lo[a] = ulo[a];
-          sw.hi[a] = uhi[a];
+          nw.lo[a] = ulo[a];
+          nw.hi[a] = uhi[a];
         }
-        sw.lo[za] = sw.hi[za] = u;
-        s.slabs.push_back(sw);
+        nw.lo[za] = nw.hi[za] = u;
+        s.slabs.push_back(nw);
       }
-      SlabWork& sw = s.slabs[static_cast<std::size_t>(si)];
+      SlabWork& slab = s.slabs[static_cast<std::size_t>(si)];
       for (int a = 0; a < 3; ++a) {
         if (a == za) continue;
-        sw.lo[a] = std::min(sw.lo[a], ulo[a]);
-        sw.hi[a] = std::max(sw.hi[a], uhi[a]);
+        slab.lo[a] = std::min(slab.lo[a], ulo[a]);
+        slab.hi[a] = std::max(slab.hi[a], uhi[a]);
       }
-      sw.last_use = slice_index;
+      slab.last_use = slice_index;
       first = std::min(first, si);
       last = std::max(last, si);
     }
-    w.slab_first = first;
-    w.slab_last = last;
-    s.slices.push_back(w);
+    sw.slab_first = first;
+    sw.slab_last = last;
+    s.slices.push_back(sw);
+  }
+  s.lit.assign(static_cast<std::size_t>(w) * std::size_t(h), 0);
+  for (int y = 0; y < h; ++y) {
+    int c = 0;
+    const int* row = edges.data() + std::size_t(y) * std::size_t(w + 1);
+    for (int x = 0; x < w; ++x) {
+      c += row[x];
+      const bool lit = c > 0;
+      s.lit[std::size_t(y) * std::size_t(w) + std::size_t(x)] = lit ? 1 : 0;
+      s.lit_rays += lit ? 1 : 0;
+    }
   }
 }
 
 }  // namespace
 
-SectionPlan plan_sections(const SampleGeometry& geo, const ChipConfig& cfg, const FetchGrid& grid,
-                          bool gradients, bool back_to_front) {
+namespace {
+
+SectionPlan plan_fixed(const SampleGeometry& geo, int sw, int sh, const FetchGrid& grid,
+                       bool gradients, bool back_to_front) {
   SectionPlan p;
   p.grid = grid;
   p.gradients = gradients;
   p.back_to_front = back_to_front;
+  p.section_width = sw;
+  p.section_height = sh;
   const int w = geo.width(), h = geo.height();
-  p.sections_x = (w + cfg.section_width - 1) / cfg.section_width;
-  p.sections_y = (h + cfg.section_height - 1) / cfg.section_height;
+  p.sections_x = (w + sw - 1) / sw;
+  p.sections_y = (h + sh - 1) / sh;
   for (int sy = 0; sy < p.sections_y; ++sy)
     for (int sx = 0; sx < p.sections_x; ++sx) {
       Section s;
       s.index = static_cast<int>(p.sections.size());
-      s.x0 = sx * cfg.section_width;
-      s.y0 = sy * cfg.section_height;
-      s.x1 = std::min(w, s.x0 + cfg.section_width) - 1;
-      s.y1 = std::min(h, s.y0 + cfg.section_height) - 1;
+      s.x0 = sx * sw;
+      s.y0 = sy * sh;
+      s.x1 = std::min(w, s.x0 + sw) - 1;
+      s.y1 = std::min(h, s.y0 + sh) - 1;
       plan_section(geo, grid, gradients, back_to_front, s);
       for (const auto& sl : s.slabs) {
         p.max_slab_units = std::max(p.max_slab_units, sl.units());
@@ -146,31 +179,113 @@ SectionPlan plan_sections(const SampleGeometry& geo, const ChipConfig& cfg, cons
       p.max_rays = std::max(p.max_rays, s.rays());
       p.sections.push_back(std::move(s));
     }
-  check_plan(p, cfg);
   return p;
 }
 
-void check_plan(const SectionPlan& p, const ChipConfig& cfg) {
+}  // namespace
+
+std::pair<int, int> choose_section(const SampleGeometry& geo, const ChipConfig& cfg,
+                                   const FetchGrid& grid, bool gradients, bool back_to_front) {
+  const bool aw = cfg.section_width == 0, ah = cfg.section_height == 0;
+  auto even_up = [](int n) { return std::max(2, n + (n & 1)); };
+  // Sections larger than the image (rounded up to whole stamps) add nothing.
+  const int wmax = std::min(4096, even_up(geo.width())),
+            hmax = std::min(4096, even_up(geo.height()));
+  auto size = [&](int s) {
+    return std::pair<int, int>{aw ? std::min(s, wmax) : cfg.section_width,
+                               ah ? std::min(s, hmax) : cfg.section_height};
+  };
+  auto fits = [&](int s) {
+    const auto [w, h] = size(s);
+    if (std::int64_t(w) * h > cfg.accumulator_rays) return false;
+    return plan_shortfall(plan_fixed(geo, w, h, grid, gradients, back_to_front), cfg).empty();
+  };
+  // The largest size the accumulator sets allow: s x s (both auto) or s x fixed rays.
+  int top = std::max(aw ? wmax : 2, ah ? hmax : 2);
+  const int fixed = aw && ah ? 0 : (aw ? cfg.section_height : cfg.section_width);
+  int by_rays = fixed ? cfg.accumulator_rays / fixed
+                      : static_cast<int>(std::sqrt(double(cfg.accumulator_rays)));
+  while (fixed == 0 && std::int64_t(by_rays + 1) * (by_rays + 1) <= cfg.accumulator_rays) ++by_rays;
+  top = std::min(top, by_rays & ~1);
+  if (top < 2) return {0, 0};
+  // From the top down by halving to the first size that fits, then the largest even size
+  // between it and twice it (a plan's footprint grows with its section).
+  int lo = top, hi = top + 2;  // lo: the candidate; hi: the smallest size known not to fit
+  while (!fits(lo)) {
+    if (lo == 2) return {0, 0};
+    hi = lo;
+    lo = std::max(2, (lo / 2) & ~1);
+  }
+  while (hi - lo > 2) {
+    const int mid = ((lo + hi) / 2) & ~1;
+    if (mid <= lo || mid >= hi) break;
+    if (fits(mid))
+      lo = mid;
+    else
+      hi = mid;
+  }
+  return size(lo);
+}
+
+SectionPlan plan_sections(const SampleGeometry& geo, const ChipConfig& cfg, const FetchGrid& grid,
+                          bool gradients, bool back_to_front) {
+  int sw = cfg.section_width, sh = cfg.section_height;
+  if (sw == 0 || sh == 0) {
+    const auto [w, h] = choose_section(geo, cfg, grid, gradients, back_to_front);
+    if (w == 0) {
+      // Not even the smallest section fits: report what it needs.
+      ChipConfig two = cfg;
+      two.section_width = sw ? sw : 2;
+      two.section_height = sh ? sh : 2;
+      const SectionPlan p =
+          plan_fixed(geo, two.section_width, two.section_height, grid, gradients, back_to_front);
+      fail("BufferTooSmall", "no section fits the buffers for this view: a {}x{} section: {}",
+           two.section_width, two.section_height, plan_shortfall(p, cfg));
+    }
+    sw = w;
+    sh = h;
+  }
+  SectionPlan p = plan_fixed(geo, sw, sh, grid, gradients, back_to_front);
+  const std::string shortfall = plan_shortfall(p, cfg);
+  if (!shortfall.empty()) {
+    ChipConfig a = cfg;
+    a.section_width = a.section_height = 0;
+    const auto [w, h] = choose_section(geo, a, grid, gradients, back_to_front);
+    fail(
+        "BufferTooSmall", "section {}x{}: {}; {}", sw, sh, shortfall,
+        w ? fmt::format("the largest section that fits is {}x{} (section.width/height: auto)", w, h)
+          : std::string("no section fits"));
+  }
+  p.auto_size = cfg.section_width == 0 || cfg.section_height == 0;
+  return p;
+}
+
+std::string plan_shortfall(const SectionPlan& p, const ChipConfig& cfg) {
   const int k1 = cfg.slabs_ahead + 1;
-  cfg.voxel_slice_sram().require(
-      std::uint64_t(k1) * p.max_slab_units * std::uint64_t(p.grid.unit_bytes) / 16,
-      std::to_string(k1) + " slabs of the largest section footprint (" +
-          std::to_string(p.max_slab_units) + " fetch units of " +
-          std::to_string(p.grid.unit_bytes) + " bytes each)");
-  cfg.zslice_sram().require(2 * p.max_slice_voxels,
-                            "two halves of the largest z-interpolated slice (" +
-                                std::to_string(p.max_slice_voxels) + " voxels each)");
+  const std::uint64_t vwords =
+      std::uint64_t(k1) * p.max_slab_units * std::uint64_t(p.grid.unit_bytes) / 16;
+  const rtl::Sram vs = cfg.voxel_slice_sram();
+  if (vwords > vs.words())
+    return vs.shortfall(vwords, std::to_string(k1) + " slabs of the largest section footprint (" +
+                                    std::to_string(p.max_slab_units) + " fetch units of " +
+                                    std::to_string(p.grid.unit_bytes) + " bytes each)");
+  const rtl::Sram zs = cfg.zslice_sram();
+  if (2 * p.max_slice_voxels > zs.words())
+    return zs.shortfall(2 * p.max_slice_voxels, "two halves of the largest z-interpolated slice (" +
+                                                    std::to_string(p.max_slice_voxels) +
+                                                    " voxels each)");
   // Each section uses one of the two sets, so one set must hold a section.
   if (p.max_rays > cfg.accumulator_rays)
-    fail("BufferTooSmall",
-         "one section of rays needs {} ray accumulators of SRAM 'ray accumulators', whose sets "
-         "hold {} each (buffers.accumulator_rays): short by {} rays",
-         p.max_rays, cfg.accumulator_rays, p.max_rays - cfg.accumulator_rays);
+    return fmt::format(
+        "one section of rays needs {} ray accumulators of SRAM 'ray accumulators', whose sets "
+        "hold {} each (buffers.accumulator_rays): short by {} rays",
+        p.max_rays, cfg.accumulator_rays, p.max_rays - cfg.accumulator_rays);
   if (cfg.check_slab_slots && p.max_slabs_per_slice > k1)
-    fail("BufferTooSmall",
-         "a slice reads {} slabs at once but the voxel slice buffer holds k+1 = {} "
-         "(buffers.slabs_ahead = {}): short by {} slabs",
-         p.max_slabs_per_slice, k1, cfg.slabs_ahead, p.max_slabs_per_slice - k1);
+    return fmt::format(
+        "a slice reads {} slabs at once but the voxel slice buffer holds k+1 = {} "
+        "(buffers.slabs_ahead = {}): short by {} slabs",
+        p.max_slabs_per_slice, k1, cfg.slabs_ahead, p.max_slabs_per_slice - k1);
+  return "";
 }
 
 }  // namespace vpsim::sequencer

@@ -28,6 +28,12 @@ struct FetchGrid {
   int unit_bytes = 16;
   int mini_blocks_per_unit = 1;
   int mini_block_bytes = 16;
+  int voxel_bytes = 2;
+  // Byte of voxel (vx, vy, vz) of a fetch unit (vx < unit_voxels[0], vy, vz < 2): mini-block
+  // vx / 2 of the unit, voxel (vx & 1) + 2 vy + 4 vz of the mini-block, little-endian words.
+  int byte_of(int vx, int vy, int vz) const {
+    return (vx >> 1) * mini_block_bytes + ((vx & 1) + 2 * vy + 4 * vz) * voxel_bytes;
+  }
 };
 FetchGrid make_fetch_grid(const std::array<int, 3>& dims, int voxel_bits, int burst_bytes);
 
@@ -45,6 +51,10 @@ struct SliceWork {
   int zs = 0;
   int slab_first = 0, slab_last = 0;  // slabs (indices into Section::slabs) it reads
   std::uint32_t voxels = 0;           // footprint voxels the z-interpolator produces
+  // The footprint: the permuted voxel cells (x_v, y_v inclusive) the slice's samples
+  // interpolate from, i.e. the records the z-interpolator makes (voxels = their count).
+  int x0 = 0, y0 = 0, x1 = -1, y1 = -1;
+  std::uint64_t inside = 0;  // inside sample positions of the section in this slice
 };
 
 struct Section {
@@ -53,6 +63,11 @@ struct Section {
   std::vector<SliceWork> slices;           // non-empty slices in processing order
   std::vector<SlabWork> slabs;             // in fetch order
   std::uint64_t leaped_slice_samples = 0;  // sample positions of skipped slices
+  // Per ray (row-major in the section): whether any slice has an inside sample of it. Rays
+  // that have none start the section with their termination bit set, so that the bitmap is
+  // full exactly when every ray that meets the volume has terminated.
+  std::vector<std::uint8_t> lit;
+  int lit_rays = 0;
   int rays() const { return (x1 - x0 + 1) * (y1 - y0 + 1); }
 };
 
@@ -62,17 +77,27 @@ struct SectionPlan {
   bool gradients = false;
   bool back_to_front = false;
   int sections_x = 0, sections_y = 0;
-  std::uint64_t max_slab_units = 0;    // largest slab footprint, fetch units
-  std::uint64_t max_slice_voxels = 0;  // largest z-interpolated slice
+  int section_width = 0, section_height = 0;  // rays
+  bool auto_size = false;                     // chosen by choose_section
+  std::uint64_t max_slab_units = 0;           // largest slab footprint, fetch units
+  std::uint64_t max_slice_voxels = 0;         // largest z-interpolated slice
   int max_slabs_per_slice = 0;
   int max_rays = 0;
   std::uint64_t slabs = 0, units = 0;  // totals over the frame
 };
 
+// The plan with sections of cfg.section_width x cfg.section_height rays; a size of 0 (auto)
+// is chosen by choose_section. A plan that does not fit the buffers is
+// Error("BufferTooSmall") naming the buffer, the shortfall and the largest section that fits.
 SectionPlan plan_sections(const SampleGeometry& geo, const ChipConfig& cfg, const FetchGrid& grid,
                           bool gradients, bool back_to_front);
 
-// Checks the plan against the buffer sizes of `cfg` (BufferTooSmall naming the buffer).
-void check_plan(const SectionPlan& plan, const ChipConfig& cfg);
+// The largest section (even sizes; the auto dimensions of cfg, both equal when both are auto)
+// whose plan fits the buffers for this view, voxel size and k; {0, 0} when none does.
+std::pair<int, int> choose_section(const SampleGeometry& geo, const ChipConfig& cfg,
+                                   const FetchGrid& grid, bool gradients, bool back_to_front);
+
+// What the plan needs beyond the buffer sizes of `cfg` ("" when it fits).
+std::string plan_shortfall(const SectionPlan& plan, const ChipConfig& cfg);
 
 }  // namespace vpsim::sequencer

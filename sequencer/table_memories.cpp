@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include "sequencer/host/datapath_setup.h"
 #include "sim/error.h"
 #include "sim/stats.h"
 
@@ -10,15 +11,13 @@ namespace vpsim::sequencer {
 TableMemories::TableMemories(const Scene& scene, const SceneUnits& u,
                              const pipelines::DatapathConfig& dp, const ChipConfig& cfg) {
   const int ports = cfg.pipelines;
-  const bool classify_first = scene.classification.order == ClassifyOrder::ClassifyFirst;
   auto add = [&](const std::string& key, const std::string& name, std::uint64_t capacity,
-                 int word_bytes, std::uint64_t need, std::uint64_t per_sample,
-                 std::uint64_t per_voxel, const std::string& what) {
-    TableMemory t{key, rtl::Sram(name, capacity, word_bytes, ports, 1), need, per_sample,
-                  per_voxel};
+                 int word_bytes, std::uint64_t need, const std::string& what) {
+    TableMemory t{key, rtl::Sram(name, capacity, word_bytes, ports, 1), need};
     t.sram.require(need, what);
     t.sram.occupancy(need);
     tables_.push_back(std::move(t));
+    return tables_.size() - 1;
   };
   // Classification: the scene's tables in leaf order; the one of more than 256 entries (at
   // most one) goes into the large SRAM, the others into the small ones.
@@ -47,33 +46,55 @@ TableMemories::TableMemories(const Scene& scene, const SceneUnits& u,
       large_used = true;
     else
       ++small;
-    add(key, name, cap, 5, need, classify_first ? 0 : 1, classify_first ? 1 : 0, what);
+    lut_table_[i] = add(key, name, cap, 5, need, what);
   }
   if (u.opacity_correction) {
     const std::uint64_t need = std::uint64_t{1} << dp.opacity_index_bits;
-    add("opacity_table", "opacity-correction table", std::uint64_t(cfg.opacity_entries), 2, need, 1,
-        0, fmt::format("the opacity-correction table (2^{} entries)", dp.opacity_index_bits));
+    opacity_table_ = add(
+        "opacity_table", "opacity-correction table", std::uint64_t(cfg.opacity_entries), 2, need,
+        fmt::format("the opacity-correction table (2^{} entries)", dp.opacity_index_bits));
   }
   if (u.magnitude) {
     const std::uint64_t need = std::uint64_t(dp.gm_table_size);
-    add("gm_table", "gradient-magnitude table", std::uint64_t(cfg.gm_entries), 2, need, 1, 0,
-        fmt::format("the gradient-magnitude modulation table ({} entries)", need));
+    gm_table_ = add("gm_table", "gradient-magnitude table", std::uint64_t(cfg.gm_entries), 2, need,
+                    fmt::format("the gradient-magnitude modulation table ({} entries)", need));
   }
   if (u.shading) {
     const std::uint64_t need = 6 * std::uint64_t(dp.rmap_size) * std::uint64_t(dp.rmap_size);
-    const std::uint64_t reads = dp.rmap_bilinear ? 4 : 1;
+    rmap_table_ = tables_.size();
     for (const char* m : {"diffuse", "specular"})
       add(fmt::format("rmap_{}", m), fmt::format("{} reflectance map", m),
-          std::uint64_t(cfg.rmap_entries), 2, need, reads, 0,
+          std::uint64_t(cfg.rmap_entries), 2, need,
           fmt::format("the {} reflectance map (6 faces of {}x{})", m, dp.rmap_size, dp.rmap_size));
   }
+  has_opacity_ = u.opacity_correction;
+  has_gm_ = u.magnitude;
+  has_rmap_ = u.shading;
 }
 
-std::uint64_t TableMemories::load() {
+std::uint64_t TableMemories::load(const DatapathSetup& host) {
   std::uint64_t words = 0;
-  for (TableMemory& t : tables_) {
-    t.sram.write(t.loaded);
-    words += t.loaded;
+  auto put = [&](std::size_t table, auto& dst, const auto& src) {
+    dst.assign(src.begin(), src.end());
+    tables_[table].sram.write(src.size());
+    words += src.size();
+  };
+  for (int l = 0; l < host.leaves; ++l) {
+    const pipelines::Classifier& c = l == 0 ? host.classifier : host.leaf_classifier[l - 1];
+    std::vector<pipelines::Rgba> entries(static_cast<std::size_t>(c.size()));
+    for (int i = 0; i < c.size(); ++i) entries[static_cast<std::size_t>(i)] = c.entry(i);
+    put(lut_table_[l], lut_[l], entries);
+  }
+  if (has_opacity_ && host.correct) put(opacity_table_, opacity_, host.opacity.table());
+  if (has_gm_ && host.need_magnitude) put(gm_table_, gm_, host.gmu.table());
+  if (has_rmap_ && host.shade) {
+    std::vector<std::int64_t> d, s;
+    for (const pipelines::Reflectance& r : host.rmap.texels()) {
+      d.push_back(r.kd);
+      s.push_back(r.ks);
+    }
+    put(rmap_table_, rmap_diffuse_, d);
+    put(rmap_table_ + 1, rmap_specular_, s);
   }
   return words;
 }

@@ -4,20 +4,22 @@
 // the two reflectance cube maps (emissive+diffuse and specular sums).
 //
 // Only the tables of the units the scene needs are built (SceneUnits); a scene table larger
-// than its SRAM is Error("BufferTooSmall") naming the table and the shortfall. Each table is
-// replicated per pipeline (one read port per pipeline), so lookups never stall; what the
-// model counts is the words the host loads and the lookups the samples make: per sample that
-// enters a pipeline, one word of each classification table (interpolate-first), of the
-// opacity-correction and modulation tables, and 4 words (bilinear) or 1 of each reflectance
-// map; classify-first classifies the voxels the z-interpolator reads, one lookup per table
-// and voxel.
+// than its SRAM is Error("BufferTooSmall") naming the table and the shortfall. The SRAMs hold
+// their words: the host writes the tables of its DatapathSetup into them before the frame
+// (load), and the datapath units read every entry they use from here, counted per lookup:
+// per sample, one word of each classification table (interpolate-first), of the
+// opacity-correction and modulation tables, and 4 texels (bilinear) or 1 of each reflectance
+// map; classify-first classifies each voxel the z-interpolator reads, one lookup per table.
+// Each table is replicated per pipeline (one read port per pipeline), so lookups never stall.
 #pragma once
 
 #include <cstdint>
 #include <string>
 #include <vector>
 
+#include "pipelines/classifier.h"
 #include "pipelines/datapath.h"
+#include "pipelines/reflectance_map.h"
 #include "rtl_models/sram.h"
 #include "sequencer/chip_config.h"
 #include "sim/scene.h"
@@ -28,34 +30,51 @@ class StatsRegistry;
 
 namespace vpsim::sequencer {
 
+struct DatapathSetup;
+
 struct TableMemory {
   std::string key;  // stats name: chip.sram.<key>
   rtl::Sram sram;
-  std::uint64_t loaded = 0;      // words the host writes per view
-  std::uint64_t per_sample = 0;  // words read per sample entering a pipeline
-  std::uint64_t per_voxel = 0;   // words read per voxel the z-interpolator reads
+  std::uint64_t loaded = 0;  // words the host writes per view
 };
 
 class TableMemories {
  public:
   TableMemories(const Scene& scene, const SceneUnits& units, const pipelines::DatapathConfig& dp,
                 const ChipConfig& cfg);
-  // Lookups of n samples entering the pipelines / n voxels read by the z-interpolator.
-  void samples(std::uint64_t n) {
-    for (TableMemory& t : tables_)
-      if (t.per_sample) t.sram.read(n * t.per_sample);
+  // The host's per-view load: writes the tables of `host` into their SRAMs; returns the words.
+  std::uint64_t load(const DatapathSetup& host);
+
+  // Lookups (one counted read each). Classification table of leaf l at index i.
+  const pipelines::Rgba& lut(int leaf, std::size_t i) {
+    const std::size_t l = static_cast<std::size_t>(leaf);
+    tables_[lut_table_[l]].sram.read(1);
+    return lut_[l][i];
   }
-  void voxels(std::uint64_t n) {
-    for (TableMemory& t : tables_)
-      if (t.per_voxel) t.sram.read(n * t.per_voxel);
+  std::int64_t opacity(std::size_t i) {
+    tables_[opacity_table_].sram.read(1);
+    return opacity_[i];
   }
-  // The host's per-view load (words written into every table).
-  std::uint64_t load();
+  std::int64_t gm(std::size_t i) {
+    tables_[gm_table_].sram.read(1);
+    return gm_[i];
+  }
+  // Texel i of both reflectance maps (emissive+diffuse sum, specular sum).
+  pipelines::Reflectance texel(std::size_t i) {
+    tables_[rmap_table_].sram.read(1);
+    tables_[rmap_table_ + 1].sram.read(1);
+    return {rmap_diffuse_[i], rmap_specular_[i]};
+  }
   const std::vector<TableMemory>& tables() const { return tables_; }
   void bind(StatsRegistry& r) const;
 
  private:
   std::vector<TableMemory> tables_;
+  std::size_t lut_table_[4] = {0, 0, 0, 0};  // tables_ index of each leaf's SRAM
+  std::size_t opacity_table_ = 0, gm_table_ = 0, rmap_table_ = 0;
+  bool has_opacity_ = false, has_gm_ = false, has_rmap_ = false;
+  std::vector<pipelines::Rgba> lut_[4];
+  std::vector<std::int64_t> opacity_, gm_, rmap_diffuse_, rmap_specular_;
 };
 
 }  // namespace vpsim::sequencer

@@ -20,6 +20,7 @@ enum class Cause : std::uint8_t {
   SectionSwitch,  // between sections (first slice not ready, no free accumulator set)
   Upstream,       // the unit before it has not produced yet
   Hazard,         // ray-accumulator read-after-write interlock
+  Terminated,     // the positions examined this cycle were of terminated rays
   Idle,
   Count
 };

@@ -1,40 +1,119 @@
 #include "sequencer/voxel_stepper.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
+#include <cstring>
+#include <iterator>
+
+#include "sim/error.h"
 
 namespace vpsim::sequencer {
 
 VoxelStepper::VoxelStepper(const ChipConfig& cfg, FrameState& f, memory::MemorySystem& mem,
                            const memory::BlockLayout& layout, Tick core_period_ps)
-    : period_ps_(core_period_ps), cfg_(cfg), f_(f), mem_(mem), layout_(layout) {
-  buffer = cfg.voxel_slice_sram();
+    : buffer(cfg.voxel_slice_sram(), "voxel stepper", "slab"),
+      period_ps_(core_period_ps),
+      cfg_(cfg),
+      f_(f),
+      mem_(mem),
+      layout_(layout) {
+  const std::uint64_t bb = mem.burst_bytes();
+  if (bb % 16 != 0 || bb > 64)
+    fail("BadParam",
+         "memory bursts of {} bytes: the voxel slice buffer is written in 16-byte words, so a "
+         "burst must be 16, 32, 48 or 64 bytes (memory.channel_width x memory.burst_length / 8)",
+         bb);
+  words_per_burst_ = static_cast<int>(bb / 16);
+  words_per_unit_ = f.plan->grid.unit_bytes / 16;
+  slot_owner_.assign(static_cast<std::size_t>(f.slots), 0);
+}
+
+void VoxelStepper::on_read(const BurstOwner& o, Tick ready_ps, const std::uint8_t* data) {
+  // Reads complete in the order the memory issued them (one latency for every read), so
+  // this is an append; a completion out of that order is inserted in its place.
+  Arrival a;
+  a.ready = ready_ps;
+  a.owner = o;
+  a.announced = false;
+  std::memcpy(a.data, data, mem_.burst_bytes());
+  if (arrivals_.empty() || arrivals_.back().ready <= ready_ps) {
+    arrivals_.push_back(a);
+    return;
+  }
+  auto it = arrivals_.end();
+  while (it != arrivals_.begin() && std::prev(it)->ready > ready_ps) --it;
+  arrivals_.insert(it, a);
 }
 
 void VoxelStepper::retire(Tick now_ps, bool& progress) {
+  // Fault: the slab's counters see an arrival one cycle before its words are written.
+  if (cfg_.faults.consume_burst_early)
+    for (Arrival& a : arrivals_) {
+      if (a.ready > now_ps + period_ps_) break;
+      if (a.announced) continue;
+      a.announced = true;
+      SlabState& s = f_.slabs[static_cast<std::size_t>(a.owner.slab)];
+      ++s.done;
+      s.ready_ps = now_ps;  // "readable" now, one cycle before the write
+    }
   int ports = cfg_.voxel_slice_write_ports;
   while (!arrivals_.empty() && arrivals_.front().ready <= now_ps) {
-    if (ports == 0) {  // arrived, but every write port is taken this cycle
-      ++write_port_waits;
-      break;
+    const Arrival& a = arrivals_.front();
+    SlabState& s = f_.slabs[static_cast<std::size_t>(a.owner.slab)];
+    if (s.dropped) {  // its section ended: discarded at the input, no write port used
+      ++bursts_discarded;
+    } else {
+      if (ports == 0) {  // arrived, but every write port is taken this cycle
+        ++write_port_waits;
+        break;
+      }
+      --ports;
+      const std::uint64_t slot = std::uint64_t(a.owner.slab) % f_.slots;
+      const std::uint32_t tag = std::uint32_t(a.owner.slab) + 1;
+      for (int j = 0; j < words_per_burst_; ++j) {
+        VoxelWord w;
+        std::memcpy(w.b, a.data + 16 * j, 16);
+        buffer.write(slot * f_.max_slab_words + a.owner.word + std::uint64_t(j), w, tag);
+      }
     }
-    --ports;
-    SlabState& s = f_.slabs[static_cast<std::size_t>(arrivals_.front().slab)];
-    ++s.done;
-    s.ready_ps = now_ps + period_ps_;  // written this cycle, readable from the next
+    if (!a.announced) {
+      ++s.done;
+      s.ready_ps = now_ps + period_ps_;  // written this cycle, readable from the next
+    }
     arrivals_.pop_front();
     --outstanding_;
     progress = true;
   }
 }
 
+// Slabs of sections that ended early: the one being fetched stops, unopened ones are skipped.
+bool VoxelStepper::skip_dropped() {
+  bool skipped = false;
+  while (next_slab_ < f_.slabs.size()) {
+    SlabState& s = f_.slabs[next_slab_];
+    if (!f_.section_ended[static_cast<std::size_t>(s.section)]) break;
+    s.dropped = true;
+    bursts_skipped += s.bursts - s.sent;
+    if (!slab_open_) {
+      ++slabs_skipped;
+      ++f_.slabs_started;  // no slot: its release only keeps the order
+    }
+    s.bursts = s.sent;  // nothing more to fetch; done when what was sent has arrived
+    slab_open_ = false;
+    ++next_slab_;
+    skipped = true;
+  }
+  return skipped;
+}
+
 bool VoxelStepper::tick(Cycle c, Tick now_ps) {
   (void)c;
   bool progress = false;
   retire(now_ps, progress);
-  const std::uint64_t slots = std::uint64_t(cfg_.slabs_ahead) + 1;
+  progress |= skip_dropped();
   Cycle mcycle = kNever;  // memory cycle of this edge, computed when first needed
   const int bpb = layout_.bursts_per_block();
-  const int unit_words = f_.plan->grid.unit_bytes / 16 > 0 ? f_.plan->grid.unit_bytes / 16 : 1;
   Cause cause = Cause::Idle;
   int issued = 0;
   while (issued < cfg_.voxel_issue_per_cycle && next_slab_ < f_.slabs.size()) {
@@ -42,26 +121,32 @@ bool VoxelStepper::tick(Cycle c, Tick now_ps) {
     const SlabWork& w = f_.plan->sections[static_cast<std::size_t>(s.section)]
                             .slabs[static_cast<std::size_t>(s.slab)];
     if (!slab_open_) {
-      if (started_ - f_.slabs_released >= slots) {
+      if (f_.slabs_started - f_.slabs_released >= f_.slots) {
         cause = Cause::BufferFull;
         break;
       }
-      ++started_;
+      ++f_.slabs_started;
       slab_open_ = true;
+      unit_ = 0;
       for (int a = 0; a < 3; ++a) cur_[a] = w.lo[a];
-      buffer.occupancy((started_ - f_.slabs_released) * f_.max_slab_words);
+      slot_owner_[next_slab_ % f_.slots] = std::uint32_t(next_slab_) + 1;
+      buffer.occupancy((f_.slabs_started - f_.slabs_released) * f_.max_slab_words);
     }
     if (outstanding_ >= std::uint64_t(cfg_.request_queue)) {
       cause = Cause::Memory;
       break;
     }
-    const std::uint64_t addr = layout_.burst_address(cur_[0], cur_[1], cur_[2], burst_);
+    std::uint64_t addr = layout_.burst_address(cur_[0], cur_[1], cur_[2], burst_);
+    if (cfg_.faults.fetch_address_bit >= 0)
+      addr ^= std::uint64_t{1} << cfg_.faults.fetch_address_bit;
     if (mcycle == kNever) mcycle = mem_.clock().cycle_at_or_after(now_ps);
     if (!mem_.send(addr, false, mcycle)) {
       cause = Cause::Memory;
       break;
     }
-    f_.burst_owner.push_back(static_cast<std::int32_t>(next_slab_));
+    f_.burst_owner.push_back(
+        {static_cast<std::int32_t>(next_slab_),
+         unit_ * std::uint32_t(words_per_unit_) + std::uint32_t(burst_ * words_per_burst_)});
     ++outstanding_;
     queue_high_water = std::max(queue_high_water, outstanding_);
     ++s.sent;
@@ -71,9 +156,9 @@ bool VoxelStepper::tick(Cycle c, Tick now_ps) {
     progress = true;
     if (++burst_ == bpb) {
       burst_ = 0;
+      ++unit_;
       ++units_fetched;
       mini_blocks_fetched += std::uint64_t(f_.plan->grid.mini_blocks_per_unit);
-      buffer.write(std::uint64_t(unit_words));
       if (++cur_[0] > w.hi[0]) {
         cur_[0] = w.lo[0];
         if (++cur_[1] > w.hi[1]) {
@@ -95,78 +180,8 @@ bool VoxelStepper::tick(Cycle c, Tick now_ps) {
 
 void VoxelStepper::describe(std::ostream& os) const {
   os << "    voxel stepper: slab " << next_slab_ << "/" << f_.slabs.size() << ", " << outstanding_
-     << "/" << cfg_.request_queue << " bursts outstanding, " << (started_ - f_.slabs_released)
-     << "/" << (cfg_.slabs_ahead + 1) << " slab slots used, last " << cause_name(last_) << "\n";
-}
-
-ZInterpolator::ZInterpolator(const ChipConfig& cfg, FrameState& f, rtl::Sram& voxels,
-                             TableMemories& tables)
-    : cfg_(cfg), f_(f), voxels_(voxels), tables_(tables) {
-  buffer = cfg.zslice_sram();
-  // A 16-byte word holds 16 / b voxels of b bytes, two along z: 8 / b columns.
-  const int voxel_bytes = std::max(1, f.plan->grid.mini_block_bytes / 8);
-  columns_per_word_ = std::uint32_t(std::max(1, 8 / voxel_bytes));
-}
-
-bool ZInterpolator::tick(Cycle c, Tick now_ps) {
-  Cause cause = Cause::Idle;
-  bool progress = false;
-  if (remaining_ == 0 && next_ < f_.slices.size()) {
-    const SliceRef& r = f_.slices[next_];
-    bool ready = true;
-    for (int s = r.first_slab; s <= r.last_slab && ready; ++s)
-      ready = f_.slabs[static_cast<std::size_t>(s)].resident(now_ps);
-    if (f_.zslices.size() >= 2) {
-      cause = Cause::BufferFull;
-    } else if (!ready) {
-      cause = r.slice == 0 ? Cause::SectionSwitch : Cause::Memory;
-    } else {
-      const SliceWork& w = f_.plan->sections[static_cast<std::size_t>(r.section)]
-                               .slices[static_cast<std::size_t>(r.slice)];
-      cur_voxels_ = w.voxels;
-      const std::uint64_t words = (std::uint64_t(w.voxels) + columns_per_word_ - 1) /
-                                  columns_per_word_ * std::uint64_t(r.last_slab - r.first_slab + 1);
-      voxels_.read(words);
-      const std::uint64_t compute = (w.voxels + std::uint64_t(cfg_.zinterp_voxels_per_cycle) - 1) /
-                                    std::uint64_t(cfg_.zinterp_voxels_per_cycle);
-      const std::uint64_t ports = voxels_.read_cycles(words);
-      if (ports > compute) port_limited_cycles += ports - compute;
-      remaining_ = std::max<std::uint64_t>({compute, ports, 1});
-    }
-  }
-  if (remaining_ > 0) {
-    cause = Cause::Busy;
-    progress = true;
-    if (--remaining_ == 0) finish(c);
-  }
-  cycles.add(cause);
-  last_ = cause;
-  return progress;
-}
-
-void ZInterpolator::finish(Cycle c) {
-  const SliceRef& r = f_.slices[next_];
-  f_.zslices.push_back(c + 1);
-  buffer.write(cur_voxels_);
-  buffer.occupancy(std::uint64_t(cur_voxels_) * f_.zslices.size());
-  ++slices_made;
-  voxels_made += cur_voxels_;
-  tables_.voxels(2 * std::uint64_t(cur_voxels_));  // two voxel planes per output voxel
-  // Release the slabs no later slice of this section reads (fetch order = release order).
-  const Section& sec = f_.plan->sections[static_cast<std::size_t>(r.section)];
-  while (f_.slabs_released < f_.slabs.size()) {
-    const SlabState& s = f_.slabs[f_.slabs_released];
-    if (s.section > r.section) break;
-    if (s.section == r.section && sec.slabs[static_cast<std::size_t>(s.slab)].last_use > r.slice)
-      break;
-    ++f_.slabs_released;
-  }
-  ++next_;
-}
-
-void ZInterpolator::describe(std::ostream& os) const {
-  os << "    z-interpolator: slice " << next_ << "/" << f_.slices.size() << ", " << remaining_
-     << " cycles left, " << f_.zslices.size() << "/2 z-slice halves full, last "
+     << "/" << cfg_.request_queue << " bursts outstanding, "
+     << (f_.slabs_started - f_.slabs_released) << "/" << f_.slots << " slab slots used, last "
      << cause_name(last_) << "\n";
 }
 

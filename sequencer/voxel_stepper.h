@@ -1,21 +1,20 @@
 // VoxelStepper — reads the voxel slabs of every section, in the plan's fetch order, through
 // the board memory into the voxel slice buffer, up to k+1 slabs resident or in flight.
 // Each core cycle it sends up to issue_per_cycle read bursts, bounded by its request queue
-// (outstanding bursts) and the channel queues (back-pressure). A burst whose last beat has
-// left the DDR data bus is written into the voxel slice buffer through one of its write
-// ports (voxel_slice_write_ports per cycle, in arrival order; the rest wait) and is readable
-// from the next cycle.
+// (outstanding bursts) and the channel queues (back-pressure). Slab i goes into slot
+// i mod (k+1) (slabs are released in fetch order, so that slot is free). A burst's bytes are
+// those the board memory returns when the DDR model completes the read; once its last beat has
+// left the data bus the burst is written into its words of the slot through one of the
+// buffer's write ports (voxel_slice_write_ports per cycle, in arrival order; the rest wait)
+// and is readable from the next cycle. A slab is resident when its last burst is written.
 //
-// ZInterpolator — the VoxelStepper's compute half: for each slice in processing order, once
-// its slabs are resident and a z-slice buffer half is free, produces the z-interpolated slice
-// in max(ceil(voxels / voxels_per_cycle), ceil(words / voxel_slice_read_ports)) cycles, where
-// words are the voxel slice buffer words it reads (the footprint's columns, per slab the
-// slice touches), then releases the slabs no later slice needs.
+// Sections ended early (every ray terminated, FrameState::section_ended): their slabs not yet
+// opened are skipped, and a slab being fetched stops sending; bursts already sent complete on
+// the DDR bus and are discarded at the chip's input (not written), and the slot is freed once
+// the last of them has arrived.
 #pragma once
 
 #include <deque>
-#include <functional>
-#include <iterator>
 #include <ostream>
 #include <vector>
 
@@ -24,8 +23,8 @@
 #include "rtl_models/sram.h"
 #include "sequencer/chip_config.h"
 #include "sequencer/frame_state.h"
-#include "sequencer/table_memories.h"
 #include "sequencer/unit_cycles.h"
+#include "sequencer/z_interpolator.h"
 
 namespace vpsim::sequencer {
 
@@ -35,75 +34,48 @@ class VoxelStepper {
                const memory::BlockLayout& layout, Tick core_period_ps);
   // One core cycle at time now_ps; true if a burst was sent or data arrived.
   bool tick(Cycle c, Tick now_ps);
-  // A read burst of slab `slab` completes at `ready_ps` (from the memory callback).
-  void on_read(int slab, Tick ready_ps) {
-    // Reads complete in the order the memory issued them (one latency for every read), so
-    // this is an append; a completion out of that order is inserted in its place.
-    if (arrivals_.empty() || arrivals_.back().ready <= ready_ps) {
-      arrivals_.push_back({ready_ps, slab});
-      return;
-    }
-    auto it = arrivals_.end();
-    while (it != arrivals_.begin() && std::prev(it)->ready > ready_ps) --it;
-    arrivals_.insert(it, {ready_ps, slab});
-  }
+  // A read burst of slab `o.slab` completes at `ready_ps` with `data` (burst_bytes bytes;
+  // from the memory callback, which reports the burst when its column command issues).
+  void on_read(const BurstOwner& o, Tick ready_ps, const std::uint8_t* data);
   bool done() const { return next_slab_ >= f_.slabs.size() && outstanding_ == 0; }
   std::uint64_t outstanding() const { return outstanding_; }
   Cause last() const { return last_; }
   void describe(std::ostream& os) const;
+  const std::vector<std::uint32_t>& slot_owner() const { return slot_owner_; }
+  void set_errors(rtl::ModelErrors* e) { buffer.set_errors(e); }
+  void set_clock(const Cycle* now) { buffer.set_clock(now); }
 
   UnitCycles cycles;
   std::uint64_t bursts_read = 0, units_fetched = 0, mini_blocks_fetched = 0, bytes_read = 0;
   std::uint64_t queue_high_water = 0;
   std::uint64_t write_port_waits = 0;  // cycles an arrived burst waited for a write port
-  rtl::Sram buffer;
+  // Early termination: slabs never fetched, bursts never sent, bursts discarded on arrival.
+  std::uint64_t slabs_skipped = 0, bursts_skipped = 0, bursts_discarded = 0;
+  rtl::DataSram<VoxelWord> buffer;  // the voxel slice buffer: k+1 slab slots
 
  private:
+  struct Arrival {
+    Tick ready;
+    BurstOwner owner;
+    bool announced;  // its slab's counters already include it (the early-consume fault)
+    std::uint8_t data[64];
+  };
   void retire(Tick now_ps, bool& progress);
+  bool skip_dropped();
   Tick period_ps_ = 1;
   const ChipConfig& cfg_;
   FrameState& f_;
   memory::MemorySystem& mem_;
   const memory::BlockLayout& layout_;
   std::size_t next_slab_ = 0;
-  std::uint64_t started_ = 0;  // slabs whose fetch has begun
-  bool slab_open_ = false;     // the slab at next_slab_ holds a buffer slot
-  int cur_[3] = {0, 0, 0};     // next fetch unit of the slab being fetched
+  bool slab_open_ = false;  // the slab at next_slab_ holds a buffer slot
+  int cur_[3] = {0, 0, 0};  // next fetch unit of the slab being fetched
   int burst_ = 0;
+  std::uint32_t unit_ = 0;  // fetch units of the open slab sent so far
+  int words_per_burst_ = 1, words_per_unit_ = 1;
   std::uint64_t outstanding_ = 0;
-  struct Arrival {
-    Tick ready;
-    int slab;
-  };
-  std::deque<Arrival> arrivals_;  // by ready time
-  Cause last_ = Cause::Idle;
-};
-
-class ZInterpolator {
- public:
-  // Reads `voxels` (the voxel slice buffer) for its words; classify-first, the voxels it
-  // reads are looked up in `tables`.
-  ZInterpolator(const ChipConfig& cfg, FrameState& f, rtl::Sram& voxels, TableMemories& tables);
-  bool tick(Cycle c, Tick now_ps);
-  bool done() const { return next_ >= f_.slices.size() && remaining_ == 0; }
-  Cause last() const { return last_; }
-  void describe(std::ostream& os) const;
-
-  UnitCycles cycles;
-  std::uint64_t slices_made = 0, voxels_made = 0;
-  std::uint64_t port_limited_cycles = 0;  // cycles added by the voxel slice buffer's read ports
-  rtl::Sram buffer;
-
- private:
-  void finish(Cycle c);
-  const ChipConfig& cfg_;
-  FrameState& f_;
-  rtl::Sram& voxels_;
-  TableMemories& tables_;
-  std::uint32_t columns_per_word_ = 4;  // voxel columns (x, y) of one buffer word
-  std::size_t next_ = 0;                // next slice to start
-  std::uint64_t remaining_ = 0;
-  std::uint32_t cur_voxels_ = 0;
+  std::deque<Arrival> arrivals_;           // by ready time
+  std::vector<std::uint32_t> slot_owner_;  // per slot: 1 + the slab fetched into it (0: none)
   Cause last_ = Cause::Idle;
 };
 

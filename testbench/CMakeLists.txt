@@ -29,7 +29,7 @@ target_link_libraries(vpsim_functional PUBLIC vpsim_sim vpsim_pipelines vpsim_se
 
 # cycle/: the cycle-accurate chip run (--mode cycle).
 vpsim_folder_library(vpsim_cycle cycle)
-target_link_libraries(vpsim_cycle PUBLIC vpsim_sequencer vpsim_sim CLI11::CLI11)
+target_link_libraries(vpsim_cycle PUBLIC vpsim_sequencer vpsim_functional vpsim_golden vpsim_sim CLI11::CLI11)
 # cycle/check/: identity checks of the cycle model against the functional one (tests only).
 vpsim_folder_library(vpsim_cycle_check cycle/check)
 target_link_libraries(vpsim_cycle_check PUBLIC vpsim_cycle vpsim_functional vpsim_scene GTest::gtest)

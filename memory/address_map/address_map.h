@@ -26,7 +26,7 @@ struct DramAddr {
 
 struct MapGeometry {
   int channels = 8;
-  int banks = 4, rows = 8192, columns = 512;
+  int banks = 4, rows = 8192, columns = 1024;
   int bytes_per_column = 2;  // bus width in bytes
   int burst_length = 8;
   std::uint64_t burst_bytes() const {

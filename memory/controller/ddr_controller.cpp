@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cstring>
 
 #include "memory/memory_system.h"
 #include "sim/error.h"
@@ -24,6 +25,7 @@ DdrController::DdrController(int channel, const DdrPart& part, int burst_length,
       prio_other_(sched_->priority(false)),
       hits_(static_cast<std::size_t>(part.banks), 0),
       write_hits_(static_cast<std::size_t>(part.banks), 0),
+      burst_bytes_(std::uint64_t(part.bytes_per_beat()) * std::uint64_t(burst_length)),
       refresh_due_(cfg.refresh ? static_cast<Cycle>(part.trefi) : kNever) {
   if (cfg.queue_depth < 1) fail("BadParam", "queue depth {} < 1", cfg.queue_depth);
   slots_.resize(depth_);
@@ -36,7 +38,19 @@ DdrController::DdrController(int channel, const DdrPart& part, int burst_length,
 void DdrController::admit(int slot, Cycle now) {
   const MemRequest& r = slots_[static_cast<std::size_t>(slot)].req;
   occupancy(now);
-  bank_q_[static_cast<std::size_t>(r.loc.bank)].push_back(slot);
+  const auto b = static_cast<std::size_t>(r.loc.bank);
+  auto& q = bank_q_[b];
+  // Same-burst order: only a queue holding requests of the other kind can hold one to this
+  // burst (a read-only stream never looks). A newcomer that waits is no candidate: the plan
+  // is made afresh at the next tick.
+  if (r.write) {
+    if (count_ != writes_queued_) [[unlikely]]
+      plan_dirty_ |= order_after_older(slot);
+    ++writes_queued_;
+  } else if (writes_queued_ != 0) [[unlikely]] {
+    plan_dirty_ |= order_after_older(slot);
+  }
+  q.push_back(slot);
   ++count_;
   c_.queue_max = std::max<std::uint64_t>(c_.queue_max, count_);
   const bool hit = dev_.open_row(r.loc.bank) == r.loc.row;
@@ -58,6 +72,48 @@ void DdrController::admit(int slot, Cycle now) {
     consider(slot, cmd, at, h ? prio_hit_ : prio_other_);
   }
   next_ = plan_dirty_ ? now : std::min(next_, plan_.at);
+}
+
+bool DdrController::order_after_older(int slot) {
+  Entry& e = slots_[static_cast<std::size_t>(slot)];
+  for (int s : bank_q_[static_cast<std::size_t>(e.req.loc.bank)]) {
+    Entry& o = slots_[static_cast<std::size_t>(s)];
+    if (o.req.write != e.req.write && same_burst(o.req, e.req)) {
+      o.holds = true;
+      ++e.waits;
+    }
+  }
+  return e.waits != 0;
+}
+
+void DdrController::release_younger(std::size_t i) {
+  Entry& e = slots_[i];
+  for (int s : bank_q_[static_cast<std::size_t>(e.req.loc.bank)]) {
+    Entry& y = slots_[static_cast<std::size_t>(s)];
+    if (y.seq > e.seq && y.req.write != e.req.write && same_burst(y.req, e.req)) --y.waits;
+  }
+  e.holds = false;  // the slot is free again
+}
+
+void DdrController::attach_store(BoardStore* store) {
+  if (count_ != 0)
+    fail("BadRequest", "channel {}: a board store attached with {} requests queued", channel_,
+         count_);
+  store_ = store;
+  wdata_.assign(store ? depth_ * burst_bytes_ : 0, 0);
+}
+
+void DdrController::capture(int slot, const std::uint8_t* data) {
+  if (!store_) fail("NoStore", "channel {}: write data sent without a board store", channel_);
+  std::memcpy(&wdata_[static_cast<std::size_t>(slot) * burst_bytes_], data, burst_bytes_);
+}
+
+const std::uint8_t* DdrController::transfer(std::size_t i, Cycle t) {
+  const MemRequest& r = slots_[i].req;
+  if (r.write) return store_->write_burst(r.addr, &wdata_[i * burst_bytes_]);
+  const std::uint8_t* p = store_->read_burst(r.addr);
+  if (!p) store_->fail_unwritten(r.addr, fmt::format("read id {} at memory cycle {}", r.id, t));
+  return p;
 }
 
 void DdrController::trace(Cycle t, DdrCmd cmd, int bank, int row, int col) {
@@ -136,13 +192,15 @@ void DdrController::replan(Cycle from) {
       other = q[0];
     } else {
       const bool any_other = nh < static_cast<int>(q.size());
+      // A hit waiting for an older request to its burst is not a candidate.
       for (int s : q) {
-        const MemRequest& r = slots_[static_cast<std::size_t>(s)].req;
+        const Entry& e = slots_[static_cast<std::size_t>(s)];
+        const MemRequest& r = e.req;
         if (r.loc.row != open) {
           if (other < 0) other = s;
         } else if (r.write) {
-          if (wr < 0) wr = s;
-        } else if (rd < 0) {
+          if (wr < 0 && e.waits == 0) wr = s;
+        } else if (rd < 0 && e.waits == 0) {
           rd = s;
         }
         if ((other >= 0 || !any_other) && (rd >= 0 || nh == nw) && (wr >= 0 || nw == 0)) break;
@@ -232,7 +290,13 @@ void DdrController::issue(std::size_t i, DdrCmd cmd, Cycle t) {
   c_.latency_max_half = std::max(c_.latency_max_half, lat);
   const std::uint64_t bin = ((lat + 1) / 2) / ChannelCounters::kLatencyBin;
   ++c_.latency_hist[std::min<std::size_t>(bin, c_.latency_hist.size() - 1)];
-  if (on_done_) on_done_({e.req.id, e.req.addr, e.req.write, e.req.arrive, done});
+  const std::uint8_t* data = nullptr;
+  if (store_) [[unlikely]]
+    data = transfer(i, t);
+  if (on_done_) on_done_({e.req.id, e.req.addr, e.req.write, e.req.arrive, done, data});
+  writes_queued_ -= e.req.write;
+  if (e.holds) [[unlikely]]
+    release_younger(i);
   occupancy(t);
   auto& q = bank_q_[b];
   q.erase(std::find(q.begin(), q.end(), static_cast<int>(i)));
@@ -259,9 +323,10 @@ void DdrController::describe(std::ostream& os) const {
     for (int s : q) live.push_back(&slots_[static_cast<std::size_t>(s)]);
   std::sort(live.begin(), live.end(), [](auto* a, auto* b) { return a->seq < b->seq; });
   for (const Entry* e : live)
-    os << fmt::format("      id {} 0x{:x} {} bank {} row {} col {} arrived {}\n", e->req.id,
+    os << fmt::format("      id {} 0x{:x} {} bank {} row {} col {} arrived {}{}\n", e->req.id,
                       e->req.addr, e->req.write ? "WRITE" : "READ", e->req.loc.bank, e->req.loc.row,
-                      e->req.loc.column, e->req.arrive);
+                      e->req.loc.column, e->req.arrive,
+                      e->waits ? fmt::format(", waits for {} older to its burst", e->waits) : "");
 }
 
 }  // namespace vpsim::memory

@@ -8,6 +8,14 @@
 // due every tREFI; it takes priority, closing open rows with PRECHARGE ALL first. The scheduler and
 // row policy are swappable by name.
 //
+// Same-burst order: a request never overtakes an older queued request of the other kind
+// (read vs write) to the same burst, whatever the scheduler, so reads after writes return
+// the written data and reads before writes the old data.
+//
+// Data (optional, attach_store()): a write's burst is captured at enqueue into a slot array
+// beside the queue and committed to the BoardStore when its column command issues; a read
+// takes the burst as stored at that moment. Completion::data points at the bytes.
+//
 // Event-driven: tick(t) does nothing unless t >= next_event(); a channel with an empty
 // queue sleeps until its next refresh. Counters are plain integers (bind_stats()).
 #pragma once
@@ -23,6 +31,7 @@
 #include "memory/controller/row_policy.h"
 #include "memory/controller/scheduler.h"
 #include "memory/ddr/ddr_device.h"
+#include "memory/store/board_store.h"
 
 namespace vpsim {
 class StatsRegistry;
@@ -43,6 +52,9 @@ struct Completion {
   bool write;
   Cycle arrive;
   std::uint64_t done_half;  // half clock at which the burst has left the data bus
+  // With a BoardStore: the burst's bytes (read: as read from the store when the column
+  // command issued; write: as written). Valid only during the callback. Else nullptr.
+  const std::uint8_t* data = nullptr;
 };
 
 struct ChannelCounters {
@@ -75,10 +87,13 @@ class DdrController {
   bool full() const { return count_ >= depth_; }
   std::size_t queued() const { return count_; }
   bool busy() const { return count_ != 0; }
+  // Requests served (left the queue) so far.
+  std::uint64_t served() const { return c_.reads + c_.writes; }
 
   // Accepts a decoded request at cycle `now` (its arrival). False when the queue is full.
   // Inline, so that the caller's request goes from registers straight into its slot.
-  bool enqueue(const MemRequest& r, Cycle now) {
+  // `data`: a write's burst (burst_bytes()), copied now; only with a store attached.
+  bool enqueue(const MemRequest& r, Cycle now, const std::uint8_t* data = nullptr) {
     if (full()) {
       ++c_.queue_full_refusals;
       return false;
@@ -95,6 +110,8 @@ class DdrController {
     e.req.write = r.write;
     e.seq = seq_++;
     e.needed_act = e.needed_pre = false;
+    if (data) [[unlikely]]
+      capture(slot, data);
     admit(slot, now);
     return true;
   }
@@ -110,6 +127,11 @@ class DdrController {
   }
   // Command trace: "cycle command channel bank row column" per command.
   void set_command_trace(std::ostream* os) { cmd_trace_ = os; }
+  // Data: writes carry their bytes (enqueue's `data`), committed to `store` at their column
+  // command; reads take theirs from it. Requests must then be burst-aligned. Attach while
+  // the queue is empty; nullptr detaches.
+  void attach_store(BoardStore* store);
+  std::uint64_t burst_bytes() const { return burst_bytes_; }
 
   const DdrDevice& device() const { return dev_; }
   const ChannelCounters& counters() const { return c_; }
@@ -131,6 +153,10 @@ class DdrController {
     MemRequest req;
     std::uint64_t seq = 0;  // arrival order
     bool needed_act = false, needed_pre = false;
+    // Same-burst order: older queued requests of the other kind to this burst (this one
+    // waits while any remain), and whether younger ones wait for this one.
+    bool holds = false;
+    std::uint16_t waits = 0;
   };
   struct Plan {
     int slot = -1;  // request to serve, -1 when the queue is empty
@@ -145,6 +171,17 @@ class DdrController {
   };
   // Queues the request just stored in `slot` and updates the plan (enqueue()'s slow part).
   void admit(int slot, Cycle now);
+  // Same-burst order: counts the older requests the newcomer in `slot` must wait for (true
+  // if any), and at issue releases the younger ones that waited for slot `i`.
+  bool order_after_older(int slot);
+  void release_younger(std::size_t i);
+  bool same_burst(const MemRequest& a, const MemRequest& b) const {
+    return ((a.addr ^ b.addr) & ~(burst_bytes_ - 1)) == 0;
+  }
+  // Data: copies a write's burst into the slot array; moves a column command's burst to or
+  // from the store (returns the bytes for the completion).
+  void capture(int slot, const std::uint8_t* data);
+  const std::uint8_t* transfer(std::size_t i, Cycle t);
   bool refresh_step(Cycle t);
   // Next command of the request in `slot` and the cycle it can issue (>= from).
   void candidate(int slot, Cycle from, DdrCmd& cmd, Cycle& at, bool& hit) const;
@@ -180,8 +217,12 @@ class DdrController {
   std::uint64_t seq_ = 0;
   Plan plan_;
   bool plan_dirty_ = false;
-  std::vector<int> hits_;        // per bank: queued requests hitting the open row
-  std::vector<int> write_hits_;  // ... of which writes
+  std::vector<int> hits_;          // per bank: queued requests hitting the open row
+  std::vector<int> write_hits_;    // ... of which writes
+  std::size_t writes_queued_ = 0;  // of count_ (same-burst order checks)
+  std::uint64_t burst_bytes_;
+  BoardStore* store_ = nullptr;
+  std::vector<std::uint8_t> wdata_;  // per slot: a queued write's burst (with a store)
   Cycle next_ = kNever;
   Cycle refresh_due_;
   Cycle occ_t_ = 0;

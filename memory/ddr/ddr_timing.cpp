@@ -62,7 +62,8 @@ DdrPart ddr_part_from_params(const Params& p) {
   part.rows = g.get<int>("rows", part.rows, {"rows per bank (power of two)", "rows", 1, 1 << 20});
   part.columns =
       g.get<int>("columns", part.columns,
-                 {"columns per row (power of two; 1024 for 512 Mb x16)", "columns", 8, 1 << 16});
+                 {"columns per row (power of two; 512 for a 256 Mb x16 part's 1 KB page)",
+                  "columns", 8, 1 << 16});
   if (part.cl_half < 2) fail("BadParam", "CL_half {} is below 1 clock", part.cl_half);
   return part;
 }

@@ -31,7 +31,9 @@ struct DdrPart {
   int trcd = 2, trp = 2, tras = 6, trc = 8, trfc = 10, trrd = 2, twr = 2, tmrd = 2;
   int twtr = 1, tccd = 1, wl = 1;  // write latency: 1 tCK on DDR1
   int trefi = 1040;
-  int banks = 4, rows = 8192, columns = 512, width_bits = 16;
+  // Geometry of the 512 Mb x16 part (MT46V32M16): 4 banks x 8192 rows x 1024 columns, a
+  // 2 KB page, 64 MiB per channel (the 256 Mb part has 512 columns, a 1 KB page).
+  int banks = 4, rows = 8192, columns = 1024, width_bits = 16;
 
   int cl_ceil() const { return (cl_half + 1) / 2; }
   int bytes_per_beat() const { return width_bits / 8; }

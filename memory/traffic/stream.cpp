@@ -1,24 +1,34 @@
 #include "memory/traffic/stream.h"
 
+#include <vector>
+
 #include "sim/error.h"
 
 namespace vpsim::memory {
 
-StreamResult run_stream(MemorySystem& mem, Pattern& pattern, Cycle start) {
+StreamResult run_stream(MemorySystem& mem, Pattern& pattern, Cycle start,
+                        const WriteData& write_data) {
   StreamResult r;
   r.start = start;
   std::uint64_t addr = 0;
   bool write = false;
-  bool have = pattern.next(addr, write);
+  std::vector<std::uint8_t> buf(write_data ? mem.burst_bytes() : 0);
+  const std::uint8_t* data = write_data ? buf.data() : nullptr;
+  auto next = [&] {
+    const bool h = pattern.next(addr, write);
+    if (h && write && data) write_data(addr, buf.data());
+    return h;
+  };
+  bool have = next();
   DeadlockDetector dd(1000000);
   dd.watch(&mem);
   Cycle t = start;
   while (have || mem.busy()) {
     bool sent = false;
-    while (have && mem.send(addr, write, t)) {
+    while (have && mem.send(addr, write, t, data)) {
       ++r.requests;
       sent = true;
-      have = pattern.next(addr, write);
+      have = next();
     }
     bool progress = mem.tick(t) || sent;
     dd.observe(progress, mem.clock().time_of(t));

@@ -18,8 +18,10 @@
 // Arbitration per bank and cycle: the oldest requesting token (lowest issue number) wins.
 // Per cycle, advance() first moves every pipeline (retiring the tokens that leave the
 // compositor), then the caller may issue() into each pipeline whose input register is free.
-// The pipeline holds tokens, not data: the arithmetic is the datapath payload's, done at
-// issue; the token carries what the compositor stage must apply at retire time.
+// Data: a token names its entry of the caller's sample register file. When a token moves
+// into the first register of stage s >= 1, advance() calls enter(s, token): the caller runs
+// stage s's function there, on the data the earlier stages produced (stage 0's function runs
+// at issue). A token enters the compositor only when its accumulator read is granted.
 #pragma once
 
 #include <cstdint>
@@ -35,14 +37,18 @@ struct StageSpec {
 };
 
 // A sample in flight. `ray` and `set` name its ray accumulator; `bank` its SRAM bank;
-// `flags` is carried to retirement untouched (the caller's: e.g. "ray terminated").
-// (No character-typed members: stores through them would alias everything for the optimiser.)
+// `data` names the caller's register file entry holding the sample's data (the values the
+// stage registers carry); `stage` is the last stage whose function has run on it; `flags`
+// is the caller's. (No character-typed members: stores through them would alias everything
+// for the optimiser.)
 struct Token {
   std::uint64_t seq = 0;  // issue order (arbitration priority: lower is older)
   std::uint32_t ray = 0;
   std::uint32_t bank = 0;
   std::uint32_t set = 0;
   std::uint32_t flags = 0;
+  std::uint32_t data = 0;
+  std::uint32_t stage = 0;
 };
 
 struct PipelineCounters {
@@ -64,16 +70,18 @@ class TimedPipelines {
   const std::vector<StageSpec>& stages() const { return stages_; }
 
   // One cycle: calls retire(token) for each token leaving the compositor, grants the
-  // accumulator read ports, moves every register that can move. Afterwards can_accept(p)
-  // says whether pipeline p's input register is free this cycle.
-  template <class Retire>
-  void advance(Retire&& retire);
+  // accumulator read ports, moves every register that can move, and calls enter(s, token)
+  // for each token that moved into the first register of stage s (s >= 1). Afterwards
+  // can_accept(p) says whether pipeline p's input register is free this cycle.
+  template <class Enter, class Retire>
+  void advance(Enter&& enter, Retire&& retire);
   bool can_accept(int p) const { return pipe_[static_cast<std::size_t>(p)].accept; }
   // Puts a token into pipeline p's input register (only after advance() and if can_accept).
   void issue(int p, const Token& t) {
     Slot& in = slot(p, 0);
     if (!can_accept(p) || in.valid) overrun(p);
     in.t = t;
+    in.t.stage = 0;
     in.valid = true;
     ++in_flight_;
     ++c_[static_cast<std::size_t>(p)].entered;
@@ -112,7 +120,7 @@ class TimedPipelines {
   // registers before it up to the nearest bubble; returns whether the input is free.
   bool hold(int p);
 
-  int n_ = 0, depth_ = 0, banks_ = 1;
+  int n_ = 0, depth_ = 0, banks_ = 1, stages_n_ = 0;
   int wait_reg_ = 0;  // the last register before the compositor (-1: compositor is first)
   std::vector<StageSpec> stages_;
   std::vector<int> stage_first_;  // first register of each stage
@@ -126,8 +134,8 @@ class TimedPipelines {
   std::uint64_t in_flight_ = 0;
 };
 
-template <class Retire>
-void TimedPipelines::advance(Retire&& retire) {
+template <class Enter, class Retire>
+void TimedPipelines::advance(Enter&& enter, Retire&& retire) {
   if (in_flight_ == 0) {  // nothing moves; every input register is free
     for (auto& ps : pipe_) ps.accept = true;
     return;
@@ -162,16 +170,27 @@ void TimedPipelines::advance(Retire&& retire) {
       ++c_[pi].retired;
       retire(out.t);
     }
+    bool held = false;
     if (conflict) {
       const Slot& w = ring[index(p, wait_reg_)];
       if (w.valid && bank_winner_[w.t.bank] != p) {
         ps.accept = hold(p);
-        continue;
+        held = true;
       }
     }
-    // Every register moves on: rotate the ring; the freed last register becomes the input.
-    ps.head = next_head;
-    ps.accept = true;
+    if (!held) {
+      // Every register moves on: rotate the ring; the freed last register becomes the input.
+      ps.head = next_head;
+      ps.accept = true;
+    }
+    // Tokens now in the first register of a later stage than they have seen enter it.
+    for (int s = 1; s < stages_n_; ++s) {
+      Slot& r = ring[index(p, stage_first_[static_cast<std::size_t>(s)])];
+      if (r.valid && r.t.stage < static_cast<std::uint32_t>(s)) {
+        r.t.stage = static_cast<std::uint32_t>(s);
+        enter(s, r.t);
+      }
+    }
   }
 }
 

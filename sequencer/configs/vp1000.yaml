@@ -3,8 +3,8 @@
 pipelines: 4              # one sample per cycle each
 core_mhz: 250
 section:
-  width: 32               # rays along x_s (even)
-  height: 32              # rays along y_s (even)
+  width: auto             # rays along x_s (even), or auto: the largest section that fits
+  height: auto            # rays along y_s (even), or auto
 buffers:
   voxel_slice_bytes: 163840   # k+1 slabs of a section's footprint
   slabs_ahead: 3              # k

@@ -35,10 +35,6 @@ struct FilterRegisters {
   std::int64_t gm_lo = 0, gm_hi = 0;        // relative gradient magnitude u (16 fraction bits)
   std::int64_t alpha_lo = 0, alpha_hi = 0;  // sample alpha, U1.color_frac
   std::int64_t acc_lo = 0, acc_hi = 0;      // accumulated alpha, U1.color_frac
-  bool pass(std::int64_t a, std::int64_t u, std::int64_t acc_alpha) const {
-    return (!gm || (u >= gm_lo && u <= gm_hi)) && (!alpha || (a >= alpha_lo && a <= alpha_hi)) &&
-           (!acc || (acc_alpha >= acc_lo && acc_alpha <= acc_hi));
-  }
 };
 
 struct DatapathSetup {

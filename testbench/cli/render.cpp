@@ -141,8 +141,8 @@ int render_functional_mode(const Scene& scene, const RenderArgs& a, const fs::pa
   return 0;
 }
 
-// The chip runs the functional model's per-slice and per-sample steps as its datapath
-// payload, so the image is bit-identical to --mode functional (cycle_image_identity_test).
+// The chip computes the image from the data in its memories and the host reads it back from
+// board memory; it is bit-identical to --mode functional (cycle_image_identity_test).
 int render_cycle_mode(const Scene& scene, const RenderArgs& a, const fs::path& exr) {
   const pipelines::DatapathConfig cfg = datapath_config(a);
   if (!a.quiet) fmt::print("datapath: {}\n", cfg.describe());
@@ -150,9 +150,8 @@ int render_cycle_mode(const Scene& scene, const RenderArgs& a, const fs::path& e
   o.hw_config = a.hw_config;
   o.quiet = a.quiet;
   const sequencer::ChipConfig hw = sequencer::ChipConfig::load(o.hw_config, o.hw_overrides);
-  FunctionalPayload payload(scene, cfg, hw.all_units);
-  const CycleRun r = run_cycle_render(scene, hw, o, cfg, payload);
-  FunctionalResult res = payload.result();
+  CycleRun r = run_cycle_render(scene, hw, o, cfg);
+  FunctionalResult& res = r.result;
   res.image.metadata["vpsim.digest"] = digest_hex(res.digest);
   res.image.metadata["vpsim.cycles"] = std::to_string(r.report.cycles);
   if (!a.quiet) fmt::print("digest {}\n", digest_hex(res.digest));

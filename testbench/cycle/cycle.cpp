@@ -5,14 +5,22 @@
 
 #include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <fstream>
 #include <memory>
 
 #include "sim/error.h"
 #include "sim/vcd.h"
+#include "testbench/golden/golden.h"
 
 namespace vpsim {
 namespace {
+double cpu_now() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
+
 std::string memory_vcd_path(const std::string& vcd) {
   const auto dot = vcd.rfind('.');
   return (dot == std::string::npos ? vcd : vcd.substr(0, dot)) + ".memory.vcd";
@@ -43,12 +51,12 @@ void add_cycle_options(CLI::App& cmd, CycleOptions& o) {
                  "cycle: hardware parameter override key=value (repeatable)");
 }
 
-CycleRun run_cycle(const Scene& scene, const sequencer::ChipConfig& cfg,
-                   sequencer::DatapathPayload& payload, const CycleOptions& o,
+CycleRun run_cycle(const Scene& scene, const sequencer::ChipConfig& cfg, const CycleOptions& o,
                    const pipelines::DatapathConfig& dp) {
   CycleRun run;
   const auto t0 = std::chrono::steady_clock::now();
-  sequencer::Chip chip(scene, cfg, dp, payload);
+  golden::check_scene(scene);  // the scene checks every tier makes
+  sequencer::Chip chip(scene, cfg, dp);
   if (o.vcd.empty() && !o.vcd_window.empty())
     fail("BadOption", "--vcd-window {}: needs --vcd FILE", o.vcd_window);
   std::unique_ptr<VcdWriter> vcd, mem_vcd;
@@ -75,27 +83,46 @@ CycleRun run_cycle(const Scene& scene, const sequencer::ChipConfig& cfg,
     };
   chip.load();
   const auto t1 = std::chrono::steady_clock::now();
+  const double c1 = cpu_now();
   run.report = chip.run(vo, progress);
+  run.cpu_seconds = cpu_now() - c1;
   const auto t2 = std::chrono::steady_clock::now();
   if (tty) fmt::print("\r\033[K");
   run.setup_seconds = std::chrono::duration<double>(t1 - t0).count();
   run.seconds = std::chrono::duration<double>(t2 - t1).count();
   run.table = chip.table(run.report);
   if (!o.stats_json.empty()) chip.stats().write_json(o.stats_json, chip.frame_stats());
+  run.model_errors = chip.model_errors().count;
+  run.first_model_error = chip.model_errors().first;
+  // The host reads the image back from board memory.
+  run.result = result_from_codes(std::move(chip.image().codes), scene, dp);
+  FunctionalStats& st = run.result.stats;
+  st.samples = run.report.samples;
+  st.samples_skipped_ert = run.report.skipped_ert;
+  st.rays_terminated = run.report.rays_terminated;
+  st.rays = std::uint64_t(scene.camera.width) * std::uint64_t(scene.camera.height);
+  st.slices = chip.plan().sections.empty() ? 0 : chip.view().last_slice;
+  st.seconds = run.seconds;
+  Image& img = run.result.image;
+  img.metadata["mode"] = "cycle";
+  img.metadata["samples"] = std::to_string(st.samples);
+  img.metadata["cycles"] = std::to_string(run.report.cycles);
   return run;
 }
 
 CycleRun run_cycle_render(const Scene& scene, const sequencer::ChipConfig& cfg,
-                          const CycleOptions& o, const pipelines::DatapathConfig& dp,
-                          sequencer::DatapathPayload& payload) {
-  CycleRun r = run_cycle(scene, cfg, payload, o, dp);
+                          const CycleOptions& o, const pipelines::DatapathConfig& dp) {
+  CycleRun r = run_cycle(scene, cfg, o, dp);
   if (!o.quiet) {
     fmt::print("{}", r.table);
     if (!o.stats_json.empty()) fmt::print("wrote {}\n", o.stats_json);
     if (!o.vcd.empty()) fmt::print("wrote {} and {}\n", o.vcd, memory_vcd_path(o.vcd));
     if (!o.mem_trace.empty()) fmt::print("wrote {}\n", o.mem_trace);
-    fmt::print("host: setup and volume load {:.3f} s, frame {:.3f} s\n", r.setup_seconds,
-               r.seconds);
+    fmt::print(
+        "host: setup and volume load {:.3f} s, frame {:.3f} s ({:.3f} s CPU, {:.3g} samples "
+        "per CPU second)\n",
+        r.setup_seconds, r.seconds, r.cpu_seconds,
+        r.cpu_seconds > 0 ? double(r.report.samples) / r.cpu_seconds : 0.0);
   }
   return r;
 }

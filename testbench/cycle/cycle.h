@@ -2,10 +2,10 @@
 // hardware configuration (-c HW.yaml), --stats JSON, --vcd trace with --vcd-window, a
 // readable end-of-run table, progress by section on a terminal, and the end-of-run line.
 //
-// The datapath payload: the CLI runs the chip with the functional model's per-slice and
-// per-sample steps (FunctionalPayload, testbench/functional), so the cycle image is computed
-// by the same stage functions in the same order as --mode functional; tests may run the
-// timing alone with sequencer::GeometryPayload.
+// The chip computes the image itself, from the data its memories hold; the run reads it back
+// from the modelled board memory (sequencer::Chip::image) and turns the codes into the image
+// as the functional tier does (result_from_codes), so that the two tiers' images and digests
+// can be compared directly.
 #pragma once
 
 #include <string>
@@ -13,27 +13,28 @@
 #include "sequencer/chip.h"
 #include "sim/scene.h"
 #include "testbench/cycle/cycle_options.h"
+#include "testbench/functional/functional.h"
 
 namespace vpsim {
 
 struct CycleRun {
   sequencer::FrameReport report;
   std::string table;
-  double seconds = 0.0;  // host seconds of the frame (load and setup excluded)
+  FunctionalResult result;   // the image read back from board memory, its codes and digest
+  double seconds = 0.0;      // host wall seconds of the frame (load and setup excluded)
+  double cpu_seconds = 0.0;  // host CPU seconds of the frame
   double setup_seconds = 0.0;
+  std::uint64_t model_errors = 0;  // faults.keep_going runs: errors counted
+  std::string first_model_error;
 };
 
-// Runs the frame with a payload of the caller's.
-CycleRun run_cycle(const Scene& scene, const sequencer::ChipConfig& cfg,
-                   sequencer::DatapathPayload& payload, const CycleOptions& o,
+// Runs the frame on the hardware configuration `cfg` and reads the image back.
+CycleRun run_cycle(const Scene& scene, const sequencer::ChipConfig& cfg, const CycleOptions& o,
                    const pipelines::DatapathConfig& dp = {});
 
-// The CLI's cycle run: runs the frame with `payload` on the hardware configuration `cfg`
-// (loaded from o.hw_config and o.hw_overrides by the caller, who needs it to build the
-// payload), prints the end-of-run table and what was written (unless o.quiet). The caller
-// writes the image and prints the end-of-run line.
+// The CLI's cycle run: run_cycle, then (unless o.quiet) the end-of-run table and what was
+// written. The caller writes the image and prints the end-of-run line.
 CycleRun run_cycle_render(const Scene& scene, const sequencer::ChipConfig& cfg,
-                          const CycleOptions& o, const pipelines::DatapathConfig& dp,
-                          sequencer::DatapathPayload& payload);
+                          const CycleOptions& o, const pipelines::DatapathConfig& dp);
 
 }  // namespace vpsim

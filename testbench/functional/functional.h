@@ -13,10 +13,7 @@
 #include <string>
 #include <vector>
 
-#include <memory>
-
 #include "pipelines/datapath.h"
-#include "sequencer/datapath_payload.h"
 #include "sim/image.h"
 #include "sim/scene.h"
 
@@ -46,35 +43,12 @@ struct FunctionalResult {
 
 FunctionalResult render_functional(const Scene& scene, const pipelines::DatapathConfig& config);
 
-// The functional datapath driven slice by slice and sample by sample by someone else's
-// traversal (the cycle model's sequencer::DatapathPayload): prepare_slice(z_s) before a
-// slice's samples, sample(x_s, y_s, z_s) once per inside sample of a live ray, every ray's
-// samples in slice order. Each sample is computed exactly as render_functional computes it
-// (positions from the same DDA registers, the same stages), so a traversal that delivers the
-// functional model's inside samples in per-ray slice order yields the same codes and digest.
-class FunctionalPayload final : public sequencer::DatapathPayload {
- public:
-  // all_units: compute the gradient channels even when nothing reads them (the chip's
-  // `units: all`, for measuring what computing only the needed ones saves).
-  FunctionalPayload(const Scene& scene, const pipelines::DatapathConfig& config,
-                    bool all_units = false);
-  ~FunctionalPayload() override;
-  const char* name() const override { return "functional"; }
-  // Slice buffers are then built only over the section's footprint (the same numbers).
-  void begin_section(int x0, int y0, int x1, int y1) override;
-  void prepare_slice(int zs) override;
-  bool sample(int xs, int ys, int zs) override;
-  // The functional model's inside test of sample (x_s, y_s, z_s): volume and crop box, on the
-  // fixed-point DDA position (for traversals that want to check their own).
-  bool inside(int xs, int ys, int zs) const;
-  int slices() const;  // sample slices z_s = 0 .. slices() - 1
-  // The image of what was composited so far (output codes, digest, stats).
-  FunctionalResult result() const;
-
- private:
-  struct Impl;
-  std::unique_ptr<Impl> impl_;
-};
+// The image, digest and metadata of output codes (5 per pixel, as FunctionalResult::codes):
+// how both bit-true tiers turn their codes into the image's values (code / (2^bits - 1);
+// sum-and-count: sum / 4095 and the count; depth code / (2^depth_bits - 1)). Stats are left
+// empty.
+FunctionalResult result_from_codes(std::vector<uint64_t> codes, const Scene& scene,
+                                   const pipelines::DatapathConfig& config);
 
 // Hex form of a digest (16 digits).
 std::string digest_hex(uint64_t digest);

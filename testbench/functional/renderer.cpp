@@ -109,7 +109,7 @@ Datapath make_datapath(const Scene& s, const DatapathConfig& cfg) {
 // NCOL: interpolated colour channels (1: the value, interpolate-first with one field; 4:
 // RGBA classify-first, or up to four field values interpolate-first). GRAD: the three
 // gradient channels are computed and interpolated (only when the scene needs gradients:
-// shading, gradient-magnitude modulation or filter, or every unit is asked for).
+// shading, gradient-magnitude modulation or filter).
 template <int NCOL, bool GRAD>
 class FunctionalRenderer {
   static constexpr int NC = NCOL + (GRAD ? 3 : 0);
@@ -177,7 +177,6 @@ class FunctionalRenderer {
 
   struct VoxelSlice {
     int index = -1;
-    uint64_t epoch = 0;
     Box box;
     std::vector<int32_t> data;
     std::vector<int32_t> key;
@@ -186,13 +185,12 @@ class FunctionalRenderer {
   // A permuted voxel slice as read from memory: words and field values, x_v fastest.
   struct Plane {
     int index = -1;
-    uint64_t epoch = 0;
     Box box;
     std::vector<uint16_t> word, value;
   };
   const Plane& plane(int zv, const Box& want) {
     Plane& pl = planes_[zv & 3];  // z_v - 1, z_v, z_v + 1 never share a slot
-    const bool same = pl.index == zv && pl.epoch == epoch_;
+    const bool same = pl.index == zv;
     if (same && pl.box.contains(want)) return pl;
     const std::size_t n = static_cast<std::size_t>(p_.nx) * p_.ny;
     if (pl.word.size() != n) {
@@ -201,7 +199,6 @@ class FunctionalRenderer {
     }
     const Box have = same ? pl.box : Box{};
     pl.index = zv;
-    pl.epoch = epoch_;
     const auto& ax = p_.view.axis;
     const std::ptrdiff_t stride[3] = {1, vol_.dims[0],
                                       static_cast<std::ptrdiff_t>(vol_.dims[0]) * vol_.dims[1]};
@@ -228,14 +225,11 @@ class FunctionalRenderer {
   const VoxelSlice& voxel_slice(int zv, int keep, const Box& want) {
     VoxelSlice* slot = nullptr;
     for (auto& c : cache_)
-      if (c.index == zv && c.epoch == epoch_) slot = &c;
+      if (c.index == zv) slot = &c;
     if (slot && slot->box.contains(want)) return *slot;
-    VoxelSlice& c =
-        slot ? *slot
-             : (cache_[0].index == keep && cache_[0].epoch == epoch_ ? cache_[1] : cache_[0]);
+    VoxelSlice& c = slot ? *slot : (cache_[0].index == keep ? cache_[1] : cache_[0]);
     const Box have = slot ? c.box : Box{};
     c.index = zv;
-    c.epoch = epoch_;
     const auto& ax = p_.view.axis;
     const bool flip = p_.view.flip[2];
     const int nx = p_.nx, ny = p_.ny, up = p_.up;
@@ -296,33 +290,8 @@ class FunctionalRenderer {
   }
 
   // The rectangle of voxel positions the samples of the current slice can reach: the whole
-  // slice, or within a section the cells around the DDA positions of its corner rays (the
-  // positions are affine in x_s, y_s; cell_weight is monotonic in the position).
-  Box slice_box() const {
-    const int nx = p_.nx, ny = p_.ny;
-    if (!sectioned_) return Box{0, 0, nx - 1, ny - 1};
-    const int64_t xslice = p_.ox + cur_zs_ * p_.dxz, yslice = p_.oy + cur_zs_ * p_.dyz;
-    int64_t xlo = std::numeric_limits<int64_t>::max(), xhi = std::numeric_limits<int64_t>::min();
-    int64_t ylo = xlo, yhi = xhi;
-    for (int k = 0; k < 4; ++k) {
-      const int64_t xs = (k & 1) ? sec_.x1 : sec_.x0, ys = (k & 2) ? sec_.y1 : sec_.y0;
-      const int64_t xv = xslice + ys * p_.dxy + xs * p_.dxx;
-      const int64_t yv = yslice + ys * p_.dyy + xs * p_.dyx;
-      xlo = std::min(xlo, xv);
-      xhi = std::max(xhi, xv);
-      ylo = std::min(ylo, yv);
-      yhi = std::max(yhi, yv);
-    }
-    const int pf = p_.pf, wb = p_.wb;
-    auto cells = [&](int64_t lo, int64_t hi, int64_t pmax, int n, int& c0, int& c1) {
-      c0 = cell_weight(std::clamp<int64_t>(lo, 0, pmax), pf, wb, n).i0;
-      c1 = std::min(n - 1, cell_weight(std::clamp<int64_t>(hi, 0, pmax), pf, wb, n).i0 + 1);
-    };
-    Box b;
-    cells(xlo, xhi, p_.xmax, nx, b.x0, b.x1);
-    cells(ylo, yhi, p_.ymax, ny, b.y0, b.y1);
-    return b;
-  }
+  // slice.
+  Box slice_box() const { return Box{0, 0, p_.nx - 1, p_.ny - 1}; }
 
   // voxelStepper: slice buffer of z-interpolated records at z_v (code, pf fraction bits).
   void voxel_stepper(int64_t zv, FunctionalStats& st) {
@@ -526,18 +495,7 @@ class FunctionalRenderer {
     }
   }
 
-  // ---- Per-slice and per-sample steps (also the cycle model's payload) -------------------
- public:
-  // A section (x_s0..x_s1, y_s0..y_s1 inclusive) starts: the slice buffers are built only
-  // over its footprint from now on.
-  void begin_section(int x0, int y0, int x1, int y1) {
-    sectioned_ = true;
-    sec_ = Box{x0, y0, x1, y1};
-    ++epoch_;
-    cur_zs_ = -1;
-    built_ = false;
-  }
-
+  // ---- Per-slice and per-sample steps --------------------------------------------------
   // The slice z_s whose samples follow (the voxelStepper runs at its first sample).
   void begin_slice(int zs) {
     if (zs == cur_zs_) return;
@@ -599,34 +557,6 @@ class FunctionalRenderer {
     return process(pix, s, d, st);
   }
 
-  // The same for a sample given by its sample-space coordinates (the cycle model's payload):
-  // positions and depth from the DDA registers, exactly as the stepper reaches them.
-  bool sample_xyz(std::vector<RayAccumulator>& px, int xs, int ys, int zs, FunctionalStats& st) {
-    begin_slice(zs);
-    // The next x_s of the same row steps the DDA registers; any other position sets them.
-    if (xs == dda_xs_ + 1 && ys == dda_ys_ && zs == dda_zs_) {
-      dda_xv_ += p_.dxx;
-      dda_yv_ += p_.dyx;
-      dda_d_ += p_.dDx;
-    } else {
-      dda_xv_ = p_.ox + zs * p_.dxz + ys * p_.dxy + xs * p_.dxx;
-      dda_yv_ = p_.oy + zs * p_.dyz + ys * p_.dyy + xs * p_.dyx;
-      dda_d_ = p_.d0 + zs * p_.dDz + ys * p_.dDy + xs * p_.dDx;
-      dda_ys_ = ys;
-      dda_zs_ = zs;
-    }
-    dda_xs_ = xs;
-    const int64_t xv = dda_xv_, yv = dda_yv_, d = dda_d_;
-    RayAccumulator& pix = px[static_cast<std::size_t>(ys) * w_ + xs];
-    if (pix.done) {
-      ++st.samples_skipped_ert;
-      return true;
-    }
-    const bool t = sample_at(pix, xv, yv, d, st);
-    if (t) ++st.rays_terminated;
-    return t;
-  }
-
  private:
   Datapath& p_;
   const Volume& vol_;
@@ -635,16 +565,10 @@ class FunctionalRenderer {
   bool ert_ = false;
   int cur_zs_ = -1;
   int64_t cur_zv_ = 0;
-  // sample_xyz's DDA registers at (dda_xs_, dda_ys_, dda_zs_).
-  int dda_xs_ = -2, dda_ys_ = -1, dda_zs_ = -1;
-  int64_t dda_xv_ = 0, dda_yv_ = 0, dda_d_ = 0;
   bool built_ = false;
   bool same_field_ = true;
-  bool forward_ = false;    // GradientFilter::ForwardDifference  // gradient from the classified
-                            // field (plane values reusable)
-  bool sectioned_ = false;  // begin_section was called: buffers over the section's footprint
-  Box sec_;                 // the current section, sample space
-  uint64_t epoch_ = 0;      // sections begun (buffer contents are kept within one)
+  bool forward_ = false;  // GradientFilter::ForwardDifference  // gradient from the classified
+                          // field (plane values reusable)
   VoxelSlice cache_[2];
   Plane planes_[4];
   std::vector<int32_t> bzs_;
@@ -665,6 +589,34 @@ uint64_t fnv1a(const std::vector<uint64_t>& v) {
 
 }  // namespace
 
+FunctionalResult result_from_codes(std::vector<uint64_t> codes, const Scene& scene,
+                                   const DatapathConfig& config) {
+  FunctionalResult res;
+  const int w = scene.camera.width, h = scene.camera.height;
+  Image& img = res.image;
+  img = Image(w, h);
+  const double full = static_cast<double>((int64_t{1} << config.output_bits) - 1);
+  const double dfull = static_cast<double>((int64_t{1} << config.depth_bits) - 1);
+  const bool sum = scene.blend.mode == BlendMode::SumAndCount;
+  const std::size_t n = std::size_t(w) * std::size_t(h);
+  if (codes.size() != 5 * n)
+    fail("Internal", "{} output codes for a {}x{} image (5 per pixel)", codes.size(), w, h);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (int k = 0; k < 4; ++k) {
+      const double code = static_cast<double>(codes[5 * i + k]);
+      img.rgba[4 * i + k] = sum                   ? (k == 0 ? code / 4095.0 : (k == 1 ? code : 0.0))
+                            : config.exact_output ? std::ldexp(code, -config.color_frac)
+                                                  : code / full;
+    }
+    img.depth[i] = static_cast<double>(codes[5 * i + 4]) / dfull;
+  }
+  res.codes = std::move(codes);
+  res.digest = fnv1a(res.codes);
+  img.metadata["datapath"] = config.describe();
+  img.metadata["digest"] = digest_hex(res.digest);
+  return res;
+}
+
 std::string digest_hex(uint64_t digest) {
   static const char* hex = "0123456789abcdef";
   std::string s(16, '0');
@@ -672,64 +624,43 @@ std::string digest_hex(uint64_t digest) {
   return s;
 }
 
-// Output pixels, codes, digest and metadata from the ray accumulators.
+// Output codes, the image, digest and metadata from the ray accumulators.
 void finish_result(const Datapath& p, const Scene& scene, const DatapathConfig& config,
                    const std::vector<RayAccumulator>& px, FunctionalResult& res) {
   FunctionalStats& st = res.stats;
-  const int w = scene.camera.width, h = scene.camera.height;
   st.xy_multiplies = st.samples * (p.classify_first || p.multi ? 7 : 4) * 3;
-
-  // Output pixels.
-  Image& img = res.image;
-  img = Image(w, h);
-  res.codes.resize(px.size() * 5);
+  std::vector<uint64_t> codes(px.size() * 5);
   const int ob = config.output_bits;
-  const double full = static_cast<double>((int64_t{1} << ob) - 1);
-  const double dfull = static_cast<double>((int64_t{1} << config.depth_bits) - 1);
   const bool sum = scene.blend.mode == BlendMode::SumAndCount;
-  const int64_t far_code =
-      std::clamp<int64_t>(to_code(p.depth_far * dfull, 0), 0, static_cast<int64_t>(dfull));
   for (std::size_t i = 0; i < px.size(); ++i) {
     const RayAccumulator& a = px[i];
-    for (int k = 0; k < 4; ++k) {
-      uint64_t code;
-      double value;
-      if (sum) {
-        code = k < 2 ? static_cast<uint64_t>(a.c[k]) : 0;
-        value = k == 0 ? a.c[0] / 4095.0 : (k == 1 ? static_cast<double>(a.c[1]) : 0.0);
-      } else if (config.exact_output) {
-        code = static_cast<uint64_t>(a.c[k]);
-        value = std::ldexp(static_cast<double>(a.c[k]), -p.cf);
-      } else {
-        code = static_cast<uint64_t>(output_code(a.c[k], p.cf, ob));
-        value = code / full;
-      }
-      res.codes[5 * i + k] = code;
-      img.rgba[4 * i + k] = value;
-    }
-    const int64_t dc = a.have_depth ? a.depth : far_code;
-    res.codes[5 * i + 4] = static_cast<uint64_t>(dc);
-    img.depth[i] = a.have_depth ? dc / dfull : p.depth_far;
+    for (int k = 0; k < 4; ++k)
+      codes[5 * i + k] = sum ? (k < 2 ? static_cast<uint64_t>(a.c[k]) : 0)
+                         : config.exact_output
+                             ? static_cast<uint64_t>(a.c[k])
+                             : static_cast<uint64_t>(output_code(a.c[k], p.cf, ob));
+    codes[5 * i + 4] = static_cast<uint64_t>(a.have_depth ? a.depth : p.far_code);
   }
-  res.digest = fnv1a(res.codes);
+  const FunctionalStats keep = st;
+  res = result_from_codes(std::move(codes), scene, config);
+  res.stats = keep;
+  Image& img = res.image;
   img.metadata["mode"] = "functional";
   img.metadata["samples"] = std::to_string(st.samples);
   img.metadata["samples_skipped_ert"] = std::to_string(st.samples_skipped_ert);
   img.metadata["rays_terminated"] = std::to_string(st.rays_terminated);
   img.metadata["slices"] = std::to_string(st.slices);
-  img.metadata["datapath"] = config.describe();
-  img.metadata["digest"] = digest_hex(res.digest);
 }
 
 // The renderer a datapath needs: four colour channels (classify-first or several fields) or
-// one, and gradient channels only when something reads them (or all units are asked for).
+// one, and gradient channels only when something reads them.
 using AnyRenderer = std::variant<
     std::unique_ptr<FunctionalRenderer<1, false>>, std::unique_ptr<FunctionalRenderer<1, true>>,
     std::unique_ptr<FunctionalRenderer<4, false>>, std::unique_ptr<FunctionalRenderer<4, true>>>;
 
-AnyRenderer make_renderer(Datapath& p, const Scene& s, bool all_units) {
+AnyRenderer make_renderer(Datapath& p, const Scene& s) {
   const bool four = p.classify_first || p.multi;
-  const bool grad = all_units || p.shade || p.need_magnitude;
+  const bool grad = p.shade || p.need_magnitude;
   const Volume& v = *s.volume;
   const int w = s.camera.width, h = s.camera.height;
   if (four) {
@@ -749,75 +680,11 @@ FunctionalResult render_functional(const Scene& scene, const DatapathConfig& con
   FunctionalStats& st = res.stats;
   st.rays = px.size();
   st.slices = p.view.last_slice;
-  AnyRenderer renderer = make_renderer(p, scene, false);
+  AnyRenderer renderer = make_renderer(p, scene);
   std::visit([&](auto& r) { r->render(px, st); }, renderer);
   finish_result(p, scene, config, px, res);
   res.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   res.image.metadata["host_seconds"] = std::to_string(res.stats.seconds);
-  return res;
-}
-
-struct FunctionalPayload::Impl {
-  const Scene& scene;
-  DatapathConfig config;
-  Datapath p;
-  std::vector<RayAccumulator> px;
-  FunctionalStats st;
-  AnyRenderer r;
-  Impl(const Scene& s, const DatapathConfig& c, bool all_units)
-      : scene(s),
-        config(c),
-        p(make_datapath(s, c)),
-        px(static_cast<std::size_t>(s.camera.width) * s.camera.height),
-        r(make_renderer(p, s, all_units)) {
-    st.rays = px.size();
-    st.slices = p.view.last_slice;
-  }
-};
-
-FunctionalPayload::FunctionalPayload(const Scene& scene, const DatapathConfig& config,
-                                     bool all_units)
-    : impl_(std::make_unique<Impl>(scene, config, all_units)) {}
-FunctionalPayload::~FunctionalPayload() = default;
-
-void FunctionalPayload::begin_section(int x0, int y0, int x1, int y1) {
-  std::visit([&](auto& r) { r->begin_section(x0, y0, x1, y1); }, impl_->r);
-}
-
-void FunctionalPayload::prepare_slice(int zs) {
-  std::visit([&](auto& r) { r->begin_slice(zs); }, impl_->r);
-}
-
-bool FunctionalPayload::sample(int xs, int ys, int zs) {
-  Impl& m = *impl_;
-  return std::visit([&](auto& r) { return r->sample_xyz(m.px, xs, ys, zs, m.st); }, m.r);
-}
-
-bool FunctionalPayload::inside(int xs, int ys, int zs) const {
-  const Datapath& p = impl_->p;
-  const int64_t xv = p.ox + zs * p.dxz + ys * p.dxy + xs * p.dxx;
-  const int64_t yv = p.oy + zs * p.dyz + ys * p.dyy + xs * p.dyx;
-  const int64_t zv = p.oz + zs * p.dzz;
-  if (xv < 0 || xv > p.xmax || yv < 0 || yv > p.ymax) return false;
-  if (!p.crop) return true;
-  int64_t u[3];
-  const auto& ax = p.view.axis;
-  u[ax[0]] = xv;
-  u[ax[1]] = yv;
-  u[ax[2]] = p.view.flip[2] ? (static_cast<int64_t>(p.nz - 1) << p.pf) - zv : zv;
-  for (int a = 0; a < 3; ++a)
-    if (u[a] < p.crop_lo[a] || u[a] > p.crop_hi[a]) return false;
-  return true;
-}
-
-int FunctionalPayload::slices() const {
-  return impl_->p.view.last_slice;
-}
-
-FunctionalResult FunctionalPayload::result() const {
-  FunctionalResult res;
-  res.stats = impl_->st;
-  finish_result(impl_->p, impl_->scene, impl_->config, impl_->px, res);
   return res;
 }
 

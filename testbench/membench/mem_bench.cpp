@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstring>
 #include <fstream>
 #include <memory>
 #include <ranges>
@@ -65,6 +66,41 @@ MemoryConfig load_config(const std::string& path, const MemBenchOptions& opt) {
   return cfg;
 }
 
+// The data of the burst at `addr` (`n` bytes) in a run with a store.
+void burst_data(std::uint64_t addr, std::uint8_t* out, std::size_t n) {
+  for (std::size_t i = 0; i < n; i += 8) {
+    const std::uint64_t w = addr ^ (std::uint64_t(i + 1) * 0x9E3779B97F4A7C15ull);
+    std::memcpy(out + i, &w, std::min<std::size_t>(8, n - i));
+  }
+}
+
+// Places the data of every burst the run's patterns read (a second copy of the patterns),
+// and checks each completed read against it.
+void attach_checked_store(Run& run, const MemoryConfig& cfg, const std::string& pattern,
+                          std::uint64_t requests) {
+  MemorySystem& mem = *run.mem;
+  mem.attach_store();
+  const std::size_t burst = mem.burst_bytes();
+  std::vector<std::uint8_t> buf(burst);
+  Run place = make_run(cfg, pattern, requests);
+  for (auto& p : place.parts) {
+    std::uint64_t addr = 0;
+    bool write = false;
+    while (p->next(addr, write))
+      if (!write) {
+        burst_data(addr, buf.data(), burst);
+        mem.poke(addr, buf.data(), burst);
+      }
+  }
+  mem.set_completion_callback([burst, buf](const Completion& c) mutable {
+    if (c.write) return;
+    burst_data(c.addr, buf.data(), burst);
+    if (std::memcmp(buf.data(), c.data, burst) != 0)
+      fail("DataMismatch", "read 0x{:x} (id {}) did not return the data placed there", c.addr,
+           c.id);
+  });
+}
+
 }  // namespace
 
 MemBenchResult measure_mem_bench(const std::string& pattern, const std::string& hw_config_path,
@@ -78,8 +114,10 @@ MemBenchResult measure_mem_bench(const std::string& pattern, const std::string& 
                   cfg.part.name, cfg.part.width_bits, cfg.burst_length, cfg.controller.scheduler,
                   cfg.controller.row_policy, cfg.address_map, cfg.controller.queue_depth,
                   cfg.controller.refresh ? "on" : "off");
+  if (opt.store) res.config_summary += ", store on (data checked)";
   for (int rep = 0; rep < std::max(1, opt.repeats); ++rep) {
     Run run = make_run(cfg, pattern, opt.requests);
+    if (opt.store) attach_checked_store(run, cfg, pattern, opt.requests);
     std::ofstream req_os, cmd_os;
     if (rep == 0 && !opt.request_trace.empty()) {
       req_os.open(opt.request_trace);
@@ -105,7 +143,11 @@ MemBenchResult measure_mem_bench(const std::string& pattern, const std::string& 
     std::vector<std::string> lines;
     for (std::size_t i = 0; i < run.parts.size(); ++i) {
       StatsSnapshot before = rep == 0 ? reg.snapshot() : StatsSnapshot{};
-      StreamResult s = run_stream(*run.mem, *run.parts[i], t);
+      StreamResult s = opt.store ? run_stream(*run.mem, *run.parts[i], t,
+                                              [&](std::uint64_t a, std::uint8_t* out) {
+                                                burst_data(a, out, run.mem->burst_bytes());
+                                              })
+                                 : run_stream(*run.mem, *run.parts[i], t);
       total.requests += s.requests;
       t = s.end;
       if (rep == 0 && run.parts.size() > 1) {

@@ -8,6 +8,10 @@
 //           one BL8 burst each: 2 Mi requests
 //   random  16-byte reads at uniformly random burst addresses over all of memory: 1 Mi
 //   slices  32 slabs of mini-blocks along x, then y, then z of the same volume: 1.5 Mi
+//
+// With `store`, the memory holds data (a BoardStore): before each run the bursts the pattern
+// reads are placed (untimed, outside the host time), and every read's data is checked as it
+// completes.
 #pragma once
 
 #include <cstdint>
@@ -24,6 +28,7 @@ struct MemBenchOptions {
   std::string request_trace;           // DRAMsim3-format request trace of the first run
   std::string command_trace;           // command trace of the first run
   std::string vcd;                     // waveforms of the first run (per-channel queue, cmd)
+  bool store = false;                  // attach a board store and check the data read
 };
 
 struct MemBenchResult {

@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   app.add_option("--mem-trace", opt.request_trace, "DRAMsim3-format request trace");
   app.add_option("--cmd-trace", opt.command_trace, "DDR command trace");
   app.add_option("--vcd", opt.vcd, "Waveforms (per-channel queue, command, bank, row)");
+  app.add_flag("--store", opt.store, "Hold data (board store); check every read's data");
   CLI11_PARSE(app, argc, argv);
   try {
     return vpsim::run_mem_bench(pattern, hw, opt);

@@ -1,5 +1,5 @@
 // Heavy (label "heavy", skipped unless VPSIM_HEAVY=1; run: VPSIM_HEAVY=1 ctest -L heavy):
-// the sample-set identity of cycle_identity_test over every regression scene.
+// the image identity of cycle_identity_test over every regression scene.
 #include <gtest/gtest.h>
 
 #include <cstdlib>

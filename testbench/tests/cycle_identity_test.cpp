@@ -1,11 +1,12 @@
-// What makes cycle images bit-identical to functional ones, checked over the regression
-// scenes and 26 architectural configurations (pipelines 1, 2, 4, 8; channels 4, 8, 12, 16;
-// DDR-266 -75E/-75Z and DDR-333; sections 16, 32, 64; two buffer sizes; both schedulers and
-// row policies): the chip hands exactly the functional model's inside samples to the
-// datapath payload, each once, and every ray's samples in slice order. A recording payload
-// digests, per ray, the sequence of slices it saw; the digest and the sample count must not
-// depend on the configuration, and the count must equal the functional renderer's.
-// (cycle_heavy_test covers every regression scene.)
+// Bit-identity of the cycle-accurate chip and the functional model on the regression
+// scenes, over the architectural configurations of cycle_check::configurations() (pipelines
+// 1, 2, 4, 8; channels 4, 8, 12, 16; DDR-266 -75E/-75Z and DDR-333; sections auto, 16, 32, 64;
+// two buffer sizes; both schedulers and row policies; short queues; back-pressure; every unit
+// built): the chip computes its image from the bytes in its modelled memories and the host
+// reads it back from board memory; its digest, processed and ERT-skipped samples must equal
+// render_functional's. Each scene also runs with early ray termination on, so that the
+// termination bitmap and sections ended early are exercised. (cycle_heavy_test covers every
+// regression scene.)
 #include <gtest/gtest.h>
 
 #include "testbench/cycle/check/identity_check.h"
@@ -21,14 +22,10 @@ TEST(CycleIdentity, SmallRegressionScenesOverArchitecturalConfigurations) {
 }
 
 TEST(CycleIdentity, EmbeddedDefaultSceneOverArchitecturalConfigurations) {
-  cycle_check::check_scene(default_scene({"camera.image=[128,128]"}));
+  const Scene s = default_scene({"camera.image=[128,128]"});
+  cycle_check::check_scene(s);
+  cycle_check::check_scene(cycle_check::with_termination(s));
 }
-
-}  // namespace
-}  // namespace vpsim
-
-namespace vpsim {
-namespace {
 
 TEST(CycleIdentity, BackToFrontCroppedAndThinSlicesOverArchitecturalConfigurations) {
   cycle_check::check_scene(default_scene({"volume.phantom.size=[64,64,64]", "camera.image=[80,80]",

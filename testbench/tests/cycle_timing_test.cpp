@@ -1,8 +1,9 @@
 // The cycle model behaves like hardware: compute-bound sections sustain one sample per
 // pipeline per cycle, the image 2x coarser than the volume is memory-bound (DDR busy > 90%,
-// cycles scale with the channels), early ray termination saves cycles and counts the
-// samples, a mis-sized buffer is a deadlock report (not a hang), and configurations that
-// cannot fit or name unknown keys are refused.
+// cycles scale with the channels), early ray termination ends sections and saves cycles and
+// bytes (with the image identical to the functional one), terminated samples cost their
+// examination slots, a mis-sized buffer is a deadlock report (not a hang), and
+// configurations that cannot fit or name unknown keys are refused.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -10,6 +11,8 @@
 
 #include "sequencer/chip.h"
 #include "sim/error.h"
+#include "testbench/cycle/cycle.h"
+#include "testbench/functional/functional.h"
 #include "testbench/scene/scene_file.h"
 
 namespace vpsim {
@@ -42,10 +45,8 @@ ChipConfig config(std::vector<std::string> o = {}) {
 }
 
 sequencer::FrameReport run(const Scene& s, const ChipConfig& cfg,
-                           sequencer::DatapathPayload* payload = nullptr,
                            std::unique_ptr<Chip>* keep = nullptr) {
-  sequencer::GeometryPayload geo;
-  auto chip = std::make_unique<Chip>(s, cfg, pipelines::DatapathConfig{}, payload ? *payload : geo);
+  auto chip = std::make_unique<Chip>(s, cfg, pipelines::DatapathConfig{});
   const auto r = chip->run();
   if (keep) *keep = std::move(chip);
   return r;
@@ -64,7 +65,7 @@ double in_section_rate(const Chip& c) {
 
 TEST(CycleTiming, ComputeBoundSustainsOneSamplePerPipelinePerCycle) {
   std::unique_ptr<Chip> chip;
-  const auto r = run(compute_bound_scene(), config(), nullptr, &chip);
+  const auto r = run(compute_bound_scene(), config(), &chip);
   const double rate = in_section_rate(*chip);
   std::printf(
       "compute-bound: %.4f of 4 pipelines x 1 sample/cycle inside sections, %.4f overall, "
@@ -103,8 +104,8 @@ TEST(CycleTiming, VoxelSliceBufferWritePortsLimitTheFetch) {
   // bursts wait for it and the memory-bound frame takes longer than with the default 2.
   const Scene s = memory_bound_scene();
   std::unique_ptr<Chip> one, two;
-  const auto r1 = run(s, config({"buffers.voxel_slice_write_ports=1"}), nullptr, &one);
-  const auto r2 = run(s, config(), nullptr, &two);
+  const auto r1 = run(s, config({"buffers.voxel_slice_write_ports=1"}), &one);
+  const auto r2 = run(s, config(), &two);
   std::printf(
       "8 channels: %llu cycles with 1 write port (%llu port waits), %llu with 2 (%llu)\n",
       (unsigned long long)r1.cycles, (unsigned long long)one->voxel_stepper().write_port_waits,
@@ -120,7 +121,7 @@ TEST(CycleTiming, VoxelSliceBufferWritePortsLimitTheFetch) {
   // The z-interpolator's reads: one read port instead of eight makes it read a word per
   // cycle; the cycles this adds are counted.
   std::unique_ptr<Chip> rd;
-  run(s, config({"buffers.voxel_slice_read_ports=1"}), nullptr, &rd);
+  run(s, config({"buffers.voxel_slice_read_ports=1"}), &rd);
   EXPECT_GT(rd->zinterp().port_limited_cycles, 0u);
   EXPECT_EQ(two->zinterp().port_limited_cycles, 0u);  // 8 ports: 16 voxels per cycle
 }
@@ -132,7 +133,7 @@ TEST(CycleTiming, AccumulatorBankConflictsBackPressureThePipelines) {
   // their input registers, and the SampleStepper sees pipelines that cannot accept.
   const Scene s = compute_bound_scene();
   std::unique_ptr<Chip> chip;
-  const auto r = run(s, config({"buffers.accumulator_banks=1"}), nullptr, &chip);
+  const auto r = run(s, config({"buffers.accumulator_banks=1"}), &chip);
   const auto& pipes = chip->sample_stepper().pipes;
   std::uint64_t held = 0, conflicts = 0, downstream = 0;
   for (int p = 0; p < pipes.pipelines(); ++p) {
@@ -157,39 +158,73 @@ TEST(CycleTiming, AccumulatorBankConflictsBackPressureThePipelines) {
   EXPECT_GT(r.cycles, free.cycles);
 }
 
-// Rays end after `depth` samples: an opaque scene for the timing shell.
-class OpaquePayload final : public sequencer::DatapathPayload {
- public:
-  OpaquePayload(int w, int h, int depth) : w_(w), n_(std::size_t(w) * std::size_t(h)), d_(depth) {}
-  const char* name() const override { return "opaque"; }
-  void prepare_slice(int) override {}
-  bool sample(int xs, int ys, int) override {
-    return ++n_[std::size_t(ys) * std::size_t(w_) + std::size_t(xs)] >= d_;
+// An opaque scene in the memory-bound view: every ray that meets the volume accumulates
+// alpha (even the background has 0.1), so with early termination on every ray of a section
+// terminates and sections end early; the lower the threshold, the earlier.
+Scene opaque_scene(double threshold) {
+  std::vector<std::string> o = {"volume.phantom.size=[128,128,128]",
+                                "volume.phantom.bits=16",
+                                "camera.image=[100,100]",
+                                "shading.enabled=false",
+                                "classification.order=interpolate_first",
+                                "camera.azimuth=0",
+                                "camera.elevation=0",
+                                "z_sampling=1",
+                                "classification.table.points=[[0, 0.2, 0.2, 0.2, 0.1], [0.1, 1, "
+                                "0.8, 0.6, 0.5], [1, 1, 1, 1, 0.8]]"};
+  if (threshold < 1.0) {
+    o.push_back("early_ray_termination.enabled=true");
+    o.push_back("early_ray_termination.threshold=" + std::to_string(threshold));
   }
+  return scene_with(o);
+}
 
- private:
-  int w_;
-  std::vector<int> n_;
-  int d_;
-};
+TEST(CycleTiming, EarlyTerminationEndsSectionsAndSavesCyclesAndBytes) {
+  CycleOptions quiet;
+  quiet.quiet = true;
+  quiet.progress = false;
+  std::uint64_t prev_cycles = 0, prev_bytes = 0;
+  for (const double th : {1.0, 0.99, 0.9, 0.6}) {
+    SCOPED_TRACE("threshold " + std::to_string(th));
+    const Scene s = opaque_scene(th);
+    const CycleRun r = run_cycle(s, config(), quiet);
+    const FunctionalResult f = render_functional(s, pipelines::DatapathConfig{});
+    std::printf(
+        "opaque, memory-bound, threshold %.2f: %llu cycles, %llu bytes read, %llu sections "
+        "ended early, %llu samples processed, %llu skipped by termination\n",
+        th, (unsigned long long)r.report.cycles, (unsigned long long)r.report.bytes_read,
+        (unsigned long long)r.report.sections_ended, (unsigned long long)r.report.samples,
+        (unsigned long long)r.report.skipped_ert);
+    EXPECT_EQ(digest_hex(r.result.digest), digest_hex(f.digest));
+    EXPECT_EQ(r.report.samples, f.stats.samples);
+    EXPECT_EQ(r.report.skipped_ert, f.stats.samples_skipped_ert);
+    EXPECT_EQ(r.report.samples + r.report.skipped_ert + r.report.skipped_leap, r.report.positions);
+    if (th == 1.0) {
+      EXPECT_EQ(r.report.sections_ended, 0u);
+      EXPECT_EQ(r.report.skipped_ert, 0u);
+    } else {
+      EXPECT_GT(r.report.sections_ended, 0u);
+      EXPECT_LT(r.report.cycles, prev_cycles);
+      EXPECT_LT(r.report.bytes_read, prev_bytes);
+    }
+    prev_cycles = r.report.cycles;
+    prev_bytes = r.report.bytes_read;
+  }
+}
 
-TEST(CycleTiming, EarlyTerminationSavesCyclesAndCountsSamples) {
-  const Scene s = compute_bound_scene();
-  const auto clear = run(s, config());
-  OpaquePayload opaque(s.camera.width, s.camera.height, 8);
-  const auto early = run(s, config(), &opaque);
-  std::printf(
-      "early termination: %llu cycles transparent, %llu opaque (%.1f%% saved), %llu "
-      "samples skipped, %llu rays terminated\n",
-      (unsigned long long)clear.cycles, (unsigned long long)early.cycles,
-      100.0 * (1.0 - double(early.cycles) / double(clear.cycles)),
-      (unsigned long long)early.skipped_ert, (unsigned long long)early.rays_terminated);
-  EXPECT_LT(early.cycles, clear.cycles);
-  EXPECT_GT(early.skipped_ert, 0u);
-  EXPECT_EQ(clear.skipped_ert, 0u);
-  // The saved samples are exactly the ones not processed.
-  EXPECT_EQ(early.samples + early.skipped_ert, clear.samples);
-  EXPECT_EQ(early.samples + early.skipped_ert + early.skipped_leap, early.positions);
+TEST(CycleTiming, TerminatedSamplesCostTheirExaminationSlots) {
+  // The stepper examines positions_per_cycle positions a cycle; with one, a terminated ray's
+  // position takes the cycle a live one would have had, so the frame is slower than with the
+  // default eight, and the cycles are counted as stall_terminated.
+  const Scene s = opaque_scene(0.9);
+  std::unique_ptr<Chip> one, eight;
+  const auto r1 = run(s, config({"sample_stepper.positions_per_cycle=1"}), &one);
+  const auto r8 = run(s, config(), &eight);
+  std::printf("examination budget: %llu cycles with 1 position per cycle, %llu with 8\n",
+              (unsigned long long)r1.cycles, (unsigned long long)r8.cycles);
+  EXPECT_GT(one->sample_stepper().cycles[Cause::Terminated], 0u);
+  EXPECT_GT(r1.cycles, r8.cycles);
+  EXPECT_EQ(r1.samples, r8.samples);
 }
 
 TEST(CycleTiming, PipelineLatencyIsHiddenByLargeSectionsAndExposedBySmallOnes) {
@@ -213,12 +248,12 @@ TEST(CycleTiming, PipelineLatencyIsHiddenByLargeSectionsAndExposedBySmallOnes) {
   const double trfc_core =
       std::ceil(double(dc.memory.part.trfc) * double(dc.memory.part.tck_ps) * dc.core_mhz * 1e-6);
   EXPECT_NEAR(double(c - b), double(b - a), trfc_core);
-  // 32x32 sections on the compute-bound scene: the latency hides behind the other rays of
+  // Auto (64x64) sections on the compute-bound scene: the latency hides behind the other rays of
   // the section; it shows only in sections at the volume's silhouette, where few rays are
   // inside, and at section ends.
   const Scene s = compute_bound_scene();
   const auto d = cycles(s, 3, {}), e = cycles(s, 23, {});
-  std::printf("32x32 sections: %llu, %llu cycles at compositing latency 3, 23\n",
+  std::printf("auto sections: %llu, %llu cycles at compositing latency 3, 23\n",
               (unsigned long long)d, (unsigned long long)e);
   EXPECT_GT(e, d);
   EXPECT_LT(double(e - d), 0.03 * double(d));
@@ -252,14 +287,19 @@ TEST(CycleTiming, MisSizedBufferIsADeadlockReport) {
 TEST(CycleTiming, SectionThatDoesNotFitNamesTheBuffer) {
   const Scene s = compute_bound_scene();
   try {
-    run(s, config({"buffers.voxel_slice_bytes=1024"}));
+    run(s, config({"buffers.voxel_slice_bytes=1024", "section.width=32", "section.height=32"}));
     FAIL() << "not refused";
   } catch (const Error& e) {
     EXPECT_EQ(e.code(), "BufferTooSmall");
     const std::string m = e.what();
     EXPECT_NE(m.find("voxel slice buffer"), std::string::npos) << m;
     EXPECT_NE(m.find("short by"), std::string::npos) << m;
+    EXPECT_NE(m.find("the largest section that fits is"), std::string::npos) << m;
   }
+  // The same buffer with sections chosen automatically: smaller sections that fit.
+  std::unique_ptr<Chip> chip;
+  run(s, config({"buffers.voxel_slice_bytes=1024"}), &chip);
+  EXPECT_LT(chip->plan().section_width, 32);
   try {
     run(s, config({"section.width=128", "section.height=128", "buffers.accumulator_rays=4096",
                    "buffers.voxel_slice_bytes=1048576", "buffers.zslice_entries=1048576"}));

@@ -1,6 +1,6 @@
 // Exact DDR command sequences produced by the channel controller for small scripted
 // request streams: schedulers, row policies, read/write turnaround, bank overlap, refresh,
-// and event-driven idling.
+// same-burst order, and event-driven idling.
 #include <gtest/gtest.h>
 
 #include <random>
@@ -17,6 +17,14 @@ struct Req {
   Cycle at = 0;
 };
 
+// A byte address that is the same for two requests exactly when they address the same
+// BL8 burst (16 bytes): bank, row and column / 8 (the controller orders requests to one
+// burst by address).
+std::uint64_t burst_addr(const Req& r) {
+  return ((std::uint64_t(r.row) * 4 + std::uint64_t(r.bank)) * 4096 + std::uint64_t(r.col / 8)) *
+         16;
+}
+
 // Runs one channel on -75E BL8 and returns its command trace (without the channel field).
 std::string run(const std::vector<Req>& reqs, ControllerConfig cfg, Cycle until = 200,
                 const std::string& part = "DDR-266-75E", int* ticks = nullptr) {
@@ -29,6 +37,7 @@ std::string run(const std::vector<Req>& reqs, ControllerConfig cfg, Cycle until 
     while (next < reqs.size() && reqs[next].at <= t) {
       MemRequest r;
       r.id = next;
+      r.addr = burst_addr(reqs[next]);
       r.write = reqs[next].write;
       r.arrive = t;
       r.loc = {0, reqs[next].bank, reqs[next].row, reqs[next].col};
@@ -67,6 +76,7 @@ std::string run_backpressured(const std::vector<Req>& reqs, const ControllerConf
     while (next < reqs.size() && reqs[next].at <= t) {
       MemRequest r;
       r.id = next;
+      r.addr = burst_addr(reqs[next]);
       r.write = reqs[next].write;
       r.arrive = t;
       r.loc = {0, reqs[next].bank, reqs[next].row, reqs[next].col};
@@ -126,6 +136,32 @@ TEST(Controller, ReadWriteTurnaround) {
             "0 ACT 0 1 0\n2 WR 0 1 0\n9 PRE 0 1 0\n11 ACT 0 2 0\n13 WR 0 2 0\n");
 }
 
+TEST(Controller, SameBurstKeepsReadWriteOrder) {
+  // After RD col 0, a read is ready 4 clocks later (RD-RD) and a write 6 (RD-WR), so FR-FCFS
+  // serves a younger read first. Not to the same burst: read after write waits for the
+  // write (WR-RD 6 clocks later), and it reads the written data.
+  const std::vector<Req> raw = {{false, 0, 1, 0}, {true, 0, 1, 8}, {false, 0, 1, 8}};
+  EXPECT_EQ(run(raw, cfg("fr-fcfs", "open")), "0 ACT 0 1 0\n2 RD 0 1 0\n8 WR 0 1 8\n14 RD 0 1 8\n");
+  // The same with the read to another burst: the younger read overtakes the write.
+  const std::vector<Req> other = {{false, 0, 1, 0}, {true, 0, 1, 8}, {false, 0, 1, 16}};
+  EXPECT_EQ(run(other, cfg("fr-fcfs", "open")),
+            "0 ACT 0 1 0\n2 RD 0 1 0\n6 RD 0 1 16\n12 WR 0 1 8\n");
+  // Write after read: after WR col 0 a write is ready in 4 clocks, a read in 6; the younger
+  // write to the burst the read reads waits for it (the read gets the old data).
+  const std::vector<Req> war = {{true, 0, 1, 0}, {false, 0, 1, 8}, {true, 0, 1, 8}};
+  EXPECT_EQ(run(war, cfg("fr-fcfs", "open")), "0 ACT 0 1 0\n2 WR 0 1 0\n8 RD 0 1 8\n14 WR 0 1 8\n");
+  const std::vector<Req> war_other = {{true, 0, 1, 0}, {false, 0, 1, 8}, {true, 0, 1, 16}};
+  EXPECT_EQ(run(war_other, cfg("fr-fcfs", "open")),
+            "0 ACT 0 1 0\n2 WR 0 1 0\n6 WR 0 1 16\n12 RD 0 1 8\n");
+  // A chain: W, R, W, R to one burst behind a read of another burst stays in order; a
+  // read of a third burst may pass them all.
+  const std::vector<Req> chain = {{false, 0, 1, 0}, {true, 0, 1, 8},  {false, 0, 1, 8},
+                                  {true, 0, 1, 8},  {false, 0, 1, 8}, {false, 0, 1, 24}};
+  EXPECT_EQ(run(chain, cfg("fr-fcfs", "open")),
+            "0 ACT 0 1 0\n2 RD 0 1 0\n6 RD 0 1 24\n12 WR 0 1 8\n18 RD 0 1 8\n24 WR 0 1 8\n"
+            "30 RD 0 1 8\n");
+}
+
 TEST(Controller, BanksOverlapUnderFrFcfs) {
   std::vector<Req> r = {{false, 0, 1, 0}, {false, 1, 1, 0}, {false, 2, 5, 0}};
   // ACTs tRRD apart while the data bus streams; reads every BL/2 = 4 clocks.
@@ -150,7 +186,8 @@ TEST(Controller, RefreshAtTrefiClosesRowsAndIdleCostsNothing) {
 // refresh first (PREA, then REF); then, among requests whose next command the device allows
 // now, FR-FCFS takes the oldest row hit, else the oldest; FCFS only the oldest. A PRE that
 // would close a row queued requests still hit is held back under FR-FCFS; the closed policy
-// auto-precharges the last queued access to a row. The planning controller must issue
+// auto-precharges the last queued access to a row. A request never overtakes an older one
+// of the other kind (read vs write) to the same burst. The planning controller must issue
 // exactly the same commands.
 std::string reference(const std::vector<Req>& reqs, const ControllerConfig& cfg, Cycle until) {
   const DdrPart& part = find_ddr_part("DDR-266-75E");
@@ -164,6 +201,11 @@ std::string reference(const std::vector<Req>& reqs, const ControllerConfig& cfg,
     int n = 0;
     for (const Req& r : q) n += r.bank == bank && r.row == row;
     return n;
+  };
+  auto waits = [&](std::size_t i) {
+    for (std::size_t j = 0; j < i; ++j)
+      if (q[j].write != q[i].write && burst_addr(q[j]) == burst_addr(q[i])) return true;
+    return false;
   };
   auto emit = [&](Cycle t, DdrCmd c, int b, int r, int col) {
     out += std::to_string(t) + " " + to_string(c) + " " + std::to_string(b) + " " +
@@ -187,6 +229,7 @@ std::string reference(const std::vector<Req>& reqs, const ControllerConfig& cfg,
     const std::size_t n = fr ? q.size() : std::min<std::size_t>(1, q.size());
     for (std::size_t i = 0; i < n; ++i) {
       const Req& r = q[i];
+      if (waits(i)) continue;
       const int open = dev.open_row(r.bank);
       DdrCmd c = open == r.row ? (r.write ? DdrCmd::WR : DdrCmd::RD)
                                : (open < 0 ? DdrCmd::ACT : DdrCmd::PRE);
@@ -220,30 +263,47 @@ std::string reference(const std::vector<Req>& reqs, const ControllerConfig& cfg,
 
 TEST(Controller, PlanningMatchesDecidingEveryCycle) {
   std::mt19937 rng(7);
-  for (const char* sched : {"fr-fcfs", "fcfs"})
-    for (const char* policy : {"open", "closed"}) {
-      // Bursty mixed traffic over 4 banks x 6 rows, 30% writes, queue of 8, refresh on.
-      std::vector<Req> reqs;
-      Cycle at = 0;
-      for (int i = 0; i < 3000; ++i) {
-        at += (rng() % 4 == 0) ? rng() % 12 : 0;
-        reqs.push_back({rng() % 10 < 3, int(rng() % 4), int(rng() % 6), int(rng() % 64) * 8, at});
+  // Bursty mixed traffic over 4 banks x 6 rows x 64 bursts, then over 4 x 2 x 4 bursts
+  // (requests to one burst queued together: the same-burst order matters often); 30%
+  // writes, queue of 8, refresh on.
+  for (int bursts : {64, 4})
+    for (const char* sched : {"fr-fcfs", "fcfs"})
+      for (const char* policy : {"open", "closed"}) {
+        const int rows = bursts == 64 ? 6 : 2;
+        std::vector<Req> reqs;
+        Cycle at = 0;
+        for (int i = 0; i < 3000; ++i) {
+          at += (rng() % 4 == 0) ? rng() % 12 : 0;
+          reqs.push_back({rng() % 10 < 3, int(rng() % 4), int(rng() % std::uint32_t(rows)),
+                          int(rng() % std::uint32_t(bursts)) * 8, at});
+        }
+        ControllerConfig c = cfg(sched, policy, true);
+        c.queue_depth = 8;
+        const Cycle until = 40000;
+        std::string ref = reference(reqs, c, until);
+        std::string dut = run_backpressured(reqs, c, until);
+        // Every request was served well before the end.
+        std::istringstream lines(dut);
+        std::string cyc, cmd, rest;
+        int columns = 0;
+        while (lines >> cyc >> cmd && std::getline(lines, rest))
+          columns += cmd.rfind("RD", 0) == 0 || cmd.rfind("WR", 0) == 0;
+        EXPECT_EQ(columns, 3000) << sched << " " << policy << " " << bursts;
+        EXPECT_GT(std::count(ref.begin(), ref.end(), '\n'), 4000) << sched << " " << policy;
+        // On a mismatch, report the first differing line rather than both traces.
+        const std::size_t first = std::size_t(
+            std::mismatch(dut.begin(), dut.end(), ref.begin(), ref.end()).first - dut.begin());
+        const std::size_t from = first == 0 ? 0 : dut.rfind('\n', first - 1) + 1;
+        auto line_at = [from](const std::string& t) {
+          return t.substr(from, t.find('\n', from) - from);
+        };
+        EXPECT_TRUE(dut == ref) << sched << " " << policy << " " << bursts
+                                << ": traces differ from line "
+                                << std::count(dut.begin(), dut.begin() + std::ptrdiff_t(from),
+                                              '\n') +
+                                       1
+                                << ": '" << line_at(dut) << "' vs '" << line_at(ref) << "'";
       }
-      ControllerConfig c = cfg(sched, policy, true);
-      c.queue_depth = 8;
-      const Cycle until = 40000;
-      std::string ref = reference(reqs, c, until);
-      std::string dut = run_backpressured(reqs, c, until);
-      // Every request was served well before the end.
-      std::istringstream lines(dut);
-      std::string cyc, cmd, rest;
-      int columns = 0;
-      while (lines >> cyc >> cmd && std::getline(lines, rest))
-        columns += cmd.rfind("RD", 0) == 0 || cmd.rfind("WR", 0) == 0;
-      EXPECT_EQ(columns, 3000) << sched << " " << policy;
-      EXPECT_GT(std::count(ref.begin(), ref.end(), '\n'), 4000) << sched << " " << policy;
-      EXPECT_EQ(dut, ref) << sched << " " << policy;
-    }
 }
 
 }  // namespace

@@ -28,8 +28,9 @@ MemoryConfig config(const std::string& yaml) {
 TEST(AddressMap, BitsAndRoundTrip) {
   MemoryConfig c;
   auto lin = make_address_map("ro-ba-co-ch", c.geometry());
-  // bits 0..3 burst, 4..6 channel, 7..12 column-high, 13..14 bank, 15..27 row.
-  std::uint64_t a = (std::uint64_t(5) << 15) | (std::uint64_t(2) << 13) | (std::uint64_t(3) << 7) |
+  // Default geometry (512 Mb x16: 1024 columns, 2 KB rows): bits 0..3 burst, 4..6 channel,
+  // 7..13 column-high, 14..15 bank, 16..28 row.
+  std::uint64_t a = (std::uint64_t(5) << 16) | (std::uint64_t(2) << 14) | (std::uint64_t(3) << 7) |
                     (std::uint64_t(6) << 4) | 0x6;
   DramAddr d = lin->decode(a);
   EXPECT_EQ(d.channel, 6);
@@ -38,7 +39,8 @@ TEST(AddressMap, BitsAndRoundTrip) {
   EXPECT_EQ(d.column, 3 * 8 + 3);
   auto x = make_address_map("ro-ba^ro-co-ch", c.geometry());
   EXPECT_EQ(x->decode(a).bank, 2 ^ (5 & 3) ^ ((5 >> 2) & 3));  // row folded: 01 ^ 01
-  EXPECT_EQ(c.geometry().total_bytes(), std::uint64_t(256) << 20);
+  EXPECT_EQ(c.geometry().total_bytes(), std::uint64_t(512) << 20);
+  EXPECT_EQ(MemorySystem(c).board_bytes(), std::uint64_t(512) << 20);
   for (std::uint64_t local : {0ull, 16ull, 1024ull, 4096ull, 123456ull * 16})
     for (int ch = 0; ch < 8; ++ch) {
       std::uint64_t p = x->compose(ch, local);
@@ -46,16 +48,31 @@ TEST(AddressMap, BitsAndRoundTrip) {
       EXPECT_EQ(x->local_of(p), local);
     }
   EXPECT_NE(lin->describe().find("channel      bits  4..6"), std::string::npos) << lin->describe();
+  EXPECT_NE(lin->describe().find("row          bits 16..28"), std::string::npos) << lin->describe();
   EXPECT_THROW(make_address_map("nope", c.geometry()), Error);
+}
+
+TEST(AddressMap, BoardSizeFollowsTheGeometry) {
+  // 512 Mb x16 parts by default: 64 MiB per channel, 512 MiB on 8 channels; the 256 Mb
+  // part's 1 KB page (512 columns) halves it, 32768 rows give the paper's 2 GB board.
+  EXPECT_EQ(MemorySystem(MemoryConfig{}).board_bytes(), std::uint64_t(512) << 20);
+  EXPECT_EQ(MemoryConfig{}.geometry().channel_bytes(), std::uint64_t(64) << 20);
+  EXPECT_EQ(MemoryConfig{}.geometry().row_bytes(), 2048u);
+  EXPECT_EQ(MemorySystem(config("memory:\n  geometry:\n    columns: 512\n")).board_bytes(),
+            std::uint64_t(256) << 20);
+  EXPECT_EQ(MemorySystem(config("memory:\n  geometry:\n    rows: 32768\n")).board_bytes(),
+            std::uint64_t(2048) << 20);
+  EXPECT_EQ(MemorySystem(config("memory:\n  channels: 12\n")).board_bytes(), std::uint64_t(768)
+                                                                                 << 20);
 }
 
 TEST(AddressMap, TwelveChannelsDecodeByResidue) {
   MemoryConfig c = config("memory:\n  channels: 12\n");
-  EXPECT_EQ(c.geometry().total_bytes(), std::uint64_t(12 * 32) << 20);
+  EXPECT_EQ(c.geometry().total_bytes(), std::uint64_t(12 * 64) << 20);
   auto lin = make_address_map("ro-ba-co-ch", c.geometry());
-  // q = address >> 4; channel = q mod 12; q / 12 holds column-high (bits 0..5), bank
-  // field (6..7) and row (8..20).
-  const std::uint64_t lq = (std::uint64_t(5) << 8) | (std::uint64_t(2) << 6) | 3;
+  // q = address >> 4; channel = q mod 12; q / 12 holds column-high (bits 0..6), bank
+  // field (7..8) and row (9..21).
+  const std::uint64_t lq = (std::uint64_t(5) << 9) | (std::uint64_t(2) << 7) | 3;
   const std::uint64_t a = ((lq * 12 + 11) << 4) | 0x6;
   DramAddr d = lin->decode(a);
   EXPECT_EQ(d.channel, 11);
@@ -68,10 +85,17 @@ TEST(AddressMap, TwelveChannelsDecodeByResidue) {
   DramAddr last = x->decode(c.geometry().total_bytes() - 1);  // top byte of the last channel
   EXPECT_EQ(last.channel, 11);
   EXPECT_EQ(last.row, 8191);
-  EXPECT_EQ(last.column, 511);
+  EXPECT_EQ(last.column, 1023);
   EXPECT_NE(lin->describe().find("channel      q mod 12"), std::string::npos) << lin->describe();
-  EXPECT_NE(lin->describe().find("row          bits  8..20 of q / 12"), std::string::npos)
+  EXPECT_NE(lin->describe().find("row          bits  9..21 of q / 12"), std::string::npos)
       << lin->describe();
+  // docs/memory.md's example: 0x1_43B6 -> q = 5179 = 12 * 431 + 7; Q = 431 = 0b11_0101111:
+  // column-high 47, bank field 3, row 0; byte 6 of the burst -> column 379.
+  DramAddr e = x->decode(0x143B6);
+  EXPECT_EQ(e.channel, 7);
+  EXPECT_EQ(e.bank, 3);
+  EXPECT_EQ(e.row, 0);
+  EXPECT_EQ(e.column, 379);
 }
 
 TEST(AddressMap, EveryChannelCountRoundTrips) {
@@ -261,22 +285,28 @@ TEST(MemorySystem, SlabReadsAlongEveryAxisReachPeak) {
 TEST(MemorySystem, RandomReadRowHitRateMatchesClosedForm) {
   // FCFS, open page: a request hits iff the previous request to its bank chose the same
   // row, except the first request to each bank after a refresh (PREA closed it). Uniform
-  // addresses over R rows per bank: E[hits] = (requests - banks * refreshes) / R.
-  for (std::uint64_t region_kb : {512u, 2048u}) {
-    MemoryConfig c = config("memory:\n  scheduler: fcfs\n");
-    MemorySystem m(c);
-    const std::uint64_t n = 200000;
-    RandomPattern p(region_kb * 1024, 16, n);
-    run_stream(m, p);
-    const auto& t = m.totals();
-    const double rows_per_bank = double(region_kb * 1024) / 8 / 4 / 1024;
-    const double expect = (double(n) - 4.0 * double(t.refreshes)) / rows_per_bank / double(n);
-    const double got = double(t.row_hits) / double(n);
-    const double sigma = std::sqrt(expect * (1 - expect) / double(n));
-    EXPECT_NEAR(got, expect, 4 * sigma) << region_kb << " KB";
-    std::printf("random %llu KB, fcfs/open: row-hit %.5f, closed form %.5f (4 sigma %.5f)\n",
-                (unsigned long long)region_kb, got, expect, 4 * sigma);
-  }
+  // addresses over R rows per bank, R = region / (channels * banks * row bytes):
+  // E[hits] = (requests - banks * refreshes) / R. For the 1 KB page (512 columns) and the
+  // default 2 KB page (1024 columns).
+  for (int columns : {512, 1024})
+    for (std::uint64_t region_kb : {512u, 2048u}) {
+      MemoryConfig c = config("memory:\n  scheduler: fcfs\n  geometry:\n    columns: " +
+                              std::to_string(columns) + "\n");
+      MemorySystem m(c);
+      const std::uint64_t n = 200000;
+      RandomPattern p(region_kb * 1024, 16, n);
+      run_stream(m, p);
+      const auto& t = m.totals();
+      const double rows_per_bank = double(region_kb * 1024) / 8 / 4 / double(c.part.row_bytes());
+      const double expect = (double(n) - 4.0 * double(t.refreshes)) / rows_per_bank / double(n);
+      const double got = double(t.row_hits) / double(n);
+      const double sigma = std::sqrt(expect * (1 - expect) / double(n));
+      EXPECT_NEAR(got, expect, 4 * sigma) << region_kb << " KB, " << columns << " columns";
+      std::printf(
+          "random %llu KB, %d columns (R = %.0f), fcfs/open: row-hit %.5f, closed form %.5f (4 "
+          "sigma %.5f)\n",
+          (unsigned long long)region_kb, columns, rows_per_bank, got, expect, 4 * sigma);
+    }
 }
 
 // Bytes per channel of a set of mini-blocks; returns busiest / mean.

@@ -17,6 +17,8 @@ using pipelines::StageSpec;
 using pipelines::TimedPipelines;
 using pipelines::Token;
 
+constexpr auto kNoEnter = [](int, Token&) {};
+
 Token token(std::uint64_t seq, std::uint32_t bank) {
   Token t;
   t.seq = seq;
@@ -30,14 +32,14 @@ TEST(TimedPipelines, LatencyIsTheSumOfTheStageRegisters) {
   TimedPipelines tp(1, {{"interpolation", 3}, {"classification", 2}, {"compositing", 3}}, 2, 1);
   EXPECT_EQ(tp.depth(), 8);
   std::vector<Token> out;
-  tp.advance([&](const Token& t) { out.push_back(t); });
+  tp.advance(kNoEnter, [&](const Token& t) { out.push_back(t); });
   tp.issue(0, token(7, 0));  // cycle 0
   for (int c = 1; c < 8; ++c) {
-    tp.advance([&](const Token& t) { out.push_back(t); });
+    tp.advance(kNoEnter, [&](const Token& t) { out.push_back(t); });
     EXPECT_TRUE(out.empty()) << "cycle " << c;
     EXPECT_EQ(tp.stage_occupancy(0, c < 3 ? 0 : c < 5 ? 1 : 2), 1) << "cycle " << c;
   }
-  tp.advance([&](const Token& t) { out.push_back(t); });  // cycle 8
+  tp.advance(kNoEnter, [&](const Token& t) { out.push_back(t); });  // cycle 8
   ASSERT_EQ(out.size(), 1u);
   EXPECT_EQ(out[0].seq, 7u);
   EXPECT_TRUE(tp.empty());
@@ -57,7 +59,7 @@ TEST(TimedPipelines, ConflictHoldsTheYoungerTokenAndBackPressuresAFullPipeline) 
   int held_cycles = 0;
   std::vector<std::uint64_t> retired;
   for (int c = 0; c < 12; ++c) {
-    tp.advance([&](const Token& t) { out.push_back(t); });
+    tp.advance(kNoEnter, [&](const Token& t) { out.push_back(t); });
     for (const Token& t : out) retired.push_back(t.seq);
     out.clear();
     for (int p = 0; p < 2; ++p) {
@@ -87,14 +89,14 @@ TEST(TimedPipelines, BubblesAreSqueezedBeforeTheInputHolds) {
   TimedPipelines tp(2, {{"interpolation", 4}, {"compositing", 1}}, 1, 1);
   std::vector<Token> out;
   std::uint64_t old_seq = 0, young_seq = 1000000;
-  tp.advance([&](const Token& t) { out.push_back(t); });
+  tp.advance(kNoEnter, [&](const Token& t) { out.push_back(t); });
   tp.issue(0, token(old_seq++, 0));
   tp.issue(1, token(young_seq++, 0));
-  tp.advance([&](const Token& t) { out.push_back(t); });
+  tp.advance(kNoEnter, [&](const Token& t) { out.push_back(t); });
   tp.issue(0, token(old_seq++, 0));  // pipeline 1: a bubble
   int accepted_while_conflicting = 0;
   for (int c = 2; c < 12; ++c) {
-    tp.advance([&](const Token& t) { out.push_back(t); });
+    tp.advance(kNoEnter, [&](const Token& t) { out.push_back(t); });
     out.clear();
     ASSERT_TRUE(tp.can_accept(0)) << "cycle " << c;  // always wins its bank
     tp.issue(0, token(old_seq++, 0));

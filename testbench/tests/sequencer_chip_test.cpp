@@ -32,14 +32,12 @@ Scene small_scene(std::vector<std::string> extra = {}) {
 
 struct ChipRun {
   sequencer::FrameReport r;
-  std::unique_ptr<sequencer::GeometryPayload> payload;
   std::unique_ptr<Chip> chip;
 };
 
 ChipRun run_chip(const Scene& s, const ChipConfig& cfg) {
   ChipRun x;
-  x.payload = std::make_unique<sequencer::GeometryPayload>();
-  x.chip = std::make_unique<Chip>(s, cfg, pipelines::DatapathConfig{}, *x.payload);
+  x.chip = std::make_unique<Chip>(s, cfg, pipelines::DatapathConfig{});
   x.r = x.chip->run();
   return x;
 }
@@ -71,6 +69,9 @@ TEST(SequencerChip, ConservationOfSamplesBytesAndCycles) {
   EXPECT_EQ(v("chip.voxel_stepper.fetch_units"), c.plan().units);
   EXPECT_EQ(v("chip.pixel_writer.pixels"), std::uint64_t(96 * 96));
   EXPECT_EQ(v("chip.pixel_writer.bytes"), v("memory.total.bytes_written"));
+  // Every stamp is a 16-byte colour burst (32-bit RGBA8 pixels) and a 16-byte depth burst.
+  EXPECT_EQ(v("chip.pixel_writer.stamps"), std::uint64_t(48 * 48));
+  EXPECT_EQ(v("chip.pixel_writer.bytes"), v("chip.pixel_writer.stamps") * 32);
   // Unit categories sum to the frame's cycles.
   expect_sums(c.voxel_stepper().cycles, r.cycles, "voxel stepper");
   expect_sums(c.zinterp().cycles, r.cycles, "z-interpolator");
@@ -95,8 +96,7 @@ TEST(SequencerChip, StatsJsonHasTheFrameCounters) {
   CycleOptions o;
   o.stats_json = path;
   o.quiet = true;
-  sequencer::GeometryPayload payload;
-  const CycleRun r = run_cycle(s, ChipConfig{}, payload, o);
+  const CycleRun r = run_cycle(s, ChipConfig{}, o);
   std::ifstream in(path);
   const nlohmann::json j = nlohmann::json::parse(in);
   const auto& c = j["chip"];
@@ -162,7 +162,7 @@ TEST(SequencerChip, OnlyTheUnitsTheSceneNeedsAreBuilt) {
   };
   EXPECT_EQ(names(*lean.chip), "interpolation classification compositing ");
   EXPECT_EQ(names(*all.chip),
-            "gradient interpolation classification opacity_correction shading filters "
+            "interpolation gradient classification opacity_correction filters shading "
             "compositing ");
   const StatsRegistry& ls = lean.chip->stats();
   EXPECT_TRUE(ls.has("chip.sram.lut_large.reads"));
@@ -182,10 +182,9 @@ TEST(SequencerChip, OnlyTheUnitsTheSceneNeedsAreBuilt) {
 
 TEST(SequencerChip, TableThatDoesNotFitItsSramIsRefusedWithTheShortfall) {
   const Scene s = small_scene();  // a 4096-entry table
-  sequencer::GeometryPayload payload;
   try {
     Chip chip(s, ChipConfig::load("", {"tables.lut_large_entries=2048"}),
-              pipelines::DatapathConfig{}, payload);
+              pipelines::DatapathConfig{});
     FAIL() << "a 4096-entry table was accepted by a 2048-entry SRAM";
   } catch (const Error& e) {
     const std::string m = e.what();
@@ -197,7 +196,7 @@ TEST(SequencerChip, TableThatDoesNotFitItsSramIsRefusedWithTheShortfall) {
   pipelines::DatapathConfig dp;
   dp.rmap_size = 64;
   try {
-    Chip chip(s, ChipConfig{}, dp, payload);
+    Chip chip(s, ChipConfig{}, dp);
     FAIL() << "64x64 reflectance maps were accepted by 6144-entry SRAMs";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("diffuse reflectance map"), std::string::npos) << e.what();
@@ -213,10 +212,8 @@ namespace {
 // --vcd: pipeline valid/stall and per-stage occupancy, the units' states, in the window only.
 TEST(SequencerChip, VcdHasPipelineValidStallAndStagesInTheWindow) {
   const Scene s = small_scene({"shading.enabled=false"});
-  sequencer::GeometryPayload payload;
   // One accumulator bank per set, so the stall signal toggles.
-  Chip chip(s, ChipConfig::load("", {"buffers.accumulator_banks=1"}), pipelines::DatapathConfig{},
-            payload);
+  Chip chip(s, ChipConfig::load("", {"buffers.accumulator_banks=1"}), pipelines::DatapathConfig{});
   std::ostringstream os, mem;
   {
     VcdWriter w(os), m(mem);

@@ -1,13 +1,17 @@
 // Section planner and sample geometry: row spans equal the per-sample fixed-point inside
 // test; every voxel an inside sample reads (interpolation cell and central-difference
-// neighbours) lies in a slab the slice's plan fetches; slabs are listed in the order
-// slices need them; skipped slices are exactly those without an inside sample.
+// neighbours) lies in a slab the slice's plan fetches and every cell in the slice's
+// footprint; slabs are listed in the order slices need them; skipped slices are exactly
+// those without an inside sample; auto sections are the largest that fit, and an explicit
+// section that does not fit is refused naming the buffer and the size that would.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 
+#include "pipelines/interpolate.h"
 #include "sequencer/chip_config.h"
 #include "sequencer/section_plan.h"
+#include "sim/error.h"
 #include "testbench/scene/scene_file.h"
 
 namespace vpsim {
@@ -52,7 +56,8 @@ bool inside(const SampleGeometry& g, const Scene& s, int xs, int ys, int zs) {
 TEST(SequencerPlan, RowSpansAreTheInsideTest) {
   for (const Case& c : cases()) {
     const Scene s = default_scene(c.overrides);
-    const SampleGeometry g(derive_view(s), s, pipelines::DatapathConfig{});
+    const DatapathSetup h = make_datapath_setup(s, pipelines::DatapathConfig{});
+    const SampleGeometry g(h);
     for (int zs = 0; zs < g.slices(); ++zs)
       for (int ys = 0; ys < g.height(); ++ys) {
         const RowSpan sp = g.row_span(zs, ys, 0, g.width() - 1);
@@ -66,7 +71,8 @@ TEST(SequencerPlan, RowSpansAreTheInsideTest) {
 TEST(SequencerPlan, SlabsCoverEveryVoxelASampleReads) {
   for (const Case& c : cases()) {
     const Scene s = default_scene(c.overrides);
-    const SampleGeometry g(derive_view(s), s, pipelines::DatapathConfig{});
+    const DatapathSetup h = make_datapath_setup(s, pipelines::DatapathConfig{});
+    const SampleGeometry g(h);
     ChipConfig cfg;
     cfg.section_width = cfg.section_height = 16;
     const FetchGrid grid = make_fetch_grid(s.volume->dims, s.volume->word_bits, 16);
@@ -96,6 +102,11 @@ TEST(SequencerPlan, SlabsCoverEveryVoxelASampleReads) {
             const std::int64_t p[3] = {
                 g.xv(xs, ys, zs), g.yv(xs, ys, zs),
                 std::clamp<std::int64_t>(g.zv(zs), 0, std::int64_t(n[2] - 1) << pf)};
+            // The interpolation cell is in the footprint the z-interpolator makes.
+            const auto cx = pipelines::cell_weight(p[0], pf, h.wb, n[0]);
+            const auto cy = pipelines::cell_weight(p[1], pf, h.wb, n[1]);
+            ASSERT_TRUE(cx.i0 >= w.x0 && cx.i1 <= w.x1 && cy.i0 >= w.y0 && cy.i1 <= w.y1)
+                << "sample " << xs << "," << ys << "," << zs;
             // Every permuted voxel of the cell and its neighbours, unpermuted, in a slab.
             for (int dz = -m; dz <= 1 + m; ++dz)
               for (int dy = -m; dy <= 1 + m; ++dy)
@@ -120,6 +131,45 @@ TEST(SequencerPlan, SlabsCoverEveryVoxelASampleReads) {
         }
       }
       EXPECT_EQ(k, sec.slices.size());
+    }
+  }
+}
+
+TEST(SequencerPlan, AutoSectionIsTheLargestThatFits) {
+  // 128^3 16-bit at 1.95 voxels per pixel: footprints are large, so the voxel slice buffer
+  // limits the section (not the 4096-ray accumulator sets).
+  const Scene s =
+      default_scene({"volume.phantom.size=[128,128,128]", "volume.phantom.bits=16",
+                     "camera.image=[100,100]", "camera.azimuth=0", "camera.elevation=0"});
+  const DatapathSetup h = make_datapath_setup(s, pipelines::DatapathConfig{});
+  const SampleGeometry g(h);
+  const FetchGrid grid = make_fetch_grid(s.volume->dims, s.volume->word_bits, 16);
+  for (const char* buffer : {"163840", "65536", "32768"}) {
+    SCOPED_TRACE(buffer);
+    ChipConfig cfg = ChipConfig::load("", {std::string("buffers.voxel_slice_bytes=") + buffer});
+    const auto [w, hgt] = choose_section(g, cfg, grid, true, false);
+    ASSERT_GT(w, 0);
+    EXPECT_EQ(w, hgt);
+    cfg.section_width = cfg.section_height = w;
+    const SectionPlan p = plan_sections(g, cfg, grid, true, false);
+    EXPECT_EQ(plan_shortfall(p, cfg), "");
+    std::printf("voxel slice buffer %s bytes: auto section %dx%d\n", buffer, w, hgt);
+    if (w * w < cfg.accumulator_rays && w < g.width()) {
+      // Two rays more does not fit.
+      ChipConfig big = cfg;
+      big.section_width = big.section_height = w + 2;
+      try {
+        plan_sections(g, big, grid, true, false);
+        ADD_FAILURE() << "section " << w + 2 << " fits";
+      } catch (const Error& e) {
+        const std::string m = e.what();
+        EXPECT_EQ(e.code(), "BufferTooSmall") << m;
+        EXPECT_NE(m.find("voxel slice buffer"), std::string::npos) << m;
+        EXPECT_NE(
+            m.find("largest section that fits is " + std::to_string(w) + "x" + std::to_string(w)),
+            std::string::npos)
+            << m;
+      }
     }
   }
 }

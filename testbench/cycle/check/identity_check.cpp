@@ -3,46 +3,17 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdlib>
 
 #include "sequencer/chip.h"
 #include "sim/error.h"
+#include "testbench/cycle/cycle.h"
 #include "testbench/functional/functional.h"
 #include "testbench/scene/scene_file.h"
 
 namespace vpsim::cycle_check {
 
 using sequencer::ChipConfig;
-
-RecordingPayload::RecordingPayload(int w, int h, bool btf)
-    : w_(w),
-      btf_(btf),
-      h_(std::size_t(w) * std::size_t(h), 1469598103934665603ull),
-      last_(std::size_t(w) * std::size_t(h), btf ? 1 << 30 : -1) {}
-
-void RecordingPayload::begin_section(int x0, int y0, int x1, int y1) {
-  sx0_ = x0, sy0_ = y0, sx1_ = x1, sy1_ = y1;
-  prepared_ = -1;
-}
-
-void RecordingPayload::prepare_slice(int zs) {
-  prepared_ = zs;
-}
-
-bool RecordingPayload::sample(int xs, int ys, int zs) {
-  if (zs != prepared_ || xs < sx0_ || xs > sx1_ || ys < sy0_ || ys > sy1_) ++contract_violations;
-  const std::size_t i = std::size_t(ys) * std::size_t(w_) + std::size_t(xs);
-  if (btf_ ? zs >= last_[i] : zs <= last_[i]) ++out_of_order;
-  last_[i] = zs;
-  h_[i] = (h_[i] ^ std::uint64_t(zs + 1)) * 1099511628211ull;
-  ++samples;
-  return false;
-}
-
-std::uint64_t RecordingPayload::digest() const {
-  std::uint64_t d = 0;
-  for (std::size_t i = 0; i < h_.size(); ++i) d += h_[i] * (2 * i + 1);
-  return d;
-}
 
 std::vector<std::vector<std::string>> configurations() {
   return {
@@ -55,6 +26,7 @@ std::vector<std::vector<std::string>> configurations() {
       {"memory.part=DDR-333-6T"},
       {"memory.part=DDR-266-75Z"},
       {"section.width=16", "section.height=16"},
+      {"section.width=32", "section.height=32"},
       {"section.width=64", "section.height=64", "buffers.voxel_slice_bytes=393216",
        "buffers.zslice_entries=65536"},
       {"buffers.voxel_slice_bytes=393216", "buffers.slabs_ahead=6"},
@@ -77,34 +49,43 @@ std::vector<std::vector<std::string>> configurations() {
       {"pipelines=2", "memory.channels=12", "memory.part=DDR-333-6T"},
       // Back-pressure: one accumulator bank per set, so pipelines stall behind the compositor.
       {"pipelines=8", "buffers.accumulator_banks=1"},
-      // Every unit built (gradients fetched and interpolated even when unshaded) and
-      // single-ported voxel slice buffers.
+      // Every unit built (gradients fetched, z-interpolated and corrected even when unshaded)
+      // and single-ported voxel slice buffers.
       {"units=all", "buffers.voxel_slice_write_ports=1", "buffers.voxel_slice_read_ports=1"},
   };
 }
 
-void check_scene(const Scene& s) {
-  const FunctionalResult f = render_functional(s, pipelines::DatapathConfig{});
-  const bool btf = s.blend.mode == BlendMode::BackToFront;
-  std::uint64_t ref = 0;
-  bool first = true;
+int check_scene(const Scene& s, const pipelines::DatapathConfig& dp) {
+  const FunctionalResult f = render_functional(s, dp);
+  CycleOptions quiet;
+  quiet.quiet = true;
+  quiet.progress = false;
+  int runs = 0;
   for (const auto& o : configurations()) {
-    const ChipConfig cfg = ChipConfig::load("", o);
-    RecordingPayload rec(s.camera.width, s.camera.height, btf);
-    sequencer::Chip chip(s, cfg, pipelines::DatapathConfig{}, rec);
-    const auto r = chip.run();
     std::string name;
     for (const auto& k : o) name += k + " ";
     SCOPED_TRACE(s.name + ": " + (name.empty() ? "defaults" : name));
-    EXPECT_EQ(rec.samples, f.stats.samples + f.stats.samples_skipped_ert);
-    EXPECT_EQ(r.samples, rec.samples);
-    EXPECT_EQ(rec.out_of_order, 0u);
-    EXPECT_EQ(rec.contract_violations, 0u);
-    EXPECT_EQ(r.samples + r.skipped_ert + r.skipped_leap, r.positions);
-    if (first) ref = rec.digest();
-    EXPECT_EQ(rec.digest(), ref);
-    first = false;
+    const ChipConfig cfg = ChipConfig::load("", o);
+    const CycleRun r = run_cycle(s, cfg, quiet, dp);
+    EXPECT_EQ(digest_hex(r.result.digest), digest_hex(f.digest));
+    EXPECT_EQ(r.report.samples, f.stats.samples);
+    EXPECT_EQ(r.report.skipped_ert, f.stats.samples_skipped_ert);
+    EXPECT_EQ(r.report.rays_terminated, f.stats.rays_terminated);
+    EXPECT_EQ(r.report.samples + r.report.skipped_ert + r.report.skipped_leap, r.report.positions);
+    EXPECT_GT(r.report.cycles, 0u);
+    ++runs;
   }
+  return runs;
+}
+
+Scene with_termination(const Scene& s) {
+  Scene t = s;
+  if (t.blend.mode == BlendMode::FrontToBack && !t.ert.enabled) {
+    t.ert.enabled = true;
+    t.ert.threshold = 0.9;
+    t.name += " (ERT 0.9)";
+  }
+  return t;
 }
 
 std::vector<std::filesystem::path> regress_scenes(const std::filesystem::path& root) {
@@ -117,19 +98,23 @@ std::vector<std::filesystem::path> regress_scenes(const std::filesystem::path& r
 
 int check_regress_scenes(const std::filesystem::path& root, bool small_only) {
   int ran = 0;
+  const bool ci = std::getenv("CI") && std::string(std::getenv("CI")) == "true";
   for (const auto& p : regress_scenes(root)) {
     Scene s;
     try {
       s = load_scene(p);
     } catch (const Error& e) {
-      if (e.code() == "FileNotFound" || e.code() == "MissingFile" ||
-          std::string(e.what()).find("not found") != std::string::npos)
-        continue;  // data absent: the data tests report it
-      throw;
+      const bool missing = e.code() == "FileNotFound" || e.code() == "MissingFile" ||
+                           std::string(e.what()).find("not found") != std::string::npos;
+      if (!missing) throw;
+      if (ci) ADD_FAILURE() << "CI=true: data of " << p << " is missing: " << e.what();
+      continue;
     }
     if (small_only && std::uint64_t(s.camera.width) * std::uint64_t(s.camera.height) > 128 * 128)
       continue;
     check_scene(s);
+    const Scene t = with_termination(s);
+    if (t.ert.enabled != s.ert.enabled) check_scene(t);
     ++ran;
   }
   return ran;

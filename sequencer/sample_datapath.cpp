@@ -1,0 +1,105 @@
+#include "sequencer/sample_datapath.h"
+
+#include "pipelines/combiner.h"
+#include "pipelines/gradient_correction.h"
+#include "sim/error.h"
+
+namespace vpsim::sequencer {
+
+using namespace pipelines;
+
+StageKind stage_kind(const std::string& name) {
+  static const std::pair<const char*, StageKind> kinds[] = {
+      {"interpolation", StageKind::Interpolation},
+      {"gradient", StageKind::Gradient},
+      {"classification", StageKind::Classification},
+      {"opacity_correction", StageKind::OpacityCorrection},
+      {"filters", StageKind::Filters},
+      {"shading", StageKind::Shading},
+      {"compositing", StageKind::Compositing}};
+  for (const auto& [n, k] : kinds)
+    if (name == n) return k;
+  fail("BadParam", "no pipeline stage is called '{}'", name);
+}
+
+SampleDatapath::SampleDatapath(DatapathSetup& host, TableMemories& tables,
+                               const RecordLayout& layout)
+    : host_(host),
+      tables_(tables),
+      nc_(layout.channels()),
+      ncol_(layout.ncol),
+      grad_(layout.grad) {}
+
+void SampleDatapath::gradient(SampleRegs& r) {
+  if (!grad_) return;
+  const std::int32_t* d = r.s + ncol_;
+  r.nonzero = block_normalise(host_.gcorr.apply(d), r.n, &r.shift);
+  r.u = host_.need_magnitude && r.nonzero ? host_.gmu.relative_magnitude(r.n, r.shift) : 0;
+}
+
+void SampleDatapath::classify(SampleRegs& r) {
+  const int cf = host_.cf;
+  if (host_.classify_first) {
+    for (int k = 0; k < 4; ++k) r.c[k] = r.s[k];
+    if (host_.cf_weighted)
+      for (int k = 0; k < 3; ++k) r.c[k] = unweight_color(r.s[k], r.s[3], cf);
+  } else if (host_.multi) {
+    Rgba leaf[4];
+    for (int l = 0; l < host_.leaves; ++l) {
+      const Classifier& cl = l == 0 ? host_.classifier : host_.leaf_classifier[std::size_t(l - 1)];
+      leaf[l] = tables_.lut(l, std::size_t(cl.index(r.s[l])));
+    }
+    r.c = combine_tree(host_.cls, leaf, host_.leaves, cf);
+  } else {
+    r.c = tables_.lut(0, std::size_t(host_.classifier.index(r.s[0])));
+  }
+  // Gradient-magnitude modulation of the opacity and of the shading terms.
+  constexpr int kF = GradientMagnitudeUnit::kFactorFrac;
+  constexpr std::int64_t kOne = std::int64_t{1} << kF;
+  r.fe = r.fd = r.fs = kOne;
+  if (host_.need_magnitude) {
+    const GradientModulation& gm = host_.gm;
+    const std::int64_t f = gm.any() ? tables_.gm(host_.gmu.index(r.u)) : kOne;
+    if (gm.opacity) r.c[3] = round_shift_half_even(r.c[3] * f, kF);
+    if (gm.emissive) r.fe = f;
+    if (gm.diffuse) r.fd = f;
+    if (gm.specular) r.fs = f;
+  }
+}
+
+void SampleDatapath::correct_opacity(SampleRegs& r) {
+  if (host_.correct) r.c[3] = tables_.opacity(host_.opacity.index(r.c[3]));
+}
+
+void SampleDatapath::filter(SampleRegs& r) const {
+  const FilterRegisters& f = host_.filters;
+  // The accumulated-alpha range needs the ray accumulator: the compositor tests it.
+  if ((f.gm && (r.u < f.gm_lo || r.u > f.gm_hi)) ||
+      (f.alpha && (r.c[3] < f.alpha_lo || r.c[3] > f.alpha_hi)))
+    r.drop = true;
+}
+
+void SampleDatapath::shade(SampleRegs& r) {
+  if (!host_.shade) return;
+  const int rf = host_.cfg.rmap_frac;
+  const Reflectance sums =
+      r.nonzero ? host_.rmap.lookup(r.n, [this](std::size_t i) { return tables_.texel(i); })
+                : Reflectance{};
+  const Reflectance k = apply_material(sums, host_.material, r.fe, r.fd, r.fs, rf,
+                                       GradientMagnitudeUnit::kFactorFrac);
+  for (int c = 0; c < 3; ++c) r.c[c] = shade_channel(r.c[c], host_.spec_color[c], k, host_.cf, rf);
+}
+
+void SampleDatapath::composite(SampleRegs& r, const RayAccumulator& acc) const {
+  r.acc = acc;
+  r.terminated = false;
+  if (r.drop) return;
+  const FilterRegisters& f = host_.filters;
+  if (f.acc && !(acc.c[3] >= f.acc_lo && acc.c[3] <= f.acc_hi)) {
+    r.drop = true;
+    return;
+  }
+  r.terminated = pipelines::composite(r.acc, r.c, r.depth, host_.comp);
+}
+
+}  // namespace vpsim::sequencer

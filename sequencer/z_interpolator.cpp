@@ -1,0 +1,359 @@
+#include "sequencer/z_interpolator.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+
+#include "pipelines/combiner.h"
+#include "pipelines/field.h"
+#include "pipelines/interpolate.h"
+
+namespace vpsim::sequencer {
+
+using namespace pipelines;
+
+ZInterpolator::ZInterpolator(const ChipConfig& cfg, FrameState& f, const DatapathSetup& host,
+                             const RecordLayout& layout, rtl::DataSram<VoxelWord>& voxels,
+                             const std::vector<std::uint32_t>& slot_owner, TableMemories& tables)
+    : buffer(cfg.zslice_sram(), "z-interpolator", "slice"),
+      cfg_(cfg),
+      f_(f),
+      host_(host),
+      layout_(layout),
+      voxels_(voxels),
+      slot_owner_(slot_owner),
+      tables_(tables) {
+  buffer.set_clock(&now_);
+  // A 16-byte word holds 16 / b voxels of b bytes, two along z: 8 / b columns.
+  const int voxel_bytes = f.plan->grid.voxel_bytes;
+  columns_per_word_ = std::uint32_t(std::max(1, 8 / voxel_bytes));
+  decoded_.resize(static_cast<std::size_t>(f.slots));
+  const std::size_t nwords = std::size_t{1} << (8 * voxel_bytes);
+  auto table_of = [&](const FieldExtractor& fx) {
+    std::vector<std::uint16_t> t(nwords);
+    for (std::size_t w = 0; w < nwords; ++w)
+      t[w] = static_cast<std::uint16_t>(fx(std::uint32_t(w)));
+    return t;
+  };
+  value_of_ = table_of(host.field);
+  grad_of_ = table_of(host.grad_field);
+  for (const FieldExtractor& lx : host.leaf_fields) leaf_of_.push_back(table_of(lx));
+  const std::size_t rec = std::size_t(f.plan->max_slice_voxels) * std::size_t(layout.channels());
+  rec0_.resize(rec);
+  rec1_.resize(rec);
+}
+
+void ZInterpolator::model_error(const std::string& m) {
+  const std::string msg = fmt::format("z-interpolator at cycle {}: {}", now_, m);
+  if (errors_)
+    errors_->report(msg);
+  else
+    throw Error("ModelError", msg);
+}
+
+std::uint64_t ZInterpolator::slice_cost(const SliceWork& w, const SliceRef& r,
+                                        std::uint64_t* words_out) const {
+  const std::uint64_t words = (std::uint64_t(w.voxels) + columns_per_word_ - 1) /
+                              columns_per_word_ * std::uint64_t(r.last_slab - r.first_slab + 1);
+  if (words_out) *words_out = words;
+  const std::uint64_t compute = (w.voxels + std::uint64_t(cfg_.zinterp_voxels_per_cycle) - 1) /
+                                std::uint64_t(cfg_.zinterp_voxels_per_cycle);
+  return std::max<std::uint64_t>({compute, voxels_.read_cycles(words), 1});
+}
+
+const ZInterpolator::DecodedSlab& ZInterpolator::decode(int slab) {
+  const std::uint64_t slot = std::uint64_t(slab) % f_.slots;
+  const std::uint32_t tag = std::uint32_t(slab) + 1;
+  const std::uint64_t base = slot * f_.max_slab_words;
+  DecodedSlab& d = decoded_[static_cast<std::size_t>(slot)];
+  // The slot must still hold the slab: its owner unchanged and its words neither released nor
+  // overwritten (a release clears every word of the slot; a new owner's bursts retag them).
+  if (slot_owner_[static_cast<std::size_t>(slot)] != tag || !voxels_.holds(base, tag)) {
+    model_error(fmt::format(
+        "slab {} is read from voxel slice buffer slot {}, which {} (released too early?)", slab,
+        slot,
+        slot_owner_[static_cast<std::size_t>(slot)] == tag
+            ? std::string("no longer holds it")
+            : fmt::format("now belongs to slab {}",
+                          std::int64_t(slot_owner_[static_cast<std::size_t>(slot)]) - 1)));
+  }
+  if (d.owner == tag && voxels_.holds(base, tag)) return d;
+  const FrameState& f = f_;
+  const SlabState& st = f.slabs[static_cast<std::size_t>(slab)];
+  const SlabWork& sw = f.plan->sections[static_cast<std::size_t>(st.section)]
+                           .slabs[static_cast<std::size_t>(st.slab)];
+  const FetchGrid& g = f.plan->grid;
+  const ViewSetup& v = host_.view;
+  const auto& dims = v.volume_dims;
+  const int a0 = v.axis[0], a1 = v.axis[1], a2 = v.axis[2];
+  // Unpermuted voxel range of the slab, clipped to the volume.
+  int vlo[3], vhi[3];
+  for (int a = 0; a < 3; ++a) {
+    vlo[a] = sw.lo[a] * g.unit_voxels[a];
+    vhi[a] = std::min(dims[a] - 1, (sw.hi[a] + 1) * g.unit_voxels[a] - 1);
+  }
+  d.owner = tag;
+  d.x0 = vlo[a0];
+  d.y0 = vlo[a1];
+  d.w = vhi[a0] - vlo[a0] + 1;
+  d.h = vhi[a1] - vlo[a1] + 1;
+  d.layers = vhi[a2] - vlo[a2] + 1;
+  d.words.assign(std::size_t(d.layers) * std::size_t(d.h) * std::size_t(d.w), 0);
+  const int wpu = g.unit_bytes / 16;
+  const int n0 = sw.hi[0] - sw.lo[0] + 1, n1 = sw.hi[1] - sw.lo[1] + 1;
+  std::uint8_t bytes[64];
+  std::uint64_t unit = 0;
+  for (int uz = sw.lo[2]; uz <= sw.hi[2]; ++uz)
+    for (int uy = sw.lo[1]; uy <= sw.hi[1]; ++uy)
+      for (int ux = sw.lo[0]; ux <= sw.hi[0]; ++ux, ++unit) {
+        for (int j = 0; j < wpu; ++j) {
+          const VoxelWord& w =
+              voxels_.peek(base + unit * std::uint64_t(wpu) + std::uint64_t(j), tag);
+          std::copy_n(w.b, 16, bytes + 16 * j);
+        }
+        const int u0[3] = {ux * g.unit_voxels[0], uy * 2, uz * 2};
+        for (int vz = 0; vz < 2; ++vz)
+          for (int vy = 0; vy < 2; ++vy)
+            for (int vx = 0; vx < g.unit_voxels[0]; ++vx) {
+              const int u[3] = {u0[0] + vx, u0[1] + vy, u0[2] + vz};
+              if (u[0] >= dims[0] || u[1] >= dims[1] || u[2] >= dims[2]) continue;
+              const int b = g.byte_of(vx, vy, vz);
+              const std::uint16_t word =
+                  g.voxel_bytes == 2 ? std::uint16_t(bytes[b] | (bytes[b + 1] << 8)) : bytes[b];
+              const std::size_t l = std::size_t(u[a2] - vlo[a2]);
+              d.words[(l * std::size_t(d.h) + std::size_t(u[a1] - d.y0)) * std::size_t(d.w) +
+                      std::size_t(u[a0] - d.x0)] = word;
+            }
+      }
+  (void)n0, (void)n1;
+  // Permuted z of layer l: u2 = vlo[a2] + l, z_v = u2 (or N - 1 - u2 when z_v is flipped).
+  d.z0 = v.flip[2] ? host_.nz - 1 - vlo[a2] : vlo[a2];
+  d.zstep = v.flip[2] ? -1 : 1;
+  return d;
+}
+
+ZInterpolator::PlaneView ZInterpolator::plane(const SliceRef& r, int zv) {
+  const FetchGrid& g = f_.plan->grid;
+  const ViewSetup& v = host_.view;
+  const int a2 = v.axis[2];
+  const int u2 = v.flip[2] ? host_.nz - 1 - zv : zv;
+  const int unit = u2 / g.unit_voxels[a2];
+  for (int s = r.first_slab; s <= r.last_slab; ++s) {
+    const SlabState& st = f_.slabs[static_cast<std::size_t>(s)];
+    const SlabWork& sw = f_.plan->sections[static_cast<std::size_t>(st.section)]
+                             .slabs[static_cast<std::size_t>(st.slab)];
+    if (sw.lo[a2] != unit) continue;
+    const DecodedSlab& d = decode(s);
+    const int l = (zv - d.z0) * d.zstep;
+    PlaneView p;
+    p.base = d.words.data() + std::size_t(l) * std::size_t(d.h) * std::size_t(d.w);
+    p.x0 = d.x0;
+    p.y0 = d.y0;
+    p.x1 = d.x0 + d.w - 1;
+    p.y1 = d.y0 + d.h - 1;
+    p.w = d.w;
+    return p;
+  }
+  model_error(fmt::format("voxel slice z_v = {} is in none of the slabs {}..{} the slice reads", zv,
+                          r.first_slab, r.last_slab));
+  return {};
+}
+
+void ZInterpolator::make_records(const SliceWork& w, const PlaneView* pl, std::int32_t* out) {
+  // pl[0], pl[1], pl[2]: the planes at z_v - 1, z_v, z_v + 1 (permuted; the centre when a
+  // neighbour is outside the volume or not needed).
+  const PlaneView& pc = pl[1];
+  const int nx = host_.nx, ny = host_.ny, up = host_.up, cf = host_.cf;
+  const bool fw = host_.forward_gradient, flip = host_.view.flip[2];
+  // Unpermuted neighbours along z_v's axis: u + 1 is z_v - 1 when the axis is flipped.
+  const PlaneView& pu = flip ? pl[0] : pl[2];
+  const PlaneView& pd = fw ? pc : (flip ? pl[2] : pl[0]);
+  const int nc = layout_.channels(), ncol = layout_.ncol;
+  const int a0 = host_.view.axis[0], a1 = host_.view.axis[1], a2 = host_.view.axis[2];
+  const int g = layout_.grad ? 1 : 0;
+  // Every voxel the records read must be inside the planes' resident footprints.
+  const int rx0 = std::max(0, w.x0 - g), rx1 = std::min(nx - 1, w.x1 + g);
+  const int ry0 = std::max(0, w.y0 - g), ry1 = std::min(ny - 1, w.y1 + g);
+  for (const PlaneView* p : {&pc, &pu, &pd})
+    if (!p->base || rx0 < p->x0 || rx1 > p->x1 || ry0 < p->y0 || ry1 > p->y1) {
+      model_error(fmt::format(
+          "the footprint x_v {}..{}, y_v {}..{} of slice z_s = {} is not inside the voxels the "
+          "slabs hold (x_v {}..{}, y_v {}..{})",
+          rx0, rx1, ry0, ry1, w.zs, p->x0, p->x1, p->y0, p->y1));
+      std::fill_n(out, std::size_t(w.voxels) * std::size_t(nc), 0);
+      return;
+    }
+  for (int y = w.y0; y <= w.y1; ++y) {
+    const int yu = y + 1 < ny ? y + 1 : y, yd = fw ? y : (y > 0 ? y - 1 : y);
+    for (int x = w.x0; x <= w.x1; ++x, out += nc) {
+      const std::uint16_t word = pc.at(x, y);
+      if (host_.classify_first) {
+        Rgba leaf[4];
+        for (int l = 0; l < host_.leaves; ++l) {
+          const Classifier& cl =
+              l == 0 ? host_.classifier : host_.leaf_classifier[std::size_t(l - 1)];
+          const std::uint16_t v = l == 0 ? value_of_[word] : leaf_of_[std::size_t(l - 1)][word];
+          leaf[l] = tables_.lut(l, std::size_t(cl.index(v)));
+        }
+        Rgba c = combine_tree(host_.cls, leaf, host_.leaves, cf);
+        if (host_.cf_weighted)
+          for (int k = 0; k < 3; ++k) c[k] = weight_color(c[3], c[k], cf);
+        for (int k = 0; k < 4; ++k) out[k] = static_cast<std::int32_t>(c[k]);
+      } else if (ncol == 4) {
+        out[0] = std::int32_t(value_of_[word]) << up;
+        for (int l = 1; l < 4; ++l)
+          out[l] = l < host_.leaves ? std::int32_t(leaf_of_[std::size_t(l - 1)][word]) << up : 0;
+      } else {
+        out[0] = std::int32_t(value_of_[word]) << up;
+      }
+      if (g) {
+        const int xu = x + 1 < nx ? x + 1 : x, xd = fw ? x : (x > 0 ? x - 1 : x);
+        std::int32_t d[3];
+        d[a0] = central_difference(grad_of_[pc.at(xu, y)], grad_of_[pc.at(xd, y)]);
+        d[a1] = central_difference(grad_of_[pc.at(x, yu)], grad_of_[pc.at(x, yd)]);
+        d[a2] = central_difference(grad_of_[pu.at(x, y)], grad_of_[pd.at(x, y)]);
+        for (int a = 0; a < 3; ++a) out[ncol + a] = d[a] << up;
+      }
+    }
+  }
+}
+
+void ZInterpolator::start(const SliceRef& r, const SliceWork& w, Cycle c) {
+  (void)c;
+  const DatapathSetup& h = host_;
+  const std::int64_t zv = std::clamp<std::int64_t>(h.oz + std::int64_t(w.zs) * h.dzz, 0, h.zmax);
+  const CellWeight cz = cell_weight(zv, h.pf, h.wb, h.nz);
+  const bool grad = layout_.grad;
+  auto planes_at = [&](int z, PlaneView* pl) {
+    pl[1] = plane(r, z);
+    pl[0] = grad && z - 1 >= 0 ? plane(r, z - 1) : pl[1];
+    pl[2] = grad && z + 1 < h.nz ? plane(r, z + 1) : pl[1];
+  };
+  PlaneView pl[3];
+  planes_at(cz.i0, pl);
+  make_records(w, pl, rec0_.data());
+  const std::int32_t* out = rec0_.data();
+  const int nc = layout_.channels();
+  if (cz.w != 0) {
+    planes_at(cz.i1, pl);
+    make_records(w, pl, rec1_.data());
+    const std::size_t n = std::size_t(w.voxels) * std::size_t(nc);
+    for (std::size_t i = 0; i < n; ++i)
+      rec1_[i] = static_cast<std::int32_t>(lerp_code(rec0_[i], rec1_[i], cz.w, h.wb));
+    out = rec1_.data();
+  }
+  // Into the free half of the z-slice buffer (the halves alternate; the fault swaps late once).
+  const bool swap = !(cfg_.faults.zslice_swap_late && swaps_ == 2);
+  ++swaps_;
+  if (swap) half_ ^= 1u;
+  for (const ZSliceReady& z : f_.zslices)
+    if (z.half == half_)
+      model_error(
+          fmt::format("slice {} is written into z-slice half {}, which still holds "
+                      "slice {} (not yet sampled)",
+                      next_, half_, z.slice));
+  const std::uint64_t base = std::uint64_t(half_) * (buffer.words() / 2);
+  const std::uint32_t tag = std::uint32_t(next_) + 1;
+  ZRecord rec{};
+  for (std::uint32_t i = 0; i < w.voxels; ++i) {
+    std::copy_n(out + std::size_t(i) * std::size_t(nc), nc, rec.c);
+    buffer.write(base + i, rec, tag);
+  }
+}
+
+void ZInterpolator::release() {
+  // In fetch order: a slab goes when every slice that reads it has been made (or skipped),
+  // or when its section ended early and none of its bursts is still in flight.
+  std::uint64_t released = 0;
+  while (f_.slabs_released < f_.slabs_started) {
+    const SlabState& s = f_.slabs[f_.slabs_released];
+    const Section& sec = f_.plan->sections[static_cast<std::size_t>(s.section)];
+    const std::size_t last = std::size_t(f_.first_slice[static_cast<std::size_t>(s.section)]) +
+                             std::size_t(sec.slabs[static_cast<std::size_t>(s.slab)].last_use);
+    const bool ended = f_.section_ended[static_cast<std::size_t>(s.section)] != 0;
+    const bool free = ended ? s.sent == s.done : last < next_;
+    if (!free) break;
+    release_slab();
+    ++released;
+  }
+  // Fault: one slab more than may go, each time some go.
+  if (released > 0 && cfg_.faults.release_slab_early && f_.slabs_released < f_.slabs_started)
+    release_slab();
+}
+
+void ZInterpolator::release_slab() {
+  const std::uint64_t slot = f_.slabs_released % f_.slots;
+  voxels_.release(slot * f_.max_slab_words, f_.max_slab_words);
+  ++f_.slabs_released;
+}
+
+void ZInterpolator::skip_ended() {
+  while (remaining_ == 0 && next_ < f_.slices.size() &&
+         f_.section_ended[static_cast<std::size_t>(f_.slices[next_].section)]) {
+    const SliceRef& r = f_.slices[next_];
+    const SliceWork& w = f_.plan->sections[static_cast<std::size_t>(r.section)]
+                             .slices[static_cast<std::size_t>(r.slice)];
+    cycles_saved += slice_cost(w, r, nullptr);
+    ++slices_skipped;
+    ++next_;
+  }
+}
+
+bool ZInterpolator::tick(Cycle c, Tick now_ps) {
+  now_ = c;
+  Cause cause = Cause::Idle;
+  bool progress = false;
+  const std::uint64_t before = f_.slabs_released;
+  skip_ended();
+  release();
+  if (f_.slabs_released != before) progress = true;
+  if (remaining_ == 0 && next_ < f_.slices.size()) {
+    const SliceRef& r = f_.slices[next_];
+    bool ready = true;
+    for (int s = r.first_slab; s <= r.last_slab && ready; ++s)
+      ready = f_.slabs[static_cast<std::size_t>(s)].resident(now_ps);
+    if (f_.zslices.size() >= 2) {
+      cause = Cause::BufferFull;
+    } else if (!ready) {
+      cause = r.slice == 0 ? Cause::SectionSwitch : Cause::Memory;
+    } else {
+      const SliceWork& w = f_.plan->sections[static_cast<std::size_t>(r.section)]
+                               .slices[static_cast<std::size_t>(r.slice)];
+      cur_voxels_ = w.voxels;
+      std::uint64_t words = 0;
+      remaining_ = slice_cost(w, r, &words);
+      static_cast<rtl::Sram&>(voxels_).read(words);
+      const std::uint64_t compute = (w.voxels + std::uint64_t(cfg_.zinterp_voxels_per_cycle) - 1) /
+                                    std::uint64_t(cfg_.zinterp_voxels_per_cycle);
+      const std::uint64_t ports = voxels_.read_cycles(words);
+      if (ports > compute) port_limited_cycles += ports - compute;
+      start(r, w, c);
+    }
+  }
+  if (remaining_ > 0) {
+    cause = Cause::Busy;
+    progress = true;
+    if (--remaining_ == 0) finish(c);
+  }
+  cycles.add(cause);
+  last_ = cause;
+  return progress;
+}
+
+void ZInterpolator::finish(Cycle c) {
+  f_.zslices.push_back({c + 1, half_, next_});
+  buffer.occupancy(std::uint64_t(cur_voxels_) * f_.zslices.size());
+  ++slices_made;
+  voxels_made += cur_voxels_;
+  ++next_;
+  release();
+}
+
+void ZInterpolator::describe(std::ostream& os) const {
+  os << "    z-interpolator: slice " << next_ << "/" << f_.slices.size() << ", " << remaining_
+     << " cycles left, " << f_.zslices.size() << "/2 z-slice halves full, slabs released "
+     << f_.slabs_released << "/" << f_.slabs_started << " started, last " << cause_name(last_)
+     << "\n";
+}
+
+}  // namespace vpsim::sequencer

@@ -1,0 +1,126 @@
+// ZInterpolator — the VoxelStepper's compute half (paper §3.3): for each sample slice in
+// processing order, once the slabs it reads are resident in the voxel slice buffer and a half
+// of the double-buffered z-slice buffer is free, it reads the voxels of the slice's footprint
+// from the voxel slice buffer, estimates gradients (central or forward differences of the
+// gradient field, clamped at the volume's faces), classifies them when classification comes
+// first, interpolates linearly in z between the two voxel slices around z_v, and writes one
+// record per footprint cell into the free z-slice half. It takes
+// max(ceil(voxels / voxels_per_cycle), ceil(words / voxel_slice_read_ports)) cycles, where
+// words are the voxel slice buffer words the footprint covers in the slabs it reads, then
+// releases the slabs no later slice needs.
+//
+// Record (z-slice buffer word): NCOL colour channels — the field value (interpolate-first,
+// one field), the classified and opacity-weighted RGBA (classify-first) or the values of up
+// to four fields (interpolate-first, several fields), each value with interp_extra_frac
+// fraction bits — then, when the scene needs gradients, the three differences along the
+// unpermuted axes with the same extra bits. docs/datapath.md has the widths.
+//
+// Reads come from the SRAM words as written by arriving bursts: a slab is decoded (every word
+// read once, checked against its owner tag) the first time a slice needs it, and the decoded
+// voxels are reused while the slab's slot still holds it (the slot's owner is checked at
+// every slice that reads it), which is what re-reading the unchanged words would give. A
+// slice whose section ended early (every ray terminated) is skipped.
+#pragma once
+
+#include <cstdint>
+#include <ostream>
+#include <vector>
+
+#include "rtl_models/sram.h"
+#include "sequencer/chip_config.h"
+#include "sequencer/frame_state.h"
+#include "sequencer/host/datapath_setup.h"
+#include "sequencer/table_memories.h"
+#include "sequencer/unit_cycles.h"
+
+namespace vpsim::sequencer {
+
+// A voxel slice buffer word: 16 bytes (one x16 BL8 burst).
+struct VoxelWord {
+  std::uint8_t b[16];
+};
+
+// A z-slice buffer word: one z-interpolated record.
+inline constexpr int kMaxChannels = 7;
+struct ZRecord {
+  std::int32_t c[kMaxChannels];
+};
+
+// The record layout of a scene: colour channels and whether gradient channels follow.
+struct RecordLayout {
+  int ncol = 1;
+  bool grad = false;
+  int channels() const { return ncol + (grad ? 3 : 0); }
+};
+
+class ZInterpolator {
+ public:
+  ZInterpolator(const ChipConfig& cfg, FrameState& f, const DatapathSetup& host,
+                const RecordLayout& layout, rtl::DataSram<VoxelWord>& voxels,
+                const std::vector<std::uint32_t>& slot_owner, TableMemories& tables);
+  bool tick(Cycle c, Tick now_ps);
+  bool done() const { return next_ >= f_.slices.size() && remaining_ == 0; }
+  Cause last() const { return last_; }
+  void describe(std::ostream& os) const;
+  void set_errors(rtl::ModelErrors* e) {
+    errors_ = e;
+    buffer.set_errors(e);
+  }
+
+  UnitCycles cycles;
+  std::uint64_t slices_made = 0, voxels_made = 0;
+  std::uint64_t port_limited_cycles = 0;  // cycles added by the voxel slice buffer's read ports
+  std::uint64_t slices_skipped = 0;       // of sections ended early
+  std::uint64_t cycles_saved = 0;         // busy cycles the skipped slices would have taken
+  rtl::DataSram<ZRecord> buffer;          // the z-slice buffer: two halves
+
+ private:
+  // A slab as decoded from its slot: the voxel words of its layers along z_v, x_v fastest.
+  struct DecodedSlab {
+    std::uint32_t owner = 0;           // the slot owner it was decoded from (0: none)
+    int x0 = 0, y0 = 0, w = 0, h = 0;  // permuted footprint of the layers
+    int z0 = 0, layers = 0;            // permuted z of layer 0 and the layer count
+    int zstep = 1;                     // permuted z of layer l = z0 + l * zstep
+    std::vector<std::uint16_t> words;  // layers x h x w voxel words
+  };
+  // A permuted voxel plane, as a window into a decoded slab.
+  struct PlaneView {
+    const std::uint16_t* base = nullptr;
+    int x0 = 0, y0 = 0, x1 = -1, y1 = -1, w = 0;
+    std::uint16_t at(int x, int y) const { return base[(y - y0) * w + (x - x0)]; }
+  };
+  std::uint64_t slice_cost(const SliceWork& w, const SliceRef& r, std::uint64_t* words) const;
+  void start(const SliceRef& r, const SliceWork& w, Cycle c);
+  void finish(Cycle c);
+  void release();
+  void release_slab();
+  void skip_ended();
+  const DecodedSlab& decode(int slab);
+  PlaneView plane(const SliceRef& r, int zv);
+  void make_records(const SliceWork& w, const PlaneView* planes, std::int32_t* out);
+  void model_error(const std::string& m);
+
+  const ChipConfig& cfg_;
+  FrameState& f_;
+  const DatapathSetup& host_;
+  RecordLayout layout_;
+  rtl::DataSram<VoxelWord>& voxels_;
+  const std::vector<std::uint32_t>& slot_owner_;
+  TableMemories& tables_;
+  rtl::ModelErrors* errors_ = nullptr;
+  Cycle now_ = 0;
+  std::uint32_t columns_per_word_ = 4;  // voxel columns (x, y) of one buffer word
+  std::size_t next_ = 0;                // next slice to start
+  std::uint64_t remaining_ = 0;
+  std::uint32_t cur_voxels_ = 0;
+  std::uint32_t half_ = 1;  // half the last slice went into
+  std::uint64_t swaps_ = 0;
+  Cause last_ = Cause::Idle;
+  std::vector<DecodedSlab> decoded_;  // per slab slot
+  // Per-word field values (pure functions of the word: FieldExtractor).
+  std::vector<std::uint16_t> value_of_, grad_of_;
+  std::vector<std::vector<std::uint16_t>> leaf_of_;
+  std::vector<std::int32_t> rec0_, rec1_;  // records of the two voxel slices
+};
+
+}  // namespace vpsim::sequencer
