@@ -105,10 +105,11 @@ template <class Word>
 class DataSram : public Sram {
  public:
   DataSram() = default;
-  // `owner` names what a tag stands for in messages (tag t = owner t - 1: "slab 12").
-  DataSram(const Sram& geometry, std::string unit, std::string owner)
+  // `reader` names the unit(s) that read it and `owner` what a tag stands for in messages
+  // (tag t = owner t - 1: "slab 12").
+  DataSram(const Sram& geometry, std::string reader, std::string owner)
       : Sram(geometry),
-        unit_(std::move(unit)),
+        unit_(std::move(reader)),
         owner_(std::move(owner)),
         cells_(static_cast<std::size_t>(geometry.words())) {}
 

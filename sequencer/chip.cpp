@@ -352,6 +352,9 @@ std::string Chip::table(const FrameReport& r) const {
   std::ostringstream os;
   const auto v = [&](const std::string& n) { return stats_.value(frame_, n); };
   os << fmt::format("cycle model: {}\n", cfg_.describe());
+  if (cfg_.faults.any())
+    os << fmt::format("  FAULTS INJECTED (test build of the model): {} model errors counted\n",
+                      errors_.count);
   os << fmt::format(
       "  frame: {} cycles = {:.3f} ms at {:g} MHz; {} sections of {}x{} rays{}, {} slabs\n",
       r.cycles, double(r.frame_ps) * 1e-9, core_.mhz(), plan_.sections.size(), plan_.section_width,

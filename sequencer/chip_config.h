@@ -49,14 +49,15 @@ struct ChipFaults {
   int fetch_address_bit = -1;        // the VoxelStepper's read addresses have this bit flipped
   bool consume_burst_early = false;  // slabs count as resident one cycle before their last
                                      // burst is written
-  bool zslice_swap_late = false;     // the z-slice double buffer swaps one slice late (once)
+  int zslice_swap_late = -1;         // the z-slice double buffer swaps one slice late, once: at
+                                     // the slice the z-interpolator makes with this number
   bool accumulator_read_before_write = false;  // no ray-accumulator interlock
   // Count model errors and finish the frame (so the faulty image can be compared) instead of
   // stopping at the first.
   bool keep_going = false;
   bool any() const {
     return release_slab_early || fetch_address_bit >= 0 || consume_burst_early ||
-           zslice_swap_late || accumulator_read_before_write;
+           zslice_swap_late >= 0 || accumulator_read_before_write;
   }
 };
 

@@ -21,7 +21,7 @@ SampleStepper::SampleStepper(const ChipConfig& cfg, FrameState& f, const SampleG
                              DatapathSetup& host, const SceneUnits& units, TableMemories& tables,
                              const RecordLayout& layout, rtl::DataSram<ZRecord>& zslices)
     : pipes(make_pipelines(cfg, units)),
-      accumulators(cfg.accumulator_sram(), "compositor", "section"),
+      accumulators(cfg.accumulator_sram(), "compositor or pixel writer", "section"),
       bitmap(cfg.bitmap_sram()),
       cfg_(cfg),
       f_(f),

@@ -12,7 +12,7 @@ namespace vpsim::sequencer {
 
 VoxelStepper::VoxelStepper(const ChipConfig& cfg, FrameState& f, memory::MemorySystem& mem,
                            const memory::BlockLayout& layout, Tick core_period_ps)
-    : buffer(cfg.voxel_slice_sram(), "voxel stepper", "slab"),
+    : buffer(cfg.voxel_slice_sram(), "z-interpolator", "slab"),
       period_ps_(core_period_ps),
       cfg_(cfg),
       f_(f),

@@ -15,7 +15,7 @@ using namespace pipelines;
 ZInterpolator::ZInterpolator(const ChipConfig& cfg, FrameState& f, const DatapathSetup& host,
                              const RecordLayout& layout, rtl::DataSram<VoxelWord>& voxels,
                              const std::vector<std::uint32_t>& slot_owner, TableMemories& tables)
-    : buffer(cfg.zslice_sram(), "z-interpolator", "slice"),
+    : buffer(cfg.zslice_sram(), "sample stepper (interpolation)", "slice"),
       cfg_(cfg),
       f_(f),
       host_(host),
@@ -243,7 +243,7 @@ void ZInterpolator::start(const SliceRef& r, const SliceWork& w, Cycle c) {
     out = rec1_.data();
   }
   // Into the free half of the z-slice buffer (the halves alternate; the fault swaps late once).
-  const bool swap = !(cfg_.faults.zslice_swap_late && swaps_ == 2);
+  const bool swap = std::int64_t(swaps_) != cfg_.faults.zslice_swap_late;
   ++swaps_;
   if (swap) half_ ^= 1u;
   for (const ZSliceReady& z : f_.zslices)
