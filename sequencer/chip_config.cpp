@@ -99,6 +99,11 @@ ChipConfig ChipConfig::from_params(const Params& p) {
       {"driver steps without progress before the deadlock report", "steps", 10, 1e12});
   c.timed_load = p.get<bool>("host.timed_load", true,
                              {"simulate the volume load through the DDR model (not in the frame)"});
+  c.skip_inert =
+      p.choice("sim.inert_samples", "skip", {"skip", "compute"},
+               {"simulation speed only: skip the arithmetic of samples whose alpha 0 leaves "
+                "their ray unchanged (skip), or compute every stage (compute); images, cycles "
+                "and counters are the same"}) == "skip";
   c.memory = memory::MemoryConfig::from_params(p.scope("memory"));
   return c;
 }

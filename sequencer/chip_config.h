@@ -95,6 +95,9 @@ struct ChipConfig {
   bool all_units = false;  // units: all (build every unit, for measurement)
   std::uint64_t deadlock_limit = 200000;
   bool timed_load = true;  // simulate the host's volume load through the DDR model
+  // Simulation speed only: skip the arithmetic of samples that cannot change their ray
+  // (sequencer/sample_datapath.h, "Inert samples"); results and counters are identical.
+  bool skip_inert = true;
   // Refuse plans whose slices need more slabs than the buffer holds (tests switch this off
   // to provoke the deadlock report).
   bool check_slab_slots = true;

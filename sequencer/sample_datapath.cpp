@@ -23,21 +23,53 @@ StageKind stage_kind(const std::string& name) {
 }
 
 SampleDatapath::SampleDatapath(DatapathSetup& host, TableMemories& tables,
-                               const RecordLayout& layout)
-    : host_(host),
-      tables_(tables),
-      nc_(layout.channels()),
-      ncol_(layout.ncol),
-      grad_(layout.grad) {}
+                               const RecordLayout& layout, bool skip_inert)
+    : host_(host), tables_(tables), nc_(layout.channels()), ncol_(layout.ncol), grad_(layout.grad) {
+  const CompositorConfig& k = host.comp;
+  const bool inert_mode = k.weighted && k.depth_mode == DepthOutput::FirstNonZero &&
+                          (k.mode == BlendMode::FrontToBack || k.mode == BlendMode::BackToFront) &&
+                          !(k.ert && k.ert_code == 0);
+  // Alpha is known at issue unless opacity modulation needs the gradient first.
+  early_ = skip_inert && inert_mode && !(host.need_magnitude && host.gm.opacity);
+  if (host.classify_first) {
+    key_first_ = 3, key_count_ = 1;  // the interpolated alpha
+  } else {
+    key_first_ = 0, key_count_ = host.multi ? 4 : 1;
+  }
+  texels_ = host.cfg.rmap_bilinear ? 4 : 1;
+}
+
+void SampleDatapath::interpolate_early(SampleRegs& r, const ZRecord& r00, const ZRecord& r01,
+                                       const ZRecord& r10, const ZRecord& r11, std::int32_t wx,
+                                       std::int32_t wy) {
+  const int wb = host_.wb;
+  bilinear<kMaxChannels>(r, r00, r01, r10, r11, wx, wy, wb, key_first_ + key_count_, key_first_);
+  classify_colour(r);
+  r.classified = true;
+  r.inert = r.c[3] == 0;
+  if (r.inert) return;
+  // The other channels: those before the key and those after it.
+  if (key_first_ > 0) bilinear<kMaxChannels>(r, r00, r01, r10, r11, wx, wy, wb, key_first_, 0);
+  bilinear<kMaxChannels>(r, r00, r01, r10, r11, wx, wy, wb, nc_, key_first_ + key_count_);
+  if (host_.classify_first) classify_colour(r);  // the colour divider needs R, G, B
+}
 
 void SampleDatapath::gradient(SampleRegs& r) {
-  if (!grad_) return;
+  if (!grad_ || r.inert) return;
   const std::int32_t* d = r.s + ncol_;
   r.nonzero = block_normalise(host_.gcorr.apply(d), r.n, &r.shift);
   r.u = host_.need_magnitude && r.nonzero ? host_.gmu.relative_magnitude(r.n, r.shift) : 0;
 }
 
 void SampleDatapath::classify(SampleRegs& r) {
+  if (!r.classified) classify_colour(r);
+  if (!r.inert)
+    modulate(r);
+  else if (host_.need_magnitude && host_.gm.any())
+    tables_.count_gm();  // the factor an inert sample reads does not matter
+}
+
+void SampleDatapath::classify_colour(SampleRegs& r) {
   const int cf = host_.cf;
   if (host_.classify_first) {
     for (int k = 0; k < 4; ++k) r.c[k] = r.s[k];
@@ -53,7 +85,10 @@ void SampleDatapath::classify(SampleRegs& r) {
   } else {
     r.c = tables_.lut(0, std::size_t(host_.classifier.index(r.s[0])));
   }
-  // Gradient-magnitude modulation of the opacity and of the shading terms.
+}
+
+// Gradient-magnitude modulation of the opacity and of the shading terms.
+void SampleDatapath::modulate(SampleRegs& r) {
   constexpr int kF = GradientMagnitudeUnit::kFactorFrac;
   constexpr std::int64_t kOne = std::int64_t{1} << kF;
   r.fe = r.fd = r.fs = kOne;
@@ -68,10 +103,15 @@ void SampleDatapath::classify(SampleRegs& r) {
 }
 
 void SampleDatapath::correct_opacity(SampleRegs& r) {
-  if (host_.correct) r.c[3] = tables_.opacity(host_.opacity.index(r.c[3]));
+  if (!host_.correct) return;
+  if (r.inert)
+    tables_.count_opacity();  // entry 0 is 0: the table keeps the 0
+  else
+    r.c[3] = tables_.opacity(host_.opacity.index(r.c[3]));
 }
 
 void SampleDatapath::filter(SampleRegs& r) const {
+  if (r.inert) return;
   const FilterRegisters& f = host_.filters;
   // The accumulated-alpha range needs the ray accumulator: the compositor tests it.
   if ((f.gm && (r.u < f.gm_lo || r.u > f.gm_hi)) ||
@@ -81,6 +121,9 @@ void SampleDatapath::filter(SampleRegs& r) const {
 
 void SampleDatapath::shade(SampleRegs& r) {
   if (!host_.shade) return;
+  // Every sample reads its texels of both maps (a zero gradient reads and discards them).
+  tables_.count_texels(std::uint64_t(texels_));
+  if (r.inert) return;
   const int rf = host_.cfg.rmap_frac;
   const Reflectance sums =
       r.nonzero ? host_.rmap.lookup(r.n, [this](std::size_t i) { return tables_.texel(i); })
@@ -93,7 +136,7 @@ void SampleDatapath::shade(SampleRegs& r) {
 void SampleDatapath::composite(SampleRegs& r, const RayAccumulator& acc) const {
   r.acc = acc;
   r.terminated = false;
-  if (r.drop) return;
+  if (r.drop || r.inert) return;
   const FilterRegisters& f = host_.filters;
   if (f.acc && !(acc.c[3] >= f.acc_lo && acc.c[3] <= f.acc_hi)) {
     r.drop = true;

@@ -55,21 +55,50 @@ struct SampleRegs {
   std::int64_t fe = 0, fd = 0, fs = 0;  // modulation factors of the shading terms
   bool drop = false;                    // a filter rejected the sample
   bool terminated = false;              // the ray ends with this sample
+  bool classified = false;              // classification done at issue (inert samples)
+  bool inert = false;                   // alpha 0 where that leaves the ray unchanged
   pipelines::RayAccumulator acc;        // the compositor's result, written back at retire
 };
 
+// Inert samples (a simulation speed-up, `sim.inert_samples: skip`, never a change of what is
+// modelled): under opacity-weighted front-to-back or back-to-front compositing with the
+// first-non-zero depth rule (and a termination threshold above 0), a sample whose classified
+// alpha is 0 leaves its ray's accumulator exactly as it was: colour and alpha gain round(0 · x)
+// = 0, no depth is recorded, the threshold test gives what it gave before, and opacity
+// correction, modulation and the filters keep a 0 at 0 or drop the sample, which also leaves
+// it unchanged. Such a sample is classified at issue (its colour channels are then not
+// interpolated) and the stages after skip its arithmetic, but every stage register, port,
+// SRAM read and write and counter is what the full computation makes: images, cycles and
+// counters are identical with `sim.inert_samples: compute` (cycle_identity tests both).
 class SampleDatapath {
  public:
-  SampleDatapath(DatapathSetup& host, TableMemories& tables, const RecordLayout& layout);
+  SampleDatapath(DatapathSetup& host, TableMemories& tables, const RecordLayout& layout,
+                 bool skip_inert);
+  // Whether a sample's alpha is known at issue and alpha 0 makes it inert.
+  bool early_classify() const { return early_; }
+  // At issue: the channels alpha needs (the value, the field values, or the interpolated
+  // alpha), then classification; false (inert) when alpha is 0, else the remaining channels
+  // are interpolated too.
+  void interpolate_early(SampleRegs& r, const ZRecord& r00, const ZRecord& r01, const ZRecord& r10,
+                         const ZRecord& r11, std::int32_t wx, std::int32_t wy);
 
   // Interpolation: records r00 (x0, y0), r01 (x1, y0), r10 (x0, y1), r11 (x1, y1), weights.
   void interpolate(SampleRegs& r, const ZRecord& r00, const ZRecord& r01, const ZRecord& r10,
                    const ZRecord& r11, std::int32_t wx, std::int32_t wy) const {
-    const int wb = host_.wb;
-    for (int k = 0; k < nc_; ++k)
-      r.s[k] = static_cast<std::int32_t>(
-          pipelines::lerp_code(pipelines::lerp_code(r00.c[k], r01.c[k], wx, wb),
-                               pipelines::lerp_code(r10.c[k], r11.c[k], wx, wb), wy, wb));
+    // The channel count as a constant where the scenes have it (1, 4, 7), so the loop unrolls.
+    switch (nc_) {
+      case 1:
+        bilinear<1>(r, r00, r01, r10, r11, wx, wy, host_.wb);
+        break;
+      case 4:
+        bilinear<4>(r, r00, r01, r10, r11, wx, wy, host_.wb);
+        break;
+      case 7:
+        bilinear<7>(r, r00, r01, r10, r11, wx, wy, host_.wb);
+        break;
+      default:
+        bilinear<kMaxChannels>(r, r00, r01, r10, r11, wx, wy, host_.wb, nc_);
+    }
   }
   void gradient(SampleRegs& r);
   void classify(SampleRegs& r);
@@ -103,10 +132,29 @@ class SampleDatapath {
   }
 
  private:
+  // pipelines::lerp_code with no extra bits: a + w (b - a), wb-bit weight, round half even.
+  template <int N>
+  static void bilinear(SampleRegs& r, const ZRecord& r00, const ZRecord& r01, const ZRecord& r10,
+                       const ZRecord& r11, std::int32_t wx, std::int32_t wy, int wb, int n = N,
+                       int first = 0) {
+    const std::int64_t half = (std::int64_t{1} << (wb - 1)) - 1;
+    auto lerp = [&](std::int64_t a, std::int64_t b, std::int64_t w) {
+      const std::int64_t num = (a << wb) + w * (b - a);
+      return (num + half + ((num >> wb) & 1)) >> wb;  // = pipelines::round_shift_half_even
+    };
+    for (int k = first; k < N && k < n; ++k)
+      r.s[k] = static_cast<std::int32_t>(
+          lerp(lerp(r00.c[k], r01.c[k], wx), lerp(r10.c[k], r11.c[k], wx), wy));
+  }
+  void classify_colour(SampleRegs& r);
+  void modulate(SampleRegs& r);
   DatapathSetup& host_;
   TableMemories& tables_;
   int nc_ = 1, ncol_ = 1;
   bool grad_ = false;
+  bool early_ = false;                 // inert samples are detected at issue
+  int key_first_ = 0, key_count_ = 1;  // the channels classification reads
+  int texels_ = 4;                     // texels of each reflectance map per shaded sample
 };
 
 }  // namespace vpsim::sequencer

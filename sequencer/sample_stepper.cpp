@@ -28,7 +28,7 @@ SampleStepper::SampleStepper(const ChipConfig& cfg, FrameState& f, const SampleG
       geo_(geo),
       host_(host),
       tables_(tables),
-      dp_(host, tables, layout),
+      dp_(host, tables, layout, cfg.skip_inert),
       zbuf_(zslices) {
   pipeline.resize(static_cast<std::size_t>(cfg.pipelines));
   banks_ = cfg.banks();
@@ -43,6 +43,7 @@ SampleStepper::SampleStepper(const ChipConfig& cfg, FrameState& f, const SampleG
   const std::size_t entries = std::size_t(cfg.pipelines) * std::size_t(pipes.depth());
   regs_.resize(entries);
   for (std::size_t i = entries; i-- > 0;) free_.push_back(static_cast<std::uint32_t>(i));
+  free_top_ = free_.size();
 }
 
 void SampleStepper::model_error(const std::string& m) {
@@ -146,7 +147,7 @@ void SampleStepper::retire(const pipelines::Token& t, Cycle c) {
     bitmap.write(1);
     if (++a.bits_set == a.rays && active_ && &a == &sets_[set_]) end_early_ = true;
   }
-  free_.push_back(t.data);
+  free_[free_top_++] = t.data;
   if (--a.in_flight == 0 && a.issued_all) finish(a, c + 1);
 }
 
@@ -265,12 +266,13 @@ bool SampleStepper::next_sample(Cause upstream, std::size_t& ray, Cause& cause, 
 }
 
 void SampleStepper::issue(int p, std::size_t ray) {
-  const std::uint32_t slot = free_.back();
-  free_.pop_back();
+  const std::uint32_t slot = free_[--free_top_];
   SampleRegs& r = regs_[slot];
   r.drop = false;
   r.terminated = false;
   r.nonzero = false;
+  r.classified = false;
+  r.inert = false;
   r.u = 0;
   r.depth = d_;
   // Interpolation: the cell weights of the DDA position and the four records around it.
@@ -286,10 +288,14 @@ void SampleStepper::issue(int p, std::size_t ray) {
     const std::uint64_t bw = std::uint64_t(w.x1 - w.x0 + 1);
     const std::uint64_t row0 = zbase_ + std::uint64_t(cy.i0 - w.y0) * bw - std::uint64_t(w.x0);
     const std::uint64_t row1 = zbase_ + std::uint64_t(cy.i1 - w.y0) * bw - std::uint64_t(w.x0);
-    dp_.interpolate(r, zbuf_.read(row0 + std::uint64_t(cx.i0), ztag_),
-                    zbuf_.read(row0 + std::uint64_t(cx.i1), ztag_),
-                    zbuf_.read(row1 + std::uint64_t(cx.i0), ztag_),
-                    zbuf_.read(row1 + std::uint64_t(cx.i1), ztag_), cx.w, cy.w);
+    const ZRecord& r00 = zbuf_.read(row0 + std::uint64_t(cx.i0), ztag_);
+    const ZRecord& r01 = zbuf_.read(row0 + std::uint64_t(cx.i1), ztag_);
+    const ZRecord& r10 = zbuf_.read(row1 + std::uint64_t(cx.i0), ztag_);
+    const ZRecord& r11 = zbuf_.read(row1 + std::uint64_t(cx.i1), ztag_);
+    if (dp_.early_classify())
+      dp_.interpolate_early(r, r00, r01, r10, r11, cx.w, cy.w);
+    else
+      dp_.interpolate(r, r00, r01, r10, r11, cx.w, cy.w);
   }
   pipelines::Token t;
   t.seq = samples;

@@ -102,7 +102,8 @@ class SampleStepper {
   rtl::ModelErrors* errors_ = nullptr;
   std::vector<StageKind> kinds_;     // per pipeline stage
   std::vector<SampleRegs> regs_;     // the sample register file (one entry per token)
-  std::vector<std::uint32_t> free_;  // free entries
+  std::vector<std::uint32_t> free_;  // free entries: free_[0, free_top_)
+  std::size_t free_top_ = 0;
   // Position.
   std::size_t section_ = 0;
   bool active_ = false, have_slice_ = false;

@@ -9,7 +9,8 @@
 // (load), and the datapath units read every entry they use from here, counted per lookup:
 // per sample, one word of each classification table (interpolate-first), of the
 // opacity-correction and modulation tables, and 4 texels (bilinear) or 1 of each reflectance
-// map; classify-first classifies each voxel the z-interpolator reads, one lookup per table.
+// map (a sample with a zero gradient reads and discards them); classify-first classifies each
+// voxel the z-interpolator reads, one lookup per table.
 // Each table is replicated per pipeline (one read port per pipeline), so lookups never stall.
 #pragma once
 
@@ -59,12 +60,18 @@ class TableMemories {
     tables_[gm_table_].sram.read(1);
     return gm_[i];
   }
-  // Texel i of both reflectance maps (emissive+diffuse sum, specular sum).
-  pipelines::Reflectance texel(std::size_t i) {
-    tables_[rmap_table_].sram.read(1);
-    tables_[rmap_table_ + 1].sram.read(1);
+  // Texel i of both reflectance maps (emissive+diffuse sum, specular sum); the reads are
+  // counted per sample by count_texels.
+  pipelines::Reflectance texel(std::size_t i) const {
     return {rmap_diffuse_[i], rmap_specular_[i]};
   }
+  void count_texels(std::uint64_t n) {
+    tables_[rmap_table_].sram.read(n);
+    tables_[rmap_table_ + 1].sram.read(n);
+  }
+  // A lookup whose value is known not to matter (an inert sample), counted only.
+  void count_opacity() { tables_[opacity_table_].sram.read(1); }
+  void count_gm() { tables_[gm_table_].sram.read(1); }
   const std::vector<TableMemory>& tables() const { return tables_; }
   void bind(StatsRegistry& r) const;
 

@@ -302,6 +302,7 @@ void DdrController::issue(std::size_t i, DdrCmd cmd, Cycle t) {
   q.erase(std::find(q.begin(), q.end(), static_cast<int>(i)));
   free_.push_back(static_cast<int>(i));
   --count_;
+  ++served_;
 }
 
 void DdrController::sync(Cycle now) {

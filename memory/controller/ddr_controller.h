@@ -88,7 +88,7 @@ class DdrController {
   std::size_t queued() const { return count_; }
   bool busy() const { return count_ != 0; }
   // Requests served (left the queue) so far.
-  std::uint64_t served() const { return c_.reads + c_.writes; }
+  std::uint64_t served() const { return served_; }
 
   // Accepts a decoded request at cycle `now` (its arrival). False when the queue is full.
   // Inline, so that the caller's request goes from registers straight into its slot.
@@ -214,6 +214,7 @@ class DdrController {
   std::vector<int> free_;
   std::vector<std::vector<int>> bank_q_;
   std::size_t count_ = 0;
+  std::uint64_t served_ = 0;
   std::uint64_t seq_ = 0;
   Plan plan_;
   bool plan_dirty_ = false;

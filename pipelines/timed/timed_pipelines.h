@@ -184,8 +184,12 @@ void TimedPipelines::advance(Enter&& enter, Retire&& retire) {
       ps.accept = true;
     }
     // Tokens now in the first register of a later stage than they have seen enter it.
+    Slot* base = ring + pi * std::size_t(depth_);
+    const int head = ps.head;
     for (int s = 1; s < stages_n_; ++s) {
-      Slot& r = ring[index(p, stage_first_[static_cast<std::size_t>(s)])];
+      int i = head + stage_first_[static_cast<std::size_t>(s)];
+      if (i >= depth_) i -= depth_;
+      Slot& r = base[i];
       if (r.valid && r.t.stage < static_cast<std::uint32_t>(s)) {
         r.t.stage = static_cast<std::uint32_t>(s);
         enter(s, r.t);

@@ -39,6 +39,8 @@ units: needed             # needed: build only the units the scene uses; all: ev
 deadlock_limit: 200000    # cycles without progress before the deadlock report
 host:
   timed_load: true        # load the volume through the DDR model (outside the frame)
+sim:
+  inert_samples: skip     # simulation speed only: skip | compute (same images, cycles, counters)
 memory:
   channels: 8             # power of two
   part: DDR-266-75E       # DDR-266-75E, DDR-266-75Z, DDR-333-6T
