@@ -123,6 +123,13 @@ class DataSram : public Sram {
     c.w = w;
     Sram::write(1);
   }
+  // A write whose data the caller fills in place (the returned word, until the next access).
+  Word& fill(std::uint64_t addr, std::uint32_t tag) {
+    Cell& c = cell(addr, "write");
+    c.tag = tag;
+    Sram::write(1);
+    return c.w;
+  }
   // The word at `addr`, which must hold `tag`'s data.
   const Word& read(std::uint64_t addr, std::uint32_t tag) {
     const Cell& c = cell(addr, "read");

@@ -43,15 +43,35 @@ void SampleDatapath::interpolate_early(SampleRegs& r, const ZRecord& r00, const 
                                        const ZRecord& r10, const ZRecord& r11, std::int32_t wx,
                                        std::int32_t wy) {
   const int wb = host_.wb;
-  bilinear<kMaxChannels>(r, r00, r01, r10, r11, wx, wy, wb, key_first_ + key_count_, key_first_);
+  // The key channels first (value; interpolated alpha; the field values), then the rest.
+  if (host_.classify_first)
+    bilinear_range<3, 4>(r, r00, r01, r10, r11, wx, wy, wb);
+  else if (host_.multi)
+    bilinear_range<0, 4>(r, r00, r01, r10, r11, wx, wy, wb);
+  else
+    bilinear_range<0, 1>(r, r00, r01, r10, r11, wx, wy, wb);
   classify_colour(r);
   r.classified = true;
   r.inert = r.c[3] == 0;
   if (r.inert) return;
-  // The other channels: those before the key and those after it.
-  if (key_first_ > 0) bilinear<kMaxChannels>(r, r00, r01, r10, r11, wx, wy, wb, key_first_, 0);
-  bilinear<kMaxChannels>(r, r00, r01, r10, r11, wx, wy, wb, nc_, key_first_ + key_count_);
-  if (host_.classify_first) classify_colour(r);  // the colour divider needs R, G, B
+  if (host_.classify_first) {
+    bilinear_range<0, 3>(r, r00, r01, r10, r11, wx, wy, wb);
+    classify_colour(r);  // the colour divider needs R, G, B
+  }
+  if (grad_) {
+    if (ncol_ == 1)
+      bilinear_range<1, 4>(r, r00, r01, r10, r11, wx, wy, wb);
+    else
+      bilinear_range<4, 7>(r, r00, r01, r10, r11, wx, wy, wb);
+  }
+}
+
+void SampleDatapath::count_inert() {
+  // The reads the later stages make for an inert sample: the modulation factor, the
+  // opacity-correction entry of alpha 0 (which is 0) and the reflectance-map texels.
+  if (host_.need_magnitude && host_.gm.any()) tables_.count_gm();
+  if (host_.correct) tables_.count_opacity();
+  if (host_.shade) tables_.count_texels(std::uint64_t(texels_));
 }
 
 void SampleDatapath::gradient(SampleRegs& r) {
@@ -62,11 +82,9 @@ void SampleDatapath::gradient(SampleRegs& r) {
 }
 
 void SampleDatapath::classify(SampleRegs& r) {
+  if (r.inert) return;  // its reads are counted at issue (count_inert)
   if (!r.classified) classify_colour(r);
-  if (!r.inert)
-    modulate(r);
-  else if (host_.need_magnitude && host_.gm.any())
-    tables_.count_gm();  // the factor an inert sample reads does not matter
+  modulate(r);
 }
 
 void SampleDatapath::classify_colour(SampleRegs& r) {
@@ -103,11 +121,8 @@ void SampleDatapath::modulate(SampleRegs& r) {
 }
 
 void SampleDatapath::correct_opacity(SampleRegs& r) {
-  if (!host_.correct) return;
-  if (r.inert)
-    tables_.count_opacity();  // entry 0 is 0: the table keeps the 0
-  else
-    r.c[3] = tables_.opacity(host_.opacity.index(r.c[3]));
+  if (!host_.correct || r.inert) return;
+  r.c[3] = tables_.opacity(host_.opacity.index(r.c[3]));
 }
 
 void SampleDatapath::filter(SampleRegs& r) const {
@@ -120,10 +135,9 @@ void SampleDatapath::filter(SampleRegs& r) const {
 }
 
 void SampleDatapath::shade(SampleRegs& r) {
-  if (!host_.shade) return;
+  if (!host_.shade || r.inert) return;
   // Every sample reads its texels of both maps (a zero gradient reads and discards them).
   tables_.count_texels(std::uint64_t(texels_));
-  if (r.inert) return;
   const int rf = host_.cfg.rmap_frac;
   const Reflectance sums =
       r.nonzero ? host_.rmap.lookup(r.n, [this](std::size_t i) { return tables_.texel(i); })

@@ -1,7 +1,7 @@
 // SampleDatapath — the functions of the pipeline stages, on the data a sample's token
-// carries from stage register to stage register (SampleRegs). Each stage runs when the token
-// enters the stage's first register (pipelines::TimedPipelines calls back), on what the stages
-// before it produced, reading its tables from the table SRAMs:
+// carries from stage register to stage register (SampleRegs), each on what the stages before
+// it produced, reading its tables from the table SRAMs (the SampleStepper runs interpolation at
+// issue and the others, in stage order, when the token's accumulator read is granted):
 //
 //   interpolation      (at issue) the 2x2 z-slice buffer records around (x_v, y_v), bilinear
 //                      in x then y: every channel
@@ -81,23 +81,23 @@ class SampleDatapath {
   // are interpolated too.
   void interpolate_early(SampleRegs& r, const ZRecord& r00, const ZRecord& r01, const ZRecord& r10,
                          const ZRecord& r11, std::int32_t wx, std::int32_t wy);
+  // The table reads the stages after classification make for an inert sample, counted at
+  // issue (the stages then skip it altogether; the totals are the same).
+  void count_inert();
 
   // Interpolation: records r00 (x0, y0), r01 (x1, y0), r10 (x0, y1), r11 (x1, y1), weights.
   void interpolate(SampleRegs& r, const ZRecord& r00, const ZRecord& r01, const ZRecord& r10,
                    const ZRecord& r11, std::int32_t wx, std::int32_t wy) const {
-    // The channel count as a constant where the scenes have it (1, 4, 7), so the loop unrolls.
+    // The channel count as a constant (1, 4 or 7: RecordLayout), so the loop unrolls.
     switch (nc_) {
       case 1:
-        bilinear<1>(r, r00, r01, r10, r11, wx, wy, host_.wb);
+        bilinear_range<0, 1>(r, r00, r01, r10, r11, wx, wy, host_.wb);
         break;
       case 4:
-        bilinear<4>(r, r00, r01, r10, r11, wx, wy, host_.wb);
-        break;
-      case 7:
-        bilinear<7>(r, r00, r01, r10, r11, wx, wy, host_.wb);
+        bilinear_range<0, 4>(r, r00, r01, r10, r11, wx, wy, host_.wb);
         break;
       default:
-        bilinear<kMaxChannels>(r, r00, r01, r10, r11, wx, wy, host_.wb, nc_);
+        bilinear_range<0, 7>(r, r00, r01, r10, r11, wx, wy, host_.wb);
     }
   }
   void gradient(SampleRegs& r);
@@ -132,17 +132,18 @@ class SampleDatapath {
   }
 
  private:
-  // pipelines::lerp_code with no extra bits: a + w (b - a), wb-bit weight, round half even.
-  template <int N>
-  static void bilinear(SampleRegs& r, const ZRecord& r00, const ZRecord& r01, const ZRecord& r10,
-                       const ZRecord& r11, std::int32_t wx, std::int32_t wy, int wb, int n = N,
-                       int first = 0) {
+  // Channels [First, Last) in x then y: pipelines::lerp_code with no extra bits,
+  // a + w (b - a) with wb-bit weights, round half even.
+  template <int First, int Last>
+  static void bilinear_range(SampleRegs& r, const ZRecord& r00, const ZRecord& r01,
+                             const ZRecord& r10, const ZRecord& r11, std::int32_t wx,
+                             std::int32_t wy, int wb) {
     const std::int64_t half = (std::int64_t{1} << (wb - 1)) - 1;
     auto lerp = [&](std::int64_t a, std::int64_t b, std::int64_t w) {
       const std::int64_t num = (a << wb) + w * (b - a);
       return (num + half + ((num >> wb) & 1)) >> wb;  // = pipelines::round_shift_half_even
     };
-    for (int k = first; k < N && k < n; ++k)
+    for (int k = First; k < Last; ++k)
       r.s[k] = static_cast<std::int32_t>(
           lerp(lerp(r00.c[k], r01.c[k], wx), lerp(r10.c[k], r11.c[k], wx), wy));
   }

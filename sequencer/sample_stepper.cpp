@@ -9,6 +9,8 @@
 namespace vpsim::sequencer {
 
 namespace {
+constexpr std::uint32_t kInert = 1;  // token flag: an inert sample (SampleDatapath)
+
 // The scene's stages, the compositor last, over the banks of both accumulator sets.
 pipelines::TimedPipelines make_pipelines(const ChipConfig& cfg, const SceneUnits& units) {
   std::vector<pipelines::StageSpec> stages = cfg.stages(units);
@@ -38,7 +40,11 @@ SampleStepper::SampleStepper(const ChipConfig& cfg, FrameState& f, const SampleG
     s.terminated = std::make_unique<bool[]>(static_cast<std::size_t>(cfg.accumulator_rays));
     s.busy = std::make_unique<bool[]>(static_cast<std::size_t>(cfg.accumulator_rays));
   }
-  for (const auto& st : pipes.stages()) kinds_.push_back(stage_kind(st.name));
+  // The stages with a function between interpolation (at issue) and the compositor.
+  for (const auto& st : pipes.stages()) {
+    const StageKind k = stage_kind(st.name);
+    if (k != StageKind::Interpolation && k != StageKind::Compositing) pure_.push_back(k);
+  }
   // One register file entry per stage register: no more tokens can be in flight.
   const std::size_t entries = std::size_t(cfg.pipelines) * std::size_t(pipes.depth());
   regs_.resize(entries);
@@ -122,13 +128,13 @@ void SampleStepper::finish(AccumulatorSet& a, Cycle ready) {
   a.ready = ready;
 }
 
-void SampleStepper::enter(int stage, pipelines::Token& t) {
+void SampleStepper::grant(pipelines::Token& t) {
   SampleRegs& r = regs_[t.data];
-  const StageKind k = kinds_[static_cast<std::size_t>(stage)];
-  if (k != StageKind::Compositing) {
-    dp_.run(k, r);
-    return;
-  }
+  // The stages between interpolation and the compositor (pure functions of the token's data
+  // and of table SRAMs that are constant during the frame), in stage order; an inert
+  // sample's reads were counted at issue.
+  if (!(t.flags & kInert))
+    for (const StageKind k : pure_) dp_.run(k, r);
   // The granted accumulator read; the write-back happens at retire.
   const AccumulatorSet& a = sets_[t.set];
   const std::uint64_t addr = std::uint64_t(t.set) * std::uint64_t(cfg_.accumulator_rays) + t.ray;
@@ -292,10 +298,12 @@ void SampleStepper::issue(int p, std::size_t ray) {
     const ZRecord& r01 = zbuf_.read(row0 + std::uint64_t(cx.i1), ztag_);
     const ZRecord& r10 = zbuf_.read(row1 + std::uint64_t(cx.i0), ztag_);
     const ZRecord& r11 = zbuf_.read(row1 + std::uint64_t(cx.i1), ztag_);
-    if (dp_.early_classify())
+    if (dp_.early_classify()) {
       dp_.interpolate_early(r, r00, r01, r10, r11, cx.w, cy.w);
-    else
+      if (r.inert) dp_.count_inert();
+    } else {
       dp_.interpolate(r, r00, r01, r10, r11, cx.w, cy.w);
+    }
   }
   pipelines::Token t;
   t.seq = samples;
@@ -304,6 +312,7 @@ void SampleStepper::issue(int p, std::size_t ray) {
   t.bank = static_cast<std::uint32_t>(std::size_t(bank_base_) + bank);
   t.set = static_cast<std::uint32_t>(set_);
   t.data = slot;
+  t.flags = r.inert ? kInert : 0;
   pipes.issue(p, t);
   busy_[ray] = true;
   ++sets_[set_].in_flight;
@@ -314,7 +323,7 @@ void SampleStepper::issue(int p, std::size_t ray) {
 bool SampleStepper::tick(Cycle c, Cause upstream, std::vector<SectionDone>& out) {
   now_ = c;
   bool moved = false;
-  pipes.advance([&](int stage, pipelines::Token& t) { enter(stage, t); },
+  pipes.advance([&](pipelines::Token& t) { grant(t); },
                 [&](const pipelines::Token& t) {
                   retire(t, c);
                   moved = true;

@@ -13,13 +13,15 @@
 // A ray's next sample may issue only after its previous one has left the compositor
 // (read-after-write interlock on the accumulator), which also makes the bitmap exact when the
 // next sample is considered. The pipelines are pipelines::TimedPipelines: stage registers with
-// valid/stall; as a token enters a stage the stage's function runs on its data
-// (SampleDatapath); entering the compositor it reads its ray accumulator (read port
-// arbitration in the pipelines), and on retiring it writes the accumulator back and, if the
-// ray terminated, its bit of the bitmap. When the bitmap is full (every ray that meets the
-// volume has terminated) the section ends: its remaining positions are counted as skipped by
-// early termination, its remaining slices are dropped (FrameState::section_ended) and the
-// VoxelStepper stops fetching its slabs.
+// valid/stall; a token's data (SampleRegs) travels with it from issue to retirement. When its
+// accumulator read is granted (read port arbitration in the pipelines) the functions of the
+// stages between interpolation and compositing run on its data, in stage order — they are pure
+// functions of that data and of table SRAMs that do not change during a frame, so this gives
+// the values each would give on its own stage's entry — and the compositor blends; on
+// retiring it writes the accumulator back and, if the ray terminated, its bit of the bitmap. When
+// the bitmap is full (every ray that meets the volume has terminated) the section ends: its
+// remaining positions are counted as skipped by early termination, its remaining slices are dropped
+// (FrameState::section_ended) and the VoxelStepper stops fetching its slabs.
 #pragma once
 
 #include <cstdint>
@@ -87,7 +89,7 @@ class SampleStepper {
   // Walks to the next sample that can issue; false with the cause when there is none.
   bool next_sample(Cause upstream, std::size_t& ray, Cause& cause, int& budget);
   void issue(int p, std::size_t ray);
-  void enter(int stage, pipelines::Token& t);
+  void grant(pipelines::Token& t);
   void retire(const pipelines::Token& t, Cycle c);
   void finish(AccumulatorSet& a, Cycle ready);
   void end_section_early();
@@ -100,7 +102,7 @@ class SampleStepper {
   SampleDatapath dp_;
   rtl::DataSram<ZRecord>& zbuf_;
   rtl::ModelErrors* errors_ = nullptr;
-  std::vector<StageKind> kinds_;     // per pipeline stage
+  std::vector<StageKind> pure_;      // the stages between interpolation and compositing
   std::vector<SampleRegs> regs_;     // the sample register file (one entry per token)
   std::vector<std::uint32_t> free_;  // free entries: free_[0, free_top_)
   std::size_t free_top_ = 0;

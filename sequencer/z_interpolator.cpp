@@ -38,9 +38,8 @@ ZInterpolator::ZInterpolator(const ChipConfig& cfg, FrameState& f, const Datapat
   value_of_ = table_of(host.field);
   grad_of_ = table_of(host.grad_field);
   for (const FieldExtractor& lx : host.leaf_fields) leaf_of_.push_back(table_of(lx));
-  const std::size_t rec = std::size_t(f.plan->max_slice_voxels) * std::size_t(layout.channels());
-  rec0_.resize(rec);
-  rec1_.resize(rec);
+  rec0_.resize(std::size_t(f.plan->max_slice_voxels));
+  rec1_.resize(std::size_t(f.plan->max_slice_voxels));
 }
 
 void ZInterpolator::model_error(const std::string& m) {
@@ -100,7 +99,27 @@ const ZInterpolator::DecodedSlab& ZInterpolator::decode(int slab) {
   d.layers = vhi[a2] - vlo[a2] + 1;
   d.words.assign(std::size_t(d.layers) * std::size_t(d.h) * std::size_t(d.w), 0);
   const int wpu = g.unit_bytes / 16;
-  const int n0 = sw.hi[0] - sw.lo[0] + 1, n1 = sw.hi[1] - sw.lo[1] + 1;
+  // Where each voxel of a unit goes in the decoded layers: the destination strides of the
+  // unpermuted axes (x_v: 1, y_v: w, layer: h x w) and, per voxel of the unit, its byte and
+  // its offset from the unit's first voxel.
+  std::ptrdiff_t stride[3];
+  stride[a0] = 1;
+  stride[a1] = d.w;
+  stride[a2] = std::ptrdiff_t(d.h) * d.w;
+  const int per_unit = g.unit_voxels[0] * 4;
+  struct Voxel {
+    int byte;
+    std::ptrdiff_t offset;
+    int vx, vy, vz;
+  };
+  std::vector<Voxel> voxels;
+  for (int vz = 0; vz < 2; ++vz)
+    for (int vy = 0; vy < 2; ++vy)
+      for (int vx = 0; vx < g.unit_voxels[0]; ++vx)
+        voxels.push_back(
+            {g.byte_of(vx, vy, vz), vx * stride[0] + vy * stride[1] + vz * stride[2], vx, vy, vz});
+  const bool wide = g.voxel_bytes == 2;
+  std::uint16_t* out = d.words.data();
   std::uint8_t bytes[64];
   std::uint64_t unit = 0;
   for (int uz = sw.lo[2]; uz <= sw.hi[2]; ++uz)
@@ -112,20 +131,20 @@ const ZInterpolator::DecodedSlab& ZInterpolator::decode(int slab) {
           std::copy_n(w.b, 16, bytes + 16 * j);
         }
         const int u0[3] = {ux * g.unit_voxels[0], uy * 2, uz * 2};
-        for (int vz = 0; vz < 2; ++vz)
-          for (int vy = 0; vy < 2; ++vy)
-            for (int vx = 0; vx < g.unit_voxels[0]; ++vx) {
-              const int u[3] = {u0[0] + vx, u0[1] + vy, u0[2] + vz};
-              if (u[0] >= dims[0] || u[1] >= dims[1] || u[2] >= dims[2]) continue;
-              const int b = g.byte_of(vx, vy, vz);
-              const std::uint16_t word =
-                  g.voxel_bytes == 2 ? std::uint16_t(bytes[b] | (bytes[b + 1] << 8)) : bytes[b];
-              const std::size_t l = std::size_t(u[a2] - vlo[a2]);
-              d.words[(l * std::size_t(d.h) + std::size_t(u[a1] - d.y0)) * std::size_t(d.w) +
-                      std::size_t(u[a0] - d.x0)] = word;
-            }
+        std::uint16_t* dst = out + (u0[0] - vlo[0]) * stride[0] + (u0[1] - vlo[1]) * stride[1] +
+                             (u0[2] - vlo[2]) * stride[2];
+        // Units on the volume's far faces are partly padding (odd sizes): voxel by voxel.
+        const bool whole =
+            u0[0] + g.unit_voxels[0] <= dims[0] && u0[1] + 2 <= dims[1] && u0[2] + 2 <= dims[2];
+        for (int k = 0; k < per_unit; ++k) {
+          const Voxel& vox = voxels[std::size_t(k)];
+          if (!whole &&
+              (u0[0] + vox.vx >= dims[0] || u0[1] + vox.vy >= dims[1] || u0[2] + vox.vz >= dims[2]))
+            continue;
+          dst[vox.offset] =
+              wide ? std::uint16_t(bytes[vox.byte] | (bytes[vox.byte + 1] << 8)) : bytes[vox.byte];
+        }
       }
-  (void)n0, (void)n1;
   // Permuted z of layer l: u2 = vlo[a2] + l, z_v = u2 (or N - 1 - u2 when z_v is flipped).
   d.z0 = v.flip[2] ? host_.nz - 1 - vlo[a2] : vlo[a2];
   d.zstep = v.flip[2] ? -1 : 1;
@@ -159,7 +178,8 @@ ZInterpolator::PlaneView ZInterpolator::plane(const SliceRef& r, int zv) {
   return {};
 }
 
-void ZInterpolator::make_records(const SliceWork& w, const PlaneView* pl, std::int32_t* out) {
+template <class Out>
+void ZInterpolator::make_records(const SliceWork& w, const PlaneView* pl, Out&& out_of) {
   // pl[0], pl[1], pl[2]: the planes at z_v - 1, z_v, z_v + 1 (permuted; the centre when a
   // neighbour is outside the volume or not needed).
   const PlaneView& pc = pl[1];
@@ -168,7 +188,7 @@ void ZInterpolator::make_records(const SliceWork& w, const PlaneView* pl, std::i
   // Unpermuted neighbours along z_v's axis: u + 1 is z_v - 1 when the axis is flipped.
   const PlaneView& pu = flip ? pl[0] : pl[2];
   const PlaneView& pd = fw ? pc : (flip ? pl[2] : pl[0]);
-  const int nc = layout_.channels(), ncol = layout_.ncol;
+  const int ncol = layout_.ncol;
   const int a0 = host_.view.axis[0], a1 = host_.view.axis[1], a2 = host_.view.axis[2];
   const int g = layout_.grad ? 1 : 0;
   // Every voxel the records read must be inside the planes' resident footprints.
@@ -180,13 +200,20 @@ void ZInterpolator::make_records(const SliceWork& w, const PlaneView* pl, std::i
           "the footprint x_v {}..{}, y_v {}..{} of slice z_s = {} is not inside the voxels the "
           "slabs hold (x_v {}..{}, y_v {}..{})",
           rx0, rx1, ry0, ry1, w.zs, p->x0, p->x1, p->y0, p->y1));
-      std::fill_n(out, std::size_t(w.voxels) * std::size_t(nc), 0);
+      for (std::uint32_t i = 0; i < w.voxels; ++i) out_of(i) = ZRecord{};
       return;
     }
+  // Offsets into the planes' voxel words of row y (plus x).
+  auto row = [](const PlaneView& p, int y) { return std::ptrdiff_t(y - p.y0) * p.w - p.x0; };
+  const std::uint16_t *bc = pc.base, *bu = pu.base, *bd = pd.base;
+  std::uint32_t i = 0;
   for (int y = w.y0; y <= w.y1; ++y) {
     const int yu = y + 1 < ny ? y + 1 : y, yd = fw ? y : (y > 0 ? y - 1 : y);
-    for (int x = w.x0; x <= w.x1; ++x, out += nc) {
-      const std::uint16_t word = pc.at(x, y);
+    const std::ptrdiff_t rc = row(pc, y), ryu = row(pc, yu), ryd = row(pc, yd);
+    const std::ptrdiff_t ru = row(pu, y), rd = row(pd, y);
+    for (int x = w.x0; x <= w.x1; ++x) {
+      std::int32_t* out = out_of(i++).c;
+      const std::uint16_t word = bc[rc + x];
       if (host_.classify_first) {
         Rgba leaf[4];
         for (int l = 0; l < host_.leaves; ++l) {
@@ -209,9 +236,9 @@ void ZInterpolator::make_records(const SliceWork& w, const PlaneView* pl, std::i
       if (g) {
         const int xu = x + 1 < nx ? x + 1 : x, xd = fw ? x : (x > 0 ? x - 1 : x);
         std::int32_t d[3];
-        d[a0] = central_difference(grad_of_[pc.at(xu, y)], grad_of_[pc.at(xd, y)]);
-        d[a1] = central_difference(grad_of_[pc.at(x, yu)], grad_of_[pc.at(x, yd)]);
-        d[a2] = central_difference(grad_of_[pu.at(x, y)], grad_of_[pd.at(x, y)]);
+        d[a0] = central_difference(grad_of_[bc[rc + xu]], grad_of_[bc[rc + xd]]);
+        d[a1] = central_difference(grad_of_[bc[ryu + x]], grad_of_[bc[ryd + x]]);
+        d[a2] = central_difference(grad_of_[bu[ru + x]], grad_of_[bd[rd + x]]);
         for (int a = 0; a < 3; ++a) out[ncol + a] = d[a] << up;
       }
     }
@@ -229,19 +256,6 @@ void ZInterpolator::start(const SliceRef& r, const SliceWork& w, Cycle c) {
     pl[0] = grad && z - 1 >= 0 ? plane(r, z - 1) : pl[1];
     pl[2] = grad && z + 1 < h.nz ? plane(r, z + 1) : pl[1];
   };
-  PlaneView pl[3];
-  planes_at(cz.i0, pl);
-  make_records(w, pl, rec0_.data());
-  const std::int32_t* out = rec0_.data();
-  const int nc = layout_.channels();
-  if (cz.w != 0) {
-    planes_at(cz.i1, pl);
-    make_records(w, pl, rec1_.data());
-    const std::size_t n = std::size_t(w.voxels) * std::size_t(nc);
-    for (std::size_t i = 0; i < n; ++i)
-      rec1_[i] = static_cast<std::int32_t>(lerp_code(rec0_[i], rec1_[i], cz.w, h.wb));
-    out = rec1_.data();
-  }
   // Into the free half of the z-slice buffer (the halves alternate; the fault swaps late once).
   const bool swap = std::int64_t(swaps_) != cfg_.faults.zslice_swap_late;
   ++swaps_;
@@ -254,10 +268,21 @@ void ZInterpolator::start(const SliceRef& r, const SliceWork& w, Cycle c) {
                       next_, half_, z.slice));
   const std::uint64_t base = std::uint64_t(half_) * (buffer.words() / 2);
   const std::uint32_t tag = std::uint32_t(next_) + 1;
-  ZRecord rec{};
+  PlaneView pl[3];
+  planes_at(cz.i0, pl);
+  if (cz.w == 0) {  // the slice lies on a voxel slice: its records as they are
+    make_records(w, pl, [&](std::uint32_t i) -> ZRecord& { return buffer.fill(base + i, tag); });
+    return;
+  }
+  make_records(w, pl, [&](std::uint32_t i) -> ZRecord& { return rec0_[i]; });
+  planes_at(cz.i1, pl);
+  make_records(w, pl, [&](std::uint32_t i) -> ZRecord& { return rec1_[i]; });
+  const int nc = layout_.channels();
   for (std::uint32_t i = 0; i < w.voxels; ++i) {
-    std::copy_n(out + std::size_t(i) * std::size_t(nc), nc, rec.c);
-    buffer.write(base + i, rec, tag);
+    ZRecord& o = buffer.fill(base + i, tag);
+    const ZRecord &a = rec0_[i], &b = rec1_[i];
+    for (int k = 0; k < nc; ++k)
+      o.c[k] = static_cast<std::int32_t>(lerp_code(a.c[k], b.c[k], cz.w, h.wb));
   }
 }
 

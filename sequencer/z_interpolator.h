@@ -87,7 +87,6 @@ class ZInterpolator {
   struct PlaneView {
     const std::uint16_t* base = nullptr;
     int x0 = 0, y0 = 0, x1 = -1, y1 = -1, w = 0;
-    std::uint16_t at(int x, int y) const { return base[(y - y0) * w + (x - x0)]; }
   };
   std::uint64_t slice_cost(const SliceWork& w, const SliceRef& r, std::uint64_t* words) const;
   void start(const SliceRef& r, const SliceWork& w, Cycle c);
@@ -97,7 +96,10 @@ class ZInterpolator {
   void skip_ended();
   const DecodedSlab& decode(int slab);
   PlaneView plane(const SliceRef& r, int zv);
-  void make_records(const SliceWork& w, const PlaneView* planes, std::int32_t* out);
+  // The records of the footprint of `w` at the voxel slice whose planes are given; record i
+  // (x_v fastest) goes to out(i).
+  template <class Out>
+  void make_records(const SliceWork& w, const PlaneView* planes, Out&& out);
   void model_error(const std::string& m);
 
   const ChipConfig& cfg_;
@@ -120,7 +122,7 @@ class ZInterpolator {
   // Per-word field values (pure functions of the word: FieldExtractor).
   std::vector<std::uint16_t> value_of_, grad_of_;
   std::vector<std::vector<std::uint16_t>> leaf_of_;
-  std::vector<std::int32_t> rec0_, rec1_;  // records of the two voxel slices
+  std::vector<ZRecord> rec0_, rec1_;  // records of the two voxel slices
 };
 
 }  // namespace vpsim::sequencer

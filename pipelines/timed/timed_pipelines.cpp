@@ -20,7 +20,6 @@ TimedPipelines::TimedPipelines(int pipelines, std::vector<StageSpec> stages, int
     depth_ += s.latency;
   }
   wait_reg_ = stage_first_[static_cast<std::size_t>(compositor)] - 1;
-  stages_n_ = static_cast<int>(stages_.size());
   ring_.resize(std::size_t(n_) * std::size_t(depth_));
   pipe_.resize(static_cast<std::size_t>(n_));
   bank_epoch_.assign(static_cast<std::size_t>(banks_), 0);

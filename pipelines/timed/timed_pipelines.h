@@ -18,10 +18,10 @@
 // Arbitration per bank and cycle: the oldest requesting token (lowest issue number) wins.
 // Per cycle, advance() first moves every pipeline (retiring the tokens that leave the
 // compositor), then the caller may issue() into each pipeline whose input register is free.
-// Data: a token names its entry of the caller's sample register file. When a token moves
-// into the first register of stage s >= 1, advance() calls enter(s, token): the caller runs
-// stage s's function there, on the data the earlier stages produced (stage 0's function runs
-// at issue). A token enters the compositor only when its accumulator read is granted.
+// Data: a token names its entry of the caller's sample register file, which holds the
+// sample's values from issue to retirement. When a token's accumulator read is granted (it
+// moves from the last register before the compositor into the compositor), advance() calls
+// grant(token): the caller reads the accumulator there.
 #pragma once
 
 #include <cstdint>
@@ -38,9 +38,8 @@ struct StageSpec {
 
 // A sample in flight. `ray` and `set` name its ray accumulator; `bank` its SRAM bank;
 // `data` names the caller's register file entry holding the sample's data (the values the
-// stage registers carry); `stage` is the last stage whose function has run on it; `flags`
-// is the caller's. (No character-typed members: stores through them would alias everything
-// for the optimiser.)
+// stage registers carry); `flags` is the caller's. (No character-typed members: stores through them
+// would alias everything for the optimiser.)
 struct Token {
   std::uint64_t seq = 0;  // issue order (arbitration priority: lower is older)
   std::uint32_t ray = 0;
@@ -48,7 +47,6 @@ struct Token {
   std::uint32_t set = 0;
   std::uint32_t flags = 0;
   std::uint32_t data = 0;
-  std::uint32_t stage = 0;
 };
 
 struct PipelineCounters {
@@ -70,18 +68,17 @@ class TimedPipelines {
   const std::vector<StageSpec>& stages() const { return stages_; }
 
   // One cycle: calls retire(token) for each token leaving the compositor, grants the
-  // accumulator read ports, moves every register that can move, and calls enter(s, token)
-  // for each token that moved into the first register of stage s (s >= 1). Afterwards
-  // can_accept(p) says whether pipeline p's input register is free this cycle.
-  template <class Enter, class Retire>
-  void advance(Enter&& enter, Retire&& retire);
+  // accumulator read ports, moves every register that can move, and calls grant(token) for
+  // each token that moved into the compositor. Afterwards can_accept(p) says whether
+  // pipeline p's input register is free this cycle.
+  template <class Grant, class Retire>
+  void advance(Grant&& grant, Retire&& retire);
   bool can_accept(int p) const { return pipe_[static_cast<std::size_t>(p)].accept; }
   // Puts a token into pipeline p's input register (only after advance() and if can_accept).
   void issue(int p, const Token& t) {
     Slot& in = slot(p, 0);
     if (!can_accept(p) || in.valid) overrun(p);
     in.t = t;
-    in.t.stage = 0;
     in.valid = true;
     ++in_flight_;
     ++c_[static_cast<std::size_t>(p)].entered;
@@ -120,7 +117,7 @@ class TimedPipelines {
   // registers before it up to the nearest bubble; returns whether the input is free.
   bool hold(int p);
 
-  int n_ = 0, depth_ = 0, banks_ = 1, stages_n_ = 0;
+  int n_ = 0, depth_ = 0, banks_ = 1;
   int wait_reg_ = 0;  // the last register before the compositor (-1: compositor is first)
   std::vector<StageSpec> stages_;
   std::vector<int> stage_first_;  // first register of each stage
@@ -134,8 +131,8 @@ class TimedPipelines {
   std::uint64_t in_flight_ = 0;
 };
 
-template <class Enter, class Retire>
-void TimedPipelines::advance(Enter&& enter, Retire&& retire) {
+template <class Grant, class Retire>
+void TimedPipelines::advance(Grant&& grant, Retire&& retire) {
   if (in_flight_ == 0) {  // nothing moves; every input register is free
     for (auto& ps : pipe_) ps.accept = true;
     return;
@@ -170,31 +167,19 @@ void TimedPipelines::advance(Enter&& enter, Retire&& retire) {
       ++c_[pi].retired;
       retire(out.t);
     }
-    bool held = false;
     if (conflict) {
       const Slot& w = ring[index(p, wait_reg_)];
       if (w.valid && bank_winner_[w.t.bank] != p) {
         ps.accept = hold(p);
-        held = true;
+        continue;
       }
     }
-    if (!held) {
-      // Every register moves on: rotate the ring; the freed last register becomes the input.
-      ps.head = next_head;
-      ps.accept = true;
-    }
-    // Tokens now in the first register of a later stage than they have seen enter it.
-    Slot* base = ring + pi * std::size_t(depth_);
-    const int head = ps.head;
-    for (int s = 1; s < stages_n_; ++s) {
-      int i = head + stage_first_[static_cast<std::size_t>(s)];
-      if (i >= depth_) i -= depth_;
-      Slot& r = base[i];
-      if (r.valid && r.t.stage < static_cast<std::uint32_t>(s)) {
-        r.t.stage = static_cast<std::uint32_t>(s);
-        enter(s, r.t);
-      }
-    }
+    // Every register moves on: rotate the ring; the freed last register becomes the input.
+    ps.head = next_head;
+    ps.accept = true;
+    // The token that moved from the wait register into the compositor has its read granted.
+    Slot& g = ring[index(p, wait_reg_ + 1)];
+    if (g.valid) grant(g.t);
   }
 }
 

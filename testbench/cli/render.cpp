@@ -2,13 +2,12 @@
 // EXR (with metadata) and the PNG preview, print a summary and the end-of-run line.
 #include <fmt/format.h>
 
-#include <chrono>
 #include <cstdio>
-#include <ctime>
 #include <filesystem>
 
 #include "sequencer/host/view_setup.h"
 #include "sim/error.h"
+#include "sim/host_time.h"
 #include "testbench/cli/commands.h"
 #include "testbench/cycle/cycle.h"
 #include "testbench/functional/functional.h"
@@ -46,10 +45,6 @@ void add_render_options(CLI::App& cmd, RenderArgs& a, bool scene_required) {
 
 namespace {
 
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
 // Metadata every tier records, then the EXR and (unless --no-png) the PNG beside it.
 void write_outputs(Image& img, const Scene& scene, const RenderArgs& a, uint64_t samples,
                    double secs, const fs::path& exr) {
@@ -65,13 +60,15 @@ void write_outputs(Image& img, const Scene& scene, const RenderArgs& a, uint64_t
   if (!a.quiet) fmt::print("wrote {}{}\n", exr.string(), a.no_png ? "" : " and " + png.string());
 }
 
-// End-of-run line (ARCHITECTURE §6). Untimed tiers have no simulated cycles.
-void print_end_of_run(const std::string& cycles, uint64_t samples, double secs) {
-  const double rate = secs > 0 ? samples / secs : 0.0;
+// End-of-run line (ARCHITECTURE §6): the render's host time (setup and volume load
+// excluded), wall and CPU; the rate is per CPU second (the machine may be shared). Untimed
+// tiers have no simulated cycles.
+void print_end_of_run(const std::string& cycles, uint64_t samples, double secs, double cpu) {
+  const double rate = cpu > 0 ? samples / cpu : 0.0;
   fmt::print(
-      "vpsim: cycles {}, samples {}, host {:.3f} s, {:.3g} samples/s, {:.3g}x slower "
-      "than silicon (1e9 samples/s)\n",
-      cycles, samples, secs, rate, rate > 0 ? 1e9 / rate : 0.0);
+      "vpsim: cycles {}, samples {}, host {:.3f} s ({:.3f} s CPU), {:.3g} samples/s per CPU "
+      "second, {:.3g}x slower than silicon (1e9 samples/s)\n",
+      cycles, samples, secs, cpu, rate, rate > 0 ? 1e9 / rate : 0.0);
 }
 
 void print_error(const char* what, const ErrorStats& e) {
@@ -117,11 +114,10 @@ pipelines::DatapathConfig datapath_config(const RenderArgs& a) {
 int render_functional_mode(const Scene& scene, const RenderArgs& a, const fs::path& exr) {
   const pipelines::DatapathConfig cfg = datapath_config(a);
   if (!a.quiet) fmt::print("datapath: {}\n", cfg.describe());
-  const auto t0 = std::chrono::steady_clock::now();
-  const std::clock_t c0 = std::clock();
+  const HostTimer timer;
   FunctionalResult res = render_functional(scene, cfg);
-  const double cpu = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
-  const double secs = seconds_since(t0);
+  const double cpu = timer.cpu();
+  const double secs = timer.wall();
   res.image.metadata["vpsim.digest"] = digest_hex(res.digest);
   if (!a.quiet) {
     fmt::print(
@@ -137,7 +133,7 @@ int render_functional_mode(const Scene& scene, const RenderArgs& a, const fs::pa
   }
   write_outputs(res.image, scene, a, res.stats.samples, secs, exr);
   report_against_golden(scene, a, cfg, res.image, exr);
-  print_end_of_run(fmt::format("n/a ({} is untimed)", a.mode), res.stats.samples, secs);
+  print_end_of_run(fmt::format("n/a ({} is untimed)", a.mode), res.stats.samples, secs, cpu);
   return 0;
 }
 
@@ -157,7 +153,7 @@ int render_cycle_mode(const Scene& scene, const RenderArgs& a, const fs::path& e
   if (!a.quiet) fmt::print("digest {}\n", digest_hex(res.digest));
   write_outputs(res.image, scene, a, r.report.samples, r.seconds, exr);
   report_against_golden(scene, a, cfg, res.image, exr);
-  print_end_of_run(std::to_string(r.report.cycles), r.report.samples, r.seconds);
+  print_end_of_run(std::to_string(r.report.cycles), r.report.samples, r.seconds, r.cpu_seconds);
   return 0;
 }
 
@@ -194,14 +190,14 @@ int render_scene(const Scene& scene, const RenderArgs& a, const fs::path& exr) {
   if (a.mode == "cycle") return render_cycle_mode(scene, a, exr);
 
   GoldenStats stats;
-  const auto t0 = std::chrono::steady_clock::now();
+  const HostTimer timer;
   Image img = a.mode == "raycast" ? render_raycast(scene, &stats) : render_golden(scene, &stats);
-  const double secs = seconds_since(t0);
+  const double secs = timer.wall(), cpu = timer.cpu();
   if (!a.quiet)
     fmt::print("rendered {}x{} in mode {}: {} samples ({} skipped by early termination)\n",
                img.width, img.height, a.mode, stats.samples, stats.samples_skipped_ert);
   write_outputs(img, scene, a, stats.samples, secs, exr);
-  print_end_of_run(fmt::format("n/a ({} is untimed)", a.mode), stats.samples, secs);
+  print_end_of_run(fmt::format("n/a ({} is untimed)", a.mode), stats.samples, secs, cpu);
   return 0;
 }
 

@@ -5,22 +5,16 @@
 
 #include <chrono>
 #include <cstdio>
-#include <ctime>
 #include <fstream>
 #include <memory>
 
 #include "sim/error.h"
+#include "sim/host_time.h"
 #include "sim/vcd.h"
 #include "testbench/golden/golden.h"
 
 namespace vpsim {
 namespace {
-double cpu_now() {
-  timespec ts{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
-}
-
 std::string memory_vcd_path(const std::string& vcd) {
   const auto dot = vcd.rfind('.');
   return (dot == std::string::npos ? vcd : vcd.substr(0, dot)) + ".memory.vcd";
@@ -83,9 +77,9 @@ CycleRun run_cycle(const Scene& scene, const sequencer::ChipConfig& cfg, const C
     };
   chip.load();
   const auto t1 = std::chrono::steady_clock::now();
-  const double c1 = cpu_now();
+  const HostTimer frame;
   run.report = chip.run(vo, progress);
-  run.cpu_seconds = cpu_now() - c1;
+  run.cpu_seconds = frame.cpu();
   const auto t2 = std::chrono::steady_clock::now();
   if (tty) fmt::print("\r\033[K");
   run.setup_seconds = std::chrono::duration<double>(t1 - t0).count();

@@ -17,7 +17,7 @@ using pipelines::StageSpec;
 using pipelines::TimedPipelines;
 using pipelines::Token;
 
-constexpr auto kNoEnter = [](int, Token&) {};
+constexpr auto kNoGrant = [](Token&) {};
 
 Token token(std::uint64_t seq, std::uint32_t bank) {
   Token t;
@@ -32,19 +32,37 @@ TEST(TimedPipelines, LatencyIsTheSumOfTheStageRegisters) {
   TimedPipelines tp(1, {{"interpolation", 3}, {"classification", 2}, {"compositing", 3}}, 2, 1);
   EXPECT_EQ(tp.depth(), 8);
   std::vector<Token> out;
-  tp.advance(kNoEnter, [&](const Token& t) { out.push_back(t); });
+  tp.advance(kNoGrant, [&](const Token& t) { out.push_back(t); });
   tp.issue(0, token(7, 0));  // cycle 0
   for (int c = 1; c < 8; ++c) {
-    tp.advance(kNoEnter, [&](const Token& t) { out.push_back(t); });
+    tp.advance(kNoGrant, [&](const Token& t) { out.push_back(t); });
     EXPECT_TRUE(out.empty()) << "cycle " << c;
     EXPECT_EQ(tp.stage_occupancy(0, c < 3 ? 0 : c < 5 ? 1 : 2), 1) << "cycle " << c;
   }
-  tp.advance(kNoEnter, [&](const Token& t) { out.push_back(t); });  // cycle 8
+  tp.advance(kNoGrant, [&](const Token& t) { out.push_back(t); });  // cycle 8
   ASSERT_EQ(out.size(), 1u);
   EXPECT_EQ(out[0].seq, 7u);
   EXPECT_TRUE(tp.empty());
   EXPECT_EQ(tp.counters(0).entered, 1u);
   EXPECT_EQ(tp.counters(0).retired, 1u);
+}
+
+// grant() is called once per token, in the cycle it moves into the compositor: the issue
+// cycle plus the registers before the compositor when nothing stalls, one cycle later for
+// the younger of two tokens that want one bank's read port together.
+TEST(TimedPipelines, GrantComesWhenTheTokenEntersTheCompositor) {
+  TimedPipelines tp(2, {{"interpolation", 3}, {"classification", 2}, {"compositing", 3}}, 2, 1);
+  std::vector<std::pair<std::uint64_t, int>> grants;  // token, cycle
+  int cycle = 0;
+  auto grant = [&](Token& t) { grants.push_back({t.seq, cycle}); };
+  auto none = [](const Token&) {};
+  tp.advance(grant, none);
+  tp.issue(0, token(1, 0));  // cycle 0, both on bank 0
+  tp.issue(1, token(2, 0));
+  for (cycle = 1; cycle < 12; ++cycle) tp.advance(grant, none);
+  ASSERT_EQ(grants.size(), 2u);
+  EXPECT_EQ(grants[0], (std::pair<std::uint64_t, int>{1, 5}));  // 5 registers before it
+  EXPECT_EQ(grants[1], (std::pair<std::uint64_t, int>{2, 6}));  // lost the port once
 }
 
 // Two pipelines, one bank: both tokens issued in the same cycle reach the compositor
@@ -59,7 +77,7 @@ TEST(TimedPipelines, ConflictHoldsTheYoungerTokenAndBackPressuresAFullPipeline) 
   int held_cycles = 0;
   std::vector<std::uint64_t> retired;
   for (int c = 0; c < 12; ++c) {
-    tp.advance(kNoEnter, [&](const Token& t) { out.push_back(t); });
+    tp.advance(kNoGrant, [&](const Token& t) { out.push_back(t); });
     for (const Token& t : out) retired.push_back(t.seq);
     out.clear();
     for (int p = 0; p < 2; ++p) {
@@ -89,14 +107,14 @@ TEST(TimedPipelines, BubblesAreSqueezedBeforeTheInputHolds) {
   TimedPipelines tp(2, {{"interpolation", 4}, {"compositing", 1}}, 1, 1);
   std::vector<Token> out;
   std::uint64_t old_seq = 0, young_seq = 1000000;
-  tp.advance(kNoEnter, [&](const Token& t) { out.push_back(t); });
+  tp.advance(kNoGrant, [&](const Token& t) { out.push_back(t); });
   tp.issue(0, token(old_seq++, 0));
   tp.issue(1, token(young_seq++, 0));
-  tp.advance(kNoEnter, [&](const Token& t) { out.push_back(t); });
+  tp.advance(kNoGrant, [&](const Token& t) { out.push_back(t); });
   tp.issue(0, token(old_seq++, 0));  // pipeline 1: a bubble
   int accepted_while_conflicting = 0;
   for (int c = 2; c < 12; ++c) {
-    tp.advance(kNoEnter, [&](const Token& t) { out.push_back(t); });
+    tp.advance(kNoGrant, [&](const Token& t) { out.push_back(t); });
     out.clear();
     ASSERT_TRUE(tp.can_accept(0)) << "cycle " << c;  // always wins its bank
     tp.issue(0, token(old_seq++, 0));

@@ -52,6 +52,9 @@ std::vector<std::vector<std::string>> configurations() {
       // Every unit built (gradients fetched, z-interpolated and corrected even when unshaded)
       // and single-ported voxel slice buffers.
       {"units=all", "buffers.voxel_slice_write_ports=1", "buffers.voxel_slice_read_ports=1"},
+      // Every sample's arithmetic computed (no inert-sample skipping): the chip's full
+      // datapath against the functional model, which skips zero-alpha samples itself.
+      {"sim.inert_samples=compute"},
   };
 }
 

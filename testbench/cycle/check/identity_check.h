@@ -14,9 +14,10 @@
 
 namespace vpsim::cycle_check {
 
-// 29 configurations: pipelines 1, 2, 4, 8; channels 4, 8, 12, 16; DDR-266 -75E/-75Z and
+// 30 configurations: pipelines 1, 2, 4, 8; channels 4, 8, 12, 16; DDR-266 -75E/-75Z and
 // DDR-333; sections auto, 16, 32, 64; two buffer sizes; both schedulers and row policies;
-// short queues; heavy back-pressure; every unit built with single-ported buffers.
+// short queues; heavy back-pressure; every unit built with single-ported buffers; every
+// sample's arithmetic computed (sim.inert_samples=compute).
 std::vector<std::vector<std::string>> configurations();
 
 // For every configuration: the chip's image digest equals the functional one, and so do the
