@@ -79,19 +79,23 @@ void HostDriver::unit_burst(int ux, int uy, int uz, int k, std::uint8_t* out) co
   const int bb = static_cast<int>(mem_.burst_bytes());
   const int first = k * bb;
   std::fill_n(out, bb, std::uint8_t{0});
-  const int x0 = ux * grid_.unit_voxels[0], y0 = uy * 2, z0 = uz * 2;
-  for (int vz = 0; vz < 2; ++vz)
-    for (int vy = 0; vy < 2; ++vy)
-      for (int vx = 0; vx < grid_.unit_voxels[0]; ++vx) {
+  const int uvx = grid_.unit_voxels[0];
+  const int x0 = ux * uvx, y0 = uy * 2, z0 = uz * 2;
+  const auto& d = vol_.dims;
+  // Voxels beyond the volume (odd sizes) pad their mini-block with zeros.
+  const int nx = std::min(uvx, d[0] - x0), ny = std::min(2, d[1] - y0), nz = std::min(2, d[2] - z0);
+  const bool wide = grid_.voxel_bytes == 2;
+  for (int vz = 0; vz < nz; ++vz)
+    for (int vy = 0; vy < ny; ++vy) {
+      const std::uint16_t* row = &vol_.words[vol_.index(x0, y0 + vy, z0 + vz)];
+      for (int vx = 0; vx < nx; ++vx) {
         const int b = grid_.byte_of(vx, vy, vz) - first;
         if (b < 0 || b >= bb) continue;
-        const int x = x0 + vx, y = y0 + vy, z = z0 + vz;
-        // Voxels beyond the volume (odd sizes) pad their mini-block with zeros.
-        if (x >= vol_.dims[0] || y >= vol_.dims[1] || z >= vol_.dims[2]) continue;
-        const std::uint16_t w = vol_.at(x, y, z);
+        const std::uint16_t w = row[vx];
         out[b] = static_cast<std::uint8_t>(w);
-        if (grid_.voxel_bytes == 2) out[b + 1] = static_cast<std::uint8_t>(w >> 8);
+        if (wide) out[b + 1] = static_cast<std::uint8_t>(w >> 8);
       }
+    }
 }
 
 LoadReport HostDriver::load_volume(bool timed) {

@@ -1,7 +1,9 @@
 // vpsim — command-line entry point.
 //
-//   vpsim                         render the embedded default scene (golden), write
-//                                 vpsim-default.exr / .png in the working directory
+//   vpsim                         the cycle-accurate chip on the embedded default scene:
+//                                 counter report, error against the golden, and
+//                                 vpsim-default.exr / .png / .stats.json in the working
+//                                 directory
 //   vpsim render SCENE.yaml ...   render a scene file
 //   vpsim info FILE|DIR           describe a volume file or DICOM series
 //   vpsim compare A.exr B.exr     image difference report and error image

@@ -66,7 +66,7 @@ void write_outputs(Image& img, const Scene& scene, const RenderArgs& a, uint64_t
 void print_end_of_run(const std::string& cycles, uint64_t samples, double secs, double cpu) {
   const double rate = cpu > 0 ? samples / cpu : 0.0;
   fmt::print(
-      "vpsim: cycles {}, samples {}, host {:.3f} s ({:.3f} s CPU), {:.3g} samples/s per CPU "
+      "vpsim: cycles {}, samples {}, host {:.3f} s ({:.3f} s CPU), {:.3g} samples per CPU "
       "second, {:.3g}x slower than silicon (1e9 samples/s)\n",
       cycles, samples, secs, cpu, rate, rate > 0 ? 1e9 / rate : 0.0);
 }
@@ -221,8 +221,13 @@ int run_render(const RenderArgs& a) {
   return render_scene(scene, a, default_output(scene, a));
 }
 
+// The main job: the cycle-accurate chip on the embedded default scene, with its counter
+// report, the error against the golden, the images and the counters as JSON.
 int run_default() {
   RenderArgs a;
+  a.mode = "cycle";
+  a.reference = "golden";
+  a.cycle.stats_json = "vpsim-default.stats.json";
   const Scene scene = default_scene();
   return render_scene(scene, a, fs::path("vpsim-default.exr"));
 }

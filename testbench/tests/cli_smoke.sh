@@ -16,7 +16,12 @@ check() {  # check "description" expected_rc actual_rc
 
 "$VPSIM" > default.log 2>&1; check "default run succeeds" 0 $?
 [ -s vpsim-default.exr ] && [ -s vpsim-default.png ]; check "default run writes EXR and PNG" 0 $?
-grep -q "samples/s" default.log; check "default run prints the end-of-run line" 0 $?
+[ -s vpsim-default.stats.json ]; check "default run writes the counters as JSON" 0 $?
+grep -q "^cycle model: " default.log; check "default run is the cycle-accurate chip" 0 $?
+grep -q "unit (cycles)" default.log; check "default run prints the counter report" 0 $?
+grep -q "^error vs golden: MAE" default.log; check "default run prints the error against the golden" 0 $?
+grep -q "^vpsim: cycles [0-9]*, samples [0-9]*, host .* samples per CPU second" default.log
+check "default run ends with the end-of-run line" 0 $?
 
 cat > s.yaml <<'YAML'
 volume: {phantom: {kind: sphere, size: [24, 24, 24]}}

@@ -307,3 +307,27 @@ TEST(SequencerChip, SceneUnitsFollowTheFeaturesTheSceneUses) {
 
 }  // namespace
 }  // namespace vpsim
+
+namespace vpsim {
+namespace {
+
+// A volume that does not fit the board memory is refused naming the board's size.
+TEST(SequencerChip, VolumeThatDoesNotFitTheBoardIsRefused) {
+  const Scene s = default_scene({"volume.phantom.kind=sphere", "volume.phantom.size=[256,256,256]",
+                                 "volume.phantom.bits=16", "camera.image=[400,400]"});
+  // 8 channels of 4 MiB (1024 rows of 512 columns x 4 banks x 2 bytes): a 32 MiB board, the
+  // volume alone is 32 MiB.
+  try {
+    Chip chip(s, ChipConfig::load("", {"memory.geometry.rows=1024", "memory.geometry.columns=512"}),
+              pipelines::DatapathConfig{});
+    FAIL() << "a 32 MiB volume was placed on a 32 MiB board beside its image buffers";
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    EXPECT_EQ(e.code(), "TooLarge") << m;
+    EXPECT_NE(m.find("256x256x256 voxels of 16 bits"), std::string::npos) << m;
+    EXPECT_NE(m.find("board memory of 32.0 MiB (8 channels of 4.0 MiB)"), std::string::npos) << m;
+  }
+}
+
+}  // namespace
+}  // namespace vpsim
