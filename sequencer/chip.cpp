@@ -44,7 +44,6 @@ Chip::Chip(const Scene& scene, const ChipConfig& cfg, const pipelines::DatapathC
   f_.plan = &plan_;
   for (const Section& s : plan_.sections) {
     const int base = static_cast<int>(f_.slabs.size());
-    f_.first_slab.push_back(base);
     f_.first_slice.push_back(static_cast<int>(f_.slices.size()));
     for (std::size_t i = 0; i < s.slabs.size(); ++i) {
       SlabState st;

@@ -47,7 +47,6 @@ struct FrameState {
   const SectionPlan* plan = nullptr;
   std::vector<SlabState> slabs;      // global fetch order
   std::vector<SliceRef> slices;      // global processing order
-  std::vector<int> first_slab;       // per section: its first global slab index
   std::vector<int> first_slice;      // per section: its first global slice index
   std::uint64_t slabs_started = 0;   // written by the VoxelStepper: slabs opened or skipped
   std::uint64_t slabs_released = 0;  // written by the z-interpolator, in fetch order

@@ -129,23 +129,29 @@ void SampleStepper::finish(AccumulatorSet& a, Cycle ready) {
 }
 
 void SampleStepper::grant(pipelines::Token& t) {
-  SampleRegs& r = regs_[t.data];
-  // The stages between interpolation and the compositor (pure functions of the token's data
-  // and of table SRAMs that are constant during the frame), in stage order; an inert
-  // sample's reads were counted at issue.
-  if (!(t.flags & kInert))
-    for (const StageKind k : pure_) dp_.run(k, r);
-  // The granted accumulator read; the write-back happens at retire.
   const AccumulatorSet& a = sets_[t.set];
   const std::uint64_t addr = std::uint64_t(t.set) * std::uint64_t(cfg_.accumulator_rays) + t.ray;
-  dp_.composite(r, accumulators.read_for_update(addr, std::uint32_t(a.section) + 1));
+  const std::uint32_t tag = std::uint32_t(a.section) + 1;
+  if (t.flags & kInert) {  // the read happens; the ray stays as it is (written back at retire)
+    accumulators.read_for_update(addr, tag);
+    return;
+  }
+  // The stages between interpolation and the compositor (pure functions of the token's data
+  // and of table SRAMs that are constant during the frame), in stage order.
+  SampleRegs& r = regs_[t.data];
+  for (const StageKind k : pure_) dp_.run(k, r);
+  // The granted accumulator read; the write-back happens at retire.
+  dp_.composite(r, accumulators.read_for_update(addr, tag));
 }
 
 void SampleStepper::retire(const pipelines::Token& t, Cycle c) {
   AccumulatorSet& a = sets_[t.set];
   const SampleRegs& r = regs_[t.data];
   const std::uint64_t addr = std::uint64_t(t.set) * std::uint64_t(cfg_.accumulator_rays) + t.ray;
-  accumulators.write(addr, r.acc, std::uint32_t(a.section) + 1);
+  if (t.flags & kInert)
+    accumulators.fill(addr, std::uint32_t(a.section) + 1);  // the word as it was
+  else
+    accumulators.write(addr, r.acc, std::uint32_t(a.section) + 1);
   a.busy[t.ray] = false;
   if (r.terminated && !a.terminated[t.ray]) {
     a.terminated[t.ray] = true;

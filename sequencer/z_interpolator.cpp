@@ -245,8 +245,7 @@ void ZInterpolator::make_records(const SliceWork& w, const PlaneView* pl, Out&& 
   }
 }
 
-void ZInterpolator::start(const SliceRef& r, const SliceWork& w, Cycle c) {
-  (void)c;
+void ZInterpolator::start(const SliceRef& r, const SliceWork& w) {
   const DatapathSetup& h = host_;
   const std::int64_t zv = std::clamp<std::int64_t>(h.oz + std::int64_t(w.zs) * h.dzz, 0, h.zmax);
   const CellWeight cz = cell_weight(zv, h.pf, h.wb, h.nz);
@@ -352,7 +351,7 @@ bool ZInterpolator::tick(Cycle c, Tick now_ps) {
                                     std::uint64_t(cfg_.zinterp_voxels_per_cycle);
       const std::uint64_t ports = voxels_.read_cycles(words);
       if (ports > compute) port_limited_cycles += ports - compute;
-      start(r, w, c);
+      start(r, w);
     }
   }
   if (remaining_ > 0) {

@@ -89,7 +89,7 @@ class ZInterpolator {
     int x0 = 0, y0 = 0, x1 = -1, y1 = -1, w = 0;
   };
   std::uint64_t slice_cost(const SliceWork& w, const SliceRef& r, std::uint64_t* words) const;
-  void start(const SliceRef& r, const SliceWork& w, Cycle c);
+  void start(const SliceRef& r, const SliceWork& w);
   void finish(Cycle c);
   void release();
   void release_slab();
