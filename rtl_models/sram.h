@@ -97,12 +97,25 @@ struct ModelErrors {
   }
 };
 
+// Reports a model error to `errors`, or throws it when there is no sink.
+inline void report_model_error(ModelErrors* errors, const std::string& message) {
+  if (errors)
+    errors->report(message);
+  else
+    throw Error("ModelError", message);
+}
+
 // Owner tag of a word: 0 = nothing; bit 31 = a read-for-update is waiting for its write.
 inline constexpr std::uint32_t kNoOwner = 0;
 inline constexpr std::uint32_t kWritePending = 0x80000000u;
 
 template <class Word>
 class DataSram : public Sram {
+  struct Cell {
+    std::uint32_t tag = kNoOwner;
+    Word w{};
+  };
+
  public:
   DataSram() = default;
   // `reader` names the unit(s) that read it and `owner` what a tag stands for in messages
@@ -130,13 +143,35 @@ class DataSram : public Sram {
     Sram::write(1);
     return c.w;
   }
+  // A run of writes, words [first, first + n) with `tag`, their data filled in place through
+  // run[i] (one range check and one count for the run).
+  class WriteRun {
+   public:
+    Word& operator[](std::uint64_t i) {
+      Cell& c = cells_[i];
+      c.tag = tag_;
+      return c.w;
+    }
+
+   private:
+    friend class DataSram;
+    WriteRun(Cell* cells, std::uint32_t tag) : cells_(cells), tag_(tag) {}
+    Cell* cells_;
+    std::uint32_t tag_;
+  };
+  WriteRun write_run(std::uint64_t first, std::uint64_t n, std::uint32_t tag) {
+    if (n > 0) {
+      cell(first, "write");
+      cell(first + n - 1, "write");
+    }
+    Sram::write(n);
+    return WriteRun(cells_.data() + first, tag);
+  }
   // The word at `addr`, which must hold `tag`'s data.
   const Word& read(std::uint64_t addr, std::uint32_t tag) {
-    const Cell& c = cell(addr, "read");
-    if (c.tag != tag) [[unlikely]]
-      mismatch(addr, tag, c.tag);
+    const Word& w = peek(addr, tag);
     Sram::read(1);
-    return c.w;
+    return w;
   }
   // The same check without counting an access: for a model's own copies of words it has
   // already counted (a decoded slab), so that the counters stay the hardware's reads.
@@ -169,10 +204,6 @@ class DataSram : public Sram {
   const std::string& unit() const { return unit_; }
 
  private:
-  struct Cell {
-    std::uint32_t tag = kNoOwner;
-    Word w{};
-  };
   Cell& cell(std::uint64_t addr, const char* what) {
     if (addr >= cells_.size()) [[unlikely]] {
       // Beyond the SRAM: never carried on, whatever the error policy (there is no word).
@@ -192,10 +223,7 @@ class DataSram : public Sram {
         "{}: read of word {} of SRAM '{}' at cycle {} expected the data of {} {} but the word "
         "holds {}",
         unit_, addr, name(), now_ ? *now_ : 0, owner_, want - 1, describe(have));
-    if (errors_)
-      errors_->report(m);
-    else
-      throw Error("ModelError", m);
+    report_model_error(errors_, m);
   }
   std::string unit_ = "unit", owner_ = "owner";
   std::vector<Cell> cells_;

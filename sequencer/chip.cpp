@@ -226,6 +226,7 @@ const LoadReport& Chip::load() {
   if (loaded_) return load_;
   load_ = host_->load_volume(cfg_.timed_load);
   load_.table_words = tables_->load(setup_);
+  stepper_->tables_loaded();
   id_base_ = cfg_.timed_load ? load_.bursts : 0;
   loaded_ = true;
   return load_;

@@ -43,6 +43,20 @@ void SampleDatapath::interpolate_early(SampleRegs& r, const ZRecord& r00, const 
                                        const ZRecord& r10, const ZRecord& r11, std::int32_t wx,
                                        std::int32_t wy) {
   const int wb = host_.wb;
+  if (!zero_alpha_.empty()) {  // one field: the value, then its alpha by the cache
+    bilinear_range<0, 1>(r, r00, r01, r10, r11, wx, wy, wb);
+    const auto v = static_cast<std::uint32_t>(r.s[0]);
+    if ((zero_alpha_[v >> 6] >> (v & 63)) & 1) {
+      tables_.count_lut(0);
+      r.classified = true;
+      r.inert = true;
+      return;
+    }
+    classify_colour(r);
+    r.classified = true;
+    if (grad_) bilinear_range<1, 4>(r, r00, r01, r10, r11, wx, wy, wb);
+    return;
+  }
   // The key channels first (value; interpolated alpha; the field values), then the rest.
   if (host_.classify_first)
     bilinear_range<3, 4>(r, r00, r01, r10, r11, wx, wy, wb);
@@ -64,6 +78,17 @@ void SampleDatapath::interpolate_early(SampleRegs& r, const ZRecord& r00, const 
     else
       bilinear_range<4, 7>(r, r00, r01, r10, r11, wx, wy, wb);
   }
+}
+
+void SampleDatapath::tables_loaded() {
+  zero_alpha_.clear();
+  if (!early_ || host_.classify_first || host_.multi || host_.up > 8) return;
+  const std::vector<Rgba>& lut = tables_.lut_words(0);
+  const std::size_t values = std::size_t{1} << (16 + host_.up);
+  zero_alpha_.assign(values / 64, 0);
+  for (std::size_t v = 0; v < values; ++v)
+    if (lut[std::size_t(host_.classifier.index(std::int64_t(v)))][3] == 0)
+      zero_alpha_[v >> 6] |= std::uint64_t{1} << (v & 63);
 }
 
 void SampleDatapath::count_inert() {

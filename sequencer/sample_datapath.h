@@ -22,6 +22,7 @@
 
 #include <array>
 #include <cstdint>
+#include <vector>
 
 #include "pipelines/classifier.h"
 #include "pipelines/compositor.h"
@@ -84,6 +85,10 @@ class SampleDatapath {
   // The table reads the stages after classification make for an inert sample, counted at
   // issue (the stages then skip it altogether; the totals are the same).
   void count_inert();
+  // After the host's table load: for one field classified after interpolation, the set of
+  // interpolated values whose table entry has alpha 0 (a cache of what the LUT SRAM returns,
+  // so that an inert sample's lookup is a bit test; the lookup is still counted).
+  void tables_loaded();
 
   // Interpolation: records r00 (x0, y0), r01 (x1, y0), r10 (x0, y1), r11 (x1, y1), weights.
   void interpolate(SampleRegs& r, const ZRecord& r00, const ZRecord& r01, const ZRecord& r10,
@@ -153,9 +158,10 @@ class SampleDatapath {
   TableMemories& tables_;
   int nc_ = 1, ncol_ = 1;
   bool grad_ = false;
-  bool early_ = false;                 // inert samples are detected at issue
-  int key_first_ = 0, key_count_ = 1;  // the channels classification reads
-  int texels_ = 4;                     // texels of each reflectance map per shaded sample
+  bool early_ = false;                     // inert samples are detected at issue
+  int key_first_ = 0, key_count_ = 1;      // the channels classification reads
+  int texels_ = 4;                         // texels of each reflectance map per shaded sample
+  std::vector<std::uint64_t> zero_alpha_;  // bit v: the table entry of value v has alpha 0
 };
 
 }  // namespace vpsim::sequencer

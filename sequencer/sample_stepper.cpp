@@ -53,11 +53,7 @@ SampleStepper::SampleStepper(const ChipConfig& cfg, FrameState& f, const SampleG
 }
 
 void SampleStepper::model_error(const std::string& m) {
-  const std::string msg = fmt::format("sample stepper at cycle {}: {}", now_, m);
-  if (errors_)
-    errors_->report(msg);
-  else
-    throw Error("ModelError", msg);
+  rtl::report_model_error(errors_, fmt::format("sample stepper at cycle {}: {}", now_, m));
 }
 
 bool SampleStepper::start_section(Cycle c) {

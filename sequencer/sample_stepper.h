@@ -62,6 +62,8 @@ class SampleStepper {
     accumulators.set_errors(e);
   }
   void set_clock(const Cycle* now) { accumulators.set_clock(now); }
+  // The host has loaded the table SRAMs.
+  void tables_loaded() { dp_.tables_loaded(); }
 
   UnitCycles cycles;                 // the stepper itself
   std::vector<UnitCycles> pipeline;  // per pipeline

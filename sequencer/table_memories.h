@@ -71,6 +71,12 @@ class TableMemories {
   }
   // A lookup whose value is known not to matter (an inert sample), counted only.
   void count_opacity() { tables_[opacity_table_].sram.read(1); }
+  void count_lut(int leaf) { tables_[lut_table_[static_cast<std::size_t>(leaf)]].sram.read(1); }
+  // A classification table's contents (no access: for the model's caches of what a lookup
+  // returns).
+  const std::vector<pipelines::Rgba>& lut_words(int leaf) const {
+    return lut_[static_cast<std::size_t>(leaf)];
+  }
   void count_gm() { tables_[gm_table_].sram.read(1); }
   const std::vector<TableMemory>& tables() const { return tables_; }
   void bind(StatsRegistry& r) const;

@@ -43,21 +43,17 @@ ZInterpolator::ZInterpolator(const ChipConfig& cfg, FrameState& f, const Datapat
 }
 
 void ZInterpolator::model_error(const std::string& m) {
-  const std::string msg = fmt::format("z-interpolator at cycle {}: {}", now_, m);
-  if (errors_)
-    errors_->report(msg);
-  else
-    throw Error("ModelError", msg);
+  rtl::report_model_error(errors_, fmt::format("z-interpolator at cycle {}: {}", now_, m));
 }
 
-std::uint64_t ZInterpolator::slice_cost(const SliceWork& w, const SliceRef& r,
-                                        std::uint64_t* words_out) const {
-  const std::uint64_t words = (std::uint64_t(w.voxels) + columns_per_word_ - 1) /
-                              columns_per_word_ * std::uint64_t(r.last_slab - r.first_slab + 1);
-  if (words_out) *words_out = words;
-  const std::uint64_t compute = (w.voxels + std::uint64_t(cfg_.zinterp_voxels_per_cycle) - 1) /
-                                std::uint64_t(cfg_.zinterp_voxels_per_cycle);
-  return std::max<std::uint64_t>({compute, voxels_.read_cycles(words), 1});
+ZInterpolator::SliceCost ZInterpolator::slice_cost(const SliceWork& w, const SliceRef& r) const {
+  SliceCost k;
+  k.words = (std::uint64_t(w.voxels) + columns_per_word_ - 1) / columns_per_word_ *
+            std::uint64_t(r.last_slab - r.first_slab + 1);
+  k.compute = (w.voxels + std::uint64_t(cfg_.zinterp_voxels_per_cycle) - 1) /
+              std::uint64_t(cfg_.zinterp_voxels_per_cycle);
+  k.ports = voxels_.read_cycles(k.words);
+  return k;
 }
 
 const ZInterpolator::DecodedSlab& ZInterpolator::decode(int slab) {
@@ -183,13 +179,12 @@ void ZInterpolator::make_records(const SliceWork& w, const PlaneView* pl, Out&& 
   // pl[0], pl[1], pl[2]: the planes at z_v - 1, z_v, z_v + 1 (permuted; the centre when a
   // neighbour is outside the volume or not needed).
   const PlaneView& pc = pl[1];
-  const int nx = host_.nx, ny = host_.ny, up = host_.up, cf = host_.cf;
+  const int nx = host_.nx, ny = host_.ny;
   const bool fw = host_.forward_gradient, flip = host_.view.flip[2];
   // Unpermuted neighbours along z_v's axis: u + 1 is z_v - 1 when the axis is flipped.
   const PlaneView& pu = flip ? pl[0] : pl[2];
   const PlaneView& pd = fw ? pc : (flip ? pl[2] : pl[0]);
   const int ncol = layout_.ncol;
-  const int a0 = host_.view.axis[0], a1 = host_.view.axis[1], a2 = host_.view.axis[2];
   const int g = layout_.grad ? 1 : 0;
   // Every voxel the records read must be inside the planes' resident footprints.
   const int rx0 = std::max(0, w.x0 - g), rx1 = std::min(nx - 1, w.x1 + g);
@@ -203,6 +198,39 @@ void ZInterpolator::make_records(const SliceWork& w, const PlaneView* pl, Out&& 
       for (std::uint32_t i = 0; i < w.voxels; ++i) out_of(i) = ZRecord{};
       return;
     }
+  // The loop with the record kind and the gradient channels as constants.
+  const int kind = host_.classify_first ? 2 : (ncol == 4 ? 1 : 0);
+  switch (kind * 2 + g) {
+    case 0:
+      records<0, false>(w, pc, pu, pd, out_of);
+      break;
+    case 1:
+      records<0, true>(w, pc, pu, pd, out_of);
+      break;
+    case 2:
+      records<1, false>(w, pc, pu, pd, out_of);
+      break;
+    case 3:
+      records<1, true>(w, pc, pu, pd, out_of);
+      break;
+    case 4:
+      records<2, false>(w, pc, pu, pd, out_of);
+      break;
+    default:
+      records<2, true>(w, pc, pu, pd, out_of);
+  }
+}
+
+// Kind 0: the field value; 1: the values of up to four fields; 2: classify-first RGBA.
+template <int Kind, bool Grad, class Out>
+void ZInterpolator::records(const SliceWork& w, const PlaneView& pc, const PlaneView& pu,
+                            const PlaneView& pd, Out&& out_of) {
+  const int nx = host_.nx, ny = host_.ny, up = host_.up, cf = host_.cf;
+  const bool fw = host_.forward_gradient;
+  const int a0 = host_.view.axis[0], a1 = host_.view.axis[1], a2 = host_.view.axis[2];
+  constexpr int ncol = Kind == 0 ? 1 : 4;
+  const std::uint16_t* value_of = value_of_.data();
+  const std::uint16_t* grad_of = grad_of_.data();
   // Offsets into the planes' voxel words of row y (plus x).
   auto row = [](const PlaneView& p, int y) { return std::ptrdiff_t(y - p.y0) * p.w - p.x0; };
   const std::uint16_t *bc = pc.base, *bu = pu.base, *bd = pd.base;
@@ -214,31 +242,31 @@ void ZInterpolator::make_records(const SliceWork& w, const PlaneView* pl, Out&& 
     for (int x = w.x0; x <= w.x1; ++x) {
       std::int32_t* out = out_of(i++).c;
       const std::uint16_t word = bc[rc + x];
-      if (host_.classify_first) {
+      if constexpr (Kind == 2) {
         Rgba leaf[4];
         for (int l = 0; l < host_.leaves; ++l) {
           const Classifier& cl =
               l == 0 ? host_.classifier : host_.leaf_classifier[std::size_t(l - 1)];
-          const std::uint16_t v = l == 0 ? value_of_[word] : leaf_of_[std::size_t(l - 1)][word];
+          const std::uint16_t v = l == 0 ? value_of[word] : leaf_of_[std::size_t(l - 1)][word];
           leaf[l] = tables_.lut(l, std::size_t(cl.index(v)));
         }
         Rgba c = combine_tree(host_.cls, leaf, host_.leaves, cf);
         if (host_.cf_weighted)
           for (int k = 0; k < 3; ++k) c[k] = weight_color(c[3], c[k], cf);
         for (int k = 0; k < 4; ++k) out[k] = static_cast<std::int32_t>(c[k]);
-      } else if (ncol == 4) {
-        out[0] = std::int32_t(value_of_[word]) << up;
+      } else if constexpr (Kind == 1) {
+        out[0] = std::int32_t(value_of[word]) << up;
         for (int l = 1; l < 4; ++l)
           out[l] = l < host_.leaves ? std::int32_t(leaf_of_[std::size_t(l - 1)][word]) << up : 0;
       } else {
-        out[0] = std::int32_t(value_of_[word]) << up;
+        out[0] = std::int32_t(value_of[word]) << up;
       }
-      if (g) {
+      if constexpr (Grad) {
         const int xu = x + 1 < nx ? x + 1 : x, xd = fw ? x : (x > 0 ? x - 1 : x);
         std::int32_t d[3];
-        d[a0] = central_difference(grad_of_[bc[rc + xu]], grad_of_[bc[rc + xd]]);
-        d[a1] = central_difference(grad_of_[bc[ryu + x]], grad_of_[bc[ryd + x]]);
-        d[a2] = central_difference(grad_of_[bu[ru + x]], grad_of_[bd[rd + x]]);
+        d[a0] = central_difference(grad_of[bc[rc + xu]], grad_of[bc[rc + xd]]);
+        d[a1] = central_difference(grad_of[bc[ryu + x]], grad_of[bc[ryd + x]]);
+        d[a2] = central_difference(grad_of[bu[ru + x]], grad_of[bd[rd + x]]);
         for (int a = 0; a < 3; ++a) out[ncol + a] = d[a] << up;
       }
     }
@@ -269,8 +297,9 @@ void ZInterpolator::start(const SliceRef& r, const SliceWork& w) {
   const std::uint32_t tag = std::uint32_t(next_) + 1;
   PlaneView pl[3];
   planes_at(cz.i0, pl);
+  auto run = buffer.write_run(base, w.voxels, tag);
   if (cz.w == 0) {  // the slice lies on a voxel slice: its records as they are
-    make_records(w, pl, [&](std::uint32_t i) -> ZRecord& { return buffer.fill(base + i, tag); });
+    make_records(w, pl, [&](std::uint32_t i) -> ZRecord& { return run[i]; });
     return;
   }
   make_records(w, pl, [&](std::uint32_t i) -> ZRecord& { return rec0_[i]; });
@@ -278,7 +307,7 @@ void ZInterpolator::start(const SliceRef& r, const SliceWork& w) {
   make_records(w, pl, [&](std::uint32_t i) -> ZRecord& { return rec1_[i]; });
   const int nc = layout_.channels();
   for (std::uint32_t i = 0; i < w.voxels; ++i) {
-    ZRecord& o = buffer.fill(base + i, tag);
+    ZRecord& o = run[i];
     const ZRecord &a = rec0_[i], &b = rec1_[i];
     for (int k = 0; k < nc; ++k)
       o.c[k] = static_cast<std::int32_t>(lerp_code(a.c[k], b.c[k], cz.w, h.wb));
@@ -317,7 +346,7 @@ void ZInterpolator::skip_ended() {
     const SliceRef& r = f_.slices[next_];
     const SliceWork& w = f_.plan->sections[static_cast<std::size_t>(r.section)]
                              .slices[static_cast<std::size_t>(r.slice)];
-    cycles_saved += slice_cost(w, r, nullptr);
+    cycles_saved += slice_cost(w, r).cycles();
     ++slices_skipped;
     ++next_;
   }
@@ -344,13 +373,10 @@ bool ZInterpolator::tick(Cycle c, Tick now_ps) {
       const SliceWork& w = f_.plan->sections[static_cast<std::size_t>(r.section)]
                                .slices[static_cast<std::size_t>(r.slice)];
       cur_voxels_ = w.voxels;
-      std::uint64_t words = 0;
-      remaining_ = slice_cost(w, r, &words);
-      static_cast<rtl::Sram&>(voxels_).read(words);
-      const std::uint64_t compute = (w.voxels + std::uint64_t(cfg_.zinterp_voxels_per_cycle) - 1) /
-                                    std::uint64_t(cfg_.zinterp_voxels_per_cycle);
-      const std::uint64_t ports = voxels_.read_cycles(words);
-      if (ports > compute) port_limited_cycles += ports - compute;
+      const SliceCost k = slice_cost(w, r);
+      remaining_ = k.cycles();
+      static_cast<rtl::Sram&>(voxels_).read(k.words);  // the hardware's reads of the slice
+      if (k.ports > k.compute) port_limited_cycles += k.ports - k.compute;
       start(r, w);
     }
   }

@@ -22,6 +22,7 @@
 // slice whose section ended early (every ray terminated) is skipped.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <ostream>
 #include <vector>
@@ -88,7 +89,13 @@ class ZInterpolator {
     const std::uint16_t* base = nullptr;
     int x0 = 0, y0 = 0, x1 = -1, y1 = -1, w = 0;
   };
-  std::uint64_t slice_cost(const SliceWork& w, const SliceRef& r, std::uint64_t* words) const;
+  // A slice's voxel slice buffer words read and the cycles of its computation and of the
+  // buffer's read ports; it takes the larger (at least one).
+  struct SliceCost {
+    std::uint64_t words = 0, compute = 0, ports = 0;
+    std::uint64_t cycles() const { return std::max<std::uint64_t>({compute, ports, 1}); }
+  };
+  SliceCost slice_cost(const SliceWork& w, const SliceRef& r) const;
   void start(const SliceRef& r, const SliceWork& w);
   void finish(Cycle c);
   void release();
@@ -100,6 +107,9 @@ class ZInterpolator {
   // (x_v fastest) goes to out(i).
   template <class Out>
   void make_records(const SliceWork& w, const PlaneView* planes, Out&& out);
+  template <int Kind, bool Grad, class Out>
+  void records(const SliceWork& w, const PlaneView& pc, const PlaneView& pu, const PlaneView& pd,
+               Out&& out);
   void model_error(const std::string& m);
 
   const ChipConfig& cfg_;

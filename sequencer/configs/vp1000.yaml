@@ -42,8 +42,12 @@ host:
 sim:
   inert_samples: skip     # simulation speed only: skip | compute (same images, cycles, counters)
 memory:
-  channels: 8             # power of two
+  channels: 8             # any count (the skew uses a coprime step for other counts)
   part: DDR-266-75E       # DDR-266-75E, DDR-266-75Z, DDR-333-6T
+  geometry:               # 512 Mb x16 parts: 64 MiB per channel, a 512 MiB board
+    banks: 4
+    rows: 8192            # 32768 for the paper's 2 GB board
+    columns: 1024         # 512 for 256 Mb x16 (1 KB page)
   channel_width: 16
   burst_length: 8
   address_map: ro-ba^ro-co-ch
