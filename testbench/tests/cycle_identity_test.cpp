@@ -9,6 +9,7 @@
 // regression scene.)
 #include <gtest/gtest.h>
 
+#include "pipelines/datapath.h"
 #include "testbench/cycle/check/identity_check.h"
 #include "testbench/scene/scene_file.h"
 #include "testbench/tests/test_support.h"
@@ -34,6 +35,22 @@ TEST(CycleIdentity, BackToFrontCroppedAndThinSlicesOverArchitecturalConfiguratio
   cycle_check::check_scene(
       default_scene({"volume.phantom.size=[48,40,56]", "camera.image=[72,64]", "camera.azimuth=160",
                      "camera.elevation=70", "z_sampling=3", "shading.enabled=false"}));
+}
+
+// The image buffers' other pixel formats: 64-bit pixels of 16-bit fields (output_bits 16,
+// with 16-bit depth codes) and the sum-and-count pixel; forward differences.
+TEST(CycleIdentity, PixelFormatsAndDatapathWidthsOverArchitecturalConfigurations) {
+  pipelines::DatapathConfig wide;
+  wide.output_bits = 16;
+  wide.depth_bits = 16;
+  cycle_check::check_scene(default_scene({"volume.phantom.size=[48,44,40]", "camera.image=[64,64]",
+                                          "gradient_filter=forward"}),
+                           wide);
+  pipelines::DatapathConfig twelve;
+  twelve.output_bits = 12;
+  cycle_check::check_scene(default_scene({"volume.phantom.size=[40,40,40]", "camera.image=[56,56]",
+                                          "blend.mode=sum_and_count", "shading.enabled=false"}),
+                           twelve);
 }
 
 }  // namespace

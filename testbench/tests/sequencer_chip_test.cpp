@@ -331,3 +331,34 @@ TEST(SequencerChip, VolumeThatDoesNotFitTheBoardIsRefused) {
 
 }  // namespace
 }  // namespace vpsim
+
+namespace vpsim {
+namespace {
+
+// What the chip cannot store or compute is refused naming the datapath parameter.
+TEST(SequencerChip, DatapathsTheChipCannotHoldAreRefused) {
+  const Scene s = small_scene();
+  const Scene sum = small_scene({"blend.mode=sum_and_count", "shading.enabled=false"});
+  struct Case {
+    const Scene* scene;
+    const char* param;
+    const char* names;
+  };
+  for (const Case& c :
+       {Case{&s, "exact_output=1", "exact_output"},
+        Case{&s, "exact_classification=1", "exact_classification"},
+        Case{&s, "exact_shading=1", "exact_shading"}, Case{&sum, "sum_bits=40", "sum_bits 40"}}) {
+    pipelines::DatapathConfig dp;
+    pipelines::set_datapath_param(dp, c.param);
+    try {
+      Chip chip(*c.scene, ChipConfig{}, dp);
+      ADD_FAILURE() << c.param << " accepted";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), "BadDatapath") << c.param;
+      EXPECT_NE(std::string(e.what()).find(c.names), std::string::npos) << e.what();
+    }
+  }
+}
+
+}  // namespace
+}  // namespace vpsim
