@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <bit>
 #include <cstring>
 
 #include "memory/memory_system.h"
@@ -23,23 +24,23 @@ DdrController::DdrController(int channel, const DdrPart& part, int burst_length,
       protect_(sched_->protects_open_rows()),
       prio_hit_(sched_->priority(true)),
       prio_other_(sched_->priority(false)),
-      hits_(static_cast<std::size_t>(part.banks), 0),
-      write_hits_(static_cast<std::size_t>(part.banks), 0),
       burst_bytes_(std::uint64_t(part.bytes_per_beat()) * std::uint64_t(burst_length)),
       refresh_due_(cfg.refresh ? static_cast<Cycle>(part.trefi) : kNever) {
   if (cfg.queue_depth < 1) fail("BadParam", "queue depth {} < 1", cfg.queue_depth);
   slots_.resize(depth_);
   for (std::size_t i = depth_; i-- > 0;) free_.push_back(static_cast<int>(i));
-  bank_q_.resize(static_cast<std::size_t>(part.banks));
-  for (auto& q : bank_q_) q.reserve(depth_);
+  banks_.resize(static_cast<std::size_t>(part.banks));
+  for (std::size_t k = 0; k < depth_; ++k)
+    close_after_.push_back(policy_->auto_precharge(static_cast<int>(k)) ? 1 : 0);
   next_ = refresh_due_;
 }
 
 void DdrController::admit(int slot, Cycle now) {
-  const MemRequest& r = slots_[static_cast<std::size_t>(slot)].req;
+  Entry& e = slots_[static_cast<std::size_t>(slot)];
+  const MemRequest& r = e.req;
   occupancy(now);
-  const auto b = static_cast<std::size_t>(r.loc.bank);
-  auto& q = bank_q_[b];
+  const int bank = r.loc.bank;
+  BankQueue& q = banks_[static_cast<std::size_t>(bank)];
   // Same-burst order: only a queue holding requests of the other kind can hold one to this
   // burst (a read-only stream never looks). A newcomer that waits is no candidate: the plan
   // is made afresh at the next tick.
@@ -50,18 +51,23 @@ void DdrController::admit(int slot, Cycle now) {
   } else if (writes_queued_ != 0) [[unlikely]] {
     plan_dirty_ |= order_after_older(slot);
   }
-  q.push_back(slot);
+  e.next = -1;
+  e.prev = q.tail;
+  (q.tail >= 0 ? slots_[static_cast<std::size_t>(q.tail)].next : q.head) = slot;
+  q.tail = slot;
+  ++q.size;
+  nonempty_ |= std::uint64_t{1} << bank;
   ++count_;
   c_.queue_max = std::max<std::uint64_t>(c_.queue_max, count_);
-  const bool hit = dev_.open_row(r.loc.bank) == r.loc.row;
+  const bool hit = dev_.open_row(bank) == r.loc.row;
   if (hit) {
-    ++hits_[static_cast<std::size_t>(r.loc.bank)];
-    if (r.write) ++write_hits_[static_cast<std::size_t>(r.loc.bank)];
+    ++q.hits;
+    if (r.write) ++q.write_hits;
   }
   if (plan_dirty_) {
     // replanned at the next tick
   } else if (hit && plan_.slot >= 0 && plan_.cmd == DdrCmd::PRE && protect_ &&
-             slots_[static_cast<std::size_t>(plan_.slot)].req.loc.bank == r.loc.bank) {
+             slots_[static_cast<std::size_t>(plan_.slot)].req.loc.bank == bank) {
     plan_dirty_ = true;  // the planned PRE would now close a row this request hits
   } else if (window_ > 1 || count_ == 1) {
     // The newcomer is the youngest: it wins only by being ready earlier or by priority.
@@ -69,28 +75,30 @@ void DdrController::admit(int slot, Cycle now) {
     Cycle at;
     bool h;
     candidate(slot, now, cmd, at, h);
-    consider(slot, cmd, at, h ? prio_hit_ : prio_other_);
+    offer(plan_, slot, cmd, at, h ? prio_hit_ : prio_other_);
   }
   next_ = plan_dirty_ ? now : std::min(next_, plan_.at);
 }
 
 bool DdrController::order_after_older(int slot) {
   Entry& e = slots_[static_cast<std::size_t>(slot)];
-  for (int s : bank_q_[static_cast<std::size_t>(e.req.loc.bank)]) {
+  for (int s = banks_[static_cast<std::size_t>(e.req.loc.bank)].head; s >= 0;) {
     Entry& o = slots_[static_cast<std::size_t>(s)];
     if (o.req.write != e.req.write && same_burst(o.req, e.req)) {
       o.holds = true;
       ++e.waits;
     }
+    s = o.next;
   }
   return e.waits != 0;
 }
 
 void DdrController::release_younger(std::size_t i) {
   Entry& e = slots_[i];
-  for (int s : bank_q_[static_cast<std::size_t>(e.req.loc.bank)]) {
+  for (int s = banks_[static_cast<std::size_t>(e.req.loc.bank)].head; s >= 0;) {
     Entry& y = slots_[static_cast<std::size_t>(s)];
     if (y.seq > e.seq && y.req.write != e.req.write && same_burst(y.req, e.req)) --y.waits;
+    s = y.next;
   }
   e.holds = false;  // the slot is free again
 }
@@ -116,9 +124,7 @@ const std::uint8_t* DdrController::transfer(std::size_t i, Cycle t) {
   return p;
 }
 
-void DdrController::trace(Cycle t, DdrCmd cmd, int bank, int row, int col) {
-  last_ = {cmd, bank, row, t};
-  if (!cmd_trace_) return;
+void DdrController::write_trace(Cycle t, DdrCmd cmd, int bank, int row, int col) {
   *cmd_trace_ << fmt::format("{} {} {} {} {} {}\n", t, to_string(cmd), channel_, bank, row, col);
 }
 
@@ -128,8 +134,7 @@ bool DdrController::refresh_step(Cycle t) {
     if (e > t) return next_ = e, false;
     c_.precharges += static_cast<std::uint64_t>(dev_.open_banks());
     dev_.issue(DdrCmd::PREA, 0, 0, t);
-    std::fill(hits_.begin(), hits_.end(), 0);
-    std::fill(write_hits_.begin(), write_hits_.end(), 0);
+    for (BankQueue& q : banks_) q.hits = q.write_hits = 0;
     trace(t, DdrCmd::PREA, 0, 0, 0);
     next_ = t + 1;
     return true;
@@ -154,46 +159,54 @@ void DdrController::candidate(int slot, Cycle from, DdrCmd& cmd, Cycle& at, bool
   else
     cmd = open < 0 ? DdrCmd::ACT : DdrCmd::PRE;
   at = std::max(from, dev_.earliest(cmd, a.bank));
-  if (cmd == DdrCmd::PRE && protect_ && hits_[static_cast<std::size_t>(a.bank)] > 0) at = kNever;
+  if (cmd == DdrCmd::PRE && protect_ && banks_[static_cast<std::size_t>(a.bank)].hits > 0)
+    at = kNever;
 }
 
 void DdrController::replan(Cycle from) {
-  plan_ = Plan{};
   plan_dirty_ = false;
-  if (count_ == 0) return;
+  Plan best;  // built in registers, stored once
+  if (count_ == 0) {
+    plan_ = best;
+    return;
+  }
   if (window_ == 1) {  // only the oldest request competes
     int oldest = -1;
-    for (const auto& q : bank_q_)
-      if (!q.empty() && (oldest < 0 || slots_[static_cast<std::size_t>(q[0])].seq <
-                                           slots_[static_cast<std::size_t>(oldest)].seq))
-        oldest = q[0];
+    for (std::uint64_t m = nonempty_; m; m &= m - 1) {
+      const int s = banks_[static_cast<std::size_t>(std::countr_zero(m))].head;
+      if (oldest < 0 ||
+          slots_[static_cast<std::size_t>(s)].seq < slots_[static_cast<std::size_t>(oldest)].seq)
+        oldest = s;
+    }
     DdrCmd cmd;
     Cycle at;
     bool h;
     candidate(oldest, from, cmd, at, h);
-    consider(oldest, cmd, at, h ? prio_hit_ : prio_other_);
+    offer(best, oldest, cmd, at, h ? prio_hit_ : prio_other_);
+    plan_ = best;
     return;
   }
-  const int banks = dev_.banks();
-  for (int b = 0; b < banks; ++b) {
-    const auto& q = bank_q_[static_cast<std::size_t>(b)];
-    if (q.empty()) continue;
+  for (std::uint64_t m = nonempty_; m; m &= m - 1) {
+    const int b = std::countr_zero(m);
+    const BankQueue& q = banks_[static_cast<std::size_t>(b)];
     const int open = dev_.open_row(b);
     if (open < 0) {  // every request of the bank needs ACT; the oldest competes
-      consider(q[0], DdrCmd::ACT, std::max(from, dev_.earliest(DdrCmd::ACT, b)), prio_other_);
+      offer(best, q.head, DdrCmd::ACT, std::max(from, dev_.earliest(DdrCmd::ACT, b)), prio_other_);
       continue;
     }
     // Open bank: the oldest read hit, the oldest write hit and the oldest other request.
     // The per-bank hit counts say which kinds exist, so the scan stops once all are found.
+    // A PRE is not planned while hits remain and open rows are protected: then the other
+    // request is not looked for.
+    const int nh = q.hits, nw = q.write_hits;
+    const bool pre_held = protect_ && nh > 0;
     int rd = -1, wr = -1, other = -1;
-    const int nh = hits_[static_cast<std::size_t>(b)];
-    const int nw = write_hits_[static_cast<std::size_t>(b)];
     if (nh == 0) {
-      other = q[0];
+      other = q.head;
     } else {
-      const bool any_other = nh < static_cast<int>(q.size());
+      const bool find_other = !pre_held && nh < q.size;
       // A hit waiting for an older request to its burst is not a candidate.
-      for (int s : q) {
+      for (int s = q.head; s >= 0;) {
         const Entry& e = slots_[static_cast<std::size_t>(s)];
         const MemRequest& r = e.req;
         if (r.loc.row != open) {
@@ -203,14 +216,18 @@ void DdrController::replan(Cycle from) {
         } else if (rd < 0 && e.waits == 0) {
           rd = s;
         }
-        if ((other >= 0 || !any_other) && (rd >= 0 || nh == nw) && (wr >= 0 || nw == 0)) break;
+        if ((other >= 0 || !find_other) && (rd >= 0 || nh == nw) && (wr >= 0 || nw == 0)) break;
+        s = e.next;
       }
     }
-    if (rd >= 0) consider(rd, DdrCmd::RD, std::max(from, dev_.earliest(DdrCmd::RD, b)), prio_hit_);
-    if (wr >= 0) consider(wr, DdrCmd::WR, std::max(from, dev_.earliest(DdrCmd::WR, b)), prio_hit_);
-    if (other >= 0 && !(protect_ && hits_[static_cast<std::size_t>(b)] > 0))
-      consider(other, DdrCmd::PRE, std::max(from, dev_.earliest(DdrCmd::PRE, b)), prio_other_);
+    if (rd >= 0)
+      offer(best, rd, DdrCmd::RD, std::max(from, dev_.earliest(DdrCmd::RD, b)), prio_hit_);
+    if (wr >= 0)
+      offer(best, wr, DdrCmd::WR, std::max(from, dev_.earliest(DdrCmd::WR, b)), prio_hit_);
+    if (other >= 0 && !pre_held)
+      offer(best, other, DdrCmd::PRE, std::max(from, dev_.earliest(DdrCmd::PRE, b)), prio_other_);
   }
+  plan_ = best;
 }
 
 bool DdrController::tick(Cycle t) {
@@ -234,48 +251,51 @@ bool DdrController::tick(Cycle t) {
 void DdrController::issue(std::size_t i, DdrCmd cmd, Cycle t) {
   Entry& e = slots_[i];
   const DramAddr a = e.req.loc;
-  const auto b = static_cast<std::size_t>(a.bank);
+  BankQueue& q = banks_[static_cast<std::size_t>(a.bank)];
   if (cmd == DdrCmd::ACT) {
-    dev_.issue(cmd, a.bank, a.row, t);
+    dev_.issue(DdrCmd::ACT, a.bank, a.row, t);
     e.needed_act = true;
     ++c_.activates;
     int h = 0, hw = 0;
-    for (int s : bank_q_[b]) {
-      const MemRequest& r = slots_[static_cast<std::size_t>(s)].req;
-      h += r.loc.row == a.row;
-      hw += r.loc.row == a.row && r.write;
+    for (int s = q.head; s >= 0;) {
+      const Entry& o = slots_[static_cast<std::size_t>(s)];
+      h += o.req.loc.row == a.row;
+      hw += o.req.loc.row == a.row && o.req.write;
+      s = o.next;
     }
-    hits_[b] = h;
-    write_hits_[b] = hw;
-    trace(t, cmd, a.bank, a.row, 0);
+    q.hits = h;
+    q.write_hits = hw;
+    trace(t, DdrCmd::ACT, a.bank, a.row, 0);
     return;
   }
   if (cmd == DdrCmd::PRE) {
-    trace(t, cmd, a.bank, dev_.open_row(a.bank), 0);
-    dev_.issue(cmd, a.bank, a.row, t);
+    trace(t, DdrCmd::PRE, a.bank, dev_.open_row(a.bank), 0);
+    dev_.issue(DdrCmd::PRE, a.bank, a.row, t);
     e.needed_pre = true;
     ++c_.precharges;
-    hits_[b] = 0;
-    write_hits_[b] = 0;
+    q.hits = 0;
+    q.write_hits = 0;
     return;
   }
   // Column access: the policy may close the row with auto-precharge.
-  --hits_[b];
-  if (e.req.write) --write_hits_[b];
-  if (policy_->auto_precharge(hits_[b])) {
-    cmd = e.req.write ? DdrCmd::WRA : DdrCmd::RDA;
+  const bool write = e.req.write;
+  --q.hits;
+  if (write) --q.write_hits;
+  const int more = q.hits;
+  if (more >= 0 && static_cast<std::size_t>(more) < close_after_.size()
+          ? close_after_[static_cast<std::size_t>(more)] != 0
+          : policy_->auto_precharge(more)) {
+    cmd = write ? DdrCmd::WRA : DdrCmd::RDA;
     ++c_.precharges;
   }
   const std::uint64_t done = dev_.issue(cmd, a.bank, a.row, t);
   trace(t, cmd, a.bank, a.row, a.column);
-  const std::uint64_t bytes =
-      std::uint64_t(dev_.part().bytes_per_beat()) * std::uint64_t(dev_.burst_length());
-  if (e.req.write) {
+  if (write) {
     ++c_.writes;
-    c_.bytes_written += bytes;
+    c_.bytes_written += burst_bytes_;
   } else {
     ++c_.reads;
-    c_.bytes_read += bytes;
+    c_.bytes_read += burst_bytes_;
   }
   if (!e.needed_act)
     ++c_.row_hits;
@@ -298,8 +318,10 @@ void DdrController::issue(std::size_t i, DdrCmd cmd, Cycle t) {
   if (e.holds) [[unlikely]]
     release_younger(i);
   occupancy(t);
-  auto& q = bank_q_[b];
-  q.erase(std::find(q.begin(), q.end(), static_cast<int>(i)));
+  // Leave the bank's queue (a callback may have queued more behind it).
+  (e.prev >= 0 ? slots_[static_cast<std::size_t>(e.prev)].next : q.head) = e.next;
+  (e.next >= 0 ? slots_[static_cast<std::size_t>(e.next)].prev : q.tail) = e.prev;
+  if (--q.size == 0) nonempty_ &= ~(std::uint64_t{1} << a.bank);
   free_.push_back(static_cast<int>(i));
   --count_;
   ++served_;
@@ -320,8 +342,9 @@ void DdrController::describe(std::ostream& os) const {
   for (int b = 0; b < dev_.banks(); ++b) os << " " << dev_.open_row(b);
   os << "\n";
   std::vector<const Entry*> live;
-  for (const auto& q : bank_q_)
-    for (int s : q) live.push_back(&slots_[static_cast<std::size_t>(s)]);
+  for (const BankQueue& q : banks_)
+    for (int s = q.head; s >= 0; s = slots_[static_cast<std::size_t>(s)].next)
+      live.push_back(&slots_[static_cast<std::size_t>(s)]);
   std::sort(live.begin(), live.end(), [](auto* a, auto* b) { return a->seq < b->seq; });
   for (const Entry* e : live)
     os << fmt::format("      id {} 0x{:x} {} bank {} row {} col {} arrived {}{}\n", e->req.id,

@@ -151,7 +151,8 @@ class DdrController {
  private:
   struct Entry {
     MemRequest req;
-    std::uint64_t seq = 0;  // arrival order
+    std::uint64_t seq = 0;     // arrival order
+    int next = -1, prev = -1;  // the bank's queue: younger and older neighbour slots
     bool needed_act = false, needed_pre = false;
     // Same-burst order: older queued requests of the other kind to this burst (this one
     // waits while any remain), and whether younger ones wait for this one.
@@ -186,12 +187,18 @@ class DdrController {
   // Next command of the request in `slot` and the cycle it can issue (>= from).
   void candidate(int slot, Cycle from, DdrCmd& cmd, Cycle& at, bool& hit) const;
   void replan(Cycle from);
-  void consider(int slot, DdrCmd cmd, Cycle at, int prio) {
+  // Makes `slot`'s command the plan `p` if it goes first.
+  void offer(Plan& p, int slot, DdrCmd cmd, Cycle at, int prio) const {
     const std::uint64_t s = slots_[static_cast<std::size_t>(slot)].seq;
-    if (plan_.beaten_by(at, prio, s)) plan_ = {slot, at, cmd, prio, s};
+    if (p.beaten_by(at, prio, s)) p = {slot, at, cmd, prio, s};
   }
   void issue(std::size_t i, DdrCmd cmd, Cycle t);
-  void trace(Cycle t, DdrCmd cmd, int bank, int row, int col);
+  void trace(Cycle t, DdrCmd cmd, int bank, int row, int col) {
+    last_ = {cmd, bank, row, t};
+    if (cmd_trace_) [[unlikely]]
+      write_trace(t, cmd, bank, row, col);
+  }
+  void write_trace(Cycle t, DdrCmd cmd, int bank, int row, int col);
   void occupancy(Cycle t) {
     c_.occupancy_integral += count_ * (t - occ_t_);
     occ_t_ = t;
@@ -206,20 +213,27 @@ class DdrController {
   int window_;
   bool protect_;
   int prio_hit_, prio_other_;
-  // Requests live in fixed slots; each bank keeps its slots in arrival order. Requests of
-  // one bank that need the same command are ready at the same cycle, so the scheduler's
-  // choice is among the oldest of each kind per bank: planning costs O(banks), not
-  // O(queue).
+  // Requests live in fixed slots; each bank keeps its slots in arrival order (a list
+  // through Entry::next/prev). Requests of one bank that need the same command are ready at
+  // the same cycle, so the scheduler's choice is among the oldest of each kind per bank:
+  // planning costs O(banks), not O(queue), and only banks with requests are visited.
+  struct BankQueue {
+    int head = -1, tail = -1;  // oldest and youngest slot
+    int size = 0;
+    int hits = 0;        // queued requests hitting the open row
+    int write_hits = 0;  // ... of which writes
+  };
   std::vector<Entry> slots_;
   std::vector<int> free_;
-  std::vector<std::vector<int>> bank_q_;
+  std::vector<BankQueue> banks_;
+  std::uint64_t nonempty_ = 0;  // bit b: bank b has requests
+  // The row policy's answer for every possible count of further hits (0 .. depth - 1).
+  std::vector<std::uint8_t> close_after_;
   std::size_t count_ = 0;
   std::uint64_t served_ = 0;
   std::uint64_t seq_ = 0;
   Plan plan_;
   bool plan_dirty_ = false;
-  std::vector<int> hits_;          // per bank: queued requests hitting the open row
-  std::vector<int> write_hits_;    // ... of which writes
   std::size_t writes_queued_ = 0;  // of count_ (same-burst order checks)
   std::uint64_t burst_bytes_;
   BoardStore* store_ = nullptr;
