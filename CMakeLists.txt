@@ -10,6 +10,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(VPSIM_WERROR "Treat compiler warnings as errors" ON)
+option(VPSIM_FUZZ "Build the parsers' fuzz harnesses as libFuzzer binaries (clang; scripts/fuzz.sh)" OFF)
 add_compile_options(-Wall -Wextra)
 if(VPSIM_WERROR)
   add_compile_options(-Werror)

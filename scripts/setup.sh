@@ -14,16 +14,7 @@ PACKAGES=(
 # python3-imath and libgdcm-tools are needed only because Debian's CMake config files of
 # Imath and GDCM refer to files those packages install.
 
-missing=()
-for p in "${PACKAGES[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-done
-if [ ${#missing[@]} -gt 0 ]; then
-  echo "setup: installing ${missing[*]}"
-  SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO=sudo
-  $SUDO apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
-fi
+bash scripts/install_packages.sh "${PACKAGES[@]}"
 
 BUILD_TYPE=${VPSIM_BUILD_TYPE:-Release}
 if [ ! -f build/build.ninja ]; then

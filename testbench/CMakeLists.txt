@@ -52,6 +52,9 @@ set_target_properties(vpsim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_D
 
 add_subdirectory(tests)
 
+# fuzz/: fuzz harnesses of the input parsers (replayed as tests; libFuzzer with VPSIM_FUZZ).
+add_subdirectory(fuzz)
+
 # End-to-end checks of the executable.
 add_test(NAME cli_smoke COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli_smoke.sh
                                 $<TARGET_FILE:vpsim> ${VPSIM_SOURCE_ROOT})

@@ -1,0 +1,9 @@
+// Fuzz harness: the input is one DICOM file given to vpsim::load_dicom_series as a
+// single-file series (see fuzz_support.h).
+#include "testbench/fuzz/fuzz_support.h"
+#include "testbench/volume_io/volume_io.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  const auto path = vpsim::fuzz::write_input("input.dcm", data, size);
+  return vpsim::fuzz::accept_outcome([&] { vpsim::load_dicom_series(path); });
+}
