@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <sstream>
 
 #include "sim/error.h"
 #include "testbench/volume_io/io_detail.h"
@@ -74,12 +75,23 @@ Volume load_dicom_series(const fs::path& dir_or_file, const LoadOptions& options
   double tilt_tag = 0.0;
   bool have_tilt_tag = false;
   for (const auto& f : files) {
+    // GDCM trusts lengths and tags it should not (it aborts or overreads on some malformed
+    // files): the stream is checked first, and GDCM reads the checked bytes.
+    const std::vector<uint8_t> bytes = read_file(f);
+    const DicomStreamInfo info = check_dicom_stream(bytes, f.string());
+    std::istringstream stream(std::string(bytes.begin(), bytes.end()));
     gdcm::ImageReader reader;
-    reader.SetFileName(f.string().c_str());
+    reader.SetStream(stream);
     if (!reader.Read()) fail("MalformedFile", "{}: not a readable DICOM image", f.string());
     const gdcm::Image& img = reader.GetImage();
     const gdcm::DataSet& ds = reader.GetFile().GetDataSet();
     const unsigned* d = img.GetDimensions();
+    if (d[0] != info.columns || d[1] != info.rows)
+      fail("MalformedFile", "{}: GDCM sees {}x{} pixels, the Rows/Columns tags say {}x{}",
+           f.string(), d[0], d[1], info.columns, info.rows);
+    if (img.GetBufferLength() != info.pixel_bytes)
+      fail("MalformedFile", "{}: GDCM would decode {} pixel bytes, PixelData holds {}", f.string(),
+           img.GetBufferLength(), info.pixel_bytes);
     if (img.GetNumberOfDimensions() == 3 && d[2] > 1)
       fail("UnsupportedFormat", "{}: multi-frame image ({} frames) not supported", f.string(),
            d[2]);
@@ -90,6 +102,26 @@ Volume load_dicom_series(const fs::path& dir_or_file, const LoadOptions& options
     const double* dc = img.GetDirectionCosines();
     const dvec3 r(dc[0], dc[1], dc[2]), c(dc[3], dc[4], dc[5]);
     const double* sp = img.GetSpacing();
+    const double* o = img.GetOrigin();
+    for (int k = 0; k < 6; ++k)
+      if (!std::isfinite(dc[k]))
+        fail("MalformedFile", "{}: ImageOrientationPatient has the non-finite entry {}", f.string(),
+             dc[k]);
+    const double nlen = glm::length(glm::cross(r, c));
+    if (!(nlen > 1e-6) || !std::isfinite(nlen))
+      fail("MalformedFile", "{}: ImageOrientationPatient row and column are parallel or zero",
+           f.string());
+    for (int k = 0; k < 2; ++k)
+      if (!(sp[k] > 0) || !std::isfinite(sp[k]))
+        fail("MalformedFile", "{}: PixelSpacing {} is {} (must be positive and finite)", f.string(),
+             k, sp[k]);
+    for (int k = 0; k < 3; ++k)
+      if (!std::isfinite(o[k]))
+        fail("MalformedFile", "{}: ImagePositionPatient has the non-finite entry {}", f.string(),
+             o[k]);
+    if (!std::isfinite(img.GetSlope()) || !std::isfinite(img.GetIntercept()))
+      fail("MalformedFile", "{}: RescaleSlope {} / RescaleIntercept {} are not finite", f.string(),
+           img.GetSlope(), img.GetIntercept());
     std::string uid;
     if (ds.FindDataElement(gdcm::Tag(0x0020, 0x000e))) {
       gdcm::Attribute<0x0020, 0x000e> a;
@@ -131,7 +163,6 @@ Volume load_dicom_series(const fs::path& dir_or_file, const LoadOptions& options
     }
     Slice s;
     s.file = f;
-    const double* o = img.GetOrigin();
     s.position = dvec3(o[0], o[1], o[2]);
     s.slope = img.GetSlope();
     s.inter = img.GetIntercept();
@@ -190,7 +221,7 @@ Volume load_dicom_series(const fs::path& dir_or_file, const LoadOptions& options
   const std::size_t slice_bytes = slice_voxels * scalar_size(type);
   std::vector<uint8_t> data(n * scalar_size(type));
   for (std::size_t k = 0; k < nz; ++k) {
-    if (slices[k].pixels.size() < slice_bytes)
+    if (slices[k].pixels.size() != slice_bytes)
       fail("TruncatedFile", "{}: {} pixel bytes, need {}", slices[k].file.string(),
            slices[k].pixels.size(), slice_bytes);
     std::memcpy(data.data() + k * slice_bytes, slices[k].pixels.data(), slice_bytes);
@@ -223,7 +254,8 @@ Volume load_dicom_series(const fs::path& dir_or_file, const LoadOptions& options
 
   // Geometry: x along the row direction, y along the column direction, z the mean stacking
   // vector (first to last slice position over nz - 1 steps).
-  dvec3 stack = normal * (sz > 0 ? sz : 1.0);
+  const bool sz_ok = sz > 0 && std::isfinite(sz);
+  dvec3 stack = normal * (sz_ok ? sz : 1.0);
   if (nz > 1) {
     stack = (slices.back().position - slices.front().position) / double(nz - 1);
     for (std::size_t k = 1; k < nz; ++k)
@@ -255,7 +287,7 @@ Volume load_dicom_series(const fs::path& dir_or_file, const LoadOptions& options
                         : std::string()));
     }
   } else {
-    v.spacing = dvec3(sx, sy, sz > 0 ? sz : 1.0);
+    v.spacing = dvec3(sx, sy, sz_ok ? sz : 1.0);
     v.notes.push_back("single slice: z step taken from the slice spacing/thickness");
   }
   v.correction = make_correction(row * sx, col * sy, stack, slices.front().position);

@@ -266,6 +266,12 @@ void encode_samples(Volume& v, const Samples& s, const LoadOptions& options) {
     value_bits = n;
     const double levels = double((1u << n) - 1u);
     const double range = hi - lo;
+    // Both ends are finite, but their difference can overflow (e.g. -1e308..1e308): the scale
+    // would be infinite and every code 0. Refused rather than coded wrongly.
+    if (!std::isfinite(range))
+      fail("ValueOutOfRange",
+           "{}: {} value range {:g}..{:g} is wider than a double can represent; cannot quantise",
+           v.source, type, lo, hi);
     v.mapping.scale = range > 0 ? range / levels : 1.0;
     v.mapping.offset = lo;
     v.mapping.description =
@@ -278,10 +284,17 @@ void encode_samples(Volume& v, const Samples& s, const LoadOptions& options) {
                                 lo, type, n, scale_text);
     v.words.resize(s.count);
     const double k = range > 0 ? levels / range : 0.0;
-    for_each_stored(s, [&](std::size_t i, double stored) {
-      const double x = value_of(i, stored);
-      v.words[i] = static_cast<uint16_t>(std::lround((x - lo) * k));
-    });
+    if (std::isfinite(k)) {
+      for_each_stored(s, [&](std::size_t i, double stored) {
+        const double x = value_of(i, stored);
+        v.words[i] = static_cast<uint16_t>(std::lround((x - lo) * k));
+      });
+    } else {  // a subnormal range: levels / range overflows, (x - lo) / range does not
+      for_each_stored(s, [&](std::size_t i, double stored) {
+        const double x = value_of(i, stored);
+        v.words[i] = static_cast<uint16_t>(std::lround((x - lo) / range * levels));
+      });
+    }
   } else {
     v.mapping.scale = 1.0;
     v.mapping.offset = offset;
@@ -321,10 +334,15 @@ std::vector<uint8_t> read_file(const std::filesystem::path& file) {
   if (!std::filesystem::exists(file, ec)) fail("FileNotFound", "{}: no such file", file.string());
   if (std::filesystem::is_directory(file, ec))
     fail("UnsupportedFormat", "{}: is a directory, expected a file", file.string());
+  // A FIFO or device (/dev/zero, /dev/stdin) has no size and could block or never end.
+  if (!std::filesystem::is_regular_file(file, ec))
+    fail("UnsupportedFormat", "{}: is not a regular file", file.string());
   std::ifstream in(file, std::ios::binary);
   if (!in) fail("ReadError", "{}: cannot open", file.string());
   in.seekg(0, std::ios::end);
-  const auto size = static_cast<std::size_t>(in.tellg());
+  const std::streamoff end = in.tellg();
+  if (end < 0) fail("ReadError", "{}: cannot determine the file size", file.string());
+  const auto size = static_cast<std::size_t>(end);
   in.seekg(0);
   std::vector<uint8_t> buf(size);
   if (size && !in.read(reinterpret_cast<char*>(buf.data()), static_cast<std::streamsize>(size)))
@@ -340,7 +358,7 @@ std::size_t checked_voxel_count(const std::array<long long, 3>& dims, const std:
   const long long limit = 1ll << 31;
   long long n = 1;
   for (int a = 0; a < 3; ++a) {
-    if (dims[a] > limit || n > limit / dims[a])
+    if (dims[a] >= limit || n > limit / dims[a])  // each dimension must also fit an int
       fail("ImpossibleSize", "{}: dims {}x{}x{} exceed 2^31 voxels", source, dims[0], dims[1],
            dims[2]);
     n *= dims[a];
@@ -348,8 +366,24 @@ std::size_t checked_voxel_count(const std::array<long long, 3>& dims, const std:
   return static_cast<std::size_t>(n);
 }
 
+// Deflate's densest code is a run of length-258 matches, each a length code and a distance
+// code of at least 1 bit apiece in a dynamic Huffman block: 2 bits -> 258 bytes, i.e. at most
+// 258 * 8 / 2 = 1032 output bytes per input byte. Block, zlib and gzip headers only add input.
+// The constant covers a first literal and the partial byte at the end.
+std::size_t max_inflated_size(std::size_t compressed) {
+  constexpr std::size_t kMaxRatio = 1032;
+  if (compressed > std::numeric_limits<std::size_t>::max() / kMaxRatio - 1024)
+    return std::numeric_limits<std::size_t>::max();
+  return compressed * kMaxRatio + 1024;
+}
+
 std::vector<uint8_t> inflate_exact(const uint8_t* data, std::size_t size, std::size_t expected,
                                    const std::string& source, const std::string& what) {
+  if (expected > max_inflated_size(size))
+    fail("TooLarge",
+         "{}: the header claims {} bytes of {}, but its {} compressed bytes can inflate to at "
+         "most {} (zlib's maximum ratio is 1032:1)",
+         source, expected, what, size, max_inflated_size(size));
   std::vector<uint8_t> out(expected);
   z_stream zs{};
   if (inflateInit2(&zs, 15 + 32) != Z_OK) fail("ReadError", "{}: zlib init failed", source);
@@ -398,6 +432,11 @@ dmat4 make_correction(const dvec3& ax, const dvec3& ay, const dvec3& az, const d
   return m;
 }
 
+std::string excerpt(const std::string& s, std::size_t max) {
+  if (s.size() <= max) return s;
+  return s.substr(0, max) + "...";
+}
+
 std::string lower(std::string s) {
   for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   return s;
@@ -442,6 +481,43 @@ bool parse_ll(const std::string& s, long long& out) {
 std::vector<uint8_t> parse_ascii_samples(const char* begin, const char* end, std::size_t count,
                                          Scalar type, const std::string& source) {
   const std::size_t sz = scalar_size(type);
+  const std::size_t avail = static_cast<std::size_t>(end - begin);
+  // Each value takes at least one character and one separator (none after the last).
+  if (count > 0 && avail < 2 * count - 1)
+    fail("TruncatedFile",
+         "{}: {} bytes of ASCII data cannot hold the {} values the header claims (each needs at "
+         "least 2 bytes)",
+         source, avail, count);
+  double lo = 0, hi = 0;  // integer types: the representable range
+  switch (type) {
+    case Scalar::u8:
+      hi = 255;
+      break;
+    case Scalar::i8:
+      lo = -128, hi = 127;
+      break;
+    case Scalar::u16:
+      hi = 65535;
+      break;
+    case Scalar::i16:
+      lo = -32768, hi = 32767;
+      break;
+    case Scalar::u32:
+      hi = 4294967295.0;
+      break;
+    case Scalar::i32:
+      lo = -2147483648.0, hi = 2147483647.0;
+      break;
+    case Scalar::f32:
+      lo = -double(std::numeric_limits<float>::max());
+      hi = double(std::numeric_limits<float>::max());
+      break;
+    case Scalar::f64:
+      lo = -std::numeric_limits<double>::max();
+      hi = std::numeric_limits<double>::max();
+      break;
+  }
+  const std::string tname = scalar_name(type);
   std::vector<uint8_t> out(count * sz);
   const char* p = begin;
   for (std::size_t i = 0; i < count; ++i) {
@@ -450,9 +526,27 @@ std::vector<uint8_t> parse_ascii_samples(const char* begin, const char* end, std
       fail("TruncatedFile", "{}: ASCII data ends after {} of {} values", source, i, count);
     const char* q = p;
     while (q < end && !std::isspace(static_cast<unsigned char>(*q))) ++q;
-    double x;
-    if (!parse_double(std::string(p, q), x))
-      fail("MalformedFile", "{}: '{}' is not a number (value {})", source, std::string(p, q), i);
+    const std::string tok(p, q);
+    const char* b = tok.data();
+    const char* e = b + tok.size();
+    if (b != e && *b == '+') ++b;
+    double x = 0;
+    const auto r = std::from_chars(b, e, x);
+    if (r.ptr != e || (r.ec != std::errc() && r.ec != std::errc::result_out_of_range))
+      fail("MalformedFile", "{}: ASCII value {} '{}' is not a number ({})", source, i, excerpt(tok),
+           tname);
+    if (r.ec == std::errc::result_out_of_range)
+      fail("ValueOutOfRange", "{}: ASCII value {} '{}' is outside the {} range", source, i,
+           excerpt(tok), tname);
+    if (!std::isfinite(x))
+      fail("NonFiniteValue", "{}: ASCII value {} '{}' is not a finite number ({})", source, i,
+           excerpt(tok), tname);
+    if (!scalar_is_float(type) && x != std::nearbyint(x))
+      fail("BadValue", "{}: ASCII value {} '{}' is not an integer, the type is {}", source, i,
+           excerpt(tok), tname);
+    if (x < lo || x > hi)
+      fail("ValueOutOfRange", "{}: ASCII value {} '{}' is outside the {} range {:g}..{:g}", source,
+           i, excerpt(tok), tname, lo, hi);
     uint8_t* dst = out.data() + i * sz;
     auto put = [&](auto val) { std::memcpy(dst, &val, sizeof val); };
     switch (type) {

@@ -47,12 +47,19 @@ std::vector<uint8_t> read_file(const std::filesystem::path& file);
 // Checks dims are positive and their product is at most 2^31 voxels; returns the product.
 std::size_t checked_voxel_count(const std::array<long long, 3>& dims, const std::string& source);
 
+// The most bytes `compressed` bytes of zlib/gzip data can inflate to (see io_common.cpp).
+std::size_t max_inflated_size(std::size_t compressed);
+
 // Inflates a zlib or gzip stream (auto-detected) that should hold exactly `expected` bytes.
+// An `expected` beyond max_inflated_size(size) is TooLarge before anything is allocated.
 std::vector<uint8_t> inflate_exact(const uint8_t* data, std::size_t size, std::size_t expected,
                                    const std::string& source, const std::string& what);
 
 // Voxel -> object matrix from three axis vectors (already scaled by spacing) and an origin.
 dmat4 make_correction(const dvec3& ax, const dvec3& ay, const dvec3& az, const dvec3& origin);
+
+// At most `max` characters of s for an error message ("..." appended when cut).
+std::string excerpt(const std::string& s, std::size_t max = 40);
 
 std::string lower(std::string s);
 std::string trim(const std::string& s);
@@ -62,8 +69,30 @@ bool parse_double(const std::string& s, double& out);
 bool parse_ll(const std::string& s, long long& out);
 
 // Parses whitespace-separated text numbers into a buffer of the given scalar type (native
-// little-endian layout), for ASCII encodings. Throws TruncatedFile / MalformedFile.
+// little-endian layout), for ASCII encodings. Nothing is converted silently: a token that is
+// not a number is MalformedFile, a non-integer for an integer type BadValue, a value outside
+// the type's range ValueOutOfRange, NaN/infinity NonFiniteValue (each naming the value, its
+// index and the type). Text too short for `count` values (each needs at least 2 bytes with
+// its separator) is TruncatedFile before anything is allocated.
 std::vector<uint8_t> parse_ascii_samples(const char* begin, const char* end, std::size_t count,
                                          Scalar type, const std::string& source);
+
+// What check_dicom_stream found in a DICOM file (top-level data set).
+struct DicomStreamInfo {
+  std::string transfer_syntax;
+  unsigned rows = 0, columns = 0, bits_allocated = 0, bits_stored = 0;
+  unsigned samples_per_pixel = 1, pixel_representation = 0;
+  bool have_rows = false, have_columns = false, have_pixels = false;
+  long long frames = 1;
+  uint64_t pixel_length = 0;    // the PixelData element's length
+  std::size_t pixel_bytes = 0;  // Rows x Columns x BitsAllocated/8 (what the reader takes)
+};
+
+// Walks a whole DICOM file (preamble, meta group, every element and nested sequence) and checks
+// what GDCM would otherwise trust: element lengths within the file, valid VRs, the meta group
+// length, an uncompressed transfer syntax, SamplesPerPixel 1, BitsAllocated 8/16/32, one frame,
+// PixelData length = Rows x Columns x BitsAllocated/8. TruncatedFile / MalformedFile /
+// UnsupportedFormat naming the element and byte offset.
+DicomStreamInfo check_dicom_stream(const std::vector<uint8_t>& buf, const std::string& source);
 
 }  // namespace vpsim::io

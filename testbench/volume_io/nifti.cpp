@@ -48,15 +48,23 @@ dmat4 uniform_scale(double k) {
 // holds the whole voxel block first.
 void check_data_present(const nifti_image& nim, const std::string& source) {
   const std::string iname = nim.iname ? nim.iname : source;
-  const std::size_t need = static_cast<std::size_t>(nim.iname_offset) + nim.nvox * nim.nbyper;
+  if (nim.iname_offset < 0)
+    fail("MalformedFile", "{}: vox_offset {} is negative", source, nim.iname_offset);
+  if (nim.nbyper <= 0 || nim.nvox == 0)
+    fail("MalformedFile", "{}: {} voxels of {} bytes", source, nim.nvox, nim.nbyper);
+  const std::size_t need =
+      static_cast<std::size_t>(nim.iname_offset) +
+      static_cast<std::size_t>(nim.nvox) * static_cast<std::size_t>(nim.nbyper);
   const std::string low = lower(iname);
   if (low.size() > 3 && low.compare(low.size() - 3, 3, ".gz") == 0) {
     gzFile g = gzopen(iname.c_str(), "rb");
     if (!g) fail("FileNotFound", "{}: cannot open", iname);
     std::vector<char> chunk(1 << 20);
     std::size_t total = 0;
-    int got;
-    while ((got = gzread(g, chunk.data(), static_cast<unsigned>(chunk.size()))) > 0) total += got;
+    int got = 0;
+    // Stops once `need` bytes are there: a gzip bomb after the voxels is not inflated.
+    while (total < need && (got = gzread(g, chunk.data(), static_cast<unsigned>(chunk.size()))) > 0)
+      total += static_cast<std::size_t>(got);
     int err = Z_OK;
     const char* m = gzerror(g, &err);
     const std::string msg = m ? m : "error";  // owned by g: copy before closing
@@ -150,7 +158,14 @@ Volume load_nifti(const fs::path& file, const LoadOptions& options) {
                                   xform_name(nim->qform_code)));
   } else {
     dvec3 sp;
-    for (int a = 0; a < 3; ++a) sp[a] = nim->pixdim[a + 1] > 0 ? nim->pixdim[a + 1] : 1.0;
+    for (int a = 0; a < 3; ++a) {
+      const double p = nim->pixdim[a + 1];
+      if (!std::isfinite(p) || p < 0)
+        fail("MalformedFile", "{}: pixdim[{}] is {} (must be positive and finite)", source, a + 1,
+             p);
+      if (p == 0) v.notes.push_back(fmt::format("pixdim[{}] is 0: spacing 1 assumed", a + 1));
+      sp[a] = p > 0 ? p : 1.0;
+    }
     v.correction = make_correction({sp.x, 0, 0}, {0, sp.y, 0}, {0, 0, sp.z}, {0, 0, 0});
     v.notes.push_back("no sform or qform: voxel -> object from pixdim only");
   }

@@ -75,7 +75,8 @@ std::vector<dvec3> parse_vectors(const std::string& text, const std::string& sou
     dvec3 v;
     for (int k = 0; k < 3; ++k)
       if (!parse_double(parts[k], v[k]))
-        fail("MalformedFile", "{}: field '{}': '{}' is not a number", source, field, parts[k]);
+        fail("MalformedFile", "{}: field '{}': '{}' is not a number", source, field,
+             excerpt(parts[k]));
     out.push_back(v);
     i = j + 1;
   }
@@ -92,12 +93,19 @@ Volume load_nrrd(const fs::path& file, const LoadOptions& options) {
     fail("MalformedFile", "{}: missing NRRD magic (NRRD000x)", source);
 
   // Header lines up to the first empty line (or the end of a detached header).
+  // A header line longer than kMaxLine is refused: no real field needs it, and a binary file
+  // without newlines would otherwise be read as one header line.
+  constexpr std::size_t kMaxLine = 65536;
   std::map<std::string, std::string> fields;
-  std::size_t pos = 0;
+  std::size_t pos = 0, line_no = 0;
   bool first = true, blank = false;
   while (pos < buf.size()) {
     std::size_t eol = pos;
     while (eol < buf.size() && text[eol] != '\n') ++eol;
+    ++line_no;
+    if (eol - pos > kMaxLine)
+      fail("MalformedFile", "{}: header line {} is {} bytes long (at most {})", source, line_no,
+           eol - pos, kMaxLine);
     std::string line(text + pos, eol - pos);
     if (!line.empty() && line.back() == '\r') line.pop_back();
     pos = eol < buf.size() ? eol + 1 : eol;
@@ -113,7 +121,8 @@ Volume load_nrrd(const fs::path& file, const LoadOptions& options) {
     if (line.find(":=") != std::string::npos) continue;  // key/value pairs: not needed
     const std::size_t colon = line.find(": ");
     if (colon == std::string::npos)
-      fail("MalformedFile", "{}: header line '{}' is not 'field: value'", source, line);
+      fail("MalformedFile", "{}: header line {} '{}' is not 'field: value'", source, line_no,
+           excerpt(line));
     fields[lower(trim(line.substr(0, colon)))] = trim(line.substr(colon + 2));
   }
   auto need = [&](const char* key) -> const std::string& {
@@ -125,17 +134,18 @@ Volume load_nrrd(const fs::path& file, const LoadOptions& options) {
   Scalar type;
   const std::string type_text = lower(need("type"));
   if (!nrrd_type(type_text, type))
-    fail("UnsupportedType", "{}: NRRD type '{}' not supported", source, type_text);
+    fail("UnsupportedType", "{}: NRRD type '{}' not supported", source, excerpt(type_text));
   long long dimension = 0;
   if (!parse_ll(need("dimension"), dimension))
-    fail("MalformedFile", "{}: dimension '{}' is not an integer", source, fields["dimension"]);
+    fail("MalformedFile", "{}: dimension '{}' is not an integer", source,
+         excerpt(fields["dimension"]));
   const auto size_tokens = split_ws(need("sizes"));
   if (static_cast<long long>(size_tokens.size()) != dimension)
     fail("MalformedFile", "{}: {} sizes for dimension {}", source, size_tokens.size(), dimension);
   std::vector<long long> sizes(size_tokens.size());
   for (std::size_t i = 0; i < sizes.size(); ++i)
     if (!parse_ll(size_tokens[i], sizes[i]))
-      fail("MalformedFile", "{}: size '{}' is not an integer", source, size_tokens[i]);
+      fail("MalformedFile", "{}: size '{}' is not an integer", source, excerpt(size_tokens[i]));
   // A leading axis of size 1 (a scalar "component" axis) is accepted and dropped.
   std::size_t axis0 = 0;
   if (dimension == 4 && sizes[0] == 1) axis0 = 1;
@@ -160,8 +170,12 @@ Volume load_nrrd(const fs::path& file, const LoadOptions& options) {
            dimension);
     for (int a = 0; a < 3; ++a) {
       axes[a] = vecs[axis0 + a];
-      if (!std::isfinite(axes[a].x))
+      if (std::isnan(axes[a].x))
         fail("MalformedFile", "{}: space direction of spatial axis {} is 'none'", source, a);
+      for (int k = 0; k < 3; ++k)
+        if (!std::isfinite(axes[a][k]))
+          fail("MalformedFile", "{}: space direction of axis {} has the non-finite entry {}",
+               source, a, axes[a][k]);
     }
     have_directions = true;
   } else if (auto sp = fields.find("spacings"); sp != fields.end()) {
@@ -170,9 +184,15 @@ Volume load_nrrd(const fs::path& file, const LoadOptions& options) {
       fail("MalformedFile", "{}: {} spacings for dimension {}", source, toks.size(), dimension);
     for (int a = 0; a < 3; ++a) {
       double s = 1.0;
-      if (lower(toks[axis0 + a]) != "nan" && !parse_double(toks[axis0 + a], s))
-        fail("MalformedFile", "{}: spacing '{}' is not a number", source, toks[axis0 + a]);
-      if (!(s > 0) || !std::isfinite(s)) s = 1.0;
+      if (!parse_double(toks[axis0 + a], s))
+        fail("MalformedFile", "{}: spacing '{}' is not a number", source, excerpt(toks[axis0 + a]));
+      if (std::isnan(s)) {  // NRRD's "unknown"
+        v.notes.push_back(fmt::format("spacing {} is NaN (unknown): 1 assumed", "xyz"[a]));
+        s = 1.0;
+      }
+      if (!(s > 0) || !std::isfinite(s))
+        fail("MalformedFile", "{}: spacing {} is {} (must be positive and finite)", source,
+             "xyz"[a], s);
       axes[a] = dvec3(0.0);
       axes[a][a] = s;
     }
@@ -183,6 +203,9 @@ Volume load_nrrd(const fs::path& file, const LoadOptions& options) {
     auto o = parse_vectors(it->second, source, "space origin");
     if (o.size() != 1) fail("MalformedFile", "{}: space origin needs one vector", source);
     origin = o[0];
+    for (int k = 0; k < 3; ++k)
+      if (!std::isfinite(origin[k]))
+        fail("MalformedFile", "{}: space origin has the non-finite entry {}", source, origin[k]);
   }
   if (auto it = fields.find("space"); it != fields.end())
     v.notes.push_back(fmt::format("object space: {}", it->second));
@@ -202,16 +225,16 @@ Volume load_nrrd(const fs::path& file, const LoadOptions& options) {
     if (e == "big")
       big_endian = true;
     else if (e != "little")
-      fail("MalformedFile", "{}: endian '{}' (little or big)", source, it->second);
+      fail("MalformedFile", "{}: endian '{}' (little or big)", source, excerpt(it->second));
   } else if (scalar_size(type) > 1 && encoding != "ascii" && encoding != "text" &&
              encoding != "txt") {
     fail("MalformedFile", "{}: field 'endian' missing for a multi-byte type", source);
   }
   long long byte_skip = 0, line_skip = 0;
   if (auto it = fields.find("byte skip"); it != fields.end() && !parse_ll(it->second, byte_skip))
-    fail("MalformedFile", "{}: byte skip '{}' is not an integer", source, it->second);
+    fail("MalformedFile", "{}: byte skip '{}' is not an integer", source, excerpt(it->second));
   if (auto it = fields.find("line skip"); it != fields.end() && !parse_ll(it->second, line_skip))
-    fail("MalformedFile", "{}: line skip '{}' is not an integer", source, it->second);
+    fail("MalformedFile", "{}: line skip '{}' is not an integer", source, excerpt(it->second));
   if (line_skip < 0 || byte_skip < -1)
     fail("MalformedFile", "{}: negative line skip / byte skip", source);
 
@@ -281,7 +304,7 @@ Volume load_nrrd(const fs::path& file, const LoadOptions& options) {
     v.format = "NRRD ascii";
   } else {
     fail("UnsupportedFormat", "{}: NRRD encoding '{}' not supported (raw, gzip, ascii)", source,
-         encoding);
+         excerpt(encoding));
   }
   v.format += df != fields.end() ? ", detached header" : ", attached header";
   encode_samples(v, s, options);

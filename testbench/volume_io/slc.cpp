@@ -36,7 +36,8 @@ struct Text {
   double number(const char* what) {
     const std::string t = token(what);
     double v;
-    if (!parse_double(t, v)) fail("MalformedFile", "{}: {}: '{}' is not a number", source, what, t);
+    if (!parse_double(t, v))
+      fail("MalformedFile", "{}: {}: '{}' is not a number", source, what, excerpt(t));
     return v;
   }
   // Expects the single character 'X' that ends a size field, then binary bytes follow.
@@ -158,6 +159,16 @@ Volume load_slc(const fs::path& file, const LoadOptions& options) {
   if (buf.size() - t.pos < icon) fail("TruncatedFile", "{}: file ends inside the icon", source);
   t.pos += icon;
 
+  // Nothing is allocated for more voxels than the rest of the file can hold: one byte each
+  // raw; run-length coded, a 2-byte run gives at most 127 voxels.
+  const std::size_t rest = buf.size() - t.pos;
+  const std::size_t max_voxels = compression == 0 ? rest : rest / 2 * 127 + 127;
+  if (n > max_voxels)
+    fail(compression == 0 ? "TruncatedFile" : "TooLarge",
+         "{}: the header claims {}x{}x{} voxels ({} bytes), but the {} bytes after the header "
+         "hold at most {}{}",
+         source, d[0], d[1], d[2], n, rest, max_voxels,
+         compression == 0 ? "" : " run-length coded (127 voxels per 2 bytes)");
   const std::size_t plane = static_cast<std::size_t>(d[0] * d[1]);
   std::vector<uint8_t> data(n);
   for (long long z = 0; z < d[2]; ++z) {

@@ -60,10 +60,19 @@ Volume load_raw(const RawSpec& spec, const LoadOptions& options) {
   v.source = source;
   v.format = fmt::format("raw {} {}-endian{}", spec.type, spec.big_endian ? "big" : "little",
                          spec.files.size() > 1 ? ", one file per slice" : "");
+  // header_bytes comes from a scene file: refuse a value whose sum with the data wraps.
+  if (spec.header_bytes > (std::size_t(1) << 48))
+    fail("BadArgument", "{}: header_bytes {} is impossibly large", source, spec.header_bytes);
   std::vector<uint8_t> data;
   if (spec.files.size() == 1) {
-    data = read_file(spec.files.front());
     const std::size_t need = spec.header_bytes + n * sz;
+    // The size is checked before the file is read, so nothing is read for a claim it cannot meet.
+    std::error_code ec;
+    const auto fsize = fs::file_size(spec.files.front(), ec);
+    if (!ec && fsize < need)
+      fail("TruncatedFile", "{}: {} bytes, need {} ({} header + {} voxels x {} bytes)",
+           spec.files.front(), fsize, need, spec.header_bytes, n, sz);
+    data = read_file(spec.files.front());
     if (data.size() < need)
       fail("TruncatedFile", "{}: {} bytes, need {} ({} header + {} voxels x {} bytes)",
            spec.files.front(), data.size(), need, spec.header_bytes, n, sz);

@@ -81,7 +81,7 @@ std::vector<double> numbers(const std::string& s, std::size_t count, const std::
   std::vector<double> out(count);
   for (std::size_t i = 0; i < count; ++i)
     if (!parse_double(toks[i], out[i]))
-      fail("MalformedFile", "{}: {}: '{}' is not a number", source, what, toks[i]);
+      fail("MalformedFile", "{}: {}: '{}' is not a number", source, what, excerpt(toks[i]));
   return out;
 }
 
@@ -172,12 +172,35 @@ std::vector<uint8_t> decode_binary(const uint8_t* p, std::size_t size, std::size
   const uint64_t last = r.header_int();
   if (nblocks > size / header_bytes)
     fail("MalformedFile", "{}: {} compressed blocks cannot fit in the data", source, nblocks);
-  const uint64_t total = nblocks == 0 ? 0 : (nblocks - 1) * block + (last != 0 ? last : block);
+  // (nblocks - 1) * block + last, without wrapping: the header's numbers are arbitrary.
+  uint64_t total = 0;
+  if (nblocks > 0 && (__builtin_mul_overflow(nblocks - 1, block, &total) ||
+                      __builtin_add_overflow(total, last != 0 ? last : block, &total)))
+    fail("MalformedFile",
+         "{}: compressed block header ({} blocks of {} bytes, last {}) overflows 64 bits", source,
+         nblocks, block, last);
   if (total != expected)
     fail("MalformedFile", "{}: compressed array holds {} bytes, the extent needs {}", source, total,
          expected);
+  if (last > block)
+    fail("MalformedFile", "{}: last compressed block of {} bytes is larger than the block size {}",
+         source, last, block);
   std::vector<uint64_t> csize(nblocks);
-  for (auto& c : csize) c = r.header_int();
+  uint64_t csum = 0;
+  for (auto& c : csize) {
+    c = r.header_int();
+    if (c > size || (csum += c) > size)  // csum stays <= 2 * size: no wrap
+      fail("TruncatedFile", "{}: compressed blocks need more than the {} bytes of data", source,
+           size);
+  }
+  if (csum > size - r.pos)
+    fail("TruncatedFile", "{}: compressed blocks need {} bytes, the data holds {}", source, csum,
+         size - r.pos);
+  if (expected > max_inflated_size(static_cast<std::size_t>(csum)))
+    fail("TooLarge",
+         "{}: the extent needs {} bytes, but the {} compressed bytes can inflate to at most {} "
+         "(zlib's maximum ratio is 1032:1)",
+         source, expected, csum, max_inflated_size(static_cast<std::size_t>(csum)));
   std::vector<uint8_t> out;
   out.reserve(expected);
   std::size_t at = r.pos;
@@ -242,10 +265,20 @@ Volume load_vti(const fs::path& file, const LoadOptions& options) {
                        : std::vector<double>{1, 0, 0, 0, 1, 0, 0, 0, 1};
   std::array<long long, 3> d;
   for (int a = 0; a < 3; ++a) {
-    if (ext[2 * a] != std::floor(ext[2 * a]) || ext[2 * a + 1] != std::floor(ext[2 * a + 1]))
-      fail("MalformedFile", "{}: WholeExtent is not integral", source);
-    d[a] = static_cast<long long>(ext[2 * a + 1] - ext[2 * a]) + 1;
+    for (int k = 0; k < 2; ++k) {
+      const double e = ext[2 * a + k];
+      if (!std::isfinite(e) || e != std::floor(e) || std::abs(e) > 2147483647.0)
+        fail("MalformedFile", "{}: WholeExtent entry {} is not an integer in the int range", source,
+             e);
+    }
+    d[a] = static_cast<long long>(ext[2 * a + 1]) - static_cast<long long>(ext[2 * a]) + 1;
   }
+  for (int a = 0; a < 3; ++a)
+    if (!std::isfinite(origin[a]))
+      fail("MalformedFile", "{}: Origin {} is {} (must be finite)", source, "xyz"[a], origin[a]);
+  for (double x : dir)
+    if (!std::isfinite(x))
+      fail("MalformedFile", "{}: Direction has the non-finite entry {}", source, x);
   const std::size_t n = checked_voxel_count(d, source);
 
   const Tag piece = find_tag(text, "Piece", image.end, xml_end, source);

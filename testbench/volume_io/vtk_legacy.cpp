@@ -44,13 +44,15 @@ struct Cursor {
   double number(const char* what) {
     const std::string t = need_token(what);
     double v;
-    if (!parse_double(t, v)) fail("MalformedFile", "{}: {}: '{}' is not a number", source, what, t);
+    if (!parse_double(t, v))
+      fail("MalformedFile", "{}: {}: '{}' is not a number", source, what, excerpt(t));
     return v;
   }
   long long integer(const char* what) {
     const std::string t = need_token(what);
     long long v;
-    if (!parse_ll(t, v)) fail("MalformedFile", "{}: {}: '{}' is not an integer", source, what, t);
+    if (!parse_ll(t, v))
+      fail("MalformedFile", "{}: {}: '{}' is not an integer", source, what, excerpt(t));
     return v;
   }
   void skip_line_end() {  // binary data starts after the newline ending the keyword line
@@ -84,13 +86,13 @@ Volume load_vtk_legacy(const fs::path& file, const LoadOptions& options) {
   const std::string title = c.line();
   const std::string mode = lower(c.need_token("ASCII or BINARY"));  // blank lines may precede it
   if (mode != "binary" && mode != "ascii")
-    fail("MalformedFile", "{}: third line '{}' (ASCII or BINARY)", source, mode);
+    fail("MalformedFile", "{}: third line '{}' (ASCII or BINARY)", source, excerpt(mode));
   const bool binary = mode == "binary";
   if (lower(c.need_token("DATASET")) != "dataset")
     fail("MalformedFile", "{}: expected DATASET", source);
   const std::string kind = c.need_token("dataset type");
   if (lower(kind) != "structured_points")
-    fail("UnsupportedFormat", "{}: DATASET {} (only STRUCTURED_POINTS)", source, kind);
+    fail("UnsupportedFormat", "{}: DATASET {} (only STRUCTURED_POINTS)", source, excerpt(kind));
 
   std::array<long long, 3> d{0, 0, 0};
   bool have_dims = false;
@@ -110,7 +112,8 @@ Volume load_vtk_legacy(const fs::path& file, const LoadOptions& options) {
       npoints = c.integer("POINT_DATA");
       if (npoints < 0) fail("MalformedFile", "{}: POINT_DATA {} is negative", source, npoints);
     } else {
-      fail("UnsupportedFormat", "{}: keyword '{}' before POINT_DATA not supported", source, key);
+      fail("UnsupportedFormat", "{}: keyword '{}' before POINT_DATA not supported", source,
+           excerpt(key));
     }
   }
   if (!have_dims) fail("MalformedFile", "{}: no DIMENSIONS", source);
@@ -121,6 +124,9 @@ Volume load_vtk_legacy(const fs::path& file, const LoadOptions& options) {
     if (!(spacing[a] > 0) || !std::isfinite(spacing[a]))
       fail("MalformedFile", "{}: spacing {} is {} (must be positive)", source, "xyz"[a],
            spacing[a]);
+  for (int a = 0; a < 3; ++a)
+    if (!std::isfinite(origin[a]))
+      fail("MalformedFile", "{}: origin {} is {} (must be finite)", source, "xyz"[a], origin[a]);
 
   std::string name;
   Scalar type = Scalar::u8;
@@ -131,12 +137,13 @@ Volume load_vtk_legacy(const fs::path& file, const LoadOptions& options) {
       name = c.need_token("SCALARS name");
       const std::string t = c.need_token("SCALARS type");
       if (!legacy_type(t, type))
-        fail("UnsupportedType", "{}: SCALARS type '{}' not supported", source, t);
+        fail("UnsupportedType", "{}: SCALARS type '{}' not supported", source, excerpt(t));
       // Optional component count on the same line, then an optional LOOKUP_TABLE line.
       const auto rest = split_ws(c.line());
       long long ncomp = 1;
       if (!rest.empty() && (!parse_ll(rest[0], ncomp) || rest.size() > 1))
-        fail("MalformedFile", "{}: SCALARS {}: unexpected '{}'", source, name, rest.back());
+        fail("MalformedFile", "{}: SCALARS {}: unexpected '{}'", source, excerpt(name),
+             excerpt(rest.back()));
       if (ncomp != 1)
         fail("UnsupportedFormat", "{}: SCALARS {} has {} components (only 1)", source, name, ncomp);
       const std::size_t save = c.pos;
@@ -157,7 +164,8 @@ Volume load_vtk_legacy(const fs::path& file, const LoadOptions& options) {
       if (c.pos > buf.size()) fail("TruncatedFile", "{}: file ends inside {}", source, key);
       continue;
     }
-    fail("UnsupportedFormat", "{}: attribute '{}' in POINT_DATA not supported", source, key);
+    fail("UnsupportedFormat", "{}: attribute '{}' in POINT_DATA not supported", source,
+         excerpt(key));
   }
 
   const std::size_t bytes = n * scalar_size(type);

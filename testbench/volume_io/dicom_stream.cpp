@@ -1,0 +1,333 @@
+// Checks a DICOM file's byte stream before GDCM sees it. GDCM asserts (aborting the process) or
+// reads past its buffers on some malformed files: a cut-off file, a bad VR in the meta header,
+// an element longer than the file, Rows x Columns larger than the PixelData. This walk checks
+// every element's header and length (nested sequences included), the meta group length, the
+// transfer syntax and the image-pixel tags the reader relies on, so GDCM only reads files whose
+// structure is sound.
+#include <cstring>
+
+#include "sim/error.h"
+#include "testbench/volume_io/io_detail.h"
+
+namespace vpsim::io {
+
+namespace {
+
+constexpr uint32_t kUndefined = 0xffffffffu;
+constexpr int kMaxDepth = 32;
+
+bool known_vr(char a, char b) {
+  static const char* vrs[] = {"AE", "AS", "AT", "CS", "DA", "DS", "DT", "FL", "FD",
+                              "IS", "LO", "LT", "OB", "OD", "OF", "OL", "OV", "OW",
+                              "PN", "SH", "SL", "SQ", "SS", "ST", "SV", "TM", "UC",
+                              "UI", "UL", "UN", "UR", "US", "UT", "UV"};
+  for (const char* v : vrs)
+    if (v[0] == a && v[1] == b) return true;
+  return false;
+}
+
+// VRs with 2 reserved bytes and a 32-bit length in explicit VR encodings.
+bool long_vr(const std::string& vr) {
+  static const char* vrs[] = {"OB", "OD", "OF", "OL", "OV", "OW", "SQ",
+                              "SV", "UC", "UN", "UR", "UT", "UV"};
+  for (const char* v : vrs)
+    if (vr == v) return true;
+  return false;
+}
+
+std::string tag_name(uint16_t g, uint16_t e) {
+  return fmt::format("({:04X},{:04X})", g, e);
+}
+
+struct Walker {
+  const std::vector<uint8_t>& buf;
+  const std::string& source;
+  bool explicit_vr = true;
+  bool big_endian = false;
+  DicomStreamInfo& info;
+
+  uint16_t u16(std::size_t at, bool big) const {
+    return big ? uint16_t(buf[at] << 8 | buf[at + 1]) : uint16_t(buf[at] | buf[at + 1] << 8);
+  }
+  uint32_t u32(std::size_t at, bool big) const {
+    uint32_t v = 0;
+    for (int k = 0; k < 4; ++k) v |= uint32_t(buf[at + k]) << (big ? 24 - 8 * k : 8 * k);
+    return v;
+  }
+  void need(std::size_t pos, std::size_t n, std::size_t end, const char* what) const {
+    if (n > end - pos)
+      fail("TruncatedFile", "{}: file ends inside {} at byte {} ({} bytes needed, {} left)", source,
+           what, pos, n, end - pos);
+  }
+
+  // Reads one element header at pos; returns the value length and advances pos to the value.
+  uint32_t header(std::size_t& pos, std::size_t end, bool expl, bool big, uint16_t& g, uint16_t& e,
+                  std::string& vr) const {
+    need(pos, 8, end, "an element header");
+    g = u16(pos, big);
+    e = u16(pos + 2, big);
+    if (g == 0xfffe) {  // item / delimiters: no VR, 32-bit length
+      const uint32_t len = u32(pos + 4, big);
+      pos += 8;
+      vr.clear();
+      return len;
+    }
+    if (!expl) {
+      const uint32_t len = u32(pos + 4, big);
+      pos += 8;
+      vr.clear();
+      return len;
+    }
+    const char a = static_cast<char>(buf[pos + 4]), b = static_cast<char>(buf[pos + 5]);
+    if (!known_vr(a, b))
+      fail("MalformedFile", "{}: element {} at byte {} has the invalid VR 0x{:02x}{:02x}", source,
+           tag_name(g, e), pos, uint8_t(a), uint8_t(b));
+    vr = std::string{a, b};
+    if (long_vr(vr)) {
+      need(pos, 12, end, "an element header");
+      const uint32_t len = u32(pos + 8, big);
+      pos += 12;
+      return len;
+    }
+    const uint32_t len = u16(pos + 6, big);
+    pos += 8;
+    return len;
+  }
+
+  // Elements of a data set in [pos, end); returns at `end`, or after an item delimiter when
+  // `until_delimiter` (an undefined-length item).
+  std::size_t dataset(std::size_t pos, std::size_t end, int depth, bool until_delimiter) {
+    if (depth > kMaxDepth)
+      fail("MalformedFile", "{}: sequences nested deeper than {}", source, kMaxDepth);
+    while (pos < end) {
+      const std::size_t at = pos;
+      uint16_t g, e;
+      std::string vr;
+      const uint32_t len = header(pos, end, explicit_vr, big_endian, g, e, vr);
+      if (g == 0xfffe) {
+        if (e == 0xe00d && until_delimiter) return pos;
+        fail("MalformedFile", "{}: unexpected item tag {} at byte {}", source, tag_name(g, e), at);
+      }
+      if (g == 0x0002)
+        fail("MalformedFile", "{}: meta element {} at byte {} inside the data set", source,
+             tag_name(g, e), at);
+      if (g == 0x7fe0 && e == 0x0010 && len == kUndefined)
+        fail("UnsupportedFormat",
+             "{}: PixelData is encapsulated (undefined length) under an uncompressed transfer "
+             "syntax",
+             source);
+      const bool sq = vr == "SQ" || (!explicit_vr && len == kUndefined);
+      if (len == kUndefined) {
+        if (!sq)
+          fail("UnsupportedFormat",
+               "{}: element {} (VR {}) at byte {} has undefined length (encapsulated or "
+               "unknown-VR sequences are not read)",
+               source, tag_name(g, e), vr.empty() ? "implicit" : vr, at);
+        pos = sequence(pos, end, depth + 1, true);
+        continue;
+      }
+      if (len > end - pos)
+        fail("TruncatedFile", "{}: element {} at byte {} claims {} bytes, {} remain", source,
+             tag_name(g, e), at, len, end - pos);
+      if (sq) {
+        sequence(pos, pos + len, depth + 1, false);
+      } else if (depth == 0) {
+        record(g, e, pos, len);
+      }
+      pos += len;
+    }
+    if (until_delimiter)
+      fail("TruncatedFile", "{}: file ends inside an undefined-length item", source);
+    return pos;
+  }
+
+  std::size_t sequence(std::size_t pos, std::size_t end, int depth, bool undefined) {
+    while (pos < end) {
+      const std::size_t at = pos;
+      need(pos, 8, end, "a sequence item");
+      const uint16_t g = u16(pos, big_endian), e = u16(pos + 2, big_endian);
+      const uint32_t len = u32(pos + 4, big_endian);
+      pos += 8;
+      if (g == 0xfffe && e == 0xe0dd && undefined) return pos;
+      if (g != 0xfffe || e != 0xe000)
+        fail("MalformedFile", "{}: expected a sequence item at byte {}, found {}", source, at,
+             tag_name(g, e));
+      if (len == kUndefined) {
+        pos = dataset(pos, end, depth, true);
+      } else {
+        if (len > end - pos)
+          fail("TruncatedFile", "{}: sequence item at byte {} claims {} bytes, {} remain", source,
+               at, len, end - pos);
+        dataset(pos, pos + len, depth, false);
+        pos += len;
+      }
+    }
+    if (undefined)
+      fail("TruncatedFile", "{}: file ends inside an undefined-length sequence", source);
+    return pos;
+  }
+
+  unsigned us_value(uint16_t g, uint16_t e, std::size_t pos, uint32_t len) const {
+    if (len != 2)
+      fail("MalformedFile", "{}: element {} has {} bytes, a US value needs 2", source,
+           tag_name(g, e), len);
+    return u16(pos, big_endian);
+  }
+
+  void record(uint16_t g, uint16_t e, std::size_t pos, uint32_t len) {
+    if (g == 0x0028) {
+      switch (e) {
+        case 0x0002:
+          info.samples_per_pixel = us_value(g, e, pos, len);
+          break;
+        case 0x0010:
+          info.rows = us_value(g, e, pos, len);
+          info.have_rows = true;
+          break;
+        case 0x0011:
+          info.columns = us_value(g, e, pos, len);
+          info.have_columns = true;
+          break;
+        case 0x0100:
+          info.bits_allocated = us_value(g, e, pos, len);
+          break;
+        case 0x0101:
+          info.bits_stored = us_value(g, e, pos, len);
+          break;
+        case 0x0103:
+          info.pixel_representation = us_value(g, e, pos, len);
+          break;
+        case 0x0008: {
+          const std::string t =
+              trim(std::string(reinterpret_cast<const char*>(buf.data()) + pos, len));
+          long long f = 0;
+          if (!parse_ll(t, f))
+            fail("MalformedFile", "{}: NumberOfFrames '{}' is not an integer", source, excerpt(t));
+          info.frames = f;
+          break;
+        }
+        default:
+          break;
+      }
+    } else if (g == 0x7fe0 && e == 0x0010) {
+      info.have_pixels = true;
+      info.pixel_length = len;
+    }
+  }
+};
+
+std::string uid_name(const std::string& uid) {
+  static const std::pair<const char*, const char*> names[] = {
+      {"1.2.840.10008.1.2.1.99", "deflated explicit VR little endian"},
+      {"1.2.840.10008.1.2.5", "RLE lossless"},
+      {"1.2.840.10008.1.2.4.50", "JPEG baseline"},
+      {"1.2.840.10008.1.2.4.51", "JPEG extended"},
+      {"1.2.840.10008.1.2.4.57", "JPEG lossless"},
+      {"1.2.840.10008.1.2.4.70", "JPEG lossless SV1"},
+      {"1.2.840.10008.1.2.4.80", "JPEG-LS lossless"},
+      {"1.2.840.10008.1.2.4.81", "JPEG-LS near-lossless"},
+      {"1.2.840.10008.1.2.4.90", "JPEG 2000 lossless"},
+      {"1.2.840.10008.1.2.4.91", "JPEG 2000"}};
+  for (const auto& [u, n] : names)
+    if (uid == u) return n;
+  return "unknown";
+}
+
+}  // namespace
+
+DicomStreamInfo check_dicom_stream(const std::vector<uint8_t>& buf, const std::string& source) {
+  DicomStreamInfo info;
+  if (buf.size() < 132)
+    fail("TruncatedFile", "{}: {} bytes, shorter than the 128-byte preamble and 'DICM'", source,
+         buf.size());
+  if (std::memcmp(buf.data() + 128, "DICM", 4) != 0)
+    fail("MalformedFile", "{}: no 'DICM' after the 128-byte preamble", source);
+
+  // File meta group 0002: always explicit VR little endian.
+  Walker w{buf, source, true, false, info};
+  std::size_t pos = 132;
+  std::size_t meta_end = 0;  // from (0002,0000) when present
+  bool have_ts = false;
+  while (pos + 2 <= buf.size() && w.u16(pos, false) == 0x0002) {
+    const std::size_t at = pos;
+    uint16_t g, e;
+    std::string vr;
+    const uint32_t len = w.header(pos, buf.size(), true, false, g, e, vr);
+    if (len == kUndefined || len > buf.size() - pos)
+      fail(len == kUndefined ? "MalformedFile" : "TruncatedFile",
+           "{}: meta element {} at byte {} claims {} bytes, {} remain", source, tag_name(g, e), at,
+           len, buf.size() - pos);
+    if (e == 0x0000) {
+      if (len != 4)
+        fail("MalformedFile", "{}: meta group length has {} bytes (UL needs 4)", source, len);
+      const uint32_t gl = w.u32(pos, false);
+      if (gl > buf.size() - pos - 4)
+        fail("TruncatedFile", "{}: meta group length {} runs past the end of the file", source, gl);
+      meta_end = pos + 4 + gl;
+    } else if (e == 0x0010) {
+      std::string uid(reinterpret_cast<const char*>(buf.data()) + pos, len);
+      while (!uid.empty() && (uid.back() == '\0' || uid.back() == ' ')) uid.pop_back();
+      info.transfer_syntax = uid;
+      have_ts = true;
+    }
+    pos += len;
+    if (meta_end && pos > meta_end)
+      fail("MalformedFile", "{}: meta element {} runs past the meta group length", source,
+           tag_name(g, e));
+  }
+  if (meta_end && pos != meta_end)
+    fail("MalformedFile", "{}: meta group length says it ends at byte {}, its elements at {}",
+         source, meta_end, pos);
+  if (!have_ts) fail("MalformedFile", "{}: no TransferSyntaxUID (0002,0010) in the meta", source);
+
+  const std::string& ts = info.transfer_syntax;
+  if (ts == "1.2.840.10008.1.2") {
+    w.explicit_vr = false;
+  } else if (ts == "1.2.840.10008.1.2.1") {
+  } else if (ts == "1.2.840.10008.1.2.2") {
+    w.big_endian = true;
+  } else {
+    fail("UnsupportedFormat",
+         "{}: transfer syntax {} ({}) is not supported; only uncompressed implicit/explicit VR "
+         "little endian and explicit VR big endian are read",
+         source, excerpt(ts, 64), uid_name(ts));
+  }
+  w.dataset(pos, buf.size(), 0, false);
+
+  // The image-pixel module, as the reader relies on it.
+  if (!info.have_pixels) fail("MalformedFile", "{}: no PixelData (7FE0,0010)", source);
+  if (!info.have_rows || !info.have_columns || info.rows == 0 || info.columns == 0)
+    fail("MalformedFile", "{}: Rows {} x Columns {} (both must be present and positive)", source,
+         info.rows, info.columns);
+  if (info.samples_per_pixel != 1)
+    fail("UnsupportedFormat", "{}: SamplesPerPixel {} (only greyscale, 1, is supported)", source,
+         info.samples_per_pixel);
+  if (info.bits_allocated != 8 && info.bits_allocated != 16 && info.bits_allocated != 32)
+    fail("UnsupportedFormat", "{}: BitsAllocated {} (8, 16 or 32 are supported)", source,
+         info.bits_allocated);
+  if (info.bits_stored == 0) info.bits_stored = info.bits_allocated;
+  if (info.bits_stored > info.bits_allocated)
+    fail("MalformedFile", "{}: BitsStored {} exceeds BitsAllocated {}", source, info.bits_stored,
+         info.bits_allocated);
+  if (info.pixel_representation > 1)
+    fail("MalformedFile", "{}: PixelRepresentation {} (0 or 1)", source, info.pixel_representation);
+  if (info.frames < 1)
+    fail("MalformedFile", "{}: NumberOfFrames {} (must be at least 1)", source, info.frames);
+  if (info.frames > 1)
+    fail("UnsupportedFormat", "{}: multi-frame image ({} frames) not supported", source,
+         info.frames);
+  const uint64_t need = uint64_t(info.rows) * info.columns * (info.bits_allocated / 8) *
+                        info.samples_per_pixel * uint64_t(info.frames);
+  const uint64_t padded = need + (need % 2);  // element values have even length
+  if (info.pixel_length < need)
+    fail("TruncatedFile", "{}: PixelData holds {} bytes, Rows {} x Columns {} x {} bytes needs {}",
+         source, info.pixel_length, info.rows, info.columns, info.bits_allocated / 8, need);
+  if (info.pixel_length > padded)
+    fail("MalformedFile",
+         "{}: PixelData holds {} bytes, more than Rows {} x Columns {} x {} bytes = {}", source,
+         info.pixel_length, info.rows, info.columns, info.bits_allocated / 8, need);
+  info.pixel_bytes = static_cast<std::size_t>(need);
+  return info;
+}
+
+}  // namespace vpsim::io
