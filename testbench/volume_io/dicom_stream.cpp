@@ -4,6 +4,7 @@
 // every element's header and length (nested sequences included), the meta group length, the
 // transfer syntax and the image-pixel tags the reader relies on, so GDCM only reads files whose
 // structure is sound.
+#include <cmath>
 #include <cstring>
 
 #include "sim/error.h"
@@ -167,6 +168,45 @@ struct Walker {
     return pos;
   }
 
+  // Geometry and rescale strings (DS) GDCM would replace by defaults when unparsable: they
+  // must hold the right count of finite numbers; orientation not degenerate, spacing positive.
+  void check_ds(uint16_t g, uint16_t e, const std::string& raw) const {
+    const std::string text = trim(raw);
+    if (text.empty()) return;  // absent in effect: GDCM's documented defaults apply
+    const char* name = g == 0x0020
+                           ? (e == 0x0032 ? "ImagePositionPatient" : "ImageOrientationPatient")
+                       : e == 0x0030 ? "PixelSpacing"
+                       : e == 0x1052 ? "RescaleIntercept"
+                                     : "RescaleSlope";
+    const std::size_t want = g == 0x0020 ? (e == 0x0032 ? 3 : 6) : e == 0x0030 ? 2 : 1;
+    std::vector<double> v;
+    std::size_t a = 0;
+    while (true) {
+      const std::size_t b = text.find('\\', a);
+      const std::string part = trim(text.substr(a, b == std::string::npos ? b : b - a));
+      double x = 0;
+      if (!parse_double(part, x) || !std::isfinite(x))
+        fail("MalformedFile", "{}: {} {} '{}' is not a list of finite numbers", source, name,
+             tag_name(g, e), excerpt(text));
+      v.push_back(x);
+      if (b == std::string::npos) break;
+      a = b + 1;
+    }
+    if (v.size() != want)
+      fail("MalformedFile", "{}: {} '{}' has {} values, needs {}", source, name, excerpt(text),
+           v.size(), want);
+    if (e == 0x0030 && !(v[0] > 0 && v[1] > 0))
+      fail("MalformedFile", "{}: PixelSpacing '{}' (must be positive)", source, excerpt(text));
+    if (e == 0x0037) {
+      const double cx = v[1] * v[5] - v[2] * v[4], cy = v[2] * v[3] - v[0] * v[5],
+                   cz = v[0] * v[4] - v[1] * v[3];
+      if (!(std::sqrt(cx * cx + cy * cy + cz * cz) > 1e-6))
+        fail("MalformedFile",
+             "{}: ImageOrientationPatient '{}': row and column are parallel or zero", source,
+             excerpt(text));
+    }
+  }
+
   unsigned us_value(uint16_t g, uint16_t e, std::size_t pos, uint32_t len) const {
     if (len != 2)
       fail("MalformedFile", "{}: element {} has {} bytes, a US value needs 2", source,
@@ -206,9 +246,16 @@ struct Walker {
           info.frames = f;
           break;
         }
+        case 0x0030:
+        case 0x1052:
+        case 0x1053:
+          check_ds(g, e, std::string(reinterpret_cast<const char*>(buf.data()) + pos, len));
+          break;
         default:
           break;
       }
+    } else if (g == 0x0020 && (e == 0x0032 || e == 0x0037)) {
+      check_ds(g, e, std::string(reinterpret_cast<const char*>(buf.data()) + pos, len));
     } else if (g == 0x7fe0 && e == 0x0010) {
       info.have_pixels = true;
       info.pixel_length = len;

@@ -3,7 +3,9 @@
 #include <nifti1_io.h>
 #include <zlib.h>
 
+#include <array>
 #include <cmath>
+#include <cstring>
 #include <memory>
 
 #include "sim/error.h"
@@ -82,6 +84,28 @@ void check_data_present(const nifti_image& nim, const std::string& source) {
   }
 }
 
+// pixdim[1..3] as stored: niftilib replaces non-finite values by 0 and negative ones by their
+// magnitude, so they are read from the header itself (gzread reads plain files as well).
+std::array<float, 3> stored_pixdim(const std::string& source) {
+  gzFile g = gzopen(source.c_str(), "rb");
+  if (!g) fail("FileNotFound", "{}: cannot open", source);
+  unsigned char h[348];
+  const int got = gzread(g, h, sizeof h);
+  gzclose(g);
+  if (got != int(sizeof h)) fail("TruncatedFile", "{}: header shorter than 348 bytes", source);
+  int32_t size;
+  std::memcpy(&size, h, 4);
+  const bool swap = size != 348;
+  std::array<float, 3> out;
+  for (int a = 0; a < 3; ++a) {
+    uint32_t w;
+    std::memcpy(&w, h + 80 + 4 * a, 4);
+    if (swap) w = __builtin_bswap32(w);
+    std::memcpy(&out[a], &w, 4);
+  }
+  return out;
+}
+
 }  // namespace
 
 Volume load_nifti(const fs::path& file, const LoadOptions& options) {
@@ -128,6 +152,10 @@ Volume load_nifti(const fs::path& file, const LoadOptions& options) {
       fail("UnsupportedType", "{}: NIfTI datatype {} ({}) not supported", source, nim->datatype,
            nifti_datatype_string(nim->datatype));
   }
+  const std::array<float, 3> pixdim = stored_pixdim(source);
+  for (int a = 0; a < 3; ++a)
+    if (!std::isfinite(pixdim[a]))
+      fail("MalformedFile", "{}: pixdim[{}] is {} (must be finite)", source, a + 1, pixdim[a]);
   check_data_present(*nim, source);
   if (nifti_image_load(nim.get()) != 0 || !nim->data)
     fail("TruncatedFile", "{}: voxel data could not be read (truncated or corrupt)", source);
@@ -159,7 +187,7 @@ Volume load_nifti(const fs::path& file, const LoadOptions& options) {
   } else {
     dvec3 sp;
     for (int a = 0; a < 3; ++a) {
-      const double p = nim->pixdim[a + 1];
+      const double p = pixdim[a];
       if (!std::isfinite(p) || p < 0)
         fail("MalformedFile", "{}: pixdim[{}] is {} (must be positive and finite)", source, a + 1,
              p);
