@@ -503,6 +503,10 @@ TEST(VolumeIoRobust, OtherReadersHeaderNumbers) {
   expect_error("ImpossibleSize", {"-2"}, [&] { vtk("DIMENSIONS 2 -2 2\n"); });
   expect_error("MalformedFile", {"spacing y"}, [&] { vtk("DIMENSIONS 2 2 2\nSPACING 1 0 1\n"); });
   expect_error("MalformedFile", {"origin z"}, [&] { vtk("DIMENSIONS 2 2 2\nORIGIN 0 0 nan\n"); });
+  expect_error("MalformedFile", {"header line at byte 27", "100000 bytes long"}, [&] {
+    vpsim::load_volume(t.write(
+        "long.vtk", "# vtk DataFile Version 3.0\n" + std::string(100000, 't') + "\nBINARY\n"));
+  });
 
   expect_error("MalformedFile", {"'5.9'"}, [&] {
     vpsim::load_volume(t.write("h.slc", "11111\n2 2 5.9 8\n1 1 1\n1 0 0 0\n0 0 X"));

@@ -20,9 +20,15 @@ struct Cursor {
   const std::string& source;
   std::size_t pos = 0;
   bool at_end() const { return pos >= buf.size(); }
+  // Lines are at most 256 characters in the format; longer than 64 KiB is refused (a binary
+  // file without newlines would otherwise be copied whole as one line).
   std::string line() {
+    constexpr std::size_t kMaxLine = 65536;
     std::size_t e = pos;
     while (e < buf.size() && buf[e] != '\n') ++e;
+    if (e - pos > kMaxLine)
+      fail("MalformedFile", "{}: header line at byte {} is {} bytes long (at most {})", source, pos,
+           e - pos, kMaxLine);
     std::string s(reinterpret_cast<const char*>(buf.data()) + pos, e - pos);
     pos = e < buf.size() ? e + 1 : e;
     if (!s.empty() && s.back() == '\r') s.pop_back();
