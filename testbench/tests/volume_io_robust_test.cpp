@@ -82,9 +82,11 @@ std::string zlib_bytes(const std::string& data) {
 
 // ---------------------------------------------------------------- a minimal DICOM writer
 
-// One explicit-VR little-endian element; the value is padded to even length.
-std::string element(uint16_t g, uint16_t e, const char* vr, std::string value) {
+// One little-endian element, explicit VR unless `implicit`; the value is padded to even length.
+std::string element(uint16_t g, uint16_t e, const char* vr, std::string value,
+                    bool implicit = false) {
   if (value.size() % 2) value += (std::string(vr) == "UI" || std::string(vr) == "OB") ? '\0' : ' ';
+  if (implicit) return le16(g) + le16(e) + le32(uint32_t(value.size())) + value;
   const std::string v(vr);
   const bool lng = v == "OB" || v == "OW" || v == "SQ" || v == "UN" || v == "UT";
   std::string s = le16(g) + le16(e) + v;
@@ -103,7 +105,8 @@ struct SliceSpec {
   long long pixel_bytes = -1;  // -1 = rows x cols x bits/8 x spp
   std::string iop = "1\\0\\0\\0\\1\\0";
   std::string spacing = "1\\1";
-  std::string extra;  // elements inserted before PixelData (tags 0028,xxxx < ...)
+  std::string extra;      // elements inserted before PixelData (tags 0028,xxxx < ...)
+  bool implicit = false;  // data set in implicit VR (give ts "1.2.840.10008.1.2" too)
 };
 
 // A CT slice holding value = (x + y + z index) for uint16 pixels.
@@ -116,21 +119,22 @@ std::string dicom_slice(const SliceSpec& s) {
   std::string out(128, '\0');
   out += "DICM";
   out += element(0x0002, 0x0000, "UL", le32(uint32_t(meta.size()))) + meta;
-  out += element(0x0008, 0x0016, "UI", sop) + element(0x0008, 0x0018, "UI", inst) +
-         element(0x0008, 0x0060, "CS", "CT") + element(0x0020, 0x000d, "UI", "1.2.3.4") +
-         element(0x0020, 0x000e, "UI", s.series) +
-         element(0x0020, 0x0032, "DS", "0\\0\\" + std::to_string(int(s.z))) +
-         element(0x0020, 0x0037, "DS", s.iop) +
-         element(0x0028, 0x0002, "US", le16(uint16_t(s.spp))) +
-         element(0x0028, 0x0004, "CS", "MONOCHROME2");
-  if (!s.frames.empty()) out += element(0x0028, 0x0008, "IS", s.frames);
-  out += element(0x0028, 0x0010, "US", le16(uint16_t(s.rows))) +
-         element(0x0028, 0x0011, "US", le16(uint16_t(s.cols))) +
-         element(0x0028, 0x0030, "DS", s.spacing) +
-         element(0x0028, 0x0100, "US", le16(uint16_t(s.bits))) +
-         element(0x0028, 0x0101, "US", le16(uint16_t(s.bits))) +
-         element(0x0028, 0x0102, "US", le16(uint16_t(s.bits - 1))) +
-         element(0x0028, 0x0103, "US", le16(0)) + s.extra;
+  auto el = [&](uint16_t g, uint16_t e, const char* vr, const std::string& value) {
+    return element(g, e, vr, value, s.implicit);
+  };
+  out += el(0x0008, 0x0016, "UI", sop) + el(0x0008, 0x0018, "UI", inst) +
+         el(0x0008, 0x0060, "CS", "CT") + el(0x0020, 0x000d, "UI", "1.2.3.4") +
+         el(0x0020, 0x000e, "UI", s.series) +
+         el(0x0020, 0x0032, "DS", "0\\0\\" + std::to_string(int(s.z))) +
+         el(0x0020, 0x0037, "DS", s.iop) + el(0x0028, 0x0002, "US", le16(uint16_t(s.spp))) +
+         el(0x0028, 0x0004, "CS", "MONOCHROME2");
+  if (!s.frames.empty()) out += el(0x0028, 0x0008, "IS", s.frames);
+  out += el(0x0028, 0x0010, "US", le16(uint16_t(s.rows))) +
+         el(0x0028, 0x0011, "US", le16(uint16_t(s.cols))) + el(0x0028, 0x0030, "DS", s.spacing) +
+         el(0x0028, 0x0100, "US", le16(uint16_t(s.bits))) +
+         el(0x0028, 0x0101, "US", le16(uint16_t(s.bits))) +
+         el(0x0028, 0x0102, "US", le16(uint16_t(s.bits - 1))) + el(0x0028, 0x0103, "US", le16(0)) +
+         s.extra;
   const std::size_t n = s.pixel_bytes >= 0 ? std::size_t(s.pixel_bytes)
                                            : std::size_t(s.rows) * s.cols * (s.bits / 8) * s.spp;
   std::string pixels(n, '\0');
@@ -140,7 +144,7 @@ std::string dicom_slice(const SliceSpec& s) {
     pixels[i] = char(v & 0xff);
     pixels[i + 1] = char(v >> 8);
   }
-  return out + element(0x7fe0, 0x0010, "OW", pixels);
+  return out + el(0x7fe0, 0x0010, "OW", pixels);
 }
 
 std::size_t find_bytes(const std::string& hay, const std::string& needle) {
@@ -307,6 +311,28 @@ TEST(VolumeIoRobust, DicomSequences) {
             le16(0xe000) + le32(400) + std::string(8, '\0');
   expect_error("TruncatedFile", {"sequence item", "claims 400 bytes"},
                [&] { vpsim::load_volume(t.write("item.dcm", dicom_slice(s))); });
+}
+
+TEST(VolumeIoRobust, DicomImplicitVr) {
+  TempDir t;
+  SliceSpec s;
+  s.implicit = true;
+  s.ts = "1.2.840.10008.1.2";
+  // A defined-length sequence (no VR to say so) holding one item is walked and read.
+  const std::string inner = element(0x0028, 0x3002, "US", le16(256) + le16(0) + le16(8), true);
+  const std::string item = le16(0xfffe) + le16(0xe000) + le32(uint32_t(inner.size())) + inner;
+  s.extra = le16(0x0028) + le16(0x3010) + le32(uint32_t(item.size())) + item;
+  EXPECT_EQ(vpsim::load_volume(t.write("ok.dcm", dicom_slice(s))).words[33], 2);
+  // The item claims more than its sequence holds.
+  std::string bad = dicom_slice(s);
+  bad.replace(find_bytes(bad, item.substr(0, 4)) + 4, 4, le32(4000));
+  expect_error("TruncatedFile", {"sequence item", "claims 4000 bytes"},
+               [&] { vpsim::load_volume(t.write("bad.dcm", bad)); });
+  // Half the PixelData, implicit VR.
+  const std::string full = dicom_slice(s);
+  const std::size_t px = find_bytes(full, le16(0x7fe0) + le16(0x0010)) + 8;
+  expect_error("TruncatedFile", {"(7FE0,0010)", "claims 2048 bytes, 1024 remain"},
+               [&] { vpsim::load_volume(t.write("half.dcm", full.substr(0, px + 1024))); });
 }
 
 // ---------------------------------------------------------------- item 3: claims vs file

@@ -117,7 +117,12 @@ struct Walker {
              "{}: PixelData is encapsulated (undefined length) under an uncompressed transfer "
              "syntax",
              source);
-      const bool sq = vr == "SQ" || (!explicit_vr && len == kUndefined);
+      // Implicit VR has no VR to say "sequence": an undefined length, or a value opening with
+      // an item tag (as GDCM guesses too), is walked as one.
+      const bool sq = vr == "SQ" ||
+                      (!explicit_vr && (len == kUndefined || (len >= 8 && len <= end - pos &&
+                                                              u16(pos, big_endian) == 0xfffe &&
+                                                              u16(pos + 2, big_endian) == 0xe000)));
       if (len == kUndefined) {
         if (!sq)
           fail("UnsupportedFormat",
