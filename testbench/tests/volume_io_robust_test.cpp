@@ -557,10 +557,10 @@ TEST(VolumeIoRobust, OtherReadersHeaderNumbers) {
   expect_error("MalformedFile", {"Origin y"}, [&] { vti("0 1 0 1 0 1", "0 inf 0"); });
 }
 
-TEST(VolumeIoRobust, NiftiPixdim) {
+TEST(VolumeIoRobust, NiftiHeaderNumbers) {
   TempDir t;
   // A 2x2x2 uint8 NIfTI-1 without sform/qform: spacing comes from pixdim.
-  auto nii = [&](float pz) {
+  auto nii = [&](float pz, float vox_offset = 352.0f) {
     std::string h(352, '\0');
     auto put = [&](std::size_t at, auto v) { std::memcpy(&h[at], &v, sizeof v); };
     put(0, int32_t(348));
@@ -570,7 +570,7 @@ TEST(VolumeIoRobust, NiftiPixdim) {
     put(72, int16_t(8));
     const float pixdim[8] = {1, 1, 1, pz, 1, 1, 1, 1};
     std::memcpy(&h[76], pixdim, sizeof pixdim);
-    put(108, 352.0f);
+    put(108, vox_offset);
     h[123] = 2;
     std::memcpy(&h[344], "n+1\0", 4);
     return vpsim::load_volume(t.write("p.nii", h + std::string(8, '\1')));
@@ -578,6 +578,8 @@ TEST(VolumeIoRobust, NiftiPixdim) {
   EXPECT_DOUBLE_EQ(nii(2.0f).spacing.z, 2.0);
   expect_error("MalformedFile", {"pixdim[3]", "-2"}, [&] { nii(-2.0f); });
   expect_error("MalformedFile", {"pixdim[3]"}, [&] { nii(NAN); });
+  // niftilib would size extension buffers from this offset: refused against the file size.
+  expect_error("MalformedFile", {"vox_offset 1000000000", "360-byte file"}, [&] { nii(1, 1e9f); });
 }
 
 TEST(VolumeIoRobust, NotARegularFile) {

@@ -84,9 +84,16 @@ void check_data_present(const nifti_image& nim, const std::string& source) {
   }
 }
 
-// pixdim[1..3] as stored: niftilib replaces non-finite values by 0 and negative ones by their
-// magnitude, so they are read from the header itself (gzread reads plain files as well).
-std::array<float, 3> stored_pixdim(const std::string& source) {
+// Fields read from the header as stored, before niftilib: it replaces non-finite pixdims by 0
+// and negative ones by their magnitude, and sizes its extension buffers from vox_offset
+// (gzread reads plain files as well).
+struct StoredHeader {
+  std::array<float, 3> pixdim{};
+  float vox_offset = 0;
+  bool single_file = false;  // magic "n+1": data (and extensions) in this file
+};
+
+StoredHeader stored_header(const std::string& source) {
   gzFile g = gzopen(source.c_str(), "rb");
   if (!g) fail("FileNotFound", "{}: cannot open", source);
   unsigned char h[348];
@@ -96,13 +103,18 @@ std::array<float, 3> stored_pixdim(const std::string& source) {
   int32_t size;
   std::memcpy(&size, h, 4);
   const bool swap = size != 348;
-  std::array<float, 3> out;
-  for (int a = 0; a < 3; ++a) {
+  auto f32 = [&](std::size_t at) {
     uint32_t w;
-    std::memcpy(&w, h + 80 + 4 * a, 4);
+    std::memcpy(&w, h + at, 4);
     if (swap) w = __builtin_bswap32(w);
-    std::memcpy(&out[a], &w, 4);
-  }
+    float f;
+    std::memcpy(&f, &w, 4);
+    return f;
+  };
+  StoredHeader out;
+  for (int a = 0; a < 3; ++a) out.pixdim[a] = f32(80 + 4 * a);
+  out.vox_offset = f32(108);
+  out.single_file = std::memcmp(h + 344, "n+1", 4) == 0;
   return out;
 }
 
@@ -112,6 +124,24 @@ Volume load_nifti(const fs::path& file, const LoadOptions& options) {
   const std::string source = file.string();
   std::error_code ec;
   if (!fs::exists(file, ec)) fail("FileNotFound", "{}: no such file", source);
+  const StoredHeader stored = stored_header(source);
+  const std::array<float, 3>& pixdim = stored.pixdim;
+  if (stored.single_file) {
+    // The data starts at vox_offset inside this file: an offset the file cannot reach is
+    // refused before niftilib sizes its extension buffers from it.
+    std::error_code fec;
+    const auto fsize = fs::file_size(file, fec);
+    const std::string low = lower(source);
+    const bool gz = low.size() > 3 && low.compare(low.size() - 3, 3, ".gz") == 0;
+    const double reach = fec ? 0.0 : double(gz ? max_inflated_size(fsize) : fsize);
+    if (!std::isfinite(stored.vox_offset) || stored.vox_offset < 0 ||
+        double(stored.vox_offset) > reach)
+      fail("MalformedFile", "{}: vox_offset {} is outside the {}-byte file{}", source,
+           stored.vox_offset, fsize, gz ? " (inflated at most 1032:1)" : "");
+  }
+  for (int a = 0; a < 3; ++a)
+    if (!std::isfinite(pixdim[a]))
+      fail("MalformedFile", "{}: pixdim[{}] is {} (must be finite)", source, a + 1, pixdim[a]);
   nifti_set_debug_level(0);
   std::unique_ptr<nifti_image, void (*)(nifti_image*)> nim(nifti_image_read(source.c_str(), 0),
                                                            nifti_image_free);
@@ -152,10 +182,6 @@ Volume load_nifti(const fs::path& file, const LoadOptions& options) {
       fail("UnsupportedType", "{}: NIfTI datatype {} ({}) not supported", source, nim->datatype,
            nifti_datatype_string(nim->datatype));
   }
-  const std::array<float, 3> pixdim = stored_pixdim(source);
-  for (int a = 0; a < 3; ++a)
-    if (!std::isfinite(pixdim[a]))
-      fail("MalformedFile", "{}: pixdim[{}] is {} (must be finite)", source, a + 1, pixdim[a]);
   check_data_present(*nim, source);
   if (nifti_image_load(nim.get()) != 0 || !nim->data)
     fail("TruncatedFile", "{}: voxel data could not be read (truncated or corrupt)", source);
