@@ -222,8 +222,9 @@ Volume load_dicom_series(const fs::path& dir_or_file, const LoadOptions& options
   std::vector<uint8_t> data(n * scalar_size(type));
   for (std::size_t k = 0; k < nz; ++k) {
     if (slices[k].pixels.size() != slice_bytes)
-      fail("TruncatedFile", "{}: {} pixel bytes, need {}", slices[k].file.string(),
-           slices[k].pixels.size(), slice_bytes);
+      fail(slices[k].pixels.size() < slice_bytes ? "TruncatedFile" : "MalformedFile",
+           "{}: {} pixel bytes, need {}", slices[k].file.string(), slices[k].pixels.size(),
+           slice_bytes);
     std::memcpy(data.data() + k * slice_bytes, slices[k].pixels.data(), slice_bytes);
     std::vector<char>().swap(slices[k].pixels);
   }
