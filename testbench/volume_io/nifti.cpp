@@ -3,7 +3,9 @@
 #include <nifti1_io.h>
 #include <zlib.h>
 
+#include <array>
 #include <cmath>
+#include <cstring>
 #include <memory>
 
 #include "sim/error.h"
@@ -48,15 +50,23 @@ dmat4 uniform_scale(double k) {
 // holds the whole voxel block first.
 void check_data_present(const nifti_image& nim, const std::string& source) {
   const std::string iname = nim.iname ? nim.iname : source;
-  const std::size_t need = static_cast<std::size_t>(nim.iname_offset) + nim.nvox * nim.nbyper;
+  if (nim.iname_offset < 0)
+    fail("MalformedFile", "{}: vox_offset {} is negative", source, nim.iname_offset);
+  if (nim.nbyper <= 0 || nim.nvox == 0)
+    fail("MalformedFile", "{}: {} voxels of {} bytes", source, nim.nvox, nim.nbyper);
+  const std::size_t need =
+      static_cast<std::size_t>(nim.iname_offset) +
+      static_cast<std::size_t>(nim.nvox) * static_cast<std::size_t>(nim.nbyper);
   const std::string low = lower(iname);
   if (low.size() > 3 && low.compare(low.size() - 3, 3, ".gz") == 0) {
     gzFile g = gzopen(iname.c_str(), "rb");
     if (!g) fail("FileNotFound", "{}: cannot open", iname);
     std::vector<char> chunk(1 << 20);
     std::size_t total = 0;
-    int got;
-    while ((got = gzread(g, chunk.data(), static_cast<unsigned>(chunk.size()))) > 0) total += got;
+    int got = 0;
+    // Stops once `need` bytes are there: a gzip bomb after the voxels is not inflated.
+    while (total < need && (got = gzread(g, chunk.data(), static_cast<unsigned>(chunk.size()))) > 0)
+      total += static_cast<std::size_t>(got);
     int err = Z_OK;
     const char* m = gzerror(g, &err);
     const std::string msg = m ? m : "error";  // owned by g: copy before closing
@@ -74,12 +84,64 @@ void check_data_present(const nifti_image& nim, const std::string& source) {
   }
 }
 
+// Fields read from the header as stored, before niftilib: it replaces non-finite pixdims by 0
+// and negative ones by their magnitude, and sizes its extension buffers from vox_offset
+// (gzread reads plain files as well).
+struct StoredHeader {
+  std::array<float, 3> pixdim{};
+  float vox_offset = 0;
+  bool single_file = false;  // magic "n+1": data (and extensions) in this file
+};
+
+StoredHeader stored_header(const std::string& source) {
+  gzFile g = gzopen(source.c_str(), "rb");
+  if (!g) fail("FileNotFound", "{}: cannot open", source);
+  unsigned char h[348];
+  const int got = gzread(g, h, sizeof h);
+  gzclose(g);
+  if (got != int(sizeof h)) fail("TruncatedFile", "{}: header shorter than 348 bytes", source);
+  int32_t size;
+  std::memcpy(&size, h, 4);
+  const bool swap = size != 348;
+  auto f32 = [&](std::size_t at) {
+    uint32_t w;
+    std::memcpy(&w, h + at, 4);
+    if (swap) w = __builtin_bswap32(w);
+    float f;
+    std::memcpy(&f, &w, 4);
+    return f;
+  };
+  StoredHeader out;
+  for (int a = 0; a < 3; ++a) out.pixdim[a] = f32(80 + 4 * a);
+  out.vox_offset = f32(108);
+  out.single_file = std::memcmp(h + 344, "n+1", 4) == 0;
+  return out;
+}
+
 }  // namespace
 
 Volume load_nifti(const fs::path& file, const LoadOptions& options) {
   const std::string source = file.string();
   std::error_code ec;
   if (!fs::exists(file, ec)) fail("FileNotFound", "{}: no such file", source);
+  const StoredHeader stored = stored_header(source);
+  const std::array<float, 3>& pixdim = stored.pixdim;
+  if (stored.single_file) {
+    // The data starts at vox_offset inside this file: an offset the file cannot reach is
+    // refused before niftilib sizes its extension buffers from it.
+    std::error_code fec;
+    const auto fsize = fs::file_size(file, fec);
+    const std::string low = lower(source);
+    const bool gz = low.size() > 3 && low.compare(low.size() - 3, 3, ".gz") == 0;
+    const double reach = fec ? 0.0 : double(gz ? max_inflated_size(fsize) : fsize);
+    if (!std::isfinite(stored.vox_offset) || stored.vox_offset < 0 ||
+        double(stored.vox_offset) > reach)
+      fail("MalformedFile", "{}: vox_offset {} is outside the {}-byte file{}", source,
+           stored.vox_offset, fsize, gz ? " (inflated at most 1032:1)" : "");
+  }
+  for (int a = 0; a < 3; ++a)
+    if (!std::isfinite(pixdim[a]))
+      fail("MalformedFile", "{}: pixdim[{}] is {} (must be finite)", source, a + 1, pixdim[a]);
   nifti_set_debug_level(0);
   std::unique_ptr<nifti_image, void (*)(nifti_image*)> nim(nifti_image_read(source.c_str(), 0),
                                                            nifti_image_free);
@@ -150,7 +212,14 @@ Volume load_nifti(const fs::path& file, const LoadOptions& options) {
                                   xform_name(nim->qform_code)));
   } else {
     dvec3 sp;
-    for (int a = 0; a < 3; ++a) sp[a] = nim->pixdim[a + 1] > 0 ? nim->pixdim[a + 1] : 1.0;
+    for (int a = 0; a < 3; ++a) {
+      const double p = pixdim[a];
+      if (!std::isfinite(p) || p < 0)
+        fail("MalformedFile", "{}: pixdim[{}] is {} (must be positive and finite)", source, a + 1,
+             p);
+      if (p == 0) v.notes.push_back(fmt::format("pixdim[{}] is 0: spacing 1 assumed", a + 1));
+      sp[a] = p > 0 ? p : 1.0;
+    }
     v.correction = make_correction({sp.x, 0, 0}, {0, sp.y, 0}, {0, 0, sp.z}, {0, 0, 0});
     v.notes.push_back("no sform or qform: voxel -> object from pixdim only");
   }
