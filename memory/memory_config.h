@@ -20,6 +20,9 @@ struct MemoryConfig {
   int burst_length = 8;
   std::string address_map = default_address_map();
   ControllerConfig controller;
+  // Refuse a refresh interval that leaves no time for a request (check_refresh_interval);
+  // not a parameter: tests turn it off to reach the deadlock detectors.
+  bool refuse_starved_refresh = true;
 
   // Reads memory.* from `p` (already scoped to "memory").
   static MemoryConfig from_params(const Params& p);

@@ -15,6 +15,8 @@ MemorySystem::MemorySystem(const MemoryConfig& cfg)
       map_(make_address_map(cfg.address_map, cfg.geometry())),
       total_bytes_(map_->geometry().total_bytes()),
       burst_mask_(map_->geometry().burst_bytes() - 1) {
+  if (cfg.controller.refresh && cfg.refuse_starved_refresh)
+    check_refresh_interval(cfg.part, cfg.burst_length);
   for (int c = 0; c < cfg.channels; ++c)
     ctrl_.push_back(std::make_unique<DdrController>(c, cfg.part, cfg.burst_length, cfg.controller));
   rescan_next();
@@ -95,6 +97,7 @@ bool MemorySystem::admit(std::uint64_t addr, bool write, Cycle now, const std::u
 
 bool MemorySystem::tick(Cycle t) {
   bool progress = false;
+  served_last_ = false;
   if (vcd_) {
     vcd_flush(t);
     if (t < next_) return false;
@@ -106,6 +109,7 @@ bool MemorySystem::tick(Cycle t) {
       next_ = std::min(next_, c.next_event());
       if (!issued) continue;
       queued_ -= c.served() - served;
+      served_last_ |= c.served() != served;
       progress = true;
       const auto& last = c.last_command();
       VcdChannel& v = vcd_sig_[i];
@@ -127,6 +131,7 @@ bool MemorySystem::tick(Cycle t) {
       if (c->tick(t)) {
         progress = true;
         queued_ -= c->served() - served;
+        served_last_ |= c->served() != served;
       }
     }
     next_ = std::min(next_, c->next_event());
@@ -167,7 +172,7 @@ Cycle MemorySystem::drain(Cycle now) {
   for (Cycle t = now; busy();) {
     bool p = tick(t);
     if (p) last = t + 1;
-    dd.observe(p, clock_.time_of(t));
+    dd.observe(served_last_, clock_.time_of(t));
     t = next_event(t + 1);
     if (t == kNever && busy())
       fail("Deadlock", "memory has queued requests and no event\n{}", dd.report(0));

@@ -63,7 +63,13 @@ class MemorySystem final : public Clocked {
     return !ctrl_[static_cast<std::size_t>(map_->channel_of(addr))]->full();
   }
 
+  // True when a command issued (refresh, activate, precharge or column command).
   bool tick(Cycle t) override;
+  // Progress for a deadlock detector: the last tick served a request (issued its column
+  // command). Refresh, activate and precharge commands alone are not progress: a memory
+  // whose refreshes leave no time for a request issues them forever (docs/memory.md).
+  bool advanced(bool) const override { return served_last_; }
+  bool served_last_tick() const { return served_last_; }
   Cycle next_event(Cycle now) const override;
   bool busy() const override { return queued_ != 0; }
   void describe(std::ostream& os) const override;
@@ -110,6 +116,7 @@ class MemorySystem final : public Clocked {
   void rescan_next();
   Cycle next_ = kNever;
   std::size_t queued_ = 0;
+  bool served_last_ = false;  // the last tick served a request
   struct VcdChannel {
     int queue, cmd, bank, row;
     Cycle pulse = kNever;

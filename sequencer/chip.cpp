@@ -179,6 +179,7 @@ FrameReport Chip::run(const VcdOptions& vcd, const std::function<void(int, int)>
   driver.add(mem_.get(), &mem_->clock());
   // The driver starts at time 0; the chip's first event is its start cycle.
   driver.run();
+  longest_idle_ = std::max(dd_.longest_idle(), driver.detector().longest_idle());
 
   const Tick end_ps = std::max(core_.time_of(done_cycle_), last_data_ps_);
   const Cycle end_cycle = core_.cycle_at_or_after(end_ps);

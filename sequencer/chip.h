@@ -71,6 +71,9 @@ class Chip final : public Clocked {
   // Runs the frame to its end. `progress(done, total)` after each section.
   FrameReport run(const VcdOptions& vcd = {},
                   const std::function<void(int, int)>& progress = nullptr);
+  // The longest stretch of driver steps (or chip ticks) without progress while work was
+  // outstanding, over the last run(): what deadlock_limit must exceed (docs/cycle-model.md).
+  std::uint64_t longest_idle_steps() const { return longest_idle_; }
 
   // The image as the host reads it back from board memory after the frame.
   ChipImage image() const { return host_->read_image(setup_.cfg.depth_bits); }
@@ -145,6 +148,7 @@ class Chip final : public Clocked {
   StatsRegistry stats_;
   StatsSnapshot start_, frame_;
   std::uint64_t cycles_ = 0, frame_ps_ = 0, positions_ = 0;
+  std::uint64_t longest_idle_ = 0;
   // VCD.
   VcdOptions vcd_;
   std::vector<int> sig_valid_, sig_stall_;  // per pipeline: sample entered / input held

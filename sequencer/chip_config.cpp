@@ -1,5 +1,7 @@
 #include "sequencer/chip_config.h"
 
+#include <cmath>
+
 #include <fmt/format.h>
 
 #include "sim/error.h"
@@ -105,7 +107,32 @@ ChipConfig ChipConfig::from_params(const Params& p) {
                 "their ray unchanged (skip), or compute every stage (compute); images, cycles "
                 "and counters are the same"}) == "skip";
   c.memory = memory::MemoryConfig::from_params(p.scope("memory"));
+  if (c.deadlock_limit < c.min_deadlock_limit())
+    fail("BadParam",
+         "deadlock_limit = {} is below {} steps, the longest stretch a healthy frame of this "
+         "configuration can go without progress (docs/cycle-model.md, Deadlock limit)",
+         c.deadlock_limit, c.min_deadlock_limit());
   return c;
+}
+
+std::uint64_t ChipConfig::min_deadlock_limit() const {
+  // Memory clocks between two served requests while requests are queued: a row miss that
+  // cannot finish before a refresh is due, then the refresh chain (each at most the refresh
+  // bound of docs/memory.md), then the read data's CAS latency and burst.
+  const memory::DdrPart& d = memory.part;
+  const int bound = memory::min_refresh_interval(d, memory.burst_length);
+  const double mem_clocks = 2.0 * bound + (d.cl_half + 1) / 2 + memory.burst_length / 2;
+  // Core cycles of the longest chain after data arrives: every pipeline stage, plus one cycle
+  // per hand-off between the voxel stepper, z-interpolator, sample stepper and pixel writer
+  // and the slice-buffer swap (8).
+  const StageLatency& l = latency;
+  const double core_cycles = l.gradient + l.interpolation + l.classification +
+                             l.opacity_correction + l.shading + l.filters + l.compositing + 8;
+  const double core_ps = 1e6 / core_mhz;
+  const double window = mem_clocks * double(d.tck_ps) + core_cycles * core_ps;
+  // A driver step is an edge of either domain; at most this many fall in the window.
+  return static_cast<std::uint64_t>(std::ceil(window / core_ps) +
+                                    std::ceil(window / double(d.tck_ps)) + 2);
 }
 
 ChipConfig ChipConfig::load(const std::string& path, const std::vector<std::string>& overrides) {

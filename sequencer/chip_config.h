@@ -106,6 +106,10 @@ struct ChipConfig {
 
   // Reads every key from `p` (the whole configuration; memory.* from its "memory" scope).
   static ChipConfig from_params(const Params& p);
+  // The smallest deadlock_limit a healthy frame of this configuration never reaches: the
+  // driver steps in the longest legitimate stretch without progress (docs/cycle-model.md,
+  // Deadlock limit). from_params() refuses a smaller deadlock_limit.
+  std::uint64_t min_deadlock_limit() const;
   // Reads a YAML file (empty path = all defaults) plus key=value overrides, refusing unknown
   // keys.
   static ChipConfig load(const std::string& path, const std::vector<std::string>& overrides = {});

@@ -34,6 +34,10 @@ class Clocked {
   virtual bool busy() const = 0;
   // Human-readable state of every queue, for deadlock reports.
   virtual void describe(std::ostream& os) const = 0;
+  // Whether the last tick, which returned `ticked`, moved work forward — what the deadlock
+  // detector counts. By default the same as tick()'s answer; a unit whose ticks can change
+  // state without finishing any work (a memory issuing only refresh commands) overrides it.
+  virtual bool advanced(bool ticked) const { return ticked; }
 };
 
 class DeadlockDetector {
@@ -52,7 +56,8 @@ class DeadlockDetector {
       idle_steps_ = 0;
       return;
     }
-    if (++idle_steps_ >= limit_) fail("Deadlock", "{}", report(now));
+    longest_ = std::max(longest_, ++idle_steps_);
+    if (idle_steps_ >= limit_) fail("Deadlock", "{}", report(now));
   }
   std::string report(Tick now) const {
     std::ostringstream os;
@@ -64,10 +69,13 @@ class DeadlockDetector {
     return os.str();
   }
   std::uint64_t idle_steps() const { return idle_steps_; }
+  // The longest run of steps without progress while some unit was busy, so far.
+  std::uint64_t longest_idle() const { return longest_; }
 
  private:
   std::uint64_t limit_;
   std::uint64_t idle_steps_ = 0;
+  std::uint64_t longest_ = 0;
   std::vector<const Clocked*> units_;
 };
 
@@ -109,7 +117,7 @@ class ClockedDriver {
         e.seek(now_);
         if (e.edge_time != now_) continue;  // now_ is not an edge of this domain
         const Cycle c = e.edge_cycle;
-        if (e.unit->next_event(c) <= c) progress |= e.unit->tick(c);
+        if (e.unit->next_event(c) <= c) progress |= e.unit->advanced(e.unit->tick(c));
         e.seek(now_ + 1);
       }
       detector_.observe(progress, now_);

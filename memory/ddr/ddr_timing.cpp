@@ -115,4 +115,20 @@ std::vector<TimingConstraint> build_constraints(const DdrPart& p, int bl) {
   return v;
 }
 
+int min_refresh_interval(const DdrPart& p, int bl) {
+  const int wr_pre = p.wl + bl / 2 + p.twr;
+  return std::max(p.trfc, p.trc) + p.trcd + std::max(p.tras, wr_pre) + p.trp;
+}
+
+void check_refresh_interval(const DdrPart& p, int bl) {
+  const int need = min_refresh_interval(p, bl);
+  if (p.trefi >= need) return;
+  fail("BadTiming",
+       "memory.timing.tREFI = {} clocks leaves no time to serve a request between refreshes "
+       "({}, BL{}): it must be at least max(tRFC, tRC) + tRCD + max(tRAS, WL + BL/2 + tWR) + tRP "
+       "= max({}, {}) + {} + max({}, {} + {} + {}) + {} = {} clocks (docs/memory.md, Refresh "
+       "bound), or turn refresh off (memory.refresh=false)",
+       p.trefi, p.name, bl, p.trfc, p.trc, p.trcd, p.tras, p.wl, bl / 2, p.twr, p.trp, need);
+}
+
 }  // namespace vpsim::memory

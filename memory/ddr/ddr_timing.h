@@ -59,4 +59,12 @@ struct TimingConstraint {
 
 std::vector<TimingConstraint> build_constraints(const DdrPart& part, int burst_length);
 
+// The shortest AUTO REFRESH interval that still serves a request between two refreshes, in
+// clocks: max(tRFC, tRC) + tRCD + max(tRAS, WL + BL/2 + tWR) + tRP (docs/memory.md, "Refresh
+// bound", derives it from the table above).
+int min_refresh_interval(const DdrPart& part, int burst_length);
+// Fails with BadTiming when refresh is on and part.trefi is below min_refresh_interval():
+// such a memory would issue refresh commands forever and never serve a request.
+void check_refresh_interval(const DdrPart& part, int burst_length);
+
 }  // namespace vpsim::memory

@@ -30,7 +30,9 @@ StreamResult run_stream(MemorySystem& mem, Pattern& pattern, Cycle start,
       sent = true;
       have = next();
     }
-    bool progress = mem.tick(t) || sent;
+    // Progress is a request accepted or served; refresh commands alone are not.
+    mem.tick(t);
+    const bool progress = mem.served_last_tick() || sent;
     dd.observe(progress, mem.clock().time_of(t));
     // A slot freed this cycle lets the waiting head in at the next one.
     Cycle nt = have && mem.can_accept(addr) ? t + 1 : mem.next_event(t + 1);

@@ -9,6 +9,9 @@
 #include <cmath>
 #include <cstdio>
 
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
 #include "sequencer/chip.h"
 #include "sim/error.h"
 #include "testbench/cycle/cycle.h"
@@ -322,3 +325,47 @@ TEST(CycleTiming, UnknownHardwareKeyIsRefused) {
 
 }  // namespace
 }  // namespace vpsim
+
+// deadlock_limit's floor is the longest legitimate stretch without progress
+// (docs/cycle-model.md, Deadlock limit): healthy frames stay below it, a frame at exactly the
+// floor completes, and a smaller limit is refused naming the floor.
+TEST(CycleTiming, DeadlockLimitFloorIsDerivedAndEnforced) {
+  const ChipConfig dc = config();
+  const std::uint64_t floor = dc.min_deadlock_limit();
+  EXPECT_EQ(floor, 182u);  // DDR-266-75E, BL8, 250 MHz (the doc's worked figure)
+  for (const auto& extra :
+       std::vector<std::vector<std::string>>{{},
+                                             {"memory.part=DDR-333-6T"},
+                                             {"memory.channels=4", "pipelines=8"},
+                                             {"core_mhz=100"}}) {
+    ChipConfig cfg = config(extra);
+    const std::uint64_t f = cfg.min_deadlock_limit();
+    cfg = config([&] {
+      auto o = extra;
+      o.push_back(fmt::format("deadlock_limit={}", f));
+      return o;
+    }());
+    std::vector<Scene> scenes{scene_with({"camera.image=[64,64]"})};
+    if (extra.empty()) scenes.push_back(memory_bound_scene());
+    for (const Scene& s : scenes) {
+      std::unique_ptr<Chip> chip;
+      EXPECT_NO_THROW(run(s, cfg, &chip)) << fmt::format("{}", fmt::join(extra, " "));
+      if (chip) {
+        EXPECT_LT(chip->longest_idle_steps(), f);
+        EXPECT_GT(chip->longest_idle_steps(), 0u);
+      }
+    }
+    try {
+      config([&] {
+        auto o = extra;
+        o.push_back(fmt::format("deadlock_limit={}", f - 1));
+        return o;
+      }());
+      ADD_FAILURE() << "deadlock_limit below the floor accepted";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), "BadParam");
+      EXPECT_NE(std::string(e.what()).find(fmt::format("below {} steps", f)), std::string::npos)
+          << e.what();
+    }
+  }
+}
