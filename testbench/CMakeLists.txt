@@ -55,3 +55,6 @@ add_subdirectory(tests)
 # End-to-end checks of the executable.
 add_test(NAME cli_smoke COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli_smoke.sh
                                 $<TARGET_FILE:vpsim> ${VPSIM_SOURCE_ROOT})
+# Every refusal is "vpsim: error [Code]: message" with exit status 2 (inputs made by the test).
+add_test(NAME cli_errors COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli_errors.sh
+                                 $<TARGET_FILE:vpsim> ${VPSIM_SOURCE_ROOT})

@@ -1,8 +1,11 @@
 // `vpsim info` and `vpsim compare`.
 #include <fmt/format.h>
 
+#include <cmath>
 #include <filesystem>
+#include <utility>
 
+#include "sim/error.h"
 #include "testbench/cli/commands.h"
 #include "testbench/image_io/image_io.h"
 #include "testbench/volume_io/volume_io.h"
@@ -19,6 +22,12 @@ int run_info(const InfoArgs& args) {
 }
 
 int run_compare(const CompareArgs& args) {
+  // Non-negative (and not NaN): a negative bound would fail or pass every image.
+  for (auto [name, v] : {std::pair{"--tolerance", args.tolerance},
+                         {"--pixel-threshold", args.pixel_threshold},
+                         {"--gain", args.gain}})
+    if (!(v >= 0.0) || !std::isfinite(v))
+      fail("BadValue", "{} {} must be a finite number >= 0", name, v);
   const Image a = read_exr(args.a);
   const Image b = read_exr(args.b);
   const CompareResult r = compare_images(a, b, args.pixel_threshold);

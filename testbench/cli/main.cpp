@@ -10,12 +10,28 @@
 #include <fmt/format.h>
 #include <CLI/CLI.hpp>
 
+#include <cstdint>
 #include <cstdio>
 #include <iostream>
+#include <new>
 
 #include "sim/error.h"
+#include "sim/printable.h"
 #include "testbench/cli/commands.h"
 #include "testbench/membench/mem_bench.h"
+
+namespace {
+
+// Every refusal ends in one line of this form (messages may hold a deadlock report's lines)
+// and exit status 2. Bytes from an input are never printed raw.
+int refuse(const std::string& code, const std::string& message) {
+  std::fflush(stdout);
+  fmt::print(stderr, "vpsim: error [{}]: {}\n", code,
+             vpsim::printable(message, 1 << 20, /*keep_lines=*/true));
+  return 2;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   using namespace vpsim;
@@ -59,9 +75,13 @@ int main(int argc, char** argv) {
       ->default_val("seq");
   mem_bench->add_option("-c,--config", mb_config, "Hardware configuration YAML (memory: section)");
   mem_bench->add_option("-p,--param", mb_opt.overrides, "Override memory.key=value");
-  mem_bench->add_option("--repeats", mb_opt.repeats, "Runs for the host-speed median")
+  mem_bench->add_option("--repeats", mb_opt.repeats, "Runs for the host-speed median (1..1000)")
+      ->check(CLI::Range(1, 1000))
       ->default_val(5);
-  mem_bench->add_option("--requests", mb_opt.requests, "Requests per run (0 = pattern default)");
+  mem_bench
+      ->add_option("--requests", mb_opt.requests,
+                   "Requests per run (0 = pattern default, at most 2^32)")
+      ->check(CLI::Range(std::uint64_t{0}, std::uint64_t{1} << 32));
   mem_bench->add_option("--stats", mb_opt.stats_json, "Write the counters as JSON");
   mem_bench->add_option("--mem-trace", mb_opt.request_trace, "DRAMsim3-format request trace");
   mem_bench->add_option("--cmd-trace", mb_opt.command_trace, "DDR command trace");
@@ -70,7 +90,12 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help (and the like) print and exit 0; anything else is a usage error.
+    if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) return app.exit(e);
+    std::string help = "vpsim --help";
+    for (const CLI::App* sub : app.get_subcommands())
+      help = fmt::format("vpsim {} --help", sub->get_name());
+    return refuse("Usage", fmt::format("{} (see {})", e.what(), help));
   }
 
   try {
@@ -80,12 +105,15 @@ int main(int argc, char** argv) {
     if (*mem_bench) return run_mem_bench(mb_pattern, mb_config, mb_opt);
     return run_default();
   } catch (const Error& e) {
-    std::fflush(stdout);
-    fmt::print(stderr, "vpsim: error [{}]: {}\n", e.code(), e.what());
-    return 2;
+    return refuse(e.code(), e.what());
+  } catch (const std::bad_alloc&) {
+    return refuse("OutOfMemory",
+                  "the host could not allocate a buffer (a volume or image too large for this "
+                  "machine's memory?)");
   } catch (const std::exception& e) {
-    std::fflush(stdout);
-    fmt::print(stderr, "vpsim: error [Internal]: {}\n", e.what());
-    return 3;
+    return refuse("Internal",
+                  fmt::format("{} (an unexpected failure; please report it)", e.what()));
+  } catch (...) {
+    return refuse("Internal", "unknown exception (an unexpected failure; please report it)");
   }
 }

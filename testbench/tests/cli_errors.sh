@@ -1,0 +1,87 @@
+#!/usr/bin/env bash
+# Every refusal of the vpsim executable is one line "vpsim: error [Code]: message" on stderr
+# and exit status 2, within seconds: CLI parse errors, bad option values, scene values out of
+# range, overrides, binary input, refresh-starved memory. Inputs are made here.
+# Usage: cli_errors.sh <vpsim binary> <project root>
+set -u
+VPSIM=$1
+ROOT=$2
+WORK=$(mktemp -d)
+trap 'rm -rf "$WORK"' EXIT
+cd "$WORK"
+fails=0
+passes=0
+# expect "description" Code 'message regex' command...: exit 2 within 60 s, the last stderr
+# line is "vpsim: error [Code]: ..." matching the regex, and stderr holds no raw control bytes.
+expect() {
+  local what=$1 code=$2 re=$3
+  shift 3
+  timeout 60 "$@" > out.log 2> err.log
+  local rc=$?
+  local line
+  line=$(grep -a "^vpsim: error \[" err.log | tail -n 1)
+  if [ "$rc" != 2 ]; then
+    echo "FAIL: $what (exit $rc, expected 2)"; sed -n 1,5p err.log; fails=$((fails + 1)); return
+  fi
+  if ! printf '%s\n' "$line" | grep -Eq "^vpsim: error \[$code\]: .*$re"; then
+    echo "FAIL: $what: '$line' does not match [$code] /$re/"; fails=$((fails + 1)); return
+  fi
+  if LC_ALL=C grep -q $'[\x01-\x08\x0b-\x1f\x7f]' err.log; then
+    echo "FAIL: $what: stderr holds raw control bytes"; fails=$((fails + 1)); return
+  fi
+  echo "ok:   $what"; passes=$((passes + 1))
+}
+
+cat > s.yaml <<'YAML'
+volume: {phantom: {kind: sphere, size: [16, 16, 16]}}
+camera: {image: [24, 24], azimuth: 20}
+classification: {table: {size: 256, points: [[0, 0, 0, 0, 0], [1, 1, 0.5, 0.2, 0.8]]}}
+YAML
+
+# CLI parse errors: code Usage, CLI11's text and a hint to --help.
+expect "unknown option" Usage "--bogus.*vpsim render --help" "$VPSIM" render s.yaml --bogus
+expect "missing positional" Usage "scene.*vpsim render --help" "$VPSIM" render
+expect "unknown subcommand" Usage "frobnicate.*vpsim --help" "$VPSIM" frobnicate
+expect "option needs a value" Usage "--tolerance" "$VPSIM" compare a.exr b.exr --tolerance
+expect "mode not allowed" Usage "--mode" "$VPSIM" render s.yaml --mode quantum
+expect "repeats out of range" Usage "--repeats" "$VPSIM" mem-bench --repeats 0
+"$VPSIM" --help > help.log 2>&1; rc=$?
+if [ "$rc" = 0 ] && grep -q "Usage" help.log; then echo "ok:   --help exits 0"; passes=$((passes + 1));
+else echo "FAIL: --help (exit $rc)"; fails=$((fails + 1)); fi
+
+# compare: negative tolerance, threshold and gain are BadValue (before any file is read).
+expect "negative tolerance" BadValue "--tolerance -1 must be" "$VPSIM" compare a.exr b.exr --tolerance -1
+expect "negative pixel threshold" BadValue "--pixel-threshold" "$VPSIM" compare a.exr b.exr --pixel-threshold -0.5
+expect "negative gain" BadValue "--gain -2" "$VPSIM" compare a.exr b.exr --gain -2
+
+# Scene values: overflow, non-integers, overrides named, physical ranges.
+expect "image overflowing its type" BadValue "-p camera.image=\[99999999999,1\].*99999999999 is outside the range 1\.\.16384" \
+  "$VPSIM" render s.yaml -q -p "camera.image=[99999999999,1]"
+expect "override named, not the file line" BadValue "-p camera.azimuth=abc: 'camera.azimuth' must be a number" \
+  "$VPSIM" render s.yaml -q -p camera.azimuth=abc
+{ cat s.yaml; echo "shading: {lights: [{intensity: -5}]}"; } > light.yaml
+expect "negative light intensity" BadValue "light.yaml: 'shading.lights\[0\].intensity' \(line 4\) = -5 is outside the range \[0, 15\].*non-negative" \
+  "$VPSIM" render light.yaml -q
+expect "huge specular colour" BadValue "specular_color.*1e\+300 is outside the range \[0, 1\]" \
+  "$VPSIM" render s.yaml -q -p "shading.material.specular_color=[1e300,0,0]"
+expect "non-integer phantom size" BadValue "volume.phantom.size.*must be an integer, got 5.9" \
+  "$VPSIM" render s.yaml -q -p "volume.phantom.size=[5.9,4.2,6.99]"
+expect "phantom too large for memory" TooLarge "needs at least [0-9]+ bytes" \
+  "$VPSIM" render s.yaml -q -p "volume.phantom.size=[65536,65536,65536]"
+
+# Binary bytes in a scene are escaped, not printed.
+printf 'name: \x01\x02\xff\xfe\n' > bin.yaml
+cat s.yaml >> bin.yaml
+printf 'z_sampling: "\x07\x1b[31m\xc3"\n' >> bin.yaml
+expect "binary scalar is escaped" BadValue 'z_sampling.*\\x07\\x1b\[31m\\xc3' "$VPSIM" render bin.yaml -q
+
+# Refresh-starved memory is refused up front, naming the bound.
+expect "mem-bench with tRFC 100000" BadTiming "tREFI = 1040 clocks.*at least .* = 100011 clocks" \
+  "$VPSIM" mem-bench --repeats 1 --param memory.timing.tRFC=100000
+expect "render with tREFI 1" BadTiming "tREFI = 1 clocks" \
+  "$VPSIM" render s.yaml --mode cycle -q --hw memory.timing.tREFI=1
+expect "render with tREFI 0" BadTiming "tREFI = 0 clocks" \
+  "$VPSIM" render s.yaml --mode cycle -q --hw memory.timing.tREFI=0
+
+echo "$passes passed, $fails failed"
+[ "$fails" -eq 0 ]
