@@ -6,9 +6,13 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
+#include <unistd.h>
+
 #include "sim/error.h"
+#include "sim/printable.h"
 #include "testbench/scene/camera.h"
 #include "testbench/scene/phantom.h"
 #include "testbench/scene/transfer_function.h"
@@ -18,6 +22,25 @@
 namespace vpsim {
 namespace fs = std::filesystem;
 namespace {
+
+// ---- limits (docs/scene.md, Ranges) -------------------------------------------------------
+
+constexpr double kMaxMatrixEntry = 1e6;  // any matrix entry
+constexpr double kMinScale = 1e-4;       // voxel step length after a matrix, 1e-4..1e4
+constexpr long long kMaxDim = 1 << 16;   // voxels per axis
+constexpr long long kMaxImage = 16384;   // pixels per axis
+constexpr double kMaxCoordinate = 1e6;   // look_at points, voxel units
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr const char* kIntensityWhy =
+    "light intensity is a non-negative power; the reflectance map holds sums of intensity x "
+    "cosine in a 4-bit integer part, so 15 is full scale";
+constexpr const char* kCoefficientWhy =
+    "material coefficients are non-negative fractions of reflected light; their registers "
+    "are 4-bit integer part fixed point (the host clamps to 15)";
+constexpr const char* kColourWhy = "a colour; its register is a colour fraction (0..1)";
+constexpr const char* kExponentWhy =
+    "Phong exponent; below 1 the highlight is wider than a cosine, above 4096 it is narrower "
+    "than half a texel of the 32x32 reflectance map";
 
 // ---- paths ------------------------------------------------------------------------------
 
@@ -55,33 +78,72 @@ dmat4 read_matrix(MapReader& r, const std::string& key) {
   if (n.IsSequence() && n.size() == 4 && n[0].IsSequence()) {
     for (const auto& row : n) {
       auto rv = r.convert<std::vector<double>>(key, row);
-      if (rv.size() != 4)
-        fail("BadValue", "{}: '{}' (line {}) rows need 4 numbers", r.file(), r.path(key),
-             r.line_of(key));
+      if (rv.size() != 4) fail("BadValue", "{} rows need 4 numbers", r.at(key, row));
       v.insert(v.end(), rv.begin(), rv.end());
     }
   } else {
     v = r.convert<std::vector<double>>(key, n);
   }
-  if (v.size() != 16)
-    fail("BadValue", "{}: '{}' (line {}) needs 4 rows of 4 numbers", r.file(), r.path(key),
-         r.line_of(key));
+  if (v.size() != 16) fail("BadValue", "{} needs 4 rows of 4 numbers", r.at(key, n));
+  for (double x : v)
+    if (!(std::fabs(x) <= kMaxMatrixEntry))
+      fail("BadValue", "{} has an entry {} outside [-{:g}, {:g}] (docs/scene.md, Ranges)",
+           r.at(key, n), x, kMaxMatrixEntry, kMaxMatrixEntry);
   std::array<double, 16> a{};
   std::copy(v.begin(), v.end(), a.begin());
   return mat4_from_rows(a);
+}
+
+// The linear part of a model, view or correction matrix must keep a voxel step at least
+// kMinScale long and at most 1/kMinScale (its singular values, bounded from the Frobenius norm
+// of the 3x3 and its inverse): beyond that the double view setup loses more than half its
+// digits (docs/scene.md, Ranges).
+void check_scale(const dmat4& m, const std::string& where) {
+  const dmat3 l(m);
+  const double det = glm::determinant(l);
+  double norm = 0.0, inv_norm = 0.0;
+  if (std::isfinite(det) && det != 0.0) {
+    const dmat3 inv = glm::inverse(l);
+    for (int c = 0; c < 3; ++c) {
+      norm = std::max(norm, glm::length(l[c]));
+      inv_norm = std::max(inv_norm, glm::length(inv[c]));
+    }
+  }
+  // max column length >= largest singular value / sqrt(3) and the inverse's bounds
+  // 1 / smallest singular value the same way.
+  if (det == 0.0 || !std::isfinite(det) || norm * std::sqrt(3.0) < kMinScale ||
+      inv_norm * std::sqrt(3.0) > 1.0 / kMinScale || norm > 1.0 / kMinScale || inv_norm < kMinScale)
+    fail("SingularTransform",
+         "{} scales a voxel step outside [{:g}, {:g}] (largest column {:.3g}, largest column of "
+         "the inverse {:.3g}); the view setup needs a transform within that range "
+         "(docs/scene.md, Ranges)",
+         where, kMinScale, 1.0 / kMinScale, norm, inv_norm);
 }
 
 dvec3 to_vec3(const std::array<double, 3>& a) {
   return dvec3(a[0], a[1], a[2]);
 }
 
+// ---- memory estimate ------------------------------------------------------------------------
+
+// Host memory a render of this scene needs at least: the volume's 16-bit words and two images
+// of 5 doubles per pixel (the render and its copy written out). Refused when above the host's
+// physical memory: such buffers cannot be allocated.
+void check_memory(double voxels, double pixels, const std::string& what) {
+  const double estimate = 2.0 * voxels + 2.0 * 40.0 * pixels;
+  const double limit = scene_memory_limit();
+  if (estimate > limit)
+    fail("TooLarge",
+         "{} needs at least {:.0f} bytes ({:.3g} GB: 2 bytes per voxel and 2 x 40 bytes per "
+         "pixel), more than the host's memory limit of {:.0f} bytes (docs/scene.md, Ranges)",
+         what, estimate, estimate * 1e-9, limit);
+}
+
 // ---- sections ---------------------------------------------------------------------------
 
 std::shared_ptr<Volume> read_volume(MapReader r, const fs::path& base) {
   LoadOptions opt;
-  opt.float_bits = r.get<int>("float_bits", 16);
-  if (opt.float_bits < 8 || opt.float_bits > 16)
-    fail("BadValue", "{}: volume.float_bits = {} (8..16)", r.file(), opt.float_bits);
+  opt.float_bits = static_cast<int>(r.integer("float_bits", 16, 8, 16));
   const int sources = r.has("file") + r.has("raw") + r.has("phantom");
   if (sources != 1)
     fail("BadValue", "{}: 'volume' (line {}) needs exactly one of file, raw, phantom", r.file(),
@@ -92,27 +154,45 @@ std::shared_ptr<Volume> read_volume(MapReader r, const fs::path& base) {
   } else if (r.has("raw")) {
     MapReader q = r.section("raw");
     RawSpec spec;
-    auto d = get_array<3>(q, "dims", {0, 0, 0});
+    if (!q.has("dims")) q.require<std::string>("dims");  // MissingKey
+    const auto d = q.integers<3>("dims", {0, 0, 0}, 1, kMaxDim);
     for (int a = 0; a < 3; ++a) spec.dims[a] = static_cast<int>(d[a]);
+    check_memory(double(d[0]) * double(d[1]) * double(d[2]), 0.0,
+                 fmt::format("{}: volume.raw.dims [{}, {}, {}]", r.file(), d[0], d[1], d[2]));
     spec.type = q.require<std::string>("type");
     spec.big_endian = q.choice("endian", {"little", "big"}, "little") == "big";
-    spec.header_bytes = static_cast<std::size_t>(q.get<int>("header_bytes", 0));
-    spec.spacing = to_vec3(get_array<3>(q, "spacing", {1, 1, 1}));
-    spec.value_bits = q.get<int>("value_bits", 0);
-    spec.mask = static_cast<uint32_t>(q.get<int>("mask", 0));
+    spec.header_bytes = static_cast<std::size_t>(q.integer("header_bytes", 0, 0, 1LL << 40));
+    spec.spacing = to_vec3(q.numbers<3>("spacing", {1, 1, 1}, {1e-6, 1e6, "a voxel step in mm"}));
+    spec.value_bits = static_cast<int>(q.integer("value_bits", 0, 0, 16));
+    spec.mask = static_cast<uint32_t>(q.integer("mask", 0, 0, 0xffffffffLL));
     if (q.has("files")) {
       for (const auto& f : q.convert<std::vector<std::string>>("files", q.raw("files")))
         spec.files.push_back(resolve(f, base).string());
     } else {
       // pattern with {} replaced by first..last, e.g. "dir/quarter.{}" with first 1, last 93.
       const std::string pattern = q.require<std::string>("pattern");
-      const int first = q.require<int>("first"), last = q.require<int>("last");
+      if (!q.has("first")) q.require<int>("first");
+      if (!q.has("last")) q.require<int>("last");
+      const long long first = q.integer("first", 0, 0, std::numeric_limits<int>::max());
+      const long long last = q.integer("last", 0, 0, std::numeric_limits<int>::max());
       if (pattern.find("{}") == std::string::npos || last < first)
         fail("BadValue", "{}: volume.raw.pattern needs '{{}}' and first <= last", r.file());
-      for (int i = first; i <= last; ++i) {
+      // One file holds the volume, or one file per z-slice: check the count before listing.
+      const long long count = last - first + 1;
+      if (count != 1 && count != spec.dims[2])
+        fail("BadValue",
+             "{}: volume.raw first {} .. last {} names {} files for {} z-slices (give one file, "
+             "or one per slice)",
+             r.file(), first, last, count, spec.dims[2]);
+      for (long long i = first; i <= last; ++i) {
         std::string f = pattern;
         f.replace(f.find("{}"), 2, std::to_string(i));
-        spec.files.push_back(resolve(f, base).string());
+        const fs::path found = resolve(f, base);
+        if (!fs::exists(found))
+          fail("FileNotFound",
+               "{}: volume.raw.pattern file {} ('{}', number {} of {}) does not exist", r.file(),
+               printable(f), printable(found.string()), i - first + 1, count);
+        spec.files.push_back(found.string());
       }
     }
     q.finish();
@@ -122,11 +202,14 @@ std::shared_ptr<Volume> read_volume(MapReader r, const fs::path& base) {
     PhantomSpec spec;
     spec.kind =
         q.choice("kind", {"shepp-logan", "marschner-lobb", "sphere", "gaussians"}, "shepp-logan");
-    auto d = get_array<3>(q, "size", {128, 128, 128});
+    const auto d = q.integers<3>("size", {128, 128, 128}, 2, kMaxDim);
     for (int a = 0; a < 3; ++a) spec.dims[a] = static_cast<int>(d[a]);
-    spec.bits = q.get<int>("bits", 8);
-    spec.spacing = to_vec3(get_array<3>(q, "spacing", {1, 1, 1}));
-    spec.radius = q.get<double>("radius", spec.radius);
+    check_memory(double(d[0]) * double(d[1]) * double(d[2]), 0.0,
+                 fmt::format("{}: volume.phantom.size [{}, {}, {}]", r.file(), d[0], d[1], d[2]));
+    spec.bits = static_cast<int>(q.integer("bits", 8, 8, 16));
+    spec.spacing = to_vec3(q.numbers<3>("spacing", {1, 1, 1}, {1e-6, 1e6, "a voxel step in mm"}));
+    spec.radius = q.number("radius", spec.radius,
+                           {0.0, 1.0, "a fraction of the half-extent (1 touches the faces)"});
     q.finish();
     *vol = make_phantom(spec);
   }
@@ -154,10 +237,11 @@ std::vector<Field> read_fields(MapReader& top, const Volume& vol) {
          top.line_of("fields"));
   std::vector<Field> out;
   for (std::size_t i = 0; i < list.size(); ++i) {
-    MapReader f(list[i], top.file(), fmt::format("fields[{}]", i));
+    MapReader f = top.child(list[i], fmt::format("fields[{}]", i));
     Field fd;
-    fd.position = f.get<int>("position", 0);
-    fd.bits = f.require<int>("bits");
+    fd.position = static_cast<int>(f.integer("position", 0, 0, 15));
+    if (!f.has("bits")) f.require<int>("bits");
+    fd.bits = static_cast<int>(f.integer("bits", 0, 1, 16));
     fd.format = f.choice("format", {"unsigned_fraction", "unsigned_integer"},
                          "unsigned_fraction") == "unsigned_integer"
                     ? FieldFormat::UnsignedInteger
@@ -176,19 +260,22 @@ std::vector<Field> read_fields(MapReader& top, const Volume& vol) {
 
 Camera read_camera(MapReader r, const Volume& vol, const dmat4& correction) {
   Camera cam;
-  auto img = get_array<2>(r, "image", {512, 512});
+  const auto img = r.integers<2>("image", {512, 512}, 1, kMaxImage);
   cam.width = static_cast<int>(img[0]);
   cam.height = static_cast<int>(img[1]);
-  if (img[0] != cam.width || img[1] != cam.height || cam.width <= 0 || cam.height <= 0 ||
-      cam.width > 16384 || cam.height > 16384)
-    fail("EmptyViewport", "{}: camera.image = [{}, {}] (1..16384 pixels each way)", r.file(),
-         img[0], img[1]);
-  auto depth = get_array<2>(r, "depth_range", {0.0, 1.0});
+  check_memory(double(vol.voxel_count()), double(img[0]) * double(img[1]),
+               fmt::format("{}: camera.image [{}, {}] with the {}x{}x{} volume", r.at("image"),
+                           img[0], img[1], vol.dims[0], vol.dims[1], vol.dims[2]));
+  auto depth = r.numbers<2>("depth_range", {0.0, 1.0}, {0.0, 1.0, "a viewport depth range"});
+  if (!(depth[0] < depth[1]))
+    fail("BadValue", "{} = [{}, {}] is empty (near must be below far)", r.at("depth_range"),
+         depth[0], depth[1]);
   const Bounds b = volume_bounds(vol.dims, correction);
-  const double zoom = r.get<double>("zoom", 1.0);
-  if (!(zoom > 0.0)) fail("BadValue", "{}: camera.zoom = {} (must be > 0)", r.file(), zoom);
-  double extent = r.get<double>("extent", b.radius / zoom);
-  if (!(extent > 0.0)) fail("BadValue", "{}: camera.extent must be > 0", r.file());
+  const double zoom = r.number("zoom", 1.0, {1e-4, 1e4, "a magnification"});
+  const double extent = r.number("extent", b.radius / zoom,
+                                 {b.radius * 1e-4, b.radius * 1e4,
+                                  "half the image side in world units, "
+                                  "1e-4..1e4 times the volume's bounding radius"});
 
   const bool orbit = r.has("azimuth") || r.has("elevation") || r.has("roll");
   const bool look = r.has("look_at");
@@ -205,9 +292,10 @@ Camera read_camera(MapReader r, const Volume& vol, const dmat4& correction) {
   if (look) {
     MapReader la = r.section("look_at");
     LookAt l;
-    l.eye = to_vec3(get_array<3>(la, "eye", {0, 0, 1}));
-    l.center = to_vec3(get_array<3>(la, "center", {b.center.x, b.center.y, b.center.z}));
-    l.up = to_vec3(get_array<3>(la, "up", {0, 1, 0}));
+    const NumRange coord{-kMaxCoordinate, kMaxCoordinate, "a point in world units"};
+    l.eye = to_vec3(la.numbers<3>("eye", {0, 0, 1}, coord));
+    l.center = to_vec3(la.numbers<3>("center", {b.center.x, b.center.y, b.center.z}, coord));
+    l.up = to_vec3(la.numbers<3>("up", {0, 1, 0}, coord));
     la.finish();
     const dvec3 f = l.center - l.eye;
     if (glm::length(f) == 0.0 || glm::length(glm::cross(f, l.up)) == 0.0)
@@ -222,14 +310,21 @@ Camera read_camera(MapReader r, const Volume& vol, const dmat4& correction) {
     cam.projection = ortho_projection(extent, cam.width, cam.height, reach, distance);
   } else {
     OrbitView o;
-    o.azimuth_deg = r.get<double>("azimuth", 0.0);
-    o.elevation_deg = r.get<double>("elevation", 0.0);
-    o.roll_deg = r.get<double>("roll", 0.0);
+    const NumRange turn{-360.0, 360.0, "degrees, one turn either way"};
+    o.azimuth_deg = r.number("azimuth", 0.0, turn);
+    o.elevation_deg = r.number("elevation", 0.0, turn);
+    o.roll_deg = r.number("roll", 0.0, turn);
     cam.model = orbit_model(o, b);
     cam.projection = ortho_projection(extent, cam.width, cam.height, b.radius, 0.0);
   }
-  if (r.has("model")) cam.model = read_matrix(r, "model");
-  if (r.has("view")) cam.view = read_matrix(r, "view");
+  if (r.has("model")) {
+    cam.model = read_matrix(r, "model");
+    check_scale(cam.model, r.at("model"));
+  }
+  if (r.has("view")) {
+    cam.view = read_matrix(r, "view");
+    check_scale(cam.view, r.at("view"));
+  }
   if (r.has("projection")) cam.projection = read_matrix(r, "projection");
   cam.viewport = r.has("viewport") ? read_matrix(r, "viewport")
                                    : viewport_matrix(cam.width, cam.height, depth[0], depth[1]);
@@ -298,7 +393,7 @@ Classification read_classification(MapReader r, const Volume& vol, const std::ve
                     "classify_first"
                 ? ClassifyOrder::ClassifyFirst
                 : ClassifyOrder::InterpolateFirst;
-  c.field = r.get<int>("field", 0);
+  c.field = static_cast<int>(r.integer("field", 0, 0, 3));
   if (c.field < 0 || c.field >= static_cast<int>(fields.size()))
     fail("BadValue", "{}: classification.field = {} but {} field(s) are defined", r.file(), c.field,
          fields.size());
@@ -310,9 +405,9 @@ Classification read_classification(MapReader r, const Volume& vol, const std::ve
       fail("BadValue", "{}: classification.tables (line {}) must list 1 to 3 more tables", r.file(),
            r.line_of("tables"));
     for (std::size_t i = 0; i < list.size(); ++i) {
-      MapReader l(list[i], r.file(), fmt::format("classification.tables[{}]", i));
+      MapReader l = r.child(list[i], fmt::format("classification.tables[{}]", i));
       ClassLeaf leaf;
-      leaf.field = l.get<int>("field", 0);
+      leaf.field = static_cast<int>(l.integer("field", 0, 0, 3));
       if (leaf.field < 0 || leaf.field >= static_cast<int>(fields.size()))
         fail("BadValue", "{}: classification.tables[{}].field = {} but {} field(s) are defined",
              r.file(), i, leaf.field, fields.size());
@@ -347,7 +442,7 @@ Classification read_classification(MapReader r, const Volume& vol, const std::ve
     }
     m.finish();
   }
-  c.gradient_field = r.get<int>("gradient_field", -1);
+  c.gradient_field = static_cast<int>(r.integer("gradient_field", -1, -1, 3));
   if (c.gradient_field < -1 || c.gradient_field >= static_cast<int>(fields.size()))
     fail("BadValue", "{}: classification.gradient_field = {} but {} field(s) are defined", r.file(),
          c.gradient_field, fields.size());
@@ -367,7 +462,7 @@ ClassTable read_table(MapReader t, const Volume& vol, const Field& f, const fs::
   if (t.has("file")) {
     table = read_table_file(resolve(t.require<std::string>("file"), base));
   } else {
-    const int size = t.get<int>("size", 4096);
+    const int size = static_cast<int>(t.integer("size", 4096, 2, 4096));
     const std::string domain = t.choice("domain", {"fraction", "native"}, "fraction");
     if (domain == "native" && (f.position != 0 || f.bits != vol.value_bits))
       fail("BadValue",
@@ -384,9 +479,11 @@ ClassTable read_table(MapReader t, const Volume& vol, const Field& f, const fs::
     const double maxcode = std::ldexp(1.0, f.bits) - 1.0;
     for (const auto& p : pts) {
       auto v = t.convert<std::vector<double>>("points", p);
-      if (v.size() != 5)
-        fail("BadValue", "{}: classification.table.points line {}: need [x, r, g, b, a]", t.file(),
-             p.Mark().line + 1);
+      if (v.size() != 5) fail("BadValue", "{}: need [x, r, g, b, a]", t.at("points", p));
+      // x is checked below (fraction) or against the field's native range; colour and
+      // opacity are fractions.
+      for (std::size_t k = domain == "native" ? 1 : 0; k < 5; ++k)
+        t.ranged("points", p[k], {0.0, 1.0, "x (fraction domain), colour and opacity are 0..1"});
       double x = v[0];
       if (domain == "native") {
         x = (x - vol.mapping.offset) / vol.mapping.scale / maxcode;
@@ -411,12 +508,10 @@ GradientModulation read_gradient_modulation(MapReader r) {
   g.emissive = r.get<bool>("emissive", false);
   g.diffuse = r.get<bool>("diffuse", false);
   g.specular = r.get<bool>("specular", false);
-  g.full_scale = r.get<double>("full_scale", 1.0);
+  g.full_scale = r.number("full_scale", 1.0,
+                          {1e-9, 1e9, "a gradient magnitude in world units per voxel step"});
   if (r.has("table")) g.table = r.convert<std::vector<double>>("table", r.raw("table"));
   r.finish();
-  if (!(g.full_scale > 0.0) || !std::isfinite(g.full_scale))
-    fail("BadValue", "{}: gradient_modulation.full_scale = {} (must be > 0)", r.file(),
-         g.full_scale);
   if (g.table.size() < 2 || g.table.size() > 4096)
     fail("BadValue", "{}: gradient_modulation.table has {} entries (2..4096)", r.file(),
          g.table.size());
@@ -430,7 +525,9 @@ SampleFilters read_filters(MapReader r) {
   SampleFilters f;
   auto range = [&](const char* key, FilterRange& out) {
     if (!r.has(key)) return;
-    const auto v = get_array<2>(r, key, {0, 1});
+    const auto v = r.numbers<2>(key, {0, 1},
+                                {0.0, std::string_view(key) == "gradient_magnitude" ? 1e9 : 1.0,
+                                 "alphas are 0..1; a gradient magnitude is >= 0"});
     out = {true, v[0], v[1]};
     if (!(v[0] <= v[1]))
       fail("BadValue", "{}: filters.{} = [{}, {}] is empty", r.file(), key, v[0], v[1]);
@@ -450,10 +547,11 @@ Shading read_shading(MapReader r) {
     YAML::Node list = r.raw("lights");
     if (!list.IsSequence()) fail("BadValue", "{}: shading.lights must be a list", r.file());
     for (std::size_t i = 0; i < list.size(); ++i) {
-      MapReader l(list[i], r.file(), fmt::format("shading.lights[{}]", i));
+      MapReader l = r.child(list[i], fmt::format("shading.lights[{}]", i));
       Light light;
-      light.direction = to_vec3(get_array<3>(l, "direction", {0, 0, 1}));
-      light.intensity = l.get<double>("intensity", 1.0);
+      light.direction = to_vec3(
+          l.numbers<3>("direction", {0, 0, 1}, {-1e6, 1e6, "a direction, normalised on load"}));
+      light.intensity = l.number("intensity", 1.0, {0.0, 15.0, kIntensityWhy});
       l.finish();
       if (glm::length(light.direction) == 0.0)
         fail("BadValue", "{}: shading.lights[{}].direction is zero", r.file(), i);
@@ -465,17 +563,14 @@ Shading read_shading(MapReader r) {
   }
   if (r.has("material")) {
     MapReader m = r.section("material");
-    s.material.emissive = m.get<double>("emissive", s.material.emissive);
-    s.material.diffuse = m.get<double>("diffuse", s.material.diffuse);
-    s.material.specular = m.get<double>("specular", s.material.specular);
-    s.material.exponent = m.get<double>("exponent", s.material.exponent);
-    auto sc = get_array<3>(m, "specular_color", {1, 1, 1});
-    s.material.specular_color = to_vec3(sc);
+    const NumRange coef{0.0, 15.0, kCoefficientWhy};
+    s.material.emissive = m.number("emissive", s.material.emissive, coef);
+    s.material.diffuse = m.number("diffuse", s.material.diffuse, coef);
+    s.material.specular = m.number("specular", s.material.specular, coef);
+    s.material.exponent = m.number("exponent", s.material.exponent, {1.0, 4096.0, kExponentWhy});
+    s.material.specular_color =
+        to_vec3(m.numbers<3>("specular_color", {1, 1, 1}, {0.0, 1.0, kColourWhy}));
     m.finish();
-    for (double v : {s.material.emissive, s.material.diffuse, s.material.specular})
-      if (v < 0.0) fail("BadValue", "{}: shading.material coefficients must be >= 0", r.file());
-    if (s.material.exponent < 1.0)
-      fail("BadValue", "{}: shading.material.exponent must be >= 1", r.file());
   }
   r.finish();
   return s;
@@ -505,13 +600,14 @@ Scene parse_scene(const std::string& text, const std::string& source, const fs::
   try {
     root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
-    fail("MalformedFile", "{}: line {}: {}", source, e.mark.line + 1, e.msg);
+    fail("MalformedFile", "{}: line {}: {}", source, e.mark.line + 1, printable(e.msg));
   }
   if (!root.IsDefined() || root.IsNull()) fail("MalformedFile", "{}: empty scene file", source);
   if (!root.IsMap()) fail("MalformedFile", "{}: a scene file is a mapping of sections", source);
   for (const auto& o : overrides) apply_override(root, o);
+  const auto ov = std::make_shared<const std::vector<std::string>>(overrides);
 
-  MapReader top(root, source, "");
+  MapReader top(root, source, "", ov);
   Scene s;
   s.source = source;
   s.name = top.get<std::string>("name", fs::path(source).parent_path().filename().string());
@@ -526,8 +622,9 @@ Scene parse_scene(const std::string& text, const std::string& source, const fs::
   if (top.has("correction")) {
     YAML::Node n = top.raw("correction");
     if (!(n.IsScalar() && n.Scalar() == "file")) {
-      MapReader tmp(root, source, "");
+      MapReader tmp(root, source, "", ov);
       s.correction = read_matrix(tmp, "correction");
+      check_scale(s.correction, tmp.at("correction"));
     }
   }
   if (!all_finite(s.correction))
@@ -558,10 +655,8 @@ Scene parse_scene(const std::string& text, const std::string& source, const fs::
   if (top.has("early_ray_termination")) {
     MapReader e = top.section("early_ray_termination");
     s.ert.enabled = e.get<bool>("enabled", true);
-    s.ert.threshold = e.get<double>("threshold", 0.95);
+    s.ert.threshold = e.number("threshold", 0.95, {0.0, 1.0, "an accumulated opacity"});
     e.finish();
-    if (s.ert.threshold < 0.0 || s.ert.threshold > 1.0)
-      fail("BadValue", "{}: early_ray_termination.threshold = {} (0..1)", source, s.ert.threshold);
     if (s.ert.enabled && s.blend.mode != BlendMode::FrontToBack)
       fail("ErtNeedsFrontToBack", "{}: early ray termination needs blend mode front_to_back",
            source);
@@ -569,21 +664,24 @@ Scene parse_scene(const std::string& text, const std::string& source, const fs::
   if (top.has("opacity_correction")) {
     MapReader o = top.section("opacity_correction");
     s.opacity_correction.enabled = o.get<bool>("enabled", true);
-    s.opacity_correction.reference_spacing = o.get<double>("reference_spacing", 0.0);
+    s.opacity_correction.reference_spacing = o.number(
+        "reference_spacing", 0.0, {0.0, 1e6, "a sample spacing in world units (0 = automatic)"});
     o.finish();
-    if (s.opacity_correction.reference_spacing < 0.0)
-      fail("BadValue", "{}: opacity_correction.reference_spacing must be >= 0", source);
   }
   s.z_sampling = top.get<double>("z_sampling", 1.0);
-  if (s.z_sampling < 0.5 || s.z_sampling > 8.0)
+  if (!(s.z_sampling >= 0.5 && s.z_sampling <= 8.0))
     fail("BadSamplingFactor", "{}: z_sampling = {} (the chip samples 0.5 to 8 per voxel step)",
          source, s.z_sampling);
   if (top.has("crop")) {
     MapReader c = top.section("crop");
     s.crop.enabled = c.get<bool>("enabled", true);
-    s.crop.lo = to_vec3(get_array<3>(c, "lo", {0, 0, 0}));
+    // Voxel positions; a bound up to one volume beyond either side is accepted (it crops
+    // nothing more than the grid's edge would).
+    const double span = double(*std::max_element(vol.dims.begin(), vol.dims.end()));
+    const NumRange pos{-span, 2.0 * span, "voxel coordinates, within one volume size of the grid"};
+    s.crop.lo = to_vec3(c.numbers<3>("lo", {0, 0, 0}, pos));
     s.crop.hi =
-        to_vec3(get_array<3>(c, "hi", {vol.dims[0] - 1.0, vol.dims[1] - 1.0, vol.dims[2] - 1.0}));
+        to_vec3(c.numbers<3>("hi", {vol.dims[0] - 1.0, vol.dims[1] - 1.0, vol.dims[2] - 1.0}, pos));
     c.finish();
     for (int a = 0; a < 3; ++a)
       if (s.crop.lo[a] > s.crop.hi[a])
@@ -606,6 +704,12 @@ Scene load_scene(const fs::path& file, const std::vector<std::string>& overrides
   std::stringstream ss;
   ss << in.rdbuf();
   return parse_scene(ss.str(), file.string(), file.parent_path(), overrides);
+}
+
+double scene_memory_limit() {
+  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+  if (pages <= 0 || page <= 0) return 8.0 * (1ull << 30);  // unknown: 16 GiB machine
+  return 0.5 * double(pages) * double(page);
 }
 
 const std::string& default_scene_text() {

@@ -24,6 +24,9 @@ Scene parse_scene(const std::string& yaml_text, const std::string& source,
 
 // The text of the embedded default scene (a procedural phantom; no files needed).
 const std::string& default_scene_text();
+// Bytes a scene's volume and image buffers may take: half the host's physical memory (the
+// tiers hold further buffers of the same order). docs/scene.md, Ranges.
+double scene_memory_limit();
 Scene default_scene(const std::vector<std::string>& overrides = {});
 
 // Human-readable one-paragraph summary of a scene.

@@ -1,14 +1,44 @@
 #include "testbench/scene/yaml_reader.h"
 
 #include <cmath>
+#include <limits>
+
+#include "sim/printable.h"
 
 namespace vpsim {
 
-MapReader::MapReader(YAML::Node node, std::string file, std::string where)
-    : node_(std::move(node)), file_(std::move(file)), where_(std::move(where)) {
-  if (!node_.IsMap())
-    fail("BadValue", "{}: '{}' (line {}) must be a mapping of keys to values", file_,
-         where_.empty() ? "<document>" : where_, node_.Mark().line + 1);
+MapReader::MapReader(YAML::Node node, std::string file, std::string where,
+                     std::shared_ptr<const std::vector<std::string>> overrides)
+    : node_(std::move(node)),
+      file_(std::move(file)),
+      where_(std::move(where)),
+      overrides_(std::move(overrides)) {
+  if (!node_.IsMap()) {
+    const std::string name = where_.empty() ? "<document>" : where_;
+    fail("BadValue", "{} must be a mapping of keys to values",
+         where_.empty() ? fmt::format("{}: '{}' (line {})", file_, name, node_.Mark().line + 1)
+                        : at_path(name, node_.Mark().line + 1));
+  }
+}
+
+std::string MapReader::at_path(const std::string& p, int line) const {
+  // The last override whose key is the path or a section holding it set the value.
+  if (overrides_)
+    for (auto it = overrides_->rbegin(); it != overrides_->rend(); ++it) {
+      const std::string k = it->substr(0, it->find('='));
+      if (p == k || (p.size() > k.size() && p.compare(0, k.size(), k) == 0 &&
+                     (p[k.size()] == '.' || p[k.size()] == '[')))
+        return fmt::format("-p {}: '{}'", printable(*it), p);
+    }
+  return fmt::format("{}: '{}' (line {})", file_, p, line);
+}
+
+std::string MapReader::at(const std::string& key) const {
+  return at_path(path(key), line_of(key));
+}
+
+std::string MapReader::at(const std::string& key, const YAML::Node& n) const {
+  return at_path(path(key), n.Mark().line >= 0 ? n.Mark().line + 1 : line_of(key));
 }
 
 bool MapReader::has(const std::string& key) const {
@@ -27,7 +57,7 @@ int MapReader::line_of(const std::string& key) const {
 }
 
 MapReader MapReader::section(const std::string& key) {
-  return MapReader(raw(key), file_, path(key));
+  return MapReader(raw(key), file_, path(key), overrides_);
 }
 
 std::string MapReader::choice(const std::string& key, const std::vector<std::string>& allowed,
@@ -37,22 +67,76 @@ std::string MapReader::choice(const std::string& key, const std::vector<std::str
     if (a == v) return v;
   std::string list;
   for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-  fail("BadValue", "{}: '{}' (line {}) is '{}'; allowed: {}", file_, path(key), line_of(key), v,
-       list);
+  fail("BadValue", "{} is '{}'; allowed: {}", at(key), printable(v), list);
 }
 
 void MapReader::finish() const {
   for (auto it = node_.begin(); it != node_.end(); ++it) {
     const std::string k = it->first.as<std::string>();
     if (!read_.count(k))
-      fail("UnknownKey", "{}: unknown key '{}' (line {})", file_, path(k),
-           it->first.Mark().line + 1);
+      fail("UnknownKey", "{}",
+           at_path(path(printable(k)), it->first.Mark().line + 1) + " is an unknown key");
   }
 }
 
 void MapReader::type_error(const std::string& key, const YAML::Node& n,
                            const char* expected) const {
-  fail("BadValue", "{}: '{}' (line {}) must be {}", file_, path(key), n.Mark().line + 1, expected);
+  if (n.IsScalar())
+    fail("BadValue", "{} must be {}, got '{}'", at(key, n), expected, printable(n.Scalar()));
+  fail("BadValue", "{} must be {}", at(key, n), expected);
+}
+
+void MapReader::list_size(const std::string& key, const YAML::Node& n, std::size_t size) const {
+  if (!n.IsSequence()) type_error(key, n, fmt::format("a list of {} numbers", size).c_str());
+  if (n.size() != size) fail("BadValue", "{} needs {} numbers, got {}", at(key, n), size, n.size());
+}
+
+namespace {
+std::string range_text(double lo, double hi) {
+  const double inf = std::numeric_limits<double>::infinity();
+  if (hi == inf) return fmt::format("the range [{}, inf)", lo);
+  return fmt::format("the range [{}, {}]", lo, hi);
+}
+}  // namespace
+
+double MapReader::ranged(const std::string& key, const YAML::Node& n, NumRange r) const {
+  const double v = convert<double>(key, n);
+  if (!(v >= r.lo && v <= r.hi))
+    fail("BadValue", "{} = {} is outside {}{}{}", at(key, n), v, range_text(r.lo, r.hi),
+         r.why ? ": " : "", r.why ? r.why : "");
+  return v;
+}
+
+long long MapReader::ranged_integer(const std::string& key, const YAML::Node& n, long long lo,
+                                    long long hi) const {
+  long long v = 0;
+  if (!n.IsScalar()) type_error(key, n, "an integer");
+  if (!YAML::convert<long long>::decode(n, v)) {
+    // Not a 64-bit integer literal: a number with a fraction, one too large, or no number.
+    double d = 0;
+    if (!YAML::convert<double>::decode(n, d) || !std::isfinite(d)) type_error(key, n, "an integer");
+    if (d != std::floor(d))
+      fail("BadValue", "{} must be an integer, got {} (it is not rounded)", at(key, n),
+           printable(n.Scalar()));
+    if (std::fabs(d) >= 9.2e18)
+      fail("BadValue", "{} = {} is out of range for a 64-bit integer (the range is {}..{})",
+           at(key, n), printable(n.Scalar()), lo, hi);
+    v = static_cast<long long>(d);
+  }
+  if (v < lo || v > hi)
+    fail("BadValue", "{} = {} is outside the range {}..{}", at(key, n), v, lo, hi);
+  return v;
+}
+
+double MapReader::number(const std::string& key, double fallback, NumRange r) {
+  if (!has(key)) return fallback;
+  return ranged(key, raw(key), r);
+}
+
+long long MapReader::integer(const std::string& key, long long fallback, long long lo,
+                             long long hi) {
+  if (!has(key)) return fallback;
+  return ranged_integer(key, raw(key), lo, hi);
 }
 
 template <>
@@ -65,10 +149,8 @@ double MapReader::convert<double>(const std::string& key, const YAML::Node& n) c
 
 template <>
 int MapReader::convert<int>(const std::string& key, const YAML::Node& n) const {
-  long long v = 0;
-  if (!n.IsScalar() || !YAML::convert<long long>::decode(n, v)) type_error(key, n, "an integer");
-  if (v < -(1LL << 31) || v >= (1LL << 31)) type_error(key, n, "an integer in 32-bit range");
-  return static_cast<int>(v);
+  return static_cast<int>(
+      ranged_integer(key, n, std::numeric_limits<int>::min(), std::numeric_limits<int>::max()));
 }
 
 template <>
@@ -105,13 +187,15 @@ std::vector<std::string> MapReader::convert<std::vector<std::string>>(const std:
 void apply_override(YAML::Node& root, const std::string& assignment) {
   const auto eq = assignment.find('=');
   if (eq == std::string::npos || eq == 0)
-    fail("BadOverride", "override '{}' must have the form key.path=value", assignment);
+    fail("BadOverride", "-p {}: an override must have the form key.path=value",
+         printable(assignment));
   const std::string key = assignment.substr(0, eq);
   YAML::Node value;
   try {
     value = YAML::Load(assignment.substr(eq + 1));
   } catch (const YAML::Exception& e) {
-    fail("BadOverride", "override '{}': value is not valid YAML ({})", assignment, e.msg);
+    fail("BadOverride", "-p {}: the value is not valid YAML ({})", printable(assignment),
+         printable(e.msg));
   }
   std::vector<std::string> parts;
   std::size_t start = 0;
@@ -125,13 +209,13 @@ void apply_override(YAML::Node& root, const std::string& assignment) {
   // rebind the copy instead of writing into the tree.
   std::vector<YAML::Node> chain{root};
   for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
-    if (parts[i].empty()) fail("BadOverride", "override '{}': empty key component", assignment);
+    if (parts[i].empty()) fail("BadOverride", "-p {}: empty key component", printable(assignment));
     YAML::Node next = chain.back()[parts[i]];
     if (!next.IsDefined() || next.IsNull())
       chain.back()[parts[i]] = YAML::Node(YAML::NodeType::Map);
     next = chain.back()[parts[i]];
     if (!next.IsMap())
-      fail("BadOverride", "override '{}': '{}' is not a mapping", assignment, parts[i]);
+      fail("BadOverride", "-p {}: '{}' is not a mapping", printable(assignment), parts[i]);
     chain.push_back(next);
   }
   chain.back()[parts.back()] = value;

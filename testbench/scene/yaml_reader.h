@@ -3,11 +3,15 @@
 // A MapReader wraps one YAML mapping. Sections of a scene parser take the keys they know;
 // `finish()` then refuses any key nobody read, naming it with the file and line. Type errors
 // name the key, the expected type and the line too. Nothing defaults silently to a typo.
+// Numbers are read with their range (number(), integer(), numbers(), integers()): a value
+// outside it is refused naming the key, the value and the range. A value set by a command-line
+// override is named by the override ("-p camera.zoom=abc"), not by a line of the file.
 #pragma once
 
 #include <yaml-cpp/yaml.h>
 
 #include <array>
+#include <memory>
 #include <optional>
 #include <set>
 #include <string>
@@ -17,10 +21,22 @@
 
 namespace vpsim {
 
+// The inclusive range of a numeric key and, for a physical range, why (for messages).
+struct NumRange {
+  double lo, hi;
+  const char* why = nullptr;
+};
+
 class MapReader {
  public:
-  // `where` names the section for messages, e.g. "camera"; `file` the scene file.
-  MapReader(YAML::Node node, std::string file, std::string where);
+  // `where` names the section for messages, e.g. "camera"; `file` the scene file;
+  // `overrides` the "key.path=value" assignments applied to the document.
+  MapReader(YAML::Node node, std::string file, std::string where,
+            std::shared_ptr<const std::vector<std::string>> overrides = nullptr);
+  // Another mapping of the same document (a list element), named `where`.
+  MapReader child(YAML::Node node, std::string where) const {
+    return MapReader(std::move(node), file_, std::move(where), overrides_);
+  }
 
   bool has(const std::string& key) const;
   YAML::Node raw(const std::string& key);  // marks the key read
@@ -29,6 +45,42 @@ class MapReader {
   std::string path(const std::string& key) const {
     return where_.empty() ? key : where_ + "." + key;
   }
+  // Where the value of `key` (or the node `n` under it) came from, for messages:
+  // "scene.yaml: 'camera.zoom' (line 7)", or "-p camera.zoom=abc: 'camera.zoom'" when an
+  // override set it.
+  std::string at(const std::string& key) const;
+  std::string at(const std::string& key, const YAML::Node& n) const;
+
+  // A finite number in [r.lo, r.hi].
+  double number(const std::string& key, double fallback, NumRange r);
+  // An integer (no fraction, no exponent overflow) in [lo, hi].
+  long long integer(const std::string& key, long long fallback, long long lo, long long hi);
+  // Fixed-size lists of numbers / integers, each element in range.
+  template <std::size_t N>
+  std::array<double, N> numbers(const std::string& key, const std::array<double, N>& fallback,
+                                NumRange r) {
+    if (!has(key)) return fallback;
+    const YAML::Node n = raw(key);
+    list_size(key, n, N);
+    std::array<double, N> out{};
+    for (std::size_t i = 0; i < N; ++i) out[i] = ranged(key, n[i], r);
+    return out;
+  }
+  template <std::size_t N>
+  std::array<long long, N> integers(const std::string& key,
+                                    const std::array<long long, N>& fallback, long long lo,
+                                    long long hi) {
+    if (!has(key)) return fallback;
+    const YAML::Node n = raw(key);
+    list_size(key, n, N);
+    std::array<long long, N> out{};
+    for (std::size_t i = 0; i < N; ++i) out[i] = ranged_integer(key, n[i], lo, hi);
+    return out;
+  }
+  // A value already read, checked against its range (for values computed from several keys).
+  double ranged(const std::string& key, const YAML::Node& n, NumRange r) const;
+  long long ranged_integer(const std::string& key, const YAML::Node& n, long long lo,
+                           long long hi) const;
 
   template <typename T>
   T get(const std::string& key, const T& fallback) {
@@ -57,9 +109,12 @@ class MapReader {
  private:
   [[noreturn]] void type_error(const std::string& key, const YAML::Node& n,
                                const char* expected) const;
+  void list_size(const std::string& key, const YAML::Node& n, std::size_t size) const;
+  std::string at_path(const std::string& path, int line) const;
   YAML::Node node_;
   std::string file_;
   std::string where_;
+  std::shared_ptr<const std::vector<std::string>> overrides_;
   std::set<std::string> read_;
 };
 
@@ -85,9 +140,7 @@ std::array<double, N> get_array(MapReader& r, const std::string& key,
                                 const std::array<double, N>& fallback) {
   if (!r.has(key)) return fallback;
   auto v = r.convert<std::vector<double>>(key, r.raw(key));
-  if (v.size() != N)
-    fail("BadValue", "{}: '{}' (line {}) needs {} numbers, got {}", r.file(), r.path(key),
-         r.line_of(key), N, v.size());
+  if (v.size() != N) fail("BadValue", "{} needs {} numbers, got {}", r.at(key), N, v.size());
   std::array<double, N> out{};
   for (std::size_t i = 0; i < N; ++i) out[i] = v[i];
   return out;
