@@ -36,7 +36,7 @@ latency:                  # core cycles (registers) per pipeline stage
   filters: 1              # only when a sample filter is enabled
   compositing: 3
 units: needed             # needed: build only the units the scene uses; all: every unit
-deadlock_limit: 200000    # cycles without progress before the deadlock report
+deadlock_limit: 200000    # driver steps without progress before the deadlock report (floor: docs/cycle-model.md, Deadlock limit)
 host:
   timed_load: true        # load the volume through the DDR model (outside the frame)
 sim:

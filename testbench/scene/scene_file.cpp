@@ -109,10 +109,10 @@ void check_scale(const dmat4& m, const std::string& where) {
       inv_norm = std::max(inv_norm, glm::length(inv[c]));
     }
   }
-  // max column length >= largest singular value / sqrt(3) and the inverse's bounds
-  // 1 / smallest singular value the same way.
-  if (det == 0.0 || !std::isfinite(det) || norm * std::sqrt(3.0) < kMinScale ||
-      inv_norm * std::sqrt(3.0) > 1.0 / kMinScale || norm > 1.0 / kMinScale || inv_norm < kMinScale)
+  // The largest column is at most the largest singular value, so a column above 1/kMinScale
+  // proves a step stretched beyond it; the inverse's largest column likewise proves the
+  // smallest singular value below kMinScale.
+  if (det == 0.0 || !std::isfinite(det) || norm > 1.0 / kMinScale || inv_norm > 1.0 / kMinScale)
     fail("SingularTransform",
          "{} scales a voxel step outside [{:g}, {:g}] (largest column {:.3g}, largest column of "
          "the inverse {:.3g}); the view setup needs a transform within that range "

@@ -323,9 +323,6 @@ TEST(CycleTiming, UnknownHardwareKeyIsRefused) {
   }
 }
 
-}  // namespace
-}  // namespace vpsim
-
 // deadlock_limit's floor is the longest legitimate stretch without progress
 // (docs/cycle-model.md, Deadlock limit): healthy frames stay below it, a frame at exactly the
 // floor completes, and a smaller limit is refused naming the floor.
@@ -345,13 +342,16 @@ TEST(CycleTiming, DeadlockLimitFloorIsDerivedAndEnforced) {
       o.push_back(fmt::format("deadlock_limit={}", f));
       return o;
     }());
-    std::vector<Scene> scenes{scene_with({"camera.image=[64,64]"})};
+    std::vector<Scene> scenes{
+        scene_with({"volume.phantom.size=[32,32,32]", "camera.image=[48,48]"})};
     if (extra.empty()) scenes.push_back(memory_bound_scene());
     for (const Scene& s : scenes) {
       std::unique_ptr<Chip> chip;
       EXPECT_NO_THROW(run(s, cfg, &chip)) << fmt::format("{}", fmt::join(extra, " "));
       if (chip) {
         EXPECT_LT(chip->longest_idle_steps(), f);
+        std::printf("deadlock floor %llu, longest stretch without progress %llu steps\n",
+                    (unsigned long long)f, (unsigned long long)chip->longest_idle_steps());
         EXPECT_GT(chip->longest_idle_steps(), 0u);
       }
     }
@@ -369,3 +369,6 @@ TEST(CycleTiming, DeadlockLimitFloorIsDerivedAndEnforced) {
     }
   }
 }
+
+}  // namespace
+}  // namespace vpsim

@@ -170,7 +170,7 @@ TEST(SceneRanges, RawPatternCountAndFilesCheckedBeforeReading) {
   auto pattern = [&](const std::string& range) {
     std::string t = kBase;
     t.replace(0, t.find('\n') + 1,
-              "volume: {raw: {pattern: s.{}, " + range + ", dims: [2, 2, 2], type: uint8}}\n");
+              "volume: {raw: {pattern: 's.{}', " + range + ", dims: [2, 2, 2], type: uint8}}\n");
     try {
       parse_scene(t, "t.yaml", dir);
     } catch (const Error& e) {
