@@ -8,6 +8,7 @@
 #include <set>
 
 #include "sim/error.h"
+#include "sim/printable.h"
 
 namespace vpsim {
 
@@ -35,12 +36,13 @@ void flatten(const YAML::Node& node, const std::string& prefix, const std::strin
 }
 
 template <typename T>
-bool parse_int(const std::string& s, T& out) {
+bool parse_int(const std::string& s, T& out, bool& overflow) {
   const char* b = s.data();
   const char* e = s.data() + s.size();
   int base = 10;
   if (s.size() > 2 && s[0] == '0' && (s[1] == 'x' || s[1] == 'X')) b += 2, base = 16;
   auto r = std::from_chars(b, e, out, base);
+  overflow = r.ec == std::errc::result_out_of_range && r.ptr == e;
   return r.ec == std::errc() && r.ptr == e && b != e;
 }
 
@@ -139,7 +141,16 @@ T Params::parse(const std::string& fk, const Value& v, const ParamDoc& doc) cons
   } else if constexpr (std::is_same_v<T, std::string>) {
     out = v.text;
   } else if constexpr (std::is_integral_v<T>) {
-    ok = parse_int(v.text, out);
+    bool overflow = false;
+    ok = parse_int(v.text, out, overflow);
+    if (overflow)
+      fail("ParamOutOfRange",
+           "{}: parameter '{}' = {} is out of range for its type ({}-bit {} integer; the "
+           "parameter's range is [{}, {}] {})",
+           v.origin, fk, printable(v.text), 8 * sizeof(T),
+           std::is_signed_v<T> ? "signed" : "unsigned",
+           doc.min ? fmt::format("{}", *doc.min) : "-inf",
+           doc.max ? fmt::format("{}", *doc.max) : "inf", doc.unit);
   } else {
     std::size_t used = 0;
     try {
@@ -150,8 +161,8 @@ T Params::parse(const std::string& fk, const Value& v, const ParamDoc& doc) cons
     ok = ok && used == v.text.size();
   }
   if (!ok)
-    fail("BadParam", "{}: parameter '{}' = '{}' is not a valid value ({})", v.origin, fk, v.text,
-         doc.description);
+    fail("BadParam", "{}: parameter '{}' = '{}' is not a valid value ({})", v.origin, fk,
+         printable(v.text), doc.description);
   if constexpr (std::is_arithmetic_v<T> && !std::is_same_v<T, bool>) {
     double d = static_cast<double>(out);
     if ((doc.min && d < *doc.min) || (doc.max && d > *doc.max))

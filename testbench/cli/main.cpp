@@ -7,6 +7,9 @@
 //   vpsim render SCENE.yaml ...   render a scene file
 //   vpsim info FILE|DIR           describe a volume file or DICOM series
 //   vpsim compare A.exr B.exr     image difference report and error image
+//
+// Exit status: 0 done (and --help), 1 compare above its tolerance, 2 every refusal, printed
+// as one "vpsim: error [Code]: message" (command-line mistakes are [Usage]).
 #include <fmt/format.h>
 #include <CLI/CLI.hpp>
 
@@ -95,7 +98,11 @@ int main(int argc, char** argv) {
     std::string help = "vpsim --help";
     for (const CLI::App* sub : app.get_subcommands())
       help = fmt::format("vpsim {} --help", sub->get_name());
-    return refuse("Usage", fmt::format("{} (see {})", e.what(), help));
+    // A number CLI11 could not convert is often one too large for the option's type.
+    const std::string why = dynamic_cast<const CLI::ConversionError*>(&e)
+                                ? ": not a number of the option's type, or out of range for it"
+                                : "";
+    return refuse("Usage", fmt::format("{}{} (see {})", e.what(), why, help));
   }
 
   try {

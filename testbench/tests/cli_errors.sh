@@ -49,6 +49,9 @@ expect "repeats out of range" Usage "--repeats" "$VPSIM" mem-bench --repeats 0
 if [ "$rc" = 0 ] && grep -q "Usage" help.log; then echo "ok:   --help exits 0"; passes=$((passes + 1));
 else echo "FAIL: --help (exit $rc)"; fails=$((fails + 1)); fi
 
+expect "option number overflowing its type" Usage "--float-bits = 99999999999.*out of range" \
+  "$VPSIM" info nothing.nrrd --float-bits 99999999999
+
 # compare: negative tolerance, threshold and gain are BadValue (before any file is read).
 expect "negative tolerance" BadValue "--tolerance -1 must be" "$VPSIM" compare a.exr b.exr --tolerance -1
 expect "negative pixel threshold" BadValue "--pixel-threshold" "$VPSIM" compare a.exr b.exr --pixel-threshold -0.5
@@ -82,6 +85,11 @@ expect "render with tREFI 1" BadTiming "tREFI = 1 clocks" \
   "$VPSIM" render s.yaml --mode cycle -q --hw memory.timing.tREFI=1
 expect "render with tREFI 0" BadTiming "tREFI = 0 clocks" \
   "$VPSIM" render s.yaml --mode cycle -q --hw memory.timing.tREFI=0
+
+expect "hardware key overflowing its type" ParamOutOfRange "--hw pipelines=99999999999: .*out of range for its type" \
+  "$VPSIM" render s.yaml --mode cycle -q --hw pipelines=99999999999
+expect "deadlock_limit below its floor" BadParam "deadlock_limit = 10 is below 182 steps" \
+  "$VPSIM" render s.yaml --mode cycle -q --hw deadlock_limit=10
 
 echo "$passes passed, $fails failed"
 [ "$fails" -eq 0 ]
