@@ -264,8 +264,8 @@ Camera read_camera(MapReader r, const Volume& vol, const dmat4& correction) {
   cam.width = static_cast<int>(img[0]);
   cam.height = static_cast<int>(img[1]);
   check_memory(double(vol.voxel_count()), double(img[0]) * double(img[1]),
-               fmt::format("{}: camera.image [{}, {}] with the {}x{}x{} volume", r.at("image"),
-                           img[0], img[1], vol.dims[0], vol.dims[1], vol.dims[2]));
+               fmt::format("{} = [{}, {}] with the {}x{}x{} volume", r.at("image"), img[0], img[1],
+                           vol.dims[0], vol.dims[1], vol.dims[2]));
   auto depth = r.numbers<2>("depth_range", {0.0, 1.0}, {0.0, 1.0, "a viewport depth range"});
   if (!(depth[0] < depth[1]))
     fail("BadValue", "{} = [{}, {}] is empty (near must be below far)", r.at("depth_range"),

@@ -9,6 +9,7 @@
 #include "memory/memory_system.h"
 #include "memory/traffic/pattern.h"
 #include "memory/traffic/stream.h"
+#include "sim/clocked.h"
 #include "sim/error.h"
 
 namespace vpsim::memory {
@@ -113,6 +114,32 @@ TEST(RefreshBound, StarvedMemoryIsADeadlockNotAHang) {
     EXPECT_NE(msg.find("no progress"), std::string::npos) << msg.substr(0, 200);
     EXPECT_LT(secs, 20.0);
   }
+}
+
+}  // namespace
+}  // namespace vpsim::memory
+
+namespace vpsim::memory {
+namespace {
+
+// The multi-domain driver (the chip's frame) asks the memory whether it advanced, not
+// whether it ticked: a starved memory under ClockedDriver is a Deadlock, not a hang.
+TEST(RefreshBound, StarvedMemoryUnderTheDriverIsADeadlock) {
+  MemoryConfig c;
+  c.channels = 1;
+  c.part.trefi = 1;
+  c.refuse_starved_refresh = false;
+  MemorySystem m(c);
+  for (std::uint64_t i = 0; i < 4; ++i) ASSERT_TRUE(m.send(i * m.burst_bytes(), false, 0));
+  ClockedDriver d(/*deadlock_limit=*/5000);
+  d.add(&m, &m.clock());
+  std::string code;
+  // Bounded: were refreshes progress, run() would return at 10 ms instead of failing.
+  const std::string msg = error_of([&] { d.run(Tick(10000000000)); }, &code);
+  EXPECT_EQ(code, "Deadlock") << msg.substr(0, 200);
+  EXPECT_TRUE(m.busy());
+  EXPECT_GE(m.channel_counters(0).refreshes, 1000u);  // it refreshed all along, serving nothing
+  EXPECT_EQ(m.channel_counters(0).reads, 0u);
 }
 
 }  // namespace
