@@ -207,6 +207,8 @@ std::shared_ptr<Volume> read_volume(MapReader r, const fs::path& base) {
     check_memory(double(d[0]) * double(d[1]) * double(d[2]), 0.0,
                  fmt::format("{}: volume.phantom.size [{}, {}, {}]", r.file(), d[0], d[1], d[2]));
     spec.bits = static_cast<int>(q.integer("bits", 8, 8, 16));
+    if (spec.bits != 8 && spec.bits != 16)
+      fail("BadValue", "{} = {} is not a voxel word size (8 or 16)", q.at("bits"), spec.bits);
     spec.spacing = to_vec3(q.numbers<3>("spacing", {1, 1, 1}, {1e-6, 1e6, "a voxel step in mm"}));
     spec.radius = q.number("radius", spec.radius,
                            {0.0, 1.0, "a fraction of the half-extent (1 touches the faces)"});

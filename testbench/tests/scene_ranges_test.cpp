@@ -97,6 +97,8 @@ TEST(SceneRanges, IntegersAreIntegersInTheirRange) {
   expect_refused(refusal("", {"camera.image=[1e30,1]"}), "BadValue",
                  {"camera.image", "out of range for a 64-bit integer"});
   expect_refused(refusal("", {"camera.image=[16385,16]"}), "BadValue", {"16385", "1..16384"});
+  expect_refused(refusal("", {"volume.phantom.bits=12"}), "BadValue",
+                 {"-p volume.phantom.bits=12: 'volume.phantom.bits' = 12", "8 or 16"});
 }
 
 TEST(SceneRanges, OverridesAreNamedNotTheFileLine) {
