@@ -1,6 +1,7 @@
 #include "testbench/scene/yaml_reader.h"
 
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 
 #include "sim/printable.h"
@@ -114,7 +115,15 @@ long long MapReader::ranged_integer(const std::string& key, const YAML::Node& n,
   if (!YAML::convert<long long>::decode(n, v)) {
     // Not a 64-bit integer literal: a number with a fraction, one too large, or no number.
     double d = 0;
-    if (!YAML::convert<double>::decode(n, d) || !std::isfinite(d)) type_error(key, n, "an integer");
+    if (!YAML::convert<double>::decode(n, d) || !std::isfinite(d)) {
+      // A decimal number too large even for a double (1e400) is out of range, not a word.
+      char* end = nullptr;
+      const double h = std::strtod(n.Scalar().c_str(), &end);
+      if (end && *end == '\0' && end != n.Scalar().c_str() && std::isinf(h))
+        fail("BadValue", "{} = {} is out of range for a 64-bit integer (the range is {}..{})",
+             at(key, n), printable(n.Scalar()), lo, hi);
+      type_error(key, n, "an integer");
+    }
     if (d != std::floor(d))
       fail("BadValue", "{} must be an integer, got {} (it is not rounded)", at(key, n),
            printable(n.Scalar()));

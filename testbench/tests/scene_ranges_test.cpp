@@ -96,6 +96,10 @@ TEST(SceneRanges, IntegersAreIntegersInTheirRange) {
   EXPECT_EQ(big.message.find("-2147483648"), std::string::npos) << big.message;
   expect_refused(refusal("", {"camera.image=[1e30,1]"}), "BadValue",
                  {"camera.image", "out of range for a 64-bit integer"});
+  expect_refused(refusal("", {"camera.image=[1e400,1]"}), "BadValue",
+                 {"camera.image", "1e400 is out of range for a 64-bit integer"});
+  expect_refused(refusal("", {"camera.image=[abc,1]"}), "BadValue",
+                 {"camera.image", "must be an integer, got 'abc'"});
   expect_refused(refusal("", {"camera.image=[16385,16]"}), "BadValue", {"16385", "1..16384"});
   expect_refused(refusal("", {"volume.phantom.bits=12"}), "BadValue",
                  {"-p volume.phantom.bits=12: 'volume.phantom.bits' = 12", "8 or 16"});
