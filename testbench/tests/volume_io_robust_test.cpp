@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "sim/error.h"
+#include "testbench/volume_io/io_detail.h"
 #include "testbench/volume_io/volume_io.h"
 
 namespace fs = std::filesystem;
@@ -257,12 +258,16 @@ TEST(VolumeIoRobust, DicomUnsupportedPixelModules) {
   expect_error("UnsupportedFormat", {"SamplesPerPixel 3"},
                [&] { vpsim::load_volume(t.write("rgb.dcm", dicom_slice(s))); });
   s = {};
+  // Compressed syntaxes need encapsulated PixelData; a native (defined-length) one is refused.
   s.ts = "1.2.840.10008.1.2.5";
-  expect_error("UnsupportedFormat", {"1.2.840.10008.1.2.5", "RLE"},
+  expect_error("MalformedFile", {"defined length", "1.2.840.10008.1.2.5", "encapsulated"},
                [&] { vpsim::load_volume(t.write("rle.dcm", dicom_slice(s))); });
   s.ts = "1.2.840.10008.1.2.4.50";
-  expect_error("UnsupportedFormat", {"JPEG baseline"},
+  expect_error("MalformedFile", {"defined length", "1.2.840.10008.1.2.4.50"},
                [&] { vpsim::load_volume(t.write("jpg.dcm", dicom_slice(s))); });
+  s.ts = "1.2.840.10008.1.2.1.99";
+  expect_error("UnsupportedFormat", {"1.2.840.10008.1.2.1.99", "deflated"},
+               [&] { vpsim::load_volume(t.write("defl.dcm", dicom_slice(s))); });
   s = {};
   s.bits = 12;
   expect_error("UnsupportedFormat", {"BitsAllocated 12"},
@@ -333,6 +338,187 @@ TEST(VolumeIoRobust, DicomImplicitVr) {
   const std::size_t px = find_bytes(full, le16(0x7fe0) + le16(0x0010)) + 8;
   expect_error("TruncatedFile", {"(7FE0,0010)", "claims 2048 bytes, 1024 remain"},
                [&] { vpsim::load_volume(t.write("half.dcm", full.substr(0, px + 1024))); });
+}
+
+// ---------------------------------------------------------------- compressed DICOM
+
+namespace {
+
+constexpr const char* kRle = "1.2.840.10008.1.2.5";
+constexpr const char* kJpegLossless = "1.2.840.10008.1.2.4.70";  // process 14, SV1
+constexpr const char* kJpegLs = "1.2.840.10008.1.2.4.80";        // JPEG-LS lossless
+
+// Where the encapsulated PixelData of a GDCM-written file keeps its parts.
+struct Encapsulated {
+  std::size_t bot = 0;       // the Basic Offset Table item
+  std::size_t fragment = 0;  // the first fragment item (its data 8 bytes later)
+  uint32_t fragment_len = 0;
+};
+
+Encapsulated encapsulated(const std::string& f) {
+  Encapsulated e;
+  e.bot = find_bytes(f, std::string("\xe0\x7f\x10\x00OB\0\0\xff\xff\xff\xff", 12)) + 12;
+  auto u32 = [&](std::size_t at) {
+    uint32_t v = 0;
+    for (int k = 0; k < 4; ++k) v |= uint32_t(uint8_t(f[at + k])) << (8 * k);
+    return v;
+  };
+  EXPECT_EQ(f.substr(e.bot, 4), le16(0xfffe) + le16(0xe000));
+  e.fragment = e.bot + 8 + u32(e.bot + 4);
+  EXPECT_EQ(f.substr(e.fragment, 4), le16(0xfffe) + le16(0xe000));
+  e.fragment_len = u32(e.fragment + 4);
+  return e;
+}
+
+// Three uncompressed slices in dir/raw and the same converted by GDCM to `ts` in dir/<name>;
+// returns false (and the reason) when GDCM cannot write that syntax.
+bool compressed_series(const TempDir& t, const std::string& ts, const std::string& name,
+                       std::string& why) {
+  for (int z = 0; z < 3; ++z) {
+    SliceSpec s;
+    s.z = z;
+    const std::string raw = dicom_slice(s);
+    t.write("raw/" + std::to_string(z) + ".dcm", raw);
+    const std::string c = vpsim::io::dicom_transcode(raw, ts, why);
+    if (c.empty()) return false;
+    t.write(name + "/" + std::to_string(z) + ".dcm", c);
+  }
+  return true;
+}
+
+std::string compressed_slice(const std::string& ts, std::string& why) {
+  return vpsim::io::dicom_transcode(dicom_slice({}), ts, why);
+}
+
+}  // namespace
+
+TEST(VolumeIoRobust, DicomCompressedSeriesDecode) {
+  // RLE, JPEG lossless and JPEG-LS lossless series (converted by GDCM from an uncompressed one)
+  // load with the uncompressed series' voxels; the decoding runs in a child process.
+  TempDir t;
+  std::string skipped;
+  for (const auto& [ts, name] :
+       {std::pair{kRle, "rle"}, std::pair{kJpegLossless, "jpeg"}, std::pair{kJpegLs, "jpegls"}}) {
+    SCOPED_TRACE(name);
+    std::string why;
+    if (!compressed_series(t, ts, name, why)) {
+      skipped += std::string(" ") + ts + " (" + why + ")";
+      continue;
+    }
+    std::ifstream in(t.path() / name / "0.dcm", std::ios::binary);
+    const std::string first((std::istreambuf_iterator<char>(in)), {});
+    ASSERT_NE(first.find(ts), std::string::npos) << "not written as " << ts;
+    const Volume ref = vpsim::load_volume(t.path() / "raw");
+    const Volume v = vpsim::load_volume(t.path() / name);
+    EXPECT_EQ(v.dims, ref.dims);
+    EXPECT_EQ(v.native_type, ref.native_type);
+    EXPECT_EQ(v.words, ref.words);
+    EXPECT_EQ(v.correction, ref.correction);
+  }
+  if (!skipped.empty()) GTEST_SKIP() << "GDCM cannot write:" << skipped;
+}
+
+TEST(VolumeIoRobust, DicomCorruptCompressedIsMalformedNotAbort) {
+  TempDir t;
+  std::string why;
+  const std::string rle = compressed_slice(kRle, why);
+  ASSERT_FALSE(rle.empty()) << why;
+  const Encapsulated e = encapsulated(rle);
+  const std::size_t header = e.fragment + 8;  // the RLE header: segment count, 15 offsets
+  ASSERT_EQ(rle.substr(header, 4), le32(2));  // 16-bit pixels: two byte segments
+  // A segment count of 2^24 (at most 15 are allowed): GDCM 3.0.21 reads segment offsets far
+  // beyond the 64-byte RLE header and the fragment and dies with SIGSEGV. Checked on this very
+  // file with an in-process gdcm::ImageReader + Image::GetBuffer (what dicom.cpp did before the
+  // decoding was moved to a child process): exit by signal 11. Now only the child dies.
+  std::string bad = rle;
+  bad.replace(header, 4, le32(0x01000000));
+  expect_error(
+      "MalformedFile",
+      {"bad_count.dcm", "GDCM could not decode the RLE lossless pixel data", "aborted by signal"},
+      [&] { vpsim::load_volume(t.write("bad_count.dcm", bad)); });
+  // The second segment's offset beyond the fragment: GDCM reports the failure itself.
+  bad = rle;
+  bad.replace(header + 8, 4, le32(e.fragment_len + 100));
+  expect_error("MalformedFile",
+               {"bad_offset.dcm", "GDCM could not decode the RLE lossless pixel data",
+                "GDCM reported a decoding failure"},
+               [&] { vpsim::load_volume(t.write("bad_offset.dcm", bad)); });
+  // A fragment's run bytes overwritten (every byte a literal-run header of 128 bytes).
+  bad = rle;
+  bad.replace(header + 64, 200, std::string(200, '\x80'));
+  expect_error("MalformedFile", {"bad_runs.dcm", "GDCM could not decode the RLE lossless"},
+               [&] { vpsim::load_volume(t.write("bad_runs.dcm", bad)); });
+
+  // JPEG lossless whose DHT marker (FFC4, at byte 15 of the stream) becomes FF01 with length 0:
+  // GDCM's JPEG16Codec::GetHeaderInfo hits assert(0) (SIGABRT) in GDCM 3.0.21, checked in
+  // process the same way as the RLE case above.
+  const std::string jpeg = compressed_slice(kJpegLossless, why);
+  if (jpeg.empty()) GTEST_SKIP() << "GDCM cannot write JPEG lossless: " << why;
+  const std::size_t js = encapsulated(jpeg).fragment + 8;
+  ASSERT_EQ(jpeg.substr(js + 15, 2), "\xff\xc4");
+  bad = jpeg;
+  bad[js + 16] = '\x01';
+  bad[js + 17] = '\x00';
+  bad[js + 18] = '\x00';
+  expect_error("MalformedFile",
+               {"bad.jpg.dcm", "GDCM could not decode the JPEG lossless SV1 pixel data",
+                "aborted by signal 6"},
+               [&] { vpsim::load_volume(t.write("bad.jpg.dcm", bad)); });
+}
+
+TEST(VolumeIoRobust, DicomEncapsulatedStructure) {
+  TempDir t;
+  std::string why;
+  const std::string rle = compressed_slice(kRle, why);
+  ASSERT_FALSE(rle.empty()) << why;
+  const Encapsulated e = encapsulated(rle);
+  // A fragment length running past the end of the file: the walk stops it before GDCM.
+  std::string bad = rle;
+  bad.replace(e.fragment + 4, 4, le32(0x7ffffff0));
+  expect_error("TruncatedFile", {"fragment 1", "claims 2147483632 bytes"},
+               [&] { vpsim::load_volume(t.write("len.dcm", bad)); });
+  // Cut inside the fragment, and after it (no sequence delimiter).
+  expect_error("TruncatedFile", {"fragment 1", "remain"},
+               [&] { vpsim::load_volume(t.write("cut.dcm", rle.substr(0, e.fragment + 100))); });
+  const std::size_t after = e.fragment + 8 + e.fragment_len;
+  expect_error("TruncatedFile", {"encapsulated PixelData", "sequence delimiter"},
+               [&] { vpsim::load_volume(t.write("nodelim.dcm", rle.substr(0, after))); });
+  // No Basic Offset Table item first; an odd offset table length; a delimiter with a length.
+  bad = rle;
+  bad.replace(e.bot, 4, le16(0x0008) + le16(0x0010));
+  expect_error("MalformedFile", {"Basic Offset Table"},
+               [&] { vpsim::load_volume(t.write("nobot.dcm", bad)); });
+  bad = rle;
+  bad.replace(after + 4, 4, le32(8));
+  expect_error("MalformedFile", {"sequence delimiter", "length 8"},
+               [&] { vpsim::load_volume(t.write("delim.dcm", bad)); });
+}
+
+TEST(VolumeIoRobust, DicomWithoutPreamble) {
+  // ACR-NEMA style: no preamble, no 'DICM', no meta group; the data set starts at byte 0.
+  TempDir t;
+  for (const bool implicit : {true, false}) {
+    SCOPED_TRACE(implicit ? "implicit VR" : "explicit VR");
+    SliceSpec s;
+    s.implicit = implicit;
+    s.ts = implicit ? "1.2.840.10008.1.2" : "1.2.840.10008.1.2.1";
+    const std::string full = dicom_slice(s);
+    const uint32_t gl = uint32_t(uint8_t(full[140])) | uint32_t(uint8_t(full[141])) << 8;
+    const std::string bare = full.substr(132 + 12 + gl);
+    ASSERT_EQ(bare.substr(0, 4), le16(0x0008) + le16(0x0016));
+    const Volume ref = vpsim::load_volume(t.write("full.dcm", full));
+    const Volume v = vpsim::load_volume(t.write("bare.dcm", bare));
+    EXPECT_EQ(v.dims, ref.dims);
+    EXPECT_EQ(v.words, ref.words);
+    EXPECT_EQ(v.correction, ref.correction);
+    // The same structural checks apply: half the PixelData is TruncatedFile.
+    const std::size_t px = find_bytes(bare, le16(0x7fe0) + le16(0x0010)) + (implicit ? 8 : 12);
+    expect_error("TruncatedFile", {"(7FE0,0010)", "claims 2048 bytes, 1024 remain"},
+                 [&] { vpsim::load_volume(t.write("half.dcm", bare.substr(0, px + 1024))); });
+  }
+  // Bytes that start neither with a preamble nor with a data-set element are still refused.
+  expect_error("MalformedFile", {"DICM", "does not start a data set"},
+               [&] { vpsim::load_volume(t.write("junk.dcm", std::string(400, '\x01'))); });
 }
 
 // ---------------------------------------------------------------- item 3: claims vs file

@@ -1,15 +1,27 @@
 // DICOM series reader (a directory of slice files, or one file) through GDCM: sorts slices by
 // ImagePositionPatient projected on the slice normal, applies RescaleSlope/Intercept, puts
 // gantry tilt (stacking direction not along the normal) into the Correction matrix as a shear,
-// and reports irregular slice spacing.
+// and reports irregular slice spacing. Compressed pixel data (RLE, JPEG, JPEG-LS, JPEG 2000) is
+// decoded by GDCM in a forked child process, so that an abort or crash inside a codec on a
+// malformed file becomes a MalformedFile error instead of taking the process down.
+#include <fcntl.h>
 #include <gdcmAttribute.h>
 #include <gdcmImageReader.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <sstream>
+#include <type_traits>
 
 #include "sim/error.h"
 #include "testbench/volume_io/io_detail.h"
@@ -28,6 +40,300 @@ struct Slice {
   double slope = 1.0, inter = 0.0;
   std::vector<char> pixels;
 };
+
+// What GDCM reports about one slice. Trivially copyable: it crosses the pipe from the decoding
+// child process as raw bytes.
+struct GdcmSlice {
+  unsigned dims[3] = {0, 0, 0};
+  unsigned ndim = 0;
+  uint64_t buffer_length = 0;
+  uint16_t spp = 1, bits_allocated = 8, bits_stored = 8, high_bit = 7, pixel_rep = 0;
+  double dc[6] = {0, 0, 0, 0, 0, 0}, sp[3] = {0, 0, 0}, o[3] = {0, 0, 0};
+  double slope = 1.0, inter = 0.0;
+  char uid[72] = {};  // SeriesInstanceUID (a UI value holds at most 64 characters)
+  bool have_tilt = false;
+  double tilt = 0.0;
+
+  gdcm::PixelFormat format() const {
+    return gdcm::PixelFormat(spp, bits_allocated, bits_stored, high_bit, pixel_rep);
+  }
+};
+static_assert(std::is_trivially_copyable_v<GdcmSlice>);
+
+enum class GdcmResult { ok, read_failed, decode_failed };
+
+// Reads one file's bytes with GDCM into `m`; decodes the pixels into `pixels` only when GDCM's
+// image matches what the structural walk validated (Rows x Columns, pixel_bytes), so that a
+// mismatch is reported by the caller's checks instead. Never throws.
+GdcmResult gdcm_read(const std::vector<uint8_t>& bytes, const DicomStreamInfo& info, GdcmSlice& m,
+                     std::vector<char>& pixels, std::string& why) {
+  try {
+    std::istringstream stream(std::string(bytes.begin(), bytes.end()));
+    gdcm::ImageReader reader;
+    reader.SetStream(stream);
+    if (!reader.Read()) {
+      why = "GDCM cannot read the file";
+      return GdcmResult::read_failed;
+    }
+    const gdcm::Image& img = reader.GetImage();
+    const gdcm::DataSet& ds = reader.GetFile().GetDataSet();
+    const unsigned* d = img.GetDimensions();
+    m.ndim = img.GetNumberOfDimensions();
+    for (int k = 0; k < 3; ++k) m.dims[k] = k < int(m.ndim) ? d[k] : 1;
+    m.buffer_length = img.GetBufferLength();
+    const gdcm::PixelFormat p = img.GetPixelFormat();
+    m.spp = p.GetSamplesPerPixel();
+    m.bits_allocated = p.GetBitsAllocated();
+    m.bits_stored = p.GetBitsStored();
+    m.high_bit = p.GetHighBit();
+    m.pixel_rep = p.GetPixelRepresentation();
+    std::memcpy(m.dc, img.GetDirectionCosines(), sizeof m.dc);
+    std::memcpy(m.sp, img.GetSpacing(), sizeof m.sp);
+    std::memcpy(m.o, img.GetOrigin(), sizeof m.o);
+    m.slope = img.GetSlope();
+    m.inter = img.GetIntercept();
+    if (ds.FindDataElement(gdcm::Tag(0x0020, 0x000e))) {
+      gdcm::Attribute<0x0020, 0x000e> a;
+      a.SetFromDataSet(ds);
+      const std::string uid = trim(std::string(a.GetValue()));
+      std::memcpy(m.uid, uid.data(), std::min(uid.size(), sizeof m.uid - 1));
+    }
+    if (ds.FindDataElement(gdcm::Tag(0x0018, 0x1120))) {
+      gdcm::Attribute<0x0018, 0x1120> a;
+      a.SetFromDataSet(ds);
+      m.tilt = a.GetValue();
+      m.have_tilt = true;
+    }
+    if (m.dims[0] != info.columns || m.dims[1] != info.rows || m.dims[2] != 1 ||
+        m.buffer_length != info.pixel_bytes || m.spp != 1)
+      return GdcmResult::ok;  // not decoded: the caller reports the mismatch
+    pixels.resize(info.pixel_bytes);
+    if (!img.GetBuffer(pixels.data())) {
+      pixels.clear();
+      why = "GDCM reported a decoding failure";
+      return GdcmResult::decode_failed;
+    }
+    return GdcmResult::ok;
+  } catch (const std::exception& e) {
+    why = fmt::format("exception: {}", e.what());
+  } catch (...) {
+    why = "unknown exception";
+  }
+  pixels.clear();
+  return GdcmResult::read_failed;
+}
+
+// ---- decoding in a child process
+
+// How long the child may take to parse and decode one slice before it is killed.
+constexpr int kDecodeTimeoutSeconds = 10;
+
+// Writes all of [p, p + n) to fd; false on error (the parent went away).
+bool write_all(int fd, const void* p, std::size_t n) {
+  const char* c = static_cast<const char*>(p);
+  while (n > 0) {
+    const ssize_t k = ::write(fd, c, n);
+    if (k < 0) {
+      if (errno == EINTR) continue;
+      return false;
+    }
+    c += k;
+    n -= std::size_t(k);
+  }
+  return true;
+}
+
+// The child: reads and decodes with GDCM, replies through fd, and leaves with _exit (no atexit
+// handlers, no stdio flush, no destructors of the parent's objects). Reply: 'R' + text (GDCM
+// could not read the file), or 'M' + GdcmSlice followed by 'P' + the pixel bytes, 'E' + text
+// (decoding failed) or 'N' (not decoded, the metadata does not match). A text is a uint32
+// length and that many bytes.
+[[noreturn]] void decode_child(int fd, const std::vector<uint8_t>& bytes,
+                               const DicomStreamInfo& info) {
+  const struct rlimit no_core = {0, 0};
+  setrlimit(RLIMIT_CORE, &no_core);  // an abort in a codec leaves no core file behind
+  for (int sig : {SIGABRT, SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGPIPE})
+    signal(sig, SIG_DFL);  // a crash ends the child, whatever handlers the parent installed
+  bool ok = true;
+  try {
+    GdcmSlice m;
+    std::vector<char> px;
+    std::string why;
+    const GdcmResult r = gdcm_read(bytes, info, m, px, why);
+    auto text = [&](char tag) {
+      const uint32_t n = uint32_t(std::min<std::size_t>(why.size(), 4096));
+      return write_all(fd, &tag, 1) && write_all(fd, &n, 4) && write_all(fd, why.data(), n);
+    };
+    if (r == GdcmResult::read_failed) {
+      ok = text('R');
+    } else {
+      const char tag = 'M';
+      ok = write_all(fd, &tag, 1) && write_all(fd, &m, sizeof m);
+      if (ok && r == GdcmResult::decode_failed) {
+        ok = text('E');
+      } else if (ok && px.empty()) {
+        const char n = 'N';
+        ok = write_all(fd, &n, 1);
+      } else if (ok) {
+        const char p = 'P';
+        ok = write_all(fd, &p, 1) && write_all(fd, px.data(), px.size());
+      }
+    }
+  } catch (...) {
+    ok = false;
+  }
+  _exit(ok ? 0 : 3);
+}
+
+// The parent's side: the child's pid and the read end of its pipe, a deadline, and the reason
+// the child failed. The destructor kills and reaps a child still running (an error thrown
+// while it runs).
+class DecodeChild {
+ public:
+  DecodeChild(const std::vector<uint8_t>& bytes, const DicomStreamInfo& info,
+              const std::string& file) {
+    int fds[2];
+    if (pipe2(fds, O_CLOEXEC) != 0)
+      fail("ReadError", "{}: cannot create a pipe for the decoder ({})", file,
+           std::strerror(errno));
+    std::fflush(nullptr);  // buffered output is not written twice by the child
+    const pid_t pid = fork();
+    if (pid < 0) {
+      const int err = errno;
+      ::close(fds[0]);
+      ::close(fds[1]);
+      fail("ReadError", "{}: cannot fork the decoder ({})", file, std::strerror(err));
+    }
+    if (pid == 0) {
+      ::close(fds[0]);
+      decode_child(fds[1], bytes, info);
+    }
+    ::close(fds[1]);
+    pid_ = pid;
+    fd_ = fds[0];
+    deadline_ = std::chrono::steady_clock::now() + std::chrono::seconds(kDecodeTimeoutSeconds);
+  }
+  DecodeChild(const DecodeChild&) = delete;
+  DecodeChild& operator=(const DecodeChild&) = delete;
+  ~DecodeChild() {
+    if (fd_ >= 0) ::close(fd_);
+    if (pid_ > 0) {
+      ::kill(pid_, SIGKILL);
+      while (::waitpid(pid_, nullptr, 0) < 0 && errno == EINTR) {
+      }
+    }
+  }
+
+  // Reads up to n bytes before end of file or the deadline; returns how many arrived.
+  std::size_t read(void* dst, std::size_t n) {
+    std::size_t got = 0;
+    while (got < n && !eof_ && !timed_out_) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+          deadline_ - std::chrono::steady_clock::now());
+      if (left.count() <= 0) {
+        timed_out_ = true;
+        break;
+      }
+      pollfd p{fd_, POLLIN, 0};
+      const int r = ::poll(&p, 1, int(left.count()));
+      if (r < 0 && errno == EINTR) continue;
+      if (r == 0) {
+        timed_out_ = true;
+        break;
+      }
+      const ssize_t k = r < 0 ? -1 : ::read(fd_, static_cast<char*>(dst) + got, n - got);
+      if (k < 0 && (errno == EINTR || errno == EAGAIN)) continue;
+      if (k <= 0) {
+        eof_ = true;
+        break;
+      }
+      got += std::size_t(k);
+    }
+    return got;
+  }
+
+  std::string text() {
+    uint32_t n = 0;
+    if (read(&n, 4) != 4) return {};
+    std::string s(std::min<uint32_t>(n, 4096), '\0');
+    s.resize(read(s.data(), s.size()));
+    return s;
+  }
+
+  // Ends the child (killed when the deadline has passed) and returns why it failed: "" when it
+  // exited with status 0.
+  std::string finish() {
+    if (pid_ <= 0) return reason_;
+    reason_ = wait_child();
+    return reason_;
+  }
+
+ private:
+  std::string wait_child() {
+    ::close(fd_);
+    fd_ = -1;
+    int status = 0;
+    while (true) {
+      if (timed_out_) ::kill(pid_, SIGKILL);  // then wait for it without a limit
+      const pid_t r = ::waitpid(pid_, &status, timed_out_ ? 0 : WNOHANG);
+      if (r == pid_) break;
+      if (r < 0 && errno != EINTR) {
+        pid_ = -1;
+        return fmt::format("lost the decoding process ({})", std::strerror(errno));
+      }
+      if (r == 0) {
+        if (std::chrono::steady_clock::now() >= deadline_)
+          timed_out_ = true;
+        else
+          ::usleep(1000);
+      }
+    }
+    pid_ = -1;
+    if (timed_out_) return fmt::format("timed out after {} s", kDecodeTimeoutSeconds);
+    if (WIFSIGNALED(status)) return fmt::format("aborted by signal {}", WTERMSIG(status));
+    if (WIFEXITED(status) && WEXITSTATUS(status) != 0)
+      return fmt::format("exited with status {}", WEXITSTATUS(status));
+    return {};
+  }
+
+  pid_t pid_ = -1;
+  int fd_ = -1;
+  std::string reason_;
+  std::chrono::steady_clock::time_point deadline_;
+  bool eof_ = false, timed_out_ = false;
+};
+
+// GDCM reads and decodes a compressed file in a child process; its metadata into `m`, and the
+// pixels (exactly info.pixel_bytes) into `pixels` unless the metadata does not match (the
+// caller's checks then report it). Any failure of the child is MalformedFile naming the syntax.
+void gdcm_read_isolated(const std::vector<uint8_t>& bytes, const DicomStreamInfo& info,
+                        const std::string& file, GdcmSlice& m, std::vector<char>& pixels) {
+  DecodeChild child(bytes, info, file);
+  auto failed = [&](std::string reason) {
+    const std::string end = child.finish();
+    if (!end.empty()) reason = end;  // the child's death is the cause of a short reply
+    fail("MalformedFile", "{}: GDCM could not decode the {} pixel data ({})", file, info.compressed,
+         reason);
+  };
+  char tag = 0;
+  if (child.read(&tag, 1) != 1) failed("no reply");
+  if (tag == 'R') failed(child.text());
+  if (tag != 'M' || child.read(&m, sizeof m) != sizeof m) failed("a malformed reply");
+  if (child.read(&tag, 1) != 1) failed("no reply after the metadata");
+  if (tag == 'E') failed(child.text());
+  if (tag == 'P') {
+    pixels.resize(info.pixel_bytes);
+    const std::size_t got = child.read(pixels.data(), pixels.size());
+    if (got != pixels.size()) failed(fmt::format("returned {} of {} bytes", got, pixels.size()));
+    char extra;
+    if (child.read(&extra, 1) != 0)
+      failed(fmt::format("returned more than {} bytes", pixels.size()));
+  } else if (tag != 'N') {
+    failed("a malformed reply");
+  }
+  const std::string end = child.finish();
+  if (!end.empty()) failed(end);
+}
 
 bool has_dicm_magic(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -74,35 +380,46 @@ Volume load_dicom_series(const fs::path& dir_or_file, const LoadOptions& options
   std::string series_uid;
   double tilt_tag = 0.0;
   bool have_tilt_tag = false;
+  bool no_preamble = false;
   for (const auto& f : files) {
     // GDCM trusts lengths and tags it should not (it aborts or overreads on some malformed
-    // files): the stream is checked first, and GDCM reads the checked bytes.
+    // files): the stream is checked first, and GDCM reads the checked bytes. Compressed pixel
+    // data is decoded in a child process (a codec may still abort on a bad fragment).
     const std::vector<uint8_t> bytes = read_file(f);
     const DicomStreamInfo info = check_dicom_stream(bytes, f.string());
-    std::istringstream stream(std::string(bytes.begin(), bytes.end()));
-    gdcm::ImageReader reader;
-    reader.SetStream(stream);
-    if (!reader.Read()) fail("MalformedFile", "{}: not a readable DICOM image", f.string());
-    const gdcm::Image& img = reader.GetImage();
-    const gdcm::DataSet& ds = reader.GetFile().GetDataSet();
-    const unsigned* d = img.GetDimensions();
+    if (info.no_preamble) no_preamble = true;
+    GdcmSlice m;
+    Slice s;
+    if (info.compressed) {
+      gdcm_read_isolated(bytes, info, f.string(), m, s.pixels);
+    } else {
+      std::string why;
+      const GdcmResult r = gdcm_read(bytes, info, m, s.pixels, why);
+      if (r == GdcmResult::read_failed)
+        fail("MalformedFile", "{}: not a readable DICOM image ({})", f.string(), why);
+      if (r == GdcmResult::decode_failed)
+        fail("MalformedFile", "{}: pixel data could not be decoded", f.string());
+    }
+    const unsigned* d = m.dims;
     if (d[0] != info.columns || d[1] != info.rows)
       fail("MalformedFile", "{}: GDCM sees {}x{} pixels, the Rows/Columns tags say {}x{}",
            f.string(), d[0], d[1], info.columns, info.rows);
-    if (img.GetBufferLength() != info.pixel_bytes)
+    if (m.buffer_length != info.pixel_bytes)
       fail("MalformedFile", "{}: GDCM would decode {} pixel bytes, PixelData holds {}", f.string(),
-           img.GetBufferLength(), info.pixel_bytes);
-    if (img.GetNumberOfDimensions() == 3 && d[2] > 1)
+           m.buffer_length, info.pixel_bytes);
+    if (m.ndim == 3 && d[2] > 1)
       fail("UnsupportedFormat", "{}: multi-frame image ({} frames) not supported", f.string(),
            d[2]);
-    const gdcm::PixelFormat p = img.GetPixelFormat();
+    const gdcm::PixelFormat p = m.format();
     if (p.GetSamplesPerPixel() != 1)
       fail("UnsupportedFormat", "{}: {} samples per pixel (only greyscale is supported)",
            f.string(), p.GetSamplesPerPixel());
-    const double* dc = img.GetDirectionCosines();
+    if (s.pixels.size() != info.pixel_bytes)
+      fail("MalformedFile", "{}: GDCM did not decode the pixel data", f.string());
+    const double* dc = m.dc;
     const dvec3 r(dc[0], dc[1], dc[2]), c(dc[3], dc[4], dc[5]);
-    const double* sp = img.GetSpacing();
-    const double* o = img.GetOrigin();
+    const double* sp = m.sp;
+    const double* o = m.o;
     for (int k = 0; k < 6; ++k)
       if (!std::isfinite(dc[k]))
         fail("MalformedFile", "{}: ImageOrientationPatient has the non-finite entry {}", f.string(),
@@ -119,15 +436,10 @@ Volume load_dicom_series(const fs::path& dir_or_file, const LoadOptions& options
       if (!std::isfinite(o[k]))
         fail("MalformedFile", "{}: ImagePositionPatient has the non-finite entry {}", f.string(),
              o[k]);
-    if (!std::isfinite(img.GetSlope()) || !std::isfinite(img.GetIntercept()))
+    if (!std::isfinite(m.slope) || !std::isfinite(m.inter))
       fail("MalformedFile", "{}: RescaleSlope {} / RescaleIntercept {} are not finite", f.string(),
-           img.GetSlope(), img.GetIntercept());
-    std::string uid;
-    if (ds.FindDataElement(gdcm::Tag(0x0020, 0x000e))) {
-      gdcm::Attribute<0x0020, 0x000e> a;
-      a.SetFromDataSet(ds);
-      uid = trim(std::string(a.GetValue()));
-    }
+           m.slope, m.inter);
+    const std::string uid(m.uid);
     if (slices.empty()) {
       dims = {d[0], d[1]};
       row = r;
@@ -137,12 +449,8 @@ Volume load_dicom_series(const fs::path& dir_or_file, const LoadOptions& options
       sz = sp[2];
       pf = p;
       series_uid = uid;
-      if (ds.FindDataElement(gdcm::Tag(0x0018, 0x1120))) {
-        gdcm::Attribute<0x0018, 0x1120> a;
-        a.SetFromDataSet(ds);
-        tilt_tag = a.GetValue();
-        have_tilt_tag = true;
-      }
+      tilt_tag = m.tilt;
+      have_tilt_tag = m.have_tilt;
     } else {
       if (d[0] != dims[0] || d[1] != dims[1])
         fail("InconsistentSeries", "{}: {}x{} pixels, the series has {}x{}", f.string(), d[0], d[1],
@@ -161,14 +469,10 @@ Volume load_dicom_series(const fs::path& dir_or_file, const LoadOptions& options
              "directory)",
              f.string(), uid, series_uid);
     }
-    Slice s;
     s.file = f;
     s.position = dvec3(o[0], o[1], o[2]);
-    s.slope = img.GetSlope();
-    s.inter = img.GetIntercept();
-    s.pixels.resize(img.GetBufferLength());
-    if (!img.GetBuffer(s.pixels.data()))
-      fail("MalformedFile", "{}: pixel data could not be decoded", f.string());
+    s.slope = m.slope;
+    s.inter = m.inter;
     slices.push_back(std::move(s));
   }
 
@@ -294,6 +598,10 @@ Volume load_dicom_series(const fs::path& dir_or_file, const LoadOptions& options
   v.correction = make_correction(row * sx, col * sy, stack, slices.front().position);
   v.notes.push_back("object space: DICOM patient coordinates (LPS, mm)");
   if (!same_rescale) v.notes.push_back("RescaleSlope/Intercept differ between slices");
+  if (no_preamble)
+    v.notes.push_back(
+        "file(s) without the 128-byte preamble and 'DICM' (ACR-NEMA style) read as a data set "
+        "from byte 0");
   v.validate();
   return v;
 }

@@ -4,6 +4,7 @@
 // every element's header and length (nested sequences included), the meta group length, the
 // transfer syntax and the image-pixel tags the reader relies on, so GDCM only reads files whose
 // structure is sound.
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -45,6 +46,7 @@ struct Walker {
   const std::string& source;
   bool explicit_vr = true;
   bool big_endian = false;
+  bool encapsulated = false;  // compressed transfer syntax: PixelData is encapsulated
   DicomStreamInfo& info;
 
   uint16_t u16(std::size_t at, bool big) const {
@@ -112,11 +114,23 @@ struct Walker {
       if (g == 0x0002)
         fail("MalformedFile", "{}: meta element {} at byte {} inside the data set", source,
              tag_name(g, e), at);
-      if (g == 0x7fe0 && e == 0x0010 && len == kUndefined)
-        fail("UnsupportedFormat",
-             "{}: PixelData is encapsulated (undefined length) under an uncompressed transfer "
-             "syntax",
-             source);
+      if (g == 0x7fe0 && e == 0x0010 && len == kUndefined) {
+        if (!encapsulated)
+          fail("UnsupportedFormat",
+               "{}: PixelData is encapsulated (undefined length) under an uncompressed transfer "
+               "syntax",
+               source);
+        if (vr != "OB" && vr != "OW" && vr != "UN")
+          fail("MalformedFile", "{}: encapsulated PixelData at byte {} has the VR {} (OB needed)",
+               source, at, vr.empty() ? "implicit" : vr);
+        pos = fragments(pos, end, depth == 0);
+        continue;
+      }
+      if (g == 0x7fe0 && e == 0x0010 && encapsulated && depth == 0)
+        fail("MalformedFile",
+             "{}: PixelData at byte {} has a defined length ({} bytes) under the compressed "
+             "transfer syntax {}; compressed pixel data must be encapsulated",
+             source, at, len, info.transfer_syntax);
       // Implicit VR has no VR to say "sequence": an undefined length, or a value opening with
       // an item tag (as GDCM guesses too), is walked as one.
       const bool sq = vr == "SQ" ||
@@ -144,6 +158,83 @@ struct Walker {
     }
     if (until_delimiter)
       fail("TruncatedFile", "{}: file ends inside an undefined-length item", source);
+    return pos;
+  }
+
+  // Encapsulated PixelData from its first item to after the sequence delimiter: a Basic Offset
+  // Table item (a multiple of 4 bytes of offsets, ascending, each starting a fragment), then one
+  // or more fragment items of defined length inside the file, then (FFFE,E0DD) of length 0.
+  std::size_t fragments(std::size_t pos, std::size_t end, bool top) {
+    const std::size_t start = pos;
+    need(pos, 8, end, "the Basic Offset Table item of the encapsulated PixelData");
+    if (u16(pos, false) != 0xfffe || u16(pos + 2, false) != 0xe000)
+      fail("MalformedFile",
+           "{}: encapsulated PixelData at byte {} does not start with the Basic Offset Table item "
+           "(found {})",
+           source, pos, tag_name(u16(pos, false), u16(pos + 2, false)));
+    const uint32_t bot = u32(pos + 4, false);
+    if (bot == kUndefined || bot % 4 != 0)
+      fail("MalformedFile",
+           "{}: Basic Offset Table at byte {} has length {} (a multiple of 4 is needed)", source,
+           pos, bot);
+    if (bot > end - pos - 8)
+      fail("TruncatedFile", "{}: Basic Offset Table at byte {} claims {} bytes, {} remain", source,
+           pos, bot, end - pos - 8);
+    const std::size_t bot_at = pos + 8;
+    pos = bot_at + bot;
+    std::vector<uint64_t> starts;  // fragment offsets from the first fragment item
+    uint64_t fragment_bytes = 0;
+    while (true) {
+      const std::size_t at = pos;
+      if (end - pos < 8)
+        fail("TruncatedFile",
+             "{}: file ends inside the encapsulated PixelData at byte {} (fragment {} or the "
+             "sequence delimiter expected)",
+             source, pos, starts.size() + 1);
+      const uint16_t g = u16(pos, false), e = u16(pos + 2, false);
+      const uint32_t len = u32(pos + 4, false);
+      pos += 8;
+      if (g == 0xfffe && e == 0xe0dd) {
+        if (len != 0)
+          fail("MalformedFile", "{}: sequence delimiter at byte {} has length {} (0 needed)",
+               source, at, len);
+        break;
+      }
+      if (g != 0xfffe || e != 0xe000)
+        fail("MalformedFile",
+             "{}: expected a fragment item or the sequence delimiter in the encapsulated PixelData "
+             "at byte {}, found {}",
+             source, at, tag_name(g, e));
+      if (len == kUndefined)
+        fail("MalformedFile", "{}: fragment {} at byte {} has undefined length", source,
+             starts.size() + 1, at);
+      if (len > end - pos)
+        fail("TruncatedFile", "{}: fragment {} at byte {} claims {} bytes, {} remain", source,
+             starts.size() + 1, at, len, end - pos);
+      starts.push_back(at - (bot_at + bot));
+      fragment_bytes += len;
+      pos += len;
+    }
+    if (starts.empty())
+      fail("MalformedFile", "{}: encapsulated PixelData at byte {} holds no fragment", source,
+           start);
+    uint64_t prev = 0;
+    for (uint32_t k = 0; k < bot / 4; ++k) {
+      const uint64_t off = u32(bot_at + 4 * k, false);
+      if ((k > 0 && off <= prev) || std::find(starts.begin(), starts.end(), off) == starts.end())
+        fail("MalformedFile",
+             "{}: Basic Offset Table entry {} ({}) is not the start of a fragment, or not after "
+             "the entry before it",
+             source, k, off);
+      prev = off;
+    }
+    if (top) {
+      info.have_pixels = true;
+      info.encapsulated = true;
+      info.fragments = starts.size();
+      info.fragment_bytes = fragment_bytes;
+      info.offset_table_entries = bot / 4;
+    }
     return pos;
   }
 
@@ -268,9 +359,9 @@ struct Walker {
   }
 };
 
-std::string uid_name(const std::string& uid) {
+// The compressed transfer syntaxes GDCM decodes (in a child process, see dicom.cpp).
+const char* compressed_name(const std::string& uid) {
   static const std::pair<const char*, const char*> names[] = {
-      {"1.2.840.10008.1.2.1.99", "deflated explicit VR little endian"},
       {"1.2.840.10008.1.2.5", "RLE lossless"},
       {"1.2.840.10008.1.2.4.50", "JPEG baseline"},
       {"1.2.840.10008.1.2.4.51", "JPEG extended"},
@@ -282,25 +373,43 @@ std::string uid_name(const std::string& uid) {
       {"1.2.840.10008.1.2.4.91", "JPEG 2000"}};
   for (const auto& [u, n] : names)
     if (uid == u) return n;
-  return "unknown";
+  return nullptr;
+}
+
+// A preamble-less (ACR-NEMA style) file must open with a plausible data-set element: an even
+// group, 0002 (a meta group without preamble) or at least 0008, that is not an item tag.
+bool plausible_first_element(const std::vector<uint8_t>& buf) {
+  if (buf.size() < 8) return false;
+  const uint16_t g = uint16_t(buf[0] | buf[1] << 8);
+  return g % 2 == 0 && (g == 0x0002 || g >= 0x0008) && g != 0xfffe;
 }
 
 }  // namespace
 
 DicomStreamInfo check_dicom_stream(const std::vector<uint8_t>& buf, const std::string& source) {
   DicomStreamInfo info;
-  if (buf.size() < 132)
-    fail("TruncatedFile", "{}: {} bytes, shorter than the 128-byte preamble and 'DICM'", source,
-         buf.size());
-  if (std::memcmp(buf.data() + 128, "DICM", 4) != 0)
-    fail("MalformedFile", "{}: no 'DICM' after the 128-byte preamble", source);
+  Walker w{buf, source, true, false, false, info};
+  std::size_t pos = 132;
+  if (buf.size() < 132 || std::memcmp(buf.data() + 128, "DICM", 4) != 0) {
+    // No preamble: an old ACR-NEMA style export, read as a data set from byte 0 (a meta group
+    // there is read too); anything else is not DICOM.
+    if (!plausible_first_element(buf)) {
+      if (buf.size() < 132)
+        fail("TruncatedFile", "{}: {} bytes, shorter than the 128-byte preamble and 'DICM'", source,
+             buf.size());
+      fail("MalformedFile",
+           "{}: no 'DICM' after the 128-byte preamble, and byte 0 does not start a data set",
+           source);
+    }
+    pos = 0;
+    info.no_preamble = true;
+  }
 
   // File meta group 0002: always explicit VR little endian.
-  Walker w{buf, source, true, false, info};
-  std::size_t pos = 132;
   std::size_t meta_end = 0;  // from (0002,0000) when present
-  bool have_ts = false;
+  bool have_ts = false, have_meta = false;
   while (pos + 2 <= buf.size() && w.u16(pos, false) == 0x0002) {
+    have_meta = true;
     const std::size_t at = pos;
     uint16_t g, e;
     std::string vr;
@@ -330,7 +439,17 @@ DicomStreamInfo check_dicom_stream(const std::vector<uint8_t>& buf, const std::s
   if (meta_end && pos != meta_end)
     fail("MalformedFile", "{}: meta group length says it ends at byte {}, its elements at {}",
          source, meta_end, pos);
-  if (!have_ts) fail("MalformedFile", "{}: no TransferSyntaxUID (0002,0010) in the meta", source);
+  if (!have_ts && (have_meta || !info.no_preamble))
+    fail("MalformedFile", "{}: no TransferSyntaxUID (0002,0010) in the meta", source);
+  if (!have_ts) {
+    // No meta at all: implicit VR little endian (ACR-NEMA), or explicit VR little endian when
+    // the first element carries a VR.
+    if (pos + 8 > buf.size())
+      fail("TruncatedFile", "{}: {} bytes after the meta, not even one element", source,
+           buf.size() - pos);
+    const bool expl = known_vr(char(buf[pos + 4]), char(buf[pos + 5]));
+    info.transfer_syntax = expl ? "1.2.840.10008.1.2.1" : "1.2.840.10008.1.2";
+  }
 
   const std::string& ts = info.transfer_syntax;
   if (ts == "1.2.840.10008.1.2") {
@@ -338,11 +457,15 @@ DicomStreamInfo check_dicom_stream(const std::vector<uint8_t>& buf, const std::s
   } else if (ts == "1.2.840.10008.1.2.1") {
   } else if (ts == "1.2.840.10008.1.2.2") {
     w.big_endian = true;
+  } else if (const char* name = compressed_name(ts)) {
+    w.encapsulated = true;
+    info.compressed = name;
   } else {
     fail("UnsupportedFormat",
-         "{}: transfer syntax {} ({}) is not supported; only uncompressed implicit/explicit VR "
-         "little endian and explicit VR big endian are read",
-         source, excerpt(ts, 64), uid_name(ts));
+         "{}: transfer syntax {} ({}) is not supported; read are uncompressed implicit/explicit "
+         "VR little endian, explicit VR big endian, RLE, JPEG, JPEG-LS and JPEG 2000",
+         source, excerpt(ts, 64),
+         ts == "1.2.840.10008.1.2.1.99" ? "deflated explicit VR little endian" : "unknown");
   }
   w.dataset(pos, buf.size(), 0, false);
 
@@ -371,6 +494,8 @@ DicomStreamInfo check_dicom_stream(const std::vector<uint8_t>& buf, const std::s
   const uint64_t need = uint64_t(info.rows) * info.columns * (info.bits_allocated / 8) *
                         info.samples_per_pixel * uint64_t(info.frames);
   const uint64_t padded = need + (need % 2);  // element values have even length
+  info.pixel_bytes = static_cast<std::size_t>(need);
+  if (info.encapsulated) return info;  // the decoder's output is checked against need
   if (info.pixel_length < need)
     fail("TruncatedFile", "{}: PixelData holds {} bytes, Rows {} x Columns {} x {} bytes needs {}",
          source, info.pixel_length, info.rows, info.columns, info.bits_allocated / 8, need);

@@ -84,15 +84,28 @@ struct DicomStreamInfo {
   unsigned samples_per_pixel = 1, pixel_representation = 0;
   bool have_rows = false, have_columns = false, have_pixels = false;
   long long frames = 1;
-  uint64_t pixel_length = 0;    // the PixelData element's length
-  std::size_t pixel_bytes = 0;  // Rows x Columns x BitsAllocated/8 (what the reader takes)
+  uint64_t pixel_length = 0;         // the PixelData element's length (native pixel data)
+  std::size_t pixel_bytes = 0;       // Rows x Columns x BitsAllocated/8 (what the reader takes)
+  bool no_preamble = false;          // no 128-byte preamble and 'DICM' (ACR-NEMA style)
+  const char* compressed = nullptr;  // name of the compressed transfer syntax, else null
+  bool encapsulated = false;         // PixelData is encapsulated (items and fragments)
+  std::size_t fragments = 0, offset_table_entries = 0;
+  uint64_t fragment_bytes = 0;
 };
 
 // Walks a whole DICOM file (preamble, meta group, every element and nested sequence) and checks
 // what GDCM would otherwise trust: element lengths within the file, valid VRs, the meta group
-// length, an uncompressed transfer syntax, SamplesPerPixel 1, BitsAllocated 8/16/32, one frame,
-// PixelData length = Rows x Columns x BitsAllocated/8. TruncatedFile / MalformedFile /
-// UnsupportedFormat naming the element and byte offset.
+// length, a known transfer syntax (uncompressed, RLE, JPEG, JPEG-LS, JPEG 2000), SamplesPerPixel
+// 1, BitsAllocated 8/16/32, one frame, native PixelData length = Rows x Columns x
+// BitsAllocated/8; encapsulated PixelData: Basic Offset Table item, fragment items inside the
+// file, sequence delimiter. A file without preamble and 'DICM' is walked as a data set from
+// byte 0 (implicit VR little endian, or explicit when the first element has a VR).
+// TruncatedFile / MalformedFile / UnsupportedFormat naming the element and byte offset.
 DicomStreamInfo check_dicom_stream(const std::vector<uint8_t>& buf, const std::string& source);
+
+// Re-encodes a DICOM file in the transfer syntax `ts_uid` with GDCM (ImageChangeTransferSyntax
+// and ImageWriter), for tests that need compressed files. Empty, with the reason in `why`, when
+// GDCM cannot read the input or cannot write that syntax.
+std::string dicom_transcode(const std::string& bytes, const std::string& ts_uid, std::string& why);
 
 }  // namespace vpsim::io
