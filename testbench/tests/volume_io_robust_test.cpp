@@ -347,6 +347,7 @@ namespace {
 constexpr const char* kRle = "1.2.840.10008.1.2.5";
 constexpr const char* kJpegLossless = "1.2.840.10008.1.2.4.70";  // process 14, SV1
 constexpr const char* kJpegLs = "1.2.840.10008.1.2.4.80";        // JPEG-LS lossless
+constexpr const char* kJpeg2000 = "1.2.840.10008.1.2.4.90";      // JPEG 2000 lossless
 
 // Where the encapsulated PixelData of a GDCM-written file keeps its parts.
 struct Encapsulated {
@@ -393,12 +394,13 @@ std::string compressed_slice(const std::string& ts, std::string& why) {
 }  // namespace
 
 TEST(VolumeIoRobust, DicomCompressedSeriesDecode) {
-  // RLE, JPEG lossless and JPEG-LS lossless series (converted by GDCM from an uncompressed one)
+  // RLE, JPEG lossless, JPEG-LS and JPEG 2000 lossless series (converted by GDCM from an
+  // uncompressed one)
   // load with the uncompressed series' voxels; the decoding runs in a child process.
   TempDir t;
   std::string skipped;
-  for (const auto& [ts, name] :
-       {std::pair{kRle, "rle"}, std::pair{kJpegLossless, "jpeg"}, std::pair{kJpegLs, "jpegls"}}) {
+  for (const auto& [ts, name] : {std::pair{kRle, "rle"}, std::pair{kJpegLossless, "jpeg"},
+                                 std::pair{kJpegLs, "jpegls"}, std::pair{kJpeg2000, "j2k"}}) {
     SCOPED_TRACE(name);
     std::string why;
     if (!compressed_series(t, ts, name, why)) {
