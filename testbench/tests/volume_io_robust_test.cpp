@@ -265,9 +265,9 @@ TEST(VolumeIoRobust, DicomUnsupportedPixelModules) {
   s.ts = "1.2.840.10008.1.2.4.50";
   expect_error("MalformedFile", {"defined length", "1.2.840.10008.1.2.4.50"},
                [&] { vpsim::load_volume(t.write("jpg.dcm", dicom_slice(s))); });
-  s.ts = "1.2.840.10008.1.2.1.99";
-  expect_error("UnsupportedFormat", {"1.2.840.10008.1.2.1.99", "deflated"},
-               [&] { vpsim::load_volume(t.write("defl.dcm", dicom_slice(s))); });
+  s.ts = "1.2.840.10008.1.2.4.100";  // MPEG2: not read
+  expect_error("UnsupportedFormat", {"1.2.840.10008.1.2.4.100", "not supported"},
+               [&] { vpsim::load_volume(t.write("mpeg.dcm", dicom_slice(s))); });
   s = {};
   s.bits = 12;
   expect_error("UnsupportedFormat", {"BitsAllocated 12"},
@@ -494,6 +494,54 @@ TEST(VolumeIoRobust, DicomEncapsulatedStructure) {
   bad.replace(after + 4, 4, le32(8));
   expect_error("MalformedFile", {"sequence delimiter", "length 8"},
                [&] { vpsim::load_volume(t.write("delim.dcm", bad)); });
+}
+
+namespace {
+
+// Raw deflate (no zlib header), as the deflated transfer syntax stores the data set.
+std::string raw_deflate(const std::string& data) {
+  z_stream z{};
+  EXPECT_EQ(deflateInit2(&z, 9, Z_DEFLATED, -15, 8, Z_DEFAULT_STRATEGY), Z_OK);
+  std::string out(deflateBound(&z, uLong(data.size())), '\0');
+  z.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(data.data()));
+  z.avail_in = uInt(data.size());
+  z.next_out = reinterpret_cast<Bytef*>(out.data());
+  z.avail_out = uInt(out.size());
+  EXPECT_EQ(deflate(&z, Z_FINISH), Z_STREAM_END);
+  out.resize(z.total_out);
+  deflateEnd(&z);
+  return out;
+}
+
+}  // namespace
+
+TEST(VolumeIoRobust, DicomDeflated) {
+  // Deflated explicit VR little endian: the data set after the meta is inflated and walked,
+  // GDCM decodes it in the child; the voxels equal the explicit VR file's.
+  TempDir t;
+  SliceSpec s;
+  const std::string plain = dicom_slice(s);
+  s.ts = "1.2.840.10008.1.2.1.99";
+  const std::string meta_ts = dicom_slice(s);
+  const uint32_t gl = uint32_t(uint8_t(meta_ts[140])) | uint32_t(uint8_t(meta_ts[141])) << 8;
+  const std::size_t body = 132 + 12 + gl;
+  const std::string deflated = meta_ts.substr(0, body) + raw_deflate(meta_ts.substr(body));
+  const Volume ref = vpsim::load_volume(t.write("plain.dcm", plain));
+  const Volume v = vpsim::load_volume(t.write("deflated.dcm", deflated));
+  EXPECT_EQ(v.dims, ref.dims);
+  EXPECT_EQ(v.words, ref.words);
+  // Cut inside the deflate stream; a stream that is not deflate data; half the PixelData
+  // inside a complete deflate stream.
+  expect_error("TruncatedFile", {"deflated data set", "ends inside"},
+               [&] { vpsim::load_volume(t.write("cut.dcm", deflated.substr(0, body + 200))); });
+  expect_error("MalformedFile", {"not a deflate stream"}, [&] {
+    vpsim::load_volume(t.write("junk.dcm", meta_ts.substr(0, body) + std::string(300, '\xff')));
+  });
+  const std::size_t px = pixel_value_at(meta_ts) - body;
+  expect_error("TruncatedFile", {"(7FE0,0010)", "claims 2048 bytes, 1024 remain"}, [&] {
+    vpsim::load_volume(t.write(
+        "half.dcm", meta_ts.substr(0, body) + raw_deflate(meta_ts.substr(body, px + 1024))));
+  });
 }
 
 TEST(VolumeIoRobust, DicomWithoutPreamble) {

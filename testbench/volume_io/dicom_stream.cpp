@@ -8,6 +8,8 @@
 #include <cmath>
 #include <cstring>
 
+#include <zlib.h>
+
 #include "sim/error.h"
 #include "testbench/volume_io/io_detail.h"
 
@@ -376,6 +378,52 @@ const char* compressed_name(const std::string& uid) {
   return nullptr;
 }
 
+// The raw deflate stream from `pos` to the end of the file, inflated to at most
+// max_inflated_size() of its bytes (TooLarge beyond: a deflate bomb), TruncatedFile when it
+// ends early, MalformedFile when it is not deflate data.
+std::vector<uint8_t> inflate_dataset(const std::vector<uint8_t>& buf, std::size_t pos,
+                                     const std::string& source) {
+  const std::size_t in_size = buf.size() - pos;
+  const std::size_t cap = max_inflated_size(in_size);
+  z_stream z{};
+  if (inflateInit2(&z, -15) != Z_OK)
+    fail("ReadError", "{}: cannot start inflating the deflated data set", source);
+  std::vector<uint8_t> out;
+  z.next_in = const_cast<Bytef*>(buf.data() + pos);
+  int r = Z_OK;
+  std::size_t done = 0;
+  while (r != Z_STREAM_END) {
+    if (out.size() - z.total_out == 0) {
+      if (out.size() >= cap) {
+        inflateEnd(&z);
+        fail("TooLarge", "{}: the deflated data set ({} bytes) inflates to more than {} bytes",
+             source, in_size, cap);
+      }
+      out.resize(std::min(cap, std::max<std::size_t>(out.size() * 2, 1 << 16)));
+    }
+    const std::size_t in_left = in_size - done;
+    z.avail_in = uInt(std::min<std::size_t>(in_left, 1u << 30));
+    z.next_out = out.data() + z.total_out;
+    z.avail_out = uInt(std::min<std::size_t>(out.size() - z.total_out, 1u << 30));
+    const uLong before = z.total_in;
+    r = inflate(&z, Z_NO_FLUSH);
+    done += z.total_in - before;
+    if (r == Z_STREAM_END) break;
+    if (r == Z_BUF_ERROR && done == in_size) {
+      inflateEnd(&z);
+      fail("TruncatedFile", "{}: the deflated data set ends inside its deflate stream", source);
+    }
+    if (r != Z_OK && r != Z_BUF_ERROR) {
+      const std::string msg = z.msg ? z.msg : "error " + std::to_string(r);
+      inflateEnd(&z);
+      fail("MalformedFile", "{}: the deflated data set is not a deflate stream ({})", source, msg);
+    }
+  }
+  out.resize(z.total_out);
+  inflateEnd(&z);
+  return out;
+}
+
 // A preamble-less (ACR-NEMA style) file must open with a plausible data-set element: an even
 // group, 0002 (a meta group without preamble) or at least 0008, that is not an item tag.
 bool plausible_first_element(const std::vector<uint8_t>& buf) {
@@ -457,17 +505,25 @@ DicomStreamInfo check_dicom_stream(const std::vector<uint8_t>& buf, const std::s
   } else if (ts == "1.2.840.10008.1.2.1") {
   } else if (ts == "1.2.840.10008.1.2.2") {
     w.big_endian = true;
+  } else if (ts == "1.2.840.10008.1.2.1.99") {
+    // Deflated: the data set after the meta is one raw deflate stream of explicit VR LE. It is
+    // inflated here and walked like any other; GDCM reads it in the decoding child.
+    info.compressed = "deflated explicit VR little endian";
+    info.deflated = true;
+    const std::vector<uint8_t> inflated = inflate_dataset(buf, pos, source);
+    Walker wi{inflated, source, true, false, false, info};
+    wi.dataset(0, inflated.size(), 0, false);
   } else if (const char* name = compressed_name(ts)) {
     w.encapsulated = true;
     info.compressed = name;
   } else {
     fail("UnsupportedFormat",
-         "{}: transfer syntax {} ({}) is not supported; read are uncompressed implicit/explicit "
-         "VR little endian, explicit VR big endian, RLE, JPEG, JPEG-LS and JPEG 2000",
-         source, excerpt(ts, 64),
-         ts == "1.2.840.10008.1.2.1.99" ? "deflated explicit VR little endian" : "unknown");
+         "{}: transfer syntax {} (unknown) is not supported; read are uncompressed "
+         "implicit/explicit VR little endian, explicit VR big endian, deflated explicit VR "
+         "little endian, RLE, JPEG, JPEG-LS and JPEG 2000",
+         source, excerpt(ts, 64));
   }
-  w.dataset(pos, buf.size(), 0, false);
+  if (!info.deflated) w.dataset(pos, buf.size(), 0, false);
 
   // The image-pixel module, as the reader relies on it.
   if (!info.have_pixels) fail("MalformedFile", "{}: no PixelData (7FE0,0010)", source);

@@ -89,14 +89,15 @@ struct DicomStreamInfo {
   bool no_preamble = false;          // no 128-byte preamble and 'DICM' (ACR-NEMA style)
   const char* compressed = nullptr;  // name of the compressed transfer syntax, else null
   bool encapsulated = false;         // PixelData is encapsulated (items and fragments)
+  bool deflated = false;  // deflated data set (walked inflated; offsets are in the inflated set)
   std::size_t fragments = 0, offset_table_entries = 0;
   uint64_t fragment_bytes = 0;
 };
 
 // Walks a whole DICOM file (preamble, meta group, every element and nested sequence) and checks
 // what GDCM would otherwise trust: element lengths within the file, valid VRs, the meta group
-// length, a known transfer syntax (uncompressed, RLE, JPEG, JPEG-LS, JPEG 2000), SamplesPerPixel
-// 1, BitsAllocated 8/16/32, one frame, native PixelData length = Rows x Columns x
+// length, a known transfer syntax (uncompressed, deflated, RLE, JPEG, JPEG-LS, JPEG 2000),
+// SamplesPerPixel 1, BitsAllocated 8/16/32, one frame, native PixelData length = Rows x Columns x
 // BitsAllocated/8; encapsulated PixelData: Basic Offset Table item, fragment items inside the
 // file, sequence delimiter. A file without preamble and 'DICM' is walked as a data set from
 // byte 0 (implicit VR little endian, or explicit when the first element has a VR).
