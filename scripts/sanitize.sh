@@ -1,16 +1,35 @@
 #!/usr/bin/env bash
+# sanitize.sh [--input-layer] [CTEST ARGS...]
 # Builds vpsim with AddressSanitizer + UndefinedBehaviorSanitizer (GCC, -O1) in ./build-asan and
-# runs the whole test suite there (the heavy label is left to the Release build: same code,
-# its scenes are the regression scenes the suite already renders smaller). Any sanitizer
-# report aborts the test that triggered it (halt_on_error, no recovery), so it fails.
+# runs the test suite there; any sanitizer report aborts the test that triggered it
+# (halt_on_error, no recovery), so it fails.
+#   (no option)     everything is built and the whole suite runs (not the heavy label: the
+#                   Release build runs that). About 40 CPU minutes on this 2-core machine.
+#   --input-layer   only the input layer: the tests labelled "input" (volume readers, scene
+#                   files, images, params, memory configuration refusals, the fuzz harnesses'
+#                   replays of their seeds and crashers) and what they link. What .ci/run does.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+targets=()
+ctest_args=()
+if [ "${1:-}" = "--input-layer" ]; then
+  shift
+  targets=(volume_io_test volume_io_robust_test scene_test scene_ranges_test image_io_test
+           sim_core_test sim_stats_params_test memory_refresh_bound_test
+           fuzz_replay_nrrd fuzz_replay_nifti fuzz_replay_dicom fuzz_replay_vti fuzz_replay_vtk
+           fuzz_replay_slc fuzz_replay_raw fuzz_replay_scene)
+  ctest_args=(-L input)
+fi
 if [ ! -f build-asan/build.ninja ]; then
   cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=Debug \
     -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g -fno-omit-frame-pointer" \
     -DCMAKE_CXX_FLAGS="-fsanitize=address,undefined -fno-sanitize-recover=all"
 fi
-cmake --build build-asan --parallel "$(nproc)"
+if [ ${#targets[@]} -gt 0 ]; then
+  cmake --build build-asan --parallel "$(nproc)" --target "${targets[@]}"
+else
+  cmake --build build-asan --parallel "$(nproc)"
+fi
 export ASAN_OPTIONS="halt_on_error=1:abort_on_error=1:detect_leaks=1:strict_string_checks=1"
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
-ctest --test-dir build-asan --output-on-failure -j"$(nproc)" "$@"
+ctest --test-dir build-asan --output-on-failure -j"$(nproc)" "${ctest_args[@]}" "$@"

@@ -10,12 +10,17 @@
 
 #include <fmt/format.h>
 
+#include "sim/printable.h"
+
 namespace vpsim {
 
 class Error : public std::runtime_error {
  public:
+  // The message is kept printable (sim/printable.h): a refusal that quotes an input file's
+  // bytes carries them as \xNN, so no caller can print raw binary.
   Error(std::string code, const std::string& message)
-      : std::runtime_error(message), code_(std::move(code)) {}
+      : std::runtime_error(printable(message, std::string::npos, /*keep_lines=*/true)),
+        code_(std::move(code)) {}
   const std::string& code() const { return code_; }
 
  private:

@@ -22,6 +22,7 @@
 #include "sim/printable.h"
 #include "testbench/cli/commands.h"
 #include "testbench/membench/mem_bench.h"
+#include "testbench/scene/scene_file.h"
 
 namespace {
 
@@ -40,6 +41,13 @@ int main(int argc, char** argv) {
   using namespace vpsim;
   CLI::App app{"vpsim: cycle- and bit-accurate simulator of the VolumePro 1000 (see README.md)"};
   app.require_subcommand(0, 1);
+  // Accepted before or after the subcommand.
+  app.fallthrough();
+  std::string max_memory;
+  app.add_option("--max-memory", max_memory,
+                 "Host memory a scene's volume and images may take, e.g. 8G (K, M, G, T = "
+                 "powers of 1024; default: half the physical memory); larger scenes are "
+                 "refused (TooLarge) before anything is allocated");
 
   RenderArgs render_args;
   auto* render = app.add_subcommand("render", "Render a scene file");
@@ -106,6 +114,7 @@ int main(int argc, char** argv) {
   }
 
   try {
+    if (!max_memory.empty()) set_scene_memory_limit(parse_memory_size(max_memory, "--max-memory"));
     if (*render) return run_render(render_args);
     if (*info) return run_info(info_args);
     if (*compare) return run_compare(cmp_args);

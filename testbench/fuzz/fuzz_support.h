@@ -4,8 +4,7 @@
 // (under $TMPDIR) with the extension that selects the reader, and read back. The contract
 // under test: a reader either returns a volume or throws vpsim::Error. Anything else (another
 // exception, an abort, a sanitizer report, an allocation over libFuzzer's -malloc_limit_mb, a
-// hang over -timeout) is a defect. A vpsim::Error whose message holds a byte that is not
-// printable ASCII also fails: refusals must not echo raw input bytes.
+// hang over -timeout) is a defect. (Messages are printable by construction: sim/error.h.)
 #pragma once
 
 #include <unistd.h>
@@ -53,21 +52,13 @@ inline std::filesystem::path write_input(const std::string& name, const std::uin
   return p;
 }
 
-// Runs `read` and accepts its outcome when it returns or throws vpsim::Error with a message
-// of printable characters; anything else escapes (and ends the run as a defect).
+// Runs `read` and accepts its outcome when it returns or throws vpsim::Error; anything else
+// escapes (and ends the run as a defect).
 template <class F>
 int accept_outcome(F&& read) {
   try {
     read();
-  } catch (const Error& e) {
-    for (const char c : std::string(e.what()) + e.code()) {
-      const auto u = static_cast<unsigned char>(c);
-      if ((u < 0x20 && u != '\n' && u != '\t') || u >= 0x7f) {
-        std::fprintf(stderr, "fuzz: error message holds raw byte 0x%02x: [%s] %s\n", u,
-                     e.code().c_str(), e.what());
-        std::abort();
-      }
-    }
+  } catch (const Error&) {
   }
   return 0;
 }

@@ -708,10 +708,59 @@ Scene load_scene(const fs::path& file, const std::vector<std::string>& overrides
   return parse_scene(ss.str(), file.string(), file.parent_path(), overrides);
 }
 
+namespace {
+double memory_limit_override = 0;  // bytes; 0 = the default
+}  // namespace
+
 double scene_memory_limit() {
+  if (memory_limit_override > 0) return memory_limit_override;
   const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
   if (pages <= 0 || page <= 0) return 8.0 * (1ull << 30);  // unknown: 16 GiB machine
   return 0.5 * double(pages) * double(page);
+}
+
+void set_scene_memory_limit(double bytes) {
+  if (!(bytes >= 0) || !std::isfinite(bytes))
+    fail("BadValue", "memory limit {} bytes must be a finite number >= 0", bytes);
+  memory_limit_override = bytes;
+}
+
+double parse_memory_size(const std::string& text, const std::string& what) {
+  std::size_t used = 0;
+  double v = 0;
+  try {
+    v = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  double unit = 1;
+  if (used > 0 && used + 1 == text.size()) {
+    switch (text.back()) {
+      case 'K':
+      case 'k':
+        unit = 1024.0;
+        break;
+      case 'M':
+      case 'm':
+        unit = 1024.0 * 1024;
+        break;
+      case 'G':
+      case 'g':
+        unit = 1024.0 * 1024 * 1024;
+        break;
+      case 'T':
+      case 't':
+        unit = 1024.0 * 1024 * 1024 * 1024;
+        break;
+      default:
+        used = 0;
+    }
+    if (used > 0) ++used;
+  }
+  if (used == 0 || used != text.size() || !std::isfinite(v * unit) || v <= 0)
+    fail("BadValue", "{} '{}' is not a positive size (bytes, or a number with K, M, G or T)", what,
+         printable(text));
+  return v * unit;
 }
 
 const std::string& default_scene_text() {

@@ -25,8 +25,14 @@ Scene parse_scene(const std::string& yaml_text, const std::string& source,
 // The text of the embedded default scene (a procedural phantom; no files needed).
 const std::string& default_scene_text();
 // Bytes a scene's volume and image buffers may take: half the host's physical memory (the
-// tiers hold further buffers of the same order). docs/scene.md, Ranges.
+// tiers hold further buffers of the same order), or what set_scene_memory_limit() (the CLI's
+// --max-memory) set. docs/scene.md, Ranges.
 double scene_memory_limit();
+// Sets the limit (bytes > 0); 0 restores the default. Throws BadValue otherwise.
+void set_scene_memory_limit(double bytes);
+// "512M", "4G", "1.5T", "1000000" (bytes; K, M, G, T are powers of 1024) as bytes; BadValue
+// naming `what` when it is not a positive size.
+double parse_memory_size(const std::string& text, const std::string& what);
 Scene default_scene(const std::vector<std::string>& overrides = {});
 
 // Human-readable one-paragraph summary of a scene.

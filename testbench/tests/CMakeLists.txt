@@ -1,6 +1,8 @@
 # One GoogleTest executable per *_test.cpp. Tests find ../shared/data through
 # VPSIM_DATA_DIR (default: <source root>/../shared/data) and skip with a message if absent.
 include(GoogleTest)
+set(VPSIM_INPUT_LAYER_TESTS volume_io_test volume_io_robust_test scene_test scene_ranges_test
+    image_io_test sim_core_test sim_stats_params_test memory_refresh_bound_test)
 file(GLOB TEST_SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 foreach(src ${TEST_SRCS})
   get_filename_component(name ${src} NAME_WE)
@@ -8,13 +10,20 @@ foreach(src ${TEST_SRCS})
   target_link_libraries(${name} PRIVATE vpsim_scene vpsim_golden vpsim_image_io vpsim_volume_io
                         vpsim_sequencer vpsim_functional vpsim_cycle vpsim_cycle_check GTest::gtest
                         GTest::gtest_main)
+  if(name STREQUAL "volume_io_robust_test")  # writes compressed DICOM files with GDCM
+    target_link_libraries(${name} PRIVATE gdcmMSFF gdcmDSED gdcmCommon)
+  endif()
   target_compile_definitions(${name} PRIVATE VPSIM_SOURCE_ROOT="${VPSIM_SOURCE_ROOT}"
                              VPSIM_BINARY_DIR="${CMAKE_BINARY_DIR}")
   # *_heavy_test executables are labelled "heavy" and skip themselves unless VPSIM_HEAVY=1
   # (run it with: VPSIM_HEAVY=1 ctest -L heavy).
+  # The input layer's tests (readers, scene files, images, params) are labelled "input": the
+  # sanitizer run in CI (scripts/sanitize.sh --input-layer) builds and runs only these.
   set(props)
   if(name MATCHES "_heavy_test$")
     set(props PROPERTIES LABELS heavy)
+  elseif(name IN_LIST VPSIM_INPUT_LAYER_TESTS)
+    set(props PROPERTIES LABELS input)
   endif()
   gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_BINARY_DIR} DISCOVERY_TIMEOUT 60 ${props})
 endforeach()

@@ -71,6 +71,16 @@ expect "non-integer phantom size" BadValue "volume.phantom.size.*must be an inte
   "$VPSIM" render s.yaml -q -p "volume.phantom.size=[5.9,4.2,6.99]"
 expect "phantom too large for memory" TooLarge "needs at least [0-9]+ bytes" \
   "$VPSIM" render s.yaml -q -p "volume.phantom.size=[65536,65536,65536]"
+# --max-memory sets the limit the estimate is held to (before or after the subcommand): s.yaml's
+# 16^3 phantom with a 256^2 image needs 2 x 16^3 + 2 x 40 x 256^2 = 5251072 bytes.
+expect "scene over --max-memory" TooLarge "needs at least 5251072 bytes.*limit of 1048576 bytes" \
+  "$VPSIM" render s.yaml -q --max-memory 1M -p "camera.image=[256,256]"
+expect "--max-memory before the subcommand" TooLarge "limit of 1048576 bytes" \
+  "$VPSIM" --max-memory 1024K render s.yaml -q -p "volume.phantom.size=[128,128,128]"
+expect "--max-memory not a size" BadValue "--max-memory '12Q' is not a positive size" \
+  "$VPSIM" render s.yaml -q --max-memory 12Q
+expect "--max-memory zero" BadValue "--max-memory '0' is not a positive size" \
+  "$VPSIM" render s.yaml -q --max-memory 0
 
 # Binary bytes in a scene are escaped, not printed.
 printf 'name: \x01\x02\xff\xfe\n' > bin.yaml

@@ -5,10 +5,27 @@
 
 #include "sim/clock.h"
 #include "sim/clocked.h"
+#include "sim/error.h"
 #include "sim/port.h"
 
 namespace vpsim {
 namespace {
+
+// A refusal that quotes an input's bytes carries them escaped: no caller can print raw binary
+// (fuzzed headers did, before).
+TEST(Error, MessagesArePrintable) {
+  try {
+    vpsim::fail("MalformedFile", "x.nrrd: header line 'spacing{}' (line {})", "\xf0\x01\x7f", 4);
+    FAIL() << "fail() returned";
+  } catch (const vpsim::Error& e) {
+    EXPECT_EQ(e.code(), "MalformedFile");
+    EXPECT_STREQ(e.what(), "x.nrrd: header line 'spacing\\xf0\\x01\\x7f' (line 4)");
+  }
+  // Lines, tabs and UTF-8 stay as they are (a deadlock report has lines; file names may be
+  // UTF-8); the text is not shortened.
+  const std::string report = "caf\xc3\xa9\n\tunit A\n" + std::string(300, 'x');
+  EXPECT_EQ(vpsim::Error("Deadlock", report).what(), report);
+}
 
 TEST(Clock, PeriodsFromMhzAreExactPicoseconds) {
   EXPECT_EQ(ClockDomain::from_mhz("core", 250).period_ps(), 4000u);

@@ -4,6 +4,9 @@
 // back. Regression tests for the defects of the robustness issue (DICOM aborts and overreads,
 // truncated pixel data, memory sized from header claims, silent ASCII value changes, float
 // ranges that overflow, header numbers of every reader).
+#include <gdcmImageChangeTransferSyntax.h>
+#include <gdcmImageReader.h>
+#include <gdcmImageWriter.h>
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 #include <zlib.h>
@@ -13,6 +16,7 @@
 #include <fstream>
 #include <initializer_list>
 #include <limits>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -371,6 +375,40 @@ Encapsulated encapsulated(const std::string& f) {
   return e;
 }
 
+// Re-encodes a DICOM file in another transfer syntax with GDCM (the compressed files these
+// tests need).
+std::string dicom_transcode(const std::string& bytes, const std::string& ts_uid, std::string& why) {
+  std::istringstream in(bytes);
+  gdcm::ImageReader reader;
+  reader.SetStream(in);
+  if (!reader.Read()) {
+    why = "GDCM cannot read the input";
+    return {};
+  }
+  const gdcm::TransferSyntax ts = gdcm::TransferSyntax::GetTSType(ts_uid.c_str());
+  if (ts == gdcm::TransferSyntax::TS_END) {
+    why = "GDCM does not know the transfer syntax " + ts_uid;
+    return {};
+  }
+  gdcm::ImageChangeTransferSyntax change;
+  change.SetTransferSyntax(ts);
+  change.SetInput(reader.GetImage());
+  if (!change.Change()) {
+    why = "GDCM cannot encode " + ts_uid;
+    return {};
+  }
+  std::ostringstream out;
+  gdcm::ImageWriter writer;
+  writer.SetFile(reader.GetFile());
+  writer.SetImage(change.GetOutput());
+  writer.SetStream(out);
+  if (!writer.Write()) {
+    why = "GDCM cannot write " + ts_uid;
+    return {};
+  }
+  return out.str();
+}
+
 // Three uncompressed slices in dir/raw and the same converted by GDCM to `ts` in dir/<name>;
 // returns false (and the reason) when GDCM cannot write that syntax.
 bool compressed_series(const TempDir& t, const std::string& ts, const std::string& name,
@@ -380,7 +418,7 @@ bool compressed_series(const TempDir& t, const std::string& ts, const std::strin
     s.z = z;
     const std::string raw = dicom_slice(s);
     t.write("raw/" + std::to_string(z) + ".dcm", raw);
-    const std::string c = vpsim::io::dicom_transcode(raw, ts, why);
+    const std::string c = dicom_transcode(raw, ts, why);
     if (c.empty()) return false;
     t.write(name + "/" + std::to_string(z) + ".dcm", c);
   }
@@ -388,7 +426,7 @@ bool compressed_series(const TempDir& t, const std::string& ts, const std::strin
 }
 
 std::string compressed_slice(const std::string& ts, std::string& why) {
-  return vpsim::io::dicom_transcode(dicom_slice({}), ts, why);
+  return dicom_transcode(dicom_slice({}), ts, why);
 }
 
 }  // namespace

@@ -104,9 +104,4 @@ struct DicomStreamInfo {
 // TruncatedFile / MalformedFile / UnsupportedFormat naming the element and byte offset.
 DicomStreamInfo check_dicom_stream(const std::vector<uint8_t>& buf, const std::string& source);
 
-// Re-encodes a DICOM file in the transfer syntax `ts_uid` with GDCM (ImageChangeTransferSyntax
-// and ImageWriter), for tests that need compressed files. Empty, with the reason in `why`, when
-// GDCM cannot read the input or cannot write that syntax.
-std::string dicom_transcode(const std::string& bytes, const std::string& ts_uid, std::string& why);
-
 }  // namespace vpsim::io
