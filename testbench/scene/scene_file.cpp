@@ -30,7 +30,6 @@ constexpr double kMinScale = 1e-4;       // voxel step length after a matrix, 1e
 constexpr long long kMaxDim = 1 << 16;   // voxels per axis
 constexpr long long kMaxImage = 16384;   // pixels per axis
 constexpr double kMaxCoordinate = 1e6;   // look_at points, voxel units
-constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr const char* kIntensityWhy =
     "light intensity is a non-negative power; the reflectance map holds sums of intensity x "
     "cosine in a 4-bit integer part, so 15 is full scale";

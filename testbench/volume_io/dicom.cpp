@@ -1,9 +1,9 @@
 // DICOM series reader (a directory of slice files, or one file) through GDCM: sorts slices by
 // ImagePositionPatient projected on the slice normal, applies RescaleSlope/Intercept, puts
 // gantry tilt (stacking direction not along the normal) into the Correction matrix as a shear,
-// and reports irregular slice spacing. Compressed pixel data (RLE, JPEG, JPEG-LS, JPEG 2000) is
-// decoded by GDCM in a forked child process, so that an abort or crash inside a codec on a
-// malformed file becomes a MalformedFile error instead of taking the process down.
+// and reports irregular slice spacing. GDCM reads and decodes every file (uncompressed, RLE,
+// JPEG, JPEG-LS, JPEG 2000) in a forked child process, so that an abort or crash inside GDCM
+// on a malformed file becomes a MalformedFile error instead of taking the process down.
 #include <fcntl.h>
 #include <gdcmAttribute.h>
 #include <gdcmImageReader.h>
@@ -303,7 +303,7 @@ class DecodeChild {
   bool eof_ = false, timed_out_ = false;
 };
 
-// GDCM reads and decodes a compressed file in a child process; its metadata into `m`, and the
+// GDCM reads (and decodes) a file in a child process; its metadata into `m`, and the
 // pixels (exactly info.pixel_bytes) into `pixels` unless the metadata does not match (the
 // caller's checks then report it). Any failure of the child is MalformedFile naming the syntax.
 void gdcm_read_isolated(const std::vector<uint8_t>& bytes, const DicomStreamInfo& info,
@@ -312,7 +312,8 @@ void gdcm_read_isolated(const std::vector<uint8_t>& bytes, const DicomStreamInfo
   auto failed = [&](std::string reason) {
     const std::string end = child.finish();
     if (!end.empty()) reason = end;  // the child's death is the cause of a short reply
-    fail("MalformedFile", "{}: GDCM could not decode the {} pixel data ({})", file, info.compressed,
+    fail("MalformedFile", "{}: GDCM could not decode the {} pixel data ({})", file,
+         info.compressed ? info.compressed : "uncompressed",
          reason);
   };
   char tag = 0;
@@ -383,23 +384,15 @@ Volume load_dicom_series(const fs::path& dir_or_file, const LoadOptions& options
   bool no_preamble = false;
   for (const auto& f : files) {
     // GDCM trusts lengths and tags it should not (it aborts or overreads on some malformed
-    // files): the stream is checked first, and GDCM reads the checked bytes. Compressed pixel
-    // data is decoded in a child process (a codec may still abort on a bad fragment).
+    // files): the stream is checked first, and GDCM reads the checked bytes in a child process
+    // (a codec may still abort on a bad fragment, and GDCM's image helpers assert on a tag of
+    // an unexpected VR, e.g. PixelSpacing that is not DS: found by fuzz_dicom).
     const std::vector<uint8_t> bytes = read_file(f);
     const DicomStreamInfo info = check_dicom_stream(bytes, f.string());
     if (info.no_preamble) no_preamble = true;
     GdcmSlice m;
     Slice s;
-    if (info.compressed) {
-      gdcm_read_isolated(bytes, info, f.string(), m, s.pixels);
-    } else {
-      std::string why;
-      const GdcmResult r = gdcm_read(bytes, info, m, s.pixels, why);
-      if (r == GdcmResult::read_failed)
-        fail("MalformedFile", "{}: not a readable DICOM image ({})", f.string(), why);
-      if (r == GdcmResult::decode_failed)
-        fail("MalformedFile", "{}: pixel data could not be decoded", f.string());
-    }
+    gdcm_read_isolated(bytes, info, f.string(), m, s.pixels);
     const unsigned* d = m.dims;
     if (d[0] != info.columns || d[1] != info.rows)
       fail("MalformedFile", "{}: GDCM sees {}x{} pixels, the Rows/Columns tags say {}x{}",
