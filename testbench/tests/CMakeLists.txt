@@ -7,9 +7,14 @@ file(GLOB TEST_SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 foreach(src ${TEST_SRCS})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE vpsim_scene vpsim_golden vpsim_image_io vpsim_volume_io
-                        vpsim_sequencer vpsim_functional vpsim_cycle vpsim_cycle_check GTest::gtest
-                        GTest::gtest_main)
+  if(name IN_LIST VPSIM_INPUT_LAYER_TESTS)  # only the input layer, so its builds stay small
+    target_link_libraries(${name} PRIVATE vpsim_scene vpsim_image_io vpsim_volume_io vpsim_memory
+                          GTest::gtest GTest::gtest_main)
+  else()
+    target_link_libraries(${name} PRIVATE vpsim_scene vpsim_golden vpsim_image_io vpsim_volume_io
+                          vpsim_sequencer vpsim_functional vpsim_cycle vpsim_cycle_check
+                          GTest::gtest GTest::gtest_main)
+  endif()
   if(name STREQUAL "volume_io_robust_test")  # writes compressed DICOM files with GDCM
     target_link_libraries(${name} PRIVATE gdcmMSFF gdcmDSED gdcmCommon)
   endif()
