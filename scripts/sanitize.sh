@@ -14,10 +14,7 @@ targets=()
 ctest_args=()
 if [ "${1:-}" = "--input-layer" ]; then
   shift
-  targets=(volume_io_test volume_io_robust_test scene_test scene_ranges_test image_io_test
-           sim_core_test sim_stats_params_test memory_refresh_bound_test
-           fuzz_replay_nrrd fuzz_replay_nifti fuzz_replay_dicom fuzz_replay_vti fuzz_replay_vtk
-           fuzz_replay_slc fuzz_replay_raw fuzz_replay_scene)
+  targets=(input_layer_tests)  # testbench/tests/CMakeLists.txt lists them
   ctest_args=(-L input)
 fi
 if [ ! -f build-asan/build.ninja ]; then

@@ -32,3 +32,7 @@ foreach(src ${TEST_SRCS})
   endif()
   gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_BINARY_DIR} DISCOVERY_TIMEOUT 60 ${props})
 endforeach()
+
+# Everything `ctest -L input` runs (scripts/sanitize.sh --input-layer builds this target; the
+# fuzz replays join it in testbench/fuzz).
+add_custom_target(input_layer_tests DEPENDS ${VPSIM_INPUT_LAYER_TESTS})
