@@ -53,6 +53,15 @@ inline Reflectance apply_material(const Reflectance& sums, const MaterialRegiste
   return r;
 }
 
+// Whether a sample's light depends on the direction of its normal at these modulation
+// factors (a diffuse or specular term survives). Such a sample with a zero gradient is lit by
+// the emissive term alone, while any non-zero gradient, however tiny, gets the full direction:
+// Phong shading with a normalised gradient is discontinuous at g = 0, and the tiers count these
+// samples (docs/datapath.md, "Zero and tiny gradients").
+inline bool lit_by_direction(const MaterialRegisters& m, int64_t fd, int64_t fs) {
+  return (m.diffuse != 0 && fd != 0) || (m.specular != 0 && fs != 0);
+}
+
 // Phong terms of a unit normal in lighting space, in double (the map's source and the exact
 // form used for attribution).
 struct PhongTerms {

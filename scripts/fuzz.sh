@@ -5,6 +5,9 @@
 # and the checked-in crashers. A crash, sanitizer report, leak, allocation over 1 GiB or input
 # over 10 s stops that harness, writes build-fuzz/fuzz-crash-<harness>-* and fails the script.
 # docs/testing.md: what to do with a crasher.
+#   --input-tests   first build the input layer's tests (target input_layer_tests) in the same
+#                   clang ASan+UBSan tree and run them (ctest -L input): the sanitizer run of
+#                   the input layer that .ci/run does, sharing the libraries the harnesses use.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install_packages.sh clang libclang-rt-14-dev
@@ -14,4 +17,10 @@ if [ ! -f build-fuzz/build.ninja ]; then
     -DVPSIM_FUZZ=ON -DCMAKE_CXX_FLAGS="-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined"
 fi
 cmake -S . -B build-fuzz -DVPSIM_FUZZ_SECONDS="$SECONDS_EACH" > /dev/null
+if [ "${1:-}" = "--input-tests" ]; then
+  cmake --build build-fuzz --parallel "$(nproc)" --target input_layer_tests
+  ASAN_OPTIONS="halt_on_error=1:abort_on_error=1:detect_leaks=1:strict_string_checks=1" \
+  UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1" \
+    ctest --test-dir build-fuzz --output-on-failure -j"$(nproc)" -L input
+fi
 cmake --build build-fuzz --target fuzz

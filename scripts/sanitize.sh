@@ -7,7 +7,8 @@
 #                   Release build runs that). About 40 CPU minutes on this 2-core machine.
 #   --input-layer   only the input layer: the tests labelled "input" (volume readers, scene
 #                   files, images, params, memory configuration refusals, the fuzz harnesses'
-#                   replays of their seeds and crashers) and what they link. What .ci/run does.
+#                   replays of their seeds and crashers) and what they link (.ci/run runs these in the clang
+#                   fuzz tree instead: scripts/fuzz.sh --input-tests).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 targets=()

@@ -206,6 +206,7 @@ FrameReport Chip::run(const VcdOptions& vcd, const std::function<void(int, int)>
   r.skipped_leap = stepper_->skipped_leap;
   r.positions = positions_;
   r.rays_terminated = stepper_->rays_terminated;
+  r.shaded_zero_gradient = stepper_->shaded_zero_gradient();
   r.sections_ended = stepper_->sections_ended;
   r.bytes_read = voxel_->bytes_read;
   r.model_errors = errors_.count;
@@ -255,6 +256,9 @@ void Chip::bind_stats() {
   r.counter("chip.samples.skipped_leap", stepper_->skipped_leap, "samples",
             "positions outside the volume or crop box (space leaping)");
   r.counter("chip.rays_terminated", stepper_->rays_terminated, "rays", "rays ended by ERT");
+  r.counter("chip.samples.shaded_zero_gradient", stepper_->shaded_zero_gradient(), "samples",
+            "composited shaded samples with alpha > 0 and a zero gradient while a diffuse or "
+            "specular term applies: lit by the emissive term only (docs/datapath.md)");
   r.counter("chip.ert.sections_ended", stepper_->sections_ended, "sections",
             "sections ended early: every ray that meets the volume had terminated");
   r.counter("chip.ert.slices_skipped", zi_->slices_skipped, "slices",

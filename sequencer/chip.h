@@ -44,6 +44,7 @@ struct FrameReport {
   LoadReport load;
   std::uint64_t samples = 0, skipped_ert = 0, skipped_leap = 0, positions = 0;
   std::uint64_t rays_terminated = 0;
+  std::uint64_t shaded_zero_gradient = 0;  // lit by the emissive term only (docs/datapath.md)
   std::uint64_t sections_ended = 0;  // sections ended early by a full termination bitmap
   std::uint64_t bytes_read = 0;      // voxel bytes read in the frame
   std::uint64_t model_errors = 0;    // counted only when faults.keep_going

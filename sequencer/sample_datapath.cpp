@@ -172,7 +172,7 @@ void SampleDatapath::shade(SampleRegs& r) {
   for (int c = 0; c < 3; ++c) r.c[c] = shade_channel(r.c[c], host_.spec_color[c], k, host_.cf, rf);
 }
 
-void SampleDatapath::composite(SampleRegs& r, const RayAccumulator& acc) const {
+void SampleDatapath::composite(SampleRegs& r, const RayAccumulator& acc) {
   r.acc = acc;
   r.terminated = false;
   if (r.drop || r.inert) return;
@@ -181,6 +181,9 @@ void SampleDatapath::composite(SampleRegs& r, const RayAccumulator& acc) const {
     r.drop = true;
     return;
   }
+  if (host_.shade && host_.comp.mode != BlendMode::SumAndCount && !r.nonzero && r.c[3] > 0 &&
+      pipelines::lit_by_direction(host_.material, r.fd, r.fs))
+    ++shaded_zero_gradient;
   r.terminated = pipelines::composite(r.acc, r.c, r.depth, host_.comp);
 }
 

@@ -111,7 +111,10 @@ class SampleDatapath {
   void filter(SampleRegs& r) const;
   void shade(SampleRegs& r);
   // Compositing: `acc` is the ray accumulator as read; the result goes to r.acc.
-  void composite(SampleRegs& r, const pipelines::RayAccumulator& acc) const;
+  void composite(SampleRegs& r, const pipelines::RayAccumulator& acc);
+  // Composited shaded samples with alpha > 0 and a zero gradient while a diffuse or specular
+  // term applies (lit by the emissive term only; pipelines::lit_by_direction).
+  std::uint64_t shaded_zero_gradient = 0;
 
   void run(StageKind k, SampleRegs& r) {
     switch (k) {

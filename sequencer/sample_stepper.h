@@ -64,6 +64,7 @@ class SampleStepper {
   void set_clock(const Cycle* now) { accumulators.set_clock(now); }
   // The host has loaded the table SRAMs.
   void tables_loaded() { dp_.tables_loaded(); }
+  const std::uint64_t& shaded_zero_gradient() const { return dp_.shaded_zero_gradient; }
 
   UnitCycles cycles;                 // the stepper itself
   std::vector<UnitCycles> pipeline;  // per pipeline

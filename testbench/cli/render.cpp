@@ -78,10 +78,26 @@ void print_error(const char* what, const ErrorStats& e) {
       what, e.mae, e.rmse, e.psnr, e.max_lsb, e.max_x, e.max_y, "RGBA"[e.max_channel]);
 }
 
+// A bit-true render that lit samples with a zero gradient says what that means next to the
+// golden (docs/datapath.md, "Zero and tiny gradients").
+void note_zero_gradients(const Scene& scene, uint64_t n) {
+  if (n == 0) return;
+  fmt::print(
+      "note: {} shaded samples have a zero gradient and are lit by the emissive term only; the "
+      "golden gives any non-zero gradient its full direction, so near flat regions pixels can "
+      "differ from it by tens of LSB.{}\n",
+      n,
+      scene.gradient_modulation.diffuse && scene.gradient_modulation.specular
+          ? ""
+          : " Modulating diffuse and specular by the gradient magnitude (gradient_modulation, "
+            "docs/scene.md) makes the shading continuous there.");
+}
+
 // --reference golden for the bit-true tiers: error report, error image, attribution.
 void report_against_golden(const Scene& scene, const RenderArgs& a,
-                           const pipelines::DatapathConfig& cfg, const Image& img,
+                           const pipelines::DatapathConfig& cfg, const FunctionalResult& res,
                            const fs::path& exr) {
+  const Image& img = res.image;
   if (a.reference != "golden") {
     if (a.attribution) fail("BadOption", "--attribution needs --reference golden");
     return;
@@ -95,6 +111,7 @@ void report_against_golden(const Scene& scene, const RenderArgs& a,
   if (ep.empty()) ep = fs::path(exr).replace_extension("").string() + "-error.png";
   write_png(err, ep);
   print_error("error vs golden", e);
+  note_zero_gradients(scene, res.stats.shaded_zero_gradient);
   fmt::print("wrote error image {} (|d| x16)\n", ep.string());
   if (!a.attribution) return;
   fmt::print("per-stage attribution (each stage alone in its exact form):\n");
@@ -132,7 +149,7 @@ int render_functional_mode(const Scene& scene, const RenderArgs& a, const fs::pa
         secs, cpu, cpu > 0 ? res.stats.samples / cpu : 0.0);
   }
   write_outputs(res.image, scene, a, res.stats.samples, secs, exr);
-  report_against_golden(scene, a, cfg, res.image, exr);
+  report_against_golden(scene, a, cfg, res, exr);
   print_end_of_run(fmt::format("n/a ({} is untimed)", a.mode), res.stats.samples, secs, cpu);
   return 0;
 }
@@ -152,7 +169,7 @@ int render_cycle_mode(const Scene& scene, const RenderArgs& a, const fs::path& e
   res.image.metadata["vpsim.cycles"] = std::to_string(r.report.cycles);
   if (!a.quiet) fmt::print("digest {}\n", digest_hex(res.digest));
   write_outputs(res.image, scene, a, r.report.samples, r.seconds, exr);
-  report_against_golden(scene, a, cfg, res.image, exr);
+  report_against_golden(scene, a, cfg, res, exr);
   print_end_of_run(std::to_string(r.report.cycles), r.report.samples, r.seconds, r.cpu_seconds);
   return 0;
 }

@@ -94,6 +94,7 @@ CycleRun run_cycle(const Scene& scene, const sequencer::ChipConfig& cfg, const C
   st.samples = run.report.samples;
   st.samples_skipped_ert = run.report.skipped_ert;
   st.rays_terminated = run.report.rays_terminated;
+  st.shaded_zero_gradient = run.report.shaded_zero_gradient;
   st.rays = std::uint64_t(scene.camera.width) * std::uint64_t(scene.camera.height);
   st.slices = chip.plan().sections.empty() ? 0 : chip.view().last_slice;
   st.seconds = run.seconds;

@@ -25,6 +25,9 @@ struct FunctionalStats {
   uint64_t rays = 0;
   uint64_t rays_terminated = 0;
   uint64_t shaded = 0;               // samples through gradient correction and illumination
+  // Shaded samples with alpha > 0 whose corrected gradient is zero while a diffuse or
+  // specular term applies: lit by the emissive term only (pipelines::lit_by_direction).
+  uint64_t shaded_zero_gradient = 0;
   uint64_t xy_multiplies = 0;        // lerp multiplies of the x,y bilinear stage
   uint64_t z_multiplies = 0;         // lerp multiplies of the voxelStepper
   uint64_t gradient_multiplies = 0;  // gradient-correction multiplies (6 or 3 per shaded)

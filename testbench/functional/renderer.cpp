@@ -345,7 +345,11 @@ class FunctionalRenderer {
       const dvec3 g = p_.g_double * dvec3(d[0], d[1], d[2]);
       const double n2 = glm::dot(g, g);
       double sd = 0.0, ss = 0.0;
-      if (n2 > 0.0) p_.phong.sums(g / std::sqrt(n2), sd, ss);
+      if (n2 > 0.0) {
+        p_.phong.sums(g / std::sqrt(n2), sd, ss);
+      } else if (c[3] > 0 && lit_by_direction(p_.material, fd, fs)) {
+        ++st.shaded_zero_gradient;
+      }
       const double u = std::ldexp(1.0, -GradientMagnitudeUnit::kFactorFrac);
       const double kd = p_.phong.emissive * fe * u + p_.phong.diffuse * fd * u * sd;
       const double ks = p_.phong.specular * fs * u * ss;
@@ -357,6 +361,8 @@ class FunctionalRenderer {
       return;
     }
     gradient_path(d, gp, st);
+    if (!gp.nonzero && c[3] > 0 && lit_by_direction(p_.material, fd, fs))
+      ++st.shaded_zero_gradient;
     const Reflectance sums = gp.nonzero ? p_.rmap.lookup(gp.n) : Reflectance{};
     const Reflectance r = apply_material(sums, p_.material, fe, fd, fs, p_.cfg.rmap_frac,
                                          GradientMagnitudeUnit::kFactorFrac);

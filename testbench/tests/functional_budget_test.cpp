@@ -11,6 +11,7 @@
 #include "testbench/functional/functional.h"
 #include "testbench/golden/golden.h"
 #include "testbench/scene/scene_file.h"
+#include "sequencer/host/view_setup.h"
 #include "testbench/tests/test_support.h"
 
 namespace vpsim {
@@ -64,19 +65,13 @@ ChannelErrors measure(const Image& f, const Image& g, bool sum) {
   return e;
 }
 
-class FunctionalBudget : public ::testing::TestWithParam<Case> {};
-
-TEST_P(FunctionalBudget, WithinTheDocumentedBudget) {
-  const Case& c = GetParam();
-  const auto file = test::source_root() / "testbench" / "regress" / c.dataset / "scene.yaml";
-  VPSIM_REQUIRE_DATA(test::data_dir() / c.dataset);
-  const Scene s = load_scene(file, c.overrides);
-  const FunctionalResult fr = render_functional(s, pipelines::DatapathConfig{});
+// The documented budget of scene `s`'s blend mode, for the functional render with `cfg`.
+void expect_within_budget(const Scene& s, const pipelines::DatapathConfig& cfg,
+                          const std::string& what) {
+  const FunctionalResult fr = render_functional(s, cfg);
   const Image g = render_golden(s);
   const BlendMode m = s.blend.mode;
   const ChannelErrors e = measure(fr.image, g, m == BlendMode::SumAndCount);
-  std::string what = c.dataset;
-  for (const auto& o : c.overrides) what += " " + o;
   std::printf(
       "[ figures  ] %s: max %.3f %.3f %.3f %.3f rmse %.4f over4 %.4f count_mismatch %.4f "
       "sum_rel %.3g\n",
@@ -113,6 +108,21 @@ TEST_P(FunctionalBudget, WithinTheDocumentedBudget) {
   }
 }
 
+std::filesystem::path scene_file(const std::string& dataset) {
+  return test::source_root() / "testbench" / "regress" / dataset / "scene.yaml";
+}
+
+class FunctionalBudget : public ::testing::TestWithParam<Case> {};
+
+TEST_P(FunctionalBudget, WithinTheDocumentedBudget) {
+  const Case& c = GetParam();
+  VPSIM_REQUIRE_DATA(test::data_dir() / c.dataset);
+  std::string what = c.dataset;
+  for (const auto& o : c.overrides) what += " " + o;
+  expect_within_budget(load_scene(scene_file(c.dataset), c.overrides), pipelines::DatapathConfig{},
+                       what);
+}
+
 std::vector<Case> cases() {
   std::vector<Case> v;
   const char* datasets[] = {"neghip", "ironprot", "hydrogen", "tooth", "ct_head_headsq", "carotid"};
@@ -138,6 +148,63 @@ std::string name(const ::testing::TestParamInfo<Case>& info) {
 }
 
 INSTANTIATE_TEST_SUITE_P(SmallDatasets, FunctionalBudget, ::testing::ValuesIn(cases()), name);
+
+
+// ---- Numerics at extremes (docs/functional.md) -------------------------------------------
+
+class FunctionalExtremeViews : public ::testing::TestWithParam<std::string> {};
+
+std::string fmt_double(double v) {  // round-trip precision: a tie view stays exactly a tie
+  char b[32];
+  std::snprintf(b, sizeof b, "%.17g", v);
+  return b;
+}
+
+// 256 pixels per voxel: the zoom is set from the view at zoom 1 (voxels per pixel step scale
+// as 1/zoom; these scenes set no zoom), each scene in its own mode and view, the datapath at
+// its defaults.
+TEST_P(FunctionalExtremeViews, MagnifiedTo256PixelsPerVoxelWithinTheBudget) {
+  const std::string& d = GetParam();
+  VPSIM_REQUIRE_DATA(test::data_dir() / d);
+  const Scene s1 = load_scene(scene_file(d), {});
+  const double zoom = 256.0 * derive_view(s1).voxels_per_pixel;  // the six scenes use zoom 1
+  const std::string o = "camera.zoom=" + fmt_double(zoom);
+  expect_within_budget(load_scene(scene_file(d), {o}), pipelines::DatapathConfig{}, d + " " + o);
+}
+
+// The eight views where all three axes tie (azimuth ±45°/±135°, elevation ±35.264°: exactly,
+// and as typed to ten digits, a near-tie), composite shaded. At defaults some miss the budget (docs/functional.md lists them) through three
+// causes, each shown there by attribution: (1) zero gradients on flat regions, (2) the DDA
+// drift deciding inside/outside for samples that lie on a volume face along whole rays (a tie
+// shears by exactly one voxel per slice, so a ray keeps its in-plane fraction), (3) the 32²
+// reflectance map near the cube corner the eye looks along. With each removed — diffuse and
+// specular modulated by the gradient magnitude (continuous at g = 0, full_scale as in
+// functional_extreme_test), 40-bit positions, a 64² map — every tie view is within the
+// composite budget: no fourth cause exists (the check fails if one does). docs/functional.md
+// lists the views that miss the budget at defaults, with their attribution.
+TEST_P(FunctionalExtremeViews, ThreeAxisTieViewsWithinTheBudgetOnceTheNamedCausesAreRemoved) {
+  const std::string& d = GetParam();
+  VPSIM_REQUIRE_DATA(test::data_dir() / d);
+  pipelines::DatapathConfig cfg;
+  cfg.position_frac = 40;
+  cfg.rmap_size = 64;
+  const double el = std::atan(1.0 / std::sqrt(2.0)) * 180.0 / 3.14159265358979323846;
+  for (const double az : {45.0, -45.0, 135.0, -135.0})
+    for (const double e : {el, -el, 35.2643896828, -35.2643896828}) {  // exact and as typed
+      const std::vector<std::string> o = {
+          "blend.mode=front_to_back",           "shading.enabled=true",
+          "gradient_modulation.diffuse=true",   "gradient_modulation.specular=true",
+          "gradient_modulation.full_scale=0.001", "camera.azimuth=" + fmt_double(az),
+          "camera.elevation=" + fmt_double(e)};
+      expect_within_budget(load_scene(scene_file(d), o), cfg,
+                           d + " az " + fmt_double(az) + " el " + fmt_double(e));
+    }
+}
+
+INSTANTIATE_TEST_SUITE_P(SmallDatasets, FunctionalExtremeViews,
+                         ::testing::Values("neghip", "ironprot", "hydrogen", "tooth",
+                                           "ct_head_headsq", "carotid"),
+                         [](const auto& info) { return std::string(info.param); });
 
 }  // namespace
 }  // namespace vpsim

@@ -1,7 +1,8 @@
 // Stiff and extreme cases of the functional renderer (issue list in docs/datapath.md,
 // "Extreme cases"): alpha at 0 and 1 and one LSB away, sampling factors 0.5 and 8 with
 // near-opaque tables, saturating accumulations, zero and maximal gradients, 4- and 16-bit
-// fields, table ends, early-ray-termination thresholds 0 and 1.
+// fields, table ends, early-ray-termination thresholds 0 and 1; the sphere's flat core
+// magnified (zero gradients: counted, and continuous under gradient-magnitude modulation).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -212,6 +213,62 @@ TEST(FunctionalGradientFilter, ForwardDifferenceAgainstTheGolden) {
   c.gradient_filter = GradientFilter::CentralDifference;
   EXPECT_GT(max_lsb(render_golden(c), g), 4.0);  // the filter matters
   EXPECT_LE(max_lsb(render_functional(c, DatapathConfig{}).image, render_golden(c)), 4.0);
+}
+
+// The sphere at about 21 pixels per voxel (zoom 10 on 96²): its flat core covers many pixels,
+// and there a sample's gradient is exactly zero in one tier and a tiny fraction of an LSB in
+// the other (docs/datapath.md, "Zero and tiny gradients"; docs/functional.md, "Numerics at
+// extremes"). Phong with a normalised gradient is discontinuous at g = 0, so the unmodulated
+// render is outside the composite budget; the bit-true tier counts the samples concerned.
+// Modulating diffuse and specular by the gradient magnitude with a ramp that reaches 1 at
+// full_scale = 0.001 (value per mm: a quarter of an 8-bit code per voxel, a gradient 8-bit
+// data cannot resolve; steeper gradients are shaded exactly as before) makes the shading
+// continuous at g = 0: the composite budget (every channel ≤ 4 LSB, RMSE ≤ 0.35 LSB,
+// docs/datapath.md) then holds, and no sample is counted (factor 0 at g = 0).
+Scene magnified_sphere(bool modulated) {
+  std::string text = R"(name: extreme-magnified
+volume:
+  phantom: {kind: sphere, size: [24, 24, 24], bits: 8, radius: 0.7}
+camera: {image: [96, 96], azimuth: 27, elevation: 14, zoom: 10}
+classification:
+  table:
+    size: 4096
+    points: [[0, 0, 0, 0, 0], [0.3, 0.2, 0.5, 1.0, 0.2], [1.0, 1.0, 0.9, 0.4, 0.8]]
+shading:
+  enabled: true
+  lights: [{direction: [-0.4, 0.5, 1.0], intensity: 1.0}]
+  material: {emissive: 0.25, diffuse: 0.7, specular: 0.3, exponent: 20}
+blend: {mode: front_to_back}
+)";
+  if (modulated)
+    text += "gradient_modulation: {diffuse: true, specular: true, full_scale: 0.001}\n";
+  return parse_scene(text, "<extreme test>", ".");
+}
+
+double rmse_lsb(const Image& f, const Image& g) {
+  double s2 = 0.0;
+  for (std::size_t i = 0; i < f.rgba.size(); ++i) {
+    const double d = (f.rgba[i] - g.rgba[i]) * 255.0;
+    s2 += d * d;
+  }
+  return std::sqrt(s2 / static_cast<double>(f.rgba.size()));
+}
+
+TEST(FunctionalExtreme, MagnifiedFlatCoreZeroGradientsAreCountedAndModulationMakesThemContinuous) {
+  const Scene plain = magnified_sphere(false);
+  const FunctionalResult f = render_functional(plain, DatapathConfig{});
+  EXPECT_GT(f.stats.shaded_zero_gradient, 0u);
+  EXPECT_LE(f.stats.shaded_zero_gradient, f.stats.shaded);
+  // The discontinuity is real: outside the budget without modulation (so the check below can
+  // fail, and the counter flags something that matters).
+  EXPECT_GT(max_lsb(f.image, render_golden(plain)), 4.0);
+
+  const Scene mod = magnified_sphere(true);
+  const FunctionalResult fm = render_functional(mod, DatapathConfig{});
+  const Image gm = render_golden(mod);
+  EXPECT_EQ(fm.stats.shaded_zero_gradient, 0u);
+  EXPECT_LE(max_lsb(fm.image, gm), 4.0);
+  EXPECT_LE(rmse_lsb(fm.image, gm), 0.35);
 }
 
 }  // namespace

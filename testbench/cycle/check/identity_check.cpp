@@ -74,6 +74,7 @@ int check_scene(const Scene& s, const pipelines::DatapathConfig& dp) {
     EXPECT_EQ(r.report.samples, f.stats.samples);
     EXPECT_EQ(r.report.skipped_ert, f.stats.samples_skipped_ert);
     EXPECT_EQ(r.report.rays_terminated, f.stats.rays_terminated);
+    EXPECT_EQ(r.report.shaded_zero_gradient, f.stats.shaded_zero_gradient);
     EXPECT_EQ(r.report.samples + r.report.skipped_ert + r.report.skipped_leap, r.report.positions);
     EXPECT_GT(r.report.cycles, 0u);
     ++runs;
