@@ -43,6 +43,7 @@ SampleGeometry::SampleGeometry(const DatapathSetup& h) : v_(h.view), pf_(h.pf) {
   dyx_ = h.dyx, dyy_ = h.dyy, dyz_ = h.dyz;
   dzz_ = h.dzz;
   xmax_ = h.xmax, ymax_ = h.ymax, zmax_ = h.zmax;
+  xlo_ = h.xlo, xhi_ = h.xhi, ylo_ = h.ylo, yhi_ = h.yhi;
   crop_ = h.crop;
   for (int a = 0; a < 3; ++a) {
     crop_lo_[a] = h.crop_lo[a];
@@ -63,8 +64,8 @@ RowSpan SampleGeometry::row_span(int zs, int ys, int x0, int x1) const {
   if (!slice_inside(zs)) return {};
   const std::int64_t xr = ox_ + std::int64_t(zs) * dxz_ + std::int64_t(ys) * dxy_;
   const std::int64_t yr = oy_ + std::int64_t(zs) * dyz_ + std::int64_t(ys) * dyy_;
-  clip(xr, dxx_, 0, xmax_, first, last);
-  clip(yr, dyx_, 0, ymax_, first, last);
+  clip(xr, dxx_, xlo_, xhi_, first, last);
+  clip(yr, dyx_, ylo_, yhi_, first, last);
   if (crop_) {
     clip(xr, dxx_, crop_lo_[v_.axis[0]], crop_hi_[v_.axis[0]], first, last);
     clip(yr, dyx_, crop_lo_[v_.axis[1]], crop_hi_[v_.axis[1]], first, last);

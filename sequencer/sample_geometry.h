@@ -3,8 +3,9 @@
 // The host rounds the R⁻¹ increments and the origin of the view setup once into DDA
 // registers of `position_frac` fraction bits (round half to even; DatapathSetup holds them). Sample
 // (x_s, y_s, z_s) is at x_v = ox + z_s·dxz + y_s·dxy + x_s·dxx (and y_v, z_v alike), in permuted
-// voxel codes. A sample is inside when 0 ≤ x_v ≤ (N_x−1), 0 ≤ y_v ≤ (N_y−1) and, with a crop box,
-// inside it on every unpermuted axis. Along a row every condition is linear in x_s, so the inside
+// voxel codes. A sample is inside when −1 < x_v < N_x, −1 < y_v < N_y (the volume and its
+// one-voxel border, DatapathSetup::xlo..yhi) and, with a crop box, inside it on every
+// unpermuted axis. Along a row every condition is linear in x_s, so the inside
 // samples of a row form one span [first, last], solved exactly in integers: this is how the
 // SampleStepper leaps over the rest (space leaping) without visiting it.
 #pragma once
@@ -54,6 +55,7 @@ class SampleGeometry {
   std::int64_t ox_ = 0, oy_ = 0, oz_ = 0, dxx_ = 0, dxy_ = 0, dxz_ = 0, dyx_ = 0, dyy_ = 0,
                dyz_ = 0, dzz_ = 0;
   std::int64_t xmax_ = 0, ymax_ = 0, zmax_ = 0;
+  std::int64_t xlo_ = 0, xhi_ = 0, ylo_ = 0, yhi_ = 0;  // inside x_v, y_v: the border included
   bool crop_ = false;
   std::int64_t crop_lo_[3] = {0, 0, 0}, crop_hi_[3] = {0, 0, 0};  // unpermuted axes
 };

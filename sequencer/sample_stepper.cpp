@@ -33,6 +33,7 @@ SampleStepper::SampleStepper(const ChipConfig& cfg, FrameState& f, const SampleG
       dp_(host, tables, layout, cfg.skip_inert),
       zbuf_(zslices) {
   pipeline.resize(static_cast<std::size_t>(cfg.pipelines));
+  for (int k = 0; k < layout.channels(); ++k) border_.c[k] = host.border_record[k];
   banks_ = cfg.banks();
   const auto banks = static_cast<std::size_t>(banks_);
   bank_mask_ = (banks & (banks - 1)) == 0 ? banks - 1 : 0;
@@ -285,9 +286,22 @@ void SampleStepper::issue(int p, std::size_t ray) {
   r.depth = d_;
   // Interpolation: the cell weights of the DDA position and the four records around it.
   const SliceWork& w = *work_;
-  const pipelines::CellWeight cx = pipelines::cell_weight(xv_, host_.pf, host_.wb, host_.nx);
-  const pipelines::CellWeight cy = pipelines::cell_weight(yv_, host_.pf, host_.wb, host_.ny);
-  if (cx.i0 < w.x0 || cx.i1 > w.x1 || cy.i0 < w.y0 || cy.i1 > w.y1) [[unlikely]] {
+  pipelines::CellWeight cx = pipelines::cell_weight(xv_, host_.pf, host_.wb, host_.nx);
+  pipelines::CellWeight cy = pipelines::cell_weight(yv_, host_.pf, host_.wb, host_.ny);
+  // A cell index -1 or N is the border: the border register (border mode value) or the
+  // nearest edge record (edge), selected in front of the z-slice buffer's read ports.
+  const int nx = host_.nx, ny = host_.ny;
+  const bool border = cx.i0 < 0 || cx.i1 >= nx || cy.i0 < 0 || cy.i1 >= ny;
+  if (border && host_.border_edge) {
+    cx.i0 = std::clamp(cx.i0, 0, nx - 1), cx.i1 = std::clamp(cx.i1, 0, nx - 1);
+    cy.i0 = std::clamp(cy.i0, 0, ny - 1), cy.i1 = std::clamp(cy.i1, 0, ny - 1);
+  }
+  const bool value_border = border && !host_.border_edge;
+  auto in_footprint = [&](int i, int lo, int hi, int n) {
+    return (value_border && (i < 0 || i >= n)) || (i >= lo && i <= hi);
+  };
+  if (!in_footprint(cx.i0, w.x0, w.x1, nx) || !in_footprint(cx.i1, w.x0, w.x1, nx) ||
+      !in_footprint(cy.i0, w.y0, w.y1, ny) || !in_footprint(cy.i1, w.y0, w.y1, ny)) [[unlikely]] {
     model_error(
         fmt::format("sample ({}, {}, {}) reads cells x_v {}..{}, y_v {}..{}, outside the slice's "
                     "z-interpolated footprint x_v {}..{}, y_v {}..{}",
@@ -296,10 +310,14 @@ void SampleStepper::issue(int p, std::size_t ray) {
     const std::uint64_t bw = std::uint64_t(w.x1 - w.x0 + 1);
     const std::uint64_t row0 = zbase_ + std::uint64_t(cy.i0 - w.y0) * bw - std::uint64_t(w.x0);
     const std::uint64_t row1 = zbase_ + std::uint64_t(cy.i1 - w.y0) * bw - std::uint64_t(w.x0);
-    const ZRecord& r00 = zbuf_.read(row0 + std::uint64_t(cx.i0), ztag_);
-    const ZRecord& r01 = zbuf_.read(row0 + std::uint64_t(cx.i1), ztag_);
-    const ZRecord& r10 = zbuf_.read(row1 + std::uint64_t(cx.i0), ztag_);
-    const ZRecord& r11 = zbuf_.read(row1 + std::uint64_t(cx.i1), ztag_);
+    auto rec = [&](std::uint64_t row, int i, int j) -> const ZRecord& {
+      if (value_border && (i < 0 || i >= nx || j < 0 || j >= ny)) return border_;
+      return zbuf_.read(row + std::uint64_t(i), ztag_);
+    };
+    const ZRecord& r00 = rec(row0, cx.i0, cy.i0);
+    const ZRecord& r01 = rec(row0, cx.i1, cy.i0);
+    const ZRecord& r10 = rec(row1, cx.i0, cy.i1);
+    const ZRecord& r11 = rec(row1, cx.i1, cy.i1);
     if (dp_.early_classify()) {
       dp_.interpolate_early(r, r00, r01, r10, r11, cx.w, cy.w);
       if (r.inert) dp_.count_inert();

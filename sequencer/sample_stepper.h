@@ -104,6 +104,7 @@ class SampleStepper {
   TableMemories& tables_;
   SampleDatapath dp_;
   rtl::DataSram<ZRecord>& zbuf_;
+  ZRecord border_{};  // the border register (DatapathSetup::border_record)
   rtl::ModelErrors* errors_ = nullptr;
   std::vector<StageKind> pure_;      // the stages between interpolation and compositing
   std::vector<SampleRegs> regs_;     // the sample register file (one entry per token)

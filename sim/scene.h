@@ -200,6 +200,16 @@ struct CropBox {
   dvec3 hi{0.0, 0.0, 0.0};
 };
 
+// Border handling (VLI: border value or edge): samples within one voxel outside the volume
+// along the permuted in-plane axes x_v, y_v are processed, reading the voxels beyond the
+// volume as `value` (a voxel word; zero gradient) or as the nearest edge voxel (`Edge`), so a
+// sample's contribution is continuous across a face (docs/golden.md, "Border").
+enum class BorderMode { Value, Edge };
+struct Border {
+  BorderMode mode = BorderMode::Value;
+  uint32_t value = 0;  // voxel word, 0 .. 2^word_bits - 1
+};
+
 // Camera transforms (OpenGL conventions, parallel projection). Image space: pixel centres at
 // integer (x_i, y_i), x_i in [0, width), y_i in [0, height), depth D in the viewport range.
 struct Camera {
@@ -232,6 +242,7 @@ struct Scene {
   SampleFilters filters;
   DepthOutput depth_output = DepthOutput::FirstNonZero;
   GradientFilter gradient_filter = GradientFilter::CentralDifference;
+  Border border;
 
   // VP * P * V * M * C (voxel -> image), Eq. 1's left-hand side.
   dmat4 voxel_to_image() const { return camera.object_to_image() * correction; }

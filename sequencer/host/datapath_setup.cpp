@@ -125,6 +125,29 @@ DatapathSetup make_datapath_setup(const Scene& s, const DatapathConfig& cfg) {
   p.xmax = static_cast<std::int64_t>(p.nx - 1) << p.pf;
   p.ymax = static_cast<std::int64_t>(p.ny - 1) << p.pf;
   p.zmax = static_cast<std::int64_t>(p.nz - 1) << p.pf;
+  const std::int64_t one = std::int64_t{1} << p.pf;
+  p.xlo = p.ylo = 1 - one;
+  p.xhi = p.xmax + one - 1;
+  p.yhi = p.ymax + one - 1;
+  p.border_edge = s.border.mode == BorderMode::Edge;
+  const std::uint32_t bw = p.border_word = s.border.value;
+  if (p.classify_first) {
+    Rgba leaf[4];
+    for (int l = 0; l < p.leaves; ++l) {
+      const Classifier& cl = l == 0 ? p.classifier : p.leaf_classifier[std::size_t(l - 1)];
+      leaf[l] = cl.lookup(l == 0 ? p.field(bw) : p.leaf_fields[std::size_t(l - 1)](bw));
+    }
+    Rgba c = combine_tree(p.cls, leaf, p.leaves, p.cf);
+    if (p.cf_weighted)
+      for (int k = 0; k < 3; ++k) c[k] = weight_color(c[3], c[k], p.cf);
+    for (int k = 0; k < 4; ++k) p.border_record[k] = static_cast<std::int32_t>(c[k]);
+  } else {
+    p.border_record[0] = static_cast<std::int32_t>(p.field(bw)) << p.up;
+    if (p.multi)
+      for (int l = 1; l < p.leaves; ++l)
+        p.border_record[l] = static_cast<std::int32_t>(p.leaf_fields[std::size_t(l - 1)](bw))
+                             << p.up;
+  }
   p.crop = s.crop.enabled;
   for (int a = 0; a < 3; ++a) {
     p.crop_lo[a] = register_code(s.crop.lo[a], p.pf);

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "pipelines/classifier.h"
+#include "pipelines/combiner.h"
 #include "pipelines/compositor.h"
 #include "pipelines/datapath.h"
 #include "pipelines/field.h"
@@ -79,6 +80,16 @@ struct DatapathSetup {
                dzz = 0;
   std::int64_t d0 = 0, dDx = 0, dDy = 0, dDz = 0;
   std::int64_t xmax = 0, ymax = 0, zmax = 0;  // (N - 1) << pf per permuted axis
+  // Border (Scene::border, docs/datapath.md "Border"): a sample is inside along x_v (y_v) when
+  // -2^pf < x_v < N·2^pf, i.e. x_v in [xlo, xhi]; a cell index -1 or N reads the border
+  // record (Value) or the record of the nearest edge voxel (Edge). The border record is what
+  // the record unit makes of voxel word border.value: its value (or leaf values, or
+  // classify-first RGBA) and three zero gradient differences, in the records' layout (colour
+  // channels first: 1 or 4; then the gradients).
+  bool border_edge = false;
+  std::uint32_t border_word = 0;
+  std::int64_t xlo = 0, xhi = 0, ylo = 0, yhi = 0;
+  std::int32_t border_record[7] = {0, 0, 0, 0, 0, 0, 0};
   bool crop = false;
   std::int64_t crop_lo[3] = {0, 0, 0}, crop_hi[3] = {0, 0, 0};  // unpermuted axes, pf bits
 

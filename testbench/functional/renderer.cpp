@@ -102,6 +102,8 @@ Datapath make_datapath(const Scene& s, const DatapathConfig& cfg) {
         for (int k = 0; k < 3; ++k) c[k] = weight_color(c[3], c[k], p.cf);
       p.rgba_of[w] = c;
     }
+    // The border record from the same classification (exact_classification included).
+    for (int k = 0; k < 4; ++k) p.border_record[k] = static_cast<int32_t>(p.rgba_of[p.border_word][k]);
   }
   return p;
 }
@@ -463,8 +465,8 @@ class FunctionalRenderer {
     // Footprint rows (control, double): the slice rectangle mapped to sample space.
     const dmat4& r = v.resample;
     double ylo = std::numeric_limits<double>::infinity(), yhi = -ylo;
-    for (int c = 0; c < 4; ++c) {
-      const double xv = (c & 1) ? p_.nx - 1 : 0, yv = (c & 2) ? p_.ny - 1 : 0;
+    for (int c = 0; c < 4; ++c) {  // the slice rectangle with its one-voxel border
+      const double xv = (c & 1) ? p_.nx : -1, yv = (c & 2) ? p_.ny : -1;
       const double ys = r[0][1] * xv + r[1][1] * yv + r[2][1] * zvd + r[3][1];
       ylo = std::min(ylo, ys);
       yhi = std::max(yhi, ys);
@@ -482,14 +484,14 @@ class FunctionalRenderer {
       const int64_t drow = dslice + ys * p_.dDy;
       int first = 0, last = w_ - 1;
       const double sc = std::ldexp(1.0, -pf);
-      footprint(xrow * sc, p_.dxx * sc, 0.0, nx - 1.0, w_, first, last);
-      footprint(yrow * sc, p_.dyx * sc, 0.0, ny - 1.0, w_, first, last);
+      footprint(xrow * sc, p_.dxx * sc, -1.0, nx, w_, first, last);
+      footprint(yrow * sc, p_.dyx * sc, -1.0, ny, w_, first, last);
       if (first > last) continue;
       int64_t xv = xrow + first * p_.dxx, yv = yrow + first * p_.dyx;
       int64_t d = drow + first * p_.dDx;
       RayAccumulator* prow = px.data() + static_cast<std::size_t>(ys) * w_;
       for (int xs = first; xs <= last; ++xs, xv += p_.dxx, yv += p_.dyx, d += p_.dDx) {
-        if (xv < 0 || xv > p_.xmax || yv < 0 || yv > p_.ymax) continue;
+        if (xv < p_.xlo || xv > p_.xhi || yv < p_.ylo || yv > p_.yhi) continue;
         if (p_.crop && !inside_crop(xv, yv, zv)) continue;
         RayAccumulator& pix = prow[xs];
         if (ert_ && pix.done) {
@@ -520,20 +522,34 @@ class FunctionalRenderer {
       voxel_stepper(cur_zv_, st);
       built_ = true;
     }
-    const CellWeight cx = cell_weight(xv, pf, wb, nx);
-    const CellWeight cy = cell_weight(yv, pf, wb, ny);
-    const std::size_t i00 = static_cast<std::size_t>(cy.i0) * nx + cx.i0;
-    const std::size_t i01 = static_cast<std::size_t>(cy.i0) * nx + cx.i1;
-    const std::size_t i10 = static_cast<std::size_t>(cy.i1) * nx + cx.i0;
-    const std::size_t i11 = static_cast<std::size_t>(cy.i1) * nx + cx.i1;
-    const int32_t* b00 = &slice_[i00 * NC];
-    const int32_t* b01 = &slice_[i01 * NC];
-    const int32_t* b10 = &slice_[i10 * NC];
-    const int32_t* b11 = &slice_[i11 * NC];
-    // The key channel from its compact copy (the same numbers as channel(kKey)).
+    CellWeight cx = cell_weight(xv, pf, wb, nx);
+    CellWeight cy = cell_weight(yv, pf, wb, ny);
+    // A cell index -1 or N (a border sample): the border record, or with border mode edge
+    // the nearest edge voxel's record (DatapathSetup::border_record).
+    const bool border = cx.i0 < 0 || cx.i1 >= nx || cy.i0 < 0 || cy.i1 >= ny;
+    if (border && p_.border_edge) {
+      cx.i0 = std::clamp(cx.i0, 0, nx - 1), cx.i1 = std::clamp(cx.i1, 0, nx - 1);
+      cy.i0 = std::clamp(cy.i0, 0, ny - 1), cy.i1 = std::clamp(cy.i1, 0, ny - 1);
+    }
+    const bool value_border = border && !p_.border_edge;
+    auto at = [&](int i, int j) -> const int32_t* {
+      if (value_border && (i < 0 || i >= nx || j < 0 || j >= ny)) return p_.border_record;
+      return &slice_[(static_cast<std::size_t>(j) * nx + i) * NC];
+    };
+    const int32_t* b00 = at(cx.i0, cy.i0);
+    const int32_t* b01 = at(cx.i1, cy.i0);
+    const int32_t* b10 = at(cx.i0, cy.i1);
+    const int32_t* b11 = at(cx.i1, cy.i1);
+    // The key channel from its compact copy (the same numbers as channel(kKey)); a border
+    // record's from the record itself.
+    auto key_at = [&](const int32_t* b, int i, int j) {
+      return b == p_.border_record ? b[kKey] : key_[static_cast<std::size_t>(j) * nx + i];
+    };
     auto key = [&]() {
-      return static_cast<int32_t>(lerp_code(lerp_code(key_[i00], key_[i01], cx.w, wb),
-                                            lerp_code(key_[i10], key_[i11], cx.w, wb), cy.w, wb));
+      return static_cast<int32_t>(
+          lerp_code(lerp_code(key_at(b00, cx.i0, cy.i0), key_at(b01, cx.i1, cy.i0), cx.w, wb),
+                    lerp_code(key_at(b10, cx.i0, cy.i1), key_at(b11, cx.i1, cy.i1), cx.w, wb),
+                    cy.w, wb));
     };
     auto channel = [&](int k) {
       return static_cast<int32_t>(lerp_code(lerp_code(b00[k], b01[k], cx.w, wb),

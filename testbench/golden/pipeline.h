@@ -140,6 +140,12 @@ struct Pipeline {
   bool crop = false;
   dvec3 crop_lo{0.0}, crop_hi{0.0};
 
+  // border (Scene::border): the record of the voxel word border.value with a zero gradient,
+  // read for voxel indices outside the volume along x_v, y_v; or, with mode edge, the nearest
+  // edge voxel
+  bool border_edge = false;
+  Rec border{};
+
   // view
   ViewSetup view;
 };
@@ -354,6 +360,17 @@ inline Pipeline make_pipeline(const Scene& s, const ViewSetup& view) {
   p.depth_far = view.depth_far;
 
   p.crop = s.crop.enabled;
+  p.border_edge = s.border.mode == BorderMode::Edge;
+  {
+    const uint32_t b = s.border.value;
+    Rec& r = p.border;
+    if (p.classify_first) {
+      for (int k = 0; k < 4; ++k) r[k] = p.rgba_of[b][k];
+    } else {
+      r[0] = p.value_of[b];
+      for (int l = 1; l < p.leaves; ++l) r[l] = p.leaf_value_of[l - 1][b];
+    }
+  }
   p.crop_lo = s.crop.lo;
   p.crop_hi = s.crop.hi;
 
@@ -403,11 +420,28 @@ inline void voxel_record(const Pipeline& p, int x, int y, int z, Rec& out) {
   }
 }
 
-// Inside the volume (permuted coordinates, with allowance) and the crop box.
+// Inside the volume and its one-voxel border along x_v, y_v (open: -1 < x_v < N_x), and
+// inside the volume along z_v (with allowance; the slices cover exactly [0, N_z - 1]).
 inline bool inside_volume(const Pipeline& p, double xv, double yv, double zv) {
   const auto& d = p.view.dims_p;
-  return xv >= -kInsideEps && xv <= d[0] - 1 + kInsideEps && yv >= -kInsideEps &&
-         yv <= d[1] - 1 + kInsideEps && zv >= -kInsideEps && zv <= d[2] - 1 + kInsideEps;
+  return xv > -1.0 && xv < d[0] && yv > -1.0 && yv < d[1] && zv >= -kInsideEps &&
+         zv <= d[2] - 1 + kInsideEps;
+}
+
+// Interpolation cell of a coordinate c in (-1, n) along x_v or y_v: i0 = floor(c) in
+// [-1, n - 1], i1 = i0 + 1 (i0 when the weight is 0); an index -1 or n is the border.
+// Coordinates within kSnapEps of an integer are taken as that integer.
+inline Cell border_cell(double c) {
+  const double fl = std::floor(c);
+  int i0 = static_cast<int>(fl);
+  double f = c - fl;
+  if (f <= kSnapEps) {
+    f = 0.0;
+  } else if (f >= 1.0 - kSnapEps) {
+    ++i0;
+    f = 0.0;
+  }
+  return {i0, f > 0.0 ? i0 + 1 : i0, f};
 }
 
 // z_v -> unpermuted coordinate along axis[2].

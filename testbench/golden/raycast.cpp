@@ -16,16 +16,29 @@ namespace {
 using golden::ViewSetup;
 using namespace golden::detail;
 
-// Trilinear interpolation at unpermuted voxel position u (inside the volume).
-void trilinear(const Pipeline& p, const double u[3], Rec& out) {
-  const Cell cx = cell(u[0], p.dims[0]);
-  const Cell cy = cell(u[1], p.dims[1]);
-  const Cell cz = cell(u[2], p.dims[2]);
+// Trilinear interpolation at unpermuted voxel position u: inside the volume along axis `za`
+// (z_v's), inside the volume or its one-voxel border along the other two, where an index
+// outside the volume reads the border record (or, with border mode edge, the nearest voxel).
+void trilinear(const Pipeline& p, const double u[3], int za, Rec& out) {
+  Cell c[3];
+  for (int a = 0; a < 3; ++a) c[a] = a == za ? cell(u[a], p.dims[a]) : border_cell(u[a]);
+  const Cell &cx = c[0], &cy = c[1], &cz = c[2];
   Rec v[2][2][2];
   for (int k = 0; k < 2; ++k)
     for (int j = 0; j < 2; ++j)
-      for (int i = 0; i < 2; ++i)
-        voxel_record(p, i ? cx.i1 : cx.i0, j ? cy.i1 : cy.i0, k ? cz.i1 : cz.i0, v[k][j][i]);
+      for (int i = 0; i < 2; ++i) {
+        int x[3] = {i ? cx.i1 : cx.i0, j ? cy.i1 : cy.i0, k ? cz.i1 : cz.i0};
+        bool outside = false;
+        for (int a = 0; a < 3; ++a) {
+          if (x[a] >= 0 && x[a] < p.dims[a]) continue;
+          outside = true;
+          x[a] = std::clamp(x[a], 0, p.dims[a] - 1);
+        }
+        if (outside && !p.border_edge)
+          v[k][j][i] = p.border;
+        else
+          voxel_record(p, x[0], x[1], x[2], v[k][j][i]);
+      }
   for (int c = 0; c < kChannels; ++c) {
     const double y0 = lerp(lerp(v[0][0][0][c], v[0][0][1][c], cx.f),
                            lerp(v[0][1][0][c], v[0][1][1][c], cx.f), cy.f);
@@ -48,7 +61,6 @@ Image render_raycast(const Scene& scene, GoldenStats* stats) {
   const bool btf = p.mode == BlendMode::BackToFront;
   const int za = view.axis[2], xa = view.axis[0], ya = view.axis[1];
   const dvec3 d = view.ray_dir_voxel;  // one unit of image depth D along the ray
-  const double nxm = view.dims_p[0] - 1, nym = view.dims_p[1] - 1;
   Rec s{};
   for (int yi = 0; yi < h; ++yi) {
     for (int xi = 0; xi < w; ++xi) {
@@ -68,10 +80,10 @@ Image render_raycast(const Scene& scene, GoldenStats* stats) {
           continue;
         }
         double u[3];
-        u[xa] = std::clamp(xv, 0.0, nxm);
-        u[ya] = std::clamp(yv, 0.0, nym);
+        u[xa] = xv;  // in (-1, N): the border included
+        u[ya] = yv;
         u[za] = unpermute_z(p, std::clamp(zv, 0.0, static_cast<double>(view.dims_p[2] - 1)));
-        trilinear(p, u, s);
+        trilinear(p, u, za, s);
         ++st.samples;
         if (process_sample(p, pix, s, t)) ++st.rays_terminated;
       }

@@ -104,6 +104,17 @@ class ShearImageRenderer {
     slice_ = bzs_.data();
   }
 
+  // The z-interpolated record at voxel (x_v, y_v) of the current slice; outside the volume the
+  // border record (the same in every slice), or with border mode edge the nearest voxel's.
+  const double* record(int xv, int yv) const {
+    if (xv < 0 || xv >= nx_ || yv < 0 || yv >= ny_) {
+      if (!p_.border_edge) return p_.border.data();
+      xv = std::clamp(xv, 0, nx_ - 1);
+      yv = std::clamp(yv, 0, ny_ - 1);
+    }
+    return &slice_[(static_cast<std::size_t>(yv) * nx_ + xv) * NC];
+  }
+
   // sampleStepper for slice z_s.
   void sample_stepper(int zs, std::vector<Pixel>& px, GoldenStats& st) {
     const double zv = zs / v_.z_sampling;
@@ -117,8 +128,8 @@ class ShearImageRenderer {
     // Footprint rows: the slice rectangle mapped to sample space (R, Eq. 4).
     const dmat4& r = v_.r;
     double ymin = std::numeric_limits<double>::infinity(), ymax = -ymin;
-    for (int c = 0; c < 4; ++c) {
-      const double xv = (c & 1) ? nx_ - 1 : 0, yv = (c & 2) ? ny_ - 1 : 0;
+    for (int c = 0; c < 4; ++c) {  // the slice rectangle with its one-voxel border
+      const double xv = (c & 1) ? nx_ : -1, yv = (c & 2) ? ny_ : -1;
       const double ys = r[0][1] * xv + r[1][1] * yv + r[2][1] * zv + r[3][1];
       ymin = std::min(ymin, ys);
       ymax = std::max(ymax, ys);
@@ -128,8 +139,7 @@ class ShearImageRenderer {
     if (y_first > y_last) return;
 
     bool built = false;
-    const double lo = -kInsideEps;
-    const double hix = nx_ - 1 + kInsideEps, hiy = ny_ - 1 + kInsideEps;
+    const double lo = -1.0, hix = nx_, hiy = ny_;  // the border included (inside_volume)
     Rec s{};
     for (int ys = y_first; ys <= y_last; ++ys) {
       const double xrow = xv_slice + dxv_ys * ys;
@@ -154,13 +164,12 @@ class ShearImageRenderer {
           voxel_stepper(zv);
           built = true;
         }
-        // Bilinear interpolation in x_v, y_v of the z-interpolated slice.
-        const Cell cx = cell(std::clamp(xv, 0.0, static_cast<double>(nx_ - 1)), nx_);
-        const Cell cy = cell(std::clamp(yv, 0.0, static_cast<double>(ny_ - 1)), ny_);
-        const double* b00 = &slice_[(static_cast<std::size_t>(cy.i0) * nx_ + cx.i0) * NC];
-        const double* b01 = &slice_[(static_cast<std::size_t>(cy.i0) * nx_ + cx.i1) * NC];
-        const double* b10 = &slice_[(static_cast<std::size_t>(cy.i1) * nx_ + cx.i0) * NC];
-        const double* b11 = &slice_[(static_cast<std::size_t>(cy.i1) * nx_ + cx.i1) * NC];
+        // Bilinear interpolation in x_v, y_v of the z-interpolated slice (and its border).
+        const Cell cx = border_cell(xv), cy = border_cell(yv);
+        const double* b00 = record(cx.i0, cy.i0);
+        const double* b01 = record(cx.i1, cy.i0);
+        const double* b10 = record(cx.i0, cy.i1);
+        const double* b11 = record(cx.i1, cy.i1);
         for (int k = 0; k < NC; ++k)
           s[k] = lerp(lerp(b00[k], b01[k], cx.f), lerp(b10[k], b11[k], cx.f), cy.f);
         ++st.samples;

@@ -695,6 +695,14 @@ Scene parse_scene(const std::string& text, const std::string& source, const fs::
   s.gradient_filter = top.choice("gradient_filter", {"central", "forward"}, "central") == "forward"
                           ? GradientFilter::ForwardDifference
                           : GradientFilter::CentralDifference;
+  if (top.has("border")) {
+    MapReader b = top.section("border");
+    s.border.mode = b.choice("mode", {"value", "edge"}, "value") == "edge" ? BorderMode::Edge
+                                                                          : BorderMode::Value;
+    s.border.value = static_cast<uint32_t>(
+        b.integer("value", 0, 0, (1ll << vol.word_bits) - 1));  // a voxel word of this volume
+    b.finish();
+  }
   top.finish();
   return s;
 }

@@ -35,9 +35,9 @@ std::vector<Case> cases() {
 
 bool inside(const SampleGeometry& g, const Scene& s, int xs, int ys, int zs) {
   const std::int64_t xv = g.xv(xs, ys, zs), yv = g.yv(xs, ys, zs);
-  const std::int64_t xmax = std::int64_t(g.nx() - 1) << g.frac();
-  const std::int64_t ymax = std::int64_t(g.ny() - 1) << g.frac();
-  if (xv < 0 || xv > xmax || yv < 0 || yv > ymax) return false;
+  // Inside the volume or its one-voxel border along x_v, y_v: -1 < x_v < N_x (docs/datapath.md).
+  const std::int64_t one = std::int64_t{1} << g.frac();
+  if (xv <= -one || xv >= g.nx() * one || yv <= -one || yv >= g.ny() * one) return false;
   if (!s.crop.enabled) return true;
   const auto& v = g.view();
   std::int64_t u[3];
@@ -102,11 +102,15 @@ TEST(SequencerPlan, SlabsCoverEveryVoxelASampleReads) {
             const std::int64_t p[3] = {
                 g.xv(xs, ys, zs), g.yv(xs, ys, zs),
                 std::clamp<std::int64_t>(g.zv(zs), 0, std::int64_t(n[2] - 1) << pf)};
-            // The interpolation cell is in the footprint the z-interpolator makes.
+            // The interpolation cell's voxels inside the volume are in the footprint the
+            // z-interpolator makes (an index -1 or N is the border register's).
             const auto cx = pipelines::cell_weight(p[0], pf, h.wb, n[0]);
             const auto cy = pipelines::cell_weight(p[1], pf, h.wb, n[1]);
-            ASSERT_TRUE(cx.i0 >= w.x0 && cx.i1 <= w.x1 && cy.i0 >= w.y0 && cy.i1 <= w.y1)
+            auto in = [](int i, int lo, int hi, int nn) { return i < 0 || i >= nn || (i >= lo && i <= hi); };
+            ASSERT_TRUE(in(cx.i0, w.x0, w.x1, n[0]) && in(cx.i1, w.x0, w.x1, n[0]) &&
+                        in(cy.i0, w.y0, w.y1, n[1]) && in(cy.i1, w.y0, w.y1, n[1]))
                 << "sample " << xs << "," << ys << "," << zs;
+            ASSERT_TRUE(cx.i0 >= -1 && cx.i1 <= n[0] && cy.i0 >= -1 && cy.i1 <= n[1]);
             // Every permuted voxel of the cell and its neighbours, unpermuted, in a slab.
             for (int dz = -m; dz <= 1 + m; ++dz)
               for (int dy = -m; dy <= 1 + m; ++dy)
