@@ -46,7 +46,10 @@ constexpr const char* kExponentWhy =
 fs::path resolve(const std::string& name, const fs::path& base_dir) {
   fs::path p(name);
   if (p.is_absolute() || fs::exists(p)) return p;
-  for (fs::path dir = fs::absolute(base_dir); !dir.empty(); dir = dir.parent_path()) {
+  // A scene named without a folder ("s.yaml") has an empty base: the working directory
+  // (fs::absolute("") throws).
+  for (fs::path dir = fs::absolute(base_dir.empty() ? fs::path(".") : base_dir); !dir.empty();
+       dir = dir.parent_path()) {
     if (fs::exists(dir / p)) return dir / p;
     if (dir == dir.parent_path()) break;
   }
@@ -144,9 +147,16 @@ std::shared_ptr<Volume> read_volume(MapReader r, const fs::path& base) {
   LoadOptions opt;
   opt.float_bits = static_cast<int>(r.integer("float_bits", 16, 8, 16));
   const int sources = r.has("file") + r.has("raw") + r.has("phantom");
-  if (sources != 1)
-    fail("BadValue", "{}: 'volume' (line {}) needs exactly one of file, raw, phantom", r.file(),
-         r.line_of(r.has("file") ? "file" : "raw"));
+  if (sources != 1) {
+    // Named at the source key an override created, if one did, else at the first one given.
+    std::string key = "file";  // none given: the section's own line
+    for (const char* k : {"phantom", "raw", "file"})
+      if (r.has(k)) key = k;
+    for (const char* k : {"file", "raw", "phantom"})
+      if (r.has(k) && r.overridden(k)) key = k;
+    fail("BadValue", "{} needs exactly one of file, raw, phantom{}", r.here(key),
+         sources == 0 ? " (it has none)" : "");
+  }
   auto vol = std::make_shared<Volume>();
   if (r.has("file")) {
     *vol = load_volume(resolve(r.require<std::string>("file"), base), opt);
@@ -234,8 +244,7 @@ std::vector<Field> read_fields(MapReader& top, const Volume& vol) {
   if (!top.has("fields")) return {Field{0, vol.value_bits, FieldFormat::UnsignedFraction}};
   YAML::Node list = top.raw("fields");
   if (!list.IsSequence() || list.size() < 1 || list.size() > 4)
-    fail("BadValue", "{}: 'fields' (line {}) must list 1 to 4 fields", top.file(),
-         top.line_of("fields"));
+    fail("BadValue", "{} must list 1 to 4 fields", top.at("fields"));
   std::vector<Field> out;
   for (std::size_t i = 0; i < list.size(); ++i) {
     MapReader f = top.child(list[i], fmt::format("fields[{}]", i));
@@ -280,14 +289,19 @@ Camera read_camera(MapReader r, const Volume& vol, const dmat4& correction) {
 
   const bool orbit = r.has("azimuth") || r.has("elevation") || r.has("roll");
   const bool look = r.has("look_at");
+  // A conflict is named at the key an override set, if one did (else at the later helper).
+  auto conflict_at = [&](std::initializer_list<const char*> keys, const char* fallback) {
+    for (const char* k : keys)
+      if (r.has(k) && r.overridden(k)) return r.at(k);
+    return r.at(fallback);
+  };
   if (orbit && look)
-    fail("ConflictingKeys", "{}: camera: use either azimuth/elevation/roll or look_at (line {})",
-         r.file(), r.line_of("look_at"));
+    fail("ConflictingKeys", "{}: use either azimuth/elevation/roll or look_at, not both",
+         conflict_at({"look_at", "azimuth", "elevation", "roll"}, "look_at"));
   if ((orbit || look) && (r.has("model") || r.has("view")))
-    fail("ConflictingKeys",
-         "{}: camera: model/view matrices conflict with the orbit or look_at "
-         "helpers",
-         r.file());
+    fail("ConflictingKeys", "{}: model/view matrices conflict with the orbit or look_at helpers",
+         conflict_at({"model", "view", "look_at", "azimuth", "elevation", "roll"},
+                     r.has("model") ? "model" : "view"));
 
   double distance = 0.0;
   if (look) {
@@ -403,8 +417,7 @@ Classification read_classification(MapReader r, const Volume& vol, const std::ve
   if (r.has("tables")) {
     YAML::Node list = r.raw("tables");
     if (!list.IsSequence() || list.size() > 3)
-      fail("BadValue", "{}: classification.tables (line {}) must list 1 to 3 more tables", r.file(),
-           r.line_of("tables"));
+      fail("BadValue", "{} must list 1 to 3 more tables", r.at("tables"));
     for (std::size_t i = 0; i < list.size(); ++i) {
       MapReader l = r.child(list[i], fmt::format("classification.tables[{}]", i));
       ClassLeaf leaf;
@@ -472,10 +485,7 @@ ClassTable read_table(MapReader t, const Volume& vol, const Field& f, const fs::
            t.file(), vol.value_bits);
     YAML::Node pts = t.raw("points");
     if (!pts.IsSequence() || pts.size() == 0)
-      fail("BadValue",
-           "{}: classification.table.points (line {}) must be a list of "
-           "[x, r, g, b, a]",
-           t.file(), t.line_of("points"));
+      fail("BadValue", "{} must be a list of [x, r, g, b, a]", t.at("points"));
     std::vector<ControlPoint> cps;
     const double maxcode = std::ldexp(1.0, f.bits) - 1.0;
     for (const auto& p : pts) {
@@ -489,11 +499,8 @@ ClassTable read_table(MapReader t, const Volume& vol, const Field& f, const fs::
       if (domain == "native") {
         x = (x - vol.mapping.offset) / vol.mapping.scale / maxcode;
         if (x < 0.0 || x > 1.0)
-          fail("BadValue",
-               "{}: classification.table.points line {}: native value {} is outside "
-               "the field's range [{}, {}]",
-               t.file(), p.Mark().line + 1, v[0], vol.mapping.to_native(0),
-               vol.mapping.to_native(maxcode));
+          fail("BadValue", "{}: native value {} is outside the field's range [{}, {}]",
+               t.at("points", p), v[0], vol.mapping.to_native(0), vol.mapping.to_native(maxcode));
       }
       cps.push_back({x, v[1], v[2], v[3], v[4]});
     }
@@ -595,8 +602,11 @@ std::string to_string(BlendMode m) {
   return "?";
 }
 
-Scene parse_scene(const std::string& text, const std::string& source, const fs::path& base,
-                  const std::vector<std::string>& overrides) {
+namespace {
+
+// The scene document with the overrides applied.
+YAML::Node scene_root(const std::string& text, const std::string& source,
+                      const std::vector<std::string>& overrides) {
   YAML::Node root;
   try {
     root = YAML::Load(text);
@@ -606,6 +616,31 @@ Scene parse_scene(const std::string& text, const std::string& source, const fs::
   if (!root.IsDefined() || root.IsNull()) fail("MalformedFile", "{}: empty scene file", source);
   if (!root.IsMap()) fail("MalformedFile", "{}: a scene file is a mapping of sections", source);
   for (const auto& o : overrides) apply_override(root, o);
+  return root;
+}
+
+std::shared_ptr<Volume> read_scene_volume(MapReader& top, const fs::path& base) {
+  if (!top.has("volume"))
+    fail("MissingKey",
+         "{}: the scene has no 'volume' section (it needs one of volume.file, volume.raw, "
+         "volume.phantom; docs/scene.md)",
+         top.file());
+  return read_volume(top.section("volume"), base);
+}
+
+std::string text_of(const fs::path& file) {
+  std::ifstream in(file);
+  if (!in) fail("MissingFile", "cannot open scene file '{}'", file.string());
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+}  // namespace
+
+Scene parse_scene(const std::string& text, const std::string& source, const fs::path& base,
+                  const std::vector<std::string>& overrides) {
+  YAML::Node root = scene_root(text, source, overrides);
   const auto ov = std::make_shared<const std::vector<std::string>>(overrides);
 
   MapReader top(root, source, "", ov);
@@ -615,7 +650,7 @@ Scene parse_scene(const std::string& text, const std::string& source, const fs::
   top.get<std::string>("description", "");
   s.hash = fnv1a_hex(YAML::Dump(root));
 
-  s.volume = read_volume(top.section("volume"), base);
+  s.volume = read_scene_volume(top, base);
   const Volume& vol = *s.volume;
   s.fields = read_fields(top, vol);
 
@@ -700,11 +735,47 @@ Scene parse_scene(const std::string& text, const std::string& source, const fs::
 }
 
 Scene load_scene(const fs::path& file, const std::vector<std::string>& overrides) {
-  std::ifstream in(file);
-  if (!in) fail("MissingFile", "cannot open scene file '{}'", file.string());
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_scene(ss.str(), file.string(), file.parent_path(), overrides);
+  return parse_scene(text_of(file), file.string(), file.parent_path(), overrides);
+}
+
+SceneVolume parse_scene_volume(const std::string& text, const std::string& source,
+                               const fs::path& base, const std::vector<std::string>& overrides) {
+  YAML::Node root = scene_root(text, source, overrides);
+  const auto ov = std::make_shared<const std::vector<std::string>>(overrides);
+  MapReader top(root, source, "", ov);
+  SceneVolume sv;
+  sv.volume = read_scene_volume(top, base);
+  const YAML::Node vol = root["volume"];  // a mapping with exactly one source (read above)
+  for (const char* k : {"file", "raw", "phantom"})
+    if (vol[k]) sv.source_key = k;
+  sv.fields_given = top.has("fields");
+  sv.fields = read_fields(top, *sv.volume);
+  if (top.has("correction")) {
+    YAML::Node n = top.raw("correction");
+    if (!(n.IsScalar() && n.Scalar() == "file")) {
+      sv.correction = read_matrix(top, "correction");
+      check_scale(*sv.correction, top.at("correction"));
+      if (!all_finite(*sv.correction))
+        fail("NonFiniteMatrix", "{}: correction matrix has a non-finite entry", source);
+    }
+  }
+  return sv;
+}
+
+SceneVolume load_scene_volume(const fs::path& file, const std::vector<std::string>& overrides) {
+  return parse_scene_volume(text_of(file), file.string(), file.parent_path(), overrides);
+}
+
+std::string describe_fields(const std::vector<Field>& fields) {
+  std::string out;
+  for (std::size_t i = 0; i < fields.size(); ++i) {
+    const Field& f = fields[i];
+    out += fmt::format(
+        "{}{}: bits {}..{} ({} bits), {}", i ? "; " : "", i, f.position, f.position + f.bits - 1,
+        f.bits,
+        f.format == FieldFormat::UnsignedInteger ? "unsigned_integer" : "unsigned_fraction");
+  }
+  return out;
 }
 
 namespace {

@@ -7,6 +7,8 @@
 #pragma once
 
 #include <filesystem>
+#include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -21,6 +23,25 @@ Scene load_scene(const std::filesystem::path& file, const std::vector<std::strin
 Scene parse_scene(const std::string& yaml_text, const std::string& source,
                   const std::filesystem::path& base_dir,
                   const std::vector<std::string>& overrides = {});
+
+// A scene's volume without the rest of the scene (`vpsim info --scene`): the `volume:` section
+// whatever its source (file, raw, phantom), the fields read from its voxels (`fields:`, or
+// the default field), and the scene's own correction matrix when it gives one. Only those
+// sections are read, with the same checks as load_scene; overrides apply as there.
+struct SceneVolume {
+  std::shared_ptr<Volume> volume;
+  std::string source_key;  // "file", "raw" or "phantom"
+  std::vector<Field> fields;
+  bool fields_given = false;        // false: the default field
+  std::optional<dmat4> correction;  // set when the scene replaces the volume's correction
+};
+SceneVolume load_scene_volume(const std::filesystem::path& file,
+                              const std::vector<std::string>& overrides = {});
+SceneVolume parse_scene_volume(const std::string& yaml_text, const std::string& source,
+                               const std::filesystem::path& base_dir,
+                               const std::vector<std::string>& overrides = {});
+// "0: bits 0..11 (12 bits), unsigned_fraction; 1: ..."
+std::string describe_fields(const std::vector<Field>& fields);
 
 // The text of the embedded default scene (a procedural phantom; no files needed).
 const std::string& default_scene_text();

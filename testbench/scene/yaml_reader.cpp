@@ -22,16 +22,40 @@ MapReader::MapReader(YAML::Node node, std::string file, std::string where,
   }
 }
 
-std::string MapReader::at_path(const std::string& p, int line) const {
+namespace {
+// `outer` is `inner` or a section holding it ("camera" holds "camera.zoom" and "camera.m[0]").
+bool holds(const std::string& outer, const std::string& inner) {
+  return inner == outer ||
+         (inner.size() > outer.size() && inner.compare(0, outer.size(), outer) == 0 &&
+          (inner[outer.size()] == '.' || inner[outer.size()] == '['));
+}
+}  // namespace
+
+const std::string* MapReader::override_for(const std::string& p, int line) const {
+  if (!overrides_) return nullptr;
   // The last override whose key is the path or a section holding it set the value.
-  if (overrides_)
-    for (auto it = overrides_->rbegin(); it != overrides_->rend(); ++it) {
-      const std::string k = it->substr(0, it->find('='));
-      if (p == k || (p.size() > k.size() && p.compare(0, k.size(), k) == 0 &&
-                     (p[k.size()] == '.' || p[k.size()] == '[')))
-        return fmt::format("-p {}: '{}'", printable(*it), p);
-    }
+  for (auto it = overrides_->rbegin(); it != overrides_->rend(); ++it)
+    if (holds(it->substr(0, it->find('=')), p)) return &*it;
+  // A key without a line was made by an override of a key under it: -p camera.look_at.eye=...
+  // creates camera.look_at (the first such override created it).
+  if (line <= 0)
+    for (const std::string& o : *overrides_)
+      if (holds(p, o.substr(0, o.find('=')))) return &o;
+  return nullptr;
+}
+
+std::string MapReader::at_path(const std::string& p, int line) const {
+  if (const std::string* o = override_for(p, line))
+    return fmt::format("-p {}: '{}'", printable(*o), p);
   return fmt::format("{}: '{}' (line {})", file_, p, line);
+}
+
+void MapReader::missing(const std::string& key) const {
+  // A section an override created has no line: name the override instead.
+  const int line = node_.Mark().line + 1;
+  if (const std::string* o = where_.empty() ? nullptr : override_for(where_, line))
+    fail("MissingKey", "-p {}: '{}' has no required key '{}'", printable(*o), where_, path(key));
+  fail("MissingKey", "{}: required key '{}' is missing (line {})", file_, path(key), line);
 }
 
 std::string MapReader::at(const std::string& key) const {

@@ -50,6 +50,13 @@ class MapReader {
   // override set it.
   std::string at(const std::string& key) const;
   std::string at(const std::string& key, const YAML::Node& n) const;
+  // This section, at the line of its key `key` ("scene.yaml: 'volume' (line 3)"), or the
+  // override that created that key or the section ("-p volume.raw.dims=[4,4,4]: 'volume'").
+  std::string here(const std::string& key) const { return at_path(where_, line_of(key)); }
+  // Whether the value of `key` was set, or the key created, by a command-line override.
+  bool overridden(const std::string& key) const {
+    return override_for(path(key), line_of(key)) != nullptr;
+  }
 
   // A finite number in [r.lo, r.hi].
   double number(const std::string& key, double fallback, NumRange r);
@@ -89,9 +96,7 @@ class MapReader {
   }
   template <typename T>
   T require(const std::string& key) {
-    if (!has(key))
-      fail("MissingKey", "{}: required key '{}' is missing (line {})", file_, path(key),
-           node_.Mark().line + 1);
+    if (!has(key)) missing(key);
     return convert<T>(key, raw(key));
   }
   // A nested mapping as its own reader (the key is marked read).
@@ -107,10 +112,16 @@ class MapReader {
   T convert(const std::string& key, const YAML::Node& n) const;
 
  private:
+  [[noreturn]] void missing(const std::string& key) const;
   [[noreturn]] void type_error(const std::string& key, const YAML::Node& n,
                                const char* expected) const;
   void list_size(const std::string& key, const YAML::Node& n, std::size_t size) const;
   std::string at_path(const std::string& path, int line) const;
+  // The override that set the value at `path` (its key is the path or a section holding it),
+  // or, when the key has no line in the file (line <= 0: yaml-cpp marks nodes an override
+  // created with line -1), the override of a key under it that created it; nullptr when the
+  // value comes from the file.
+  const std::string* override_for(const std::string& path, int line) const;
   YAML::Node node_;
   std::string file_;
   std::string where_;

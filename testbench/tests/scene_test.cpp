@@ -29,6 +29,19 @@ classification:
     points: [[0, 0, 0, 0, 0], [1, 1, 1, 1, 1]]
 )";
 
+// kMinimal with the camera section last, so that lines appended to it are camera keys
+// (line 10 on).
+const char* kCameraLast = R"(name: t
+volume:
+  phantom: {kind: sphere, size: [16, 16, 16]}
+classification:
+  table:
+    size: 256
+    points: [[0, 0, 0, 0, 0], [1, 1, 1, 1, 1]]
+camera:
+  image: [32, 24]
+)";
+
 std::string error_code(const std::function<void()>& f, std::string* message = nullptr) {
   try {
     f();
@@ -115,6 +128,151 @@ TEST(Scene, OverridesApplyBeforeParsingAndTyposStillFail) {
   EXPECT_EQ(error_code([&] { parse_scene(kMinimal, "t", ".", {"noequals"}); }), "BadOverride");
   // The hash follows the text after overrides.
   EXPECT_NE(parse_scene(kMinimal, "t", ".").hash, s.hash);
+}
+
+// --- Keys an override created are named by the override, not by a line -------------------
+// yaml-cpp gives nodes an override made no line (-1); a message printing "line {}" of such a
+// node said "line 0". Each case: the code, the override named, and no "line 0".
+TEST(Scene, KeysAnOverrideCreatedAreNamedByTheOverride) {
+  struct Case {
+    std::string text;
+    std::vector<std::string> overrides;
+    const char* code;
+    std::string named;  // expected at the start of the message
+  };
+  const std::string no_volume = "camera: {image: [8, 8]}\n";
+  const std::string look_at = std::string(kCameraLast) + "  look_at: {eye: [0, 0, 40]}\n";
+  const Case cases[] = {
+      // look_at created beside the file's orbit helper
+      {std::string(kCameraLast) + "  azimuth: 10\n",
+       {"camera.look_at.center=[0,0,0]"},
+       "ConflictingKeys",
+       "-p camera.look_at.center=[0,0,0]: 'camera.look_at': use either"},
+      // the orbit helper created beside the file's look_at
+      {look_at, {"camera.azimuth=10"}, "ConflictingKeys", "-p camera.azimuth=10: 'camera.azimuth'"},
+      {std::string(kMinimal),
+       {"camera.azimuth=10", "camera.view=[[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]"},
+       "ConflictingKeys",
+       "-p camera.view=[[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]: 'camera.view'"},
+      // a second volume source created under volume
+      {kMinimal,
+       {"volume.raw.dims=[4,4,4]"},
+       "BadValue",
+       "-p volume.raw.dims=[4,4,4]: 'volume' needs exactly one of file, raw, phantom"},
+      // a section created by an override, without its required keys
+      {no_volume,
+       {"volume.raw.type=uint8"},
+       "MissingKey",
+       "-p volume.raw.type=uint8: 'volume.raw' has no required key 'volume.raw.dims'"},
+      // an unknown key two levels below the override's first new section
+      {kMinimal,
+       {"camera.lookat.eye=[0,0,1]"},
+       "UnknownKey",
+       "-p camera.lookat.eye=[0,0,1]: 'camera.lookat'"},
+      // lists replaced by an override
+      {kMinimal, {"fields=[]"}, "BadValue", "-p fields=[]: 'fields' must list 1 to 4 fields"},
+      {kMinimal,
+       {"classification.tables=5"},
+       "BadValue",
+       "-p classification.tables=5: 'classification.tables' must list 1 to 3"},
+      {kMinimal,
+       {"classification.table.points=[]"},
+       "BadValue",
+       "-p classification.table.points=[]: 'classification.table.points' must be a list"},
+      // a volume section an override created with no source
+      {no_volume,
+       {"volume.float_bits=8"},
+       "BadValue",
+       "-p volume.float_bits=8: 'volume' needs exactly one of file, raw, phantom (it has none)"},
+  };
+  for (const Case& c : cases) {
+    std::string msg;
+    EXPECT_EQ(error_code([&] { parse_scene(c.text, "t.yaml", ".", c.overrides); }, &msg), c.code)
+        << c.overrides.front() << ": " << msg;
+    EXPECT_EQ(msg.rfind(c.named, 0), 0u) << "expected '" << c.named << "' at the start of: " << msg;
+    EXPECT_EQ(msg.find("line 0"), std::string::npos) << msg;
+  }
+}
+
+TEST(Scene, KeysFromTheFileKeepTheirLineBesideOverrides) {
+  // The same conflicts written in the file are named by file and line; an override of an
+  // unrelated key changes nothing in that.
+  const std::string text =
+      std::string(kCameraLast) + "  azimuth: 10\n  look_at: {eye: [0, 0, 40]}\n";
+  std::string msg;
+  EXPECT_EQ(error_code([&] { parse_scene(text, "t.yaml", ".", {"blend.mode=mip"}); }, &msg),
+            "ConflictingKeys");
+  EXPECT_EQ(msg.rfind("t.yaml: 'camera.look_at' (line 11): use either", 0), 0u) << msg;
+  // An override below a key the file has (look_at.center under the file's look_at) leaves
+  // the key's line: the key is in the file.
+  EXPECT_EQ(error_code([&] { parse_scene(text, "t.yaml", ".", {"camera.look_at.center=[0,0,0]"}); },
+                       &msg),
+            "ConflictingKeys");
+  EXPECT_EQ(msg.rfind("t.yaml: 'camera.look_at' (line 11)", 0), 0u) << msg;
+  EXPECT_EQ(error_code(
+                [&] {
+                  parse_scene(std::string(kMinimal) + "volume2: 1\n", "t.yaml", ".",
+                              {"camera.zoom=2"});
+                },
+                &msg),
+            "UnknownKey");
+  EXPECT_NE(msg.find("t.yaml: 'volume2' (line 10)"), std::string::npos) << msg;
+  EXPECT_EQ(error_code([&] { parse_scene("camera: {image: [8, 8]}\n", "t.yaml", "."); }, &msg),
+            "MissingKey");
+  EXPECT_NE(msg.find("the scene has no 'volume' section"), std::string::npos) << msg;
+}
+
+// --- A scene's volume on its own (vpsim info --scene) --------------------------------------
+TEST(Scene, SceneVolumeDescribesRawPhantomAndFields) {
+  const auto dir = std::filesystem::temp_directory_path() / "vpsim_scene_volume_test";
+  std::filesystem::create_directories(dir);
+  {
+    std::ofstream raw(dir / "v.raw", std::ios::binary);
+    const unsigned char bytes[] = {0, 1, 2, 3, 4, 5, 6, 200, 7, 8, 9, 10, 11, 12, 13, 14};
+    raw.write(reinterpret_cast<const char*>(bytes), sizeof bytes);
+  }
+  const std::string raw_scene = R"(volume:
+  raw: {files: [v.raw], dims: [2, 2, 2], type: uint16, endian: big, spacing: [0.5, 0.5, 2]}
+fields: [{position: 4, bits: 8, format: unsigned_integer}]
+correction: [[2, 0, 0, 0], [0, 2, 0, 0], [0, 0, 2, 0], [0, 0, 0, 1]]
+camera: {image: [8, 8], unread_by_info: 1}
+)";
+  const SceneVolume r = parse_scene_volume(raw_scene, "r.yaml", dir);
+  EXPECT_EQ(r.source_key, "raw");
+  EXPECT_EQ(r.volume->dims, (std::array<int, 3>{2, 2, 2}));
+  EXPECT_EQ(r.volume->native_type, "uint16");
+  EXPECT_DOUBLE_EQ(r.volume->native_min, 0x0001);  // big-endian words 0x0001 ...
+  EXPECT_DOUBLE_EQ(r.volume->native_max, 0x0d0e);  // ... 0x0d0e
+  EXPECT_DOUBLE_EQ(r.volume->spacing.z, 2.0);
+  ASSERT_EQ(r.fields.size(), 1u);
+  EXPECT_TRUE(r.fields_given);
+  EXPECT_EQ(describe_fields(r.fields), "0: bits 4..11 (8 bits), unsigned_integer");
+  ASSERT_TRUE(r.correction.has_value());
+  EXPECT_EQ((*r.correction)[0][0], 2.0);
+  // A phantom, the default field; overrides apply; a typo under volume is refused.
+  const SceneVolume p =
+      parse_scene_volume(kMinimal, "t.yaml", ".", {"volume.phantom.size=[8,6,4]"});
+  EXPECT_EQ(p.source_key, "phantom");
+  EXPECT_EQ(p.volume->dims, (std::array<int, 3>{8, 6, 4}));
+  EXPECT_FALSE(p.fields_given);
+  EXPECT_FALSE(p.correction.has_value());
+  EXPECT_EQ(describe_fields(p.fields), "0: bits 0..7 (8 bits), unsigned_fraction");
+  EXPECT_EQ(
+      error_code([&] { parse_scene_volume(kMinimal, "t.yaml", ".", {"volume.phantom.sise=3"}); }),
+      "UnknownKey");
+  EXPECT_EQ(error_code([&] { parse_scene_volume("camera: {image: [8, 8]}\n", "t.yaml", "."); }),
+            "MissingKey");
+  EXPECT_EQ(error_code([&] { load_scene_volume(dir / "no_such_scene.yaml"); }), "MissingFile");
+  // A scene named without a folder has an empty base directory: a missing file is still
+  // FileNotFound (fs::absolute("") threw a std::filesystem_error before).
+  EXPECT_EQ(error_code([&] {
+              parse_scene_volume(
+                  "volume: {raw: {pattern: 'none.{}', first: 1, last: 1, dims: [4, 4, 4], "
+                  "type: uint8}}\n",
+                  "t.yaml", "");
+            }),
+            "FileNotFound");
+  std::filesystem::remove_all(dir);
 }
 
 TEST(Scene, ViewportPutsPixelCentresOnIntegers) {
