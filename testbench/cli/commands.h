@@ -32,8 +32,11 @@ int run_render(const RenderArgs& args);
 int run_default();
 
 struct InfoArgs {
-  std::string path;
+  std::string path;                    // volume file or DICOM folder, or
+  std::string scene;                   // --scene: a scene whose volume is described
+  std::vector<std::string> overrides;  // -p key=value (with --scene)
   int float_bits = 16;
+  bool float_bits_given = false;  // --float-bits on the command line (a scene has its own)
 };
 int run_info(const InfoArgs& args);
 

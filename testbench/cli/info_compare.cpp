@@ -6,14 +6,49 @@
 #include <utility>
 
 #include "sim/error.h"
+#include "sim/math.h"
+#include "sim/printable.h"
 #include "testbench/cli/commands.h"
 #include "testbench/image_io/image_io.h"
+#include "testbench/scene/scene_file.h"
 #include "testbench/volume_io/volume_io.h"
 
 namespace vpsim {
 namespace fs = std::filesystem;
 
+namespace {
+
+// `vpsim info --scene SCENE.yaml`: the scene's volume as `info` describes a file, then where
+// it came from in the scene, the fields the scene reads and the scene's correction if it
+// replaces the volume's.
+int run_info_scene(const InfoArgs& args) {
+  if (args.float_bits_given)
+    fail("BadOption",
+         "--float-bits applies to a volume file; a scene quantises float volumes to its "
+         "volume.float_bits (-p volume.float_bits={} sets it)",
+         args.float_bits);
+  const SceneVolume sv = load_scene_volume(args.scene, args.overrides);
+  fmt::print("{}", describe_volume(*sv.volume));
+  fmt::print("{:<14}{} (volume.{})\n", "scene:", args.scene, sv.source_key);
+  fmt::print("{:<14}{}{}\n", "fields:", describe_fields(sv.fields),
+             sv.fields_given ? "" : " (the default: one field over the value bits)");
+  if (sv.correction)
+    fmt::print("scene correction (replaces the volume's, voxel -> object):\n{}",
+               format_mat4(*sv.correction, "  "));
+  return 0;
+}
+
+}  // namespace
+
 int run_info(const InfoArgs& args) {
+  if (args.path.empty() == args.scene.empty())
+    fail("Usage",
+         "info takes a volume file or DICOM folder, or --scene SCENE.yaml (exactly one; see "
+         "vpsim info --help)");
+  if (!args.scene.empty()) return run_info_scene(args);
+  if (!args.overrides.empty())
+    fail("BadOption", "-p {}: overrides apply to a scene (info --scene SCENE.yaml)",
+         printable(args.overrides.front()));
   LoadOptions opt;
   opt.float_bits = args.float_bits;
   const Volume v = load_volume(args.path, opt);

@@ -6,6 +6,7 @@
 //                                 directory
 //   vpsim render SCENE.yaml ...   render a scene file
 //   vpsim info FILE|DIR           describe a volume file or DICOM series
+//   vpsim info --scene SCENE.yaml describe a scene's volume (file, raw or phantom)
 //   vpsim compare A.exr B.exr     image difference report and error image
 //
 // Exit status: 0 done (and --help), 1 compare above its tolerance, 2 every refusal, printed
@@ -54,11 +55,17 @@ int main(int argc, char** argv) {
   add_render_options(*render, render_args, /*scene_required=*/true);
 
   InfoArgs info_args;
-  auto* info = app.add_subcommand("info", "Describe a volume file or a DICOM series folder");
-  info->add_option("path", info_args.path, "Volume file or DICOM directory")->required();
-  info->add_option("--float-bits", info_args.float_bits,
-                   "Width float volumes are quantised to (8..16)")
-      ->default_val(16);
+  auto* info = app.add_subcommand(
+      "info", "Describe a volume file, a DICOM series folder, or the volume of a scene");
+  info->add_option("path", info_args.path, "Volume file or DICOM directory");
+  info->add_option("--scene", info_args.scene,
+                   "Describe the volume of this scene file instead (volume.file, volume.raw or "
+                   "volume.phantom) and the fields the scene reads");
+  info->add_option("-p,--param", info_args.overrides,
+                   "With --scene: scene override key.path=value (repeatable)");
+  auto* float_bits = info->add_option("--float-bits", info_args.float_bits,
+                                      "Width float volumes are quantised to (8..16)")
+                         ->default_val(16);
 
   CompareArgs cmp_args;
   auto* compare = app.add_subcommand("compare", "Compare two EXR images");
@@ -116,7 +123,10 @@ int main(int argc, char** argv) {
   try {
     if (!max_memory.empty()) set_scene_memory_limit(parse_memory_size(max_memory, "--max-memory"));
     if (*render) return run_render(render_args);
-    if (*info) return run_info(info_args);
+    if (*info) {
+      info_args.float_bits_given = float_bits->count() > 0;
+      return run_info(info_args);
+    }
     if (*compare) return run_compare(cmp_args);
     if (*mem_bench) return run_mem_bench(mb_pattern, mb_config, mb_opt);
     return run_default();

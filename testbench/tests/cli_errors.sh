@@ -57,6 +57,36 @@ expect "negative tolerance" BadValue "--tolerance -1 must be" "$VPSIM" compare a
 expect "negative pixel threshold" BadValue "--pixel-threshold" "$VPSIM" compare a.exr b.exr --pixel-threshold -0.5
 expect "negative gain" BadValue "--gain -2" "$VPSIM" compare a.exr b.exr --gain -2
 
+# info --scene: exactly one of a path and --scene; a scene without a volume; --float-bits.
+expect "info with neither a path nor --scene" Usage "exactly one" "$VPSIM" info
+expect "info with a path and --scene" Usage "exactly one" "$VPSIM" info x.nrrd --scene s.yaml
+printf 'camera: {image: [8, 8]}\n' > novol.yaml
+expect "info --scene of a scene without a volume" MissingKey "novol.yaml: the scene has no 'volume' section" \
+  "$VPSIM" info --scene novol.yaml
+expect "info --scene with --float-bits" BadOption "--float-bits applies to a volume file" \
+  "$VPSIM" info --scene s.yaml --float-bits 12
+printf "volume: {raw: {pattern: 'none.{}', first: 1, last: 1, dims: [4, 4, 4], type: uint8}}\n" > rawmiss.yaml
+expect "info --scene with a raw file missing" FileNotFound "volume.raw.pattern file" \
+  "$VPSIM" info --scene rawmiss.yaml
+# (a scene named without a folder has the working directory as its base; it was an
+# [Internal] "cannot make absolute path" before)
+expect "render of a scene named without a folder, a file missing" FileNotFound "volume.raw.pattern file" \
+  "$VPSIM" render rawmiss.yaml
+expect "info -p without --scene" BadOption "-p volume.raw.type=uint8: overrides apply to a scene" \
+  "$VPSIM" info x.nrrd -p volume.raw.type=uint8
+expect "info --scene: a typo in the volume section" UnknownKey "volume.phantom.sise" \
+  "$VPSIM" info --scene s.yaml -p volume.phantom.sise=3
+
+# A key an override created is named by the override, never by "line 0".
+expect "override creating look_at beside azimuth" ConflictingKeys \
+  "-p camera.look_at.center=\[0,0,0\]: 'camera.look_at': use either" \
+  "$VPSIM" render s.yaml -q -p "camera.look_at.center=[0,0,0]"
+if grep -q "line 0" err.log; then echo "FAIL: the message says line 0"; fails=$((fails + 1));
+else echo "ok:   no line 0"; passes=$((passes + 1)); fi
+expect "override adding a second volume source" BadValue \
+  "-p volume.raw.dims=\[4,4,4\]: 'volume' needs exactly one of" \
+  "$VPSIM" render s.yaml -q -p "volume.raw.dims=[4,4,4]"
+
 # Scene values: overflow, non-integers, overrides named, physical ranges.
 expect "image overflowing its type" BadValue "-p camera.image=\[99999999999,1\].*99999999999 is outside the range 1\.\.16384" \
   "$VPSIM" render s.yaml -q -p "camera.image=[99999999999,1]"

@@ -44,6 +44,29 @@ echo "blend: {mode: mip, colour: red}" >> s.yaml
 grep -q "UnknownKey.*blend.colour.*line 4" err.log; check "unknown key is named with its line" 0 $?
 "$VPSIM" render nonexistent.yaml 2> /dev/null; check "missing scene exits 2" 2 $?
 "$VPSIM" info "$ROOT/CMakeLists.txt" 2> info.log; check "info on a non-volume exits 2" 2 $?
+
+# info --scene describes a headerless raw volume from its scene entry (and a phantom).
+printf '\x00\x01\x02\x03\x04\x05\x06\xff' > tiny.raw
+cat > raw.yaml <<'YAML'
+volume:
+  raw: {files: [tiny.raw], dims: [2, 2, 2], type: uint8, spacing: [0.5, 0.5, 2]}
+fields: [{position: 0, bits: 8}]
+camera: {image: [8, 8]}
+YAML
+"$VPSIM" info --scene raw.yaml > rinfo.log 2> rinfo.err; check "info --scene on a raw volume" 0 $?
+grep -q "^dims: *2 x 2 x 2 (8 voxels)" rinfo.log; check "info --scene prints the raw dims" 0 $?
+grep -q "^native type: *uint8" rinfo.log; check "info --scene prints the raw type" 0 $?
+grep -q "^native range: *0 \.\. 255" rinfo.log; check "info --scene prints the value range" 0 $?
+grep -q "^spacing: *0.5 x 0.5 x 2 mm" rinfo.log; check "info --scene prints the spacing" 0 $?
+grep -q "^mapping: " rinfo.log; check "info --scene prints the code mapping" 0 $?
+grep -q "^scene: *raw.yaml (volume.raw)" rinfo.log; check "info --scene names the source key" 0 $?
+grep -q "^fields: *0: bits 0..7 (8 bits), unsigned_fraction$" rinfo.log
+check "info --scene prints the fields" 0 $?
+"$VPSIM" info --scene raw.yaml -p volume.raw.type=int8 > rinfo2.log 2>&1
+grep -q "^native range: *-1 \.\. 6" rinfo2.log; check "info --scene applies -p overrides" 0 $?
+"$VPSIM" info --scene s.yaml > pinfo.log 2>&1; check "info --scene on a phantom" 0 $?
+grep -q "^scene: *s.yaml (volume.phantom)" pinfo.log && grep -q "the default: one field" pinfo.log
+check "info --scene on a phantom names it and the default field" 0 $?
 "$VPSIM" render "$ROOT/testbench/regress/neghip/scene.yaml" --mode cycle -q > cyc.log 2> /dev/null
 check "cycle mode runs" 0 $?
 grep -q "^vpsim: cycles [0-9]" cyc.log; check "cycle mode ends with simulated cycles" 0 $?
