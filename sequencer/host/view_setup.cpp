@@ -287,6 +287,11 @@ ViewSetup derive_view(const Scene& scene) {
   const dvec4 step_object = scene.correction * (v.permutation_inv * step_perm);
   v.sample_spacing_object = glm::length(dvec3(step_object));
   v.sample_spacing_world = glm::length(dvec3(cam.model * step_object));
+  // A pixel's prism holds 1/|det L| voxels per unit of D and is |ray_voxel| voxels long per
+  // unit of D: its cross-section perpendicular to the ray has 1/(|det L|·|ray_voxel|) voxel
+  // units of area.
+  v.voxels_per_pixel_image =
+      std::sqrt(1.0 / (std::abs(glm::determinant(l)) * glm::length(v.ray_voxel)));
 
   // --- Lighting space -----------------------------------------------------------------------
   set_lighting(v, linear_part(cam.model) * linear_part(scene.correction));
@@ -337,6 +342,7 @@ std::string describe(const ViewSetup& v) {
                    v.sample_spacing_object, v.sample_spacing_world);
   s += fmt::format("voxels per pixel step (max): {:.6g} (limit 2); Eq. 5 condition {:.6g}\n",
                    v.voxels_per_pixel, v.eq5_condition);
+  s += fmt::format("voxels per pixel in the image plane: {:.6g}\n", v.voxels_per_pixel_image);
   s += "LR (lighting rotation, Eq. 10):\n" + mat3(v.lighting_rotation);
   s += "LS (lighting shear-scale):\n" + mat3(v.lighting_shear_scale);
   s += fmt::format("G = (LS^-1)^T (gradient correction, {}):\n", v.gradient_correction_diagonal

@@ -69,6 +69,11 @@ struct ViewSetup {
   double sample_spacing_world = 0.0;
   // Largest |entry| of the voxels-per-pixel block [dxv_xs dxv_ys; dyv_xs dyv_ys]; at most 2.
   double voxels_per_pixel = 0.0;
+  // Voxels per pixel in the image plane: the square root of the area, in voxel units, of one
+  // pixel's footprint on the plane perpendicular to the ray in voxel space,
+  // sqrt(1 / (|det L|·|ray_voxel|)) with L the linear part of voxel_to_image
+  // (docs/view-setup.md, "Voxels per pixel"). 0.5 for a front view at 2 pixels per voxel.
+  double voxels_per_pixel_image = 0.0;
   // κ₂ of Eq. 5's 2×2 matrix A = [dx_s x_v  dy_s x_v; dx_s y_v  dy_s y_v].
   double eq5_condition = 1.0;
 

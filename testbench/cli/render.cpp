@@ -181,10 +181,14 @@ int render_scene(const Scene& scene, const RenderArgs& a, const fs::path& exr) {
   const ViewSetup view = derive_view(scene);
   if (!a.quiet) {
     fmt::print("{}\n", describe_scene(scene));
+    // In the image plane: the pixel's footprint perpendicular to the ray; per axis: the
+    // largest voxel step of a pixel step in the sheared slice, which the chip limits to 2
+    // (docs/view-setup.md, "Voxels per pixel").
     fmt::print(
-        "view: z_v = voxel {}{}, {} slices, {:.4g} voxels per pixel, sample spacing {:.4g}\n",
+        "view: z_v = voxel {}{}, {} slices, {:.4g} voxels per pixel in the image plane "
+        "({:.4g} per pixel step along x_v/y_v, at most 2), sample spacing {:.4g}\n",
         "xyz"[view.axis[2]], view.flip[2] ? " (flipped)" : "", view.last_slice,
-        view.voxels_per_pixel, view.sample_spacing_object);
+        view.voxels_per_pixel_image, view.voxels_per_pixel, view.sample_spacing_object);
   }
   if (a.mode == "functional") return render_functional_mode(scene, a, exr);
   if (a.mode == "cycle") return render_cycle_mode(scene, a, exr);

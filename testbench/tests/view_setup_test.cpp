@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <glm/gtc/matrix_transform.hpp>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -644,6 +646,74 @@ TEST(ViewSetup, HandComputedFrontView) {
   for (const char* key : {"M_p (Eq. 2", "DW (Eq. 3", "R (Eq. 4", "R^-1 (Eq. 7", "depth0",
                           "z_v = -z", "19 slices", "G = (LS^-1)^T", "diagonal: 3 multiplies"})
     EXPECT_NE(text.find(key), std::string::npos) << key << "\n" << text;
+}
+
+// --- Voxels per pixel in the image plane (docs/view-setup.md, "Voxels per pixel") ----------
+// Tolerance of the hand-computed figures: the figure is sqrt(1 / (|det L|·|d|)) from about a
+// dozen double operations (the matrix product, det, the cross product, a length, a sqrt),
+// each within 2^-53 relative, so 1e-14 relative holds with a tenfold margin; a wrong formula
+// is off by a factor of at least √2 (0.5 against 0.3536 below).
+constexpr double kVppTolerance = 1e-14;
+
+TEST(ViewSetup, ImagePlaneVoxelsPerPixelOfAFrontViewAtTwoPixelsPerVoxel) {
+  // 10³ unit voxels, x, y ∈ [−5, 5] onto 20×20 pixels: 2 pixels per voxel, so a pixel covers
+  // half a voxel along each image axis: 0.5 in the image plane, and the per-axis step 0.5.
+  const Scene s = make_scene({10, 10, 10}, dmat4(1.0), dmat4(1.0), ortho(-5, 5, -5, 5, 0, 20),
+                             viewport(20, 20), dmat4(1.0), 20, 20);
+  const ViewSetup v = derive_view(s);
+  EXPECT_NEAR(v.voxels_per_pixel_image, 0.5, 0.5 * kVppTolerance);
+  EXPECT_NEAR(v.voxels_per_pixel, 0.5, 0.5 * kVppTolerance);
+  EXPECT_NE(describe(v).find("voxels per pixel in the image plane: 0.5\n"), std::string::npos)
+      << describe(v);
+}
+
+TEST(ViewSetup, ImagePlaneVoxelsPerPixelOfAnisotropicVoxelsSeenFromTheSide) {
+  // Spacing 1 × 1 × 2 mm, seen along voxel x (the model turns object x onto the eye's −z):
+  // image x_i follows object z (voxel z · 2 mm), y_i follows y. 20 pixels over 10 mm: a pixel
+  // is 0.5 mm, i.e. 0.5 voxels along y and 0.25 along z, an area of 0.125 voxel units in the
+  // plane perpendicular to the ray: sqrt(0.125) = 0.353553. The per-axis step (the chip's
+  // limit) is the larger, 0.5.
+  dmat3 turn(0.0);  // columns: images of object x, y, z in eye coordinates
+  turn[0][2] = -1;  // object x -> eye −z (away from the viewer)
+  turn[1][1] = 1;   // object y -> eye y
+  turn[2][0] = 1;   // object z -> eye x
+  const dmat4 correction = affine(dmat3(1, 0, 0, 0, 1, 0, 0, 0, 2));
+  const Scene s = make_scene({8, 10, 5}, affine(turn), dmat4(1.0), ortho(-5, 5, -5, 5, -20, 20),
+                             viewport(20, 20), correction, 20, 20);
+  const ViewSetup v = derive_view(s);
+  EXPECT_EQ(v.axis[2], 0);  // rays along voxel x
+  EXPECT_NEAR(v.voxels_per_pixel_image, std::sqrt(0.125), std::sqrt(0.125) * kVppTolerance);
+  EXPECT_NEAR(v.voxels_per_pixel, 0.5, 0.5 * kVppTolerance);
+}
+
+TEST(ViewSetup, ImagePlaneVoxelsPerPixelIsPixelOverSpacingForIsotropicVoxelsAtAnyRotation) {
+  // Isotropic 0.5 mm voxels, 64 pixels over 16 mm: 0.25 mm = half a voxel per pixel whatever
+  // the rotation, while the per-axis step moves with it (0.5/√2 at 45° about the view axis,
+  // larger where the slices are sheared). Then sheared, anisotropic views checked against the
+  // slice-area form: figure² = |det T⁻¹| · |d_k| / |d| (the sheared slice's pixel area times
+  // the cosine between the ray and z_v), computed from other entries (T⁻¹ through Eq. 7's
+  // 2×2 inverse, κ ≤ 30.6): 1e-12 relative is 30 × a few 1e-16 roundings with a large margin.
+  const dmat4 correction = affine(dmat3(0.5));
+  for (const dvec3 axis : {dvec3(1, 2, 3), dvec3(0, 1, 0), dvec3(-1, 1, 1), dvec3(3, -1, 0.5)})
+    for (double deg : {0.0, 17.0, 45.0, 71.0, 130.0}) {
+      const dmat4 model = glm::rotate(dmat4(1.0), deg * kPi / 180, glm::normalize(axis));
+      const Scene s = make_scene({32, 32, 32}, model, dmat4(1.0), ortho(-8, 8, -8, 8, -40, 40),
+                                 viewport(64, 64), correction, 64, 64);
+      const ViewSetup v = derive_view(s);
+      EXPECT_NEAR(v.voxels_per_pixel_image, 0.5, 0.5 * kVppTolerance) << deg;
+    }
+  const double t = std::tan(20 * kPi / 180);
+  const dmat3 c3(0.5, 0, 0, 0, 0.5, 0, 0, 2 * t, 2);  // gantry tilt, spacing 0.5 × 0.5 × 2
+  for (double deg : {0.0, 25.0, 60.0, 100.0}) {
+    const dmat4 model = glm::rotate(dmat4(1.0), deg * kPi / 180, glm::normalize(dvec3(1, 1, 0)));
+    const Scene s = make_scene({64, 64, 32}, model, dmat4(1.0), ortho(-32, 32, -32, 32, -200, 200),
+                               viewport(128, 128), affine(c3), 128, 128);
+    const ViewSetup v = derive_view(s);
+    const double det_t_inv = std::abs(v.dxv_xs * v.dyv_ys - v.dxv_ys * v.dyv_xs);
+    const double cosine = std::abs(v.ray_voxel[v.axis[2]]) / glm::length(v.ray_voxel);
+    const double slice_form = std::sqrt(det_t_inv * cosine);
+    EXPECT_NEAR(v.voxels_per_pixel_image, slice_form, slice_form * 1e-12) << deg;
+  }
 }
 
 TEST(ViewSetup, AnisotropicShearedGradientCorrection) {
