@@ -61,3 +61,7 @@ add_test(NAME cli_smoke COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli_smoke
 # Every refusal is "vpsim: error [Code]: message" with exit status 2 (inputs made by the test).
 add_test(NAME cli_errors COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli_errors.sh
                                  $<TARGET_FILE:vpsim> ${VPSIM_SOURCE_ROOT})
+# scripts/update_bittrue_digests.sh refuses a case that misses its budget and writes nothing
+# (run on copies of two procedural cases of testbench/regress_bittrue/).
+add_test(NAME update_bittrue_digests COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/update_digests_test.sh
+                                             $<TARGET_FILE_DIR:vpsim> ${VPSIM_SOURCE_ROOT})
