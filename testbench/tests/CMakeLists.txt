@@ -15,6 +15,9 @@ foreach(src ${TEST_SRCS})
                           vpsim_sequencer vpsim_functional vpsim_cycle vpsim_cycle_check
                           GTest::gtest GTest::gtest_main)
   endif()
+  if(name STREQUAL "memory_bench_figures_test")  # measures with mem-bench's own code
+    target_link_libraries(${name} PRIVATE vpsim_membench)
+  endif()
   if(name STREQUAL "volume_io_robust_test")  # writes compressed DICOM files with GDCM
     target_link_libraries(${name} PRIVATE gdcmMSFF gdcmDSED gdcmCommon)
   endif()

@@ -55,6 +55,18 @@ sequencer::FrameReport run(const Scene& s, const ChipConfig& cfg,
   return r;
 }
 
+// The figures docs/cycle-model.md quotes ("Measured behaviour", "Deadlock limit") are
+// asserted where they are measured. Tolerance: the model is deterministic — integer cycles of a
+// fixed scene and configuration, no random input, no host time in any figure — so a figure is
+// exactly what the doc says to the precision the doc quotes it: counts exactly, and a
+// decimal to half a unit of its last quoted digit (the doc's rounding). A model change that
+// moves one updates the doc and this test together.
+void expect_quoted(double measured, double quoted, double half_unit, const std::string& what) {
+  EXPECT_LE(std::abs(measured - quoted), half_unit * (1 + 1e-12))
+      << what << ": measured " << fmt::format("{:.6g}", measured) << ", docs/cycle-model.md quotes "
+      << quoted;
+}
+
 // Pipeline busy fraction over the cycles the pipelines spent inside sections (everything
 // but section switches and idle time).
 double in_section_rate(const Chip& c) {
@@ -76,6 +88,9 @@ TEST(CycleTiming, ComputeBoundSustainsOneSamplePerPipelinePerCycle) {
       rate, r.samples_per_cycle / 4, 100 * r.ddr_utilisation);
   EXPECT_GE(rate, 0.95);
   EXPECT_LT(r.ddr_utilisation, 0.5);
+  // "0.986 of 4 samples/cycle inside sections, DDR data bus 13.7 % busy"
+  expect_quoted(rate, 0.986, 0.0005, "compute-bound pipeline rate inside sections");
+  expect_quoted(100 * r.ddr_utilisation, 13.7, 0.05, "compute-bound DDR busy %");
 }
 
 TEST(CycleTiming, MemoryBoundScalesWithChannels) {
@@ -99,6 +114,13 @@ TEST(CycleTiming, MemoryBoundScalesWithChannels) {
   const auto r32 = run(s, config({"memory.channels=32", "buffers.voxel_slice_write_ports=8"}));
   EXPECT_GE(double(r32.cycles), 0.9 * double(r16.cycles));  // ... until compute-bound
   EXPECT_EQ(r4.samples, r8.samples);
+  // "2.06 samples/cycle, DDR data bus 98.3 % busy"; "4 / 16 channels: 2.00× / 0.53× the
+  // cycles of 8 (16 channels: 3.86 samples/cycle)"
+  expect_quoted(r8.samples_per_cycle, 2.06, 0.005, "memory-bound samples/cycle, 8 channels");
+  expect_quoted(100 * r8.ddr_utilisation, 98.3, 0.05, "memory-bound DDR busy %, 8 channels");
+  expect_quoted(double(r4.cycles) / double(r8.cycles), 2.00, 0.005, "4 channels / 8, cycles");
+  expect_quoted(double(r16.cycles) / double(r8.cycles), 0.53, 0.005, "16 channels / 8, cycles");
+  expect_quoted(r16.samples_per_cycle, 3.86, 0.005, "memory-bound samples/cycle, 16 channels");
 }
 
 TEST(CycleTiming, VoxelSliceBufferWritePortsLimitTheFetch) {
@@ -121,6 +143,10 @@ TEST(CycleTiming, VoxelSliceBufferWritePortsLimitTheFetch) {
   EXPECT_GT(double(bursts) / double(r2.cycles), 1.0);
   EXPECT_GT(r1.cycles, r2.cycles);
   EXPECT_EQ(r1.samples, r2.samples);
+  // "267 276 cycles against 254 902 with 2 (261 213 burst-cycles waiting for the port)"
+  EXPECT_EQ(r1.cycles, 267276u);
+  EXPECT_EQ(r2.cycles, 254902u);
+  EXPECT_EQ(one->voxel_stepper().write_port_waits, 261213u);
   // The z-interpolator's reads: one read port instead of eight makes it read a word per
   // cycle; the cycles this adds are counted.
   std::unique_ptr<Chip> rd;
@@ -159,6 +185,10 @@ TEST(CycleTiming, AccumulatorBankConflictsBackPressureThePipelines) {
   const auto free = run(s, config());
   EXPECT_EQ(free.samples, r.samples);
   EXPECT_GT(r.cycles, free.cycles);
+  // "0.999 samples/cycle, 974 106 cycles, 2 919 760 port conflicts"
+  expect_quoted(r.samples_per_cycle, 0.999, 0.0005, "1 accumulator bank, samples/cycle");
+  EXPECT_EQ(r.cycles, 974106u);
+  EXPECT_EQ(conflicts, 2919760u);
 }
 
 // An opaque scene in the memory-bound view: every ray that meets the volume accumulates
@@ -187,6 +217,12 @@ TEST(CycleTiming, EarlyTerminationEndsSectionsAndSavesCyclesAndBytes) {
   quiet.quiet = true;
   quiet.progress = false;
   std::uint64_t prev_cycles = 0, prev_bytes = 0;
+  // "threshold off / 0.99 / 0.9 / 0.6: 254 902 / 96 821 / 54 186 / 28 026 cycles; 4 194 304 /
+  // 1 542 400 / 824 384 / 385 264 bytes read; 0 / 4 / 4 / 4 sections ended early"
+  const std::uint64_t quoted_cycles[] = {254902, 96821, 54186, 28026};
+  const std::uint64_t quoted_bytes[] = {4194304, 1542400, 824384, 385264};
+  const std::uint64_t quoted_ended[] = {0, 4, 4, 4};
+  int run_index = 0;
   for (const double th : {1.0, 0.99, 0.9, 0.6}) {
     SCOPED_TRACE("threshold " + std::to_string(th));
     const Scene s = opaque_scene(th);
@@ -212,6 +248,10 @@ TEST(CycleTiming, EarlyTerminationEndsSectionsAndSavesCyclesAndBytes) {
     }
     prev_cycles = r.report.cycles;
     prev_bytes = r.report.bytes_read;
+    EXPECT_EQ(r.report.cycles, quoted_cycles[run_index]);
+    EXPECT_EQ(r.report.bytes_read, quoted_bytes[run_index]);
+    EXPECT_EQ(r.report.sections_ended, quoted_ended[run_index]);
+    ++run_index;
   }
 }
 
@@ -228,6 +268,9 @@ TEST(CycleTiming, TerminatedSamplesCostTheirExaminationSlots) {
   EXPECT_GT(one->sample_stepper().cycles[Cause::Terminated], 0u);
   EXPECT_GT(r1.cycles, r8.cycles);
   EXPECT_EQ(r1.samples, r8.samples);
+  // "100 170 against 54 186 cycles"
+  EXPECT_EQ(r1.cycles, 100170u);
+  EXPECT_EQ(r8.cycles, 54186u);
 }
 
 TEST(CycleTiming, PipelineLatencyIsHiddenByLargeSectionsAndExposedBySmallOnes) {
@@ -251,6 +294,10 @@ TEST(CycleTiming, PipelineLatencyIsHiddenByLargeSectionsAndExposedBySmallOnes) {
   const double trfc_core =
       std::ceil(double(dc.memory.part.trfc) * double(dc.memory.part.tck_ps) * dc.core_mhz * 1e-6);
   EXPECT_NEAR(double(c - b), double(b - a), trfc_core);
+  // "12 561 / 19 481 / 26 411 cycles"
+  EXPECT_EQ(a, 12561u);
+  EXPECT_EQ(b, 19481u);
+  EXPECT_EQ(c, 26411u);
   // Auto (64x64) sections on the compute-bound scene: the latency hides behind the other rays of
   // the section; it shows only in sections at the volume's silhouette, where few rays are
   // inside, and at section ends.
@@ -330,6 +377,10 @@ TEST(CycleTiming, DeadlockLimitFloorIsDerivedAndEnforced) {
   const ChipConfig dc = config();
   const std::uint64_t floor = dc.min_deadlock_limit();
   EXPECT_EQ(floor, 182u);  // DDR-266-75E, BL8, 250 MHz (the doc's worked figure)
+  // "18 and 33 steps on its two scenes with the default board, 39 with 4 channels and 8
+  // pipelines, 2 with DDR-333 and 1 at 100 MHz" (in the order of the configurations below)
+  const std::vector<std::vector<std::uint64_t>> quoted_stretch = {{18, 33}, {2}, {39}, {1}};
+  std::size_t config_index = 0;
   for (const auto& extra :
        std::vector<std::vector<std::string>>{{},
                                              {"memory.part=DDR-333-6T"},
@@ -345,7 +396,8 @@ TEST(CycleTiming, DeadlockLimitFloorIsDerivedAndEnforced) {
     std::vector<Scene> scenes{
         scene_with({"volume.phantom.size=[32,32,32]", "camera.image=[48,48]"})};
     if (extra.empty()) scenes.push_back(memory_bound_scene());
-    for (const Scene& s : scenes) {
+    for (std::size_t si = 0; si < scenes.size(); ++si) {
+      const Scene& s = scenes[si];
       std::unique_ptr<Chip> chip;
       EXPECT_NO_THROW(run(s, cfg, &chip)) << fmt::format("{}", fmt::join(extra, " "));
       if (chip) {
@@ -353,8 +405,11 @@ TEST(CycleTiming, DeadlockLimitFloorIsDerivedAndEnforced) {
         std::printf("deadlock floor %llu, longest stretch without progress %llu steps\n",
                     (unsigned long long)f, (unsigned long long)chip->longest_idle_steps());
         EXPECT_GT(chip->longest_idle_steps(), 0u);
+        EXPECT_EQ(chip->longest_idle_steps(), quoted_stretch[config_index][si])
+            << fmt::format("{}", fmt::join(extra, " "));
       }
     }
+    ++config_index;
     try {
       config([&] {
         auto o = extra;

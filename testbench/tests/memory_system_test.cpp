@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cmath>
 #include <numeric>
@@ -200,9 +201,10 @@ struct SeqFigures {
   int trefi;
 };
 
-SeqFigures sequential(const std::string& part, std::uint64_t blocks, int channels = 8) {
-  MemoryConfig c =
-      config("memory:\n  part: " + part + "\n  channels: " + std::to_string(channels) + "\n");
+SeqFigures sequential(const std::string& part, std::uint64_t blocks, int channels = 8,
+                      bool refresh = true) {
+  MemoryConfig c = config("memory:\n  part: " + part + "\n  channels: " + std::to_string(channels) +
+                          "\n  refresh: " + (refresh ? "true" : "false") + "\n");
   MemorySystem m(c);
   auto lay = make_block_layout("skewed", m.map(), volume_grid(256, 256, 256, 16), 0);
   SlicePattern p(*lay, 2, 0, static_cast<int>(blocks / (128 * 128)));
@@ -213,6 +215,7 @@ SeqFigures sequential(const std::string& part, std::uint64_t blocks, int channel
   // Every refresh that came due was issued, except one due during the final burst's drain,
   // which is still pending at the end.
   for (int ch = 0; ch < channels; ++ch) {
+    if (!refresh) break;
     std::uint64_t pending = m.controller(ch).next_refresh() <= r.end ? 1 : 0;
     EXPECT_EQ(m.channel_counters(ch).refreshes + pending, r.elapsed() / Cycle(c.part.trefi)) << ch;
     if (pending) {
@@ -241,6 +244,41 @@ TEST(MemorySystem, SequentialMiniBlocksReachPeakWithRefresh) {
               (unsigned long long)g.elapsed);
   SeqFigures z = sequential("DDR-266-75Z", 24 * 128 * 128);
   EXPECT_GE(z.gbs, 0.97 * z.peak) << z.gbs << " GB/s";
+  // docs/memory.md quotes "-75E 4.2072 GB/s = 98.61 %, DDR-333 5.2555 GB/s = 98.54 %". The
+  // stream and the DDR model are deterministic (no random input, no host time), so the
+  // figures are asserted to the doc's rounding: half a unit of the last quoted digit.
+  EXPECT_NEAR(f.gbs, 4.2072, 0.00005);
+  EXPECT_NEAR(100 * f.gbs / f.peak, 98.61, 0.005);
+  EXPECT_NEAR(g.gbs, 5.2555, 0.00005);
+  EXPECT_NEAR(100 * g.gbs / g.peak, 98.54, 0.005);
+}
+
+// "Sequential efficiency: what is lost is refresh" (docs/memory.md), derived from the timing
+// table and checked against the stream with refresh off. While a channel streams, a column
+// command issues every BL/2 clocks. A refresh due at D stops new commands; the last RD was
+// within BL/2 clocks before D, so RD -> PREA (BL/2) lets PREA issue at D, then tRP to REF,
+// tRFC to ACT, tRCD to the next RD: the column commands stop for exactly tRP + tRFC + tRCD
+// clocks more than the streaming rate needs (14 for -75E, 18 for DDR-333), unless an ACT less
+// than tRAS before D holds the PREA back, which adds at most tRAS − 1 more. So
+//     eff(refresh on) / eff(refresh off) = 1 − L / tREFI,  L ∈ [tRP + tRFC + tRCD, + tRAS − 1],
+// and the count of refreshes in a run is elapsed / tREFI to within one per channel, which
+// widens the band by one refresh interval over the run (tREFI / elapsed, relative).
+TEST(MemorySystem, SequentialEfficiencyLostIsRefresh) {
+  for (const char* part : {"DDR-266-75E", "DDR-333-6T"}) {
+    const SeqFigures on = sequential(part, 24 * 128 * 128);
+    const SeqFigures off = sequential(part, 24 * 128 * 128, 8, false);
+    const DdrPart p = config(std::string("memory:\n  part: ") + part + "\n").part;
+    const double l_min = p.trp + p.trfc + p.trcd, l_max = l_min + p.tras - 1;
+    const double slack = double(p.trefi) / double(on.elapsed);
+    const double ratio = on.gbs / off.gbs;
+    std::printf(
+        "%s: %.4f GB/s with refresh, %.4f without: ratio %.5f, band [%.5f, %.5f] (%.0f..%.0f "
+        "clocks per tREFI %d)\n",
+        part, on.gbs, off.gbs, ratio, 1 - l_max / p.trefi * (1 + slack),
+        1 - l_min / p.trefi * (1 - slack), l_min, l_max, p.trefi);
+    EXPECT_GE(ratio, 1 - l_max / p.trefi * (1 + slack)) << part;
+    EXPECT_LE(ratio, 1 - l_min / p.trefi * (1 - slack)) << part;
+  }
 }
 
 TEST(MemorySystem, SequentialMiniBlocksOnTwelveChannelsReachPeak) {
@@ -255,9 +293,16 @@ TEST(MemorySystem, SequentialMiniBlocksOnTwelveChannelsReachPeak) {
   SeqFigures g = sequential("DDR-333-6T", 24 * 128 * 128, 12);
   EXPECT_GE(g.gbs, 0.97 * g.peak) << g.gbs << " GB/s";
   std::printf("12 x DDR-333-6T: %.4f GB/s = %.2f%% of %.4f\n", g.gbs, 100 * g.gbs / g.peak, g.peak);
+  // Quoted in docs/memory.md: "12 × DDR-266-75E (6.3106 GB/s, 98.60 %) and 12 × DDR-333-6T
+  // (7.8828 GB/s, 98.54 %)"; deterministic, so to the doc's rounding.
+  EXPECT_NEAR(f.gbs, 6.3106, 0.00005);
+  EXPECT_NEAR(100 * f.gbs / f.peak, 98.60, 0.005);
+  EXPECT_NEAR(g.gbs, 7.8828, 0.00005);
+  EXPECT_NEAR(100 * g.gbs / g.peak, 98.54, 0.005);
 }
 
-void slab_reads(int channels) {
+// Efficiency (% of peak) of the x, y and z slabs as docs/memory.md quotes it (to 2 decimals).
+void slab_reads(int channels, const std::array<double, 3>& quoted) {
   MemoryConfig c = config("memory:\n  channels: " + std::to_string(channels) + "\n");
   MemorySystem m(c);
   auto lay = make_block_layout("skewed", m.map(), volume_grid(256, 256, 256, 16), 0);
@@ -271,6 +316,9 @@ void slab_reads(int channels) {
     EXPECT_GE(gbs, 0.97 * c.peak_gbs()) << channels << " channels, axis " << axis;
     std::printf("%d channels, axis %d slabs: %.4f GB/s = %.2f%% of peak\n", channels, axis, gbs,
                 100 * gbs / c.peak_gbs());
+    // Deterministic: asserted to the doc's rounding (half a unit of the second decimal).
+    EXPECT_NEAR(100 * gbs / c.peak_gbs(), quoted[std::size_t(axis)], 0.005)
+        << channels << " channels, axis " << axis;
     t = r.end;
   }
 }
@@ -278,8 +326,9 @@ void slab_reads(int channels) {
 TEST(MemorySystem, SlabReadsAlongEveryAxisReachPeak) {
   // 8 slabs of mini-blocks along x, y and z: the bank-XOR map keeps x- and y-slabs (no row
   // hits at all) at the bus limit by overlapping activations in all four banks.
-  slab_reads(8);
-  slab_reads(12);
+  // "8: x 98.48 %, y 98.45 %, z 98.58 %; 12: x 98.46 %, y 98.40 %, z 98.58 %"
+  slab_reads(8, {98.48, 98.45, 98.58});
+  slab_reads(12, {98.46, 98.40, 98.58});
 }
 
 TEST(MemorySystem, RandomReadRowHitRateMatchesClosedForm) {
