@@ -88,9 +88,9 @@ TEST(CycleTiming, ComputeBoundSustainsOneSamplePerPipelinePerCycle) {
       rate, r.samples_per_cycle / 4, 100 * r.ddr_utilisation);
   EXPECT_GE(rate, 0.95);
   EXPECT_LT(r.ddr_utilisation, 0.5);
-  // "0.986 of 4 samples/cycle inside sections, DDR data bus 13.7 % busy"
-  expect_quoted(rate, 0.986, 0.0005, "compute-bound pipeline rate inside sections");
-  expect_quoted(100 * r.ddr_utilisation, 13.7, 0.05, "compute-bound DDR busy %");
+  // "0.985 of 4 samples/cycle inside sections, DDR data bus 12.9 % busy"
+  expect_quoted(rate, 0.985, 0.0005, "compute-bound pipeline rate inside sections");
+  expect_quoted(100 * r.ddr_utilisation, 12.9, 0.05, "compute-bound DDR busy %");
 }
 
 TEST(CycleTiming, MemoryBoundScalesWithChannels) {
@@ -185,10 +185,10 @@ TEST(CycleTiming, AccumulatorBankConflictsBackPressureThePipelines) {
   const auto free = run(s, config());
   EXPECT_EQ(free.samples, r.samples);
   EXPECT_GT(r.cycles, free.cycles);
-  // "0.999 samples/cycle, 974 106 cycles, 2 919 760 port conflicts"
+  // "0.999 samples/cycle, 1 037 140 cycles, 3 108 807 port conflicts"
   expect_quoted(r.samples_per_cycle, 0.999, 0.0005, "1 accumulator bank, samples/cycle");
-  EXPECT_EQ(r.cycles, 974106u);
-  EXPECT_EQ(conflicts, 2919760u);
+  EXPECT_EQ(r.cycles, 1037140u);
+  EXPECT_EQ(conflicts, 3108807u);
 }
 
 // An opaque scene in the memory-bound view: every ray that meets the volume accumulates
@@ -294,10 +294,10 @@ TEST(CycleTiming, PipelineLatencyIsHiddenByLargeSectionsAndExposedBySmallOnes) {
   const double trfc_core =
       std::ceil(double(dc.memory.part.trfc) * double(dc.memory.part.tck_ps) * dc.core_mhz * 1e-6);
   EXPECT_NEAR(double(c - b), double(b - a), trfc_core);
-  // "12 561 / 19 481 / 26 411 cycles"
-  EXPECT_EQ(a, 12561u);
-  EXPECT_EQ(b, 19481u);
-  EXPECT_EQ(c, 26411u);
+  // "16 046 / 24 900 / 33 771 cycles"
+  EXPECT_EQ(a, 16046u);
+  EXPECT_EQ(b, 24900u);
+  EXPECT_EQ(c, 33771u);
   // Auto (64x64) sections on the compute-bound scene: the latency hides behind the other rays of
   // the section; it shows only in sections at the volume's silhouette, where few rays are
   // inside, and at section ends.
@@ -377,9 +377,9 @@ TEST(CycleTiming, DeadlockLimitFloorIsDerivedAndEnforced) {
   const ChipConfig dc = config();
   const std::uint64_t floor = dc.min_deadlock_limit();
   EXPECT_EQ(floor, 182u);  // DDR-266-75E, BL8, 250 MHz (the doc's worked figure)
-  // "18 and 33 steps on its two scenes with the default board, 39 with 4 channels and 8
+  // "18 and 33 steps on its two scenes with the default board, 38 with 4 channels and 8
   // pipelines, 2 with DDR-333 and 1 at 100 MHz" (in the order of the configurations below)
-  const std::vector<std::vector<std::uint64_t>> quoted_stretch = {{18, 33}, {2}, {39}, {1}};
+  const std::vector<std::vector<std::uint64_t>> quoted_stretch = {{18, 33}, {2}, {38}, {1}};
   std::size_t config_index = 0;
   for (const auto& extra :
        std::vector<std::vector<std::string>>{{},

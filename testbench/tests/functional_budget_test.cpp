@@ -173,20 +173,19 @@ TEST_P(FunctionalExtremeViews, MagnifiedTo256PixelsPerVoxelWithinTheBudget) {
 }
 
 // The eight views where all three axes tie (azimuth ±45°/±135°, elevation ±35.264°: exactly,
-// and as typed to ten digits, a near-tie), composite shaded. At defaults some miss the budget (docs/functional.md lists them) through three
-// causes, each shown there by attribution: (1) zero gradients on flat regions, (2) the DDA
-// drift deciding inside/outside for samples that lie on a volume face along whole rays (a tie
-// shears by exactly one voxel per slice, so a ray keeps its in-plane fraction), (3) the 32²
-// reflectance map near the cube corner the eye looks along. With each removed — diffuse and
-// specular modulated by the gradient magnitude (continuous at g = 0, full_scale as in
-// functional_extreme_test), 40-bit positions, a 64² map — every tie view is within the
-// composite budget: no fourth cause exists (the check fails if one does). docs/functional.md
-// lists the views that miss the budget at defaults, with their attribution.
+// and as typed to ten digits, a near-tie), composite shaded. At defaults a few miss the budget
+// (docs/functional.md lists them) through two causes, each shown there by attribution:
+// (1) zero gradients on flat regions, (2) the 32² reflectance map near the cube corner the
+// eye looks along. (A third, the DDA drift deciding inside/outside for samples lying on a
+// volume face along whole rays, is gone with the border: a sample's contribution is now
+// continuous across a face, so the default 20-bit positions are used here.) With both removed
+// — diffuse and specular modulated by the gradient magnitude (continuous at g = 0, full_scale
+// as in functional_extreme_test) and a 64² map — every tie view is within the composite
+// budget: no further cause exists (the check fails if one does).
 TEST_P(FunctionalExtremeViews, ThreeAxisTieViewsWithinTheBudgetOnceTheNamedCausesAreRemoved) {
   const std::string& d = GetParam();
   VPSIM_REQUIRE_DATA(test::data_dir() / d);
   pipelines::DatapathConfig cfg;
-  cfg.position_frac = 40;
   cfg.rmap_size = 64;
   const double el = std::atan(1.0 / std::sqrt(2.0)) * 180.0 / 3.14159265358979323846;
   for (const double az : {45.0, -45.0, 135.0, -135.0})

@@ -40,14 +40,14 @@ TEST_P(FunctionalHeavy, LargeScenesWithinBudget) {
   EXPECT_LE(e.rmse, c.rmse);
 }
 
-// Composite budget (4 LSB, 0.35 RMSE) except where the DDA drift moves a sample across the
-// volume boundary (the golden's inside test decides within 1e-9 voxel, the datapath's on its
-// drifted position): bonsai 7.4 LSB at one pixel (0.57 with exact positions) and the
-// gantry-tilted head, a sheared 28-slice volume, 40 LSB at a few pixels (12 with exact
-// positions).
+// Composite budget (4 LSB, 0.35 RMSE, docs/datapath.md) on every scene but the gantry-tilted
+// head: with the border (a sample's contribution continuous across a face) the boundary
+// knife-edge is gone (bonsai 7.4 -> 0.73 LSB), and what remains there is the classification of
+// 16-bit CT coded as value + 32768 (16 HU per table entry; exact classification: RMSE 0.14),
+// the CT value-coding item of docs/datapath.md, still open.
 INSTANTIATE_TEST_SUITE_P(
     Scenes, FunctionalHeavy,
-    ::testing::Values(HeavyCase{"aneurism", 4.0, 0.35}, HeavyCase{"bonsai", 10.0, 0.35},
+    ::testing::Values(HeavyCase{"aneurism", 4.0, 0.35}, HeavyCase{"bonsai", 4.0, 0.35},
                       HeavyCase{"engine", 4.0, 0.35}, HeavyCase{"ct_head_gantry_tilt", 48.0, 0.5},
                       HeavyCase{"ct_head_pitch", 4.0, 0.35}, HeavyCase{"ct_lung_lidc2", 4.0, 0.35},
                       HeavyCase{"mri_pd_aniso", 4.0, 0.35}),
