@@ -53,5 +53,15 @@ TEST(CycleIdentity, PixelFormatsAndDatapathWidthsOverArchitecturalConfigurations
                            twelve);
 }
 
+// Border handling: the edge mode (cell indices clamped to the edge voxel) and a border word
+// that classifies opaque (the border register's record drawn around the volume).
+TEST(CycleIdentity, BorderModesOverArchitecturalConfigurations) {
+  cycle_check::check_scene(default_scene({"volume.phantom.size=[40,36,44]", "camera.image=[56,56]",
+                                          "border.mode=edge", "camera.azimuth=45",
+                                          "camera.elevation=35.2643896828"}));
+  cycle_check::check_scene(default_scene({"volume.phantom.size=[36,40,32]", "camera.image=[52,52]",
+                                          "border.value=255", "camera.azimuth=-60"}));
+}
+
 }  // namespace
 }  // namespace vpsim

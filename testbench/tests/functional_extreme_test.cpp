@@ -271,5 +271,49 @@ TEST(FunctionalExtreme, MagnifiedFlatCoreZeroGradientsAreCountedAndModulationMak
   EXPECT_LE(rmse_lsb(fm.image, gm), 0.35);
 }
 
+// A volume opaque up to its faces (every voxel 200 of 255: alpha 0.71 in this table) at a
+// near-tie view (azimuth 45°, elevation 35.2643896828°), where rays run along faces for many
+// slices: with the default border (word 0, transparent) a sample's contribution is continuous
+// across a face and the composite budget (4 LSB, RMSE 0.35) holds. (The real-data case that
+// missed it before the border, carotid at a tie view by 19 LSB, is in functional_budget_test.)
+// A border word that classifies opaque is drawn: the border samples (the same positions) grow
+// more opaque at the silhouette, in both tiers alike.
+TEST(FunctionalExtreme, BorderKeepsFacesContinuousAndAnOpaqueBorderWordIsDrawn) {
+  auto scene = [](const std::string& border) {
+    Scene s = parse_scene(R"(name: extreme-faces
+volume:
+  phantom: {kind: sphere, size: [24, 24, 24], bits: 8}
+camera: {image: [96, 96], azimuth: 45, elevation: 35.2643896828, zoom: 1.2}
+classification:
+  table:
+    size: 4096
+    points: [[0, 0, 0, 0, 0], [0.3, 0.2, 0.5, 1.0, 0.2], [1.0, 1.0, 0.9, 0.4, 0.8]]
+blend: {mode: front_to_back}
+)" + border,
+                          "<extreme test>", ".");
+    auto vol = std::make_shared<Volume>(*s.volume);
+    for (auto& w : vol->words) w = 200;
+    s.volume = vol;
+    return s;
+  };
+  auto alpha_sum = [](const Image& im) {
+    double a = 0.0;
+    for (std::size_t i = 3; i < im.rgba.size(); i += 4) a += im.rgba[i];
+    return a;
+  };
+  const Scene v = scene("");
+  const FunctionalResult fv = render_functional(v, DatapathConfig{});
+  const Image gv = render_golden(v);
+  EXPECT_LE(max_lsb(fv.image, gv), 4.0);
+  EXPECT_LE(rmse_lsb(fv.image, gv), 0.35);
+  const Scene o = scene("border: {value: 200}\n");
+  const FunctionalResult fo = render_functional(o, DatapathConfig{});
+  const Image go = render_golden(o);
+  EXPECT_EQ(fo.stats.samples, fv.stats.samples);  // the inside test does not read the word
+  EXPECT_GT(alpha_sum(fo.image), alpha_sum(fv.image) + 1.0);  // border samples more opaque
+  EXPECT_GT(alpha_sum(go), alpha_sum(gv) + 1.0);
+  EXPECT_LE(max_lsb(fo.image, go), 4.0);
+}
+
 }  // namespace
 }  // namespace vpsim

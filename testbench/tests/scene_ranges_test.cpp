@@ -74,6 +74,17 @@ TEST(SceneRanges, ShadingValuesOutsidePhysicalRanges) {
                               "t.yaml", "."));
 }
 
+TEST(SceneRanges, BorderValueIsAVoxelWordOfTheVolume) {
+  // kBase's volume has 8-bit words: 0..255.
+  expect_refused(refusal("border: {value: 256}\n"), "BadValue", {"border.value", "256", "0..255"});
+  expect_refused(refusal("border: {value: -1}\n"), "BadValue", {"border.value", "-1"});
+  expect_refused(refusal("border: {mode: wrap}\n"), "BadValue", {"border.mode", "wrap"});
+  const Scene s = parse_scene(kBase + "border: {mode: edge, value: 255}\n", "t.yaml", ".");
+  EXPECT_EQ(s.border.mode, BorderMode::Edge);
+  EXPECT_EQ(s.border.value, 255u);
+  EXPECT_EQ(parse_scene(kBase, "t.yaml", ".").border.mode, BorderMode::Value);
+}
+
 TEST(SceneRanges, CropAndMatrices) {
   expect_refused(refusal("crop: {lo: [-1e300, 0, 0]}\n"), "BadValue", {"crop.lo", "-1e+300"});
   expect_refused(refusal("crop: {hi: [1e300, 15, 15]}\n"), "BadValue", {"crop.hi", "1e+300"});
