@@ -143,6 +143,32 @@ void check_memory(double voxels, double pixels, const std::string& what) {
 
 // ---- sections ---------------------------------------------------------------------------
 
+// volume.code_offset: the native value coded as 0 (code = value - code_offset), instead of the
+// reader's choice (docs/volumes.md, "Value coding"). Integer codings only (scale 1); every code
+// must fit the voxel word.
+void recode(Volume& v, MapReader& r) {
+  const long long off = r.integer("code_offset", 0, -65536, 65535);
+  if (v.mapping.scale != 1.0 || v.mapping.offset != std::floor(v.mapping.offset))
+    fail("BadValue",
+         "{}: a code offset applies to integer data coded one value per code; '{}' is coded as {}",
+         r.at("code_offset"), v.source, v.mapping.description);
+  const double lo = v.native_min - double(off), hi = v.native_max - double(off);
+  const double top = double((1u << v.word_bits) - 1u);
+  if (lo < 0 || hi > top)
+    fail("ValueOutOfRange",
+         "{} = {} codes the values {:g}..{:g} as {:g}..{:g}, outside the {}-bit voxel word "
+         "(0..{:g})",
+         r.at("code_offset"), off, v.native_min, v.native_max, lo, hi, v.word_bits, top);
+  const long long shift = static_cast<long long>(v.mapping.offset) - off;  // code' - code
+  for (auto& w : v.words) w = static_cast<uint16_t>(static_cast<long long>(w) + shift);
+  v.mapping.offset = double(off);
+  v.mapping.description = fmt::format("code = value {} {} ({}, volume.code_offset)",
+                                      off > 0 ? '-' : '+', std::llabs(off), v.native_type);
+  int bits = 1;
+  while (bits < 16 && (static_cast<uint32_t>(hi) >> bits) != 0) ++bits;
+  v.value_bits = v.word_bits == 8 ? 8 : bits;
+}
+
 std::shared_ptr<Volume> read_volume(MapReader r, const fs::path& base) {
   LoadOptions opt;
   opt.float_bits = static_cast<int>(r.integer("float_bits", 16, 8, 16));
@@ -224,6 +250,7 @@ std::shared_ptr<Volume> read_volume(MapReader r, const fs::path& base) {
     q.finish();
     *vol = make_phantom(spec);
   }
+  if (r.has("code_offset")) recode(*vol, r);
   const bool accept_irregular = r.get<bool>("accept_irregular_spacing", false);
   if (vol->irregular_spacing && !accept_irregular) {
     std::string steps;
@@ -266,6 +293,26 @@ std::vector<Field> read_fields(MapReader& top, const Volume& vol) {
     out.push_back(fd);
   }
   return out;
+}
+
+// One field over a volume whose codes have bits above it: the field would keep the low bits
+// of each code and alias values 2^(position+bits) apart onto the same table entries. Refused
+// (several fields are a packing of the word, where the high bits are another field's).
+void check_field_covers_codes(MapReader& top, const Volume& vol, const std::vector<Field>& fields) {
+  if (fields.size() != 1) return;
+  const Field& f = fields[0];
+  const uint32_t top_code = vol.code_range()[1];
+  if (f.position + f.bits >= 16 || (top_code >> (f.position + f.bits)) == 0) return;
+  fail("FieldAliases",
+       "{}: fields[0] (bits {}..{}) cannot hold the volume's codes up to {} ({}); values {} "
+       "apart would share table entries. Widen the field (bits: {}) or recode the volume "
+       "(volume.code_offset, docs/volumes.md)",
+       top.at("fields"), f.position, f.position + f.bits - 1, top_code, vol.mapping.description,
+       1u << (f.position + f.bits), [&] {
+         int b = 1;
+         while (b < 16 && (top_code >> b) != 0) ++b;
+         return b - f.position;
+       }());
 }
 
 Camera read_camera(MapReader r, const Volume& vol, const dmat4& correction) {
@@ -653,6 +700,7 @@ Scene parse_scene(const std::string& text, const std::string& source, const fs::
   s.volume = read_scene_volume(top, base);
   const Volume& vol = *s.volume;
   s.fields = read_fields(top, vol);
+  check_field_covers_codes(top, vol, s.fields);
 
   s.correction = vol.correction;
   if (top.has("correction")) {
@@ -887,8 +935,14 @@ Scene default_scene(const std::vector<std::string>& overrides) {
 
 std::string describe_scene(const Scene& s) {
   const Volume& v = *s.volume;
-  const std::string values =
+  std::string values =
       v.mapping.description == "identity" ? "" : "\nvalues: " + v.mapping.description;
+  for (std::size_t i = 0; i < s.fields.size(); ++i) {
+    const Field& f = s.fields[i];
+    values += fmt::format("\nfield {}: bits {}..{} of the {}-bit word ({} bits{})", i, f.position,
+                          f.position + f.bits - 1, v.word_bits, f.bits,
+                          int(i) == s.classification.field ? ", classified" : "");
+  }
   return fmt::format(
       "scene '{}' ({}): volume {}x{}x{} {} from {}, image {}x{}, blend {}, {}, {} table, "
       "z sampling {}{}",

@@ -407,3 +407,55 @@ TEST(Scene, ExplicitMatricesOverrideHelpers) {
             }),
             "ConflictingKeys");
 }
+
+// --- Value coding of signed data (docs/volumes.md, "Value coding") --------------------------
+TEST(Scene, SignedDataIsCodedFromItsMinimumAndTheSceneCanRecodeIt) {
+  const auto dir = std::filesystem::temp_directory_path() / "vpsim_scene_coding_test";
+  std::filesystem::create_directories(dir);
+  {
+    std::ofstream raw(dir / "ct.raw", std::ios::binary);
+    const int16_t hu[8] = {-1024, -1000, 0, 40, 300, 1000, 2000, 3071};  // little-endian host
+    raw.write(reinterpret_cast<const char*>(hu), sizeof hu);
+  }
+  const std::string base = R"(volume:
+  raw: {files: [ct.raw], dims: [2, 2, 2], type: int16}
+camera: {image: [8, 8]}
+classification: {table: {size: 4096, points: [[0, 0, 0, 0, 0], [1, 1, 1, 1, 1]]}}
+)";
+  const Scene s = parse_scene(base, "c.yaml", dir);
+  EXPECT_EQ(s.volume->value_bits, 12);  // 0 .. 4095
+  EXPECT_EQ(s.volume->words[0], 0);
+  EXPECT_EQ(s.volume->words[7], 4095);
+  EXPECT_DOUBLE_EQ(s.volume->mapping.offset, -1024.0);
+  ASSERT_EQ(s.fields.size(), 1u);
+  EXPECT_EQ(s.fields[0].bits, 12);  // the default field: one HU per entry of the 4096 table
+  EXPECT_NE(describe_scene(s).find("field 0: bits 0..11 of the 16-bit word (12 bits, classified)"),
+            std::string::npos)
+      << describe_scene(s);
+
+  const Scene old = parse_scene(base, "c.yaml", dir, {"volume.code_offset=-32768"});
+  EXPECT_EQ(old.volume->value_bits, 16);
+  EXPECT_EQ(old.volume->words[0], 32768 - 1024);
+  EXPECT_EQ(old.volume->words[7], 32768 + 3071);
+  EXPECT_DOUBLE_EQ(old.volume->mapping.to_native(old.volume->words[3]), 40.0);
+  EXPECT_EQ(old.volume->mapping.description, "code = value + 32768 (int16, volume.code_offset)");
+
+  auto refusal = [&](const std::vector<std::string>& o) {
+    try {
+      parse_scene(base, "c.yaml", dir, o);
+    } catch (const Error& e) {
+      return std::string(e.code()) + ": " + e.what();
+    }
+    return std::string("accepted");
+  };
+  // Codes below 0: the offset is above the smallest value.
+  const std::string r0 = refusal({"volume.code_offset=0"});
+  EXPECT_EQ(r0.rfind("ValueOutOfRange", 0), 0u) << r0;
+  EXPECT_NE(r0.find("-p volume.code_offset=0"), std::string::npos) << r0;
+  // An 8-bit field cannot hold codes up to 4095: values 256 apart would share entries.
+  const std::string a = refusal({"fields=[{position: 0, bits: 8}]"});
+  EXPECT_EQ(a.rfind("FieldAliases", 0), 0u) << a;
+  EXPECT_NE(a.find("bits: 12"), std::string::npos) << a;
+  EXPECT_EQ(refusal({"fields=[{position: 0, bits: 12}]"}), "accepted");
+  EXPECT_EQ(refusal({"fields=[{position: 0, bits: 8}, {position: 8, bits: 8}]"}), "accepted");
+}

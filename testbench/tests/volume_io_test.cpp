@@ -339,9 +339,11 @@ TEST(VolumeIo, DicomGantryTiltAndIrregularSpacing) {
   expect_basic(v, {512, 512, 28}, "int16", -1500, 2121, {0.4882812, 0.4882812, 4.22});
   expect_mean(v, -661.7291207994733);
   EXPECT_EQ(v.word_bits, 16);
-  EXPECT_DOUBLE_EQ(v.mapping.offset, -32768.0);
-  EXPECT_EQ(v.mapping.description, "code = value + 32768 (int16 as offset binary)");
-  EXPECT_EQ(v.code_range()[0], 31268);  // -1500
+  EXPECT_DOUBLE_EQ(v.mapping.offset, -1500.0);  // coded from the smallest value
+  EXPECT_EQ(v.mapping.description, "code = value + 1500 (int16, from the smallest value)");
+  EXPECT_EQ(v.code_range()[0], 0);     // -1500
+  EXPECT_EQ(v.code_range()[1], 3621);  // 2121
+  EXPECT_EQ(v.value_bits, 12);
   EXPECT_NEAR(v.gantry_tilt_deg, 18.5, 0.1);
   EXPECT_TRUE(v.irregular_spacing);
   ASSERT_EQ(v.slice_steps.size(), 27u);
@@ -365,7 +367,7 @@ TEST(VolumeIo, DicomGantryTiltAndIrregularSpacing) {
   const std::string text = vpsim::describe_volume(v);
   EXPECT_NE(text.find("gantry tilt:  18.50 deg"), std::string::npos) << text;
   EXPECT_NE(text.find("irregular"), std::string::npos);
-  EXPECT_NE(text.find("code = value + 32768"), std::string::npos);
+  EXPECT_NE(text.find("code = value + 1500"), std::string::npos);
 }
 
 TEST(VolumeIo, DescribeVolume) {
@@ -394,8 +396,25 @@ TEST(VolumeIo, RawSignedAndFloatCodes) {
   EXPECT_EQ(v.words[0], 31268);
   EXPECT_EQ(v.words[3], 0);
   EXPECT_EQ(v.words[4], 65535);
-  EXPECT_EQ(v.mapping.description, "code = value + 32768 (int16 as offset binary)");
+  // The minimum present is -32768: coded from it, which is value + 32768 here.
+  EXPECT_EQ(v.mapping.description, "code = value + 32768 (int16, from the smallest value)");
   EXPECT_DOUBLE_EQ(v.mapping.to_native(v.words[0]), -1500);
+  // CT-like data: coded from its minimum, so -1024..3071 HU fills exactly 12 value bits.
+  const int16_t ct[8] = {-1024, 0, 3071, 40, -1000, 1, 2, 3};
+  spec.files = {t.write("ct.raw", std::string(reinterpret_cast<const char*>(ct), sizeof ct)).string()};
+  const Volume c = vpsim::load_raw(spec);
+  EXPECT_EQ(c.words[0], 0);
+  EXPECT_EQ(c.words[1], 1024);
+  EXPECT_EQ(c.words[2], 4095);
+  EXPECT_EQ(c.value_bits, 12);
+  EXPECT_EQ(c.mapping.description, "code = value + 1024 (int16, from the smallest value)");
+  // Signed data without negative values is coded as it is.
+  const int16_t pos[8] = {0, 1, 2, 3, 4, 5, 6, 1000};
+  spec.files = {t.write("pos.raw", std::string(reinterpret_cast<const char*>(pos), sizeof pos)).string()};
+  const Volume q = vpsim::load_raw(spec);
+  EXPECT_EQ(q.words[7], 1000);
+  EXPECT_EQ(q.value_bits, 10);
+  EXPECT_EQ(q.mapping.description, "code = value (int16)");
 
   // Big-endian float64 with a header, one file per slice.
   vpsim::RawSpec fs64;
@@ -610,7 +629,7 @@ TEST(VolumeIo, NiftiScaledValuesAndPixdimFallback) {
   const Volume s = vpsim::load_volume(t.write("s.nii", tiny_nifti(2.0f, -3.0f)));
   EXPECT_EQ(s.native_min, -3.0);
   EXPECT_EQ(s.native_max, 11.0);
-  EXPECT_DOUBLE_EQ(s.mapping.offset, -32768.0);
-  EXPECT_EQ(s.words[0], 32768 - 3);
+  EXPECT_DOUBLE_EQ(s.mapping.offset, -3.0);  // coded from the smallest value, -3
+  EXPECT_EQ(s.words[0], 0);
   EXPECT_DOUBLE_EQ(s.mapping.to_native(s.words[7]), 11.0);
 }

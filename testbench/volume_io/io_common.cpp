@@ -148,6 +148,14 @@ int bits_for(uint32_t max_code) {
 
 enum class Mode { direct, offset, quantise };
 
+// The offset of signed integer data in 16-bit words: code = value - offset. Data with negative
+// values is coded from its minimum (CT in HU, -1024..3071, becomes codes 0..4095: a 12-bit
+// field, so a 4096-entry table covers one HU per entry, where value + 32768 would need 16
+// bits and put 16 HU in each entry); data without negative values is coded as it is.
+double signed_offset(double lo) {
+  return lo < 0 ? lo : 0.0;
+}
+
 }  // namespace
 
 void encode_samples(Volume& v, const Samples& s, const LoadOptions& options) {
@@ -228,7 +236,7 @@ void encode_samples(Volume& v, const Samples& s, const LoadOptions& options) {
         break;
       case Scalar::i16:
         mode = Mode::offset;
-        offset = -32768;
+        offset = signed_offset(lo);
         break;
       case Scalar::u32:
         if (hi <= 65535)
@@ -239,7 +247,7 @@ void encode_samples(Volume& v, const Samples& s, const LoadOptions& options) {
       case Scalar::i32:
         if (lo >= -32768 && hi <= 32767) {
           mode = Mode::offset;
-          offset = -32768;
+          offset = signed_offset(lo);
         } else
           why = "int32 values exceed the int16 range";
         break;
@@ -254,7 +262,7 @@ void encode_samples(Volume& v, const Samples& s, const LoadOptions& options) {
       mode = Mode::direct;
     else if (lo >= -32768 && hi <= 32767) {
       mode = Mode::offset;
-      offset = -32768;
+      offset = signed_offset(lo);
     } else
       why = "rescaled values exceed 16 bits";
   }
@@ -298,13 +306,13 @@ void encode_samples(Volume& v, const Samples& s, const LoadOptions& options) {
   } else {
     v.mapping.scale = 1.0;
     v.mapping.offset = offset;
-    if (mode == Mode::direct)
+    if (mode == Mode::direct || offset == 0.0)
       v.mapping.description = fmt::format("code = value ({}){}", type, scale_text);
+    else if (word_bits == 8)  // int8 in 8-bit words
+      v.mapping.description = fmt::format("code = value + {:g} ({} as offset binary)", -offset, type);
     else
-      v.mapping.description =
-          scaled ? fmt::format("code = value + {:g} (rescaled values as offset binary){}", -offset,
-                               scale_text)
-                 : fmt::format("code = value + {:g} ({} as offset binary)", -offset, type);
+      v.mapping.description = fmt::format("code = value + {:g} ({}{}, from the smallest value){}",
+                                          -offset, scaled ? "rescaled " : "", type, scale_text);
     v.words.resize(s.count);
     for_each_stored(s, [&](std::size_t i, double stored) {
       const double x = value_of(i, stored);
