@@ -174,6 +174,46 @@ int render_cycle_mode(const Scene& scene, const RenderArgs& a, const fs::path& e
   return 0;
 }
 
+// The host memory this render needs beyond what the scene's estimate already counted (the
+// volume's words and two output images, docs/scene.md), by tier, from the view: refused with
+// TooLarge naming every part before any of it is allocated. Per pixel: the golden's ray state
+// (sizeof(Pixel) = 48 B), the bit-true tiers' accumulators (56 B) and output codes (5 x 8 B);
+// the cycle tier's board memory holds the volume in its word size and the image buffer (16 B
+// per pixel, the widest pixel format) and, in the ray-accumulator and z-slice SRAMs, a few
+// sections' worth (counted in the image term). Per voxel slice (N_x_v x N_y_v): the golden's
+// three slices of 8 doubles, the functional tier's three slices of 7 words of 4 B plus four
+// planes of 2 x 2 B. A --reference golden run adds the golden's. Traces (--vcd, --mem-trace)
+// stream to their files and take no host memory.
+void check_render_memory(const Scene& scene, const ViewSetup& view, const RenderArgs& a) {
+  const Volume& v = *scene.volume;
+  const double pixels = double(scene.camera.width) * double(scene.camera.height);
+  const double slice = double(view.permuted_dims[0]) * double(view.permuted_dims[1]);
+  const double voxels = double(v.voxel_count());
+  const double golden = 48.0 * pixels + (a.mode == "raycast" ? 0.0 : 3.0 * 8.0 * 8.0 * slice);
+  const double bittrue = (56.0 + 40.0) * pixels + (3.0 * 7.0 * 4.0 + 4.0 * 4.0) * slice;
+  double tier = 0.0;
+  std::string parts;
+  if (a.mode == "golden" || a.mode == "raycast") {
+    tier = golden;
+    parts = fmt::format("{} ray state and slices {:.0f}", a.mode, golden);
+  } else {
+    const double board = a.mode == "cycle" ? voxels * (v.word_bits / 8.0) + 16.0 * pixels : 0.0;
+    const double ref = a.reference == "golden" ? golden : 0.0;
+    tier = bittrue + board + ref;
+    parts = fmt::format("bit-true accumulators, codes and slices {:.0f}", bittrue);
+    if (board > 0) parts += fmt::format(", board memory (volume and image buffer) {:.0f}", board);
+    if (ref > 0) parts += fmt::format(", the golden reference {:.0f}", ref);
+  }
+  const double scene_part = 2.0 * voxels + 2.0 * 40.0 * pixels;
+  const double total = scene_part + tier;
+  const double limit = scene_memory_limit();
+  if (total > limit)
+    fail("TooLarge",
+         "{}: --mode {} needs about {:.0f} bytes ({:.3g} GB: volume and images {:.0f}, {}), more "
+         "than the host's memory limit of {:.0f} bytes (--max-memory; docs/scene.md, Ranges)",
+         scene.source, a.mode, total, total * 1e-9, scene_part, parts, limit);
+}
+
 int render_scene(const Scene& scene, const RenderArgs& a, const fs::path& exr) {
   const bool bit_true = a.mode == "functional" || a.mode == "cycle";
   if (!bit_true && (!a.reference.empty() || !a.datapath.empty() || a.attribution))
@@ -207,6 +247,7 @@ int render_scene(const Scene& scene, const RenderArgs& a, const fs::path& exr) {
         "xyz"[view.axis[2]], view.flip[2] ? " (flipped)" : "", view.last_slice,
         view.voxels_per_pixel_image, view.voxels_per_pixel, view.sample_spacing_object);
   }
+  check_render_memory(scene, view, a);
   if (a.mode == "functional") return render_functional_mode(scene, a, exr);
   if (a.mode == "cycle") return render_cycle_mode(scene, a, exr);
 

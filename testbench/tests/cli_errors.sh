@@ -107,6 +107,10 @@ expect "scene over --max-memory" TooLarge "needs at least 5251072 bytes.*limit o
   "$VPSIM" render s.yaml -q --max-memory 1M -p "camera.image=[256,256]"
 expect "--max-memory before the subcommand" TooLarge "limit of 1048576 bytes" \
   "$VPSIM" --max-memory 1024K render s.yaml -q -p "volume.phantom.size=[128,128,128]"
+# The tier's own buffers count too: s.yaml at 256^2 passes the scene's estimate (5 251 072 bytes)
+# under 6 MiB, but the chip's accumulators, codes, board memory and the golden reference do not.
+expect "tier buffers over --max-memory" TooLarge "--mode cycle needs about [0-9]+ bytes.*board memory.*golden reference.*limit of 6291456" \
+  "$VPSIM" render s.yaml -q --max-memory 6M -m cycle --reference golden -p "camera.image=[256,256]"
 expect "--max-memory not a size" BadValue "--max-memory '12Q' is not a positive size" \
   "$VPSIM" render s.yaml -q --max-memory 12Q
 expect "--max-memory zero" BadValue "--max-memory '0' is not a positive size" \
