@@ -26,6 +26,7 @@ find_package(OpenEXR REQUIRED)
 find_package(PNG REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(GDCM REQUIRED)
+find_package(TIFF REQUIRED)
 # Debian's NIFTIConfig.cmake points at files that are not installed; find the libraries directly.
 find_path(NIFTI_INCLUDE_DIR nifti1_io.h PATH_SUFFIXES nifti REQUIRED)
 find_library(NIFTI_IO_LIBRARY niftiio REQUIRED)

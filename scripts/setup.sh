@@ -5,10 +5,10 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 PACKAGES=(
-  cmake ninja-build g++ python3
+  cmake ninja-build g++ python3 python3-venv
   libglm-dev libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libfmt-dev
   libopenexr-dev python3-imath libpng-dev zlib1g-dev
-  libgdcm-dev libgdcm-tools libnifti2-dev
+  libgdcm-dev libgdcm-tools libnifti2-dev libtiff-dev
   libgtest-dev libbenchmark-dev clang-format
 )
 # python3-imath and libgdcm-tools are needed only because Debian's CMake config files of
@@ -27,4 +27,13 @@ cmake --build build --parallel "$(nproc)"
 if ! python3 -c "import matplotlib, numpy" 2>/dev/null; then
   echo "setup: installing matplotlib and numpy (pip)"
   python3 -m pip install -q matplotlib numpy || echo "setup: pip install failed; error_vs_runtime.py will write its table without the plot"
+fi
+
+# volume_io_formats_test converts real volumes to TIFF with tifffile (a writer independent of
+# the reader) in a venv under build/ that sees the system's numpy; made only when missing.
+if ! build/pyvenv/bin/python -c "import tifffile, numpy" 2>/dev/null; then
+  echo "setup: installing tifffile into build/pyvenv (pip)"
+  { python3 -m venv --system-site-packages build/pyvenv &&
+    build/pyvenv/bin/python -m pip install -q tifffile; } ||
+    echo "setup: tifffile install failed; volume_io_formats_test's conversions will be skipped (fail under CI=true)"
 fi

@@ -10,10 +10,10 @@ endfunction()
 vpsim_folder_library(vpsim_golden golden)
 target_link_libraries(vpsim_golden PUBLIC vpsim_sim)
 
-# volume_io/: readers for NRRD, NIfTI, DICOM, raw, VTI, VTK, SLC.
+# volume_io/: readers for NRRD, NIfTI, DICOM, raw, VTI, VTK, SLC, TIFF, NumPy .npy.
 vpsim_folder_library(vpsim_volume_io volume_io)
 target_link_libraries(vpsim_volume_io PUBLIC vpsim_sim PRIVATE ZLIB::ZLIB vpsim_nifti
-                      gdcmMSFF gdcmDSED gdcmCommon)
+                      gdcmMSFF gdcmDSED gdcmCommon TIFF::TIFF)
 
 # image_io/: OpenEXR and PNG output, image comparison.
 vpsim_folder_library(vpsim_image_io image_io)

@@ -5,14 +5,14 @@
 #                        (regressions/<name>/) through the harness; a ctest test per harness.
 #   -DVPSIM_FUZZ=ON (clang, scripts/fuzz.sh): fuzz_<name> are libFuzzer binaries; the `fuzz`
 #                        target runs each for VPSIM_FUZZ_SECONDS with a fixed seed.
-set(VPSIM_FUZZ_HARNESSES nrrd nifti dicom vti vtk slc raw scene)
+set(VPSIM_FUZZ_HARNESSES nrrd nifti dicom vti vtk slc tiff npy raw scene)
 set(VPSIM_FUZZ_SECONDS 30 CACHE STRING "Seconds the fuzz target runs each harness")
 set(FUZZ_DIR ${CMAKE_CURRENT_SOURCE_DIR})
 set(FUZZ_SEEDS ${CMAKE_BINARY_DIR}/fuzz-seeds)
 
 add_executable(vpsim-fuzz-seeds ${FUZZ_DIR}/seeds.cpp)
 target_link_libraries(vpsim-fuzz-seeds PRIVATE vpsim_scene ZLIB::ZLIB gdcmMSFF gdcmDSED
-                      gdcmCommon)
+                      gdcmCommon TIFF::TIFF)
 file(GLOB FUZZ_SEED_SCENES CONFIGURE_DEPENDS ${VPSIM_SOURCE_ROOT}/testbench/regress/*/scene.yaml)
 add_custom_command(
   OUTPUT ${FUZZ_SEEDS}/.stamp

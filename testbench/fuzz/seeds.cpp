@@ -7,6 +7,7 @@
 
 #include <gdcmImage.h>
 #include <gdcmImageWriter.h>
+#include <tiffio.h>
 
 #include <cstdint>
 #include <cstdio>
@@ -169,6 +170,93 @@ void slc() {
   put("slc", "raw.slc", "11111\n2 2 2 8\n0.5 0.5 1.0\n1 2 0 0\n0 0 X" + ramp(8, 1));
 }
 
+// A TIFF of `pages` pages of 6 x 5 samples written by libtiff (2 rows per strip).
+void tiff(const std::string& name, int pages, uint16_t bits, uint16_t format, uint16_t compression,
+          uint16_t predictor, bool big_endian, const char* description) {
+  const fs::path dir = out_root / "tiff";
+  fs::create_directories(dir);
+  const fs::path f = dir / name;
+  if (!TIFFIsCODECConfigured(compression)) return;  // this libtiff cannot write it
+  TIFF* t = TIFFOpen(f.string().c_str(), big_endian ? "wb" : "wl");
+  if (!t) {
+    std::fprintf(stderr, "fuzz-seeds: libtiff cannot write %s\n", f.c_str());
+    std::exit(1);
+  }
+  const std::uint32_t w = 6, h = 5;
+  for (int page = 0; page < pages; ++page) {
+    TIFFSetField(t, TIFFTAG_IMAGEWIDTH, w);
+    TIFFSetField(t, TIFFTAG_IMAGELENGTH, h);
+    TIFFSetField(t, TIFFTAG_BITSPERSAMPLE, bits);
+    TIFFSetField(t, TIFFTAG_SAMPLEFORMAT, format);
+    TIFFSetField(t, TIFFTAG_SAMPLESPERPIXEL, 1);
+    TIFFSetField(t, TIFFTAG_PHOTOMETRIC, PHOTOMETRIC_MINISBLACK);
+    TIFFSetField(t, TIFFTAG_PLANARCONFIG, PLANARCONFIG_CONTIG);
+    TIFFSetField(t, TIFFTAG_COMPRESSION, compression);
+    if (predictor) TIFFSetField(t, TIFFTAG_PREDICTOR, predictor);
+    TIFFSetField(t, TIFFTAG_ROWSPERSTRIP, 2u);
+    TIFFSetField(t, TIFFTAG_XRESOLUTION, 4.0f);
+    TIFFSetField(t, TIFFTAG_YRESOLUTION, 2.0f);
+    TIFFSetField(t, TIFFTAG_RESOLUTIONUNIT, RESUNIT_CENTIMETER);
+    if (description && page == 0) TIFFSetField(t, TIFFTAG_IMAGEDESCRIPTION, description);
+    const std::string row = ramp(w * h * 8, 1);
+    std::vector<std::uint8_t> line(w * bits / 8);
+    for (std::uint32_t y = 0; y < h; ++y) {
+      for (std::size_t k = 0; k < line.size(); ++k)
+        line[k] = std::uint8_t(row[(y * line.size() + k + std::size_t(page) * 7) % row.size()]);
+      if (format == SAMPLEFORMAT_IEEEFP)  // finite floats: small integers as float32
+        for (std::size_t k = 0; k + 3 < line.size(); k += 4) {
+          const float v = float(y * w + k / 4 + std::size_t(page));
+          std::memcpy(&line[k], &v, 4);
+        }
+      TIFFWriteScanline(t, line.data(), y, 0);
+    }
+    TIFFWriteDirectory(t);
+  }
+  TIFFClose(t);
+}
+
+void tiffs() {
+  tiff("uint8.tif", 3, 8, SAMPLEFORMAT_UINT, COMPRESSION_NONE, 0, false, nullptr);
+  tiff("uint16_be_lzw_predictor.tif", 2, 16, SAMPLEFORMAT_UINT, COMPRESSION_LZW, 2, true, nullptr);
+  tiff("int16_deflate.tif", 2, 16, SAMPLEFORMAT_INT, COMPRESSION_ADOBE_DEFLATE, 0, false, nullptr);
+  tiff("float32_packbits.tif", 2, 32, SAMPLEFORMAT_IEEEFP, COMPRESSION_PACKBITS, 0, false, nullptr);
+  tiff("uint8_zstd.tif", 2, 8, SAMPLEFORMAT_UINT, COMPRESSION_ZSTD, 0, false, nullptr);
+  tiff("uint8_imagej.tif", 3, 8, SAMPLEFORMAT_UINT, COMPRESSION_NONE, 0, false,
+       "ImageJ=1.54f\nimages=3\nslices=3\nunit=mm\nspacing=2.5\n");
+}
+
+// A .npy file: the header dict padded to 64 bytes, then the data.
+std::string npy(const std::string& dict, const std::string& data, int major) {
+  const std::size_t pre = major == 1 ? 10 : 12;
+  std::string h = dict;
+  while ((pre + h.size() + 1) % 64) h += ' ';
+  h += '\n';
+  std::string out("\x93NUMPY", 6);
+  out += char(major);
+  out += '\0';
+  const std::uint32_t n = std::uint32_t(h.size());
+  out += {char(n & 0xff), char(n >> 8)};
+  if (major != 1) out += {char(n >> 16), char(n >> 24)};
+  return out + h + data;
+}
+
+void npys() {
+  auto dict = [](const char* descr, bool fortran) {
+    return std::string("{'descr': '") + descr +
+           "', 'fortran_order': " + (fortran ? "True" : "False") + ", 'shape': (4, 3, 2), }";
+  };
+  put("npy", "uint8.npy", npy(dict("|u1", false), ramp(24, 1), 1));
+  put("npy", "uint16_fortran.npy", npy(dict("<u2", true), ramp(24, 2), 1));
+  put("npy", "int16_be.npy", npy(dict(">i2", false), ramp(24, 2), 1));
+  put("npy", "int8_v2.npy", npy(dict("|i1", false), ramp(24, 1), 2));
+  std::string floats;
+  for (int i = 0; i < 24; ++i) {
+    const float v = float(i) * 0.25f;
+    floats.append(reinterpret_cast<const char*>(&v), 4);
+  }
+  put("npy", "float32_v3.npy", npy(dict("<f4", false), floats, 3));
+}
+
 void dicom(const std::string& name, gdcm::PixelFormat::ScalarType type, double slope,
            double intercept) {
   gdcm::ImageWriter w;
@@ -235,6 +323,8 @@ int main(int argc, char** argv) {
   vti_seeds();
   vtk();
   slc();
+  tiffs();
+  npys();
   dicom("uint16.dcm", gdcm::PixelFormat::UINT16, 1.0, 0.0);
   dicom("int16_rescaled.dcm", gdcm::PixelFormat::INT16, 1.0, -1024.0);
   dicom("uint8.dcm", gdcm::PixelFormat::UINT8, 1.0, 0.0);

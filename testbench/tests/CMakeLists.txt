@@ -1,8 +1,8 @@
 # One GoogleTest executable per *_test.cpp. Tests find ../shared/data through
 # VPSIM_DATA_DIR (default: <source root>/../shared/data) and skip with a message if absent.
 include(GoogleTest)
-set(VPSIM_INPUT_LAYER_TESTS volume_io_test volume_io_robust_test scene_test scene_ranges_test
-    image_io_test sim_core_test sim_stats_params_test memory_refresh_bound_test)
+set(VPSIM_INPUT_LAYER_TESTS volume_io_test volume_io_robust_test volume_io_formats_test scene_test
+    scene_ranges_test image_io_test sim_core_test sim_stats_params_test memory_refresh_bound_test)
 file(GLOB TEST_SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 foreach(src ${TEST_SRCS})
   get_filename_component(name ${src} NAME_WE)
@@ -17,6 +17,9 @@ foreach(src ${TEST_SRCS})
   endif()
   if(name STREQUAL "volume_io_robust_test")  # writes compressed DICOM files with GDCM
     target_link_libraries(${name} PRIVATE gdcmMSFF gdcmDSED gdcmCommon)
+  endif()
+  if(name STREQUAL "volume_io_formats_test")  # writes DICOM and DICOMDIR (GDCM), TIFF (libtiff)
+    target_link_libraries(${name} PRIVATE gdcmMSFF gdcmDSED gdcmCommon TIFF::TIFF)
   endif()
   target_compile_definitions(${name} PRIVATE VPSIM_SOURCE_ROOT="${VPSIM_SOURCE_ROOT}"
                              VPSIM_BINARY_DIR="${CMAKE_BINARY_DIR}")

@@ -360,6 +360,27 @@ std::vector<fs::path> series_files(const fs::path& dir) {
   return out;
 }
 
+// What a skipped non-image object is, for the note.
+std::string non_image_kind(const DicomStreamInfo& info) {
+  static const std::pair<const char*, const char*> names[] = {
+      {"1.2.840.10008.5.1.4.1.1.88.11", "Basic Text SR"},
+      {"1.2.840.10008.5.1.4.1.1.88.22", "Enhanced SR"},
+      {"1.2.840.10008.5.1.4.1.1.88.33", "Comprehensive SR"},
+      {"1.2.840.10008.5.1.4.1.1.88.59", "Key Object Selection"},
+      {"1.2.840.10008.5.1.4.1.1.88.67", "X-Ray Radiation Dose SR"},
+      {"1.2.840.10008.5.1.4.1.1.11.1", "Grayscale Softcopy Presentation State"},
+      {"1.2.840.10008.5.1.4.1.1.104.1", "Encapsulated PDF"},
+      {"1.2.840.10008.5.1.4.1.1.481.3", "RT Structure Set"},
+      {"1.2.840.10008.5.1.4.1.1.66", "Raw Data"},
+  };
+  if (info.sop_class == kDicomDirSopClass) return "DICOMDIR";
+  std::string name = info.sop_class.empty() ? std::string("no SOP class")
+                                            : "SOP class " + printable(info.sop_class, 64);
+  for (const auto& [uid, n] : names)
+    if (info.sop_class == uid) name = n;
+  return info.have_pixels ? name : "no PixelData: " + name;
+}
+
 }  // namespace
 
 Volume load_dicom_series(const fs::path& dir_or_file, const LoadOptions& options) {
@@ -382,13 +403,25 @@ Volume load_dicom_series(const fs::path& dir_or_file, const LoadOptions& options
   double tilt_tag = 0.0;
   bool have_tilt_tag = false;
   bool no_preamble = false;
+  // Non-image objects skipped in a directory: kind -> file names.
+  std::vector<std::pair<std::string, std::vector<std::string>>> skipped;
+  std::size_t skipped_count = 0;
   for (const auto& f : files) {
     // GDCM trusts lengths and tags it should not (it aborts or overreads on some malformed
     // files): the stream is checked first, and GDCM reads the checked bytes in a child process
     // (a codec may still abort on a bad fragment, and GDCM's image helpers assert on a tag of
     // an unexpected VR, e.g. PixelSpacing that is not DS: found by fuzz_dicom).
     const std::vector<uint8_t> bytes = read_file(f);
-    const DicomStreamInfo info = check_dicom_stream(bytes, f.string());
+    const DicomStreamInfo info = check_dicom_stream(bytes, f.string(), /*allow_non_image=*/is_dir);
+    if (info.non_image) {
+      const std::string kind = non_image_kind(info);
+      auto it = std::find_if(skipped.begin(), skipped.end(),
+                             [&](const auto& k) { return k.first == kind; });
+      if (it == skipped.end()) it = skipped.insert(skipped.end(), {kind, {}});
+      it->second.push_back(f.filename().string());
+      ++skipped_count;
+      continue;
+    }
     if (info.no_preamble) no_preamble = true;
     GdcmSlice m;
     Slice s;
@@ -468,6 +501,20 @@ Volume load_dicom_series(const fs::path& dir_or_file, const LoadOptions& options
     s.inter = m.inter;
     slices.push_back(std::move(s));
   }
+
+  std::string skipped_text;
+  for (const auto& [kind, names] : skipped) {
+    std::string list;
+    for (std::size_t k = 0; k < names.size() && k < 5; ++k)
+      list += (k ? ", " : "") + printable(names[k], 40);
+    if (names.size() > 5) list += fmt::format(", ... ({} more)", names.size() - 5);
+    skipped_text +=
+        fmt::format("{}{} x {} ({})", skipped_text.empty() ? "" : "; ", names.size(), kind, list);
+  }
+  if (slices.empty())
+    fail("UnsupportedFormat",
+         "{}: directory holds no DICOM image ({} non-image object{} skipped: {})", source,
+         skipped_count, skipped_count == 1 ? "" : "s", skipped_text);
 
   Scalar type;
   switch (pf.GetScalarType()) {
@@ -591,6 +638,9 @@ Volume load_dicom_series(const fs::path& dir_or_file, const LoadOptions& options
   v.correction = make_correction(row * sx, col * sy, stack, slices.front().position);
   v.notes.push_back("object space: DICOM patient coordinates (LPS, mm)");
   if (!same_rescale) v.notes.push_back("RescaleSlope/Intercept differ between slices");
+  if (skipped_count)
+    v.notes.push_back(fmt::format("{} non-image DICOM object{} skipped: {}", skipped_count,
+                                  skipped_count == 1 ? "" : "s", skipped_text));
   if (no_preamble)
     v.notes.push_back(
         "file(s) without the 128-byte preamble and 'DICM' (ACR-NEMA style) read as a data set "

@@ -357,7 +357,15 @@ struct Walker {
     } else if (g == 0x7fe0 && e == 0x0010) {
       info.have_pixels = true;
       info.pixel_length = len;
+    } else if (g == 0x0008 && e == 0x0016) {
+      info.sop_class = uid_value(pos, len);
     }
+  }
+
+  std::string uid_value(std::size_t pos, uint32_t len) const {
+    std::string uid(reinterpret_cast<const char*>(buf.data()) + pos, std::min<uint32_t>(len, 64));
+    while (!uid.empty() && (uid.back() == '\0' || uid.back() == ' ')) uid.pop_back();
+    return uid;
   }
 };
 
@@ -434,7 +442,8 @@ bool plausible_first_element(const std::vector<uint8_t>& buf) {
 
 }  // namespace
 
-DicomStreamInfo check_dicom_stream(const std::vector<uint8_t>& buf, const std::string& source) {
+DicomStreamInfo check_dicom_stream(const std::vector<uint8_t>& buf, const std::string& source,
+                                   bool allow_non_image) {
   DicomStreamInfo info;
   Walker w{buf, source, true, false, false, info};
   std::size_t pos = 132;
@@ -456,6 +465,7 @@ DicomStreamInfo check_dicom_stream(const std::vector<uint8_t>& buf, const std::s
   // File meta group 0002: always explicit VR little endian.
   std::size_t meta_end = 0;  // from (0002,0000) when present
   bool have_ts = false, have_meta = false;
+  std::string media_sop_class;
   while (pos + 2 <= buf.size() && w.u16(pos, false) == 0x0002) {
     have_meta = true;
     const std::size_t at = pos;
@@ -478,6 +488,8 @@ DicomStreamInfo check_dicom_stream(const std::vector<uint8_t>& buf, const std::s
       while (!uid.empty() && (uid.back() == '\0' || uid.back() == ' ')) uid.pop_back();
       info.transfer_syntax = uid;
       have_ts = true;
+    } else if (e == 0x0002) {
+      media_sop_class = w.uid_value(pos, len);
     }
     pos += len;
     if (meta_end && pos > meta_end)
@@ -524,6 +536,13 @@ DicomStreamInfo check_dicom_stream(const std::vector<uint8_t>& buf, const std::s
          source, excerpt(ts, 64));
   }
   if (!info.deflated) w.dataset(pos, buf.size(), 0, false);
+
+  if (info.sop_class.empty()) info.sop_class = media_sop_class;
+  if (allow_non_image && (!info.have_pixels || info.sop_class == kDicomDirSopClass ||
+                          media_sop_class == kDicomDirSopClass)) {
+    info.non_image = true;
+    return info;
+  }
 
   // The image-pixel module, as the reader relies on it.
   if (!info.have_pixels) fail("MalformedFile", "{}: no PixelData (7FE0,0010)", source);

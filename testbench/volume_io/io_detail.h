@@ -77,6 +77,9 @@ bool parse_ll(const std::string& s, long long& out);
 std::vector<uint8_t> parse_ascii_samples(const char* begin, const char* end, std::size_t count,
                                          Scalar type, const std::string& source);
 
+// True when the directory holds a regular *.tif/*.tiff file (not hidden).
+bool directory_has_tiff(const std::filesystem::path& dir);
+
 // What check_dicom_stream found in a DICOM file (top-level data set).
 struct DicomStreamInfo {
   std::string transfer_syntax;
@@ -92,6 +95,8 @@ struct DicomStreamInfo {
   bool deflated = false;  // deflated data set (walked inflated; offsets are in the inflated set)
   std::size_t fragments = 0, offset_table_entries = 0;
   uint64_t fragment_bytes = 0;
+  std::string sop_class;   // SOPClassUID (0008,0016), else MediaStorageSOPClassUID (0002,0002)
+  bool non_image = false;  // with allow_non_image: no PixelData, or a DICOMDIR (then unchecked)
 };
 
 // Walks a whole DICOM file (preamble, meta group, every element and nested sequence) and checks
@@ -102,6 +107,13 @@ struct DicomStreamInfo {
 // file, sequence delimiter. A file without preamble and 'DICM' is walked as a data set from
 // byte 0 (implicit VR little endian, or explicit when the first element has a VR).
 // TruncatedFile / MalformedFile / UnsupportedFormat naming the element and byte offset.
-DicomStreamInfo check_dicom_stream(const std::vector<uint8_t>& buf, const std::string& source);
+// With allow_non_image, a well-formed object without PixelData (or a DICOMDIR, SOP class
+// 1.2.840.10008.1.3.10) is returned with non_image set instead of refused; its image-pixel
+// module is not checked.
+DicomStreamInfo check_dicom_stream(const std::vector<uint8_t>& buf, const std::string& source,
+                                   bool allow_non_image = false);
+
+// The DICOMDIR (Media Storage Directory) SOP class.
+inline constexpr const char* kDicomDirSopClass = "1.2.840.10008.1.3.10";
 
 }  // namespace vpsim::io

@@ -50,13 +50,16 @@ struct Text {
 };
 
 // SLC run-length code: a byte c; n = c & 0x7f (0 ends the slice); c & 0x80: n literal bytes
-// follow, else one byte repeated n times.
-void decode_rle(const uint8_t* in, std::size_t in_size, uint8_t* out, std::size_t out_size,
-                const std::string& source, long long slice) {
+// follow, else one byte repeated n times. Returns the voxels decoded: out_size, or out_size - 1
+// when the slice ends one voxel short (a writer's off-by-one that VTK's reader accepts; the
+// caller sets the missing last voxel to 0 and notes it). Fewer is MalformedFile.
+std::size_t decode_rle(const uint8_t* in, std::size_t in_size, uint8_t* out, std::size_t out_size,
+                       const std::string& source, long long slice) {
   std::size_t i = 0, o = 0;
   while (true) {
     if (i >= in_size) {
-      if (o == out_size) return;  // some writers omit the terminating 0
+      // Some writers omit the terminating 0: the slice's bytes end at a run boundary.
+      if (o == out_size || (o + 1 == out_size && out_size > 1)) return o;
       fail("TruncatedFile", "{}: slice {} run-length data ends after {} of {} voxels", source,
            slice, o, out_size);
     }
@@ -76,8 +79,22 @@ void decode_rle(const uint8_t* in, std::size_t in_size, uint8_t* out, std::size_
     }
     o += count;
   }
-  if (o != out_size)
+  if (o != out_size && !(o + 1 == out_size && out_size > 1))
     fail("MalformedFile", "{}: slice {} decodes to {} of {} voxels", source, slice, o, out_size);
+  return o;
+}
+
+// "0, 2..5, 9" for sorted slice indices.
+std::string index_ranges(const std::vector<long long>& v) {
+  std::string out;
+  for (std::size_t i = 0; i < v.size();) {
+    std::size_t j = i;
+    while (j + 1 < v.size() && v[j + 1] == v[j] + 1) ++j;
+    if (!out.empty()) out += ", ";
+    out += j == i ? std::to_string(v[i]) : fmt::format("{}..{}", v[i], v[j]);
+    i = j + 1;
+  }
+  return out;
 }
 
 const char* unit_name(long long u) {
@@ -170,7 +187,8 @@ Volume load_slc(const fs::path& file, const LoadOptions& options) {
          source, d[0], d[1], d[2], n, rest, max_voxels,
          compression == 0 ? "" : " run-length coded (127 voxels per 2 bytes)");
   const std::size_t plane = static_cast<std::size_t>(d[0] * d[1]);
-  std::vector<uint8_t> data(n);
+  std::vector<uint8_t> data(n);  // zero-filled: a slice one voxel short keeps 0 in its last one
+  std::vector<long long> short_slices;
   for (long long z = 0; z < d[2]; ++z) {
     uint8_t* out = data.data() + z * plane;
     if (compression == 0) {
@@ -184,7 +202,9 @@ Volume load_slc(const fs::path& file, const LoadOptions& options) {
       t.expect_x("a compressed slice size");
       if (buf.size() - t.pos < static_cast<std::size_t>(size))
         fail("TruncatedFile", "{}: file ends inside slice {} of {}", source, z, d[2]);
-      decode_rle(buf.data() + t.pos, static_cast<std::size_t>(size), out, plane, source, z);
+      if (decode_rle(buf.data() + t.pos, static_cast<std::size_t>(size), out, plane, source, z) !=
+          plane)
+        short_slices.push_back(z);
       t.pos += static_cast<std::size_t>(size);
     }
   }
@@ -203,6 +223,12 @@ Volume load_slc(const fs::path& file, const LoadOptions& options) {
   v.notes.push_back(fmt::format("unit {}; data origin: {}; modification {}; icon {}x{}",
                                 un ? un : "unknown (taken as mm)", origin_name(data_origin),
                                 modification, iw, ih));
+  if (!short_slices.empty())
+    v.notes.push_back(fmt::format(
+        "warning: {} of {} slices run-length decode to 1 voxel short ({}x{}-1 = {} of {} "
+        "voxels): slice{} {}; the missing voxel, the last of the slice (x {}, y {}), is set to 0",
+        short_slices.size(), d[2], d[0], d[1], plane - 1, plane,
+        short_slices.size() == 1 ? "" : "s", index_ranges(short_slices), d[0] - 1, d[1] - 1));
   v.spacing = spacing * k;
   v.correction =
       make_correction({v.spacing.x, 0, 0}, {0, v.spacing.y, 0}, {0, 0, v.spacing.z}, {0, 0, 0});

@@ -16,7 +16,21 @@ Volume load_volume(const fs::path& file_or_dir, const LoadOptions& options) {
   std::error_code ec;
   if (!fs::exists(file_or_dir, ec))
     fail("FileNotFound", "{}: no such file or directory", file_or_dir.string());
-  if (fs::is_directory(file_or_dir, ec)) return load_dicom_series(file_or_dir, options);
+  if (fs::is_directory(file_or_dir, ec)) {
+    // TIFF slices when the directory holds *.tif/*.tiff files and no *.dcm; else DICOM.
+    if (directory_has_tiff(file_or_dir)) {
+      bool dcm = false;
+      for (const auto& e : fs::directory_iterator(file_or_dir, ec))
+        if (lower(e.path().extension().string()) == ".dcm") dcm = true;
+      if (dcm)
+        fail("UnsupportedFormat",
+             "{}: directory holds both TIFF (*.tif, *.tiff) and DICOM (*.dcm) files; give a "
+             "directory of one kind",
+             file_or_dir.string());
+      return load_tiff(file_or_dir, options);
+    }
+    return load_dicom_series(file_or_dir, options);
+  }
   const std::string name = lower(file_or_dir.filename().string());
   auto ends_with = [&](const std::string& suffix) {
     return name.size() >= suffix.size() &&
@@ -28,9 +42,12 @@ Volume load_volume(const fs::path& file_or_dir, const LoadOptions& options) {
   if (ends_with(".vti")) return load_vti(file_or_dir, options);
   if (ends_with(".vtk")) return load_vtk_legacy(file_or_dir, options);
   if (ends_with(".slc")) return load_slc(file_or_dir, options);
+  if (ends_with(".tif") || ends_with(".tiff")) return load_tiff(file_or_dir, options);
+  if (ends_with(".npy")) return load_npy(file_or_dir, options);
   fail("UnsupportedFormat",
        "{}: unknown volume file extension (expected .nrrd .nhdr .nii .nii.gz .dcm .vti .vtk "
-       ".slc, a directory of .dcm files, or a raw volume described in the scene)",
+       ".slc .tif .tiff .npy, a directory of DICOM or TIFF slices, or a raw volume described in "
+       "the scene)",
        file_or_dir.string());
 }
 

@@ -1,7 +1,7 @@
 // Volume readers: NRRD, NIfTI-1, DICOM series, headerless raw, VTK XML ImageData (.vti),
-// legacy VTK STRUCTURED_POINTS (.vtk) and VolVis SLC. Each produces a vpsim::Volume holding
-// the codes the chip sees plus the mapping back to the file's values and the voxel -> object
-// Correction matrix (see sim/volume.h and docs/volumes.md).
+// legacy VTK STRUCTURED_POINTS (.vtk), VolVis SLC, TIFF stacks and NumPy .npy. Each produces a
+// vpsim::Volume holding the codes the chip sees plus the mapping back to the file's values and the
+// voxel -> object Correction matrix (see sim/volume.h and docs/volumes.md).
 #pragma once
 
 #include <array>
@@ -32,8 +32,9 @@ struct LoadOptions {
   int float_bits = 16;  // width a float (or scaled non-integer) volume is quantised to (8..16)
 };
 
-// Reads a volume file, or a directory holding a DICOM series (*.dcm), choosing the reader by
-// extension: .nrrd .nhdr .nii .nii.gz .dcm .vti .vtk .slc. Throws vpsim::Error.
+// Reads a volume file, or a directory holding a DICOM series or TIFF slices (*.tif, *.tiff),
+// choosing the reader by extension: .nrrd .nhdr .nii .nii.gz .dcm .vti .vtk .slc .tif .tiff
+// .npy. Throws vpsim::Error.
 Volume load_volume(const std::filesystem::path& file_or_dir, const LoadOptions& options = {});
 
 // Reads a headerless raw volume. Throws vpsim::Error.
@@ -50,5 +51,8 @@ Volume load_dicom_series(const std::filesystem::path& dir_or_file, const LoadOpt
 Volume load_vti(const std::filesystem::path& file, const LoadOptions& options = {});
 Volume load_vtk_legacy(const std::filesystem::path& file, const LoadOptions& options = {});
 Volume load_slc(const std::filesystem::path& file, const LoadOptions& options = {});
+// A multi-page TIFF file (one page per z-slice) or a directory of single-page TIFF slices.
+Volume load_tiff(const std::filesystem::path& file_or_dir, const LoadOptions& options = {});
+Volume load_npy(const std::filesystem::path& file, const LoadOptions& options = {});
 
 }  // namespace vpsim
