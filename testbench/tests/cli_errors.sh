@@ -101,5 +101,14 @@ expect "hardware key overflowing its type" ParamOutOfRange "--hw pipelines=99999
 expect "deadlock_limit below its floor" BadParam "deadlock_limit = 10 is below 182 steps" \
   "$VPSIM" render s.yaml --mode cycle -q --hw deadlock_limit=10
 
+# TIFF and .npy refusals through `vpsim info`.
+printf 'not a tiff' > bad.tif
+expect "info on a file that is not TIFF" MalformedFile "bad.tif: not a TIFF file" "$VPSIM" info bad.tif
+python3 -c "
+h = \"{'descr': '|O', 'fortran_order': False, 'shape': (1, 1, 1), }\"
+h += ' ' * (63 - 10 - len(h)) + '\\n'
+open('obj.npy', 'wb').write(b'\\x93NUMPY\\x01\\x00' + bytes([len(h), 0]) + h.encode() + bytes(8))"
+expect "info on an object array" UnsupportedType "obj.npy: .npy dtype '\\|O' \\(object arrays" "$VPSIM" info obj.npy
+
 echo "$passes passed, $fails failed"
 [ "$fails" -eq 0 ]
