@@ -185,7 +185,8 @@ Volume load_npy(const fs::path& file, const LoadOptions& options) {
   const std::vector<uint8_t> buf = read_file(file);
   static const uint8_t magic[6] = {0x93, 'N', 'U', 'M', 'P', 'Y'};
   if (buf.size() < 6 || std::memcmp(buf.data(), magic, 6) != 0) {
-    if (buf.size() < 6 && std::memcmp(buf.data(), magic, buf.size()) == 0)
+    // (an empty vector's data() may be null: no memcmp on it)
+    if (buf.size() < 6 && (buf.empty() || std::memcmp(buf.data(), magic, buf.size()) == 0))
       fail("TruncatedFile", "{}: {} bytes, shorter than the .npy magic", source, buf.size());
     fail("MalformedFile", "{}: not a .npy file (no \\x93NUMPY magic)", source);
   }
