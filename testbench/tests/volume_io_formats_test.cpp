@@ -1220,6 +1220,10 @@ TEST_P(Converted, TiffAndNpyCopiesReadAsTheOriginal) {
     expect_same(vpsim::load_volume(p + "_cm_deflate.tif"), ref, true, false);
   }
   {
+    SCOPED_TRACE("BigTIFF, resolution 1 per unit (none)");
+    expect_same(vpsim::load_volume(p + "_bigtiff.tif"), ref, false, false);
+  }
+  {
     SCOPED_TRACE("folder of single-page slices");
     const Volume v = vpsim::load_volume(p + "_slices");
     expect_same(v, ref, true, false);

@@ -10,6 +10,7 @@ SZ are the spacing in mm. Writes, each a copy of the same array a[z, y, x]:
                               1/SX, 1/SY pixels per mm (not for int16: ImageJ has no int16)
   OUT_PREFIX_cm_deflate.tif   multi-page, big-endian, Deflate with horizontal predictor,
                               ResolutionUnit centimetre (10/SX, 10/SY pixels per cm), no z
+  OUT_PREFIX_bigtiff.tif      multi-page BigTIFF, no resolution given
   OUT_PREFIX_lzma.tif         multi-page, LZMA (refused by the reader)
   OUT_PREFIX_slices/          one single-page TIFF per slice, named slice_1.tif .. slice_Z.tif
                               (not zero-padded: natural order is needed)
@@ -47,6 +48,8 @@ def main(argv):
     tifffile.imwrite(prefix + "_cm_deflate.tif", native, byteorder=">", photometric="minisblack",
                      compression="zlib", predictor=True, resolution=(10.0 / sx, 10.0 / sy),
                      resolutionunit="CENTIMETER", metadata={"axes": "ZYX"})
+    tifffile.imwrite(prefix + "_bigtiff.tif", native, bigtiff=True, photometric="minisblack",
+                     metadata={"axes": "ZYX"})
     tifffile.imwrite(prefix + "_lzma.tif", native, photometric="minisblack", compression="lzma",
                      metadata={"axes": "ZYX"})
     d = prefix + "_slices"
