@@ -921,11 +921,6 @@ shading:
   lights:
     - {direction: [-0.4, 0.5, 1.0], intensity: 1.0}
   material: {emissive: 0.25, diffuse: 0.7, specular: 0.35, exponent: 24}
-# The phantom is piecewise constant: its plateaus have zero gradients, where Phong with a
-# normalised gradient is discontinuous (docs/datapath.md, "Zero and tiny gradients"). Diffuse
-# and specular ramp in over gradients below 0.001 (a quarter of an 8-bit code per voxel), as
-# VLI users suppressed shading noise in homogeneous regions; steeper gradients shade as before.
-gradient_modulation: {diffuse: true, specular: true, full_scale: 0.001}
 blend: {mode: front_to_back}
 opacity_correction: {enabled: true}
 z_sampling: 2.0
