@@ -734,7 +734,7 @@ TEST(VolumeIoNpy, DtypesOrdersAndVersions) {
         t.write("s.npy", npy(header(big ? ">i2" : "<i2", false, shape), bytes_of(s16, big))));
     EXPECT_EQ(s.native_type, "int16");
     EXPECT_DOUBLE_EQ(s.native_min, -200);
-    EXPECT_EQ(s.at(3, 2, 1), 123 - 200 + 32768);
+    EXPECT_EQ(s.at(3, 2, 1), 123 - 200 - (-200));  // coded from the smallest value, -200
   }
   std::vector<int8_t> s8;
   for (uint16_t v : c_order) s8.push_back(int8_t(int(v) - 100));
