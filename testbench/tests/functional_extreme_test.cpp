@@ -9,6 +9,7 @@
 #include <cmath>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "testbench/functional/functional.h"
 #include "testbench/golden/golden.h"
@@ -19,7 +20,7 @@ namespace {
 
 using pipelines::DatapathConfig;
 
-Scene base_scene(const std::string& extra = "") {
+Scene base_scene(const std::string& extra = "", const std::vector<std::string>& overrides = {}) {
   const std::string text = R"(name: extreme
 volume:
   phantom: {kind: sphere, size: [24, 24, 24], bits: 8, radius: 0.7}
@@ -34,7 +35,7 @@ shading:
   material: {emissive: 0.25, diffuse: 0.7, specular: 0.3, exponent: 20}
 blend: {mode: front_to_back}
 )" + extra;
-  return parse_scene(text, "<extreme test>", ".");
+  return parse_scene(text, "<extreme test>", ".", overrides);
 }
 
 void set_uniform_table(Scene& s, uint8_t r, uint8_t g, uint8_t b, uint16_t a) {
@@ -226,23 +227,9 @@ TEST(FunctionalGradientFilter, ForwardDifferenceAgainstTheGolden) {
 // continuous at g = 0: the composite budget (every channel ≤ 4 LSB, RMSE ≤ 0.35 LSB,
 // docs/datapath.md) then holds, and no sample is counted (factor 0 at g = 0).
 Scene magnified_sphere(bool modulated) {
-  std::string text = R"(name: extreme-magnified
-volume:
-  phantom: {kind: sphere, size: [24, 24, 24], bits: 8, radius: 0.7}
-camera: {image: [96, 96], azimuth: 27, elevation: 14, zoom: 10}
-classification:
-  table:
-    size: 4096
-    points: [[0, 0, 0, 0, 0], [0.3, 0.2, 0.5, 1.0, 0.2], [1.0, 1.0, 0.9, 0.4, 0.8]]
-shading:
-  enabled: true
-  lights: [{direction: [-0.4, 0.5, 1.0], intensity: 1.0}]
-  material: {emissive: 0.25, diffuse: 0.7, specular: 0.3, exponent: 20}
-blend: {mode: front_to_back}
-)";
-  if (modulated)
-    text += "gradient_modulation: {diffuse: true, specular: true, full_scale: 0.001}\n";
-  return parse_scene(text, "<extreme test>", ".");
+  return base_scene(
+      modulated ? "gradient_modulation: {diffuse: true, specular: true, full_scale: 0.001}\n" : "",
+      {"camera.image=[96,96]", "camera.zoom=10"});
 }
 
 double rmse_lsb(const Image& f, const Image& g) {
