@@ -6,7 +6,12 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <initializer_list>
 #include <string>
+
+#include "sim/error.h"
 
 namespace vpsim::test {
 
@@ -24,6 +29,52 @@ inline std::filesystem::path source_root() {
 inline bool in_ci() {
   const char* ci = std::getenv("CI");
   return ci && std::string(ci) == "true";
+}
+
+// A scratch folder per test (under the system temp folder, named by `prefix`, the run's seed
+// and the test), emptied on creation and removed at the end.
+class TempDir {
+ public:
+  explicit TempDir(const std::string& prefix) {
+    path_ = std::filesystem::temp_directory_path() /
+            (prefix + "_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
+             "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    std::filesystem::remove_all(path_);
+    std::filesystem::create_directories(path_);
+  }
+  ~TempDir() { std::filesystem::remove_all(path_); }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  // Writes `bytes` to `name` (sub-folders made as needed); returns its path.
+  std::filesystem::path write(const std::string& name, const std::string& bytes) const {
+    const std::filesystem::path p = path_ / name;
+    std::filesystem::create_directories(p.parent_path());
+    std::ofstream(p, std::ios::binary).write(bytes.data(), std::streamsize(bytes.size()));
+    return p;
+  }
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+// f() must throw vpsim::Error with `code`, and its message must contain every one of `words`.
+template <typename F>
+void expect_error(const std::string& code, std::initializer_list<std::string> words, F&& f) {
+  try {
+    f();
+    ADD_FAILURE() << "no vpsim::Error, expected " << code;
+  } catch (const vpsim::Error& e) {
+    EXPECT_EQ(e.code(), code) << e.what();
+    for (const auto& w : words)
+      EXPECT_NE(std::string(e.what()).find(w), std::string::npos)
+          << "message lacks '" << w << "': " << e.what();
+  }
+}
+
+inline std::string file_bytes(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
 }  // namespace vpsim::test

@@ -36,18 +36,7 @@ using vpsim::test::data_dir;
 
 namespace {
 
-template <typename F>
-void expect_error(const std::string& code, std::initializer_list<std::string> words, F&& f) {
-  try {
-    f();
-    ADD_FAILURE() << "no vpsim::Error, expected " << code;
-  } catch (const vpsim::Error& e) {
-    EXPECT_EQ(e.code(), code) << e.what();
-    for (const auto& w : words)
-      EXPECT_NE(std::string(e.what()).find(w), std::string::npos)
-          << "message lacks '" << w << "': " << e.what();
-  }
-}
+using vpsim::test::expect_error;  // test_support.h
 
 bool has_note(const Volume& v, const std::string& text) {
   for (const auto& n : v.notes)
@@ -61,33 +50,12 @@ std::string all_notes(const Volume& v) {
   return s;
 }
 
-class TempDir {
- public:
-  TempDir() {
-    path_ = fs::temp_directory_path() /
-            ("vpsim_volume_io_formats_" +
-             std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "_" +
-             ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  fs::path write(const std::string& name, const std::string& bytes) const {
-    const fs::path p = path_ / name;
-    fs::create_directories(p.parent_path());
-    std::ofstream(p, std::ios::binary).write(bytes.data(), std::streamsize(bytes.size()));
-    return p;
-  }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
+// A scratch folder per test (test_support.h).
+struct TempDir : vpsim::test::TempDir {
+  TempDir() : vpsim::test::TempDir("vpsim_volume_io_formats") {}
 };
 
-std::string file_bytes(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
+using vpsim::test::file_bytes;
 
 // ---------------------------------------------------------------- a hand-made TIFF writer
 

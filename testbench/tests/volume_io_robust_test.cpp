@@ -23,47 +23,18 @@
 #include "sim/error.h"
 #include "testbench/volume_io/io_detail.h"
 #include "testbench/volume_io/volume_io.h"
+#include "testbench/tests/test_support.h"
 
 namespace fs = std::filesystem;
 using vpsim::Volume;
 
 namespace {
 
-// f() must throw vpsim::Error with `code`, and its message must contain every one of `words`.
-template <typename F>
-void expect_error(const std::string& code, std::initializer_list<std::string> words, F&& f) {
-  try {
-    f();
-    ADD_FAILURE() << "no vpsim::Error, expected " << code;
-  } catch (const vpsim::Error& e) {
-    EXPECT_EQ(e.code(), code) << e.what();
-    for (const auto& w : words)
-      EXPECT_NE(std::string(e.what()).find(w), std::string::npos)
-          << "message lacks '" << w << "': " << e.what();
-  }
-}
+using vpsim::test::expect_error;  // test_support.h
 
-class TempDir {
- public:
-  TempDir() {
-    path_ = fs::temp_directory_path() /
-            ("vpsim_volume_io_robust_" +
-             std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "_" +
-             ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  fs::path write(const std::string& name, const std::string& bytes) const {
-    const fs::path p = path_ / name;
-    fs::create_directories(p.parent_path());
-    std::ofstream(p, std::ios::binary).write(bytes.data(), std::streamsize(bytes.size()));
-    return p;
-  }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
+// A scratch folder per test (test_support.h).
+struct TempDir : vpsim::test::TempDir {
+  TempDir() : vpsim::test::TempDir("vpsim_volume_io_robust") {}
 };
 
 std::string le16(uint16_t v) {

@@ -58,32 +58,12 @@ void expect_error(const std::string& code, F&& f) {
   }
 }
 
-class TempDir {
- public:
-  TempDir() {
-    path_ =
-        fs::temp_directory_path() /
-        ("vpsim_volume_io_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
-         "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  fs::path write(const std::string& name, const std::string& bytes) const {
-    const fs::path p = path_ / name;
-    std::ofstream(p, std::ios::binary).write(bytes.data(), std::streamsize(bytes.size()));
-    return p;
-  }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
+// A scratch folder per test (test_support.h).
+struct TempDir : vpsim::test::TempDir {
+  TempDir() : vpsim::test::TempDir("vpsim_volume_io") {}
 };
 
-std::string file_bytes(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
+using vpsim::test::file_bytes;
 
 std::string gzip_bytes(const std::string& data, const fs::path& scratch) {
   gzFile g = gzopen(scratch.string().c_str(), "wb");
