@@ -27,8 +27,9 @@ struct CellWeight {
   int32_t w = 0;
 };
 
-// Cell and weight of position `pos` (pf fraction bits, 0 <= pos <= (n-1)·2^pf: the caller's
-// inside test) on an axis of n voxels, with wb-bit weights.
+// Cell and weight of position `pos` (pf fraction bits; the caller's inside test, which takes
+// the one-voxel border along x_v and y_v: -2^pf < pos < n·2^pf) on an axis of n voxels, with
+// wb-bit weights. i0 = -1 or i1 = n is a border cell (DatapathSetup::border_record).
 [[gnu::always_inline]] inline CellWeight cell_weight(int64_t pos, int pf, int wb, int n) {
   const int64_t q = pf > wb ? round_shift_half_even(pos, pf - wb) : pos;
   const int64_t c = n > 1 ? q : 0;  // 0 <= q <= (n-1)·2^wb for an inside position
@@ -37,6 +38,17 @@ struct CellWeight {
   r.w = static_cast<int32_t>(c & ((int64_t{1} << wb) - 1));
   r.i1 = r.w ? r.i0 + 1 : r.i0;
   return r;
+}
+
+// Whether a cell reaches outside an axis of n voxels (a border sample).
+inline bool outside(const CellWeight& c, int n) {
+  return c.i0 < 0 || c.i1 >= n;
+}
+
+// Border mode edge: the cell's indices clamped to the edge voxel.
+inline void clamp_to_edge(CellWeight& c, int n) {
+  c.i0 = c.i0 < 0 ? 0 : (c.i0 >= n ? n - 1 : c.i0);
+  c.i1 = c.i1 < 0 ? 0 : (c.i1 >= n ? n - 1 : c.i1);
 }
 
 // a + w (b - a) with wb-bit weight, `up` extra fraction bits in the result, round half even.

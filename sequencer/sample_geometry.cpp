@@ -42,7 +42,7 @@ SampleGeometry::SampleGeometry(const DatapathSetup& h) : v_(h.view), pf_(h.pf) {
   dxx_ = h.dxx, dxy_ = h.dxy, dxz_ = h.dxz;
   dyx_ = h.dyx, dyy_ = h.dyy, dyz_ = h.dyz;
   dzz_ = h.dzz;
-  xmax_ = h.xmax, ymax_ = h.ymax, zmax_ = h.zmax;
+  zmax_ = h.zmax;
   xlo_ = h.xlo, xhi_ = h.xhi, ylo_ = h.ylo, yhi_ = h.yhi;
   crop_ = h.crop;
   for (int a = 0; a < 3; ++a) {

@@ -54,7 +54,7 @@ class SampleGeometry {
   int n_[3] = {1, 1, 1};
   std::int64_t ox_ = 0, oy_ = 0, oz_ = 0, dxx_ = 0, dxy_ = 0, dxz_ = 0, dyx_ = 0, dyy_ = 0,
                dyz_ = 0, dzz_ = 0;
-  std::int64_t xmax_ = 0, ymax_ = 0, zmax_ = 0;
+  std::int64_t zmax_ = 0;
   std::int64_t xlo_ = 0, xhi_ = 0, ylo_ = 0, yhi_ = 0;  // inside x_v, y_v: the border included
   bool crop_ = false;
   std::int64_t crop_lo_[3] = {0, 0, 0}, crop_hi_[3] = {0, 0, 0};  // unpermuted axes

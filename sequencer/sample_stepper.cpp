@@ -291,10 +291,10 @@ void SampleStepper::issue(int p, std::size_t ray) {
   // A cell index -1 or N is the border: the border register (border mode value) or the
   // nearest edge record (edge), selected in front of the z-slice buffer's read ports.
   const int nx = host_.nx, ny = host_.ny;
-  const bool border = cx.i0 < 0 || cx.i1 >= nx || cy.i0 < 0 || cy.i1 >= ny;
+  const bool border = pipelines::outside(cx, nx) || pipelines::outside(cy, ny);
   if (border && host_.border_edge) {
-    cx.i0 = std::clamp(cx.i0, 0, nx - 1), cx.i1 = std::clamp(cx.i1, 0, nx - 1);
-    cy.i0 = std::clamp(cy.i0, 0, ny - 1), cy.i1 = std::clamp(cy.i1, 0, ny - 1);
+    pipelines::clamp_to_edge(cx, nx);
+    pipelines::clamp_to_edge(cy, ny);
   }
   const bool value_border = border && !host_.border_edge;
   auto in_footprint = [&](int i, int lo, int hi, int n) {

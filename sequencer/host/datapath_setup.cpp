@@ -122,13 +122,11 @@ DatapathSetup make_datapath_setup(const Scene& s, const DatapathConfig& cfg) {
   p.dDx = register_code(v.dD_xs, cfg.depth_frac);
   p.dDy = register_code(v.dD_ys, cfg.depth_frac);
   p.dDz = register_code(v.dD_zs, cfg.depth_frac);
-  p.xmax = static_cast<std::int64_t>(p.nx - 1) << p.pf;
-  p.ymax = static_cast<std::int64_t>(p.ny - 1) << p.pf;
   p.zmax = static_cast<std::int64_t>(p.nz - 1) << p.pf;
   const std::int64_t one = std::int64_t{1} << p.pf;
   p.xlo = p.ylo = 1 - one;
-  p.xhi = p.xmax + one - 1;
-  p.yhi = p.ymax + one - 1;
+  p.xhi = p.nx * one - 1;
+  p.yhi = p.ny * one - 1;
   p.border_edge = s.border.mode == BorderMode::Edge;
   const std::uint32_t bw = p.border_word = s.border.value;
   if (p.classify_first) {

@@ -79,7 +79,7 @@ struct DatapathSetup {
   std::int64_t ox = 0, oy = 0, oz = 0, dxx = 0, dxy = 0, dxz = 0, dyx = 0, dyy = 0, dyz = 0,
                dzz = 0;
   std::int64_t d0 = 0, dDx = 0, dDy = 0, dDz = 0;
-  std::int64_t xmax = 0, ymax = 0, zmax = 0;  // (N - 1) << pf per permuted axis
+  std::int64_t zmax = 0;  // (N_z - 1) << pf
   // Border (Scene::border, docs/datapath.md "Border"): a sample is inside along x_v (y_v) when
   // -2^pf < x_v < N·2^pf, i.e. x_v in [xlo, xhi]; a cell index -1 or N reads the border
   // record (Value) or the record of the nearest edge voxel (Edge). The border record is what

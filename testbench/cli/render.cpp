@@ -204,7 +204,7 @@ void check_render_memory(const Scene& scene, const ViewSetup& view, const Render
     if (board > 0) parts += fmt::format(", board memory (volume and image buffer) {:.0f}", board);
     if (ref > 0) parts += fmt::format(", the golden reference {:.0f}", ref);
   }
-  const double scene_part = 2.0 * voxels + 2.0 * 40.0 * pixels;
+  const double scene_part = scene_memory_estimate(voxels, pixels);
   const double total = scene_part + tier;
   const double limit = scene_memory_limit();
   if (total > limit)

@@ -524,12 +524,12 @@ class FunctionalRenderer {
     }
     CellWeight cx = cell_weight(xv, pf, wb, nx);
     CellWeight cy = cell_weight(yv, pf, wb, ny);
-    // A cell index -1 or N (a border sample): the border record, or with border mode edge
-    // the nearest edge voxel's record (DatapathSetup::border_record).
-    const bool border = cx.i0 < 0 || cx.i1 >= nx || cy.i0 < 0 || cy.i1 >= ny;
+    // A cell index -1 or N (a border sample) reads the border record, or with border mode
+    // edge the nearest edge voxel's record (DatapathSetup::border_record).
+    const bool border = outside(cx, nx) || outside(cy, ny);
     if (border && p_.border_edge) {
-      cx.i0 = std::clamp(cx.i0, 0, nx - 1), cx.i1 = std::clamp(cx.i1, 0, nx - 1);
-      cy.i0 = std::clamp(cy.i0, 0, ny - 1), cy.i1 = std::clamp(cy.i1, 0, ny - 1);
+      clamp_to_edge(cx, nx);
+      clamp_to_edge(cy, ny);
     }
     const bool value_border = border && !p_.border_edge;
     auto at = [&](int i, int j) -> const int32_t* {
@@ -540,20 +540,19 @@ class FunctionalRenderer {
     const int32_t* b01 = at(cx.i1, cy.i0);
     const int32_t* b10 = at(cx.i0, cy.i1);
     const int32_t* b11 = at(cx.i1, cy.i1);
-    // The key channel from its compact copy (the same numbers as channel(kKey)); a border
-    // record's from the record itself.
-    auto key_at = [&](const int32_t* b, int i, int j) {
-      return b == p_.border_record ? b[kKey] : key_[static_cast<std::size_t>(j) * nx + i];
-    };
-    auto key = [&]() {
-      return static_cast<int32_t>(
-          lerp_code(lerp_code(key_at(b00, cx.i0, cy.i0), key_at(b01, cx.i1, cy.i0), cx.w, wb),
-                    lerp_code(key_at(b10, cx.i0, cy.i1), key_at(b11, cx.i1, cy.i1), cx.w, wb),
-                    cy.w, wb));
-    };
     auto channel = [&](int k) {
       return static_cast<int32_t>(lerp_code(lerp_code(b00[k], b01[k], cx.w, wb),
                                             lerp_code(b10[k], b11[k], cx.w, wb), cy.w, wb));
+    };
+    // The key channel from its compact copy (the same numbers as channel(kKey)); the border
+    // record has none, so a border sample reads the channel itself.
+    auto key = [&]() {
+      if (value_border) return channel(kKey);
+      const std::size_t r0 = static_cast<std::size_t>(cy.i0) * nx;
+      const std::size_t r1 = static_cast<std::size_t>(cy.i1) * nx;
+      return static_cast<int32_t>(lerp_code(lerp_code(key_[r0 + cx.i0], key_[r0 + cx.i1], cx.w, wb),
+                                            lerp_code(key_[r1 + cx.i0], key_[r1 + cx.i1], cx.w, wb),
+                                            cy.w, wb));
     };
     ++st.samples;
     // A sample whose alpha is 0 leaves the ray unchanged in these blend modes (the stages

@@ -36,15 +36,20 @@ struct Cell {
   int i0, i1;
   double f;
 };
-inline Cell cell(double c, int n) {
-  int i0 = static_cast<int>(c);  // c >= 0: truncation is floor
-  double f = c - i0;
+// A fraction within kSnapEps of 0 or 1 is taken as the integer (i0 moves up for 1).
+inline void snap(int& i0, double& f) {
   if (f <= kSnapEps) {
     f = 0.0;
   } else if (f >= 1.0 - kSnapEps) {
     ++i0;
     f = 0.0;
   }
+}
+
+inline Cell cell(double c, int n) {
+  int i0 = static_cast<int>(c);  // c >= 0: truncation is floor
+  double f = c - i0;
+  snap(i0, f);
   i0 = std::min(i0, n - 1);
   const int i1 = std::min(i0 + 1, n - 1);
   return {i0, i1, f};
@@ -435,12 +440,7 @@ inline Cell border_cell(double c) {
   const double fl = std::floor(c);
   int i0 = static_cast<int>(fl);
   double f = c - fl;
-  if (f <= kSnapEps) {
-    f = 0.0;
-  } else if (f >= 1.0 - kSnapEps) {
-    ++i0;
-    f = 0.0;
-  }
+  snap(i0, f);
   return {i0, f > 0.0 ? i0 + 1 : i0, f};
 }
 

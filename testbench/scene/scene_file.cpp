@@ -3,6 +3,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -132,7 +133,7 @@ dvec3 to_vec3(const std::array<double, 3>& a) {
 // of 5 doubles per pixel (the render and its copy written out). Refused when above the host's
 // physical memory: such buffers cannot be allocated.
 void check_memory(double voxels, double pixels, const std::string& what) {
-  const double estimate = 2.0 * voxels + 2.0 * 40.0 * pixels;
+  const double estimate = scene_memory_estimate(voxels, pixels);
   const double limit = scene_memory_limit();
   if (estimate > limit)
     fail("TooLarge",
@@ -164,9 +165,7 @@ void recode(Volume& v, MapReader& r) {
   v.mapping.offset = double(off);
   v.mapping.description = fmt::format("code = value {} {} ({}, volume.code_offset)",
                                       off > 0 ? '-' : '+', std::llabs(off), v.native_type);
-  int bits = 1;
-  while (bits < 16 && (static_cast<uint32_t>(hi) >> bits) != 0) ++bits;
-  v.value_bits = v.word_bits == 8 ? 8 : bits;
+  v.value_bits = v.word_bits == 8 ? 8 : std::max(1, static_cast<int>(std::bit_width(static_cast<uint32_t>(hi))));
 }
 
 std::shared_ptr<Volume> read_volume(MapReader r, const fs::path& base) {
@@ -308,11 +307,7 @@ void check_field_covers_codes(MapReader& top, const Volume& vol, const std::vect
        "apart would share table entries. Widen the field (bits: {}) or recode the volume "
        "(volume.code_offset, docs/volumes.md)",
        top.at("fields"), f.position, f.position + f.bits - 1, top_code, vol.mapping.description,
-       1u << (f.position + f.bits), [&] {
-         int b = 1;
-         while (b < 16 && (top_code >> b) != 0) ++b;
-         return b - f.position;
-       }());
+       1u << (f.position + f.bits), static_cast<int>(std::bit_width(top_code)) - f.position);
 }
 
 Camera read_camera(MapReader r, const Volume& vol, const dmat4& correction) {
@@ -837,6 +832,10 @@ std::string describe_fields(const std::vector<Field>& fields) {
 namespace {
 double memory_limit_override = 0;  // bytes; 0 = the default
 }  // namespace
+
+double scene_memory_estimate(double voxels, double pixels) {
+  return 2.0 * voxels + 2.0 * 40.0 * pixels;
+}
 
 double scene_memory_limit() {
   if (memory_limit_override > 0) return memory_limit_override;

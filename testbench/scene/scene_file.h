@@ -45,9 +45,11 @@ std::string describe_fields(const std::vector<Field>& fields);
 
 // The text of the embedded default scene (a procedural phantom; no files needed).
 const std::string& default_scene_text();
-// Bytes a scene's volume and image buffers may take: half the host's physical memory (the
-// tiers hold further buffers of the same order), or what set_scene_memory_limit() (the CLI's
-// --max-memory) set. docs/scene.md, Ranges.
+// Bytes a scene's volume (16-bit words) and its two output images (40 B per pixel each) take;
+// the tiers' own buffers come on top (vpsim render adds them). docs/scene.md, Ranges.
+double scene_memory_estimate(double voxels, double pixels);
+// Bytes a render may take: half the host's physical memory, or what set_scene_memory_limit()
+// (the CLI's --max-memory) set. docs/scene.md, Ranges.
 double scene_memory_limit();
 // Sets the limit (bytes > 0); 0 restores the default. Throws BadValue otherwise.
 void set_scene_memory_limit(double bytes);
