@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "testbench/fuzz/sample_files.h"
 #include "testbench/scene/scene_file.h"
 
 namespace fs = std::filesystem;
@@ -225,20 +226,7 @@ void tiffs() {
        "ImageJ=1.54f\nimages=3\nslices=3\nunit=mm\nspacing=2.5\n");
 }
 
-// A .npy file: the header dict padded to 64 bytes, then the data.
-std::string npy(const std::string& dict, const std::string& data, int major) {
-  const std::size_t pre = major == 1 ? 10 : 12;
-  std::string h = dict;
-  while ((pre + h.size() + 1) % 64) h += ' ';
-  h += '\n';
-  std::string out("\x93NUMPY", 6);
-  out += char(major);
-  out += '\0';
-  const std::uint32_t n = std::uint32_t(h.size());
-  out += {char(n & 0xff), char(n >> 8)};
-  if (major != 1) out += {char(n >> 16), char(n >> 24)};
-  return out + h + data;
-}
+using vpsim::sample_files::npy;  // testbench/fuzz/sample_files.h
 
 void npys() {
   auto dict = [](const char* descr, bool fortran) {

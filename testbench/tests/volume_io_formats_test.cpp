@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "sim/error.h"
+#include "testbench/fuzz/sample_files.h"
 #include "testbench/tests/test_support.h"
 #include "testbench/volume_io/volume_io.h"
 
@@ -270,19 +271,7 @@ std::string captured_stderr(F&& f) {
 
 // ---------------------------------------------------------------- a hand-made .npy writer
 
-std::string npy(const std::string& dict, const std::string& data, int major = 1) {
-  const std::size_t pre = major == 1 ? 10 : 12;
-  std::string h = dict;
-  while ((pre + h.size() + 1) % 64) h += ' ';
-  h += '\n';
-  std::string out("\x93NUMPY", 6);
-  out += char(major);
-  out += '\0';
-  const uint32_t n = uint32_t(h.size());
-  out += {char(n & 0xff), char(n >> 8)};
-  if (major != 1) out += {char(n >> 16), char(n >> 24)};
-  return out + h + data;
-}
+using vpsim::sample_files::npy;  // testbench/fuzz/sample_files.h
 
 std::string header(const std::string& descr, bool fortran, const std::string& shape) {
   return "{'descr': '" + descr + "', 'fortran_order': " + (fortran ? "True" : "False") +
