@@ -30,12 +30,13 @@ struct CellWeight {
 // Cell and weight of position `pos` (pf fraction bits; the caller's inside test, which takes
 // the one-voxel border along x_v and y_v: -2^pf < pos < n·2^pf) on an axis of n voxels, with
 // wb-bit weights. i0 = -1 or i1 = n is a border cell (DatapathSetup::border_record).
-[[gnu::always_inline]] inline CellWeight cell_weight(int64_t pos, int pf, int wb, int n) {
+[[gnu::always_inline]] inline CellWeight cell_weight(int64_t pos, int pf, int wb, [[maybe_unused]] int n) {
+  // n only names the axis: the inside test bounds pos (a one-voxel axis has a border cell on
+  // either side, like any other).
   const int64_t q = pf > wb ? round_shift_half_even(pos, pf - wb) : pos;
-  const int64_t c = n > 1 ? q : 0;  // 0 <= q <= (n-1)·2^wb for an inside position
   CellWeight r;
-  r.i0 = static_cast<int>(c >> wb);
-  r.w = static_cast<int32_t>(c & ((int64_t{1} << wb) - 1));
+  r.i0 = static_cast<int>(q >> wb);  // arithmetic shift: floor, -1 in the lower border
+  r.w = static_cast<int32_t>(q & ((int64_t{1} << wb) - 1));
   r.i1 = r.w ? r.i0 + 1 : r.i0;
   return r;
 }

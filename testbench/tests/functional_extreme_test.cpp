@@ -7,6 +7,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <memory>
 #include <string>
 #include <vector>
@@ -300,6 +302,33 @@ blend: {mode: front_to_back}
   EXPECT_GT(alpha_sum(fo.image), alpha_sum(fv.image) + 1.0);  // border samples more opaque
   EXPECT_GT(alpha_sum(go), alpha_sum(gv) + 1.0);
   EXPECT_LE(max_lsb(fo.image, go), 4.0);
+}
+
+// A volume one voxel thick along an in-plane axis (x_v here, the view along z): every sample
+// lies within a voxel of both x faces, so each one interpolates towards the border, in every
+// tier alike. (The bit-true cell weights once forced weight 0 on one-voxel axes, which is right
+// without a border but drops the border's share: 172.8 LSB against the golden.)
+TEST(FunctionalExtreme, OneVoxelThickVolumeInterpolatesTowardsTheBorderLikeTheGolden) {
+  const auto dir = std::filesystem::temp_directory_path() / "vpsim_extreme_thin";
+  std::filesystem::create_directories(dir);
+  {
+    std::ofstream raw(dir / "thin.raw", std::ios::binary);
+    const std::string bytes(64, char(200));
+    raw.write(bytes.data(), std::streamsize(bytes.size()));
+  }
+  const Scene s = parse_scene(R"(name: extreme-thin
+volume:
+  raw: {files: [thin.raw], dims: [1, 8, 8], type: uint8}
+camera: {image: [32, 32], azimuth: 10, elevation: 10, zoom: 0.8}
+classification:
+  table: {size: 4096, points: [[0, 0, 0, 0, 0], [1, 1, 1, 1, 0.8]]}
+)",
+                              "<extreme test>", dir);
+  const FunctionalResult f = render_functional(s, DatapathConfig{});
+  const Image g = render_golden(s);
+  EXPECT_LE(max_lsb(f.image, g), 4.0);
+  EXPECT_LE(rmse_lsb(f.image, g), 0.35);
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace
