@@ -55,6 +55,9 @@ add_subdirectory(tests)
 # fuzz/: fuzz harnesses of the input parsers (replayed as tests; libFuzzer with VPSIM_FUZZ).
 add_subdirectory(fuzz)
 
+# bench/: Google Benchmark microbenchmarks (not built by default, not in ctest: `--target bench`).
+add_subdirectory(bench)
+
 # End-to-end checks of the executable.
 add_test(NAME cli_smoke COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli_smoke.sh
                                 $<TARGET_FILE:vpsim> ${VPSIM_SOURCE_ROOT})
