@@ -58,6 +58,10 @@ add_subdirectory(fuzz)
 # bench/: Google Benchmark microbenchmarks (not built by default, not in ctest: `--target bench`).
 add_subdirectory(bench)
 
+# The stats.json comparison of scripts/compare_stats.py (docs/performance.md): its own cases.
+add_test(NAME compare_stats_selftest
+         COMMAND python3 ${VPSIM_SOURCE_ROOT}/scripts/compare_stats.py --self-test)
+
 # End-to-end checks of the executable.
 add_test(NAME cli_smoke COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli_smoke.sh
                                 $<TARGET_FILE:vpsim> ${VPSIM_SOURCE_ROOT})
