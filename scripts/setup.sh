@@ -37,3 +37,13 @@ if ! build/pyvenv/bin/python -c "import tifffile, numpy" 2>/dev/null; then
     build/pyvenv/bin/python -m pip install -q tifffile; } ||
     echo "setup: tifffile install failed; volume_io_formats_test's conversions will be skipped (fail under CI=true)"
 fi
+
+# scripts/sweep.py and scripts/report.py (docs/exploration.md) use the packages of
+# scripts/requirements.txt (Dask, pyarrow, pandas, ...), installed into the same venv only
+# when one is missing.
+if ! build/pyvenv/bin/python -c "import dask.distributed, pyarrow, pandas, yaml, tqdm, matplotlib, numpy" 2>/dev/null; then
+  echo "setup: installing scripts/requirements.txt into build/pyvenv (pip)"
+  { { [ -x build/pyvenv/bin/python ] || python3 -m venv --system-site-packages build/pyvenv; } &&
+    build/pyvenv/bin/python -m pip install -q -r scripts/requirements.txt; } ||
+    echo "setup: requirements.txt install failed; sweep.py and report.py will not run (their tests fail)"
+fi

@@ -99,6 +99,8 @@ void Chip::on_completion(const memory::Completion& c) {
 
 bool Chip::tick(Cycle c) {
   now_ = c;
+  if (c >= epochs_.next()) [[unlikely]]
+    epochs_.sample(c);  // epochs that ended before cycle c
   const Tick now = core_.time_of(c);
   bool progress = writer_->tick(c, now);
   finished_sections_.clear();
@@ -150,6 +152,7 @@ FrameReport Chip::run(const VcdOptions& vcd, const std::function<void(int, int)>
   const Tick start_ps = core_.time_of(start_cycle_);
   mem_->sync(mem_->clock().cycle_at(start_ps));
   start_ = stats_.snapshot();
+  epochs_.start(start_cycle_);
   if (request_trace_) mem_->set_request_trace(request_trace_);  // the frame's requests only
 
   vcd_ = vcd;
@@ -198,6 +201,7 @@ FrameReport Chip::run(const VcdOptions& vcd, const std::function<void(int, int)>
   if (vcd_.writer) vcd_.writer->flush();
   if (vcd_.memory_writer) vcd_.memory_writer->flush();
   frame_ = stats_.snapshot() - start_;
+  epochs_.finish(end_cycle);
 
   r.cycles = cycles_;
   r.frame_ps = frame_ps_;
@@ -243,9 +247,24 @@ void Chip::describe(std::ostream& os) const {
   writer_->describe(os);
 }
 
+nlohmann::json Chip::stats_json() const {
+  nlohmann::json j = stats_.to_json(frame_);
+  j["epochs"] = epochs_.to_json();
+  return j;
+}
+
 void Chip::bind_stats() {
   StatsRegistry& r = stats_;
   mem_->bind_stats(r, "memory");
+  epochs_.set_length(cfg_.epoch_cycles);
+  epochs_.add("chip.samples", stepper_->samples, "samples", "samples through a pipeline");
+  for (int ch = 0; ch < mem_->channels(); ++ch) {
+    const memory::ChannelCounters& cc = mem_->channel_counters(ch);
+    epochs_.add(fmt::format("memory.ch{}.bytes_read", ch), cc.bytes_read, "bytes",
+                "bytes read on the channel");
+    epochs_.add(fmt::format("memory.ch{}.bytes_written", ch), cc.bytes_written, "bytes",
+                "bytes written on the channel");
+  }
   r.counter("chip.cycles", cycles_, "cycles", "core cycles of the frame (load excluded)");
   r.counter("chip.frame_ps", frame_ps_, "ps", "frame time at the core clock");
   r.counter("chip.samples.positions", positions_, "samples",

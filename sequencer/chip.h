@@ -110,6 +110,10 @@ class Chip final : public Clocked {
   // Counters of the frame (load excluded) as JSON, and a readable table.
   const StatsRegistry& stats() const { return stats_; }
   const StatsSnapshot& frame_stats() const { return frame_; }
+  // Counters per epoch of cfg.epoch_cycles core cycles over the frame (bytes per channel,
+  // samples), and the frame's stats.json: the counters plus "epochs".
+  const EpochSeries& epochs() const { return epochs_; }
+  nlohmann::json stats_json() const;
   std::string table(const FrameReport& r) const;
 
  private:
@@ -148,6 +152,7 @@ class Chip final : public Clocked {
   // Stats.
   StatsRegistry stats_;
   StatsSnapshot start_, frame_;
+  EpochSeries epochs_;
   std::uint64_t cycles_ = 0, frame_ps_ = 0, positions_ = 0;
   std::uint64_t longest_idle_ = 0;
   // VCD.

@@ -99,6 +99,11 @@ ChipConfig ChipConfig::from_params(const Params& p) {
   c.deadlock_limit = p.get<unsigned long long>(
       "deadlock_limit", 200000,
       {"driver steps without progress before the deadlock report", "steps", 10, 1e12});
+  c.epoch_cycles = p.get<unsigned long long>(
+      "stats.epoch_cycles", 10000,
+      {"epoch counters (bytes per channel, samples) in stats.json every this many core cycles; "
+       "0 = none",
+       "cycles", 0, 1e12});
   c.timed_load = p.get<bool>("host.timed_load", true,
                              {"simulate the volume load through the DDR model (not in the frame)"});
   c.skip_inert =

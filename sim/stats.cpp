@@ -126,4 +126,71 @@ void StatsRegistry::write_json(const std::string& path, const StatsSnapshot& s) 
   f << to_json_string(s) << "\n";
 }
 
+void EpochSeries::add(const std::string& name, const std::uint64_t& ref, const std::string& unit,
+                      const std::string& description) {
+  for (const Source& s : sources_)
+    if (s.name == name) fail("DuplicateStat", "epoch counter '{}' bound twice", name);
+  sources_.push_back(Source{name, unit, description, &ref, 0, {}});
+}
+
+void EpochSeries::start(std::uint64_t cycle) {
+  rows_ = 0;
+  last_length_ = 0;
+  begin_ = cycle;
+  for (Source& s : sources_) {
+    s.last = *s.ref;
+    s.per_epoch.clear();
+  }
+  next_ = length_ > 0 ? cycle + length_ : ~std::uint64_t{0};
+}
+
+void EpochSeries::close_epoch() {
+  for (Source& s : sources_) {
+    s.per_epoch.push_back(*s.ref - s.last);
+    s.last = *s.ref;
+  }
+  ++rows_;
+}
+
+void EpochSeries::sample(std::uint64_t cycle) {
+  while (cycle >= next_) {
+    close_epoch();
+    last_length_ = length_;
+    begin_ = next_;
+    next_ += length_;
+  }
+}
+
+void EpochSeries::finish(std::uint64_t cycle) {
+  if (length_ == 0) return;
+  sample(cycle);
+  if (cycle > begin_) {
+    close_epoch();
+    last_length_ = cycle - begin_;
+    begin_ = cycle;
+  }
+  next_ = ~std::uint64_t{0};
+}
+
+nlohmann::json EpochSeries::to_json() const {
+  nlohmann::json root = nlohmann::json::object();
+  root["length"] = {{"value", length_},
+                    {"unit", "cycles"},
+                    {"description", "epoch length (0 = no epoch counters)"}};
+  root["count"] = {{"value", rows_}, {"unit", "epochs"}, {"description", "epochs recorded"}};
+  root["last_length"] = {{"value", last_length_},
+                         {"unit", "cycles"},
+                         {"description", "length of the last epoch (the frame's end cuts it)"}};
+  for (const Source& s : sources_) {
+    nlohmann::json* node = &root;
+    std::size_t pos = 0;
+    for (std::size_t dot; (dot = s.name.find('.', pos)) != std::string::npos; pos = dot + 1)
+      node = &(*node)[s.name.substr(pos, dot - pos)];
+    (*node)[s.name.substr(pos)] = {{"unit", s.unit + " per epoch"},
+                                   {"description", s.description},
+                                   {"per_epoch", s.per_epoch}};
+  }
+  return root;
+}
+
 }  // namespace vpsim

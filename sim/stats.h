@@ -80,4 +80,42 @@ class StatsRegistry {
   std::size_t slots_ = 0;
 };
 
+// Epoch counters: every `length` cycles of one clock, the increase of each bound counter over
+// that epoch (bandwidth over the frame, samples per epoch). The owner calls sample(c) when
+// its cycle c reaches next(): the hot path pays one comparison per cycle, nothing else.
+// start() takes the baseline at the region's first cycle; finish() closes the last, partial
+// epoch, so each counter's epochs sum to its increase over the region.
+class EpochSeries {
+ public:
+  // 0 = off (next() is never reached and nothing is recorded).
+  void set_length(std::uint64_t cycles) { length_ = cycles; }
+  std::uint64_t length() const { return length_; }
+  // Binds a counter (the referenced integer must outlive the series).
+  void add(const std::string& name, const std::uint64_t& ref, const std::string& unit,
+           const std::string& description);
+  void start(std::uint64_t cycle);
+  void sample(std::uint64_t cycle);  // closes every epoch that ends at or before `cycle`
+  void finish(std::uint64_t cycle);  // closes the epochs up to `cycle`, the last partial
+  std::uint64_t next() const { return next_; }
+  std::size_t epochs() const { return rows_; }
+  const std::vector<std::uint64_t>& series(std::size_t counter) const {
+    return sources_.at(counter).per_epoch;
+  }
+  // {"length": {...}, "count": {...}, "last_length": {...}, "a": {"b": {"unit", "description",
+  // "per_epoch": [...]}}}
+  nlohmann::json to_json() const;
+
+ private:
+  void close_epoch();
+  struct Source {
+    std::string name, unit, description;
+    const std::uint64_t* ref;
+    std::uint64_t last = 0;
+    std::vector<std::uint64_t> per_epoch;
+  };
+  std::vector<Source> sources_;
+  std::uint64_t length_ = 0, next_ = ~std::uint64_t{0}, begin_ = 0, last_length_ = 0;
+  std::size_t rows_ = 0;
+};
+
 }  // namespace vpsim

@@ -65,3 +65,14 @@ add_test(NAME cli_errors COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli_erro
 # (run on copies of two procedural cases of testbench/regress_bittrue/).
 add_test(NAME update_bittrue_digests COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/update_digests_test.sh
                                              $<TARGET_FILE_DIR:vpsim> ${VPSIM_SOURCE_ROOT})
+# vpsim describe lists every parameter and counter it describes (testbench/tests/describe_test.py).
+add_test(NAME describe_schema COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/describe_test.py
+                                      $<TARGET_FILE:vpsim> ${VPSIM_SOURCE_ROOT})
+# Epoch counters in stats.json (testbench/tests/epoch_counters_test.py).
+add_test(NAME epoch_counters COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/epoch_counters_test.py
+                                     $<TARGET_FILE:vpsim>)
+# scripts/sweep.py on a LocalCluster: interrupted, resumed, results table (needs build/pyvenv
+# from scripts/setup.sh; testbench/tests/sweep_test.py).
+add_test(NAME sweep_resume COMMAND ${CMAKE_BINARY_DIR}/pyvenv/bin/python
+                                   ${CMAKE_CURRENT_SOURCE_DIR}/tests/sweep_test.py
+                                   ${VPSIM_SOURCE_ROOT} $<TARGET_FILE:vpsim>)

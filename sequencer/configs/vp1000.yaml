@@ -39,6 +39,8 @@ units: needed             # needed: build only the units the scene uses; all: ev
 deadlock_limit: 200000    # driver steps without progress before the deadlock report (floor: docs/cycle-model.md, Deadlock limit)
 host:
   timed_load: true        # load the volume through the DDR model (outside the frame)
+stats:
+  epoch_cycles: 10000     # epoch counters in stats.json every this many cycles (0 = none; docs/exploration.md)
 sim:
   inert_samples: skip     # simulation speed only: skip | compute (same images, cycles, counters)
 memory:

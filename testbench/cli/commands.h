@@ -48,4 +48,11 @@ struct CompareArgs {
 };
 int run_compare(const CompareArgs& args);
 
+struct DescribeArgs {
+  bool json = false;
+  std::string hw_config;                  // -c HW.yaml: counters of this configuration
+  std::vector<std::string> hw_overrides;  // --hw key=value
+};
+int run_describe(const DescribeArgs& args);
+
 }  // namespace vpsim

@@ -8,6 +8,7 @@
 //   vpsim info FILE|DIR           describe a volume file or DICOM series
 //   vpsim info --scene SCENE.yaml describe a scene's volume (file, raw or phantom)
 //   vpsim compare A.exr B.exr     image difference report and error image
+//   vpsim describe [--json]       every parameter and counter (the sweep/report schema)
 //
 // Exit status: 0 done (and --help), 1 compare above its tolerance, 2 every refusal, printed
 // as one "vpsim: error [Code]: message" (command-line mistakes are [Usage]).
@@ -84,6 +85,16 @@ int main(int argc, char** argv) {
   compare->add_option("--gain", cmp_args.gain, "Error-image gain (|delta| x gain)")
       ->default_val(0.0);
 
+  DescribeArgs describe_args;
+  auto* describe = app.add_subcommand(
+      "describe",
+      "Every hardware, datapath and scene parameter and every stats.json counter (schema for "
+      "sweeps and reports)");
+  describe->add_flag("--json", describe_args.json, "Print as JSON");
+  describe->add_option("-c,--hw-config", describe_args.hw_config,
+                       "Hardware configuration whose counters are listed (channels, pipelines)");
+  describe->add_option("--hw", describe_args.hw_overrides, "Hardware override key=value");
+
   std::string mb_pattern = "seq", mb_config;
   MemBenchOptions mb_opt;
   auto* mem_bench =
@@ -128,6 +139,7 @@ int main(int argc, char** argv) {
       return run_info(info_args);
     }
     if (*compare) return run_compare(cmp_args);
+    if (*describe) return run_describe(describe_args);
     if (*mem_bench) return run_mem_bench(mb_pattern, mb_config, mb_opt);
     return run_default();
   } catch (const Error& e) {

@@ -85,7 +85,11 @@ CycleRun run_cycle(const Scene& scene, const sequencer::ChipConfig& cfg, const C
   run.setup_seconds = std::chrono::duration<double>(t1 - t0).count();
   run.seconds = std::chrono::duration<double>(t2 - t1).count();
   run.table = chip.table(run.report);
-  if (!o.stats_json.empty()) chip.stats().write_json(o.stats_json, chip.frame_stats());
+  if (!o.stats_json.empty()) {
+    std::ofstream f(o.stats_json);
+    if (!f) fail("CantWrite", "cannot write statistics to '{}'", o.stats_json);
+    f << chip.stats_json().dump(2) << "\n";
+  }
   run.model_errors = chip.model_errors().count;
   run.first_model_error = chip.model_errors().first;
   // The host reads the image back from board memory.
