@@ -21,6 +21,7 @@ import html
 import io
 import json
 import os
+import re
 import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -151,8 +152,9 @@ def frame_figures(page, stats, label, fid):
             b = np.array(ep["memory"][c]["bytes_read"]["per_epoch"], dtype=float) + np.array(
                 ep["memory"][c]["bytes_written"]["per_epoch"], dtype=float)
             total += b
-            ax.plot(t, b / secs / 1e9, lw=0.8, alpha=0.6)
-        ax.plot(t, total / secs / 1e9, color="k", lw=1.5, label="all channels")
+            ax.plot(t, b / secs / 1e9, lw=0.8, alpha=0.6, drawstyle="steps-mid")
+        ax.plot(t, total / secs / 1e9, color="k", lw=1.5, marker=".", drawstyle="steps-mid",
+                label="all channels")
         ax.axhline(value(stats, "memory.peak_bandwidth"), color="r", ls="--", lw=1, label="peak")
         ax.set_xlabel("core cycle")
         ax.set_ylabel("GB/s")
@@ -161,7 +163,7 @@ def frame_figures(page, stats, label, fid):
         page.figure(fig, f"{label}: bandwidth over the frame", f"{fid}-bandwidth")
         fig, ax = plt.subplots(figsize=(7, 3))
         s = np.array(ep["chip"]["samples"]["per_epoch"], dtype=float)
-        ax.plot(t, s / lengths)
+        ax.plot(t, s / lengths, marker=".", drawstyle="steps-mid")
         ax.axhline(len([u for u in units if u.startswith("pipe")]), color="r", ls="--", lw=1,
                    label="pipelines (peak)")
         ax.set_xlabel("core cycle")
@@ -209,6 +211,13 @@ def load_results(path):
     return df, folder or os.path.dirname(os.path.abspath(path))
 
 
+def sort_key(v):
+    try:
+        return (0, float(v), ())
+    except (TypeError, ValueError):
+        return (1, 0.0, tuple(float(n) for n in re.findall(r"-?\d+(?:\.\d+)?", str(v))))
+
+
 def swept_parameters(df):
     return [c for c in df.columns if c.split(".")[0] in ("hw", "p", "d")
             and df[c].nunique(dropna=True) > 1]
@@ -242,19 +251,21 @@ def sweep_figures(page, df, folder, plots, point, title):
                                   f"{', '.join(list(df.columns)[:30])}, ...)")
         fig, ax = plt.subplots(figsize=(7, 4))
         others = [c for c in swept_parameters(df) if c != x]
+        # Numbers on a numeric axis; other values (lists such as [128, 128]) as categories in
+        # the order of their numbers.
+        order = sorted(df[x].dropna().unique(), key=sort_key)
+        numeric = all(sort_key(v)[0] == 0 for v in order)
+        if not numeric:
+            ax.set_xticks(range(len(order)), [str(v) for v in order], fontsize=7)
         for (scene, *rest), g in df.groupby(["scene"] + others, dropna=False):
-            agg = g.groupby(x, dropna=False)[y].median().reset_index()
-            try:
-                agg["_x"] = agg[x].astype(float)
-                agg = agg.sort_values("_x")
-                xs = agg["_x"]
-            except (TypeError, ValueError):
-                xs = agg[x].astype(str)
+            agg = g.groupby(x, dropna=False)[y].median()
+            vals = [v for v in order if v in agg.index]
+            xs = [float(v) for v in vals] if numeric else [order.index(v) for v in vals]
             label = str(scene) + "".join(f", {o}={v}" for o, v in zip(others, rest))
-            ax.plot(xs, agg[y], "o-", label=label)
+            ax.plot(xs, [agg[v] for v in vals], "o-", label=label)
         ax.set_xlabel(x)
         ax.set_ylabel(y)
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.0, 1.0))
         ax.set_title(f"{y} against {x}")
         page.figure(fig, f"{title}: {y} against {x}, one line per scene", f"plot-{y}-{x}")
     # The per-frame figures of one point.

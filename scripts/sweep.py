@@ -14,7 +14,8 @@ end every finished point of the sweep is gathered into OUT/results.parquet and
 OUT/results.csv (one row per point: configuration, every stats.json counter and formula,
 error figures, host time). docs/exploration.md describes the sweep file.
 Exit status: 0 every point done, 1 some point failed (OUT/failed/KEY.json says why), 2 a
-refused sweep file.
+refused sweep file, 130 interrupted (Ctrl-C or SIGTERM: the running vpsim processes are
+stopped, finished points stay recorded).
 """
 
 import argparse
@@ -23,6 +24,7 @@ import itertools
 import json
 import os
 import re
+import signal
 import subprocess
 import sys
 import tempfile
@@ -129,7 +131,9 @@ def load_sweep(path):
         file = find_path(str(s["file"]), base)
         name = str(s.get("name") or os.path.basename(os.path.dirname(file)))
         extra = axis_map(f"scenes[{i}]", {k: s[k] for k in ("p", "hw") if k in s})
-        scenes.append({"name": name, "file": file, "fixed": extra})
+        with open(file, "rb") as f:
+            sha = hashlib.sha256(f.read()).hexdigest()
+        scenes.append({"name": name, "file": file, "sha256": sha, "fixed": extra})
     names = [s["name"] for s in scenes]
     if len(set(names)) != len(names):
         raise SweepError(f"{path}: scene names repeat ({names}); give each a name")
@@ -179,7 +183,8 @@ def load_sweep(path):
 
 def make_point(scene, mode, params, repeat, reference):
     cfg = {f"{a}.{k}": v for (a, k), v in sorted(params.items())}
-    ident = {"scene": scene["file"], "mode": mode, "config": {k: value_text(v)
+    ident = {"scene": scene["file"], "scene_sha256": scene["sha256"], "mode": mode,
+             "config": {k: value_text(v)
              for k, v in cfg.items()}, "repeat": repeat, "reference": reference}
     key = hashlib.sha256(json.dumps(ident, sort_keys=True).encode()).hexdigest()[:16]
     args = []
@@ -193,6 +198,20 @@ ERROR_RE = re.compile(r"^error vs golden: MAE ([\d.eE+-]+) LSB, RMSE ([\d.eE+-]+
                       r"([\w.+-]+) dB, max \|d\| ([\d.eE+-]+) LSB", re.M)
 END_RE = re.compile(r"^vpsim: cycles (\S+), samples (\d+), host ([\d.]+) s \(([\d.]+) s CPU\)",
                     re.M)
+
+
+# vpsim processes of this process's tasks (LocalCluster threads), stopped when the sweep is
+# interrupted so that none runs on unrecorded.
+RUNNING = set()
+
+
+def stop_running():
+    for proc in list(RUNNING):
+        proc.kill()
+
+
+def on_signal(signum, frame):
+    raise KeyboardInterrupt(f"signal {signum}")
 
 
 def run_point(point, vpsim, timeout):
@@ -211,6 +230,7 @@ def run_point(point, vpsim, timeout):
         t0 = time.perf_counter()
         with open(out_path, "w") as out:
             proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, cwd=tmp)
+            RUNNING.add(proc)
             deadline = t0 + timeout
             while True:  # os.wait4 gives this child's own CPU time (workers run concurrently)
                 pid, status, usage = os.wait4(proc.pid, os.WNOHANG)
@@ -221,6 +241,7 @@ def run_point(point, vpsim, timeout):
                     pid, status, usage = os.wait4(proc.pid, 0)
                     break
                 time.sleep(0.02)
+            RUNNING.discard(proc)
             proc.returncode = os.waitstatus_to_exitcode(status)
         wall = time.perf_counter() - t0
         text = open(out_path, errors="replace").read()
@@ -323,6 +344,7 @@ def make_client(cluster, workers, slurm):
 
 def main():
     reexec_in_venv()
+    signal.signal(signal.SIGTERM, on_signal)  # a killed job stops like Ctrl-C
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("sweep", help="sweep file (YAML, docs/exploration.md)")
     ap.add_argument("-o", "--output", help="output folder (default: the sweep's `output`, else "
@@ -395,7 +417,15 @@ def main():
                               f"{rec['command']}) failed: {rec['error'].strip()[-300:]}")
                 bar.update(1)
             bar.close()
+        except KeyboardInterrupt:
+            stop_running()
+            done_now = sum(1 for p in todo if os.path.exists(
+                os.path.join(out, "points", p["key"] + ".json")))
+            print(f"\nsweep {name}: interrupted; {done_now} of the {len(todo)} points of this run "
+                  "are recorded, a new run resumes from there", file=sys.stderr)
+            return 130
         finally:
+            stop_running()
             client.close()
             if cl is not None:
                 cl.close()

@@ -143,7 +143,7 @@ def main():
     vs["voxels"] = [voxel_count(a.vpsim, f, s) for f, s in
                     zip(vs["scene_file"], vs["p.volume.phantom.size"])]
     fig, ax = plt.subplots(figsize=(6, 4))
-    print("\nvolume size: frame cycles at 64^2 pixels")
+    print("\nvolume size: frame cycles at 128^2 pixels")
     for i, (scene, g) in enumerate(vs.groupby("scene")):
         g = g.sort_values("voxels")
         ax.plot(g["voxels"], g["stats.chip.cycles"], "o-", color=f"C{i}", label=f"{scene} (VP1000)")
@@ -155,7 +155,7 @@ def main():
     ax.set_xlabel("voxels")
     ax.set_ylabel("frame cycles")
     ax.legend(fontsize=8)
-    ax.set_title("against volume size (64^2 image)")
+    ax.set_title("against volume size (128^2 image)")
     save(fig, "volume_size.png")
     return 0
 

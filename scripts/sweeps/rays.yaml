@@ -9,5 +9,7 @@ scenes:
 mode: cycle
 grid:
   p:
-    camera.image: [[32, 32], [48, 48], [64, 64], [96, 96], [128, 128]]
+    camera.image: [[64, 64], [80, 80], [96, 96], [112, 112], [128, 128]]
     early_ray_termination.threshold: [0.3, 0.6, 0.9, 1.0]
+# Images start at 64^2: at zoom 1 a 64^3 volume into fewer pixels is more than 2 voxels per
+# pixel step, which the chip refuses (CantSubsample).

@@ -1,7 +1,8 @@
-# neghip 66^3 (real data), composite shaded, as testbench/regress/neghip at a sweepable size.
+# neghip 66^3 (real data), composite shaded, as testbench/regress/neghip at a sweepable size
+# (zoom 1.15: at zoom 1 a 64^2 image is just over 2 voxels per pixel step, CantSubsample).
 name: neghip
 volume: {file: ../shared/data/neghip/neghip.slc}
-camera: {image: [64, 64], azimuth: 30, elevation: 20}
+camera: {image: [64, 64], azimuth: 30, elevation: 20, zoom: 1.15}
 classification:
   table:
     size: 4096
