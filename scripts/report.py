@@ -24,22 +24,8 @@ import os
 import re
 import sys
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-VENV_PYTHON = os.path.join(ROOT, "build", "pyvenv", "bin", "python")
-
-
-def reexec_in_venv():
-    try:
-        import matplotlib  # noqa: F401
-        import pandas  # noqa: F401
-        import pyarrow  # noqa: F401
-    except ImportError as e:
-        if os.path.exists(VENV_PYTHON) and os.path.realpath(sys.executable) != os.path.realpath(
-                VENV_PYTHON) and not os.environ.get("VPSIM_NO_REEXEC"):
-            os.environ["VPSIM_NO_REEXEC"] = "1"
-            os.execv(VENV_PYTHON, [VENV_PYTHON] + sys.argv)
-        sys.exit(f"report.py: {e}; run scripts/setup.sh (it installs scripts/requirements.txt "
-                 "into build/pyvenv)")
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from sweep import reexec_in_venv  # noqa: E402  (the same venv as sweep.py)
 
 
 class ReportError(Exception):
@@ -282,7 +268,7 @@ def sweep_figures(page, df, folder, plots, point, title):
 
 
 def main():
-    reexec_in_venv()
+    reexec_in_venv(("matplotlib", "pandas", "pyarrow"))
     import matplotlib
     matplotlib.use("Agg")
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])

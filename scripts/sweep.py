@@ -34,21 +34,21 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 VENV_PYTHON = os.path.join(ROOT, "build", "pyvenv", "bin", "python")
 
 
-def reexec_in_venv():
-    """The packages of scripts/requirements.txt live in build/pyvenv (scripts/setup.sh)."""
+def reexec_in_venv(modules=("dask.distributed", "pandas", "pyarrow", "tqdm", "yaml")):
+    """The packages of scripts/requirements.txt live in build/pyvenv (scripts/setup.sh): run
+    this script again under that venv's python when one of `modules` does not import."""
+    import importlib
     try:
-        import dask.distributed  # noqa: F401
-        import pandas  # noqa: F401
-        import pyarrow  # noqa: F401
-        import tqdm  # noqa: F401
-        import yaml  # noqa: F401
+        for m in modules:
+            importlib.import_module(m)
     except ImportError as e:
-        if os.path.exists(VENV_PYTHON) and os.path.realpath(sys.executable) != os.path.realpath(
-                VENV_PYTHON) and not os.environ.get("VPSIM_NO_REEXEC"):
+        venv = os.path.dirname(os.path.dirname(VENV_PYTHON))
+        if os.path.exists(VENV_PYTHON) and os.path.realpath(sys.prefix) != os.path.realpath(
+                venv) and not os.environ.get("VPSIM_NO_REEXEC"):
             os.environ["VPSIM_NO_REEXEC"] = "1"
             os.execv(VENV_PYTHON, [VENV_PYTHON] + sys.argv)
-        sys.exit(f"sweep.py: {e}; run scripts/setup.sh (it installs scripts/requirements.txt "
-                 "into build/pyvenv)")
+        sys.exit(f"{os.path.basename(sys.argv[0])}: {e}; run scripts/setup.sh (it installs "
+                 "scripts/requirements.txt into build/pyvenv)")
 
 
 class SweepError(Exception):

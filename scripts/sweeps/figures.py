@@ -34,7 +34,7 @@ def voxel_count(vpsim, scene_file, size_text):
 
 
 def main():
-    reexec_in_venv()
+    reexec_in_venv(("matplotlib", "pandas", "pyarrow"))
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
