@@ -89,7 +89,6 @@ class EpochSeries {
  public:
   // 0 = off (next() is never reached and nothing is recorded).
   void set_length(std::uint64_t cycles) { length_ = cycles; }
-  std::uint64_t length() const { return length_; }
   // Binds a counter (the referenced integer must outlive the series).
   void add(const std::string& name, const std::uint64_t& ref, const std::string& unit,
            const std::string& description);
@@ -97,10 +96,6 @@ class EpochSeries {
   void sample(std::uint64_t cycle);  // closes every epoch that ends at or before `cycle`
   void finish(std::uint64_t cycle);  // closes the epochs up to `cycle`, the last partial
   std::uint64_t next() const { return next_; }
-  std::size_t epochs() const { return rows_; }
-  const std::vector<std::uint64_t>& series(std::size_t counter) const {
-    return sources_.at(counter).per_epoch;
-  }
   // {"length": {...}, "count": {...}, "last_length": {...}, "a": {"b": {"unit", "description",
   // "per_epoch": [...]}}}
   nlohmann::json to_json() const;
