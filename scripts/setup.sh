@@ -37,3 +37,11 @@ if ! build/pyvenv/bin/python -c "import tifffile, numpy" 2>/dev/null; then
     build/pyvenv/bin/python -m pip install -q tifffile; } ||
     echo "setup: tifffile install failed; volume_io_formats_test's conversions will be skipped (fail under CI=true)"
 fi
+
+# scripts/error_vs_runtime.py (and its test) read EXR images with the OpenEXR Python bindings
+# (PyPI openexr, the Academy Software Foundation's), in the same venv; installed only when missing.
+if [ -x build/pyvenv/bin/python ] && ! build/pyvenv/bin/python -c "import OpenEXR" 2>/dev/null; then
+  echo "setup: installing openexr into build/pyvenv (pip)"
+  build/pyvenv/bin/python -m pip install -q openexr ||
+    echo "setup: openexr install failed; the error_vs_runtime test will fail"
+fi

@@ -65,3 +65,8 @@ add_test(NAME cli_errors COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli_erro
 # (run on copies of two procedural cases of testbench/regress_bittrue/).
 add_test(NAME update_bittrue_digests COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/update_digests_test.sh
                                              $<TARGET_FILE_DIR:vpsim> ${VPSIM_SOURCE_ROOT})
+# scripts/error_vs_runtime.py --quick on a 16^3 phantom: one fixed reference (recomputed by the
+# test), the table's columns, the sample and cycle trends physics requires (build/pyvenv: OpenEXR).
+add_test(NAME error_vs_runtime COMMAND ${CMAKE_BINARY_DIR}/pyvenv/bin/python
+                                       ${CMAKE_CURRENT_SOURCE_DIR}/tests/error_vs_runtime_test.py
+                                       $<TARGET_FILE_DIR:vpsim> ${VPSIM_SOURCE_ROOT}/scripts/error_vs_runtime.py)
