@@ -74,10 +74,14 @@ PRESETS = [
     ("small", {"position_frac": 16, "weight_bits": 8, "interp_extra_frac": 2,
                "color_frac": 12, "rmap_size": 16, "rmap_frac": 10, "rmap_coord_frac": 6}),
     ("default", {}),
+    # rmap_size stays 32: the chip's reflectance-map SRAMs hold 6 x 32^2 words (a larger map
+    # is BufferTooSmall in the cycle tier).
     ("wide", {"position_frac": 28, "weight_bits": 20, "interp_extra_frac": 10,
-              "color_frac": 24, "rmap_size": 64, "rmap_frac": 16, "rmap_coord_frac": 10}),
+              "color_frac": 24, "rmap_size": 32, "rmap_frac": 16, "rmap_coord_frac": 10}),
 ]
 REF_Z, REF_XY = 4.0, 2
+SUMMARY_HEAD = (f"Base: S x S pixels, z_sampling 1, DatapathConfig defaults; reference: golden at "
+                f"z_sampling {REF_Z:g} and {REF_XY}S x {REF_XY}S pixels, box-filtered 2x2 to S x S.\n")
 COLUMNS = ["scene", "knob", "value", "z_sampling", "image", "ert_threshold", "preset", "rmse_lsb",
            "max_lsb", "frame_ms", "cycles", "samples", "host_cpu_s", "rmap_sram_bits",
            "interp_mult_bits", "comp_mult_bits", "ref_sha256"]
@@ -258,6 +262,45 @@ def quality_per_ms(rows):
     return out
 
 
+def summarize(rows, name, size, refused):
+    """The scene's section of summary.md: its table, refusals and best step per knob."""
+    out = [f"\n### {name} (S = {size})\n\n| knob | value | RMSE (LSB) | max (LSB) | frame ms | "
+           f"host CPU s | samples | rmap SRAM bits | interp mult | comp mult |\n"
+           "|---|---|---|---|---|---|---|---|---|---|\n"]
+    for r in rows:
+        out.append(f"| {r['knob']} | {r['value']} | {r['rmse_lsb']:.3f} | {r['max_lsb']:.2f} | "
+                   f"{r['frame_ms']:.3f} | {r['host_cpu_s']:.2f} | {r['samples']} | "
+                   f"{r['rmap_sram_bits']} | {r['interp_mult_bits']} | {r['comp_mult_bits']} |\n")
+    if refused:
+        out.append(f"\nRefused by the chip (pixel step over 2 voxels, CantSubsample): "
+                   f"{', '.join(refused)}.\n")
+    q = quality_per_ms(rows)
+    out.append("\nMost RMSE bought per added frame ms, per knob that costs time (its best step "
+               "between neighbouring points, base = z 1): "
+               + "; ".join(f"{k} {v[1]} -> {v[2]}: {v[0]:.4g} LSB/ms ({v[3]:+.3f} LSB for "
+                           f"{v[4]:+.3f} ms)" for k, v in q.items()) + ".\n")
+    return "".join(out)
+
+
+def replot(out_dir):
+    """Redraw every DIR/<scene>.png and DIR/summary.md from the CSV tables already there."""
+    import glob
+    parts = []
+    for path in sorted(glob.glob(os.path.join(out_dir, "*.csv"))):
+        with open(path) as f:
+            rows = list(csv.DictReader(f))
+        for r in rows:
+            for k in ("z_sampling", "rmse_lsb", "max_lsb", "frame_ms", "host_cpu_s"):
+                r[k] = float(r[k])
+            for k in ("image", "cycles", "samples"):
+                r[k] = int(r[k])
+        name = rows[0]["scene"]
+        size = next(r["image"] for r in rows if r["knob"] == "z" and r["z_sampling"] == 1.0)
+        plot(rows, name, os.path.join(out_dir, name + ".png"))
+        parts.append(summarize(rows, name, size, []))
+    return parts
+
+
 def plot(rows, name, path):
     try:
         import matplotlib
@@ -281,10 +324,8 @@ def plot(rows, name, path):
             for r in pts:
                 ax.annotate(r["value"] if r["knob"] == knob else "default", (r[xkey], r[ykey]),
                             textcoords="offset points", xytext=(4, 3), fontsize=7)
-        if ykey == "rmse_lsb":
+        if xkey == "frame_ms" and ykey == "rmse_lsb":
             f = [rows[i] for i in front]
-            if xkey != "frame_ms":
-                f.sort(key=lambda r: r[xkey])
             ax.plot([r[xkey] for r in f], [r[ykey] for r in f], "k--", lw=0.8, label="Pareto (frame ms)")
         ax.set_xlabel(xl)
         ax.set_ylabel(yl)
@@ -308,7 +349,15 @@ def main():
     ap.add_argument("--cache", help="reference cache (default BUILD/error_vs_runtime_cache)")
     ap.add_argument("--runs", type=int, default=1, help="host CPU seconds: median of N runs")
     ap.add_argument("--quick", action="store_true", help="16^3 phantom, 32^2, few knobs (the test)")
+    ap.add_argument("--replot", action="store_true", help="only redraw the plots and summary.md "
+                    "from the CSV tables in --out-dir (refusals are not in the tables)")
     a = ap.parse_args()
+    if a.replot:
+        parts = replot(a.out_dir)
+        with open(os.path.join(a.out_dir, "summary.md"), "w") as f:
+            f.write(SUMMARY_HEAD + "".join(parts))
+        print(f"redrew {len(parts)} plot(s) and {a.out_dir}/summary.md")
+        return
     vpsim = os.path.join(a.build, "vpsim")
     if not os.access(vpsim, os.X_OK):
         sys.exit(f"error_vs_runtime: no {vpsim}: build the vpsim target first")
@@ -318,8 +367,7 @@ def main():
         sys.exit(f"error_vs_runtime: --runs {a.runs}: must be at least 1")
     cache = a.cache or os.path.join(a.build, "error_vs_runtime_cache")
     os.makedirs(a.out_dir, exist_ok=True)
-    summary = [f"Base: S x S pixels, z_sampling 1, DatapathConfig defaults; reference: golden at "
-               f"z_sampling {REF_Z:g} and {REF_XY}S x {REF_XY}S pixels, box-filtered 2x2 to S x S.\n"]
+    summary = [SUMMARY_HEAD]
     with tempfile.TemporaryDirectory() as tmp:
         scenes = a.scene or [os.path.join(ROOT, s) for s in DEFAULT_SCENES]
         if a.quick and not a.scene:
@@ -350,21 +398,7 @@ def main():
                 for r in rows:
                     w.writerow({k: (f"{r[k]:.6g}" if isinstance(r[k], float) else r[k]) for k in COLUMNS})
             plot(rows, name, os.path.join(a.out_dir, name + ".png"))
-            summary.append(f"\n### {name} (S = {size})\n\n| knob | value | RMSE (LSB) | max (LSB) | frame ms | "
-                           f"host CPU s | samples | rmap SRAM bits | interp mult | comp mult |\n"
-                           + "|---|---|---|---|---|---|---|---|---|---|\n")
-            for r in rows:
-                summary.append(f"| {r['knob']} | {r['value']} | {r['rmse_lsb']:.3f} | {r['max_lsb']:.2f} | "
-                               f"{r['frame_ms']:.3f} | {r['host_cpu_s']:.2f} | {r['samples']} | "
-                               f"{r['rmap_sram_bits']} | {r['interp_mult_bits']} | {r['comp_mult_bits']} |\n")
-            if refused:
-                summary.append(f"\nRefused by the chip (pixel step over 2 voxels, CantSubsample): "
-                               f"{', '.join(refused)}.\n")
-            q = quality_per_ms(rows)
-            summary.append("\nMost RMSE bought per added frame ms, per knob that costs time (its best "
-                           "step between neighbouring points, base = z 1): "
-                           + "; ".join(f"{k} {v[1]} -> {v[2]}: {v[0]:.4g} LSB/ms ({v[3]:+.3f} LSB for "
-                                       f"{v[4]:+.3f} ms)" for k, v in q.items()) + ".\n")
+            summary.append(summarize(rows, name, size, refused))
     with open(os.path.join(a.out_dir, "summary.md"), "w") as f:
         f.write("".join(summary))
     print(f"wrote {a.out_dir}/summary.md and one .csv/.png per scene")
