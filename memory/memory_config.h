@@ -7,6 +7,7 @@
 #include "memory/address_map/address_map.h"
 #include "memory/controller/ddr_controller.h"
 #include "memory/ddr/ddr_timing.h"
+#include "memory/trace/request_trace.h"
 
 namespace vpsim {
 class Params;
@@ -23,6 +24,9 @@ struct MemoryConfig {
   // Refuse a refresh interval that leaves no time for a request (check_refresh_interval);
   // not a parameter: tests turn it off to reach the deadlock detectors.
   bool refuse_starved_refresh = true;
+  // How a request trace is written (not a hardware parameter and no memory.* key: the
+  // command line's --mem-trace-map and --mem-trace-format set it).
+  RequestTrace request_trace;
 
   // Reads memory.* from `p` (already scoped to "memory").
   static MemoryConfig from_params(const Params& p);

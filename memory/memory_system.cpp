@@ -91,7 +91,8 @@ bool MemorySystem::admit(std::uint64_t addr, bool write, Cycle now, const std::u
     vcd_->change(vcd_sig_[static_cast<std::size_t>(r.loc.channel)].queue, clock_.time_of(now),
                  ctrl.queued());
   }
-  if (req_trace_) *req_trace_ << fmt::format("0x{:x} {} {}\n", addr, write ? "WRITE" : "READ", now);
+  if (req_trace_)
+    write_request_line(*req_trace_, req_trace_how_, map_->geometry(), addr, r.loc, write, now);
   return true;
 }
 

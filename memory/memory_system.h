@@ -26,6 +26,7 @@
 
 #include "memory/memory_config.h"
 #include "memory/store/board_store.h"
+#include "memory/trace/request_trace.h"
 #include "sim/clocked.h"
 #include "sim/vcd.h"
 
@@ -76,7 +77,15 @@ class MemorySystem final : public Clocked {
   // Runs from `now` until every queue is empty; returns the cycle of the last command + 1.
   Cycle drain(Cycle now);
 
-  void set_request_trace(std::ostream* os) { req_trace_ = os; }
+  // The request trace, written as `how` says (RequestTrace; the one-argument form uses the
+  // configuration's MemoryConfig::request_trace, by default the DRAMsim3 format of the
+  // model's physical addresses).
+  void set_request_trace(std::ostream* os, const RequestTrace& how) {
+    check_request_trace(how, map_->geometry());
+    req_trace_ = os;
+    req_trace_how_ = how;
+  }
+  void set_request_trace(std::ostream* os) { set_request_trace(os, cfg_.request_trace); }
   void set_command_trace(std::ostream* os);
   void set_completion_callback(const std::function<void(const Completion&)>& cb);
   // Waveforms: per channel `queue` (requests queued), `cmd` (a one-cycle pulse of the
@@ -104,6 +113,7 @@ class MemorySystem final : public Clocked {
   std::vector<std::unique_ptr<DdrController>> ctrl_;
   ChannelCounters total_;
   std::ostream* req_trace_ = nullptr;
+  RequestTrace req_trace_how_;
   std::uint64_t next_id_ = 0;
   // send() with a store refuses an unaligned address or a write without data.
   [[noreturn]] void refuse(std::uint64_t addr, bool write) const;

@@ -228,6 +228,8 @@ int render_scene(const Scene& scene, const RenderArgs& a, const fs::path& exr) {
                       : !c.vcd.empty()          ? "--vcd"
                       : !c.vcd_window.empty()   ? "--vcd-window"
                       : !c.mem_trace.empty()    ? "--mem-trace"
+                      : c.mem_trace_map != "physical"   ? "--mem-trace-map"
+                      : c.mem_trace_format != "dramsim3" ? "--mem-trace-format"
                                                 : nullptr;
     if (opt)
       fail("ModeUnavailable", "{}: this option applies to --mode cycle only (mode is {})", opt,

@@ -41,6 +41,11 @@ void add_cycle_options(CLI::App& cmd, CycleOptions& o) {
                  "cycle: START:END core cycles of the frame to trace (default all)");
   cmd.add_option("--mem-trace", o.mem_trace,
                  "cycle: memory-request trace of the frame (DRAMsim3 text format)");
+  cmd.add_option("--mem-trace-map", o.mem_trace_map,
+                 "cycle: trace addresses: physical (the model's) or linear (each request's "
+                 "channel/bank/row/column under the linear map DRAMsim3 and Ramulator 2 share)");
+  cmd.add_option("--mem-trace-format", o.mem_trace_format,
+                 "cycle: trace format: dramsim3 or ramulator2 (LoadStoreTrace)");
   cmd.add_option("--hw", o.hw_overrides,
                  "cycle: hardware parameter override key=value (repeatable)");
 }
@@ -50,7 +55,13 @@ CycleRun run_cycle(const Scene& scene, const sequencer::ChipConfig& cfg, const C
   CycleRun run;
   const auto t0 = std::chrono::steady_clock::now();
   golden::check_scene(scene);  // the scene checks every tier makes
-  sequencer::Chip chip(scene, cfg, dp);
+  if (o.mem_trace.empty() && (o.mem_trace_map != "physical" || o.mem_trace_format != "dramsim3"))
+    fail("BadOption", "--mem-trace-map and --mem-trace-format need --mem-trace FILE");
+  sequencer::ChipConfig chip_cfg = cfg;
+  chip_cfg.memory.request_trace = {memory::RequestTrace::parse_map(o.mem_trace_map),
+                                   memory::RequestTrace::parse_format(o.mem_trace_format)};
+  memory::check_request_trace(chip_cfg.memory.request_trace, chip_cfg.memory.geometry());
+  sequencer::Chip chip(scene, chip_cfg, dp);
   if (o.vcd.empty() && !o.vcd_window.empty())
     fail("BadOption", "--vcd-window {}: needs --vcd FILE", o.vcd_window);
   std::unique_ptr<VcdWriter> vcd, mem_vcd;

@@ -16,11 +16,13 @@ struct CycleOptions {
   std::string vcd;                        // --vcd
   std::string vcd_window;                 // --vcd-window START:END (core cycles)
   std::string mem_trace;                  // --mem-trace (DRAMsim3 request trace of the frame)
+  std::string mem_trace_map = "physical";     // --mem-trace-map physical | linear
+  std::string mem_trace_format = "dramsim3";  // --mem-trace-format dramsim3 | ramulator2
   bool quiet = false;
   bool progress = true;  // progress by section, only when stdout is a terminal
 };
 
-// Registers --stats, --vcd, --vcd-window, --mem-trace and --hw on `cmd`, stored in `o`
+// Registers --stats, --vcd, --vcd-window, --mem-trace (-map, -format) and --hw on `cmd`, stored in `o`
 // (-c and -q are the render command's own options).
 void add_cycle_options(CLI::App& cmd, CycleOptions& o);
 

@@ -135,6 +135,18 @@ expect "hardware key overflowing its type" ParamOutOfRange "--hw pipelines=99999
 expect "deadlock_limit below its floor" BadParam "deadlock_limit = 10 is below 182 steps" \
   "$VPSIM" render s.yaml --mode cycle -q --hw deadlock_limit=10
 
+# Request-trace options (docs/memory.md, "Replaying traces in DRAMsim3 and Ramulator 2").
+expect "trace map unknown" BadOption "--mem-trace-map xor: expected physical or linear" \
+  "$VPSIM" render s.yaml --mode cycle -q --no-png --mem-trace t.trace --mem-trace-map xor
+expect "trace format unknown" BadOption "--mem-trace-format dramsim2: expected dramsim3 or ramulator2" \
+  "$VPSIM" render s.yaml --mode cycle -q --no-png --mem-trace t.trace --mem-trace-format dramsim2
+expect "trace options without a trace" BadOption "need --mem-trace FILE" \
+  "$VPSIM" render s.yaml --mode cycle -q --no-png --mem-trace-map linear
+expect "linear trace on 12 channels" BadOption "12 channels is not a power of two" \
+  "$VPSIM" render s.yaml --mode cycle -q --no-png --mem-trace t.trace --mem-trace-map linear --hw memory.channels=12
+expect "trace format outside cycle mode" ModeUnavailable "--mem-trace-format: this option applies to --mode cycle" \
+  "$VPSIM" render s.yaml --mode golden -q --no-png --mem-trace-format ramulator2
+
 # TIFF and .npy refusals through `vpsim info`.
 printf 'not a tiff' > bad.tif
 expect "info on a file that is not TIFF" MalformedFile "bad.tif: not a TIFF file" "$VPSIM" info bad.tif

@@ -2,10 +2,15 @@
 // and the statistics (per channel, total, JSON, region of interest).
 #include <gtest/gtest.h>
 
+#include <cstdio>
+#include <random>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "memory/memory_system.h"
 #include "memory/traffic/stream.h"
+#include "sim/error.h"
 #include "sim/stats.h"
 #include "sim/vcd.h"
 
@@ -32,6 +37,100 @@ TEST(MemoryTrace, RequestAndCommandTraces) {
   EXPECT_EQ(done[1].write, true);
   EXPECT_EQ(done[1].done_half, 2u * (3 + 1) + 8);  // WR at 3: WL 1 + 4 clocks of data
   EXPECT_EQ(done[2].done_half, 2u * 6 + 4 + 8);
+}
+
+// --mem-trace-map linear: every request's address decodes, under the bit order documented
+// for DRAMsim3 ("robarabgcoch") and Ramulator 2 (RoBaRaCoCh) and sliced here by hand, to the
+// channel, bank, row and column the model's controller used (its command trace: the k-th
+// column command serves the k-th completion). The model's own physical addresses, under the
+// default XOR bank map, land in another bank for about 3/4 of random requests.
+TEST(MemoryTrace, LinearTraceDecodesToTheModelsBanks) {
+  MemoryConfig c;  // default geometry: 8 channels, 4 banks, 8192 rows, 1024 columns, x16 BL8
+  ASSERT_STREQ(c.address_map.c_str(), "ro-ba^ro-co-ch");
+  MemorySystem m(c);
+  std::ostringstream req, cmd;
+  m.set_request_trace(&req, {RequestTrace::Map::Linear, RequestTrace::Format::DramSim3});
+  m.set_command_trace(&cmd);
+  std::vector<std::uint64_t> served;  // request ids in column-command order
+  m.set_completion_callback([&](const Completion& d) { served.push_back(d.id); });
+  std::mt19937_64 rng(7);
+  const int n = 2000;
+  std::vector<std::uint64_t> phys;
+  Cycle now = 0;
+  for (int i = 0; i < n; ++i) {
+    const std::uint64_t a = (rng() % m.board_bytes()) & ~std::uint64_t{15};
+    const bool write = rng() % 3 == 0;
+    while (!m.send(a, write, now)) m.tick(now++);
+    phys.push_back(a);
+  }
+  m.drain(now);
+  struct Loc {
+    int ch, bank, row, col;
+  };
+  // The model's locations, from its command trace "cycle CMD channel bank row column".
+  std::vector<Loc> model(n, Loc{-1, -1, -1, -1});
+  std::istringstream cs(cmd.str());
+  std::string line;
+  std::size_t k = 0;
+  while (std::getline(cs, line)) {
+    std::istringstream ls(line);
+    std::uint64_t cycle = 0;
+    std::string op;
+    Loc l{};
+    ls >> cycle >> op >> l.ch >> l.bank >> l.row >> l.col;
+    if (op != "RD" && op != "WR" && op != "RDA" && op != "WRA") continue;
+    ASSERT_LT(k, served.size());
+    model[served[k++]] = l;
+  }
+  ASSERT_EQ(k, std::size_t(n));
+  // The test's own decoder of the documented linear layout: byte 0, column-low 1-3,
+  // channel 4-6, column-high 7-13, bank 14-15, row 16-28.
+  auto decode = [](std::uint64_t a) {
+    return Loc{int((a >> 4) & 7), int((a >> 14) & 3), int((a >> 16) & 8191),
+               int(((a >> 7) & 127) << 3 | ((a >> 1) & 7))};
+  };
+  std::istringstream rs(req.str());
+  int i = 0, other_bank = 0;
+  while (std::getline(rs, line)) {
+    ASSERT_LT(i, n);
+    std::istringstream ls(line);
+    std::string hex, kind;
+    Cycle at = 0;
+    ls >> hex >> kind >> at;
+    const Loc t = decode(std::stoull(hex, nullptr, 16));
+    const Loc& w = model[std::size_t(i)];
+    EXPECT_EQ(t.ch, w.ch) << "request " << i << ": " << line;
+    EXPECT_EQ(t.bank, w.bank) << "request " << i << ": " << line;
+    EXPECT_EQ(t.row, w.row) << "request " << i << ": " << line;
+    EXPECT_EQ(t.col, w.col) << "request " << i << ": " << line;
+    if (decode(phys[std::size_t(i)]).bank != w.bank) ++other_bank;
+    ++i;
+  }
+  EXPECT_EQ(i, n);
+  // The XOR map's bank is the bank field XOR two bits folded from the row: uniform over the
+  // 4 values for random rows, so 3/4 of the physical addresses name another bank (binomial,
+  // n = 2000: sd 0.0097; 5 sd allowed).
+  const double frac = double(other_bank) / n;
+  std::printf("physical addresses decoded linearly in another bank: %.4f\n", frac);
+  EXPECT_NEAR(frac, 0.75, 0.05) << "physical addresses in another bank: " << frac;
+}
+
+TEST(MemoryTrace, Ramulator2FormatAndRefusals) {
+  MemoryConfig c;
+  MemorySystem m(c);
+  std::ostringstream req;
+  m.set_request_trace(&req, {RequestTrace::Map::Physical, RequestTrace::Format::Ramulator2});
+  ASSERT_TRUE(m.send(0x80, false, 0));
+  ASSERT_TRUE(m.send(0x10, true, 3));
+  m.drain(0);
+  EXPECT_EQ(req.str(), "LD 0x80\nST 0x10\n");
+  EXPECT_THROW(RequestTrace::parse_map("xor"), Error);
+  EXPECT_THROW(RequestTrace::parse_format("dramsim2"), Error);
+  MemoryConfig twelve;
+  twelve.channels = 12;
+  MemorySystem m12(twelve);
+  EXPECT_THROW(m12.set_request_trace(&req, {RequestTrace::Map::Linear, RequestTrace::Format::DramSim3}),
+               Error);
 }
 
 TEST(MemoryTrace, CountersJsonAndRegionOfInterest) {
