@@ -83,3 +83,8 @@ add_test(NAME epoch_counters COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/e
 add_test(NAME sweep_resume COMMAND ${CMAKE_BINARY_DIR}/pyvenv/bin/python
                                    ${CMAKE_CURRENT_SOURCE_DIR}/tests/sweep_test.py
                                    ${VPSIM_SOURCE_ROOT} $<TARGET_FILE:vpsim>)
+# scripts/error_vs_runtime.py --quick on a 16^3 phantom: one fixed reference (recomputed by the
+# test), the table's columns, the sample and cycle trends physics requires (build/pyvenv: OpenEXR).
+add_test(NAME error_vs_runtime COMMAND ${CMAKE_BINARY_DIR}/pyvenv/bin/python
+                                       ${CMAKE_CURRENT_SOURCE_DIR}/tests/error_vs_runtime_test.py
+                                       $<TARGET_FILE_DIR:vpsim> ${VPSIM_SOURCE_ROOT}/scripts/error_vs_runtime.py)
