@@ -10,6 +10,7 @@ PACKAGES=(
   libopenexr-dev python3-imath libpng-dev zlib1g-dev
   libgdcm-dev libgdcm-tools libnifti2-dev libtiff-dev
   libgtest-dev libbenchmark-dev clang-format
+  libusb-1.0-0-dev pkg-config
 )
 # python3-imath and libgdcm-tools are needed only because Debian's CMake config files of
 # Imath and GDCM refer to files those packages install.

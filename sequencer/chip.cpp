@@ -9,7 +9,6 @@
 
 namespace vpsim::sequencer {
 
-namespace {
 DatapathSetup chip_setup(const Scene& scene, const pipelines::DatapathConfig& dp) {
   if (!scene.volume) fail("InvalidVolume", "the scene has no volume");
   if (dp.exact_classification || dp.exact_opacity || dp.exact_shading)
@@ -18,11 +17,13 @@ DatapathSetup chip_setup(const Scene& scene, const pipelines::DatapathConfig& dp
          "functional tier; the chip computes only the bit-true forms");
   return make_datapath_setup(scene, dp);
 }
-}  // namespace
 
 Chip::Chip(const Scene& scene, const ChipConfig& cfg, const pipelines::DatapathConfig& dp)
+    : Chip(scene, cfg, chip_setup(scene, dp)) {}
+
+Chip::Chip(const Scene& scene, const ChipConfig& cfg, DatapathSetup setup)
     : cfg_(cfg),
-      setup_(chip_setup(scene, dp)),
+      setup_(std::move(setup)),
       geo_(setup_),
       units_(SceneUnits::of(scene, cfg.all_units)),
       core_(ClockDomain::from_mhz("core", cfg.core_mhz)),
@@ -30,7 +31,7 @@ Chip::Chip(const Scene& scene, const ChipConfig& cfg, const pipelines::DatapathC
   layout_.ncol = setup_.classify_first || setup_.multi ? 4 : 1;
   layout_.grad = units_.gradients;
   errors_.keep_going = cfg_.faults.keep_going;
-  const PixelFormat pixel = PixelFormat::of(dp, scene.blend.mode == BlendMode::SumAndCount);
+  const PixelFormat pixel = PixelFormat::of(setup_.cfg, scene.blend.mode == BlendMode::SumAndCount);
   mem_ = std::make_unique<memory::MemorySystem>(cfg_.memory);
   mem_->attach_store();
   const FetchGrid grid = make_fetch_grid(scene.volume->dims, scene.volume->word_bits,
@@ -62,7 +63,7 @@ Chip::Chip(const Scene& scene, const ChipConfig& cfg, const pipelines::DatapathC
   f_.slots = std::uint64_t(cfg_.slabs_ahead) + 1;
   voxel_ =
       std::make_unique<VoxelStepper>(cfg_, f_, *mem_, host_->volume_layout(), core_.period_ps());
-  tables_ = std::make_unique<TableMemories>(scene, units_, dp, cfg_);
+  tables_ = std::make_unique<TableMemories>(scene, units_, setup_.cfg, cfg_);
   zi_ = std::make_unique<ZInterpolator>(cfg_, f_, setup_, layout_, voxel_->buffer,
                                         voxel_->slot_owner(), *tables_);
   stepper_ = std::make_unique<SampleStepper>(cfg_, f_, geo_, setup_, units_, *tables_, layout_,
@@ -224,9 +225,9 @@ FrameReport Chip::run(const VcdOptions& vcd, const std::function<void(int, int)>
   return r;
 }
 
-const LoadReport& Chip::load() {
+const LoadReport& Chip::load(const UnitSource& units) {
   if (loaded_) return load_;
-  load_ = host_->load_volume(cfg_.timed_load);
+  load_ = host_->load_volume(cfg_.timed_load, units);
   load_.table_words = tables_->load(setup_);
   stepper_->tables_loaded();
   id_base_ = cfg_.timed_load ? load_.bursts : 0;

@@ -61,14 +61,23 @@ struct VcdOptions {
   Cycle start = 0, end = kNever;       // core-cycle window (relative to the frame start)
 };
 
+// The host's datapath programming for the chip (make_datapath_setup; the functional tier's
+// attribution switches refused as BadDatapath).
+DatapathSetup chip_setup(const Scene& scene, const pipelines::DatapathConfig& dp);
+
 class Chip final : public Clocked {
  public:
   Chip(const Scene& scene, const ChipConfig& cfg, const pipelines::DatapathConfig& dp);
+  // With the datapath programming `setup` (the command processor's registers applied to it).
+  Chip(const Scene& scene, const ChipConfig& cfg, DatapathSetup setup);
   ~Chip() override;
 
-  // The host loads the volume into board memory (before the frame; run() does it if not
-  // done yet).
-  const LoadReport& load();
+  // Loads the volume into board memory (before the frame; run() does it if not done yet),
+  // the fetch units' bytes from `units` (the command processor's DMA buffer; default: the
+  // scene's volume).
+  const LoadReport& load(const UnitSource& units = {});
+  // The board memory's arrangement (volume, colour and depth buffers), for the DMA engine.
+  const HostDriver& board() const { return *host_; }
   // Runs the frame to its end. `progress(done, total)` after each section.
   FrameReport run(const VcdOptions& vcd = {},
                   const std::function<void(int, int)>& progress = nullptr);

@@ -75,22 +75,20 @@ HostDriver::HostDriver(memory::MemorySystem& mem, const FetchGrid& grid, const V
   }
 }
 
-void HostDriver::unit_burst(int ux, int uy, int uz, int k, std::uint8_t* out) const {
-  const int bb = static_cast<int>(mem_.burst_bytes());
-  const int first = k * bb;
-  std::fill_n(out, bb, std::uint8_t{0});
-  const int uvx = grid_.unit_voxels[0];
+void fetch_unit_bytes(const FetchGrid& grid, const Volume& vol, int ux, int uy, int uz,
+                      std::uint8_t* out) {
+  std::fill_n(out, grid.unit_bytes, std::uint8_t{0});
+  const int uvx = grid.unit_voxels[0];
   const int x0 = ux * uvx, y0 = uy * 2, z0 = uz * 2;
-  const auto& d = vol_.dims;
+  const auto& d = vol.dims;
   // Voxels beyond the volume (odd sizes) pad their mini-block with zeros.
   const int nx = std::min(uvx, d[0] - x0), ny = std::min(2, d[1] - y0), nz = std::min(2, d[2] - z0);
-  const bool wide = grid_.voxel_bytes == 2;
+  const bool wide = grid.voxel_bytes == 2;
   for (int vz = 0; vz < nz; ++vz)
     for (int vy = 0; vy < ny; ++vy) {
-      const std::uint16_t* row = &vol_.words[vol_.index(x0, y0 + vy, z0 + vz)];
+      const std::uint16_t* row = &vol.words[vol.index(x0, y0 + vy, z0 + vz)];
       for (int vx = 0; vx < nx; ++vx) {
-        const int b = grid_.byte_of(vx, vy, vz) - first;
-        if (b < 0 || b >= bb) continue;
+        const int b = grid.byte_of(vx, vy, vz);
         const std::uint16_t w = row[vx];
         out[b] = static_cast<std::uint8_t>(w);
         if (wide) out[b + 1] = static_cast<std::uint8_t>(w >> 8);
@@ -98,7 +96,21 @@ void HostDriver::unit_burst(int ux, int uy, int uz, int k, std::uint8_t* out) co
     }
 }
 
-LoadReport HostDriver::load_volume(bool timed) {
+LoadReport HostDriver::load_volume(bool timed, const UnitSource& source) {
+  std::vector<std::uint8_t> own(static_cast<std::size_t>(grid_.unit_bytes));
+  const UnitSource units = source ? source : [&](int ux, int uy, int uz) {
+    fetch_unit_bytes(grid_, vol_, ux, uy, uz, own.data());
+    return static_cast<const std::uint8_t*>(own.data());
+  };
+  // Burst k of a unit: its bytes [k * burst, (k + 1) * burst), zero past the unit's end.
+  const int ub = grid_.unit_bytes;
+  const auto unit_burst = [&](int ux, int uy, int uz, int k, std::uint8_t* out) {
+    const int bb = static_cast<int>(mem_.burst_bytes());
+    const std::uint8_t* u = units(ux, uy, uz);
+    const int first = k * bb, n = std::clamp(ub - first, 0, bb);
+    std::copy_n(u + first, n, out);
+    std::fill(out + n, out + bb, std::uint8_t{0});
+  };
   LoadReport r;
   const auto& g = volume_->grid();
   const int bpb = volume_->bursts_per_block();
@@ -127,29 +139,57 @@ LoadReport HostDriver::load_volume(bool timed) {
   return r;
 }
 
-ChipImage HostDriver::read_image(int depth_bits) const {
+ChipImage unpack_stamps(const std::vector<std::uint8_t>& colour, const memory::BlockGrid& cg,
+                        const std::vector<std::uint8_t>& depth, const memory::BlockGrid& dg,
+                        int width, int height, const PixelFormat& pixel, int depth_bits) {
   ChipImage img;
-  img.width = width_;
-  img.height = height_;
-  img.codes.assign(std::size_t(width_) * std::size_t(height_) * 5, 0);
-  const std::size_t bb = mem_.burst_bytes();
-  std::vector<std::uint8_t> colour(std::size_t(image_->bursts_per_block()) * bb);
-  std::vector<std::uint8_t> depth(std::size_t(depth_->bursts_per_block()) * bb);
-  for (int sy = 0; sy < image_->grid().ny; ++sy)
-    for (int sx = 0; sx < image_->grid().nx; ++sx) {
-      for (int k = 0; k < image_->bursts_per_block(); ++k)
-        mem_.peek(image_->burst_address(sx, sy, 0, k), colour.data() + std::size_t(k) * bb, bb);
-      for (int k = 0; k < depth_->bursts_per_block(); ++k)
-        mem_.peek(depth_->burst_address(sx, sy, 0, k), depth.data() + std::size_t(k) * bb, bb);
+  img.width = width;
+  img.height = height;
+  img.codes.assign(std::size_t(width) * std::size_t(height) * 5, 0);
+  for (int sy = 0; sy < cg.ny; ++sy)
+    for (int sx = 0; sx < cg.nx; ++sx) {
+      const std::size_t s = std::size_t(sy) * std::size_t(cg.nx) + std::size_t(sx);
+      const std::uint8_t* c0 = colour.data() + s * std::size_t(cg.block_bytes);
+      const std::uint8_t* d0 = depth.data() + s * std::size_t(dg.block_bytes);
       for (int i = 0; i < 4; ++i) {
         const int x = 2 * sx + (i & 1), y = 2 * sy + (i >> 1);
-        if (x >= width_ || y >= height_) continue;
-        std::uint64_t* c = img.codes.data() + 5 * (std::size_t(y) * std::size_t(width_) + x);
-        pixel_.unpack(colour.data() + std::size_t(i) * std::size_t(pixel_.bytes), c);
-        c[4] = unpack_depth(depth.data() + std::size_t(i) * 4, depth_bits);
+        if (x >= width || y >= height) continue;
+        std::uint64_t* c = img.codes.data() + 5 * (std::size_t(y) * std::size_t(width) + x);
+        pixel.unpack(c0 + std::size_t(i) * std::size_t(pixel.bytes), c);
+        c[4] = unpack_depth(d0 + std::size_t(i) * 4, depth_bits);
       }
     }
   return img;
+}
+
+std::vector<std::uint8_t> HostDriver::read_stamps(const memory::BlockLayout& l,
+                                                  std::uint64_t offset, std::uint64_t n) const {
+  const memory::BlockGrid& g = l.grid();
+  const std::uint64_t block = std::uint64_t(g.block_bytes);
+  const std::size_t bb = mem_.burst_bytes();
+  std::vector<std::uint8_t> stamp(std::size_t(l.bursts_per_block()) * bb), out;
+  out.reserve(n);
+  for (std::uint64_t s = offset / block; s * block < offset + n; ++s) {
+    const int sx = static_cast<int>(s % std::uint64_t(g.nx));
+    const int sy = static_cast<int>(s / std::uint64_t(g.nx));
+    for (int k = 0; k < l.bursts_per_block(); ++k)
+      mem_.peek(l.burst_address(sx, sy, 0, k), stamp.data() + std::size_t(k) * bb, bb);
+    const std::uint64_t lo = std::max(offset, s * block) - s * block;
+    const std::uint64_t hi = std::min(offset + n, (s + 1) * block) - s * block;
+    out.insert(out.end(), stamp.begin() + static_cast<std::ptrdiff_t>(lo),
+               stamp.begin() + static_cast<std::ptrdiff_t>(hi));
+  }
+  return out;
+}
+
+ChipImage HostDriver::read_image(int depth_bits) const {
+  const auto all = [](const memory::BlockLayout& l) {
+    const memory::BlockGrid& g = l.grid();
+    return std::uint64_t(g.nx) * std::uint64_t(g.ny) * std::uint64_t(g.block_bytes);
+  };
+  return unpack_stamps(read_stamps(*image_, 0, all(*image_)), image_->grid(),
+                       read_stamps(*depth_, 0, all(*depth_)), depth_->grid(), width_, height_,
+                       pixel_, depth_bits);
 }
 
 }  // namespace vpsim::sequencer

@@ -12,6 +12,7 @@
 // (untimed, after the frame) and returns the output codes per pixel.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -38,6 +39,21 @@ struct ChipImage {
   std::vector<std::uint64_t> codes;  // 5 per pixel
 };
 
+// The image from its colour and depth buffers as stamp-ordered bytes (2x2 stamps row-major,
+// the block_bytes of `colour_grid` and `depth_grid` each: what DMA_READ returns).
+ChipImage unpack_stamps(const std::vector<std::uint8_t>& colour,
+                        const memory::BlockGrid& colour_grid,
+                        const std::vector<std::uint8_t>& depth, const memory::BlockGrid& depth_grid,
+                        int width, int height, const PixelFormat& pixel, int depth_bits);
+
+// The grid.unit_bytes bytes of fetch unit (ux, uy, uz) of `volume`: its mini-blocks
+// (FetchGrid::byte_of), voxels beyond the volume (odd sizes) zero. What the host's DMA sends.
+void fetch_unit_bytes(const FetchGrid& grid, const Volume& volume, int ux, int uy, int uz,
+                      std::uint8_t* out);
+
+// Where the load takes fetch unit (ux, uy, uz)'s unit_bytes bytes from.
+using UnitSource = std::function<const std::uint8_t*(int ux, int uy, int uz)>;
+
 class HostDriver {
  public:
   HostDriver(memory::MemorySystem& mem, const FetchGrid& grid, const Volume& volume, int width,
@@ -47,10 +63,15 @@ class HostDriver {
   const memory::BlockLayout& image_layout() const { return *image_; }
   const memory::BlockLayout& depth_layout() const { return *depth_; }
   const PixelFormat& pixel_format() const { return pixel_; }
-  // Writes every fetch unit of the volume into board memory.
-  LoadReport load_volume(bool timed);
-  // The bytes of burst k of fetch unit (ux, uy, uz) (burst_bytes of them).
-  void unit_burst(int ux, int uy, int uz, int k, std::uint8_t* out) const;
+  const FetchGrid& grid() const { return grid_; }
+  // Writes every fetch unit of the volume into board memory (x fastest, then y, z; each unit
+  // as its bursts, the last one zero-padded), the bytes from `units` (default: the scene's
+  // volume).
+  LoadReport load_volume(bool timed, const UnitSource& units = {});
+  // Bytes [offset, offset + n) of a stamp-ordered buffer (the colour or depth layout) from
+  // board memory (untimed, after the frame).
+  std::vector<std::uint8_t> read_stamps(const memory::BlockLayout& l, std::uint64_t offset,
+                                        std::uint64_t n) const;
   // Reads the colour and depth buffers back (after the frame).
   ChipImage read_image(int depth_bits) const;
 

@@ -42,11 +42,17 @@ add_executable(vpsim-mem-bench ${CMAKE_CURRENT_SOURCE_DIR}/membench/mem_bench_ma
 target_link_libraries(vpsim-mem-bench PRIVATE vpsim_membench CLI11::CLI11)
 set_target_properties(vpsim-mem-bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
+# board/: the USB link to a prototype board of the chip (libusb-1.0, Debian libusb-1.0-0-dev).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
+vpsim_folder_library(vpsim_board board)
+target_link_libraries(vpsim_board PUBLIC vpsim_sequencer vpsim_sim PRIVATE PkgConfig::LIBUSB)
+
 # cli/: the vpsim executable.
 file(GLOB CLI_SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 add_executable(vpsim ${CLI_SRCS})
 target_link_libraries(vpsim PRIVATE vpsim_scene vpsim_golden vpsim_image_io vpsim_volume_io
-                      vpsim_sequencer vpsim_functional vpsim_cycle vpsim_membench CLI11::CLI11
+                      vpsim_sequencer vpsim_functional vpsim_cycle vpsim_membench vpsim_board CLI11::CLI11
                       nlohmann_json::nlohmann_json)
 set_target_properties(vpsim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 

@@ -3,12 +3,20 @@
 
 #include <CLI/CLI.hpp>
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
 #include "testbench/cycle/cycle_options.h"
 
 namespace vpsim {
+
+// The USB prototype's ids (testbench/board): --vid, --pid.
+struct BoardArgs {
+  std::uint16_t vid = 0x1209, pid = 0x0001;
+};
+void add_board_options(CLI::App& cmd, BoardArgs& b);
+int run_board_list(const BoardArgs& b);
 
 struct RenderArgs {
   std::string scene;                   // scene file; empty = embedded default scene
@@ -26,6 +34,8 @@ struct RenderArgs {
   // Cycle tier: --stats, --vcd, --vcd-window, --mem-trace, --hw (hw_config and quiet are
   // copied from the fields above when the run starts).
   CycleOptions cycle;
+  std::string board;   // --board usb[:BUS-PORT] (cycle mode)
+  BoardArgs board_ids;
 };
 void add_render_options(CLI::App& cmd, RenderArgs& args, bool scene_required);
 int run_render(const RenderArgs& args);

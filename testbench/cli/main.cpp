@@ -54,6 +54,32 @@ int main(int argc, char** argv) {
   auto* render = app.add_subcommand("render", "Render a scene file");
   add_render_options(*render, render_args, /*scene_required=*/true);
 
+  // vpsim replay STREAM --scene SCENE: the cycle tier's render options, the stream replayed.
+  RenderArgs replay_args;
+  auto* replay = app.add_subcommand(
+      "replay", "Replay a command stream recorded by render --mode cycle --record (docs/command-stream.md)");
+  replay->add_option("stream", replay_args.cycle.replay, "Stream file")->required();
+  replay->add_option("--scene", replay_args.scene,
+                     "The scene the stream was recorded from (builds the chip)")->required();
+  replay->add_option("-o,--output", replay_args.output, "Output EXR (default <scene name>-cycle.exr)");
+  replay->add_option("-c,--hw-config", replay_args.hw_config, "Hardware configuration (YAML)");
+  replay->add_option("-p,--param", replay_args.overrides, "Scene override key.path=value");
+  replay->add_option("-d,--datapath", replay_args.datapath, "Datapath parameter name=value");
+  replay->add_option("--stats", replay_args.cycle.stats_json, "Write the frame's counters as JSON");
+  replay->add_option("--hw", replay_args.cycle.hw_overrides, "Hardware parameter override key=value");
+  replay->add_flag("--no-png", replay_args.no_png, "Do not write the PNG preview");
+  replay->add_flag("-q,--quiet", replay_args.quiet, "Print only the end-of-run line");
+
+  BoardArgs board_args;
+  auto* board = app.add_subcommand("board", "The USB link to an FPGA prototype of the chip");
+  board->require_subcommand(1, 1);
+  auto* board_list = board->add_subcommand("list", "List the prototype boards attached (USB)");
+  add_board_options(*board_list, board_args);
+  // render --board usb[:BUS-PORT]: the frame on a prototype, compared with the functional tier.
+  render->add_option("--board", render_args.board,
+                     "cycle: stream the frame to a prototype board: usb or usb:BUS-PORT");
+  add_board_options(*render, render_args.board_ids);
+
   InfoArgs info_args;
   auto* info = app.add_subcommand(
       "info", "Describe a volume file, a DICOM series folder, or the volume of a scene");
@@ -123,6 +149,11 @@ int main(int argc, char** argv) {
   try {
     if (!max_memory.empty()) set_scene_memory_limit(parse_memory_size(max_memory, "--max-memory"));
     if (*render) return run_render(render_args);
+    if (*replay) {
+      replay_args.mode = "cycle";
+      return run_render(replay_args);
+    }
+    if (*board) return run_board_list(board_args);
     if (*info) {
       info_args.float_bits_given = float_bits->count() > 0;
       return run_info(info_args);

@@ -4,10 +4,12 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 
 #include "sequencer/host/view_setup.h"
 #include "sim/error.h"
 #include "sim/host_time.h"
+#include "testbench/cli/board.h"
 #include "testbench/cli/commands.h"
 #include "testbench/cycle/cycle.h"
 #include "testbench/functional/functional.h"
@@ -156,6 +158,28 @@ int render_functional_mode(const Scene& scene, const RenderArgs& a, const fs::pa
 
 // The chip computes the image from the data in its memories and the host reads it back from
 // board memory; it is bit-identical to --mode functional (cycle_image_identity_test).
+// The frame on a prototype board over USB, compared with the functional tier.
+int render_board_mode(const Scene& scene, const RenderArgs& a, const pipelines::DatapathConfig& cfg,
+                      const sequencer::ChipConfig& hw, const fs::path& exr) {
+  const HostTimer timer;
+  BoardFrame b = run_board_frame(scene, a, cfg, hw);
+  const double secs = timer.wall();
+  FunctionalResult& res = b.board;
+  res.image.metadata["vpsim.digest"] = digest_hex(res.digest);
+  if (!a.cycle.stats_json.empty()) {
+    std::ofstream os(a.cycle.stats_json);
+    os << b.counters_json << "\n";
+    if (!os) fail("CantWrite", "--stats {}: cannot write", a.cycle.stats_json);
+  }
+  write_outputs(res.image, scene, a, res.stats.samples, secs, exr);
+  fmt::print("board {}: digest {}, functional tier {}\n", b.name, digest_hex(res.digest),
+             digest_hex(b.reference.digest));
+  if (res.digest != b.reference.digest)
+    fail("BoardMismatch", "the image read back from {} differs from the functional tier's ({} vs {})",
+         b.name, digest_hex(res.digest), digest_hex(b.reference.digest));
+  return 0;
+}
+
 int render_cycle_mode(const Scene& scene, const RenderArgs& a, const fs::path& exr) {
   const pipelines::DatapathConfig cfg = datapath_config(a);
   if (!a.quiet) fmt::print("datapath: {}\n", cfg.describe());
@@ -163,6 +187,7 @@ int render_cycle_mode(const Scene& scene, const RenderArgs& a, const fs::path& e
   o.hw_config = a.hw_config;
   o.quiet = a.quiet;
   const sequencer::ChipConfig hw = sequencer::ChipConfig::load(o.hw_config, o.hw_overrides);
+  if (!a.board.empty()) return render_board_mode(scene, a, cfg, hw, exr);
   CycleRun r = run_cycle_render(scene, hw, o, cfg);
   FunctionalResult& res = r.result;
   res.image.metadata["vpsim.digest"] = digest_hex(res.digest);
@@ -228,6 +253,8 @@ int render_scene(const Scene& scene, const RenderArgs& a, const fs::path& exr) {
                       : !c.vcd.empty()          ? "--vcd"
                       : !c.vcd_window.empty()   ? "--vcd-window"
                       : !c.mem_trace.empty()    ? "--mem-trace"
+                      : !c.record.empty()       ? "--record"
+                      : !a.board.empty()        ? "--board"
                                                 : nullptr;
     if (opt)
       fail("ModeUnavailable", "{}: this option applies to --mode cycle only (mode is {})", opt,

@@ -10,6 +10,9 @@
 
 #include "sim/error.h"
 #include "sim/host_time.h"
+#include "sequencer/command_processor.h"
+#include "sequencer/host/stream_host.h"
+#include "sequencer/link/link.h"
 #include "sim/vcd.h"
 #include "testbench/golden/golden.h"
 
@@ -41,55 +44,96 @@ void add_cycle_options(CLI::App& cmd, CycleOptions& o) {
                  "cycle: START:END core cycles of the frame to trace (default all)");
   cmd.add_option("--mem-trace", o.mem_trace,
                  "cycle: memory-request trace of the frame (DRAMsim3 text format)");
+  cmd.add_option("--record", o.record,
+                 "cycle: write the frame's command stream to a file (vpsim replay)");
   cmd.add_option("--hw", o.hw_overrides,
                  "cycle: hardware parameter override key=value (repeatable)");
 }
 
+namespace {
+// The chip in this process behind the command stream's link (docs/command-stream.md): the
+// host driver's frame (stream_frame) or a recorded stream (replay) drives it.
+struct InProcessChip {
+  sequencer::CommandProcessor chip;
+  link::DeviceLink device;
+  link::InProcessTransport transport;
+  link::HostLink host;
+  InProcessChip(const Scene& scene, const sequencer::ChipConfig& cfg,
+                const pipelines::DatapathConfig& dp)
+      : chip(scene, cfg, dp),
+        device("the chip's command stream",
+               [this](const link::Frame& f) { return chip.execute(f); }),
+        transport(device),
+        host(transport) {}
+};
+
+}  // namespace
+
 CycleRun run_cycle(const Scene& scene, const sequencer::ChipConfig& cfg, const CycleOptions& o,
                    const pipelines::DatapathConfig& dp) {
+  const std::string& replay = o.replay;
+  if (!replay.empty() && !o.record.empty())
+    fail("BadOption", "--record {}: a replay does not record", o.record);
   CycleRun run;
   const auto t0 = std::chrono::steady_clock::now();
   golden::check_scene(scene);  // the scene checks every tier makes
-  sequencer::Chip chip(scene, cfg, dp);
+  InProcessChip in(scene, cfg, dp);
+  sequencer::CommandProcessor& cp = in.chip;
   if (o.vcd.empty() && !o.vcd_window.empty())
     fail("BadOption", "--vcd-window {}: needs --vcd FILE", o.vcd_window);
   std::unique_ptr<VcdWriter> vcd, mem_vcd;
-  sequencer::VcdOptions vo;
   if (!o.vcd.empty()) {
     vcd = std::make_unique<VcdWriter>(o.vcd);
-    vo.writer = vcd.get();
+    cp.vcd.writer = vcd.get();
     mem_vcd = std::make_unique<VcdWriter>(memory_vcd_path(o.vcd));
-    vo.memory_writer = mem_vcd.get();
-    parse_window(o.vcd_window, vo.start, vo.end);
+    cp.vcd.memory_writer = mem_vcd.get();
+    parse_window(o.vcd_window, cp.vcd.start, cp.vcd.end);
   }
   std::ofstream trace;
   if (!o.mem_trace.empty()) {
     trace.open(o.mem_trace);
     if (!trace) fail("CantWrite", "--mem-trace {}: cannot open for writing", o.mem_trace);
-    chip.set_request_trace(&trace);
+  }
+  std::ofstream record;
+  if (!o.record.empty()) {
+    record.open(o.record, std::ios::binary);
+    if (!record) fail("CantWrite", "--record {}: cannot open for writing", o.record);
+    in.host.record(&record);
   }
   const bool tty = o.progress && !o.quiet && isatty(fileno(stdout));
-  std::function<void(int, int)> progress;
   if (tty)
-    progress = [](int done, int total) {
+    cp.progress = [](int done, int total) {
       fmt::print("\rsection {}/{}", done, total);
       std::fflush(stdout);
     };
-  chip.load();
-  const auto t1 = std::chrono::steady_clock::now();
-  const HostTimer frame;
-  run.report = chip.run(vo, progress);
-  run.cpu_seconds = frame.cpu();
+  cp.before_frame = [&](sequencer::Chip& chip) {
+    if (trace.is_open()) chip.set_request_trace(&trace);
+  };
+  if (replay.empty()) {
+    const sequencer::StreamFrame fr =
+        sequencer::stream_frame(in.host, scene, sequencer::chip_setup(scene, dp), cfg);
+    run.result = result_from_codes(fr.image.codes, scene, dp);
+  } else {
+    link::replay_file(replay, in.host);
+    if (!cp.done()) fail("BadStream", "{}: the stream has no RENDER_START", replay);
+    // The image as the recorded DMA_READs read it, from board memory.
+    run.result = result_from_codes(std::move(cp.chip().image().codes), scene, dp);
+  }
+  if (record.is_open() && !record.flush()) fail("CantWrite", "--record {}: write failed", o.record);
   const auto t2 = std::chrono::steady_clock::now();
+  sequencer::Chip& chip = cp.chip();
+  run.report = cp.report();
+  run.cpu_seconds = cp.frame_cpu_seconds();
   if (tty) fmt::print("\r\033[K");
-  run.setup_seconds = std::chrono::duration<double>(t1 - t0).count();
-  run.seconds = std::chrono::duration<double>(t2 - t1).count();
+  run.seconds = cp.frame_wall_seconds();
+  run.setup_seconds = std::chrono::duration<double>(t2 - t0).count() - run.seconds;
   run.table = chip.table(run.report);
   if (!o.stats_json.empty()) chip.stats().write_json(o.stats_json, chip.frame_stats());
   run.model_errors = chip.model_errors().count;
   run.first_model_error = chip.model_errors().first;
-  // The host reads the image back from board memory.
-  run.result = result_from_codes(std::move(chip.image().codes), scene, dp);
+  run.link_packets = in.host.packets_sent();
+  run.link_bytes = in.host.bytes_sent();
+  run.dma_bytes = cp.dma_bytes_written();
   FunctionalStats& st = run.result.stats;
   st.samples = run.report.samples;
   st.samples_skipped_ert = run.report.skipped_ert;
@@ -104,17 +148,20 @@ CycleRun run_cycle(const Scene& scene, const sequencer::ChipConfig& cfg, const C
   img.metadata["cycles"] = std::to_string(run.report.cycles);
   return run;
 }
-
 CycleRun run_cycle_render(const Scene& scene, const sequencer::ChipConfig& cfg,
                           const CycleOptions& o, const pipelines::DatapathConfig& dp) {
   CycleRun r = run_cycle(scene, cfg, o, dp);
   if (!o.quiet) {
     fmt::print("{}", r.table);
+    fmt::print("  command stream: {} packets, {} bytes from the host ({} bytes of volume DMA){}\n",
+               r.link_packets, r.link_bytes, r.dma_bytes,
+               o.replay.empty() ? "" : ", replayed from " + o.replay);
+    if (!o.record.empty()) fmt::print("wrote {}\n", o.record);
     if (!o.stats_json.empty()) fmt::print("wrote {}\n", o.stats_json);
     if (!o.vcd.empty()) fmt::print("wrote {} and {}\n", o.vcd, memory_vcd_path(o.vcd));
     if (!o.mem_trace.empty()) fmt::print("wrote {}\n", o.mem_trace);
     fmt::print(
-        "host: setup and volume load {:.3f} s, frame {:.3f} s ({:.3f} s CPU, {:.3g} samples "
+        "host: setup, volume load and read-back {:.3f} s, frame {:.3f} s ({:.3f} s CPU, {:.3g} samples "
         "per CPU second)\n",
         r.setup_seconds, r.seconds, r.cpu_seconds,
         r.cpu_seconds > 0 ? double(r.report.samples) / r.cpu_seconds : 0.0);

@@ -23,12 +23,16 @@ struct CycleRun {
   FunctionalResult result;   // the image read back from board memory, its codes and digest
   double seconds = 0.0;      // host wall seconds of the frame (load and setup excluded)
   double cpu_seconds = 0.0;  // host CPU seconds of the frame
-  double setup_seconds = 0.0;
+  double setup_seconds = 0.0;  // host wall seconds of everything else (setup, load, read-back)
   std::uint64_t model_errors = 0;  // faults.keep_going runs: errors counted
   std::string first_model_error;
+  std::uint64_t link_packets = 0, link_bytes = 0;  // the command stream the host sent
+  std::uint64_t dma_bytes = 0;                     // of which volume DMA payload
 };
 
-// Runs the frame on the hardware configuration `cfg` and reads the image back.
+// Runs the frame on the hardware configuration `cfg` through the command stream
+// (docs/command-stream.md): the host driver's frame, or with o.replay the recorded stream of
+// that file, on a chip built for `scene` and `cfg`; reads the image back.
 CycleRun run_cycle(const Scene& scene, const sequencer::ChipConfig& cfg, const CycleOptions& o,
                    const pipelines::DatapathConfig& dp = {});
 

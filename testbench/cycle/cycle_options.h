@@ -16,6 +16,8 @@ struct CycleOptions {
   std::string vcd;                        // --vcd
   std::string vcd_window;                 // --vcd-window START:END (core cycles)
   std::string mem_trace;                  // --mem-trace (DRAMsim3 request trace of the frame)
+  std::string record;                     // --record (the frame's command stream)
+  std::string replay;                     // vpsim replay STREAM: run this recorded stream
   bool quiet = false;
   bool progress = true;  // progress by section, only when stdout is a terminal
 };

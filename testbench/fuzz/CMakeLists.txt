@@ -5,7 +5,7 @@
 #                        (regressions/<name>/) through the harness; a ctest test per harness.
 #   -DVPSIM_FUZZ=ON (clang, scripts/fuzz.sh): fuzz_<name> are libFuzzer binaries; the `fuzz`
 #                        target runs each for VPSIM_FUZZ_SECONDS with a fixed seed.
-set(VPSIM_FUZZ_HARNESSES nrrd nifti dicom vti vtk slc tiff npy raw scene)
+set(VPSIM_FUZZ_HARNESSES nrrd nifti dicom vti vtk slc tiff npy raw scene stream)
 set(VPSIM_FUZZ_SECONDS 30 CACHE STRING "Seconds the fuzz target runs each harness")
 set(FUZZ_DIR ${CMAKE_CURRENT_SOURCE_DIR})
 set(FUZZ_SEEDS ${CMAKE_BINARY_DIR}/fuzz-seeds)
@@ -23,9 +23,25 @@ add_custom_command(
   COMMENT "Writing the fuzz seed corpora")
 add_custom_target(fuzz_seeds ALL DEPENDS ${FUZZ_SEEDS}/.stamp)
 
+# The stream harness's seeds need the chip: their own generator and folder.
+add_executable(vpsim-fuzz-stream-seeds ${FUZZ_DIR}/stream_seeds.cpp)
+target_link_libraries(vpsim-fuzz-stream-seeds PRIVATE vpsim_scene vpsim_sequencer)
+set(FUZZ_STREAM_SEEDS ${CMAKE_BINARY_DIR}/fuzz-seeds-stream)
+add_custom_command(
+  OUTPUT ${FUZZ_STREAM_SEEDS}/.stamp
+  COMMAND ${CMAKE_COMMAND} -E rm -rf ${FUZZ_STREAM_SEEDS}
+  COMMAND vpsim-fuzz-stream-seeds ${FUZZ_STREAM_SEEDS}/stream
+  COMMAND ${CMAKE_COMMAND} -E touch ${FUZZ_STREAM_SEEDS}/.stamp
+  DEPENDS vpsim-fuzz-stream-seeds
+  COMMENT "Writing the stream harness's seed corpus")
+add_custom_target(fuzz_stream_seeds ALL DEPENDS ${FUZZ_STREAM_SEEDS}/.stamp)
+
 set(FUZZ_RUNS)
 foreach(h ${VPSIM_FUZZ_HARNESSES})
   set(inputs ${FUZZ_SEEDS}/${h})
+  if(h STREQUAL "stream")
+    set(inputs ${FUZZ_STREAM_SEEDS}/${h})
+  endif()
   if(EXISTS ${FUZZ_DIR}/regressions/${h})
     list(APPEND inputs ${FUZZ_DIR}/regressions/${h})
   endif()
@@ -45,11 +61,22 @@ foreach(h ${VPSIM_FUZZ_HARNESSES})
     target_link_libraries(fuzz_replay_${h} PRIVATE vpsim_scene vpsim_volume_io)
     add_dependencies(fuzz_replay_${h} fuzz_seeds)
     add_test(NAME fuzz_replay_${h} COMMAND fuzz_replay_${h} ${inputs})
-    set_tests_properties(fuzz_replay_${h} PROPERTIES LABELS input)
-    add_dependencies(input_layer_tests fuzz_replay_${h})
+    # The stream harness drives the chip (sequencer, memory, pipelines): not the input layer
+    # the sanitizer step of CI builds alone.
+    if(NOT h STREQUAL "stream")
+      set_tests_properties(fuzz_replay_${h} PROPERTIES LABELS input)
+      add_dependencies(input_layer_tests fuzz_replay_${h})
+    endif()
   endif()
 endforeach()
+# The stream harness drives the chip, and its seeds come from their own generator.
 if(VPSIM_FUZZ)
-  add_custom_target(fuzz ${FUZZ_RUNS} DEPENDS fuzz_seeds USES_TERMINAL
+  target_link_libraries(fuzz_stream PRIVATE vpsim_sequencer)
+else()
+  target_link_libraries(fuzz_replay_stream PRIVATE vpsim_sequencer)
+  add_dependencies(fuzz_replay_stream fuzz_stream_seeds)
+endif()
+if(VPSIM_FUZZ)
+  add_custom_target(fuzz ${FUZZ_RUNS} DEPENDS fuzz_seeds fuzz_stream_seeds USES_TERMINAL
                     COMMENT "Fuzzing each harness for ${VPSIM_FUZZ_SECONDS} s")
 endif()

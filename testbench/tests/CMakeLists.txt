@@ -18,6 +18,9 @@ foreach(src ${TEST_SRCS})
   if(name STREQUAL "memory_bench_figures_test")  # measures with mem-bench's own code
     target_link_libraries(${name} PRIVATE vpsim_membench)
   endif()
+  if(name STREQUAL "command_stream_test")  # the USB transport's enumeration and errors
+    target_link_libraries(${name} PRIVATE vpsim_board)
+  endif()
   if(name STREQUAL "volume_io_robust_test")  # writes compressed DICOM files with GDCM
     target_link_libraries(${name} PRIVATE gdcmMSFF gdcmDSED gdcmCommon)
   endif()

@@ -1,0 +1,92 @@
+#include "sequencer/host/stream_host.h"
+
+#include <algorithm>
+
+#include "memory/layout/block_layout.h"
+#include "sequencer/command_processor.h"
+#include "sim/error.h"
+
+namespace vpsim::sequencer {
+
+namespace {
+std::uint64_t status(link::HostLink& l) {
+  const std::vector<std::uint8_t> d = l.call(link::Opcode::StatusRead);
+  if (d.size() != 8) fail("BadResponse", "STATUS_READ returned {} bytes, not 8", d.size());
+  std::uint64_t v = 0;
+  for (int i = 0; i < 8; ++i) v |= std::uint64_t(d[std::size_t(i)]) << (8 * i);
+  return v;
+}
+
+std::vector<std::uint8_t> read_buffer(link::HostLink& l, DmaSpace space, std::uint64_t bytes) {
+  std::vector<std::uint8_t> out;
+  out.reserve(bytes);
+  for (std::uint64_t a = 0; a < bytes; a += kDmaChunk) {
+    const std::uint32_t n = static_cast<std::uint32_t>(std::min<std::uint64_t>(kDmaChunk, bytes - a));
+    link::PayloadWriter w;
+    w.u32(static_cast<std::uint32_t>(space)).u64(a).u32(n);
+    const std::vector<std::uint8_t> d = l.call(link::Opcode::DmaRead, std::move(w.data()));
+    if (d.size() != n) fail("BadResponse", "DMA_READ of {} bytes at {} returned {}", n, a, d.size());
+    out.insert(out.end(), d.begin(), d.end());
+  }
+  return out;
+}
+}  // namespace
+
+StreamFrame stream_frame(link::HostLink& l, const Scene& scene, const DatapathSetup& setup,
+                         const ChipConfig& cfg) {
+  StreamFrame fr;
+  // Registers, in one packet.
+  link::PayloadWriter regs;
+  for (const auto& [a, v] : registers_of(setup)) regs.u32(a).u64(v);
+  l.post(link::Opcode::WriteReg, std::move(regs.data()));
+
+  // The volume as fetch units, x fastest, in packets of whole units.
+  const Volume& vol = *scene.volume;
+  const FetchGrid g =
+      make_fetch_grid(vol.dims, vol.word_bits, static_cast<int>(cfg.memory.geometry().burst_bytes()));
+  const std::size_t ub = static_cast<std::size_t>(g.unit_bytes);
+  const std::size_t per = std::max<std::size_t>(1, kDmaChunk / ub);
+  std::vector<std::uint8_t> unit(ub);
+  link::PayloadWriter w;
+  std::uint64_t offset = 0, in_packet = 0;
+  auto flush = [&] {
+    if (!in_packet) return;
+    fr.volume_bytes += w.data().size() - 12;
+    l.post(link::Opcode::DmaWrite, std::move(w.data()));
+    w = link::PayloadWriter();
+    offset += in_packet * ub;
+    in_packet = 0;
+  };
+  for (int z = 0; z < g.units[2]; ++z)
+    for (int y = 0; y < g.units[1]; ++y)
+      for (int x = 0; x < g.units[0]; ++x) {
+        if (!in_packet) w.u32(static_cast<std::uint32_t>(DmaSpace::Volume)).u64(offset);
+        fetch_unit_bytes(g, vol, x, y, z, unit.data());
+        w.bytes(unit.data(), ub);
+        if (++in_packet == per) flush();
+      }
+  flush();
+  if (!(status(l) & kStatusVolume))
+    fail("BadResponse", "the chip's STATUS does not show the volume loaded after its DMA");
+
+  l.post(link::Opcode::RenderStart, {});
+  if (!(status(l) & kStatusDone)) fail("BadResponse", "the chip's STATUS does not show the frame done");
+
+  // Read-back: colour and depth stamps, unpacked into pixels.
+  const PixelFormat pixel = PixelFormat::of(setup.cfg, scene.blend.mode == BlendMode::SumAndCount);
+  const int width = setup.view.last_column, height = setup.view.last_row;
+  const memory::BlockGrid cg = memory::image_grid(width, height, 8 * pixel.bytes);
+  const memory::BlockGrid dg = memory::image_grid(width, height, 32);
+  const auto bytes = [](const memory::BlockGrid& b) {
+    return std::uint64_t(b.nx) * std::uint64_t(b.ny) * std::uint64_t(b.block_bytes);
+  };
+  const std::vector<std::uint8_t> colour = read_buffer(l, DmaSpace::Colour, bytes(cg));
+  const std::vector<std::uint8_t> depth = read_buffer(l, DmaSpace::Depth, bytes(dg));
+  fr.image = unpack_stamps(colour, cg, depth, dg, width, height, pixel, setup.cfg.depth_bits);
+  const std::vector<std::uint8_t> j = l.call(link::Opcode::CounterRead);
+  fr.counters_json.assign(j.begin(), j.end());
+  l.call(link::Opcode::End);
+  return fr;
+}
+
+}  // namespace vpsim::sequencer
