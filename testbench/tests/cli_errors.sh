@@ -144,5 +144,22 @@ h += ' ' * (63 - 10 - len(h)) + '\\n'
 open('obj.npy', 'wb').write(b'\\x93NUMPY\\x01\\x00' + bytes([len(h), 0]) + h.encode() + bytes(8))"
 expect "info on an object array" UnsupportedType "obj.npy: .npy dtype '\\|O' \\(object arrays" "$VPSIM" info obj.npy
 
+# The command stream and the USB link (docs/command-stream.md). No board on the test machine:
+# the USB commands are checked up to enumeration.
+echo "(no USB prototype board is expected on this machine: the USB commands must say so)"
+expect "board list with no board" NoBoard "no USB device with VID:PID 1209:0001 found" "$VPSIM" board list
+expect "render on a board that is not there" NoBoard "no USB device with VID:PID abcd:0002 found" \
+  "$VPSIM" render s.yaml --mode cycle -q --board usb:1-1 --vid 0xabcd --pid 2
+expect "a board spec that is not usb" BadOption "--board pci: expected usb or usb:BUS-PORT" \
+  "$VPSIM" render s.yaml --mode cycle -q --board pci
+expect "a USB id that is not hex" BadOption "--vid 12345: a USB id is 4 hexadecimal digits" "$VPSIM" board list --vid 12345
+expect "--record outside the cycle mode" ModeUnavailable "--record: this option applies to --mode cycle" \
+  "$VPSIM" render s.yaml --mode functional -q --record x.vpcs
+printf 'VPCS' > short.vpcs
+expect "replay of a truncated stream" Truncated "short.vpcs: the stream ends 4 bytes into a packet" \
+  "$VPSIM" replay short.vpcs --scene s.yaml -q
+expect "replay of a missing stream" NotFound "cannot open the stream file nothere.vpcs" \
+  "$VPSIM" replay nothere.vpcs --scene s.yaml -q
+
 echo "$passes passed, $fails failed"
 [ "$fails" -eq 0 ]
