@@ -40,8 +40,8 @@ const std::vector<RegisterInfo> kMap = {
 
 // The DatapathSetup field of each writable register (same order as kMap from index 2).
 std::vector<std::int64_t*> fields(DatapathSetup& s) {
-  return {&s.ox,  &s.oy,  &s.oz,  &s.dxx, &s.dxy, &s.dxz, &s.dyx,  &s.dyy, &s.dyz,
-          &s.dzz, &s.d0,  &s.dDx, &s.dDy, &s.dDz, &s.far_code};
+  return {&s.ox,  &s.oy,  &s.oz, &s.dxx, &s.dxy, &s.dxz, &s.dyx,     &s.dyy,
+          &s.dyz, &s.dzz, &s.d0, &s.dDx, &s.dDy, &s.dDz, &s.far_code};
 }
 constexpr std::size_t kFirstField = 2;
 constexpr std::size_t kBorder = 17, kCrop = 18, kCropLo = 19;
@@ -53,7 +53,9 @@ std::size_t index_of(std::uint32_t address) {
 }
 }  // namespace
 
-const std::vector<RegisterInfo>& register_map() { return kMap; }
+const std::vector<RegisterInfo>& register_map() {
+  return kMap;
+}
 
 const RegisterInfo* find_register(std::uint32_t address) {
   const std::size_t i = index_of(address);
@@ -101,8 +103,10 @@ void CommandProcessor::write_register(std::uint32_t address, std::uint64_t value
     fail("BadRegister", "WRITE_REG to address 0x{:03x}: no register there (docs/command-stream.md)",
          address);
   const RegisterInfo& r = kMap[i];
-  if (!r.writable) fail("BadRegister", "WRITE_REG to {} (0x{:03x}): the register is read-only", r.name, address);
-  if (chip_) fail("BadSequence", "WRITE_REG to {} after RENDER_START: one frame per stream", r.name);
+  if (!r.writable)
+    fail("BadRegister", "WRITE_REG to {} (0x{:03x}): the register is read-only", r.name, address);
+  if (chip_)
+    fail("BadSequence", "WRITE_REG to {} after RENDER_START: one frame per stream", r.name);
   if (r.width < 64 && (value >> r.width) != 0)
     fail("RegisterRange", "WRITE_REG {} (0x{:03x}) = 0x{:x}: the register has {} bits", r.name,
          address, value, r.width);
@@ -115,17 +119,18 @@ void CommandProcessor::dma_write(link::PayloadReader& p) {
   const std::size_t n = p.left();
   const std::uint8_t* data = p.bytes(n, "DMA data");
   if (space != static_cast<std::uint32_t>(DmaSpace::Volume))
-    fail("BadDmaSpace", "DMA_WRITE to space {}: only the volume (space {}) is written by DMA", space,
-         static_cast<std::uint32_t>(DmaSpace::Volume));
+    fail("BadDmaSpace", "DMA_WRITE to space {}: only the volume (space {}) is written by DMA",
+         space, static_cast<std::uint32_t>(DmaSpace::Volume));
   if (chip_) fail("BadSequence", "DMA_WRITE of the volume after RENDER_START");
   const std::uint64_t ub = std::uint64_t(grid_.unit_bytes);
   if (addr % ub || n % ub)
-    fail("BadDmaAddress", "DMA_WRITE of {} bytes at volume offset {}: whole fetch units of {} bytes",
-         n, addr, ub);
-  if (addr > volume_.size() || n > volume_.size() - addr)
     fail("BadDmaAddress",
-         "DMA_WRITE of {} bytes at volume offset {}: the volume's {}x{}x{} fetch units are {} bytes",
-         n, addr, grid_.units[0], grid_.units[1], grid_.units[2], volume_.size());
+         "DMA_WRITE of {} bytes at volume offset {}: whole fetch units of {} bytes", n, addr, ub);
+  if (addr > volume_.size() || n > volume_.size() - addr)
+    fail(
+        "BadDmaAddress",
+        "DMA_WRITE of {} bytes at volume offset {}: the volume's {}x{}x{} fetch units are {} bytes",
+        n, addr, grid_.units[0], grid_.units[1], grid_.units[2], volume_.size());
   std::copy_n(data, n, volume_.begin() + static_cast<std::ptrdiff_t>(addr));
   for (std::uint64_t u = addr / ub; u < (addr + n) / ub; ++u)
     if (!unit_written_[u]) {
@@ -143,7 +148,8 @@ void CommandProcessor::start() {
          units_written_, unit_written_.size());
   DatapathSetup s = setup_;
   const std::vector<std::int64_t*> f = fields(s);
-  for (std::size_t i = 0; i < f.size(); ++i) *f[i] = static_cast<std::int64_t>(regs_[kFirstField + i]);
+  for (std::size_t i = 0; i < f.size(); ++i)
+    *f[i] = static_cast<std::int64_t>(regs_[kFirstField + i]);
   s.border_edge = regs_[kBorder] != 0;
   s.crop = regs_[kCrop] != 0;
   for (int k = 0; k < 3; ++k) {
@@ -178,7 +184,9 @@ std::vector<std::uint8_t> CommandProcessor::dma_read(link::PayloadReader& p) {
   const memory::BlockLayout* l = nullptr;
   if (space == static_cast<std::uint32_t>(DmaSpace::Colour)) l = &b.image_layout();
   if (space == static_cast<std::uint32_t>(DmaSpace::Depth)) l = &b.depth_layout();
-  if (!l) fail("BadDmaSpace", "DMA_READ from space {}: the colour (2) and depth (3) buffers are read", space);
+  if (!l)
+    fail("BadDmaSpace", "DMA_READ from space {}: the colour (2) and depth (3) buffers are read",
+         space);
   // Stamp-ordered space: stamp (sx, sy) at (sy * nx + sx) * block_bytes.
   const memory::BlockGrid& g = l->grid();
   const std::uint64_t total =
@@ -195,24 +203,34 @@ std::vector<std::uint8_t> CommandProcessor::execute(const link::Frame& f) {
   switch (static_cast<link::Opcode>(f.opcode)) {
     case link::Opcode::WriteReg:
       if (p.left() == 0 || p.left() % 12)
-        fail("Truncated", "WRITE_REG packet {}: {} payload bytes are not (u32 address, u64 value) pairs",
+        fail("Truncated",
+             "WRITE_REG packet {}: {} payload bytes are not (u32 address, u64 value) pairs",
              f.sequence, p.left());
       while (p.left()) {
         const std::uint32_t a = p.u32("register address");
         write_register(a, p.u64("register value"));
       }
       break;
-    case link::Opcode::DmaWrite: dma_write(p); break;
-    case link::Opcode::RenderStart: start(); break;
-    case link::Opcode::StatusRead: w.u64(status_); break;
-    case link::Opcode::DmaRead: return dma_read(p);
+    case link::Opcode::DmaWrite:
+      dma_write(p);
+      break;
+    case link::Opcode::RenderStart:
+      start();
+      break;
+    case link::Opcode::StatusRead:
+      w.u64(status_);
+      break;
+    case link::Opcode::DmaRead:
+      return dma_read(p);
     case link::Opcode::CounterRead: {
       const std::string j = chip().stats().to_json_string(chip().frame_stats(), -1);
       w.bytes(reinterpret_cast<const std::uint8_t*>(j.data()), j.size());
       break;
     }
-    case link::Opcode::End: break;
-    default: fail("UnknownOpcode", "opcode 0x{:04x}", f.opcode);
+    case link::Opcode::End:
+      break;
+    default:
+      fail("UnknownOpcode", "opcode 0x{:04x}", f.opcode);
   }
   if (p.left() && f.opcode != static_cast<std::uint16_t>(link::Opcode::DmaWrite))
     fail("BadLength", "{} packet {}: {} unexpected payload bytes", link::opcode_name(f.opcode),

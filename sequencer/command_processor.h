@@ -36,7 +36,7 @@ enum class DmaSpace : std::uint32_t { Volume = 1, Colour = 2, Depth = 3 };
 struct RegisterInfo {
   std::uint32_t address;
   const char* name;
-  int width;     // bits
+  int width;  // bits
   bool is_signed;
   const char* format;  // fixed-point format, as docs/command-stream.md writes it
   bool writable;

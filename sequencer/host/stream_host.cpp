@@ -21,11 +21,13 @@ std::vector<std::uint8_t> read_buffer(link::HostLink& l, DmaSpace space, std::ui
   std::vector<std::uint8_t> out;
   out.reserve(bytes);
   for (std::uint64_t a = 0; a < bytes; a += kDmaChunk) {
-    const std::uint32_t n = static_cast<std::uint32_t>(std::min<std::uint64_t>(kDmaChunk, bytes - a));
+    const std::uint32_t n =
+        static_cast<std::uint32_t>(std::min<std::uint64_t>(kDmaChunk, bytes - a));
     link::PayloadWriter w;
     w.u32(static_cast<std::uint32_t>(space)).u64(a).u32(n);
     const std::vector<std::uint8_t> d = l.call(link::Opcode::DmaRead, std::move(w.data()));
-    if (d.size() != n) fail("BadResponse", "DMA_READ of {} bytes at {} returned {}", n, a, d.size());
+    if (d.size() != n)
+      fail("BadResponse", "DMA_READ of {} bytes at {} returned {}", n, a, d.size());
     out.insert(out.end(), d.begin(), d.end());
   }
   return out;
@@ -42,8 +44,8 @@ StreamFrame stream_frame(link::HostLink& l, const Scene& scene, const DatapathSe
 
   // The volume as fetch units, x fastest, in packets of whole units.
   const Volume& vol = *scene.volume;
-  const FetchGrid g =
-      make_fetch_grid(vol.dims, vol.word_bits, static_cast<int>(cfg.memory.geometry().burst_bytes()));
+  const FetchGrid g = make_fetch_grid(vol.dims, vol.word_bits,
+                                      static_cast<int>(cfg.memory.geometry().burst_bytes()));
   const std::size_t ub = static_cast<std::size_t>(g.unit_bytes);
   const std::size_t per = std::max<std::size_t>(1, kDmaChunk / ub);
   std::vector<std::uint8_t> unit(ub);
@@ -70,7 +72,8 @@ StreamFrame stream_frame(link::HostLink& l, const Scene& scene, const DatapathSe
     fail("BadResponse", "the chip's STATUS does not show the volume loaded after its DMA");
 
   l.post(link::Opcode::RenderStart, {});
-  if (!(status(l) & kStatusDone)) fail("BadResponse", "the chip's STATUS does not show the frame done");
+  if (!(status(l) & kStatusDone))
+    fail("BadResponse", "the chip's STATUS does not show the frame done");
 
   // Read-back: colour and depth stamps, unpacked into pixels.
   const PixelFormat pixel = PixelFormat::of(setup.cfg, scene.blend.mode == BlendMode::SumAndCount);

@@ -16,8 +16,8 @@
 namespace vpsim::sequencer {
 
 struct StreamFrame {
-  ChipImage image;            // read back by DMA_READ
-  std::string counters_json;  // COUNTER_READ: the frame's counters
+  ChipImage image;                 // read back by DMA_READ
+  std::string counters_json;       // COUNTER_READ: the frame's counters
   std::uint64_t volume_bytes = 0;  // DMA_WRITE payload of the volume
 };
 

@@ -25,18 +25,28 @@ std::uint32_t crc_of(const std::uint8_t* header, const std::uint8_t* payload, st
 
 const char* opcode_name(std::uint16_t op) {
   switch (op & ~kResponseBit) {
-    case 0x01: return "WRITE_REG";
-    case 0x02: return "DMA_WRITE";
-    case 0x03: return "RENDER_START";
-    case 0x04: return "STATUS_READ";
-    case 0x05: return "DMA_READ";
-    case 0x06: return "COUNTER_READ";
-    case 0x07: return "END";
-    default: return "unknown";
+    case 0x01:
+      return "WRITE_REG";
+    case 0x02:
+      return "DMA_WRITE";
+    case 0x03:
+      return "RENDER_START";
+    case 0x04:
+      return "STATUS_READ";
+    case 0x05:
+      return "DMA_READ";
+    case 0x06:
+      return "COUNTER_READ";
+    case 0x07:
+      return "END";
+    default:
+      return "unknown";
   }
 }
 
-bool known_opcode(std::uint16_t op) { return op >= 0x01 && op <= 0x07; }
+bool known_opcode(std::uint16_t op) {
+  return op >= 0x01 && op <= 0x07;
+}
 
 std::vector<std::uint8_t> encode(const Frame& f) {
   if (f.payload.size() > kMaxPayload)
@@ -81,7 +91,8 @@ bool FrameReader::next(Frame& out) {
   const std::uint32_t crc = static_cast<std::uint32_t>(le(h + 16, 4));
   const std::uint32_t want = crc_of(h, h + kHeaderBytes, length);
   if (crc != want)
-    fail("BadCrc", "{}: byte {}: packet {} ({}, {} bytes) has CRC32 0x{:08x}, its bytes give 0x{:08x}",
+    fail("BadCrc",
+         "{}: byte {}: packet {} ({}, {} bytes) has CRC32 0x{:08x}, its bytes give 0x{:08x}",
          source_, consumed_, seq, opcode_name(opcode), length, crc, want);
   out.opcode = opcode;
   out.sequence = seq;

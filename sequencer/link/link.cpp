@@ -27,7 +27,8 @@ std::vector<std::uint8_t> DeviceLink::respond(const Frame& f) {
     const std::string msg = e.what();
     w.u32(kFailed).u16(static_cast<std::uint16_t>(code.size()));
     w.bytes(reinterpret_cast<const std::uint8_t*>(code.data()), code.size());
-    w.bytes(reinterpret_cast<const std::uint8_t*>(msg.data()), std::min<std::size_t>(msg.size(), 4096));
+    w.bytes(reinterpret_cast<const std::uint8_t*>(msg.data()),
+            std::min<std::size_t>(msg.size(), kMaxPayload - 6 - code.size()));
   }
   r.payload = std::move(w.data());
   ++packets_;
@@ -116,8 +117,7 @@ std::vector<std::uint8_t> HostLink::wait_one() {
   PayloadReader p(r);
   const std::uint32_t status = p.u32("status");
   // An error is reported whichever packet it answers (a packet lost before it: DroppedPacket).
-  if (status == kOk &&
-      (r.opcode != (want.opcode | kResponseBit) || r.sequence != want.sequence))
+  if (status == kOk && (r.opcode != (want.opcode | kResponseBit) || r.sequence != want.sequence))
     fail("BadResponse", "{}: response {} ({}) does not answer the oldest packet {} ({})", t_.name(),
          r.sequence, opcode_name(r.opcode), want.sequence, opcode_name(want.opcode));
   in_flight_.pop_front();

@@ -66,8 +66,8 @@ class UsbTransport final : public link::Transport {
     while (done < bytes.size()) {
       int n = 0;
       const int len = static_cast<int>(std::min<std::size_t>(bytes.size() - done, 1 << 20));
-      const int rc = libusb_bulk_transfer(h_, kEndpointOut, const_cast<std::uint8_t*>(bytes.data() + done),
-                                          len, &n, kTimeoutMs);
+      const int rc = libusb_bulk_transfer(
+          h_, kEndpointOut, const_cast<std::uint8_t*>(bytes.data() + done), len, &n, kTimeoutMs);
       if (rc < 0) usb_fail(("bulk OUT to " + name()).c_str(), rc);
       done += static_cast<std::size_t>(n);
     }
@@ -75,8 +75,9 @@ class UsbTransport final : public link::Transport {
   std::size_t receive(std::uint8_t* buf, std::size_t max) override {
     if (max == 0) return 0;
     int n = 0;
-    const int rc = libusb_bulk_transfer(h_, kEndpointIn, buf, static_cast<int>(std::min<std::size_t>(max, 1 << 16)),
-                                        &n, kTimeoutMs);
+    const int rc =
+        libusb_bulk_transfer(h_, kEndpointIn, buf,
+                             static_cast<int>(std::min<std::size_t>(max, 1 << 16)), &n, kTimeoutMs);
     if (rc == LIBUSB_ERROR_TIMEOUT) return static_cast<std::size_t>(n);
     if (rc < 0) usb_fail(("bulk IN from " + name()).c_str(), rc);
     return static_cast<std::size_t>(n);
@@ -92,7 +93,9 @@ class UsbTransport final : public link::Transport {
 
 }  // namespace
 
-std::string vid_pid(std::uint16_t vid, std::uint16_t pid) { return fmt::format("{:04x}:{:04x}", vid, pid); }
+std::string vid_pid(std::uint16_t vid, std::uint16_t pid) {
+  return fmt::format("{:04x}:{:04x}", vid, pid);
+}
 
 Enumeration list_boards(std::uint16_t vid, std::uint16_t pid) {
   Context c;
@@ -121,14 +124,17 @@ std::unique_ptr<link::Transport> open_board(const std::string& spec, std::uint16
       if (want.empty() || where.back() == want) found.push_back(c->list[i]);
     }
   if (where.empty())
-    fail("NoBoard", "no USB device with VID:PID {} found ({} USB devices seen; set the "
-         "prototype's ids with --vid/--pid)", vid_pid(vid, pid), c->n);
+    fail("NoBoard",
+         "no USB device with VID:PID {} found ({} USB devices seen; set the "
+         "prototype's ids with --vid/--pid)",
+         vid_pid(vid, pid), c->n);
   if (found.empty())
     fail("NoBoard", "no USB device with VID:PID {} at {} (boards at: {})", vid_pid(vid, pid), want,
          fmt::join(where, ", "));
   if (found.size() > 1)
-    fail("AmbiguousBoard", "{} USB devices with VID:PID {} ({}): choose one with --board usb:BUS-PORT",
-         found.size(), vid_pid(vid, pid), fmt::join(where, ", "));
+    fail("AmbiguousBoard",
+         "{} USB devices with VID:PID {} ({}): choose one with --board usb:BUS-PORT", found.size(),
+         vid_pid(vid, pid), fmt::join(where, ", "));
   libusb_device_handle* h = nullptr;
   const std::string loc = location_of(found[0]);
   int rc = libusb_open(found[0], &h);

@@ -34,8 +34,10 @@ void add_board_options(CLI::App& cmd, BoardArgs& b) {
 int run_board_list(const BoardArgs& b) {
   const board::Enumeration e = board::list_boards(b.vid, b.pid);
   if (e.boards.empty())
-    fail("NoBoard", "no USB device with VID:PID {} found ({} USB devices seen; set the "
-         "prototype's ids with --vid/--pid)", board::vid_pid(b.vid, b.pid), e.devices_seen);
+    fail("NoBoard",
+         "no USB device with VID:PID {} found ({} USB devices seen; set the "
+         "prototype's ids with --vid/--pid)",
+         board::vid_pid(b.vid, b.pid), e.devices_seen);
   for (const board::UsbBoard& u : e.boards)
     fmt::print("usb:{}  {}\n", u.location, board::vid_pid(u.vid, u.pid));
   return 0;

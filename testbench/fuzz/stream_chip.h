@@ -10,8 +10,7 @@
 namespace vpsim::fuzz {
 
 inline const Scene& stream_scene() {
-  static const Scene s =
-      default_scene({"volume.phantom.size=[6,5,4]", "camera.image=[6,6]"});
+  static const Scene s = default_scene({"volume.phantom.size=[6,5,4]", "camera.image=[6,6]"});
   return s;
 }
 

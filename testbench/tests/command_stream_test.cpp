@@ -203,8 +203,8 @@ TEST(CommandStream, RegistersReachTheChip) {
 
 TEST(CommandStream, ReplayIsBitIdenticalOnRegressionScenes) {
   TempDir t("cmdstream");
-  for (const std::string name : {"phantom16_minip_crop", "phantom_multifield_modulation",
-                                 "neghip_shaded"}) {
+  for (const std::string name :
+       {"phantom16_minip_crop", "phantom_multifield_modulation", "neghip_shaded"}) {
     SCOPED_TRACE(name);
     const std::filesystem::path dir = test::bittrue_dir() / name;
     const std::string yaml = (dir / "scene.yaml").string();
@@ -314,9 +314,10 @@ TEST(CommandStream, NoBoardIsANamedErrorOnThisMachine) {
   if (!e.boards.empty())
     GTEST_SKIP() << "a board with the default VID:PID is attached at usb:" << e.boards[0].location
                  << ": the no-board path cannot be exercised";
-  std::printf("no USB board with VID:PID %s present (%zu USB devices seen): checking the "
-              "NoBoard errors, not a board\n",
-              board::vid_pid(board::kDefaultVid, board::kDefaultPid).c_str(), e.devices_seen);
+  std::printf(
+      "no USB board with VID:PID %s present (%zu USB devices seen): checking the "
+      "NoBoard errors, not a board\n",
+      board::vid_pid(board::kDefaultVid, board::kDefaultPid).c_str(), e.devices_seen);
   expect_error("NoBoard", {"1209:0001", "USB devices seen"},
                [] { board::open_board("usb", board::kDefaultVid, board::kDefaultPid); });
   expect_error("NoBoard", {"1209:0001"},
