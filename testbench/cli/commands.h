@@ -34,7 +34,7 @@ struct RenderArgs {
   // Cycle tier: --stats, --vcd, --vcd-window, --mem-trace, --hw (hw_config and quiet are
   // copied from the fields above when the run starts).
   CycleOptions cycle;
-  std::string board;   // --board usb[:BUS-PORT] (cycle mode)
+  std::string board;  // --board usb[:BUS-PORT] (cycle mode)
   BoardArgs board_ids;
 };
 void add_render_options(CLI::App& cmd, RenderArgs& args, bool scene_required);

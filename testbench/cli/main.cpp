@@ -57,16 +57,21 @@ int main(int argc, char** argv) {
   // vpsim replay STREAM --scene SCENE: the cycle tier's render options, the stream replayed.
   RenderArgs replay_args;
   auto* replay = app.add_subcommand(
-      "replay", "Replay a command stream recorded by render --mode cycle --record (docs/command-stream.md)");
+      "replay",
+      "Replay a command stream recorded by render --mode cycle --record (docs/command-stream.md)");
   replay->add_option("stream", replay_args.cycle.replay, "Stream file")->required();
-  replay->add_option("--scene", replay_args.scene,
-                     "The scene the stream was recorded from (builds the chip)")->required();
-  replay->add_option("-o,--output", replay_args.output, "Output EXR (default <scene name>-cycle.exr)");
+  replay
+      ->add_option("--scene", replay_args.scene,
+                   "The scene the stream was recorded from (builds the chip)")
+      ->required();
+  replay->add_option("-o,--output", replay_args.output,
+                     "Output EXR (default <scene name>-cycle.exr)");
   replay->add_option("-c,--hw-config", replay_args.hw_config, "Hardware configuration (YAML)");
   replay->add_option("-p,--param", replay_args.overrides, "Scene override key.path=value");
   replay->add_option("-d,--datapath", replay_args.datapath, "Datapath parameter name=value");
   replay->add_option("--stats", replay_args.cycle.stats_json, "Write the frame's counters as JSON");
-  replay->add_option("--hw", replay_args.cycle.hw_overrides, "Hardware parameter override key=value");
+  replay->add_option("--hw", replay_args.cycle.hw_overrides,
+                     "Hardware parameter override key=value");
   replay->add_flag("--no-png", replay_args.no_png, "Do not write the PNG preview");
   replay->add_flag("-q,--quiet", replay_args.quiet, "Print only the end-of-run line");
 

@@ -175,8 +175,9 @@ int render_board_mode(const Scene& scene, const RenderArgs& a, const pipelines::
   fmt::print("board {}: digest {}, functional tier {}\n", b.name, digest_hex(res.digest),
              digest_hex(b.reference.digest));
   if (res.digest != b.reference.digest)
-    fail("BoardMismatch", "the image read back from {} differs from the functional tier's ({} vs {})",
-         b.name, digest_hex(res.digest), digest_hex(b.reference.digest));
+    fail("BoardMismatch",
+         "the image read back from {} differs from the functional tier's ({} vs {})", b.name,
+         digest_hex(res.digest), digest_hex(b.reference.digest));
   return 0;
 }
 

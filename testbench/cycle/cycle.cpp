@@ -8,11 +8,11 @@
 #include <fstream>
 #include <memory>
 
-#include "sim/error.h"
-#include "sim/host_time.h"
 #include "sequencer/command_processor.h"
 #include "sequencer/host/stream_host.h"
 #include "sequencer/link/link.h"
+#include "sim/error.h"
+#include "sim/host_time.h"
 #include "sim/vcd.h"
 #include "testbench/golden/golden.h"
 
@@ -161,7 +161,8 @@ CycleRun run_cycle_render(const Scene& scene, const sequencer::ChipConfig& cfg,
     if (!o.vcd.empty()) fmt::print("wrote {} and {}\n", o.vcd, memory_vcd_path(o.vcd));
     if (!o.mem_trace.empty()) fmt::print("wrote {}\n", o.mem_trace);
     fmt::print(
-        "host: setup, volume load and read-back {:.3f} s, frame {:.3f} s ({:.3f} s CPU, {:.3g} samples "
+        "host: setup, volume load and read-back {:.3f} s, frame {:.3f} s ({:.3f} s CPU, {:.3g} "
+        "samples "
         "per CPU second)\n",
         r.setup_seconds, r.seconds, r.cpu_seconds,
         r.cpu_seconds > 0 ? double(r.report.samples) / r.cpu_seconds : 0.0);

@@ -23,7 +23,7 @@ struct CycleRun {
   FunctionalResult result;   // the image read back from board memory, its codes and digest
   double seconds = 0.0;      // host wall seconds of the frame (load and setup excluded)
   double cpu_seconds = 0.0;  // host CPU seconds of the frame
-  double setup_seconds = 0.0;  // host wall seconds of everything else (setup, load, read-back)
+  double setup_seconds = 0.0;      // host wall seconds of everything else (setup, load, read-back)
   std::uint64_t model_errors = 0;  // faults.keep_going runs: errors counted
   std::string first_model_error;
   std::uint64_t link_packets = 0, link_bytes = 0;  // the command stream the host sent
