@@ -23,21 +23,18 @@ std::uint16_t parse_id(const std::string& opt, const std::string& s) {
 }  // namespace
 
 void add_board_options(CLI::App& cmd, BoardArgs& b) {
-  cmd.add_option_function<std::string>(
-      "--vid", [&b](const std::string& s) { b.vid = parse_id("--vid", s); },
-      "USB vendor id of the prototype board (hex; default 0x1209)");
-  cmd.add_option_function<std::string>(
-      "--pid", [&b](const std::string& s) { b.pid = parse_id("--pid", s); },
-      "USB product id of the prototype board (hex; default 0x0001)");
+  cmd.add_option("--vid", b.vid, "USB vendor id of the prototype board (hex; default 0x1209)");
+  cmd.add_option("--pid", b.pid, "USB product id of the prototype board (hex; default 0x0001)");
 }
 
 int run_board_list(const BoardArgs& b) {
-  const board::Enumeration e = board::list_boards(b.vid, b.pid);
+  const std::uint16_t vid = parse_id("--vid", b.vid), pid = parse_id("--pid", b.pid);
+  const board::Enumeration e = board::list_boards(vid, pid);
   if (e.boards.empty())
     fail("NoBoard",
          "no USB device with VID:PID {} found ({} USB devices seen; set the "
          "prototype's ids with --vid/--pid)",
-         board::vid_pid(b.vid, b.pid), e.devices_seen);
+         board::vid_pid(vid, pid), e.devices_seen);
   for (const board::UsbBoard& u : e.boards)
     fmt::print("usb:{}  {}\n", u.location, board::vid_pid(u.vid, u.pid));
   return 0;
@@ -45,7 +42,8 @@ int run_board_list(const BoardArgs& b) {
 
 BoardFrame run_board_frame(const Scene& scene, const RenderArgs& a,
                            const pipelines::DatapathConfig& dp, const sequencer::ChipConfig& hw) {
-  std::unique_ptr<link::Transport> t = board::open_board(a.board, a.board_ids.vid, a.board_ids.pid);
+  std::unique_ptr<link::Transport> t = board::open_board(
+      a.board, parse_id("--vid", a.board_ids.vid), parse_id("--pid", a.board_ids.pid));
   link::HostLink host(*t);
   const sequencer::StreamFrame fr =
       sequencer::stream_frame(host, scene, sequencer::chip_setup(scene, dp), hw);

@@ -13,7 +13,7 @@ namespace vpsim {
 
 // The USB prototype's ids (testbench/board): --vid, --pid.
 struct BoardArgs {
-  std::uint16_t vid = 0x1209, pid = 0x0001;
+  std::string vid = "0x1209", pid = "0x0001";  // hex; checked when used (BadOption)
 };
 void add_board_options(CLI::App& cmd, BoardArgs& b);
 int run_board_list(const BoardArgs& b);
