@@ -8,6 +8,15 @@
 namespace vpsim::sequencer {
 
 namespace {
+struct RegisterInfo {
+  std::uint32_t address;
+  const char* name;
+  int width;  // bits
+  bool is_signed;
+  const char* format;  // fixed-point format, as docs/command-stream.md writes it
+  bool writable;
+};
+
 // Map order = index into CommandProcessor::regs_. Positions: S44.20 (position_frac 20), depth
 // S24.40 (depth_frac 40), both 64-bit two's complement (docs/datapath.md rows 5 and 7).
 const std::vector<RegisterInfo> kMap = {
@@ -52,15 +61,6 @@ std::size_t index_of(std::uint32_t address) {
   return kMap.size();
 }
 }  // namespace
-
-const std::vector<RegisterInfo>& register_map() {
-  return kMap;
-}
-
-const RegisterInfo* find_register(std::uint32_t address) {
-  const std::size_t i = index_of(address);
-  return i < kMap.size() ? &kMap[i] : nullptr;
-}
 
 std::vector<std::pair<std::uint32_t, std::uint64_t>> registers_of(const DatapathSetup& setup) {
   DatapathSetup s = setup;
@@ -218,7 +218,7 @@ std::vector<std::uint8_t> CommandProcessor::execute(const link::Frame& f) {
       start();
       break;
     case link::Opcode::StatusRead:
-      w.u64(status_);
+      w.u64(status_).u64(regs_[0]);  // STATUS, ID
       break;
     case link::Opcode::DmaRead:
       return dma_read(p);

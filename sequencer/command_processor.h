@@ -32,19 +32,7 @@ namespace vpsim::sequencer {
 // DMA address spaces.
 enum class DmaSpace : std::uint32_t { Volume = 1, Colour = 2, Depth = 3 };
 
-// Register map (docs/command-stream.md, "Register map").
-struct RegisterInfo {
-  std::uint32_t address;
-  const char* name;
-  int width;  // bits
-  bool is_signed;
-  const char* format;  // fixed-point format, as docs/command-stream.md writes it
-  bool writable;
-};
-const std::vector<RegisterInfo>& register_map();
-const RegisterInfo* find_register(std::uint32_t address);  // nullptr: not in the map
-
-inline constexpr std::uint32_t kRegId = 0x000, kRegStatus = 0x008;
+// Register map: docs/command-stream.md, "Register map" (command_processor.cpp).
 inline constexpr std::uint64_t kChipId = 0x5650313000000001;  // "VP10", stream version 1
 // STATUS bits.
 inline constexpr std::uint64_t kStatusVolume = 1, kStatusDone = 2;
@@ -83,7 +71,7 @@ class CommandProcessor {
   const Scene& scene_;
   ChipConfig cfg_;
   DatapathSetup setup_;  // the host's programming; the registers are applied at RENDER_START
-  std::vector<std::uint64_t> regs_;  // by register_map() index
+  std::vector<std::uint64_t> regs_;  // by register map index
   FetchGrid grid_;
   std::vector<std::uint8_t> volume_;  // the DMA buffer: fetch units, x fastest
   std::vector<bool> unit_written_;

@@ -11,10 +11,15 @@ namespace vpsim::sequencer {
 namespace {
 std::uint64_t status(link::HostLink& l) {
   const std::vector<std::uint8_t> d = l.call(link::Opcode::StatusRead);
-  if (d.size() != 8) fail("BadResponse", "STATUS_READ returned {} bytes, not 8", d.size());
-  std::uint64_t v = 0;
-  for (int i = 0; i < 8; ++i) v |= std::uint64_t(d[std::size_t(i)]) << (8 * i);
-  return v;
+  if (d.size() != 16) fail("BadResponse", "STATUS_READ returned {} bytes, not 16", d.size());
+  std::uint64_t v[2] = {0, 0};
+  for (int i = 0; i < 16; ++i) v[i / 8] |= std::uint64_t(d[std::size_t(i)]) << (8 * (i % 8));
+  if (v[1] != kChipId)
+    fail("WrongChip",
+         "the chip's ID register is 0x{:016x}; this host speaks to 0x{:016x} (VP10, "
+         "stream version 1)",
+         v[1], kChipId);
+  return v[0];
 }
 
 std::vector<std::uint8_t> read_buffer(link::HostLink& l, DmaSpace space, std::uint64_t bytes) {
