@@ -18,6 +18,8 @@ struct CycleOptions {
   std::string mem_trace;                  // --mem-trace (DRAMsim3 request trace of the frame)
   std::string mem_trace_map = "physical";     // --mem-trace-map physical | linear
   std::string mem_trace_format = "dramsim3";  // --mem-trace-format dramsim3 | ramulator2
+  std::string record;                     // --record (the frame's command stream)
+  std::string replay;                     // vpsim replay STREAM: run this recorded stream
   bool quiet = false;
   bool progress = true;  // progress by section, only when stdout is a terminal
 };
