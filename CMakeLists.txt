@@ -12,6 +12,11 @@ endif()
 option(VPSIM_WERROR "Treat compiler warnings as errors" ON)
 option(VPSIM_FUZZ "Build the parsers' fuzz harnesses as libFuzzer binaries (clang; scripts/fuzz.sh)" OFF)
 add_compile_options(-Wall -Wextra)
+# Position-independent code, so the Python module (testbench/python) can link the libraries
+# into a shared object; -fno-semantic-interposition keeps the inlining -fPIE code gets
+# (docs/host-api.md, "Build": the speed is measured unchanged).
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+add_compile_options(-fno-semantic-interposition)
 if(VPSIM_WERROR)
   add_compile_options(-Werror)
 endif()

@@ -9,7 +9,7 @@ PACKAGES=(
   libglm-dev libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libfmt-dev
   libopenexr-dev python3-imath libpng-dev zlib1g-dev
   libgdcm-dev libgdcm-tools libnifti2-dev libtiff-dev
-  libgtest-dev libbenchmark-dev clang-format
+  libgtest-dev libbenchmark-dev clang-format pybind11-dev
 )
 # python3-imath and libgdcm-tools are needed only because Debian's CMake config files of
 # Imath and GDCM refer to files those packages install.

@@ -34,6 +34,12 @@ target_link_libraries(vpsim_cycle PUBLIC vpsim_sequencer vpsim_functional vpsim_
 vpsim_folder_library(vpsim_cycle_check cycle/check)
 target_link_libraries(vpsim_cycle_check PUBLIC vpsim_cycle vpsim_functional vpsim_scene GTest::gtest)
 
+# vli/: the host API in the shape of VLI (docs/host-api.md) over the scene and every tier.
+vpsim_folder_library(vpsim_vli vli)
+target_link_libraries(vpsim_vli PUBLIC vpsim_sim vpsim_scene PRIVATE vpsim_volume_io
+                      vpsim_golden vpsim_functional vpsim_cycle vpsim_sequencer)
+set_target_properties(vpsim_vli PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
 # membench/: the memory system on its own (`vpsim mem-bench`, `vpsim-mem-bench`).
 add_library(vpsim_membench STATIC ${CMAKE_CURRENT_SOURCE_DIR}/membench/mem_bench.cpp)
 target_include_directories(vpsim_membench PUBLIC ${VPSIM_SOURCE_ROOT})
@@ -51,6 +57,9 @@ target_link_libraries(vpsim PRIVATE vpsim_scene vpsim_golden vpsim_image_io vpsi
 set_target_properties(vpsim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 add_subdirectory(tests)
+
+# python/: the Python bindings of the host API (vli/).
+add_subdirectory(python)
 
 # fuzz/: fuzz harnesses of the input parsers (replayed as tests; libFuzzer with VPSIM_FUZZ).
 add_subdirectory(fuzz)

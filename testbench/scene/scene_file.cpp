@@ -399,47 +399,8 @@ ClassTable read_table(MapReader t, const Volume& vol, const Field& f, const fs::
 
 // Combining-unit opcode by name (docs/scene.md lists them; sim/scene.h defines them).
 CombineOp combine_op(const std::string& name, const std::string& file) {
-  static const char* fixed[32] = {"zero",
-                                  "and",
-                                  "a_and_not_b",
-                                  "a",
-                                  "not_a_and_b",
-                                  "b",
-                                  "xor",
-                                  "or",
-                                  "nor",
-                                  "xnor",
-                                  "not_b",
-                                  "a_or_not_b",
-                                  "not_a",
-                                  "not_a_or_b",
-                                  "nand",
-                                  "one",
-                                  "a_plus_b",
-                                  "a_plus_1_minus_b",
-                                  "1_minus_a_plus_b",
-                                  "2_minus_a_minus_b",
-                                  "1_minus_a_minus_b",
-                                  "b_minus_a",
-                                  "a_minus_b",
-                                  "a_plus_b_minus_1",
-                                  "min_a_b",
-                                  "min_1a_b",
-                                  "min_a_1b",
-                                  "min_1a_1b",
-                                  "max_a_b",
-                                  "max_1a_b",
-                                  "max_a_1b",
-                                  "max_1a_1b"};
-  for (int i = 0; i < 32; ++i)
-    if (name == fixed[i]) return static_cast<CombineOp>(i);
-  // mul{k}_{a|1a}_{b|1b} and one_minus_mul{k}_..., k = 1, 2, 4, 8
-  for (int i = 0; i < 32; ++i) {
-    const int k = 1 << (i >> 3);
-    const std::string n = fmt::format("{}mul{}_{}_{}", (i & 4) ? "one_minus_" : "", k,
-                                      (i & 2) ? "1a" : "a", (i & 1) ? "1b" : "b");
-    if (name == n) return static_cast<CombineOp>(32 + i);
-  }
+  for (int i = 0; i <= static_cast<int>(CombineOp::MulLast); ++i)
+    if (name == combine_op_name(static_cast<CombineOp>(i))) return static_cast<CombineOp>(i);
   fail("BadValue", "{}: unknown combining opcode '{}' (docs/scene.md lists the 64)", file, name);
 }
 
@@ -628,6 +589,47 @@ Shading read_shading(MapReader r) {
 
 }  // namespace
 
+std::string combine_op_name(CombineOp op) {
+  static const char* fixed[32] = {"zero",
+                                  "and",
+                                  "a_and_not_b",
+                                  "a",
+                                  "not_a_and_b",
+                                  "b",
+                                  "xor",
+                                  "or",
+                                  "nor",
+                                  "xnor",
+                                  "not_b",
+                                  "a_or_not_b",
+                                  "not_a",
+                                  "not_a_or_b",
+                                  "nand",
+                                  "one",
+                                  "a_plus_b",
+                                  "a_plus_1_minus_b",
+                                  "1_minus_a_plus_b",
+                                  "2_minus_a_minus_b",
+                                  "1_minus_a_minus_b",
+                                  "b_minus_a",
+                                  "a_minus_b",
+                                  "a_plus_b_minus_1",
+                                  "min_a_b",
+                                  "min_1a_b",
+                                  "min_a_1b",
+                                  "min_1a_1b",
+                                  "max_a_b",
+                                  "max_1a_b",
+                                  "max_a_1b",
+                                  "max_1a_1b"};
+  const int i = static_cast<int>(op);
+  if (i < 32) return fixed[i];
+  // mul{k}_{a|1a}_{b|1b} and one_minus_mul{k}_..., k = 1, 2, 4, 8
+  const int m = i - 32;
+  return fmt::format("{}mul{}_{}_{}", (m & 4) ? "one_minus_" : "", 1 << (m >> 3),
+                     (m & 2) ? "1a" : "a", (m & 1) ? "1b" : "b");
+}
+
 std::string to_string(BlendMode m) {
   switch (m) {
     case BlendMode::FrontToBack:
@@ -680,8 +682,12 @@ std::string text_of(const fs::path& file) {
 
 }  // namespace
 
-Scene parse_scene(const std::string& text, const std::string& source, const fs::path& base,
-                  const std::vector<std::string>& overrides) {
+namespace {
+
+// parse_scene, over the volume section (`given` empty) or over a volume given by the caller.
+Scene parse_scene_text(const std::string& text, const std::string& source, const fs::path& base,
+                       const std::vector<std::string>& overrides,
+                       std::shared_ptr<const Volume> given) {
   YAML::Node root = scene_root(text, source, overrides);
   const auto ov = std::make_shared<const std::vector<std::string>>(overrides);
 
@@ -692,7 +698,15 @@ Scene parse_scene(const std::string& text, const std::string& source, const fs::
   top.get<std::string>("description", "");
   s.hash = fnv1a_hex(YAML::Dump(root));
 
-  s.volume = read_scene_volume(top, base);
+  if (given) {
+    if (top.has("volume"))
+      fail("ConflictingKeys",
+           "{}: the volume is given by the caller, so the text may not have a 'volume' section",
+           top.at("volume"));
+    s.volume = std::move(given);
+  } else {
+    s.volume = read_scene_volume(top, base);
+  }
   const Volume& vol = *s.volume;
   s.fields = read_fields(top, vol);
   check_field_covers_codes(top, vol, s.fields);
@@ -783,6 +797,20 @@ Scene parse_scene(const std::string& text, const std::string& source, const fs::
   }
   top.finish();
   return s;
+}
+
+}  // namespace
+
+Scene parse_scene(const std::string& text, const std::string& source, const fs::path& base,
+                  const std::vector<std::string>& overrides) {
+  return parse_scene_text(text, source, base, overrides, nullptr);
+}
+
+Scene parse_scene_over(const std::string& text, const std::string& source,
+                       const fs::path& base_dir, std::shared_ptr<const Volume> volume) {
+  if (!volume) fail("NoVolume", "{}: no volume given", source);
+  volume->validate();
+  return parse_scene_text(text, source, base_dir, {}, std::move(volume));
 }
 
 Scene load_scene(const fs::path& file, const std::vector<std::string>& overrides) {

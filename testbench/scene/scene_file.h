@@ -24,6 +24,12 @@ Scene parse_scene(const std::string& yaml_text, const std::string& source,
                   const std::filesystem::path& base_dir,
                   const std::vector<std::string>& overrides = {});
 
+// Parses scene text that has no `volume` section over a volume the caller made (the host API,
+// docs/host-api.md): every other section is read and checked as in parse_scene, against this
+// volume. A `volume` section in the text is ConflictingKeys.
+Scene parse_scene_over(const std::string& yaml_text, const std::string& source,
+                       const std::filesystem::path& base_dir, std::shared_ptr<const Volume> volume);
+
 // A scene's volume without the rest of the scene (`vpsim info --scene`): the `volume:` section
 // whatever its source (file, raw, phantom), the fields read from its voxels (`fields:`, or
 // the default field), and the scene's own correction matrix when it gives one. Only those
@@ -62,5 +68,7 @@ Scene default_scene(const std::vector<std::string>& overrides = {});
 std::string describe_scene(const Scene& s);
 
 std::string to_string(BlendMode m);
+// The scene-file name of a combining opcode ("a_plus_b", "mul2_a_1b"; docs/scene.md).
+std::string combine_op_name(CombineOp op);
 
 }  // namespace vpsim

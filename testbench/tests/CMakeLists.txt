@@ -15,6 +15,9 @@ foreach(src ${TEST_SRCS})
                           vpsim_sequencer vpsim_functional vpsim_cycle vpsim_cycle_check
                           GTest::gtest GTest::gtest_main)
   endif()
+  if(name STREQUAL "vli_test")  # the host API (testbench/vli)
+    target_link_libraries(${name} PRIVATE vpsim_vli)
+  endif()
   if(name STREQUAL "memory_bench_figures_test")  # measures with mem-bench's own code
     target_link_libraries(${name} PRIVATE vpsim_membench)
   endif()

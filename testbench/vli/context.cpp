@@ -1,0 +1,333 @@
+// Volumes, lookup tables, cameras and the context's setters of the host API.
+#include <fmt/format.h>
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+
+#include "sim/error.h"
+#include "testbench/scene/camera.h"
+#include "testbench/scene/phantom.h"
+#include "testbench/scene/scene_file.h"
+#include "testbench/scene/transfer_function.h"
+#include "testbench/vli/vli.h"
+#include "testbench/vli/vli_internal.h"
+#include "testbench/volume_io/volume_io.h"
+
+namespace vpsim::vli {
+namespace {
+
+Result bad(const std::string& message) {
+  return fail_result("BadArgument", message);
+}
+
+// A volume's default field: one unsigned-fraction field over the value bits (as a scene file).
+std::vector<Field> default_fields(const vpsim::Volume& v) {
+  return {Field{0, v.value_bits, FieldFormat::UnsignedFraction}};
+}
+
+}  // namespace
+
+// ---- Volume -------------------------------------------------------------------------------
+
+Result Volume::load(const std::filesystem::path& file, Volume& out, int float_bits) {
+  return guarded([&] {
+    if (float_bits < 8 || float_bits > 16)
+      fail("BadValue", "float_bits = {} (float volumes are quantised to 8..16 bits)", float_bits);
+    LoadOptions opt;
+    opt.float_bits = float_bits;
+    auto v = std::make_shared<vpsim::Volume>(load_volume(file, opt));
+    Volume r;
+    r.fields_ = default_fields(*v);
+    r.correction_ = v->correction;
+    r.description_ = fmt::format("{{file: {}, float_bits: {}}}", quoted(file.string()), float_bits);
+    r.data_ = std::move(v);
+    out = std::move(r);
+  });
+}
+
+Result Volume::phantom(const std::string& kind, std::array<int, 3> dims, int bits, Volume& out) {
+  return guarded([&] {
+    // The scene reader's checks (kind, sizes 2..4096, bits 8 or 16) through its own text.
+    const std::string text =
+        fmt::format("volume: {{phantom: {{kind: {}, size: [{}, {}, {}], bits: {}}}}}\n",
+                    quoted(kind), dims[0], dims[1], dims[2], bits);
+    SceneVolume sv = parse_scene_volume(text, "<phantom>", ".");
+    Volume r;
+    r.fields_ = sv.fields;
+    r.correction_ = sv.volume->correction;
+    r.description_ = fmt::format("{{phantom: {{kind: {}, size: [{}, {}, {}], bits: {}}}}}",
+                                 quoted(kind), dims[0], dims[1], dims[2], bits);
+    r.data_ = std::move(sv.volume);
+    out = std::move(r);
+  });
+}
+
+Result Volume::from_words(std::array<int, 3> dims, int word_bits, std::vector<uint16_t> words,
+                          dvec3 spacing, int value_bits, Volume& out) {
+  return guarded([&] {
+    for (int a = 0; a < 3; ++a)
+      if (dims[a] < 1 || dims[a] > 65536)
+        fail("ImpossibleSize", "volume dims[{}] = {} (1..65536 voxels per axis)", a, dims[a]);
+    const double n = double(dims[0]) * dims[1] * dims[2];
+    if (n != double(words.size()))
+      fail("SizeMismatch", "volume of {}x{}x{} voxels needs {:.0f} words, {} given", dims[0],
+           dims[1], dims[2], n, words.size());
+    if (word_bits != 8 && word_bits != 16)
+      fail("BadValue", "word_bits = {} (voxel words are 8 or 16 bits)", word_bits);
+    for (int a = 0; a < 3; ++a)
+      if (!(spacing[a] >= 1e-6 && spacing[a] <= 1e6))
+        fail("BadValue", "spacing[{}] = {} (a voxel step in mm, 1e-6..1e6)", a, spacing[a]);
+    auto v = std::make_shared<vpsim::Volume>();
+    v->dims = dims;
+    v->word_bits = word_bits;
+    uint16_t top = 0;
+    for (uint16_t w : words) top = std::max(top, w);
+    if (value_bits == 0) value_bits = std::max(1, static_cast<int>(std::bit_width(top)));
+    if (value_bits < 1 || value_bits > word_bits)
+      fail("BadValue", "value_bits = {} (1..{} for {}-bit words)", value_bits, word_bits,
+           word_bits);
+    v->value_bits = value_bits;
+    v->words = std::move(words);
+    v->native_type = word_bits == 8 ? "uint8" : "uint16";
+    v->native_min = v->words.empty() ? 0.0 : *std::min_element(v->words.begin(), v->words.end());
+    v->native_max = top;
+    v->spacing = spacing;
+    v->correction = glm::scale(dmat4(1.0), spacing);
+    v->source = "<memory>";
+    v->format = "memory";
+    v->validate();  // codes that do not fit value_bits are InvalidVolume
+    Volume r;
+    r.fields_ = default_fields(*v);
+    r.correction_ = v->correction;
+    r.data_ = std::move(v);
+    out = std::move(r);
+  });
+}
+
+Result Volume::set_fields(const std::vector<Field>& fields) {
+  if (fields.empty() || fields.size() > 4)
+    return bad(fmt::format("{} fields (a voxel has 1 to 4)", fields.size()));
+  fields_ = fields;
+  return {};
+}
+
+Result Volume::set_correction(const dmat4& voxel_to_object) {
+  if (!all_finite(voxel_to_object))
+    return fail_result("NonFiniteMatrix", "the correction matrix has a non-finite entry");
+  correction_ = voxel_to_object;
+  return {};
+}
+
+// ---- LookupTable, Camera --------------------------------------------------------------------
+
+Result LookupTable::from_entries(const std::vector<ClassTable::Entry>& entries, LookupTable& out) {
+  if (entries.size() != 256 && entries.size() != 4096)
+    return fail_result("BadValue", fmt::format("{} entries (a lookup table has 256 or 4096)",
+                                               entries.size()));
+  for (std::size_t i = 0; i < entries.size(); ++i)
+    if (entries[i].a > 4095)
+      return fail_result("BadValue",
+                         fmt::format("entry {}: alpha {} (12 bits, 0..4095)", i, entries[i].a));
+  out.table_.entries = entries;
+  return {};
+}
+
+Result LookupTable::from_points(const std::vector<std::array<double, 5>>& points, int size,
+                                LookupTable& out) {
+  return guarded([&] {
+    std::vector<ControlPoint> cps;
+    for (const auto& p : points) cps.push_back({p[0], p[1], p[2], p[3], p[4]});
+    out.table_ = build_table(cps, size, "lookup table");
+  });
+}
+
+Result Camera::orbit(const Volume& volume, int width, int height, double azimuth_deg,
+                     double elevation_deg, double roll_deg, double zoom, Camera& out) {
+  if (!volume.valid()) return fail_result("NoVolume", "Camera::orbit needs a volume");
+  if (width < 1 || height < 1 || width > 16384 || height > 16384)
+    return bad(fmt::format("image {}x{} (1..16384 pixels per axis)", width, height));
+  if (!(zoom >= 1e-4 && zoom <= 1e4)) return bad(fmt::format("zoom {} (1e-4..1e4)", zoom));
+  for (double a : {azimuth_deg, elevation_deg, roll_deg})
+    if (!(a >= -360.0 && a <= 360.0)) return bad(fmt::format("angle {} (-360..360 degrees)", a));
+  const Bounds b = volume_bounds(volume.data().dims, volume.correction());
+  Camera c;
+  c.width = width;
+  c.height = height;
+  c.model = orbit_model({azimuth_deg, elevation_deg, roll_deg}, b);
+  c.projection = ortho_projection(b.radius / zoom, width, height, b.radius, 0.0);
+  c.viewport = viewport_matrix(width, height, 0.0, 1.0);
+  out = c;
+  return {};
+}
+
+// ---- Context ------------------------------------------------------------------------------
+
+Context::Context() {
+  // A scene file's defaults, with the fields a scene file requires given neutral values: an
+  // unshaded front-to-back render of a 256-entry linear ramp table.
+  scene_.name = "context";
+  scene_.source = "<context>";
+  std::vector<ClassTable::Entry> ramp(256);
+  for (int i = 0; i < 256; ++i)
+    ramp[i] = {uint8_t(i), uint8_t(i), uint8_t(i), uint16_t((i * 4095 + 127) / 255)};
+  scene_.classification.table.entries = ramp;
+  scene_.shading.lights.push_back({glm::normalize(dvec3(-0.4, 0.5, 1.0)), 1.0});
+}
+
+Result Context::set_camera(const Camera& camera) {
+  if (camera.width < 1 || camera.height < 1)
+    return bad(fmt::format("camera image {}x{} is empty", camera.width, camera.height));
+  scene_.camera = {camera.model,     camera.view,  camera.projection,
+                   camera.viewport,  camera.width, camera.height};
+  return {};
+}
+
+Result Context::set_lookup_table(int index, const LookupTable& table, int field) {
+  if (index < 0 || index > 3) return bad(fmt::format("lookup table index {} (0..3)", index));
+  if (table.table().entries.empty()) return fail_result("EmptyTable", "the lookup table is empty");
+  Classification& c = scene_.classification;
+  if (index == 0) {
+    c.table = table.table();
+    c.field = field;
+    return {};
+  }
+  if (index - 1 > static_cast<int>(c.more.size()))
+    return bad(fmt::format("lookup table {} set before table {}", index, c.more.size() + 1));
+  ClassLeaf leaf{field, table.table()};
+  if (index - 1 == static_cast<int>(c.more.size()))
+    c.more.push_back(std::move(leaf));
+  else
+    c.more[index - 1] = std::move(leaf);
+  return {};
+}
+
+Result Context::clear_tables() {
+  scene_.classification.more.clear();
+  return {};
+}
+
+Result Context::set_combine(int unit, const std::array<CombineOp, 4>& ops) {
+  if (unit < 0 || unit > 2) return bad(fmt::format("combining unit {} (0, 1, 2 = final)", unit));
+  for (CombineOp op : ops)
+    if (static_cast<int>(op) > static_cast<int>(CombineOp::MulLast))
+      return bad(fmt::format("combining opcode {} (0..63)", static_cast<int>(op)));
+  scene_.classification.ops[unit] = ops;
+  return {};
+}
+
+Result Context::set_classify_order(ClassifyOrder order, bool opacity_weighted_colour) {
+  scene_.classification.order = order;
+  scene_.classification.opacity_weighted = opacity_weighted_colour;
+  return {};
+}
+
+Result Context::set_gradient_field(int field) {
+  scene_.classification.gradient_field = field;
+  return {};
+}
+
+Result Context::set_lights(const std::vector<DirectionalLight>& lights) {
+  std::vector<Light> out;
+  for (std::size_t i = 0; i < lights.size(); ++i) {
+    const dvec3 d = lights[i].direction;
+    if (!(std::isfinite(d.x) && std::isfinite(d.y) && std::isfinite(d.z)) || glm::length(d) == 0.0)
+      return bad(fmt::format("light {}: direction must be finite and not zero", i));
+    // Normalised, as a scene file's directions are on load.
+    out.push_back({glm::normalize(lights[i].direction), lights[i].intensity});
+  }
+  scene_.shading.lights = std::move(out);
+  return {};
+}
+
+Result Context::set_material(const Material& material) {
+  scene_.shading.material = material;
+  return {};
+}
+
+Result Context::set_shading(bool enabled, bool bidirectional) {
+  scene_.shading.enabled = enabled;
+  scene_.shading.bidirectional = bidirectional;
+  return {};
+}
+
+Result Context::set_gradient_modulation(const GradientModulation& modulation) {
+  scene_.gradient_modulation = modulation;
+  return {};
+}
+
+Result Context::set_gradient_filter(GradientFilter filter) {
+  scene_.gradient_filter = filter;
+  return {};
+}
+
+Result Context::set_blend(BlendMode mode, bool opacity_weighted, int extremum_channel) {
+  if (extremum_channel < 0 || extremum_channel > 3)
+    return bad(fmt::format("extremum channel {} (0 = R .. 3 = A)", extremum_channel));
+  scene_.blend = {mode, opacity_weighted, extremum_channel};
+  return {};
+}
+
+Result Context::set_early_ray_termination(bool enabled, double threshold) {
+  scene_.ert = {enabled, threshold};
+  return {};
+}
+
+Result Context::set_opacity_correction(bool enabled, double reference_spacing) {
+  scene_.opacity_correction = {enabled, reference_spacing};
+  return {};
+}
+
+Result Context::set_z_sampling(double samples_per_voxel) {
+  scene_.z_sampling = samples_per_voxel;
+  return {};
+}
+
+Result Context::set_filters(const SampleFilters& filters) {
+  scene_.filters = filters;
+  return {};
+}
+
+Result Context::set_border(const Border& border) {
+  scene_.border = border;
+  return {};
+}
+
+Result Context::set_depth_output(DepthOutput output) {
+  scene_.depth_output = output;
+  return {};
+}
+
+Result Context::set_crop(const Crop& crop) {
+  if (crop.preset != Crop::Preset::SubVolume)
+    return Result::not_supported("a crop other than the sub-volume preset (cross, fence, inverted)");
+  scene_.crop = {true, crop.lo, crop.hi};
+  return {};
+}
+
+Result Context::clear_crop() {
+  scene_.crop = CropBox{};
+  return {};
+}
+
+Result Context::add_cut_plane(const CutPlane&) {
+  return Result::not_supported("a cut plane");
+}
+
+Result Context::set_depth_tests(DepthTest test0, DepthTest test1) {
+  if (test0 != DepthTest::Pass || test1 != DepthTest::Pass)
+    return Result::not_supported("a depth test other than pass");
+  return {};
+}
+
+Scene combine(const Volume& volume, const Context& context) {
+  Scene s = context.scene();
+  s.volume = volume.shared();
+  s.fields = volume.fields();
+  s.correction = volume.correction();
+  return s;
+}
+
+}  // namespace vpsim::vli

@@ -1,0 +1,184 @@
+// The context as scene text and back: to_yaml writes every field of the scene a volume and a
+// context stand for; reading goes through the scene file reader (parse_scene_over), so a
+// context is checked by the rules of docs/scene.md.
+#include <fmt/format.h>
+
+#include <filesystem>
+
+#include "sim/error.h"
+#include "testbench/scene/scene_file.h"
+#include "testbench/vli/vli.h"
+#include "testbench/vli/vli_internal.h"
+
+namespace vpsim::vli {
+namespace {
+
+// Doubles in their shortest form that reads back as the same double.
+std::string num(double v) {
+  return fmt::format("{}", v);
+}
+
+std::string vec3(const dvec3& v) {
+  return fmt::format("[{}, {}, {}]", num(v.x), num(v.y), num(v.z));
+}
+
+// 4 rows of 4 (the scene file's matrix form; GLM is column-major: m[column][row]).
+std::string matrix(const dmat4& m) {
+  std::string out = "[";
+  for (int r = 0; r < 4; ++r)
+    out += fmt::format("{}[{}, {}, {}, {}]", r ? ", " : "", num(m[0][r]), num(m[1][r]),
+                       num(m[2][r]), num(m[3][r]));
+  return out + "]";
+}
+
+const char* flag(bool b) {
+  return b ? "true" : "false";
+}
+
+// A table as control points at its own sample positions x = i / (n - 1), each entry's codes
+// as fractions (code / 255, alpha / 4095): the reader's sampling gives back every entry
+// (round(255 · (r / 255)) = r), so any table round-trips without a table file.
+std::string table(const ClassTable& t) {
+  std::string out = fmt::format("{{size: {}, points: [", t.size());
+  const int n = t.size();
+  for (int i = 0; i < n; ++i) {
+    const auto& e = t.entries[i];
+    out += fmt::format("{}[{}, {}, {}, {}, {}]", i ? ", " : "", num(double(i) / (n - 1)),
+                       num(e.r / 255.0), num(e.g / 255.0), num(e.b / 255.0), num(e.a / 4095.0));
+  }
+  return out + "]}";
+}
+
+std::string ops(const std::array<CombineOp, 4>& o) {
+  return fmt::format("[{}, {}, {}, {}]", combine_op_name(o[0]), combine_op_name(o[1]),
+                     combine_op_name(o[2]), combine_op_name(o[3]));
+}
+
+std::string scene_text(const Volume& volume, const Context& context, bool with_volume) {
+  const Scene& s = context.scene();
+  std::string y;
+  y += fmt::format("name: {}\n", quoted(s.name));
+  if (with_volume) y += fmt::format("volume: {}\n", volume.description());
+  y += "fields:\n";
+  for (const Field& f : volume.fields())
+    y += fmt::format("  - {{position: {}, bits: {}, format: {}}}\n", f.position, f.bits,
+                     f.format == FieldFormat::UnsignedInteger ? "unsigned_integer"
+                                                              : "unsigned_fraction");
+  y += fmt::format("correction: {}\n", matrix(volume.correction()));
+  const Camera c{s.camera.model,      s.camera.view,  s.camera.projection,
+                 s.camera.viewport,   s.camera.width, s.camera.height};
+  y += fmt::format(
+      "camera:\n  image: [{}, {}]\n  model: {}\n  view: {}\n  projection: {}\n  viewport: {}\n",
+      c.width, c.height, matrix(c.model), matrix(c.view), matrix(c.projection),
+      matrix(c.viewport));
+  const Classification& k = s.classification;
+  y += fmt::format(
+      "classification:\n  order: {}\n  field: {}\n  opacity_weighted: {}\n  gradient_field: "
+      "{}\n  table: {}\n",
+      k.order == ClassifyOrder::ClassifyFirst ? "classify_first" : "interpolate_first", k.field,
+      flag(k.opacity_weighted), k.gradient_field, table(k.table));
+  if (!k.more.empty()) {
+    y += "  tables:\n";
+    for (const ClassLeaf& l : k.more)
+      y += fmt::format("    - {{field: {}, table: {}}}\n", l.field, table(l.table));
+  }
+  y += fmt::format("  combine: {{unit0: {}, unit1: {}, final: {}}}\n", ops(k.ops[0]),
+                   ops(k.ops[1]), ops(k.ops[2]));
+  const Shading& sh = s.shading;
+  y += fmt::format("shading:\n  enabled: {}\n  bidirectional: {}\n  lights: [", flag(sh.enabled),
+                   flag(sh.bidirectional));
+  for (std::size_t i = 0; i < sh.lights.size(); ++i)
+    y += fmt::format("{}{{direction: {}, intensity: {}}}", i ? ", " : "",
+                     vec3(sh.lights[i].direction), num(sh.lights[i].intensity));
+  const Material& m = sh.material;
+  y += fmt::format(
+      "]\n  material: {{emissive: {}, diffuse: {}, specular: {}, exponent: {}, specular_color: "
+      "{}}}\n",
+      num(m.emissive), num(m.diffuse), num(m.specular), num(m.exponent), vec3(m.specular_color));
+  y += fmt::format("blend: {{mode: {}, opacity_weighted: {}, channel: {}}}\n",
+                   to_string(s.blend.mode), flag(s.blend.opacity_weighted),
+                   "rgba"[s.blend.extremum_channel & 3]);
+  y += fmt::format("early_ray_termination: {{enabled: {}, threshold: {}}}\n", flag(s.ert.enabled),
+                   num(s.ert.threshold));
+  y += fmt::format("opacity_correction: {{enabled: {}, reference_spacing: {}}}\n",
+                   flag(s.opacity_correction.enabled), num(s.opacity_correction.reference_spacing));
+  y += fmt::format("z_sampling: {}\n", num(s.z_sampling));
+  y += fmt::format("crop: {{enabled: {}, lo: {}, hi: {}}}\n", flag(s.crop.enabled),
+                   vec3(s.crop.lo), vec3(s.crop.hi));
+  y += fmt::format("depth_output: {}\n",
+                   s.depth_output == DepthOutput::Termination ? "termination" : "first_nonzero");
+  y += fmt::format("gradient_filter: {}\n",
+                   s.gradient_filter == GradientFilter::ForwardDifference ? "forward" : "central");
+  y += fmt::format("border: {{mode: {}, value: {}}}\n",
+                   s.border.mode == BorderMode::Edge ? "edge" : "value", s.border.value);
+  const GradientModulation& g = s.gradient_modulation;
+  y += fmt::format(
+      "gradient_modulation: {{opacity: {}, emissive: {}, diffuse: {}, specular: {}, full_scale: "
+      "{}, table: [",
+      flag(g.opacity), flag(g.emissive), flag(g.diffuse), flag(g.specular), num(g.full_scale));
+  for (std::size_t i = 0; i < g.table.size(); ++i) y += (i ? ", " : "") + num(g.table[i]);
+  y += "]}\n";
+  // A filter's range is part of the scene only while it is enabled (an absent key = pass).
+  std::string filters;
+  for (auto [key, r] : {std::pair{"gradient_magnitude", &s.filters.gradient_magnitude},
+                        {"sample_alpha", &s.filters.sample_alpha},
+                        {"accumulated_alpha", &s.filters.accumulated_alpha}})
+    if (r->enabled)
+      filters += fmt::format("{}{}: [{}, {}]", filters.empty() ? "" : ", ", key, num(r->lo),
+                             num(r->hi));
+  y += fmt::format("filters: {{{}}}\n", filters);
+  return y;
+}
+
+}  // namespace
+
+Result to_yaml(const Volume& volume, const Context& context, std::string& yaml, bool with_volume) {
+  if (!volume.valid()) return fail_result("NoVolume", "to_yaml needs a volume");
+  if (with_volume && volume.description().empty())
+    return Result::not_supported(
+        "writing the volume section of a volume made from memory (it has no file; save it, "
+        "e.g. as .npy, and load that)");
+  return guarded([&] { yaml = scene_text(volume, context, with_volume); });
+}
+
+Result context_from_yaml(const std::string& yaml, Volume& volume, Context& context,
+                         const std::string& source) {
+  if (!volume.valid()) return fail_result("NoVolume", "context_from_yaml needs a volume");
+  return guarded([&] {
+    Scene s = parse_scene_over(yaml, source, std::filesystem::current_path(), volume.shared());
+    volume.fields_ = s.fields;
+    volume.correction_ = s.correction;
+    s.fields = {};
+    s.volume.reset();
+    context.scene_ = std::move(s);
+  });
+}
+
+Result load_scene(const std::filesystem::path& file, Volume& volume, Context& context,
+                  const std::vector<std::string>& overrides) {
+  return guarded([&] {
+    Scene s = vpsim::load_scene(file, overrides);
+    // The scene's volume section names files relative to its folder: it is not kept, so
+    // to_yaml(with_volume) is NotSupported for this volume.
+    Volume v;
+    v.data_ = s.volume;
+    v.fields_ = s.fields;
+    v.correction_ = s.correction;
+    s.fields = {};
+    s.volume.reset();
+    volume = std::move(v);
+    context.scene_ = std::move(s);
+  });
+}
+
+Result check_scene(const Volume& volume, const Context& context, Scene* checked) {
+  std::string text;
+  Result r = to_yaml(volume, context, text);
+  if (!r.ok()) return r;
+  return guarded([&] {
+    Scene s = parse_scene_over(text, "<context>", std::filesystem::current_path(), volume.shared());
+    if (checked) *checked = std::move(s);
+  });
+}
+
+}  // namespace vpsim::vli
