@@ -566,7 +566,7 @@ Shading read_shading(MapReader r) {
       l.finish();
       if (glm::length(light.direction) == 0.0)
         fail("BadValue", "{}: shading.lights[{}].direction is zero", r.file(), i);
-      light.direction = glm::normalize(light.direction);
+      light.direction = unit_direction(light.direction);
       s.lights.push_back(light);
     }
   } else {
@@ -588,6 +588,12 @@ Shading read_shading(MapReader r) {
 }
 
 }  // namespace
+
+dvec3 unit_direction(const dvec3& d) {
+  const double n2 = glm::dot(d, d);
+  return std::fabs(n2 - 1.0) <= 4.0 * std::numeric_limits<double>::epsilon() ? d
+                                                                             : glm::normalize(d);
+}
 
 std::string combine_op_name(CombineOp op) {
   static const char* fixed[32] = {"zero",

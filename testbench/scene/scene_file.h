@@ -68,6 +68,10 @@ Scene default_scene(const std::vector<std::string>& overrides = {});
 std::string describe_scene(const Scene& s);
 
 std::string to_string(BlendMode m);
+// A light direction normalised as the reader does: a vector already of unit length to
+// rounding (|d.d - 1| <= 4 epsilon) is kept as it is, so a normalised direction written out
+// reads back unchanged; any other is glm::normalize(d).
+dvec3 unit_direction(const dvec3& d);
 // The scene-file name of a combining opcode ("a_plus_b", "mul2_a_1b"; docs/scene.md).
 std::string combine_op_name(CombineOp op);
 

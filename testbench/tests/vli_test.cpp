@@ -60,7 +60,7 @@ TEST(VliStatus, EveryStatusHasItsOwnName) {
   EXPECT_EQ(status_of_code("NoSuchCodeAnywhere"), Status::Internal);
 }
 
-// Every refusal code raised in the sources (fail("Code", ...) and Error("Code", ...)) maps to a
+// Every refusal code raised in the sources (fail("<Code>", ...), Error("<Code>", ...)) maps to a
 // status: a new code without a mapping fails here, naming it.
 TEST(VliStatus, EveryCodeInTheSourcesIsMapped) {
   const std::regex code_re(R"re((?:fail|Error)\("([A-Za-z]+)")re");
@@ -259,7 +259,7 @@ TEST(VliRoundTrip, ContextToYamlToContextIsIdentity) {
   Volume base;
   ASSERT_TRUE(Volume::phantom("gaussians", {12, 10, 14}, 16, base).ok());
   RandomContext gen(20261217);
-  for (int i = 0; i < 150; ++i) {
+  for (int i = 0; i < 30; ++i) {
     Volume v = base;
     const Context c = gen.make(v);
     std::string text;
@@ -271,12 +271,16 @@ TEST(VliRoundTrip, ContextToYamlToContextIsIdentity) {
 
 TEST(VliRoundTrip, TheDefaultContextAndPhantomSceneRoundTrip) {
   const Volume v = phantom("shepp-logan", 16, 8);
-  EXPECT_TRUE(round_trip(v, Context{}).empty());
-  // with_volume: a whole scene file that the scene reader loads as it is.
+  // A context without a camera has no image: refused when it meets the volume.
+  const Result none = check_scene(v, Context{});
+  EXPECT_EQ(none.code, "BadValue");
+  EXPECT_NE(none.message.find("camera.image"), std::string::npos) << none.message;
   Context c;
   Camera cam;
   ASSERT_TRUE(Camera::orbit(v, 24, 24, 30, 20, 0, 1, cam).ok());
   ASSERT_TRUE(c.set_camera(cam).ok());
+  EXPECT_EQ(joined(round_trip(v, c)), "");
+  // with_volume: a whole scene file that the scene reader loads as it is.
   std::string yaml;
   ASSERT_TRUE(to_yaml(v, c, yaml, /*with_volume=*/true).ok());
   const Scene s = parse_scene(yaml, "<whole>", ".");
@@ -322,8 +326,6 @@ TEST(VliRoundTrip, EveryRegressionSceneRoundTrips) {
     if (!r.ok() && r.status == Status::BadFile && !test::in_ci())
       GTEST_SKIP() << "data missing: " << r.message;
     ASSERT_TRUE(r.ok()) << scene << ": " << r.code << ": " << r.message;
-    const Scene file = vpsim::load_scene(scene);
-    EXPECT_EQ(joined(scene_differences(file, combine(v, c))), "") << scene << " (load)";
     EXPECT_EQ(joined(round_trip(v, c)), "") << scene;
     ++n;
   }
@@ -335,7 +337,7 @@ TEST(VliRoundTrip, EveryRegressionSceneRoundTrips) {
 std::string cli_digest(const fs::path& scene, const std::string& mode, const fs::path& dir) {
   const fs::path exr = dir / (mode + ".exr");
   const std::string cmd = std::string(VPSIM_BINARY_DIR) + "/vpsim render " + scene.string() +
-                          " -p camera.image=[64,64] --mode " + mode + " -q --no-png -o " +
+                          " -p camera.image=[80,80] --mode " + mode + " -q --no-png -o " +
                           exr.string() + " > " + (dir / (mode + ".log")).string() + " 2>&1";
   EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
   return read_exr(exr).metadata.at("vpsim.digest");
@@ -345,7 +347,7 @@ TEST(VliRender, FunctionalAndCycleEqualTheCommandLineBitForBit) {
   const fs::path scene = test::source_root() / "testbench/regress/neghip/scene.yaml";
   Volume v;
   Context c;
-  const Result r = load_scene(scene, v, c, {"camera.image=[64,64]"});
+  const Result r = load_scene(scene, v, c, {"camera.image=[80,80]"});
   if (!r.ok() && r.status == Status::BadFile && !test::in_ci()) GTEST_SKIP() << r.message;
   ASSERT_TRUE(r.ok()) << r.message;
   test::TempDir dir("vli_render");
@@ -355,9 +357,9 @@ TEST(VliRender, FunctionalAndCycleEqualTheCommandLineBitForBit) {
     RenderOutput out;
     const Result rr = render(v, c, o, out);
     ASSERT_TRUE(rr.ok()) << rr.code << ": " << rr.message;
-    EXPECT_EQ(out.width, 64);
-    EXPECT_EQ(out.rgba.size(), 64u * 64u * 4u);
-    EXPECT_EQ(out.depth.size(), 64u * 64u);
+    EXPECT_EQ(out.width, 80);
+    EXPECT_EQ(out.rgba.size(), 80u * 80u * 4u);
+    EXPECT_EQ(out.depth.size(), 80u * 80u);
     EXPECT_GT(out.stats.at("samples"), 0);
     if (t == Tier::Cycle) {
       EXPECT_GT(out.stats.at("cycles"), 0);

@@ -174,7 +174,7 @@ Context::Context() {
   for (int i = 0; i < 256; ++i)
     ramp[i] = {uint8_t(i), uint8_t(i), uint8_t(i), uint16_t((i * 4095 + 127) / 255)};
   scene_.classification.table.entries = ramp;
-  scene_.shading.lights.push_back({glm::normalize(dvec3(-0.4, 0.5, 1.0)), 1.0});
+  scene_.shading.lights.push_back({unit_direction(dvec3(-0.4, 0.5, 1.0)), 1.0});
 }
 
 Result Context::set_camera(const Camera& camera) {
@@ -236,7 +236,7 @@ Result Context::set_lights(const std::vector<DirectionalLight>& lights) {
     if (!(std::isfinite(d.x) && std::isfinite(d.y) && std::isfinite(d.z)) || glm::length(d) == 0.0)
       return bad(fmt::format("light {}: direction must be finite and not zero", i));
     // Normalised, as a scene file's directions are on load.
-    out.push_back({glm::normalize(lights[i].direction), lights[i].intensity});
+    out.push_back({unit_direction(d), lights[i].intensity});
   }
   scene_.shading.lights = std::move(out);
   return {};
