@@ -14,7 +14,7 @@ option(VPSIM_FUZZ "Build the parsers' fuzz harnesses as libFuzzer binaries (clan
 add_compile_options(-Wall -Wextra)
 # Position-independent code, so the Python module (testbench/python) can link the libraries
 # into a shared object; -fno-semantic-interposition keeps the inlining -fPIE code gets
-# (docs/host-api.md, "Build": the speed is measured unchanged).
+# (docs/host-api.md, "Build").
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 add_compile_options(-fno-semantic-interposition)
 if(VPSIM_WERROR)
