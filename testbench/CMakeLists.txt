@@ -6,9 +6,13 @@ function(vpsim_folder_library name dir)
   target_include_directories(${name} PUBLIC ${VPSIM_SOURCE_ROOT})
 endfunction()
 
+# The golden and functional renderers draw bands of image rows on several threads with
+# OpenMP (gcc's libgomp, part of the compiler; docs/performance.md, "Threads").
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+
 # golden/: double-precision references; uses sim/ only (checked by the layering test).
 vpsim_folder_library(vpsim_golden golden)
-target_link_libraries(vpsim_golden PUBLIC vpsim_sim)
+target_link_libraries(vpsim_golden PUBLIC vpsim_sim OpenMP::OpenMP_CXX)
 
 # volume_io/: readers for NRRD, NIfTI, DICOM, raw, VTI, VTK, SLC, TIFF, NumPy .npy.
 vpsim_folder_library(vpsim_volume_io volume_io)
@@ -25,7 +29,8 @@ target_link_libraries(vpsim_scene PUBLIC vpsim_sim vpsim_volume_io PRIVATE yaml-
 
 # functional/: the bit-true functional renderer (tier 2) and its error report.
 vpsim_folder_library(vpsim_functional functional)
-target_link_libraries(vpsim_functional PUBLIC vpsim_sim vpsim_pipelines vpsim_sequencer vpsim_golden)
+target_link_libraries(vpsim_functional PUBLIC vpsim_sim vpsim_pipelines vpsim_sequencer vpsim_golden
+                      OpenMP::OpenMP_CXX)
 
 # cycle/: the cycle-accurate chip run (--mode cycle).
 vpsim_folder_library(vpsim_cycle cycle)

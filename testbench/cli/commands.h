@@ -3,6 +3,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,10 @@ struct RenderArgs {
   std::string reference;              // --reference golden: error report against the golden
   bool attribution = false;           // --attribution: per-stage error attribution
   std::string error_image;            // --error-image (default <output>-error.png)
+  // golden, raycast, functional: --threads (not given: all cores); functional: --no-skip
+  // turns empty-space skipping off (the image is the same; for checking that).
+  std::optional<int> threads;
+  bool no_skip = false;
   // Cycle tier: --stats, --vcd, --vcd-window, --mem-trace, --hw (hw_config and quiet are
   // copied from the fields above when the run starts).
   CycleOptions cycle;

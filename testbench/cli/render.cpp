@@ -2,8 +2,10 @@
 // EXR (with metadata) and the PNG preview, print a summary and the end-of-run line.
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <thread>
 
 #include "sequencer/host/view_setup.h"
 #include "sim/error.h"
@@ -40,6 +42,12 @@ void add_render_options(CLI::App& cmd, RenderArgs& a, bool scene_required) {
                "with --reference: per-stage error attribution (one re-render per stage)");
   cmd.add_option("--error-image", a.error_image,
                  "with --reference: error image (default <output>-error.png)");
+  cmd.add_option("--threads", a.threads,
+                 "golden, raycast, functional: threads drawing bands of image rows (default: "
+                 "all cores; the image is the same for any count)");
+  cmd.add_flag("--no-skip", a.no_skip,
+               "functional: compute every sample (no empty-space skipping; the image is the "
+               "same)");
   add_cycle_options(cmd, a.cycle);  // --stats, --vcd, --vcd-window, --mem-trace, --hw
 }
 
@@ -63,12 +71,23 @@ void write_outputs(Image& img, const Scene& scene, const RenderArgs& a, uint64_t
 // End-of-run line (ARCHITECTURE §6): the render's host time (setup and volume load
 // excluded), wall and CPU; the rate is per CPU second (the machine may be shared). Untimed
 // tiers have no simulated cycles.
-void print_end_of_run(const std::string& cycles, uint64_t samples, double secs, double cpu) {
+// The CPU time is that of every thread (threads: how many drew the image).
+void print_end_of_run(const std::string& cycles, uint64_t samples, double secs, double cpu,
+                      int threads = 1) {
   const double rate = cpu > 0 ? samples / cpu : 0.0;
   fmt::print(
       "vpsim: cycles {}, samples {}, host {:.3f} s ({:.3f} s CPU), {:.3g} samples per CPU "
-      "second, {:.3g}x slower than silicon (1e9 samples/s)\n",
-      cycles, samples, secs, cpu, rate, rate > 0 ? 1e9 / rate : 0.0);
+      "second, {:.3g}x slower than silicon (1e9 samples/s), {} thread{}\n",
+      cycles, samples, secs, cpu, rate, rate > 0 ? 1e9 / rate : 0.0, threads,
+      threads == 1 ? "" : "s");
+}
+
+// --threads: at least 1; not given: every core the machine has.
+int thread_count(const RenderArgs& a) {
+  if (!a.threads) return std::max(1u, std::thread::hardware_concurrency());
+  if (*a.threads < 1)
+    fail("BadThreads", "--threads {}: the thread count must be at least 1", *a.threads);
+  return *a.threads;
 }
 
 void print_error(const char* what, const ErrorStats& e) {
@@ -131,17 +150,26 @@ pipelines::DatapathConfig datapath_config(const RenderArgs& a) {
 int render_functional_mode(const Scene& scene, const RenderArgs& a, const fs::path& exr) {
   const pipelines::DatapathConfig cfg = datapath_config(a);
   if (!a.quiet) fmt::print("datapath: {}\n", cfg.describe());
+  FunctionalOptions opt;
+  opt.threads = thread_count(a);
+  opt.skip_empty = !a.no_skip;
   const HostTimer timer;
-  FunctionalResult res = render_functional(scene, cfg);
+  FunctionalResult res = render_functional(scene, cfg, opt);
   const double cpu = timer.cpu();
   const double secs = timer.wall();
   res.image.metadata["vpsim.digest"] = digest_hex(res.digest);
   if (!a.quiet) {
+    const FunctionalStats& st = res.stats;
     fmt::print(
         "rendered {}x{} in mode functional: {} samples ({} skipped by early "
         "termination), {} shaded\n",
-        res.image.width, res.image.height, res.stats.samples, res.stats.samples_skipped_ert,
-        res.stats.shaded);
+        res.image.width, res.image.height, st.samples, st.samples_skipped_ert, st.shaded);
+    fmt::print(
+        "computed in full: {} samples; skipped by empty blocks: {}; alpha 0 from the key "
+        "channel alone: {}{}\n",
+        st.samples_computed, st.samples_skipped_empty,
+        st.samples - st.samples_computed - st.samples_skipped_empty,
+        a.no_skip ? " (--no-skip)" : "");
     fmt::print("digest {}\n", digest_hex(res.digest));
     fmt::print(
         "functional host time {:.3f} s wall, {:.3f} s CPU ({:.3g} samples per CPU "
@@ -150,7 +178,8 @@ int render_functional_mode(const Scene& scene, const RenderArgs& a, const fs::pa
   }
   write_outputs(res.image, scene, a, res.stats.samples, secs, exr);
   report_against_golden(scene, a, cfg, res, exr);
-  print_end_of_run(fmt::format("n/a ({} is untimed)", a.mode), res.stats.samples, secs, cpu);
+  print_end_of_run(fmt::format("n/a ({} is untimed)", a.mode), res.stats.samples, secs, cpu,
+                   opt.threads);
   return 0;
 }
 
@@ -232,7 +261,11 @@ int render_scene(const Scene& scene, const RenderArgs& a, const fs::path& exr) {
     if (opt)
       fail("ModeUnavailable", "{}: this option applies to --mode cycle only (mode is {})", opt,
            a.mode);
+  } else if (a.threads) {
+    fail("ModeUnavailable", "--threads applies to --mode golden, raycast and functional");
   }
+  if (a.no_skip && a.mode != "functional")
+    fail("ModeUnavailable", "--no-skip applies to --mode functional only (mode is {})", a.mode);
   // Every tier renders only views the chip accepts (the host view setup refuses the rest:
   // CantSubsample, SingularTransform, ...), so all tiers can be compared on the same scenes.
   const ViewSetup view = derive_view(scene);
@@ -252,14 +285,16 @@ int render_scene(const Scene& scene, const RenderArgs& a, const fs::path& exr) {
   if (a.mode == "cycle") return render_cycle_mode(scene, a, exr);
 
   GoldenStats stats;
+  const int threads = thread_count(a);
   const HostTimer timer;
-  Image img = a.mode == "raycast" ? render_raycast(scene, &stats) : render_golden(scene, &stats);
+  Image img = a.mode == "raycast" ? render_raycast(scene, &stats, threads)
+                                  : render_golden(scene, &stats, threads);
   const double secs = timer.wall(), cpu = timer.cpu();
   if (!a.quiet)
     fmt::print("rendered {}x{} in mode {}: {} samples ({} skipped by early termination)\n",
                img.width, img.height, a.mode, stats.samples, stats.samples_skipped_ert);
   write_outputs(img, scene, a, stats.samples, secs, exr);
-  print_end_of_run(fmt::format("n/a ({} is untimed)", a.mode), stats.samples, secs, cpu);
+  print_end_of_run(fmt::format("n/a ({} is untimed)", a.mode), stats.samples, secs, cpu, threads);
   return 0;
 }
 

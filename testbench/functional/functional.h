@@ -22,9 +22,16 @@ namespace vpsim {
 struct FunctionalStats {
   uint64_t samples = 0;              // inside samples processed
   uint64_t samples_skipped_ert = 0;  // inside samples of rays that had terminated
+  // Of `samples` (which count what the chip processes, skipped or not): those the renderer
+  // left out because their block's bound proves they change nothing (nothing interpolated,
+  // docs/functional.md "Skipping"), and those it computed in full (every channel
+  // interpolated, the whole per-sample pipeline). The rest had their key channel alone
+  // interpolated and found alpha 0.
+  uint64_t samples_skipped_empty = 0;
+  uint64_t samples_computed = 0;
   uint64_t rays = 0;
   uint64_t rays_terminated = 0;
-  uint64_t shaded = 0;               // samples through gradient correction and illumination
+  uint64_t shaded = 0;  // samples through gradient correction and illumination
   // Shaded samples with alpha > 0 whose corrected gradient is zero while a diffuse or
   // specular term applies: lit by the emissive term only (pipelines::lit_by_direction).
   uint64_t shaded_zero_gradient = 0;
@@ -44,7 +51,15 @@ struct FunctionalResult {
   FunctionalStats stats;
 };
 
-FunctionalResult render_functional(const Scene& scene, const pipelines::DatapathConfig& config);
+// Renderer options that do not change the image (docs/functional.md): empty-space skipping
+// (off only to check that it is bit-exact) and the number of threads (0 refused).
+struct FunctionalOptions {
+  bool skip_empty = true;
+  int threads = 1;
+};
+
+FunctionalResult render_functional(const Scene& scene, const pipelines::DatapathConfig& config,
+                                   const FunctionalOptions& options = {});
 
 // The image, digest and metadata of output codes (5 per pixel, as FunctionalResult::codes):
 // how both bit-true tiers turn their codes into the image's values (code / (2^bits - 1);

@@ -1,5 +1,6 @@
 // render_functional: the bit-true shear-image renderer (see functional.h).
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -60,9 +61,148 @@ struct Datapath : sequencer::DatapathSetup {
   // Interpolate-first, one table: bit v set when the table alpha at interpolated value v is 0
   // (a host-side image of classifier.alpha(v) == 0 over every value code; empty when not used).
   std::vector<uint64_t> zero_alpha;
+  // Empty-space skipping (docs/functional.md, "Skipping"): the blocks of kBlock³ cells of the
+  // volume (unpermuted axes, x fastest; block b of an axis holds cells [b·kBlock,
+  // (b+1)·kBlock) and so voxels [b·kBlock, (b+1)·kBlock], clamped to the volume) and per
+  // block the bound of what its samples can be: Skip::ZeroAlpha — 0 when every sample in it
+  // has classified alpha 0, else 1; Skip::Mip — the largest extremum-channel code a sample
+  // in it can have. Empty (Skip::None) when the scene's datapath admits no exact skip.
+  enum class Skip { None, ZeroAlpha, Mip };
+  Skip skip = Skip::None;
+  int nblocks[3] = {0, 0, 0};
+  std::vector<int32_t> block_bound;
 };
 
-Datapath make_datapath(const Scene& s, const DatapathConfig& cfg) {
+constexpr int kBlockShift = 3;  // blocks of 8³ cells
+constexpr int kBlock = 1 << kBlockShift;
+
+// Whether a sample of classified alpha 0 leaves the ray exactly as it was: front-to-back or
+// back-to-front, opacity-weighted, depth at the first non-zero alpha, no termination
+// threshold 0 (which a ray of alpha 0 would reach).
+bool zero_alpha_leaves_ray(const CompositorConfig& k) {
+  return k.weighted && k.depth_mode == DepthOutput::FirstNonZero &&
+         (k.mode == BlendMode::FrontToBack || k.mode == BlendMode::BackToFront) &&
+         !(k.ert && k.ert_code == 0);
+}
+
+// Per block of kBlock³ cells, the minimum and maximum of value_of over the block's voxels
+// (shared faces included): three separable passes, x, then y, then z.
+void block_min_max(const Volume& vol, const std::vector<uint16_t>& value_of, const int nb[3],
+                   std::vector<uint16_t>& lo, std::vector<uint16_t>& hi) {
+  const int d0 = vol.dims[0], d1 = vol.dims[1], d2 = vol.dims[2];
+  auto range = [](int b, int d, int& a, int& e) {
+    a = b * kBlock;
+    e = std::min(a + kBlock, d - 1);
+  };
+  // Pass x: per voxel row (y, z), per x block.
+  std::vector<uint16_t> lx(static_cast<std::size_t>(d2) * d1 * nb[0]), hx(lx.size());
+  for (int z = 0; z < d2; ++z)
+    for (int y = 0; y < d1; ++y) {
+      const uint16_t* w = vol.words.data() + (static_cast<std::size_t>(z) * d1 + y) * d0;
+      const std::size_t o = (static_cast<std::size_t>(z) * d1 + y) * nb[0];
+      for (int b = 0; b < nb[0]; ++b) {
+        int a, e;
+        range(b, d0, a, e);
+        uint16_t mn = 0xFFFF, mx = 0;
+        for (int x = a; x <= e; ++x) {
+          const uint16_t v = value_of[w[x]];
+          mn = std::min(mn, v);
+          mx = std::max(mx, v);
+        }
+        lx[o + b] = mn;
+        hx[o + b] = mx;
+      }
+    }
+  // Pass y, then z.
+  std::vector<uint16_t> ly(static_cast<std::size_t>(d2) * nb[1] * nb[0]), hy(ly.size());
+  for (int z = 0; z < d2; ++z)
+    for (int by = 0; by < nb[1]; ++by) {
+      int a, e;
+      range(by, d1, a, e);
+      for (int bx = 0; bx < nb[0]; ++bx) {
+        uint16_t mn = 0xFFFF, mx = 0;
+        for (int y = a; y <= e; ++y) {
+          const std::size_t i = (static_cast<std::size_t>(z) * d1 + y) * nb[0] + bx;
+          mn = std::min(mn, lx[i]);
+          mx = std::max(mx, hx[i]);
+        }
+        const std::size_t o = (static_cast<std::size_t>(z) * nb[1] + by) * nb[0] + bx;
+        ly[o] = mn;
+        hy[o] = mx;
+      }
+    }
+  const std::size_t layer = static_cast<std::size_t>(nb[1]) * nb[0];
+  lo.assign(layer * nb[2], 0xFFFF);
+  hi.assign(layer * nb[2], 0);
+  for (int bz = 0; bz < nb[2]; ++bz) {
+    int a, e;
+    range(bz, d2, a, e);
+    for (int z = a; z <= e; ++z)
+      for (std::size_t i = 0; i < layer; ++i) {
+        lo[bz * layer + i] = std::min(lo[bz * layer + i], ly[z * layer + i]);
+        hi[bz * layer + i] = std::max(hi[bz * layer + i], hy[z * layer + i]);
+      }
+  }
+}
+
+// The per-view bound of every block (Datapath::block_bound) from the blocks' value ranges.
+// Exact because every interpolated value lies between the smallest and largest of the voxel
+// values it is interpolated from (lerp_code rounds a point between two integers to one of
+// the integers between them), and the table index is a non-decreasing function of the value.
+void make_block_bounds(Datapath& p, const Scene& s, const DatapathConfig& cfg) {
+  const CompositorConfig& k = p.comp;
+  const bool one_table = p.leaves == 1 && !p.multi;
+  const bool table = one_table && !p.classify_first && !cfg.exact_classification;
+  if (zero_alpha_leaves_ray(k) && (table || (one_table && p.classify_first)))
+    p.skip = Datapath::Skip::ZeroAlpha;
+  // MIP compares the classified extremum channel itself: only without shading (which would
+  // count shaded samples) and without magnitude modulation or filters reading gradients.
+  else if (k.mode == BlendMode::Mip && table && !p.shade && !p.need_magnitude)
+    p.skip = Datapath::Skip::Mip;
+  else
+    return;
+  const Volume& vol = *s.volume;
+  for (int a = 0; a < 3; ++a) p.nblocks[a] = (vol.dims[a] - 1) / kBlock + 1;
+  std::vector<uint16_t> lo, hi;
+  block_min_max(vol, p.value_of, p.nblocks, lo, hi);
+  p.block_bound.resize(lo.size());
+  if (p.classify_first) {
+    // Values some word of which classifies to alpha > 0; prefix counts over the values.
+    std::vector<uint32_t> seen(65537, 0);
+    for (std::size_t w = 0; w < p.rgba_of.size(); ++w)
+      if (p.rgba_of[w][3] != 0) seen[p.value_of[w] + 1] = 1;
+    for (std::size_t v = 1; v < seen.size(); ++v) seen[v] += seen[v - 1];
+    for (std::size_t b = 0; b < lo.size(); ++b)
+      p.block_bound[b] = lo[b] <= hi[b] && seen[hi[b] + 1] != seen[lo[b]];
+    return;
+  }
+  const Classifier& cl = p.classifier;
+  const int n = cl.size();
+  auto index = [&](uint16_t v) { return cl.index(static_cast<int64_t>(v) << p.up); };
+  if (p.skip == Datapath::Skip::ZeroAlpha) {
+    std::vector<int> nonzero(n + 1, 0);  // entries with alpha > 0 before entry i
+    for (int i = 0; i < n; ++i) nonzero[i + 1] = nonzero[i] + (cl.entry(i)[3] != 0);
+    for (std::size_t b = 0; b < lo.size(); ++b)
+      p.block_bound[b] = lo[b] <= hi[b] && nonzero[index(hi[b]) + 1] != nonzero[index(lo[b])];
+    return;
+  }
+  // MIP: the largest extremum-channel entry over the block's index range (sparse table).
+  std::vector<std::vector<int32_t>> mx(1, std::vector<int32_t>(n));
+  for (int i = 0; i < n; ++i) mx[0][i] = static_cast<int32_t>(cl.entry(i)[k.ext]);
+  for (int l = 1; (1 << l) <= n; ++l) {
+    mx.emplace_back(n - (1 << l) + 1);
+    for (int i = 0; i + (1 << l) <= n; ++i)
+      mx[l][i] = std::max(mx[l - 1][i], mx[l - 1][i + (1 << (l - 1))]);
+  }
+  for (std::size_t b = 0; b < lo.size(); ++b) {
+    if (lo[b] > hi[b]) continue;  // no voxel (cannot happen: every block has one)
+    const int i0 = index(lo[b]), i1 = index(hi[b]);
+    const int l = std::bit_width(static_cast<unsigned>(i1 - i0 + 1)) - 1;
+    p.block_bound[b] = std::max(mx[l][i0], mx[l][i1 - (1 << l) + 1]);
+  }
+}
+
+Datapath make_datapath(const Scene& s, const DatapathConfig& cfg, bool skip_empty) {
   golden::check_scene(s);
   Datapath p;
   static_cast<sequencer::DatapathSetup&>(p) = sequencer::make_datapath_setup(s, cfg);
@@ -103,8 +243,10 @@ Datapath make_datapath(const Scene& s, const DatapathConfig& cfg) {
       p.rgba_of[w] = c;
     }
     // The border record from the same classification (exact_classification included).
-    for (int k = 0; k < 4; ++k) p.border_record[k] = static_cast<int32_t>(p.rgba_of[p.border_word][k]);
+    for (int k = 0; k < 4; ++k)
+      p.border_record[k] = static_cast<int32_t>(p.rgba_of[p.border_word][k]);
   }
+  if (skip_empty) make_block_bounds(p, s, cfg);
   return p;
 }
 
@@ -126,20 +268,31 @@ class FunctionalRenderer {
     }
     bzs_.resize(n);
     bkey_.resize(n / NC);
-    const CompositorConfig& k = p.comp;
-    skip_zero_alpha_ = k.weighted && k.depth_mode == DepthOutput::FirstNonZero &&
-                       (k.mode == BlendMode::FrontToBack || k.mode == BlendMode::BackToFront) &&
-                       !(k.ert && k.ert_code == 0);
-    ert_ = k.ert;
+    skip_zero_alpha_ = zero_alpha_leaves_ray(p.comp);
+    ert_ = p.comp.ert;
+    if (p.skip != Datapath::Skip::None) {
+      layer_nx_ = p.nblocks[p.view.axis[0]];
+      layer_.resize(static_cast<std::size_t>(layer_nx_) * p.nblocks[p.view.axis[1]]);
+      runs_ = !p.crop;  // the crop box is tested per sample
+    }
+    slice_z_multiplies.assign(std::max(0, p.view.last_slice), 0);
     same_field_ = p.cls.shading_field() == p.cls.field;
     forward_ = p.forward_gradient;
   }
 
-  void render(std::vector<RayAccumulator>& px, FunctionalStats& st) {
+  // The rays of image rows [row0, row1] (rays are independent: a band of rows renders the
+  // same whatever the other bands do).
+  void render(std::vector<RayAccumulator>& px, FunctionalStats& st, int row0, int row1) {
     const bool btf = p_.comp.mode == BlendMode::BackToFront;
     const int slices = p_.view.last_slice;
+    row0_ = row0;
+    row1_ = row1;
     for (int k = 0; k < slices; ++k) sample_stepper(btf ? slices - 1 - k : k, px, st);
   }
+
+  // The voxelStepper's lerp multiplies per sample slice (0 where no sample of these rows ran
+  // it): the chip z-interpolates a slice once for all rays, so bands merge by maximum.
+  std::vector<uint64_t> slice_z_multiplies;
 
  private:
   // Records of one voxel slice (NC channels per voxel), and a compact copy of the channel the
@@ -296,7 +449,7 @@ class FunctionalRenderer {
   Box slice_box() const { return Box{0, 0, p_.nx - 1, p_.ny - 1}; }
 
   // voxelStepper: slice buffer of z-interpolated records at z_v (code, pf fraction bits).
-  void voxel_stepper(int64_t zv, FunctionalStats& st) {
+  void voxel_stepper(int64_t zv) {
     const CellWeight cz = cell_weight(
         std::clamp<int64_t>(zv, 0, static_cast<int64_t>(p_.nz - 1) << p_.pf), p_.pf, p_.wb, p_.nz);
     const Box box = slice_box();
@@ -308,19 +461,59 @@ class FunctionalRenderer {
       key_ = v0.key.data();
       return;
     }
-    for (int y = box.y0; y <= box.y1; ++y) {
-      const std::size_t first = static_cast<std::size_t>(y) * nx + box.x0;
+    auto lerp_run = [&](int y, int xa, int xb) {
+      const std::size_t first = static_cast<std::size_t>(y) * nx + xa;
       const int32_t *s0 = v0.data.data() + first * NC, *s1 = v1.data.data() + first * NC;
       int32_t* o = bzs_.data() + first * NC;
       int32_t* key = bkey_.data() + first;
-      for (int x = box.x0; x <= box.x1; ++x, s0 += NC, s1 += NC, o += NC) {
+      for (int x = xa; x <= xb; ++x, s0 += NC, s1 += NC, o += NC) {
         for (int k = 0; k < NC; ++k) o[k] = static_cast<int32_t>(lerp_code(s0[k], s1[k], cz.w, wb));
         *key++ = o[kKey];
       }
+    };
+    // With zero-alpha skipping only the voxels a computed sample can read: those of the
+    // blocks whose bound is not 0, and the slice's edge rows and columns (which border
+    // samples read; they are not block-tested).
+    const bool all = p_.skip != Datapath::Skip::ZeroAlpha;
+    for (int y = box.y0; y <= box.y1; ++y) {
+      if (all || y == 0 || y == p_.ny - 1) {
+        lerp_run(y, box.x0, box.x1);
+        continue;
+      }
+      lerp_run(y, 0, 0);
+      // Voxel row y belongs to block row y >> kBlockShift, and also to the one before when y
+      // is a multiple of kBlock (shared face).
+      const int32_t* r0 = layer_.data() + static_cast<std::size_t>(y >> kBlockShift) * layer_nx_;
+      const int32_t* r1 = (y & (kBlock - 1)) == 0 ? r0 - layer_nx_ : r0;
+      int run0 = 1, run1 = 0;  // pending run of voxels [run0, run1]
+      for (int bx = 0; bx < layer_nx_; ++bx) {
+        if (r0[bx] == 0 && r1[bx] == 0) continue;
+        const int xa = bx << kBlockShift, xb = std::min(xa + kBlock, nx - 1);
+        if (xa > run1 + 1) {
+          if (run0 <= run1) lerp_run(y, run0, run1);
+          run0 = std::max(xa, 1);
+        }
+        run1 = xb;
+      }
+      if (run0 <= run1) lerp_run(y, run0, run1);
+      if (run1 < nx - 1) lerp_run(y, nx - 1, nx - 1);
     }
     slice_ = bzs_.data();
     key_ = bkey_.data();
-    st.z_multiplies += static_cast<uint64_t>(box.x1 - box.x0 + 1) * (box.y1 - box.y0 + 1) * NC;
+  }
+
+  // The voxelStepper's multiplies of the current slice, counted at its first live sample
+  // (whether or not the renderer needs the slice buffer: the chip interpolates the whole
+  // slice).
+  void count_slice(FunctionalStats& st) {
+    counted_ = true;
+    const CellWeight cz =
+        cell_weight(std::clamp<int64_t>(cur_zv_, 0, p_.zmax), p_.pf, p_.wb, p_.nz);
+    if (cz.w == 0) return;
+    const Box box = slice_box();
+    const uint64_t mults = static_cast<uint64_t>(box.x1 - box.x0 + 1) * (box.y1 - box.y0 + 1) * NC;
+    st.z_multiplies += mults;
+    slice_z_multiplies[cur_zs_] = mults;
   }
 
   // The gradient path of one sample, computed once when first needed: correction, block
@@ -363,8 +556,7 @@ class FunctionalRenderer {
       return;
     }
     gradient_path(d, gp, st);
-    if (!gp.nonzero && c[3] > 0 && lit_by_direction(p_.material, fd, fs))
-      ++st.shaded_zero_gradient;
+    if (!gp.nonzero && c[3] > 0 && lit_by_direction(p_.material, fd, fs)) ++st.shaded_zero_gradient;
     const Reflectance sums = gp.nonzero ? p_.rmap.lookup(gp.n) : Reflectance{};
     const Reflectance r = apply_material(sums, p_.material, fe, fd, fs, p_.cfg.rmap_frac,
                                          GradientMagnitudeUnit::kFactorFrac);
@@ -471,8 +663,8 @@ class FunctionalRenderer {
       ylo = std::min(ylo, ys);
       yhi = std::max(yhi, ys);
     }
-    const int y_first = std::max(0, static_cast<int>(std::ceil(ylo)) - 2);
-    const int y_last = std::min(h_ - 1, static_cast<int>(std::floor(yhi)) + 2);
+    const int y_first = std::max(row0_, static_cast<int>(std::ceil(ylo)) - 2);
+    const int y_last = std::min(row1_, static_cast<int>(std::floor(yhi)) + 2);
     if (y_first > y_last) return;
 
     begin_slice(zs);
@@ -491,6 +683,32 @@ class FunctionalRenderer {
       int64_t d = drow + first * p_.dDx;
       RayAccumulator* prow = px.data() + static_cast<std::size_t>(ys) * w_;
       for (int xs = first; xs <= last; ++xs, xv += p_.dxx, yv += p_.dyx, d += p_.dDx) {
+        if (runs_) {
+          // A run of samples in one skippable block: each one's counters and, for MIP, its
+          // ray's test, without its cell weights.
+          const int n = empty_run(xv, yv, last - xs + 1);
+          for (int k = 0; k < n; ++k) {
+            RayAccumulator& pix = prow[xs + k];
+            if (ert_ && pix.done) {
+              ++st.samples_skipped_ert;
+              continue;
+            }
+            if (!counted_) count_slice(st);
+            if (run_bound_ == 0 || (pix.have_sample && run_bound_ <= pix.c[p_.comp.ext])) {
+              ++st.samples;
+              ++st.samples_skipped_empty;
+            } else if (sample_at(pix, xv + k * p_.dxx, yv + k * p_.dyx, d + k * p_.dDx, st)) {
+              ++st.rays_terminated;
+            }
+          }
+          if (n > 0) {
+            xs += n - 1;
+            xv += (n - 1) * p_.dxx;
+            yv += (n - 1) * p_.dyx;
+            d += (n - 1) * p_.dDx;
+            continue;
+          }
+        }
         if (xv < p_.xlo || xv > p_.xhi || yv < p_.ylo || yv > p_.yhi) continue;
         if (p_.crop && !inside_crop(xv, yv, zv)) continue;
         RayAccumulator& pix = prow[xs];
@@ -498,9 +716,43 @@ class FunctionalRenderer {
           ++st.samples_skipped_ert;
           continue;
         }
+        if (!counted_) count_slice(st);
         if (sample_at(pix, xv, yv, d, st)) ++st.rays_terminated;
       }
     }
+  }
+
+  // The number of samples from (x_v, y_v) on (at most `left`) whose cells all lie in the
+  // sample's block, when that block's bound may let them skip (run_bound_: its bound); 0
+  // otherwise (a border sample, a block that is computed, or a sample within the rounding
+  // margin of its block's edge). A sample at position p (pf fraction bits) has cell index
+  // floor(round(p / 2^(pf-wb)) / 2^wb): for lo ≤ p < hi with lo = a·2^pf and
+  // hi = (a + kBlock)·2^pf − 2^(pf−wb) it is in [a, a + kBlock − 1], and for p ≤ (N−1)·2^pf
+  // the cell reaches no border voxel.
+  int empty_run(int64_t xv, int64_t yv, int left) {
+    const int pf = p_.pf;
+    const int64_t margin = p_.pf > p_.wb ? int64_t{1} << (pf - p_.wb) : 0;
+    int64_t lo[2], hi[2];
+    const int64_t pos[2] = {xv, yv}, step[2] = {p_.dxx, p_.dyx};
+    const int n[2] = {p_.nx, p_.ny};
+    int bc[2];
+    for (int a = 0; a < 2; ++a) {
+      if (pos[a] < 0) return 0;
+      const int b = static_cast<int>(pos[a] >> (pf + kBlockShift));
+      bc[a] = b;
+      lo[a] = static_cast<int64_t>(b) << (pf + kBlockShift);
+      hi[a] = std::min((static_cast<int64_t>(b + 1) << (pf + kBlockShift)) - margin,
+                       (static_cast<int64_t>(n[a] - 1) << pf) + 1);
+      if (pos[a] >= hi[a]) return 0;
+    }
+    run_bound_ = layer_[static_cast<std::size_t>(bc[1]) * layer_nx_ + bc[0]];
+    if (p_.skip == Datapath::Skip::ZeroAlpha && run_bound_ != 0) return 0;
+    int64_t count = left;
+    for (int a = 0; a < 2; ++a) {
+      if (step[a] > 0) count = std::min(count, (hi[a] - 1 - pos[a]) / step[a] + 1);
+      if (step[a] < 0) count = std::min(count, (pos[a] - lo[a]) / -step[a] + 1);
+    }
+    return static_cast<int>(count);
   }
 
   // ---- Per-slice and per-sample steps --------------------------------------------------
@@ -510,6 +762,26 @@ class FunctionalRenderer {
     cur_zs_ = zs;
     cur_zv_ = p_.oz + zs * p_.dzz;
     built_ = false;
+    counted_ = false;
+    if (p_.skip != Datapath::Skip::None) block_layer();
+  }
+
+  // The bounds of the blocks the current slice's cells lie in, x_v blocks fastest: the cell
+  // k along z_v is unpermuted cell k, or N_z - 2 - k on a flipped axis (voxels N_z - 1 - k
+  // and N_z - 2 - k; at least 0, for the last voxel with weight 0).
+  void block_layer() {
+    const int k = cell_weight(std::clamp<int64_t>(cur_zv_, 0, p_.zmax), p_.pf, p_.wb, p_.nz).i0;
+    const int uz = p_.view.flip[2] ? std::max(0, p_.nz - 2 - k) : k;
+    const auto& ax = p_.view.axis;
+    const int* nb = p_.nblocks;
+    std::size_t stride[3] = {1, static_cast<std::size_t>(nb[0]),
+                             static_cast<std::size_t>(nb[0]) * nb[1]};
+    const int32_t* base = p_.block_bound.data() + (uz >> kBlockShift) * stride[ax[2]];
+    const int ny = nb[ax[1]];
+    for (int by = 0; by < ny; ++by)
+      for (int bx = 0; bx < layer_nx_; ++bx)
+        layer_[static_cast<std::size_t>(by) * layer_nx_ + bx] =
+            base[by * stride[ax[1]] + bx * stride[ax[0]]];
   }
 
   // One inside sample of a live ray at fixed-point position (x_v, y_v) and depth d of the
@@ -519,7 +791,7 @@ class FunctionalRenderer {
     const int pf = p_.pf, wb = p_.wb, nx = p_.nx, ny = p_.ny;
     int32_t s[NC];
     if (!built_) {
-      voxel_stepper(cur_zv_, st);
+      voxel_stepper(cur_zv_);
       built_ = true;
     }
     CellWeight cx = cell_weight(xv, pf, wb, nx);
@@ -555,6 +827,16 @@ class FunctionalRenderer {
                                             cy.w, wb));
     };
     ++st.samples;
+    // A sample in a block whose bound proves it changes nothing: nothing to interpolate.
+    if (p_.skip != Datapath::Skip::None && !border) {
+      const int32_t b = layer_[static_cast<std::size_t>(cy.i0 >> kBlockShift) * layer_nx_ +
+                               (cx.i0 >> kBlockShift)];
+      if (p_.skip == Datapath::Skip::ZeroAlpha ? b == 0
+                                               : pix.have_sample && b <= pix.c[p_.comp.ext]) {
+        ++st.samples_skipped_empty;
+        return false;
+      }
+    }
     // A sample whose alpha is 0 leaves the ray unchanged in these blend modes (the stages
     // are pure functions): its remaining channels are not needed.
     if (skip_zero_alpha_) {
@@ -575,15 +857,22 @@ class FunctionalRenderer {
       }
     }
     for (int k = 0; k < NC; ++k) s[k] = channel(k);
+    ++st.samples_computed;
     return process(pix, s, d, st);
   }
 
  private:
-  Datapath& p_;
+  Datapath& p_;  // the units count their table reads: one copy per renderer
   const Volume& vol_;
   int w_, h_;
   bool skip_zero_alpha_ = false;
   bool ert_ = false;
+  int row0_ = 0, row1_ = -1;    // the image rows this renderer draws
+  std::vector<int32_t> layer_;  // block bounds of the current slice's block layer
+  int layer_nx_ = 0;
+  bool runs_ = false;  // skippable blocks are crossed a run of samples at a time
+  int32_t run_bound_ = 0;
+  bool counted_ = false;
   int cur_zs_ = -1;
   int64_t cur_zv_ = 0;
   bool built_ = false;
@@ -669,6 +958,8 @@ void finish_result(const Datapath& p, const Scene& scene, const DatapathConfig& 
   img.metadata["mode"] = "functional";
   img.metadata["samples"] = std::to_string(st.samples);
   img.metadata["samples_skipped_ert"] = std::to_string(st.samples_skipped_ert);
+  img.metadata["samples_skipped_empty"] = std::to_string(st.samples_skipped_empty);
+  img.metadata["samples_computed"] = std::to_string(st.samples_computed);
   img.metadata["rays_terminated"] = std::to_string(st.rays_terminated);
   img.metadata["slices"] = std::to_string(st.slices);
 }
@@ -692,17 +983,53 @@ AnyRenderer make_renderer(Datapath& p, const Scene& s) {
   return std::make_unique<FunctionalRenderer<1, false>>(p, v, w, h);
 }
 
-FunctionalResult render_functional(const Scene& scene, const DatapathConfig& config) {
+FunctionalResult render_functional(const Scene& scene, const DatapathConfig& config,
+                                   const FunctionalOptions& options) {
+  if (options.threads < 1)
+    fail("BadThreads", "thread count {} (it must be at least 1)", options.threads);
   const auto t0 = std::chrono::steady_clock::now();
-  Datapath p = make_datapath(scene, config);
+  Datapath p = make_datapath(scene, config, options.skip_empty);
   const int w = scene.camera.width, h = scene.camera.height;
   std::vector<RayAccumulator> px(static_cast<std::size_t>(w) * h);
   FunctionalResult res;
   FunctionalStats& st = res.stats;
   st.rays = px.size();
   st.slices = p.view.last_slice;
-  AnyRenderer renderer = make_renderer(p, scene);
-  std::visit([&](auto& r) { r->render(px, st); }, renderer);
+  // Bands of image rows, one renderer each (rays are independent in shear-image order: a
+  // pixel's samples and their order do not depend on the band), merged in band order.
+  const int bands = std::min(options.threads, h);
+  std::vector<FunctionalStats> band_stats(bands);
+  std::vector<std::vector<uint64_t>> band_z(bands);
+  // The units count their table reads (ReflectanceMap's reciprocal): a copy per further
+  // band, made before any band starts.
+  std::vector<Datapath> copies(bands - 1, p);
+  const auto band = [&](int b) {
+    AnyRenderer renderer = make_renderer(b == 0 ? p : copies[b - 1], scene);
+    int first, last;
+    golden::band_rows(b, bands, h, first, last);
+    std::visit(
+        [&](auto& r) {
+          r->render(px, band_stats[b], first, last);
+          band_z[b] = std::move(r->slice_z_multiplies);
+        },
+        renderer);
+  };
+  golden::for_each_band(bands, band);
+  for (const FunctionalStats& b : band_stats) {
+    st.samples += b.samples;
+    st.samples_skipped_ert += b.samples_skipped_ert;
+    st.samples_skipped_empty += b.samples_skipped_empty;
+    st.samples_computed += b.samples_computed;
+    st.rays_terminated += b.rays_terminated;
+    st.shaded += b.shaded;
+    st.shaded_zero_gradient += b.shaded_zero_gradient;
+    st.gradient_multiplies += b.gradient_multiplies;
+  }
+  for (std::size_t z = 0; z < band_z[0].size(); ++z) {
+    uint64_t m = 0;
+    for (const auto& bz : band_z) m = std::max(m, bz[z]);
+    st.z_multiplies += m;
+  }
   finish_result(p, scene, config, px, res);
   res.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   res.image.metadata["host_seconds"] = std::to_string(res.stats.seconds);

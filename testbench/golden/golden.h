@@ -13,6 +13,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 
 #include "sim/image.h"
 #include "sim/math.h"
@@ -32,13 +33,25 @@ struct GoldenStats {
   double seconds = 0.0;              // host wall time of the render
 };
 
-// Shear-image order golden renderer.
-Image render_golden(const Scene& scene, GoldenStats* stats = nullptr);
+// Shear-image order golden renderer; `threads` (at least 1) draw bands of image rows, and the
+// image and counters are the same for any count.
+Image render_golden(const Scene& scene, GoldenStats* stats = nullptr, int threads = 1);
 
-// Full-image-order ray caster through the same sample slices.
-Image render_raycast(const Scene& scene, GoldenStats* stats = nullptr);
+// Full-image-order ray caster through the same sample slices (threads as render_golden).
+Image render_raycast(const Scene& scene, GoldenStats* stats = nullptr, int threads = 1);
 
 namespace golden {
+
+// Runs band(b) for b = 0 .. bands-1 on `bands` OpenMP threads (docs/performance.md,
+// "Threads"); the first exception a band throws is rethrown once all have finished. Refuses
+// a count below 1 (BadThreads).
+void for_each_band(int bands, const std::function<void(int)>& band);
+
+// The rows [first, last] of band b of `bands` over h rows (contiguous, in order).
+inline void band_rows(int b, int bands, int h, int& first, int& last) {
+  first = static_cast<int>(static_cast<long long>(b) * h / bands);
+  last = static_cast<int>(static_cast<long long>(b + 1) * h / bands) - 1;
+}
 
 // The view factorisation of one scene (paper Eq. 1–7), computed in double.
 struct ViewSetup {

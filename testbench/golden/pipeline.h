@@ -622,6 +622,15 @@ inline GoldenStats start_stats(const ViewSetup& view, std::size_t rays) {
   return st;
 }
 
+// Adds the per-sample counters of the bands of one render.
+inline void add_band_stats(const std::vector<GoldenStats>& bands, GoldenStats& st) {
+  for (const GoldenStats& b : bands) {
+    st.samples += b.samples;
+    st.samples_skipped_ert += b.samples_skipped_ert;
+    st.rays_terminated += b.rays_terminated;
+  }
+}
+
 // Writes the accumulators into an image with metadata.
 inline Image finish_image(const Pipeline& p, const std::vector<Pixel>& px, int w, int h,
                           const char* mode, const GoldenStats& st) {

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "sim/error.h"
 #include "testbench/golden/golden.h"
 #include "testbench/golden/pipeline.h"
 
@@ -50,7 +51,8 @@ void trilinear(const Pipeline& p, const double u[3], int za, Rec& out) {
 
 }  // namespace
 
-Image render_raycast(const Scene& scene, GoldenStats* stats) {
+Image render_raycast(const Scene& scene, GoldenStats* stats, int threads) {
+  if (threads < 1) fail("BadThreads", "thread count {} (it must be at least 1)", threads);
   const auto t0 = std::chrono::steady_clock::now();
   const ViewSetup view = golden::make_view_setup(scene);
   const Pipeline p = make_pipeline(scene, view);
@@ -61,34 +63,43 @@ Image render_raycast(const Scene& scene, GoldenStats* stats) {
   const bool btf = p.mode == BlendMode::BackToFront;
   const int za = view.axis[2], xa = view.axis[0], ya = view.axis[1];
   const dvec3 d = view.ray_dir_voxel;  // one unit of image depth D along the ray
-  Rec s{};
-  for (int yi = 0; yi < h; ++yi) {
-    for (int xi = 0; xi < w; ++xi) {
-      // Ray through the pixel centre: o + t·d in voxel space, with D = t.
-      const dvec3 o = dvec3(view.image_to_voxel * dvec4(xi, yi, 0.0, 1.0));
-      Pixel& pix = px[static_cast<std::size_t>(yi) * w + xi];
-      for (int k = 0; k < view.slices; ++k) {
-        const int zs = btf ? view.slices - 1 - k : k;
-        const double zv = zs / view.z_sampling;
-        const double uz = unpermute_z(p, zv);
-        const double t = (uz - o[za]) / d[za];  // intersection with the slice plane
-        const double xv = o[xa] + t * d[xa];
-        const double yv = o[ya] + t * d[ya];
-        if (!inside_volume(p, xv, yv, zv) || !inside_crop(p, xv, yv, zv)) continue;
-        if (pix.done) {
-          ++st.samples_skipped_ert;
-          continue;
+  // Bands of image rows; counters summed.
+  const int bands = std::min(threads, h);
+  std::vector<GoldenStats> band_stats(bands);
+  golden::for_each_band(bands, [&](int b) {
+    GoldenStats& bst = band_stats[b];
+    int first, last;
+    golden::band_rows(b, bands, h, first, last);
+    Rec s{};
+    for (int yi = first; yi <= last; ++yi) {
+      for (int xi = 0; xi < w; ++xi) {
+        // Ray through the pixel centre: o + t·d in voxel space, with D = t.
+        const dvec3 o = dvec3(view.image_to_voxel * dvec4(xi, yi, 0.0, 1.0));
+        Pixel& pix = px[static_cast<std::size_t>(yi) * w + xi];
+        for (int k = 0; k < view.slices; ++k) {
+          const int zs = btf ? view.slices - 1 - k : k;
+          const double zv = zs / view.z_sampling;
+          const double uz = unpermute_z(p, zv);
+          const double t = (uz - o[za]) / d[za];  // intersection with the slice plane
+          const double xv = o[xa] + t * d[xa];
+          const double yv = o[ya] + t * d[ya];
+          if (!inside_volume(p, xv, yv, zv) || !inside_crop(p, xv, yv, zv)) continue;
+          if (pix.done) {
+            ++bst.samples_skipped_ert;
+            continue;
+          }
+          double u[3];
+          u[xa] = xv;  // in (-1, N): the border included
+          u[ya] = yv;
+          u[za] = unpermute_z(p, std::clamp(zv, 0.0, static_cast<double>(view.dims_p[2] - 1)));
+          trilinear(p, u, za, s);
+          ++bst.samples;
+          if (process_sample(p, pix, s, t)) ++bst.rays_terminated;
         }
-        double u[3];
-        u[xa] = xv;  // in (-1, N): the border included
-        u[ya] = yv;
-        u[za] = unpermute_z(p, std::clamp(zv, 0.0, static_cast<double>(view.dims_p[2] - 1)));
-        trilinear(p, u, za, s);
-        ++st.samples;
-        if (process_sample(p, pix, s, t)) ++st.rays_terminated;
       }
     }
-  }
+  });
+  add_band_stats(band_stats, st);
   st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   Image img = finish_image(p, px, w, h, "raycast", st);
   if (stats) *stats = st;

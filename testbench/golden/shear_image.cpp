@@ -7,10 +7,12 @@
 // sampleStepper: walks the slice's footprint in sample space, x_s fastest, then y_s, with
 // DDA increments from R⁻¹ (Eq. 7), and interpolates bilinearly in x_v, y_v from the slice
 // buffer — true trilinear interpolation with four interpolations per channel and sample.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
 
+#include "sim/error.h"
 #include "testbench/golden/golden.h"
 #include "testbench/golden/pipeline.h"
 
@@ -44,7 +46,7 @@ void footprint(double a0, double a1, double lo, double hi, int n, int& first, in
 template <int NC>
 class ShearImageRenderer {
  public:
-  ShearImageRenderer(const Pipeline& p, int w, int h) : p_(p), v_(p.view), w_(w), h_(h) {
+  ShearImageRenderer(const Pipeline& p, int w) : p_(p), v_(p.view), w_(w) {
     nx_ = v_.dims_p[0];
     ny_ = v_.dims_p[1];
     nz_ = v_.dims_p[2];
@@ -53,7 +55,10 @@ class ShearImageRenderer {
     bzs_.resize(n * NC);
   }
 
-  void render(std::vector<Pixel>& px, GoldenStats& st) {
+  // The rays of image rows [row0, row1].
+  void render(std::vector<Pixel>& px, GoldenStats& st, int row0, int row1) {
+    row0_ = row0;
+    row1_ = row1;
     const bool btf = p_.mode == BlendMode::BackToFront;
     const int slices = v_.slices;
     for (int k = 0; k < slices; ++k) {
@@ -134,8 +139,8 @@ class ShearImageRenderer {
       ymin = std::min(ymin, ys);
       ymax = std::max(ymax, ys);
     }
-    const int y_first = std::max(0, static_cast<int>(std::ceil(ymin)) - 1);
-    const int y_last = std::min(h_ - 1, static_cast<int>(std::floor(ymax)) + 1);
+    const int y_first = std::max(row0_, static_cast<int>(std::ceil(ymin)) - 1);
+    const int y_last = std::min(row1_, static_cast<int>(std::floor(ymax)) + 1);
     if (y_first > y_last) return;
 
     bool built = false;
@@ -180,7 +185,8 @@ class ShearImageRenderer {
 
   const Pipeline& p_;
   const ViewSetup& v_;
-  int w_, h_;
+  int w_;
+  int row0_ = 0, row1_ = -1;
   int nx_ = 0, ny_ = 0, nz_ = 0;
   VoxelSlice cache_[2];
   std::vector<double> bzs_;
@@ -189,20 +195,29 @@ class ShearImageRenderer {
 
 }  // namespace
 
-Image render_golden(const Scene& scene, GoldenStats* stats) {
+Image render_golden(const Scene& scene, GoldenStats* stats, int threads) {
+  if (threads < 1) fail("BadThreads", "thread count {} (it must be at least 1)", threads);
   const auto t0 = std::chrono::steady_clock::now();
   const ViewSetup view = golden::make_view_setup(scene);
   const Pipeline p = make_pipeline(scene, view);
   const int w = scene.camera.width, h = scene.camera.height;
   std::vector<Pixel> px(static_cast<std::size_t>(w) * h);
   GoldenStats st = start_stats(view, px.size());
-  if (p.classify_first || p.leaves > 1) {
-    ShearImageRenderer<7> r(p, w, h);
-    r.render(px, st);
-  } else {
-    ShearImageRenderer<4> r(p, w, h);
-    r.render(px, st);
-  }
+  // Bands of image rows, one renderer (and voxel-slice cache) each; counters summed.
+  const int bands = std::min(threads, h);
+  std::vector<GoldenStats> band_stats(bands);
+  golden::for_each_band(bands, [&](int b) {
+    int first, last;
+    golden::band_rows(b, bands, h, first, last);
+    if (p.classify_first || p.leaves > 1) {
+      ShearImageRenderer<7> r(p, w);
+      r.render(px, band_stats[b], first, last);
+    } else {
+      ShearImageRenderer<4> r(p, w);
+      r.render(px, band_stats[b], first, last);
+    }
+  });
+  add_band_stats(band_stats, st);
   st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   Image img = finish_image(p, px, w, h, "golden", st);
   if (stats) *stats = st;
