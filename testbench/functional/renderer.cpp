@@ -403,7 +403,7 @@ class FunctionalRenderer {
     const int a0 = ax[0], a1 = ax[1], a2 = ax[2];
     const bool fw = forward_;
     const int back = fw ? 0 : 1;
-    c.box = extend(have, want, [&](int yv, int xa, int xb) {
+    auto build = [&](int yv, int xa, int xb) {
       const std::size_t row = static_cast<std::size_t>(yv) * nx;
       const uint16_t* v = pc.value.data() + row;
       const uint16_t* vyu = v + (yv + 1 < ny ? nx : 0);
@@ -440,7 +440,22 @@ class FunctionalRenderer {
           for (int a = 0; a < 3; ++a) out[NCOL + a] = d[a] << up;
         key[xv] = out[kKey];
       }
-    });
+    };
+    if (p_.skip == Datapath::Skip::ZeroAlpha && have.empty()) {
+      // Only the records computed samples read: voxel slice zv is the lower voxel of cell
+      // zv and the upper one of cell zv - 1, so the voxels those slices need (the rest of
+      // the buffer is never read; the box stands for the whole slice's needs).
+      layer_of(zv, vs_layer_);
+      mark_needed(vs_layer_, vs_need_, false);
+      if (zv > 0) {
+        layer_of(zv - 1, vs_layer_);
+        mark_needed(vs_layer_, vs_need_, true);
+      }
+      for (int y = want.y0; y <= want.y1; ++y) needed_runs(vs_need_, y, build);
+      c.box = want;
+    } else {
+      c.box = extend(have, want, build);
+    }
     return c;
   }
 
@@ -471,32 +486,14 @@ class FunctionalRenderer {
         *key++ = o[kKey];
       }
     };
-    // With zero-alpha skipping only the voxels a computed sample can read: those of the
-    // blocks whose bound is not 0, and the slice's edge rows and columns (which border
-    // samples read; they are not block-tested).
+    // With zero-alpha skipping only the voxels a computed sample can read (needed_runs).
     const bool all = p_.skip != Datapath::Skip::ZeroAlpha;
+    if (!all) mark_needed(layer_, need_, false);
     for (int y = box.y0; y <= box.y1; ++y) {
-      if (all || y == 0 || y == p_.ny - 1) {
+      if (all)
         lerp_run(y, box.x0, box.x1);
-        continue;
-      }
-      lerp_run(y, 0, 0);
-      // Voxel row y belongs to block row y >> kBlockShift, and also to the one before when y
-      // is a multiple of kBlock (shared face).
-      const int32_t* r0 = layer_.data() + static_cast<std::size_t>(y >> kBlockShift) * layer_nx_;
-      const int32_t* r1 = (y & (kBlock - 1)) == 0 ? r0 - layer_nx_ : r0;
-      int run0 = 1, run1 = 0;  // pending run of voxels [run0, run1]
-      for (int bx = 0; bx < layer_nx_; ++bx) {
-        if (r0[bx] == 0 && r1[bx] == 0) continue;
-        const int xa = bx << kBlockShift, xb = std::min(xa + kBlock, nx - 1);
-        if (xa > run1 + 1) {
-          if (run0 <= run1) lerp_run(y, run0, run1);
-          run0 = std::max(xa, 1);
-        }
-        run1 = xb;
-      }
-      if (run0 <= run1) lerp_run(y, run0, run1);
-      if (run1 < nx - 1) lerp_run(y, nx - 1, nx - 1);
+      else
+        needed_runs(need_, y, lerp_run);
     }
     slice_ = bzs_.data();
     key_ = bkey_.data();
@@ -770,7 +767,9 @@ class FunctionalRenderer {
   // k along z_v is unpermuted cell k, or N_z - 2 - k on a flipped axis (voxels N_z - 1 - k
   // and N_z - 2 - k; at least 0, for the last voxel with weight 0).
   void block_layer() {
-    const int k = cell_weight(std::clamp<int64_t>(cur_zv_, 0, p_.zmax), p_.pf, p_.wb, p_.nz).i0;
+    layer_of(cell_weight(std::clamp<int64_t>(cur_zv_, 0, p_.zmax), p_.pf, p_.wb, p_.nz).i0, layer_);
+  }
+  void layer_of(int k, std::vector<int32_t>& layer) const {
     const int uz = p_.view.flip[2] ? std::max(0, p_.nz - 2 - k) : k;
     const auto& ax = p_.view.axis;
     const int* nb = p_.nblocks;
@@ -778,10 +777,53 @@ class FunctionalRenderer {
                              static_cast<std::size_t>(nb[0]) * nb[1]};
     const int32_t* base = p_.block_bound.data() + (uz >> kBlockShift) * stride[ax[2]];
     const int ny = nb[ax[1]];
+    layer.resize(static_cast<std::size_t>(ny) * layer_nx_);
     for (int by = 0; by < ny; ++by)
       for (int bx = 0; bx < layer_nx_; ++bx)
-        layer_[static_cast<std::size_t>(by) * layer_nx_ + bx] =
+        layer[static_cast<std::size_t>(by) * layer_nx_ + bx] =
             base[by * stride[ax[1]] + bx * stride[ax[0]]];
+  }
+
+  // need[y · layer_nx_ + bx]: whether voxel row y of x block bx is read by a computed sample
+  // of a slice with block bounds `layer` (or, with `accumulate`, of any slice marked so far):
+  // voxel row y belongs to block row y >> kBlockShift, and to the one before when y is a
+  // multiple of kBlock (the shared face).
+  void mark_needed(const std::vector<int32_t>& layer, std::vector<uint8_t>& need,
+                   bool accumulate) const {
+    const int ny = p_.ny;
+    need.resize(static_cast<std::size_t>(ny) * layer_nx_);
+    if (!accumulate) std::fill(need.begin(), need.end(), 0);
+    for (int y = 0; y < ny; ++y) {
+      const int32_t* r0 = layer.data() + static_cast<std::size_t>(y >> kBlockShift) * layer_nx_;
+      const int32_t* r1 = (y & (kBlock - 1)) == 0 && y > 0 ? r0 - layer_nx_ : r0;
+      uint8_t* n = need.data() + static_cast<std::size_t>(y) * layer_nx_;
+      for (int bx = 0; bx < layer_nx_; ++bx) n[bx] |= r0[bx] != 0 || r1[bx] != 0;
+    }
+  }
+
+  // f(y, xa, xb) for the runs of voxels [xa, xb] of row y that `need` marks, and the slice's
+  // edge rows and columns (read by border samples, which are not block-tested).
+  template <class F>
+  void needed_runs(const std::vector<uint8_t>& need, int y, F&& f) const {
+    const int nx = p_.nx;
+    if (y == 0 || y == p_.ny - 1) {
+      f(y, 0, nx - 1);
+      return;
+    }
+    f(y, 0, 0);
+    const uint8_t* n = need.data() + static_cast<std::size_t>(y) * layer_nx_;
+    int run0 = 1, run1 = 0;  // pending run [run0, run1]
+    for (int bx = 0; bx < layer_nx_; ++bx) {
+      if (!n[bx]) continue;
+      const int xa = bx << kBlockShift, xb = std::min(xa + kBlock, nx - 1);
+      if (xa > run1 + 1) {
+        if (run0 <= run1) f(y, run0, run1);
+        run0 = std::max(xa, 1);
+      }
+      run1 = xb;
+    }
+    if (run0 <= run1) f(y, run0, run1);
+    if (run1 < nx - 1) f(y, nx - 1, nx - 1);
   }
 
   // One inside sample of a live ray at fixed-point position (x_v, y_v) and depth d of the
@@ -869,6 +911,9 @@ class FunctionalRenderer {
   bool ert_ = false;
   int row0_ = 0, row1_ = -1;    // the image rows this renderer draws
   std::vector<int32_t> layer_;  // block bounds of the current slice's block layer
+  std::vector<uint8_t> need_;   // its voxels computed samples read (mark_needed)
+  std::vector<int32_t> vs_layer_;
+  std::vector<uint8_t> vs_need_;  // the same for a voxel slice's two cells
   int layer_nx_ = 0;
   bool runs_ = false;  // skippable blocks are crossed a run of samples at a time
   int32_t run_bound_ = 0;

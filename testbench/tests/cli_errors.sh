@@ -135,6 +135,16 @@ expect "hardware key overflowing its type" ParamOutOfRange "--hw pipelines=99999
 expect "deadlock_limit below its floor" BadParam "deadlock_limit = 10 is below 182 steps" \
   "$VPSIM" render s.yaml --mode cycle -q --hw deadlock_limit=10
 
+# Thread counts (golden, raycast, functional) and the tier-specific render switches.
+expect "render with --threads 0" BadThreads "--threads 0: the thread count must be at least 1" \
+  "$VPSIM" render s.yaml --mode functional -q --no-png --threads 0
+expect "render with --threads -2" BadThreads "--threads -2: the thread count must be at least 1" \
+  "$VPSIM" render s.yaml --mode golden -q --no-png --threads -2
+expect "--threads in cycle mode" ModeUnavailable "--threads applies to --mode golden, raycast and functional" \
+  "$VPSIM" render s.yaml --mode cycle -q --no-png --threads 2
+expect "--no-skip outside functional" ModeUnavailable "--no-skip applies to --mode functional only" \
+  "$VPSIM" render s.yaml --mode golden -q --no-png --no-skip
+
 # TIFF and .npy refusals through `vpsim info`.
 printf 'not a tiff' > bad.tif
 expect "info on a file that is not TIFF" MalformedFile "bad.tif: not a TIFF file" "$VPSIM" info bad.tif
