@@ -691,7 +691,7 @@ class FunctionalRenderer {
               continue;
             }
             if (!counted_) count_slice(st);
-            if (run_bound_ == 0 || (pix.have_sample && run_bound_ <= pix.c[p_.comp.ext])) {
+            if (skippable(pix, run_bound_)) {
               ++st.samples;
               ++st.samples_skipped_empty;
             } else if (sample_at(pix, xv + k * p_.dxx, yv + k * p_.dyx, d + k * p_.dDx, st)) {
@@ -750,6 +750,14 @@ class FunctionalRenderer {
       if (step[a] < 0) count = std::min(count, (pos[a] - lo[a]) / -step[a] + 1);
     }
     return static_cast<int>(count);
+  }
+
+  // Whether a sample in a block of bound b changes nothing on ray `pix`: alpha 0 where that
+  // leaves the ray as it is; MIP: the ray holds a sample (the first is kept whatever it is)
+  // whose extremum channel no sample of the block can exceed.
+  bool skippable(const RayAccumulator& pix, int32_t b) const {
+    return p_.skip == Datapath::Skip::ZeroAlpha ? b == 0
+                                                : pix.have_sample && b <= pix.c[p_.comp.ext];
   }
 
   // ---- Per-slice and per-sample steps --------------------------------------------------
@@ -873,8 +881,7 @@ class FunctionalRenderer {
     if (p_.skip != Datapath::Skip::None && !border) {
       const int32_t b = layer_[static_cast<std::size_t>(cy.i0 >> kBlockShift) * layer_nx_ +
                                (cx.i0 >> kBlockShift)];
-      if (p_.skip == Datapath::Skip::ZeroAlpha ? b == 0
-                                               : pix.have_sample && b <= pix.c[p_.comp.ext]) {
+      if (skippable(pix, b)) {
         ++st.samples_skipped_empty;
         return false;
       }

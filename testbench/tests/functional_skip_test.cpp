@@ -48,9 +48,14 @@ std::vector<Case> real_cases() {
       {"neghip", {"blend.mode=back_to_front"}},
       {"neghip", {"classification.order=classify_first"}},
       {"neghip", {"classification.order=classify_first", "classification.opacity_weighted=true"}},
-      {"tooth", {"blend.mode=mip"}},
-      {"tooth", {"blend.mode=mip", "blend.channel=g", "camera.azimuth=200"}},
-      {"tooth", {"blend.mode=minip"}},
+      {"ironprot", {"blend.mode=mip"}},
+      {"ironprot", {"blend.mode=mip", "blend.channel=g", "camera.azimuth=200"}},
+      {"ironprot", {"blend.mode=minip"}},
+      // MIP of green where the entries with green 0 are red and half opaque: a ray's first
+      // sample is kept whatever its green (a ray whose samples all have green 0 is red).
+      {"neghip",
+       {"blend.mode=mip", "blend.channel=g", "shading.enabled=false",
+        "classification.table.points=[[0, 1, 0, 0, 0.5], [60, 1, 0, 0, 0.5], [255, 1, 1, 1, 1]]"}},
       {"hydrogen", {"early_ray_termination.enabled=true", "early_ray_termination.threshold=0.3"}},
       {"ironprot", {"border.mode=edge", "gradient_modulation.opacity=true"}},
       {"ct_head_headsq", {"crop.lo=[8, 4, 10]", "crop.hi=[50, 60, 70]"}},
@@ -58,10 +63,10 @@ std::vector<Case> real_cases() {
   };
   for (int az : {100, 190, 280})
     for (int el : {-70, 55}) {
-      v.push_back({"neghip", {"camera.azimuth=" + std::to_string(az),
-                              "camera.elevation=" + std::to_string(el)}});
-      v.push_back({"tooth", {"blend.mode=mip", "camera.azimuth=" + std::to_string(az),
-                             "camera.elevation=" + std::to_string(el)}});
+      const std::string view[3] = {"camera.image=[96, 96]", "camera.azimuth=" + std::to_string(az),
+                                   "camera.elevation=" + std::to_string(el)};
+      v.push_back({"neghip", {view[0], view[1], view[2]}});
+      v.push_back({"hydrogen", {"blend.mode=mip", view[0], view[1], view[2]}});
     }
   return v;
 }
@@ -132,7 +137,7 @@ TEST(FunctionalThreads, AnyThreadCountGivesTheSameCodesAndCounters) {
   const std::vector<Case> cases = {
       {"neghip", {}},
       {"neghip", {"classification.order=classify_first", "camera.azimuth=190"}},
-      {"tooth", {"blend.mode=mip"}},
+      {"ironprot", {"blend.mode=mip"}},
       {"hydrogen", {"early_ray_termination.enabled=true", "early_ray_termination.threshold=0.3"}},
       {"ct_head_headsq", {"crop.lo=[8, 4, 10]", "crop.hi=[50, 60, 70]"}},
   };
@@ -154,11 +159,13 @@ TEST(FunctionalThreads, AnyThreadCountGivesTheSameCodesAndCounters) {
 
 TEST(GoldenThreads, AnyThreadCountGivesTheSameImageAndCounters) {
   VPSIM_REQUIRE_DATA(test::data_dir());
-  for (const Case& c : std::vector<Case>{{"neghip", {}},
-                                         {"tooth", {"blend.mode=mip", "camera.azimuth=190"}},
-                                         {"hydrogen",
-                                          {"early_ray_termination.enabled=true",
-                                           "early_ray_termination.threshold=0.3"}}}) {
+  // 48² images: each thread count splits the rows differently.
+  for (const Case& c : std::vector<Case>{
+           {"neghip", {"camera.image=[48, 48]"}},
+           {"ironprot", {"camera.image=[48, 48]", "blend.mode=mip", "camera.azimuth=190"}},
+           {"hydrogen",
+            {"camera.image=[48, 48]", "early_ray_termination.enabled=true",
+             "early_ray_termination.threshold=0.3"}}}) {
     const Scene s = load_scene(regress_scene(c.scene), c.overrides);
     for (bool ray : {false, true}) {
       GoldenStats st1;
