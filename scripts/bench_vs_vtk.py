@@ -29,7 +29,8 @@ scene's azimuth and elevation (VTK's camera conventions may mirror the view; the
 image is the same); shading with the scene's first light's direction as a VTK light.
 
     python3 scripts/bench_vs_vtk.py                       # aneurism engine bonsai x 3 modes, 5 runs
-    python3 scripts/bench_vs_vtk.py --quick               # engine composite, 128², 1 run: plumbing
+    python3 scripts/bench_vs_vtk.py --quick               # engine composite, 256², 1 run: plumbing
+    python3 scripts/bench_vs_vtk.py --images DIR          # also writes both sides' images (PNG)
     python3 scripts/bench_vs_vtk.py --translate aneurism shaded   # print what each side gets
 """
 import argparse
@@ -45,6 +46,10 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SCENES = ["aneurism", "engine", "bonsai"]
 MODES = ["composite", "shaded", "mip"]
 LINE_CPU = re.compile(r"samples (\d+), host ([0-9.]+) s \(([0-9.]+) s CPU\)")
+# vtkFixedPointVolumeRayCastMapper always stops a ray once its remaining opacity (15-bit fixed
+# point) is below 0xff: accumulated opacity above 1 - 255/32767. vpsim's composite runs use
+# the same early ray termination threshold (--no-ert: none).
+VTK_ERT = 1.0 - 255.0 / 32767.0
 # aneurism's lights and material, for a scene without shading in mode "shaded".
 DEFAULT_SHADING = {"lights": [{"direction": [-0.4, 0.5, 1.0], "intensity": 1.0}],
                    "material": {"emissive": 0.25, "diffuse": 0.7, "specular": 0.3, "exponent": 20}}
@@ -59,7 +64,7 @@ def load_yaml(path):
         return yaml.safe_load(f)
 
 
-def translate(scene_name, mode, size):
+def translate(scene_name, mode, size, ert=True):
     """(vpsim overrides, VTK spec) for one scene and mode."""
     if mode not in MODES:
         raise ValueError(f"unknown mode {mode!r} (one of {', '.join(MODES)})")
@@ -86,6 +91,8 @@ def translate(scene_name, mode, size):
                  "blend.mode=" + ("mip" if mode == "mip" else "front_to_back")]
     if mode == "mip":
         overrides.append("blend.channel=a")
+    elif ert:
+        overrides += ["early_ray_termination.enabled=true", f"early_ray_termination.threshold={VTK_ERT:.6f}"]
     overrides.append("shading.enabled=" + ("true" if mode == "shaded" else "false"))
     if mode == "shaded" and not sc.get("shading", {}).get("enabled"):
         light = shading["lights"][0]
@@ -164,7 +171,15 @@ def vtk_worker(spec_file):
     cam.OrthogonalizeViewUp()
     t0 = time.process_time()
     win.Render()
-    print(f"vtk cpu {time.process_time() - t0:.6f}")
+    cpu = time.process_time() - t0
+    if s.get("png"):
+        grab = vtk.vtkWindowToImageFilter()
+        grab.SetInput(win)
+        writer = vtk.vtkPNGWriter()
+        writer.SetFileName(s["png"])
+        writer.SetInputConnection(grab.GetOutputPort())
+        writer.Write()
+    print(f"vtk cpu {cpu:.6f}")
 
 
 def ensure_venv(venv):
@@ -179,8 +194,10 @@ def ensure_venv(venv):
     return py
 
 
-def run_vpsim(vpsim, scene, overrides, out):
-    cmd = [vpsim, "render", scene, "--mode", "functional", "--threads", "1", "-q", "--no-png", "-o", out]
+def run_vpsim(vpsim, scene, overrides, out, png=False):
+    cmd = [vpsim, "render", scene, "--mode", "functional", "--threads", "1", "-q", "-o", out]
+    if not png:
+        cmd.append("--no-png")
     for o in overrides:
         cmd += ["-p", o]
     r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
@@ -208,7 +225,10 @@ def main():
     ap.add_argument("--vpsim", default=os.path.join(ROOT, "build", "vpsim"))
     ap.add_argument("--venv", default=os.path.join(ROOT, "build", "vtkvenv"))
     ap.add_argument("--out", default=os.path.join(ROOT, "build", "bench_vs_vtk.md"))
-    ap.add_argument("--quick", action="store_true", help="engine, composite, 128², 1 run")
+    ap.add_argument("--quick", action="store_true", help="engine, composite, 256², 1 run")
+    ap.add_argument("--no-ert", action="store_true",
+                    help="vpsim composite without early ray termination (VTK always terminates)")
+    ap.add_argument("--images", help="write each scene and mode's images (vpsim and VTK PNG) to this folder")
     ap.add_argument("--translate", nargs=2, metavar=("SCENE", "MODE"),
                     help="print the vpsim overrides and the VTK spec of one scene and mode, render nothing")
     ap.add_argument("--vtk-worker", help=argparse.SUPPRESS)
@@ -217,20 +237,20 @@ def main():
         return vtk_worker(args.vtk_worker)
     if args.translate:
         try:
-            path, overrides, spec = translate(args.translate[0], args.translate[1], args.size)
+            path, overrides, spec = translate(args.translate[0], args.translate[1], args.size, not args.no_ert)
         except ValueError as e:
             sys.exit(f"bench_vs_vtk: {e}")
         print(json.dumps({"scene": os.path.relpath(path, ROOT), "vpsim_overrides": overrides,
                           "vtk": dict(spec, volume=os.path.relpath(spec["volume"], ROOT))}, indent=1))
         return
     if args.quick:
-        args.scenes, args.modes, args.size, args.runs = ["engine"], ["composite"], 128, 1
+        args.scenes, args.modes, args.size, args.runs = ["engine"], ["composite"], 256, 1
     if args.runs < 1 or args.size < 1:
         sys.exit("bench_vs_vtk: --runs and --size must be at least 1")
     if not os.path.exists(args.vpsim):
         sys.exit(f"bench_vs_vtk: {args.vpsim} not found; run scripts/setup.sh first")
     try:
-        jobs = [(n, m) + translate(n, m, args.size) for n in args.scenes for m in args.modes]
+        jobs = [(n, m) + translate(n, m, args.size, not args.no_ert) for n in args.scenes for m in args.modes]
     except ValueError as e:
         sys.exit(f"bench_vs_vtk: {e}")
     py = ensure_venv(args.venv)
@@ -238,11 +258,16 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         for name, mode, path, overrides, spec in jobs:
             spec_file = os.path.join(tmp, "spec.json")
+            out = os.path.join(tmp, "o.exr")
+            if args.images:
+                os.makedirs(args.images, exist_ok=True)
+                out = os.path.join(os.path.abspath(args.images), f"{name}-{mode}-vpsim.exr")
+                spec = dict(spec, png=os.path.join(os.path.abspath(args.images), f"{name}-{mode}-vtk.png"))
             with open(spec_file, "w") as f:
                 json.dump(spec, f)
             ours, theirs = [], []
             for _ in range(args.runs):  # interleaved
-                ours.append(run_vpsim(args.vpsim, path, overrides, os.path.join(tmp, "o.exr")))
+                ours.append(run_vpsim(args.vpsim, path, overrides, out, bool(args.images)))
                 theirs.append(run_vtk(py, spec_file))
             a, b = statistics.median(ours), statistics.median(theirs)
             rows.append((name, mode, a, b, a / b if b > 0 else float("inf")))
@@ -252,7 +277,8 @@ def main():
     lines = [f"| scene | mode | vpsim functional, 1 thread (CPU s) | VTK fixed-point, 1 thread (CPU s) | ratio |",
              "|---|---|---|---|---|"]
     lines += [f"| {n} | {m} | {a:.3f} | {b:.3f} | {r:.2f} |" for n, m, a, b, r in rows]
-    text = "\n".join(lines) + f"\n\n{args.size}² image, median of {args.runs} interleaved runs.\n"
+    text = "\n".join(lines) + (f"\n\n{args.size}² image, median of {args.runs} interleaved runs, vpsim composite "
+                                f"{'without' if args.no_ert else 'with'} early ray termination at {VTK_ERT:.6f}.\n")
     print(text)
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     with open(args.out, "w") as f:
