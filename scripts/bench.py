@@ -3,8 +3,8 @@
 
 Runs `build/vpsim render SCENE --mode MODE -q --no-png` N times per (scene, mode), reads the
 end-of-run line the executable prints ("... samples S, host T s (C s CPU), R samples/s per
-CPU second ...") and prints a table of medians. The executable is single-threaded, so these
-are one-thread figures; the rate is per CPU second of the render (setup and volume load
+CPU second ...") and prints a table of medians. Golden, raycast and functional run with
+--threads 1 (or --threads N), so these are one-thread figures; the rate is per CPU second of the render (setup and volume load
 excluded) because the machine may be shared.
 
     python3 scripts/bench.py                        # default scenes, golden mode, 5 runs
@@ -36,10 +36,18 @@ LINE_CPU = re.compile(r"samples (\d+), host ([0-9.]+) s \(([0-9.]+) s CPU\)")
 LINE_OLD = re.compile(r"samples (\d+), host ([0-9.]+) s, ")
 
 
-def run_once(vpsim, scene, mode, out):
+def has_threads_option(vpsim):
+    """Whether this vpsim has --threads (older builds are single-threaded without it)."""
+    res = subprocess.run([vpsim, "render", "--help"], capture_output=True, text=True)
+    return "--threads" in res.stdout
+
+
+def run_once(vpsim, scene, mode, out, threads=None):
     """(samples, frame CPU seconds or None, whole-process CPU seconds)."""
     base, _, hw = mode.partition(":")
     cmd = [vpsim, "render", scene, "--mode", base, "-q", "--no-png", "-o", out]
+    if threads is not None and base != "cycle":
+        cmd += ["--threads", str(threads)]
     for kv in filter(None, hw.split(",")):
         cmd += ["--hw", kv]
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -65,12 +73,15 @@ def main():
     ap.add_argument("--runs", type=int, default=5, help="runs per scene and mode (median reported)")
     ap.add_argument("--vpsim", default=os.path.join(ROOT, "build", "vpsim"))
     ap.add_argument("--against", help="another vpsim executable, run interleaved with this one")
+    ap.add_argument("--threads", type=int, default=1,
+                    help="--threads for golden, raycast and functional (default 1; builds without the option run one)")
     args = ap.parse_args()
     for exe in [args.vpsim] + ([args.against] if args.against else []):
         if not os.path.exists(exe):
             sys.exit(f"bench: {exe} not found; run scripts/setup.sh first")
 
     builds = [("this", args.vpsim)] + ([("against", args.against)] if args.against else [])
+    threads = {b: args.threads if has_threads_option(exe) else None for b, exe in builds}
     print(f"{'scene':<18} {'mode':<16} {'build':<8} {'samples':>12} {'median CPU s':>13} "
           f"{'median samples/CPU s':>21}  runs (samples per CPU second)")
     with tempfile.TemporaryDirectory() as tmp:
@@ -80,7 +91,7 @@ def main():
                 results = {b: [] for b, _ in builds}
                 for _ in range(args.runs):
                     for b, exe in builds:
-                        results[b].append(run_once(exe, scene, mode, os.path.join(tmp, f"{b}.exr")))
+                        results[b].append(run_once(exe, scene, mode, os.path.join(tmp, f"{b}.exr"), threads[b]))
                 # Frame CPU time when every build prints it, else whole-process CPU for all.
                 frame = all(r[1] is not None for rs in results.values() for r in rs)
                 for b, _ in builds:

@@ -66,6 +66,9 @@ add_test(NAME cli_smoke COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli_smoke
 # Every refusal is "vpsim: error [Code]: message" with exit status 2 (inputs made by the test).
 add_test(NAME cli_errors COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli_errors.sh
                                  $<TARGET_FILE:vpsim> ${VPSIM_SOURCE_ROOT})
+# scripts/bench_vs_vtk.py's scene translation (the benchmark itself is not a test: too slow).
+add_test(NAME bench_vs_vtk_translate COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/bench_vs_vtk_translate.sh
+                                 $<TARGET_FILE:vpsim> ${VPSIM_SOURCE_ROOT})
 # scripts/update_bittrue_digests.sh refuses a case that misses its budget and writes nothing
 # (run on copies of two procedural cases of testbench/regress_bittrue/).
 add_test(NAME update_bittrue_digests COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/update_digests_test.sh

@@ -419,7 +419,7 @@ TEST(Golden, SingleVoxelMip) {
   set_camera(s, dmat3(1.0), 21, 19, 1.0);
   s.z_sampling = 1.0;
   for (auto render : {render_golden, render_raycast}) {
-    const Image img = render(s, nullptr);
+    const Image img = render(s, nullptr, 1);
     EXPECT_EQ(img.channel(10, 9, 0), 1.0);
     double mx = 0.0;
     for (int i = 0; i < 21 * 19; ++i) mx = std::max(mx, img.rgba[4 * i]);
