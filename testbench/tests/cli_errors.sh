@@ -146,6 +146,15 @@ expect "linear trace on 12 channels" BadOption "12 channels is not a power of tw
   "$VPSIM" render s.yaml --mode cycle -q --no-png --mem-trace t.trace --mem-trace-map linear --hw memory.channels=12
 expect "trace format outside cycle mode" ModeUnavailable "--mem-trace-format: this option applies to --mode cycle" \
   "$VPSIM" render s.yaml --mode golden -q --no-png --mem-trace-format ramulator2
+# Thread counts (golden, raycast, functional) and the tier-specific render switches.
+expect "render with --threads 0" BadThreads "--threads 0: the thread count must be at least 1" \
+  "$VPSIM" render s.yaml --mode functional -q --no-png --threads 0
+expect "render with --threads -2" BadThreads "--threads -2: the thread count must be at least 1" \
+  "$VPSIM" render s.yaml --mode golden -q --no-png --threads -2
+expect "--threads in cycle mode" ModeUnavailable "--threads applies to --mode golden, raycast and functional" \
+  "$VPSIM" render s.yaml --mode cycle -q --no-png --threads 2
+expect "--no-skip outside functional" ModeUnavailable "--no-skip applies to --mode functional only" \
+  "$VPSIM" render s.yaml --mode golden -q --no-png --no-skip
 
 # TIFF and .npy refusals through `vpsim info`.
 printf 'not a tiff' > bad.tif
