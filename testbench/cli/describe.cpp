@@ -137,7 +137,7 @@ json describe_json(const DescribeArgs& a) {
   sequencer::ChipConfig all = hw;
   all.all_units = true;
   const Scene probe = parse_scene(kProbeScene, "<describe probe>", ".");
-  const sequencer::Chip chip(probe, all, {});
+  const sequencer::Chip chip(probe, all, pipelines::DatapathConfig{});
   json& c = root["counters"] = json::array();
   // As Chip::stats_json() composes them after a frame (the chip has not run: zero values).
   json stats = chip.stats().to_json(chip.stats().snapshot());
