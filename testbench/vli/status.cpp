@@ -27,13 +27,14 @@ const std::map<std::string, Status>& code_table() {
          "ModeUnavailable", "Usage", "BadDatapath", "BadStage", "FixedRange", "BadClock",
          "BadTiming", "UnknownAddressMap", "UnknownLayout", "UnknownRowPolicy",
          "UnknownScheduler", "UnknownPart", "BadLayout", "BadStatName", "UnknownStat",
-         "DuplicateStat", "ImageSizeMismatch", "SizeMismatch", "BufferTooSmall"});
+         "DuplicateStat", "ImageSizeMismatch", "SizeMismatch", "BufferTooSmall", "BadThreads",
+         "OutOfRange"});
     add(Status::InvalidVolume, {"InvalidVolume", "BadField", "FieldAliases", "NoVolume",
                                 "IrregularSliceSpacing", "InconsistentSeries", "MultipleSeries",
                                 "ImpossibleSize"});
     add(Status::BadFile, {"MalformedFile", "TruncatedFile", "UnsupportedFormat", "UnsupportedType",
                           "FileNotFound", "MissingFile", "ReadError", "CantRead", "CantWrite",
-                          "ImageIO"});
+                          "ImageIO", "NotFound", "WriteFailed"});
     add(Status::TooLarge, {"TooLarge"});
     add(Status::CantSubsample, {"CantSubsample"});
     add(Status::TransformError, {"SingularTransform", "NonFiniteMatrix", "NonAffineMatrix",
@@ -43,6 +44,12 @@ const std::map<std::string, Status>& code_table() {
         {"ModelError", "Deadlock", "UnwrittenMemory", "TimingViolation", "PipelineOverrun",
          "NoStore", "BadAddress", "BadRequest", "BadCompletion", "IllegalCommand", "DataMismatch",
          "StatsMismatch", "VcdLate", "VcdTime"});
+    // The command stream (docs/command-stream.md) and the USB board link.
+    add(Status::LinkError,
+        {"BadMagic", "BadVersion", "BadLength", "BadCrc", "Truncated", "BadSequence",
+         "DroppedPacket", "NoResponse", "BadResponse", "UnknownOpcode", "BadRegister",
+         "RegisterRange", "BadDmaAddress", "BadDmaSpace", "BadStream", "NotStarted", "WrongChip",
+         "NoBoard", "AmbiguousBoard", "UsbError", "BoardMismatch"});
     add(Status::OutOfMemory, {"OutOfMemory"});
     add(Status::Internal, {"Internal"});
     return t;
@@ -74,6 +81,8 @@ const char* status_name(Status s) {
       return "ClassifierError";
     case Status::ModelError:
       return "ModelError";
+    case Status::LinkError:
+      return "LinkError";
     case Status::OutOfMemory:
       return "OutOfMemory";
     case Status::Internal:

@@ -37,6 +37,7 @@ enum class Status {
   TransformError,   // singular, non-finite, non-affine or perspective matrices; empty viewport
   ClassifierError,  // lookup tables and combining units the classifier cannot hold
   ModelError,       // the cycle model found a fault (deadlock, unwritten memory, ...)
+  LinkError,        // the command stream or the board link failed (framing, flow control, no board)
   OutOfMemory,      // the host could not allocate a buffer
   Internal,         // an unexpected failure (a bug: please report it)
 };
