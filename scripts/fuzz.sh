@@ -10,7 +10,7 @@
 #                   the input layer that .ci/run does, sharing the libraries the harnesses use.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/install_packages.sh clang libclang-rt-14-dev
+bash scripts/install_packages.sh clang libclang-rt-14-dev libomp-14-dev  # libomp: OpenMP for clang (the renderers' threads)
 SECONDS_EACH=${VPSIM_FUZZ_SECONDS:-30}
 if [ ! -f build-fuzz/build.ninja ]; then
   CC=clang CXX=clang++ cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \

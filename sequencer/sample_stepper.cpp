@@ -29,7 +29,6 @@ SampleStepper::SampleStepper(const ChipConfig& cfg, FrameState& f, const SampleG
       f_(f),
       geo_(geo),
       host_(host),
-      tables_(tables),
       dp_(host, tables, layout, cfg.skip_inert),
       zbuf_(zslices) {
   pipeline.resize(static_cast<std::size_t>(cfg.pipelines));

@@ -101,7 +101,6 @@ class SampleStepper {
   FrameState& f_;
   const SampleGeometry& geo_;
   DatapathSetup& host_;
-  TableMemories& tables_;
   SampleDatapath dp_;
   rtl::DataSram<ZRecord>& zbuf_;
   ZRecord border_{};  // the border register (DatapathSetup::border_record)

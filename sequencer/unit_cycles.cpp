@@ -38,8 +38,8 @@ void UnitCycles::bind(StatsRegistry& r, const std::string& prefix) const {
                                       "cycles stalled at a section switch",
                                       "cycles stalled waiting for the unit before it",
                                       "cycles stalled on the ray-accumulator interlock",
-                                      "cycles whose examined sample positions were all of "
-                                      "terminated rays",
+                                      ("cycles whose examined sample positions were all of "
+                                       "terminated rays"),
                                       "cycles with nothing to do"};
   for (int i = 0; i < kCauses; ++i)
     r.counter(prefix + "." + cause_name(static_cast<Cause>(i)), cycles[static_cast<std::size_t>(i)],

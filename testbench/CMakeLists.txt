@@ -90,7 +90,8 @@ add_test(NAME cli_errors COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli_erro
                                  $<TARGET_FILE:vpsim> ${VPSIM_SOURCE_ROOT})
 # scripts/bench_vs_vtk.py's scene translation (the benchmark itself is not a test: too slow).
 add_test(NAME bench_vs_vtk_translate COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/bench_vs_vtk_translate.sh
-                                 $<TARGET_FILE:vpsim> ${VPSIM_SOURCE_ROOT})
+                                 $<TARGET_FILE:vpsim> ${VPSIM_SOURCE_ROOT}
+                                 ${CMAKE_BINARY_DIR}/pyvenv/bin/python)
 # scripts/update_bittrue_digests.sh refuses a case that misses its budget and writes nothing
 # (run on copies of two procedural cases of testbench/regress_bittrue/).
 add_test(NAME update_bittrue_digests COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/update_digests_test.sh

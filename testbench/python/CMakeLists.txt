@@ -5,7 +5,7 @@ find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
 set(PYBIND11_FINDPYTHON ON)
 find_package(pybind11 CONFIG REQUIRED)
 set(VPSIM_PYTHON_DIR ${CMAKE_BINARY_DIR}/python/vpsim)
-pybind11_add_module(_vpsim ${CMAKE_CURRENT_SOURCE_DIR}/bindings.cpp)
+pybind11_add_module(_vpsim NO_EXTRAS ${CMAKE_CURRENT_SOURCE_DIR}/bindings.cpp)  # NO_EXTRAS: no LTO (GCC 12 LTO warns falsely)
 target_link_libraries(_vpsim PRIVATE vpsim_vli)
 set_target_properties(_vpsim PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${VPSIM_PYTHON_DIR})
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/vpsim/__init__.py ${VPSIM_PYTHON_DIR}/__init__.py

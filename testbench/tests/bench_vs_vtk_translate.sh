@@ -2,28 +2,29 @@
 # scripts/bench_vs_vtk.py's scene translation (no VTK needed): the overrides each mode gives
 # vpsim, the table points and volume the VTK side gets, the refusal of an unknown mode, and
 # that vpsim renders a translated scene (engine shaded, which adds lights, at 256²).
-# Usage: bench_vs_vtk_translate.sh <vpsim binary> <project root>
+# Usage: bench_vs_vtk_translate.sh <vpsim binary> <project root> [python with PyYAML]
 set -u
 VPSIM=$1
 ROOT=$2
+PY=${3:-python3}
 B="$ROOT/scripts/bench_vs_vtk.py"
 fails=0
 check() {  # check "what" text regex
   if printf '%s' "$2" | grep -Eq "$3"; then echo "ok:   $1"; else echo "FAIL: $1: no /$3/"; fails=$((fails + 1)); fi
 }
-t=$(python3 "$B" --translate aneurism shaded) || { echo "FAIL: --translate aneurism shaded"; exit 1; }
+t=$("$PY" "$B" --translate aneurism shaded) || { echo "FAIL: --translate aneurism shaded"; exit 1; }
 check "shaded is front-to-back" "$t" '"blend.mode=front_to_back"'
 check "shaded keeps the scene's shading" "$t" '"shading.enabled=true"'
 check "composite modes terminate as VTK does" "$t" '"early_ray_termination.threshold=0.992218"'
 check "the VTK side reads the scene's volume" "$t" '"volume": "../shared/data/aneurism/aneurism.vti"'
 check "the table points pass unchanged" "$t" '"domain": "native"'
-t=$(python3 "$B" --translate bonsai mip)
+t=$("$PY" "$B" --translate bonsai mip)
 check "mip is mip" "$t" '"blend.mode=mip"'
 check "mip of alpha" "$t" '"blend.channel=a"'
 if printf '%s' "$t" | grep -q early_ray_termination; then echo "FAIL: mip has no termination"; fails=$((fails + 1)); fi
-err=$(python3 "$B" --translate bonsai phong 2>&1) && { echo "FAIL: unknown mode accepted"; fails=$((fails + 1)); }
+err=$("$PY" "$B" --translate bonsai phong 2>&1) && { echo "FAIL: unknown mode accepted"; fails=$((fails + 1)); }
 check "unknown mode refused by name" "$err" "unknown mode 'phong'"
-t=$(python3 "$B" --translate engine shaded --size 256)
+t=$("$PY" "$B" --translate engine shaded --size 256)
 check "a scene without shading gets lights" "$t" 'shading.lights=\[\{direction: \[-0.4, 0.5, 1.0\]'
 # vpsim accepts every override the translation makes.
 mapfile -t ov < <(printf '%s' "$t" | python3 -c "import json, sys; print('\n'.join(json.load(sys.stdin)['vpsim_overrides']))")
