@@ -16,7 +16,10 @@ if [ ! -f build-fuzz/build.ninja ]; then
   CC=clang CXX=clang++ cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DVPSIM_FUZZ=ON -DCMAKE_CXX_FLAGS="-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined"
 fi
-cmake -S . -B build-fuzz -DVPSIM_FUZZ_SECONDS="$SECONDS_EACH" > /dev/null
+# --input-tests (CI) leaves the command-stream harness out: it would build the chip under the
+# sanitizers (its seeds are replayed by the gcc suite's fuzz_replay_stream test).
+STREAM=ON; [ "${1:-}" = "--input-tests" ] && STREAM=OFF
+cmake -S . -B build-fuzz -DVPSIM_FUZZ_SECONDS="$SECONDS_EACH" -DVPSIM_FUZZ_STREAM="$STREAM" > /dev/null
 if [ "${1:-}" = "--input-tests" ]; then
   cmake --build build-fuzz --parallel "$(nproc)" --target input_layer_tests
   ASAN_OPTIONS="halt_on_error=1:abort_on_error=1:detect_leaks=1:strict_string_checks=1" \

@@ -36,8 +36,14 @@ add_custom_command(
   COMMENT "Writing the stream harness's seed corpus")
 add_custom_target(fuzz_stream_seeds ALL DEPENDS ${FUZZ_STREAM_SEEDS}/.stamp)
 
+# The stream harness drives the chip, so a fuzz tree with it builds the chip under the
+# sanitizers; `scripts/fuzz.sh --input-tests` (CI) leaves it out (OFF), plain fuzz.sh keeps it.
+option(VPSIM_FUZZ_STREAM "Fuzz the command-stream harness (builds the chip)" ON)
 set(FUZZ_RUNS)
 foreach(h ${VPSIM_FUZZ_HARNESSES})
+  if(VPSIM_FUZZ AND h STREQUAL "stream" AND NOT VPSIM_FUZZ_STREAM)
+    continue()
+  endif()
   set(inputs ${FUZZ_SEEDS}/${h})
   if(h STREQUAL "stream")
     set(inputs ${FUZZ_STREAM_SEEDS}/${h})
@@ -70,13 +76,17 @@ foreach(h ${VPSIM_FUZZ_HARNESSES})
   endif()
 endforeach()
 # The stream harness drives the chip, and its seeds come from their own generator.
-if(VPSIM_FUZZ)
+if(VPSIM_FUZZ AND VPSIM_FUZZ_STREAM)
   target_link_libraries(fuzz_stream PRIVATE vpsim_sequencer)
-else()
+elseif(NOT VPSIM_FUZZ)
   target_link_libraries(fuzz_replay_stream PRIVATE vpsim_sequencer)
   add_dependencies(fuzz_replay_stream fuzz_stream_seeds)
 endif()
 if(VPSIM_FUZZ)
-  add_custom_target(fuzz ${FUZZ_RUNS} DEPENDS fuzz_seeds fuzz_stream_seeds USES_TERMINAL
+  set(fuzz_deps fuzz_seeds)
+  if(VPSIM_FUZZ_STREAM)
+    list(APPEND fuzz_deps fuzz_stream_seeds)
+  endif()
+  add_custom_target(fuzz ${FUZZ_RUNS} DEPENDS ${fuzz_deps} USES_TERMINAL
                     COMMENT "Fuzzing each harness for ${VPSIM_FUZZ_SECONDS} s")
 endif()
