@@ -259,8 +259,8 @@ class FunctionalRenderer {
   static constexpr int NC = NCOL + (GRAD ? 3 : 0);
 
  public:
-  FunctionalRenderer(Datapath& p, const Volume& vol, int w, int h)
-      : p_(p), vol_(vol), w_(w), h_(h) {
+  FunctionalRenderer(Datapath& p, const Volume& vol, int w)
+      : p_(p), vol_(vol), w_(w) {
     const std::size_t n = static_cast<std::size_t>(p.nx) * p.ny * NC;
     for (auto& c : cache_) {
       c.data.resize(n);
@@ -635,17 +635,6 @@ class FunctionalRenderer {
     return composite(px, c, depth, p_.comp);
   }
 
-  bool inside_crop(int64_t xv, int64_t yv, int64_t zv) const {
-    int64_t u[3];
-    const auto& ax = p_.view.axis;
-    u[ax[0]] = xv;
-    u[ax[1]] = yv;
-    u[ax[2]] = p_.view.flip[2] ? (static_cast<int64_t>(p_.nz - 1) << p_.pf) - zv : zv;
-    for (int a = 0; a < 3; ++a)
-      if (u[a] < p_.crop_lo[a] || u[a] > p_.crop_hi[a]) return false;
-    return true;
-  }
-
   // sampleStepper for slice z_s.
   void sample_stepper(int zs, std::vector<RayAccumulator>& px, FunctionalStats& st) {
     const ViewSetup& v = p_.view;
@@ -707,7 +696,7 @@ class FunctionalRenderer {
           }
         }
         if (xv < p_.xlo || xv > p_.xhi || yv < p_.ylo || yv > p_.yhi) continue;
-        if (p_.crop && !inside_crop(xv, yv, zv)) continue;
+        if (p_.crop && !p_.inside_crop(xv, yv, zv)) continue;
         RayAccumulator& pix = prow[xs];
         if (ert_ && pix.done) {
           ++st.samples_skipped_ert;
@@ -913,7 +902,7 @@ class FunctionalRenderer {
  private:
   Datapath& p_;  // the units count their table reads: one copy per renderer
   const Volume& vol_;
-  int w_, h_;
+  int w_;
   bool skip_zero_alpha_ = false;
   bool ert_ = false;
   int row0_ = 0, row1_ = -1;    // the image rows this renderer draws
@@ -1026,13 +1015,13 @@ AnyRenderer make_renderer(Datapath& p, const Scene& s) {
   const bool four = p.classify_first || p.multi;
   const bool grad = p.shade || p.need_magnitude;
   const Volume& v = *s.volume;
-  const int w = s.camera.width, h = s.camera.height;
+  const int w = s.camera.width;
   if (four) {
-    if (grad) return std::make_unique<FunctionalRenderer<4, true>>(p, v, w, h);
-    return std::make_unique<FunctionalRenderer<4, false>>(p, v, w, h);
+    if (grad) return std::make_unique<FunctionalRenderer<4, true>>(p, v, w);
+    return std::make_unique<FunctionalRenderer<4, false>>(p, v, w);
   }
-  if (grad) return std::make_unique<FunctionalRenderer<1, true>>(p, v, w, h);
-  return std::make_unique<FunctionalRenderer<1, false>>(p, v, w, h);
+  if (grad) return std::make_unique<FunctionalRenderer<1, true>>(p, v, w);
+  return std::make_unique<FunctionalRenderer<1, false>>(p, v, w);
 }
 
 FunctionalResult render_functional(const Scene& scene, const DatapathConfig& config,
