@@ -73,7 +73,7 @@ struct Datapath : sequencer::DatapathSetup {
   std::vector<int32_t> block_bound;
 };
 
-constexpr int kBlockShift = 3;  // blocks of 8³ cells
+constexpr int kBlockShift = 2;  // blocks of 4³ cells
 constexpr int kBlock = 1 << kBlockShift;
 
 // Whether a sample of classified alpha 0 leaves the ray exactly as it was: front-to-back or
@@ -287,6 +287,7 @@ class FunctionalRenderer {
     const int slices = p_.view.last_slice;
     row0_ = row0;
     row1_ = row1;
+    if (ert_) done_.assign(static_cast<std::size_t>(std::max(0, row1 - row0 + 1)) * w_, 0);
     for (int k = 0; k < slices; ++k) sample_stepper(btf ? slices - 1 - k : k, px, st);
   }
 
@@ -668,23 +669,37 @@ class FunctionalRenderer {
       int64_t xv = xrow + first * p_.dxx, yv = yrow + first * p_.dyx;
       int64_t d = drow + first * p_.dDx;
       RayAccumulator* prow = px.data() + static_cast<std::size_t>(ys) * w_;
+      uint8_t* trow = ert_ ? done_.data() + static_cast<std::size_t>(ys - row0_) * w_ : nullptr;
       for (int xs = first; xs <= last; ++xs, xv += p_.dxx, yv += p_.dyx, d += p_.dDx) {
         if (runs_) {
           // A run of samples in one skippable block: each one's counters and, for MIP, its
           // ray's test, without its cell weights.
           const int n = empty_run(xv, yv, last - xs + 1);
-          for (int k = 0; k < n; ++k) {
-            RayAccumulator& pix = prow[xs + k];
-            if (ert_ && pix.done) {
-              ++st.samples_skipped_ert;
-              continue;
-            }
-            if (!counted_) count_slice(st);
-            if (skippable(pix, run_bound_)) {
-              ++st.samples;
-              ++st.samples_skipped_empty;
-            } else if (sample_at(pix, xv + k * p_.dxx, yv + k * p_.dyx, d + k * p_.dDx, st)) {
-              ++st.rays_terminated;
+          if (n > 0 && p_.skip == Datapath::Skip::ZeroAlpha) {
+            // Every sample of the run is skippable whatever its ray holds: only the counters,
+            // from the compact termination flags (the accumulators are not touched).
+            int ended = 0;
+            if (ert_)
+              for (int k = 0; k < n; ++k) ended += trow[xs + k];
+            st.samples_skipped_ert += static_cast<uint64_t>(ended);
+            st.samples += static_cast<uint64_t>(n - ended);
+            st.samples_skipped_empty += static_cast<uint64_t>(n - ended);
+            if (n > ended && !counted_) count_slice(st);
+          } else {
+            for (int k = 0; k < n; ++k) {
+              RayAccumulator& pix = prow[xs + k];
+              if (ert_ && trow[xs + k]) {
+                ++st.samples_skipped_ert;
+                continue;
+              }
+              if (!counted_) count_slice(st);
+              if (skippable(pix, run_bound_)) {
+                ++st.samples;
+                ++st.samples_skipped_empty;
+              } else if (sample_at(pix, xv + k * p_.dxx, yv + k * p_.dyx, d + k * p_.dDx, st)) {
+                ++st.rays_terminated;
+                if (ert_) trow[xs + k] = 1;
+              }
             }
           }
           if (n > 0) {
@@ -697,13 +712,15 @@ class FunctionalRenderer {
         }
         if (xv < p_.xlo || xv > p_.xhi || yv < p_.ylo || yv > p_.yhi) continue;
         if (p_.crop && !p_.inside_crop(xv, yv, zv)) continue;
-        RayAccumulator& pix = prow[xs];
-        if (ert_ && pix.done) {
+        if (ert_ && trow[xs]) {
           ++st.samples_skipped_ert;
           continue;
         }
         if (!counted_) count_slice(st);
-        if (sample_at(pix, xv, yv, d, st)) ++st.rays_terminated;
+        if (sample_at(prow[xs], xv, yv, d, st)) {
+          ++st.rays_terminated;
+          if (ert_) trow[xs] = 1;
+        }
       }
     }
   }
@@ -906,6 +923,9 @@ class FunctionalRenderer {
   bool skip_zero_alpha_ = false;
   bool ert_ = false;
   int row0_ = 0, row1_ = -1;    // the image rows this renderer draws
+  // Per ray of those rows, whether it has terminated (RayAccumulator::done, kept apart so the
+  // samples a ray skips read one byte, not its accumulator's cache line).
+  std::vector<uint8_t> done_;
   std::vector<int32_t> layer_;  // block bounds of the current slice's block layer
   std::vector<uint8_t> need_;   // its voxels computed samples read (mark_needed)
   std::vector<int32_t> vs_layer_;
