@@ -750,12 +750,14 @@ class FunctionalRenderer {
     }
     run_bound_ = layer_[static_cast<std::size_t>(bc[1]) * layer_nx_ + bc[0]];
     if (p_.skip == Datapath::Skip::ZeroAlpha && run_bound_ != 0) return 0;
-    int64_t count = left;
-    for (int a = 0; a < 2; ++a) {
-      if (step[a] > 0) count = std::min(count, (hi[a] - 1 - pos[a]) / step[a] + 1);
-      if (step[a] < 0) count = std::min(count, (pos[a] - lo[a]) / -step[a] + 1);
-    }
-    return static_cast<int>(count);
+    // The samples k = 0, 1, ... while both positions stay in [lo, hi): a block spans a few
+    // samples, so stepping is cheaper than the two 64-bit divisions that give the count.
+    int count = 1;
+    for (int64_t x = pos[0] + step[0], y = pos[1] + step[1];
+         count < left && x >= lo[0] && x < hi[0] && y >= lo[1] && y < hi[1];
+         x += step[0], y += step[1])
+      ++count;
+    return count;
   }
 
   // Whether a sample in a block of bound b changes nothing on ray `pix`: alpha 0 where that
@@ -909,6 +911,11 @@ class FunctionalRenderer {
           if ((p_.zero_alpha[static_cast<uint32_t>(v) >> 6] >> (v & 63)) & 1) return false;
         } else if ((p_.cfg.exact_classification ? classify(v)[3] : p_.classifier.alpha(v)) == 0)
           return false;
+        if constexpr (NC == 1) {  // the key channel is the only one: already interpolated
+          s[0] = v;
+          ++st.samples_computed;
+          return process(pix, s, d, st);
+        }
       }
     }
     for (int k = 0; k < NC; ++k) s[k] = channel(k);
