@@ -27,9 +27,12 @@ void Volume::validate() const {
     fail("InvalidVolume", "volume '{}': {} voxels stored, dims say {}", source, words.size(),
          voxel_count());
   const uint32_t limit = (1u << value_bits) - 1u;
-  for (uint16_t w : words)
-    if (w > limit)
-      fail("InvalidVolume", "volume '{}': code {} exceeds {} value bits", source, w, value_bits);
+  uint16_t largest = 0;  // a reduction first (it vectorises), the offending code only if any
+  for (uint16_t w : words) largest = std::max(largest, w);
+  if (largest > limit)
+    for (uint16_t w : words)
+      if (w > limit)
+        fail("InvalidVolume", "volume '{}': code {} exceeds {} value bits", source, w, value_bits);
   if (!all_finite(correction))
     fail("NonFiniteMatrix", "volume '{}': correction matrix has a non-finite entry", source);
 }

@@ -86,7 +86,9 @@ bool zero_alpha_leaves_ray(const CompositorConfig& k) {
 }
 
 // Per block of kBlock³ cells, the minimum and maximum of value_of over the block's voxels
-// (shared faces included): three separable passes, x, then y, then z.
+// (shared faces included), in three separable passes: per z block, the voxel slices' values
+// folded into one plane (contiguous rows: the loops vectorise), then its rows per y block,
+// then the x blocks of that row.
 void block_min_max(const Volume& vol, const std::vector<uint16_t>& value_of, const int nb[3],
                    std::vector<uint16_t>& lo, std::vector<uint16_t>& hi) {
   const int d0 = vol.dims[0], d1 = vol.dims[1], d2 = vol.dims[2];
@@ -94,54 +96,59 @@ void block_min_max(const Volume& vol, const std::vector<uint16_t>& value_of, con
     a = b * kBlock;
     e = std::min(a + kBlock, d - 1);
   };
-  // Pass x: per voxel row (y, z), per x block.
-  std::vector<uint16_t> lx(static_cast<std::size_t>(d2) * d1 * nb[0]), hx(lx.size());
-  for (int z = 0; z < d2; ++z)
-    for (int y = 0; y < d1; ++y) {
-      const uint16_t* w = vol.words.data() + (static_cast<std::size_t>(z) * d1 + y) * d0;
-      const std::size_t o = (static_cast<std::size_t>(z) * d1 + y) * nb[0];
-      for (int b = 0; b < nb[0]; ++b) {
-        int a, e;
-        range(b, d0, a, e);
-        uint16_t mn = 0xFFFF, mx = 0;
-        for (int x = a; x <= e; ++x) {
-          const uint16_t v = value_of[w[x]];
-          mn = std::min(mn, v);
-          mx = std::max(mx, v);
-        }
-        lx[o + b] = mn;
-        hx[o + b] = mx;
-      }
-    }
-  // Pass y, then z.
-  std::vector<uint16_t> ly(static_cast<std::size_t>(d2) * nb[1] * nb[0]), hy(ly.size());
-  for (int z = 0; z < d2; ++z)
-    for (int by = 0; by < nb[1]; ++by) {
-      int a, e;
-      range(by, d1, a, e);
-      for (int bx = 0; bx < nb[0]; ++bx) {
-        uint16_t mn = 0xFFFF, mx = 0;
-        for (int y = a; y <= e; ++y) {
-          const std::size_t i = (static_cast<std::size_t>(z) * d1 + y) * nb[0] + bx;
-          mn = std::min(mn, lx[i]);
-          mx = std::max(mx, hx[i]);
-        }
-        const std::size_t o = (static_cast<std::size_t>(z) * nb[1] + by) * nb[0] + bx;
-        ly[o] = mn;
-        hy[o] = mx;
-      }
-    }
+  const std::size_t plane = static_cast<std::size_t>(d0) * d1;
   const std::size_t layer = static_cast<std::size_t>(nb[1]) * nb[0];
   lo.assign(layer * nb[2], 0xFFFF);
   hi.assign(layer * nb[2], 0);
+  std::vector<uint16_t> zl(plane), zh(plane), vals(plane), yl(d0), yh(d0);
+  const uint16_t* map = value_of.data();
+  // A non-decreasing value_of (a field of the word's top bits, or all of them) maps the
+  // words' minimum and maximum to the values': the passes then fold the words themselves
+  // and map each block's two results.
+  const bool monotonic = std::is_sorted(value_of.begin(), value_of.end());
   for (int bz = 0; bz < nb[2]; ++bz) {
-    int a, e;
-    range(bz, d2, a, e);
-    for (int z = a; z <= e; ++z)
-      for (std::size_t i = 0; i < layer; ++i) {
-        lo[bz * layer + i] = std::min(lo[bz * layer + i], ly[z * layer + i]);
-        hi[bz * layer + i] = std::max(hi[bz * layer + i], hy[z * layer + i]);
+    int za, ze;
+    range(bz, d2, za, ze);
+    std::fill(zl.begin(), zl.end(), uint16_t{0xFFFF});
+    std::fill(zh.begin(), zh.end(), uint16_t{0});
+    for (int z = za; z <= ze; ++z) {
+      const uint16_t* w = vol.words.data() + static_cast<std::size_t>(z) * plane;
+      const uint16_t* v = w;
+      if (!monotonic) {
+        for (std::size_t i = 0; i < plane; ++i) vals[i] = map[w[i]];
+        v = vals.data();
       }
+      for (std::size_t i = 0; i < plane; ++i) {
+        zl[i] = std::min(zl[i], v[i]);
+        zh[i] = std::max(zh[i], v[i]);
+      }
+    }
+    for (int by = 0; by < nb[1]; ++by) {
+      int ya, ye;
+      range(by, d1, ya, ye);
+      std::fill(yl.begin(), yl.end(), uint16_t{0xFFFF});
+      std::fill(yh.begin(), yh.end(), uint16_t{0});
+      for (int y = ya; y <= ye; ++y) {
+        const uint16_t* rl = zl.data() + static_cast<std::size_t>(y) * d0;
+        const uint16_t* rh = zh.data() + static_cast<std::size_t>(y) * d0;
+        for (int x = 0; x < d0; ++x) {
+          yl[x] = std::min(yl[x], rl[x]);
+          yh[x] = std::max(yh[x], rh[x]);
+        }
+      }
+      const std::size_t o = (static_cast<std::size_t>(bz) * nb[1] + by) * nb[0];
+      for (int bx = 0; bx < nb[0]; ++bx) {
+        int xa, xe;
+        range(bx, d0, xa, xe);
+        uint16_t mn = 0xFFFF, mx = 0;
+        for (int x = xa; x <= xe; ++x) {
+          mn = std::min(mn, yl[x]);
+          mx = std::max(mx, yh[x]);
+        }
+        lo[o + bx] = monotonic ? map[mn] : mn;  // every block has a voxel: mn, mx are words
+        hi[o + bx] = monotonic ? map[mx] : mx;
+      }
+    }
   }
 }
 

@@ -40,7 +40,7 @@ struct Case {
 };
 
 // The small real volumes in every blend mode and classification order, the crop box, early
-// termination, the edge border, magnitude-modulated opacity, Z supersampling, and views
+// termination, a low-bits field, the edge border, magnitude-modulated opacity, Z supersampling, and views
 // from all sides (z_v flipped or not, each axis as z_v).
 std::vector<Case> real_cases() {
   std::vector<Case> v = {
@@ -60,6 +60,13 @@ std::vector<Case> real_cases() {
       {"ironprot", {"border.mode=edge", "gradient_modulation.opacity=true"}},
       {"ct_head_headsq", {"crop.lo=[8, 4, 10]", "crop.hi=[50, 60, 70]"}},
       {"carotid", {"z_sampling=2"}},
+      // A classified field of the word's low bits: its value is not a non-decreasing
+      // function of the word, so the block ranges are those of the values, not the words'.
+      {"ct_head_headsq",
+       {"fields=[{position: 0, bits: 4}, {position: 4, bits: 8}]", "classification.field=0",
+        "classification.table.domain=fraction",
+        "classification.table.points=[[0, 0, 0, 0, 0], [0.6, 0, 0, 0, 0], [0.7, 1, 0.8, 0.6, "
+        "0.3], [1, 1, 1, 1, 0.8]]"}},
   };
   for (int az : {100, 190, 280})
     for (int el : {-70, 55}) {
