@@ -38,8 +38,26 @@ Chip::Chip(const Scene& scene, const ChipConfig& cfg, DatapathSetup setup)
                                          static_cast<int>(mem_->burst_bytes()));
   host_ =
       std::make_unique<HostDriver>(*mem_, grid, *scene.volume, geo_.width(), geo_.height(), pixel);
-  plan_ =
-      plan_sections(geo_, cfg_, grid, units_.gradients, scene.blend.mode == BlendMode::BackToFront);
+  if (cfg_.space_leaping_block > 0) {
+    // The host builds the bitmap from the volume and the tables it is about to load.
+    leap_ = build_leap_bitmap(*scene.volume, setup_, cfg_.space_leaping_block);
+    if (cfg_.faults.leap_all_ones) {
+      std::fill(leap_.bits.begin(), leap_.bits.end(), std::uint8_t{1});
+      leap_.set = leap_.bits.size();
+    }
+    if (cfg_.faults.leap_clear_block >= 0) {
+      std::int64_t k = cfg_.faults.leap_clear_block;
+      for (std::uint8_t& b : leap_.bits)
+        if (b && k-- == 0) {
+          b = 0;
+          --leap_.set;
+          break;
+        }
+    }
+    leap_sram_ = cfg_.leap_sram(leap_.size());
+  }
+  plan_ = plan_sections(geo_, cfg_, grid, units_.gradients,
+                        scene.blend.mode == BlendMode::BackToFront, leap_.on() ? &leap_ : nullptr);
 
   // Flatten the plan into the global fetch and processing orders.
   f_.plan = &plan_;
@@ -233,6 +251,11 @@ const LoadReport& Chip::load(const UnitSource& units) {
   if (loaded_) return load_;
   load_ = host_->load_volume(cfg_.timed_load, units);
   load_.table_words = tables_->load(setup_);
+  if (leap_.on()) {
+    load_.leap_words = leap_sram_.words();
+    load_.leap_host_seconds = leap_.host_seconds;
+    leap_sram_.write(leap_sram_.words());
+  }
   stepper_->tables_loaded();
   id_base_ = cfg_.timed_load ? load_.bursts : 0;
   loaded_ = true;
@@ -371,6 +394,53 @@ void Chip::bind_stats() {
   sram(zi_->buffer, "zslice");
   sram(stepper_->accumulators, "accumulators");
   sram(stepper_->bitmap, "termination_bitmap");
+  if (leap_.on()) bind_leap_stats();
+}
+
+void Chip::bind_leap_stats() {
+  StatsRegistry& r = stats_;
+  const SectionPlan& p = plan_;
+  auto constant = [&](const std::string& key, const char* unit, const std::string& what,
+                      double value) {
+    r.formula(key, unit, what, [value](const StatsView&) { return value; });
+  };
+  constant("chip.leap.block", "cells", "edge of a space-leaping block (space_leaping.block)",
+           double(leap_.block));
+  constant("chip.leap.bitmap_bits", "bits",
+           "space-leaping bitmap size: one bit per block of the volume (SRAM bits)",
+           double(leap_.size()));
+  constant("chip.leap.bitmap_set", "bits",
+           "bitmap bits set: blocks that may change a ray under this classification",
+           double(leap_.set));
+  constant("chip.leap.rule", "code",
+           "the datapath's leaping rule: 0 none (nothing left out), 1 zero alpha, 2 MIP",
+           double(static_cast<int>(leap_.rule)));
+  constant("chip.load.leap_words", "words",
+           "32-bit words of the space-leaping bitmap the host wrote into its SRAM (load)",
+           double(leap_sram_.words()));
+  constant("chip.leap.lookups", "bits", "bitmap bits the section planner read (row tests)",
+           double(p.leap_lookups));
+  constant("chip.leap.planned_rows", "rows", "rows of sample slices the plan leaves out",
+           double(p.leap_rows));
+  constant("chip.leap.planned_slices", "slices",
+           "sample slices the plan leaves out whole (no fetch, no z-interpolation)",
+           double(p.leap_slices));
+  const double bpu = double(host_->volume_layout().bursts_per_block());
+  constant("chip.leap.bursts_skipped", "bursts",
+           "read bursts of the plan without leaping that the plan with it does not fetch",
+           double(p.units_without_leap - p.units) * bpu);
+  constant("chip.leap.bytes_saved", "bytes", "voxel bytes of those bursts",
+           double(p.units_without_leap - p.units) * bpu * double(mem_->burst_bytes()));
+  constant("chip.leap.zinterp_voxels_saved", "voxels",
+           "z-interpolated voxels of the plan without leaping that the plan with it does not make",
+           double(p.voxels_without_leap - p.voxels));
+  r.counter("chip.leap.rows_skipped", stepper_->leap_rows, "rows",
+            "rows left out as the sample stepper passed them (one examined position each)");
+  r.counter("chip.leap.slices_skipped", stepper_->leap_slices, "slices",
+            "slices left out whole as the sample stepper passed them");
+  r.counter("chip.leap.samples_skipped", stepper_->leap_positions, "samples",
+            "inside positions left out (not through a pipeline; counted in "
+            "chip.samples.processed or skipped_ert as the VP1000 would process them)");
 }
 
 std::string Chip::table(const FrameReport& r) const {
@@ -386,6 +456,16 @@ std::string Chip::table(const FrameReport& r) const {
       plan_.section_height, plan_.auto_size ? " (auto)" : "", plan_.slabs);
   os << fmt::format("  load (not in the frame): {} bursts, {} memory cycles\n", r.load.bursts,
                     r.load.memory_cycles);
+  if (leap_.on())
+    os << fmt::format(
+        "  space leaping ({}^3 blocks, rule: {}): bitmap {} bits ({} set), built by the host in "
+        "{:.3f} CPU s; {} rows and {} slices left out ({} samples), {} bursts not fetched, {} "
+        "bitmap lookups\n",
+        leap_.block, leap_rule_name(leap_.rule), leap_.size(), leap_.set, r.load.leap_host_seconds,
+        v("chip.leap.rows_skipped"), v("chip.leap.slices_skipped"),
+        v("chip.leap.samples_skipped"),
+        (plan_.units_without_leap - plan_.units) * host_->volume_layout().bursts_per_block(),
+        plan_.leap_lookups);
   os << fmt::format(
       "  samples: {} processed, {} skipped by early termination, {} skipped by space leaping "
       "(of {} positions)\n",

@@ -28,6 +28,7 @@
 #include "sequencer/sample_geometry.h"
 #include "sequencer/sample_stepper.h"
 #include "sequencer/section_plan.h"
+#include "sequencer/space_leaping.h"
 #include "sequencer/table_memories.h"
 #include "sequencer/voxel_stepper.h"
 #include "sequencer/z_interpolator.h"
@@ -115,6 +116,8 @@ class Chip final : public Clocked {
   const ClockDomain& clock() const { return core_; }
   bool shaded() const { return units_.shading; }
   const SceneUnits& units() const { return units_; }
+  // The space-leaping bitmap the host built (block 0 when the option is off).
+  const LeapBitmap& leap_bitmap() const { return leap_; }
 
   // Counters of the frame (load excluded) as JSON, and a readable table.
   const StatsRegistry& stats() const { return stats_; }
@@ -127,6 +130,7 @@ class Chip final : public Clocked {
 
  private:
   void bind_stats();
+  void bind_leap_stats();
   void on_completion(const memory::Completion& c);
   void trace(Cycle c);
 
@@ -139,6 +143,8 @@ class Chip final : public Clocked {
   ClockDomain core_;
   std::unique_ptr<memory::MemorySystem> mem_;
   std::unique_ptr<HostDriver> host_;
+  LeapBitmap leap_;  // space leaping: the host's bitmap (block 0: off)
+  rtl::Sram leap_sram_;
   SectionPlan plan_;
   FrameState f_;
   std::unique_ptr<TableMemories> tables_;

@@ -1,5 +1,6 @@
 #include "sequencer/chip_config.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <fmt/format.h>
@@ -111,6 +112,26 @@ ChipConfig ChipConfig::from_params(const Params& p) {
                {"simulation speed only: skip the arithmetic of samples whose alpha 0 leaves "
                 "their ray unchanged (skip), or compute every stage (compute); images, cycles "
                 "and counters are the same"}) == "skip";
+  const std::string leap = p.get<std::string>(
+      "space_leaping.block", "off",
+      {"content-based space leaping: edge of the bitmap's blocks in cells, a power of two in "
+       "[2, 64], or off (the VP1000 has no such unit)",
+       "cells"});
+  if (leap != "off") {
+    std::size_t end = 0;
+    int b = 0;
+    try {
+      b = std::stoi(leap, &end);
+    } catch (const std::exception&) {
+      end = 0;
+    }
+    if (end != leap.size() || b < 2 || b > 64 || (b & (b - 1)) != 0)
+      fail("BadParam",
+           "space_leaping.block = '{}': the block edge is off or a power of two in [2, 64] cells "
+           "(2, 4, 8, 16, 32, 64)",
+           leap);
+    c.space_leaping_block = b;
+  }
   c.memory = memory::MemoryConfig::from_params(p.scope("memory"));
   if (c.deadlock_limit < c.min_deadlock_limit())
     fail("BadParam",
@@ -188,6 +209,10 @@ rtl::Sram ChipConfig::bitmap_sram() const {
                    pipelines);
 }
 
+rtl::Sram ChipConfig::leap_sram(std::uint64_t bits) const {
+  return rtl::Sram("space-leaping bitmap", std::max<std::uint64_t>(1, (bits + 31) / 32), 4, 1, 1);
+}
+
 std::vector<pipelines::StageSpec> ChipConfig::stages(const SceneUnits& u) const {
   std::vector<pipelines::StageSpec> st;
   st.push_back({"interpolation", latency.interpolation});
@@ -211,7 +236,9 @@ std::string ChipConfig::describe() const {
       "voxels, accumulators 2x{} rays in {} banks; units {}; memory {} x {} ({}, {}, {})",
       pipelines, core_mhz, sections, voxel_slice_bytes, slabs_ahead, zslice_entries,
       accumulator_rays, banks(), all_units ? "all" : "needed", memory.channels, memory.part.name,
-      memory.controller.scheduler, memory.controller.row_policy, memory.address_map);
+      memory.controller.scheduler, memory.controller.row_policy, memory.address_map) +
+         (space_leaping_block ? fmt::format("; space leaping {}^3 blocks", space_leaping_block)
+                              : std::string());
 }
 
 }  // namespace vpsim::sequencer

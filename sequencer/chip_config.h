@@ -52,12 +52,18 @@ struct ChipFaults {
   int zslice_swap_late = -1;         // the z-slice double buffer swaps one slice late, once: at
                                      // the slice the z-interpolator makes with this number
   bool accumulator_read_before_write = false;  // no ray-accumulator interlock
+  // Space leaping: the host's bitmap with every bit set (nothing left out), or with the bit of
+  // its leap_clear_block-th set block (in bitmap order) cleared: a block marked empty that is
+  // not.
+  bool leap_all_ones = false;
+  std::int64_t leap_clear_block = -1;
   // Count model errors and finish the frame (so the faulty image can be compared) instead of
   // stopping at the first.
   bool keep_going = false;
   bool any() const {
     return release_slab_early || fetch_address_bit >= 0 || consume_burst_early ||
-           zslice_swap_late >= 0 || accumulator_read_before_write;
+           zslice_swap_late >= 0 || accumulator_read_before_write || leap_all_ones ||
+           leap_clear_block >= 0;
   }
 };
 
@@ -102,6 +108,9 @@ struct ChipConfig {
   // Refuse plans whose slices need more slabs than the buffer holds (tests switch this off
   // to provoke the deadlock report).
   bool check_slab_slots = true;
+  // Content-based space leaping (docs/cycle-model.md, "Space leaping"): block edge in cells of
+  // the host's bitmap of non-transparent blocks; 0 = off (the VP1000 has no such unit).
+  int space_leaping_block = 0;
   memory::MemoryConfig memory;
   ChipFaults faults;  // tests only
 
@@ -126,6 +135,8 @@ struct ChipConfig {
   rtl::Sram zslice_sram() const;       // one z-interpolated voxel (value + gradient) per word
   rtl::Sram accumulator_sram() const;  // both sets; one ray accumulator (RGBA + depth) per word
   rtl::Sram bitmap_sram() const;       // both sets; one termination bit per ray
+  // The space-leaping bitmap of `bits` blocks: 32-bit words, one read port (the planner).
+  rtl::Sram leap_sram(std::uint64_t bits) const;
   // The pipeline stages of a scene with units `u`, in datapath order; the last is the
   // compositor.
   std::vector<pipelines::StageSpec> stages(const SceneUnits& u) const;

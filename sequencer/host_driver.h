@@ -30,6 +30,10 @@ struct LoadReport {
   Cycle memory_cycles = 0;        // memory clock cycles the load took (0 when not timed)
   Tick end_ps = 0;                // time at which the frame may start
   std::uint64_t table_words = 0;  // words of the per-view tables written into their SRAMs
+  // Space leaping: words of the host's bitmap written into its SRAM, and the host CPU time of
+  // building it (min-max of the volume and the tables; not simulated time).
+  std::uint64_t leap_words = 0;
+  double leap_host_seconds = 0.0;
 };
 
 // The image as the host reads it back: per pixel R, G, B, A (sum-and-count: sum, count, 0, 0)

@@ -36,7 +36,7 @@ void clip(std::int64_t a, std::int64_t b, std::int64_t lo, std::int64_t hi, std:
 
 }  // namespace
 
-SampleGeometry::SampleGeometry(const DatapathSetup& h) : v_(h.view), pf_(h.pf) {
+SampleGeometry::SampleGeometry(const DatapathSetup& h) : v_(h.view), pf_(h.pf), wb_(h.wb) {
   for (int a = 0; a < 3; ++a) n_[a] = v_.permuted_dims[a];
   ox_ = h.ox, oy_ = h.oy, oz_ = h.oz;
   dxx_ = h.dxx, dxy_ = h.dxy, dxz_ = h.dxz;

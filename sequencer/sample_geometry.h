@@ -28,6 +28,8 @@ class SampleGeometry {
 
   const ViewSetup& view() const { return v_; }
   int frac() const { return pf_; }
+  int weight_bits() const { return wb_; }
+  std::int64_t zmax() const { return zmax_; }
   int width() const { return v_.last_column; }
   int height() const { return v_.last_row; }
   int slices() const { return v_.last_slice; }
@@ -51,6 +53,7 @@ class SampleGeometry {
  private:
   ViewSetup v_;
   int pf_ = 20;
+  int wb_ = 12;
   int n_[3] = {1, 1, 1};
   std::int64_t ox_ = 0, oy_ = 0, oz_ = 0, dxx_ = 0, dxy_ = 0, dxz_ = 0, dyx_ = 0, dyy_ = 0,
                dyz_ = 0, dzz_ = 0;

@@ -39,6 +39,7 @@ SampleStepper::SampleStepper(const ChipConfig& cfg, FrameState& f, const SampleG
   for (AccumulatorSet& s : sets_) {
     s.terminated = std::make_unique<bool[]>(static_cast<std::size_t>(cfg.accumulator_rays));
     s.busy = std::make_unique<bool[]>(static_cast<std::size_t>(cfg.accumulator_rays));
+    s.pending = std::make_unique<std::uint32_t[]>(static_cast<std::size_t>(cfg.accumulator_rays));
   }
   // The stages with a function between interpolation (at issue) and the compositor.
   for (const auto& st : pipes.stages()) {
@@ -76,6 +77,10 @@ bool SampleStepper::start_section(Cycle c) {
   a.bits_set = s.rays() - s.lit_rays;
   for (int i = 0; i < s.rays(); ++i) a.terminated[i] = !s.lit[static_cast<std::size_t>(i)];
   std::fill_n(a.busy.get(), s.rays(), false);
+  std::fill_n(a.pending.get(), s.rays(), 0u);
+  leap_next_ = 0;
+  leap_ys_ = s.y0;
+  row_leaped_ = false;
   // Flash clear of the set's accumulators (per-word valid bits): every word holds an empty
   // ray of this section.
   const std::uint64_t base = std::uint64_t(set_) * std::uint64_t(cfg_.accumulator_rays);
@@ -89,7 +94,7 @@ bool SampleStepper::start_section(Cycle c) {
   xs_ = 0;
   end_early_ = false;
   skipped_leap += s.leaped_slice_samples;
-  if (s.slices.empty()) {  // nothing to sample (space leaping): final at once
+  if (s.slices.empty() && s.leaped.empty()) {  // nothing to sample (space leaping): final at once
     a.issued_all = true;
     finish(a, c);
     active_ = false;
@@ -104,7 +109,9 @@ void SampleStepper::start_row() {
   skipped_leap += std::uint64_t(width_ - span_.size());
   xs_ = span_.first;
   row_base_ = std::ptrdiff_t(ys_ - s.y0) * width_ - s.x0;
-  if (span_.empty()) return;
+  row_leaped_ = !span_.empty() && s.row_leaped(slice_, ys_);
+  if (row_leaped_) xs_ = span_.last + 1;  // passed (and charged) by next_sample
+  if (span_.empty() || row_leaped_) return;
   // The DDA registers at the row's first inside sample (Fig. 6).
   xv_ = geo_.xv(xs_, ys_, zs_);
   yv_ = geo_.yv(xs_, ys_, zs_);
@@ -120,6 +127,13 @@ void SampleStepper::step_x(int n) {
 }
 
 void SampleStepper::finish(AccumulatorSet& a, Cycle ready) {
+  // Every sample has retired: the positions left out since each ray's last sample are
+  // processed samples, or skipped by termination if that sample terminated the ray.
+  for (int i = 0; i < a.rays; ++i)
+    if (const std::uint32_t n = a.pending[i]) {
+      (a.terminated[i] ? skipped_ert : samples) += n;
+      a.pending[i] = 0;
+    }
   a.finished = true;
   a.ready = ready;
 }
@@ -165,6 +179,8 @@ void SampleStepper::end_section_early() {
   std::uint64_t ert = 0, leap = 0;
   if (have_slice_) {
     if (xs_ <= span_.last) ert += std::uint64_t(span_.last - xs_ + 1);
+    if (row_leaped_) ert += std::uint64_t(span_.size());  // left out, not yet passed
+    row_leaped_ = false;
     for (int y = ys_ + 1; y <= s.y1; ++y) {
       const RowSpan sp = geo_.row_span(zs_, y, s.x0, s.x1);
       ert += std::uint64_t(sp.size());
@@ -173,11 +189,27 @@ void SampleStepper::end_section_early() {
     ++slice_;
     have_slice_ = false;
   }
-  const bool more = slice_ < s.slices.size();
+  const bool more_slices = slice_ < s.slices.size(), leap_more = leap_next_ < s.leaped.size();
   for (std::size_t k = slice_; k < s.slices.size(); ++k) {
     ert += s.slices[k].inside;
     leap += std::uint64_t(s.rays()) - s.slices[k].inside;
   }
+  // Slices left out whole and not yet passed (the first of them perhaps from row leap_ys_).
+  for (std::size_t k = leap_next_; k < s.leaped.size(); ++k) {
+    const Section::LeapedSlice& l = s.leaped[k];
+    if (k == leap_next_ && leap_ys_ > s.y0) {
+      for (int y = leap_ys_; y <= s.y1; ++y) {
+        const RowSpan sp = geo_.row_span(l.zs, y, s.x0, s.x1);
+        ert += std::uint64_t(sp.size());
+        leap += std::uint64_t(width_ - sp.size());
+      }
+    } else {
+      ert += l.inside;
+      leap += std::uint64_t(s.rays()) - l.inside;
+    }
+  }
+  leap_next_ = s.leaped.size();
+  const bool more = more_slices || leap_more;
   skipped_ert += ert;
   skipped_leap += leap;
   if (more || ert > 0) ++sections_ended;
@@ -210,6 +242,19 @@ bool SampleStepper::next_sample(Cause upstream, std::size_t& ray, Cause& cause, 
     }
     const Section& s = f_.plan->sections[section_];
     if (!have_slice_) {
+      // Slices left out whole (space leaping) that come before this one.
+      if (!leap_slices_before(slice_, budget)) {
+        cause = Cause::Terminated;
+        return false;
+      }
+      if (slice_ == s.slices.size()) {  // the section's every slice is done
+        AccumulatorSet& a = sets_[set_];
+        a.issued_all = true;
+        active_ = false;
+        ++section_;
+        if (a.in_flight == 0) finish(a, now_);  // every sample has already retired
+        continue;
+      }
       // Slices of sections that ended early, finished after the end: discarded.
       while (!f_.zslices.empty() &&
              f_.slices[static_cast<std::size_t>(f_.zslices.front().slice)].section != s.index)
@@ -235,6 +280,15 @@ bool SampleStepper::next_sample(Cause upstream, std::size_t& ray, Cause& cause, 
       start_row();
     }
     if (xs_ > span_.last) {
+      if (row_leaped_) {  // a row left out: one examined position (its bitmap test)
+        if (budget == 0) {
+          cause = Cause::Terminated;
+          return false;
+        }
+        --budget;
+        leave_out(span_, row_base_);
+        row_leaped_ = false;
+      }
       if (ys_ < s.y1) {
         ++ys_;
         start_row();
@@ -244,13 +298,7 @@ bool SampleStepper::next_sample(Cause upstream, std::size_t& ray, Cause& cause, 
       f_.zslices.pop_front();
       have_slice_ = false;
       ++slices_sampled;
-      if (++slice_ == s.slices.size()) {
-        AccumulatorSet& a = sets_[set_];
-        a.issued_all = true;
-        active_ = false;
-        ++section_;
-        if (a.in_flight == 0) finish(a, now_);  // every sample has already retired
-      }
+      ++slice_;
       continue;
     }
     if (budget == 0) {
@@ -271,6 +319,34 @@ bool SampleStepper::next_sample(Cause upstream, std::size_t& ray, Cause& cause, 
     }
     return true;
   }
+}
+
+void SampleStepper::leave_out(const RowSpan& sp, std::ptrdiff_t row_base) {
+  std::uint32_t* pending = sets_[set_].pending.get();
+  for (int x = sp.first; x <= sp.last; ++x) ++pending[row_base + x];
+  leap_positions += std::uint64_t(sp.size());
+  ++leap_rows;
+  leap_moved_ = true;
+}
+
+bool SampleStepper::leap_slices_before(std::size_t upto, int& budget) {
+  const Section& s = f_.plan->sections[section_];
+  while (leap_next_ < s.leaped.size() && std::size_t(s.leaped[leap_next_].before) <= upto) {
+    const Section::LeapedSlice& l = s.leaped[leap_next_];
+    for (; leap_ys_ <= s.y1; ++leap_ys_) {
+      const RowSpan sp = geo_.row_span(l.zs, leap_ys_, s.x0, s.x1);
+      if (!sp.empty()) {
+        if (budget == 0) return false;
+        --budget;
+        leave_out(sp, std::ptrdiff_t(leap_ys_ - s.y0) * width_ - s.x0);
+      }
+      skipped_leap += std::uint64_t(width_ - sp.size());
+    }
+    ++leap_slices;
+    ++leap_next_;
+    leap_ys_ = s.y0;
+  }
+  return true;
 }
 
 void SampleStepper::issue(int p, std::size_t ray) {
@@ -325,7 +401,7 @@ void SampleStepper::issue(int p, std::size_t ray) {
     }
   }
   pipelines::Token t;
-  t.seq = samples;
+  t.seq = seq_++;
   t.ray = static_cast<std::uint32_t>(ray);
   const std::size_t bank = bank_mask_ ? (ray & bank_mask_) : ray % std::size_t(banks_);
   t.bank = static_cast<std::uint32_t>(std::size_t(bank_base_) + bank);
@@ -334,14 +410,19 @@ void SampleStepper::issue(int p, std::size_t ray) {
   t.flags = r.inert ? kInert : 0;
   pipes.issue(p, t);
   busy_[ray] = true;
-  ++sets_[set_].in_flight;
-  ++samples;
+  AccumulatorSet& a = sets_[set_];
+  ++a.in_flight;
+  // Positions left out since the ray's last sample: it had not terminated (else this position
+  // would be skipped), and that sample has retired (the interlock).
+  samples += 1 + a.pending[ray];
+  a.pending[ray] = 0;
   step_x(1);
 }
 
 bool SampleStepper::tick(Cycle c, Cause upstream, std::vector<SectionDone>& out) {
   now_ = c;
   bool moved = false;
+  leap_moved_ = false;
   pipes.advance([&](pipelines::Token& t) { grant(t); },
                 [&](const pipelines::Token& t) {
                   retire(t, c);
@@ -402,7 +483,7 @@ bool SampleStepper::tick(Cycle c, Cause upstream, std::vector<SectionDone>& out)
     cause = Cause::Downstream;
   cycles.add(cause);
   last_ = cause;
-  return issued > 0 || moved;
+  return issued > 0 || moved || leap_moved_;
 }
 
 void SampleStepper::describe(std::ostream& os) const {

@@ -68,7 +68,12 @@ class SampleStepper {
 
   UnitCycles cycles;                 // the stepper itself
   std::vector<UnitCycles> pipeline;  // per pipeline
+  // samples: processed as the VP1000 would (with space leaping, the positions of rows left
+  // out count here or in skipped_ert as their rays' state says, see AccumulatorSet::pending).
   std::uint64_t samples = 0, skipped_ert = 0, skipped_leap = 0, rays_terminated = 0;
+  // Space leaping: rows and whole slices left out as the stepper passes them, and their
+  // inside positions (counted in samples or skipped_ert as well).
+  std::uint64_t leap_rows = 0, leap_slices = 0, leap_positions = 0;
   std::uint64_t slices_sampled = 0, sections_done = 0;
   std::uint64_t sections_ended = 0;  // sections ended early by a full termination bitmap
   pipelines::TimedPipelines pipes;
@@ -85,6 +90,11 @@ class SampleStepper {
     Cycle ready = 0;
     int rays = 0, bits_set = 0;                // rays of the section; termination bits set
     std::unique_ptr<bool[]> terminated, busy;  // termination bitmap, sample in flight
+    // Space leaping: per ray, the positions left out since its last issued sample. They are
+    // processed samples if the ray had not terminated by then, else skipped by termination;
+    // the interlock makes that known when the ray's next sample issues, and at the section's
+    // end (every sample retired).
+    std::unique_ptr<std::uint32_t[]> pending;
   };
   bool start_section(Cycle c);
   void start_row();
@@ -96,6 +106,11 @@ class SampleStepper {
   void retire(const pipelines::Token& t, Cycle c);
   void finish(AccumulatorSet& a, Cycle ready);
   void end_section_early();
+  // Space leaping: the rows of the current section's slices left out whole (before slice
+  // `upto` of the section), one examined position per row with inside samples; false when
+  // the budget ran out first.
+  bool leap_slices_before(std::size_t upto, int& budget);
+  void leave_out(const RowSpan& sp, std::ptrdiff_t row_base);
   void model_error(const std::string& m);
   const ChipConfig& cfg_;
   FrameState& f_;
@@ -128,6 +143,11 @@ class SampleStepper {
   bool* busy_ = nullptr;
   AccumulatorSet sets_[2];
   bool end_early_ = false;  // the current section's bitmap became full
+  bool row_leaped_ = false;         // the current row is left out (space leaping), not yet passed
+  std::size_t leap_next_ = 0;       // next entry of the section's leaped slices
+  int leap_ys_ = 0;                 // its next row
+  std::uint64_t seq_ = 0;           // tokens issued (issue order)
+  bool leap_moved_ = false;         // rows were left out this cycle (progress)
   Cycle now_ = 0;
   int hand_over_ = 0;  // next section to hand to the pixel writer (sections go in order)
   Cause last_ = Cause::Idle;

@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include "pipelines/interpolate.h"
 #include "rtl_models/sram.h"
 #include "sim/error.h"
 
@@ -37,8 +38,55 @@ struct Box {
   }
 };
 
+// Space leaping: bitmap bits read, rows and slices left out.
+struct LeapCounts {
+  std::uint64_t lookups = 0, rows = 0, slices = 0;
+};
+
+// Whether every sample of the inside span `sp` of row y_s of slice z_s lies in a clear block of
+// `m` (each bit read is a lookup). Along a row the position is linear in x_s and cell_weight's
+// cell index is non-decreasing in the position, so the span's two ends bound its cells; a
+// border sample (a cell index -1 or N) reads the border register and is never left out.
+bool row_clear(const SampleGeometry& geo, const LeapBitmap& m, int zs, int ys, const RowSpan& sp,
+               std::uint64_t& lookups) {
+  const ViewSetup& v = geo.view();
+  const int pf = geo.frac(), wb = geo.weight_bits();
+  const int n[3] = {geo.nx(), geo.ny(), geo.nz()};
+  const std::int64_t ends[2][2] = {{geo.xv(sp.first, ys, zs), geo.yv(sp.first, ys, zs)},
+                                   {geo.xv(sp.last, ys, zs), geo.yv(sp.last, ys, zs)}};
+  int clo[3], chi[3];
+  for (int a = 0; a < 2; ++a) {
+    const pipelines::CellWeight c0 = pipelines::cell_weight(ends[0][a], pf, wb, n[a]);
+    const pipelines::CellWeight c1 = pipelines::cell_weight(ends[1][a], pf, wb, n[a]);
+    if (pipelines::outside(c0, n[a]) || pipelines::outside(c1, n[a])) return false;
+    clo[a] = std::min(c0.i0, c1.i0);
+    chi[a] = std::max(c0.i0, c1.i0);
+  }
+  const pipelines::CellWeight cz =
+      pipelines::cell_weight(std::clamp<std::int64_t>(geo.zv(zs), 0, geo.zmax()), pf, wb, n[2]);
+  clo[2] = chi[2] = cz.i0;
+  // Unpermuted cells (0 .. N-2: a last voxel read with weight 0 lies in the last cell; a
+  // flipped z_v cell k holds unpermuted voxels N-2-k and N-1-k), then blocks.
+  int blo[3], bhi[3];
+  for (int a = 0; a < 3; ++a) {
+    const int last = std::max(0, n[a] - 2);
+    int lo = std::min(clo[a], last), hi = std::min(chi[a], last);
+    if (a == 2 && v.flip[2]) std::tie(lo, hi) = std::pair(last - hi, last - lo);
+    const int ua = v.axis[a];
+    blo[ua] = lo / m.block;
+    bhi[ua] = hi / m.block;
+  }
+  for (int bz = blo[2]; bz <= bhi[2]; ++bz)
+    for (int by = blo[1]; by <= bhi[1]; ++by)
+      for (int bx = blo[0]; bx <= bhi[0]; ++bx) {
+        ++lookups;
+        if (m.get(bx, by, bz)) return false;
+      }
+  return true;
+}
+
 void plan_section(const SampleGeometry& geo, const FetchGrid& grid, bool gradients, bool btf,
-                  Section& s) {
+                  const LeapBitmap* leap, LeapCounts& lc, Section& s) {
   const ViewSetup& v = geo.view();
   const int pf = geo.frac(), g = gradients ? 1 : 0;
   const int n[3] = {geo.nx(), geo.ny(), geo.nz()};
@@ -47,19 +95,41 @@ void plan_section(const SampleGeometry& geo, const FetchGrid& grid, bool gradien
   const int w = s.x1 - s.x0 + 1, h = s.y1 - s.y0 + 1;
   // Rays with an inside sample: per row, +1 at a span's first ray and -1 after its last.
   std::vector<int> edges(static_cast<std::size_t>(h) * std::size_t(w + 1), 0);
+  // MIP leaping: the rays that have had an inside sample in an earlier slice (the first one
+  // of each ray is never left out, so the ray holds a sample when a later one is).
+  const bool mip = leap && leap->rule == LeapBitmap::Rule::MipRepeat;
+  std::vector<std::uint8_t> seen(mip ? std::size_t(w) * std::size_t(h) : 0, 0);
+  std::vector<std::uint8_t> rows(leap ? std::size_t(h) : 0, 0);
   for (int k = 0; k < slices; ++k) {
     const int zs = btf ? slices - 1 - k : k;
     Box b;
-    bool any = false;
-    std::uint64_t inside = 0;
+    bool any = false, computed = false;
+    std::uint64_t inside = 0, left_out = 0;
     for (int ys = s.y0; ys <= s.y1; ++ys) {
       const RowSpan sp = geo.row_span(zs, ys, s.x0, s.x1);
+      if (leap) rows[std::size_t(ys - s.y0)] = 0;
       if (sp.empty()) continue;
       any = true;
       inside += std::uint64_t(sp.size());
       int* row = edges.data() + std::size_t(ys - s.y0) * std::size_t(w + 1);
       ++row[sp.first - s.x0];
       --row[sp.last - s.x0 + 1];
+      if (leap) {
+        bool out = row_clear(geo, *leap, zs, ys, sp, lc.lookups);
+        if (mip) {
+          std::uint8_t* r = seen.data() + std::size_t(ys - s.y0) * std::size_t(w);
+          for (int x = sp.first; x <= sp.last; ++x) {
+            out = out && r[x - s.x0] != 0;
+            r[x - s.x0] = 1;
+          }
+        }
+        if (out) {
+          rows[std::size_t(ys - s.y0)] = 1;
+          ++left_out;
+          continue;
+        }
+      }
+      computed = true;
       b.add(geo.xv(sp.first, ys, zs), geo.yv(sp.first, ys, zs));
       b.add(geo.xv(sp.last, ys, zs), geo.yv(sp.last, ys, zs));
     }
@@ -67,6 +137,13 @@ void plan_section(const SampleGeometry& geo, const FetchGrid& grid, bool gradien
       s.leaped_slice_samples += std::uint64_t(s.rays());
       continue;
     }
+    lc.rows += left_out;
+    if (!computed) {  // every row left out: nothing to fetch or z-interpolate
+      s.leaped.push_back({zs, static_cast<int>(s.slices.size()), inside});
+      ++lc.slices;
+      continue;
+    }
+    if (leap) s.row_leap.insert(s.row_leap.end(), rows.begin(), rows.end());
     const std::int64_t zv = std::clamp<std::int64_t>(geo.zv(zs), 0, std::int64_t(n[2] - 1) << pf);
     // Permuted voxel box: interpolation cell plus the central-difference neighbours.
     int plo[3], phi[3];
@@ -148,7 +225,8 @@ void plan_section(const SampleGeometry& geo, const FetchGrid& grid, bool gradien
 namespace {
 
 SectionPlan plan_fixed(const SampleGeometry& geo, int sw, int sh, const FetchGrid& grid,
-                       bool gradients, bool back_to_front) {
+                       bool gradients, bool back_to_front, const LeapBitmap* leap = nullptr) {
+  LeapCounts lc;
   SectionPlan p;
   p.grid = grid;
   p.gradients = gradients;
@@ -166,7 +244,7 @@ SectionPlan plan_fixed(const SampleGeometry& geo, int sw, int sh, const FetchGri
       s.y0 = sy * sh;
       s.x1 = std::min(w, s.x0 + sw) - 1;
       s.y1 = std::min(h, s.y0 + sh) - 1;
-      plan_section(geo, grid, gradients, back_to_front, s);
+      plan_section(geo, grid, gradients, back_to_front, leap, lc, s);
       for (const auto& sl : s.slabs) {
         p.max_slab_units = std::max(p.max_slab_units, sl.units());
         p.units += sl.units();
@@ -174,11 +252,18 @@ SectionPlan plan_fixed(const SampleGeometry& geo, int sw, int sh, const FetchGri
       p.slabs += s.slabs.size();
       for (const auto& sl : s.slices) {
         p.max_slice_voxels = std::max<std::uint64_t>(p.max_slice_voxels, sl.voxels);
+        p.voxels += sl.voxels;
         p.max_slabs_per_slice = std::max(p.max_slabs_per_slice, sl.slab_last - sl.slab_first + 1);
       }
       p.max_rays = std::max(p.max_rays, s.rays());
       p.sections.push_back(std::move(s));
     }
+  p.leaping = leap != nullptr;
+  p.leap_lookups = lc.lookups;
+  p.leap_rows = lc.rows;
+  p.leap_slices = lc.slices;
+  p.units_without_leap = p.units;
+  p.voxels_without_leap = p.voxels;
   return p;
 }
 
@@ -228,7 +313,7 @@ std::pair<int, int> choose_section(const SampleGeometry& geo, const ChipConfig& 
 }
 
 SectionPlan plan_sections(const SampleGeometry& geo, const ChipConfig& cfg, const FetchGrid& grid,
-                          bool gradients, bool back_to_front) {
+                          bool gradients, bool back_to_front, const LeapBitmap* leap) {
   int sw = cfg.section_width, sh = cfg.section_height;
   if (sw == 0 || sh == 0) {
     const auto [w, h] = choose_section(geo, cfg, grid, gradients, back_to_front);
@@ -257,6 +342,15 @@ SectionPlan plan_sections(const SampleGeometry& geo, const ChipConfig& cfg, cons
           : std::string("no section fits"));
   }
   p.auto_size = cfg.section_width == 0 || cfg.section_height == 0;
+  if (leap) {
+    // The same sections with rows left out: every footprint is a subset of the one above,
+    // so the plan fits the same buffers.
+    SectionPlan l = plan_fixed(geo, sw, sh, grid, gradients, back_to_front, leap);
+    l.auto_size = p.auto_size;
+    l.units_without_leap = p.units;
+    l.voxels_without_leap = p.voxels;
+    return l;
+  }
   return p;
 }
 

@@ -18,6 +18,7 @@
 
 #include "sequencer/chip_config.h"
 #include "sequencer/sample_geometry.h"
+#include "sequencer/space_leaping.h"
 
 namespace vpsim::sequencer {
 
@@ -68,6 +69,22 @@ struct Section {
   // full exactly when every ray that meets the volume has terminated.
   std::vector<std::uint8_t> lit;
   int lit_rays = 0;
+  // Space leaping (a LeapBitmap given to the planner): per slice of `slices` and row of the
+  // section (slice-major), 1 when every inside sample of the row lies in clear blocks, so the
+  // row is left out (not stepped; its cells not in the footprint); empty without leaping.
+  // Slices whose every row is left out are not in `slices` (nothing fetched or
+  // z-interpolated) but in `leaped`, each with the index in `slices` of the slice it precedes.
+  struct LeapedSlice {
+    int zs = 0;
+    int before = 0;
+    std::uint64_t inside = 0;
+  };
+  std::vector<std::uint8_t> row_leap;
+  std::vector<LeapedSlice> leaped;
+  bool row_leaped(std::size_t slice, int ys) const {
+    return !row_leap.empty() &&
+           row_leap[slice * std::size_t(y1 - y0 + 1) + std::size_t(ys - y0)] != 0;
+  }
   int rays() const { return (x1 - x0 + 1) * (y1 - y0 + 1); }
 };
 
@@ -84,13 +101,22 @@ struct SectionPlan {
   int max_slabs_per_slice = 0;
   int max_rays = 0;
   std::uint64_t slabs = 0, units = 0;  // totals over the frame
+  std::uint64_t voxels = 0;            // z-interpolated voxels over the frame
+  // Space leaping: bitmap bits read by the row tests, rows and slices left out, and the same
+  // plan's fetch units and z-interpolated voxels without leaping (same section size).
+  bool leaping = false;
+  std::uint64_t leap_lookups = 0, leap_rows = 0, leap_slices = 0;
+  std::uint64_t units_without_leap = 0, voxels_without_leap = 0;
 };
 
 // The plan with sections of cfg.section_width x cfg.section_height rays; a size of 0 (auto)
 // is chosen by choose_section. A plan that does not fit the buffers is
 // Error("BufferTooSmall") naming the buffer, the shortfall and the largest section that fits.
+// With `leap` (space leaping), the section size is the one chosen without it (leaping only
+// shrinks footprints, so the plan still fits) and rows whose samples all lie in clear blocks
+// are left out (Section::row_leap, Section::leaped).
 SectionPlan plan_sections(const SampleGeometry& geo, const ChipConfig& cfg, const FetchGrid& grid,
-                          bool gradients, bool back_to_front);
+                          bool gradients, bool back_to_front, const LeapBitmap* leap = nullptr);
 
 // The largest section (even sizes; the auto dimensions of cfg, both equal when both are auto)
 // whose plan fits the buffers for this view, voxel size and k; {0, 0} when none does.

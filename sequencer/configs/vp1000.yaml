@@ -35,6 +35,8 @@ latency:                  # core cycles (registers) per pipeline stage
   shading: 6              # only when shaded
   filters: 1              # only when a sample filter is enabled
   compositing: 3
+space_leaping:
+  block: off              # off (the VP1000) or a power of two 2..64: host-built bitmap of non-transparent blocks of block^3 cells (docs/cycle-model.md, Space leaping)
 units: needed             # needed: build only the units the scene uses; all: every unit
 deadlock_limit: 200000    # driver steps without progress before the deadlock report (floor: docs/cycle-model.md, Deadlock limit)
 host:

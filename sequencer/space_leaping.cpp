@@ -1,0 +1,138 @@
+#include "sequencer/space_leaping.h"
+
+#include <algorithm>
+
+#include "sim/error.h"
+#include "sim/host_time.h"
+
+namespace vpsim::sequencer {
+
+using vpsim::BlendMode;
+using vpsim::DepthOutput;
+
+const char* leap_rule_name(LeapBitmap::Rule r) {
+  switch (r) {
+    case LeapBitmap::Rule::ZeroAlpha:
+      return "zero alpha";
+    case LeapBitmap::Rule::MipRepeat:
+      return "mip, ray holds a sample";
+    case LeapBitmap::Rule::None:
+      break;
+  }
+  return "none";
+}
+
+LeapBitmap::Rule leap_rule(const DatapathSetup& host) {
+  const pipelines::CompositorConfig& k = host.comp;
+  if (host.leaves != 1 || host.multi) return LeapBitmap::Rule::None;
+  const bool first_nonzero = k.depth_mode == DepthOutput::FirstNonZero;
+  // A sample of alpha 0 adds round(t·0) = 0 to every channel (front to back) or keeps
+  // round(1·C) = C (back to front); the depth waits for alpha > 0; only a threshold of 0 would
+  // end the ray on it.
+  if ((k.mode == BlendMode::FrontToBack || k.mode == BlendMode::BackToFront) && k.weighted &&
+      first_nonzero && !(k.ert && k.ert_code == 0))
+    return LeapBitmap::Rule::ZeroAlpha;
+  // MIP keeps a later sample only when its extremum channel is strictly larger; a sample whose
+  // classified entry is all-zero in alpha and that channel is never kept once the ray holds
+  // one. Shading (which could light a zero colour), the magnitude path and filters (which may
+  // drop the first sample) and classify-first (unweighted colours) are left out.
+  if (k.mode == BlendMode::Mip && !host.classify_first && !host.shade && !host.need_magnitude &&
+      !host.filters.any && first_nonzero)
+    return LeapBitmap::Rule::MipRepeat;
+  return LeapBitmap::Rule::None;
+}
+
+LeapBitmap build_leap_bitmap(const Volume& vol, const DatapathSetup& host, int block) {
+  if (block < 2 || block > 64 || (block & (block - 1)) != 0)
+    fail("BadParam",
+         "space_leaping.block = {}: a block edge is a power of two in [2, 64] cells (or off)",
+         block);
+  const double t0 = process_cpu_seconds();
+  LeapBitmap m;
+  m.block = block;
+  m.rule = leap_rule(host);
+  const int n[3] = {vol.dims[0], vol.dims[1], vol.dims[2]};
+  // Cells 0 .. N-2 per axis; block b holds cells [bB, bB + B) and so voxels [bB, bB + B].
+  for (int a = 0; a < 3; ++a) m.nblocks[a] = std::max(1, (n[a] - 1 + block - 1) / block);
+  const std::size_t nb = std::size_t(m.nblocks[0]) * std::size_t(m.nblocks[1]) *
+                         std::size_t(m.nblocks[2]);
+  if (m.rule == LeapBitmap::Rule::None) {
+    m.bits.assign(nb, 1);
+    m.set = nb;
+    m.host_seconds = process_cpu_seconds() - t0;
+    return m;
+  }
+  // The classified field of every voxel word.
+  const std::size_t nwords = std::size_t{1} << vol.word_bits;
+  std::vector<std::uint16_t> value_of(nwords);
+  for (std::size_t w = 0; w < nwords; ++w)
+    value_of[w] = static_cast<std::uint16_t>(host.field(std::uint32_t(w)));
+  // Min and max of the field over each block's voxels: per voxel row, per x block, merged into
+  // the (one or two, on a shared face) y and z blocks the row belongs to.
+  std::vector<std::uint16_t> lo(nb, 0xFFFF), hi(nb, 0);
+  auto blocks_of = [&](int v, int a, int out[2]) {
+    int k = 0;
+    const int b = v / block;
+    if (b < m.nblocks[a]) out[k++] = b;
+    if (v % block == 0 && b > 0) out[k++] = b - 1;
+    return k;
+  };
+  std::vector<std::uint16_t> rlo(std::size_t(m.nblocks[0])), rhi(rlo.size());
+  for (int z = 0; z < n[2]; ++z) {
+    int bz[2];
+    const int kz = blocks_of(z, 2, bz);
+    for (int y = 0; y < n[1]; ++y) {
+      int by[2];
+      const int ky = blocks_of(y, 1, by);
+      const std::uint16_t* row =
+          vol.words.data() + (std::size_t(z) * std::size_t(n[1]) + std::size_t(y)) * std::size_t(n[0]);
+      for (int bx = 0; bx < m.nblocks[0]; ++bx) {
+        const int x0 = bx * block, x1 = std::min(x0 + block, n[0] - 1);
+        std::uint16_t mn = 0xFFFF, mx = 0;
+        for (int x = x0; x <= x1; ++x) {
+          const std::uint16_t v = value_of[row[x]];
+          mn = std::min(mn, v);
+          mx = std::max(mx, v);
+        }
+        rlo[std::size_t(bx)] = mn;
+        rhi[std::size_t(bx)] = mx;
+      }
+      for (int iz = 0; iz < kz; ++iz)
+        for (int iy = 0; iy < ky; ++iy) {
+          const std::size_t base =
+              (std::size_t(bz[iz]) * std::size_t(m.nblocks[1]) + std::size_t(by[iy])) *
+              std::size_t(m.nblocks[0]);
+          for (std::size_t bx = 0; bx < rlo.size(); ++bx) {
+            lo[base + bx] = std::min(lo[base + bx], rlo[bx]);
+            hi[base + bx] = std::max(hi[base + bx], rhi[bx]);
+          }
+        }
+    }
+  }
+  // Per table entry: whether a sample classified to it may change its ray; prefix counts.
+  const pipelines::Classifier& cl = host.classifier;
+  const int entries = cl.size();
+  const int ext = host.comp.ext;
+  std::vector<std::uint32_t> live(std::size_t(entries) + 1, 0);
+  for (int i = 0; i < entries; ++i) {
+    const pipelines::Rgba& e = cl.entry(i);
+    const bool may = m.rule == LeapBitmap::Rule::ZeroAlpha ? e[3] != 0 : (e[3] != 0 || e[ext] != 0);
+    live[std::size_t(i) + 1] = live[std::size_t(i)] + (may ? 1 : 0);
+  }
+  // The table index of a value: classify-first indexes the voxel's field value; interpolate-
+  // first the interpolated value (up extra fraction bits). Both are non-decreasing in the
+  // value, and an interpolated value lies between the least and largest voxel it comes from.
+  const int shift = host.classify_first ? 0 : host.up;
+  m.bits.resize(nb);
+  for (std::size_t b = 0; b < nb; ++b) {
+    const int i0 = cl.index(std::int64_t(lo[b]) << shift);
+    const int i1 = cl.index(std::int64_t(hi[b]) << shift);
+    const bool may = live[std::size_t(i1) + 1] != live[std::size_t(i0)];
+    m.bits[b] = may ? 1 : 0;
+    m.set += may ? 1 : 0;
+  }
+  m.host_seconds = process_cpu_seconds() - t0;
+  return m;
+}
+
+}  // namespace vpsim::sequencer
