@@ -422,6 +422,9 @@ void Chip::bind_leap_stats() {
            double(p.leap_lookups));
   constant("chip.leap.planned_rows", "rows", "rows of sample slices the plan leaves out",
            double(p.leap_rows));
+  constant("chip.leap.planned_trims", "rows",
+           "rows of sample slices the plan shortens (samples at their ends left out)",
+           double(p.leap_trims));
   constant("chip.leap.planned_slices", "slices",
            "sample slices the plan leaves out whole (no fetch, no z-interpolation)",
            double(p.leap_slices));
@@ -436,6 +439,8 @@ void Chip::bind_leap_stats() {
            double(p.voxels_without_leap - p.voxels));
   r.counter("chip.leap.rows_skipped", stepper_->leap_rows, "rows",
             "rows left out as the sample stepper passed them (one examined position each)");
+  r.counter("chip.leap.rows_trimmed", stepper_->leap_trims, "rows",
+            "rows shortened as the sample stepper passed them (one examined position each)");
   r.counter("chip.leap.slices_skipped", stepper_->leap_slices, "slices",
             "slices left out whole as the sample stepper passed them");
   r.counter("chip.leap.samples_skipped", stepper_->leap_positions, "samples",
@@ -459,10 +464,10 @@ std::string Chip::table(const FrameReport& r) const {
   if (leap_.on())
     os << fmt::format(
         "  space leaping ({}^3 blocks, rule: {}): bitmap {} bits ({} set), built by the host in "
-        "{:.3f} CPU s; {} rows and {} slices left out ({} samples), {} bursts not fetched, {} "
-        "bitmap lookups\n",
+        "{:.3f} CPU s; {} rows and {} slices left out, {} rows shortened ({} samples), {} bursts "
+        "not fetched, {} bitmap lookups\n",
         leap_.block, leap_rule_name(leap_.rule), leap_.size(), leap_.set, r.load.leap_host_seconds,
-        v("chip.leap.rows_skipped"), v("chip.leap.slices_skipped"),
+        v("chip.leap.rows_skipped"), v("chip.leap.slices_skipped"), v("chip.leap.rows_trimmed"),
         v("chip.leap.samples_skipped"),
         (plan_.units_without_leap - plan_.units) * host_->volume_layout().bursts_per_block(),
         plan_.leap_lookups);

@@ -80,7 +80,7 @@ bool SampleStepper::start_section(Cycle c) {
   std::fill_n(a.pending.get(), s.rays(), 0u);
   leap_next_ = 0;
   leap_ys_ = s.y0;
-  row_leaped_ = false;
+  row_cut_ = 0;
   // Flash clear of the set's accumulators (per-word valid bits): every word holds an empty
   // ray of this section.
   const std::uint64_t base = std::uint64_t(set_) * std::uint64_t(cfg_.accumulator_rays);
@@ -109,9 +109,27 @@ void SampleStepper::start_row() {
   skipped_leap += std::uint64_t(width_ - span_.size());
   xs_ = span_.first;
   row_base_ = std::ptrdiff_t(ys_ - s.y0) * width_ - s.x0;
-  row_leaped_ = !span_.empty() && s.row_leaped(slice_, ys_);
-  if (row_leaped_) xs_ = span_.last + 1;  // passed (and charged) by next_sample
-  if (span_.empty() || row_leaped_) return;
+  // Space leaping: the parts of the span the plan leaves out, passed (and charged) by
+  // next_sample at the row's end.
+  cut_[0] = cut_[1] = RowSpan{};
+  if (const Section::RowKeep* k = span_.empty() ? nullptr : s.keep(slice_, ys_)) {
+    const int first = s.x0 + k->first, last = s.x0 + k->last;
+    if (first > last) {
+      cut_[0] = span_;
+      row_cut_ = 2;
+      span_.last = span_.first - 1;
+    } else if (first > span_.first || last < span_.last) {
+      cut_[0] = RowSpan{span_.first, first - 1};
+      cut_[1] = RowSpan{last + 1, span_.last};
+      row_cut_ = 1;
+      span_ = RowSpan{first, last};
+    }
+    xs_ = span_.first;
+  }
+  if (span_.empty()) {
+    xs_ = span_.first;
+    return;
+  }
   // The DDA registers at the row's first inside sample (Fig. 6).
   xv_ = geo_.xv(xs_, ys_, zs_);
   yv_ = geo_.yv(xs_, ys_, zs_);
@@ -179,8 +197,8 @@ void SampleStepper::end_section_early() {
   std::uint64_t ert = 0, leap = 0;
   if (have_slice_) {
     if (xs_ <= span_.last) ert += std::uint64_t(span_.last - xs_ + 1);
-    if (row_leaped_) ert += std::uint64_t(span_.size());  // left out, not yet passed
-    row_leaped_ = false;
+    if (row_cut_) ert += std::uint64_t(cut_[0].size() + cut_[1].size());  // not yet passed
+    row_cut_ = 0;
     for (int y = ys_ + 1; y <= s.y1; ++y) {
       const RowSpan sp = geo_.row_span(zs_, y, s.x0, s.x1);
       ert += std::uint64_t(sp.size());
@@ -280,14 +298,16 @@ bool SampleStepper::next_sample(Cause upstream, std::size_t& ray, Cause& cause, 
       start_row();
     }
     if (xs_ > span_.last) {
-      if (row_leaped_) {  // a row left out: one examined position (its bitmap test)
+      if (row_cut_) {  // a row left out or shortened: one examined position (its bitmap test)
         if (budget == 0) {
           cause = Cause::Terminated;
           return false;
         }
         --budget;
-        leave_out(span_, row_base_);
-        row_leaped_ = false;
+        leave_out(cut_[0], row_base_);
+        leave_out(cut_[1], row_base_);
+        ++(row_cut_ == 2 ? leap_rows : leap_trims);
+        row_cut_ = 0;
       }
       if (ys_ < s.y1) {
         ++ys_;
@@ -325,7 +345,6 @@ void SampleStepper::leave_out(const RowSpan& sp, std::ptrdiff_t row_base) {
   std::uint32_t* pending = sets_[set_].pending.get();
   for (int x = sp.first; x <= sp.last; ++x) ++pending[row_base + x];
   leap_positions += std::uint64_t(sp.size());
-  ++leap_rows;
   leap_moved_ = true;
 }
 
@@ -339,6 +358,7 @@ bool SampleStepper::leap_slices_before(std::size_t upto, int& budget) {
         if (budget == 0) return false;
         --budget;
         leave_out(sp, std::ptrdiff_t(leap_ys_ - s.y0) * width_ - s.x0);
+        ++leap_rows;
       }
       skipped_leap += std::uint64_t(width_ - sp.size());
     }

@@ -71,9 +71,9 @@ class SampleStepper {
   // samples: processed as the VP1000 would (with space leaping, the positions of rows left
   // out count here or in skipped_ert as their rays' state says, see AccumulatorSet::pending).
   std::uint64_t samples = 0, skipped_ert = 0, skipped_leap = 0, rays_terminated = 0;
-  // Space leaping: rows and whole slices left out as the stepper passes them, and their
-  // inside positions (counted in samples or skipped_ert as well).
-  std::uint64_t leap_rows = 0, leap_slices = 0, leap_positions = 0;
+  // Space leaping: rows left out whole or shortened and whole slices left out as the stepper
+  // passes them, and their inside positions (counted in samples or skipped_ert as well).
+  std::uint64_t leap_rows = 0, leap_trims = 0, leap_slices = 0, leap_positions = 0;
   std::uint64_t slices_sampled = 0, sections_done = 0;
   std::uint64_t sections_ended = 0;  // sections ended early by a full termination bitmap
   pipelines::TimedPipelines pipes;
@@ -143,7 +143,8 @@ class SampleStepper {
   bool* busy_ = nullptr;
   AccumulatorSet sets_[2];
   bool end_early_ = false;  // the current section's bitmap became full
-  bool row_leaped_ = false;         // the current row is left out (space leaping), not yet passed
+  int row_cut_ = 0;     // parts of the current row left out, not yet passed: 1 ends, 2 whole
+  RowSpan cut_[2];      // those parts (space leaping)
   std::size_t leap_next_ = 0;       // next entry of the section's leaped slices
   int leap_ys_ = 0;                 // its next row
   std::uint64_t seq_ = 0;           // tokens issued (issue order)

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include <fmt/format.h>
 
@@ -38,52 +39,65 @@ struct Box {
   }
 };
 
-// Space leaping: bitmap bits read, rows and slices left out.
+// Space leaping: bitmap bits read, rows left out whole or shortened, slices left out.
 struct LeapCounts {
-  std::uint64_t lookups = 0, rows = 0, slices = 0;
+  std::uint64_t lookups = 0, rows = 0, trims = 0, slices = 0;
 };
 
-// Whether every sample of the inside span `sp` of row y_s of slice z_s lies in a clear block of
-// `m` (each bit read is a lookup). Along a row the position is linear in x_s and cell_weight's
-// cell index is non-decreasing in the position, so the span's two ends bound its cells; a
-// border sample (a cell index -1 or N) reads the border register and is never left out.
-bool row_clear(const SampleGeometry& geo, const LeapBitmap& m, int zs, int ys, const RowSpan& sp,
-               std::uint64_t& lookups) {
-  const ViewSetup& v = geo.view();
-  const int pf = geo.frac(), wb = geo.weight_bits();
-  const int n[3] = {geo.nx(), geo.ny(), geo.nz()};
-  const std::int64_t ends[2][2] = {{geo.xv(sp.first, ys, zs), geo.yv(sp.first, ys, zs)},
-                                   {geo.xv(sp.last, ys, zs), geo.yv(sp.last, ys, zs)}};
-  int clo[3], chi[3];
-  for (int a = 0; a < 2; ++a) {
-    const pipelines::CellWeight c0 = pipelines::cell_weight(ends[0][a], pf, wb, n[a]);
-    const pipelines::CellWeight c1 = pipelines::cell_weight(ends[1][a], pf, wb, n[a]);
-    if (pipelines::outside(c0, n[a]) || pipelines::outside(c1, n[a])) return false;
-    clo[a] = std::min(c0.i0, c1.i0);
-    chi[a] = std::max(c0.i0, c1.i0);
+// Scans the samples of a row of one slice for the first (or last) that may change its ray:
+// one in a set block of `m` (a border sample in the edge block its cell is clamped to), or
+// (MIP) one of a ray with no earlier inside sample. A lookup is counted each time
+// the scan enters a block.
+class RowScan {
+ public:
+  RowScan(const SampleGeometry& geo, const LeapBitmap& m, int zs) : geo_(geo), m_(m), zs_(zs) {
+    const ViewSetup& v = geo.view();
+    n_[0] = geo.nx();
+    n_[1] = geo.ny();
+    n_[2] = geo.nz();
+    const pipelines::CellWeight cz = pipelines::cell_weight(
+        std::clamp<std::int64_t>(geo.zv(zs), 0, geo.zmax()), geo.frac(), geo.weight_bits(), n_[2]);
+    // Unpermuted cells (0 .. N-2: a last voxel read with weight 0 lies in the last cell; a
+    // flipped z_v cell k holds unpermuted voxels N-2-k and N-1-k), then blocks.
+    const int last = std::max(0, n_[2] - 2);
+    int cell = std::min(cz.i0, last);
+    if (v.flip[2]) cell = last - cell;
+    bz_ = cell / m.block;
+    ax_ = v.axis[0];
+    ay_ = v.axis[1];
+    az_ = v.axis[2];
   }
-  const pipelines::CellWeight cz =
-      pipelines::cell_weight(std::clamp<std::int64_t>(geo.zv(zs), 0, geo.zmax()), pf, wb, n[2]);
-  clo[2] = chi[2] = cz.i0;
-  // Unpermuted cells (0 .. N-2: a last voxel read with weight 0 lies in the last cell; a
-  // flipped z_v cell k holds unpermuted voxels N-2-k and N-1-k), then blocks.
-  int blo[3], bhi[3];
-  for (int a = 0; a < 3; ++a) {
-    const int last = std::max(0, n[a] - 2);
-    int lo = std::min(clo[a], last), hi = std::min(chi[a], last);
-    if (a == 2 && v.flip[2]) std::tie(lo, hi) = std::pair(last - hi, last - lo);
-    const int ua = v.axis[a];
-    blo[ua] = lo / m.block;
-    bhi[ua] = hi / m.block;
+  // Whether sample x_s of row y_s is clear (cannot change its ray; `seen`: MIP's test).
+  bool clear(int xs, int ys, std::uint64_t& lookups) {
+    const int pf = geo_.frac(), wb = geo_.weight_bits();
+    const pipelines::CellWeight cx = pipelines::cell_weight(geo_.xv(xs, ys, zs_), pf, wb, n_[0]);
+    const pipelines::CellWeight cy = pipelines::cell_weight(geo_.yv(xs, ys, zs_), pf, wb, n_[1]);
+    // A border sample's cell (-1, or N-1 reaching N) is clamped to the edge cell: the edge
+    // blocks' ranges hold the border record's value (build_leap_bitmap).
+    int b[3];
+    b[ax_] = std::clamp(cx.i0, 0, std::max(0, n_[0] - 2)) / m_.block;
+    b[ay_] = std::clamp(cy.i0, 0, std::max(0, n_[1] - 2)) / m_.block;
+    b[az_] = bz_;
+    if (b[0] != last_[0] || b[1] != last_[1] || b[2] != last_[2]) {
+      ++lookups;
+      last_[0] = b[0];
+      last_[1] = b[1];
+      last_[2] = b[2];
+      last_set_ = m_.get(b[0], b[1], b[2]);
+    }
+    return !last_set_;
   }
-  for (int bz = blo[2]; bz <= bhi[2]; ++bz)
-    for (int by = blo[1]; by <= bhi[1]; ++by)
-      for (int bx = blo[0]; bx <= bhi[0]; ++bx) {
-        ++lookups;
-        if (m.get(bx, by, bz)) return false;
-      }
-  return true;
-}
+  void restart() { last_[0] = -1; }
+
+ private:
+  const SampleGeometry& geo_;
+  const LeapBitmap& m_;
+  int zs_;
+  int n_[3] = {1, 1, 1};
+  int bz_ = 0, ax_ = 0, ay_ = 1, az_ = 2;
+  int last_[3] = {-1, -1, -1};
+  bool last_set_ = true;
+};
 
 void plan_section(const SampleGeometry& geo, const FetchGrid& grid, bool gradients, bool btf,
                   const LeapBitmap* leap, LeapCounts& lc, Section& s) {
@@ -99,15 +113,17 @@ void plan_section(const SampleGeometry& geo, const FetchGrid& grid, bool gradien
   // of each ray is never left out, so the ray holds a sample when a later one is).
   const bool mip = leap && leap->rule == LeapBitmap::Rule::MipRepeat;
   std::vector<std::uint8_t> seen(mip ? std::size_t(w) * std::size_t(h) : 0, 0);
-  std::vector<std::uint8_t> rows(leap ? std::size_t(h) : 0, 0);
+  std::vector<Section::RowKeep> rows(leap ? std::size_t(h) : 0);
   for (int k = 0; k < slices; ++k) {
     const int zs = btf ? slices - 1 - k : k;
     Box b;
     bool any = false, computed = false;
-    std::uint64_t inside = 0, left_out = 0;
+    std::uint64_t inside = 0, left_out = 0, trimmed = 0;
+    std::optional<RowScan> scan;
+    if (leap) scan.emplace(geo, *leap, zs);
     for (int ys = s.y0; ys <= s.y1; ++ys) {
-      const RowSpan sp = geo.row_span(zs, ys, s.x0, s.x1);
-      if (leap) rows[std::size_t(ys - s.y0)] = 0;
+      RowSpan sp = geo.row_span(zs, ys, s.x0, s.x1);
+      if (leap) rows[std::size_t(ys - s.y0)] = {};
       if (sp.empty()) continue;
       any = true;
       inside += std::uint64_t(sp.size());
@@ -115,19 +131,32 @@ void plan_section(const SampleGeometry& geo, const FetchGrid& grid, bool gradien
       ++row[sp.first - s.x0];
       --row[sp.last - s.x0 + 1];
       if (leap) {
-        bool out = row_clear(geo, *leap, zs, ys, sp, lc.lookups);
-        if (mip) {
-          std::uint8_t* r = seen.data() + std::size_t(ys - s.y0) * std::size_t(w);
-          for (int x = sp.first; x <= sp.last; ++x) {
-            out = out && r[x - s.x0] != 0;
-            r[x - s.x0] = 1;
-          }
+        // The stepped part: from the first sample that may change its ray to the last.
+        std::uint8_t* r = mip ? seen.data() + std::size_t(ys - s.y0) * std::size_t(w) : nullptr;
+        auto clear = [&](int x) {
+          return scan->clear(x, ys, lc.lookups) && (!r || r[x - s.x0] != 0);
+        };
+        RowSpan keep{sp.first, sp.first - 1};
+        scan->restart();
+        int x = sp.first;
+        while (x <= sp.last && clear(x)) ++x;
+        if (x <= sp.last) {
+          keep.first = x;
+          scan->restart();
+          int e = sp.last;
+          while (e > x && clear(e)) --e;
+          keep.last = e;
         }
-        if (out) {
-          rows[std::size_t(ys - s.y0)] = 1;
+        if (r)
+          for (int i = sp.first; i <= sp.last; ++i) r[i - s.x0] = 1;
+        rows[std::size_t(ys - s.y0)] = {static_cast<std::int16_t>(keep.first - s.x0),
+                                        static_cast<std::int16_t>(keep.last - s.x0)};
+        if (keep.empty()) {
           ++left_out;
           continue;
         }
+        if (keep.size() < sp.size()) ++trimmed;
+        sp = keep;
       }
       computed = true;
       b.add(geo.xv(sp.first, ys, zs), geo.yv(sp.first, ys, zs));
@@ -138,12 +167,13 @@ void plan_section(const SampleGeometry& geo, const FetchGrid& grid, bool gradien
       continue;
     }
     lc.rows += left_out;
+    lc.trims += trimmed;
     if (!computed) {  // every row left out: nothing to fetch or z-interpolate
       s.leaped.push_back({zs, static_cast<int>(s.slices.size()), inside});
       ++lc.slices;
       continue;
     }
-    if (leap) s.row_leap.insert(s.row_leap.end(), rows.begin(), rows.end());
+    if (leap) s.row_keep.insert(s.row_keep.end(), rows.begin(), rows.end());
     const std::int64_t zv = std::clamp<std::int64_t>(geo.zv(zs), 0, std::int64_t(n[2] - 1) << pf);
     // Permuted voxel box: interpolation cell plus the central-difference neighbours.
     int plo[3], phi[3];
@@ -261,6 +291,7 @@ SectionPlan plan_fixed(const SampleGeometry& geo, int sw, int sh, const FetchGri
   p.leaping = leap != nullptr;
   p.leap_lookups = lc.lookups;
   p.leap_rows = lc.rows;
+  p.leap_trims = lc.trims;
   p.leap_slices = lc.slices;
   p.units_without_leap = p.units;
   p.voxels_without_leap = p.voxels;

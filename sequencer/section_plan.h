@@ -70,20 +70,25 @@ struct Section {
   std::vector<std::uint8_t> lit;
   int lit_rays = 0;
   // Space leaping (a LeapBitmap given to the planner): per slice of `slices` and row of the
-  // section (slice-major), 1 when every inside sample of the row lies in clear blocks, so the
-  // row is left out (not stepped; its cells not in the footprint); empty without leaping.
-  // Slices whose every row is left out are not in `slices` (nothing fetched or
-  // z-interpolated) but in `leaped`, each with the index in `slices` of the slice it precedes.
+  // section (slice-major), the part of the row's inside span that is stepped, in rays from x0:
+  // the samples before `first` and after `last` lie in clear blocks and are left out (not
+  // stepped; their cells not in the footprint); first > last: the whole row is left out.
+  // Empty without leaping. Slices whose every row is left out are not in `slices` (nothing
+  // fetched or z-interpolated) but in `leaped`, each with the index in `slices` of the slice
+  // it precedes.
+  struct RowKeep {
+    std::int16_t first = 0, last = -1;
+  };
   struct LeapedSlice {
     int zs = 0;
     int before = 0;
     std::uint64_t inside = 0;
   };
-  std::vector<std::uint8_t> row_leap;
+  std::vector<RowKeep> row_keep;
   std::vector<LeapedSlice> leaped;
-  bool row_leaped(std::size_t slice, int ys) const {
-    return !row_leap.empty() &&
-           row_leap[slice * std::size_t(y1 - y0 + 1) + std::size_t(ys - y0)] != 0;
+  const RowKeep* keep(std::size_t slice, int ys) const {
+    return row_keep.empty() ? nullptr
+                            : &row_keep[slice * std::size_t(y1 - y0 + 1) + std::size_t(ys - y0)];
   }
   int rays() const { return (x1 - x0 + 1) * (y1 - y0 + 1); }
 };
@@ -102,10 +107,11 @@ struct SectionPlan {
   int max_rays = 0;
   std::uint64_t slabs = 0, units = 0;  // totals over the frame
   std::uint64_t voxels = 0;            // z-interpolated voxels over the frame
-  // Space leaping: bitmap bits read by the row tests, rows and slices left out, and the same
-  // plan's fetch units and z-interpolated voxels without leaping (same section size).
+  // Space leaping: bitmap bits read by the row tests (one per block a row's scan enters), rows
+  // left out whole, rows shortened, slices left out, and the same plan's fetch units and
+  // z-interpolated voxels without leaping (same section size).
   bool leaping = false;
-  std::uint64_t leap_lookups = 0, leap_rows = 0, leap_slices = 0;
+  std::uint64_t leap_lookups = 0, leap_rows = 0, leap_trims = 0, leap_slices = 0;
   std::uint64_t units_without_leap = 0, voxels_without_leap = 0;
 };
 

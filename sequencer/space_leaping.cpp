@@ -109,6 +109,26 @@ LeapBitmap build_leap_bitmap(const Volume& vol, const DatapathSetup& host, int b
         }
     }
   }
+  // Border samples (a cell index -1 or N along x_v or y_v) interpolate the border register's
+  // record, made from the border word, with edge voxels (border mode value; in edge mode the
+  // edge voxel's own record): the blocks on the volume's faces take its value into their
+  // range, so that a border sample is bounded by the edge block its cell is clamped to.
+  if (!host.border_edge) {
+    const std::uint16_t bv = value_of[std::size_t(host.border_word) & (nwords - 1)];
+    for (int bz = 0; bz < m.nblocks[2]; ++bz)
+      for (int by = 0; by < m.nblocks[1]; ++by)
+        for (int bx = 0; bx < m.nblocks[0]; ++bx) {
+          if (bx > 0 && bx + 1 < m.nblocks[0] && by > 0 && by + 1 < m.nblocks[1] && bz > 0 &&
+              bz + 1 < m.nblocks[2])
+            continue;
+          const std::size_t b =
+              (std::size_t(bz) * std::size_t(m.nblocks[1]) + std::size_t(by)) *
+                  std::size_t(m.nblocks[0]) +
+              std::size_t(bx);
+          lo[b] = std::min(lo[b], bv);
+          hi[b] = std::max(hi[b], bv);
+        }
+  }
   // Per table entry: whether a sample classified to it may change its ray; prefix counts.
   const pipelines::Classifier& cl = host.classifier;
   const int entries = cl.size();

@@ -55,6 +55,9 @@ std::vector<std::vector<std::string>> configurations() {
       // Every sample's arithmetic computed (no inert-sample skipping): the chip's full
       // datapath against the functional model, which skips zero-alpha samples itself.
       {"sim.inert_samples=compute"},
+      // Content-based space leaping (not in the VP1000): rows and slices whose samples all lie
+      // in blocks the host's bitmap marks clear are left out.
+      {"space_leaping.block=8"},
   };
 }
 
