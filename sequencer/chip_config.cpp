@@ -10,6 +10,21 @@
 
 namespace vpsim::sequencer {
 
+namespace {
+// The whole of `v` as a decimal integer; -1 when it is not one (the callers' ranges are
+// positive).
+int whole_int(const std::string& v) {
+  std::size_t end = 0;
+  int n = -1;
+  try {
+    n = std::stoi(v, &end);
+  } catch (const std::exception&) {
+    end = 0;
+  }
+  return end == v.size() && !v.empty() ? n : -1;
+}
+}  // namespace
+
 ChipConfig ChipConfig::from_params(const Params& p) {
   ChipConfig c;
   c.pipelines = p.get<int>("pipelines", 4, {"number of pipelines", "pipelines", 1, 64});
@@ -20,14 +35,8 @@ ChipConfig ChipConfig::from_params(const Params& p) {
         {fmt::format("section {} in rays, even, or auto (the largest that fits the buffers)", what),
          "rays"});
     if (v == "auto") return 0;
-    std::size_t end = 0;
-    int n = 0;
-    try {
-      n = std::stoi(v, &end);
-    } catch (const std::exception&) {
-      end = 0;
-    }
-    if (end != v.size() || n < 2 || n > 4096 || n % 2)
+    const int n = whole_int(v);
+    if (n < 2 || n > 4096 || n % 2)
       fail("BadParam",
            "{} = '{}': a section size is auto or an even number of rays in [2, 4096] (sections "
            "are whole 2x2 stamps)",
@@ -118,14 +127,8 @@ ChipConfig ChipConfig::from_params(const Params& p) {
        "[2, 64], or off (the VP1000 has no such unit)",
        "cells"});
   if (leap != "off") {
-    std::size_t end = 0;
-    int b = 0;
-    try {
-      b = std::stoi(leap, &end);
-    } catch (const std::exception&) {
-      end = 0;
-    }
-    if (end != leap.size() || b < 2 || b > 64 || (b & (b - 1)) != 0)
+    const int b = whole_int(leap);
+    if (b < 2 || b > 64 || (b & (b - 1)) != 0)
       fail("BadParam",
            "space_leaping.block = '{}': the block edge is off or a power of two in [2, 64] cells "
            "(2, 4, 8, 16, 32, 64)",
