@@ -3,9 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include <fmt/format.h>
 
+#include "pipelines/interpolate.h"
 #include "rtl_models/sram.h"
 #include "sim/error.h"
 
@@ -37,8 +39,68 @@ struct Box {
   }
 };
 
+// Space leaping: bitmap bits read, rows left out whole or shortened, slices left out.
+struct LeapCounts {
+  std::uint64_t lookups = 0, rows = 0, trims = 0, slices = 0;
+};
+
+// Scans the samples of a row of one slice for the first (or last) that may change its ray:
+// one in a set block of `m` (a border sample in the edge block its cell is clamped to), or
+// (MIP) one of a ray with no earlier inside sample. A lookup is counted each time
+// the scan enters a block.
+class RowScan {
+ public:
+  RowScan(const SampleGeometry& geo, const LeapBitmap& m, int zs) : geo_(geo), m_(m), zs_(zs) {
+    const ViewSetup& v = geo.view();
+    n_[0] = geo.nx();
+    n_[1] = geo.ny();
+    n_[2] = geo.nz();
+    const pipelines::CellWeight cz = pipelines::cell_weight(
+        std::clamp<std::int64_t>(geo.zv(zs), 0, geo.zmax()), geo.frac(), geo.weight_bits(), n_[2]);
+    // Unpermuted cells (0 .. N-2: a last voxel read with weight 0 lies in the last cell; a
+    // flipped z_v cell k holds unpermuted voxels N-2-k and N-1-k), then blocks.
+    const int last = std::max(0, n_[2] - 2);
+    int cell = std::min(cz.i0, last);
+    if (v.flip[2]) cell = last - cell;
+    bz_ = cell / m.block;
+    ax_ = v.axis[0];
+    ay_ = v.axis[1];
+    az_ = v.axis[2];
+  }
+  // Whether sample x_s of row y_s is clear (cannot change its ray; `seen`: MIP's test).
+  bool clear(int xs, int ys, std::uint64_t& lookups) {
+    const int pf = geo_.frac(), wb = geo_.weight_bits();
+    const pipelines::CellWeight cx = pipelines::cell_weight(geo_.xv(xs, ys, zs_), pf, wb, n_[0]);
+    const pipelines::CellWeight cy = pipelines::cell_weight(geo_.yv(xs, ys, zs_), pf, wb, n_[1]);
+    // A border sample's cell (-1, or N-1 reaching N) is clamped to the edge cell: the edge
+    // blocks' ranges hold the border record's value (build_leap_bitmap).
+    int b[3];
+    b[ax_] = std::clamp(cx.i0, 0, std::max(0, n_[0] - 2)) / m_.block;
+    b[ay_] = std::clamp(cy.i0, 0, std::max(0, n_[1] - 2)) / m_.block;
+    b[az_] = bz_;
+    if (b[0] != last_[0] || b[1] != last_[1] || b[2] != last_[2]) {
+      ++lookups;
+      last_[0] = b[0];
+      last_[1] = b[1];
+      last_[2] = b[2];
+      last_set_ = m_.get(b[0], b[1], b[2]);
+    }
+    return !last_set_;
+  }
+  void restart() { last_[0] = -1; }
+
+ private:
+  const SampleGeometry& geo_;
+  const LeapBitmap& m_;
+  int zs_;
+  int n_[3] = {1, 1, 1};
+  int bz_ = 0, ax_ = 0, ay_ = 1, az_ = 2;
+  int last_[3] = {-1, -1, -1};
+  bool last_set_ = true;
+};
+
 void plan_section(const SampleGeometry& geo, const FetchGrid& grid, bool gradients, bool btf,
-                  Section& s) {
+                  const LeapBitmap* leap, LeapCounts& lc, Section& s) {
   const ViewSetup& v = geo.view();
   const int pf = geo.frac(), g = gradients ? 1 : 0;
   const int n[3] = {geo.nx(), geo.ny(), geo.nz()};
@@ -47,19 +109,56 @@ void plan_section(const SampleGeometry& geo, const FetchGrid& grid, bool gradien
   const int w = s.x1 - s.x0 + 1, h = s.y1 - s.y0 + 1;
   // Rays with an inside sample: per row, +1 at a span's first ray and -1 after its last.
   std::vector<int> edges(static_cast<std::size_t>(h) * std::size_t(w + 1), 0);
+  // MIP leaping: the rays that have had an inside sample in an earlier slice (the first one
+  // of each ray is never left out, so the ray holds a sample when a later one is).
+  const bool mip = leap && leap->rule == LeapBitmap::Rule::MipRepeat;
+  std::vector<std::uint8_t> seen(mip ? std::size_t(w) * std::size_t(h) : 0, 0);
+  std::vector<Section::RowKeep> rows(leap ? std::size_t(h) : 0);
   for (int k = 0; k < slices; ++k) {
     const int zs = btf ? slices - 1 - k : k;
     Box b;
-    bool any = false;
-    std::uint64_t inside = 0;
+    bool any = false, computed = false;
+    std::uint64_t inside = 0, left_out = 0, trimmed = 0;
+    std::optional<RowScan> scan;
+    if (leap) scan.emplace(geo, *leap, zs);
     for (int ys = s.y0; ys <= s.y1; ++ys) {
-      const RowSpan sp = geo.row_span(zs, ys, s.x0, s.x1);
+      RowSpan sp = geo.row_span(zs, ys, s.x0, s.x1);
+      if (leap) rows[std::size_t(ys - s.y0)] = {};
       if (sp.empty()) continue;
       any = true;
       inside += std::uint64_t(sp.size());
       int* row = edges.data() + std::size_t(ys - s.y0) * std::size_t(w + 1);
       ++row[sp.first - s.x0];
       --row[sp.last - s.x0 + 1];
+      if (leap) {
+        // The stepped part: from the first sample that may change its ray to the last.
+        std::uint8_t* r = mip ? seen.data() + std::size_t(ys - s.y0) * std::size_t(w) : nullptr;
+        auto clear = [&](int x) {
+          return scan->clear(x, ys, lc.lookups) && (!r || r[x - s.x0] != 0);
+        };
+        RowSpan keep{sp.first, sp.first - 1};
+        scan->restart();
+        int x = sp.first;
+        while (x <= sp.last && clear(x)) ++x;
+        if (x <= sp.last) {
+          keep.first = x;
+          scan->restart();
+          int e = sp.last;
+          while (e > x && clear(e)) --e;
+          keep.last = e;
+        }
+        if (r)
+          for (int i = sp.first; i <= sp.last; ++i) r[i - s.x0] = 1;
+        rows[std::size_t(ys - s.y0)] = {static_cast<std::int16_t>(keep.first - s.x0),
+                                        static_cast<std::int16_t>(keep.last - s.x0)};
+        if (keep.empty()) {
+          ++left_out;
+          continue;
+        }
+        if (keep.size() < sp.size()) ++trimmed;
+        sp = keep;
+      }
+      computed = true;
       b.add(geo.xv(sp.first, ys, zs), geo.yv(sp.first, ys, zs));
       b.add(geo.xv(sp.last, ys, zs), geo.yv(sp.last, ys, zs));
     }
@@ -67,6 +166,14 @@ void plan_section(const SampleGeometry& geo, const FetchGrid& grid, bool gradien
       s.leaped_slice_samples += std::uint64_t(s.rays());
       continue;
     }
+    lc.rows += left_out;
+    lc.trims += trimmed;
+    if (!computed) {  // every row left out: nothing to fetch or z-interpolate
+      s.leaped.push_back({zs, static_cast<int>(s.slices.size()), inside});
+      ++lc.slices;
+      continue;
+    }
+    if (leap) s.row_keep.insert(s.row_keep.end(), rows.begin(), rows.end());
     const std::int64_t zv = std::clamp<std::int64_t>(geo.zv(zs), 0, std::int64_t(n[2] - 1) << pf);
     // Permuted voxel box: interpolation cell plus the central-difference neighbours.
     int plo[3], phi[3];
@@ -148,7 +255,8 @@ void plan_section(const SampleGeometry& geo, const FetchGrid& grid, bool gradien
 namespace {
 
 SectionPlan plan_fixed(const SampleGeometry& geo, int sw, int sh, const FetchGrid& grid,
-                       bool gradients, bool back_to_front) {
+                       bool gradients, bool back_to_front, const LeapBitmap* leap = nullptr) {
+  LeapCounts lc;
   SectionPlan p;
   p.grid = grid;
   p.gradients = gradients;
@@ -166,7 +274,7 @@ SectionPlan plan_fixed(const SampleGeometry& geo, int sw, int sh, const FetchGri
       s.y0 = sy * sh;
       s.x1 = std::min(w, s.x0 + sw) - 1;
       s.y1 = std::min(h, s.y0 + sh) - 1;
-      plan_section(geo, grid, gradients, back_to_front, s);
+      plan_section(geo, grid, gradients, back_to_front, leap, lc, s);
       for (const auto& sl : s.slabs) {
         p.max_slab_units = std::max(p.max_slab_units, sl.units());
         p.units += sl.units();
@@ -174,11 +282,19 @@ SectionPlan plan_fixed(const SampleGeometry& geo, int sw, int sh, const FetchGri
       p.slabs += s.slabs.size();
       for (const auto& sl : s.slices) {
         p.max_slice_voxels = std::max<std::uint64_t>(p.max_slice_voxels, sl.voxels);
+        p.voxels += sl.voxels;
         p.max_slabs_per_slice = std::max(p.max_slabs_per_slice, sl.slab_last - sl.slab_first + 1);
       }
       p.max_rays = std::max(p.max_rays, s.rays());
       p.sections.push_back(std::move(s));
     }
+  p.leaping = leap != nullptr;
+  p.leap_lookups = lc.lookups;
+  p.leap_rows = lc.rows;
+  p.leap_trims = lc.trims;
+  p.leap_slices = lc.slices;
+  p.units_without_leap = p.units;
+  p.voxels_without_leap = p.voxels;
   return p;
 }
 
@@ -228,7 +344,7 @@ std::pair<int, int> choose_section(const SampleGeometry& geo, const ChipConfig& 
 }
 
 SectionPlan plan_sections(const SampleGeometry& geo, const ChipConfig& cfg, const FetchGrid& grid,
-                          bool gradients, bool back_to_front) {
+                          bool gradients, bool back_to_front, const LeapBitmap* leap) {
   int sw = cfg.section_width, sh = cfg.section_height;
   if (sw == 0 || sh == 0) {
     const auto [w, h] = choose_section(geo, cfg, grid, gradients, back_to_front);
@@ -257,6 +373,15 @@ SectionPlan plan_sections(const SampleGeometry& geo, const ChipConfig& cfg, cons
           : std::string("no section fits"));
   }
   p.auto_size = cfg.section_width == 0 || cfg.section_height == 0;
+  if (leap) {
+    // The same sections with rows left out: every footprint is a subset of the one above,
+    // so the plan fits the same buffers.
+    SectionPlan l = plan_fixed(geo, sw, sh, grid, gradients, back_to_front, leap);
+    l.auto_size = p.auto_size;
+    l.units_without_leap = p.units;
+    l.voxels_without_leap = p.voxels;
+    return l;
+  }
   return p;
 }
 
