@@ -316,7 +316,13 @@ def write_table(out, points):
             with open(path) as f:
                 rows.append(record_row(json.load(f)))
     df = pd.DataFrame(rows)
-    # Config columns first, in the sweep's order; then the rest as they came.
+    # A column whose values mix kinds (a grid of ['off', 8]) is written as text: Parquet
+    # columns have one type.
+    for c in df.columns:
+        if df[c].dtype == object:
+            kinds = {type(v) for v in df[c] if v is not None and v == v}
+            if len(kinds) > 1:
+                df[c] = df[c].map(lambda v: v if v is None or v != v else value_text(v))
     df.to_parquet(os.path.join(out, "results.parquet"), index=False)
     df.to_csv(os.path.join(out, "results.csv"), index=False)
     return df

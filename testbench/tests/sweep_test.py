@@ -157,6 +157,19 @@ list:
         e = rdf.set_index("d.weight_bits")["error.rmse_lsb"]
         check(e[6] > e[12], f"6-bit weights are further from the golden ({e[6]:.3f} > "
               f"{e[12]:.3f} LSB)")
+    # A grid whose values mix kinds (text and numbers): one text column in the table.
+    mixed = os.path.join(tmp, "mixed.yaml")
+    with open(mixed, "w") as f:
+        f.write(f"scenes: [ball/scene.yaml]\nmodes: [cycle]\n"
+                f"grid: {{hw: {{space_leaping.block: ['off', 4]}}}}\noutput: {tmp}/mixed\n"
+                f"workers: 1\n")
+    r = sweep(mixed)
+    mpath = os.path.join(tmp, "mixed", "results.parquet")
+    check(r.returncode == 0 and os.path.exists(mpath), f"a mixed-kind grid: {r.stderr[-300:]}")
+    if os.path.exists(mpath):
+        mdf = pd.read_parquet(mpath)
+        check(sorted(mdf["hw.space_leaping.block"]) == ["4", "off"],
+              "a mixed-kind grid column is written as text")
     # Refusals.
     for text, needle in (("scenes: [ball/scene.yaml]\nbogus: 1\n", "unknown key"),
                          ("scenes: [nothere.yaml]\n", "not found"),
