@@ -30,6 +30,11 @@ class Classifier {
  public:
   Classifier() = default;
   Classifier(const ClassTable& table, bool fraction_field, int in_frac, int color_frac);
+  // The chip's classifier, rebuilt from what the command stream carried: the table's entries
+  // as the expander made them (entry_of) and the scaler's field kind and input fraction.
+  Classifier(std::vector<Rgba> entries, bool fraction_field, int in_frac);
+  // The table expander: 8-bit R, G, B and 12-bit A codes as U1.color_frac.
+  static Rgba entry_of(int64_t r, int64_t g, int64_t b, int64_t a, int color_frac);
 
   int index(int64_t v) const {
     int64_t i;
@@ -55,6 +60,7 @@ class Classifier {
 
  private:
   static constexpr int kScaleShift = 64;
+  void set_scaler(int n);  // alpha_, last_, scale_ for n entries
   std::vector<Rgba> entries_;
   std::vector<int32_t> alpha_;
   std::vector<std::array<double, 4>> real_;

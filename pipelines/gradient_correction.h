@@ -27,6 +27,13 @@ class GradientCorrector {
  public:
   GradientCorrector() = default;
   GradientCorrector(const dmat3& g, bool diagonal, int frac);
+  // From the coefficient registers (upper triangle, c[row][col]; the lower one is ignored).
+  GradientCorrector(const std::array<std::array<int64_t, 3>, 3>& c, bool diagonal, int exponent)
+      : c_(c), diagonal_(diagonal), exponent_(exponent) {
+    c_[1][0] = c_[2][0] = c_[2][1] = 0;
+    if (diagonal_) c_[0][1] = c_[0][2] = c_[1][2] = 0;
+  }
+  bool diagonal() const { return diagonal_; }
 
   // Exact corrected gradient (scaled by 2^-e · 2^frac · 2^interp_extra_frac).
   std::array<int64_t, 3> apply(const int32_t d[3]) const {

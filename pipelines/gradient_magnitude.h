@@ -36,6 +36,12 @@ class GradientMagnitudeUnit {
   GradientMagnitudeUnit() = default;
   // `scale`: world magnitude per unit of G'·D (host); table: the scene's modulation.
   GradientMagnitudeUnit(double scale, const GradientModulation& gm, int table_size);
+  // The chip's unit, from the K registers (mantissa U1.24, exponent) and the table size; its
+  // table is the chip's SRAM (table() empty).
+  GradientMagnitudeUnit(int64_t k_mant, int k_exp, int table_size)
+      : k_mant_(k_mant), k_exp_(k_exp), last_(table_size - 1) {}
+  int64_t k_mant() const { return k_mant_; }
+  int k_exp() const { return k_exp_; }
 
   // u code (16 fraction bits) of a block-normalised gradient; 0 for the zero gradient.
   int64_t relative_magnitude(const std::array<int32_t, 3>& n, int shift);

@@ -24,6 +24,12 @@ class OpacityCorrector {
  public:
   OpacityCorrector() = default;
   OpacityCorrector(bool enabled, double exponent, int index_bits, int color_frac);
+  // The chip's index unit alone (enabled, no table: the chip reads its table SRAM at index()).
+  OpacityCorrector(int index_bits, int color_frac)
+      : enabled_(true),
+        frac_(color_frac),
+        max_index_((int64_t{1} << index_bits) - 1),
+        half_(int64_t{1} << (color_frac - 1)) {}
 
   int64_t operator()(int64_t a) const {
     if (!enabled_) return a;

@@ -85,6 +85,9 @@ class ReflectanceMap {
 
   ReflectanceMap() = default;
   ReflectanceMap(const PhongTerms& terms, const DatapathConfig& c);
+  // The chip's lookup unit alone (no texels: the chip reads them from its SRAM).
+  explicit ReflectanceMap(const DatapathConfig& c)
+      : s_(c.rmap_size), bilinear_(c.rmap_bilinear), frac_(c.rmap_frac), cf_(c.rmap_coord_frac) {}
 
   // Reflectance for a block-normalised direction (largest |n_a| in [2^14, 2^15)).
   Reflectance lookup(const std::array<int32_t, 3>& n) {

@@ -22,24 +22,29 @@ Chip::Chip(const Scene& scene, const ChipConfig& cfg, const pipelines::DatapathC
     : Chip(scene, cfg, chip_setup(scene, dp)) {}
 
 Chip::Chip(const Scene& scene, const ChipConfig& cfg, DatapathSetup setup)
+    : Chip(cfg, setup, VolumeFormat{scene.volume->dims, scene.volume->word_bits},
+           table_image(setup), scene.volume.get()) {}
+
+Chip::Chip(const ChipConfig& cfg, DatapathSetup setup, const VolumeFormat& format,
+           TableImage tables, const Volume* volume)
     : cfg_(cfg),
       setup_(std::move(setup)),
       geo_(setup_),
-      units_(SceneUnits::of(scene, cfg.all_units)),
+      units_(SceneUnits::of(setup_, cfg.all_units)),
       core_(ClockDomain::from_mhz("core", cfg.core_mhz)),
+      table_image_(std::move(tables)),
       dd_(cfg.deadlock_limit) {
   layout_.ncol = setup_.classify_first || setup_.multi ? 4 : 1;
   layout_.grad = units_.gradients;
   errors_.keep_going = cfg_.faults.keep_going;
-  const PixelFormat pixel = PixelFormat::of(setup_.cfg, scene.blend.mode == BlendMode::SumAndCount);
+  const BlendMode mode = setup_.comp.mode;
+  const PixelFormat pixel = PixelFormat::of(setup_.cfg, mode == BlendMode::SumAndCount);
   mem_ = std::make_unique<memory::MemorySystem>(cfg_.memory);
   mem_->attach_store();
-  const FetchGrid grid = make_fetch_grid(scene.volume->dims, scene.volume->word_bits,
-                                         static_cast<int>(mem_->burst_bytes()));
-  host_ =
-      std::make_unique<HostDriver>(*mem_, grid, *scene.volume, geo_.width(), geo_.height(), pixel);
-  plan_ =
-      plan_sections(geo_, cfg_, grid, units_.gradients, scene.blend.mode == BlendMode::BackToFront);
+  const FetchGrid grid =
+      make_fetch_grid(format.dims, format.word_bits, static_cast<int>(mem_->burst_bytes()));
+  host_ = std::make_unique<HostDriver>(*mem_, grid, format, volume, geo_.width(), geo_.height(), pixel);
+  plan_ = plan_sections(geo_, cfg_, grid, units_.gradients, mode == BlendMode::BackToFront);
 
   // Flatten the plan into the global fetch and processing orders.
   f_.plan = &plan_;
@@ -63,7 +68,7 @@ Chip::Chip(const Scene& scene, const ChipConfig& cfg, DatapathSetup setup)
   f_.slots = std::uint64_t(cfg_.slabs_ahead) + 1;
   voxel_ =
       std::make_unique<VoxelStepper>(cfg_, f_, *mem_, host_->volume_layout(), core_.period_ps());
-  tables_ = std::make_unique<TableMemories>(scene, units_, setup_.cfg, cfg_);
+  tables_ = std::make_unique<TableMemories>(setup_, units_, cfg_);
   zi_ = std::make_unique<ZInterpolator>(cfg_, f_, setup_, layout_, voxel_->buffer,
                                         voxel_->slot_owner(), *tables_);
   stepper_ = std::make_unique<SampleStepper>(cfg_, f_, geo_, setup_, units_, *tables_, layout_,
@@ -232,7 +237,8 @@ FrameReport Chip::run(const VcdOptions& vcd, const std::function<void(int, int)>
 const LoadReport& Chip::load(const UnitSource& units) {
   if (loaded_) return load_;
   load_ = host_->load_volume(cfg_.timed_load, units);
-  load_.table_words = tables_->load(setup_);
+  load_.table_words = tables_->load(table_image_);
+  table_image_ = TableImage();
   stepper_->tables_loaded();
   id_base_ = cfg_.timed_load ? load_.bursts : 0;
   loaded_ = true;

@@ -25,6 +25,7 @@
 #include "sequencer/host/datapath_setup.h"
 #include "sequencer/host_driver.h"
 #include "sequencer/pixel_writer.h"
+#include "sequencer/register_map.h"
 #include "sequencer/sample_geometry.h"
 #include "sequencer/sample_stepper.h"
 #include "sequencer/section_plan.h"
@@ -67,9 +68,15 @@ DatapathSetup chip_setup(const Scene& scene, const pipelines::DatapathConfig& dp
 
 class Chip final : public Clocked {
  public:
+  // Driven directly (no command stream): the host's programming of `scene`, its tables and
+  // its volume.
   Chip(const Scene& scene, const ChipConfig& cfg, const pipelines::DatapathConfig& dp);
-  // With the datapath programming `setup` (the command processor's registers applied to it).
   Chip(const Scene& scene, const ChipConfig& cfg, DatapathSetup setup);
+  // Built from the datapath programming `setup`, the volume format and the tables `tables`
+  // alone (the command processor's, from the stream); `volume`, if given, is load()'s default
+  // source.
+  Chip(const ChipConfig& cfg, DatapathSetup setup, const VolumeFormat& format, TableImage tables,
+       const Volume* volume = nullptr);
   ~Chip() override;
 
   // Loads the volume into board memory (before the frame; run() does it if not done yet),
@@ -142,6 +149,7 @@ class Chip final : public Clocked {
   SectionPlan plan_;
   FrameState f_;
   std::unique_ptr<TableMemories> tables_;
+  TableImage table_image_;  // until load()
   std::unique_ptr<VoxelStepper> voxel_;
   std::unique_ptr<ZInterpolator> zi_;
   rtl::ModelErrors errors_;

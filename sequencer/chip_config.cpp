@@ -4,6 +4,7 @@
 
 #include <fmt/format.h>
 
+#include "sequencer/host/datapath_setup.h"
 #include "sim/error.h"
 #include "sim/params.h"
 
@@ -163,6 +164,17 @@ SceneUnits SceneUnits::of(const Scene& s, bool all) {
               (s.blend.mode == BlendMode::FrontToBack || s.blend.mode == BlendMode::BackToFront));
   u.filters = all || s.filters.any();
   u.tables = all ? 4 : s.classification.leaves();
+  return u;
+}
+
+SceneUnits SceneUnits::of(const DatapathSetup& s, bool all) {
+  SceneUnits u;
+  u.magnitude = all || s.need_magnitude;
+  u.gradients = u.magnitude || all || s.shade;
+  u.shading = all || s.shade;
+  u.opacity_correction = all || s.correct;
+  u.filters = all || s.filters.any;
+  u.tables = all ? 4 : s.leaves;
   return u;
 }
 

@@ -18,6 +18,8 @@ namespace vpsim::sequencer {
 
 // The units a scene needs (docs/cycle-model.md, "Only what the scene needs"). A unit it
 // leaves off is not built: no pipeline stage, no registers, no SRAM, no counters.
+struct DatapathSetup;
+
 struct SceneUnits {
   bool gradients = false;           // central differences + gradient correction: shading,
                                     // gradient-magnitude modulation or filter
@@ -29,6 +31,8 @@ struct SceneUnits {
   // all = true: every unit is built whatever the scene uses (units: all, for measuring what
   // building only the needed ones saves).
   static SceneUnits of(const Scene& scene, bool all);
+  // The same from a datapath programming (the chip built from the command stream).
+  static SceneUnits of(const DatapathSetup& setup, bool all);
 };
 
 struct StageLatency {

@@ -1,6 +1,7 @@
 #include "sequencer/command_processor.h"
 
 #include <algorithm>
+#include <limits>
 
 #include "sim/error.h"
 #include "sim/host_time.h"
@@ -8,86 +9,283 @@
 namespace vpsim::sequencer {
 
 namespace {
-struct RegisterInfo {
-  std::uint32_t address;
-  const char* name;
-  int width;  // bits
-  bool is_signed;
-  const char* format;  // fixed-point format, as docs/command-stream.md writes it
-  bool writable;
-};
+using pipelines::Rgba;
+constexpr std::int64_t kMaxSize = std::numeric_limits<std::int32_t>::max();
 
-// Map order = index into CommandProcessor::regs_. Positions: S44.20 (position_frac 20), depth
-// S24.40 (depth_frac 40), both 64-bit two's complement (docs/datapath.md rows 5 and 7).
-const std::vector<RegisterInfo> kMap = {
-    {0x000, "ID", 64, false, "U64.0", false},
-    {0x008, "STATUS", 64, false, "U64.0", false},
-    {0x100, "ORIGIN_XV", 64, true, "S44.20", true},
-    {0x108, "ORIGIN_YV", 64, true, "S44.20", true},
-    {0x110, "ORIGIN_ZV", 64, true, "S44.20", true},
-    {0x118, "DXV_XS", 64, true, "S44.20", true},
-    {0x120, "DXV_YS", 64, true, "S44.20", true},
-    {0x128, "DXV_ZS", 64, true, "S44.20", true},
-    {0x130, "DYV_XS", 64, true, "S44.20", true},
-    {0x138, "DYV_YS", 64, true, "S44.20", true},
-    {0x140, "DYV_ZS", 64, true, "S44.20", true},
-    {0x148, "DZV_ZS", 64, true, "S44.20", true},
-    {0x150, "DEPTH0", 64, true, "S24.40", true},
-    {0x158, "DDEPTH_XS", 64, true, "S24.40", true},
-    {0x160, "DDEPTH_YS", 64, true, "S24.40", true},
-    {0x168, "DDEPTH_ZS", 64, true, "S24.40", true},
-    {0x170, "FAR_DEPTH", 32, false, "U32.0 (low depth_bits used)", true},
-    {0x200, "BORDER_MODE", 1, false, "0 value, 1 edge", true},
-    {0x300, "CROP_ENABLE", 1, false, "0 off, 1 on", true},
-    {0x308, "CROP_LO_X", 64, true, "S44.20", true},
-    {0x310, "CROP_LO_Y", 64, true, "S44.20", true},
-    {0x318, "CROP_LO_Z", 64, true, "S44.20", true},
-    {0x320, "CROP_HI_X", 64, true, "S44.20", true},
-    {0x328, "CROP_HI_Y", 64, true, "S44.20", true},
-    {0x330, "CROP_HI_Z", 64, true, "S44.20", true},
-};
-
-// The DatapathSetup field of each writable register (same order as kMap from index 2).
-std::vector<std::int64_t*> fields(DatapathSetup& s) {
-  return {&s.ox,  &s.oy,  &s.oz, &s.dxx, &s.dxy, &s.dxz, &s.dyx,     &s.dyy,
-          &s.dyz, &s.dzz, &s.d0, &s.dDx, &s.dDy, &s.dDz, &s.far_code};
+const RegisterInfo& info(std::uint32_t address) {
+  return register_map()[register_index(address)];
 }
-constexpr std::size_t kFirstField = 2;
-constexpr std::size_t kBorder = 17, kCrop = 18, kCropLo = 19;
 
-std::size_t index_of(std::uint32_t address) {
-  for (std::size_t i = 0; i < kMap.size(); ++i)
-    if (kMap[i].address == address) return i;
-  return kMap.size();
+// Reads registers of the file by address; refusals name the register.
+struct Registers {
+  const std::vector<std::uint64_t>& v;
+  std::uint64_t operator()(std::uint32_t address) const { return v[register_index(address)]; }
+  std::int64_t s(std::uint32_t address) const {
+    return static_cast<std::int64_t>((*this)(address));
+  }
+  bool on(std::uint32_t address) const { return (*this)(address) != 0; }
+  // A field value in [lo, hi], or RegisterRange naming the register.
+  int in(std::uint32_t address, std::int64_t lo, std::int64_t hi, const char* what) const {
+    const std::int64_t x = s(address);
+    if (x < lo || x > hi)
+      fail("RegisterRange", "{} (0x{:03x}) = {}: {} is {}..{}", info(address).name, address, x,
+           what, lo, hi);
+    return static_cast<int>(x);
+  }
+};
+
+// Entries of a table's DMA buffer: every one of [0, n) written, none past n.
+void check_table(const TableDma& t, std::uint32_t space, std::size_t n, const char* size_reg) {
+  std::size_t have = 0, past = 0;
+  for (std::size_t i = 0; i < t.written.size(); ++i)
+    if (t.written[i]) (i < n ? have : past) += 1;
+  if (have < n)
+    fail("NoTable", "RENDER_START: {} entries of the {} (DMA space {}) written, {} needs {}", have,
+         table_space_name(space), space, size_reg, n);
+  if (past)
+    fail("BadDmaAddress",
+         "RENDER_START: {} entries of the {} (DMA space {}) written past its {} entries ({})", past,
+         table_space_name(space), space, n, size_reg);
+}
+
+std::uint64_t entry_bits(const TableDma& t, std::size_t i, int bytes) {
+  std::uint64_t v = 0;
+  for (int k = 0; k < bytes; ++k)
+    v |= std::uint64_t(t.bytes[i * std::size_t(bytes) + std::size_t(k)]) << (8 * k);
+  return v;
+}
+
+// The scalar entries of table `space` (n of them), each at most `max`.
+std::vector<std::int64_t> scalar_table(const TableDma& t, std::uint32_t space, std::size_t n,
+                                       std::int64_t max, const char* size_reg,
+                                       const char* format) {
+  check_table(t, space, n, size_reg);
+  const int eb = kTableEntryBytes[space - kFirstTableSpace];
+  std::vector<std::int64_t> out(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint64_t e = entry_bits(t, i, eb);
+    if (e > std::uint64_t(max))
+      fail("BadTableEntry", "{} entry {} = {}: {} is at most {}", table_space_name(space), i, e,
+           format, max);
+    out[i] = static_cast<std::int64_t>(e);
+  }
+  return out;
 }
 }  // namespace
 
-std::vector<std::pair<std::uint32_t, std::uint64_t>> registers_of(const DatapathSetup& setup) {
-  DatapathSetup s = setup;
-  std::vector<std::pair<std::uint32_t, std::uint64_t>> out;
-  const std::vector<std::int64_t*> f = fields(s);
-  for (std::size_t i = 0; i < f.size(); ++i)
-    out.emplace_back(kMap[kFirstField + i].address, static_cast<std::uint64_t>(*f[i]));
-  out.emplace_back(kMap[kBorder].address, s.border_edge ? 1 : 0);
-  out.emplace_back(kMap[kCrop].address, s.crop ? 1 : 0);
-  for (int k = 0; k < 6; ++k)
-    out.emplace_back(kMap[kCropLo + std::size_t(k)].address,
-                     static_cast<std::uint64_t>(k < 3 ? s.crop_lo[k] : s.crop_hi[k - 3]));
+ChipProgram program_from(const std::vector<std::uint64_t>& regs, const TableDma (&tables)[8]) {
+  const Registers r{regs};
+  ChipProgram out;
+  DatapathSetup& s = out.setup;
+  // Datapath widths.
+  pipelines::DatapathConfig& c = s.cfg;
+  c.position_frac = int(r(POSITION_FRAC));
+  c.depth_frac = int(r(DEPTH_FRAC));
+  c.weight_bits = int(r(WEIGHT_BITS));
+  c.interp_extra_frac = int(r(INTERP_EXTRA_FRAC));
+  c.color_frac = int(r(COLOR_FRAC));
+  c.opacity_index_bits = int(r(OPACITY_INDEX_BITS));
+  c.gcorr_frac = int(r(GCORR_FRAC));
+  c.rmap_size = int(r(RMAP_SIZE));
+  c.rmap_bilinear = r.on(RMAP_BILINEAR);
+  c.rmap_frac = int(r(RMAP_FRAC));
+  c.rmap_coord_frac = int(r(RMAP_COORD_FRAC));
+  c.gm_table_size = int(r(GM_TABLE_SIZE));
+  c.sum_bits = int(r(SUM_BITS));
+  c.count_bits = int(r(COUNT_BITS));
+  c.ert_threshold_bits = int(r(ERT_THRESHOLD_BITS));
+  c.depth_bits = int(r(DEPTH_BITS));
+  c.output_bits = int(r(OUTPUT_BITS));
+  c.validate();
+  s.pf = c.position_frac;
+  s.wb = c.weight_bits;
+  s.up = c.interp_extra_frac;
+  s.cf = c.color_frac;
+
+  // Geometry.
+  VolumeFormat& vf = out.volume;
+  for (int a = 0; a < 3; ++a)
+    vf.dims[std::size_t(a)] = r.in(VOLUME_X + 8 * std::uint32_t(a), 1, kMaxSize, "a volume size");
+  vf.word_bits = int(r(VOXEL_BITS));
+  if (vf.word_bits != 8 && vf.word_bits != 16 && vf.word_bits != 32)
+    fail("RegisterRange", "VOXEL_BITS (0x{:03x}) = {}: 8, 16 or 32", std::uint32_t(VOXEL_BITS),
+         vf.word_bits);
+  ViewSetup& v = s.view;
+  v.volume_dims = vf.dims;
+  const std::uint64_t perm = r(PERMUTATION);
+  bool seen[3] = {false, false, false};
+  for (int a = 0; a < 3; ++a) {
+    const int axis = int((perm >> (2 * a)) & 3);
+    if (axis > 2 || seen[axis])
+      fail("RegisterRange", "PERMUTATION (0x{:03x}) = 0x{:02x}: not a permutation of x, y, z",
+           std::uint32_t(PERMUTATION), perm);
+    seen[axis] = true;
+    v.axis[std::size_t(a)] = axis;
+    v.permuted_dims[std::size_t(a)] = vf.dims[std::size_t(axis)];
+  }
+  v.flip[2] = r.on(FLIP_Z);
+  v.last_column = r.in(IMAGE_WIDTH, 1, kMaxSize, "an image size");
+  v.last_row = r.in(IMAGE_HEIGHT, 1, kMaxSize, "an image size");
+  v.last_slice = r.in(SLICES, 1, kMaxSize, "the sample slices");
+  s.nx = v.permuted_dims[0];
+  s.ny = v.permuted_dims[1];
+  s.nz = v.permuted_dims[2];
+
+  // Fields and classification.
+  auto field = [&](int k) {
+    const std::uint32_t o = 0x18 * std::uint32_t(k);
+    pipelines::FieldExtractor f;
+    f.bits = r.in(FIELD_BITS + o, 4, 16, "a field width");
+    f.position = r.in(FIELD_POS + o, 0, vf.word_bits - f.bits, "the field's lowest bit");
+    f.fraction = r.on(FIELD_FRACTION + o);
+    return f;
+  };
+  s.leaves = r.in(LEAVES, 1, 4, "the classified fields");
+  s.field = field(0);
+  for (int l = 1; l < s.leaves; ++l) s.leaf_fields.push_back(field(l));
+  s.grad_field = field(4);
+  s.classify_first = r.on(CLASSIFY_FIRST);
+  s.cf_weighted = r.on(CF_WEIGHTED);
+  s.forward_gradient = r.on(FORWARD_GRADIENT);
+  s.multi = s.leaves > 1 && !s.classify_first;
+  s.cls.more.resize(std::size_t(s.leaves - 1));
+  for (int u = 0; u < 3; ++u)
+    for (int ch = 0; ch < 4; ++ch)
+      s.cls.ops[std::size_t(u)][std::size_t(ch)] =
+          static_cast<CombineOp>((r(COMBINE_OPS + 8 * std::uint32_t(u)) >> (6 * ch)) & 63);
+  const int in_frac = s.classify_first ? 0 : s.up;
+  for (int l = 0; l < s.leaves; ++l) {
+    const std::uint32_t space = kFirstTableSpace + std::uint32_t(l);
+    const TableDma& t = tables[l];
+    const std::uint32_t size_reg = LUT_SIZE + 8 * std::uint32_t(l);
+    const std::size_t n = std::size_t(r.in(size_reg, 1, 4096, "a classification table's entries"));
+    check_table(t, space, n, info(size_reg).name);
+    std::vector<Rgba>& lut = out.tables.lut[l];
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::uint64_t e = entry_bits(t, i, kTableEntryBytes[l]);
+      const std::uint64_t alpha = e >> 24;
+      if (alpha > 4095)
+        fail("BadTableEntry", "{} entry {}: alpha {} is 12 bits (at most 4095)",
+             table_space_name(space), i, alpha);
+      lut.push_back(pipelines::Classifier::entry_of(std::int64_t(e & 255), std::int64_t(e >> 8 & 255),
+                                                    std::int64_t(e >> 16 & 255),
+                                                    std::int64_t(alpha), s.cf));
+    }
+    const bool fraction = l == 0 ? s.field.fraction : s.leaf_fields[std::size_t(l - 1)].fraction;
+    (l == 0 ? s.classifier : s.leaf_classifier.emplace_back()) =
+        pipelines::Classifier(lut, fraction, in_frac);
+  }
+  for (int l = s.leaves; l < 4; ++l)
+    check_table(tables[l], kFirstTableSpace + std::uint32_t(l), 0, "LEAVES");
+
+  // Opacity correction, gradient correction, illumination.
+  const std::int64_t one = std::int64_t{1} << s.cf;
+  s.correct = r.on(OPACITY_CORRECT);
+  const std::size_t opacity_n = s.correct ? std::size_t{1} << c.opacity_index_bits : 0;
+  out.tables.opacity =
+      scalar_table(tables[4], std::uint32_t(DmaSpace::Opacity), opacity_n, one,
+                   s.correct ? "OPACITY_INDEX_BITS" : "OPACITY_CORRECT = 0", "U1.color_frac");
+  if (s.correct) s.opacity = pipelines::OpacityCorrector(c.opacity_index_bits, s.cf);
+  s.shade = r.on(SHADE);
+  std::array<std::array<std::int64_t, 3>, 3> g{};
+  const std::uint32_t gc[6] = {GCORR_00, GCORR_01, GCORR_02, GCORR_11, GCORR_12, GCORR_22};
+  for (int k = 0, row = 0; row < 3; ++row)
+    for (int col = row; col < 3; ++col) g[std::size_t(row)][std::size_t(col)] = r.s(gc[k++]);
+  s.gcorr = pipelines::GradientCorrector(g, r.on(GCORR_DIAGONAL), 0);
+  const std::size_t texels = s.shade ? 6 * std::size_t(c.rmap_size) * std::size_t(c.rmap_size) : 0;
+  const std::int64_t u4 = (std::int64_t{16} << c.rmap_frac) - 1;
+  const char* rmap_size = s.shade ? "RMAP_SIZE (6 faces)" : "SHADE = 0";
+  out.tables.rmap_diffuse = scalar_table(tables[6], std::uint32_t(DmaSpace::RmapDiffuse), texels,
+                                         u4, rmap_size, "U4.rmap_frac");
+  out.tables.rmap_specular = scalar_table(tables[7], std::uint32_t(DmaSpace::RmapSpecular),
+                                          texels, u4, rmap_size, "U4.rmap_frac");
+  if (s.shade) s.rmap = pipelines::ReflectanceMap(c);
+  s.material = {r.s(MATERIAL_EMISSIVE), r.s(MATERIAL_DIFFUSE), r.s(MATERIAL_SPECULAR)};
+  for (int k = 0; k < 3; ++k) s.spec_color[k] = r.s(SPECULAR_R + 8 * std::uint32_t(k));
+
+  // Gradient magnitude and the sample filters.
+  const std::uint64_t gm = r(GM_MODULATE), fe = r(FILTER_ENABLE);
+  s.gm.opacity = gm & 1, s.gm.emissive = gm & 2, s.gm.diffuse = gm & 4, s.gm.specular = gm & 8;
+  FilterRegisters& fr = s.filters;
+  fr.gm = fe & 1, fr.alpha = fe & 2, fr.acc = fe & 4;
+  fr.any = fe != 0;
+  fr.gm_lo = r.s(FILTER_GM_LO), fr.gm_hi = r.s(FILTER_GM_HI);
+  fr.alpha_lo = r.s(FILTER_ALPHA_LO), fr.alpha_hi = r.s(FILTER_ALPHA_HI);
+  fr.acc_lo = r.s(FILTER_ACC_LO), fr.acc_hi = r.s(FILTER_ACC_HI);
+  s.need_magnitude = s.gm.any() || fr.gm;
+  const std::size_t gm_n = s.need_magnitude ? std::size_t(c.gm_table_size) : 0;
+  out.tables.gm = scalar_table(tables[5], std::uint32_t(DmaSpace::Modulation), gm_n,
+                               std::int64_t{1} << pipelines::GradientMagnitudeUnit::kFactorFrac,
+                               s.need_magnitude ? "GM_TABLE_SIZE" : "GM_MODULATE = 0", "U1.12");
+  if (s.need_magnitude)
+    s.gmu = pipelines::GradientMagnitudeUnit(r.s(GM_K_MANT), int(r.s(GM_K_EXP)), c.gm_table_size);
+
+  // Compositor.
+  pipelines::CompositorConfig& k = s.comp;
+  k.mode = static_cast<BlendMode>(r.in(BLEND_MODE, 0, 4, "a blend mode"));
+  k.weighted = r.on(BLEND_WEIGHTED);
+  k.ext = int(r(BLEND_CHANNEL));
+  k.ert = r.on(ERT_ENABLE);
+  k.ert_bits = c.ert_threshold_bits;
+  k.ert_code = r.in(ERT_THRESHOLD, 0, (1 << c.ert_threshold_bits) - 1, "the threshold code");
+  k.depth_mode = static_cast<DepthOutput>(r(DEPTH_MODE));
+  k.f = s.cf;
+  k.depth_frac = c.depth_frac;
+  k.depth_bits = c.depth_bits;
+  k.sum_max = (std::int64_t{1} << c.sum_bits) - 1;
+  k.count_max = (std::int64_t{1} << c.count_bits) - 1;
+  s.far_code = r.in(FAR_DEPTH, 0, (std::int64_t{1} << c.depth_bits) - 1, "a depth code");
+
+  // DDA registers (Fig. 6).
+  std::int64_t* dda[14] = {&s.ox, &s.oy, &s.oz, &s.dxx, &s.dxy, &s.dxz, &s.dyx,
+                           &s.dyy, &s.dyz, &s.dzz, &s.d0, &s.dDx, &s.dDy, &s.dDz};
+  for (std::uint32_t i = 0; i < 14; ++i) *dda[i] = r.s(ORIGIN_XV + 8 * i);
+  s.zmax = static_cast<std::int64_t>(s.nz - 1) << s.pf;
+  const std::int64_t vox = std::int64_t{1} << s.pf;
+  s.xlo = s.ylo = 1 - vox;
+  s.xhi = s.nx * vox - 1;
+  s.yhi = s.ny * vox - 1;
+
+  // Border: the record unit makes the border record of the border voxel word as it makes any
+  // voxel's (value, leaf values or classify-first RGBA; zero gradients).
+  s.border_edge = r.on(BORDER_MODE);
+  const std::uint32_t bw = s.border_word = static_cast<std::uint32_t>(r(BORDER_VALUE));
+  auto leaf_value = [&](int l) {
+    return l == 0 ? s.field(bw) : s.leaf_fields[std::size_t(l - 1)](bw);
+  };
+  if (s.classify_first) {
+    Rgba leaf[4] = {};
+    for (int l = 0; l < s.leaves; ++l) {
+      const pipelines::Classifier& cl =
+          l == 0 ? s.classifier : s.leaf_classifier[std::size_t(l - 1)];
+      leaf[l] = out.tables.lut[l][std::size_t(cl.index(leaf_value(l)))];
+    }
+    Rgba col = pipelines::combine_tree(s.cls, leaf, s.leaves, s.cf);
+    for (int ch = 0; ch < 4; ++ch)
+      s.border_record[ch] = static_cast<std::int32_t>(
+          s.cf_weighted && ch < 3 ? pipelines::weight_color(col[3], col[ch], s.cf) : col[ch]);
+  } else {
+    for (int l = 0; l < (s.multi ? s.leaves : 1); ++l)
+      s.border_record[l] = static_cast<std::int32_t>(leaf_value(l)) << s.up;
+  }
+  s.crop = r.on(CROP_ENABLE);
+  for (std::uint32_t a = 0; a < 3; ++a) {
+    s.crop_lo[a] = r.s(CROP_LO_X + 8 * a);
+    s.crop_hi[a] = r.s(CROP_HI_X + 8 * a);
+  }
   return out;
 }
 
-CommandProcessor::CommandProcessor(const Scene& scene, const ChipConfig& cfg,
-                                   const pipelines::DatapathConfig& dp)
-    : scene_(scene), cfg_(cfg), setup_(chip_setup(scene, dp)), regs_(kMap.size(), 0) {
+CommandProcessor::CommandProcessor(const ChipConfig& cfg)
+    : cfg_(cfg), regs_(register_map().size(), 0) {
   regs_[0] = kChipId;
-  for (const auto& [a, v] : registers_of(setup_)) regs_[index_of(a)] = v;
-  const Volume& vol = *scene.volume;
-  grid_ = make_fetch_grid(vol.dims, vol.word_bits,
-                          static_cast<int>(cfg.memory.geometry().burst_bytes()));
-  const std::uint64_t units =
-      std::uint64_t(grid_.units[0]) * std::uint64_t(grid_.units[1]) * std::uint64_t(grid_.units[2]);
-  volume_.assign(units * std::uint64_t(grid_.unit_bytes), 0);
-  unit_written_.assign(units, false);
+  const int lut = std::max(cfg.lut_large_entries, cfg.lut_small_entries);
+  const int capacity[8] = {lut, lut, lut, lut, cfg.opacity_entries, cfg.gm_entries,
+                           cfg.rmap_entries, cfg.rmap_entries};
+  for (int t = 0; t < 8; ++t) {
+    tables_[t].bytes.assign(std::size_t(capacity[t]) * std::size_t(kTableEntryBytes[t]), 0);
+    tables_[t].written.assign(std::size_t(capacity[t]), false);
+  }
 }
 
 CommandProcessor::~CommandProcessor() = default;
@@ -98,18 +296,27 @@ Chip& CommandProcessor::chip() {
 }
 
 void CommandProcessor::write_register(std::uint32_t address, std::uint64_t value) {
-  const std::size_t i = index_of(address);
-  if (i == kMap.size())
+  const std::size_t i = register_index(address);
+  if (i == register_map().size())
     fail("BadRegister", "WRITE_REG to address 0x{:03x}: no register there (docs/command-stream.md)",
          address);
-  const RegisterInfo& r = kMap[i];
-  if (!r.writable)
+  const RegisterInfo& r = register_map()[i];
+  if (!r.host)
     fail("BadRegister", "WRITE_REG to {} (0x{:03x}): the register is read-only", r.name, address);
   if (chip_)
     fail("BadSequence", "WRITE_REG to {} after RENDER_START: one frame per stream", r.name);
-  if (r.width < 64 && (value >> r.width) != 0)
+  if (r.width < 64 && !r.is_signed && (value >> r.width) != 0)
     fail("RegisterRange", "WRITE_REG {} (0x{:03x}) = 0x{:x}: the register has {} bits", r.name,
          address, value, r.width);
+  if (r.width < 64 && r.is_signed) {
+    const std::int64_t x = static_cast<std::int64_t>(value), half = std::int64_t{1} << (r.width - 1);
+    if (x < -half || x >= half)
+      fail("RegisterRange", "WRITE_REG {} (0x{:03x}) = {}: the register has {} bits, signed ({}..{})",
+           r.name, address, x, r.width, -half, half - 1);
+  }
+  if (volume_started_ && (address == VOXEL_BITS || (address >= VOLUME_X && address <= VOLUME_Z)))
+    fail("BadSequence", "WRITE_REG to {} after the volume's DMA began: it fixes the volume format",
+         r.name);
   regs_[i] = value;
 }
 
@@ -118,10 +325,33 @@ void CommandProcessor::dma_write(link::PayloadReader& p) {
   const std::uint64_t addr = p.u64("DMA address");
   const std::size_t n = p.left();
   const std::uint8_t* data = p.bytes(n, "DMA data");
+  if (chip_) fail("BadSequence", "DMA_WRITE to space {} after RENDER_START", space);
+  if (space >= kFirstTableSpace && space <= kLastTableSpace)
+    return table_write(space, addr, data, n);
   if (space != static_cast<std::uint32_t>(DmaSpace::Volume))
-    fail("BadDmaSpace", "DMA_WRITE to space {}: only the volume (space {}) is written by DMA",
-         space, static_cast<std::uint32_t>(DmaSpace::Volume));
-  if (chip_) fail("BadSequence", "DMA_WRITE of the volume after RENDER_START");
+    fail("BadDmaSpace",
+         "DMA_WRITE to space {}: the volume (space {}) and the tables (spaces {}..{}) are written "
+         "by DMA",
+         space, static_cast<std::uint32_t>(DmaSpace::Volume), kFirstTableSpace, kLastTableSpace);
+  if (!volume_started_) {
+    // The first volume DMA fixes the volume format: the DMA buffer's fetch units.
+    const Registers r{regs_};
+    std::array<int, 3> dims{};
+    for (int a = 0; a < 3; ++a)
+      dims[std::size_t(a)] = r.in(VOLUME_X + 8 * std::uint32_t(a), 1, kMaxSize,
+                                  "a volume size (written before the volume's DMA)");
+    const int bits = int(r(VOXEL_BITS));
+    if (bits != 8 && bits != 16 && bits != 32)
+      fail("RegisterRange",
+           "VOXEL_BITS (0x{:03x}) = {}: 8, 16 or 32 (written before the volume's DMA)",
+           std::uint32_t(VOXEL_BITS), bits);
+    grid_ = make_fetch_grid(dims, bits, static_cast<int>(cfg_.memory.geometry().burst_bytes()));
+    const std::uint64_t units = std::uint64_t(grid_.units[0]) * std::uint64_t(grid_.units[1]) *
+                                std::uint64_t(grid_.units[2]);
+    volume_.assign(units * std::uint64_t(grid_.unit_bytes), 0);
+    unit_written_.assign(units, false);
+    volume_started_ = true;
+  }
   const std::uint64_t ub = std::uint64_t(grid_.unit_bytes);
   if (addr % ub || n % ub)
     fail("BadDmaAddress",
@@ -141,22 +371,30 @@ void CommandProcessor::dma_write(link::PayloadReader& p) {
   dma_written_ += n;
 }
 
+void CommandProcessor::table_write(std::uint32_t space, std::uint64_t addr,
+                                   const std::uint8_t* data, std::size_t n) {
+  TableDma& t = tables_[space - kFirstTableSpace];
+  const std::uint64_t eb = std::uint64_t(kTableEntryBytes[space - kFirstTableSpace]);
+  if (addr % eb || n % eb || n == 0)
+    fail("BadDmaAddress", "DMA_WRITE of {} bytes at offset {} of the {}: whole entries of {} bytes",
+         n, addr, table_space_name(space), eb);
+  if (addr > t.bytes.size() || n > t.bytes.size() - addr)
+    fail("BadDmaAddress",
+         "DMA_WRITE of {} bytes at offset {} of the {}: its SRAM holds {} entries ({} bytes; "
+         "tables.* of the hardware configuration)",
+         n, addr, table_space_name(space), t.written.size(), t.bytes.size());
+  std::copy_n(data, n, t.bytes.begin() + static_cast<std::ptrdiff_t>(addr));
+  for (std::uint64_t e = addr / eb; e < (addr + n) / eb; ++e) t.written[e] = true;
+  table_written_ += n;
+}
+
 void CommandProcessor::start() {
   if (chip_) fail("BadSequence", "a second RENDER_START: one frame per stream");
   if (!(status_ & kStatusVolume))
     fail("NoVolume", "RENDER_START before the volume was loaded: {} of {} fetch units written",
          units_written_, unit_written_.size());
-  DatapathSetup s = setup_;
-  const std::vector<std::int64_t*> f = fields(s);
-  for (std::size_t i = 0; i < f.size(); ++i)
-    *f[i] = static_cast<std::int64_t>(regs_[kFirstField + i]);
-  s.border_edge = regs_[kBorder] != 0;
-  s.crop = regs_[kCrop] != 0;
-  for (int k = 0; k < 3; ++k) {
-    s.crop_lo[k] = static_cast<std::int64_t>(regs_[kCropLo + std::size_t(k)]);
-    s.crop_hi[k] = static_cast<std::int64_t>(regs_[kCropLo + 3 + std::size_t(k)]);
-  }
-  chip_ = std::make_unique<Chip>(scene_, cfg_, std::move(s));
+  ChipProgram p = program_from(regs_, tables_);
+  chip_ = std::make_unique<Chip>(cfg_, std::move(p.setup), p.volume, std::move(p.tables));
   if (before_frame) before_frame(*chip_);
   const std::uint64_t ub = std::uint64_t(grid_.unit_bytes);
   const auto& u = grid_.units;

@@ -5,17 +5,19 @@
 //   WRITE_REG     register file writes (address and width checked; BadRegister, RegisterRange)
 //   DMA_WRITE     the volume's fetch units into the DMA buffer (space VOLUME); the DMA engine
 //                 writes them into board memory through the memory model (timed: a stream
-//                 of write bursts, Chip::load) when the frame starts
-//   RENDER_START  latches the registers into the datapath programming, builds the chip's
-//                 units, loads the volume and runs the frame
+//                 of write bursts, Chip::load) when the frame starts; the per-view tables
+//                 into their DMA buffers (spaces 4..11), which the frame start writes into
+//                 the table SRAMs
+//   RENDER_START  latches the registers and tables into the datapath programming
+//                 (program_from), builds the chip's units for it, loads the volume and the
+//                 tables and runs the frame
 //   STATUS_READ   the STATUS register
 //   DMA_READ      bytes of the colour or depth buffer from board memory (after the frame)
 //   COUNTER_READ  the frame's counters (the JSON of --stats)
 //
-// The chip's construction-time parameters (its configuration, the scene's units and table
-// sizes, the datapath programming that is not in the register map) come from the Scene it is
-// built with; the registers of the map override the host's values (docs/command-stream.md
-// says which are registers).
+// The chip is built from its hardware configuration (ChipConfig) and what the stream carried:
+// the geometry registers (volume format, image size), the datapath registers and the tables.
+// No scene and no host programming reach it.
 #pragma once
 
 #include <cstdint>
@@ -26,23 +28,30 @@
 
 #include "sequencer/chip.h"
 #include "sequencer/link/frame.h"
+#include "sequencer/register_map.h"
 
 namespace vpsim::sequencer {
 
-// DMA address spaces.
-enum class DmaSpace : std::uint32_t { Volume = 1, Colour = 2, Depth = 3 };
-
-// Register map: docs/command-stream.md, "Register map" (command_processor.cpp).
-inline constexpr std::uint64_t kChipId = 0x5650313000000001;  // "VP10", stream version 1
-// STATUS bits.
-inline constexpr std::uint64_t kStatusVolume = 1, kStatusDone = 2;
-
-// The register values of a datapath programming, in map order (what the host writes).
-std::vector<std::pair<std::uint32_t, std::uint64_t>> registers_of(const DatapathSetup& s);
+// The chip's programming rebuilt from a register file (values by register_map() index) and
+// the tables' DMA bytes (by table space - kFirstTableSpace, with the entries written): the
+// datapath setup its units use and the tables its SRAMs are loaded with. Refusals:
+// RegisterRange (a value its register holds but the chip cannot use), BadDatapath (widths),
+// NoTable (a table the programming uses is not wholly written), BadDmaAddress (entries past
+// a table's size), BadTableEntry (an entry wider than its format).
+struct TableDma {
+  std::vector<std::uint8_t> bytes;
+  std::vector<bool> written;  // per entry
+};
+struct ChipProgram {
+  DatapathSetup setup;
+  VolumeFormat volume;
+  TableImage tables;
+};
+ChipProgram program_from(const std::vector<std::uint64_t>& regs, const TableDma (&tables)[8]);
 
 class CommandProcessor {
  public:
-  CommandProcessor(const Scene& scene, const ChipConfig& cfg, const pipelines::DatapathConfig& dp);
+  explicit CommandProcessor(const ChipConfig& cfg);
   ~CommandProcessor();
 
   // Executes one request; returns the response's data. Errors are vpsim::Error.
@@ -61,25 +70,28 @@ class CommandProcessor {
   double frame_cpu_seconds() const { return frame_cpu_; }
   double frame_wall_seconds() const { return frame_wall_; }
   std::uint64_t dma_bytes_written() const { return dma_written_; }  // volume DMA payload
+  std::uint64_t table_bytes_written() const { return table_written_; }  // table DMA payload
 
  private:
   void write_register(std::uint32_t address, std::uint64_t value);
   void dma_write(link::PayloadReader& p);
   std::vector<std::uint8_t> dma_read(link::PayloadReader& p);
+  void table_write(std::uint32_t space, std::uint64_t addr, const std::uint8_t* data,
+                   std::size_t n);
   void start();
 
-  const Scene& scene_;
   ChipConfig cfg_;
-  DatapathSetup setup_;  // the host's programming; the registers are applied at RENDER_START
   std::vector<std::uint64_t> regs_;  // by register map index
+  bool volume_started_ = false;      // the first volume DMA fixed the volume format
   FetchGrid grid_;
+  TableDma tables_[8];  // by table space - kFirstTableSpace
   std::vector<std::uint8_t> volume_;  // the DMA buffer: fetch units, x fastest
   std::vector<bool> unit_written_;
   std::uint64_t units_written_ = 0;
   std::unique_ptr<Chip> chip_;
   FrameReport report_;
   std::uint64_t status_ = 0;
-  std::uint64_t dma_written_ = 0;
+  std::uint64_t dma_written_ = 0, table_written_ = 0;
   double frame_cpu_ = 0.0, frame_wall_ = 0.0;
 };
 

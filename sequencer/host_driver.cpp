@@ -47,8 +47,9 @@ std::string mib(std::uint64_t bytes) {
 
 }  // namespace
 
-HostDriver::HostDriver(memory::MemorySystem& mem, const FetchGrid& grid, const Volume& volume,
-                       int width, int height, const PixelFormat& pixel)
+HostDriver::HostDriver(memory::MemorySystem& mem, const FetchGrid& grid,
+                       const VolumeFormat& format, const Volume* volume, int width, int height,
+                       const PixelFormat& pixel)
     : mem_(mem), grid_(grid), vol_(volume), width_(width), height_(height), pixel_(pixel) {
   const memory::BlockGrid vg{grid.units[0], grid.units[1], grid.units[2], grid.unit_bytes};
   const memory::BlockGrid ig = memory::image_grid(width, height, 8 * pixel.bytes);
@@ -69,7 +70,7 @@ HostDriver::HostDriver(memory::MemorySystem& mem, const FetchGrid& grid, const V
          "the volume ({}x{}x{} voxels of {} bits: {} as mini-blocks) and the {}x{} colour and "
          "depth buffers ({}) do not fit the board memory of {} ({} channels of {}); enlarge "
          "memory.geometry.rows or memory.geometry.columns, or add channels",
-         volume.dims[0], volume.dims[1], volume.dims[2], volume.word_bits, mib(bytes(vg)), width,
+         format.dims[0], format.dims[1], format.dims[2], format.word_bits, mib(bytes(vg)), width,
          height, mib(bytes(ig) + bytes(dg)), mib(geo.total_bytes()), geo.channels,
          mib(geo.channel_bytes()));
   }
@@ -98,8 +99,10 @@ void fetch_unit_bytes(const FetchGrid& grid, const Volume& vol, int ux, int uy, 
 
 LoadReport HostDriver::load_volume(bool timed, const UnitSource& source) {
   std::vector<std::uint8_t> own(static_cast<std::size_t>(grid_.unit_bytes));
+  if (!source && !vol_)
+    fail("NoVolume", "the chip was built from the command stream: its volume comes by DMA only");
   const UnitSource units = source ? source : [&](int ux, int uy, int uz) {
-    fetch_unit_bytes(grid_, vol_, ux, uy, uz, own.data());
+    fetch_unit_bytes(grid_, *vol_, ux, uy, uz, own.data());
     return static_cast<const std::uint8_t*>(own.data());
   };
   // Burst k of a unit: its bytes [k * burst, (k + 1) * burst), zero past the unit's end.

@@ -20,6 +20,7 @@
 #include "memory/memory_system.h"
 #include "sequencer/pixel_format.h"
 #include "sequencer/section_plan.h"
+#include "sequencer/register_map.h"
 #include "sim/volume.h"
 
 namespace vpsim::sequencer {
@@ -56,8 +57,10 @@ using UnitSource = std::function<const std::uint8_t*(int ux, int uy, int uz)>;
 
 class HostDriver {
  public:
-  HostDriver(memory::MemorySystem& mem, const FetchGrid& grid, const Volume& volume, int width,
-             int height, const PixelFormat& pixel);
+  // `volume`: the default source of load_volume (nullptr: a chip built from the command
+  // stream, whose volume comes only by DMA).
+  HostDriver(memory::MemorySystem& mem, const FetchGrid& grid, const VolumeFormat& format,
+             const Volume* volume, int width, int height, const PixelFormat& pixel);
 
   const memory::BlockLayout& volume_layout() const { return *volume_; }
   const memory::BlockLayout& image_layout() const { return *image_; }
@@ -78,7 +81,7 @@ class HostDriver {
  private:
   memory::MemorySystem& mem_;
   FetchGrid grid_;
-  const Volume& vol_;
+  const Volume* vol_;
   int width_, height_;
   PixelFormat pixel_;
   std::unique_ptr<memory::BlockLayout> volume_, image_, depth_;

@@ -8,8 +8,29 @@
 
 namespace vpsim::sequencer {
 
-TableMemories::TableMemories(const Scene& scene, const SceneUnits& u,
-                             const pipelines::DatapathConfig& dp, const ChipConfig& cfg) {
+TableImage table_image(const DatapathSetup& host) {
+  TableImage t;
+  for (int l = 0; l < host.leaves; ++l) {
+    const pipelines::Classifier& c = l == 0 ? host.classifier : host.leaf_classifier[l - 1];
+    for (int i = 0; i < c.size(); ++i) t.lut[l].push_back(c.entry(i));
+  }
+  if (host.correct) t.opacity = host.opacity.table();
+  if (host.need_magnitude) t.gm = host.gmu.table();
+  if (host.shade)
+    for (const pipelines::Reflectance& r : host.rmap.texels()) {
+      t.rmap_diffuse.push_back(r.kd);
+      t.rmap_specular.push_back(r.ks);
+    }
+  return t;
+}
+
+TableMemories::TableMemories(const DatapathSetup& setup, const SceneUnits& u,
+                             const ChipConfig& cfg)
+    : leaves_(setup.leaves),
+      correct_(setup.correct),
+      need_magnitude_(setup.need_magnitude),
+      shade_(setup.shade) {
+  const pipelines::DatapathConfig& dp = setup.cfg;
   const int ports = cfg.pipelines;
   auto add = [&](const std::string& key, const std::string& name, std::uint64_t capacity,
                  int word_bytes, std::uint64_t need, const std::string& what) {
@@ -19,10 +40,10 @@ TableMemories::TableMemories(const Scene& scene, const SceneUnits& u,
     tables_.push_back(std::move(t));
     return tables_.size() - 1;
   };
-  // Classification: the scene's tables in leaf order; the one of more than 256 entries (at
-  // most one) goes into the large SRAM, the others into the small ones.
-  std::vector<int> sizes = {scene.classification.table.size()};
-  for (const ClassLeaf& l : scene.classification.more) sizes.push_back(l.table.size());
+  // Classification: the tables in leaf order; the one of more than 256 entries (at most one)
+  // goes into the large SRAM, the others into the small ones.
+  std::vector<int> sizes = {setup.classifier.size()};
+  for (const pipelines::Classifier& l : setup.leaf_classifier) sizes.push_back(l.size());
   while (static_cast<int>(sizes.size()) < u.tables) sizes.push_back(0);  // units: all
   int small = 0;
   bool large_used = false;
@@ -72,29 +93,22 @@ TableMemories::TableMemories(const Scene& scene, const SceneUnits& u,
   has_rmap_ = u.shading;
 }
 
-std::uint64_t TableMemories::load(const DatapathSetup& host) {
+std::uint64_t TableMemories::load(const TableImage& t) {
   std::uint64_t words = 0;
   auto put = [&](std::size_t table, auto& dst, const auto& src) {
+    if (src.size() != tables_[table].loaded)
+      fail("ModelError", "{}: {} words loaded into a table of {}", tables_[table].sram.name(),
+           src.size(), tables_[table].loaded);
     dst.assign(src.begin(), src.end());
     tables_[table].sram.write(src.size());
     words += src.size();
   };
-  for (int l = 0; l < host.leaves; ++l) {
-    const pipelines::Classifier& c = l == 0 ? host.classifier : host.leaf_classifier[l - 1];
-    std::vector<pipelines::Rgba> entries(static_cast<std::size_t>(c.size()));
-    for (int i = 0; i < c.size(); ++i) entries[static_cast<std::size_t>(i)] = c.entry(i);
-    put(lut_table_[l], lut_[l], entries);
-  }
-  if (has_opacity_ && host.correct) put(opacity_table_, opacity_, host.opacity.table());
-  if (has_gm_ && host.need_magnitude) put(gm_table_, gm_, host.gmu.table());
-  if (has_rmap_ && host.shade) {
-    std::vector<std::int64_t> d, s;
-    for (const pipelines::Reflectance& r : host.rmap.texels()) {
-      d.push_back(r.kd);
-      s.push_back(r.ks);
-    }
-    put(rmap_table_, rmap_diffuse_, d);
-    put(rmap_table_ + 1, rmap_specular_, s);
+  for (int l = 0; l < leaves_; ++l) put(lut_table_[l], lut_[l], t.lut[l]);
+  if (has_opacity_ && correct_) put(opacity_table_, opacity_, t.opacity);
+  if (has_gm_ && need_magnitude_) put(gm_table_, gm_, t.gm);
+  if (has_rmap_ && shade_) {
+    put(rmap_table_, rmap_diffuse_, t.rmap_diffuse);
+    put(rmap_table_ + 1, rmap_specular_, t.rmap_specular);
   }
   return words;
 }

@@ -3,10 +3,12 @@
 // of up to 256), the opacity-correction table, the gradient-magnitude modulation table and
 // the two reflectance cube maps (emissive+diffuse and specular sums).
 //
-// Only the tables of the units the scene needs are built (SceneUnits); a scene table larger
+// Only the tables of the units the programming needs are built (SceneUnits); a table larger
 // than its SRAM is Error("BufferTooSmall") naming the table and the shortfall. The SRAMs hold
-// their words: the host writes the tables of its DatapathSetup into them before the frame
-// (load), and the datapath units read every entry they use from here, counted per lookup:
+// their words: before the frame the tables are written into them (load) from a TableImage,
+// which the command processor's DMA engine decodes from the stream's table DMA (docs/
+// command-stream.md, "DMA spaces"; a chip driven directly takes the host's, table_image), and
+// the datapath units read every entry they use from here, counted per lookup:
 // per sample, one word of each classification table (interpolate-first), of the
 // opacity-correction and modulation tables, and 4 texels (bilinear) or 1 of each reflectance
 // map (a sample with a zero gradient reads and discards them); classify-first classifies each
@@ -33,6 +35,16 @@ namespace vpsim::sequencer {
 
 struct DatapathSetup;
 
+// The per-view tables as their SRAMs hold them: classification entries as the expander makes
+// them (U1.color_frac RGBA, Classifier::entry_of), opacity-correction entries U1.color_frac,
+// modulation factors U1.12, reflectance-map texels U4.rmap_frac (docs/datapath.md).
+struct TableImage {
+  std::vector<pipelines::Rgba> lut[4];  // by leaf
+  std::vector<std::int64_t> opacity, gm, rmap_diffuse, rmap_specular;
+};
+// The host's tables of `host` (a chip driven without the command stream).
+TableImage table_image(const DatapathSetup& host);
+
 struct TableMemory {
   std::string key;  // stats name: chip.sram.<key>
   rtl::Sram sram;
@@ -41,10 +53,11 @@ struct TableMemory {
 
 class TableMemories {
  public:
-  TableMemories(const Scene& scene, const SceneUnits& units, const pipelines::DatapathConfig& dp,
-                const ChipConfig& cfg);
-  // The host's per-view load: writes the tables of `host` into their SRAMs; returns the words.
-  std::uint64_t load(const DatapathSetup& host);
+  // The SRAMs for the tables of `setup` (its classifiers' sizes, its datapath widths).
+  TableMemories(const DatapathSetup& setup, const SceneUnits& units, const ChipConfig& cfg);
+  // The per-view load: writes the tables of `t` that the programming uses into their SRAMs;
+  // returns the words.
+  std::uint64_t load(const TableImage& t);
 
   // Lookups (one counted read each). Classification table of leaf l at index i.
   const pipelines::Rgba& lut(int leaf, std::size_t i) {
@@ -86,6 +99,8 @@ class TableMemories {
   std::size_t lut_table_[4] = {0, 0, 0, 0};  // tables_ index of each leaf's SRAM
   std::size_t opacity_table_ = 0, gm_table_ = 0, rmap_table_ = 0;
   bool has_opacity_ = false, has_gm_ = false, has_rmap_ = false;
+  int leaves_ = 1;
+  bool correct_ = false, need_magnitude_ = false, shade_ = false;
   std::vector<pipelines::Rgba> lut_[4];
   std::vector<std::int64_t> opacity_, gm_, rmap_diffuse_, rmap_specular_;
 };

@@ -3,7 +3,7 @@
 #include <algorithm>
 
 #include "memory/layout/block_layout.h"
-#include "sequencer/command_processor.h"
+#include "sequencer/register_map.h"
 #include "sim/error.h"
 
 namespace vpsim::sequencer {
@@ -20,6 +20,33 @@ std::uint64_t status(link::HostLink& l) {
          "stream version 1)",
          v[1], kChipId);
   return v[0];
+}
+
+// The host's tables of `setup` as the DMA spaces carry them (docs/command-stream.md, "DMA
+// spaces"): one buffer per table space, empty for a table the programming does not use.
+std::vector<std::vector<std::uint8_t>> table_bytes(const DatapathSetup& setup) {
+  std::vector<std::vector<std::uint8_t>> out(kLastTableSpace - kFirstTableSpace + 1);
+  auto put = [](std::vector<std::uint8_t>& b, std::uint64_t v, int bytes) {
+    for (int k = 0; k < bytes; ++k) b.push_back(static_cast<std::uint8_t>(v >> (8 * k)));
+  };
+  for (int l = 0; l < setup.leaves; ++l) {
+    const ClassTable& t = l == 0 ? setup.cls.table : setup.cls.more[std::size_t(l - 1)].table;
+    for (const ClassTable::Entry& e : t.entries)
+      put(out[std::size_t(l)],
+          std::uint64_t(e.r) | std::uint64_t(e.g) << 8 | std::uint64_t(e.b) << 16 |
+              std::uint64_t(std::min<int>(e.a, 4095)) << 24,
+          kTableEntryBytes[l]);
+  }
+  if (setup.correct)
+    for (std::int64_t v : setup.opacity.table()) put(out[4], std::uint64_t(v), kTableEntryBytes[4]);
+  if (setup.need_magnitude)
+    for (std::int64_t v : setup.gmu.table()) put(out[5], std::uint64_t(v), kTableEntryBytes[5]);
+  if (setup.shade)
+    for (const pipelines::Reflectance& t : setup.rmap.texels()) {
+      put(out[6], std::uint64_t(t.kd), kTableEntryBytes[6]);
+      put(out[7], std::uint64_t(t.ks), kTableEntryBytes[7]);
+    }
+  return out;
 }
 
 std::vector<std::uint8_t> read_buffer(link::HostLink& l, DmaSpace space, std::uint64_t bytes) {
@@ -43,12 +70,28 @@ StreamFrame stream_frame(link::HostLink& l, const Scene& scene, const DatapathSe
                          const ChipConfig& cfg) {
   StreamFrame fr;
   // Registers, in one packet.
+  const Volume& vol = *scene.volume;
   link::PayloadWriter regs;
-  for (const auto& [a, v] : registers_of(setup)) regs.u32(a).u64(v);
+  for (const auto& [a, v] : registers_of(setup, VolumeFormat{vol.dims, vol.word_bits}))
+    regs.u32(a).u64(v);
   l.post(link::Opcode::WriteReg, std::move(regs.data()));
 
+  // The tables, each in packets of at most kDmaChunk bytes of whole entries.
+  const std::vector<std::vector<std::uint8_t>> tables = table_bytes(setup);
+  for (std::size_t t = 0; t < tables.size(); ++t) {
+    const std::vector<std::uint8_t>& b = tables[t];
+    const std::size_t eb = std::size_t(kTableEntryBytes[t]);
+    const std::size_t chunk = kDmaChunk / eb * eb;
+    for (std::size_t a = 0; a < b.size(); a += chunk) {
+      const std::size_t n = std::min(chunk, b.size() - a);
+      link::PayloadWriter w;
+      w.u32(kFirstTableSpace + std::uint32_t(t)).u64(a).bytes(b.data() + a, n);
+      fr.table_bytes += n;
+      l.post(link::Opcode::DmaWrite, std::move(w.data()));
+    }
+  }
+
   // The volume as fetch units, x fastest, in packets of whole units.
-  const Volume& vol = *scene.volume;
   const FetchGrid g = make_fetch_grid(vol.dims, vol.word_bits,
                                       static_cast<int>(cfg.memory.geometry().burst_bytes()));
   const std::size_t ub = static_cast<std::size_t>(g.unit_bytes);

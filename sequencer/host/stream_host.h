@@ -1,5 +1,6 @@
 // The host driver's side of the command stream (docs/command-stream.md): for one frame it
-// emits the register writes of its datapath programming, DMAs the volume's fetch units,
+// emits the register writes of its datapath programming and of the volume and image format,
+// DMAs the per-view tables and the volume's fetch units,
 // starts the frame, polls the status and reads back the colour and depth buffers and the
 // frame's counters, over any link::HostLink (in-process, file recording, USB).
 #pragma once
@@ -19,6 +20,7 @@ struct StreamFrame {
   ChipImage image;                 // read back by DMA_READ
   std::string counters_json;       // COUNTER_READ: the frame's counters
   std::uint64_t volume_bytes = 0;  // DMA_WRITE payload of the volume
+  std::uint64_t table_bytes = 0;   // DMA_WRITE payload of the tables
 };
 
 // Runs one frame of `scene` with programming `setup` on the chip at the other end of `link`.

@@ -44,6 +44,8 @@ struct RenderArgs {
 };
 void add_render_options(CLI::App& cmd, RenderArgs& args, bool scene_required);
 int run_render(const RenderArgs& args);
+// vpsim replay STREAM [-c HW.yaml] [-o out.exr] [--stats out.json]: args.cycle.replay.
+int run_replay(const RenderArgs& args);
 int run_default();
 
 struct InfoArgs {

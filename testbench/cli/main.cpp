@@ -55,22 +55,20 @@ int main(int argc, char** argv) {
   auto* render = app.add_subcommand("render", "Render a scene file");
   add_render_options(*render, render_args, /*scene_required=*/true);
 
-  // vpsim replay STREAM --scene SCENE: the cycle tier's render options, the stream replayed.
+  // vpsim replay STREAM: the chip built from the hardware configuration and the stream alone.
   RenderArgs replay_args;
   auto* replay = app.add_subcommand(
       "replay",
-      "Replay a command stream recorded by render --mode cycle --record (docs/command-stream.md)");
+      "Replay a command stream recorded by render --mode cycle --record (docs/command-stream.md); "
+      "the stream carries the volume, the tables and every register, so no scene is needed");
   replay->add_option("stream", replay_args.cycle.replay, "Stream file")->required();
-  replay
-      ->add_option("--scene", replay_args.scene,
-                   "The scene the stream was recorded from (builds the chip)")
-      ->required();
   replay->add_option("-o,--output", replay_args.output,
-                     "Output EXR (default <scene name>-cycle.exr)");
+                     "Output EXR (default <stream name>-replay.exr)");
   replay->add_option("-c,--hw-config", replay_args.hw_config, "Hardware configuration (YAML)");
-  replay->add_option("-p,--param", replay_args.overrides, "Scene override key.path=value");
-  replay->add_option("-d,--datapath", replay_args.datapath, "Datapath parameter name=value");
   replay->add_option("--stats", replay_args.cycle.stats_json, "Write the frame's counters as JSON");
+  replay->add_option("--vcd", replay_args.cycle.vcd, "VCD trace of pipeline valid/stall and memory");
+  replay->add_option("--mem-trace", replay_args.cycle.mem_trace,
+                     "Memory-request trace of the frame (DRAMsim3 text format)");
   replay->add_option("--hw", replay_args.cycle.hw_overrides,
                      "Hardware parameter override key=value");
   replay->add_flag("--no-png", replay_args.no_png, "Do not write the PNG preview");
@@ -165,10 +163,7 @@ int main(int argc, char** argv) {
   try {
     if (!max_memory.empty()) set_scene_memory_limit(parse_memory_size(max_memory, "--max-memory"));
     if (*render) return run_render(render_args);
-    if (*replay) {
-      replay_args.mode = "cycle";
-      return run_render(replay_args);
-    }
+    if (*replay) return run_replay(replay_args);
     if (*board) return run_board_list(board_args);
     if (*info) {
       info_args.float_bits_given = float_bits->count() > 0;

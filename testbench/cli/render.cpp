@@ -348,6 +348,34 @@ int run_render(const RenderArgs& a) {
   return render_scene(scene, a, default_output(scene, a));
 }
 
+int run_replay(const RenderArgs& a) {
+  CycleOptions o = a.cycle;
+  o.hw_config = a.hw_config;
+  o.quiet = a.quiet;
+  const sequencer::ChipConfig hw = sequencer::ChipConfig::load(o.hw_config, o.hw_overrides);
+  fs::path exr = a.output;
+  if (exr.empty()) exr = fs::path(o.replay).stem().string() + "-replay.exr";
+  if (exr.extension() != ".exr")
+    fail("BadOption", "-o {}: the output is an OpenEXR file and must end in .exr", a.output);
+  CycleRun r = replay_cycle_render(hw, o);
+  FunctionalResult& res = r.result;
+  Image& img = res.image;
+  img.metadata["vpsim.digest"] = digest_hex(res.digest);
+  img.metadata["vpsim.cycles"] = std::to_string(r.report.cycles);
+  img.metadata["vpsim.stream"] = o.replay;
+  img.metadata["vpsim.mode"] = "cycle";
+  img.metadata["vpsim.samples"] = std::to_string(r.report.samples);
+  img.metadata["vpsim.host_seconds"] = fmt::format("{:.6f}", r.seconds);
+  if (!a.quiet) fmt::print("digest {}\n", digest_hex(res.digest));
+  write_exr(img, exr);
+  fs::path png = exr;
+  png.replace_extension(".png");
+  if (!a.no_png) write_png(img, png);
+  if (!a.quiet) fmt::print("wrote {}{}\n", exr.string(), a.no_png ? "" : " and " + png.string());
+  print_end_of_run(std::to_string(r.report.cycles), r.report.samples, r.seconds, r.cpu_seconds);
+  return 0;
+}
+
 // The main job: the cycle-accurate chip on the embedded default scene, with its counter
 // report, the error against the golden, the images and the counters as JSON.
 int run_default() {

@@ -28,17 +28,25 @@ struct CycleRun {
   std::string first_model_error;
   std::uint64_t link_packets = 0, link_bytes = 0;  // the command stream the host sent
   std::uint64_t dma_bytes = 0;                     // of which volume DMA payload
+  std::uint64_t table_dma_bytes = 0;               // and table DMA payload
 };
 
-// Runs the frame on the hardware configuration `cfg` through the command stream
-// (docs/command-stream.md): the host driver's frame, or with o.replay the recorded stream of
-// that file, on a chip built for `scene` and `cfg`; reads the image back.
+// Runs the frame of `scene` on the hardware configuration `cfg` through the command stream
+// (docs/command-stream.md): the host driver programs a chip built from `cfg` alone; reads the
+// image back. o.replay must be empty (replay_cycle).
 CycleRun run_cycle(const Scene& scene, const sequencer::ChipConfig& cfg, const CycleOptions& o,
                    const pipelines::DatapathConfig& dp = {});
+
+// Replays the recorded stream `stream` on a chip built from `cfg` and what the stream carries
+// (no scene): the image in the format of the stream's programming, the frame's counters.
+CycleRun replay_cycle(const std::string& stream, const sequencer::ChipConfig& cfg,
+                      const CycleOptions& o);
 
 // The CLI's cycle run: run_cycle, then (unless o.quiet) the end-of-run table and what was
 // written. The caller writes the image and prints the end-of-run line.
 CycleRun run_cycle_render(const Scene& scene, const sequencer::ChipConfig& cfg,
                           const CycleOptions& o, const pipelines::DatapathConfig& dp);
+// vpsim replay: replay_cycle of o.replay, then the same report.
+CycleRun replay_cycle_render(const sequencer::ChipConfig& cfg, const CycleOptions& o);
 
 }  // namespace vpsim

@@ -67,6 +67,9 @@ FunctionalResult render_functional(const Scene& scene, const pipelines::Datapath
 // empty.
 FunctionalResult result_from_codes(std::vector<uint64_t> codes, const Scene& scene,
                                    const pipelines::DatapathConfig& config);
+// The same for a width x height image (sum_and_count: the blend mode's two fields).
+FunctionalResult result_from_codes(std::vector<uint64_t> codes, int width, int height,
+                                   bool sum_and_count, const pipelines::DatapathConfig& config);
 
 // Hex form of a digest (16 digits).
 std::string digest_hex(uint64_t digest);

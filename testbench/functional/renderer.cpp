@@ -942,13 +942,17 @@ uint64_t fnv1a(const std::vector<uint64_t>& v) {
 
 FunctionalResult result_from_codes(std::vector<uint64_t> codes, const Scene& scene,
                                    const DatapathConfig& config) {
+  return result_from_codes(std::move(codes), scene.camera.width, scene.camera.height,
+                           scene.blend.mode == BlendMode::SumAndCount, config);
+}
+
+FunctionalResult result_from_codes(std::vector<uint64_t> codes, int w, int h, bool sum,
+                                   const DatapathConfig& config) {
   FunctionalResult res;
-  const int w = scene.camera.width, h = scene.camera.height;
   Image& img = res.image;
   img = Image(w, h);
   const double full = static_cast<double>((int64_t{1} << config.output_bits) - 1);
   const double dfull = static_cast<double>((int64_t{1} << config.depth_bits) - 1);
-  const bool sum = scene.blend.mode == BlendMode::SumAndCount;
   const std::size_t n = std::size_t(w) * std::size_t(h);
   if (codes.size() != 5 * n)
     fail("Internal", "{} output codes for a {}x{} image (5 per pixel)", codes.size(), w, h);

@@ -15,7 +15,7 @@ inline const Scene& stream_scene() {
 }
 
 struct StreamChip {
-  sequencer::CommandProcessor chip{stream_scene(), {}, {}};
+  sequencer::CommandProcessor chip{sequencer::ChipConfig{}};
   link::DeviceLink device{"fuzz", [this](const link::Frame& f) { return chip.execute(f); }};
   link::InProcessTransport transport{device};
   link::HostLink host{transport};
