@@ -5,11 +5,14 @@
 // transport up to enumeration and its errors (no board on the test machine).
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
+
 #include <fstream>
 
 #include "sequencer/chip.h"
 #include "sequencer/command_processor.h"
 #include "sequencer/link/link.h"
+#include "sequencer/register_map.h"
 #include "testbench/board/usb_link.h"
 #include "testbench/cycle/cycle.h"
 #include "testbench/scene/scene_file.h"
@@ -175,59 +178,136 @@ TEST(CommandStream, StreamedFrameEqualsTheDirectLoadAndCountsItsLoad) {
   EXPECT_GT(sr.link_bytes, sr.dma_bytes);
 }
 
-TEST(CommandStream, RegistersReachTheChip) {
-  // A recorded stream with the origin register moved by one voxel renders differently; the
-  // register value is the chip's (the host's own programming is unchanged).
+// The packets of a recorded stream, with their byte offsets.
+struct Packets {
+  std::string bytes;
+  std::vector<std::size_t> offsets;
+  std::vector<link::Frame> frames;
+  explicit Packets(std::string b) : bytes(std::move(b)) {
+    link::FrameReader rd("recorded");
+    rd.feed(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size());
+    link::Frame f;
+    std::size_t at = 0;
+    while (rd.next(f)) {
+      offsets.push_back(at);
+      frames.push_back(f);
+      at = rd.offset();
+    }
+  }
+  // Index of the first DMA_WRITE to `space`.
+  std::size_t dma(sequencer::DmaSpace space) const {
+    for (std::size_t k = 0; k < frames.size(); ++k)
+      if (frames[k].opcode == static_cast<std::uint16_t>(link::Opcode::DmaWrite) &&
+          (frames[k].payload[0] | frames[k].payload[1] << 8) == int(space))
+        return k;
+    ADD_FAILURE() << "no DMA_WRITE to space " << int(space);
+    return 0;
+  }
+  // The stream with packet k replaced by f.
+  std::string with(std::size_t k, const link::Frame& f) const {
+    const std::vector<std::uint8_t> e = link::encode(f);
+    const std::size_t end = k + 1 < offsets.size() ? offsets[k + 1] : bytes.size();
+    std::string b = bytes;
+    b.replace(offsets[k], end - offsets[k], reinterpret_cast<const char*>(e.data()), e.size());
+    return b;
+  }
+  // The WRITE_REG packet (the first) with register `address` set to `value`.
+  std::string with_register(std::uint32_t address, std::uint64_t value) const {
+    link::Frame f = frames[0];
+    EXPECT_EQ(f.opcode, static_cast<std::uint16_t>(link::Opcode::WriteReg));
+    for (std::size_t i = 0; i + 12 <= f.payload.size(); i += 12) {
+      std::uint32_t a = 0;
+      for (int k = 0; k < 4; ++k) a |= std::uint32_t(f.payload[i + std::size_t(k)]) << (8 * k);
+      if (a != address) continue;
+      for (int k = 0; k < 8; ++k)
+        f.payload[i + 4 + std::size_t(k)] = static_cast<std::uint8_t>(value >> (8 * k));
+      return with(0, f);
+    }
+    ADD_FAILURE() << "the host wrote no register 0x" << std::hex << address;
+    return bytes;
+  }
+};
+
+std::uint64_t register_value(const Packets& p, std::uint32_t address) {
+  const link::Frame& f = p.frames[0];
+  for (std::size_t i = 0; i + 12 <= f.payload.size(); i += 12) {
+    std::uint64_t a = 0, v = 0;
+    for (int k = 0; k < 4; ++k) a |= std::uint64_t(f.payload[i + std::size_t(k)]) << (8 * k);
+    for (int k = 0; k < 8; ++k) v |= std::uint64_t(f.payload[i + 4 + std::size_t(k)]) << (8 * k);
+    if (a == address) return v;
+  }
+  ADD_FAILURE() << "the host wrote no register 0x" << std::hex << address;
+  return 0;
+}
+
+TEST(CommandStream, RegistersAndTablesReachTheChip) {
+  // A recorded stream with one register or table changed renders differently on replay: the
+  // chip renders with what the stream carries (it is built from nothing else).
   const Scene s = small();
   TempDir t("cmdstream");
   CycleOptions o = quiet();
   o.record = (t.path() / "a.vpcs").string();
   const CycleRun a = run_cycle(s, {}, o);
-  std::string b = test::file_bytes(o.record);
-  // The first packet is WRITE_REG; its first pair is ORIGIN_XV (0x100).
-  link::FrameReader rd("a");
-  rd.feed(reinterpret_cast<const std::uint8_t*>(b.data()), b.size());
-  link::Frame f;
-  ASSERT_TRUE(rd.next(f));
-  ASSERT_EQ(f.opcode, static_cast<std::uint16_t>(link::Opcode::WriteReg));
-  ASSERT_EQ(f.payload[0] | f.payload[1] << 8, 0x100);
-  f.payload[4 + 2] ^= 0x10;  // + 2^20 LSB of S44.20: one voxel along x_v
-  const std::vector<std::uint8_t> e = link::encode(f);
-  b.replace(0, e.size(), reinterpret_cast<const char*>(e.data()), e.size());
-  const std::filesystem::path moved = t.write("moved.vpcs", b);
-  CycleOptions r = quiet();
-  r.replay = moved.string();
-  const CycleRun m = run_cycle(s, {}, r);
-  EXPECT_NE(m.result.digest, a.result.digest);
+  const Packets p(test::file_bytes(o.record));
+  const auto replay = [&](const std::string& name, const std::string& b) {
+    return replay_cycle(t.write(name, b).string(), {}, quiet()).result.digest;
+  };
+  // The unchanged stream replays to the recorded image.
+  EXPECT_EQ(replay("same.vpcs", p.bytes), a.result.digest);
+  // ORIGIN_XV + 2^20 LSB of S44.20: one voxel along x_v.
+  const std::uint64_t ox = register_value(p, sequencer::ORIGIN_XV);
+  EXPECT_NE(replay("moved.vpcs", p.with_register(sequencer::ORIGIN_XV, ox + (1u << 20))),
+            a.result.digest);
+  // A datapath register: the compositor's blend mode, front-to-back (0) to MIP (2).
+  ASSERT_EQ(register_value(p, sequencer::BLEND_MODE), 0u);
+  EXPECT_NE(replay("mip.vpcs", p.with_register(sequencer::BLEND_MODE, 2)), a.result.digest);
+  // A table: every entry of classification table 0 given alpha 4095 (opaque) from byte 3 on
+  // (entry layout R, G, B, A as u16).
+  const std::size_t k = p.dma(sequencer::DmaSpace::Lut0);
+  link::Frame f = p.frames[k];
+  for (std::size_t i = 12; i + 5 <= f.payload.size(); i += 5) {
+    f.payload[i + 3] = 0xff;
+    f.payload[i + 4] = 0x0f;
+  }
+  EXPECT_NE(replay("opaque.vpcs", p.with(k, f)), a.result.digest);
 }
 
-TEST(CommandStream, ReplayIsBitIdenticalOnRegressionScenes) {
+// Every bit-true regression case recorded and replayed without its scene: the replay's image
+// is the recording's and the case's checked-in digest, its --stats JSON byte-identical.
+class StreamReplay : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(StreamReplay, ReplayWithoutTheSceneIsBitIdentical) {
+  const std::filesystem::path dir = test::bittrue_dir() / GetParam();
+  VPSIM_REQUIRE_DATA(test::data_dir());
   TempDir t("cmdstream");
-  for (const std::string name :
-       {"phantom16_minip_crop", "phantom_multifield_modulation", "neghip_shaded"}) {
-    SCOPED_TRACE(name);
-    const std::filesystem::path dir = test::bittrue_dir() / name;
-    const std::string yaml = (dir / "scene.yaml").string();
-    if (name == "neghip_shaded" && !std::filesystem::exists(test::data_dir() / "neghip")) {
-      if (test::in_ci()) FAIL() << "../shared/data/neghip missing";
-      GTEST_SKIP() << "../shared/data/neghip missing";
-    }
-    const Scene s = load_scene(yaml);
-    const pipelines::DatapathConfig dp = test::bittrue_datapath(dir);
-    CycleOptions o = quiet();
-    o.record = (t.path() / (name + ".vpcs")).string();
-    o.stats_json = (t.path() / (name + ".rec.json")).string();
-    const CycleRun rec = run_cycle(s, {}, o, dp);
-    CycleOptions r = quiet();
-    r.replay = o.record;
-    r.stats_json = (t.path() / (name + ".rep.json")).string();
-    const CycleRun rep = run_cycle(s, {}, r, dp);
-    EXPECT_EQ(rep.result.codes, rec.result.codes);
-    EXPECT_EQ(rep.result.digest, rec.result.digest);
-    // The recorded run's digest is the case's checked-in one (the stream changed nothing).
-    EXPECT_EQ(digest_hex(rec.result.digest),
-              test::read_text(dir / "expected_digest").substr(0, 16));
-    EXPECT_EQ(test::file_bytes(r.stats_json), test::file_bytes(o.stats_json));
+  const Scene s = load_scene(dir / "scene.yaml");
+  const pipelines::DatapathConfig dp = test::bittrue_datapath(dir);
+  CycleOptions o = quiet();
+  o.record = (t.path() / "case.vpcs").string();
+  o.stats_json = (t.path() / "rec.json").string();
+  const CycleRun rec = run_cycle(s, {}, o, dp);
+  CycleOptions r = quiet();
+  r.replay = o.record;
+  r.stats_json = (t.path() / "rep.json").string();
+  const CycleRun rep = replay_cycle(o.record, {}, r);
+  EXPECT_EQ(rep.result.codes, rec.result.codes);
+  EXPECT_EQ(digest_hex(rep.result.digest), test::read_text(dir / "expected_digest").substr(0, 16));
+  EXPECT_EQ(digest_hex(rec.result.digest), test::read_text(dir / "expected_digest").substr(0, 16));
+  EXPECT_EQ(test::file_bytes(r.stats_json), test::file_bytes(o.stats_json));
+  EXPECT_EQ(rep.report.cycles, rec.report.cycles);
+  EXPECT_GT(rec.table_dma_bytes, 0u);
+}
+
+INSTANTIATE_TEST_SUITE_P(Cases, StreamReplay, ::testing::ValuesIn(test::bittrue_cases()),
+                         [](const auto& info) { return info.param; });
+
+TEST(CommandStream, RegisterMapIsDocumented) {
+  // Every register of the map is a row of docs/command-stream.md's table with its address,
+  // name and width (the doc and the decoder cannot drift apart).
+  const std::string doc = test::read_text(test::source_root() / "docs" / "command-stream.md");
+  for (const sequencer::RegisterInfo& r : sequencer::register_map()) {
+    const std::string row = fmt::format("| 0x{:03x} | {} | {} |", r.address, r.name, r.width);
+    EXPECT_NE(doc.find(row), std::string::npos) << "docs/command-stream.md has no row " << row;
   }
 }
 
@@ -254,15 +334,10 @@ class MalformedStream : public ::testing::Test {
               std::initializer_list<std::string> words) {
     CycleOptions r = quiet();
     r.replay = t.write("bad.vpcs", bytes).string();
-    expect_error(code, words, [&] { run_cycle(s, {}, r); });
+    expect_error(code, words, [&] { replay_cycle(r.replay, {}, r); });
   }
-  std::string with(std::size_t k, const link::Frame& f) {
-    const std::vector<std::uint8_t> e = link::encode(f);
-    const std::size_t end = k + 1 < offsets.size() ? offsets[k + 1] : good.size();
-    std::string b = good;
-    b.replace(offsets[k], end - offsets[k], reinterpret_cast<const char*>(e.data()), e.size());
-    return b;
-  }
+  std::string with(std::size_t k, const link::Frame& f) { return Packets(good).with(k, f); }
+  std::size_t dma(sequencer::DmaSpace space) { return Packets(good).dma(space); }
   Scene s = small();
   TempDir t{"cmdstream"};
   std::string good;
@@ -303,9 +378,69 @@ TEST_F(MalformedStream, EachFaultIsANamedError) {
   f.payload.resize(5);
   expect(with(0, f), "Truncated", {"WRITE_REG"});
   // A DMA past the volume's end.
-  f = frames[1];
+  const std::size_t v = dma(sequencer::DmaSpace::Volume);
+  f = frames[v];
   f.payload[4 + 5] = 0x7f;
-  expect(with(1, f), "BadDmaAddress", {"fetch units are"});
+  expect(with(v, f), "BadDmaAddress", {"fetch units are"});
+}
+
+TEST_F(MalformedStream, EachTableDmaFaultIsANamedError) {
+  // The first table DMA: classification table 0, the default scene's 4096 entries of 5 bytes
+  // at offset 0.
+  const std::size_t k = dma(sequencer::DmaSpace::Lut0);
+  const link::Frame lut = frames[k];
+  ASSERT_EQ(lut.payload.size(), 12u + 4096u * 5u);
+  const Packets p(good);
+  auto at = [&](std::uint32_t space, std::uint64_t offset, std::size_t bytes) {
+    link::Frame f = lut;
+    link::PayloadWriter w;
+    w.u32(space).u64(offset);
+    f.payload.resize(12 + bytes, 0);
+    std::copy_n(w.data().begin(), 12, f.payload.begin());
+    return with(k, f);
+  };
+  // No such space.
+  expect(at(12, 0, 5), "BadDmaSpace", {"space 12", "spaces 4..11"});
+  // Not whole entries: an offset or a length that is not a multiple of 5 bytes.
+  expect(at(4, 3, 5), "BadDmaAddress", {"classification table 0", "whole entries of 5 bytes"});
+  expect(at(4, 0, 7), "BadDmaAddress", {"whole entries of 5 bytes"});
+  // Past the SRAM: the largest classification SRAM holds 4096 entries (tables.lut_large).
+  expect(at(4, 4095 * 5, 10), "BadDmaAddress", {"its SRAM holds 4096 entries"});
+  // The table incomplete at RENDER_START: only its first 16 entries written.
+  expect(at(4, 0, 16 * 5), "NoTable", {"16 entries of the classification table 0", "LUT_SIZE_0",
+                                       "needs 4096"});
+  // Entries past the table's declared size (LUT_SIZE_0 made 256), inside the SRAM.
+  expect(p.with_register(sequencer::LUT_SIZE, 256), "BadDmaAddress",
+         {"3840 entries of the classification table 0", "past its 256 entries"});
+  // A table the programming does not use: leaf 1's (LEAVES = 1), written by a DMA_WRITE in
+  // place of the STATUS_READ after the volume.
+  {
+    std::size_t st = 0;
+    while (frames[st].opcode != static_cast<std::uint16_t>(link::Opcode::StatusRead)) ++st;
+    link::Frame f = frames[st];
+    f.opcode = static_cast<std::uint16_t>(link::Opcode::DmaWrite);
+    link::PayloadWriter w;
+    w.u32(5).u64(0).u64(0);
+    f.payload = w.data();
+    f.payload.resize(12 + 5);
+    expect(with(st, f), "BadDmaAddress",
+           {"classification table 1", "past its 0 entries (LEAVES)"});
+  }
+  // An entry wider than its format: alpha 4096 (12 bits).
+  {
+    link::Frame f = lut;
+    f.payload[12 + 3] = 0x00;
+    f.payload[12 + 4] = 0x10;
+    expect(with(k, f), "BadTableEntry", {"classification table 0 entry 0", "alpha 4096"});
+  }
+  // Registers the chip's programming cannot use: a signed narrow register out of its range,
+  // a permutation that is not one, a field wider than the voxel word.
+  expect(p.with_register(sequencer::GM_K_EXP, std::uint64_t(1) << 15), "RegisterRange",
+         {"GM_K_EXP", "16 bits, signed"});
+  expect(p.with_register(sequencer::PERMUTATION, 0x15), "RegisterRange",
+         {"PERMUTATION", "not a permutation"});
+  expect(p.with_register(sequencer::FIELD_POS, 9), "RegisterRange", {"FIELD0_POS", "0..0"});
+  expect(p.with_register(sequencer::COLOR_FRAC, 31), "BadDatapath", {"color_frac"});
 }
 
 TEST(CommandStream, NoBoardIsANamedErrorOnThisMachine) {
