@@ -48,7 +48,8 @@ const std::map<std::string, Status>& code_table() {
     add(Status::LinkError,
         {"BadMagic", "BadVersion", "BadLength", "BadCrc", "Truncated", "BadSequence",
          "DroppedPacket", "NoResponse", "BadResponse", "UnknownOpcode", "BadRegister",
-         "RegisterRange", "BadDmaAddress", "BadDmaSpace", "BadStream", "NotStarted", "WrongChip",
+         "RegisterRange", "BadDmaAddress", "BadDmaSpace", "NoTable", "BadTableEntry", "BadStream",
+         "NotStarted", "WrongChip",
          "NoBoard", "AmbiguousBoard", "UsbError", "BoardMismatch"});
     add(Status::OutOfMemory, {"OutOfMemory"});
     add(Status::Internal, {"Internal"});
