@@ -178,9 +178,11 @@ expect "--record outside the cycle mode" ModeUnavailable "--record: this option 
   "$VPSIM" render s.yaml --mode functional -q --record x.vpcs
 printf 'VPCS' > short.vpcs
 expect "replay of a truncated stream" Truncated "short.vpcs: the stream ends 4 bytes into a packet" \
-  "$VPSIM" replay short.vpcs --scene s.yaml -q
+  "$VPSIM" replay short.vpcs -q
 expect "replay of a missing stream" NotFound "cannot open the stream file nothere.vpcs" \
-  "$VPSIM" replay nothere.vpcs --scene s.yaml -q
+  "$VPSIM" replay nothere.vpcs -q
+expect "replay with a scene (the stream carries everything)" Usage "were not expected" \
+  "$VPSIM" replay short.vpcs --scene s.yaml -q
 
 echo "$passes passed, $fails failed"
 [ "$fails" -eq 0 ]

@@ -15,6 +15,7 @@
 #include "sequencer/register_map.h"
 #include "testbench/board/usb_link.h"
 #include "testbench/cycle/cycle.h"
+#include "testbench/functional/functional.h"
 #include "testbench/scene/scene_file.h"
 #include "testbench/tests/bittrue_cases.h"
 #include "testbench/tests/test_support.h"
@@ -270,6 +271,19 @@ TEST(CommandStream, RegistersAndTablesReachTheChip) {
     f.payload[i + 4] = 0x0f;
   }
   EXPECT_NE(replay("opaque.vpcs", p.with(k, f)), a.result.digest);
+}
+
+TEST(CommandStream, TheChipMakesTheBorderRecordOfTheBorderRegister) {
+  // The regression cases all have border value 0; here a non-zero border word with two
+  // fields, interpolated first (the record holds both leaves' values) and classified first
+  // (the record is the classified RGBA), through the stream against the functional tier
+  // (which takes the host's border record).
+  const std::filesystem::path dir = test::bittrue_dir() / "phantom_multifield_modulation";
+  Scene s = load_scene(dir / "scene.yaml", {"border.value=255"});
+  const pipelines::DatapathConfig dp = test::bittrue_datapath(dir);
+  EXPECT_EQ(run_cycle(s, {}, quiet(), dp).result.digest, render_functional(s, dp).digest);
+  s = load_scene(dir / "scene.yaml", {"border.value=255", "classification.order=classify_first"});
+  EXPECT_EQ(run_cycle(s, {}, quiet(), dp).result.digest, render_functional(s, dp).digest);
 }
 
 // Every bit-true regression case recorded and replayed without its scene: the replay's image
