@@ -333,15 +333,9 @@ class MalformedStream : public ::testing::Test {
     o.record = (t.path() / "good.vpcs").string();
     run_cycle(s, {}, o);
     good = test::file_bytes(o.record);
-    link::FrameReader rd("good");
-    rd.feed(reinterpret_cast<const std::uint8_t*>(good.data()), good.size());
-    link::Frame f;
-    std::size_t at = 0;
-    while (rd.next(f)) {
-      offsets.push_back(at);
-      frames.push_back(f);
-      at = rd.offset();
-    }
+    const Packets p(good);
+    offsets = p.offsets;
+    frames = p.frames;
   }
   // Replays `bytes`; expects the named error.
   void expect(const std::string& bytes, const std::string& code,

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <tuple>
 
 #include "sequencer/chip.h"
 #include "sim/error.h"
@@ -265,10 +266,19 @@ TEST(SequencerChip, VcdHasPipelineValidStallAndStagesInTheWindow) {
 namespace vpsim {
 namespace {
 
-// Which units a scene needs (SceneUnits::of), feature by feature.
+// Which units a scene needs (SceneUnits::of), feature by feature; the chip takes them from
+// its programming (SceneUnits::of the DatapathSetup), which must agree with the scene's.
 TEST(SequencerChip, SceneUnitsFollowTheFeaturesTheSceneUses) {
   using U = SceneUnits;
-  auto of = [](std::vector<std::string> o) { return U::of(small_scene(o), false); };
+  auto of = [](std::vector<std::string> o) {
+    const Scene s = small_scene(o);
+    const U u = U::of(s, false), p = U::of(sequencer::chip_setup(s, {}), false);
+    EXPECT_EQ(std::tuple(u.gradients, u.magnitude, u.shading, u.opacity_correction, u.filters,
+                         u.tables),
+              std::tuple(p.gradients, p.magnitude, p.shading, p.opacity_correction, p.filters,
+                         p.tables));
+    return p;
+  };
   const U shaded = of({});  // the default scene: shaded, front to back, one table
   EXPECT_TRUE(shaded.gradients && shaded.shading && shaded.opacity_correction);
   EXPECT_FALSE(shaded.magnitude || shaded.filters);
