@@ -43,7 +43,8 @@ Chip::Chip(const ChipConfig& cfg, DatapathSetup setup, const VolumeFormat& forma
   mem_->attach_store();
   const FetchGrid grid =
       make_fetch_grid(format.dims, format.word_bits, static_cast<int>(mem_->burst_bytes()));
-  host_ = std::make_unique<HostDriver>(*mem_, grid, format, volume, geo_.width(), geo_.height(), pixel);
+  host_ =
+      std::make_unique<HostDriver>(*mem_, grid, format, volume, geo_.width(), geo_.height(), pixel);
   plan_ = plan_sections(geo_, cfg_, grid, units_.gradients, mode == BlendMode::BackToFront);
 
   // Flatten the plan into the global fetch and processing orders.

@@ -57,8 +57,7 @@ std::uint64_t entry_bits(const TableDma& t, std::size_t i, int bytes) {
 
 // The scalar entries of table `space` (n of them), each at most `max`.
 std::vector<std::int64_t> scalar_table(const TableDma& t, std::uint32_t space, std::size_t n,
-                                       std::int64_t max, const char* size_reg,
-                                       const char* format) {
+                                       std::int64_t max, const char* size_reg, const char* format) {
   check_table(t, space, n, size_reg);
   const int eb = kTableEntryBytes[space - kFirstTableSpace];
   std::vector<std::int64_t> out(n);
@@ -167,9 +166,9 @@ ChipProgram program_from(const std::vector<std::uint64_t>& regs, const TableDma 
       if (alpha > 4095)
         fail("BadTableEntry", "{} entry {}: alpha {} is 12 bits (at most 4095)",
              table_space_name(space), i, alpha);
-      lut.push_back(pipelines::Classifier::entry_of(std::int64_t(e & 255), std::int64_t(e >> 8 & 255),
-                                                    std::int64_t(e >> 16 & 255),
-                                                    std::int64_t(alpha), s.cf));
+      lut.push_back(
+          pipelines::Classifier::entry_of(std::int64_t(e & 255), std::int64_t(e >> 8 & 255),
+                                          std::int64_t(e >> 16 & 255), std::int64_t(alpha), s.cf));
     }
     const bool fraction = l == 0 ? s.field.fraction : s.leaf_fields[std::size_t(l - 1)].fraction;
     (l == 0 ? s.classifier : s.leaf_classifier.emplace_back()) =
@@ -197,8 +196,8 @@ ChipProgram program_from(const std::vector<std::uint64_t>& regs, const TableDma 
   const char* rmap_size = s.shade ? "RMAP_SIZE (6 faces)" : "SHADE = 0";
   out.tables.rmap_diffuse = scalar_table(tables[6], std::uint32_t(DmaSpace::RmapDiffuse), texels,
                                          u4, rmap_size, "U4.rmap_frac");
-  out.tables.rmap_specular = scalar_table(tables[7], std::uint32_t(DmaSpace::RmapSpecular),
-                                          texels, u4, rmap_size, "U4.rmap_frac");
+  out.tables.rmap_specular = scalar_table(tables[7], std::uint32_t(DmaSpace::RmapSpecular), texels,
+                                          u4, rmap_size, "U4.rmap_frac");
   if (s.shade) s.rmap = pipelines::ReflectanceMap(c);
   s.material = {r.s(MATERIAL_EMISSIVE), r.s(MATERIAL_DIFFUSE), r.s(MATERIAL_SPECULAR)};
   for (int k = 0; k < 3; ++k) s.spec_color[k] = r.s(SPECULAR_R + 8 * std::uint32_t(k));
@@ -237,8 +236,8 @@ ChipProgram program_from(const std::vector<std::uint64_t>& regs, const TableDma 
   s.far_code = r.in(FAR_DEPTH, 0, (std::int64_t{1} << c.depth_bits) - 1, "a depth code");
 
   // DDA registers (Fig. 6).
-  std::int64_t* dda[14] = {&s.ox, &s.oy, &s.oz, &s.dxx, &s.dxy, &s.dxz, &s.dyx,
-                           &s.dyy, &s.dyz, &s.dzz, &s.d0, &s.dDx, &s.dDy, &s.dDz};
+  std::int64_t* dda[14] = {&s.ox,  &s.oy,  &s.oz,  &s.dxx, &s.dxy, &s.dxz, &s.dyx,
+                           &s.dyy, &s.dyz, &s.dzz, &s.d0,  &s.dDx, &s.dDy, &s.dDz};
   for (std::uint32_t i = 0; i < 14; ++i) *dda[i] = r.s(ORIGIN_XV + 8 * i);
   s.zmax = static_cast<std::int64_t>(s.nz - 1) << s.pf;
   const std::int64_t vox = std::int64_t{1} << s.pf;
@@ -280,8 +279,8 @@ CommandProcessor::CommandProcessor(const ChipConfig& cfg)
     : cfg_(cfg), regs_(register_map().size(), 0) {
   regs_[0] = kChipId;
   const int lut = std::max(cfg.lut_large_entries, cfg.lut_small_entries);
-  const int capacity[8] = {lut, lut, lut, lut, cfg.opacity_entries, cfg.gm_entries,
-                           cfg.rmap_entries, cfg.rmap_entries};
+  const int capacity[8] = {
+      lut, lut, lut, lut, cfg.opacity_entries, cfg.gm_entries, cfg.rmap_entries, cfg.rmap_entries};
   for (int t = 0; t < 8; ++t) {
     tables_[t].bytes.assign(std::size_t(capacity[t]) * std::size_t(kTableEntryBytes[t]), 0);
     tables_[t].written.assign(std::size_t(capacity[t]), false);
@@ -309,10 +308,12 @@ void CommandProcessor::write_register(std::uint32_t address, std::uint64_t value
     fail("RegisterRange", "WRITE_REG {} (0x{:03x}) = 0x{:x}: the register has {} bits", r.name,
          address, value, r.width);
   if (r.width < 64 && r.is_signed) {
-    const std::int64_t x = static_cast<std::int64_t>(value), half = std::int64_t{1} << (r.width - 1);
+    const std::int64_t x = static_cast<std::int64_t>(value),
+                       half = std::int64_t{1} << (r.width - 1);
     if (x < -half || x >= half)
-      fail("RegisterRange", "WRITE_REG {} (0x{:03x}) = {}: the register has {} bits, signed ({}..{})",
-           r.name, address, x, r.width, -half, half - 1);
+      fail("RegisterRange",
+           "WRITE_REG {} (0x{:03x}) = {}: the register has {} bits, signed ({}..{})", r.name,
+           address, x, r.width, -half, half - 1);
   }
   if (volume_started_ && (address == VOXEL_BITS || (address >= VOLUME_X && address <= VOLUME_Z)))
     fail("BadSequence", "WRITE_REG to {} after the volume's DMA began: it fixes the volume format",

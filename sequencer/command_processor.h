@@ -69,7 +69,7 @@ class CommandProcessor {
   // Host CPU and wall seconds of the frame's run (the volume load excluded).
   double frame_cpu_seconds() const { return frame_cpu_; }
   double frame_wall_seconds() const { return frame_wall_; }
-  std::uint64_t dma_bytes_written() const { return dma_written_; }  // volume DMA payload
+  std::uint64_t dma_bytes_written() const { return dma_written_; }      // volume DMA payload
   std::uint64_t table_bytes_written() const { return table_written_; }  // table DMA payload
 
  private:
@@ -84,7 +84,7 @@ class CommandProcessor {
   std::vector<std::uint64_t> regs_;  // by register map index
   bool volume_started_ = false;      // the first volume DMA fixed the volume format
   FetchGrid grid_;
-  TableDma tables_[8];  // by table space - kFirstTableSpace
+  TableDma tables_[8];                // by table space - kFirstTableSpace
   std::vector<std::uint8_t> volume_;  // the DMA buffer: fetch units, x fastest
   std::vector<bool> unit_written_;
   std::uint64_t units_written_ = 0;

@@ -47,9 +47,8 @@ std::string mib(std::uint64_t bytes) {
 
 }  // namespace
 
-HostDriver::HostDriver(memory::MemorySystem& mem, const FetchGrid& grid,
-                       const VolumeFormat& format, const Volume* volume, int width, int height,
-                       const PixelFormat& pixel)
+HostDriver::HostDriver(memory::MemorySystem& mem, const FetchGrid& grid, const VolumeFormat& format,
+                       const Volume* volume, int width, int height, const PixelFormat& pixel)
     : mem_(mem), grid_(grid), vol_(volume), width_(width), height_(height), pixel_(pixel) {
   const memory::BlockGrid vg{grid.units[0], grid.units[1], grid.units[2], grid.unit_bytes};
   const memory::BlockGrid ig = memory::image_grid(width, height, 8 * pixel.bytes);

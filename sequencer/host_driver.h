@@ -19,8 +19,8 @@
 #include "memory/layout/block_layout.h"
 #include "memory/memory_system.h"
 #include "sequencer/pixel_format.h"
-#include "sequencer/section_plan.h"
 #include "sequencer/register_map.h"
+#include "sequencer/section_plan.h"
 #include "sim/volume.h"
 
 namespace vpsim::sequencer {

@@ -24,8 +24,7 @@ TableImage table_image(const DatapathSetup& host) {
   return t;
 }
 
-TableMemories::TableMemories(const DatapathSetup& setup, const SceneUnits& u,
-                             const ChipConfig& cfg)
+TableMemories::TableMemories(const DatapathSetup& setup, const SceneUnits& u, const ChipConfig& cfg)
     : leaves_(setup.leaves),
       correct_(setup.correct),
       need_magnitude_(setup.need_magnitude),

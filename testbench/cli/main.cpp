@@ -66,7 +66,8 @@ int main(int argc, char** argv) {
                      "Output EXR (default <stream name>-replay.exr)");
   replay->add_option("-c,--hw-config", replay_args.hw_config, "Hardware configuration (YAML)");
   replay->add_option("--stats", replay_args.cycle.stats_json, "Write the frame's counters as JSON");
-  replay->add_option("--vcd", replay_args.cycle.vcd, "VCD trace of pipeline valid/stall and memory");
+  replay->add_option("--vcd", replay_args.cycle.vcd,
+                     "VCD trace of pipeline valid/stall and memory");
   replay->add_option("--mem-trace", replay_args.cycle.mem_trace,
                      "Memory-request trace of the frame (DRAMsim3 text format)");
   replay->add_option("--hw", replay_args.cycle.hw_overrides,

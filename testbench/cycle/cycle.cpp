@@ -151,8 +151,7 @@ class StreamRun {
 
  private:
   static sequencer::ChipConfig traced(const sequencer::ChipConfig& cfg, const CycleOptions& o) {
-    if (o.mem_trace.empty() &&
-        (o.mem_trace_map != "physical" || o.mem_trace_format != "dramsim3"))
+    if (o.mem_trace.empty() && (o.mem_trace_map != "physical" || o.mem_trace_format != "dramsim3"))
       fail("BadOption", "--mem-trace-map and --mem-trace-format need --mem-trace FILE");
     sequencer::ChipConfig c = cfg;
     c.memory.request_trace = {memory::RequestTrace::parse_map(o.mem_trace_map),
@@ -173,8 +172,7 @@ class StreamRun {
 CycleRun run_cycle(const Scene& scene, const sequencer::ChipConfig& cfg, const CycleOptions& o,
                    const pipelines::DatapathConfig& dp) {
   if (!o.replay.empty())
-    fail("BadOption", "{}: a recorded stream is replayed by replay_cycle (vpsim replay)",
-         o.replay);
+    fail("BadOption", "{}: a recorded stream is replayed by replay_cycle (vpsim replay)", o.replay);
   golden::check_scene(scene);  // the scene checks every tier makes
   StreamRun run(cfg, o);
   const sequencer::StreamFrame fr =

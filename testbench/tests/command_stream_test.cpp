@@ -415,8 +415,8 @@ TEST_F(MalformedStream, EachTableDmaFaultIsANamedError) {
   // Past the SRAM: the largest classification SRAM holds 4096 entries (tables.lut_large).
   expect(at(4, 4095 * 5, 10), "BadDmaAddress", {"its SRAM holds 4096 entries"});
   // The table incomplete at RENDER_START: only its first 16 entries written.
-  expect(at(4, 0, 16 * 5), "NoTable", {"16 entries of the classification table 0", "LUT_SIZE_0",
-                                       "needs 4096"});
+  expect(at(4, 0, 16 * 5), "NoTable",
+         {"16 entries of the classification table 0", "LUT_SIZE_0", "needs 4096"});
   // Entries past the table's declared size (LUT_SIZE_0 made 256), inside the SRAM.
   expect(p.with_register(sequencer::LUT_SIZE, 256), "BadDmaAddress",
          {"3840 entries of the classification table 0", "past its 256 entries"});
@@ -431,8 +431,7 @@ TEST_F(MalformedStream, EachTableDmaFaultIsANamedError) {
     w.u32(5).u64(0).u64(0);
     f.payload = w.data();
     f.payload.resize(12 + 5);
-    expect(with(st, f), "BadDmaAddress",
-           {"classification table 1", "past its 0 entries (LEAVES)"});
+    expect(with(st, f), "BadDmaAddress", {"classification table 1", "past its 0 entries (LEAVES)"});
   }
   // An entry wider than its format: alpha 4096 (12 bits).
   {

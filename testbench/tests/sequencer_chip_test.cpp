@@ -273,10 +273,9 @@ TEST(SequencerChip, SceneUnitsFollowTheFeaturesTheSceneUses) {
   auto of = [](std::vector<std::string> o) {
     const Scene s = small_scene(o);
     const U u = U::of(s, false), p = U::of(sequencer::chip_setup(s, {}), false);
-    EXPECT_EQ(std::tuple(u.gradients, u.magnitude, u.shading, u.opacity_correction, u.filters,
-                         u.tables),
-              std::tuple(p.gradients, p.magnitude, p.shading, p.opacity_correction, p.filters,
-                         p.tables));
+    EXPECT_EQ(
+        std::tuple(u.gradients, u.magnitude, u.shading, u.opacity_correction, u.filters, u.tables),
+        std::tuple(p.gradients, p.magnitude, p.shading, p.opacity_correction, p.filters, p.tables));
     return p;
   };
   const U shaded = of({});  // the default scene: shaded, front to back, one table
