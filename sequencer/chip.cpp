@@ -21,26 +21,50 @@ DatapathSetup chip_setup(const Scene& scene, const pipelines::DatapathConfig& dp
 Chip::Chip(const Scene& scene, const ChipConfig& cfg, const pipelines::DatapathConfig& dp)
     : Chip(scene, cfg, chip_setup(scene, dp)) {}
 
+namespace {
+// The host's tables for a chip driven directly, with its space-leaping bitmap when the
+// option is on.
+TableImage host_tables(const Scene& scene, const ChipConfig& cfg, const DatapathSetup& setup) {
+  TableImage t = table_image(setup);
+  if (cfg.space_leaping_block > 0) {
+    LeapBitmap b = build_leap_bitmap(*scene.volume, setup, cfg.space_leaping_block);
+    t.leap = std::move(b.bits);
+    t.leap_host_seconds = b.host_seconds;
+  }
+  return t;
+}
+}  // namespace
+
 Chip::Chip(const Scene& scene, const ChipConfig& cfg, DatapathSetup setup)
+    : Chip(cfg, setup, VolumeFormat{scene.volume->dims, scene.volume->word_bits},
+           host_tables(scene, cfg, setup), scene.volume.get()) {}
+
+Chip::Chip(const ChipConfig& cfg, DatapathSetup setup, const VolumeFormat& format,
+           TableImage tables, const Volume* volume)
     : cfg_(cfg),
       setup_(std::move(setup)),
       geo_(setup_),
-      units_(SceneUnits::of(scene, cfg.all_units)),
+      units_(SceneUnits::of(setup_, cfg.all_units)),
       core_(ClockDomain::from_mhz("core", cfg.core_mhz)),
+      table_image_(std::move(tables)),
       dd_(cfg.deadlock_limit) {
   layout_.ncol = setup_.classify_first || setup_.multi ? 4 : 1;
   layout_.grad = units_.gradients;
   errors_.keep_going = cfg_.faults.keep_going;
-  const PixelFormat pixel = PixelFormat::of(setup_.cfg, scene.blend.mode == BlendMode::SumAndCount);
+  const BlendMode mode = setup_.comp.mode;
+  const PixelFormat pixel = PixelFormat::of(setup_.cfg, mode == BlendMode::SumAndCount);
   mem_ = std::make_unique<memory::MemorySystem>(cfg_.memory);
   mem_->attach_store();
-  const FetchGrid grid = make_fetch_grid(scene.volume->dims, scene.volume->word_bits,
-                                         static_cast<int>(mem_->burst_bytes()));
+  const FetchGrid grid =
+      make_fetch_grid(format.dims, format.word_bits, static_cast<int>(mem_->burst_bytes()));
   host_ =
-      std::make_unique<HostDriver>(*mem_, grid, *scene.volume, geo_.width(), geo_.height(), pixel);
+      std::make_unique<HostDriver>(*mem_, grid, format, volume, geo_.width(), geo_.height(), pixel);
   if (cfg_.space_leaping_block > 0) {
-    // The host builds the bitmap from the volume and the tables it is about to load.
-    leap_ = build_leap_bitmap(*scene.volume, setup_, cfg_.space_leaping_block);
+    // The host's bitmap, from the table image (by DMA, or built by the host for a chip driven
+    // directly: Chip(scene, ...)).
+    leap_ = leap_bitmap_of(format.dims, cfg_.space_leaping_block, setup_,
+                           std::move(table_image_.leap));
+    leap_.host_seconds = table_image_.leap_host_seconds;
     if (cfg_.faults.leap_all_ones) {
       std::fill(leap_.bits.begin(), leap_.bits.end(), std::uint8_t{1});
       leap_.set = leap_.bits.size();
@@ -56,8 +80,8 @@ Chip::Chip(const Scene& scene, const ChipConfig& cfg, DatapathSetup setup)
     }
     leap_sram_ = cfg_.leap_sram(leap_.size());
   }
-  plan_ = plan_sections(geo_, cfg_, grid, units_.gradients,
-                        scene.blend.mode == BlendMode::BackToFront, leap_.on() ? &leap_ : nullptr);
+  plan_ = plan_sections(geo_, cfg_, grid, units_.gradients, mode == BlendMode::BackToFront,
+                        leap_.on() ? &leap_ : nullptr);
 
   // Flatten the plan into the global fetch and processing orders.
   f_.plan = &plan_;
@@ -81,7 +105,7 @@ Chip::Chip(const Scene& scene, const ChipConfig& cfg, DatapathSetup setup)
   f_.slots = std::uint64_t(cfg_.slabs_ahead) + 1;
   voxel_ =
       std::make_unique<VoxelStepper>(cfg_, f_, *mem_, host_->volume_layout(), core_.period_ps());
-  tables_ = std::make_unique<TableMemories>(scene, units_, setup_.cfg, cfg_);
+  tables_ = std::make_unique<TableMemories>(setup_, units_, cfg_);
   zi_ = std::make_unique<ZInterpolator>(cfg_, f_, setup_, layout_, voxel_->buffer,
                                         voxel_->slot_owner(), *tables_);
   stepper_ = std::make_unique<SampleStepper>(cfg_, f_, geo_, setup_, units_, *tables_, layout_,
@@ -250,7 +274,8 @@ FrameReport Chip::run(const VcdOptions& vcd, const std::function<void(int, int)>
 const LoadReport& Chip::load(const UnitSource& units) {
   if (loaded_) return load_;
   load_ = host_->load_volume(cfg_.timed_load, units);
-  load_.table_words = tables_->load(setup_);
+  load_.table_words = tables_->load(table_image_);
+  table_image_ = TableImage();
   if (leap_.on()) {
     load_.leap_words = leap_sram_.words();
     load_.leap_host_seconds = leap_.host_seconds;
@@ -463,10 +488,13 @@ std::string Chip::table(const FrameReport& r) const {
                     r.load.memory_cycles);
   if (leap_.on())
     os << fmt::format(
-        "  space leaping ({}^3 blocks, rule: {}): bitmap {} bits ({} set), built by the host in "
-        "{:.3f} CPU s; {} rows and {} slices left out, {} rows shortened ({} samples), {} bursts "
+        "  space leaping ({}^3 blocks, rule: {}): bitmap {} bits ({} set), built by the host{}; "
+        "{} rows and {} slices left out, {} rows shortened ({} samples), {} bursts "
         "not fetched, {} bitmap lookups\n",
-        leap_.block, leap_rule_name(leap_.rule), leap_.size(), leap_.set, r.load.leap_host_seconds,
+        leap_.block, leap_rule_name(leap_.rule), leap_.size(), leap_.set,
+        r.load.leap_host_seconds > 0
+            ? fmt::format(" in {:.3f} CPU s", r.load.leap_host_seconds)
+            : std::string(" and written by DMA"),
         v("chip.leap.rows_skipped"), v("chip.leap.slices_skipped"), v("chip.leap.rows_trimmed"),
         v("chip.leap.samples_skipped"),
         (plan_.units_without_leap - plan_.units) * host_->volume_layout().bursts_per_block(),

@@ -42,6 +42,30 @@ LeapBitmap::Rule leap_rule(const DatapathSetup& host) {
   return LeapBitmap::Rule::None;
 }
 
+void leap_blocks(const std::array<int, 3>& dims, int block, int (&nblocks)[3]) {
+  // Cells 0 .. N-2 per axis; block b holds cells [bB, bB + B) and so voxels [bB, bB + B].
+  for (int a = 0; a < 3; ++a) nblocks[a] = std::max(1, (dims[std::size_t(a)] - 1 + block - 1) / block);
+}
+
+LeapBitmap leap_bitmap_of(const std::array<int, 3>& dims, int block, const DatapathSetup& setup,
+                          std::vector<std::uint8_t> bits) {
+  LeapBitmap m;
+  m.block = block;
+  m.rule = leap_rule(setup);
+  leap_blocks(dims, block, m.nblocks);
+  const std::size_t nb = std::size_t(m.nblocks[0]) * std::size_t(m.nblocks[1]) *
+                         std::size_t(m.nblocks[2]);
+  if (bits.size() != nb)
+    fail("NoTable", "the space-leaping bitmap has {} bits; blocks of {} cells of a {}x{}x{} volume "
+         "need {}", bits.size(), block, dims[0], dims[1], dims[2], nb);
+  for (std::size_t i = 0; i < nb; ++i)
+    if (bits[i] > 1)
+      fail("BadTableEntry", "space-leaping bitmap byte {} is {} (a bit: 0 or 1)", i, bits[i]);
+  m.bits = std::move(bits);
+  m.set = std::uint64_t(std::count(m.bits.begin(), m.bits.end(), std::uint8_t{1}));
+  return m;
+}
+
 LeapBitmap build_leap_bitmap(const Volume& vol, const DatapathSetup& host, int block) {
   if (block < 2 || block > 64 || (block & (block - 1)) != 0)
     fail("BadParam",
@@ -52,8 +76,7 @@ LeapBitmap build_leap_bitmap(const Volume& vol, const DatapathSetup& host, int b
   m.block = block;
   m.rule = leap_rule(host);
   const int n[3] = {vol.dims[0], vol.dims[1], vol.dims[2]};
-  // Cells 0 .. N-2 per axis; block b holds cells [bB, bB + B) and so voxels [bB, bB + B].
-  for (int a = 0; a < 3; ++a) m.nblocks[a] = std::max(1, (n[a] - 1 + block - 1) / block);
+  leap_blocks(vol.dims, block, m.nblocks);
   const std::size_t nb = std::size_t(m.nblocks[0]) * std::size_t(m.nblocks[1]) *
                          std::size_t(m.nblocks[2]);
   if (m.rule == LeapBitmap::Rule::None) {

@@ -19,6 +19,7 @@
 // Other datapaths get no rule (every bit set: nothing is left out).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -45,6 +46,17 @@ struct LeapBitmap {
                 std::size_t(bx)] != 0;
   }
 };
+
+// Blocks per unpermuted axis of a volume of `dims` voxels with `block` cells per edge:
+// ceil((N - 1) / B), at least 1.
+void leap_blocks(const std::array<int, 3>& dims, int block, int (&nblocks)[3]);
+
+// The bitmap the chip holds for blocks of `block` cells of a `dims` volume, the rule of its
+// own programming `setup` and the bits written into its SRAM (one byte per block, 0 or 1,
+// x fastest: the bitmap DMA space). Refusals: NoTable (not one byte per block),
+// BadTableEntry (a byte other than 0 or 1).
+LeapBitmap leap_bitmap_of(const std::array<int, 3>& dims, int block, const DatapathSetup& setup,
+                          std::vector<std::uint8_t> bits);
 
 // The rule the datapath admits (Rule::None when leaving samples out could change a code).
 LeapBitmap::Rule leap_rule(const DatapathSetup& host);
