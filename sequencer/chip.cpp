@@ -335,6 +335,21 @@ void Chip::bind_stats() {
   zi_->cycles.bind(r, "chip.zinterp");
   r.counter("chip.zinterp.slices", zi_->slices_made, "slices", "z-interpolated slices");
   r.counter("chip.zinterp.voxels", zi_->voxels_made, "voxels", "z-interpolated voxels");
+  r.counter("chip.zinterp.lerps", zi_->z_lerps, "lerps",
+            "z lerps (one multiply each) per channel x footprint cell of slices between voxel "
+            "slices (docs/exploration.md, Table 1)");
+  r.counter("chip.sample_stepper.lerps", stepper_->xy_lerps(), "lerps",
+            "bilinear x-y lerps (one multiply each): 3 per channel of the record per sample "
+            "(docs/exploration.md, Table 1)");
+  r.formula("chip.interp_multiplies_per_sample", "multiplies/sample",
+            "interpolation multiplies per channel per processed sample: (z lerps + x-y "
+            "lerps) / channels / samples (paper Table 1: 4)",
+            [nc = layout_.channels()](const StatsView& v) {
+              const double s = double(v["chip.samples.processed"]) * nc;
+              return s > 0 ? (double(v["chip.zinterp.lerps"]) +
+                              double(v["chip.sample_stepper.lerps"])) / s
+                           : 0.0;
+            });
   r.counter("chip.zinterp.port_limited_cycles", zi_->port_limited_cycles, "cycles",
             "busy cycles added by the voxel slice buffer's read ports");
   r.counter("chip.voxel_stepper.write_port_waits", voxel_->write_port_waits, "cycles",

@@ -50,6 +50,7 @@ void SampleDatapath::interpolate_early(SampleRegs& r, const ZRecord& r00, const 
       tables_.count_lut(0);
       r.classified = true;
       r.inert = true;
+      count_inert_lerps();
       return;
     }
     classify_colour(r);
@@ -67,7 +68,10 @@ void SampleDatapath::interpolate_early(SampleRegs& r, const ZRecord& r00, const 
   classify_colour(r);
   r.classified = true;
   r.inert = r.c[3] == 0;
-  if (r.inert) return;
+  if (r.inert) {
+    count_inert_lerps();
+    return;
+  }
   if (host_.classify_first) {
     bilinear_range<0, 3>(r, r00, r01, r10, r11, wx, wy, wb);
     classify_colour(r);  // the colour divider needs R, G, B
@@ -78,6 +82,12 @@ void SampleDatapath::interpolate_early(SampleRegs& r, const ZRecord& r00, const 
     else
       bilinear_range<4, 7>(r, r00, r01, r10, r11, wx, wy, wb);
   }
+}
+
+void SampleDatapath::count_inert_lerps() {
+  // An inert sample has had only its key channels interpolated; the hardware's interpolation
+  // channels make the others' lerps too.
+  xy_lerps += std::uint64_t(kBilinearLerps * (nc_ - key_count_));
 }
 
 void SampleDatapath::tables_loaded() {

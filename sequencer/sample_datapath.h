@@ -92,7 +92,7 @@ class SampleDatapath {
 
   // Interpolation: records r00 (x0, y0), r01 (x1, y0), r10 (x0, y1), r11 (x1, y1), weights.
   void interpolate(SampleRegs& r, const ZRecord& r00, const ZRecord& r01, const ZRecord& r10,
-                   const ZRecord& r11, std::int32_t wx, std::int32_t wy) const {
+                   const ZRecord& r11, std::int32_t wx, std::int32_t wy) {
     // The channel count as a constant (1, 4 or 7: RecordLayout), so the loop unrolls.
     switch (nc_) {
       case 1:
@@ -115,6 +115,13 @@ class SampleDatapath {
   // Composited shaded samples with alpha > 0 and a zero gradient while a diffuse or specular
   // term applies (lit by the emissive term only; pipelines::lit_by_direction).
   std::uint64_t shaded_zero_gradient = 0;
+  // Lerps per bilinear interpolation of one channel: two in x, one in y.
+  static constexpr int kBilinearLerps = 3;
+  // Channel lerps (one multiply each) of the bilinear interpolation: kBilinearLerps per
+  // channel of the record per issued sample. An inert sample's colour channels, which the
+  // model does not interpolate (sim.inert_samples: skip), are counted as the hardware makes
+  // them, so the count is the same with compute.
+  std::uint64_t xy_lerps = 0;
 
   void run(StageKind k, SampleRegs& r) {
     switch (k) {
@@ -143,9 +150,9 @@ class SampleDatapath {
   // Channels [First, Last) in x then y: pipelines::lerp_code with no extra bits,
   // a + w (b - a) with wb-bit weights, round half even.
   template <int First, int Last>
-  static void bilinear_range(SampleRegs& r, const ZRecord& r00, const ZRecord& r01,
-                             const ZRecord& r10, const ZRecord& r11, std::int32_t wx,
-                             std::int32_t wy, int wb) {
+  void bilinear_range(SampleRegs& r, const ZRecord& r00, const ZRecord& r01, const ZRecord& r10,
+                      const ZRecord& r11, std::int32_t wx, std::int32_t wy, int wb) {
+    xy_lerps += std::uint64_t(kBilinearLerps * (Last - First));  // the lerp calls below
     const std::int64_t half = (std::int64_t{1} << (wb - 1)) - 1;
     auto lerp = [&](std::int64_t a, std::int64_t b, std::int64_t w) {
       const std::int64_t num = (a << wb) + w * (b - a);
@@ -156,6 +163,7 @@ class SampleDatapath {
           lerp(lerp(r00.c[k], r01.c[k], wx), lerp(r10.c[k], r11.c[k], wx), wy));
   }
   void classify_colour(SampleRegs& r);
+  void count_inert_lerps();
   void modulate(SampleRegs& r);
   DatapathSetup& host_;
   TableMemories& tables_;

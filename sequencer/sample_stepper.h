@@ -65,6 +65,7 @@ class SampleStepper {
   // The host has loaded the table SRAMs.
   void tables_loaded() { dp_.tables_loaded(); }
   const std::uint64_t& shaded_zero_gradient() const { return dp_.shaded_zero_gradient; }
+  const std::uint64_t& xy_lerps() const { return dp_.xy_lerps; }
 
   UnitCycles cycles;                 // the stepper itself
   std::vector<UnitCycles> pipeline;  // per pipeline

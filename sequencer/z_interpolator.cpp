@@ -306,6 +306,7 @@ void ZInterpolator::start(const SliceRef& r, const SliceWork& w) {
   planes_at(cz.i1, pl);
   make_records(w, pl, [&](std::uint32_t i) -> ZRecord& { return rec1_[i]; });
   const int nc = layout_.channels();
+  z_lerps += std::uint64_t(w.voxels) * std::uint64_t(nc);  // the loop's lerp_code calls
   for (std::uint32_t i = 0; i < w.voxels; ++i) {
     ZRecord& o = run[i];
     const ZRecord &a = rec0_[i], &b = rec1_[i];

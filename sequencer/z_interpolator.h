@@ -70,6 +70,10 @@ class ZInterpolator {
 
   UnitCycles cycles;
   std::uint64_t slices_made = 0, voxels_made = 0;
+  // Channel lerps (one multiply each) made: every channel of every footprint cell of a slice
+  // whose z_v lies between two voxel slices; a slice on a voxel slice takes its records as
+  // they are and makes none.
+  std::uint64_t z_lerps = 0;
   std::uint64_t port_limited_cycles = 0;  // cycles added by the voxel slice buffer's read ports
   std::uint64_t slices_skipped = 0;       // of sections ended early
   std::uint64_t cycles_saved = 0;         // busy cycles the skipped slices would have taken

@@ -67,6 +67,13 @@ target_link_libraries(vpsim PRIVATE vpsim_scene vpsim_golden vpsim_image_io vpsi
                       nlohmann_json::nlohmann_json)
 set_target_properties(vpsim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
+# table1/: the paper's Table 1 (interpolation multiplies per sample), counted
+# (`vpsim-table1`, docs/exploration.md).
+add_executable(vpsim-table1 ${CMAKE_CURRENT_SOURCE_DIR}/table1/table1_main.cpp)
+target_link_libraries(vpsim-table1 PRIVATE vpsim_scene vpsim_golden vpsim_sequencer CLI11::CLI11
+                      fmt::fmt)
+set_target_properties(vpsim-table1 PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
 add_subdirectory(tests)
 
 # python/: the Python bindings of the host API (vli/).

@@ -31,6 +31,11 @@ struct GoldenStats {
   int z_axis = 2;                    // unpermuted voxel axis chosen as z_v (0=x 1=y 2=z)
   bool z_flipped = false;            // z_v = N-1-z
   double seconds = 0.0;              // host wall time of the render
+  // Interpolation lerps (one multiply each, over every channel) when the render was asked to
+  // count them (count_lerps), else 0; lerp_channels: the channels each sample interpolates.
+  // Per channel per sample: lerps / lerp_channels / samples (paper Table 1).
+  uint64_t lerps = 0;
+  int lerp_channels = 0;
 };
 
 // Shear-image order golden renderer; `threads` (at least 1) draw bands of image rows, and the
@@ -39,6 +44,23 @@ Image render_golden(const Scene& scene, GoldenStats* stats = nullptr, int thread
 
 // Full-image-order ray caster through the same sample slices (threads as render_golden).
 Image render_raycast(const Scene& scene, GoldenStats* stats = nullptr, int threads = 1);
+// The same, counting its trilinear interpolation's lerps into stats->lerps (the ray loop is
+// compiled twice; render_raycast's has no counter). Same image and other counters.
+Image render_raycast_counting_lerps(const Scene& scene, GoldenStats* stats = nullptr,
+                                    int threads = 1);
+
+// A VP500-like shear-warp variant, for counting interpolation cost (paper Table 1): rays
+// through the pixels of a base plane on the voxel grid (z_v = 0), sheared with the view, one
+// sample per voxel slice, bilinear within that slice (no interpolation in z); then the base
+// plane's image is warped bilinearly onto the viewport. Counts its sample lerps into
+// stats->lerps (the warp's are not per sample: warp_lerps). Refuses a z sampling other than 1
+// (BadSamplingFactor): its samples lie on the voxel slices. docs/golden.md.
+struct ShearWarpStats {
+  GoldenStats golden;        // samples, rays (base-plane pixels), lerps, lerp_channels
+  uint64_t warp_lerps = 0;   // lerps of the 2-D warp (4 channels x 3 per image pixel)
+  int base_width = 0, base_height = 0;
+};
+Image render_shear_warp(const Scene& scene, ShearWarpStats* stats = nullptr);
 
 namespace golden {
 

@@ -30,6 +30,24 @@ inline double lerp(double a, double b, double f) {
   return a == b ? a : a * (1.0 - f) + b * f;
 }
 
+// Lerp counting (paper Table 1's multiplications): LerpCount<true> adds up the lerps made;
+// LerpCount<false> holds nothing and its add() compiles to nothing.
+template <bool On>
+struct LerpCount {
+  void add(uint64_t) {}
+};
+template <>
+struct LerpCount<true> {
+  uint64_t n = 0;
+  void add(uint64_t k) { n += k; }
+};
+// lerp, counted by c.
+template <class C>
+inline double lerp(C& c, double a, double b, double f) {
+  c.add(1);
+  return lerp(a, b, f);
+}
+
 // Interpolation cell along one axis of n voxels for coordinate c in [0, n-1] (already
 // clamped). Coordinates within kSnapEps of an integer are taken as that integer.
 struct Cell {
@@ -628,6 +646,7 @@ inline void add_band_stats(const std::vector<GoldenStats>& bands, GoldenStats& s
     st.samples += b.samples;
     st.samples_skipped_ert += b.samples_skipped_ert;
     st.rays_terminated += b.rays_terminated;
+    st.lerps += b.lerps;
   }
 }
 
