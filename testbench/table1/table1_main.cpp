@@ -55,19 +55,26 @@ void table(const std::vector<std::string>& files, const std::vector<std::string>
   for (const std::string& f : files) {
     const Scene s = f == "default" ? default_scene(p) : load_scene(f, p);
     const ChipCount c = count_chip(s);
-    std::printf("| %s | shear-image order (chip: z-interpolator + sample stepper) | %llu | %.4f "
-                "(z %.4f + x-y %.4f) | 4 |\n",
-                s.name.c_str(), static_cast<unsigned long long>(c.samples), c.per_sample, c.z,
-                c.xy);
+    std::printf("| %s | shear-image order (chip: z-interpolator + sample stepper, z sampling %g) "
+                "| %llu | %.4f (z %.4f + x-y %.4f) | 4 |\n",
+                s.name.c_str(), s.z_sampling, static_cast<unsigned long long>(c.samples),
+                c.per_sample, c.z, c.xy);
+    // Shear-warp samples on the voxel slices: the scene at z sampling 1.
+    std::vector<std::string> p1 = p;
+    p1.push_back("z_sampling=1");
+    const Scene s1 = f == "default" ? default_scene(p1) : load_scene(f, p1);
     ShearWarpStats sw;
-    render_shear_warp(s, &sw);
-    std::printf("| %s | shear-warp (render_shear_warp, VP500-like) | %llu | %.4f | 3 |\n",
+    render_shear_warp(s1, &sw);
+    std::printf("| %s | shear-warp (render_shear_warp, VP500-like, z sampling 1) | %llu | %.4f "
+                "| 3 |\n",
                 s.name.c_str(), static_cast<unsigned long long>(sw.golden.samples),
                 per_sample(sw.golden));
     GoldenStats rc;
     render_raycast_counting_lerps(s, &rc);
-    std::printf("| %s | full image order (render_raycast, trilinear) | %llu | %.4f | 7 |\n",
-                s.name.c_str(), static_cast<unsigned long long>(rc.samples), per_sample(rc));
+    std::printf("| %s | full image order (render_raycast_counting_lerps, trilinear, z sampling "
+                "%g) | %llu | %.4f | 7 |\n",
+                s.name.c_str(), s.z_sampling, static_cast<unsigned long long>(rc.samples),
+                per_sample(rc));
   }
 }
 
@@ -80,7 +87,7 @@ void sweep(const std::string& file, const std::vector<std::string>& p) {
   std::printf("\nShear-image order on %s (chip counters): multiplies per component per sample "
               "(z-interpolated cells per sample in brackets)\n\n",
               base.name.c_str());
-  const double zs[] = {1.0, 1.5, 2.0};
+  const double zs[] = {0.5, 1.0, 1.3, 1.5, 2.0};
   std::printf("| image |");
   for (double z : zs) std::printf(" z_sampling %g |", z);
   std::printf("\n|---|");
