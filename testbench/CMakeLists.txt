@@ -73,6 +73,20 @@ add_executable(vpsim-table1 ${CMAKE_CURRENT_SOURCE_DIR}/table1/table1_main.cpp)
 target_link_libraries(vpsim-table1 PRIVATE vpsim_scene vpsim_golden vpsim_sequencer CLI11::CLI11
                       fmt::fmt)
 set_target_properties(vpsim-table1 PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+# The command on a small default scene: the three rows with their exact figures (shear-image
+# order at z sampling 1: 3.0000, z 0, the chip's pass-through of voxel slices); a bad key and
+# a missing scene file are refused with a named error, and no table.
+add_test(NAME table1_command
+         COMMAND vpsim-table1 -p volume.phantom.size=[24,24,24] -p camera.image=[32,32]
+                 -p z_sampling=1)
+set_tests_properties(table1_command PROPERTIES PASS_REGULAR_EXPRESSION
+  "shear-image order[^\n]*z sampling 1[)] [|] [0-9]+ [|] 3[.]0000 [(]z 0[.]0000 [+] x-y 3[.]0000[)] [|] 4 [|]\n[^\n]*shear-warp[^\n]*[|] 3[.]0000 [|] 3 [|]\n[^\n]*full image order[^\n]*[|] 7[.]0000 [|] 7 [|]")
+add_test(NAME table1_command_refuses_bad_key COMMAND vpsim-table1 -p bogus.key=1)
+set_tests_properties(table1_command_refuses_bad_key PROPERTIES PASS_REGULAR_EXPRESSION
+  "^vpsim-table1: error [[]UnknownKey[]]: -p bogus[.]key=1: 'bogus' is an unknown key\n$")
+add_test(NAME table1_command_refuses_missing_scene COMMAND vpsim-table1 no-such-scene.yaml)
+set_tests_properties(table1_command_refuses_missing_scene PROPERTIES PASS_REGULAR_EXPRESSION
+  "^vpsim-table1: error [[][A-Za-z]+[]]: cannot open scene file 'no-such-scene[.]yaml'")
 
 add_subdirectory(tests)
 

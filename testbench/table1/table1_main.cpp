@@ -13,6 +13,7 @@
 #include <fmt/format.h>
 
 #include <cstdio>
+#include <exception>
 #include <string>
 #include <vector>
 
@@ -50,10 +51,14 @@ double per_sample(const GoldenStats& g) {
 }
 
 void table(const std::vector<std::string>& files, const std::vector<std::string>& p) {
+  // Every scene is read before the first line is printed: a bad one prints no table.
+  std::vector<Scene> scenes;
+  for (const std::string& f : files) scenes.push_back(f == "default" ? default_scene(p) : load_scene(f, p));
   std::printf("| scene | method (counted by) | samples | multiplies per component per sample | paper |\n");
   std::printf("|---|---|---|---|---|\n");
-  for (const std::string& f : files) {
-    const Scene s = f == "default" ? default_scene(p) : load_scene(f, p);
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    const std::string& f = files[i];
+    const Scene& s = scenes[i];
     const ChipCount c = count_chip(s);
     std::printf("| %s | shear-image order (chip: z-interpolator + sample stepper, z sampling %g) "
                 "| %llu | %.4f (z %.4f + x-y %.4f) | 4 |\n",
@@ -134,8 +139,11 @@ int main(int argc, char** argv) {
     vpsim::table(files, overrides);
     if (do_sweep) vpsim::sweep(files.front(), overrides);
   } catch (const vpsim::Error& e) {
-    std::fprintf(stderr, "vpsim-table1: %s\n", e.what());
+    std::fprintf(stderr, "vpsim-table1: error [%s]: %s\n", e.code().c_str(), e.what());
     return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "vpsim-table1: error [Internal]: %s\n", e.what());
+    return 1;
   }
   return 0;
 }
