@@ -54,6 +54,7 @@ struct SampleRegs {
   bool nonzero = false;
   std::int64_t u = 0;                   // relative gradient magnitude
   std::int64_t fe = 0, fd = 0, fs = 0;  // modulation factors of the shading terms
+  std::int64_t cut = 0;                 // cut-plane weight (color_frac bits), set at issue
   bool drop = false;                    // a filter rejected the sample
   bool terminated = false;              // the ray ends with this sample
   bool classified = false;              // classification done at issue (inert samples)

@@ -45,33 +45,64 @@ SampleGeometry::SampleGeometry(const DatapathSetup& h) : v_(h.view), pf_(h.pf) {
   zmax_ = h.zmax;
   xlo_ = h.xlo, xhi_ = h.xhi, ylo_ = h.ylo, yhi_ = h.yhi;
   crop_ = h.crop;
+  crop_function_ = h.crop_function;
   for (int a = 0; a < 3; ++a) {
     crop_lo_[a] = h.crop_lo[a];
     crop_hi_[a] = h.crop_hi[a];
   }
 }
 
-bool SampleGeometry::slice_inside(int zs) const {
-  if (!crop_) return true;
+bool SampleGeometry::z_in_slab(int zs) const {
   const std::int64_t z = zv(zs);
   const std::int64_t u = v_.flip[2] ? zmax_ - z : z;
   const int a = v_.axis[2];
   return u >= crop_lo_[a] && u <= crop_hi_[a];
 }
 
-RowSpan SampleGeometry::row_span(int zs, int ys, int x0, int x1) const {
+bool SampleGeometry::slice_inside(int zs) const {
+  if (!crop_) return true;
+  // The entries of the truth table with this slice's z-slab result: any of them inside?
+  const int z = z_in_slab(zs) ? 4 : 0;
+  for (int e = 0; e < 4; ++e)
+    if ((crop_function_ >> (z + e)) & 1) return true;
+  return false;
+}
+
+RowSpans SampleGeometry::row_spans(int zs, int ys, int x0, int x1) const {
+  RowSpans out;
+  if (!slice_inside(zs)) return out;
   std::int64_t first = x0, last = x1;
-  if (!slice_inside(zs)) return {};
   const std::int64_t xr = ox_ + std::int64_t(zs) * dxz_ + std::int64_t(ys) * dxy_;
   const std::int64_t yr = oy_ + std::int64_t(zs) * dyz_ + std::int64_t(ys) * dyy_;
   clip(xr, dxx_, xlo_, xhi_, first, last);
   clip(yr, dyx_, ylo_, yhi_, first, last);
-  if (crop_) {
-    clip(xr, dxx_, crop_lo_[v_.axis[0]], crop_hi_[v_.axis[0]], first, last);
-    clip(yr, dyx_, crop_lo_[v_.axis[1]], crop_hi_[v_.axis[1]], first, last);
+  if (first > last) return out;
+  if (!crop_) {
+    out.span[out.n++] = {static_cast<int>(first), static_cast<int>(last)};
+    return out;
   }
-  if (first > last) return {};
-  return {static_cast<int>(first), static_cast<int>(last)};
+  // The x-slab and y-slab intervals of the row (x_v runs along unpermuted axis[0], y_v along
+  // axis[1]); the z-slab test is constant over the slice.
+  std::int64_t f[2] = {first, first}, l[2] = {last, last};
+  clip(xr, dxx_, crop_lo_[v_.axis[0]], crop_hi_[v_.axis[0]], f[0], l[0]);
+  clip(yr, dyx_, crop_lo_[v_.axis[1]], crop_hi_[v_.axis[1]], f[1], l[1]);
+  const int zbit = z_in_slab(zs) ? 1 << v_.axis[2] : 0;
+  // Breakpoints: where a slab interval begins or ends; the tests are constant in between.
+  std::int64_t bp[6] = {first, f[0], l[0] + 1, f[1], l[1] + 1, last + 1};
+  std::sort(bp, bp + 6);
+  for (int i = 0; i + 1 < 6; ++i) {
+    const std::int64_t a = std::max(bp[i], first), b = std::min(bp[i + 1], last + 1) - 1;
+    if (a > b) continue;
+    int bits = zbit;
+    for (int k = 0; k < 2; ++k)
+      if (f[k] <= l[k] && a >= f[k] && a <= l[k]) bits |= 1 << v_.axis[k];
+    if (!((crop_function_ >> bits) & 1)) continue;
+    if (out.n > 0 && out.span[out.n - 1].last + 1 == a)
+      out.span[out.n - 1].last = static_cast<int>(b);
+    else
+      out.span[out.n++] = {static_cast<int>(a), static_cast<int>(b)};
+  }
+  return out;
 }
 
 }  // namespace vpsim::sequencer

@@ -100,8 +100,10 @@ bool SampleStepper::start_section(Cycle c) {
 
 void SampleStepper::start_row() {
   const Section& s = f_.plan->sections[section_];
-  span_ = geo_.row_span(zs_, ys_, s.x0, s.x1);
-  skipped_leap += std::uint64_t(width_ - span_.size());
+  spans_ = geo_.row_spans(zs_, ys_, s.x0, s.x1);
+  span_index_ = 0;
+  span_ = spans_.empty() ? RowSpan{} : spans_.span[0];
+  skipped_leap += std::uint64_t(width_ - spans_.size());
   xs_ = span_.first;
   row_base_ = std::ptrdiff_t(ys_ - s.y0) * width_ - s.x0;
   if (span_.empty()) return;
@@ -165,8 +167,9 @@ void SampleStepper::end_section_early() {
   std::uint64_t ert = 0, leap = 0;
   if (have_slice_) {
     if (xs_ <= span_.last) ert += std::uint64_t(span_.last - xs_ + 1);
+    for (int i = span_index_ + 1; i < spans_.n; ++i) ert += std::uint64_t(spans_.span[i].size());
     for (int y = ys_ + 1; y <= s.y1; ++y) {
-      const RowSpan sp = geo_.row_span(zs_, y, s.x0, s.x1);
+      const RowSpans sp = geo_.row_spans(zs_, y, s.x0, s.x1);
       ert += std::uint64_t(sp.size());
       leap += std::uint64_t(width_ - sp.size());
     }
@@ -235,6 +238,11 @@ bool SampleStepper::next_sample(Cause upstream, std::size_t& ray, Cause& cause, 
       start_row();
     }
     if (xs_ > span_.last) {
+      if (span_index_ + 1 < spans_.n) {  // leap to the row's next inside span
+        span_ = spans_.span[++span_index_];
+        step_x(span_.first - xs_);
+        continue;
+      }
       if (ys_ < s.y1) {
         ++ys_;
         start_row();
@@ -283,6 +291,8 @@ void SampleStepper::issue(int p, std::size_t ray) {
   r.inert = false;
   r.u = 0;
   r.depth = d_;
+  // The cut planes' weight of the DDA position (the sampleStepper's plane-distance unit).
+  if (host_.cut_planes > 0) r.cut = host_.cut_weight(xv_, yv_, geo_.zv(zs_));
   // Interpolation: the cell weights of the DDA position and the four records around it.
   const SliceWork& w = *work_;
   pipelines::CellWeight cx = pipelines::cell_weight(xv_, host_.pf, host_.wb, host_.nx);

@@ -114,7 +114,9 @@ class SampleStepper {
   bool active_ = false, have_slice_ = false;
   std::size_t slice_ = 0;  // within the section
   int zs_ = 0, ys_ = 0, xs_ = 0;
-  RowSpan span_;
+  RowSpan span_;     // the current inside span of the row
+  RowSpans spans_;   // the row's inside spans (span_ is spans_.span[span_index_])
+  int span_index_ = 0;
   std::int64_t xv_ = 0, yv_ = 0, d_ = 0;  // DDA registers at (xs_, ys_, zs_)
   const SliceWork* work_ = nullptr;       // the current slice
   std::uint64_t zbase_ = 0;               // its z-slice half's first word

@@ -53,13 +53,16 @@ void plan_section(const SampleGeometry& geo, const FetchGrid& grid, bool gradien
     bool any = false;
     std::uint64_t inside = 0;
     for (int ys = s.y0; ys <= s.y1; ++ys) {
-      const RowSpan sp = geo.row_span(zs, ys, s.x0, s.x1);
-      if (sp.empty()) continue;
+      const RowSpans spans = geo.row_spans(zs, ys, s.x0, s.x1);
+      if (spans.empty()) continue;
       any = true;
-      inside += std::uint64_t(sp.size());
+      inside += std::uint64_t(spans.size());
       int* row = edges.data() + std::size_t(ys - s.y0) * std::size_t(w + 1);
-      ++row[sp.first - s.x0];
-      --row[sp.last - s.x0 + 1];
+      for (int i = 0; i < spans.n; ++i) {
+        ++row[spans.span[i].first - s.x0];
+        --row[spans.span[i].last - s.x0 + 1];
+      }
+      const RowSpan sp = spans.hull();
       b.add(geo.xv(sp.first, ys, zs), geo.yv(sp.first, ys, zs));
       b.add(geo.xv(sp.last, ys, zs), geo.yv(sp.last, ys, zs));
     }

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -193,11 +194,40 @@ struct SampleFilters {
   }
 };
 
-// Crop box in voxel coordinates (unpermuted), inclusive; samples outside are skipped.
+// Crop (VLI): three slabs in voxel coordinates (unpermuted), slab a the positions with
+// lo[a] <= u_a <= hi[a] (inclusive), each optionally inverted, combined by two-level logic
+// (docs/scene.md, "Crop"):
+//   P_xy = X pair Y, P_yz = Y pair Z, P_zx = Z pair X;  F = P_xy combine P_yz combine P_zx;
+//   inside = F xor invert_output,
+// where X, Y, Z are the slab tests after their inverts and pair, combine are AND or OR.
+// Presets: sub-volume (AND, AND: X∧Y∧Z), 3-D cross (AND, OR: at least two slabs), 3-D fence
+// (OR, OR: at least one slab) and their inversions (invert_output). Samples outside are
+// skipped.
+enum class CropOp { And, Or };
 struct CropBox {
   bool enabled = false;
   dvec3 lo{0.0, 0.0, 0.0};
   dvec3 hi{0.0, 0.0, 0.0};
+  bool invert[3] = {false, false, false};  // per-slab invert
+  CropOp pair = CropOp::And;
+  CropOp combine = CropOp::And;
+  bool invert_output = false;
+};
+
+// Cut planes (VLI): plane a·x + b·y + c·z + d = 0 in unpermuted voxel coordinates, (a, b, c)
+// not zero (normalised on load, d scaled with it). Signed distance s = n·u + d of a sample
+// at u. The slab is 0 <= s <= thickness; with falloff f > 0 the sample's opacity is multiplied
+// by a weight that ramps linearly from 1 at the slab's faces to 0 at distance f outside them
+// (keep_inside), or the complement 1 - that weight (keep outside). Several planes multiply.
+constexpr int kMaxCutPlanes = 4;  // VLI_NOTES: "a small fixed number (4 is mentioned)"
+struct CutPlane {
+  dvec4 plane{0.0, 0.0, 1.0, 0.0};  // a, b, c, d as given
+  double thickness = 1.0;       // voxels, >= 0
+  double falloff = 0.0;         // voxels, >= 0 (0 = a hard edge)
+  bool keep_inside = true;
+  double norm() const { return std::sqrt(plane.x * plane.x + plane.y * plane.y + plane.z * plane.z); }
+  dvec3 normal() const { return dvec3(plane.x, plane.y, plane.z) / norm(); }  // unit
+  double d() const { return plane.w / norm(); }  // voxels, for the unit normal
 };
 
 // Border handling (VLI: border value or edge): samples within one voxel outside the volume
@@ -238,6 +268,7 @@ struct Scene {
   OpacityCorrection opacity_correction;
   double z_sampling = 1.0;  // samples per voxel step along the permuted z axis (0.5..8)
   CropBox crop;
+  std::vector<CutPlane> cut_planes;  // at most kMaxCutPlanes
   GradientModulation gradient_modulation;
   SampleFilters filters;
   DepthOutput depth_output = DepthOutput::FirstNonZero;

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "pipelines/dda.h"
+#include "sim/error.h"
 
 namespace vpsim::sequencer {
 
@@ -13,6 +14,23 @@ using namespace pipelines;
 namespace {
 FieldExtractor extractor(const Field& f) {
   return FieldExtractor{f.position, f.bits, f.format == FieldFormat::UnsignedFraction};
+}
+
+// The crop function's truth table: entry x + 2y + 4z (the slab tests) is inside.
+std::uint8_t crop_truth_table(const CropBox& c) {
+  std::uint8_t t = 0;
+  for (int e = 0; e < 8; ++e) {
+    bool in[3];
+    for (int a = 0; a < 3; ++a) in[a] = ((e >> a) & 1) != c.invert[a];
+    bool p[3];
+    for (int k = 0; k < 3; ++k) {
+      const bool x = in[k], y = in[(k + 1) % 3];
+      p[k] = c.pair == CropOp::And ? (x && y) : (x || y);
+    }
+    const bool f = c.combine == CropOp::And ? (p[0] && p[1] && p[2]) : (p[0] || p[1] || p[2]);
+    if (f != c.invert_output) t = static_cast<std::uint8_t>(t | (1u << e));
+  }
+  return t;
 }
 }  // namespace
 
@@ -150,6 +168,24 @@ DatapathSetup make_datapath_setup(const Scene& s, const DatapathConfig& cfg) {
   for (int a = 0; a < 3; ++a) {
     p.crop_lo[a] = register_code(s.crop.lo[a], p.pf);
     p.crop_hi[a] = register_code(s.crop.hi[a], p.pf);
+  }
+  p.crop_function = crop_truth_table(s.crop);
+  if (s.cut_planes.size() > std::size_t(kMaxCutPlanes))
+    fail("TooManyCutPlanes", "datapath setup: {} cut planes; the chip has {}", s.cut_planes.size(),
+         kMaxCutPlanes);
+  if (!s.cut_planes.empty() && p.pf > 24)
+    fail("BadDatapath",
+         "datapath: position_frac = {} with cut planes: the plane distance unit takes 8..24", p.pf);
+  p.cut_planes = static_cast<int>(s.cut_planes.size());
+  for (int k = 0; k < p.cut_planes; ++k) {
+    const CutPlane& c = s.cut_planes[std::size_t(k)];
+    CutPlaneRegisters& r = p.cut[k];
+    const dvec3 n = c.normal();
+    for (int a = 0; a < 3; ++a) r.n[a] = register_code(n[a], CutPlaneRegisters::kNormalFrac);
+    r.d = register_code(c.d(), p.pf);
+    r.t = register_code(c.thickness, p.pf);
+    r.r = c.falloff > 0.0 ? register_code(1.0 / c.falloff, CutPlaneRegisters::kInvFalloffFrac) : 0;
+    r.keep_inside = c.keep_inside;
   }
   return p;
 }

@@ -19,6 +19,7 @@
 #include "pipelines/classifier.h"
 #include "pipelines/combiner.h"
 #include "pipelines/compositor.h"
+#include "pipelines/cut_plane.h"
 #include "pipelines/datapath.h"
 #include "pipelines/field.h"
 #include "pipelines/gradient_correction.h"
@@ -90,18 +91,36 @@ struct DatapathSetup {
   std::uint32_t border_word = 0;
   std::int64_t xlo = 0, xhi = 0, ylo = 0, yhi = 0;
   std::int32_t border_record[7] = {0, 0, 0, 0, 0, 0, 0};
+  // Crop (docs/datapath.md, "Crop and cut planes"): the three slabs' bounds (unpermuted axes,
+  // pf bits) and the crop function as an 8-entry truth table (bit x + 2y + 4z of the slab
+  // tests): the per-slab inverts, the AND/OR logic and the output invert folded in.
   bool crop = false;
   std::int64_t crop_lo[3] = {0, 0, 0}, crop_hi[3] = {0, 0, 0};  // unpermuted axes, pf bits
+  std::uint8_t crop_function = 0x80;                            // U8 truth table
+  // Cut planes (pipelines/cut_plane.h): how many are on, and their registers.
+  int cut_planes = 0;
+  pipelines::CutPlaneRegisters cut[kMaxCutPlanes];
 
-  // Whether permuted position (x_v, y_v, z_v) (pf-bit codes) is inside the crop box.
-  bool inside_crop(std::int64_t xv, std::int64_t yv, std::int64_t zv) const {
-    std::int64_t u[3];
+  // Unpermuted position codes of permuted position (x_v, y_v, z_v).
+  void unpermute(std::int64_t xv, std::int64_t yv, std::int64_t zv, std::int64_t* u) const {
     u[view.axis[0]] = xv;
     u[view.axis[1]] = yv;
     u[view.axis[2]] = view.flip[2] ? zmax - zv : zv;
+  }
+  // Whether permuted position (x_v, y_v, z_v) (pf-bit codes) is inside the crop.
+  bool inside_crop(std::int64_t xv, std::int64_t yv, std::int64_t zv) const {
+    std::int64_t u[3];
+    unpermute(xv, yv, zv, u);
+    int bits = 0;
     for (int a = 0; a < 3; ++a)
-      if (u[a] < crop_lo[a] || u[a] > crop_hi[a]) return false;
-    return true;
+      if (u[a] >= crop_lo[a] && u[a] <= crop_hi[a]) bits |= 1 << a;
+    return (crop_function >> bits) & 1;
+  }
+  // The cut planes' product weight (cf fraction bits) at (x_v, y_v, z_v).
+  std::int64_t cut_weight(std::int64_t xv, std::int64_t yv, std::int64_t zv) const {
+    std::int64_t u[3];
+    unpermute(xv, yv, zv, u);
+    return pipelines::cut_weight(cut, cut_planes, u, pf, cf);
   }
 };
 

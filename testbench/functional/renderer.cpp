@@ -632,6 +632,10 @@ class FunctionalRenderer {
         if (filtered && !filters_pass(c[3], gp.u, px)) return false;
         break;
     }
+    if (p_.cut_planes > 0) {  // the cut planes' weight of this sample (sample_at)
+      if (cut_w_ == 0) return false;
+      apply_cut(c, cut_w_, p_.comp.weighted, p_.cf);
+    }
     return composite(px, c, depth, p_.comp);
   }
 
@@ -866,6 +870,7 @@ class FunctionalRenderer {
                                             cy.w, wb));
     };
     ++st.samples;
+    if (p_.cut_planes > 0) cut_w_ = p_.cut_weight(xv, yv, cur_zv_);
     // A sample in a block whose bound proves it changes nothing: nothing to interpolate.
     if (p_.skip != Datapath::Skip::None && !border) {
       const int32_t b = layer_[static_cast<std::size_t>(cy.i0 >> kBlockShift) * layer_nx_ +
@@ -911,6 +916,7 @@ class FunctionalRenderer {
   std::vector<int32_t> vs_layer_;
   std::vector<uint8_t> vs_need_;  // the same for a voxel slice's two cells
   int layer_nx_ = 0;
+  int64_t cut_w_ = 0;  // the current sample's cut-plane weight (color_frac bits)
   bool runs_ = false;  // skippable blocks are crossed a run of samples at a time
   int32_t run_bound_ = 0;
   bool counted_ = false;

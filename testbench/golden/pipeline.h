@@ -141,9 +141,12 @@ struct Pipeline {
   bool need_magnitude = false;
   SampleFilters filters;
 
-  // crop box (unpermuted voxel coordinates)
+  // crop (unpermuted voxel coordinates): the slabs, their inverts and the logic
   bool crop = false;
   dvec3 crop_lo{0.0}, crop_hi{0.0};
+  CropBox crop_logic;
+  // cut planes (unpermuted voxel coordinates)
+  std::vector<CutPlane> cuts;
 
   // border (Scene::border): the record of the voxel word border.value with a zero gradient,
   // read for voxel indices outside the volume along x_v, y_v; or, with mode edge, the nearest
@@ -378,6 +381,8 @@ inline Pipeline make_pipeline(const Scene& s, const ViewSetup& view) {
   }
   p.crop_lo = s.crop.lo;
   p.crop_hi = s.crop.hi;
+  p.crop_logic = s.crop;
+  p.cuts = s.cut_planes;
 
   p.gm = s.gradient_modulation;
   p.filters = s.filters;
@@ -449,15 +454,44 @@ inline double unpermute_z(const Pipeline& p, double zv) {
   return p.view.flip_z ? (p.view.dims_p[2] - 1) - zv : zv;
 }
 
+// The crop: the three slab tests (each within 1e-9 voxel of its bounds), their inverts, and
+// the two-level logic of docs/scene.md ("Crop") written out.
 inline bool inside_crop(const Pipeline& p, double xv, double yv, double zv) {
   if (!p.crop) return true;
   double u[3];
   u[p.view.axis[0]] = xv;
   u[p.view.axis[1]] = yv;
   u[p.view.axis[2]] = unpermute_z(p, zv);
+  bool in[3];
   for (int a = 0; a < 3; ++a)
-    if (u[a] < p.crop_lo[a] - kInsideEps || u[a] > p.crop_hi[a] + kInsideEps) return false;
-  return true;
+    in[a] = (u[a] >= p.crop_lo[a] - kInsideEps && u[a] <= p.crop_hi[a] + kInsideEps) !=
+            p.crop_logic.invert[a];
+  const bool pair_and = p.crop_logic.pair == CropOp::And;
+  const bool xy = pair_and ? in[0] && in[1] : in[0] || in[1];
+  const bool yz = pair_and ? in[1] && in[2] : in[1] || in[2];
+  const bool zx = pair_and ? in[2] && in[0] : in[2] || in[0];
+  const bool f = p.crop_logic.combine == CropOp::And ? xy && yz && zx : xy || yz || zx;
+  return f != p.crop_logic.invert_output;
+}
+
+// The cut planes' opacity weight at permuted position (x_v, y_v, z_v): per plane, the
+// distance e outside the slab 0 <= n·u + d <= thickness, weight 1 - e / falloff clamped to
+// [0, 1] (0 outside when there is no falloff), complemented for keep outside; the product.
+inline double cut_weight(const Pipeline& p, double xv, double yv, double zv) {
+  if (p.cuts.empty()) return 1.0;
+  dvec3 u;
+  u[p.view.axis[0]] = xv;
+  u[p.view.axis[1]] = yv;
+  u[p.view.axis[2]] = unpermute_z(p, zv);
+  double w = 1.0;
+  for (const CutPlane& c : p.cuts) {
+    const double s = glm::dot(c.normal(), u) + c.d();
+    const double e = std::max({-s, s - c.thickness, 0.0});
+    double k = 1.0;
+    if (e > 0.0) k = c.falloff > 0.0 ? std::max(0.0, 1.0 - e / c.falloff) : 0.0;
+    w *= c.keep_inside ? k : 1.0 - k;
+  }
+  return w;
 }
 
 // Gradient magnitude |G_w·g| (world space) of a voxel-space gradient.
@@ -504,9 +538,21 @@ inline void shade(const Pipeline& p, const double* g, double* c, double f = 1.0)
   for (int k = 0; k < 3; ++k) c[k] = std::clamp(c[k] * kd + ks * p.spec_color[k], 0.0, 1.0);
 }
 
-// Classifies, shades, corrects and composites one interpolated sample at depth D into px.
-// Returns true when the ray terminates at this sample.
-inline bool process_sample(const Pipeline& p, Pixel& px, const Rec& s, double depth) {
+// The cut-plane weight w of a sample applied after shading, just before compositing: its alpha
+// times w, and its colour too when blending is not opacity-weighted; w = 0 drops it.
+inline bool apply_cut(const Pipeline& p, double* c, double w) {
+  if (w == 1.0) return true;
+  if (w == 0.0) return false;
+  c[3] *= w;
+  if (!p.blend_weighted)
+    for (int k = 0; k < 3; ++k) c[k] *= w;
+  return true;
+}
+
+// Classifies, shades, corrects and composites one interpolated sample at depth D, of cut-plane
+// weight `cut`, into px. Returns true when the ray terminates at this sample.
+inline bool process_sample(const Pipeline& p, Pixel& px, const Rec& s, double depth,
+                           double cut = 1.0) {
   double c[4];
   const double* g;
   if (p.classify_first) {
@@ -547,6 +593,9 @@ inline bool process_sample(const Pipeline& p, Pixel& px, const Rec& s, double de
       if (filtered && !passes(a)) return false;
       const bool contributes = a > 0.0 || !p.blend_weighted;
       if (contributes && p.shade) shade(p, g, c, f);
+      c[3] = a;
+      if (!apply_cut(p, c, cut)) return false;
+      a = c[3];
       if (p.mode == BlendMode::FrontToBack) {
         const double t = 1.0 - px.c[3];
         const double w = p.blend_weighted ? t * a : t;
@@ -585,6 +634,7 @@ inline bool process_sample(const Pipeline& p, Pixel& px, const Rec& s, double de
     case BlendMode::MinIp: {
       if (filtered && !passes(c[3])) return false;
       if (p.shade) shade(p, g, c, f);
+      if (!apply_cut(p, c, cut)) return false;
       // A later sample replaces the kept one only when its channel is larger (smaller) by
       // more than rounding: values equal to kTieRel relative are a tie and the first is kept.
       const double kept = px.c[p.ext], tol = kTieRel * std::abs(kept);
@@ -598,6 +648,7 @@ inline bool process_sample(const Pipeline& p, Pixel& px, const Rec& s, double de
     }
     case BlendMode::SumAndCount:
       if (filtered && !passes(c[3])) return false;
+      if (!apply_cut(p, c, cut)) return false;
       px.c[0] += c[3];
       px.c[1] += 1.0;
       break;

@@ -94,7 +94,7 @@ Image render_raycast(const Scene& scene, GoldenStats* stats, int threads) {
           u[za] = unpermute_z(p, std::clamp(zv, 0.0, static_cast<double>(view.dims_p[2] - 1)));
           trilinear(p, u, za, s);
           ++bst.samples;
-          if (process_sample(p, pix, s, t)) ++bst.rays_terminated;
+          if (process_sample(p, pix, s, t, cut_weight(p, xv, yv, zv))) ++bst.rays_terminated;
         }
       }
     }

@@ -178,7 +178,7 @@ class ShearImageRenderer {
         for (int k = 0; k < NC; ++k)
           s[k] = lerp(lerp(b00[k], b01[k], cx.f), lerp(b10[k], b11[k], cx.f), cy.f);
         ++st.samples;
-        if (process_sample(p_, pix, s, d)) ++st.rays_terminated;
+        if (process_sample(p_, pix, s, d, cut_weight(p_, xv, yv, zv))) ++st.rays_terminated;
       }
     }
   }

@@ -106,6 +106,20 @@ void check_scene(const Scene& s) {
         fail("BadCropBox", "golden: crop box axis {}: lo {} > hi {}", "xyz"[a], s.crop.lo[a],
              s.crop.hi[a]);
 
+  if (s.cut_planes.size() > std::size_t(kMaxCutPlanes))
+    fail("TooManyCutPlanes", "golden: {} cut planes (at most {})", s.cut_planes.size(),
+         kMaxCutPlanes);
+  for (std::size_t i = 0; i < s.cut_planes.size(); ++i) {
+    const CutPlane& c = s.cut_planes[i];
+    if (!(c.norm() > 0.0) || !std::isfinite(c.norm()) || !std::isfinite(c.d()))
+      fail("BadCutPlane", "golden: cut plane {}: (a, b, c) must be finite and not zero, d finite",
+           i);
+    if (!(c.thickness >= 0.0) || !std::isfinite(c.thickness) || !(c.falloff >= 0.0) ||
+        !std::isfinite(c.falloff))
+      fail("BadCutPlane", "golden: cut plane {}: thickness {} and falloff {} must be finite, >= 0",
+           i, c.thickness, c.falloff);
+  }
+
   // Orthographic only: the bottom row of T must be (0, 0, 0, w), w != 0.
   const dmat4 t = s.voxel_to_image();
   const double extent = std::max({vol.dims[0], vol.dims[1], vol.dims[2]});

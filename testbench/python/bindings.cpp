@@ -446,6 +446,7 @@ PYBIND11_MODULE(_vpsim, m) {
              bool keep_inside) { check(c.add_cut_plane({plane, thickness, falloff, keep_inside})); },
           py::arg("plane"), py::arg("thickness") = 1.0, py::arg("falloff") = 0.0,
           py::arg("keep_inside") = true)
+      .def("clear_cut_planes", [](Context& c) { check(c.clear_cut_planes()); })
       .def("set_depth_tests",
            [](Context& c, const std::string& t0, const std::string& t1) {
              auto test = [](const std::string& s) {

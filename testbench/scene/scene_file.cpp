@@ -781,10 +781,70 @@ Scene parse_scene_text(const std::string& text, const std::string& source, const
     s.crop.lo = to_vec3(c.numbers<3>("lo", {0, 0, 0}, pos));
     s.crop.hi =
         to_vec3(c.numbers<3>("hi", {vol.dims[0] - 1.0, vol.dims[1] - 1.0, vol.dims[2] - 1.0}, pos));
+    // The preset sets the logic; `custom` takes it from the keys below (docs/scene.md, "Crop").
+    const std::string preset =
+        c.choice("preset",
+                 {"sub_volume", "cross", "fence", "inverted_sub_volume", "inverted_cross",
+                  "inverted_fence", "custom"},
+                 "sub_volume");
+    auto op = [&](const char* key, const char* fallback) {
+      return c.choice(key, {"and", "or"}, fallback) == "and" ? CropOp::And : CropOp::Or;
+    };
+    if (preset == "custom") {
+      s.crop.pair = op("pair", "and");
+      s.crop.combine = op("combine", "and");
+      for (int a = 0; a < 3; ++a)
+        s.crop.invert[a] = c.get<bool>(std::string("invert_") + "xyz"[a], false);
+      s.crop.invert_output = c.get<bool>("invert_output", false);
+    } else {
+      for (const char* k :
+           {"pair", "combine", "invert_x", "invert_y", "invert_z", "invert_output"})
+        if (c.has(k))
+          fail("BadValue", "{}: crop.{} is read only with crop.preset custom (preset is {})",
+               c.at(k), k, preset);
+      const std::string base = preset.starts_with("inverted_") ? preset.substr(9) : preset;
+      s.crop.pair = base == "fence" ? CropOp::Or : CropOp::And;
+      s.crop.combine = base == "sub_volume" ? CropOp::And : CropOp::Or;
+      s.crop.invert_output = preset != base;
+    }
     c.finish();
     for (int a = 0; a < 3; ++a)
       if (s.crop.lo[a] > s.crop.hi[a])
         fail("BadValue", "{}: crop.lo[{}] > crop.hi[{}] (empty crop box)", source, a, a);
+  }
+  if (top.has("cut_planes")) {
+    YAML::Node list = top.raw("cut_planes");
+    if (!list.IsSequence()) fail("BadValue", "{}: cut_planes must be a list", top.at("cut_planes"));
+    if (list.size() > std::size_t(kMaxCutPlanes))
+      fail("TooManyCutPlanes", "{}: {} cut planes; the chip has {} (cut_planes: 0..{} entries)",
+           top.at("cut_planes"), list.size(), kMaxCutPlanes, kMaxCutPlanes);
+    const double span = double(*std::max_element(vol.dims.begin(), vol.dims.end()));
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      MapReader q = top.child(list[i], fmt::format("cut_planes[{}]", i));
+      const auto e = q.numbers<4>("plane", {0, 0, 1, 0}, {-1e6, 1e6, "plane coefficients a, b, c, d"});
+      CutPlane cp;
+      const dvec3 n(e[0], e[1], e[2]);
+      const double len = glm::length(n);
+      if (!(len > 0.0))
+        fail("BadValue", "{}: cut_planes[{}].plane has a zero normal (a, b, c)", q.at("plane"), i);
+      cp.plane = dvec4(e[0], e[1], e[2], e[3]);
+      // |d| is the plane's distance from the origin: within 3 volume sizes of it, the plane
+      // can meet the grid (distance registers, docs/datapath.md "Cut planes").
+      if (!(std::abs(cp.d()) <= 3.0 * span))
+        fail("BadValue",
+             "{}: cut_planes[{}]: the plane's distance from the origin {} voxels is outside "
+             "[-{}, {}] (3 volume sizes)",
+             q.at("plane"), i, cp.d(), 3.0 * span, 3.0 * span);
+      cp.thickness =
+          q.number("thickness", 1.0, {0.0, 2.0 * span, "voxels, 0..2 volume sizes"});
+      cp.falloff = q.number("falloff", 0.0, {0.0, 255.0, "voxels, 0..255 (the falloff register)"});
+      if (cp.falloff > 0.0 && cp.falloff < 1.0 / 256.0)
+        fail("BadValue", "{}: cut_planes[{}].falloff = {}: 0, or 1/256..255 voxels",
+             q.at("falloff"), i, cp.falloff);
+      cp.keep_inside = q.choice("keep", {"inside", "outside"}, "inside") == "inside";
+      q.finish();
+      s.cut_planes.push_back(cp);
+    }
   }
   s.depth_output =
       top.choice("depth_output", {"first_nonzero", "termination"}, "first_nonzero") == "termination"

@@ -110,6 +110,20 @@ std::vector<std::string> scene_differences(const Scene& a, const Scene& b) {
   d.eq("crop.enabled", a.crop.enabled, b.crop.enabled);
   d.v3("crop.lo", a.crop.lo, b.crop.lo);
   d.v3("crop.hi", a.crop.hi, b.crop.hi);
+  for (int k = 0; k < 3; ++k)
+    d.eq(fmt::format("crop.invert[{}]", k), a.crop.invert[k], b.crop.invert[k]);
+  d.eq("crop.pair", a.crop.pair, b.crop.pair);
+  d.eq("crop.combine", a.crop.combine, b.crop.combine);
+  d.eq("crop.invert_output", a.crop.invert_output, b.crop.invert_output);
+  d.eq("cut_planes.size", a.cut_planes.size(), b.cut_planes.size());
+  for (std::size_t k = 0; k < std::min(a.cut_planes.size(), b.cut_planes.size()); ++k) {
+    const vpsim::CutPlane &ca = a.cut_planes[k], &cb = b.cut_planes[k];
+    for (int i = 0; i < 4; ++i)
+      d.eq(fmt::format("cut_planes[{}].plane[{}]", k, i), ca.plane[i], cb.plane[i]);
+    d.eq(fmt::format("cut_planes[{}].thickness", k), ca.thickness, cb.thickness);
+    d.eq(fmt::format("cut_planes[{}].falloff", k), ca.falloff, cb.falloff);
+    d.eq(fmt::format("cut_planes[{}].keep_inside", k), ca.keep_inside, cb.keep_inside);
+  }
   const GradientModulation &ga = a.gradient_modulation, &gb = b.gradient_modulation;
   d.eq("gradient_modulation.opacity", ga.opacity, gb.opacity);
   d.eq("gradient_modulation.emissive", ga.emissive, gb.emissive);

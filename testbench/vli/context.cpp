@@ -301,9 +301,29 @@ Result Context::set_depth_output(DepthOutput output) {
 }
 
 Result Context::set_crop(const Crop& crop) {
-  if (crop.preset != Crop::Preset::SubVolume)
-    return Result::not_supported("a crop other than the sub-volume preset (cross, fence, inverted)");
-  scene_.crop = {true, crop.lo, crop.hi};
+  for (int a = 0; a < 3; ++a)
+    if (!std::isfinite(crop.lo[a]) || !std::isfinite(crop.hi[a]) || crop.lo[a] > crop.hi[a])
+      return fail_result("BadCropBox", fmt::format("crop slab {}: lo {} .. hi {} (finite, lo <= hi)",
+                                                   "xyz"[a], crop.lo[a], crop.hi[a]));
+  CropBox b;
+  b.enabled = true;
+  b.lo = crop.lo;
+  b.hi = crop.hi;
+  using P = Crop::Preset;
+  if (crop.preset == P::Custom) {
+    for (int a = 0; a < 3; ++a) b.invert[a] = crop.invert[std::size_t(a)];
+    b.pair = crop.pair;
+    b.combine = crop.combine;
+    b.invert_output = crop.invert_output;
+  } else {
+    const bool fence = crop.preset == P::Fence || crop.preset == P::InvertedFence;
+    const bool sub = crop.preset == P::SubVolume || crop.preset == P::InvertedSubVolume;
+    b.pair = fence ? CropOp::Or : CropOp::And;
+    b.combine = sub ? CropOp::And : CropOp::Or;
+    b.invert_output = crop.preset == P::InvertedSubVolume || crop.preset == P::InvertedCross ||
+                      crop.preset == P::InvertedFence;
+  }
+  scene_.crop = b;
   return {};
 }
 
@@ -312,8 +332,32 @@ Result Context::clear_crop() {
   return {};
 }
 
-Result Context::add_cut_plane(const CutPlane&) {
-  return Result::not_supported("a cut plane");
+Result Context::add_cut_plane(const CutPlane& plane) {
+  if (scene_.cut_planes.size() >= std::size_t(kMaxCutPlanes))
+    return fail_result("TooManyCutPlanes",
+                       fmt::format("a cut plane beyond the chip's {}", kMaxCutPlanes));
+  const dvec3 n(plane.plane[0], plane.plane[1], plane.plane[2]);
+  const double len = glm::length(n);
+  if (!(len > 0.0) || !std::isfinite(len) || !std::isfinite(plane.plane[3]))
+    return fail_result("BadCutPlane", "cut plane: (a, b, c) must be finite and not zero, d finite");
+  if (!(plane.thickness >= 0.0) || !std::isfinite(plane.thickness) || !(plane.falloff >= 0.0) ||
+      !(plane.falloff <= 255.0) || (plane.falloff > 0.0 && plane.falloff < 1.0 / 256.0))
+    return fail_result("BadCutPlane",
+                       fmt::format("cut plane: thickness {} (finite, >= 0), falloff {} (0, or "
+                                   "1/256..255 voxels)",
+                                   plane.thickness, plane.falloff));
+  vpsim::CutPlane c;
+  c.plane = dvec4(plane.plane[0], plane.plane[1], plane.plane[2], plane.plane[3]);
+  c.thickness = plane.thickness;
+  c.falloff = plane.falloff;
+  c.keep_inside = plane.keep_inside;
+  scene_.cut_planes.push_back(c);
+  return {};
+}
+
+Result Context::clear_cut_planes() {
+  scene_.cut_planes.clear();
+  return {};
 }
 
 Result Context::set_depth_tests(DepthTest test0, DepthTest test1) {

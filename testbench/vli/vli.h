@@ -150,12 +150,24 @@ struct CutPlane {
   bool keep_inside = true;
 };
 
-// VLICrop: three slabs (x, y, z ranges in voxels) and how they combine. vpsim models the
-// sub-volume (all three slabs, ANDed, not inverted); the other presets are NotSupported.
+// VLICrop: three slabs (x, y, z ranges in voxels) and how they combine (docs/scene.md,
+// "Crop"): a preset, or Custom with the per-slab inverts, the pair and combine operators and
+// the output invert given here (the other presets ignore those four).
 struct Crop {
-  enum class Preset { SubVolume, Cross, Fence, InvertedSubVolume, InvertedCross, InvertedFence };
+  enum class Preset {
+    SubVolume,
+    Cross,
+    Fence,
+    InvertedSubVolume,
+    InvertedCross,
+    InvertedFence,
+    Custom
+  };
   Preset preset = Preset::SubVolume;
   dvec3 lo{0.0}, hi{0.0};
+  std::array<bool, 3> invert{false, false, false};
+  CropOp pair = CropOp::And, combine = CropOp::And;
+  bool invert_output = false;
 };
 
 // VLI depth tests (one per depth buffer) and how their results combine.
@@ -195,8 +207,9 @@ class Context {
 
   Result set_crop(const Crop& crop);
   Result clear_crop();
-  // Not modelled yet (another part of vpsim adds them): NotSupported, the context unchanged.
+  // Up to 4 cut planes (kMaxCutPlanes; TooManyCutPlanes beyond); clear_cut_planes removes all.
   Result add_cut_plane(const CutPlane& plane);
+  Result clear_cut_planes();
   // DepthTest::Pass on both buffers (the default, no depth test) is accepted; anything else
   // is NotSupported.
   Result set_depth_tests(DepthTest test0, DepthTest test1);

@@ -103,8 +103,20 @@ std::string scene_text(const Volume& volume, const Context& context, bool with_v
   y += fmt::format("opacity_correction: {{enabled: {}, reference_spacing: {}}}\n",
                    flag(s.opacity_correction.enabled), num(s.opacity_correction.reference_spacing));
   y += fmt::format("z_sampling: {}\n", num(s.z_sampling));
-  y += fmt::format("crop: {{enabled: {}, lo: {}, hi: {}}}\n", flag(s.crop.enabled),
-                   vec3(s.crop.lo), vec3(s.crop.hi));
+  auto op = [](CropOp o) { return o == CropOp::And ? "and" : "or"; };
+  y += fmt::format(
+      "crop: {{enabled: {}, lo: {}, hi: {}, preset: custom, pair: {}, combine: {}, invert_x: {}, "
+      "invert_y: {}, invert_z: {}, invert_output: {}}}\n",
+      flag(s.crop.enabled), vec3(s.crop.lo), vec3(s.crop.hi), op(s.crop.pair), op(s.crop.combine),
+      flag(s.crop.invert[0]), flag(s.crop.invert[1]), flag(s.crop.invert[2]),
+      flag(s.crop.invert_output));
+  if (!s.cut_planes.empty()) {
+    y += "cut_planes:\n";
+    for (const vpsim::CutPlane& c : s.cut_planes)
+      y += fmt::format("  - {{plane: [{}, {}, {}, {}], thickness: {}, falloff: {}, keep: {}}}\n",
+                       num(c.plane[0]), num(c.plane[1]), num(c.plane[2]), num(c.plane[3]),
+                       num(c.thickness), num(c.falloff), c.keep_inside ? "inside" : "outside");
+  }
   y += fmt::format("depth_output: {}\n",
                    s.depth_output == DepthOutput::Termination ? "termination" : "first_nonzero");
   y += fmt::format("gradient_filter: {}\n",

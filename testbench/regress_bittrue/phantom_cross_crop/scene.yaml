@@ -1,0 +1,10 @@
+name: phantom_cross_crop
+description: 8-bit Marschner-Lobb phantom, composite shaded, 3-D cross crop, axis-aligned view (exact sample positions)
+volume:
+  phantom: {kind: marschner-lobb, size: [40, 40, 40], bits: 8}
+camera: {image: [64, 64], azimuth: 0, elevation: 0, extent: 32}
+classification:
+  table:
+    points: [[0.0, 1, 1, 1, 0.0], [0.5, 0.9, 0.6, 0.3, 0.2], [1.0, 1.0, 1.0, 0.6, 0.7]]
+blend: {mode: front_to_back}
+crop: {preset: cross, lo: [10, 8, 12], hi: [28, 30, 27]}
