@@ -126,6 +126,16 @@ inline int64_t depth_code(int64_t d, const CompositorConfig& k) {
   return false;
 }
 
+// The value the output takes of channel k of a ray (U1.F): the accumulator, except that MIP
+// and MinIP, which keep the selected sample's own colour, give it premultiplied by its alpha
+// (RHE) when the blend is opacity-weighted, as the composite modes' colour is (a white table
+// then gives a transparent black, not a white, ray where the kept alpha is 0).
+inline int64_t output_value(const RayAccumulator& a, int k, const CompositorConfig& c) {
+  if (k < 3 && c.weighted && (c.mode == BlendMode::Mip || c.mode == BlendMode::MinIp))
+    return mul_round(a.c[k], a.c[3], c.f);
+  return a.c[k];
+}
+
 // Output channel: U1.F accumulator -> `bits`-bit unsigned-fraction code, round half up,
 // saturated.
 inline int64_t output_code(int64_t c, int f, int bits) {

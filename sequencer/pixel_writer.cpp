@@ -36,7 +36,8 @@ void PixelWriter::pack_stamp(const SectionDone& d, const Section& s) {
     std::uint64_t code[4];
     for (int k = 0; k < 4; ++k)
       code[k] = sum ? (k < 2 ? std::uint64_t(a.c[k]) : 0)
-                    : std::uint64_t(pipelines::output_code(a.c[k], cf, ob));
+                    : std::uint64_t(pipelines::output_code(
+                          pipelines::output_value(a, k, host_.comp), cf, ob));
     format_.pack(code, colour_.data() + std::size_t(i) * std::size_t(format_.bytes));
     pack_depth(std::uint32_t(a.have_depth ? a.depth : host_.far_code),
                depth_bytes_.data() + std::size_t(i) * 4);

@@ -994,8 +994,8 @@ void finish_result(const Datapath& p, const Scene& scene, const DatapathConfig& 
     for (int k = 0; k < 4; ++k)
       codes[5 * i + k] = sum ? (k < 2 ? static_cast<uint64_t>(a.c[k]) : 0)
                          : config.exact_output
-                             ? static_cast<uint64_t>(a.c[k])
-                             : static_cast<uint64_t>(output_code(a.c[k], p.cf, ob));
+                             ? static_cast<uint64_t>(output_value(a, k, p.comp))
+                             : static_cast<uint64_t>(output_code(output_value(a, k, p.comp), p.cf, ob));
     codes[5 * i + 4] = static_cast<uint64_t>(a.have_depth ? a.depth : p.far_code);
   }
   const FunctionalStats keep = st;

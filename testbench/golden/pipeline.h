@@ -688,6 +688,10 @@ inline Image finish_image(const Pipeline& p, const std::vector<Pixel>& px, int w
   Image img(w, h);
   for (std::size_t i = 0; i < px.size(); ++i) {
     for (int k = 0; k < 4; ++k) img.rgba[4 * i + k] = px[i].c[k];
+    // MIP / MinIP keep the selected sample's colour: premultiplied by its alpha when the blend
+    // is opacity-weighted, like the composite modes' colour (docs/golden.md).
+    if (p.blend_weighted && (p.mode == BlendMode::Mip || p.mode == BlendMode::MinIp))
+      for (int k = 0; k < 3; ++k) img.rgba[4 * i + k] *= px[i].c[3];
     img.depth[i] = px[i].have_depth ? px[i].depth : p.depth_far;
   }
   img.metadata["mode"] = mode;

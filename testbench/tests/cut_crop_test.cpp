@@ -220,6 +220,37 @@ TEST(CutCropCycle, TheSequencerLeapsOverWhatTheCropExcludes) {
     }
 }
 
+// MIP and MinIP give the kept sample's colour premultiplied by its alpha, as the composite
+// modes do: with a white table, a ray whose kept alpha is 0 (around the object) is transparent
+// black, not white, in every tier; and no colour channel exceeds alpha.
+TEST(MipColour, IsPremultipliedByAlphaInEveryTier) {
+  for (const char* mode : {"mip", "minip"}) {
+    const Scene s = default_scene(base({std::string("blend.mode=") + mode,
+                                        "classification.table.points=[[0,1,1,1,0],[1,1,1,1,1]]"}));
+    const FunctionalResult f = render_functional(s, {});
+    const Image g = render_golden(s);
+    CycleOptions quiet;
+    quiet.quiet = true;
+    quiet.progress = false;
+    const CycleRun c = run_cycle(s, sequencer::ChipConfig::load("", {}), quiet, {});
+    EXPECT_EQ(c.result.digest, f.digest) << mode;
+    int transparent = 0;
+    for (std::size_t i = 0; i < f.codes.size() / 5; ++i) {
+      const std::uint64_t a = f.codes[5 * i + 3];
+      for (int k = 0; k < 3; ++k) {
+        // RHE of c·a then RHU to 8 bits: at most one code above alpha's (c = 1.0 here).
+        EXPECT_LE(f.codes[5 * i + std::size_t(k)], a + 1) << mode << " pixel " << i;
+        EXPECT_LE(g.rgba[4 * i + std::size_t(k)], g.rgba[4 * i + 3] + 1e-12) << mode;
+      }
+      if (a == 0) {
+        ++transparent;
+        for (int k = 0; k < 3; ++k) EXPECT_EQ(f.codes[5 * i + std::size_t(k)], 0u) << mode;
+      }
+    }
+    EXPECT_GT(transparent, 0) << mode << ": the test needs rays of kept alpha 0";
+  }
+}
+
 TEST(CutCropErrors, ValuesTheRegistersCannotHoldAreRefusedByName) {
   auto code = [](const std::vector<std::string>& o) -> std::string {
     try {
