@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <random>
@@ -80,6 +81,29 @@ TEST(VliStatus, EveryCodeInTheSourcesIsMapped) {
   for (const std::string& c : codes) EXPECT_TRUE(is_known_code(c)) << "unmapped code " << c;
 }
 
+// ---- crop and cut planes ------------------------------------------------------------------
+
+TEST(VliCutCrop, PresetsAndPlanesReachTheSceneAndBadOnesAreRefusedByName) {
+  Context c;
+  Crop k;
+  k.preset = Crop::Preset::InvertedCross;
+  k.hi = {4, 5, 6};
+  ASSERT_TRUE(c.set_crop(k).ok());
+  EXPECT_TRUE(c.scene().crop.enabled);
+  EXPECT_EQ(c.scene().crop.pair, CropOp::And);
+  EXPECT_EQ(c.scene().crop.combine, CropOp::Or);
+  EXPECT_TRUE(c.scene().crop.invert_output);
+  k.lo = {5, 0, 0};
+  EXPECT_EQ(c.set_crop(k).code, "BadCropBox");
+  for (int i = 0; i < 4; ++i) ASSERT_TRUE(c.add_cut_plane({{1, 0, 0, -3}, 2, 1, true}).ok());
+  EXPECT_EQ(c.add_cut_plane({}).code, "TooManyCutPlanes");
+  ASSERT_TRUE(c.clear_cut_planes().ok());
+  EXPECT_EQ(c.add_cut_plane({{0, 0, 0, 1}, 1, 0, true}).code, "BadCutPlane");
+  EXPECT_EQ(c.add_cut_plane({{0, 0, 1, 1}, 1, 300, true}).code, "BadCutPlane");
+  EXPECT_EQ(c.add_cut_plane({{0, 0, 1, std::nan("")}, 1, 0, true}).code, "BadCutPlane");
+  EXPECT_TRUE(c.scene().cut_planes.empty());
+}
+
 // ---- not supported yet --------------------------------------------------------------------
 
 TEST(VliNotSupported, CallsAreAcceptedAnsweredAndChangeNothing) {
@@ -89,14 +113,8 @@ TEST(VliNotSupported, CallsAreAcceptedAnsweredAndChangeNothing) {
   ASSERT_TRUE(Camera::orbit(v, 32, 32, 10, 20, 0, 1, cam).ok());
   ASSERT_TRUE(c.set_camera(cam).ok());
   const Scene before = combine(v, c);
-  const Result cut = c.add_cut_plane({});
-  EXPECT_EQ(cut.status, Status::NotSupported);
-  EXPECT_NE(cut.message.find("cut plane"), std::string::npos) << cut.message;
   EXPECT_EQ(c.set_depth_tests(DepthTest::Less, DepthTest::Pass).status, Status::NotSupported);
   EXPECT_TRUE(c.set_depth_tests(DepthTest::Pass, DepthTest::Pass).ok());
-  Crop cross;
-  cross.preset = Crop::Preset::Cross;
-  EXPECT_EQ(c.set_crop(cross).status, Status::NotSupported);
   EXPECT_TRUE(scene_differences(before, combine(v, c)).empty());
   RenderOutput out;
   for (int k = 0; k < 4; ++k) {
@@ -249,8 +267,19 @@ struct RandomContext {
         k.lo[a] = std::min(p, q);
         k.hi[a] = std::max(p, q);
       }
+      k.preset = Crop::Preset(pick(0, 6));
+      for (bool& b : k.invert) b = coin();
+      k.pair = coin() ? CropOp::And : CropOp::Or;
+      k.combine = coin() ? CropOp::And : CropOp::Or;
+      k.invert_output = coin();
       EXPECT_TRUE(c.set_crop(k).ok());
     }
+    for (int n = pick(0, 4); n > 0; --n)
+      EXPECT_TRUE(c.add_cut_plane({{uni(-1, 1), uni(-1, 1), uni(0.1, 1), uni(-20, 0)},
+                                   uni(0, 8),
+                                   coin() ? 0.0 : uni(0.5, 10),
+                                   coin()})
+                      .ok());
     return c;
   }
 };
