@@ -414,6 +414,9 @@ TEST(Golden, SingleVoxelMip) {
                                          static_cast<uint16_t>(16 * i)};
   s.blend.mode = BlendMode::Mip;
   s.blend.extremum_channel = 0;
+  // Not opacity-weighted: the output is the kept sample's own red (weighted MIP gives it times
+  // its alpha, docs/golden.md), so the peak is the interpolation weight itself.
+  s.blend.opacity_weighted = false;
   // Axis-aligned, one pixel per voxel, pixel (10, 9) on the voxel column, z_sampling 1: a
   // sample lands exactly on the voxel and the maximum is exactly 1.
   set_camera(s, dmat3(1.0), 21, 19, 1.0);

@@ -88,14 +88,27 @@ def test_errors_carry_the_status_name_and_code():
 def test_not_supported_calls_raise_not_supported():
     vol = vpsim.volume_from_array(sphere_array())
     ctx = context_for(vol)
-    for call in (lambda: ctx.add_cut_plane((0, 0, 1, -8)),
-                 lambda: ctx.set_depth_tests("less", "pass"),
-                 lambda: ctx.set_crop((0, 0, 0), (8, 8, 8), preset="cross"),
+    for call in (lambda: ctx.set_depth_tests("less", "pass"),
                  lambda: vpsim.render(vol, ctx, depth1=np.ones((64, 64), np.float32))):
         with pytest.raises(vpsim.Error) as e:
             call()
         assert e.value.status == "NotSupported"
     ctx.set_depth_tests("pass", "pass")  # no depth test: accepted
+
+
+def test_crop_presets_and_cut_planes_are_accepted_and_refused_by_name():
+    vol = vpsim.volume_from_array(sphere_array())
+    ctx = context_for(vol)
+    ctx.set_crop((0, 0, 0), (8, 8, 8), preset="cross")
+    for _ in range(4):
+        ctx.add_cut_plane((0, 0, 1, -8), thickness=2.0, falloff=1.0)
+    with pytest.raises(vpsim.Error) as e:
+        ctx.add_cut_plane((0, 0, 1, -8))
+    assert e.value.code == "TooManyCutPlanes"
+    ctx.clear_cut_planes()
+    with pytest.raises(vpsim.Error) as e:
+        ctx.add_cut_plane((0, 0, 0, 1))
+    assert e.value.code == "BadCutPlane"
 
 
 def test_context_yaml_round_trip_renders_the_same():
