@@ -992,10 +992,11 @@ void finish_result(const Datapath& p, const Scene& scene, const DatapathConfig& 
   for (std::size_t i = 0; i < px.size(); ++i) {
     const RayAccumulator& a = px[i];
     for (int k = 0; k < 4; ++k)
-      codes[5 * i + k] = sum ? (k < 2 ? static_cast<uint64_t>(a.c[k]) : 0)
-                         : config.exact_output
-                             ? static_cast<uint64_t>(output_value(a, k, p.comp))
-                             : static_cast<uint64_t>(output_code(output_value(a, k, p.comp), p.cf, ob));
+      codes[5 * i + k] =
+          sum ? (k < 2 ? static_cast<uint64_t>(a.c[k]) : 0)
+          : config.exact_output
+              ? static_cast<uint64_t>(output_value(a, k, p.comp))
+              : static_cast<uint64_t>(output_code(output_value(a, k, p.comp), p.cf, ob));
     codes[5 * i + 4] = static_cast<uint64_t>(a.have_depth ? a.depth : p.far_code);
   }
   const FunctionalStats keep = st;

@@ -782,11 +782,10 @@ Scene parse_scene_text(const std::string& text, const std::string& source, const
     s.crop.hi =
         to_vec3(c.numbers<3>("hi", {vol.dims[0] - 1.0, vol.dims[1] - 1.0, vol.dims[2] - 1.0}, pos));
     // The preset sets the logic; `custom` takes it from the keys below (docs/scene.md, "Crop").
-    const std::string preset =
-        c.choice("preset",
-                 {"sub_volume", "cross", "fence", "inverted_sub_volume", "inverted_cross",
-                  "inverted_fence", "custom"},
-                 "sub_volume");
+    const std::string preset = c.choice("preset",
+                                        {"sub_volume", "cross", "fence", "inverted_sub_volume",
+                                         "inverted_cross", "inverted_fence", "custom"},
+                                        "sub_volume");
     auto op = [&](const char* key, const char* fallback) {
       return c.choice(key, {"and", "or"}, fallback) == "and" ? CropOp::And : CropOp::Or;
     };
@@ -797,8 +796,7 @@ Scene parse_scene_text(const std::string& text, const std::string& source, const
         s.crop.invert[a] = c.get<bool>(std::string("invert_") + "xyz"[a], false);
       s.crop.invert_output = c.get<bool>("invert_output", false);
     } else {
-      for (const char* k :
-           {"pair", "combine", "invert_x", "invert_y", "invert_z", "invert_output"})
+      for (const char* k : {"pair", "combine", "invert_x", "invert_y", "invert_z", "invert_output"})
         if (c.has(k))
           fail("BadValue", "{}: crop.{} is read only with crop.preset custom (preset is {})",
                c.at(k), k, preset);
@@ -821,7 +819,8 @@ Scene parse_scene_text(const std::string& text, const std::string& source, const
     const double span = double(*std::max_element(vol.dims.begin(), vol.dims.end()));
     for (std::size_t i = 0; i < list.size(); ++i) {
       MapReader q = top.child(list[i], fmt::format("cut_planes[{}]", i));
-      const auto e = q.numbers<4>("plane", {0, 0, 1, 0}, {-1e6, 1e6, "plane coefficients a, b, c, d"});
+      const auto e =
+          q.numbers<4>("plane", {0, 0, 1, 0}, {-1e6, 1e6, "plane coefficients a, b, c, d"});
       CutPlane cp;
       const dvec3 n(e[0], e[1], e[2]);
       const double len = glm::length(n);
@@ -835,8 +834,7 @@ Scene parse_scene_text(const std::string& text, const std::string& source, const
              "{}: cut_planes[{}]: the plane's distance from the origin {} voxels is outside "
              "[-{}, {}] (3 volume sizes)",
              q.at("plane"), i, cp.d(), 3.0 * span, 3.0 * span);
-      cp.thickness =
-          q.number("thickness", 1.0, {0.0, 2.0 * span, "voxels, 0..2 volume sizes"});
+      cp.thickness = q.number("thickness", 1.0, {0.0, 2.0 * span, "voxels, 0..2 volume sizes"});
       cp.falloff = q.number("falloff", 0.0, {0.0, 255.0, "voxels, 0..255 (the falloff register)"});
       if (cp.falloff > 0.0 && cp.falloff < 1.0 / 256.0)
         fail("BadValue", "{}: cut_planes[{}].falloff = {}: 0, or 1/256..255 voxels",

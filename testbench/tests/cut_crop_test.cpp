@@ -46,8 +46,8 @@ std::vector<std::string> base(const std::vector<std::string>& more) {
 
 TEST(CropFunction, EveryPresetsTruthTableIsItsDefinition) {
   for (const char* p : kPresets) {
-    const Scene s = default_scene(base({std::string("crop.preset=") + p, "crop.lo=[8,8,8]",
-                                        "crop.hi=[20,20,20]"}));
+    const Scene s = default_scene(
+        base({std::string("crop.preset=") + p, "crop.lo=[8,8,8]", "crop.hi=[20,20,20]"}));
     const sequencer::DatapathSetup d = sequencer::make_datapath_setup(s, {});
     for (int e = 0; e < 8; ++e) {
       const int n = (e & 1) + ((e >> 1) & 1) + ((e >> 2) & 1);
@@ -137,7 +137,7 @@ TEST(CutPlane, WeightRampsOverTheFalloffAndKeepOutsideIsItsComplement) {
   const int pf = 20, f = 16;
   const std::int64_t one = std::int64_t{1} << f, v = std::int64_t{1} << pf;
   c.n[2] = std::int64_t{1} << pipelines::CutPlaneRegisters::kNormalFrac;  // plane z = 0
-  c.t = 2 * v;                                                           // slab 0 <= z <= 2
+  c.t = 2 * v;                                                            // slab 0 <= z <= 2
   c.r = pipelines::register_code(1.0 / 4.0, pipelines::CutPlaneRegisters::kInvFalloffFrac);
   auto w = [&](double z) { return pipelines::cut_weight(c, std::int64_t(z * v), pf, f); };
   EXPECT_EQ(w(0.0), one);
@@ -159,7 +159,8 @@ TEST(CutPlane, WeightRampsOverTheFalloffAndKeepOutsideIsItsComplement) {
 // The new regression scenes of testbench/regress_bittrue, and cut planes in every blend mode:
 // the chip ≡ the functional model over the architectural configurations.
 TEST(CutCropCycle, ChipIsBitIdenticalToFunctional) {
-  for (const char* c : {"phantom_cross_crop", "phantom_fence_inverted_cut", "ct_head_oblique_cut"}) {
+  for (const char* c :
+       {"phantom_cross_crop", "phantom_fence_inverted_cut", "ct_head_oblique_cut"}) {
     const auto dir = test::source_root() / "testbench" / "regress_bittrue" / c;
     Scene s;
     try {
@@ -183,20 +184,21 @@ TEST(CutCropCycle, ChipIsBitIdenticalToFunctional) {
 // samples in fewer cycles, and every position is either processed or leaped.
 TEST(CutCropCycle, TheSequencerLeapsOverWhatTheCropExcludes) {
   const Scene plain = default_scene(base({"camera.azimuth=25", "camera.elevation=15"}));
-  const Scene cropped = default_scene(base({"camera.azimuth=25", "camera.elevation=15",
-                                            "crop.preset=cross", "crop.lo=[12,12,12]",
-                                            "crop.hi=[19,19,19]"}));
+  const Scene cropped =
+      default_scene(base({"camera.azimuth=25", "camera.elevation=15", "crop.preset=cross",
+                          "crop.lo=[12,12,12]", "crop.hi=[19,19,19]"}));
   CycleOptions quiet;
   quiet.quiet = true;
   quiet.progress = false;
   const sequencer::ChipConfig cfg = sequencer::ChipConfig::load("", {});
   const CycleRun a = run_cycle(plain, cfg, quiet, {});
   const CycleRun b = run_cycle(cropped, cfg, quiet, {});
-  std::printf("[ figures  ] plain: %llu samples, %llu leaped, %llu cycles; cross: %llu samples, "
-              "%llu leaped, %llu cycles\n",
-              (unsigned long long)a.report.samples, (unsigned long long)a.report.skipped_leap,
-              (unsigned long long)a.report.cycles, (unsigned long long)b.report.samples,
-              (unsigned long long)b.report.skipped_leap, (unsigned long long)b.report.cycles);
+  std::printf(
+      "[ figures  ] plain: %llu samples, %llu leaped, %llu cycles; cross: %llu samples, "
+      "%llu leaped, %llu cycles\n",
+      (unsigned long long)a.report.samples, (unsigned long long)a.report.skipped_leap,
+      (unsigned long long)a.report.cycles, (unsigned long long)b.report.samples,
+      (unsigned long long)b.report.skipped_leap, (unsigned long long)b.report.cycles);
   EXPECT_EQ(b.report.samples, render_functional(cropped, {}).stats.samples);
   EXPECT_LT(2 * b.report.samples, a.report.samples);
   EXPECT_GT(b.report.skipped_leap, a.report.skipped_leap + a.report.samples / 2);

@@ -303,8 +303,9 @@ Result Context::set_depth_output(DepthOutput output) {
 Result Context::set_crop(const Crop& crop) {
   for (int a = 0; a < 3; ++a)
     if (!std::isfinite(crop.lo[a]) || !std::isfinite(crop.hi[a]) || crop.lo[a] > crop.hi[a])
-      return fail_result("BadCropBox", fmt::format("crop slab {}: lo {} .. hi {} (finite, lo <= hi)",
-                                                   "xyz"[a], crop.lo[a], crop.hi[a]));
+      return fail_result("BadCropBox",
+                         fmt::format("crop slab {}: lo {} .. hi {} (finite, lo <= hi)", "xyz"[a],
+                                     crop.lo[a], crop.hi[a]));
   CropBox b;
   b.enabled = true;
   b.lo = crop.lo;

@@ -20,7 +20,8 @@ const std::map<std::string, Status>& code_table() {
     };
     add(Status::NotSupported, {"NotSupported"});
     add(Status::BadArgument,
-        {"BadArgument", "BadBlend", "BadCropBox", "BadCutPlane", "TooManyCutPlanes", "BadLight", "BadModulation", "BadOption",
+        {"BadArgument", "BadBlend", "BadCropBox", "BadCutPlane", "TooManyCutPlanes", "BadLight",
+         "BadModulation", "BadOption",
          "BadOverride", "BadParam", "BadReferenceSpacing", "BadSamplingFactor", "BadThreshold",
          "BadValue", "ConflictingKeys", "DuplicateKey", "DuplicateParam", "ErtNeedsFrontToBack",
          "MissingKey", "UnknownKey", "ValueOutOfRange", "NonFiniteValue", "ParamOutOfRange",
