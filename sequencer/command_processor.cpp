@@ -272,6 +272,17 @@ ChipProgram program_from(const std::vector<std::uint64_t>& regs, const TableDma 
     s.crop_lo[a] = r.s(CROP_LO_X + 8 * a);
     s.crop_hi[a] = r.s(CROP_HI_X + 8 * a);
   }
+  s.crop_function = static_cast<std::uint8_t>(r(CROP_FUNCTION));
+  s.cut_planes = r.in(CUT_PLANES, 0, kMaxCutPlanes, "the cut planes in use");
+  for (std::uint32_t k = 0; k < std::uint32_t(kMaxCutPlanes); ++k) {
+    pipelines::CutPlaneRegisters& c = s.cut[k];
+    const std::uint32_t b = k * kCutStride;
+    for (std::uint32_t a = 0; a < 3; ++a) c.n[a] = r.s(CUT0_NX + b + 8 * a);
+    c.d = r.s(CUT0_D + b);
+    c.t = r.s(CUT0_T + b);
+    c.r = r.s(CUT0_R + b);
+    c.keep_inside = r.on(CUT0_KEEP + b);
+  }
   return out;
 }
 

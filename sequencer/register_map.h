@@ -55,6 +55,8 @@ inline constexpr std::uint64_t kChipId = 0x5650313000000002;  // "VP10", stream 
 // STATUS bits.
 inline constexpr std::uint64_t kStatusVolume = 1, kStatusDone = 2;
 
+inline constexpr std::uint32_t kCutStride = 0x40;  // cut plane k: CUT0_* + k * kCutStride
+
 // Register addresses (byte addresses of 64-bit registers).
 enum Reg : std::uint32_t {
   ID = 0x000,
@@ -94,6 +96,17 @@ enum Reg : std::uint32_t {
   CROP_HI_X = 0x320,
   CROP_HI_Y = 0x328,
   CROP_HI_Z = 0x330,
+  CROP_FUNCTION = 0x338,  // the crop's truth table over the three slab tests
+  CUT_PLANES = 0x340,     // cut planes in use, 0..4
+  // Cut plane 0: normal, distance, thickness, 1/falloff, keep inside; plane k (0..3) at
+  // these addresses + k * kCutStride.
+  CUT0_NX = 0x800,
+  CUT0_NY = 0x808,
+  CUT0_NZ = 0x810,
+  CUT0_D = 0x818,
+  CUT0_T = 0x820,
+  CUT0_R = 0x828,
+  CUT0_KEEP = 0x830,
   // Datapath widths (pipelines::DatapathConfig).
   POSITION_FRAC = 0x400,
   DEPTH_FRAC = 0x408,

@@ -122,14 +122,19 @@ void plan_section(const SampleGeometry& geo, const FetchGrid& grid, bool gradien
     std::optional<RowScan> scan;
     if (leap) scan.emplace(geo, *leap, zs);
     for (int ys = s.y0; ys <= s.y1; ++ys) {
-      RowSpan sp = geo.row_span(zs, ys, s.x0, s.x1);
+      const RowSpans spans = geo.row_spans(zs, ys, s.x0, s.x1);
       if (leap) rows[std::size_t(ys - s.y0)] = {};
-      if (sp.empty()) continue;
+      if (spans.empty()) continue;
       any = true;
-      inside += std::uint64_t(sp.size());
+      inside += std::uint64_t(spans.size());
       int* row = edges.data() + std::size_t(ys - s.y0) * std::size_t(w + 1);
-      ++row[sp.first - s.x0];
-      --row[sp.last - s.x0 + 1];
+      for (int i = 0; i < spans.n; ++i) {
+        ++row[spans.span[i].first - s.x0];
+        --row[spans.span[i].last - s.x0 + 1];
+      }
+      // Space leaping trims the row's hull (with a crop of several spans per row the chip
+      // has no leaping rule: leap_rule, so nothing is trimmed there).
+      RowSpan sp = spans.hull();
       if (leap) {
         // The stepped part: from the first sample that may change its ray to the last.
         std::uint8_t* r = mip ? seen.data() + std::size_t(ys - s.y0) * std::size_t(w) : nullptr;

@@ -25,6 +25,9 @@ const char* leap_rule_name(LeapBitmap::Rule r) {
 LeapBitmap::Rule leap_rule(const DatapathSetup& host) {
   const pipelines::CompositorConfig& k = host.comp;
   if (host.leaves != 1 || host.multi) return LeapBitmap::Rule::None;
+  // The planner trims a row's one inside span; a crop other than the sub-volume can give a
+  // row several spans (docs/cycle-model.md, "Crop"), which leaping does not trim.
+  if (host.crop && host.crop_function != 0x80) return LeapBitmap::Rule::None;
   const bool first_nonzero = k.depth_mode == DepthOutput::FirstNonZero;
   // A sample of alpha 0 adds round(t·0) = 0 to every channel (front to back) or keeps
   // round(1·C) = C (back to front); the depth waits for alpha > 0; only a threshold of 0 would
@@ -34,10 +37,10 @@ LeapBitmap::Rule leap_rule(const DatapathSetup& host) {
     return LeapBitmap::Rule::ZeroAlpha;
   // MIP keeps a later sample only when its extremum channel is strictly larger; a sample whose
   // classified entry is all-zero in alpha and that channel is never kept once the ray holds
-  // one. Shading (which could light a zero colour), the magnitude path and filters (which may
-  // drop the first sample) and classify-first (unweighted colours) are left out.
+  // one. Shading (which could light a zero colour), the magnitude path, filters and cut planes
+  // (which may drop the first sample) and classify-first (unweighted colours) are left out.
   if (k.mode == BlendMode::Mip && !host.classify_first && !host.shade && !host.need_magnitude &&
-      !host.filters.any && first_nonzero)
+      !host.filters.any && host.cut_planes == 0 && first_nonzero)
     return LeapBitmap::Rule::MipRepeat;
   return LeapBitmap::Rule::None;
 }

@@ -82,7 +82,7 @@ void raycast_rows(const Pipeline& p, const ViewSetup& view, int w, int first, in
         u[za] = unpermute_z(p, std::clamp(zv, 0.0, static_cast<double>(view.dims_p[2] - 1)));
         trilinear(p, u, za, s, n);
         ++bst.samples;
-        if (process_sample(p, pix, s, t)) ++bst.rays_terminated;
+        if (process_sample(p, pix, s, t, cut_weight(p, xv, yv, zv))) ++bst.rays_terminated;
       }
     }
   }
