@@ -322,7 +322,8 @@ void Chip::bind_stats() {
   r.counter("chip.samples.skipped_ert", stepper_->skipped_ert, "samples",
             "inside samples of terminated rays (early ray termination)");
   r.counter("chip.samples.skipped_leap", stepper_->skipped_leap, "samples",
-            "positions outside the volume or crop box (space leaping)");
+            "positions left out: outside the volume or the crop (geometric leaping), or in blocks "
+            "the space-leaping bitmap clears");
   r.counter("chip.rays_terminated", stepper_->rays_terminated, "rays", "rays ended by ERT");
   r.counter("chip.samples.shaded_zero_gradient", stepper_->shaded_zero_gradient(), "samples",
             "composited shaded samples with alpha > 0 and a zero gradient while a diffuse or "
