@@ -63,8 +63,7 @@ inline int64_t cut_weight(const CutPlaneRegisters& c, int64_t s, int pf, int f) 
 }
 
 // The product weight of `n` planes at u.
-inline int64_t cut_weight(const CutPlaneRegisters* planes, int n, const int64_t* u, int pf,
-                          int f) {
+inline int64_t cut_weight(const CutPlaneRegisters* planes, int n, const int64_t* u, int pf, int f) {
   int64_t w = int64_t{1} << f;
   for (int k = 0; k < n && w > 0; ++k)
     w = round_shift_half_even(w * cut_weight(planes[k], cut_distance(planes[k], u), pf, f), f);

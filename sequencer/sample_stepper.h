@@ -130,8 +130,8 @@ class SampleStepper {
   bool active_ = false, have_slice_ = false;
   std::size_t slice_ = 0;  // within the section
   int zs_ = 0, ys_ = 0, xs_ = 0;
-  RowSpan span_;     // the current inside span of the row
-  RowSpans spans_;   // the row's inside spans (span_ is spans_.span[span_index_])
+  RowSpan span_;    // the current inside span of the row
+  RowSpans spans_;  // the row's inside spans (span_ is spans_.span[span_index_])
   int span_index_ = 0;
   std::int64_t xv_ = 0, yv_ = 0, d_ = 0;  // DDA registers at (xs_, ys_, zs_)
   const SliceWork* work_ = nullptr;       // the current slice
@@ -145,13 +145,13 @@ class SampleStepper {
   bool* term_ = nullptr;           // the current set's termination bitmap and in-flight bits
   bool* busy_ = nullptr;
   AccumulatorSet sets_[2];
-  bool end_early_ = false;  // the current section's bitmap became full
-  int row_cut_ = 0;     // parts of the current row left out, not yet passed: 1 ends, 2 whole
-  RowSpan cut_[2];      // those parts (space leaping)
-  std::size_t leap_next_ = 0;       // next entry of the section's leaped slices
-  int leap_ys_ = 0;                 // its next row
-  std::uint64_t seq_ = 0;           // tokens issued (issue order)
-  bool leap_moved_ = false;         // rows were left out this cycle (progress)
+  bool end_early_ = false;     // the current section's bitmap became full
+  int row_cut_ = 0;            // parts of the current row left out, not yet passed: 1 ends, 2 whole
+  RowSpan cut_[2];             // those parts (space leaping)
+  std::size_t leap_next_ = 0;  // next entry of the section's leaped slices
+  int leap_ys_ = 0;            // its next row
+  std::uint64_t seq_ = 0;      // tokens issued (issue order)
+  bool leap_moved_ = false;    // rows were left out this cycle (progress)
   Cycle now_ = 0;
   int hand_over_ = 0;  // next section to hand to the pixel writer (sections go in order)
   Cause last_ = Cause::Idle;

@@ -222,10 +222,12 @@ struct CropBox {
 constexpr int kMaxCutPlanes = 4;  // VLI_NOTES: "a small fixed number (4 is mentioned)"
 struct CutPlane {
   dvec4 plane{0.0, 0.0, 1.0, 0.0};  // a, b, c, d as given
-  double thickness = 1.0;       // voxels, >= 0
-  double falloff = 0.0;         // voxels, >= 0 (0 = a hard edge)
+  double thickness = 1.0;           // voxels, >= 0
+  double falloff = 0.0;             // voxels, >= 0 (0 = a hard edge)
   bool keep_inside = true;
-  double norm() const { return std::sqrt(plane.x * plane.x + plane.y * plane.y + plane.z * plane.z); }
+  double norm() const {
+    return std::sqrt(plane.x * plane.x + plane.y * plane.y + plane.z * plane.z);
+  }
   dvec3 normal() const { return dvec3(plane.x, plane.y, plane.z) / norm(); }  // unit
   double d() const { return plane.w / norm(); }  // voxels, for the unit normal
 };
