@@ -34,6 +34,25 @@ struct Registers {
   }
 };
 
+// The volume size registers VOLUME_X/Y/Z and, with them, VOXEL_BITS; `when` ends the
+// refusals' message (which DMA needed them first).
+std::array<int, 3> volume_dims(const Registers& r, const std::string& when) {
+  const std::string what = "a volume size" + when;
+  std::array<int, 3> dims{};
+  for (int a = 0; a < 3; ++a)
+    dims[std::size_t(a)] = r.in(VOLUME_X + 8 * std::uint32_t(a), 1, kMaxSize, what.c_str());
+  return dims;
+}
+VolumeFormat volume_format(const Registers& r, const std::string& when) {
+  VolumeFormat f;
+  f.dims = volume_dims(r, when);
+  f.word_bits = int(r(VOXEL_BITS));
+  if (f.word_bits != 8 && f.word_bits != 16 && f.word_bits != 32)
+    fail("RegisterRange", "VOXEL_BITS (0x{:03x}) = {}: 8, 16 or 32{}", std::uint32_t(VOXEL_BITS),
+         f.word_bits, when);
+  return f;
+}
+
 // Entries of a table's DMA buffer: every one of [0, n) written, none past n.
 void check_table(const TableDma& t, std::uint32_t space, std::size_t n, const char* size_reg) {
   std::size_t have = 0, past = 0;
@@ -102,13 +121,8 @@ ChipProgram program_from(const std::vector<std::uint64_t>& regs, const TableDma 
   s.cf = c.color_frac;
 
   // Geometry.
-  VolumeFormat& vf = out.volume;
-  for (int a = 0; a < 3; ++a)
-    vf.dims[std::size_t(a)] = r.in(VOLUME_X + 8 * std::uint32_t(a), 1, kMaxSize, "a volume size");
-  vf.word_bits = int(r(VOXEL_BITS));
-  if (vf.word_bits != 8 && vf.word_bits != 16 && vf.word_bits != 32)
-    fail("RegisterRange", "VOXEL_BITS (0x{:03x}) = {}: 8, 16 or 32", std::uint32_t(VOXEL_BITS),
-         vf.word_bits);
+  out.volume = volume_format(r, "");
+  const VolumeFormat& vf = out.volume;
   ViewSetup& v = s.view;
   v.volume_dims = vf.dims;
   const std::uint64_t perm = r(PERMUTATION);
@@ -349,17 +363,9 @@ void CommandProcessor::dma_write(link::PayloadReader& p) {
          static_cast<std::uint32_t>(DmaSpace::LeapBitmap));
   if (!volume_started_) {
     // The first volume DMA fixes the volume format: the DMA buffer's fetch units.
-    const Registers r{regs_};
-    std::array<int, 3> dims{};
-    for (int a = 0; a < 3; ++a)
-      dims[std::size_t(a)] = r.in(VOLUME_X + 8 * std::uint32_t(a), 1, kMaxSize,
-                                  "a volume size (written before the volume's DMA)");
-    const int bits = int(r(VOXEL_BITS));
-    if (bits != 8 && bits != 16 && bits != 32)
-      fail("RegisterRange",
-           "VOXEL_BITS (0x{:03x}) = {}: 8, 16 or 32 (written before the volume's DMA)",
-           std::uint32_t(VOXEL_BITS), bits);
-    grid_ = make_fetch_grid(dims, bits, static_cast<int>(cfg_.memory.geometry().burst_bytes()));
+    const VolumeFormat f = volume_format(Registers{regs_}, " (written before the volume's DMA)");
+    grid_ = make_fetch_grid(f.dims, f.word_bits,
+                            static_cast<int>(cfg_.memory.geometry().burst_bytes()));
     const std::uint64_t units = std::uint64_t(grid_.units[0]) * std::uint64_t(grid_.units[1]) *
                                 std::uint64_t(grid_.units[2]);
     volume_.assign(units * std::uint64_t(grid_.unit_bytes), 0);
@@ -410,13 +416,8 @@ void CommandProcessor::leap_write(std::uint64_t addr, const std::uint8_t* data, 
          "(space_leaping.block is off)",
          static_cast<std::uint32_t>(DmaSpace::LeapBitmap));
   if (leap_.bytes.empty()) {
-    const Registers r{regs_};
-    std::array<int, 3> dims{};
-    for (int a = 0; a < 3; ++a)
-      dims[std::size_t(a)] = r.in(VOLUME_X + 8 * std::uint32_t(a), 1, kMaxSize,
-                                  "a volume size (written before the bitmap's DMA)");
     int nb[3];
-    leap_blocks(dims, block, nb);
+    leap_blocks(volume_dims(Registers{regs_}, " (written before the bitmap's DMA)"), block, nb);
     leap_.bytes.assign(std::size_t(nb[0]) * std::size_t(nb[1]) * std::size_t(nb[2]), 0);
     leap_.written.assign(leap_.bytes.size(), false);
   }

@@ -77,33 +77,26 @@ StreamFrame stream_frame(link::HostLink& l, const Scene& scene, const DatapathSe
     regs.u32(a).u64(v);
   l.post(link::Opcode::WriteReg, std::move(regs.data()));
 
-  // The tables, each in packets of at most kDmaChunk bytes of whole entries.
-  const std::vector<std::vector<std::uint8_t>> tables = table_bytes(setup);
-  for (std::size_t t = 0; t < tables.size(); ++t) {
-    const std::vector<std::uint8_t>& b = tables[t];
-    const std::size_t eb = std::size_t(kTableEntryBytes[t]);
+  // A table's buffer into DMA space `space`, in packets of at most kDmaChunk bytes of whole
+  // entries of `eb` bytes.
+  auto dma_table = [&](std::uint32_t space, const std::vector<std::uint8_t>& b, std::size_t eb) {
     const std::size_t chunk = kDmaChunk / eb * eb;
     for (std::size_t a = 0; a < b.size(); a += chunk) {
       const std::size_t n = std::min(chunk, b.size() - a);
       link::PayloadWriter w;
-      w.u32(kFirstTableSpace + std::uint32_t(t)).u64(a).bytes(b.data() + a, n);
+      w.u32(space).u64(a).bytes(b.data() + a, n);
       fr.table_bytes += n;
       l.post(link::Opcode::DmaWrite, std::move(w.data()));
     }
-  }
-
-  // Space leaping: the host builds the bitmap for this volume and these tables and DMAs it.
-  if (cfg.space_leaping_block > 0) {
-    const LeapBitmap b = build_leap_bitmap(vol, setup, cfg.space_leaping_block);
-    fr.leap_host_seconds = b.host_seconds;
-    for (std::size_t a = 0; a < b.bits.size(); a += kDmaChunk) {
-      const std::size_t n = std::min<std::size_t>(kDmaChunk, b.bits.size() - a);
-      link::PayloadWriter w;
-      w.u32(static_cast<std::uint32_t>(DmaSpace::LeapBitmap)).u64(a).bytes(b.bits.data() + a, n);
-      fr.table_bytes += n;
-      l.post(link::Opcode::DmaWrite, std::move(w.data()));
-    }
-  }
+  };
+  const std::vector<std::vector<std::uint8_t>> tables = table_bytes(setup);
+  for (std::size_t t = 0; t < tables.size(); ++t)
+    dma_table(kFirstTableSpace + std::uint32_t(t), tables[t], std::size_t(kTableEntryBytes[t]));
+  // Space leaping: the host builds the bitmap for this volume and these tables (one byte per
+  // block).
+  if (cfg.space_leaping_block > 0)
+    dma_table(static_cast<std::uint32_t>(DmaSpace::LeapBitmap),
+              build_leap_bitmap(vol, setup, cfg.space_leaping_block).bits, 1);
 
   // The volume as fetch units, x fastest, in packets of whole units.
   const FetchGrid g = make_fetch_grid(vol.dims, vol.word_bits,

@@ -21,7 +21,6 @@ struct StreamFrame {
   std::string counters_json;       // COUNTER_READ: the frame's counters
   std::uint64_t volume_bytes = 0;  // DMA_WRITE payload of the volume
   std::uint64_t table_bytes = 0;   // DMA_WRITE payload of the tables (and leaping bitmap)
-  double leap_host_seconds = 0.0;  // host CPU time of the space-leaping bitmap's build
 };
 
 // Runs one frame of `scene` with programming `setup` on the chip at the other end of `link`.
