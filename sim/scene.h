@@ -242,6 +242,33 @@ struct Border {
   uint32_t value = 0;  // voxel word, 0 .. 2^word_bits - 1
 };
 
+// Depth buffers and colour layers (VLI Render(context, colour0, depth0, colour1, depth1);
+// paper §4 and Fig. 10; docs/scene.md, "Depth buffers"). Each depth buffer holds one 24-bit
+// code per pixel (0 .. kMaxDepthCode = the viewport's near .. far depth, row y_i = 0 first).
+// A sample whose depth code is d passes buffer k's test when `d TEST buffer_k[pixel]`; the two
+// results are combined into the sample's depth pass, and a sample that fails it is not
+// blended. A buffer may also be written: it then receives, per pixel, the depth of the sample
+// its write filter selects (DepthWrite). The rays start from `colour_in` (the front layer,
+// premultiplied RGBA; empty = transparent black) and `colour_back` (the back layer) is blended
+// behind each ray's result at the end of the frame.
+constexpr uint32_t kMaxDepthCode = 0xFFFFFF;  // VLI: kVLIMaxDepthValue
+enum class DepthTest { Never, Less, LessEqual, Equal, GreaterEqual, Greater, NotEqual, Always };
+enum class DepthCombine { All, And, Or, Xor };
+enum class DepthWrite { None, FirstHit, Termination };
+struct DepthBuffer {
+  DepthTest test = DepthTest::Always;
+  std::vector<uint32_t> codes;     // width * height codes; empty = every pixel holds `clear`
+  uint32_t clear = kMaxDepthCode;  // the code of every pixel when `codes` is empty
+  DepthWrite write = DepthWrite::None;
+  uint32_t at(std::size_t pixel) const { return codes.empty() ? clear : codes[pixel]; }
+};
+struct DepthBuffers {
+  DepthBuffer buffer[2];  // D0 (normally the near bound), D1 (normally the far bound)
+  DepthCombine combine = DepthCombine::And;
+  std::vector<double> colour_in;    // 4 per pixel, premultiplied, [0, 1]; empty = none
+  std::vector<double> colour_back;  // 4 per pixel, premultiplied, [0, 1]; empty = none
+};
+
 // Camera transforms (OpenGL conventions, parallel projection). Image space: pixel centres at
 // integer (x_i, y_i), x_i in [0, width), y_i in [0, height), depth D in the viewport range.
 struct Camera {
@@ -274,6 +301,7 @@ struct Scene {
   GradientModulation gradient_modulation;
   SampleFilters filters;
   DepthOutput depth_output = DepthOutput::FirstNonZero;
+  DepthBuffers depth;  // input depth tests and colour layers (none by default)
   GradientFilter gradient_filter = GradientFilter::CentralDifference;
   Border border;
 
