@@ -102,6 +102,9 @@ add_subdirectory(bench)
 # The stats.json comparison of scripts/compare_stats.py (docs/performance.md): its own cases.
 add_test(NAME compare_stats_selftest
          COMMAND python3 ${VPSIM_SOURCE_ROOT}/scripts/compare_stats.py --self-test)
+# The before/after matrix of scripts/identity_check.py (docs/performance.md): its own cases.
+add_test(NAME identity_check_selftest
+         COMMAND python3 ${VPSIM_SOURCE_ROOT}/scripts/identity_check.py --self-test)
 
 # End-to-end checks of the executable.
 add_test(NAME cli_smoke COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli_smoke.sh
