@@ -15,7 +15,15 @@ DatapathSetup chip_setup(const Scene& scene, const pipelines::DatapathConfig& dp
     fail("BadDatapath",
          "exact_classification, exact_opacity and exact_shading are attribution switches of the "
          "functional tier; the chip computes only the bit-true forms");
-  return make_datapath_setup(scene, dp);
+  DatapathSetup setup = make_datapath_setup(scene, dp);
+  // Depth buffers and colour layers are modelled by the golden and functional tiers; the
+  // chip does not read or write them yet (docs/cycle-model.md): refused, not ignored.
+  if (setup.depth.testing() || setup.depth.writing() || setup.depth_layers)
+    fail("NotSupported",
+         "cycle tier: depth buffers (depth_buffers: tests, writes) and colour layers "
+         "(colour_in, colour_back) are not modelled by the chip yet; render them with --mode "
+         "functional or golden");
+  return setup;
 }
 
 Chip::Chip(const Scene& scene, const ChipConfig& cfg, const pipelines::DatapathConfig& dp)

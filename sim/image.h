@@ -16,6 +16,9 @@ struct Image {
   int height = 0;
   std::vector<double> rgba;   // 4 per pixel, row y_i = 0 first
   std::vector<double> depth;  // 1 per pixel, in the viewport depth range
+  // The depth buffers D0, D1 after the frame when the scene writes them (Scene::depth;
+  // 1 per pixel, depth in [0, 1]; empty = not written).
+  std::vector<double> depth_written[2];
   std::map<std::string, std::string> metadata;
 
   Image() = default;

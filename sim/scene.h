@@ -245,12 +245,19 @@ struct Border {
 // Depth buffers and colour layers (VLI Render(context, colour0, depth0, colour1, depth1);
 // paper §4 and Fig. 10; docs/scene.md, "Depth buffers"). Each depth buffer holds one 24-bit
 // code per pixel (0 .. kMaxDepthCode = the viewport's near .. far depth, row y_i = 0 first).
-// A sample whose depth code is d passes buffer k's test when `d TEST buffer_k[pixel]`; the two
-// results are combined into the sample's depth pass, and a sample that fails it is not
-// blended. A buffer may also be written: it then receives, per pixel, the depth of the sample
-// its write filter selects (DepthWrite). The rays start from `colour_in` (the front layer,
-// premultiplied RGBA; empty = transparent black) and `colour_back` (the back layer) is blended
-// behind each ray's result at the end of the frame.
+// A sample whose depth code is d (its depth D rounded half up to round(D·(2^24 − 1)))
+// passes buffer k's test when `d TEST buffer_k[pixel]`; the two results are combined into the
+// sample's depth pass (All: every sample passes, the tests ignored; And, Or, Xor), and a
+// sample that fails it is neither blended nor recorded. Front to back, a ray whose later
+// samples must all fail too (And, a failed <, ≤ or = with d beyond the entry) is done. A
+// buffer may also be written: it then receives, per pixel, the depth of the sample its write
+// filter selects (DepthWrite: FirstHit, the first blended sample with alpha > 0 — a depth mask
+// of the visible surface; Termination, the first sample after which the accumulated alpha
+// reaches the early-ray-termination threshold — picking), or keeps its entry where no sample
+// was selected. The rays start from `colour_in` (the front layer, premultiplied RGBA; empty =
+// transparent black) and `colour_back` (the back layer) is blended behind each ray's result at
+// the end of the frame (VLI's last blend, front to back, opacity-weighted). Colour layers and
+// Termination writes need front-to-back blending.
 constexpr uint32_t kMaxDepthCode = 0xFFFFFF;  // VLI: kVLIMaxDepthValue
 enum class DepthTest { Never, Less, LessEqual, Equal, GreaterEqual, Greater, NotEqual, Always };
 enum class DepthCombine { All, And, Or, Xor };

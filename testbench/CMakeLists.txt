@@ -25,7 +25,7 @@ target_link_libraries(vpsim_image_io PUBLIC vpsim_sim PRIVATE OpenEXR::OpenEXR P
 
 # scene/: YAML scene files, procedural phantoms, transfer-function tables.
 vpsim_folder_library(vpsim_scene scene)
-target_link_libraries(vpsim_scene PUBLIC vpsim_sim vpsim_volume_io PRIVATE yaml-cpp)
+target_link_libraries(vpsim_scene PUBLIC vpsim_sim vpsim_volume_io PRIVATE yaml-cpp vpsim_image_io)
 
 # functional/: the bit-true functional renderer (tier 2) and its error report.
 vpsim_folder_library(vpsim_functional functional)

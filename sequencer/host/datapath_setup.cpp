@@ -141,6 +141,23 @@ DatapathSetup make_datapath_setup(const Scene& s, const DatapathConfig& cfg) {
   p.dDy = register_code(v.dD_ys, cfg.depth_frac);
   p.dDz = register_code(v.dD_zs, cfg.depth_frac);
   p.zmax = static_cast<std::int64_t>(p.nz - 1) << p.pf;
+  // Depth unit: the tests compare 24-bit codes (row 28), so depth_bits must be 24 with them.
+  {
+    const DepthBuffers& db = s.depth;
+    DepthTestConfig& dk = p.depth;
+    for (int k = 0; k < 2; ++k) {
+      dk.test[k] = db.buffer[k].test;
+      dk.write[k] = db.buffer[k].write;
+    }
+    dk.combine = db.combine;
+    const bool btf = s.blend.mode == BlendMode::BackToFront;
+    dk.depth_grows = btf ? p.dDz < 0 : p.dDz > 0;
+    p.depth_layers = !db.colour_in.empty() || !db.colour_back.empty();
+    if ((dk.testing() || dk.writing()) && cfg.depth_bits != 24)
+      fail("BadDatapath",
+           "datapath: depth_bits = {} with depth buffers; their tests and writes take 24-bit codes",
+           cfg.depth_bits);
+  }
   const std::int64_t one = std::int64_t{1} << p.pf;
   p.xlo = p.ylo = 1 - one;
   p.xhi = p.nx * one - 1;

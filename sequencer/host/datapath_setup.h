@@ -21,6 +21,7 @@
 #include "pipelines/compositor.h"
 #include "pipelines/cut_plane.h"
 #include "pipelines/datapath.h"
+#include "pipelines/depth_test.h"
 #include "pipelines/field.h"
 #include "pipelines/gradient_correction.h"
 #include "pipelines/gradient_magnitude.h"
@@ -73,6 +74,9 @@ struct DatapathSetup {
   FilterRegisters filters;
   // Compositing and output.
   pipelines::CompositorConfig comp;
+  // Depth unit (pipelines/depth_test.h): the D0, D1 tests, the combine, the write filters.
+  pipelines::DepthTestConfig depth;
+  bool depth_layers = false;  // the scene has colour_in or colour_back (last blend)
   double depth_far = 1.0;     // viewport depth of the far plane
   std::int64_t far_code = 0;  // its depth code: the depth of rays that record none
   // Fixed-point DDA registers (Fig. 6): origin and increments, pf fraction bits; depth DDA

@@ -31,6 +31,12 @@ struct FunctionalStats {
   uint64_t samples_computed = 0;
   uint64_t rays = 0;
   uint64_t rays_terminated = 0;
+  // Depth buffers (docs/functional.md, "Depth buffers"): samples of `samples` that failed the
+  // depth test (not blended), inside samples of rays the depth stop rule had ended (not in
+  // `samples`), and those rays.
+  uint64_t samples_failed_depth = 0;
+  uint64_t samples_skipped_depth = 0;
+  uint64_t rays_stopped_depth = 0;
   uint64_t shaded = 0;  // samples through gradient correction and illumination
   // Shaded samples with alpha > 0 whose corrected gradient is zero while a diffuse or
   // specular term applies: lit by the emissive term only (pipelines::lit_by_direction).
@@ -47,7 +53,9 @@ struct FunctionalResult {
   // Output codes per pixel: R, G, B, A (output_bits each; sum-and-count: sum, count, 0, 0)
   // and the depth code (0xFFFFFF... for rays that recorded no depth: the far-plane code).
   std::vector<uint64_t> codes;
-  uint64_t digest = 0;  // FNV-1a 64 of `codes` (the bit-true identity of the image)
+  uint64_t digest = 0;  // FNV-1a 64 of `codes` (then of written depth buffers' codes, if any)
+  // The depth buffers D0, D1 after the frame, 24-bit codes, when the scene writes them.
+  std::vector<uint32_t> depth_written[2];
   FunctionalStats stats;
 };
 

@@ -11,6 +11,7 @@
 #include "pipelines/combiner.h"
 #include "pipelines/compositor.h"
 #include "pipelines/dda.h"
+#include "pipelines/depth_test.h"
 #include "pipelines/field.h"
 #include "pipelines/gradient_correction.h"
 #include "pipelines/gradient_magnitude.h"
@@ -71,6 +72,8 @@ struct Datapath : sequencer::DatapathSetup {
   Skip skip = Skip::None;
   int nblocks[3] = {0, 0, 0};
   std::vector<int32_t> block_bound;
+  // The scene's depth buffers and colour layers (Scene::depth; registers in `depth`).
+  const DepthBuffers* buffers = nullptr;
 };
 
 constexpr int kBlockShift = 2;  // blocks of 4³ cells
@@ -253,7 +256,10 @@ Datapath make_datapath(const Scene& s, const DatapathConfig& cfg, bool skip_empt
     for (int k = 0; k < 4; ++k)
       p.border_record[k] = static_cast<int32_t>(p.rgba_of[p.border_word][k]);
   }
-  if (skip_empty) make_block_bounds(p, s, cfg);
+  p.buffers = &s.depth;
+  // Depth tests and writes decide per sample (the block skip would step over samples whose
+  // test ends their ray): the exact skip is off with them.
+  if (skip_empty && !p.depth.testing() && !p.depth.writing()) make_block_bounds(p, s, cfg);
   return p;
 }
 
@@ -277,6 +283,13 @@ class FunctionalRenderer {
     bkey_.resize(n / NC);
     skip_zero_alpha_ = zero_alpha_leaves_ray(p.comp);
     ert_ = p.comp.ert;
+    depth_on_ = p.depth.testing();
+    writing_ = p.depth.writing();
+    // A picking write records the first sample leaving A ≥ θ, which a sample of alpha 0 can be
+    // (A already at θ): every sample goes through the compositor then.
+    if (p.depth.write[0] == DepthWrite::Termination || p.depth.write[1] == DepthWrite::Termination)
+      skip_zero_alpha_ = false;
+    stop_ = ert_ || depth_on_;
     if (p.skip != Datapath::Skip::None) {
       layer_nx_ = p.nblocks[p.view.axis[0]];
       layer_.resize(static_cast<std::size_t>(layer_nx_) * p.nblocks[p.view.axis[1]]);
@@ -289,12 +302,19 @@ class FunctionalRenderer {
 
   // The rays of image rows [row0, row1] (rays are independent: a band of rows renders the
   // same whatever the other bands do).
-  void render(std::vector<RayAccumulator>& px, FunctionalStats& st, int row0, int row1) {
+  void render(std::vector<RayAccumulator>& px, std::vector<DepthRecord>& rec, FunctionalStats& st,
+              int row0, int row1) {
     const bool btf = p_.comp.mode == BlendMode::BackToFront;
     const int slices = p_.view.last_slice;
     row0_ = row0;
     row1_ = row1;
-    if (ert_) done_.assign(static_cast<std::size_t>(std::max(0, row1 - row0 + 1)) * w_, 0);
+    px_ = px.data();
+    rec_ = rec.data();
+    if (stop_) {
+      done_.assign(static_cast<std::size_t>(std::max(0, row1 - row0 + 1)) * w_, 0);
+      for (std::size_t i = 0; i < done_.size(); ++i)  // rays the front layer terminated
+        done_[i] = px[static_cast<std::size_t>(row0) * w_ + i].done ? 1 : 0;
+    }
     for (int k = 0; k < slices; ++k) sample_stepper(btf ? slices - 1 - k : k, px, st);
   }
 
@@ -644,7 +664,24 @@ class FunctionalRenderer {
       if (cut_w_ == 0) return false;
       apply_cut(c, cut_w_, p_.comp.weighted, p_.cf);
     }
-    return composite(px, c, depth, p_.comp);
+    const bool end = composite(px, c, depth, p_.comp);
+    if (writing_)
+      depth_record(rec_[&px - px_], static_cast<uint32_t>(depth_code(depth, p_.comp)), c[3], px.c[3],
+                   p_.comp.mode == BlendMode::BackToFront, p_.comp.ert_code, p_.comp.ert_bits,
+                   p_.cf);
+    return end;
+  }
+
+  // A ray that sample_at ended: by its depth test (trow 2) or by termination (trow 1).
+  void end_ray(uint8_t* t, FunctionalStats& st) {
+    if (depth_stopped_) {
+      depth_stopped_ = false;
+      ++st.rays_stopped_depth;
+      *t = 2;
+      return;
+    }
+    ++st.rays_terminated;
+    if (ert_) *t = 1;
   }
 
   // sampleStepper for slice z_s.
@@ -680,7 +717,7 @@ class FunctionalRenderer {
       int64_t xv = xrow + first * p_.dxx, yv = yrow + first * p_.dyx;
       int64_t d = drow + first * p_.dDx;
       RayAccumulator* prow = px.data() + static_cast<std::size_t>(ys) * w_;
-      uint8_t* trow = ert_ ? done_.data() + static_cast<std::size_t>(ys - row0_) * w_ : nullptr;
+      uint8_t* trow = stop_ ? done_.data() + static_cast<std::size_t>(ys - row0_) * w_ : nullptr;
       for (int xs = first; xs <= last; ++xs, xv += p_.dxx, yv += p_.dyx, d += p_.dDx) {
         if (runs_) {
           // A run of samples in one skippable block: each one's counters and, for MIP, its
@@ -690,8 +727,8 @@ class FunctionalRenderer {
             // Every sample of the run is skippable whatever its ray holds: only the counters,
             // from the compact termination flags (the accumulators are not touched).
             int ended = 0;
-            if (ert_)
-              for (int k = 0; k < n; ++k) ended += trow[xs + k];
+            if (stop_)
+              for (int k = 0; k < n; ++k) ended += trow[xs + k] != 0;
             st.samples_skipped_ert += static_cast<uint64_t>(ended);
             st.samples += static_cast<uint64_t>(n - ended);
             st.samples_skipped_empty += static_cast<uint64_t>(n - ended);
@@ -699,7 +736,7 @@ class FunctionalRenderer {
           } else {
             for (int k = 0; k < n; ++k) {
               RayAccumulator& pix = prow[xs + k];
-              if (ert_ && trow[xs + k]) {
+              if (stop_ && trow[xs + k]) {
                 ++st.samples_skipped_ert;
                 continue;
               }
@@ -708,8 +745,7 @@ class FunctionalRenderer {
                 ++st.samples;
                 ++st.samples_skipped_empty;
               } else if (sample_at(pix, xv + k * p_.dxx, yv + k * p_.dyx, d + k * p_.dDx, st)) {
-                ++st.rays_terminated;
-                if (ert_) trow[xs + k] = 1;
+                end_ray(stop_ ? trow + xs + k : &scratch_, st);
               }
             }
           }
@@ -723,15 +759,15 @@ class FunctionalRenderer {
         }
         if (xv < p_.xlo || xv > p_.xhi || yv < p_.ylo || yv > p_.yhi) continue;
         if (p_.crop && !p_.inside_crop(xv, yv, zv)) continue;
-        if (ert_ && trow[xs]) {
-          ++st.samples_skipped_ert;
+        if (stop_ && trow[xs]) {
+          if (trow[xs] == 2)
+            ++st.samples_skipped_depth;
+          else
+            ++st.samples_skipped_ert;
           continue;
         }
         if (!counted_) count_slice(st);
-        if (sample_at(prow[xs], xv, yv, d, st)) {
-          ++st.rays_terminated;
-          if (ert_) trow[xs] = 1;
-        }
+        if (sample_at(prow[xs], xv, yv, d, st)) end_ray(stop_ ? trow + xs : &scratch_, st);
       }
     }
   }
@@ -896,6 +932,17 @@ class FunctionalRenderer {
                                             cy.w, wb));
     };
     ++st.samples;
+    if (depth_on_) {
+      const std::size_t i = static_cast<std::size_t>(&pix - px_);
+      const DepthVerdict v =
+          depth_verdict(p_.depth, static_cast<uint32_t>(depth_code(d, p_.comp)),
+                        p_.buffers->buffer[0].at(i), p_.buffers->buffer[1].at(i));
+      if (v != DepthVerdict::Pass) {
+        ++st.samples_failed_depth;
+        depth_stopped_ = v == DepthVerdict::Stop;
+        return depth_stopped_;
+      }
+    }
     if (p_.cut_planes > 0) cut_w_ = p_.cut_weight(xv, yv, cur_zv_);
     // A sample in a block whose bound proves it changes nothing: nothing to interpolate.
     if (p_.skip != Datapath::Skip::None && !border) {
@@ -941,6 +988,13 @@ class FunctionalRenderer {
   int w_;
   bool skip_zero_alpha_ = false;
   bool ert_ = false;
+  bool depth_on_ = false;       // the depth unit can fail samples (DepthTestConfig::testing)
+  bool writing_ = false;        // a depth buffer is written
+  bool stop_ = false;           // rays can end early (termination or the depth stop rule)
+  bool depth_stopped_ = false;  // the last sample_at that ended its ray did so by its depth
+  uint8_t scratch_ = 0;         // end_ray's flag when rays keep no flags
+  RayAccumulator* px_ = nullptr;  // the frame's rays (a sample's pixel: &pix - px_)
+  DepthRecord* rec_ = nullptr;    // their write-filter records
   int row0_ = 0, row1_ = -1;    // the image rows this renderer draws
   // Per ray of those rows, whether it has terminated (RayAccumulator::done, kept apart so the
   // samples a ray skips read one byte, not its accumulator's cache line).
@@ -1021,7 +1075,8 @@ std::string digest_hex(uint64_t digest) {
 
 // Output codes, the image, digest and metadata from the ray accumulators.
 void finish_result(const Datapath& p, const Scene& scene, const DatapathConfig& config,
-                   const std::vector<RayAccumulator>& px, FunctionalResult& res) {
+                   const std::vector<RayAccumulator>& px, const std::vector<DepthRecord>& rec,
+                   FunctionalResult& res) {
   FunctionalStats& st = res.stats;
   st.xy_multiplies = st.samples * (p.classify_first || p.multi ? 7 : 4) * 3;
   std::vector<uint64_t> codes(px.size() * 5);
@@ -1041,12 +1096,37 @@ void finish_result(const Datapath& p, const Scene& scene, const DatapathConfig& 
   res = result_from_codes(std::move(codes), scene, config);
   res.stats = keep;
   Image& img = res.image;
+  // Written depth buffers: what each one's filter recorded, else its input entry; their codes
+  // follow the image's in the digest (so a frame that writes none keeps its digest).
+  if (p.depth.writing()) {
+    std::vector<uint64_t> all = res.codes;
+    for (int k = 0; k < 2; ++k) {
+      const DepthWrite wr = p.depth.write[k];
+      if (wr == DepthWrite::None) continue;
+      const DepthBuffer& b = p.buffers->buffer[k];
+      std::vector<uint32_t>& out = res.depth_written[k];
+      out.resize(px.size());
+      img.depth_written[k].resize(px.size());
+      for (std::size_t i = 0; i < px.size(); ++i) {
+        out[i] = depth_written(wr, rec[i], b.at(i));
+        img.depth_written[k][i] = out[i] / static_cast<double>(kMaxDepthCode);
+        all.push_back(out[i]);
+      }
+    }
+    res.digest = fnv1a(all);
+    img.metadata["digest"] = digest_hex(res.digest);
+  }
   img.metadata["mode"] = "functional";
   img.metadata["samples"] = std::to_string(st.samples);
   img.metadata["samples_skipped_ert"] = std::to_string(st.samples_skipped_ert);
   img.metadata["samples_skipped_empty"] = std::to_string(st.samples_skipped_empty);
   img.metadata["samples_computed"] = std::to_string(st.samples_computed);
   img.metadata["rays_terminated"] = std::to_string(st.rays_terminated);
+  if (p.depth.testing()) {
+    img.metadata["samples_failed_depth"] = std::to_string(st.samples_failed_depth);
+    img.metadata["samples_skipped_depth"] = std::to_string(st.samples_skipped_depth);
+    img.metadata["rays_stopped_depth"] = std::to_string(st.rays_stopped_depth);
+  }
   img.metadata["slices"] = std::to_string(st.slices);
 }
 
@@ -1077,6 +1157,16 @@ FunctionalResult render_functional(const Scene& scene, const DatapathConfig& con
   Datapath p = make_datapath(scene, config, options.skip_empty);
   const int w = scene.camera.width, h = scene.camera.height;
   std::vector<RayAccumulator> px(static_cast<std::size_t>(w) * h);
+  std::vector<DepthRecord> rec(p.depth.writing() ? px.size() : 0);
+  const CompositorConfig& k = p.comp;
+  // The front layer: the rays start from it (U1.F codes, RHE); a ray it already terminates
+  // is done before its first sample.
+  if (const std::vector<double>& in = scene.depth.colour_in; !in.empty())
+    for (std::size_t i = 0; i < px.size(); ++i) {
+      for (int c = 0; c < 4; ++c) px[i].c[c] = layer_code(in[4 * i + c], p.cf);
+      px[i].done = k.ert && static_cast<__int128>(px[i].c[3]) * ((int64_t{1} << k.ert_bits) - 1) >=
+                                static_cast<__int128>(k.ert_code) << k.f;
+    }
   FunctionalResult res;
   FunctionalStats& st = res.stats;
   st.rays = px.size();
@@ -1095,7 +1185,7 @@ FunctionalResult render_functional(const Scene& scene, const DatapathConfig& con
     golden::band_rows(b, bands, h, first, last);
     std::visit(
         [&](auto& r) {
-          r->render(px, band_stats[b], first, last);
+          r->render(px, rec, band_stats[b], first, last);
           band_z[b] = std::move(r->slice_z_multiplies);
         },
         renderer);
@@ -1107,6 +1197,9 @@ FunctionalResult render_functional(const Scene& scene, const DatapathConfig& con
     st.samples_skipped_empty += b.samples_skipped_empty;
     st.samples_computed += b.samples_computed;
     st.rays_terminated += b.rays_terminated;
+    st.samples_failed_depth += b.samples_failed_depth;
+    st.samples_skipped_depth += b.samples_skipped_depth;
+    st.rays_stopped_depth += b.rays_stopped_depth;
     st.shaded += b.shaded;
     st.shaded_zero_gradient += b.shaded_zero_gradient;
     st.gradient_multiplies += b.gradient_multiplies;
@@ -1116,7 +1209,14 @@ FunctionalResult render_functional(const Scene& scene, const DatapathConfig& con
     for (const auto& bz : band_z) m = std::max(m, bz[z]);
     st.z_multiplies += m;
   }
-  finish_result(p, scene, config, px, res);
+  // Last blend: the back layer behind each ray (pipelines::blend_back).
+  if (const std::vector<double>& back = scene.depth.colour_back; !back.empty())
+    for (std::size_t i = 0; i < px.size(); ++i) {
+      int64_t b[4];
+      for (int c = 0; c < 4; ++c) b[c] = layer_code(back[4 * i + c], p.cf);
+      blend_back(px[i].c, b, p.cf);
+    }
+  finish_result(p, scene, config, px, rec, res);
   res.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   res.image.metadata["host_seconds"] = std::to_string(res.stats.seconds);
   return res;

@@ -27,6 +27,11 @@ struct GoldenStats {
   uint64_t samples_skipped_ert = 0;  // inside samples not processed because their ray ended
   uint64_t rays = 0;                 // pixels of the image
   uint64_t rays_terminated = 0;      // rays stopped by early ray termination
+  // Depth buffers: samples that failed the depth test (counted in `samples`, not blended),
+  // inside samples not processed because their ray's later samples all fail it, such rays.
+  uint64_t samples_failed_depth = 0;
+  uint64_t samples_skipped_depth = 0;
+  uint64_t rays_stopped_depth = 0;
   int slices = 0;                    // sample slices z_s = 0 .. slices-1
   int z_axis = 2;                    // unpermuted voxel axis chosen as z_v (0=x 1=y 2=z)
   bool z_flipped = false;            // z_v = N-1-z

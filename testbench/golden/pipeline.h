@@ -102,6 +102,9 @@ struct Pixel {
   bool done = false;         // ray terminated
   bool have_depth = false;   // depth has been written
   bool have_sample = false;  // MIP / MinIP: an extremum has been recorded
+  bool depth_stopped = false;  // the ray ended because its later samples fail the depth test
+  double hit = -1.0;   // depth write FirstHit: D of the first blended sample with alpha > 0
+  double pick = -1.0;  // depth write Termination: D of the first sample leaving A ≥ θ
 };
 
 struct Lamp {
@@ -153,6 +156,12 @@ struct Pipeline {
   double oc_exponent = 1.0;
   DepthOutput depth_mode = DepthOutput::FirstNonZero;
   double depth_far = 1.0;
+
+  // depth buffers and colour layers (Scene::depth; docs/golden.md, "Depth buffers")
+  const DepthBuffers* depth = nullptr;
+  bool depth_testing = false;  // some sample can fail the combined test
+  bool depth_writing = false;  // a buffer is written
+  bool depth_grows = true;     // D grows along the traversal order
 
   // gradient-magnitude modulation and sample filters
   GradientModulation gm;
@@ -384,6 +393,17 @@ inline Pipeline make_pipeline(const Scene& s, const ViewSetup& view) {
   p.oc_exponent = view.opacity_exponent;
   p.depth_mode = s.depth_output;
   p.depth_far = view.depth_far;
+  {
+    const DepthBuffers& d = s.depth;
+    p.depth = &d;
+    const bool a0 = d.buffer[0].test == DepthTest::Always, a1 = d.buffer[1].test == DepthTest::Always;
+    p.depth_testing = d.combine == DepthCombine::Xor ||
+                      (d.combine == DepthCombine::And && !(a0 && a1)) ||
+                      (d.combine == DepthCombine::Or && !(a0 || a1));
+    p.depth_writing =
+        d.buffer[0].write != DepthWrite::None || d.buffer[1].write != DepthWrite::None;
+    p.depth_grows = s.blend.mode == BlendMode::BackToFront ? view.dDzs < 0.0 : view.dDzs > 0.0;
+  }
 
   p.crop = s.crop.enabled;
   p.border_edge = s.border.mode == BorderMode::Edge;
@@ -567,6 +587,105 @@ inline bool apply_cut(const Pipeline& p, double* c, double w) {
   return true;
 }
 
+// ---- Depth buffers (docs/golden.md, "Depth buffers") -----------------------------------
+// The golden compares the sample's exact depth D with the buffer entry's depth
+// code / (2^24 − 1), in double: `D TEST entry`.
+constexpr double kDepthFull = static_cast<double>(kMaxDepthCode);
+
+inline bool golden_depth_test(DepthTest t, double d, double b) {
+  switch (t) {
+    case DepthTest::Never: return false;
+    case DepthTest::Less: return d < b;
+    case DepthTest::LessEqual: return d <= b;
+    case DepthTest::Equal: return d == b;
+    case DepthTest::GreaterEqual: return d >= b;
+    case DepthTest::Greater: return d > b;
+    case DepthTest::NotEqual: return d != b;
+    case DepthTest::Always: return true;
+  }
+  return false;
+}
+
+enum class DepthGate { Pass, Fail, Stop };
+
+// The sample at depth D of pixel `pixel`: passes, fails, or fails with every later sample of
+// its ray (combine And, a failed <, <= or = with D beyond the entry along the traversal's
+// depth direction, or Never).
+inline DepthGate depth_gate(const Pipeline& p, std::size_t pixel, double d) {
+  const DepthBuffers& db = *p.depth;
+  double b[2];
+  bool t[2];
+  for (int k = 0; k < 2; ++k) {
+    b[k] = db.buffer[k].at(pixel) / kDepthFull;
+    t[k] = golden_depth_test(db.buffer[k].test, d, b[k]);
+  }
+  bool pass = true;
+  switch (db.combine) {
+    case DepthCombine::All: pass = true; break;
+    case DepthCombine::And: pass = t[0] && t[1]; break;
+    case DepthCombine::Or: pass = t[0] || t[1]; break;
+    case DepthCombine::Xor: pass = t[0] != t[1]; break;
+  }
+  if (pass) return DepthGate::Pass;
+  if (db.combine != DepthCombine::And) return DepthGate::Fail;
+  for (int k = 0; k < 2; ++k) {
+    if (t[k]) continue;
+    const DepthTest x = db.buffer[k].test;
+    if (x == DepthTest::Never) return DepthGate::Stop;
+    if (p.depth_grows && d >= b[k] &&
+        (x == DepthTest::Less || x == DepthTest::LessEqual || x == DepthTest::Equal))
+      return DepthGate::Stop;
+    if (!p.depth_grows && d <= b[k] &&
+        (x == DepthTest::Greater || x == DepthTest::GreaterEqual || x == DepthTest::Equal))
+      return DepthGate::Stop;
+  }
+  return DepthGate::Fail;
+}
+
+// The write filters after a blended sample of alpha a at depth D (px.c[3] already updated).
+inline void record_depth(const Pipeline& p, Pixel& px, double a, double d) {
+  if (!p.depth_writing) return;
+  const bool btf = p.mode == BlendMode::BackToFront;
+  if (a > 0.0 && (btf || px.hit < 0.0)) px.hit = d;
+  if (!btf && px.pick < 0.0 && px.c[3] >= p.ert_threshold) px.pick = d;
+}
+
+// The rays start from the front layer (premultiplied RGBA); one whose alpha already reaches
+// the termination threshold is done before its first sample.
+inline void start_pixels(const Pipeline& p, std::vector<Pixel>& px) {
+  const std::vector<double>& in = p.depth->colour_in;
+  if (in.empty()) return;
+  for (std::size_t i = 0; i < px.size(); ++i) {
+    for (int k = 0; k < 4; ++k) px[i].c[k] = in[4 * i + k];
+    if (p.ert && px[i].c[3] >= p.ert_threshold) px[i].done = true;
+  }
+}
+
+// The gate at a sample of pixel `pixel` at depth d (only when p.depth_testing): true when the
+// sample goes on; otherwise it is counted (failed; a Stop also ends the ray).
+template <class Stats>
+inline bool depth_pass(const Pipeline& p, Pixel& pix, std::size_t pixel, double d, Stats& st) {
+  const DepthGate g = depth_gate(p, pixel, d);
+  if (g == DepthGate::Pass) return true;
+  ++st.samples;
+  ++st.samples_failed_depth;
+  if (g == DepthGate::Stop) {
+    pix.done = true;
+    pix.depth_stopped = true;
+    ++st.rays_stopped_depth;
+  }
+  return false;
+}
+
+// A sample of a ray that has ended: counted by what ended it.
+template <class Stats>
+inline void count_ended(const Pixel& pix, Stats& st) {
+  if (pix.depth_stopped)
+    ++st.samples_skipped_depth;
+  else
+    ++st.samples_skipped_ert;
+}
+
 // Classifies, shades, corrects and composites one interpolated sample at depth D, of cut-plane
 // weight `cut`, into px. Returns true when the ray terminates at this sample.
 inline bool process_sample(const Pipeline& p, Pixel& px, const Rec& s, double depth,
@@ -619,6 +738,7 @@ inline bool process_sample(const Pipeline& p, Pixel& px, const Rec& s, double de
         const double w = p.blend_weighted ? t * a : t;
         for (int k = 0; k < 3; ++k) px.c[k] += w * c[k];
         px.c[3] += t * a;
+        record_depth(p, px, a, depth);
         if (p.depth_mode == DepthOutput::Termination) {
           px.depth = depth;
           px.have_depth = true;
@@ -634,6 +754,7 @@ inline bool process_sample(const Pipeline& p, Pixel& px, const Rec& s, double de
         const double t = 1.0 - a;
         for (int k = 0; k < 3; ++k) px.c[k] = (p.blend_weighted ? a * c[k] : c[k]) + t * px.c[k];
         px.c[3] = a + t * px.c[3];
+        record_depth(p, px, a, depth);
         // Back to front: the front-most sample with alpha > 0 is the last one seen; the
         // ray's last (farthest) sample is the first one seen.
         if (p.depth_mode == DepthOutput::Termination) {
@@ -662,6 +783,7 @@ inline bool process_sample(const Pipeline& p, Pixel& px, const Rec& s, double de
         for (int k = 0; k < 4; ++k) px.c[k] = c[k];
         px.have_sample = true;
       }
+      record_depth(p, px, c[3], depth);
       break;
     }
     case BlendMode::SumAndCount:
@@ -669,6 +791,7 @@ inline bool process_sample(const Pipeline& p, Pixel& px, const Rec& s, double de
       if (!apply_cut(p, c, cut)) return false;
       px.c[0] += c[3];
       px.c[1] += 1.0;
+      record_depth(p, px, c[3], depth);
       break;
   }
   if (p.depth_mode == DepthOutput::Termination) {
@@ -696,6 +819,9 @@ inline void add_band_stats(const std::vector<GoldenStats>& bands, GoldenStats& s
   for (const GoldenStats& b : bands) {
     st.samples += b.samples;
     st.samples_skipped_ert += b.samples_skipped_ert;
+    st.samples_failed_depth += b.samples_failed_depth;
+    st.samples_skipped_depth += b.samples_skipped_depth;
+    st.rays_stopped_depth += b.rays_stopped_depth;
     st.rays_terminated += b.rays_terminated;
     st.lerps += b.lerps;
   }
@@ -705,8 +831,22 @@ inline void add_band_stats(const std::vector<GoldenStats>& bands, GoldenStats& s
 inline Image finish_image(const Pipeline& p, const std::vector<Pixel>& px, int w, int h,
                           const char* mode, const GoldenStats& st) {
   Image img(w, h);
+  const std::vector<double>& back = p.depth->colour_back;
+  for (int k = 0; k < 2; ++k)
+    if (p.depth->buffer[k].write != DepthWrite::None) img.depth_written[k].resize(px.size());
   for (std::size_t i = 0; i < px.size(); ++i) {
     for (int k = 0; k < 4; ++k) img.rgba[4 * i + k] = px[i].c[k];
+    // Last blend: the back layer behind the ray, front to back, premultiplied.
+    if (!back.empty()) {
+      const double t = 1.0 - px[i].c[3];
+      for (int k = 0; k < 4; ++k) img.rgba[4 * i + k] += t * back[4 * i + k];
+    }
+    for (int k = 0; k < 2; ++k) {
+      const DepthWrite wr = p.depth->buffer[k].write;
+      if (wr == DepthWrite::None) continue;
+      const double v = wr == DepthWrite::FirstHit ? px[i].hit : px[i].pick;
+      img.depth_written[k][i] = v >= 0.0 ? v : p.depth->buffer[k].at(i) / kDepthFull;
+    }
     // MIP / MinIP keep the selected sample's colour: premultiplied by its alpha when the blend
     // is opacity-weighted, like the composite modes' colour (docs/golden.md).
     if (p.blend_weighted && (p.mode == BlendMode::Mip || p.mode == BlendMode::MinIp))
@@ -717,6 +857,11 @@ inline Image finish_image(const Pipeline& p, const std::vector<Pixel>& px, int w
   img.metadata["samples"] = std::to_string(st.samples);
   img.metadata["samples_skipped_ert"] = std::to_string(st.samples_skipped_ert);
   img.metadata["rays_terminated"] = std::to_string(st.rays_terminated);
+  if (p.depth_testing) {
+    img.metadata["samples_failed_depth"] = std::to_string(st.samples_failed_depth);
+    img.metadata["samples_skipped_depth"] = std::to_string(st.samples_skipped_depth);
+    img.metadata["rays_stopped_depth"] = std::to_string(st.rays_stopped_depth);
+  }
   img.metadata["slices"] = std::to_string(st.slices);
   img.metadata["permutation"] = std::string(1, "xyz"[p.view.axis[0]]) + "xyz"[p.view.axis[1]] +
                                 (p.view.flip_z ? "-" : "") + "xyz"[p.view.axis[2]];

@@ -73,9 +73,12 @@ void raycast_rows(const Pipeline& p, const ViewSetup& view, int w, int first, in
         const double yv = o[ya] + t * d[ya];
         if (!inside_volume(p, xv, yv, zv) || !inside_crop(p, xv, yv, zv)) continue;
         if (pix.done) {
-          ++bst.samples_skipped_ert;
+          count_ended(pix, bst);
           continue;
         }
+        if (p.depth_testing &&
+            !depth_pass(p, pix, static_cast<std::size_t>(yi) * w + xi, t, bst))
+          continue;
         double u[3];
         u[xa] = xv;  // in (-1, N): the border included
         u[ya] = yv;
@@ -96,6 +99,7 @@ Image raycast(const Scene& scene, GoldenStats* stats, int threads, bool count_le
   const Pipeline p = make_pipeline(scene, view);
   const int w = scene.camera.width, h = scene.camera.height;
   std::vector<Pixel> px(static_cast<std::size_t>(w) * h);
+  start_pixels(p, px);
   GoldenStats st = start_stats(view, px.size());
 
   // Bands of image rows; counters summed.

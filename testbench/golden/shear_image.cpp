@@ -162,9 +162,12 @@ class ShearImageRenderer {
         if (!inside_volume(p_, xv, yv, zv) || !inside_crop(p_, xv, yv, zv)) continue;
         Pixel& pix = prow[xs];
         if (pix.done) {
-          ++st.samples_skipped_ert;
+          count_ended(pix, st);
           continue;
         }
+        if (p_.depth_testing &&
+            !depth_pass(p_, pix, static_cast<std::size_t>(ys) * w_ + xs, d, st))
+          continue;
         if (!built) {
           voxel_stepper(zv);
           built = true;
@@ -202,6 +205,7 @@ Image render_golden(const Scene& scene, GoldenStats* stats, int threads) {
   const Pipeline p = make_pipeline(scene, view);
   const int w = scene.camera.width, h = scene.camera.height;
   std::vector<Pixel> px(static_cast<std::size_t>(w) * h);
+  start_pixels(p, px);
   GoldenStats st = start_stats(view, px.size());
   // Bands of image rows, one renderer (and voxel-slice cache) each; counters summed.
   const int bands = std::min(threads, h);

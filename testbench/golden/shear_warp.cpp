@@ -38,6 +38,11 @@ Image render_shear_warp(const Scene& scene, ShearWarpStats* stats) {
          "shear-warp samples on the voxel slices: z sampling factor {} (it must be 1)",
          view.z_sampling);
   const Pipeline p = make_pipeline(scene, view);
+  if (p.depth_testing || p.depth_writing || !scene.depth.colour_in.empty() ||
+      !scene.depth.colour_back.empty())
+    fail("NotSupported",
+         "shear-warp: depth buffers and colour layers (they are image-space buffers, and "
+         "shear-warp composites on the base plane)");
   const int nx = view.dims_p[0], ny = view.dims_p[1], nz = view.dims_p[2];
 
   // The shear: the ray's move in (x_v, y_v) per voxel slice (direction of increasing z_v).

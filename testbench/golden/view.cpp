@@ -16,6 +16,56 @@ double col_norm(const dmat4& m, int c) {
   return std::sqrt(m[c][0] * m[c][0] + m[c][1] * m[c][1] + m[c][2] * m[c][2]);
 }
 
+// Depth buffers and colour layers (docs/scene.md, "Depth buffers"): sizes equal to the
+// image's, codes in [0, kMaxDepthCode], layer channels finite in [0, 1], enums in range, and
+// the blend modes they need.
+void check_depth_buffers(const Scene& s) {
+  const DepthBuffers& d = s.depth;
+  const std::size_t n = static_cast<std::size_t>(std::max(0, s.camera.width)) *
+                        static_cast<std::size_t>(std::max(0, s.camera.height));
+  for (int k = 0; k < 2; ++k) {
+    const DepthBuffer& b = d.buffer[k];
+    if (static_cast<unsigned>(b.test) > static_cast<unsigned>(DepthTest::Always))
+      fail("BadDepthBuffer", "depth_buffers.d{}.test: value {} is not one of the 8 tests", k,
+           static_cast<unsigned>(b.test));
+    if (static_cast<unsigned>(b.write) > static_cast<unsigned>(DepthWrite::Termination))
+      fail("BadDepthBuffer", "depth_buffers.d{}.write: value {} is not none, first_hit or "
+           "termination", k, static_cast<unsigned>(b.write));
+    if (b.clear > kMaxDepthCode)
+      fail("BadDepthBuffer", "depth_buffers.d{}.clear: code {} outside [0, {}]", k, b.clear,
+           kMaxDepthCode);
+    if (!b.codes.empty() && b.codes.size() != n)
+      fail("BadDepthBuffer", "depth_buffers.d{}: {} codes for a {}x{} image (it needs {})", k,
+           b.codes.size(), s.camera.width, s.camera.height, n);
+    for (std::size_t i = 0; i < b.codes.size(); ++i)
+      if (b.codes[i] > kMaxDepthCode)
+        fail("BadDepthBuffer", "depth_buffers.d{}: code {} at pixel ({}, {}) outside [0, {}]", k,
+             b.codes[i], i % std::size_t(s.camera.width), i / std::size_t(s.camera.width),
+             kMaxDepthCode);
+    if (b.write == DepthWrite::Termination && s.blend.mode != BlendMode::FrontToBack)
+      fail("DepthNeedsFrontToBack",
+           "depth_buffers.d{}.write: termination (picking) needs front-to-back blending", k);
+  }
+  if (static_cast<unsigned>(d.combine) > static_cast<unsigned>(DepthCombine::Xor))
+    fail("BadDepthBuffer", "depth_buffers.combine: value {} is not all, and, or or xor",
+         static_cast<unsigned>(d.combine));
+  const std::pair<const std::vector<double>*, const char*> layers[2] = {
+      {&d.colour_in, "colour_in"}, {&d.colour_back, "colour_back"}};
+  for (const auto& [v, name] : layers) {
+    if (v->empty()) continue;
+    if (s.blend.mode != BlendMode::FrontToBack)
+      fail("DepthNeedsFrontToBack", "{}: colour layers need front-to-back blending", name);
+    if (v->size() != 4 * n)
+      fail("BadColourLayer", "{}: {} channels for a {}x{} image (it needs 4 per pixel, {})", name,
+           v->size(), s.camera.width, s.camera.height, 4 * n);
+    for (std::size_t i = 0; i < v->size(); ++i)
+      if (!((*v)[i] >= 0.0 && (*v)[i] <= 1.0))
+        fail("BadColourLayer", "{}: channel {} of pixel ({}, {}) is {}, outside [0, 1]", name,
+             "RGBA"[i % 4], (i / 4) % std::size_t(s.camera.width),
+             (i / 4) / std::size_t(s.camera.width), (*v)[i]);
+  }
+}
+
 }  // namespace
 
 void check_scene(const Scene& s) {
@@ -73,6 +123,7 @@ void check_scene(const Scene& s) {
   if (s.ert.enabled && !(s.ert.threshold >= 0.0 && s.ert.threshold <= 1.0))
     fail("BadThreshold", "golden: early ray termination threshold {} outside [0, 1]",
          s.ert.threshold);
+  check_depth_buffers(s);
   if (s.blend.extremum_channel < 0 || s.blend.extremum_channel > 3)
     fail("BadBlend", "golden: extremum channel {} (0..3)", s.blend.extremum_channel);
   if (!(s.opacity_correction.reference_spacing >= 0.0) ||

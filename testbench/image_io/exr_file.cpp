@@ -90,7 +90,7 @@ void write_exr(const Image& image, const std::filesystem::path& path) {
 
 // ---- Reader ------------------------------------------------------------------------------
 
-Image read_exr(const std::filesystem::path& path) {
+Image read_exr(const std::filesystem::path& path, bool require_depth) {
   const std::string name = path.string();
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec))
@@ -109,6 +109,8 @@ Image read_exr(const std::filesystem::path& path) {
       if (header.channels().findChannel(c) == nullptr)
         fail("ImageIO", "{}: required channel '{}' is missing", name, c);
     const bool has_depth = header.channels().findChannel(kDepthChannel) != nullptr;
+    if (require_depth && !has_depth)
+      fail("ImageIO", "{}: required channel '{}' (depth) is missing", name, kDepthChannel);
 
     // Buffers indexed from the data window's origin (which need not be (0, 0)).
     Planes planes(width, height);

@@ -29,8 +29,8 @@ void write_exr(const Image& image, const std::filesystem::path& path);
 // Reads an EXR written by write_exr (or any scanline/tiled EXR with R, G, B, A channels).
 // Z is optional (depth defaults to 1.0, the far plane, when absent); every string attribute
 // becomes a metadata entry. Throws "ImageIO" naming the file when it is missing, unreadable
-// or lacks a required channel.
-Image read_exr(const std::filesystem::path& path);
+// or lacks a required channel (Z too when `require_depth`).
+Image read_exr(const std::filesystem::path& path, bool require_depth = false);
 
 // ---- PNG preview ---------------------------------------------------------------------------
 

@@ -14,6 +14,7 @@
 
 #include "sim/error.h"
 #include "sim/printable.h"
+#include "testbench/image_io/image_io.h"
 #include "testbench/scene/camera.h"
 #include "testbench/scene/phantom.h"
 #include "testbench/scene/transfer_function.h"
@@ -678,6 +679,97 @@ std::shared_ptr<Volume> read_scene_volume(MapReader& top, const fs::path& base) 
   return read_volume(top.section("volume"), base);
 }
 
+// ---- depth buffers and colour layers (docs/scene.md, "Depth buffers") --------------------
+
+// An EXR layer of the image's size (ImageSizeMismatch otherwise); `key` names it in messages.
+Image read_layer(MapReader& m, const std::string& key, const fs::path& base, const Camera& cam,
+                 bool need_depth) {
+  const std::string file = m.require<std::string>(key);
+  Image img = read_exr(resolve(file, base), need_depth);
+  if (img.width != cam.width || img.height != cam.height)
+    fail("ImageSizeMismatch", "{}: {} is {}x{} pixels; the image is {}x{} (camera.image)",
+         m.at(key), file, img.width, img.height, cam.width, cam.height);
+  return img;
+}
+
+// One depth buffer: test, its content (clear code, or file: the Z channel of an EXR, depth
+// D in [0, 1] → code round(D·(2^24 − 1))), write filter.
+DepthBuffer read_depth_buffer(MapReader b, const fs::path& base, const Camera& cam) {
+  DepthBuffer d;
+  const std::string t = b.choice("test",
+                                 {"never", "less", "less_equal", "equal", "greater_equal",
+                                  "greater", "not_equal", "always"},
+                                 "always");
+  d.test = t == "never"           ? DepthTest::Never
+           : t == "less"          ? DepthTest::Less
+           : t == "less_equal"    ? DepthTest::LessEqual
+           : t == "equal"         ? DepthTest::Equal
+           : t == "greater_equal" ? DepthTest::GreaterEqual
+           : t == "greater"       ? DepthTest::Greater
+           : t == "not_equal"     ? DepthTest::NotEqual
+                                  : DepthTest::Always;
+  if (b.has("file") && b.has("clear"))
+    fail("ConflictingKeys", "{}: a depth buffer takes 'file' or 'clear', not both", b.at("file"));
+  d.clear = static_cast<uint32_t>(b.integer("clear", kMaxDepthCode, 0, kMaxDepthCode));
+  if (b.has("file")) {
+    const Image img = read_layer(b, "file", base, cam, true);
+    d.codes.resize(img.depth.size());
+    for (std::size_t i = 0; i < img.depth.size(); ++i) {
+      const double v = img.depth[i];
+      if (!(v >= 0.0 && v <= 1.0))
+        fail("ValueOutOfRange",
+             "{}: depth {} at pixel ({}, {}) is outside [0, 1] (the viewport depth range)",
+             b.at("file"), v, i % std::size_t(img.width), i / std::size_t(img.width));
+      d.codes[i] = static_cast<uint32_t>(std::nearbyint(v * kMaxDepthCode));
+    }
+  }
+  const std::string w = b.choice("write", {"none", "first_hit", "termination"}, "none");
+  d.write = w == "first_hit"     ? DepthWrite::FirstHit
+            : w == "termination" ? DepthWrite::Termination
+                                 : DepthWrite::None;
+  b.finish();
+  return d;
+}
+
+// A colour layer: the R, G, B, A channels of an EXR (premultiplied, each in [0, 1]).
+std::vector<double> read_colour_layer(MapReader& top, const std::string& key, const fs::path& base,
+                                      const Camera& cam) {
+  const Image img = read_layer(top, key, base, cam, false);
+  for (std::size_t i = 0; i < img.rgba.size(); ++i)
+    if (!(img.rgba[i] >= 0.0 && img.rgba[i] <= 1.0))
+      fail("ValueOutOfRange", "{}: channel {} of pixel ({}, {}) is {}, outside [0, 1]",
+           top.at(key), "RGBA"[i % 4], (i / 4) % std::size_t(img.width),
+           (i / 4) / std::size_t(img.width), img.rgba[i]);
+  return img.rgba;
+}
+
+void read_depth(MapReader& top, const fs::path& base, Scene& s) {
+  if (top.has("depth_buffers")) {
+    MapReader d = top.section("depth_buffers");
+    for (int k = 0; k < 2; ++k) {
+      const std::string key = k == 0 ? "d0" : "d1";
+      if (d.has(key)) s.depth.buffer[k] = read_depth_buffer(d.section(key), base, s.camera);
+    }
+    const std::string c = d.choice("combine", {"all", "and", "or", "xor"}, "and");
+    s.depth.combine = c == "all"  ? DepthCombine::All
+                      : c == "or" ? DepthCombine::Or
+                      : c == "xor" ? DepthCombine::Xor
+                                   : DepthCombine::And;
+    d.finish();
+  }
+  if (top.has("colour_in")) s.depth.colour_in = read_colour_layer(top, "colour_in", base, s.camera);
+  if (top.has("colour_back"))
+    s.depth.colour_back = read_colour_layer(top, "colour_back", base, s.camera);
+  const bool termination = s.depth.buffer[0].write == DepthWrite::Termination ||
+                           s.depth.buffer[1].write == DepthWrite::Termination;
+  if ((termination || !s.depth.colour_in.empty() || !s.depth.colour_back.empty()) &&
+      s.blend.mode != BlendMode::FrontToBack)
+    fail("DepthNeedsFrontToBack",
+         "{}: colour layers (colour_in, colour_back) and depth writes 'termination' need blend "
+         "mode front_to_back",
+         top.file());
+}
+
 std::string text_of(const fs::path& file) {
   std::ifstream in(file);
   if (!in) fail("MissingFile", "cannot open scene file '{}'", file.string());
@@ -848,6 +940,7 @@ Scene parse_scene_text(const std::string& text, const std::string& source, const
       top.choice("depth_output", {"first_nonzero", "termination"}, "first_nonzero") == "termination"
           ? DepthOutput::Termination
           : DepthOutput::FirstNonZero;
+  read_depth(top, base, s);
   s.gradient_filter = top.choice("gradient_filter", {"central", "forward"}, "central") == "forward"
                           ? GradientFilter::ForwardDifference
                           : GradientFilter::CentralDifference;

@@ -29,7 +29,7 @@ const std::map<std::string, Status>& code_table() {
          "BadTiming", "UnknownAddressMap", "UnknownLayout", "UnknownRowPolicy",
          "UnknownScheduler", "UnknownPart", "BadLayout", "BadStatName", "UnknownStat",
          "DuplicateStat", "ImageSizeMismatch", "SizeMismatch", "BufferTooSmall", "BadThreads",
-         "OutOfRange"});
+         "OutOfRange", "BadDepthBuffer", "BadColourLayer", "DepthNeedsFrontToBack"});
     add(Status::InvalidVolume, {"InvalidVolume", "BadField", "FieldAliases", "NoVolume",
                                 "IrregularSliceSpacing", "InconsistentSeries", "MultipleSeries",
                                 "ImpossibleSize"});
