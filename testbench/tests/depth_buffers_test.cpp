@@ -1,0 +1,481 @@
+// Depth buffers and colour layers (docs/scene.md "Depth buffers", docs/datapath.md rows 28–28c,
+// docs/golden.md "Depth buffers") in the golden and functional tiers: the opaque plane in a
+// uniform volume, the first-hit depth of a sphere, every test and combine against a direct
+// computation, the stop rule's saved samples, the colour layers, the depth DDA's drift bound
+// and the refusals of what the buffers cannot hold.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "pipelines/dda.h"
+#include "pipelines/depth_test.h"
+#include "sequencer/chip.h"
+#include "sim/error.h"
+#include "testbench/functional/functional.h"
+#include "testbench/golden/golden.h"
+#include "testbench/image_io/image_io.h"
+#include "testbench/scene/scene_file.h"
+#include "testbench/tests/test_support.h"
+
+namespace vpsim {
+namespace {
+
+constexpr double kFull = static_cast<double>(kMaxDepthCode);
+
+// An n³ volume of one value seen along z, (n/2)² pixels of one voxel each (every ray crosses
+// the whole volume), unshaded, no opacity correction, a constant table of alpha code a12.
+Scene uniform_scene(int a12, int n = 32) {
+  const double a = a12 / 4095.0;
+  std::vector<std::string> o = {
+      "volume.phantom.size=[" + std::to_string(n) + "," + std::to_string(n) + "," +
+          std::to_string(n) + "]",
+      "camera.image=[" + std::to_string(n / 2) + "," + std::to_string(n / 2) + "]",
+      "camera.azimuth=0", "camera.elevation=0", "camera.extent=" + std::to_string(n / 4),
+      "shading.enabled=false",
+      "early_ray_termination.enabled=false", "opacity_correction.enabled=false",
+      "classification.table.points=[[0,1,1,1," + std::to_string(a) + "],[1,1,1,1," +
+          std::to_string(a) + "]]"};
+  Scene s = default_scene(o);
+  auto v = std::make_shared<Volume>(*s.volume);
+  std::fill(v->words.begin(), v->words.end(), uint16_t{200});
+  s.volume = v;
+  return s;
+}
+
+// Depth of sample (x_s, y_s, z_s) by Eq. 8 in double (the view's factorisation).
+double sample_depth(const golden::ViewSetup& v, int xs, int ys, int zs) {
+  return v.depth0 + v.dDxs * xs + v.dDys * ys + v.dDzs * zs;
+}
+
+// ---- the unit itself ---------------------------------------------------------------------
+
+// Every test on codes around a buffer entry against its definition written out here.
+TEST(DepthUnit, EveryTestAndCombineIsItsDefinition) {
+  using pipelines::depth_combine;
+  using pipelines::depth_test;
+  const uint32_t b = 1000;
+  for (uint32_t d : {0u, 999u, 1000u, 1001u, kMaxDepthCode}) {
+    EXPECT_FALSE(depth_test(DepthTest::Never, d, b));
+    EXPECT_EQ(depth_test(DepthTest::Less, d, b), d < 1000);
+    EXPECT_EQ(depth_test(DepthTest::LessEqual, d, b), d <= 1000);
+    EXPECT_EQ(depth_test(DepthTest::Equal, d, b), d == 1000);
+    EXPECT_EQ(depth_test(DepthTest::GreaterEqual, d, b), d >= 1000);
+    EXPECT_EQ(depth_test(DepthTest::Greater, d, b), d > 1000);
+    EXPECT_EQ(depth_test(DepthTest::NotEqual, d, b), d != 1000);
+    EXPECT_TRUE(depth_test(DepthTest::Always, d, b));
+  }
+  for (int t = 0; t < 4; ++t) {
+    const bool t0 = t & 1, t1 = t & 2;
+    EXPECT_TRUE(depth_combine(DepthCombine::All, t0, t1));
+    EXPECT_EQ(depth_combine(DepthCombine::And, t0, t1), t0 && t1);
+    EXPECT_EQ(depth_combine(DepthCombine::Or, t0, t1), t0 || t1);
+    EXPECT_EQ(depth_combine(DepthCombine::Xor, t0, t1), t0 != t1);
+  }
+}
+
+// The depth DDA (row 7): after (x_s, y_s, z_s) steps the depth is within
+// (1 + x_s + y_s + z_s)·2^-(depth_frac+1) of Eq. 8 in double; at 4095 columns, 4095 rows and
+// 2047 slices that is 10238·2^-41 < 2^-27, under 1/8 of a 24-bit depth code (2^-24).
+TEST(DepthDda, DriftAfter2048SlicesAnd4096StepsStaysUnderTheBound) {
+  std::mt19937_64 rng(11);
+  // Viewport depth: origin in [0, 1], increments of at most a whole range over 4096 steps.
+  std::uniform_real_distribution<double> org(0.0, 1.0), inc(-1.0 / 4096, 1.0 / 4096);
+  const int f = pipelines::DatapathConfig{}.depth_frac;
+  for (int t = 0; t < 2000; ++t) {
+    const double o = org(rng), dx = inc(rng), dy = inc(rng), dz = inc(rng);
+    const pipelines::DdaAxis a = pipelines::DdaAxis::make(o, dx, dy, dz, f);
+    const int64_t xs = 4095, ys = 4095, zs = 2047;
+    const double exact = o + zs * dz + ys * dy + xs * dx;
+    // ldexp of a 64-bit code is exact to 2^-52 relative: far under the bound.
+    const double err = std::abs(std::ldexp(static_cast<double>(a.at(xs, ys, zs)), -f) - exact);
+    ASSERT_LE(err, pipelines::dda_drift_bound(xs, ys, zs, f) + 1e-15);
+  }
+  EXPECT_LT(pipelines::dda_drift_bound(4095, 4095, 2047, f), std::ldexp(1.0, -27));
+}
+
+// ---- the opaque plane in a uniform volume -------------------------------------------------
+
+// D1 holds a plane parallel to the image at n(x) + ½ sample steps behind the first sample
+// (n = 2 + x mod 10), test Less: each ray blends exactly n samples of alpha α, so its alpha is
+// 1 − (1 − α)^(d/Δ) with d = n·Δ the distance from the front of the first sample's slab (half a
+// step before it) to the plane. The plane lies half a step from any sample, so the golden
+// (exact D) and the functional tier (the DDA, within 2^-27 of it, rounded to a code) agree on
+// every sample.
+// Bound (functional, exact_output): per sample one RHE of (1 − A)·a (≤ 2^-17) and the table
+// alpha's expansion to U1.16 (row 13, ≤ 2^-17, scaled by 1 − A ≤ 1); errors carried are
+// scaled by 1 − α ≤ 1: after n samples ≤ n·2^-16. Golden: double rounding, 1e-12.
+// The rays stop there: one sample fails per ray, the rest of its slices are skipped.
+TEST(DepthOpaquePlane, AlphaIsOneMinusOneMinusAlphaToTheDistanceAndRaysStop) {
+  const int a12 = 205;  // α = 205/4095 ≈ 0.05
+  const double alpha = a12 / 4095.0;
+  Scene s = uniform_scene(a12);
+  const golden::ViewSetup v = golden::make_view_setup(s);
+  ASSERT_GT(v.dDzs, 0.0);
+  const int w = s.camera.width, h = s.camera.height;
+  DepthBuffer& d1 = s.depth.buffer[1];
+  d1.test = DepthTest::Less;
+  d1.codes.resize(static_cast<std::size_t>(w) * h);
+  std::vector<int> n(d1.codes.size());
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const std::size_t i = static_cast<std::size_t>(y) * w + x;
+      n[i] = 2 + x % 10;
+      const double dp = sample_depth(v, x, y, 0) + (n[i] - 0.5) * v.dDzs;
+      d1.codes[i] = static_cast<uint32_t>(std::nearbyint(dp * kFull));
+    }
+  pipelines::DatapathConfig cfg;
+  cfg.exact_output = true;
+  const FunctionalResult f = render_functional(s, cfg);
+  GoldenStats gs;
+  const Image g = render_golden(s, &gs);
+  uint64_t processed = 0;
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    const double expect = 1.0 - std::pow(1.0 - alpha, n[i]);
+    EXPECT_NEAR(f.image.rgba[4 * i + 3], expect, n[i] * std::ldexp(1.0, -16)) << "pixel " << i;
+    EXPECT_NEAR(g.rgba[4 * i + 3], expect, 1e-12) << "pixel " << i;
+    processed += static_cast<uint64_t>(n[i]) + 1;  // n blended, the first behind fails
+  }
+  const uint64_t rays = n.size(), all = rays * static_cast<uint64_t>(v.slices);
+  EXPECT_EQ(f.stats.samples, processed);
+  EXPECT_EQ(f.stats.samples_failed_depth, rays);
+  EXPECT_EQ(f.stats.rays_stopped_depth, rays);
+  EXPECT_EQ(f.stats.samples_skipped_depth, all - processed);
+  EXPECT_EQ(gs.samples, processed);
+  EXPECT_EQ(gs.samples_skipped_depth, all - processed);
+}
+
+// ---- every test and combine against a direct computation ----------------------------------
+
+// D0 and D1 hold two planes (each half a step from the samples, so the tiers agree), or for
+// Equal / NotEqual the code of one sample's depth (pixels where a sample's code could round
+// either way in the two tiers — D·(2^24 − 1) within 1/8 of a half-integer, the DDA's drift
+// bound — are left out). For each of the 8 × 8 × 4 settings the number m of samples whose
+// codes pass is counted here from the sample depths and the operators, and both tiers' alpha
+// is 1 − (1 − α)^m (functional within m·2^-16, as above).
+TEST(DepthModes, EveryTestPairAndCombineBlendsTheSamplesADirectCountPasses) {
+  const int a12 = 410;
+  const double alpha = a12 / 4095.0;
+  Scene s = uniform_scene(a12, 16);
+  const golden::ViewSetup v = golden::make_view_setup(s);
+  const int w = s.camera.width, h = s.camera.height, nz = v.slices;
+  const std::size_t np = static_cast<std::size_t>(w) * h;
+  std::vector<uint32_t> p0(np), p1(np);
+  // Per pixel, every sample's code, and the other code it could round to in the functional
+  // tier (the same when D·(2^24 − 1) is further than 1/8 from a half-integer).
+  std::vector<std::vector<std::array<int64_t, 2>>> codes(np);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const std::size_t i = static_cast<std::size_t>(y) * w + x;
+      auto at = [&](double k) { return sample_depth(v, x, y, 0) + k * v.dDzs; };
+      p0[i] = static_cast<uint32_t>(std::nearbyint(at(1.5 + x % 3) * kFull));
+      // Odd pixels: a sample's own code (for =, ≠, ≤, ≥ on equality); even: between samples.
+      p1[i] = static_cast<uint32_t>(
+          (x + y) % 2 ? std::floor(at(6 + y % 4) * kFull + 0.5) : std::nearbyint(at(5.5 + y % 4) * kFull));
+      for (int k = 0; k < nz; ++k) {
+        const double c = at(k) * kFull, frac = c - std::floor(c);
+        const int64_t near = static_cast<int64_t>(std::floor(c + 0.5));
+        const int64_t other = std::abs(frac - 0.5) > 0.125 ? near : frac < 0.5 ? near + 1 : near - 1;
+        codes[i].push_back({near, other});
+      }
+    }
+  auto op = [](DepthTest t, int64_t d, int64_t b) {
+    switch (t) {
+      case DepthTest::Never: return false;
+      case DepthTest::Less: return d < b;
+      case DepthTest::LessEqual: return d <= b;
+      case DepthTest::Equal: return d == b;
+      case DepthTest::GreaterEqual: return d >= b;
+      case DepthTest::Greater: return d > b;
+      case DepthTest::NotEqual: return d != b;
+      case DepthTest::Always: return true;
+    }
+    return false;
+  };
+  pipelines::DatapathConfig cfg;
+  cfg.exact_output = true;
+  int checked = 0;
+  for (int t0 = 0; t0 < 8; ++t0)
+    for (int t1 = 0; t1 < 8; ++t1)
+      for (int c = 0; c < 4; ++c) {
+        Scene sc = s;
+        sc.depth.buffer[0].test = static_cast<DepthTest>(t0);
+        sc.depth.buffer[1].test = static_cast<DepthTest>(t1);
+        sc.depth.buffer[0].codes = p0;
+        sc.depth.buffer[1].codes = p1;
+        sc.depth.combine = static_cast<DepthCombine>(c);
+        const FunctionalResult f = render_functional(sc, cfg);
+        const Image g = render_golden(sc);
+        for (std::size_t i = 0; i < np; ++i) {
+          int m = 0;
+          bool ambiguous = false;
+          for (const auto& dc : codes[i]) {
+            bool pass[2];
+            for (int j = 0; j < 2; ++j) {
+              const bool a = op(sc.depth.buffer[0].test, dc[j], p0[i]);
+              const bool b = op(sc.depth.buffer[1].test, dc[j], p1[i]);
+              pass[j] = c == 0 ? true : c == 1 ? a && b : c == 2 ? a || b : a != b;
+            }
+            ambiguous |= pass[0] != pass[1];
+            m += pass[0];
+          }
+          if (ambiguous) continue;  // the tiers may round a sample to either code
+          const double expect = 1.0 - std::pow(1.0 - alpha, m);
+          ASSERT_NEAR(f.image.rgba[4 * i + 3], expect, m * std::ldexp(1.0, -16) + 1e-12)
+              << "tests " << t0 << "," << t1 << " combine " << c << " pixel " << i << " m " << m;
+          // The golden compares exact D with code/(2^24 − 1): equality only where D is that
+          // value, which is not a sample's depth in general — so its =, ≤, ≥ cases are held
+          // only where no sample sits on an entry (even pixels).
+          const bool exact_entry = (i % w + i / w) % 2 == 1;
+          if (!exact_entry) {
+            ASSERT_NEAR(g.rgba[4 * i + 3], expect, 1e-12)
+                << "golden: tests " << t0 << "," << t1 << " combine " << c << " pixel " << i;
+          }
+          ++checked;
+        }
+      }
+  EXPECT_GT(checked, 8 * 8 * 4 * 16);
+}
+
+// ---- first-hit depth of a sphere ----------------------------------------------------------
+
+// A distance-field sphere (value 128 + 8·(r − |p − c|) codes, clamped; r = 14 voxels) with a
+// step table (alpha 0 below value 128/255, opaque from it), seen along z at 4 samples per
+// voxel; D1 written with first_hit. The first sample with alpha > 0 lies at most one sample
+// step behind the iso-surface, so its depth is D_s + Δ/2 within Δ/2 + ε, D_s the analytic
+// depth of the sphere's front and ε the iso-surface's displacement: trilinear interpolation
+// of the distance field (second derivative ≤ 1/r: ≤ 3/(8r) voxel), the 8-bit value rounding
+// (½ code = 1/16 voxel), the table's threshold (golden: interpolated table, alpha > 0 above
+// value 127: 1 code = 1/8 voxel; functional: nearest entry, from 127.5: 1/16 voxel), the
+// functional interpolation (weights 2^-13 voxel, 3/32 code: < 1/64 voxel), all divided by the
+// cosine of the surface's slope (pixels within 0.8 r of the axis: cos ≥ 0.6); and the 24-bit
+// code (2^-24).
+TEST(DepthFirstHit, SphereDepthIsTheAnalyticDepthWithinHalfASampleStep) {
+  const int n = 40;
+  const double r = 14.0, c = (n - 1) / 2.0;
+  Scene s = default_scene({"volume.phantom.size=[40,40,40]", "camera.image=[40,40]",
+                           "camera.azimuth=0", "camera.elevation=0", "camera.extent=20",
+                           "shading.enabled=false", "early_ray_termination.enabled=false",
+                           "opacity_correction.enabled=false", "z_sampling=4",
+                           "classification.order=interpolate_first",
+                           "classification.table.size=256",
+                           "classification.table.points=[[0,1,1,1,0],[0.4999,1,1,1,0],"
+                           "[0.5001,1,1,1,1],[1,1,1,1,1]]"});
+  auto vol = std::make_shared<Volume>(*s.volume);
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) {
+        const double d = std::sqrt((x - c) * (x - c) + (y - c) * (y - c) + (z - c) * (z - c));
+        vol->words[vol->index(x, y, z)] =
+            static_cast<uint16_t>(std::clamp(std::nearbyint(128.0 + 8.0 * (r - d)), 0.0, 255.0));
+      }
+  s.volume = vol;
+  // The table: alpha 0 for entries < 128, 4095 from 128 (the points above, checked).
+  ASSERT_EQ(s.classification.table.entries[127].a, 0);
+  ASSERT_EQ(s.classification.table.entries[128].a, 4095);
+  s.depth.buffer[1].write = DepthWrite::FirstHit;
+  const golden::ViewSetup v = golden::make_view_setup(s);
+  const double step = std::abs(v.dDzs);                   // Δ in depth per sample
+  const double per_voxel = step * s.z_sampling;          // depth per voxel along z
+  const double eps = (3.0 / (8.0 * r) + 1.0 / 16 + 1.0 / 8 + 1.0 / 64) / 0.6 * per_voxel;
+  const FunctionalResult f = render_functional(s, {});
+  const Image g = render_golden(s);
+  const Image rc = render_raycast(s);
+  ASSERT_EQ(f.depth_written[1].size(), f.image.depth.size());
+  const dmat4 t = s.voxel_to_image();
+  const dmat4 ti = glm::inverse(t);
+  int checked = 0;
+  for (int y = 0; y < s.camera.height; ++y)
+    for (int x = 0; x < s.camera.width; ++x) {
+      // The ray through pixel (x, y) in voxel space: (x, y) of the pixel centre.
+      // The ray through pixel (x, y): voxel point o + D·e at image depth D; the sphere's
+      // front at the smaller root of |o + D·e − c|² = r².
+      const dvec3 o = dvec3(ti * dvec4(x, y, 0.0, 1.0)) - dvec3(c);
+      const dvec3 e = dvec3(ti * dvec4(x, y, 1.0, 1.0)) - dvec3(ti * dvec4(x, y, 0.0, 1.0));
+      const double qa = glm::dot(e, e), qb = glm::dot(o, e), qc = glm::dot(o, o) - r * r;
+      const double rho2 = glm::dot(o, o) - qb * qb / qa;  // squared distance of ray and centre
+      if (rho2 > 0.64 * r * r) continue;
+      const double ds = (-qb - std::sqrt(qb * qb - qa * qc)) / qa;
+      const std::size_t i = static_cast<std::size_t>(y) * s.camera.width + x;
+      const double fd = f.depth_written[1][i] / kFull;
+      EXPECT_NEAR(fd, ds + step / 2, step / 2 + eps + 1.0 / kFull) << x << "," << y;
+      EXPECT_NEAR(g.depth_written[1][i], ds + step / 2, step / 2 + eps) << x << "," << y;
+      EXPECT_NEAR(rc.depth_written[1][i], ds + step / 2, step / 2 + eps) << x << "," << y;
+      ++checked;
+    }
+  EXPECT_GT(checked, 350);  // the disc of radius 0.8 r: π·11.2² ≈ 394 pixels
+  // Pixels whose ray misses the sphere keep the buffer's entry (the far plane's code).
+  EXPECT_EQ(f.depth_written[1][0], kMaxDepthCode);
+}
+
+// ---- geometry skipping --------------------------------------------------------------------
+
+// A near D1 (a plane 4 samples behind the first) stops every ray there: fewer samples are
+// processed than with no D1 — by the samples behind the plane, (slices − 5) per ray.
+TEST(DepthSkip, ANearFarBoundProcessesFewerSamples) {
+  Scene s = uniform_scene(205);
+  const golden::ViewSetup v = golden::make_view_setup(s);
+  ASSERT_LT(std::abs(v.dDxs) + std::abs(v.dDys), 1e-12);  // one clear code is a plane
+  const FunctionalResult open = render_functional(s, {});
+  Scene near = s;
+  near.depth.buffer[1].test = DepthTest::Less;
+  near.depth.buffer[1].clear =
+      static_cast<uint32_t>(std::nearbyint((sample_depth(v, 0, 0, 0) + 4.5 * v.dDzs) * kFull));
+  const FunctionalResult cut = render_functional(near, {});
+  const uint64_t rays = open.stats.rays;
+  EXPECT_EQ(open.stats.samples, rays * static_cast<uint64_t>(v.slices));
+  EXPECT_EQ(cut.stats.samples, rays * 6);  // 5 pass, 1 fails
+  EXPECT_LT(cut.stats.samples, open.stats.samples);
+}
+
+// ---- colour layers ------------------------------------------------------------------------
+
+// The rays start from the front layer and the back layer is blended behind them: with the
+// plane of the first test, alpha = A_in + (1 − A_in)·A_vol + (1 − A)·A_back where A_vol is the
+// volume's 1 − (1 − α)^n (n = 4), each step within 2^-16 (n + 2 steps: the front layer's RHE
+// conversion, n samples, the last blend): alpha within 6·2^-16. Colour (white table, exact at
+// full scale): per step the weight's RHE and alpha expansion (2^-16), plus the alpha error
+// carried into later weights, α·Σ e_A ≤ 0.05·4·6·2^-16 < 2^-16: within 7·2^-16.
+TEST(DepthLayers, FrontLayerStartsTheRaysAndTheBackLayerIsBlendedBehind) {
+  const int a12 = 205;
+  const double alpha = a12 / 4095.0;
+  Scene s = uniform_scene(a12);
+  const golden::ViewSetup v = golden::make_view_setup(s);
+  ASSERT_LT(std::abs(v.dDxs) + std::abs(v.dDys), 1e-12);  // one clear code is a plane
+  const int w = s.camera.width, h = s.camera.height;
+  const std::size_t np = static_cast<std::size_t>(w) * h;
+  s.depth.buffer[1].test = DepthTest::Less;
+  s.depth.buffer[1].clear =
+      static_cast<uint32_t>(std::nearbyint((sample_depth(v, 0, 0, 0) + 3.5 * v.dDzs) * kFull));
+  s.depth.colour_in.assign(4 * np, 0.0);
+  s.depth.colour_back.assign(4 * np, 0.0);
+  for (std::size_t i = 0; i < np; ++i) {
+    const double ai = 0.3 * (i % 3) / 2.0, ab = 0.5 + 0.5 * (i % 5) / 4.0;
+    for (int k = 0; k < 3; ++k) {
+      s.depth.colour_in[4 * i + k] = ai * 0.5;  // premultiplied grey
+      s.depth.colour_back[4 * i + k] = ab * 0.25;
+    }
+    s.depth.colour_in[4 * i + 3] = ai;
+    s.depth.colour_back[4 * i + 3] = ab;
+  }
+  pipelines::DatapathConfig cfg;
+  cfg.exact_output = true;
+  const FunctionalResult f = render_functional(s, cfg);
+  const Image g = render_golden(s);
+  const double vol = 1.0 - std::pow(1.0 - alpha, 4);
+  for (std::size_t i = 0; i < np; ++i) {
+    const double ai = s.depth.colour_in[4 * i + 3], ab = s.depth.colour_back[4 * i + 3];
+    const double a = ai + (1.0 - ai) * vol;
+    const double expect = a + (1.0 - a) * ab;
+    EXPECT_NEAR(g.rgba[4 * i + 3], expect, 1e-12) << i;
+    EXPECT_NEAR(f.image.rgba[4 * i + 3], expect, 6 * std::ldexp(1.0, -16)) << i;
+    // Red: the front layer's, the volume's white weighted by what the front leaves, then
+    // the back layer's behind what remains.
+    const double red = 0.5 * ai + (1.0 - ai) * vol + (1.0 - a) * 0.25 * ab;
+    EXPECT_NEAR(g.rgba[4 * i], red, 1e-12) << i;
+    EXPECT_NEAR(f.image.rgba[4 * i], red, 7 * std::ldexp(1.0, -16)) << i;
+  }
+}
+
+// ---- refusals -----------------------------------------------------------------------------
+
+TEST(DepthRefusals, WhatTheBuffersCannotHoldIsRefusedByName) {
+  const Scene base = uniform_scene(205, 8);
+  auto refused = [&](const std::string& code, std::initializer_list<std::string> words,
+                     auto&& edit) {
+    Scene s = base;
+    edit(s);
+    test::expect_error(code, words, [&] { (void)render_functional(s, {}); });
+    test::expect_error(code, words, [&] { (void)render_golden(s); });
+  };
+  refused("BadDepthBuffer", {"depth_buffers.d1", "16777215"},
+          [](Scene& s) { s.depth.buffer[1].clear = kMaxDepthCode + 1; });
+  refused("BadDepthBuffer", {"depth_buffers.d0", "needs 16"},
+          [](Scene& s) { s.depth.buffer[0].codes.assign(15, 0); });
+  refused("BadDepthBuffer", {"depth_buffers.d0", "pixel (3, 0)", "16777215"}, [](Scene& s) {
+    s.depth.buffer[0].codes.assign(16, 0);
+    s.depth.buffer[0].codes[3] = 1u << 24;
+  });
+  refused("BadDepthBuffer", {"depth_buffers.d1.test"},
+          [](Scene& s) { s.depth.buffer[1].test = static_cast<DepthTest>(9); });
+  refused("BadDepthBuffer", {"depth_buffers.combine"},
+          [](Scene& s) { s.depth.combine = static_cast<DepthCombine>(4); });
+  refused("BadColourLayer", {"colour_in", "needs 4 per pixel"},
+          [](Scene& s) { s.depth.colour_in.assign(63, 0.0); });
+  refused("BadColourLayer", {"colour_back", "nan", "[0, 1]"}, [](Scene& s) {
+    s.depth.colour_back.assign(64, 0.0);
+    s.depth.colour_back[6] = std::nan("");
+  });
+  refused("DepthNeedsFrontToBack", {"colour_in", "front-to-back"}, [](Scene& s) {
+    s.blend.mode = BlendMode::BackToFront;
+    s.depth.colour_in.assign(64, 0.0);
+  });
+  refused("DepthNeedsFrontToBack", {"termination"}, [](Scene& s) {
+    s.blend.mode = BlendMode::Mip;
+    s.depth.buffer[0].write = DepthWrite::Termination;
+  });
+  // The chip does not model them yet: refused by name, not ignored.
+  Scene s = base;
+  s.depth.buffer[1].test = DepthTest::Less;
+  test::expect_error("NotSupported", {"cycle tier", "depth_buffers"},
+                     [&] { (void)sequencer::chip_setup(s, {}); });
+  // depth_bits other than 24 with buffers.
+  pipelines::DatapathConfig cfg;
+  cfg.depth_bits = 16;
+  test::expect_error("BadDatapath", {"depth_bits = 16"}, [&] { (void)render_functional(s, cfg); });
+}
+
+// Scene-file keys: a depth buffer from an EXR's Z channel (round(D·(2^24 − 1))), clear codes,
+// enums, and the refusals of bad values, sizes and files.
+TEST(DepthSceneFile, KeysReadTheBuffersAndBadValuesAreRefusedByName) {
+  test::TempDir dir("depth_scene");
+  Image z(4, 4);
+  for (std::size_t i = 0; i < z.depth.size(); ++i) z.depth[i] = 0.25 + 0.03125 * i;
+  write_exr(z, dir.path() / "d.exr");
+  Image big(5, 4);
+  write_exr(big, dir.path() / "big.exr");
+  const std::string head =
+      "volume: {phantom: {size: [8, 8, 8]}}\ncamera: {image: [4, 4]}\n"
+      "classification: {table: {points: [[0, 0, 0, 0, 0], [1, 1, 1, 1, 1]]}}\n";
+  auto load = [&](const std::string& text) {
+    const auto p = dir.write("s.yaml", head + text);
+    return load_scene(p);
+  };
+  const Scene s = load(
+      "depth_buffers: {d0: {test: greater_equal, clear: 12}, d1: {test: less, file: d.exr, "
+      "write: first_hit}, combine: xor}\n");
+  EXPECT_EQ(s.depth.buffer[0].test, DepthTest::GreaterEqual);
+  EXPECT_EQ(s.depth.buffer[0].clear, 12u);
+  EXPECT_EQ(s.depth.buffer[1].test, DepthTest::Less);
+  EXPECT_EQ(s.depth.buffer[1].write, DepthWrite::FirstHit);
+  EXPECT_EQ(s.depth.combine, DepthCombine::Xor);
+  ASSERT_EQ(s.depth.buffer[1].codes.size(), 16u);
+  for (std::size_t i = 0; i < 16; ++i)  // the values are exact in float
+    EXPECT_EQ(s.depth.buffer[1].codes[i], static_cast<uint32_t>(std::nearbyint(z.depth[i] * kFull)));
+  test::expect_error("BadValue", {"depth_buffers.d0.test", "less_equal"},
+                     [&] { (void)load("depth_buffers: {d0: {test: lequal}}\n"); });
+  test::expect_error("BadValue", {"depth_buffers.d1.clear", "16777215"},
+                     [&] { (void)load("depth_buffers: {d1: {clear: 16777216}}\n"); });
+  test::expect_error("UnknownKey", {"depth_buffers.d1.colour"},
+                     [&] { (void)load("depth_buffers: {d1: {colour: 1}}\n"); });
+  test::expect_error("ImageSizeMismatch", {"big.exr", "5x4", "4x4"},
+                     [&] { (void)load("depth_buffers: {d1: {file: big.exr}}\n"); });
+  test::expect_error("ImageSizeMismatch", {"colour_back", "5x4"},
+                     [&] { (void)load("colour_back: big.exr\n"); });
+  test::expect_error("ConflictingKeys", {"file", "clear"},
+                     [&] { (void)load("depth_buffers: {d1: {file: d.exr, clear: 3}}\n"); });
+  test::expect_error("DepthNeedsFrontToBack", {"front_to_back"}, [&] {
+    (void)load("blend: {mode: mip}\ncolour_in: d.exr\n");
+  });
+  Image nan(4, 4);
+  nan.depth[5] = std::nan("");
+  write_exr(nan, dir.path() / "nan.exr");
+  test::expect_error("ValueOutOfRange", {"depth_buffers.d0.file", "pixel (1, 1)"},
+                     [&] { (void)load("depth_buffers: {d0: {file: nan.exr}}\n"); });
+}
+
+}  // namespace
+}  // namespace vpsim
