@@ -101,7 +101,8 @@ inline DepthVerdict depth_verdict(const DepthTestConfig& k, uint32_t sample, uin
       if (d == DepthTest::Never) return DepthVerdict::Stop;
       const bool beyond = k.depth_grows ? sample >= b[i] : sample <= b[i];
       if (!beyond) continue;
-      if (k.depth_grows && (d == DepthTest::Less || d == DepthTest::LessEqual || d == DepthTest::Equal))
+      if (k.depth_grows &&
+          (d == DepthTest::Less || d == DepthTest::LessEqual || d == DepthTest::Equal))
         return DepthVerdict::Stop;
       if (!k.depth_grows &&
           (d == DepthTest::Greater || d == DepthTest::GreaterEqual || d == DepthTest::Equal))

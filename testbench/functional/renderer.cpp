@@ -666,9 +666,9 @@ class FunctionalRenderer {
     }
     const bool end = composite(px, c, depth, p_.comp);
     if (writing_)
-      depth_record(rec_[&px - px_], static_cast<uint32_t>(depth_code(depth, p_.comp)), c[3], px.c[3],
-                   p_.comp.mode == BlendMode::BackToFront, p_.comp.ert_code, p_.comp.ert_bits,
-                   p_.cf);
+      depth_record(rec_[&px - px_], static_cast<uint32_t>(depth_code(depth, p_.comp)), c[3],
+                   px.c[3], p_.comp.mode == BlendMode::BackToFront, p_.comp.ert_code,
+                   p_.comp.ert_bits, p_.cf);
     return end;
   }
 
@@ -988,11 +988,11 @@ class FunctionalRenderer {
   int w_;
   bool skip_zero_alpha_ = false;
   bool ert_ = false;
-  bool depth_on_ = false;       // the depth unit can fail samples (DepthTestConfig::testing)
-  bool writing_ = false;        // a depth buffer is written
-  bool stop_ = false;           // rays can end early (termination or the depth stop rule)
-  bool depth_stopped_ = false;  // the last sample_at that ended its ray did so by its depth
-  uint8_t scratch_ = 0;         // end_ray's flag when rays keep no flags
+  bool depth_on_ = false;         // the depth unit can fail samples (DepthTestConfig::testing)
+  bool writing_ = false;          // a depth buffer is written
+  bool stop_ = false;             // rays can end early (termination or the depth stop rule)
+  bool depth_stopped_ = false;    // the last sample_at that ended its ray did so by its depth
+  uint8_t scratch_ = 0;           // end_ray's flag when rays keep no flags
   RayAccumulator* px_ = nullptr;  // the frame's rays (a sample's pixel: &pix - px_)
   DepthRecord* rec_ = nullptr;    // their write-filter records
   int row0_ = 0, row1_ = -1;    // the image rows this renderer draws

@@ -103,8 +103,8 @@ struct Pixel {
   bool have_depth = false;   // depth has been written
   bool have_sample = false;  // MIP / MinIP: an extremum has been recorded
   bool depth_stopped = false;  // the ray ended because its later samples fail the depth test
-  double hit = -1.0;   // depth write FirstHit: D of the first blended sample with alpha > 0
-  double pick = -1.0;  // depth write Termination: D of the first sample leaving A ≥ θ
+  double hit = -1.0;           // depth write FirstHit: D of the first blended sample with alpha > 0
+  double pick = -1.0;          // depth write Termination: D of the first sample leaving A ≥ θ
 };
 
 struct Lamp {
@@ -396,7 +396,8 @@ inline Pipeline make_pipeline(const Scene& s, const ViewSetup& view) {
   {
     const DepthBuffers& d = s.depth;
     p.depth = &d;
-    const bool a0 = d.buffer[0].test == DepthTest::Always, a1 = d.buffer[1].test == DepthTest::Always;
+    const bool a0 = d.buffer[0].test == DepthTest::Always,
+               a1 = d.buffer[1].test == DepthTest::Always;
     p.depth_testing = d.combine == DepthCombine::Xor ||
                       (d.combine == DepthCombine::And && !(a0 && a1)) ||
                       (d.combine == DepthCombine::Or && !(a0 || a1));
@@ -594,14 +595,22 @@ constexpr double kDepthFull = static_cast<double>(kMaxDepthCode);
 
 inline bool golden_depth_test(DepthTest t, double d, double b) {
   switch (t) {
-    case DepthTest::Never: return false;
-    case DepthTest::Less: return d < b;
-    case DepthTest::LessEqual: return d <= b;
-    case DepthTest::Equal: return d == b;
-    case DepthTest::GreaterEqual: return d >= b;
-    case DepthTest::Greater: return d > b;
-    case DepthTest::NotEqual: return d != b;
-    case DepthTest::Always: return true;
+    case DepthTest::Never:
+      return false;
+    case DepthTest::Less:
+      return d < b;
+    case DepthTest::LessEqual:
+      return d <= b;
+    case DepthTest::Equal:
+      return d == b;
+    case DepthTest::GreaterEqual:
+      return d >= b;
+    case DepthTest::Greater:
+      return d > b;
+    case DepthTest::NotEqual:
+      return d != b;
+    case DepthTest::Always:
+      return true;
   }
   return false;
 }
@@ -621,10 +630,18 @@ inline DepthGate depth_gate(const Pipeline& p, std::size_t pixel, double d) {
   }
   bool pass = true;
   switch (db.combine) {
-    case DepthCombine::All: pass = true; break;
-    case DepthCombine::And: pass = t[0] && t[1]; break;
-    case DepthCombine::Or: pass = t[0] || t[1]; break;
-    case DepthCombine::Xor: pass = t[0] != t[1]; break;
+    case DepthCombine::All:
+      pass = true;
+      break;
+    case DepthCombine::And:
+      pass = t[0] && t[1];
+      break;
+    case DepthCombine::Or:
+      pass = t[0] || t[1];
+      break;
+    case DepthCombine::Xor:
+      pass = t[0] != t[1];
+      break;
   }
   if (pass) return DepthGate::Pass;
   if (db.combine != DepthCombine::And) return DepthGate::Fail;

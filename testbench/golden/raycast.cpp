@@ -76,8 +76,7 @@ void raycast_rows(const Pipeline& p, const ViewSetup& view, int w, int first, in
           count_ended(pix, bst);
           continue;
         }
-        if (p.depth_testing &&
-            !depth_pass(p, pix, static_cast<std::size_t>(yi) * w + xi, t, bst))
+        if (p.depth_testing && !depth_pass(p, pix, static_cast<std::size_t>(yi) * w + xi, t, bst))
           continue;
         double u[3];
         u[xa] = xv;  // in (-1, N): the border included

@@ -165,8 +165,7 @@ class ShearImageRenderer {
           count_ended(pix, st);
           continue;
         }
-        if (p_.depth_testing &&
-            !depth_pass(p_, pix, static_cast<std::size_t>(ys) * w_ + xs, d, st))
+        if (p_.depth_testing && !depth_pass(p_, pix, static_cast<std::size_t>(ys) * w_ + xs, d, st))
           continue;
         if (!built) {
           voxel_stepper(zv);

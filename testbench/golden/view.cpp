@@ -29,8 +29,10 @@ void check_depth_buffers(const Scene& s) {
       fail("BadDepthBuffer", "depth_buffers.d{}.test: value {} is not one of the 8 tests", k,
            static_cast<unsigned>(b.test));
     if (static_cast<unsigned>(b.write) > static_cast<unsigned>(DepthWrite::Termination))
-      fail("BadDepthBuffer", "depth_buffers.d{}.write: value {} is not none, first_hit or "
-           "termination", k, static_cast<unsigned>(b.write));
+      fail("BadDepthBuffer",
+           "depth_buffers.d{}.write: value {} is not none, first_hit or "
+           "termination",
+           k, static_cast<unsigned>(b.write));
     if (b.clear > kMaxDepthCode)
       fail("BadDepthBuffer", "depth_buffers.d{}.clear: code {} outside [0, {}]", k, b.clear,
            kMaxDepthCode);

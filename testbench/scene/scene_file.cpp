@@ -696,10 +696,10 @@ Image read_layer(MapReader& m, const std::string& key, const fs::path& base, con
 // D in [0, 1] → code round(D·(2^24 − 1))), write filter.
 DepthBuffer read_depth_buffer(MapReader b, const fs::path& base, const Camera& cam) {
   DepthBuffer d;
-  const std::string t = b.choice("test",
-                                 {"never", "less", "less_equal", "equal", "greater_equal",
-                                  "greater", "not_equal", "always"},
-                                 "always");
+  const std::string t = b.choice(
+      "test",
+      {"never", "less", "less_equal", "equal", "greater_equal", "greater", "not_equal", "always"},
+      "always");
   d.test = t == "never"           ? DepthTest::Never
            : t == "less"          ? DepthTest::Less
            : t == "less_equal"    ? DepthTest::LessEqual
@@ -737,9 +737,9 @@ std::vector<double> read_colour_layer(MapReader& top, const std::string& key, co
   const Image img = read_layer(top, key, base, cam, false);
   for (std::size_t i = 0; i < img.rgba.size(); ++i)
     if (!(img.rgba[i] >= 0.0 && img.rgba[i] <= 1.0))
-      fail("ValueOutOfRange", "{}: channel {} of pixel ({}, {}) is {}, outside [0, 1]",
-           top.at(key), "RGBA"[i % 4], (i / 4) % std::size_t(img.width),
-           (i / 4) / std::size_t(img.width), img.rgba[i]);
+      fail("ValueOutOfRange", "{}: channel {} of pixel ({}, {}) is {}, outside [0, 1]", top.at(key),
+           "RGBA"[i % 4], (i / 4) % std::size_t(img.width), (i / 4) / std::size_t(img.width),
+           img.rgba[i]);
   return img.rgba;
 }
 
@@ -751,8 +751,8 @@ void read_depth(MapReader& top, const fs::path& base, Scene& s) {
       if (d.has(key)) s.depth.buffer[k] = read_depth_buffer(d.section(key), base, s.camera);
     }
     const std::string c = d.choice("combine", {"all", "and", "or", "xor"}, "and");
-    s.depth.combine = c == "all"  ? DepthCombine::All
-                      : c == "or" ? DepthCombine::Or
+    s.depth.combine = c == "all"   ? DepthCombine::All
+                      : c == "or"  ? DepthCombine::Or
                       : c == "xor" ? DepthCombine::Xor
                                    : DepthCombine::And;
     d.finish();

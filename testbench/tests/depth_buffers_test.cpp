@@ -34,9 +34,12 @@ Scene uniform_scene(int a12, int n = 32) {
       "volume.phantom.size=[" + std::to_string(n) + "," + std::to_string(n) + "," +
           std::to_string(n) + "]",
       "camera.image=[" + std::to_string(n / 2) + "," + std::to_string(n / 2) + "]",
-      "camera.azimuth=0", "camera.elevation=0", "camera.extent=" + std::to_string(n / 4),
+      "camera.azimuth=0",
+      "camera.elevation=0",
+      "camera.extent=" + std::to_string(n / 4),
       "shading.enabled=false",
-      "early_ray_termination.enabled=false", "opacity_correction.enabled=false",
+      "early_ray_termination.enabled=false",
+      "opacity_correction.enabled=false",
       "classification.table.points=[[0,1,1,1," + std::to_string(a) + "],[1,1,1,1," +
           std::to_string(a) + "]]"};
   Scene s = default_scene(o);
@@ -173,25 +176,35 @@ TEST(DepthModes, EveryTestPairAndCombineBlendsTheSamplesADirectCountPasses) {
       auto at = [&](double k) { return sample_depth(v, x, y, 0) + k * v.dDzs; };
       p0[i] = static_cast<uint32_t>(std::nearbyint(at(1.5 + x % 3) * kFull));
       // Odd pixels: a sample's own code (for =, ≠, ≤, ≥ on equality); even: between samples.
-      p1[i] = static_cast<uint32_t>(
-          (x + y) % 2 ? std::floor(at(6 + y % 4) * kFull + 0.5) : std::nearbyint(at(5.5 + y % 4) * kFull));
+      p1[i] = static_cast<uint32_t>((x + y) % 2 ? std::floor(at(6 + y % 4) * kFull + 0.5)
+                                                : std::nearbyint(at(5.5 + y % 4) * kFull));
       for (int k = 0; k < nz; ++k) {
         const double c = at(k) * kFull, frac = c - std::floor(c);
         const int64_t near = static_cast<int64_t>(std::floor(c + 0.5));
-        const int64_t other = std::abs(frac - 0.5) > 0.125 ? near : frac < 0.5 ? near + 1 : near - 1;
+        const int64_t other = std::abs(frac - 0.5) > 0.125 ? near
+                              : frac < 0.5                 ? near + 1
+                                                           : near - 1;
         codes[i].push_back({near, other});
       }
     }
   auto op = [](DepthTest t, int64_t d, int64_t b) {
     switch (t) {
-      case DepthTest::Never: return false;
-      case DepthTest::Less: return d < b;
-      case DepthTest::LessEqual: return d <= b;
-      case DepthTest::Equal: return d == b;
-      case DepthTest::GreaterEqual: return d >= b;
-      case DepthTest::Greater: return d > b;
-      case DepthTest::NotEqual: return d != b;
-      case DepthTest::Always: return true;
+      case DepthTest::Never:
+        return false;
+      case DepthTest::Less:
+        return d < b;
+      case DepthTest::LessEqual:
+        return d <= b;
+      case DepthTest::Equal:
+        return d == b;
+      case DepthTest::GreaterEqual:
+        return d >= b;
+      case DepthTest::Greater:
+        return d > b;
+      case DepthTest::NotEqual:
+        return d != b;
+      case DepthTest::Always:
+        return true;
     }
     return false;
   };
@@ -256,14 +269,13 @@ TEST(DepthModes, EveryTestPairAndCombineBlendsTheSamplesADirectCountPasses) {
 TEST(DepthFirstHit, SphereDepthIsTheAnalyticDepthWithinHalfASampleStep) {
   const int n = 40;
   const double r = 14.0, c = (n - 1) / 2.0;
-  Scene s = default_scene({"volume.phantom.size=[40,40,40]", "camera.image=[40,40]",
-                           "camera.azimuth=0", "camera.elevation=0", "camera.extent=20",
-                           "shading.enabled=false", "early_ray_termination.enabled=false",
-                           "opacity_correction.enabled=false", "z_sampling=4",
-                           "classification.order=interpolate_first",
-                           "classification.table.size=256",
-                           "classification.table.points=[[0,1,1,1,0],[0.4999,1,1,1,0],"
-                           "[0.5001,1,1,1,1],[1,1,1,1,1]]"});
+  Scene s = default_scene(
+      {"volume.phantom.size=[40,40,40]", "camera.image=[40,40]", "camera.azimuth=0",
+       "camera.elevation=0", "camera.extent=20", "shading.enabled=false",
+       "early_ray_termination.enabled=false", "opacity_correction.enabled=false", "z_sampling=4",
+       "classification.order=interpolate_first", "classification.table.size=256",
+       "classification.table.points=[[0,1,1,1,0],[0.4999,1,1,1,0],"
+       "[0.5001,1,1,1,1],[1,1,1,1,1]]"});
   auto vol = std::make_shared<Volume>(*s.volume);
   for (int z = 0; z < n; ++z)
     for (int y = 0; y < n; ++y)
@@ -278,8 +290,8 @@ TEST(DepthFirstHit, SphereDepthIsTheAnalyticDepthWithinHalfASampleStep) {
   ASSERT_EQ(s.classification.table.entries[128].a, 4095);
   s.depth.buffer[1].write = DepthWrite::FirstHit;
   const golden::ViewSetup v = golden::make_view_setup(s);
-  const double step = std::abs(v.dDzs);                   // Δ in depth per sample
-  const double per_voxel = step * s.z_sampling;          // depth per voxel along z
+  const double step = std::abs(v.dDzs);          // Δ in depth per sample
+  const double per_voxel = step * s.z_sampling;  // depth per voxel along z
   const double eps = (3.0 / (8.0 * r) + 1.0 / 16 + 1.0 / 8 + 1.0 / 64) / 0.6 * per_voxel;
   const FunctionalResult f = render_functional(s, {});
   const Image g = render_golden(s);
@@ -454,7 +466,8 @@ TEST(DepthSceneFile, KeysReadTheBuffersAndBadValuesAreRefusedByName) {
   EXPECT_EQ(s.depth.combine, DepthCombine::Xor);
   ASSERT_EQ(s.depth.buffer[1].codes.size(), 16u);
   for (std::size_t i = 0; i < 16; ++i)  // the values are exact in float
-    EXPECT_EQ(s.depth.buffer[1].codes[i], static_cast<uint32_t>(std::nearbyint(z.depth[i] * kFull)));
+    EXPECT_EQ(s.depth.buffer[1].codes[i],
+              static_cast<uint32_t>(std::nearbyint(z.depth[i] * kFull)));
   test::expect_error("BadValue", {"depth_buffers.d0.test", "less_equal"},
                      [&] { (void)load("depth_buffers: {d0: {test: lequal}}\n"); });
   test::expect_error("BadValue", {"depth_buffers.d1.clear", "16777215"},
@@ -467,9 +480,8 @@ TEST(DepthSceneFile, KeysReadTheBuffersAndBadValuesAreRefusedByName) {
                      [&] { (void)load("colour_back: big.exr\n"); });
   test::expect_error("ConflictingKeys", {"file", "clear"},
                      [&] { (void)load("depth_buffers: {d1: {file: d.exr, clear: 3}}\n"); });
-  test::expect_error("DepthNeedsFrontToBack", {"front_to_back"}, [&] {
-    (void)load("blend: {mode: mip}\ncolour_in: d.exr\n");
-  });
+  test::expect_error("DepthNeedsFrontToBack", {"front_to_back"},
+                     [&] { (void)load("blend: {mode: mip}\ncolour_in: d.exr\n"); });
   Image nan(4, 4);
   nan.depth[5] = std::nan("");
   write_exr(nan, dir.path() / "nan.exr");
