@@ -3,6 +3,9 @@
 // uniform volume, the first-hit depth of a sphere, every test and combine against a direct
 // computation, the stop rule's saved samples, the colour layers, the depth DDA's drift bound
 // and the refusals of what the buffers cannot hold.
+// Faults injected to show the tests fail: `≤` evaluated as `<` in pipelines::depth_test
+// (DepthUnit and DepthModes fail); the stop rule ending a ray at any failing sample under
+// `and` (DepthModes fails); the golden's last blend dropped (DepthLayers fails).
 #include <gtest/gtest.h>
 
 #include <array>
