@@ -269,6 +269,22 @@ struct DepthBuffers {
   std::vector<double> colour_back;  // 4 per pixel, premultiplied, [0, 1]; empty = none
 };
 
+// Embedded polygons (paper §4; docs/geometry.md): meshes rasterised on the host with OpenGL
+// into colour and depth layers, or layers made elsewhere (EXR files), rendered with the volume
+// by the multi-pass sequence of Fig. 10. Plain data: paths as the scene file resolved them.
+struct GeometryMesh {
+  std::string file;         // OBJ or PLY
+  dmat4 model{1.0};         // mesh coordinates -> the volume's object space
+  dvec3 colour{1.0, 1.0, 1.0};  // [0, 1] each
+  double opacity = 1.0;     // [0, 1]; 1 = opaque (one layer), below 1 = depth-peeled
+};
+struct Geometry {
+  std::vector<GeometryMesh> meshes;
+  std::vector<std::string> layer_files;  // colour + depth EXR per layer, front to back
+  int max_layers = 8;                    // translucent layers peeled at most (1..64)
+  bool any() const { return !meshes.empty() || !layer_files.empty(); }
+};
+
 // Camera transforms (OpenGL conventions, parallel projection). Image space: pixel centres at
 // integer (x_i, y_i), x_i in [0, width), y_i in [0, height), depth D in the viewport range.
 struct Camera {
@@ -302,6 +318,7 @@ struct Scene {
   SampleFilters filters;
   DepthOutput depth_output = DepthOutput::FirstNonZero;
   DepthBuffers depth;  // input depth tests and colour layers (none by default)
+  Geometry geometry;   // embedded polygons (vpsim render's multi-pass driver; none by default)
   GradientFilter gradient_filter = GradientFilter::CentralDifference;
   Border border;
 

@@ -23,6 +23,16 @@ target_link_libraries(vpsim_volume_io PUBLIC vpsim_sim PRIVATE ZLIB::ZLIB vpsim_
 vpsim_folder_library(vpsim_image_io image_io)
 target_link_libraries(vpsim_image_io PUBLIC vpsim_sim PRIVATE OpenEXR::OpenEXR PNG::PNG)
 
+# geometry/: embedded polygons (docs/geometry.md): meshes through Assimp (Debian
+# libassimp-dev), rasterised offscreen with OpenGL through Mesa OSMesa (libosmesa6-dev; no
+# display needed), colour and depth layers, the multi-pass driver. Host side only.
+find_package(assimp REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+vpsim_folder_library(vpsim_geometry geometry)
+target_link_libraries(vpsim_geometry PUBLIC vpsim_sim PRIVATE vpsim_image_io assimp::assimp
+                      PkgConfig::OSMESA)
+
 # scene/: YAML scene files, procedural phantoms, transfer-function tables.
 vpsim_folder_library(vpsim_scene scene)
 target_link_libraries(vpsim_scene PUBLIC vpsim_sim vpsim_volume_io PRIVATE yaml-cpp)
@@ -62,7 +72,7 @@ target_link_libraries(vpsim_board PUBLIC vpsim_sequencer vpsim_sim PRIVATE PkgCo
 # cli/: the vpsim executable.
 file(GLOB CLI_SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 add_executable(vpsim ${CLI_SRCS})
-target_link_libraries(vpsim PRIVATE vpsim_scene vpsim_golden vpsim_image_io vpsim_volume_io
+target_link_libraries(vpsim PRIVATE vpsim_scene vpsim_geometry vpsim_golden vpsim_image_io vpsim_volume_io
                       vpsim_sequencer vpsim_functional vpsim_cycle vpsim_membench vpsim_board CLI11::CLI11
                       nlohmann_json::nlohmann_json)
 set_target_properties(vpsim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
