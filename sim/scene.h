@@ -273,10 +273,10 @@ struct DepthBuffers {
 // into colour and depth layers, or layers made elsewhere (EXR files), rendered with the volume
 // by the multi-pass sequence of Fig. 10. Plain data: paths as the scene file resolved them.
 struct GeometryMesh {
-  std::string file;         // OBJ or PLY
-  dmat4 model{1.0};         // mesh coordinates -> the volume's object space
+  std::string file;             // OBJ or PLY
+  dmat4 model{1.0};             // mesh coordinates -> the volume's object space
   dvec3 colour{1.0, 1.0, 1.0};  // [0, 1] each
-  double opacity = 1.0;     // [0, 1]; 1 = opaque (one layer), below 1 = depth-peeled
+  double opacity = 1.0;         // [0, 1]; 1 = opaque (one layer), below 1 = depth-peeled
 };
 struct Geometry {
   std::vector<GeometryMesh> meshes;

@@ -13,6 +13,7 @@
 #include "sim/host_time.h"
 #include "testbench/cli/board.h"
 #include "testbench/cli/commands.h"
+#include "testbench/cli/render_geometry.h"
 #include "testbench/cycle/cycle.h"
 #include "testbench/functional/functional.h"
 #include "testbench/golden/golden.h"
@@ -311,6 +312,15 @@ int render_scene(const Scene& scene, const RenderArgs& a, const fs::path& exr) {
         view.voxels_per_pixel_image, view.voxels_per_pixel, view.sample_spacing_object);
   }
   check_render_memory(scene, view, a);
+  if (scene.geometry.any()) {  // embedded polygons: several passes (docs/geometry.md)
+    GeometryRun g = render_with_geometry(scene, a, a.mode == "cycle" ? 1 : thread_count(a));
+    if (g.cycles) g.image.metadata["vpsim.cycles"] = std::to_string(*g.cycles);
+    write_outputs(g.image, scene, a, g.samples, g.seconds, exr);
+    print_end_of_run(
+        g.cycles ? std::to_string(*g.cycles) : fmt::format("n/a ({} is untimed)", a.mode),
+        g.samples, g.seconds, g.cpu, g.threads);
+    return 0;
+  }
   if (a.mode == "functional") return render_functional_mode(scene, a, exr);
   if (a.mode == "cycle") return render_cycle_mode(scene, a, exr);
 

@@ -1,5 +1,6 @@
 #include "testbench/scene/scene_file.h"
 
+#include <fmt/ranges.h>
 #include <glm/gtc/matrix_transform.hpp>
 
 #include <algorithm>
@@ -690,6 +691,75 @@ std::string text_of(const fs::path& file) {
 
 namespace {
 
+// ---- embedded polygons (docs/geometry.md, docs/scene.md "Geometry") --------------------------
+
+// A mesh or layer file, relative to the scene file's folder (or absolute); refused by name
+// when it is not there or not of one of the `extensions`.
+std::string geometry_file(MapReader& r, const std::string& key, const fs::path& base,
+                          const std::vector<std::string>& extensions) {
+  const fs::path name(r.require<std::string>(key));
+  const fs::path p = name.is_absolute() ? name : (base.empty() ? fs::path(".") : base) / name;
+  std::string ext = p.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return std::tolower(c); });
+  if (std::find(extensions.begin(), extensions.end(), ext) == extensions.end())
+    fail("UnsupportedFormat", "{} = '{}': the file must end in {}", r.at(key), name.string(),
+         fmt::join(extensions, " or "));
+  std::error_code ec;
+  if (!fs::is_regular_file(p, ec))
+    fail("FileNotFound", "{} = '{}': no such file (looked for {}; relative to the scene file)",
+         r.at(key), name.string(), p.string());
+  return p.string();
+}
+
+void read_geometry(MapReader& top, const fs::path& base, Scene& s) {
+  Geometry& g = s.geometry;
+  if (top.has("geometry") && top.has("geometry_layers"))
+    fail("ConflictingKeys", "{}: give meshes (geometry) or layer files (geometry_layers), not both",
+         top.at("geometry_layers"));
+  if (top.has("geometry")) {
+    const YAML::Node list = top.raw("geometry");
+    if (!list.IsSequence() || list.size() == 0 || list.size() > 256)
+      fail("BadValue", "{} must list 1 to 256 meshes", top.at("geometry"));
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      MapReader q = top.child(list[i], fmt::format("geometry[{}]", i));
+      GeometryMesh m;
+      m.file = geometry_file(q, "mesh", base, {".obj", ".ply"});
+      if (q.has("model")) {
+        m.model = read_matrix(q, "model");
+        if (!all_finite(m.model))
+          fail("NonFiniteMatrix", "{} has a non-finite entry", q.at("model"));
+        check_scale(m.model, q.at("model"));
+      }
+      if (q.choice("frame", {"object", "voxel"}, "object") == "voxel")
+        m.model = s.correction * m.model;
+      if (q.has("material")) {
+        MapReader mat = q.section("material");
+        m.colour = to_vec3(mat.numbers<3>("colour", {1.0, 1.0, 1.0}, {0.0, 1.0, kColourWhy}));
+        m.opacity = mat.number("opacity", 1.0, {0.0, 1.0, "an opacity (1 = opaque)"});
+        mat.finish();
+      }
+      q.finish();
+      g.meshes.push_back(m);
+    }
+  }
+  if (top.has("geometry_layers")) {
+    const YAML::Node list = top.raw("geometry_layers");
+    if (!list.IsSequence() || list.size() == 0 || list.size() > 64)
+      fail("BadValue", "{} must list 1 to 64 layers", top.at("geometry_layers"));
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      MapReader q = top.child(list[i], fmt::format("geometry_layers[{}]", i));
+      g.layer_files.push_back(geometry_file(q, "exr", base, {".exr"}));
+      q.finish();
+    }
+  }
+  g.max_layers = static_cast<int>(top.integer("max_layers", 8, 1, 64));
+}
+
+}  // namespace
+
+namespace {
+
 // parse_scene, over the volume section (`given` empty) or over a volume given by the caller.
 Scene parse_scene_text(const std::string& text, const std::string& source, const fs::path& base,
                        const std::vector<std::string>& overrides,
@@ -859,6 +929,7 @@ Scene parse_scene_text(const std::string& text, const std::string& source, const
         b.integer("value", 0, 0, (1ll << vol.word_bits) - 1));  // a voxel word of this volume
     b.finish();
   }
+  read_geometry(top, base, s);
   top.finish();
   return s;
 }

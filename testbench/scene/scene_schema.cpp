@@ -149,6 +149,17 @@ const std::vector<SceneKey>& scene_keys() {
        "sample filter on the sample's alpha"},
       {"filters.accumulated_alpha", "[lo, hi]", "[0, 1]", "0..1, lo <= hi",
        "sample filter on the ray's alpha before the sample"},
+      {"geometry[].mesh", "path", "", ".obj | .ply, relative to the scene file",
+       "embedded polygon mesh (docs/geometry.md)"},
+      {"geometry[].model", "4x4 matrix", "identity", "entries -1e6..1e6",
+       "mesh coordinates -> object (or voxel, see frame)"},
+      {"geometry[].frame", "", "object", "object | voxel",
+       "space the model maps into; voxel: the correction matrix follows"},
+      {"geometry[].material.colour", "[r, g, b]", "[1, 1, 1]", "0..1", "mesh colour"},
+      {"geometry[].material.opacity", "", "1", "0..1", "1 = opaque, below 1 = depth-peeled"},
+      {"geometry_layers[].exr", "path", "", ".exr, relative to the scene file",
+       "instead of geometry: a premultiplied RGBA + Z layer, front to back"},
+      {"max_layers", "layers", "8", "1..64", "translucent layers peeled at most"},
   };
   return keys;
 }

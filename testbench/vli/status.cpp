@@ -35,7 +35,7 @@ const std::map<std::string, Status>& code_table() {
                                 "ImpossibleSize"});
     add(Status::BadFile, {"MalformedFile", "TruncatedFile", "UnsupportedFormat", "UnsupportedType",
                           "FileNotFound", "MissingFile", "ReadError", "CantRead", "CantWrite",
-                          "ImageIO", "NotFound", "WriteFailed"});
+                          "ImageIO", "NotFound", "WriteFailed", "EmptyMesh"});
     add(Status::TooLarge, {"TooLarge"});
     add(Status::CantSubsample, {"CantSubsample"});
     add(Status::TransformError, {"SingularTransform", "NonFiniteMatrix", "NonAffineMatrix",
@@ -53,7 +53,7 @@ const std::map<std::string, Status>& code_table() {
          "NotStarted", "WrongChip",
          "NoBoard", "AmbiguousBoard", "UsbError", "BoardMismatch"});
     add(Status::OutOfMemory, {"OutOfMemory"});
-    add(Status::Internal, {"Internal"});
+    add(Status::Internal, {"Internal", "OpenGLUnavailable", "OpenGLError"});
     return t;
   }();
   return table;
