@@ -4,6 +4,7 @@
 
 #include "sim/error.h"
 #include "testbench/geometry/geometry.h"
+#include "testbench/image_io/image_io.h"
 #include "testbench/scene/scene_file.h"
 #include "testbench/tests/test_support.h"
 
@@ -152,6 +153,70 @@ TEST(GeometryPasses, BoundsColoursAndTheStartImageFollowFig10) {
   EXPECT_EQ(r.passes[1].bounds, "layer 1 .. layer 2");
   EXPECT_EQ(r.passes[2].bounds, "layer 2 .. the far plane");
   EXPECT_EQ(r.image.depth[0], 100 / double(kMaxDepthCode));  // the nearest fragment
+}
+
+// ---- EXR layers made elsewhere ---------------------------------------------------------------
+
+Image layer_image(double z, double alpha) {
+  Image img(8, 6);
+  for (int y = 0; y < 6; ++y)
+    for (int x = 0; x < 8; ++x) {
+      const bool on = x >= 2 && x < 6;
+      img.depth[img.pixel(x, y)] = on ? z : 1.0;
+      for (int c = 0; c < 4; ++c) img.channel(x, y, c) = on ? (c == 3 ? alpha : alpha / 2) : 0.0;
+    }
+  return img;
+}
+
+TEST(GeometryLayers, ExrFilesAreReadAsTranslucentLayersFrontToBack) {
+  const Files f;
+  write_exr(layer_image(0.25, 0.5), f.dir.path() / "a.exr");
+  write_exr(layer_image(0.75, 1.0), f.dir.path() / "b.exr");
+  const Scene s = f.parse("geometry_layers: [{exr: a.exr}, {exr: b.exr}]\n");
+  const geometry::Layers l = geometry::scene_layers(s);
+  ASSERT_EQ(l.translucent.size(), 2u);
+  EXPECT_FALSE(l.has_opaque);
+  EXPECT_EQ(geometry::pass_count(l), 3);
+  const std::size_t on = 3, off = 0;  // pixels (3, 0) and (0, 0)
+  EXPECT_EQ(l.translucent[0].codes[on], geometry::depth_code(0.25));
+  EXPECT_EQ(l.translucent[1].codes[on], geometry::depth_code(0.75));
+  EXPECT_EQ(l.translucent[0].codes[off], kMaxDepthCode);
+  EXPECT_EQ(l.translucent[0].rgba[4 * on + 3], 0.5);
+  EXPECT_EQ(l.translucent[0].rgba[4 * on + 0], 0.25);
+  EXPECT_EQ(l.translucent[0].fragments, 4u * 6u);
+}
+
+TEST(GeometryLayers, BadExrLayersAreRefusedByName) {
+  const Files f;
+  auto refused = [&](const Image& a, const Image& b, const std::string& code,
+                     const std::string& part) {
+    write_exr(a, f.dir.path() / "a.exr");
+    write_exr(b, f.dir.path() / "b.exr");
+    const Scene s = f.parse("geometry_layers: [{exr: a.exr}, {exr: b.exr}]\n");
+    try {
+      geometry::scene_layers(s);
+      ADD_FAILURE() << "no error, expected " << code;
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), code) << e.what();
+      EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
+    }
+  };
+  const Image good = layer_image(0.25, 0.5), back = layer_image(0.75, 1.0);
+  refused(good, Image(4, 4), "ImageSizeMismatch", "4x4");
+  refused(good, layer_image(0.25, 1.0), "BadValue", "not behind layer 0");
+  Image nan = back;
+  nan.channel(3, 2, 1) = std::nan("");
+  refused(good, nan, "BadValue", "pixel (3, 2) channel G");
+  Image over = back;
+  over.channel(3, 2, 0) = 0.5;
+  over.channel(3, 2, 3) = 0.25;
+  refused(good, over, "BadValue", "premultiplied");
+  Image ghost = back;
+  ghost.channel(0, 1, 3) = 0.5;
+  refused(good, ghost, "BadValue", "is empty");
+  Image negative = back;
+  negative.depth[negative.pixel(4, 4)] = -0.5;
+  refused(good, negative, "BadValue", "depth -0.5");
 }
 
 }  // namespace
