@@ -98,6 +98,20 @@ add_test(NAME table1_command_refuses_missing_scene COMMAND vpsim-table1 no-such-
 set_tests_properties(table1_command_refuses_missing_scene PROPERTIES PASS_REGULAR_EXPRESSION
   "^vpsim-table1: error [[][A-Za-z]+[]]: cannot open scene file 'no-such-scene[.]yaml'")
 
+# vpsim render with embedded polygons (docs/geometry.md): the layers and one line per pass; a
+# one-frame check (--reference) refused by name.
+set(VPSIM_GEOMETRY_SCENE ${VPSIM_SOURCE_ROOT}/testbench/geometry/scenes/phantom_quads/scene.yaml)
+add_test(NAME geometry_render_command
+         COMMAND vpsim render ${VPSIM_GEOMETRY_SCENE} --mode functional --no-png
+                 -o geometry_render_command.exr)
+set_tests_properties(geometry_render_command PROPERTIES PASS_REGULAR_EXPRESSION
+  "geometry: [0-9]+ opaque fragments, 2 translucent layer[(]s[)] [(][0-9]+ fragments[)], 3 pass[(]es[)][^\n]*\npass 1: the camera [.][.] layer 1: [1-9][0-9]* samples, digest [0-9a-f]+, [1-9][0-9]* fragments behind\npass 2: layer 1 [.][.] layer 2: [^\n]*\npass 3: layer 2 [.][.] the opaque layer: [^\n]*\npasses total: [1-9][0-9]* samples\n")
+add_test(NAME geometry_render_refuses_reference
+         COMMAND vpsim render ${VPSIM_GEOMETRY_SCENE} --mode functional --reference golden
+                 --no-png -o geometry_render_refused.exr)
+set_tests_properties(geometry_render_refuses_reference PROPERTIES PASS_REGULAR_EXPRESSION
+  "vpsim: error [[]BadOption[]]: --reference: not with embedded geometry")
+
 add_subdirectory(tests)
 
 # python/: the Python bindings of the host API (vli/).

@@ -3,7 +3,7 @@ description: aneurism 256^3 with an opaque polygonal catheter along its longest 
 volume:
   file: ../shared/data/aneurism/aneurism.vti
 camera:
-  image: [256, 256]
+  image: [384, 384]
   azimuth: 35
   elevation: -20
 classification:
