@@ -809,6 +809,13 @@ void read_geometry(MapReader& top, const fs::path& base, Scene& s) {
   if (top.has("geometry") && top.has("geometry_layers"))
     fail("ConflictingKeys", "{}: give meshes (geometry) or layer files (geometry_layers), not both",
          top.at("geometry_layers"));
+  // The multi-pass driver sets the depth buffers and colour layers of every pass itself.
+  for (const char* key : {"depth_buffers", "colour_in", "colour_back"})
+    if ((top.has("geometry") || top.has("geometry_layers")) && top.has(key))
+      fail("ConflictingKeys",
+           "{}: embedded geometry sets the depth buffers and colour layers of each pass "
+           "(docs/geometry.md); a scene with geometry may not give '{}'",
+           top.at(key), key);
   if (top.has("geometry")) {
     const YAML::Node list = top.raw("geometry");
     if (!list.IsSequence() || list.size() == 0 || list.size() > 256)

@@ -85,6 +85,8 @@ TEST(GeometryScene, BadKeysAreRefusedByName) {
   expect_code(f, "geometry_layers: [{exr: l.exr}]\n", "FileNotFound", "l.exr");
   expect_code(f, "geometry: [{mesh: m.obj}]\ngeometry_layers: [{exr: sub/l.exr}]\n",
               "ConflictingKeys", "not both");
+  expect_code(f, "geometry: [{mesh: m.obj}]\ndepth_buffers: {d1: {test: less}}\n",
+              "ConflictingKeys", "may not give 'depth_buffers'");
   expect_code(f, "max_layers: 0\n", "BadValue", "max_layers");
   expect_code(f, "max_layers: 65\n", "BadValue", "max_layers");
 }
