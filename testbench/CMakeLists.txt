@@ -23,6 +23,16 @@ target_link_libraries(vpsim_volume_io PUBLIC vpsim_sim PRIVATE ZLIB::ZLIB vpsim_
 vpsim_folder_library(vpsim_image_io image_io)
 target_link_libraries(vpsim_image_io PUBLIC vpsim_sim PRIVATE OpenEXR::OpenEXR PNG::PNG)
 
+# geometry/: embedded polygons (docs/geometry.md): meshes through Assimp (Debian
+# libassimp-dev), rasterised offscreen with OpenGL through Mesa OSMesa (libosmesa6-dev; no
+# display needed), colour and depth layers, the multi-pass driver. Host side only.
+find_package(assimp REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+vpsim_folder_library(vpsim_geometry geometry)
+target_link_libraries(vpsim_geometry PUBLIC vpsim_sim PRIVATE vpsim_image_io assimp::assimp
+                      PkgConfig::OSMESA)
+
 # scene/: YAML scene files, procedural phantoms, transfer-function tables.
 vpsim_folder_library(vpsim_scene scene)
 target_link_libraries(vpsim_scene PUBLIC vpsim_sim vpsim_volume_io PRIVATE yaml-cpp vpsim_image_io)
@@ -62,7 +72,7 @@ target_link_libraries(vpsim_board PUBLIC vpsim_sequencer vpsim_sim PRIVATE PkgCo
 # cli/: the vpsim executable.
 file(GLOB CLI_SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 add_executable(vpsim ${CLI_SRCS})
-target_link_libraries(vpsim PRIVATE vpsim_scene vpsim_golden vpsim_image_io vpsim_volume_io
+target_link_libraries(vpsim PRIVATE vpsim_scene vpsim_geometry vpsim_golden vpsim_image_io vpsim_volume_io
                       vpsim_sequencer vpsim_functional vpsim_cycle vpsim_membench vpsim_board CLI11::CLI11
                       nlohmann_json::nlohmann_json)
 set_target_properties(vpsim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
@@ -87,6 +97,20 @@ set_tests_properties(table1_command_refuses_bad_key PROPERTIES PASS_REGULAR_EXPR
 add_test(NAME table1_command_refuses_missing_scene COMMAND vpsim-table1 no-such-scene.yaml)
 set_tests_properties(table1_command_refuses_missing_scene PROPERTIES PASS_REGULAR_EXPRESSION
   "^vpsim-table1: error [[][A-Za-z]+[]]: cannot open scene file 'no-such-scene[.]yaml'")
+
+# vpsim render with embedded polygons (docs/geometry.md): the layers and one line per pass; a
+# one-frame check (--reference) refused by name.
+set(VPSIM_GEOMETRY_SCENE ${VPSIM_SOURCE_ROOT}/testbench/geometry/scenes/phantom_quads/scene.yaml)
+add_test(NAME geometry_render_command
+         COMMAND vpsim render ${VPSIM_GEOMETRY_SCENE} --mode functional --no-png
+                 -o geometry_render_command.exr)
+set_tests_properties(geometry_render_command PROPERTIES PASS_REGULAR_EXPRESSION
+  "geometry: [0-9]+ opaque fragments, 2 translucent layer[(]s[)] [(][0-9]+ fragments[)], 3 pass[(]es[)][^\n]*\npass 1: the camera [.][.] layer 1: [1-9][0-9]* samples, digest [0-9a-f]+, [1-9][0-9]* fragments behind\npass 2: layer 1 [.][.] layer 2: [^\n]*\npass 3: layer 2 [.][.] the opaque layer: [^\n]*\npasses total: [1-9][0-9]* samples\n")
+add_test(NAME geometry_render_refuses_reference
+         COMMAND vpsim render ${VPSIM_GEOMETRY_SCENE} --mode functional --reference golden
+                 --no-png -o geometry_render_refused.exr)
+set_tests_properties(geometry_render_refuses_reference PROPERTIES PASS_REGULAR_EXPRESSION
+  "vpsim: error [[]BadOption[]]: --reference: not with embedded geometry")
 
 add_subdirectory(tests)
 
