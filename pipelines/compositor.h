@@ -9,6 +9,9 @@
 //                kept one (full U1.F compare; equal values keep the first).
 //   SumAndCount  S += round(a · 4095 / 2^F) (12-bit alpha codes; sum_bits, saturating),
 //                N += 1 (count_bits, saturating).
+//   None         the accumulator is not changed (only the depth rule below runs).
+//   Replace      C = round(a·c) (opacity-weighted) or c, A = a: the last composited sample of
+//                the ray (front to back: the farthest) wins; a sample of alpha 0 replaces too.
 // Early ray termination (FrontToBack): the ray stops once A ≥ θ, θ a threshold_bits code
 // (round(θ·(2^b - 1))), compared exactly: A·(2^b - 1) ≥ θ_code·2^F.
 // Depth: the depth DDA value (depth_frac bits) rounded half up to a depth_bits code of the
@@ -118,6 +121,13 @@ inline int64_t depth_code(int64_t d, const CompositorConfig& k) {
       px.c[1] = saturate(px.c[1] + 1, 0, k.count_max);
       break;
     }
+    case BlendMode::None:
+      break;
+    case BlendMode::Replace:
+      for (int i = 0; i < 3; ++i) px.c[i] = k.weighted ? mul_round(a, c[i], k.f) : c[i];
+      px.c[3] = a;
+      px.have_sample = true;
+      break;
   }
   if (k.depth_mode == DepthOutput::Termination || (!px.have_depth && a > 0)) {
     px.depth = depth_code(depth, k);

@@ -235,7 +235,7 @@ ChipProgram program_from(const std::vector<std::uint64_t>& regs, const TableDma 
 
   // Compositor.
   pipelines::CompositorConfig& k = s.comp;
-  k.mode = static_cast<BlendMode>(r.in(BLEND_MODE, 0, 4, "a blend mode"));
+  k.mode = static_cast<BlendMode>(r.in(BLEND_MODE, 0, 6, "a blend mode"));
   k.weighted = r.on(BLEND_WEIGHTED);
   k.ext = int(r(BLEND_CHANNEL));
   k.ert = r.on(ERT_ENABLE);

@@ -226,7 +226,7 @@ const std::vector<RegisterInfo> kMap = {
     {FILTER_ACC_HI, "FILTER_ACC_HI", 64, true,
      "S: u (16 fraction bits) or alpha U1.color_frac, inclusive", H(u(s.filters.acc_hi))},
     {BLEND_MODE, "BLEND_MODE", 3, false,
-     "0 front-to-back, 1 back-to-front, 2 MIP, 3 MinIP, 4 sum and count",
+     "0 front-to-back, 1 back-to-front, 2 MIP, 3 MinIP, 4 sum and count, 5 none, 6 replace",
      H(u(static_cast<int>(s.comp.mode)))},
     {BLEND_WEIGHTED, "BLEND_WEIGHTED", 1, false, "1 opacity-weighted colour", H(s.comp.weighted)},
     {BLEND_CHANNEL, "BLEND_CHANNEL", 2, false, "MIP/MinIP channel (0 R .. 3 A)", H(u(s.comp.ext))},

@@ -191,7 +191,8 @@ void SampleDatapath::composite(SampleRegs& r, const RayAccumulator& acc) {
     r.drop = true;
     return;
   }
-  if (host_.shade && host_.comp.mode != BlendMode::SumAndCount && !r.nonzero && r.c[3] > 0 &&
+  if (host_.shade && host_.comp.mode != BlendMode::SumAndCount &&
+      host_.comp.mode != BlendMode::None && !r.nonzero && r.c[3] > 0 &&
       pipelines::lit_by_direction(host_.material, r.fd, r.fs))
     ++shaded_zero_gradient;
   if (host_.cut_planes > 0) {  // the cut planes' weight (pipelines/cut_plane.h)

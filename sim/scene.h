@@ -131,7 +131,12 @@ struct Shading {
   Material material;
 };
 
-enum class BlendMode { FrontToBack, BackToFront, Mip, MinIp, SumAndCount };
+// None: the accumulator is never changed (the image is the clear colour; only depth is
+// produced). Replace: each sample that passes the filters (and is inside every crop and cut
+// plane) replaces the accumulator, so the last such sample along the ray wins
+// (docs/golden.md, "Compositing"). Appended after the others: the enum value is the
+// BLEND_MODE register code (docs/command-stream.md).
+enum class BlendMode { FrontToBack, BackToFront, Mip, MinIp, SumAndCount, None, Replace };
 enum class DepthOutput { FirstNonZero, Termination };
 
 // Gradient filter at voxels, per axis, neighbours clamped to the volume:

@@ -637,7 +637,12 @@ class FunctionalRenderer {
         if (p_.shade) shade(c, d, gp, fe, fd, fs, st);
         break;
       case BlendMode::SumAndCount:
+      case BlendMode::None:
         if (filtered && !filters_pass(c[3], gp.u, px)) return false;
+        break;
+      case BlendMode::Replace:
+        if (filtered && !filters_pass(c[3], gp.u, px)) return false;
+        if (p_.shade) shade(c, d, gp, fe, fd, fs, st);
         break;
     }
     if (p_.cut_planes > 0) {  // the cut planes' weight of this sample (sample_at)

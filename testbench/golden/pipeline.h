@@ -670,6 +670,18 @@ inline bool process_sample(const Pipeline& p, Pixel& px, const Rec& s, double de
       px.c[0] += c[3];
       px.c[1] += 1.0;
       break;
+    case BlendMode::None:  // the accumulator is never changed; only the depth below
+      if (filtered && !passes(c[3])) return false;
+      if (!apply_cut(p, c, cut)) return false;
+      break;
+    case BlendMode::Replace:  // the last composited sample (front to back: farthest) wins
+      if (filtered && !passes(c[3])) return false;
+      if (p.shade) shade(p, g, c, f);
+      if (!apply_cut(p, c, cut)) return false;
+      for (int k = 0; k < 3; ++k) px.c[k] = p.blend_weighted ? c[3] * c[k] : c[k];
+      px.c[3] = c[3];
+      px.have_sample = true;
+      break;
   }
   if (p.depth_mode == DepthOutput::Termination) {
     px.depth = depth;

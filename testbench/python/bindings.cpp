@@ -79,10 +79,12 @@ dvec3 to_vec3(const std::array<double, 3>& v) {
 
 BlendMode blend_mode(const std::string& s) {
   for (BlendMode m : {BlendMode::FrontToBack, BlendMode::BackToFront, BlendMode::Mip,
-                      BlendMode::MinIp, BlendMode::SumAndCount})
+                      BlendMode::MinIp, BlendMode::SumAndCount, BlendMode::None,
+                      BlendMode::Replace})
     if (vpsim::to_string(m) == s) return m;
   refuse("BadValue", "blend mode '" + s +
-                         "' (front_to_back, back_to_front, mip, minip, sum_and_count)");
+                         "' (front_to_back, back_to_front, mip, minip, sum_and_count, none, "
+                         "replace)");
 }
 
 CombineOp combine_op(const std::string& s) {

@@ -648,6 +648,10 @@ std::string to_string(BlendMode m) {
       return "minip";
     case BlendMode::SumAndCount:
       return "sum_and_count";
+    case BlendMode::None:
+      return "none";
+    case BlendMode::Replace:
+      return "replace";
   }
   return "?";
 }
@@ -739,12 +743,16 @@ Scene parse_scene_text(const std::string& text, const std::string& source, const
   if (top.has("blend")) {
     MapReader b = top.section("blend");
     const std::string mode =
-        b.choice("mode", {"front_to_back", "back_to_front", "mip", "minip", "sum_and_count"},
+        b.choice("mode",
+                 {"front_to_back", "back_to_front", "mip", "minip", "sum_and_count", "none",
+                  "replace"},
                  "front_to_back");
     s.blend.mode = mode == "back_to_front"   ? BlendMode::BackToFront
                    : mode == "mip"           ? BlendMode::Mip
                    : mode == "minip"         ? BlendMode::MinIp
                    : mode == "sum_and_count" ? BlendMode::SumAndCount
+                   : mode == "none"          ? BlendMode::None
+                   : mode == "replace"       ? BlendMode::Replace
                                              : BlendMode::FrontToBack;
     s.blend.opacity_weighted = b.get<bool>("opacity_weighted", true);
     const std::string ch = b.choice("channel", {"r", "g", "b", "a"}, "a");

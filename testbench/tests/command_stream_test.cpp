@@ -273,6 +273,36 @@ TEST(CommandStream, RegistersAndTablesReachTheChip) {
   EXPECT_NE(replay("opaque.vpcs", p.with(k, f)), a.result.digest);
 }
 
+// BLEND_MODE codes 5 (none) and 6 (replace) reach the compositor: the replayed image is the one
+// the functional tier renders with that mode; 7, which no mode has, is refused naming the
+// register and its range.
+TEST(CommandStream, BlendModesNoneAndReplaceReachTheChipAndSevenIsRefused) {
+  // Recorded without opacity correction: the chip applies OPACITY_CORRECT in any mode, and the
+  // host sets it only for the composite modes.
+  const Scene s = small({"opacity_correction.enabled=false"});
+  TempDir t("cmdstream");
+  CycleOptions o = quiet();
+  o.record = (t.path() / "a.vpcs").string();
+  run_cycle(s, {}, o);
+  const Packets p(test::file_bytes(o.record));
+  for (BlendMode m : {BlendMode::None, BlendMode::Replace}) {
+    Scene sm = s;
+    sm.blend.mode = m;
+    const auto path = t.write("m.vpcs", p.with_register(sequencer::BLEND_MODE, int(m)));
+    EXPECT_EQ(replay_cycle(path.string(), {}, quiet()).result.digest,
+              render_functional(sm, {}).digest)
+        << to_string(m);
+  }
+  const auto bad = t.write("bad.vpcs", p.with_register(sequencer::BLEND_MODE, 7));
+  try {
+    replay_cycle(bad.string(), {}, quiet());
+    ADD_FAILURE() << "BLEND_MODE 7 was accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), "RegisterRange") << e.what();
+    EXPECT_NE(std::string(e.what()).find("BLEND_MODE"), std::string::npos) << e.what();
+  }
+}
+
 TEST(CommandStream, TheChipMakesTheBorderRecordOfTheBorderRegister) {
   // The regression cases all have border value 0; here a non-zero border word with two
   // fields, interpolated first (the record holds both leaves' values) and classified first

@@ -177,7 +177,8 @@ std::vector<ViewCase> agreement_views() {
 // far below the 1e-9 bound of ARCHITECTURE §3.
 TEST(Golden, ShearImageAgreesWithRaycast) {
   const BlendMode modes[] = {BlendMode::FrontToBack, BlendMode::BackToFront, BlendMode::Mip,
-                             BlendMode::MinIp, BlendMode::SumAndCount};
+                             BlendMode::MinIp, BlendMode::SumAndCount, BlendMode::None,
+                             BlendMode::Replace};
   const double zsf[] = {0.5, 1.0, 2.37, 8.0};
   double worst = 0.0;
   std::string worst_case;
@@ -185,7 +186,7 @@ TEST(Golden, ShearImageAgreesWithRaycast) {
   for (int bits : {8, 16}) {
     const auto vol = blobs(bits);
     for (const ViewCase& vc : agreement_views()) {
-      for (int m = 0; m < 5; ++m)
+      for (int m = 0; m < 7; ++m)
         for (int cf = 0; cf < 2; ++cf) {
           const int i = n++;
           Scene s = base_scene(vol);
