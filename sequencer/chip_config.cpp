@@ -181,7 +181,7 @@ ChipConfig ChipConfig::load(const std::string& path, const std::vector<std::stri
 SceneUnits SceneUnits::of(const Scene& s, bool all) {
   SceneUnits u;
   u.magnitude = all || s.gradient_modulation.any() || s.filters.gradient_magnitude.enabled;
-  u.gradients = u.magnitude || all || s.shading.enabled;
+  u.gradients = u.magnitude || all || s.shading.enabled || s.filters.face != FaceFilter::Off;
   u.shading = all || s.shading.enabled;
   u.opacity_correction =
       all || (s.opacity_correction.enabled &&
@@ -194,7 +194,7 @@ SceneUnits SceneUnits::of(const Scene& s, bool all) {
 SceneUnits SceneUnits::of(const DatapathSetup& s, bool all) {
   SceneUnits u;
   u.magnitude = all || s.need_magnitude;
-  u.gradients = u.magnitude || all || s.shade;
+  u.gradients = u.magnitude || all || s.shade || s.filters.face != FaceFilter::Off;
   u.shading = all || s.shade;
   u.opacity_correction = all || s.correct;
   u.filters = all || s.filters.any;

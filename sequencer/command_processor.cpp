@@ -221,7 +221,8 @@ ChipProgram program_from(const std::vector<std::uint64_t>& regs, const TableDma 
   s.gm.opacity = gm & 1, s.gm.emissive = gm & 2, s.gm.diffuse = gm & 4, s.gm.specular = gm & 8;
   FilterRegisters& fr = s.filters;
   fr.gm = fe & 1, fr.alpha = fe & 2, fr.acc = fe & 4;
-  fr.any = fe != 0;
+  fr.face = static_cast<FaceFilter>(r.in(FILTER_FACE, 0, 2, "a face filter"));
+  fr.any = fe != 0 || fr.face != FaceFilter::Off;
   fr.gm_lo = r.s(FILTER_GM_LO), fr.gm_hi = r.s(FILTER_GM_HI);
   fr.alpha_lo = r.s(FILTER_ALPHA_LO), fr.alpha_hi = r.s(FILTER_ALPHA_HI);
   fr.acc_lo = r.s(FILTER_ACC_LO), fr.acc_hi = r.s(FILTER_ACC_HI);

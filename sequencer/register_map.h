@@ -170,6 +170,8 @@ enum Reg : std::uint32_t {
   ERT_ENABLE = 0x758,
   ERT_THRESHOLD = 0x760,
   DEPTH_MODE = 0x768,
+  // Face filter block.
+  FILTER_FACE = 0x900,  // 0 off, 1 front, 2 back
 };
 
 struct RegisterInfo {

@@ -165,7 +165,8 @@ void SampleDatapath::filter(SampleRegs& r) const {
   const FilterRegisters& f = host_.filters;
   // The accumulated-alpha range needs the ray accumulator: the compositor tests it.
   if ((f.gm && (r.u < f.gm_lo || r.u > f.gm_hi)) ||
-      (f.alpha && (r.c[3] < f.alpha_lo || r.c[3] > f.alpha_hi)))
+      (f.alpha && (r.c[3] < f.alpha_lo || r.c[3] > f.alpha_hi)) ||
+      !host_.face_passes(r.s + ncol_))
     r.drop = true;
 }
 

@@ -190,12 +190,20 @@ struct FilterRange {
   double hi = 1.0;
   bool pass(double v) const { return !enabled || (v >= lo && v <= hi); }
 };
+// The face filter (VLI: front or back facing) passes a sample whose shading gradient ∇v faces
+// the viewer (Front: ∇v·V < 0 with V the world direction towards the viewer, so the value grows
+// away from the viewer: a denser region's surface seen from outside) or faces away (Back:
+// ∇v·V > 0); a zero dot product (zero gradient, or one across the ray) passes neither
+// (docs/datapath.md, "Face filter").
+enum class FaceFilter { Off, Front, Back };
 struct SampleFilters {
   FilterRange gradient_magnitude;
   FilterRange sample_alpha;
   FilterRange accumulated_alpha;
+  FaceFilter face = FaceFilter::Off;
   bool any() const {
-    return gradient_magnitude.enabled || sample_alpha.enabled || accumulated_alpha.enabled;
+    return gradient_magnitude.enabled || sample_alpha.enabled || accumulated_alpha.enabled ||
+           face != FaceFilter::Off;
   }
 };
 

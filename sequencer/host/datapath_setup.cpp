@@ -109,6 +109,7 @@ DatapathSetup make_datapath_setup(const Scene& s, const DatapathConfig& cfg) {
   fr.gm = sf.gradient_magnitude.enabled;
   fr.alpha = sf.sample_alpha.enabled;
   fr.acc = sf.accumulated_alpha.enabled;
+  fr.face = sf.face;
   if (fr.gm) {
     fr.gm_lo = p.gmu.to_u(sf.gradient_magnitude.lo);
     fr.gm_hi = p.gmu.to_u(sf.gradient_magnitude.hi);

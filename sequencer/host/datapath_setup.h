@@ -21,6 +21,7 @@
 #include "pipelines/compositor.h"
 #include "pipelines/cut_plane.h"
 #include "pipelines/datapath.h"
+#include "pipelines/face_filter.h"
 #include "pipelines/field.h"
 #include "pipelines/gradient_correction.h"
 #include "pipelines/gradient_magnitude.h"
@@ -34,6 +35,7 @@ namespace vpsim::sequencer {
 // Sample-filter registers: bounds as codes of the signal they compare (inclusive).
 struct FilterRegisters {
   bool any = false, gm = false, alpha = false, acc = false;
+  FaceFilter face = FaceFilter::Off;  // pipelines/face_filter.h, against the DDA's z_s step
   std::int64_t gm_lo = 0, gm_hi = 0;        // relative gradient magnitude u (16 fraction bits)
   std::int64_t alpha_lo = 0, alpha_hi = 0;  // sample alpha, U1.color_frac
   std::int64_t acc_lo = 0, acc_hi = 0;      // accumulated alpha, U1.color_frac
@@ -100,6 +102,13 @@ struct DatapathSetup {
   // Cut planes (pipelines/cut_plane.h): how many are on, and their registers.
   int cut_planes = 0;
   pipelines::CutPlaneRegisters cut[kMaxCutPlanes];
+
+  // The face filter's ray direction (pipelines/face_filter.h) in the frame of the differences
+  // D, which run along the unpermuted axes' directions in permuted order: the DDA's increments
+  // per z_s, negated on a flipped axis (z_v runs against its voxel axis there; only z flips).
+  bool face_passes(const std::int32_t* d) const {
+    return pipelines::face_passes(filters.face, d, dxz, dyz, view.flip[2] ? -dzz : dzz);
+  }
 
   // Unpermuted position codes of permuted position (x_v, y_v, z_v).
   void unpermute(std::int64_t xv, std::int64_t yv, std::int64_t zv, std::int64_t* u) const {

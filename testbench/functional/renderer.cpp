@@ -569,9 +569,10 @@ class FunctionalRenderer {
       c[k] = shade_channel(c[k], p_.spec_color[k], r, p_.cf, p_.cfg.rmap_frac);
   }
 
-  bool filters_pass(int64_t a, int64_t u, const RayAccumulator& px) const {
+  bool filters_pass(int64_t a, int64_t u, const RayAccumulator& px, const int32_t* d) const {
     const sequencer::FilterRegisters& f = p_.filters;
-    return (!f.gm || (u >= f.gm_lo && u <= f.gm_hi)) &&
+    return p_.face_passes(d) &&
+           (!f.gm || (u >= f.gm_lo && u <= f.gm_hi)) &&
            (!f.alpha || (a >= f.alpha_lo && a <= f.alpha_hi)) &&
            (!f.acc || (px.c[3] >= f.acc_lo && px.c[3] <= f.acc_hi));
   }
@@ -627,21 +628,21 @@ class FunctionalRenderer {
       case BlendMode::FrontToBack:
       case BlendMode::BackToFront: {
         if (p_.correct) c[3] = p_.cfg.exact_opacity ? p_.opacity.exact(c[3]) : p_.opacity(c[3]);
-        if (filtered && !filters_pass(c[3], gp.u, px)) return false;
+        if (filtered && !filters_pass(c[3], gp.u, px, d)) return false;
         if (p_.shade && (c[3] > 0 || !p_.comp.weighted)) shade(c, d, gp, fe, fd, fs, st);
         break;
       }
       case BlendMode::Mip:
       case BlendMode::MinIp:
-        if (filtered && !filters_pass(c[3], gp.u, px)) return false;
+        if (filtered && !filters_pass(c[3], gp.u, px, d)) return false;
         if (p_.shade) shade(c, d, gp, fe, fd, fs, st);
         break;
       case BlendMode::SumAndCount:
       case BlendMode::None:
-        if (filtered && !filters_pass(c[3], gp.u, px)) return false;
+        if (filtered && !filters_pass(c[3], gp.u, px, d)) return false;
         break;
       case BlendMode::Replace:
-        if (filtered && !filters_pass(c[3], gp.u, px)) return false;
+        if (filtered && !filters_pass(c[3], gp.u, px, d)) return false;
         if (p_.shade) shade(c, d, gp, fe, fd, fs, st);
         break;
     }
@@ -1063,7 +1064,7 @@ using AnyRenderer = std::variant<
 
 AnyRenderer make_renderer(Datapath& p, const Scene& s) {
   const bool four = p.classify_first || p.multi;
-  const bool grad = p.shade || p.need_magnitude;
+  const bool grad = p.shade || p.need_magnitude || p.filters.face != FaceFilter::Off;
   const Volume& v = *s.volume;
   const int w = s.camera.width;
   if (four) {

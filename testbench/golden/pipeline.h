@@ -142,6 +142,7 @@ struct Pipeline {
   int int_exponent = -1;
   dvec3 spec_color{1.0};
   dmat3 g2w{1.0};
+  dvec3 to_viewer{0.0, 0.0, 1.0};  // world, unit: the face filter's V
 
   // compositing
   BlendMode mode = BlendMode::FrontToBack;
@@ -373,6 +374,7 @@ inline Pipeline make_pipeline(const Scene& s, const ViewSetup& view) {
                        : -1;
   p.spec_color = m.specular_color;
   p.g2w = view.gradient_to_world;
+  p.to_viewer = view.to_viewer_world;
 
   p.mode = s.blend.mode;
   p.blend_weighted = s.blend.opacity_weighted;
@@ -567,6 +569,18 @@ inline bool apply_cut(const Pipeline& p, double* c, double w) {
   return true;
 }
 
+// The face filter (sim/scene.h FaceFilter): the sign of ∇v_w·V, ∇v_w = G_w·g the world
+// gradient, V the unit direction towards the viewer. A dot product within kFaceTieRel of
+// |∇v_w| (rounding of the view's matrices, ~1e-16 relative) is zero and passes neither face:
+// at the views the chip's registers hold exactly, its exact integer test gives 0 there.
+constexpr double kFaceTieRel = 1e-12;
+inline bool faces(const Pipeline& p, const double* g) {
+  if (p.filters.face == FaceFilter::Off) return true;
+  const dvec3 gw = p.g2w * dvec3(g[0], g[1], g[2]);
+  const double s = glm::dot(gw, p.to_viewer), tol = kFaceTieRel * glm::length(gw);
+  return p.filters.face == FaceFilter::Front ? s < -tol : s > tol;
+}
+
 // Classifies, shades, corrects and composites one interpolated sample at depth D, of cut-plane
 // weight `cut`, into px. Returns true when the ray terminates at this sample.
 inline bool process_sample(const Pipeline& p, Pixel& px, const Rec& s, double depth,
@@ -599,8 +613,8 @@ inline bool process_sample(const Pipeline& p, Pixel& px, const Rec& s, double de
   }
   const bool filtered = p.filters.any();
   auto passes = [&](double a) {
-    return p.filters.gradient_magnitude.pass(mag) && p.filters.sample_alpha.pass(a) &&
-           p.filters.accumulated_alpha.pass(px.c[3]);
+    return faces(p, g) && p.filters.gradient_magnitude.pass(mag) &&
+           p.filters.sample_alpha.pass(a) && p.filters.accumulated_alpha.pass(px.c[3]);
   };
 
   switch (p.mode) {

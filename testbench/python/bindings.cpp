@@ -20,6 +20,7 @@ using vpsim::combine_op_name;
 using vpsim::DepthOutput;
 using vpsim::dmat4;
 using vpsim::dvec3;
+using vpsim::FaceFilter;
 using vpsim::Field;
 using vpsim::FieldFormat;
 using vpsim::FilterRange;
@@ -394,8 +395,15 @@ PYBIND11_MODULE(_vpsim, m) {
           "set_filters",
           [](Context& c, const std::optional<std::array<double, 2>>& gradient_magnitude,
              const std::optional<std::array<double, 2>>& sample_alpha,
-             const std::optional<std::array<double, 2>>& accumulated_alpha) {
+             const std::optional<std::array<double, 2>>& accumulated_alpha,
+             const std::string& face) {
             SampleFilters f;
+            if (face == "front")
+              f.face = FaceFilter::Front;
+            else if (face == "back")
+              f.face = FaceFilter::Back;
+            else if (face != "off")
+              refuse("BadValue", "face filter '" + face + "' (off, front, back)");
             auto set = [](FilterRange& r, const std::optional<std::array<double, 2>>& v) {
               if (v) r = {true, (*v)[0], (*v)[1]};
             };
@@ -405,7 +413,7 @@ PYBIND11_MODULE(_vpsim, m) {
             check(c.set_filters(f));
           },
           py::arg("gradient_magnitude") = py::none(), py::arg("sample_alpha") = py::none(),
-          py::arg("accumulated_alpha") = py::none())
+          py::arg("accumulated_alpha") = py::none(), py::arg("face") = "off")
       .def(
           "set_border",
           [](Context& c, const std::string& mode, uint32_t value) {

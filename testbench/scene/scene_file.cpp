@@ -546,6 +546,10 @@ SampleFilters read_filters(MapReader r) {
   range("gradient_magnitude", f.gradient_magnitude);
   range("sample_alpha", f.sample_alpha);
   range("accumulated_alpha", f.accumulated_alpha);
+  const std::string face = r.choice("face", {"off", "front", "back"}, "off");
+  f.face = face == "front"  ? FaceFilter::Front
+           : face == "back" ? FaceFilter::Back
+                            : FaceFilter::Off;
   r.finish();
   return f;
 }
@@ -742,11 +746,10 @@ Scene parse_scene_text(const std::string& text, const std::string& source, const
 
   if (top.has("blend")) {
     MapReader b = top.section("blend");
-    const std::string mode =
-        b.choice("mode",
-                 {"front_to_back", "back_to_front", "mip", "minip", "sum_and_count", "none",
-                  "replace"},
-                 "front_to_back");
+    const std::string mode = b.choice(
+        "mode",
+        {"front_to_back", "back_to_front", "mip", "minip", "sum_and_count", "none", "replace"},
+        "front_to_back");
     s.blend.mode = mode == "back_to_front"   ? BlendMode::BackToFront
                    : mode == "mip"           ? BlendMode::Mip
                    : mode == "minip"         ? BlendMode::MinIp

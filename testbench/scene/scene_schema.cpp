@@ -150,6 +150,8 @@ const std::vector<SceneKey>& scene_keys() {
        "sample filter on the sample's alpha"},
       {"filters.accumulated_alpha", "[lo, hi]", "[0, 1]", "0..1, lo <= hi",
        "sample filter on the ray's alpha before the sample"},
+      {"filters.face", "", "off", "off | front | back",
+       "sample filter on the gradient's facing: towards the viewer (front) or away (back)"},
   };
   return keys;
 }

@@ -18,6 +18,7 @@
 #include "testbench/functional/functional.h"
 #include "testbench/golden/golden.h"
 #include "testbench/scene/scene_file.h"
+#include "testbench/tests/exact_view.h"
 
 namespace vpsim {
 namespace {
@@ -77,16 +78,7 @@ TEST(BlendReplace, TheLastSampleWinsWeightedOrNot) {
 // a filter or the choice of the last sample cannot differ between them. Budget: the documented
 // composite budget (docs/datapath.md "Image-level budget": every channel <= 4 LSB, RMSE <= 0.35
 // LSB): replace outputs one sample's colour, whose error is one sample's share of that budget.
-std::vector<std::string> exact_view(const std::vector<std::string>& more) {
-  std::vector<std::string> o = {"volume.phantom.size=[32,32,32]",
-                                "camera.image=[48,48]",
-                                "early_ray_termination.enabled=false",
-                                "camera.azimuth=0",
-                                "camera.elevation=0",
-                                "camera.extent=24"};
-  o.insert(o.end(), more.begin(), more.end());
-  return o;
-}
+using test::exact_view;
 
 struct Figures {
   double max = 0.0, rmse = 0.0;
@@ -97,12 +89,7 @@ Figures against_golden(const Scene& s, const FunctionalResult& f) {
 }
 
 TEST(BlendReplace, AgainstTheGoldenWithinTheCompositeBudget) {
-  const Scene plain = default_scene(exact_view({}));
-  const sequencer::DatapathSetup d = sequencer::make_datapath_setup(plain, {});
-  const ViewSetup& v = d.view;
-  for (double x : {v.origin_xv, v.origin_yv, v.origin_zv, v.dxv_xs, v.dxv_ys, v.dxv_zs, v.dyv_xs,
-                   v.dyv_ys, v.dyv_zs, v.dzv_zs})
-    ASSERT_EQ(std::ldexp(double(pipelines::register_code(x, d.pf)), -d.pf), x);
+  ASSERT_TRUE(test::exact_registers(default_scene(exact_view({}))));
   const std::vector<std::vector<std::string>> cases = {
       {"blend.mode=replace", "filters.sample_alpha=[0.3, 1.0]", "shading.enabled=false"},
       {"blend.mode=replace", "filters.sample_alpha=[0.2, 0.7]"},

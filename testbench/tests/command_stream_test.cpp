@@ -301,6 +301,22 @@ TEST(CommandStream, BlendModesNoneAndReplaceReachTheChipAndSevenIsRefused) {
     EXPECT_EQ(e.code(), "RegisterRange") << e.what();
     EXPECT_NE(std::string(e.what()).find("BLEND_MODE"), std::string::npos) << e.what();
   }
+  // FILTER_FACE (its own block): 2 (back) replays to the functional image of the back filter;
+  // 3 is refused naming the register.
+  Scene sb = s;
+  sb.filters.face = FaceFilter::Back;
+  EXPECT_EQ(replay_cycle(t.write("back.vpcs", p.with_register(sequencer::FILTER_FACE, 2)).string(),
+                         {}, quiet())
+                .result.digest,
+            render_functional(sb, {}).digest);
+  try {
+    replay_cycle(t.write("face3.vpcs", p.with_register(sequencer::FILTER_FACE, 3)).string(), {},
+                 quiet());
+    ADD_FAILURE() << "FILTER_FACE 3 was accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), "RegisterRange") << e.what();
+    EXPECT_NE(std::string(e.what()).find("FILTER_FACE"), std::string::npos) << e.what();
+  }
 }
 
 TEST(CommandStream, TheChipMakesTheBorderRecordOfTheBorderRegister) {

@@ -105,6 +105,15 @@ void expect_within_budget(const Scene& s, const pipelines::DatapathConfig& cfg,
       EXPECT_LE(e.count_mismatch, 0.01) << what;
       EXPECT_LE(e.sum_rel, 1.0 / 4095.0) << what;
       break;
+    case BlendMode::None:
+      // The clear colour in both tiers, exactly.
+      for (int k = 0; k < 4; ++k) EXPECT_EQ(e.max[k], 0.0) << what << " channel " << k;
+      break;
+    case BlendMode::Replace:
+      // One sample's colour, chosen by hard decisions at the ray's far end: budgeted only at
+      // the exact views of blend_none_replace_test; no case here uses it.
+      ADD_FAILURE() << what << ": replace has no budget at arbitrary views";
+      break;
   }
 }
 

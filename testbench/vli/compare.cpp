@@ -135,6 +135,7 @@ std::vector<std::string> scene_differences(const Scene& a, const Scene& b) {
            b.filters.gradient_magnitude);
   d.filter("filters.sample_alpha", a.filters.sample_alpha, b.filters.sample_alpha);
   d.filter("filters.accumulated_alpha", a.filters.accumulated_alpha, b.filters.accumulated_alpha);
+  d.eq("filters.face", a.filters.face, b.filters.face);
   d.eq("depth_output", a.depth_output, b.depth_output);
   d.eq("gradient_filter", a.gradient_filter, b.gradient_filter);
   d.eq("border.mode", a.border.mode, b.border.mode);

@@ -138,6 +138,9 @@ std::string scene_text(const Volume& volume, const Context& context, bool with_v
     if (r->enabled)
       filters += fmt::format("{}{}: [{}, {}]", filters.empty() ? "" : ", ", key, num(r->lo),
                              num(r->hi));
+  if (s.filters.face != FaceFilter::Off)
+    filters += fmt::format("{}face: {}", filters.empty() ? "" : ", ",
+                           s.filters.face == FaceFilter::Front ? "front" : "back");
   y += fmt::format("filters: {{{}}}\n", filters);
   return y;
 }
