@@ -131,6 +131,26 @@ TEST(CycleIdentity, FaceFilterOverArchitecturalConfigurations) {
       0);
 }
 
+// Empty-space skipping stays exact with the filter: a face-dropped sample is never composited,
+// so it cannot be one a skip would have needed (MIP, unshaded interpolate-first: the MIP skip;
+// front to back: the zero-alpha skip). Skipping on and off give identical codes and processed
+// sample counts.
+TEST(FaceFilter, SkippingIsExact) {
+  for (const char* mode : {"blend.mode=mip", "blend.mode=front_to_back"})
+    for (const char* face : {"filters.face=front", "filters.face=back"}) {
+      const Scene s =
+          default_scene({"volume.phantom.size=[40,36,32]", "camera.image=[56,56]",
+                         "camera.azimuth=25", "camera.elevation=-15", "shading.enabled=false",
+                         "classification.order=interpolate_first", mode, face});
+      FunctionalOptions off;
+      off.skip_empty = false;
+      const FunctionalResult a = render_functional(s, {}), b = render_functional(s, {}, off);
+      EXPECT_EQ(a.digest, b.digest) << mode << " " << face;
+      EXPECT_EQ(a.stats.samples, b.stats.samples) << mode << " " << face;
+      EXPECT_GT(a.stats.samples_skipped_empty, 0u) << mode << " " << face;  // the skip engaged
+    }
+}
+
 TEST(FaceFilter, UnknownFaceIsRefusedNamingTheKey) {
   try {
     default_scene({"volume.phantom.size=[8,8,8]", "filters.face=sideways"});
