@@ -226,7 +226,7 @@ const std::vector<RegisterInfo> kMap = {
     {FILTER_ACC_HI, "FILTER_ACC_HI", 64, true,
      "S: u (16 fraction bits) or alpha U1.color_frac, inclusive", H(u(s.filters.acc_hi))},
     {BLEND_MODE, "BLEND_MODE", 3, false,
-     "0 front-to-back, 1 back-to-front, 2 MIP, 3 MinIP, 4 sum and count",
+     "0 front-to-back, 1 back-to-front, 2 MIP, 3 MinIP, 4 sum and count, 5 none, 6 replace",
      H(u(static_cast<int>(s.comp.mode)))},
     {BLEND_WEIGHTED, "BLEND_WEIGHTED", 1, false, "1 opacity-weighted colour", H(s.comp.weighted)},
     {BLEND_CHANNEL, "BLEND_CHANNEL", 2, false, "MIP/MinIP channel (0 R .. 3 A)", H(u(s.comp.ext))},
@@ -235,6 +235,10 @@ const std::vector<RegisterInfo> kMap = {
      H(u(s.comp.ert_code))},
     {DEPTH_MODE, "DEPTH_MODE", 1, false, "0 first non-zero sample, 1 termination",
      H(u(static_cast<int>(s.comp.depth_mode)))},
+    // Face filter block.
+    {FILTER_FACE, "FILTER_FACE", 2, false,
+     "0 off, 1 front (D·z_s step > 0), 2 back (< 0); 3 is refused",
+     H(u(static_cast<int>(s.filters.face)))},
 };
 #undef H
 }  // namespace

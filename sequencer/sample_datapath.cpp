@@ -165,7 +165,8 @@ void SampleDatapath::filter(SampleRegs& r) const {
   const FilterRegisters& f = host_.filters;
   // The accumulated-alpha range needs the ray accumulator: the compositor tests it.
   if ((f.gm && (r.u < f.gm_lo || r.u > f.gm_hi)) ||
-      (f.alpha && (r.c[3] < f.alpha_lo || r.c[3] > f.alpha_hi)))
+      (f.alpha && (r.c[3] < f.alpha_lo || r.c[3] > f.alpha_hi)) ||
+      !host_.face_passes(r.s + ncol_))
     r.drop = true;
 }
 
@@ -191,7 +192,8 @@ void SampleDatapath::composite(SampleRegs& r, const RayAccumulator& acc) {
     r.drop = true;
     return;
   }
-  if (host_.shade && host_.comp.mode != BlendMode::SumAndCount && !r.nonzero && r.c[3] > 0 &&
+  if (host_.shade && host_.comp.mode != BlendMode::SumAndCount &&
+      host_.comp.mode != BlendMode::None && !r.nonzero && r.c[3] > 0 &&
       pipelines::lit_by_direction(host_.material, r.fd, r.fs))
     ++shaded_zero_gradient;
   if (host_.cut_planes > 0) {  // the cut planes' weight (pipelines/cut_plane.h)

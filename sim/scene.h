@@ -131,7 +131,12 @@ struct Shading {
   Material material;
 };
 
-enum class BlendMode { FrontToBack, BackToFront, Mip, MinIp, SumAndCount };
+// None: the accumulator is never changed (the image is the clear colour; only depth is
+// produced). Replace: each sample that passes the filters (and is inside every crop and cut
+// plane) replaces the accumulator, so the last such sample along the ray wins
+// (docs/golden.md, "Compositing"). Appended after the others: the enum value is the
+// BLEND_MODE register code (docs/command-stream.md).
+enum class BlendMode { FrontToBack, BackToFront, Mip, MinIp, SumAndCount, None, Replace };
 enum class DepthOutput { FirstNonZero, Termination };
 
 // Gradient filter at voxels, per axis, neighbours clamped to the volume:
@@ -185,12 +190,20 @@ struct FilterRange {
   double hi = 1.0;
   bool pass(double v) const { return !enabled || (v >= lo && v <= hi); }
 };
+// The face filter (VLI: front or back facing) passes a sample whose shading gradient ∇v faces
+// the viewer (Front: ∇v·V < 0 with V the world direction towards the viewer, so the value grows
+// away from the viewer: a denser region's surface seen from outside) or faces away (Back:
+// ∇v·V > 0); a zero dot product (zero gradient, or one across the ray) passes neither
+// (docs/datapath.md, "Face filter").
+enum class FaceFilter { Off, Front, Back };
 struct SampleFilters {
   FilterRange gradient_magnitude;
   FilterRange sample_alpha;
   FilterRange accumulated_alpha;
+  FaceFilter face = FaceFilter::Off;
   bool any() const {
-    return gradient_magnitude.enabled || sample_alpha.enabled || accumulated_alpha.enabled;
+    return gradient_magnitude.enabled || sample_alpha.enabled || accumulated_alpha.enabled ||
+           face != FaceFilter::Off;
   }
 };
 

@@ -99,7 +99,8 @@ const std::vector<SceneKey>& scene_keys() {
       {"shading.material.exponent", "", "20", "1..4096", "Phong exponent"},
       {"shading.material.specular_color", "colour", "[1, 1, 1]", "0..1", "specular colour"},
       {"blend.mode", "", "front_to_back",
-       "front_to_back | back_to_front | mip | minip | sum_and_count", "compositing"},
+       "front_to_back | back_to_front | mip | minip | sum_and_count | none | replace",
+       "compositing"},
       {"blend.opacity_weighted", "bool", "true", "", "compositing weights colour by alpha"},
       {"blend.channel", "", "a", "r | g | b | a",
        "mip/minip: channel whose max/min selects the sample"},
@@ -175,6 +176,8 @@ const std::vector<SceneKey>& scene_keys() {
       {"geometry_layers[].exr", "path", "", ".exr, relative to the scene file",
        "instead of geometry: a premultiplied RGBA + Z layer, front to back"},
       {"max_layers", "layers", "8", "1..64", "translucent layers peeled at most"},
+      {"filters.face", "", "off", "off | front | back",
+       "sample filter on the gradient's facing: towards the viewer (front) or away (back)"},
   };
   return keys;
 }
