@@ -35,6 +35,11 @@ struct DepthTestConfig {
     if (combine == DepthCombine::Or) return !(a0 || a1);
     return true;  // Xor: always-always fails every sample
   }
+  // Whether buffer k's entries decide anything (a test that is neither always nor never, with
+  // testing on): the buffers the chip reads from board memory.
+  bool reads(int k) const {
+    return testing() && test[k] != DepthTest::Always && test[k] != DepthTest::Never;
+  }
   bool writing() const { return write[0] != DepthWrite::None || write[1] != DepthWrite::None; }
 };
 

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <sstream>
 
+#include "pipelines/depth_test.h"
 #include "sim/error.h"
 
 namespace vpsim::sequencer {
@@ -16,13 +17,12 @@ DatapathSetup chip_setup(const Scene& scene, const pipelines::DatapathConfig& dp
          "exact_classification, exact_opacity and exact_shading are attribution switches of the "
          "functional tier; the chip computes only the bit-true forms");
   DatapathSetup setup = make_datapath_setup(scene, dp);
-  // Depth buffers and colour layers are modelled by the golden and functional tiers; the
-  // chip does not read or write them yet (docs/cycle-model.md): refused, not ignored.
-  if (setup.depth.testing() || setup.depth.writing() || setup.depth_layers)
+  // The chip reads depth buffers and colour layers (DepthStamps) but does not write depth
+  // buffers yet (docs/cycle-model.md): refused, not ignored.
+  if (setup.depth.writing())
     fail("NotSupported",
-         "cycle tier: depth buffers (depth_buffers: tests, writes) and colour layers "
-         "(colour_in, colour_back) are not modelled by the chip yet; render them with --mode "
-         "functional or golden");
+         "cycle tier: written depth buffers (depth_buffers.d0/d1.write: first_hit, termination) "
+         "are not modelled by the chip yet; render them with --mode functional or golden");
   return setup;
 }
 
@@ -34,6 +34,7 @@ namespace {
 // option is on.
 TableImage host_tables(const Scene& scene, const ChipConfig& cfg, const DatapathSetup& setup) {
   TableImage t = table_image(setup);
+  t.depth = depth_inputs(scene, setup);
   if (cfg.space_leaping_block > 0) {
     LeapBitmap b = build_leap_bitmap(*scene.volume, setup, cfg.space_leaping_block);
     t.leap = std::move(b.bits);
@@ -67,6 +68,18 @@ Chip::Chip(const ChipConfig& cfg, DatapathSetup setup, const VolumeFormat& forma
       make_fetch_grid(format.dims, format.word_bits, static_cast<int>(mem_->burst_bytes()));
   host_ =
       std::make_unique<HostDriver>(*mem_, grid, format, volume, geo_.width(), geo_.height(), pixel);
+  if (cfg_.space_leaping_block > 0 && setup_.depth.testing())
+    fail("NotSupported",
+         "cycle tier: space_leaping.block = {} with depth tests: the leaped positions would "
+         "not be depth-tested (the functional tier tests every sample); set space_leaping.block "
+         "to 0",
+         cfg_.space_leaping_block);
+  depth_in_ = std::move(table_image_.depth);
+  for (int b = 0; b < 2; ++b)
+    if (setup_.depth.reads(b) != depth_in_.used(b))
+      fail("BadDepthInput", "depth buffer D{}: {} by the depth tests but {} by the host", b,
+           setup_.depth.reads(b) ? "read" : "not read", depth_in_.used(b) ? "sent" : "not sent");
+  host_->place_depth_inputs(depth_in_);
   if (cfg_.space_leaping_block > 0) {
     // The host's bitmap, from the table image (by DMA, or built by the host for a chip driven
     // directly: Chip(scene, ...)).
@@ -118,9 +131,12 @@ Chip::Chip(const ChipConfig& cfg, DatapathSetup setup, const VolumeFormat& forma
                                         voxel_->slot_owner(), *tables_);
   stepper_ = std::make_unique<SampleStepper>(cfg_, f_, geo_, setup_, units_, *tables_, layout_,
                                              zi_->buffer);
+  stamps_ = std::make_unique<DepthStamps>(cfg_, f_, *mem_, host_->depth_input_layouts(),
+                                          setup_.cfg.depth_bits, core_.period_ps());
+  stepper_->set_depth(stamps_.get());
   writer_ =
       std::make_unique<PixelWriter>(cfg_, f_, *mem_, host_->image_layout(), host_->depth_layout(),
-                                    pixel, setup_, stepper_->accumulators);
+                                    pixel, setup_, stepper_->accumulators, stamps_.get());
   rtl::ModelErrors* errors = &errors_;
   voxel_->set_errors(errors);
   voxel_->set_clock(&now_);
@@ -145,7 +161,10 @@ void Chip::on_completion(const memory::Completion& c) {
   if (k >= f_.burst_owner.size())
     fail("BadCompletion", "memory completed request {} that the chip did not send", c.id);
   const BurstOwner& owner = f_.burst_owner[k];
-  if (owner.slab >= 0) voxel_->on_read(owner, t, c.data);
+  if (owner.slab >= 0)
+    voxel_->on_read(owner, t, c.data);
+  else if (owner.slab == DepthStamps::kStampOwner)
+    stamps_->on_read(owner, t, c.data);
 }
 
 bool Chip::tick(Cycle c) {
@@ -163,10 +182,11 @@ bool Chip::tick(Cycle c) {
       progress_(static_cast<int>(stepper_->sections_done), static_cast<int>(plan_.sections.size()));
   }
   progress |= zi_->tick(c, now);
+  progress |= stamps_->tick(c, now);
   progress |= voxel_->tick(c, now);
   if (vcd_.writer) trace(c);
   dd_.observe(progress, now);
-  if (stepper_->done() && writer_->done() && voxel_->done() && zi_->done()) {
+  if (stepper_->done() && writer_->done() && voxel_->done() && zi_->done() && stamps_->done()) {
     finished_ = true;
     done_cycle_ = c + 1;
   }
@@ -261,6 +281,9 @@ FrameReport Chip::run(const VcdOptions& vcd, const std::function<void(int, int)>
   r.skipped_leap = stepper_->skipped_leap;
   r.positions = positions_;
   r.rays_terminated = stepper_->rays_terminated;
+  r.samples_failed_depth = stepper_->samples_failed_depth;
+  r.rays_stopped_depth = stepper_->rays_stopped_depth;
+  r.skipped_depth = stepper_->skipped_depth;
   r.shaded_zero_gradient = stepper_->shaded_zero_gradient();
   r.sections_ended = stepper_->sections_ended;
   r.bytes_read = voxel_->bytes_read;
@@ -290,6 +313,8 @@ const LoadReport& Chip::load(const UnitSource& units) {
     leap_sram_.write(leap_sram_.words());
   }
   stepper_->tables_loaded();
+  load_.depth_bytes = host_->write_depth_inputs(depth_in_);
+  depth_in_ = DepthInputs();
   id_base_ = cfg_.timed_load ? load_.bursts : 0;
   loaded_ = true;
   return load_;
@@ -444,6 +469,38 @@ void Chip::bind_stats() {
   sram(stepper_->accumulators, "accumulators");
   sram(stepper_->bitmap, "termination_bitmap");
   if (leap_.on()) bind_leap_stats();
+  if (setup_.depth.testing() || stamps_->on()) bind_depth_stats();
+}
+
+void Chip::bind_depth_stats() {
+  StatsRegistry& r = stats_;
+  r.counter("chip.depth.samples_failed", stepper_->samples_failed_depth, "samples",
+            "samples that failed the depth test (counted in chip.samples.processed; not issued "
+            "into a pipeline)");
+  r.counter("chip.depth.rays_stopped", stepper_->rays_stopped_depth, "rays",
+            "rays ended by the depth stop rule (termination bit set)");
+  r.counter("chip.depth.samples_skipped", stepper_->skipped_depth, "samples",
+            "positions of depth-stopped rays the sample stepper passed (a section ended early "
+            "counts its remaining positions in chip.samples.skipped_ert)");
+  r.counter("chip.depth.stamp_bursts", stamps_->bursts_read, "bursts",
+            "read bursts of depth-buffer and colour-layer stamps");
+  r.counter("chip.depth.stamp_bytes", stamps_->bytes_read, "bytes",
+            "bytes of those bursts read from board memory");
+  r.counter("chip.depth.stamps", stamps_->stamps_read, "stamps",
+            "2x2 stamps read (every buffer the programming reads)");
+  r.counter("chip.depth.stall_cycles", stepper_->depth_stall_cycles, "cycles",
+            "cycles the sample stepper waited to start a section for its stamps");
+  r.counter("chip.depth.queue_high_water", stamps_->queue_high_water, "bursts",
+            "largest number of outstanding stamp read bursts");
+  r.formula("chip.load.depth_bytes", "bytes",
+            "depth-buffer and colour-layer stamp bytes the host wrote into board memory (load)",
+            [this](const StatsView&) { return double(load_.depth_bytes); });
+  r.counter("chip.sram.depth_stamps.reads", stamps_->buffer.counters().reads, "words",
+            "depth stamp buffer reads (depth tests, colour_in, colour_back)");
+  r.counter("chip.sram.depth_stamps.writes", stamps_->buffer.counters().writes, "bursts",
+            "stamp bursts written into the depth stamp buffer");
+  r.formula("chip.sram.depth_stamps.bits", "bits", "depth stamp buffer size (SRAM bits)",
+            [b = stamps_->buffer.bytes() * 8](const StatsView&) { return double(b); });
 }
 
 void Chip::bind_leap_stats() {

@@ -21,6 +21,7 @@
 #include "memory/memory_system.h"
 #include "pipelines/datapath.h"
 #include "sequencer/chip_config.h"
+#include "sequencer/depth_stamps.h"
 #include "sequencer/frame_state.h"
 #include "sequencer/host/datapath_setup.h"
 #include "sequencer/host_driver.h"
@@ -46,6 +47,9 @@ struct FrameReport {
   LoadReport load;
   std::uint64_t samples = 0, skipped_ert = 0, skipped_leap = 0, positions = 0;
   std::uint64_t rays_terminated = 0;
+  // Depth unit: samples failed (counted in samples), rays stopped, positions of stopped rays
+  // passed (not in skipped_ert; a section ended early counts its rest there).
+  std::uint64_t samples_failed_depth = 0, rays_stopped_depth = 0, skipped_depth = 0;
   std::uint64_t shaded_zero_gradient = 0;  // lit by the emissive term only (docs/datapath.md)
   std::uint64_t sections_ended = 0;  // sections ended early by a full termination bitmap
   std::uint64_t bytes_read = 0;      // voxel bytes read in the frame
@@ -137,6 +141,7 @@ class Chip final : public Clocked {
 
  private:
   void bind_stats();
+  void bind_depth_stats();
   void bind_leap_stats();
   void on_completion(const memory::Completion& c);
   void trace(Cycle c);
@@ -162,6 +167,8 @@ class Chip final : public Clocked {
   Cycle now_ = 0;  // the current core cycle (for model-error messages)
   std::unique_ptr<SampleStepper> stepper_;
   std::unique_ptr<PixelWriter> writer_;
+  std::unique_ptr<DepthStamps> stamps_;  // the depth unit's stamp reader and buffer
+  DepthInputs depth_in_;                 // the host's depth-unit buffers until the load
   DeadlockDetector dd_;
   std::uint64_t id_base_ = ~std::uint64_t{0};  // first request id of the frame
   Cycle start_cycle_ = 0, done_cycle_ = 0;

@@ -248,6 +248,23 @@ ChipProgram program_from(const std::vector<std::uint64_t>& regs, const TableDma 
   k.sum_max = (std::int64_t{1} << c.sum_bits) - 1;
   k.count_max = (std::int64_t{1} << c.count_bits) - 1;
   s.far_code = r.in(FAR_DEPTH, 0, (std::int64_t{1} << c.depth_bits) - 1, "a depth code");
+  // Depth unit: every code of the test (3 bits) and combine (2 bits) registers is one.
+  pipelines::DepthTestConfig& dk = s.depth;
+  for (std::uint32_t b = 0; b < 2; ++b) {
+    dk.test[b] = static_cast<DepthTest>(r(DEPTH_TEST0 + 8 * b));
+    dk.write[b] =
+        static_cast<DepthWrite>(r.in(DEPTH_WRITE0 + 8 * b, 0, 2, "a depth write filter (0..2)"));
+  }
+  dk.combine = static_cast<DepthCombine>(r(DEPTH_COMBINE));
+  dk.depth_grows = r.on(DEPTH_GROWS);
+  s.depth_in = (r(DEPTH_LAYERS) & 1) != 0;
+  s.depth_back = (r(DEPTH_LAYERS) & 2) != 0;
+  s.depth_layers = s.depth_in || s.depth_back;
+  if ((dk.testing() || dk.writing()) && c.depth_bits != 24)
+    fail("BadDatapath",
+         "DEPTH_BITS = {} with depth tests or writes (DEPTH_TEST0/1, DEPTH_WRITE0/1): they take "
+         "24-bit codes",
+         c.depth_bits);
 
   // DDA registers (Fig. 6).
   std::int64_t* dda[14] = {&s.ox,  &s.oy,  &s.oz,  &s.dxx, &s.dxy, &s.dxz, &s.dyx,
@@ -355,12 +372,15 @@ void CommandProcessor::dma_write(link::PayloadReader& p) {
   if (space >= kFirstTableSpace && space <= kLastTableSpace)
     return table_write(space, addr, data, n);
   if (space == static_cast<std::uint32_t>(DmaSpace::LeapBitmap)) return leap_write(addr, data, n);
+  if (space >= kFirstDepthSpace && space <= kLastDepthSpace)
+    return depth_write(space, addr, data, n);
   if (space != static_cast<std::uint32_t>(DmaSpace::Volume))
     fail("BadDmaSpace",
-         "DMA_WRITE to space {}: the volume (space {}), the tables (spaces {}..{}) and the "
-         "space-leaping bitmap (space {}) are written by DMA",
+         "DMA_WRITE to space {}: the volume (space {}), the tables (spaces {}..{}), the "
+         "space-leaping bitmap (space {}) and the depth buffers and colour layers (spaces "
+         "{}..{}) are written by DMA",
          space, static_cast<std::uint32_t>(DmaSpace::Volume), kFirstTableSpace, kLastTableSpace,
-         static_cast<std::uint32_t>(DmaSpace::LeapBitmap));
+         static_cast<std::uint32_t>(DmaSpace::LeapBitmap), kFirstDepthSpace, kLastDepthSpace);
   if (!volume_started_) {
     // The first volume DMA fixes the volume format: the DMA buffer's fetch units.
     const VolumeFormat f = volume_format(Registers{regs_}, " (written before the volume's DMA)");
@@ -431,6 +451,71 @@ void CommandProcessor::leap_write(std::uint64_t addr, const std::uint8_t* data, 
   table_written_ += n;
 }
 
+void CommandProcessor::depth_write(std::uint32_t space, std::uint64_t addr,
+                                   const std::uint8_t* data, std::size_t n) {
+  const int b = int(space - kFirstDepthSpace);
+  TableDma& t = depth_dma_[b];
+  const std::uint64_t eb = std::uint64_t(kDepthInputPixelBytes[b]);
+  if (t.bytes.empty()) {  // one entry per pixel of the image (IMAGE_WIDTH x IMAGE_HEIGHT)
+    const Registers r{regs_};
+    const std::uint64_t px =
+        std::uint64_t(r.in(IMAGE_WIDTH, 1, kMaxSize, "an image size (written before the DMA)")) *
+        std::uint64_t(r.in(IMAGE_HEIGHT, 1, kMaxSize, "an image size (written before the DMA)"));
+    t.bytes.assign(px * eb, 0);
+    t.written.assign(px, false);
+  }
+  if (addr % eb || n % eb || n == 0)
+    fail("BadDmaAddress",
+         "DMA_WRITE of {} bytes at offset {} of DMA space {}: whole entries of {} bytes", n, addr,
+         space, eb);
+  if (addr > t.bytes.size() || n > t.bytes.size() - addr)
+    fail("BadDmaAddress",
+         "DMA_WRITE of {} bytes at offset {} of DMA space {}: it holds one entry per pixel, {} "
+         "entries ({} bytes)",
+         n, addr, space, t.written.size(), t.bytes.size());
+  std::copy_n(data, n, t.bytes.begin() + static_cast<std::ptrdiff_t>(addr));
+  for (std::uint64_t e = addr / eb; e < (addr + n) / eb; ++e) t.written[e] = true;
+  table_written_ += n;
+}
+
+// The depth unit's buffers from their DMA spaces: each one the programming reads wholly
+// written, none other written; entries in range.
+DepthInputs CommandProcessor::depth_inputs_from(const DatapathSetup& s) const {
+  DepthInputs in;
+  const std::uint64_t one = std::uint64_t{1} << s.cf;
+  for (int b = 0; b < 4; ++b) {
+    const TableDma& t = depth_dma_[b];
+    const std::uint32_t space = kFirstDepthSpace + std::uint32_t(b);
+    const bool need = b < 2 ? s.depth.reads(b) : b == 2 ? s.depth_in : s.depth_back;
+    if (!need) {
+      if (!t.bytes.empty())
+        fail("BadDmaSpace",
+             "DMA space {} was written but the programming does not read it (DEPTH_TEST0/1, "
+             "DEPTH_COMBINE, DEPTH_LAYERS)",
+             space);
+      continue;
+    }
+    if (t.bytes.empty() || std::find(t.written.begin(), t.written.end(), false) != t.written.end())
+      fail("NoTable", "RENDER_START before DMA space {} (one entry per pixel) was wholly written",
+           space);
+    for (std::size_t i = 0; i < t.written.size(); ++i)
+      for (int k = 0; k < kDepthInputPixelBytes[b] / 4; ++k) {
+        const std::uint8_t* p = t.bytes.data() + i * std::size_t(kDepthInputPixelBytes[b]) + 4 * k;
+        const std::uint32_t v = std::uint32_t(p[0]) | std::uint32_t(p[1]) << 8 |
+                                std::uint32_t(p[2]) << 16 | std::uint32_t(p[3]) << 24;
+        const std::uint64_t max = b < 2 ? kMaxDepthCode : one;
+        if (v > max)
+          fail("BadTableEntry", "DMA space {} entry {} = {}: at most {} ({})", space, i, v, max,
+               b < 2 ? "a 24-bit depth code" : "U1.color_frac");
+        if (b < 2)
+          in.depth[b].push_back(v);
+        else
+          (b == 2 ? in.colour_in : in.colour_back).push_back(std::int64_t(v));
+      }
+  }
+  return in;
+}
+
 void CommandProcessor::start() {
   if (chip_) fail("BadSequence", "a second RENDER_START: one frame per stream");
   if (!(status_ & kStatusVolume))
@@ -446,6 +531,7 @@ void CommandProcessor::start() {
            cfg_.space_leaping_block, static_cast<std::uint32_t>(DmaSpace::LeapBitmap));
     p.tables.leap = leap_.bytes;
   }
+  p.tables.depth = depth_inputs_from(p.setup);
   chip_ = std::make_unique<Chip>(cfg_, std::move(p.setup), p.volume, std::move(p.tables));
   if (before_frame) before_frame(*chip_);
   const std::uint64_t ub = std::uint64_t(grid_.unit_bytes);

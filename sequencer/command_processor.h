@@ -79,6 +79,9 @@ class CommandProcessor {
   void table_write(std::uint32_t space, std::uint64_t addr, const std::uint8_t* data,
                    std::size_t n);
   void leap_write(std::uint64_t addr, const std::uint8_t* data, std::size_t n);
+  void depth_write(std::uint32_t space, std::uint64_t addr, const std::uint8_t* data,
+                   std::size_t n);
+  DepthInputs depth_inputs_from(const DatapathSetup& s) const;
   void start();
 
   ChipConfig cfg_;
@@ -87,6 +90,7 @@ class CommandProcessor {
   FetchGrid grid_;
   TableDma tables_[8];                // by table space - kFirstTableSpace
   TableDma leap_;                     // the space-leaping bitmap (space_leaping.block)
+  TableDma depth_dma_[4];             // the depth unit's buffers (spaces 13..16)
   std::vector<std::uint8_t> volume_;  // the DMA buffer: fetch units, x fastest
   std::vector<bool> unit_written_;
   std::uint64_t units_written_ = 0;

@@ -30,7 +30,8 @@ struct SliceRef {
 };
 
 // A burst the chip sent, by memory request id - first id: the slab and the voxel slice
-// buffer word it fills, or slab -1 for a pixel-writer stamp write.
+// buffer word it fills, or slab -1 for a pixel-writer stamp write, -2 for a depth stamp read
+// (DepthStamps).
 struct BurstOwner {
   std::int32_t slab = -1;
   std::uint32_t word = 0;  // word within the slab's slot
@@ -54,6 +55,7 @@ struct FrameState {
   std::uint64_t max_slab_words = 0;  // voxel slice buffer words of one slab slot
   std::uint64_t slots = 1;           // slab slots: k + 1
   int accumulator_sets_busy = 0;
+  std::uint64_t sections_written = 0;   // written by the PixelWriter: sections written out
   std::vector<BurstOwner> burst_owner;  // by memory request id - first id
   // Sections the SampleStepper ended because every ray had terminated (its termination
   // bitmap full); the VoxelStepper drops their unsent bursts, the z-interpolator their slices.

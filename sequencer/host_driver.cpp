@@ -141,6 +141,73 @@ LoadReport HostDriver::load_volume(bool timed, const UnitSource& source) {
   return r;
 }
 
+void HostDriver::place_depth_inputs(const DepthInputs& in) {
+  std::uint64_t at = volume_->local_span() + image_->local_span() + depth_->local_span();
+  for (int b = 0; b < 4; ++b) {
+    if (!in.used(b)) continue;
+    // Depth codes in the depth buffer's grid (32-bit pixels); a colour layer's 16-byte
+    // pixels: 4 pixels per stamp, as memory::image_grid lays out a stamp.
+    const memory::BlockGrid g = b < 2 ? memory::image_grid(width_, height_, 32)
+                                      : memory::BlockGrid{(width_ + 1) / 2, (height_ + 1) / 2, 1,
+                                                          4 * kDepthInputPixelBytes[b]};
+    try {
+      input_[b] = memory::make_block_layout("skewed", mem_.map(), g, at);
+    } catch (const Error& e) {
+      if (e.code() != "BadLayout") throw;
+      fail("TooLarge",
+           "the depth buffers and colour layers ({}x{} pixels) do not fit the board memory of {} "
+           "after the volume and the image buffers; enlarge memory.geometry.rows or "
+           "memory.geometry.columns, or add channels",
+           width_, height_, mib(mem_.map().geometry().total_bytes()));
+    }
+    at += input_[b]->local_span();
+  }
+}
+
+std::array<const memory::BlockLayout*, 4> HostDriver::depth_input_layouts() const {
+  return {input_[0].get(), input_[1].get(), input_[2].get(), input_[3].get()};
+}
+
+std::uint64_t HostDriver::write_depth_inputs(const DepthInputs& in) {
+  std::uint64_t bytes = 0;
+  const std::size_t bb = mem_.burst_bytes();
+  const std::size_t pixels = std::size_t(width_) * std::size_t(height_);
+  for (int b = 0; b < 4; ++b) {
+    const memory::BlockLayout* l = input_[b].get();
+    if (!l) continue;
+    const std::vector<std::uint32_t>* d = b < 2 ? &in.depth[b] : nullptr;
+    const std::vector<std::int64_t>* c = b == 2   ? &in.colour_in
+                                         : b == 3 ? &in.colour_back
+                                                  : nullptr;
+    const std::size_t n = d ? d->size() : c->size() / 4;
+    if (n != pixels || (c && c->size() != 4 * pixels))
+      fail("BadDepthInput", "depth-unit input {}: {} entries for a {}x{} image (one per pixel)", b,
+           n, width_, height_);
+    const int pb = kDepthInputPixelBytes[b];
+    std::vector<std::uint8_t> block(std::size_t(l->bursts_per_block()) * bb);
+    for (int sy = 0; sy < l->grid().ny; ++sy)
+      for (int sx = 0; sx < l->grid().nx; ++sx) {
+        std::fill(block.begin(), block.end(), std::uint8_t{0});
+        for (int i = 0; i < 4; ++i) {  // pixels beyond the image: zero
+          const int x = 2 * sx + (i & 1), y = 2 * sy + (i >> 1);
+          if (x >= width_ || y >= height_) continue;
+          const std::size_t p = std::size_t(y) * std::size_t(width_) + std::size_t(x);
+          std::uint8_t* out = block.data() + std::size_t(i) * std::size_t(pb);
+          if (d) {
+            pack_depth((*d)[p], out);
+          } else {
+            for (int k = 0; k < 4; ++k)
+              pack_depth(std::uint32_t((*c)[4 * p + std::size_t(k)]), out + 4 * k);
+          }
+        }
+        for (int k = 0; k < l->bursts_per_block(); ++k)
+          mem_.poke(l->burst_address(sx, sy, 0, k), block.data() + std::size_t(k) * bb, bb);
+        bytes += block.size();
+      }
+  }
+  return bytes;
+}
+
 ChipImage unpack_stamps(const std::vector<std::uint8_t>& colour, const memory::BlockGrid& cg,
                         const std::vector<std::uint8_t>& depth, const memory::BlockGrid& dg,
                         int width, int height, const PixelFormat& pixel, int depth_bits) {

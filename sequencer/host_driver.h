@@ -12,12 +12,14 @@
 // (untimed, after the frame) and returns the output codes per pixel.
 #pragma once
 
+#include <array>
 #include <functional>
 #include <memory>
 #include <vector>
 
 #include "memory/layout/block_layout.h"
 #include "memory/memory_system.h"
+#include "sequencer/depth_inputs.h"
 #include "sequencer/pixel_format.h"
 #include "sequencer/register_map.h"
 #include "sequencer/section_plan.h"
@@ -35,6 +37,7 @@ struct LoadReport {
   // building it (min-max of the volume and the tables; not simulated time).
   std::uint64_t leap_words = 0;
   double leap_host_seconds = 0.0;
+  std::uint64_t depth_bytes = 0;  // depth-unit input stamps written (DepthInputs)
 };
 
 // The image as the host reads it back: per pixel R, G, B, A (sum-and-count: sum, count, 0, 0)
@@ -81,6 +84,14 @@ class HostDriver {
                                         std::uint64_t n) const;
   // Reads the colour and depth buffers back (after the frame).
   ChipImage read_image(int depth_bits) const;
+  // The depth unit's input buffers (DepthInputs): those `in` uses, each as 2x2 stamps of
+  // kDepthInputPixelBytes per pixel, placed after the depth buffer in the order D0, D1,
+  // colour_in, colour_back (Error "TooLarge" when they do not fit the board).
+  void place_depth_inputs(const DepthInputs& in);
+  std::array<const memory::BlockLayout*, 4> depth_input_layouts() const;
+  // Writes the placed buffers into board memory (untimed, before the frame: the host's DMA);
+  // returns the bytes written.
+  std::uint64_t write_depth_inputs(const DepthInputs& in);
 
  private:
   memory::MemorySystem& mem_;
@@ -89,6 +100,7 @@ class HostDriver {
   int width_, height_;
   PixelFormat pixel_;
   std::unique_ptr<memory::BlockLayout> volume_, image_, depth_;
+  std::unique_ptr<memory::BlockLayout> input_[4];  // depth-unit inputs (nullptr: not used)
 };
 
 }  // namespace vpsim::sequencer

@@ -2,12 +2,15 @@
 
 #include <algorithm>
 
+#include "pipelines/depth_test.h"
+
 namespace vpsim::sequencer {
 
 PixelWriter::PixelWriter(const ChipConfig& cfg, FrameState& f, memory::MemorySystem& mem,
                          const memory::BlockLayout& image, const memory::BlockLayout& depth,
                          const PixelFormat& format, const DatapathSetup& host,
-                         rtl::DataSram<pipelines::RayAccumulator>& accumulators)
+                         rtl::DataSram<pipelines::RayAccumulator>& accumulators,
+                         DepthStamps* stamps)
     : cfg_(cfg),
       f_(f),
       mem_(mem),
@@ -15,7 +18,8 @@ PixelWriter::PixelWriter(const ChipConfig& cfg, FrameState& f, memory::MemorySys
       depth_(depth),
       format_(format),
       host_(host),
-      acc_(accumulators) {
+      acc_(accumulators),
+      stamps_(stamps && stamps->used(3) ? stamps : nullptr) {
   colour_.resize(std::size_t(image.bursts_per_block()) * mem.burst_bytes());
   depth_bytes_.resize(std::size_t(depth.bursts_per_block()) * mem.burst_bytes());
 }
@@ -32,7 +36,12 @@ void PixelWriter::pack_stamp(const SectionDone& d, const Section& s) {
     if (x > s.x1 || y > s.y1) continue;  // beyond the image: zero
     const std::uint64_t addr = std::uint64_t(d.set) * std::uint64_t(cfg_.accumulator_rays) +
                                std::uint64_t((y - s.y0) * w + (x - s.x0));
-    const pipelines::RayAccumulator& a = acc_.read(addr, std::uint32_t(s.index) + 1);
+    pipelines::RayAccumulator a = acc_.read(addr, std::uint32_t(s.index) + 1);
+    if (stamps_) {  // the last blend: the back layer behind the ray
+      std::int64_t back[4];
+      stamps_->colour(d.set, s, x, y, 3, back);
+      pipelines::blend_back(a.c, back, cf);
+    }
     std::uint64_t code[4];
     for (int k = 0; k < 4; ++k)
       code[k] = sum ? (k < 2 ? std::uint64_t(a.c[k]) : 0)
@@ -99,6 +108,7 @@ bool PixelWriter::tick(Cycle c, Tick now_ps) {
         acc_.release(base, std::uint64_t(s.rays()));
         queue_.pop_front();
         --f_.accumulator_sets_busy;
+        ++f_.sections_written;
       }
     }
   }

@@ -5,7 +5,9 @@
 // (PixelFormat) and sends one write burst per 16 bytes of the colour stamp and of the depth
 // stamp (BlockLayouts of the two buffers), up to issue_per_cycle bursts per core cycle,
 // waiting on channel back-pressure. The accumulator set is free again when its last stamp is
-// sent; its words are released.
+// sent; its words are released. With a back colour layer (colour_back) each ray's
+// accumulator is blended over its entry of the depth stamp buffer first (the last blend,
+// pipelines::blend_back, in the compositor's arithmetic).
 #pragma once
 
 #include <deque>
@@ -15,6 +17,7 @@
 #include "memory/layout/block_layout.h"
 #include "memory/memory_system.h"
 #include "sequencer/chip_config.h"
+#include "sequencer/depth_stamps.h"
 #include "sequencer/frame_state.h"
 #include "sequencer/host/datapath_setup.h"
 #include "sequencer/pixel_format.h"
@@ -28,7 +31,7 @@ class PixelWriter {
   PixelWriter(const ChipConfig& cfg, FrameState& f, memory::MemorySystem& mem,
               const memory::BlockLayout& image, const memory::BlockLayout& depth,
               const PixelFormat& format, const DatapathSetup& host,
-              rtl::DataSram<pipelines::RayAccumulator>& accumulators);
+              rtl::DataSram<pipelines::RayAccumulator>& accumulators, DepthStamps* stamps);
   void enqueue(const SectionDone& d) { queue_.push_back(d); }
   bool tick(Cycle c, Tick now_ps);
   bool done() const { return queue_.empty(); }
@@ -48,6 +51,7 @@ class PixelWriter {
   PixelFormat format_;
   const DatapathSetup& host_;
   rtl::DataSram<pipelines::RayAccumulator>& acc_;
+  DepthStamps* stamps_;  // colour_back, when the programming reads it
   std::deque<SectionDone> queue_;
   bool open_ = false, packed_ = false;
   int sx_ = 0, sy_ = 0, burst_ = 0;  // burst_ counts colour bursts, then depth bursts

@@ -235,6 +235,22 @@ const std::vector<RegisterInfo> kMap = {
      H(u(s.comp.ert_code))},
     {DEPTH_MODE, "DEPTH_MODE", 1, false, "0 first non-zero sample, 1 termination",
      H(u(static_cast<int>(s.comp.depth_mode)))},
+    {DEPTH_TEST0, "DEPTH_TEST0", 3, false,
+     "D0 test: 0 never, 1 <, 2 <=, 3 =, 4 >=, 5 >, 6 !=, 7 always",
+     H(u(static_cast<int>(s.depth.test[0])))},
+    {DEPTH_TEST1, "DEPTH_TEST1", 3, false, "D1 test (as DEPTH_TEST0)",
+     H(u(static_cast<int>(s.depth.test[1])))},
+    {DEPTH_COMBINE, "DEPTH_COMBINE", 2, false, "0 all, 1 and, 2 or, 3 xor",
+     H(u(static_cast<int>(s.depth.combine)))},
+    {DEPTH_WRITE0, "DEPTH_WRITE0", 2, false, "D0 write filter: 0 none, 1 first hit, 2 termination",
+     H(u(static_cast<int>(s.depth.write[0])))},
+    {DEPTH_WRITE1, "DEPTH_WRITE1", 2, false, "D1 write filter (as DEPTH_WRITE0)",
+     H(u(static_cast<int>(s.depth.write[1])))},
+    {DEPTH_GROWS, "DEPTH_GROWS", 1, false,
+     "1 the sample depth grows along the traversal (the stop rule's direction)",
+     H(s.depth.depth_grows)},
+    {DEPTH_LAYERS, "DEPTH_LAYERS", 2, false, "bit 0 colour_in, bit 1 colour_back sent (DMA 15, 16)",
+     H(u((s.depth_in ? 1 : 0) | (s.depth_back ? 2 : 0)))},
 };
 #undef H
 }  // namespace

@@ -43,7 +43,15 @@ enum class DmaSpace : std::uint32_t {
   RmapDiffuse = 10,  // emissive+diffuse reflectance map
   RmapSpecular = 11,
   LeapBitmap = 12,  // space leaping: one byte (0 or 1) per block, x fastest
+  // The depth unit's input buffers, entry i = pixel i (row-major from the top-left) at byte
+  // offset i x kDepthInputPixelBytes: D0, D1 (24-bit codes as u32), colour_in, colour_back
+  // (4 x u32 U1.color_frac codes R, G, B, A).
+  DepthIn0 = 13,
+  DepthIn1 = 14,
+  ColourIn = 15,
+  ColourBack = 16,
 };
+inline constexpr std::uint32_t kFirstDepthSpace = 13, kLastDepthSpace = 16;
 inline constexpr std::uint32_t kFirstTableSpace = 4, kLastTableSpace = 11;
 // Bytes of one entry per table space (index space - kFirstTableSpace): classification
 // R, G, B (8 bits each) and A (12 bits, u16 little-endian); opacity U1.color_frac as u32;
@@ -170,6 +178,14 @@ enum Reg : std::uint32_t {
   ERT_ENABLE = 0x758,
   ERT_THRESHOLD = 0x760,
   DEPTH_MODE = 0x768,
+  // Depth unit (pipelines/depth_test.h; the buffers by DMA spaces 13..16).
+  DEPTH_TEST0 = 0xa00,  // D0's test, D1's at DEPTH_TEST1
+  DEPTH_TEST1 = 0xa08,
+  DEPTH_COMBINE = 0xa10,
+  DEPTH_WRITE0 = 0xa18,  // D0's write filter, D1's at DEPTH_WRITE1
+  DEPTH_WRITE1 = 0xa20,
+  DEPTH_GROWS = 0xa28,
+  DEPTH_LAYERS = 0xa30,  // bit 0 colour_in, bit 1 colour_back
 };
 
 struct RegisterInfo {

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 
+#include "pipelines/depth_test.h"
 #include "pipelines/interpolate.h"
 
 namespace vpsim::sequencer {
@@ -40,6 +41,7 @@ SampleStepper::SampleStepper(const ChipConfig& cfg, FrameState& f, const SampleG
     s.terminated = std::make_unique<bool[]>(static_cast<std::size_t>(cfg.accumulator_rays));
     s.busy = std::make_unique<bool[]>(static_cast<std::size_t>(cfg.accumulator_rays));
     s.pending = std::make_unique<std::uint32_t[]>(static_cast<std::size_t>(cfg.accumulator_rays));
+    s.stopped = std::make_unique<bool[]>(static_cast<std::size_t>(cfg.accumulator_rays));
   }
   // The stages with a function between interpolation (at issue) and the compositor.
   for (const auto& st : pipes.stages()) {
@@ -57,9 +59,21 @@ void SampleStepper::model_error(const std::string& m) {
   rtl::report_model_error(errors_, fmt::format("sample stepper at cycle {}: {}", now_, m));
 }
 
+void SampleStepper::set_depth(DepthStamps* d) {
+  stamps_ = d && d->on() ? d : nullptr;
+  depth_on_ = host_.depth.testing();
+  for (int k = 0; k < 2; ++k) reads_[k] = stamps_ && stamps_->used(k);
+  layer_in_ = stamps_ && stamps_->used(2);
+}
+
 bool SampleStepper::start_section(Cycle c) {
   const Section& s = f_.plan->sections[section_];
   if (f_.accumulator_sets_busy >= 2) return false;
+  if (stamps_ && !stamps_->ready(s.index, c)) {  // its depth stamps are still on their way
+    if (stall_counted_ != c) ++depth_stall_cycles;
+    stall_counted_ = c;
+    return false;
+  }
   ++f_.accumulator_sets_busy;
   accumulators.occupancy(std::uint64_t(f_.accumulator_sets_busy) * std::uint64_t(s.rays()));
   active_ = true;
@@ -78,6 +92,7 @@ bool SampleStepper::start_section(Cycle c) {
   for (int i = 0; i < s.rays(); ++i) a.terminated[i] = !s.lit[static_cast<std::size_t>(i)];
   std::fill_n(a.busy.get(), s.rays(), false);
   std::fill_n(a.pending.get(), s.rays(), 0u);
+  std::fill_n(a.stopped.get(), s.rays(), false);
   leap_next_ = 0;
   leap_ys_ = s.y0;
   row_cut_ = 0;
@@ -85,8 +100,25 @@ bool SampleStepper::start_section(Cycle c) {
   // ray of this section.
   const std::uint64_t base = std::uint64_t(set_) * std::uint64_t(cfg_.accumulator_rays);
   const pipelines::RayAccumulator empty;
-  for (int i = 0; i < s.rays(); ++i)
-    accumulators.write(base + std::uint64_t(i), empty, std::uint32_t(s.index) + 1);
+  if (!layer_in_) {
+    for (int i = 0; i < s.rays(); ++i)
+      accumulators.write(base + std::uint64_t(i), empty, std::uint32_t(s.index) + 1);
+  } else {
+    // The front layer: each ray starts from its colour_in entry; one whose alpha already
+    // reaches the termination threshold is terminated before its first sample.
+    const pipelines::CompositorConfig& k = host_.comp;
+    for (int i = 0; i < s.rays(); ++i) {
+      pipelines::RayAccumulator r;
+      stamps_->colour(set_, s, s.x0 + i % width_, s.y0 + i / width_, 2, r.c);
+      accumulators.write(base + std::uint64_t(i), r, std::uint32_t(s.index) + 1);
+      if (k.ert && !a.terminated[i] &&
+          static_cast<__int128>(r.c[3]) * ((std::int64_t{1} << k.ert_bits) - 1) >=
+              static_cast<__int128>(k.ert_code) << k.f) {
+        a.terminated[i] = true;
+        ++a.bits_set;
+      }
+    }
+  }
   term_ = a.terminated.get();
   busy_ = a.busy.get();
   bank_base_ = set_ * banks_;
@@ -250,9 +282,15 @@ bool SampleStepper::next_sample(Cause upstream, std::size_t& ray, Cause& cause, 
   // The common case: the next position of the current row.
   if (xs_ <= span_.last && have_slice_ && budget > 0) {
     ray = std::size_t(row_base_ + xs_);
-    if (!term_[ray] && (!busy_[ray] || cfg_.faults.accumulator_read_before_write)) return true;
+    if (!term_[ray] && (!busy_[ray] || cfg_.faults.accumulator_read_before_write) &&
+        (!depth_on_ || depth_pass(ray, budget)))
+      return true;
   }
   for (;;) {
+    if (end_early_) {  // the depth stop rule filled the bitmap: the section ends next cycle
+      cause = Cause::Terminated;
+      return false;
+    }
     if (!active_) {
       if (section_ >= f_.plan->sections.size()) {
         cause = Cause::Idle;
@@ -335,7 +373,7 @@ bool SampleStepper::next_sample(Cause upstream, std::size_t& ray, Cause& cause, 
     }
     ray = std::size_t(row_base_ + xs_);
     if (term_[ray]) {
-      ++skipped_ert;
+      ++(sets_[set_].stopped[ray] ? skipped_depth : skipped_ert);
       bitmap.read(1);
       --budget;
       step_x(1);
@@ -345,8 +383,32 @@ bool SampleStepper::next_sample(Cause upstream, std::size_t& ray, Cause& cause, 
       cause = Cause::Hazard;
       return false;
     }
+    if (depth_on_ && !depth_pass(ray, budget)) continue;
     return true;
   }
+}
+
+bool SampleStepper::depth_pass(std::size_t ray, int& budget) {
+  const Section& s = f_.plan->sections[section_];
+  const auto code = static_cast<std::uint32_t>(pipelines::depth_code(d_, host_.comp));
+  const std::uint32_t b0 = reads_[0] ? stamps_->depth(set_, s, xs_, ys_, 0) : 0;
+  const std::uint32_t b1 = reads_[1] ? stamps_->depth(set_, s, xs_, ys_, 1) : 0;
+  const pipelines::DepthVerdict v = pipelines::depth_verdict(host_.depth, code, b0, b1);
+  if (v == pipelines::DepthVerdict::Pass) return true;
+  AccumulatorSet& a = sets_[set_];
+  samples += 1 + a.pending[ray];  // a processed sample that contributes nothing
+  a.pending[ray] = 0;
+  ++samples_failed_depth;
+  --budget;
+  if (v == pipelines::DepthVerdict::Stop) {  // the ray is done: its bit of the bitmap
+    term_[ray] = true;
+    a.stopped[ray] = true;
+    ++rays_stopped_depth;
+    bitmap.write(1);
+    if (++a.bits_set == a.rays) end_early_ = true;
+  }
+  step_x(1);
+  return false;
 }
 
 void SampleStepper::leave_out(const RowSpan& sp, std::ptrdiff_t row_base) {

@@ -22,6 +22,14 @@
 // the bitmap is full (every ray that meets the volume has terminated) the section ends: its
 // remaining positions are counted as skipped by early termination, its remaining slices are dropped
 // (FrameState::section_ended) and the VoxelStepper stops fetching its slabs.
+//
+// Depth unit (pipelines/depth_test.h; docs/cycle-model.md "Depth stamps"): a section starts
+// only once its stamps are in the depth stamp buffer (DepthStamps); with a front colour layer
+// its accumulators start from colour_in instead of empty (a ray it already terminates gets its
+// bit at once). A live ray's sample is tested where it would issue (after the interlock): one
+// that fails is counted as processed and does not enter a pipeline (it takes its place in the
+// positions budget), and one the stop rule ends sets the ray's termination bit, so the
+// bitmap skips its later positions and ends the section once every ray is done.
 #pragma once
 
 #include <cstdint>
@@ -31,6 +39,7 @@
 
 #include "rtl_models/sram.h"
 #include "sequencer/chip_config.h"
+#include "sequencer/depth_stamps.h"
 #include "sequencer/frame_state.h"
 #include "sequencer/sample_datapath.h"
 #include "sequencer/sample_geometry.h"
@@ -64,6 +73,8 @@ class SampleStepper {
   void set_clock(const Cycle* now) { accumulators.set_clock(now); }
   // The host has loaded the table SRAMs.
   void tables_loaded() { dp_.tables_loaded(); }
+  // The depth unit's stamp buffer (its tests and colour_in; nullptr or off: none).
+  void set_depth(DepthStamps* d);
   const std::uint64_t& shaded_zero_gradient() const { return dp_.shaded_zero_gradient; }
   const std::uint64_t& xy_lerps() const { return dp_.xy_lerps; }
 
@@ -77,6 +88,10 @@ class SampleStepper {
   std::uint64_t leap_rows = 0, leap_trims = 0, leap_slices = 0, leap_positions = 0;
   std::uint64_t slices_sampled = 0, sections_done = 0;
   std::uint64_t sections_ended = 0;  // sections ended early by a full termination bitmap
+  // Depth unit: samples that failed the test, rays the stop rule ended, positions of those
+  // rays passed, cycles a section start waited for its stamps.
+  std::uint64_t samples_failed_depth = 0, rays_stopped_depth = 0, skipped_depth = 0;
+  std::uint64_t depth_stall_cycles = 0;
   pipelines::TimedPipelines pipes;
   rtl::DataSram<pipelines::RayAccumulator> accumulators;  // two sets
   rtl::Sram bitmap;
@@ -91,6 +106,7 @@ class SampleStepper {
     Cycle ready = 0;
     int rays = 0, bits_set = 0;                // rays of the section; termination bits set
     std::unique_ptr<bool[]> terminated, busy;  // termination bitmap, sample in flight
+    std::unique_ptr<bool[]> stopped;           // terminated by the depth stop rule
     // Space leaping: per ray, the positions left out since its last issued sample. They are
     // processed samples if the ray had not terminated by then, else skipped by termination;
     // the interlock makes that known when the ray's next sample issues, and at the section's
@@ -103,6 +119,9 @@ class SampleStepper {
   // Walks to the next sample that can issue; false with the cause when there is none.
   bool next_sample(Cause upstream, std::size_t& ray, Cause& cause, int& budget);
   void issue(int p, std::size_t ray);
+  // The depth test of the current position's sample (ray `ray`): true when it passes; else
+  // the position is passed (counted, the ray's bit set by the stop rule).
+  bool depth_pass(std::size_t ray, int& budget);
   void grant(pipelines::Token& t);
   void retire(const pipelines::Token& t, Cycle c);
   void finish(AccumulatorSet& a, Cycle ready);
@@ -155,6 +174,11 @@ class SampleStepper {
   Cycle now_ = 0;
   int hand_over_ = 0;  // next section to hand to the pixel writer (sections go in order)
   Cause last_ = Cause::Idle;
+  DepthStamps* stamps_ = nullptr;   // the depth unit's stamp buffer
+  bool depth_on_ = false;           // samples can fail the depth test
+  bool reads_[2] = {false, false};  // D0, D1 read from the stamp buffer
+  bool layer_in_ = false;           // the accumulators start from colour_in
+  Cycle stall_counted_ = kNever;    // the cycle depth_stall_cycles last counted
 };
 
 }  // namespace vpsim::sequencer

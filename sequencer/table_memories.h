@@ -25,6 +25,7 @@
 #include "pipelines/reflectance_map.h"
 #include "rtl_models/sram.h"
 #include "sequencer/chip_config.h"
+#include "sequencer/depth_inputs.h"
 #include "sim/scene.h"
 
 namespace vpsim {
@@ -45,6 +46,9 @@ struct TableImage {
   // when the option is off) and the host CPU seconds its build took (0 when it came by DMA).
   std::vector<std::uint8_t> leap;
   double leap_host_seconds = 0.0;
+  // The depth unit's input buffers (empty when the programming reads none); the host places
+  // them in board memory, not in an SRAM of their own (DepthStamps).
+  DepthInputs depth;
 };
 // The host's tables of `host` (a chip driven without the command stream).
 TableImage table_image(const DatapathSetup& host);

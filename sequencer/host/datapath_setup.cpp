@@ -152,7 +152,9 @@ DatapathSetup make_datapath_setup(const Scene& s, const DatapathConfig& cfg) {
     dk.combine = db.combine;
     const bool btf = s.blend.mode == BlendMode::BackToFront;
     dk.depth_grows = btf ? p.dDz < 0 : p.dDz > 0;
-    p.depth_layers = !db.colour_in.empty() || !db.colour_back.empty();
+    p.depth_in = !db.colour_in.empty();
+    p.depth_back = !db.colour_back.empty();
+    p.depth_layers = p.depth_in || p.depth_back;
     if ((dk.testing() || dk.writing()) && cfg.depth_bits != 24)
       fail("BadDatapath",
            "datapath: depth_bits = {} with depth buffers; their tests and writes take 24-bit codes",
@@ -205,6 +207,25 @@ DatapathSetup make_datapath_setup(const Scene& s, const DatapathConfig& cfg) {
     r.keep_inside = c.keep_inside;
   }
   return p;
+}
+
+DepthInputs depth_inputs(const Scene& scene, const DatapathSetup& setup) {
+  DepthInputs in;
+  const pipelines::DepthTestConfig& k = setup.depth;
+  const std::size_t n = std::size_t(scene.camera.width) * std::size_t(scene.camera.height);
+  for (int b = 0; b < 2; ++b) {
+    if (!k.reads(b)) continue;
+    const DepthBuffer& d = scene.depth.buffer[b];
+    in.depth[b].resize(n);
+    for (std::size_t i = 0; i < n; ++i) in.depth[b][i] = d.at(i);
+  }
+  auto layer = [&](const std::vector<double>& v, std::vector<std::int64_t>& out) {
+    out.resize(v.size());
+    for (std::size_t i = 0; i < v.size(); ++i) out[i] = pipelines::layer_code(v[i], setup.cf);
+  };
+  layer(scene.depth.colour_in, in.colour_in);
+  layer(scene.depth.colour_back, in.colour_back);
+  return in;
 }
 
 }  // namespace vpsim::sequencer

@@ -27,6 +27,7 @@
 #include "pipelines/gradient_magnitude.h"
 #include "pipelines/opacity_correction.h"
 #include "pipelines/reflectance_map.h"
+#include "sequencer/depth_inputs.h"
 #include "sequencer/host/view_setup.h"
 #include "sim/scene.h"
 
@@ -77,6 +78,7 @@ struct DatapathSetup {
   // Depth unit (pipelines/depth_test.h): the D0, D1 tests, the combine, the write filters.
   pipelines::DepthTestConfig depth;
   bool depth_layers = false;  // the scene has colour_in or colour_back (last blend)
+  bool depth_in = false, depth_back = false;  // which of the two
   double depth_far = 1.0;     // viewport depth of the far plane
   std::int64_t far_code = 0;  // its depth code: the depth of rays that record none
   // Fixed-point DDA registers (Fig. 6): origin and increments, pf fraction bits; depth DDA
@@ -132,5 +134,10 @@ struct DatapathSetup {
 // have passed the scene checks (fields, tables, matrices); the view setup's refusals
 // (CantSubsample, SingularTransform, ...) propagate.
 DatapathSetup make_datapath_setup(const Scene& scene, const pipelines::DatapathConfig& cfg);
+
+// The depth unit's input buffers of `scene` as the host sends them (DepthInputs): the depth
+// buffers the tests read (DepthTestConfig::reads), the colour layers as U1.F codes
+// (pipelines::layer_code).
+DepthInputs depth_inputs(const Scene& scene, const DatapathSetup& setup);
 
 }  // namespace vpsim::sequencer

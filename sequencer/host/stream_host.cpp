@@ -92,6 +92,23 @@ StreamFrame stream_frame(link::HostLink& l, const Scene& scene, const DatapathSe
   const std::vector<std::vector<std::uint8_t>> tables = table_bytes(setup);
   for (std::size_t t = 0; t < tables.size(); ++t)
     dma_table(kFirstTableSpace + std::uint32_t(t), tables[t], std::size_t(kTableEntryBytes[t]));
+  // The depth unit's buffers it reads: one entry per pixel (u32 words, little-endian).
+  {
+    const DepthInputs in = depth_inputs(scene, setup);
+    for (int b = 0; b < 4; ++b) {
+      if (!in.used(b)) continue;
+      std::vector<std::uint8_t> bytes;
+      auto put = [&](std::uint32_t v) {
+        for (int i = 0; i < 4; ++i) bytes.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
+      };
+      if (b < 2)
+        for (const std::uint32_t v : in.depth[b]) put(v);
+      else
+        for (const std::int64_t v : b == 2 ? in.colour_in : in.colour_back)
+          put(static_cast<std::uint32_t>(v));
+      dma_table(kFirstDepthSpace + std::uint32_t(b), bytes, std::size_t(kDepthInputPixelBytes[b]));
+    }
+  }
   // Space leaping: the host builds the bitmap for this volume and these tables (one byte per
   // block).
   if (cfg.space_leaping_block > 0)

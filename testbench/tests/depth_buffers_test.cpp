@@ -18,6 +18,7 @@
 #include "pipelines/depth_test.h"
 #include "sequencer/chip.h"
 #include "sim/error.h"
+#include "testbench/cycle/check/identity_check.h"
 #include "testbench/functional/functional.h"
 #include "testbench/golden/golden.h"
 #include "testbench/image_io/image_io.h"
@@ -105,6 +106,26 @@ TEST(DepthDda, DriftAfter2048SlicesAnd4096StepsStaysUnderTheBound) {
 
 // ---- the opaque plane in a uniform volume -------------------------------------------------
 
+// The uniform scene with D1 (test Less) a plane n(x) + ½ steps behind each ray's first
+// sample, n = 2 + x mod 10 (returned per pixel in `n`).
+Scene opaque_plane_scene(int a12, std::vector<int>& n) {
+  Scene s = uniform_scene(a12);
+  const golden::ViewSetup v = golden::make_view_setup(s);
+  const int w = s.camera.width, h = s.camera.height;
+  DepthBuffer& d1 = s.depth.buffer[1];
+  d1.test = DepthTest::Less;
+  d1.codes.resize(static_cast<std::size_t>(w) * h);
+  n.assign(d1.codes.size(), 0);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const std::size_t i = static_cast<std::size_t>(y) * w + x;
+      n[i] = 2 + x % 10;
+      const double dp = sample_depth(v, x, y, 0) + (n[i] - 0.5) * v.dDzs;
+      d1.codes[i] = static_cast<uint32_t>(std::nearbyint(dp * kFull));
+    }
+  return s;
+}
+
 // D1 holds a plane parallel to the image at n(x) + ½ sample steps behind the first sample
 // (n = 2 + x mod 10), test Less: each ray blends exactly n samples of alpha α, so its alpha is
 // 1 − (1 − α)^(d/Δ) with d = n·Δ the distance from the front of the first sample's slab (half a
@@ -118,21 +139,10 @@ TEST(DepthDda, DriftAfter2048SlicesAnd4096StepsStaysUnderTheBound) {
 TEST(DepthOpaquePlane, AlphaIsOneMinusOneMinusAlphaToTheDistanceAndRaysStop) {
   const int a12 = 205;  // α = 205/4095 ≈ 0.05
   const double alpha = a12 / 4095.0;
-  Scene s = uniform_scene(a12);
+  std::vector<int> n;
+  const Scene s = opaque_plane_scene(a12, n);
   const golden::ViewSetup v = golden::make_view_setup(s);
   ASSERT_GT(v.dDzs, 0.0);
-  const int w = s.camera.width, h = s.camera.height;
-  DepthBuffer& d1 = s.depth.buffer[1];
-  d1.test = DepthTest::Less;
-  d1.codes.resize(static_cast<std::size_t>(w) * h);
-  std::vector<int> n(d1.codes.size());
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      const std::size_t i = static_cast<std::size_t>(y) * w + x;
-      n[i] = 2 + x % 10;
-      const double dp = sample_depth(v, x, y, 0) + (n[i] - 0.5) * v.dDzs;
-      d1.codes[i] = static_cast<uint32_t>(std::nearbyint(dp * kFull));
-    }
   pipelines::DatapathConfig cfg;
   cfg.exact_output = true;
   const FunctionalResult f = render_functional(s, cfg);
@@ -348,20 +358,12 @@ TEST(DepthSkip, ANearFarBoundProcessesFewerSamples) {
 
 // ---- colour layers ------------------------------------------------------------------------
 
-// The rays start from the front layer and the back layer is blended behind them: with the
-// plane of the first test, alpha = A_in + (1 − A_in)·A_vol + (1 − A)·A_back where A_vol is the
-// volume's 1 − (1 − α)^n (n = 4), each step within 2^-16 (n + 2 steps: the front layer's RHE
-// conversion, n samples, the last blend): alpha within 6·2^-16. Colour (white table, exact at
-// full scale): per step the weight's RHE and alpha expansion (2^-16), plus the alpha error
-// carried into later weights, α·Σ e_A ≤ 0.05·4·6·2^-16 < 2^-16: within 7·2^-16.
-TEST(DepthLayers, FrontLayerStartsTheRaysAndTheBackLayerIsBlendedBehind) {
-  const int a12 = 205;
-  const double alpha = a12 / 4095.0;
+// The uniform scene with a D1 plane 3½ steps behind the first sample (test Less), a grey
+// front layer of alpha 0, 0.15, 0.3 and a back layer of alpha 0.5 .. 1 by pixel.
+Scene layers_scene(int a12) {
   Scene s = uniform_scene(a12);
   const golden::ViewSetup v = golden::make_view_setup(s);
-  ASSERT_LT(std::abs(v.dDxs) + std::abs(v.dDys), 1e-12);  // one clear code is a plane
-  const int w = s.camera.width, h = s.camera.height;
-  const std::size_t np = static_cast<std::size_t>(w) * h;
+  const std::size_t np = static_cast<std::size_t>(s.camera.width) * s.camera.height;
   s.depth.buffer[1].test = DepthTest::Less;
   s.depth.buffer[1].clear =
       static_cast<uint32_t>(std::nearbyint((sample_depth(v, 0, 0, 0) + 3.5 * v.dDzs) * kFull));
@@ -376,6 +378,22 @@ TEST(DepthLayers, FrontLayerStartsTheRaysAndTheBackLayerIsBlendedBehind) {
     s.depth.colour_in[4 * i + 3] = ai;
     s.depth.colour_back[4 * i + 3] = ab;
   }
+  return s;
+}
+
+// The rays start from the front layer and the back layer is blended behind them: with the
+// plane of the first test, alpha = A_in + (1 − A_in)·A_vol + (1 − A)·A_back where A_vol is the
+// volume's 1 − (1 − α)^n (n = 4), each step within 2^-16 (n + 2 steps: the front layer's RHE
+// conversion, n samples, the last blend): alpha within 6·2^-16. Colour (white table, exact at
+// full scale): per step the weight's RHE and alpha expansion (2^-16), plus the alpha error
+// carried into later weights, α·Σ e_A ≤ 0.05·4·6·2^-16 < 2^-16: within 7·2^-16.
+TEST(DepthLayers, FrontLayerStartsTheRaysAndTheBackLayerIsBlendedBehind) {
+  const int a12 = 205;
+  const double alpha = a12 / 4095.0;
+  const Scene s = layers_scene(a12);
+  const golden::ViewSetup v = golden::make_view_setup(s);
+  ASSERT_LT(std::abs(v.dDxs) + std::abs(v.dDys), 1e-12);  // one clear code is a plane
+  const std::size_t np = static_cast<std::size_t>(s.camera.width) * s.camera.height;
   pipelines::DatapathConfig cfg;
   cfg.exact_output = true;
   const FunctionalResult f = render_functional(s, cfg);
@@ -432,11 +450,13 @@ TEST(DepthRefusals, WhatTheBuffersCannotHoldIsRefusedByName) {
     s.blend.mode = BlendMode::Mip;
     s.depth.buffer[0].write = DepthWrite::Termination;
   });
-  // The chip does not model them yet: refused by name, not ignored.
+  // The chip does not write depth buffers yet: refused by name, not ignored.
   Scene s = base;
   s.depth.buffer[1].test = DepthTest::Less;
-  test::expect_error("NotSupported", {"cycle tier", "depth_buffers"},
-                     [&] { (void)sequencer::chip_setup(s, {}); });
+  Scene w = s;
+  w.depth.buffer[0].write = DepthWrite::FirstHit;
+  test::expect_error("NotSupported", {"cycle tier", "write"},
+                     [&] { (void)sequencer::chip_setup(w, {}); });
   // depth_bits other than 24 with buffers.
   pipelines::DatapathConfig cfg;
   cfg.depth_bits = 16;
@@ -490,6 +510,105 @@ TEST(DepthSceneFile, KeysReadTheBuffersAndBadValuesAreRefusedByName) {
   write_exr(nan, dir.path() / "nan.exr");
   test::expect_error("ValueOutOfRange", {"depth_buffers.d0.file", "pixel (1, 1)"},
                      [&] { (void)load("depth_buffers: {d0: {file: nan.exr}}\n"); });
+}
+
+// ---- the cycle tier -----------------------------------------------------------------------
+
+uint32_t plane_code(const golden::ViewSetup& v, double steps) {
+  return static_cast<uint32_t>(std::nearbyint((sample_depth(v, 0, 0, 0) + steps * v.dDzs) * kFull));
+}
+
+// The chip (its stamps read through the DDR model, the depth unit where samples issue,
+// colour_in as the accumulators' start, colour_back in the pixel writer, all carried by the
+// command stream) against the functional tier bit for bit over every architectural
+// configuration (cycle_check::check_scene: image digest, samples processed, failed and
+// stopped, skipped positions): the opaque plane; the colour layers, with termination too; and
+// test pairs under each combine with D0 a plane 2½ steps behind the first sample and D1 the
+// per-pixel plane (Less on D0 under And stops the rays at D0).
+TEST(DepthChip, CycleIsFunctionalBitForBitOverEveryConfiguration) {
+  std::vector<int> n;
+  const Scene plane = opaque_plane_scene(205, n);
+  EXPECT_GT(cycle_check::check_scene(plane), 0);
+  const Scene layers = layers_scene(205);
+  EXPECT_GT(cycle_check::check_scene(layers), 0);
+  EXPECT_GT(cycle_check::check_scene(cycle_check::with_termination(layers)), 0);
+  Scene pair = plane;
+  pair.depth.buffer[0].clear = plane_code(golden::make_view_setup(pair), 2.5);
+  struct Mode {
+    DepthTest t0, t1;
+    DepthCombine c;
+  };
+  using enum DepthTest;
+  const Mode modes[] = {
+      {Greater, Less, DepthCombine::And},       {Less, Less, DepthCombine::And},
+      {Less, GreaterEqual, DepthCombine::Or},   {GreaterEqual, Less, DepthCombine::Xor},
+      {NotEqual, LessEqual, DepthCombine::And}, {Never, Less, DepthCombine::Or}};
+  for (const Mode& m : modes) {
+    pair.depth.buffer[0].test = m.t0;
+    pair.depth.buffer[1].test = m.t1;
+    pair.depth.combine = m.c;
+    SCOPED_TRACE("D0 test " + std::to_string(int(m.t0)) + ", D1 test " + std::to_string(int(m.t1)) +
+                 ", combine " + std::to_string(int(m.c)));
+    EXPECT_GT(cycle_check::check_scene(pair), 0);
+  }
+}
+
+// neghip with a far bound (D1, test less). A ray stops at its first sample at or behind the
+// bound: fewer samples are tested and composited, so the frame takes fewer cycles. A section
+// ends early once every one of its rays has stopped; then its remaining slabs are not fetched.
+// At half the depth range (2^23) the rays at the volume's silhouette never reach the bound, so
+// few sections end; at a quarter (2^22), in front of the volume's centre, most rays stop near
+// their entry and sections end: fewer voxel bursts too. Rays are stopped by depth only with
+// the bound. The stamps read are D1's alone: each stamp of the image once (sections tile the
+// image), ceil(16 B / burst) bursts each. Identity with the functional tier at 2^23 over every
+// configuration (through the command stream) and on the chip driven directly.
+TEST(DepthChip, ANearFarBoundSavesCyclesAndBursts) {
+  VPSIM_REQUIRE_DATA(test::data_dir() / "neghip" / "neghip.slc");
+  const auto path = test::source_root() / "testbench" / "regress" / "neghip" / "scene.yaml";
+  const Scene open = load_scene(path);
+  const Scene half =
+      load_scene(path, {"depth_buffers.d1.test=less", "depth_buffers.d1.clear=8388608"});
+  const Scene quarter =
+      load_scene(path, {"depth_buffers.d1.test=less", "depth_buffers.d1.clear=4194304"});
+  const sequencer::ChipConfig cfg = sequencer::ChipConfig::load("", {});
+  sequencer::Chip a(open, cfg, pipelines::DatapathConfig{});
+  sequencer::Chip b(half, cfg, pipelines::DatapathConfig{});
+  sequencer::Chip q(quarter, cfg, pipelines::DatapathConfig{});
+  const sequencer::FrameReport ra = a.run(), rb = b.run(), rq = q.run();
+  auto v = [](const sequencer::Chip& c, const char* k) {
+    return c.stats().value(c.frame_stats(), k);
+  };
+  EXPECT_LT(rb.cycles, ra.cycles);
+  EXPECT_LT(rq.cycles, ra.cycles);
+  EXPECT_LT(v(q, "chip.voxel_stepper.bursts"), v(a, "chip.voxel_stepper.bursts"));
+  EXPECT_LE(v(b, "chip.voxel_stepper.bursts"), v(a, "chip.voxel_stepper.bursts"));
+  EXPECT_GT(v(q, "chip.ert.sections_ended"), v(a, "chip.ert.sections_ended"));
+  EXPECT_GT(rb.rays_stopped_depth, 0u);
+  EXPECT_EQ(ra.rays_stopped_depth, 0u);
+  const uint64_t stamps =
+      (uint64_t(half.camera.width) + 1) / 2 * ((uint64_t(half.camera.height) + 1) / 2);
+  const uint64_t bb = cfg.memory.geometry().burst_bytes();
+  EXPECT_EQ(v(b, "chip.depth.stamps"), stamps);
+  EXPECT_EQ(v(b, "chip.depth.stamp_bursts"), stamps * ((16 + bb - 1) / bb));
+  EXPECT_EQ(v(b, "chip.depth.stamp_bytes"), v(b, "chip.depth.stamp_bursts") * bb);
+  const FunctionalResult f = render_functional(half, {});
+  EXPECT_EQ(b.image().codes, f.codes);
+  EXPECT_EQ(rb.samples, f.stats.samples);
+  EXPECT_EQ(rb.samples_failed_depth, f.stats.samples_failed_depth);
+  EXPECT_EQ(rb.rays_stopped_depth, f.stats.rays_stopped_depth);
+  EXPECT_EQ(rb.skipped_ert + rb.skipped_depth,
+            f.stats.samples_skipped_ert + f.stats.samples_skipped_depth);
+  EXPECT_GT(cycle_check::check_scene(half), 0);
+}
+
+// What the chip does not do with depth buffers is refused by name: space leaping with depth
+// tests (its leaped positions would go untested).
+TEST(DepthChip, SpaceLeapingWithDepthTestsIsRefusedByName) {
+  Scene s = uniform_scene(205, 8);
+  s.depth.buffer[1].test = DepthTest::Less;
+  const sequencer::ChipConfig cfg = sequencer::ChipConfig::load("", {"space_leaping.block=8"});
+  test::expect_error("NotSupported", {"space_leaping.block", "depth tests"},
+                     [&] { sequencer::Chip c(s, cfg, pipelines::DatapathConfig{}); });
 }
 
 }  // namespace

@@ -67,7 +67,10 @@ int check_scene(const Scene& s, const pipelines::DatapathConfig& dp) {
   quiet.quiet = true;
   quiet.progress = false;
   int runs = 0;
+  const bool depth_tests = sequencer::chip_setup(s, dp).depth.testing();
   for (const auto& o : configurations()) {
+    // Space leaping would leave out positions the depth unit tests: the chip refuses the pair.
+    if (depth_tests && std::find(o.begin(), o.end(), "space_leaping.block=8") != o.end()) continue;
     std::string name;
     for (const auto& k : o) name += k + " ";
     SCOPED_TRACE(s.name + ": " + (name.empty() ? "defaults" : name));
@@ -75,10 +78,21 @@ int check_scene(const Scene& s, const pipelines::DatapathConfig& dp) {
     const CycleRun r = run_cycle(s, cfg, quiet, dp);
     EXPECT_EQ(digest_hex(r.result.digest), digest_hex(f.digest));
     EXPECT_EQ(r.report.samples, f.stats.samples);
-    EXPECT_EQ(r.report.skipped_ert, f.stats.samples_skipped_ert);
+    // Positions of depth-stopped rays: the functional tier counts each one as skipped by depth;
+    // the chip counts those its stepper passes so, and a section ended early counts the rest
+    // of its positions as skipped by termination, whatever ended each ray. Their sum agrees.
+    EXPECT_EQ(r.report.skipped_ert + r.report.skipped_depth,
+              f.stats.samples_skipped_ert + f.stats.samples_skipped_depth);
+    if (!depth_tests) {
+      EXPECT_EQ(r.report.skipped_ert, f.stats.samples_skipped_ert);
+    }
     EXPECT_EQ(r.report.rays_terminated, f.stats.rays_terminated);
+    EXPECT_EQ(r.report.samples_failed_depth, f.stats.samples_failed_depth);
+    EXPECT_EQ(r.report.rays_stopped_depth, f.stats.rays_stopped_depth);
     EXPECT_EQ(r.report.shaded_zero_gradient, f.stats.shaded_zero_gradient);
-    EXPECT_EQ(r.report.samples + r.report.skipped_ert + r.report.skipped_leap, r.report.positions);
+    EXPECT_EQ(
+        r.report.samples + r.report.skipped_ert + r.report.skipped_depth + r.report.skipped_leap,
+        r.report.positions);
     EXPECT_GT(r.report.cycles, 0u);
     ++runs;
   }
