@@ -594,6 +594,13 @@ std::string Chip::table(const FrameReport& r) const {
       v("chip.ert.slabs_skipped"), v("chip.ert.bursts_skipped"),
       v("chip.ert.bursts_skipped") * mem_->burst_bytes(), v("chip.ert.bursts_discarded"),
       v("chip.ert.zinterp_cycles_saved"));
+  if (setup_.depth.testing() || stamps_->on())
+    os << fmt::format(
+        "  depth unit: {} samples failed, {} rays stopped ({} positions passed); {} stamps in {} "
+        "bursts ({} bytes) read, {} cycles waiting for them; stamp buffer {} bits\n",
+        r.samples_failed_depth, r.rays_stopped_depth, r.skipped_depth,
+        v("chip.depth.stamps"), v("chip.depth.stamp_bursts"), v("chip.depth.stamp_bytes"),
+        v("chip.depth.stall_cycles"), stamps_->buffer.bytes() * 8);
   const pipelines::TimedPipelines& pipes = stepper_->pipes;
   std::string st;
   for (const auto& s : pipes.stages()) st += fmt::format(" {}({})", s.name, s.latency);

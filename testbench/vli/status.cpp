@@ -50,7 +50,7 @@ const std::map<std::string, Status>& code_table() {
         {"BadMagic", "BadVersion", "BadLength", "BadCrc", "Truncated", "BadSequence",
          "DroppedPacket", "NoResponse", "BadResponse", "UnknownOpcode", "BadRegister",
          "RegisterRange", "BadDmaAddress", "BadDmaSpace", "NoTable", "BadTableEntry", "BadStream",
-         "NotStarted", "WrongChip",
+         "NotStarted", "WrongChip", "BadDepthInput",
          "NoBoard", "AmbiguousBoard", "UsbError", "BoardMismatch"});
     add(Status::OutOfMemory, {"OutOfMemory"});
     add(Status::Internal, {"Internal"});
