@@ -451,8 +451,12 @@ TEST_F(MalformedStream, EachTableDmaFaultIsANamedError) {
     return with(k, f);
   };
   // No such space; the space-leaping bitmap's on a chip without the unit.
-  expect(at(13, 0, 5), "BadDmaSpace", {"space 13", "spaces 4..11", "bitmap (space 12)"});
+  expect(at(17, 0, 5), "BadDmaSpace",
+         {"space 17", "spaces 4..11", "bitmap (space 12)", "spaces 13..16"});
   expect(at(12, 0, 5), "BadDmaSpace", {"space 12", "no space-leaping unit"});
+  // The depth unit's buffers: whole entries (4 bytes in spaces 13, 14; 16 in 15, 16).
+  expect(at(13, 0, 5), "BadDmaAddress", {"space 13", "whole entries of 4 bytes"});
+  expect(at(15, 0, 8), "BadDmaAddress", {"space 15", "whole entries of 16 bytes"});
   // Not whole entries: an offset or a length that is not a multiple of 5 bytes.
   expect(at(4, 3, 5), "BadDmaAddress", {"classification table 0", "whole entries of 5 bytes"});
   expect(at(4, 0, 7), "BadDmaAddress", {"whole entries of 5 bytes"});

@@ -64,6 +64,13 @@ TEST_P(CycleLeapBitTrue, LeapingOnEqualsLeapingOffAndFunctional) {
   const FunctionalResult f = render_functional(s, dp);
   const CycleRun off = run_cycle(s, ChipConfig::load(""), quiet(), dp);
   EXPECT_EQ(digest_hex(off.result.digest), digest_hex(f.digest));
+  if (sequencer::chip_setup(s, dp).depth.testing()) {
+    // Leaped positions would go untested by the depth unit: the chip refuses the pair.
+    test::expect_error("NotSupported", {"space_leaping.block", "depth tests"}, [&] {
+      (void)run_cycle(s, ChipConfig::load("", {"space_leaping.block=8"}), quiet(), dp);
+    });
+    return;
+  }
   for (const char* b : {"4", "8", "32"}) {
     SCOPED_TRACE(std::string("space_leaping.block=") + b);
     const CycleRun on =
