@@ -6,6 +6,12 @@
 // Faults injected to show the tests fail: `≤` evaluated as `<` in pipelines::depth_test
 // (DepthUnit and DepthModes fail); the stop rule ending a ray at any failing sample under
 // `and` (DepthModes fails); the golden's last blend dropped (DepthLayers fails).
+// The cycle tier (DepthChip): the chip's depth unit against the functional tier over every
+// architectural configuration, and the cycles and bursts a near far bound saves. Faults
+// injected in the chip: a stamp-buffer entry read one pixel off in x (DepthStamps::offset;
+// CycleIsFunctionalBitForBit fails), the stop rule's Stop taken as a plain fail in the sample
+// stepper (CycleIsFunctionalBitForBit and ANearFarBoundSavesCyclesAndBursts fail), the pixel
+// writer's colour_back blend dropped (CycleIsFunctionalBitForBit fails).
 #include <gtest/gtest.h>
 
 #include <array>
