@@ -21,7 +21,10 @@ namespace vpsim::cycle_check {
 std::vector<std::vector<std::string>> configurations();
 
 // For every configuration: the chip's image digest equals the functional one, and so do the
-// processed and ERT-skipped sample counts; positions are conserved. Returns the runs made.
+// processed and ERT-skipped sample counts (with depth tests: the samples failed, the rays
+// stopped and the sum of positions skipped by termination and by depth); positions are
+// conserved. Space leaping is left out for a scene with depth tests (the chip refuses the
+// pair). Returns the runs made.
 int check_scene(const Scene& s, const pipelines::DatapathConfig& dp = {});
 
 // The scene with early ray termination switched on (front-to-back scenes; threshold 0.9) so
