@@ -111,6 +111,11 @@ add_test(NAME geometry_render_refuses_reference
                  --no-png -o geometry_render_refused.exr)
 set_tests_properties(geometry_render_refuses_reference PROPERTIES PASS_REGULAR_EXPRESSION
   "vpsim: error [[]BadOption[]]: --reference: not with embedded geometry")
+# The multi-pass sequence in the cycle tier: each pass's samples and digest equal the
+# functional tier's (the pass lines without the cycle counts); fails on an empty output too.
+add_test(NAME geometry_render_cycle_equals_functional
+         COMMAND sh -c "f=$($<TARGET_FILE:vpsim> render $1 --mode functional --no-png -o gf.exr | grep '^pass [0-9]') && c=$($<TARGET_FILE:vpsim> render $1 --mode cycle --no-png -o gc.exr | grep '^pass [0-9]' | sed 's/, [0-9]* cycles//') && echo \"$f\" && echo \"$c\" && [ -n \"$f\" ] && [ \"$f\" = \"$c\" ]"
+                 sh ${VPSIM_GEOMETRY_SCENE})
 
 add_subdirectory(tests)
 
