@@ -5,7 +5,6 @@
 // over what the crop excludes, and the refusals of values the registers cannot hold.
 #include <gtest/gtest.h>
 
-#include <cmath>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -20,6 +19,7 @@
 #include "testbench/functional/functional.h"
 #include "testbench/golden/golden.h"
 #include "testbench/scene/scene_file.h"
+#include "testbench/tests/exact_view.h"
 #include "testbench/tests/test_support.h"
 
 namespace vpsim {
@@ -65,9 +65,9 @@ TEST(CropFunction, EveryPresetsTruthTableIsItsDefinition) {
 // "Image-level budget": every channel <= 4 LSB, RMSE <= 0.35 LSB), since cropping adds no
 // error source when the positions are exact.
 std::vector<std::string> exact_view(const std::vector<std::string>& more) {
-  std::vector<std::string> o = base({"camera.azimuth=0", "camera.elevation=0", "camera.extent=24"});
+  std::vector<std::string> o = {"shading.enabled=false"};
   o.insert(o.end(), more.begin(), more.end());
-  return o;
+  return test::exact_view(o);
 }
 
 struct Figures {
@@ -82,11 +82,7 @@ TEST(CropFunction, EveryPresetAgainstTheGoldenWithinTheCompositeBudget) {
   const std::vector<std::string> slabs = {"crop.lo=[6,9,5]", "crop.hi=[21,24,18]"};
   const Scene plain = default_scene(exact_view({}));
   // The precondition of the derivation: the DDA registers hold the view exactly.
-  const sequencer::DatapathSetup d = sequencer::make_datapath_setup(plain, {});
-  const ViewSetup& v = d.view;
-  for (double x : {v.origin_xv, v.origin_yv, v.origin_zv, v.dxv_xs, v.dxv_ys, v.dxv_zs, v.dyv_xs,
-                   v.dyv_ys, v.dyv_zs, v.dzv_zs})
-    ASSERT_EQ(std::ldexp(double(pipelines::register_code(x, d.pf)), -d.pf), x);
+  ASSERT_TRUE(test::exact_registers(plain));
   const FunctionalResult none = render_functional(plain, {});
   std::vector<std::uint64_t> digests;
   for (const char* p : kPresets) {

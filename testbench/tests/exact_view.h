@@ -1,4 +1,4 @@
-// The exact axis view of the blend-mode and face-filter tests: a 32³ phantom seen along an
+// The exact axis view of the crop, blend-mode and face-filter tests: a 32³ phantom seen along an
 // axis, one sample per voxel, pixel centres on voxel centres and half-voxels, so every sample
 // position is exact in the DDA registers (exact_registers asserts it) and both bit-true tiers
 // interpolate, classify and filter the values the golden does: a hard decision (a filter, the
