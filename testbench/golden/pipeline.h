@@ -814,7 +814,6 @@ inline bool process_sample(const Pipeline& p, Pixel& px, const Rec& s, double de
         for (int k = 0; k < 4; ++k) px.c[k] = c[k];
         px.have_sample = true;
       }
-      record_depth(p, px, c[3], depth);
       break;
     }
     case BlendMode::SumAndCount:
@@ -822,12 +821,10 @@ inline bool process_sample(const Pipeline& p, Pixel& px, const Rec& s, double de
       if (!apply_cut(p, c, cut)) return false;
       px.c[0] += c[3];
       px.c[1] += 1.0;
-      record_depth(p, px, c[3], depth);
       break;
     case BlendMode::None:  // the accumulator is never changed; only the depth below
       if (filtered && !passes(c[3])) return false;
       if (!apply_cut(p, c, cut)) return false;
-      record_depth(p, px, c[3], depth);
       break;
     case BlendMode::Replace:  // the last composited sample (front to back: farthest) wins
       if (filtered && !passes(c[3])) return false;
@@ -836,9 +833,10 @@ inline bool process_sample(const Pipeline& p, Pixel& px, const Rec& s, double de
       for (int k = 0; k < 3; ++k) px.c[k] = p.blend_weighted ? c[3] * c[k] : c[k];
       px.c[3] = c[3];
       px.have_sample = true;
-      record_depth(p, px, c[3], depth);
       break;
   }
+  // The modes that fall out of the switch: the write filters on the sample's alpha.
+  record_depth(p, px, c[3], depth);
   if (p.depth_mode == DepthOutput::Termination) {
     px.depth = depth;
     px.have_depth = true;
