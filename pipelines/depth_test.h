@@ -41,6 +41,10 @@ struct DepthTestConfig {
     return testing() && test[k] != DepthTest::Always && test[k] != DepthTest::Never;
   }
   bool writing() const { return write[0] != DepthWrite::None || write[1] != DepthWrite::None; }
+  bool writes(int k) const { return write[k] != DepthWrite::None; }
+  // Whether buffer k's entries must be at hand: read by the tests, or written (a pixel whose
+  // filter records nothing keeps its entry).
+  bool holds(int k) const { return reads(k) || writes(k); }
 };
 
 // One buffer's test: `sample TEST buffer` on 24-bit codes.

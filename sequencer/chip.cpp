@@ -16,14 +16,7 @@ DatapathSetup chip_setup(const Scene& scene, const pipelines::DatapathConfig& dp
     fail("BadDatapath",
          "exact_classification, exact_opacity and exact_shading are attribution switches of the "
          "functional tier; the chip computes only the bit-true forms");
-  DatapathSetup setup = make_datapath_setup(scene, dp);
-  // The chip reads depth buffers and colour layers (DepthStamps) but does not write depth
-  // buffers yet (docs/cycle-model.md): refused, not ignored.
-  if (setup.depth.writing())
-    fail("NotSupported",
-         "cycle tier: written depth buffers (depth_buffers.d0/d1.write: first_hit, termination) "
-         "are not modelled by the chip yet; render them with --mode functional or golden");
-  return setup;
+  return make_datapath_setup(scene, dp);
 }
 
 Chip::Chip(const Scene& scene, const ChipConfig& cfg, const pipelines::DatapathConfig& dp)
@@ -74,11 +67,19 @@ Chip::Chip(const ChipConfig& cfg, DatapathSetup setup, const VolumeFormat& forma
          "not be depth-tested (the functional tier tests every sample); set space_leaping.block "
          "to 0",
          cfg_.space_leaping_block);
+  if (cfg_.space_leaping_block > 0 && setup_.depth.writing())
+    fail("NotSupported",
+         "cycle tier: space_leaping.block = {} with a written depth buffer "
+         "(depth_buffers.d0/d1.write): the leaped positions would not reach the write filters "
+         "(under MIP a leaped sample can have alpha > 0, and termination can record a sample of "
+         "alpha 0); set space_leaping.block to 0",
+         cfg_.space_leaping_block);
   depth_in_ = std::move(table_image_.depth);
   for (int b = 0; b < 2; ++b)
-    if (setup_.depth.reads(b) != depth_in_.used(b))
-      fail("BadDepthInput", "depth buffer D{}: {} by the depth tests but {} by the host", b,
-           setup_.depth.reads(b) ? "read" : "not read", depth_in_.used(b) ? "sent" : "not sent");
+    if (setup_.depth.holds(b) != depth_in_.used(b))
+      fail("BadDepthInput", "depth buffer D{}: {} by the depth unit but {} by the host", b,
+           setup_.depth.holds(b) ? "read or written" : "neither read nor written",
+           depth_in_.used(b) ? "sent" : "not sent");
   host_->place_depth_inputs(depth_in_);
   if (cfg_.space_leaping_block > 0) {
     // The host's bitmap, from the table image (by DMA, or built by the host for a chip driven
@@ -137,6 +138,8 @@ Chip::Chip(const ChipConfig& cfg, DatapathSetup setup, const VolumeFormat& forma
   writer_ =
       std::make_unique<PixelWriter>(cfg_, f_, *mem_, host_->image_layout(), host_->depth_layout(),
                                     pixel, setup_, stepper_->accumulators, stamps_.get());
+  if (setup_.depth.writing())
+    writer_->set_depth_write(stepper_->records(), stamps_.get(), host_->depth_input_layouts());
   rtl::ModelErrors* errors = &errors_;
   voxel_->set_errors(errors);
   voxel_->set_clock(&now_);
@@ -492,6 +495,21 @@ void Chip::bind_depth_stats() {
             "cycles the sample stepper waited to start a section for its stamps");
   r.counter("chip.depth.queue_high_water", stamps_->queue_high_water, "bursts",
             "largest number of outstanding stamp read bursts");
+  if (setup_.depth.writing()) {
+    r.counter("chip.depth.write_stamps", writer_->depth_stamps, "stamps",
+              "2x2 stamps of written depth buffers written back (one per stamp and buffer)");
+    r.counter("chip.depth.write_bursts", writer_->depth_bursts, "bursts",
+              "write bursts of those stamps (to each buffer's own place in board memory)");
+    r.counter("chip.depth.write_bytes", writer_->depth_bytes, "bytes",
+              "bytes of those bursts written to board memory");
+    const rtl::DataSram<pipelines::DepthRecord>& rec = *stepper_->records();
+    r.counter("chip.sram.depth_records.reads", rec.counters().reads, "words",
+              "depth record SRAM reads (compositor, pixel writer)");
+    r.counter("chip.sram.depth_records.writes", rec.counters().writes, "words",
+              "depth record SRAM writes (section clear, compositor write-back)");
+    r.formula("chip.sram.depth_records.bits", "bits", "depth record SRAM size (SRAM bits)",
+              [b = rec.bytes() * 8](const StatsView&) { return double(b); });
+  }
   r.formula("chip.load.depth_bytes", "bytes",
             "depth-buffer and colour-layer stamp bytes the host wrote into board memory (load)",
             [this](const StatsView&) { return double(load_.depth_bytes); });
@@ -601,6 +619,12 @@ std::string Chip::table(const FrameReport& r) const {
         r.samples_failed_depth, r.rays_stopped_depth, r.skipped_depth,
         v("chip.depth.stamps"), v("chip.depth.stamp_bursts"), v("chip.depth.stamp_bytes"),
         v("chip.depth.stall_cycles"), stamps_->buffer.bytes() * 8);
+  if (setup_.depth.writing())
+    os << fmt::format(
+        "  depth write-back: {} stamps in {} bursts ({} bytes) written; depth record SRAM {} "
+        "bits\n",
+        v("chip.depth.write_stamps"), v("chip.depth.write_bursts"), v("chip.depth.write_bytes"),
+        stepper_->records()->bytes() * 8);
   const pipelines::TimedPipelines& pipes = stepper_->pipes;
   std::string st;
   for (const auto& s : pipes.stages()) st += fmt::format(" {}({})", s.name, s.latency);

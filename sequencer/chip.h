@@ -99,6 +99,12 @@ class Chip final : public Clocked {
 
   // The image as the host reads it back from board memory after the frame.
   ChipImage image() const { return host_->read_image(setup_.cfg.depth_bits); }
+  // Depth buffer D_k (0, 1) as the host reads it back from board memory after the frame, when
+  // the programming writes it (else empty).
+  std::vector<std::uint32_t> depth_written(int k) const {
+    if (!setup_.depth.writes(k)) return {};
+    return host_->read_depth_buffer(k, setup_.cfg.depth_bits);
+  }
   // Model errors of a fault-injection run (faults.keep_going): count and the first message.
   const rtl::ModelErrors& model_errors() const { return errors_; }
 

@@ -61,13 +61,17 @@ struct ChipFaults {
   // not.
   bool leap_all_ones = false;
   std::int64_t leap_clear_block = -1;
+  // Depth-buffer write-back: each written code lands in the other pixel of its stamp row (one
+  // pixel off in x), or the first write-back burst that changes an entry is not sent.
+  bool depth_write_shift = false;
+  bool depth_write_drop = false;
   // Count model errors and finish the frame (so the faulty image can be compared) instead of
   // stopping at the first.
   bool keep_going = false;
   bool any() const {
     return release_slab_early || fetch_address_bit >= 0 || consume_burst_early ||
            zslice_swap_late >= 0 || accumulator_read_before_write || leap_all_ones ||
-           leap_clear_block >= 0;
+           leap_clear_block >= 0 || depth_write_shift || depth_write_drop;
   }
 };
 

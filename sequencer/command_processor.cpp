@@ -479,20 +479,20 @@ void CommandProcessor::depth_write(std::uint32_t space, std::uint64_t addr,
   table_written_ += n;
 }
 
-// The depth unit's buffers from their DMA spaces: each one the programming reads wholly
-// written, none other written; entries in range.
+// The depth unit's buffers from their DMA spaces: each one the programming reads or writes
+// back wholly written, none other written; entries in range.
 DepthInputs CommandProcessor::depth_inputs_from(const DatapathSetup& s) const {
   DepthInputs in;
   const std::uint64_t one = std::uint64_t{1} << s.cf;
   for (int b = 0; b < 4; ++b) {
     const TableDma& t = depth_dma_[b];
     const std::uint32_t space = kFirstDepthSpace + std::uint32_t(b);
-    const bool need = b < 2 ? s.depth.reads(b) : b == 2 ? s.depth_in : s.depth_back;
+    const bool need = b < 2 ? s.depth.holds(b) : b == 2 ? s.depth_in : s.depth_back;
     if (!need) {
       if (!t.bytes.empty())
         fail("BadDmaSpace",
-             "DMA space {} was written but the programming does not read it (DEPTH_TEST0/1, "
-             "DEPTH_COMBINE, DEPTH_LAYERS)",
+             "DMA space {} was written but the programming neither reads nor writes it "
+             "(DEPTH_TEST0/1, DEPTH_COMBINE, DEPTH_WRITE0/1, DEPTH_LAYERS)",
              space);
       continue;
     }
@@ -561,8 +561,14 @@ std::vector<std::uint8_t> CommandProcessor::dma_read(link::PayloadReader& p) {
   const memory::BlockLayout* l = nullptr;
   if (space == static_cast<std::uint32_t>(DmaSpace::Colour)) l = &b.image_layout();
   if (space == static_cast<std::uint32_t>(DmaSpace::Depth)) l = &b.depth_layout();
+  // A depth buffer the chip wrote back (DEPTH_WRITE0/1): its stamps from its place.
+  for (int k = 0; k < 2; ++k)
+    if (space == kFirstDepthSpace + std::uint32_t(k) && chip_->setup().depth.writes(k))
+      l = b.depth_input_layouts()[static_cast<std::size_t>(k)];
   if (!l)
-    fail("BadDmaSpace", "DMA_READ from space {}: the colour (2) and depth (3) buffers are read",
+    fail("BadDmaSpace",
+         "DMA_READ from space {}: the colour (2) and depth (3) buffers are read, and the depth "
+         "buffers D0 (13) and D1 (14) when the programming writes them (DEPTH_WRITE0/1)",
          space);
   // Stamp-ordered space: stamp (sx, sy) at (sy * nx + sx) * block_bytes.
   const memory::BlockGrid& g = l->grid();

@@ -251,6 +251,38 @@ std::vector<std::uint8_t> HostDriver::read_stamps(const memory::BlockLayout& l,
   return out;
 }
 
+std::vector<std::uint32_t> unpack_depth_stamps(const std::vector<std::uint8_t>& bytes,
+                                               const memory::BlockGrid& g, int width, int height,
+                                               int depth_bits) {
+  std::vector<std::uint32_t> out(std::size_t(width) * std::size_t(height), 0);
+  for (int sy = 0; sy < g.ny; ++sy)
+    for (int sx = 0; sx < g.nx; ++sx) {
+      const std::uint8_t* p =
+          bytes.data() +
+          (std::size_t(sy) * std::size_t(g.nx) + std::size_t(sx)) * std::size_t(g.block_bytes);
+      for (int i = 0; i < 4; ++i) {
+        const int x = 2 * sx + (i & 1), y = 2 * sy + (i >> 1);
+        if (x >= width || y >= height) continue;
+        out[std::size_t(y) * std::size_t(width) + std::size_t(x)] =
+            unpack_depth(p + std::size_t(i) * 4, depth_bits);
+      }
+    }
+  return out;
+}
+
+std::vector<std::uint32_t> HostDriver::read_depth_buffer(int k, int depth_bits) const {
+  const memory::BlockLayout* l = k == 0 || k == 1 ? input_[k].get() : nullptr;
+  if (!l)
+    fail("BadDepthInput",
+         "depth buffer D{} was not placed in board memory (neither read nor "
+         "written by the programming)",
+         k);
+  const memory::BlockGrid& g = l->grid();
+  return unpack_depth_stamps(
+      read_stamps(*l, 0, std::uint64_t(g.nx) * std::uint64_t(g.ny) * std::uint64_t(g.block_bytes)),
+      g, width_, height_, depth_bits);
+}
+
 ChipImage HostDriver::read_image(int depth_bits) const {
   const auto all = [](const memory::BlockLayout& l) {
     const memory::BlockGrid& g = l.grid();

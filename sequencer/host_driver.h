@@ -9,7 +9,8 @@
 // directly into the board store); it ends before the frame starts and is reported apart from
 // it. A volume and image buffers that do not fit the board are Error("TooLarge") naming the
 // board's size. The read-back takes the pixel writer's stamps from the board store
-// (untimed, after the frame) and returns the output codes per pixel.
+// (untimed, after the frame) and returns the output codes per pixel; the depth buffers the
+// chip writes back are read from their own places the same way.
 #pragma once
 
 #include <array>
@@ -54,6 +55,12 @@ ChipImage unpack_stamps(const std::vector<std::uint8_t>& colour,
                         const std::vector<std::uint8_t>& depth, const memory::BlockGrid& depth_grid,
                         int width, int height, const PixelFormat& pixel, int depth_bits);
 
+// A depth buffer's codes per pixel (row-major from the top-left pixel) from its stamp-ordered
+// bytes (2x2 stamps row-major, 4 bytes per pixel: what DMA_READ of space 13 or 14 returns).
+std::vector<std::uint32_t> unpack_depth_stamps(const std::vector<std::uint8_t>& bytes,
+                                               const memory::BlockGrid& grid, int width, int height,
+                                               int depth_bits);
+
 // The grid.unit_bytes bytes of fetch unit (ux, uy, uz) of `volume`: its mini-blocks
 // (FetchGrid::byte_of), voxels beyond the volume (odd sizes) zero. What the host's DMA sends.
 void fetch_unit_bytes(const FetchGrid& grid, const Volume& volume, int ux, int uy, int uz,
@@ -92,6 +99,10 @@ class HostDriver {
   // Writes the placed buffers into board memory (untimed, before the frame: the host's DMA);
   // returns the bytes written.
   std::uint64_t write_depth_inputs(const DepthInputs& in);
+  // Reads depth buffer D_k (0, 1) back from its place in board memory after the frame (the
+  // chip has written it back): one 24-bit code per pixel. Error "BadDepthInput" when D_k was
+  // not placed.
+  std::vector<std::uint32_t> read_depth_buffer(int k, int depth_bits) const;
 
  private:
   memory::MemorySystem& mem_;

@@ -24,6 +24,61 @@ PixelWriter::PixelWriter(const ChipConfig& cfg, FrameState& f, memory::MemorySys
   depth_bytes_.resize(std::size_t(depth.bursts_per_block()) * mem.burst_bytes());
 }
 
+void PixelWriter::set_depth_write(rtl::DataSram<pipelines::DepthRecord>* records,
+                                  DepthStamps* stamps,
+                                  const std::array<const memory::BlockLayout*, 4>& layouts) {
+  records_ = records;
+  old_ = stamps;
+  written_bursts_ = 0;
+  for (int k = 0; k < 2; ++k) {
+    written_[k] = host_.depth.writes(k) ? layouts[static_cast<std::size_t>(k)] : nullptr;
+    if (!written_[k]) continue;
+    written_bursts_ += written_[k]->bursts_per_block();
+    written_bytes_[k].assign(std::size_t(written_[k]->bursts_per_block()) * mem_.burst_bytes(), 0);
+  }
+}
+
+// The written buffers' stamp: per pixel the code its filter recorded, else the old entry.
+void PixelWriter::pack_written(const SectionDone& d, const Section& s) {
+  const int w = s.x1 - s.x0 + 1;
+  const std::uint32_t tag = std::uint32_t(s.index) + 1;
+  pipelines::DepthRecord rec[4];
+  bool in[4] = {false, false, false, false};
+  for (int i = 0; i < 4; ++i) {
+    const int x = 2 * sx_ + (i & 1), y = 2 * sy_ + (i >> 1);
+    if (x > s.x1 || y > s.y1) continue;  // beyond the image: zero, as the host placed it
+    in[i] = true;
+    rec[i] = records_->read(std::uint64_t(d.set) * std::uint64_t(cfg_.accumulator_rays) +
+                                std::uint64_t((y - s.y0) * w + (x - s.x0)),
+                            tag);
+  }
+  for (int k = 0; k < 2; ++k) {
+    if (!written_[k]) continue;
+    std::vector<std::uint8_t>& out = written_bytes_[k];
+    std::fill(out.begin(), out.end(), std::uint8_t{0});
+    changed_[k] = false;
+    for (int i = 0; i < 4; ++i) {
+      if (!in[i]) continue;
+      const int x = 2 * sx_ + (i & 1), y = 2 * sy_ + (i >> 1);
+      const std::uint32_t was = old_->depth(d.set, s, x, y, k);
+      const std::uint32_t code = pipelines::depth_written(host_.depth.write[k], rec[i], was);
+      changed_[k] = changed_[k] || code != was;
+      // Fault depth_write_shift: the code lands in the stamp's other pixel of its row.
+      const int at = cfg_.faults.depth_write_shift ? (i ^ 1) : i;
+      pack_depth(code, out.data() + std::size_t(at) * 4);
+    }
+  }
+}
+
+void PixelWriter::written_burst(int j, int& k, int& burst) const {
+  k = written_[0] ? 0 : 1;
+  if (written_[0] && j >= written_[0]->bursts_per_block()) {
+    j -= written_[0]->bursts_per_block();
+    k = 1;
+  }
+  burst = j;
+}
+
 // Reads the stamp's four accumulators and packs the colour and depth stamps.
 void PixelWriter::pack_stamp(const SectionDone& d, const Section& s) {
   std::fill(colour_.begin(), colour_.end(), std::uint8_t{0});
@@ -65,7 +120,8 @@ bool PixelWriter::tick(Cycle c, Tick now_ps) {
   const Cycle mcycle = mem_.clock().cycle_at_or_after(now_ps);
   const std::size_t bb = mem_.burst_bytes();
   const int colour_bursts = image_.bursts_per_block();
-  const int bursts = colour_bursts + depth_.bursts_per_block();
+  const int image_bursts = colour_bursts + depth_.bursts_per_block();
+  const int bursts = image_bursts + written_bursts_;
   while (sent < cfg_.pixel_issue_per_cycle && !queue_.empty()) {
     const SectionDone& d = queue_.front();
     if (d.ready > c) {
@@ -81,21 +137,41 @@ bool PixelWriter::tick(Cycle c, Tick now_ps) {
     }
     if (!packed_) {
       pack_stamp(d, s);
+      if (written_bursts_) pack_written(d, s);
       packed_ = true;
     }
-    const bool colour = burst_ < colour_bursts;
-    const int k = colour ? burst_ : burst_ - colour_bursts;
-    const std::uint64_t addr =
-        colour ? image_.burst_address(sx_, sy_, 0, k) : depth_.burst_address(sx_, sy_, 0, k);
-    const std::uint8_t* data =
-        (colour ? colour_.data() : depth_bytes_.data()) + std::size_t(k) * bb;
-    if (!mem_.send(addr, true, mcycle, data)) {
-      cause = Cause::Memory;
-      break;
+    if (burst_ >= image_bursts) {  // a written depth buffer's burst
+      int k = 0, j = 0;
+      written_burst(burst_ - image_bursts, k, j);
+      if (cfg_.faults.depth_write_drop && !dropped_ && changed_[k]) {
+        dropped_ = true;  // fault: this write-back burst is never sent
+      } else {
+        const std::uint64_t addr = written_[k]->burst_address(sx_, sy_, 0, j);
+        if (!mem_.send(addr, true, mcycle, written_bytes_[k].data() + std::size_t(j) * bb)) {
+          cause = Cause::Memory;
+          break;
+        }
+        f_.burst_owner.push_back({});
+        ++sent;
+        ++depth_bursts;
+        depth_bytes += bb;
+      }
+      if (j + 1 == written_[k]->bursts_per_block()) ++depth_stamps;
+    } else {
+      const bool colour = burst_ < colour_bursts;
+      const int k = colour ? burst_ : burst_ - colour_bursts;
+      const std::uint64_t addr =
+          colour ? image_.burst_address(sx_, sy_, 0, k) : depth_.burst_address(sx_, sy_, 0, k);
+      const std::uint8_t* data =
+          (colour ? colour_.data() : depth_bytes_.data()) + std::size_t(k) * bb;
+      if (!mem_.send(addr, true, mcycle, data)) {
+        cause = Cause::Memory;
+        break;
+      }
+      f_.burst_owner.push_back({});
+      ++sent;
+      bytes_written += bb;
     }
-    f_.burst_owner.push_back({});
-    ++sent;
-    bytes_written += bb;
     if (++burst_ < bursts) continue;
     burst_ = 0;
     packed_ = false;
@@ -106,6 +182,7 @@ bool PixelWriter::tick(Cycle c, Tick now_ps) {
         open_ = false;
         const std::uint64_t base = std::uint64_t(d.set) * std::uint64_t(cfg_.accumulator_rays);
         acc_.release(base, std::uint64_t(s.rays()));
+        if (records_) records_->release(base, std::uint64_t(s.rays()));
         queue_.pop_front();
         --f_.accumulator_sets_busy;
         ++f_.sections_written;

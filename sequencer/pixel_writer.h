@@ -8,7 +8,14 @@
 // sent; its words are released. With a back colour layer (colour_back) each ray's
 // accumulator is blended over its entry of the depth stamp buffer first (the last blend,
 // pipelines::blend_back, in the compositor's arithmetic).
+//
+// Depth-buffer write-back (set_depth_write; docs/cycle-model.md "Depth stamps"): for each
+// written buffer D_k the stamp's four codes (pipelines::depth_written of the ray's depth
+// record and the buffer's old entry, which the depth stamp buffer holds) follow the colour and
+// depth bursts of the same stamp as write bursts to D_k's own place in board memory.
 #pragma once
+
+#include <array>
 
 #include <deque>
 #include <ostream>
@@ -33,6 +40,10 @@ class PixelWriter {
               const PixelFormat& format, const DatapathSetup& host,
               rtl::DataSram<pipelines::RayAccumulator>& accumulators, DepthStamps* stamps);
   void enqueue(const SectionDone& d) { queue_.push_back(d); }
+  // Writes the buffers the programming writes back (DatapathSetup::depth) to `layouts` (D0,
+  // D1), from the rays' records and the old entries of `stamps`.
+  void set_depth_write(rtl::DataSram<pipelines::DepthRecord>* records, DepthStamps* stamps,
+                       const std::array<const memory::BlockLayout*, 4>& layouts);
   bool tick(Cycle c, Tick now_ps);
   bool done() const { return queue_.empty(); }
   void describe(std::ostream& os) const;
@@ -40,9 +51,14 @@ class PixelWriter {
 
   UnitCycles cycles;
   std::uint64_t stamps = 0, pixels = 0, bytes_written = 0;
+  // Depth-buffer write-back: stamps (one per written buffer), bursts and bytes sent.
+  std::uint64_t depth_stamps = 0, depth_bursts = 0, depth_bytes = 0;
 
  private:
   void pack_stamp(const SectionDone& d, const Section& s);
+  void pack_written(const SectionDone& d, const Section& s);
+  // Write-back burst j of the stamp (after the colour and depth bursts): its buffer and burst.
+  void written_burst(int j, int& k, int& burst) const;
   const ChipConfig& cfg_;
   FrameState& f_;
   memory::MemorySystem& mem_;
@@ -57,6 +73,14 @@ class PixelWriter {
   int sx_ = 0, sy_ = 0, burst_ = 0;  // burst_ counts colour bursts, then depth bursts
   std::vector<std::uint8_t> colour_, depth_bytes_;  // the stamp being written
   Cause last_ = Cause::Idle;                        // next stamp of the section at the head
+  // Depth-buffer write-back.
+  rtl::DataSram<pipelines::DepthRecord>* records_ = nullptr;
+  DepthStamps* old_ = nullptr;                  // the buffers' old entries
+  const memory::BlockLayout* written_[2] = {};  // D_k's stamps (nullptr: not written)
+  int written_bursts_ = 0;                      // write-back bursts per stamp
+  std::vector<std::uint8_t> written_bytes_[2];  // the stamp being written back
+  bool changed_[2] = {false, false};            // it differs from the old entries
+  bool dropped_ = false;                        // fault depth_write_drop has acted
 };
 
 }  // namespace vpsim::sequencer

@@ -28,7 +28,11 @@ SampleDatapath::SampleDatapath(DatapathSetup& host, TableMemories& tables,
   const CompositorConfig& k = host.comp;
   const bool inert_mode = k.weighted && k.depth_mode == DepthOutput::FirstNonZero &&
                           (k.mode == BlendMode::FrontToBack || k.mode == BlendMode::BackToFront) &&
-                          !(k.ert && k.ert_code == 0);
+                          !(k.ert && k.ert_code == 0) &&
+                          // A termination write filter can record a sample of alpha 0 (a ray
+                          // that starts at or above the threshold): every sample is computed.
+                          host.depth.write[0] != DepthWrite::Termination &&
+                          host.depth.write[1] != DepthWrite::Termination;
   // Alpha is known at issue unless opacity modulation needs the gradient first.
   early_ = skip_inert && inert_mode && !(host.need_magnitude && host.gm.opacity);
   if (host.classify_first) {

@@ -26,6 +26,7 @@
 
 #include "pipelines/classifier.h"
 #include "pipelines/compositor.h"
+#include "pipelines/depth_test.h"
 #include "pipelines/interpolate.h"
 #include "sequencer/host/datapath_setup.h"
 #include "sequencer/table_memories.h"
@@ -60,6 +61,7 @@ struct SampleRegs {
   bool classified = false;              // classification done at issue (inert samples)
   bool inert = false;                   // alpha 0 where that leaves the ray unchanged
   pipelines::RayAccumulator acc;        // the compositor's result, written back at retire
+  pipelines::DepthRecord rec;           // the ray's write-filter record, written back at retire
 };
 
 // Inert samples (a simulation speed-up, `sim.inert_samples: skip`, never a change of what is

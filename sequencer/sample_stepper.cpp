@@ -64,6 +64,19 @@ void SampleStepper::set_depth(DepthStamps* d) {
   depth_on_ = host_.depth.testing();
   for (int k = 0; k < 2; ++k) reads_[k] = stamps_ && stamps_->used(k);
   layer_in_ = stamps_ && stamps_->used(2);
+  for (int k = 0; k < 2; ++k) reads_[k] = reads_[k] && host_.depth.reads(k);
+  if (host_.depth.writing() && !records_) {
+    // One word per ray of both sets: a valid bit and a 24-bit code per filter in use.
+    const int filters = (host_.depth.write[0] == DepthWrite::FirstHit ||
+                         host_.depth.write[1] == DepthWrite::FirstHit) +
+                        (host_.depth.write[0] == DepthWrite::Termination ||
+                         host_.depth.write[1] == DepthWrite::Termination);
+    const rtl::Sram acc = cfg_.accumulator_sram();
+    records_ = std::make_unique<rtl::DataSram<pipelines::DepthRecord>>(
+        rtl::Sram("depth records", acc.words(), 4 * filters, acc.read_ports(), acc.write_ports()),
+        "compositor or pixel writer", "section");
+    records_->set_errors(errors_);
+  }
 }
 
 bool SampleStepper::start_section(Cycle c) {
@@ -119,6 +132,10 @@ bool SampleStepper::start_section(Cycle c) {
       }
     }
   }
+  if (records_)  // flash clear: every ray of the section has recorded nothing
+    for (int i = 0; i < s.rays(); ++i)
+      records_->write(base + std::uint64_t(i), pipelines::DepthRecord{},
+                      std::uint32_t(s.index) + 1);
   term_ = a.terminated.get();
   busy_ = a.busy.get();
   bank_base_ = set_ * banks_;
@@ -194,16 +211,27 @@ void SampleStepper::grant(pipelines::Token& t) {
   const AccumulatorSet& a = sets_[t.set];
   const std::uint64_t addr = std::uint64_t(t.set) * std::uint64_t(cfg_.accumulator_rays) + t.ray;
   const std::uint32_t tag = std::uint32_t(a.section) + 1;
+  SampleRegs& r = regs_[t.data];
+  // The depth record beside the accumulator word (same grant); written back at retire.
+  if (records_) r.rec = records_->read_for_update(addr, tag);
   if (t.flags & kInert) {  // the read happens; the ray stays as it is (written back at retire)
+    // Alpha 0 (inert samples exist only without a termination filter): first_hit records
+    // nothing, the record goes back as it was.
     accumulators.read_for_update(addr, tag);
     return;
   }
   // The stages between interpolation and the compositor (pure functions of the token's data
   // and of table SRAMs that are constant during the frame), in stage order.
-  SampleRegs& r = regs_[t.data];
   for (const StageKind k : pure_) dp_.run(k, r);
   // The granted accumulator read; the write-back happens at retire.
   dp_.composite(r, accumulators.read_for_update(addr, tag));
+  if (records_ && !r.drop) record(r, r.c[3], r.acc.c[3]);
+}
+
+void SampleStepper::record(SampleRegs& r, std::int64_t a, std::int64_t acc) const {
+  const pipelines::CompositorConfig& k = host_.comp;
+  pipelines::depth_record(r.rec, static_cast<std::uint32_t>(pipelines::depth_code(r.depth, k)), a,
+                          acc, k.mode == BlendMode::BackToFront, k.ert_code, k.ert_bits, host_.cf);
 }
 
 void SampleStepper::retire(const pipelines::Token& t, Cycle c) {
@@ -214,6 +242,7 @@ void SampleStepper::retire(const pipelines::Token& t, Cycle c) {
     accumulators.fill(addr, std::uint32_t(a.section) + 1);  // the word as it was
   else
     accumulators.write(addr, r.acc, std::uint32_t(a.section) + 1);
+  if (records_) records_->write(addr, r.rec, std::uint32_t(a.section) + 1);
   a.busy[t.ray] = false;
   if (r.terminated && !a.terminated[t.ray]) {
     a.terminated[t.ray] = true;

@@ -29,7 +29,12 @@
 // bit at once). A live ray's sample is tested where it would issue (after the interlock): one
 // that fails is counted as processed and does not enter a pipeline (it takes its place in the
 // positions budget), and one the stop rule ends sets the ray's termination bit, so the
-// bitmap skips its later positions and ends the section once every ray is done.
+// bitmap skips its later positions and ends the section once every ray is done. With a
+// written depth buffer each ray also has a word of the depth record SRAM (a side field of its
+// accumulator word: same address, same bank, read with the compositor's granted accumulator
+// read and written back with it at retire): cleared to "nothing recorded" at the section's
+// start, updated by the write filters (pipelines::depth_record) on every composited sample,
+// and read by the pixel writer, which writes the codes back to board memory.
 #pragma once
 
 #include <cstdint>
@@ -69,12 +74,18 @@ class SampleStepper {
   void set_errors(rtl::ModelErrors* e) {
     errors_ = e;
     accumulators.set_errors(e);
+    if (records_) records_->set_errors(e);
   }
-  void set_clock(const Cycle* now) { accumulators.set_clock(now); }
+  void set_clock(const Cycle* now) {
+    accumulators.set_clock(now);
+    if (records_) records_->set_clock(now);
+  }
   // The host has loaded the table SRAMs.
   void tables_loaded() { dp_.tables_loaded(); }
   // The depth unit's stamp buffer (its tests and colour_in; nullptr or off: none).
   void set_depth(DepthStamps* d);
+  // The depth record SRAM (nullptr unless a depth buffer is written).
+  rtl::DataSram<pipelines::DepthRecord>* records() { return records_.get(); }
   const std::uint64_t& shaded_zero_gradient() const { return dp_.shaded_zero_gradient; }
   const std::uint64_t& xy_lerps() const { return dp_.xy_lerps; }
 
@@ -125,6 +136,8 @@ class SampleStepper {
   void grant(pipelines::Token& t);
   void retire(const pipelines::Token& t, Cycle c);
   void finish(AccumulatorSet& a, Cycle ready);
+  // The write filters on a composited sample: `a` its alpha, `acc` the ray's alpha after it.
+  void record(SampleRegs& r, std::int64_t a, std::int64_t acc) const;
   void end_section_early();
   // Space leaping: the rows of the current section's slices left out whole (before slice
   // `upto` of the section), one examined position per row with inside samples; false when
@@ -179,6 +192,7 @@ class SampleStepper {
   bool reads_[2] = {false, false};  // D0, D1 read from the stamp buffer
   bool layer_in_ = false;           // the accumulators start from colour_in
   Cycle stall_counted_ = kNever;    // the cycle depth_stall_cycles last counted
+  std::unique_ptr<rtl::DataSram<pipelines::DepthRecord>> records_;  // written buffers' records
 };
 
 }  // namespace vpsim::sequencer

@@ -215,7 +215,7 @@ DepthInputs depth_inputs(const Scene& scene, const DatapathSetup& setup) {
   const pipelines::DepthTestConfig& k = setup.depth;
   const std::size_t n = std::size_t(scene.camera.width) * std::size_t(scene.camera.height);
   for (int b = 0; b < 2; ++b) {
-    if (!k.reads(b)) continue;
+    if (!k.holds(b)) continue;  // read by the tests or written back
     const DepthBuffer& d = scene.depth.buffer[b];
     in.depth[b].resize(n);
     for (std::size_t i = 0; i < n; ++i) in.depth[b][i] = d.at(i);

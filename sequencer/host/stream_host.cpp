@@ -158,6 +158,12 @@ StreamFrame stream_frame(link::HostLink& l, const Scene& scene, const DatapathSe
   const std::vector<std::uint8_t> colour = read_buffer(l, DmaSpace::Colour, bytes(cg));
   const std::vector<std::uint8_t> depth = read_buffer(l, DmaSpace::Depth, bytes(dg));
   fr.image = unpack_stamps(colour, cg, depth, dg, width, height, pixel, setup.cfg.depth_bits);
+  // The depth buffers the chip wrote back (same stamp format as the depth buffer's).
+  for (int k = 0; k < 2; ++k)
+    if (setup.depth.writes(k))
+      fr.depth_written[k] = unpack_depth_stamps(
+          read_buffer(l, static_cast<DmaSpace>(kFirstDepthSpace + std::uint32_t(k)), bytes(dg)), dg,
+          width, height, setup.cfg.depth_bits);
   const std::vector<std::uint8_t> j = l.call(link::Opcode::CounterRead);
   fr.counters_json.assign(j.begin(), j.end());
   l.call(link::Opcode::End);

@@ -17,7 +17,10 @@
 namespace vpsim::sequencer {
 
 struct StreamFrame {
-  ChipImage image;                 // read back by DMA_READ
+  ChipImage image;  // read back by DMA_READ
+  // The depth buffers D0, D1 the programming writes, read back by DMA_READ of spaces 13, 14
+  // (24-bit codes per pixel; empty: not written).
+  std::vector<std::uint32_t> depth_written[2];
   std::string counters_json;       // COUNTER_READ: the frame's counters
   std::uint64_t volume_bytes = 0;  // DMA_WRITE payload of the volume
   std::uint64_t table_bytes = 0;   // DMA_WRITE payload of the tables (and leaping bitmap)

@@ -177,7 +177,10 @@ CycleRun run_cycle(const Scene& scene, const sequencer::ChipConfig& cfg, const C
   StreamRun run(cfg, o);
   const sequencer::StreamFrame fr =
       sequencer::stream_frame(run.in().host, scene, sequencer::chip_setup(scene, dp), cfg);
-  return run.finish(result_from_codes(fr.image.codes, scene, dp));
+  FunctionalResult res = result_from_codes(fr.image.codes, scene, dp);
+  std::vector<std::uint32_t> written[2] = {fr.depth_written[0], fr.depth_written[1]};
+  attach_depth_written(res, written);
+  return run.finish(std::move(res));
 }
 
 CycleRun replay_cycle(const std::string& stream, const sequencer::ChipConfig& cfg,
@@ -193,6 +196,8 @@ CycleRun replay_cycle(const std::string& stream, const sequencer::ChipConfig& cf
   FunctionalResult res =
       result_from_codes(std::move(cp.chip().image().codes), p.view.last_column, p.view.last_row,
                         p.comp.mode == BlendMode::SumAndCount, p.cfg);
+  std::vector<std::uint32_t> written[2] = {cp.chip().depth_written(0), cp.chip().depth_written(1)};
+  attach_depth_written(res, written);
   return run.finish(std::move(res));
 }
 

@@ -79,6 +79,12 @@ FunctionalResult result_from_codes(std::vector<uint64_t> codes, const Scene& sce
 FunctionalResult result_from_codes(std::vector<uint64_t> codes, int width, int height,
                                    bool sum_and_count, const pipelines::DatapathConfig& config);
 
+// The depth buffers D0, D1 after the frame (24-bit codes per pixel; an empty one is not
+// written) into `res`: FunctionalResult::depth_written, the image's depth_written values
+// (code / (2^24 - 1)), and the digest, which goes on over their codes after the image's (D0's
+// first; a frame that writes none keeps its digest). The vectors are moved from.
+void attach_depth_written(FunctionalResult& res, std::vector<uint32_t> (&written)[2]);
+
 // Hex form of a digest (16 digits).
 std::string digest_hex(uint64_t digest);
 

@@ -1079,6 +1079,23 @@ std::string digest_hex(uint64_t digest) {
   return s;
 }
 
+void attach_depth_written(FunctionalResult& res, std::vector<uint32_t> (&written)[2]) {
+  if (written[0].empty() && written[1].empty()) return;
+  std::vector<uint64_t> all = res.codes;
+  Image& img = res.image;
+  for (int k = 0; k < 2; ++k) {
+    img.depth_written[k].resize(written[k].size());
+    for (std::size_t i = 0; i < written[k].size(); ++i) {
+      img.depth_written[k][i] = written[k][i] / static_cast<double>(kMaxDepthCode);
+      all.push_back(written[k][i]);
+    }
+    res.depth_written[k] = std::move(written[k]);
+    written[k].clear();
+  }
+  res.digest = fnv1a(all);
+  img.metadata["digest"] = digest_hex(res.digest);
+}
+
 // Output codes, the image, digest and metadata from the ray accumulators.
 void finish_result(const Datapath& p, const Scene& scene, const DatapathConfig& config,
                    const std::vector<RayAccumulator>& px, const std::vector<DepthRecord>& rec,
@@ -1102,25 +1119,17 @@ void finish_result(const Datapath& p, const Scene& scene, const DatapathConfig& 
   res = result_from_codes(std::move(codes), scene, config);
   res.stats = keep;
   Image& img = res.image;
-  // Written depth buffers: what each one's filter recorded, else its input entry; their codes
-  // follow the image's in the digest (so a frame that writes none keeps its digest).
+  // Written depth buffers: what each one's filter recorded, else its input entry.
   if (p.depth.writing()) {
-    std::vector<uint64_t> all = res.codes;
+    std::vector<uint32_t> written[2];
     for (int k = 0; k < 2; ++k) {
       const DepthWrite wr = p.depth.write[k];
       if (wr == DepthWrite::None) continue;
       const DepthBuffer& b = p.buffers->buffer[k];
-      std::vector<uint32_t>& out = res.depth_written[k];
-      out.resize(px.size());
-      img.depth_written[k].resize(px.size());
-      for (std::size_t i = 0; i < px.size(); ++i) {
-        out[i] = depth_written(wr, rec[i], b.at(i));
-        img.depth_written[k][i] = out[i] / static_cast<double>(kMaxDepthCode);
-        all.push_back(out[i]);
-      }
+      written[k].resize(px.size());
+      for (std::size_t i = 0; i < px.size(); ++i) written[k][i] = depth_written(wr, rec[i], b.at(i));
     }
-    res.digest = fnv1a(all);
-    img.metadata["digest"] = digest_hex(res.digest);
+    attach_depth_written(res, written);
   }
   img.metadata["mode"] = "functional";
   img.metadata["samples"] = std::to_string(st.samples);

@@ -456,13 +456,8 @@ TEST(DepthRefusals, WhatTheBuffersCannotHoldIsRefusedByName) {
     s.blend.mode = BlendMode::Mip;
     s.depth.buffer[0].write = DepthWrite::Termination;
   });
-  // The chip does not write depth buffers yet: refused by name, not ignored.
   Scene s = base;
   s.depth.buffer[1].test = DepthTest::Less;
-  Scene w = s;
-  w.depth.buffer[0].write = DepthWrite::FirstHit;
-  test::expect_error("NotSupported", {"cycle tier", "write"},
-                     [&] { (void)sequencer::chip_setup(w, {}); });
   // depth_bits other than 24 with buffers.
   pipelines::DatapathConfig cfg;
   cfg.depth_bits = 16;
@@ -614,6 +609,151 @@ TEST(DepthChip, SpaceLeapingWithDepthTestsIsRefusedByName) {
   s.depth.buffer[1].test = DepthTest::Less;
   const sequencer::ChipConfig cfg = sequencer::ChipConfig::load("", {"space_leaping.block=8"});
   test::expect_error("NotSupported", {"space_leaping.block", "depth tests"},
+                     [&] { sequencer::Chip c(s, cfg, pipelines::DatapathConfig{}); });
+}
+
+// ---- the cycle tier writes depth buffers back ----------------------------------------------
+
+// A distance-field sphere (value 128 + 8·(r − |p − c|), clamped; 24³, r = 8) seen obliquely
+// on a 31×29 image (odd sizes: the right and bottom stamps are half outside), a step table
+// (alpha 0 below 128/255, 0.3 above), so that rays outside the sphere's silhouette composite
+// nothing and keep their entries; D0 and D1 hold distinct per-pixel codes (a ramp) so that a
+// kept entry is told from a written one and from its neighbour's.
+Scene write_scene() {
+  Scene s =
+      default_scene({"volume.phantom.size=[24,24,24]", "camera.image=[31,29]", "camera.azimuth=25",
+                     "camera.elevation=15", "camera.extent=16", "shading.enabled=false",
+                     "early_ray_termination.enabled=false", "early_ray_termination.threshold=0.6",
+                     "classification.order=interpolate_first", "classification.table.size=256",
+                     "classification.table.points=[[0,1,1,1,0],[0.4999,1,1,1,0],"
+                     "[0.5001,0.9,0.7,0.4,0.3],[1,0.9,0.7,0.4,0.3]]"});
+  const int n = 24;
+  const double r = 8.0, c = (n - 1) / 2.0;
+  auto vol = std::make_shared<Volume>(*s.volume);
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) {
+        const double d = std::sqrt((x - c) * (x - c) + (y - c) * (y - c) + (z - c) * (z - c));
+        vol->words[vol->index(x, y, z)] =
+            static_cast<uint16_t>(std::clamp(std::nearbyint(128.0 + 8.0 * (r - d)), 0.0, 255.0));
+      }
+  s.volume = vol;
+  const std::size_t np = static_cast<std::size_t>(s.camera.width) * s.camera.height;
+  for (int k = 0; k < 2; ++k) {
+    s.depth.buffer[k].codes.resize(np);
+    for (std::size_t i = 0; i < np; ++i)
+      s.depth.buffer[k].codes[i] = static_cast<uint32_t>(1000 + 7919 * i + 3 * k);
+  }
+  return s;
+}
+
+// A handful of the identity configurations (the new cases stay cheap): the defaults; one
+// pipeline with 16×16 sections and closed rows; eight pipelines on 16 channels with 16×16
+// sections; one accumulator bank (back-pressure); every sample's arithmetic computed.
+std::vector<std::size_t> write_configurations() {
+  const std::vector<std::vector<std::string>> want = {
+      {},
+      {"pipelines=1", "section.width=16", "section.height=16", "memory.row_policy=closed"},
+      {"pipelines=8", "memory.channels=16", "section.width=16", "section.height=16"},
+      {"pipelines=8", "buffers.accumulator_banks=1"},
+      {"sim.inert_samples=compute"}};
+  const auto all = cycle_check::configurations();
+  std::vector<std::size_t> out;
+  for (const auto& w : want)
+    for (std::size_t i = 0; i < all.size(); ++i)
+      if (all[i] == w) out.push_back(i);
+  EXPECT_EQ(out.size(), want.size());
+  return out;
+}
+
+// The chip writes D0, D1 back through the DDR model and the host reads them back: image and
+// written codes equal the functional tier's bit for bit (cycle_check::check_scene compares
+// the digest, which covers the written codes, and each written buffer code by code), over a
+// few configurations, through the command stream (DMA_READ of spaces 13, 14). The settings:
+// D0 first_hit and D1 termination, neither tested (the chip reads their stamps only for the
+// kept entries); D1 tested (less, a plane through the sphere) and written first_hit with D0
+// termination and early termination on; and back-to-front with D1 first_hit (the front-most
+// sample with alpha > 0). Each writes some pixels and keeps others (checked here, so that
+// both paths are exercised).
+TEST(DepthChipWrite, CycleWritesTheFunctionalCodesBackOverConfigurations) {
+  const std::vector<std::size_t> which = write_configurations();
+  Scene a = write_scene();
+  a.depth.buffer[0].write = DepthWrite::FirstHit;
+  a.depth.buffer[1].write = DepthWrite::Termination;
+  Scene b = write_scene();
+  b.depth.buffer[1].test = DepthTest::Less;
+  b.depth.buffer[1].codes.clear();
+  b.depth.buffer[1].clear = static_cast<uint32_t>(std::nearbyint(0.5 * kFull));
+  b.depth.buffer[1].write = DepthWrite::FirstHit;
+  b.depth.buffer[0].write = DepthWrite::Termination;
+  b.ert.enabled = true;
+  Scene c = write_scene();
+  c.blend.mode = BlendMode::BackToFront;
+  c.depth.buffer[1].write = DepthWrite::FirstHit;
+  for (const Scene* sc : {&a, &b, &c}) {
+    const FunctionalResult f = render_functional(*sc, {});
+    for (int k = 0; k < 2; ++k) {
+      if (sc->depth.buffer[k].write == DepthWrite::None) continue;
+      std::size_t kept = 0, written = 0;
+      for (std::size_t i = 0; i < f.depth_written[k].size(); ++i)
+        (f.depth_written[k][i] == sc->depth.buffer[k].at(i) ? kept : written) += 1;
+      EXPECT_GT(kept, 0u) << "D" << k;
+      EXPECT_GT(written, 0u) << "D" << k;
+    }
+    EXPECT_EQ(cycle_check::check_scene(*sc, {}, which), static_cast<int>(which.size()));
+  }
+}
+
+// The chip driven directly: the written codes as the host reads them from board memory equal
+// the functional tier's; the write-back's counters are its stamps (every stamp of the image
+// once per written buffer: sections tile the image), ceil(16 B / burst) bursts each, and those
+// bytes are board-memory writes (memory.total.bytes_written = image bytes + write-back bytes).
+// The faults the tests exist to catch: each written code one pixel off in x within its stamp,
+// and one write-back burst not sent; both leave the image as it was and change the buffers.
+TEST(DepthChipWrite, WriteBackCountersAndTheFaultsItCatches) {
+  Scene s = write_scene();
+  s.depth.buffer[0].write = DepthWrite::FirstHit;
+  s.depth.buffer[1].write = DepthWrite::Termination;
+  const FunctionalResult f = render_functional(s, {});
+  const sequencer::ChipConfig cfg = sequencer::ChipConfig::load("", {});
+  sequencer::Chip chip(s, cfg, pipelines::DatapathConfig{});
+  chip.run();
+  EXPECT_EQ(chip.image().codes, f.codes);
+  for (int k = 0; k < 2; ++k) EXPECT_EQ(chip.depth_written(k), f.depth_written[k]) << "D" << k;
+  auto v = [](const sequencer::Chip& ch, const char* key) {
+    return ch.stats().value(ch.frame_stats(), key);
+  };
+  const uint64_t stamps =
+      (uint64_t(s.camera.width) + 1) / 2 * ((uint64_t(s.camera.height) + 1) / 2);
+  const uint64_t bb = cfg.memory.geometry().burst_bytes();
+  EXPECT_EQ(v(chip, "chip.depth.write_stamps"), 2 * stamps);
+  EXPECT_EQ(v(chip, "chip.depth.write_bursts"), 2 * stamps * ((16 + bb - 1) / bb));
+  EXPECT_EQ(v(chip, "chip.depth.write_bytes"), v(chip, "chip.depth.write_bursts") * bb);
+  EXPECT_EQ(v(chip, "memory.total.bytes_written"),
+            v(chip, "chip.pixel_writer.bytes") + v(chip, "chip.depth.write_bytes"));
+  // Both buffers are read (for their kept entries) though neither is tested.
+  EXPECT_EQ(v(chip, "chip.depth.stamps"), stamps);
+  EXPECT_EQ(v(chip, "chip.depth.stamp_bursts"), 2 * stamps * ((16 + bb - 1) / bb));
+  for (const char* fault : {"shift", "drop"}) {
+    SCOPED_TRACE(fault);
+    sequencer::ChipConfig bad = cfg;
+    (std::string(fault) == "shift" ? bad.faults.depth_write_shift : bad.faults.depth_write_drop) =
+        true;
+    sequencer::Chip c(s, bad, pipelines::DatapathConfig{});
+    c.run();
+    EXPECT_EQ(c.image().codes, f.codes);
+    EXPECT_TRUE(c.depth_written(0) != f.depth_written[0] ||
+                c.depth_written(1) != f.depth_written[1]);
+  }
+}
+
+// What is still refused with written buffers: space leaping (the leaped positions would not
+// reach the write filters), by name.
+TEST(DepthChipWrite, SpaceLeapingWithWrittenBuffersIsRefusedByName) {
+  Scene s = write_scene();
+  s.depth.buffer[0].write = DepthWrite::FirstHit;
+  const sequencer::ChipConfig cfg = sequencer::ChipConfig::load("", {"space_leaping.block=8"});
+  test::expect_error("NotSupported", {"space_leaping.block", "written depth buffer"},
                      [&] { sequencer::Chip c(s, cfg, pipelines::DatapathConfig{}); });
 }
 

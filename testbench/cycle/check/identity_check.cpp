@@ -62,21 +62,39 @@ std::vector<std::vector<std::string>> configurations() {
 }
 
 int check_scene(const Scene& s, const pipelines::DatapathConfig& dp) {
+  std::vector<std::size_t> all(configurations().size());
+  for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
+  return check_scene(s, dp, all);
+}
+
+int check_scene(const Scene& s, const pipelines::DatapathConfig& dp,
+                const std::vector<std::size_t>& which) {
+  const std::vector<std::vector<std::string>> configs = configurations();
   const FunctionalResult f = render_functional(s, dp);
   CycleOptions quiet;
   quiet.quiet = true;
   quiet.progress = false;
   int runs = 0;
-  const bool depth_tests = sequencer::chip_setup(s, dp).depth.testing();
-  for (const auto& o : configurations()) {
-    // Space leaping would leave out positions the depth unit tests: the chip refuses the pair.
-    if (depth_tests && std::find(o.begin(), o.end(), "space_leaping.block=8") != o.end()) continue;
+  const sequencer::DatapathSetup setup = sequencer::chip_setup(s, dp);
+  const bool depth_tests = setup.depth.testing();
+  for (const std::size_t i : which) {
+    if (i >= configs.size())
+      fail("BadParam", "identity check: configuration {} of {}", i, configs.size());
+    const std::vector<std::string>& o = configs[i];
+    // Space leaping would leave out positions the depth unit tests or its write filters see:
+    // the chip refuses the pair.
+    if ((depth_tests || setup.depth.writing()) &&
+        std::find(o.begin(), o.end(), "space_leaping.block=8") != o.end())
+      continue;
     std::string name;
     for (const auto& k : o) name += k + " ";
     SCOPED_TRACE(s.name + ": " + (name.empty() ? "defaults" : name));
     const ChipConfig cfg = ChipConfig::load("", o);
     const CycleRun r = run_cycle(s, cfg, quiet, dp);
     EXPECT_EQ(digest_hex(r.result.digest), digest_hex(f.digest));
+    // Written depth buffers, as the host read them back (also in the digest).
+    for (int k = 0; k < 2; ++k)
+      EXPECT_EQ(r.result.depth_written[k], f.depth_written[k]) << "D" << k;
     EXPECT_EQ(r.report.samples, f.stats.samples);
     // Positions of depth-stopped rays: the functional tier counts each one as skipped by depth;
     // the chip counts those its stepper passes so, and a section ended early counts the rest

@@ -20,12 +20,16 @@ namespace vpsim::cycle_check {
 // sample's arithmetic computed (sim.inert_samples=compute).
 std::vector<std::vector<std::string>> configurations();
 
-// For every configuration: the chip's image digest equals the functional one, and so do the
-// processed and ERT-skipped sample counts (with depth tests: the samples failed, the rays
-// stopped and the sum of positions skipped by termination and by depth); positions are
-// conserved. Space leaping is left out for a scene with depth tests (the chip refuses the
-// pair). Returns the runs made.
+// For every configuration: the chip's image digest (with the written depth buffers' codes)
+// equals the functional one, and so do the processed and ERT-skipped sample counts (with depth
+// tests: the samples failed, the rays stopped and the sum of positions skipped by termination
+// and by depth); positions are conserved. Space leaping is left out for a scene with depth
+// tests or written depth buffers (the chip refuses the pair). Returns the runs made.
 int check_scene(const Scene& s, const pipelines::DatapathConfig& dp = {});
+// The same over configurations()[i] for each i of `which` only (cheap tests); the written
+// depth buffers are compared code for code too (check_scene does as well).
+int check_scene(const Scene& s, const pipelines::DatapathConfig& dp,
+                const std::vector<std::size_t>& which);
 
 // The scene with early ray termination switched on (front-to-back scenes; threshold 0.9) so
 // that identity runs exercise the termination bitmap and section ends; other blend modes
