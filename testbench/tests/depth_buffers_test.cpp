@@ -29,6 +29,7 @@
 #include "testbench/golden/golden.h"
 #include "testbench/image_io/image_io.h"
 #include "testbench/scene/scene_file.h"
+#include "testbench/tests/bittrue_cases.h"
 #include "testbench/tests/test_support.h"
 
 namespace vpsim {
@@ -690,7 +691,11 @@ TEST(DepthChipWrite, CycleWritesTheFunctionalCodesBackOverConfigurations) {
   Scene c = write_scene();
   c.blend.mode = BlendMode::BackToFront;
   c.depth.buffer[1].write = DepthWrite::FirstHit;
-  for (const Scene* sc : {&a, &b, &c}) {
+  // The bit-true case with written buffers (its digest holds the written codes in every tier
+  // and the identity loops): it too writes some pixels of each buffer and keeps others.
+  Scene bt = load_scene(test::bittrue_dir() / "phantom_depth_first_hit_write" / "scene.yaml");
+  for (const Scene* sc : {&a, &b, &c, &bt}) {
+    SCOPED_TRACE(sc == &bt ? "bit-true case" : "scene " + std::to_string(sc - &a));
     const FunctionalResult f = render_functional(*sc, {});
     for (int k = 0; k < 2; ++k) {
       if (sc->depth.buffer[k].write == DepthWrite::None) continue;
@@ -700,7 +705,9 @@ TEST(DepthChipWrite, CycleWritesTheFunctionalCodesBackOverConfigurations) {
       EXPECT_GT(kept, 0u) << "D" << k;
       EXPECT_GT(written, 0u) << "D" << k;
     }
-    EXPECT_EQ(cycle_check::check_scene(*sc, {}, which), static_cast<int>(which.size()));
+    if (sc != &bt) {
+      EXPECT_EQ(cycle_check::check_scene(*sc, {}, which), static_cast<int>(which.size()));
+    }
   }
 }
 
