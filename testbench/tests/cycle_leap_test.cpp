@@ -71,6 +71,13 @@ TEST_P(CycleLeapBitTrue, LeapingOnEqualsLeapingOffAndFunctional) {
     });
     return;
   }
+  if (sequencer::chip_setup(s, dp).depth.writing()) {
+    // Leaped positions would not reach the depth write filters: refused too.
+    test::expect_error("NotSupported", {"space_leaping.block", "written depth buffer"}, [&] {
+      (void)run_cycle(s, ChipConfig::load("", {"space_leaping.block=8"}), quiet(), dp);
+    });
+    return;
+  }
   for (const char* b : {"4", "8", "32"}) {
     SCOPED_TRACE(std::string("space_leaping.block=") + b);
     const CycleRun on =
