@@ -674,8 +674,9 @@ std::vector<std::size_t> write_configurations() {
 // D0 first_hit and D1 termination, neither tested (the chip reads their stamps only for the
 // kept entries); D1 tested (less, a plane through the sphere) and written first_hit with D0
 // termination and early termination on; and back-to-front with D1 first_hit (the front-most
-// sample with alpha > 0). Each writes some pixels and keeps others (checked here, so that
-// both paths are exercised).
+// sample with alpha > 0); and D0 termination with a front layer above the threshold on some
+// pixels. Each writes some pixels and keeps others (checked here, so that both paths are
+// exercised).
 TEST(DepthChipWrite, CycleWritesTheFunctionalCodesBackOverConfigurations) {
   const std::vector<std::size_t> which = write_configurations();
   Scene a = write_scene();
@@ -691,10 +692,19 @@ TEST(DepthChipWrite, CycleWritesTheFunctionalCodesBackOverConfigurations) {
   Scene c = write_scene();
   c.blend.mode = BlendMode::BackToFront;
   c.depth.buffer[1].write = DepthWrite::FirstHit;
+  // A front layer of alpha 0.7 on every third pixel (above the threshold 0.6, termination
+  // off): termination records those rays' first composited sample, of alpha 0 outside the
+  // sphere (so the chip must not skip it as inert).
+  Scene d = write_scene();
+  d.depth.buffer[0].write = DepthWrite::Termination;
+  const std::size_t np = d.depth.buffer[0].codes.size();
+  d.depth.colour_in.assign(4 * np, 0.0);
+  for (std::size_t i = 0; i < np; i += 3)
+    for (int k = 0; k < 4; ++k) d.depth.colour_in[4 * i + k] = 0.7;
   // The bit-true case with written buffers (its digest holds the written codes in every tier
   // and the identity loops): it too writes some pixels of each buffer and keeps others.
   Scene bt = load_scene(test::bittrue_dir() / "phantom_depth_first_hit_write" / "scene.yaml");
-  for (const Scene* sc : {&a, &b, &c, &bt}) {
+  for (const Scene* sc : {&a, &b, &c, &d, &bt}) {
     SCOPED_TRACE(sc == &bt ? "bit-true case" : "scene " + std::to_string(sc - &a));
     const FunctionalResult f = render_functional(*sc, {});
     for (int k = 0; k < 2; ++k) {
