@@ -4,7 +4,9 @@
 // The depth buffers D0, D1 and the colour layers colour_in, colour_back lie in board memory
 // as 2x2 stamps (HostDriver::place_depth_inputs; the pixel writer's BlockLayout arithmetic).
 // Before a section's rays start, the reader fetches the stamps of the section's rectangle of
-// every buffer the programming reads, through the DDR model, into the half of the stamp
+// every buffer the programming reads (a written depth buffer too, tested or not: the pixel
+// writer writes a stamp back with the old entries of the pixels whose filter recorded nothing),
+// through the DDR model, into the half of the stamp
 // buffer that belongs to the section's ray-accumulator set (sections alternate between the
 // two sets, as in the SampleStepper). It may start on section k once section k - 2, the last
 // user of that half, has been written out by the pixel writer (its colour_back entries are
@@ -17,7 +19,8 @@
 // The stamp buffer is an SRAM of two halves of accumulator_rays words each, one word per ray:
 // 4 bytes per depth buffer read and 16 per colour layer read; the burst's bytes are stored as
 // memory returned them, and the SampleStepper (tests, colour_in) and the pixel writer
-// (colour_back) read a ray's entry from it (one counted word read each).
+// (colour_back, old entries of written depth buffers) read a ray's entry from it (one counted
+// word read each).
 #pragma once
 
 #include <array>

@@ -273,6 +273,22 @@ TEST(DepthModes, EveryTestPairAndCombineBlendsTheSamplesADirectCountPasses) {
   EXPECT_GT(checked, 8 * 8 * 4 * 16);
 }
 
+// The n³ volume `v` holding a distance-field sphere of radius r about its centre: value
+// 128 + 8·(r − |p − c|) codes, clamped to [0, 255].
+std::shared_ptr<Volume> sphere_volume(const Volume& v, double r) {
+  auto vol = std::make_shared<Volume>(v);
+  const int n = v.dims[0];
+  const double c = (n - 1) / 2.0;
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) {
+        const double d = std::sqrt((x - c) * (x - c) + (y - c) * (y - c) + (z - c) * (z - c));
+        vol->words[vol->index(x, y, z)] =
+            static_cast<uint16_t>(std::clamp(std::nearbyint(128.0 + 8.0 * (r - d)), 0.0, 255.0));
+      }
+  return vol;
+}
+
 // ---- first-hit depth of a sphere ----------------------------------------------------------
 
 // A distance-field sphere (value 128 + 8·(r − |p − c|) codes, clamped; r = 14 voxels) with a
@@ -296,15 +312,7 @@ TEST(DepthFirstHit, SphereDepthIsTheAnalyticDepthWithinHalfASampleStep) {
        "classification.order=interpolate_first", "classification.table.size=256",
        "classification.table.points=[[0,1,1,1,0],[0.4999,1,1,1,0],"
        "[0.5001,1,1,1,1],[1,1,1,1,1]]"});
-  auto vol = std::make_shared<Volume>(*s.volume);
-  for (int z = 0; z < n; ++z)
-    for (int y = 0; y < n; ++y)
-      for (int x = 0; x < n; ++x) {
-        const double d = std::sqrt((x - c) * (x - c) + (y - c) * (y - c) + (z - c) * (z - c));
-        vol->words[vol->index(x, y, z)] =
-            static_cast<uint16_t>(std::clamp(std::nearbyint(128.0 + 8.0 * (r - d)), 0.0, 255.0));
-      }
-  s.volume = vol;
+  s.volume = sphere_volume(*s.volume, r);
   // The table: alpha 0 for entries < 128, 4095 from 128 (the points above, checked).
   ASSERT_EQ(s.classification.table.entries[127].a, 0);
   ASSERT_EQ(s.classification.table.entries[128].a, 4095);
@@ -628,17 +636,7 @@ Scene write_scene() {
                      "classification.order=interpolate_first", "classification.table.size=256",
                      "classification.table.points=[[0,1,1,1,0],[0.4999,1,1,1,0],"
                      "[0.5001,0.9,0.7,0.4,0.3],[1,0.9,0.7,0.4,0.3]]"});
-  const int n = 24;
-  const double r = 8.0, c = (n - 1) / 2.0;
-  auto vol = std::make_shared<Volume>(*s.volume);
-  for (int z = 0; z < n; ++z)
-    for (int y = 0; y < n; ++y)
-      for (int x = 0; x < n; ++x) {
-        const double d = std::sqrt((x - c) * (x - c) + (y - c) * (y - c) + (z - c) * (z - c));
-        vol->words[vol->index(x, y, z)] =
-            static_cast<uint16_t>(std::clamp(std::nearbyint(128.0 + 8.0 * (r - d)), 0.0, 255.0));
-      }
-  s.volume = vol;
+  s.volume = sphere_volume(*s.volume, 8.0);
   const std::size_t np = static_cast<std::size_t>(s.camera.width) * s.camera.height;
   for (int k = 0; k < 2; ++k) {
     s.depth.buffer[k].codes.resize(np);
