@@ -68,11 +68,15 @@ Chip::Chip(const ChipConfig& cfg, DatapathSetup setup, const VolumeFormat& forma
       make_fetch_grid(format.dims, format.word_bits, static_cast<int>(mem_->burst_bytes()));
   host_ =
       std::make_unique<HostDriver>(*mem_, grid, format, volume, geo_.width(), geo_.height(), pixel);
-  if (cfg_.space_leaping_block > 0 && setup_.depth.testing())
+  // Leaping with depth tests is exact under the zero-alpha rule (docs/cycle-model.md,
+  // "Leaping and the depth tests"), not under the MIP rule: a ray whose first sample fails the
+  // depth test holds no sample, so a left-out sample could have been its first.
+  if (cfg_.space_leaping_block > 0 && setup_.depth.testing() &&
+      leap_rule(setup_) == LeapBitmap::Rule::MipRepeat)
     fail("NotSupported",
-         "cycle tier: space_leaping.block = {} with depth tests: the leaped positions would "
-         "not be depth-tested (the functional tier tests every sample); set space_leaping.block "
-         "to 0",
+         "cycle tier: space_leaping.block = {} with depth tests and blend.mode mip: the MIP "
+         "leaping rule needs every ray to hold a sample, which a failed depth test breaks; set "
+         "space_leaping.block to 0 or leave the depth tests off",
          cfg_.space_leaping_block);
   depth_in_ = std::move(table_image_.depth);
   for (int b = 0; b < 2; ++b)
@@ -102,7 +106,8 @@ Chip::Chip(const ChipConfig& cfg, DatapathSetup setup, const VolumeFormat& forma
     leap_sram_ = cfg_.leap_sram(leap_.size());
   }
   plan_ = plan_sections(geo_, cfg_, grid, units_.gradients, mode == BlendMode::BackToFront,
-                        leap_.on() ? &leap_ : nullptr);
+                        leap_.on() ? &leap_ : nullptr,
+                        setup_.cut_planes > 0 && !cfg_.faults.cut_leap_off ? &setup_ : nullptr);
 
   // Flatten the plan into the global fetch and processing orders.
   f_.plan = &plan_;
@@ -286,6 +291,7 @@ FrameReport Chip::run(const VcdOptions& vcd, const std::function<void(int, int)>
   r.skipped_depth = stepper_->skipped_depth;
   r.shaded_zero_gradient = stepper_->shaded_zero_gradient();
   r.sections_ended = stepper_->sections_ended;
+  r.sections_ended_depth = stepper_->sections_ended_depth;
   r.bytes_read = voxel_->bytes_read;
   r.model_errors = errors_.count;
   r.samples_per_cycle = cycles_ ? double(r.samples) / double(cycles_) : 0.0;
@@ -353,7 +359,8 @@ void Chip::bind_stats() {
             "sample positions of the frame: width x height x slices");
   r.counter("chip.samples.processed", stepper_->samples, "samples", "samples through a pipeline");
   r.counter("chip.samples.skipped_ert", stepper_->skipped_ert, "samples",
-            "inside samples of terminated rays (early ray termination)");
+            "inside samples of terminated rays (early ray termination; with depth tests, not "
+            "those of rays or sections the depth stop rule ended: chip.depth.samples_skipped)");
   r.counter("chip.samples.skipped_leap", stepper_->skipped_leap, "samples",
             "positions left out: outside the volume or the crop (geometric leaping), or in blocks "
             "the space-leaping bitmap clears");
@@ -362,17 +369,18 @@ void Chip::bind_stats() {
             "composited shaded samples with alpha > 0 and a zero gradient while a diffuse or "
             "specular term applies: lit by the emissive term only (docs/datapath.md)");
   r.counter("chip.ert.sections_ended", stepper_->sections_ended, "sections",
-            "sections ended early: every ray that meets the volume had terminated");
-  r.counter("chip.ert.slices_skipped", zi_->slices_skipped, "slices",
-            "slices of ended sections the z-interpolator did not make");
-  r.counter("chip.ert.zinterp_cycles_saved", zi_->cycles_saved, "cycles",
+            "sections ended early by ERT: every ray that meets the volume had terminated, none "
+            "by the depth stop rule (those: chip.depth.sections_ended)");
+  r.counter("chip.ert.slices_skipped", zi_->slices_skipped[0], "slices",
+            "slices of sections ended by ERT the z-interpolator did not make");
+  r.counter("chip.ert.zinterp_cycles_saved", zi_->cycles_saved[0], "cycles",
             "z-interpolator busy cycles the skipped slices would have taken");
-  r.counter("chip.ert.slabs_skipped", voxel_->slabs_skipped, "slabs",
-            "slabs of ended sections never fetched");
-  r.counter("chip.ert.bursts_skipped", voxel_->bursts_skipped, "bursts",
-            "read bursts of ended sections never sent");
-  r.counter("chip.ert.bursts_discarded", voxel_->bursts_discarded, "bursts",
-            "read bursts in flight when their section ended, discarded on arrival");
+  r.counter("chip.ert.slabs_skipped", voxel_->slabs_skipped[0], "slabs",
+            "slabs of sections ended by ERT never fetched");
+  r.counter("chip.ert.bursts_skipped", voxel_->bursts_skipped[0], "bursts",
+            "read bursts of sections ended by ERT never sent");
+  r.counter("chip.ert.bursts_discarded", voxel_->bursts_discarded[0], "bursts",
+            "read bursts in flight when their section ended by ERT, discarded on arrival");
   r.formula("chip.ert.bytes_saved", "bytes", "voxel bytes not read because sections ended early",
             [b = mem_->burst_bytes()](const StatsView& v) {
               return double(v["chip.ert.bursts_skipped"]) * double(b);
@@ -468,7 +476,7 @@ void Chip::bind_stats() {
   sram(zi_->buffer, "zslice");
   sram(stepper_->accumulators, "accumulators");
   sram(stepper_->bitmap, "termination_bitmap");
-  if (leap_.on()) bind_leap_stats();
+  if (leap_.on() || plan_.cut_leaping) bind_leap_stats();
   if (setup_.depth.testing() || stamps_->on()) bind_depth_stats();
 }
 
@@ -480,8 +488,27 @@ void Chip::bind_depth_stats() {
   r.counter("chip.depth.rays_stopped", stepper_->rays_stopped_depth, "rays",
             "rays ended by the depth stop rule (termination bit set)");
   r.counter("chip.depth.samples_skipped", stepper_->skipped_depth, "samples",
-            "positions of depth-stopped rays the sample stepper passed (a section ended early "
-            "counts its remaining positions in chip.samples.skipped_ert)");
+            "positions of depth-stopped rays the sample stepper passed, and the remaining "
+            "positions of sections the depth stop rule ended (chip.depth.sections_ended)");
+  r.counter("chip.depth.sections_ended", stepper_->sections_ended_depth, "sections",
+            "sections ended early with at least one ray stopped by the depth stop rule (every "
+            "ray that meets the volume had terminated; not in chip.ert.sections_ended)");
+  r.counter("chip.depth.slices_skipped", zi_->slices_skipped[1], "slices",
+            "slices of sections the depth stop rule ended the z-interpolator did not make");
+  r.counter("chip.depth.zinterp_cycles_saved", zi_->cycles_saved[1], "cycles",
+            "z-interpolator busy cycles those slices would have taken");
+  r.counter("chip.depth.slabs_skipped", voxel_->slabs_skipped[1], "slabs",
+            "slabs of sections the depth stop rule ended never fetched");
+  r.counter("chip.depth.bursts_skipped", voxel_->bursts_skipped[1], "bursts",
+            "read bursts of sections the depth stop rule ended never sent");
+  r.counter("chip.depth.bursts_discarded", voxel_->bursts_discarded[1], "bursts",
+            "read bursts in flight when the depth stop rule ended their section, discarded on "
+            "arrival");
+  r.formula("chip.depth.bytes_saved", "bytes",
+            "voxel bytes not read because the depth stop rule ended sections early",
+            [b = mem_->burst_bytes()](const StatsView& v) {
+              return double(v["chip.depth.bursts_skipped"]) * double(b);
+            });
   r.counter("chip.depth.stamp_bursts", stamps_->bursts_read, "bursts",
             "read bursts of depth-buffer and colour-layer stamps");
   r.counter("chip.depth.stamp_bytes", stamps_->bytes_read, "bytes",
@@ -510,22 +537,35 @@ void Chip::bind_leap_stats() {
                       double value) {
     r.formula(key, unit, what, [value](const StatsView&) { return value; });
   };
-  constant("chip.leap.block", "cells", "edge of a space-leaping block (space_leaping.block)",
-           double(leap_.block));
-  constant("chip.leap.bitmap_bits", "bits",
-           "space-leaping bitmap size: one bit per block of the volume (SRAM bits)",
-           double(leap_.size()));
-  constant("chip.leap.bitmap_set", "bits",
-           "bitmap bits set: blocks that may change a ray under this classification",
-           double(leap_.set));
-  constant("chip.leap.rule", "code",
-           "the datapath's leaping rule: 0 none (nothing left out), 1 zero alpha, 2 MIP",
-           double(static_cast<int>(leap_.rule)));
-  constant("chip.load.leap_words", "words",
-           "32-bit words of the space-leaping bitmap the host wrote into its SRAM (load)",
-           double(leap_sram_.words()));
-  constant("chip.leap.lookups", "bits", "bitmap bits the section planner read (row tests)",
-           double(p.leap_lookups));
+  if (leap_.on()) {
+    constant("chip.leap.block", "cells", "edge of a space-leaping block (space_leaping.block)",
+             double(leap_.block));
+    constant("chip.leap.bitmap_bits", "bits",
+             "space-leaping bitmap size: one bit per block of the volume (SRAM bits)",
+             double(leap_.size()));
+    constant("chip.leap.bitmap_set", "bits",
+             "bitmap bits set: blocks that may change a ray under this classification",
+             double(leap_.set));
+    constant("chip.leap.rule", "code",
+             "the datapath's leaping rule: 0 none (nothing left out), 1 zero alpha, 2 MIP",
+             double(static_cast<int>(leap_.rule)));
+    constant("chip.load.leap_words", "words",
+             "32-bit words of the space-leaping bitmap the host wrote into its SRAM (load)",
+             double(leap_sram_.words()));
+    constant("chip.leap.lookups", "bits", "bitmap bits the section planner read (row tests)",
+             double(p.leap_lookups));
+  }
+  if (p.cut_leaping) {
+    constant("chip.leap.cut_plane_planned_positions", "samples",
+             "inside positions the plan leaves out because a cut plane gives them weight 0",
+             double(p.cut_positions));
+    constant("chip.leap.cut_plane_planned_rows", "rows",
+             "rows of sample slices whose every inside sample has cut-plane weight 0",
+             double(p.cut_rows));
+    r.counter("chip.leap.cut_plane_positions", stepper_->leap_cut_positions, "samples",
+              "of chip.leap.samples_skipped, the positions left out because a cut plane gives "
+              "them weight 0 (the others lie in clear bitmap blocks)");
+  }
   constant("chip.leap.planned_rows", "rows", "rows of sample slices the plan leaves out",
            double(p.leap_rows));
   constant("chip.leap.planned_trims", "rows",
@@ -567,6 +607,9 @@ std::string Chip::table(const FrameReport& r) const {
       plan_.section_height, plan_.auto_size ? " (auto)" : "", plan_.slabs);
   os << fmt::format("  load (not in the frame): {} bursts, {} memory cycles\n", r.load.bursts,
                     r.load.memory_cycles);
+  if (plan_.cut_leaping)
+    os << fmt::format("  cut-plane leaping: {} samples of weight 0 left out ({} rows whole)\n",
+                      v("chip.leap.cut_plane_positions"), plan_.cut_rows);
   if (leap_.on())
     os << fmt::format(
         "  space leaping ({}^3 blocks, rule: {}): bitmap {} bits ({} set), built by the host{}; "

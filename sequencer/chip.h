@@ -48,10 +48,12 @@ struct FrameReport {
   std::uint64_t samples = 0, skipped_ert = 0, skipped_leap = 0, positions = 0;
   std::uint64_t rays_terminated = 0;
   // Depth unit: samples failed (counted in samples), rays stopped, positions of stopped rays
-  // passed (not in skipped_ert; a section ended early counts its rest there).
+  // passed and of sections the depth stop rule ended (not in skipped_ert).
   std::uint64_t samples_failed_depth = 0, rays_stopped_depth = 0, skipped_depth = 0;
   std::uint64_t shaded_zero_gradient = 0;  // lit by the emissive term only (docs/datapath.md)
-  std::uint64_t sections_ended = 0;  // sections ended early by a full termination bitmap
+  // Sections ended early by a full termination bitmap: by ERT, and by the depth stop rule
+  // (some ray of the section stopped by it).
+  std::uint64_t sections_ended = 0, sections_ended_depth = 0;
   std::uint64_t bytes_read = 0;      // voxel bytes read in the frame
   std::uint64_t model_errors = 0;    // counted only when faults.keep_going
   double samples_per_cycle = 0.0;    // all pipelines

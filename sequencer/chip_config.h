@@ -61,13 +61,18 @@ struct ChipFaults {
   // not.
   bool leap_all_ones = false;
   std::int64_t leap_clear_block = -1;
+  // Cut-plane leaping: off (every sample of weight 0 stepped and dropped, as the VP1000 does),
+  // or leaving out one sample more at the start of each row it shortens (a sample of weight
+  // above 0).
+  bool cut_leap_off = false;
+  bool cut_leap_one_more = false;
   // Count model errors and finish the frame (so the faulty image can be compared) instead of
   // stopping at the first.
   bool keep_going = false;
   bool any() const {
     return release_slab_early || fetch_address_bit >= 0 || consume_burst_early ||
            zslice_swap_late >= 0 || accumulator_read_before_write || leap_all_ones ||
-           leap_clear_block >= 0;
+           leap_clear_block >= 0 || cut_leap_off || cut_leap_one_more;
   }
 };
 

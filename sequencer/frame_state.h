@@ -14,6 +14,10 @@
 
 namespace vpsim::sequencer {
 
+// Why a section ended early (FrameState::section_ended): every ray terminated, and (depth) at
+// least one of them by the depth stop rule (docs/cycle-model.md, "Early ray termination").
+inline constexpr char kEndedByTermination = 1, kEndedByDepth = 2;
+
 struct SlabState {
   int section = 0, slab = 0;
   std::uint32_t bursts = 0;  // bursts to fetch
@@ -58,7 +62,8 @@ struct FrameState {
   std::uint64_t sections_written = 0;   // written by the PixelWriter: sections written out
   std::vector<BurstOwner> burst_owner;  // by memory request id - first id
   // Sections the SampleStepper ended because every ray had terminated (its termination
-  // bitmap full); the VoxelStepper drops their unsent bursts, the z-interpolator their slices.
+  // bitmap full), by cause (kEndedByTermination, kEndedByDepth; 0: not ended); the
+  // VoxelStepper drops their unsent bursts, the z-interpolator their slices.
   std::vector<char> section_ended;
 };
 

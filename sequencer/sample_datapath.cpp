@@ -192,17 +192,18 @@ void SampleDatapath::composite(SampleRegs& r, const RayAccumulator& acc) {
     r.drop = true;
     return;
   }
+  // A sample of cut-plane weight 0 is dropped before it is counted (the Sequencer leaves such
+  // samples out: docs/cycle-model.md, "Cut-plane leaping").
+  if (host_.cut_planes > 0 && r.cut == 0) {
+    r.drop = true;
+    return;
+  }
   if (host_.shade && host_.comp.mode != BlendMode::SumAndCount &&
       host_.comp.mode != BlendMode::None && !r.nonzero && r.c[3] > 0 &&
       pipelines::lit_by_direction(host_.material, r.fd, r.fs))
     ++shaded_zero_gradient;
-  if (host_.cut_planes > 0) {  // the cut planes' weight (pipelines/cut_plane.h)
-    if (r.cut == 0) {
-      r.drop = true;
-      return;
-    }
-    pipelines::apply_cut(r.c, r.cut, host_.comp.weighted, host_.cf);
-  }
+  // The cut planes' weight (pipelines/cut_plane.h).
+  if (host_.cut_planes > 0) pipelines::apply_cut(r.c, r.cut, host_.comp.weighted, host_.cf);
   r.terminated = pipelines::composite(r.acc, r.c, r.depth, host_.comp);
 }
 

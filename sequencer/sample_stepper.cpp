@@ -10,7 +10,13 @@
 namespace vpsim::sequencer {
 
 namespace {
-constexpr std::uint32_t kInert = 1;  // token flag: an inert sample (SampleDatapath)
+constexpr std::uint32_t kInert = 1;
+
+// The positions of left-out part `p` of a row outside the part its cut planes keep.
+std::uint64_t cut_plane_positions(const Section::RowKeep& k, int x0, const RowSpan& p) {
+  const int first = std::max(p.first, x0 + k.cut_first), last = std::min(p.last, x0 + k.cut_last);
+  return std::uint64_t(p.size() - RowSpan{first, last}.size());
+}  // token flag: an inert sample (SampleDatapath)
 
 // The scene's stages, the compositor last, over the banks of both accumulator sets.
 pipelines::TimedPipelines make_pipelines(const ChipConfig& cfg, const SceneUnits& units) {
@@ -93,6 +99,7 @@ bool SampleStepper::start_section(Cycle c) {
   std::fill_n(a.busy.get(), s.rays(), false);
   std::fill_n(a.pending.get(), s.rays(), 0u);
   std::fill_n(a.stopped.get(), s.rays(), false);
+  a.any_stopped = false;
   leap_next_ = 0;
   leap_ys_ = s.y0;
   row_cut_ = 0;
@@ -146,6 +153,7 @@ void SampleStepper::start_row() {
   // Space leaping: the parts of the span the plan leaves out, passed (and charged) by
   // next_sample at the row's end.
   cut_[0] = cut_[1] = RowSpan{};
+  cut_plane_part_ = 0;
   if (const Section::RowKeep* k = span_.empty() ? nullptr : s.keep(slice_, ys_)) {
     const int first = s.x0 + k->first, last = s.x0 + k->last;
     if (first > last) {
@@ -158,6 +166,7 @@ void SampleStepper::start_row() {
       row_cut_ = 1;
       span_ = RowSpan{first, last};
     }
+    cut_plane_part_ = cut_plane_positions(*k, s.x0, cut_[0]) + cut_plane_positions(*k, s.x0, cut_[1]);
     xs_ = span_.first;
   }
   if (span_.empty()) {
@@ -183,7 +192,7 @@ void SampleStepper::finish(AccumulatorSet& a, Cycle ready) {
   // processed samples, or skipped by termination if that sample terminated the ray.
   for (int i = 0; i < a.rays; ++i)
     if (const std::uint32_t n = a.pending[i]) {
-      (a.terminated[i] ? skipped_ert : samples) += n;
+      (!a.terminated[i] ? samples : a.stopped[i] ? skipped_depth : skipped_ert) += n;
       a.pending[i] = 0;
     }
   a.finished = true;
@@ -263,10 +272,13 @@ void SampleStepper::end_section_early() {
   }
   leap_next_ = s.leaped.size();
   const bool more = more_slices || leap_more;
-  skipped_ert += ert;
+  // The cause: the depth stop rule when it ended some ray of the section (without it the
+  // section would not have ended here), else early ray termination.
+  const bool depth = sets_[set_].any_stopped;
+  (depth ? skipped_depth : skipped_ert) += ert;
   skipped_leap += leap;
-  if (more || ert > 0) ++sections_ended;
-  f_.section_ended[static_cast<std::size_t>(s.index)] = 1;
+  if (more || ert > 0) ++(depth ? sections_ended_depth : sections_ended);
+  f_.section_ended[static_cast<std::size_t>(s.index)] = depth ? kEndedByDepth : kEndedByTermination;
   // Its slices already in the z-slice buffer are of no use any more.
   while (!f_.zslices.empty() &&
          f_.slices[static_cast<std::size_t>(f_.zslices.front().slice)].section == s.index)
@@ -352,6 +364,7 @@ bool SampleStepper::next_sample(Cause upstream, std::size_t& ray, Cause& cause, 
         --budget;
         leave_out(cut_[0], row_base_);
         leave_out(cut_[1], row_base_);
+        leap_cut_positions += cut_plane_part_;
         ++(row_cut_ == 2 ? leap_rows : leap_trims);
         row_cut_ = 0;
       }
@@ -403,6 +416,7 @@ bool SampleStepper::depth_pass(std::size_t ray, int& budget) {
   if (v == pipelines::DepthVerdict::Stop) {  // the ray is done: its bit of the bitmap
     term_[ray] = true;
     a.stopped[ray] = true;
+    a.any_stopped = true;
     ++rays_stopped_depth;
     bitmap.write(1);
     if (++a.bits_set == a.rays) end_early_ = true;
@@ -428,6 +442,7 @@ bool SampleStepper::leap_slices_before(std::size_t upto, int& budget) {
         if (budget == 0) return false;
         --budget;
         leave_out(sp, std::ptrdiff_t(leap_ys_ - s.y0) * width_ - s.x0);
+        leap_cut_positions += cut_plane_positions(*s.leaped_row(leap_next_, leap_ys_), s.x0, sp);
         ++leap_rows;
       }
       skipped_leap += std::uint64_t(width_ - sp.size());

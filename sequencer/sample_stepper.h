@@ -86,8 +86,15 @@ class SampleStepper {
   // Space leaping: rows left out whole or shortened and whole slices left out as the stepper
   // passes them, and their inside positions (counted in samples or skipped_ert as well).
   std::uint64_t leap_rows = 0, leap_trims = 0, leap_slices = 0, leap_positions = 0;
+  // Of leap_positions, those left out for their cut-plane weight 0 (the others lie in clear
+  // blocks of the space-leaping bitmap).
+  std::uint64_t leap_cut_positions = 0;
   std::uint64_t slices_sampled = 0, sections_done = 0;
-  std::uint64_t sections_ended = 0;  // sections ended early by a full termination bitmap
+  // Sections ended early by a full termination bitmap: by ERT, and by the depth stop rule (at
+  // least one of its rays stopped by it: kEndedByDepth).
+  std::uint64_t sections_ended = 0, sections_ended_depth = 0;
+  // Positions a section ended early did not visit: of sections ended by the depth stop rule
+  // they are counted in skipped_depth, else in skipped_ert.
   // Depth unit: samples that failed the test, rays the stop rule ended, positions of those
   // rays passed, cycles a section start waited for its stamps.
   std::uint64_t samples_failed_depth = 0, rays_stopped_depth = 0, skipped_depth = 0;
@@ -107,6 +114,7 @@ class SampleStepper {
     int rays = 0, bits_set = 0;                // rays of the section; termination bits set
     std::unique_ptr<bool[]> terminated, busy;  // termination bitmap, sample in flight
     std::unique_ptr<bool[]> stopped;           // terminated by the depth stop rule
+    bool any_stopped = false;                  // some ray of the section was
     // Space leaping: per ray, the positions left out since its last issued sample. They are
     // processed samples if the ray had not terminated by then, else skipped by termination;
     // the interlock makes that known when the ray's next sample issues, and at the section's
@@ -167,6 +175,7 @@ class SampleStepper {
   bool end_early_ = false;     // the current section's bitmap became full
   int row_cut_ = 0;            // parts of the current row left out, not yet passed: 1 ends, 2 whole
   RowSpan cut_[2];             // those parts (space leaping)
+  std::uint64_t cut_plane_part_ = 0;  // their positions of cut-plane weight 0
   std::size_t leap_next_ = 0;  // next entry of the section's leaped slices
   int leap_ys_ = 0;            // its next row
   std::uint64_t seq_ = 0;      // tokens issued (issue order)

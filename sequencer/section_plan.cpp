@@ -26,6 +26,102 @@ FetchGrid make_fetch_grid(const std::array<int, 3>& dims, int voxel_bits, int bu
 
 namespace {
 
+constexpr std::int64_t kNone = std::numeric_limits<std::int64_t>::max();
+
+// The least v in [lo, hi] with pred(v), for pred false then true over the range; kNone when
+// pred(hi) is false.
+template <class Pred>
+std::int64_t first_true(std::int64_t lo, std::int64_t hi, Pred pred) {
+  if (lo > hi || !pred(hi)) return kNone;
+  while (lo < hi) {
+    const std::int64_t mid = lo + (hi - lo) / 2;
+    if (pred(mid))
+      hi = mid;
+    else
+      lo = mid + 1;
+  }
+  return lo;
+}
+
+std::int64_t saturate(__int128 v) {
+  return static_cast<std::int64_t>(
+      std::clamp<__int128>(v, std::numeric_limits<std::int64_t>::min(), kNone));
+}
+
+}  // namespace
+
+RowSpan cut_plane_keep(const SampleGeometry& geo, const DatapathSetup& host, int zs, int ys,
+                       RowSpan sp) {
+  const int pf = host.pf, f = host.cf;
+  const std::int64_t one = std::int64_t{1} << f;
+  const std::int64_t zv = geo.zv(zs);
+  for (int k = 0; k < host.cut_planes && !sp.empty(); ++k) {
+    const pipelines::CutPlaneRegisters& c = host.cut[k];
+    // The keep-inside weight at distance e outside the slab [0, T] (e >= 1): s = -e. It does
+    // not increase with e and is constant from e = 256 voxels on (cut_weight's clamp).
+    pipelines::CutPlaneRegisters in = c;
+    in.keep_inside = true;
+    auto w_in = [&](std::int64_t e) { return pipelines::cut_weight(in, -e, pf, f); };
+    const std::int64_t emax = std::int64_t{256} << pf;
+    // The set of s where this plane's weight is 0: keep inside, s <= -e0 or s >= T + e0 with e0
+    // the least e of weight 0; keep outside, -e1 < s < T + e1 with e1 the least e of weight
+    // below 1 (w = 1 - w_in). Here as the kept s interval [lo, hi] (inside) or the weight-0
+    // interval (outside).
+    const bool inside = c.keep_inside;
+    const std::int64_t e = inside ? first_true(1, emax, [&](std::int64_t x) { return w_in(x) == 0; })
+                                  : first_true(1, emax, [&](std::int64_t x) { return w_in(x) < one; });
+    std::int64_t lo = 0, hi = 0;
+    if (e == kNone) {
+      if (inside) continue;  // no weight 0 anywhere: the plane keeps the whole row
+      lo = std::numeric_limits<std::int64_t>::min();  // weight 0 everywhere
+      hi = kNone;
+    } else {
+      lo = saturate(__int128{1} - e);
+      hi = saturate(__int128{c.t} + e - 1);
+    }
+    // s along the row: N·u is affine in x_s (u's components are x_v, y_v, z_v, the first two
+    // affine in x_s, z_v constant) and the round half to even of cut_distance is
+    // non-decreasing, so s is monotone in x_s and {x_s : lo <= s <= hi} is one interval.
+    auto s_at = [&](std::int64_t x) {
+      std::int64_t u[3];
+      host.unpermute(geo.xv(static_cast<int>(x), ys, zs), geo.yv(static_cast<int>(x), ys, zs),
+                     zv, u);
+      return pipelines::cut_distance(c, u);
+    };
+    const bool up = s_at(sp.first) <= s_at(sp.last);
+    RowSpan in_range;
+    if (up) {
+      in_range.first = static_cast<int>(
+          std::min<std::int64_t>(first_true(sp.first, sp.last, [&](std::int64_t x) { return s_at(x) >= lo; }),
+                                 sp.last + 1));
+      in_range.last = static_cast<int>(
+          std::min<std::int64_t>(first_true(sp.first, sp.last, [&](std::int64_t x) { return s_at(x) > hi; }),
+                                 sp.last + 1)) - 1;
+    } else {
+      in_range.first = static_cast<int>(
+          std::min<std::int64_t>(first_true(sp.first, sp.last, [&](std::int64_t x) { return s_at(x) <= hi; }),
+                                 sp.last + 1));
+      in_range.last = static_cast<int>(
+          std::min<std::int64_t>(first_true(sp.first, sp.last, [&](std::int64_t x) { return s_at(x) < lo; }),
+                                 sp.last + 1)) - 1;
+    }
+    if (inside) {
+      sp = in_range;  // the samples of non-zero weight
+    } else if (!in_range.empty()) {
+      // The weight-0 interval: only an end of the row can be left out.
+      if (in_range.first <= sp.first && in_range.last >= sp.last)
+        sp = RowSpan{sp.first, sp.first - 1};
+      else if (in_range.first <= sp.first)
+        sp.first = in_range.last + 1;
+      else if (in_range.last >= sp.last)
+        sp.last = in_range.first - 1;
+    }
+  }
+  return sp;
+}
+
+namespace {
+
 struct Box {
   std::int64_t lo[3] = {std::numeric_limits<std::int64_t>::max(),
                         std::numeric_limits<std::int64_t>::max(), 0};
@@ -42,6 +138,14 @@ struct Box {
 // Space leaping: bitmap bits read, rows left out whole or shortened, slices left out.
 struct LeapCounts {
   std::uint64_t lookups = 0, rows = 0, trims = 0, slices = 0;
+  std::uint64_t cut_positions = 0, cut_rows = 0;  // left out for their cut-plane weight 0
+};
+
+// Cut-plane leaping: the planes' registers, and the fault that leaves out one sample more
+// (ChipFaults::cut_leap_one_more).
+struct CutLeap {
+  const DatapathSetup* host = nullptr;
+  bool one_more = false;
 };
 
 // Scans the samples of a row of one slice for the first (or last) that may change its ray:
@@ -100,7 +204,7 @@ class RowScan {
 };
 
 void plan_section(const SampleGeometry& geo, const FetchGrid& grid, bool gradients, bool btf,
-                  const LeapBitmap* leap, LeapCounts& lc, Section& s) {
+                  const LeapBitmap* leap, const CutLeap& cuts, LeapCounts& lc, Section& s) {
   const ViewSetup& v = geo.view();
   const int pf = geo.frac(), g = gradients ? 1 : 0;
   const int n[3] = {geo.nx(), geo.ny(), geo.nz()};
@@ -113,7 +217,8 @@ void plan_section(const SampleGeometry& geo, const FetchGrid& grid, bool gradien
   // of each ray is never left out, so the ray holds a sample when a later one is).
   const bool mip = leap && leap->rule == LeapBitmap::Rule::MipRepeat;
   std::vector<std::uint8_t> seen(mip ? std::size_t(w) * std::size_t(h) : 0, 0);
-  std::vector<Section::RowKeep> rows(leap ? std::size_t(h) : 0);
+  const bool trim = leap || cuts.host;
+  std::vector<Section::RowKeep> rows(trim ? std::size_t(h) : 0);
   for (int k = 0; k < slices; ++k) {
     const int zs = btf ? slices - 1 - k : k;
     Box b;
@@ -123,7 +228,7 @@ void plan_section(const SampleGeometry& geo, const FetchGrid& grid, bool gradien
     if (leap) scan.emplace(geo, *leap, zs);
     for (int ys = s.y0; ys <= s.y1; ++ys) {
       const RowSpans spans = geo.row_spans(zs, ys, s.x0, s.x1);
-      if (leap) rows[std::size_t(ys - s.y0)] = {};
+      if (trim) rows[std::size_t(ys - s.y0)] = {};
       if (spans.empty()) continue;
       any = true;
       inside += std::uint64_t(spans.size());
@@ -132,30 +237,46 @@ void plan_section(const SampleGeometry& geo, const FetchGrid& grid, bool gradien
         ++row[spans.span[i].first - s.x0];
         --row[spans.span[i].last - s.x0 + 1];
       }
-      // Space leaping trims the row's hull (with a crop of several spans per row the chip
-      // has no leaping rule: leap_rule, so nothing is trimmed there).
+      // Leaping trims the row's hull (with a crop of several spans per row the chip has no
+      // bitmap rule, leap_rule, and the cut planes trim only rows of one span, so nothing is
+      // trimmed there).
       RowSpan sp = spans.hull();
-      if (leap) {
-        // The stepped part: from the first sample that may change its ray to the last.
+      if (trim) {
+        // The part of non-zero cut-plane weight, then within it (space leaping) from the
+        // first sample that may change its ray to the last.
+        RowSpan ck = sp;
+        if (cuts.host && spans.n == 1) {
+          ck = cut_plane_keep(geo, *cuts.host, zs, ys, sp);
+          if (cuts.one_more && !ck.empty() && ck.first > sp.first) ++ck.first;
+          lc.cut_positions += std::uint64_t(sp.size() - ck.size());
+          if (ck.empty()) ++lc.cut_rows;
+        }
         std::uint8_t* r = mip ? seen.data() + std::size_t(ys - s.y0) * std::size_t(w) : nullptr;
-        auto clear = [&](int x) {
-          return scan->clear(x, ys, lc.lookups) && (!r || r[x - s.x0] != 0);
-        };
-        RowSpan keep{sp.first, sp.first - 1};
-        scan->restart();
-        int x = sp.first;
-        while (x <= sp.last && clear(x)) ++x;
-        if (x <= sp.last) {
-          keep.first = x;
+        RowSpan keep{ck.first, ck.first - 1};
+        if (!leap) {
+          keep = ck;
+        } else if (!ck.empty()) {
+          auto clear = [&](int x) {
+            return scan->clear(x, ys, lc.lookups) && (!r || r[x - s.x0] != 0);
+          };
           scan->restart();
-          int e = sp.last;
-          while (e > x && clear(e)) --e;
-          keep.last = e;
+          int x = ck.first;
+          while (x <= ck.last && clear(x)) ++x;
+          if (x <= ck.last) {
+            keep.first = x;
+            scan->restart();
+            int e = ck.last;
+            while (e > x && clear(e)) --e;
+            keep.last = e;
+          }
         }
         if (r)
           for (int i = sp.first; i <= sp.last; ++i) r[i - s.x0] = 1;
-        rows[std::size_t(ys - s.y0)] = {static_cast<std::int16_t>(keep.first - s.x0),
-                                        static_cast<std::int16_t>(keep.last - s.x0)};
+        if (ck.empty()) ck = RowSpan{sp.first, sp.first - 1};
+        if (keep.empty()) keep = RowSpan{sp.first, sp.first - 1};
+        auto rel = [&](int x) { return static_cast<std::int16_t>(x - s.x0); };
+        rows[std::size_t(ys - s.y0)] = {rel(keep.first), rel(keep.last), rel(ck.first),
+                                        rel(ck.last)};
         if (keep.empty()) {
           ++left_out;
           continue;
@@ -175,10 +296,11 @@ void plan_section(const SampleGeometry& geo, const FetchGrid& grid, bool gradien
     lc.trims += trimmed;
     if (!computed) {  // every row left out: nothing to fetch or z-interpolate
       s.leaped.push_back({zs, static_cast<int>(s.slices.size()), inside});
+      s.leaped_keep.insert(s.leaped_keep.end(), rows.begin(), rows.end());
       ++lc.slices;
       continue;
     }
-    if (leap) s.row_keep.insert(s.row_keep.end(), rows.begin(), rows.end());
+    if (trim) s.row_keep.insert(s.row_keep.end(), rows.begin(), rows.end());
     const std::int64_t zv = std::clamp<std::int64_t>(geo.zv(zs), 0, std::int64_t(n[2] - 1) << pf);
     // Permuted voxel box: interpolation cell plus the central-difference neighbours.
     int plo[3], phi[3];
@@ -260,7 +382,8 @@ void plan_section(const SampleGeometry& geo, const FetchGrid& grid, bool gradien
 namespace {
 
 SectionPlan plan_fixed(const SampleGeometry& geo, int sw, int sh, const FetchGrid& grid,
-                       bool gradients, bool back_to_front, const LeapBitmap* leap = nullptr) {
+                       bool gradients, bool back_to_front, const LeapBitmap* leap = nullptr,
+                       const CutLeap& cuts = {}) {
   LeapCounts lc;
   SectionPlan p;
   p.grid = grid;
@@ -279,7 +402,7 @@ SectionPlan plan_fixed(const SampleGeometry& geo, int sw, int sh, const FetchGri
       s.y0 = sy * sh;
       s.x1 = std::min(w, s.x0 + sw) - 1;
       s.y1 = std::min(h, s.y0 + sh) - 1;
-      plan_section(geo, grid, gradients, back_to_front, leap, lc, s);
+      plan_section(geo, grid, gradients, back_to_front, leap, cuts, lc, s);
       for (const auto& sl : s.slabs) {
         p.max_slab_units = std::max(p.max_slab_units, sl.units());
         p.units += sl.units();
@@ -298,6 +421,9 @@ SectionPlan plan_fixed(const SampleGeometry& geo, int sw, int sh, const FetchGri
   p.leap_rows = lc.rows;
   p.leap_trims = lc.trims;
   p.leap_slices = lc.slices;
+  p.cut_leaping = cuts.host != nullptr;
+  p.cut_positions = lc.cut_positions;
+  p.cut_rows = lc.cut_rows;
   p.units_without_leap = p.units;
   p.voxels_without_leap = p.voxels;
   return p;
@@ -349,7 +475,8 @@ std::pair<int, int> choose_section(const SampleGeometry& geo, const ChipConfig& 
 }
 
 SectionPlan plan_sections(const SampleGeometry& geo, const ChipConfig& cfg, const FetchGrid& grid,
-                          bool gradients, bool back_to_front, const LeapBitmap* leap) {
+                          bool gradients, bool back_to_front, const LeapBitmap* leap,
+                          const DatapathSetup* cuts) {
   int sw = cfg.section_width, sh = cfg.section_height;
   if (sw == 0 || sh == 0) {
     const auto [w, h] = choose_section(geo, cfg, grid, gradients, back_to_front);
@@ -378,10 +505,12 @@ SectionPlan plan_sections(const SampleGeometry& geo, const ChipConfig& cfg, cons
           : std::string("no section fits"));
   }
   p.auto_size = cfg.section_width == 0 || cfg.section_height == 0;
-  if (leap) {
+  if (cuts && cuts->cut_planes == 0) cuts = nullptr;
+  if (leap || cuts) {
     // The same sections with rows left out: every footprint is a subset of the one above,
     // so the plan fits the same buffers.
-    SectionPlan l = plan_fixed(geo, sw, sh, grid, gradients, back_to_front, leap);
+    SectionPlan l = plan_fixed(geo, sw, sh, grid, gradients, back_to_front, leap,
+                               CutLeap{cuts, cfg.faults.cut_leap_one_more});
     l.auto_size = p.auto_size;
     l.units_without_leap = p.units;
     l.voxels_without_leap = p.voxels;

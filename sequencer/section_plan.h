@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "sequencer/chip_config.h"
+#include "sequencer/host/datapath_setup.h"
 #include "sequencer/sample_geometry.h"
 #include "sequencer/space_leaping.h"
 
@@ -69,15 +70,19 @@ struct Section {
   // full exactly when every ray that meets the volume has terminated.
   std::vector<std::uint8_t> lit;
   int lit_rays = 0;
-  // Space leaping (a LeapBitmap given to the planner): per slice of `slices` and row of the
-  // section (slice-major), the part of the row's inside span that is stepped, in rays from x0:
-  // the samples before `first` and after `last` lie in clear blocks and are left out (not
-  // stepped; their cells not in the footprint); first > last: the whole row is left out.
-  // Empty without leaping. Slices whose every row is left out are not in `slices` (nothing
-  // fetched or z-interpolated) but in `leaped`, each with the index in `slices` of the slice
-  // it precedes.
+  // Leaping (a LeapBitmap, or cut planes, given to the planner): per slice of `slices` and
+  // row of the section (slice-major), the part of the row's inside span that is stepped, in
+  // rays from x0: the samples before `first` and after `last` lie in clear blocks or have a
+  // cut-plane weight of 0 and are left out (not stepped; their cells not in the footprint);
+  // first > last: the whole row is left out. [cut_first, cut_last] is the part the cut planes
+  // alone keep (the whole span without cut-plane leaping): a left-out sample outside it is
+  // counted as left out by the cut planes, the others as left out by the bitmap. Empty
+  // without leaping. Slices whose every row is left out are not in `slices` (nothing fetched
+  // or z-interpolated) but in `leaped`, each with the index in `slices` of the slice it
+  // precedes, their rows in `leaped_keep` (slice-major, as row_keep).
   struct RowKeep {
     std::int16_t first = 0, last = -1;
+    std::int16_t cut_first = 0, cut_last = -1;
   };
   struct LeapedSlice {
     int zs = 0;
@@ -86,9 +91,13 @@ struct Section {
   };
   std::vector<RowKeep> row_keep;
   std::vector<LeapedSlice> leaped;
+  std::vector<RowKeep> leaped_keep;
   const RowKeep* keep(std::size_t slice, int ys) const {
     return row_keep.empty() ? nullptr
                             : &row_keep[slice * std::size_t(y1 - y0 + 1) + std::size_t(ys - y0)];
+  }
+  const RowKeep* leaped_row(std::size_t leaped_slice, int ys) const {
+    return &leaped_keep[leaped_slice * std::size_t(y1 - y0 + 1) + std::size_t(ys - y0)];
   }
   int rays() const { return (x1 - x0 + 1) * (y1 - y0 + 1); }
 };
@@ -113,16 +122,30 @@ struct SectionPlan {
   bool leaping = false;
   std::uint64_t leap_lookups = 0, leap_rows = 0, leap_trims = 0, leap_slices = 0;
   std::uint64_t units_without_leap = 0, voxels_without_leap = 0;
+  // Cut-plane leaping (docs/cycle-model.md, "Cut-plane leaping"): whether the plan leaves out
+  // samples of cut-plane weight 0, the inside positions it leaves out for that, and the rows
+  // whose every inside sample has weight 0.
+  bool cut_leaping = false;
+  std::uint64_t cut_positions = 0, cut_rows = 0;
 };
+
+// The part of row span `sp` of row y_s of slice z_s whose samples' cut-plane product weight
+// (DatapathSetup::cut_weight at their DDA positions) may be non-zero: every sample of `sp`
+// outside it has a plane of weight exactly 0. Exact (docs/cycle-model.md, "Cut-plane
+// leaping"): the weight-0 sets are found from the same fixed-point functions by bisection.
+RowSpan cut_plane_keep(const SampleGeometry& geo, const DatapathSetup& host, int zs, int ys,
+                       RowSpan sp);
 
 // The plan with sections of cfg.section_width x cfg.section_height rays; a size of 0 (auto)
 // is chosen by choose_section. A plan that does not fit the buffers is
 // Error("BufferTooSmall") naming the buffer, the shortfall and the largest section that fits.
-// With `leap` (space leaping), the section size is the one chosen without it (leaping only
-// shrinks footprints, so the plan still fits) and rows whose samples all lie in clear blocks
-// are left out (Section::row_leap, Section::leaped).
+// With `leap` (space leaping) or `cuts` (the cut planes' registers: cut-plane leaping), the
+// section size is the one chosen without them (leaping only shrinks footprints, so the plan
+// still fits) and the ends of rows whose samples lie in clear blocks or have cut-plane weight
+// 0 are left out, whole rows and slices too (Section::row_keep, Section::leaped).
 SectionPlan plan_sections(const SampleGeometry& geo, const ChipConfig& cfg, const FetchGrid& grid,
-                          bool gradients, bool back_to_front, const LeapBitmap* leap = nullptr);
+                          bool gradients, bool back_to_front, const LeapBitmap* leap = nullptr,
+                          const DatapathSetup* cuts = nullptr);
 
 // The largest section (even sizes; the auto dimensions of cfg, both equal when both are auto)
 // whose plan fits the buffers for this view, voxel size and k; {0, 0} when none does.

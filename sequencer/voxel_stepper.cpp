@@ -62,7 +62,7 @@ void VoxelStepper::retire(Tick now_ps, bool& progress) {
     const Arrival& a = arrivals_.front();
     SlabState& s = f_.slabs[static_cast<std::size_t>(a.owner.slab)];
     if (s.dropped) {  // its section ended: discarded at the input, no write port used
-      ++bursts_discarded;
+      ++bursts_discarded[by_depth(s.section)];
     } else {
       if (ports == 0) {  // arrived, but every write port is taken this cycle
         ++write_port_waits;
@@ -94,9 +94,9 @@ bool VoxelStepper::skip_dropped() {
     SlabState& s = f_.slabs[next_slab_];
     if (!f_.section_ended[static_cast<std::size_t>(s.section)]) break;
     s.dropped = true;
-    bursts_skipped += s.bursts - s.sent;
+    bursts_skipped[by_depth(s.section)] += s.bursts - s.sent;
     if (!slab_open_) {
-      ++slabs_skipped;
+      ++slabs_skipped[by_depth(s.section)];
       ++f_.slabs_started;  // no slot: its release only keeps the order
     }
     s.bursts = s.sent;  // nothing more to fetch; done when what was sent has arrived

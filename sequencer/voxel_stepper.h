@@ -49,8 +49,9 @@ class VoxelStepper {
   std::uint64_t bursts_read = 0, units_fetched = 0, mini_blocks_fetched = 0, bytes_read = 0;
   std::uint64_t queue_high_water = 0;
   std::uint64_t write_port_waits = 0;  // cycles an arrived burst waited for a write port
-  // Early termination: slabs never fetched, bursts never sent, bursts discarded on arrival.
-  std::uint64_t slabs_skipped = 0, bursts_skipped = 0, bursts_discarded = 0;
+  // Early termination: slabs never fetched, bursts never sent, bursts discarded on arrival, of
+  // sections ended by ERT ([0]) and by the depth stop rule ([1]) (kEndedByDepth).
+  std::uint64_t slabs_skipped[2] = {0, 0}, bursts_skipped[2] = {0, 0}, bursts_discarded[2] = {0, 0};
   rtl::DataSram<VoxelWord> buffer;  // the voxel slice buffer: k+1 slab slots
 
  private:
@@ -62,6 +63,10 @@ class VoxelStepper {
   };
   void retire(Tick now_ps, bool& progress);
   bool skip_dropped();
+  // 1 when section `s` ended by the depth stop rule, else 0 (the index of the counters above).
+  int by_depth(int s) const {
+    return f_.section_ended[static_cast<std::size_t>(s)] == kEndedByDepth ? 1 : 0;
+  }
   Tick period_ps_ = 1;
   const ChipConfig& cfg_;
   FrameState& f_;

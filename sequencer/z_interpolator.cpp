@@ -347,8 +347,9 @@ void ZInterpolator::skip_ended() {
     const SliceRef& r = f_.slices[next_];
     const SliceWork& w = f_.plan->sections[static_cast<std::size_t>(r.section)]
                              .slices[static_cast<std::size_t>(r.slice)];
-    cycles_saved += slice_cost(w, r).cycles();
-    ++slices_skipped;
+    const int d = f_.section_ended[static_cast<std::size_t>(r.section)] == kEndedByDepth ? 1 : 0;
+    cycles_saved[d] += slice_cost(w, r).cycles();
+    ++slices_skipped[d];
     ++next_;
   }
 }

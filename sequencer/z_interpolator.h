@@ -75,8 +75,10 @@ class ZInterpolator {
   // they are and makes none.
   std::uint64_t z_lerps = 0;
   std::uint64_t port_limited_cycles = 0;  // cycles added by the voxel slice buffer's read ports
-  std::uint64_t slices_skipped = 0;       // of sections ended early
-  std::uint64_t cycles_saved = 0;         // busy cycles the skipped slices would have taken
+  // Of sections ended early, by ERT ([0]) and by the depth stop rule ([1]): slices skipped,
+  // the busy cycles they would have taken.
+  std::uint64_t slices_skipped[2] = {0, 0};
+  std::uint64_t cycles_saved[2] = {0, 0};
   rtl::DataSram<ZRecord> buffer;          // the z-slice buffer: two halves
 
  private:

@@ -558,6 +558,10 @@ class FunctionalRenderer {
     if (p_.need_magnitude && gp.nonzero) gp.u = p_.gmu.relative_magnitude(gp.n, gp.shift);
   }
 
+  // Whether the cut planes keep the current sample (weight > 0): a sample of weight 0 is
+  // dropped and not counted as a shaded zero-gradient sample.
+  bool cut_kept() const { return p_.cut_planes == 0 || cut_w_ != 0; }
+
   void shade(Rgba& c, const int32_t* d, GradientPath& gp, int64_t fe, int64_t fd, int64_t fs,
              FunctionalStats& st) {
     ++st.shaded;
@@ -567,7 +571,7 @@ class FunctionalRenderer {
       double sd = 0.0, ss = 0.0;
       if (n2 > 0.0) {
         p_.phong.sums(g / std::sqrt(n2), sd, ss);
-      } else if (c[3] > 0 && lit_by_direction(p_.material, fd, fs)) {
+      } else if (c[3] > 0 && cut_kept() && lit_by_direction(p_.material, fd, fs)) {
         ++st.shaded_zero_gradient;
       }
       const double u = std::ldexp(1.0, -GradientMagnitudeUnit::kFactorFrac);
@@ -581,7 +585,8 @@ class FunctionalRenderer {
       return;
     }
     gradient_path(d, gp, st);
-    if (!gp.nonzero && c[3] > 0 && lit_by_direction(p_.material, fd, fs)) ++st.shaded_zero_gradient;
+    if (!gp.nonzero && c[3] > 0 && cut_kept() && lit_by_direction(p_.material, fd, fs))
+      ++st.shaded_zero_gradient;
     const Reflectance sums = gp.nonzero ? p_.rmap.lookup(gp.n) : Reflectance{};
     const Reflectance r = apply_material(sums, p_.material, fe, fd, fs, p_.cfg.rmap_frac,
                                          GradientMagnitudeUnit::kFactorFrac);

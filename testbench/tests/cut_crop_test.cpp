@@ -11,8 +11,10 @@
 
 #include "pipelines/cut_plane.h"
 #include "pipelines/dda.h"
+#include "sequencer/chip.h"
 #include "sequencer/host/datapath_setup.h"
 #include "sequencer/sample_geometry.h"
+#include "sequencer/section_plan.h"
 #include "sim/error.h"
 #include "testbench/cycle/check/identity_check.h"
 #include "testbench/cycle/cycle.h"
@@ -216,6 +218,101 @@ TEST(CutCropCycle, TheSequencerLeapsOverWhatTheCropExcludes) {
         ASSERT_EQ(in, listed) << "slice " << zs << " row " << ys << " column " << xs;
       }
     }
+}
+
+// The planner's cut-plane bound (sequencer::cut_plane_keep) against every sample: on a 32³
+// oblique view, every inside sample of a row outside the part it keeps has product weight 0
+// (pipelines::cut_weight at its DDA position, the chip's own arithmetic), so leaving them out
+// changes nothing; and with one plane the bound is tight: the first and last kept samples have
+// weight > 0. Cases: a hard-edged thin slab, a falloff, keep outside, two planes.
+TEST(CutPlaneLeap, TheBoundLeavesOutOnlyWeightZeroAndIsTightForOnePlane) {
+  const std::vector<std::pair<std::string, bool>> cases = {
+      {"cut_planes=[{plane: [1, 0.5, 0.3, -22], thickness: 2}]", true},
+      {"cut_planes=[{plane: [0.2, -1, 0.4, 15], thickness: 3, falloff: 4}]", true},
+      {"cut_planes=[{plane: [1, 0.5, 0.3, -22], thickness: 30, keep: outside}]", true},
+      {"cut_planes=[{plane: [0.2, -1, 0.4, 15], thickness: 2, falloff: 2, keep: outside}]", true},
+      {"cut_planes=[{plane: [1, 0.5, 0.3, -22], thickness: 6, falloff: 3}, "
+       "{plane: [0, 1, 1, -30], thickness: 12, keep: outside}]",
+       false}};
+  for (const auto& [c, one_plane] : cases) {
+    const Scene scene =
+        default_scene(base({"camera.azimuth=25", "camera.elevation=15", c}));
+    const sequencer::DatapathSetup d = sequencer::make_datapath_setup(scene, {});
+    const sequencer::SampleGeometry g(d);
+    std::uint64_t inside = 0, left_out = 0;
+    for (int zs = 0; zs < g.slices(); ++zs)
+      for (int ys = 0; ys <= g.height(); ++ys) {
+        const sequencer::RowSpan sp = g.row_span(zs, ys, 0, g.width());
+        if (sp.empty()) continue;
+        const sequencer::RowSpan k = sequencer::cut_plane_keep(g, d, zs, ys, sp);
+        auto w = [&](int xs) { return d.cut_weight(g.xv(xs, ys, zs), g.yv(xs, ys, zs), g.zv(zs)); };
+        inside += std::uint64_t(sp.size());
+        for (int xs = sp.first; xs <= sp.last; ++xs) {
+          if (!k.empty() && xs >= k.first && xs <= k.last) continue;
+          ++left_out;
+          ASSERT_EQ(w(xs), 0) << c << ": slice " << zs << " row " << ys << " column " << xs;
+        }
+        if (one_plane && !k.empty()) {
+          EXPECT_GT(w(k.first), 0) << c << ": slice " << zs << " row " << ys;
+          EXPECT_GT(w(k.last), 0) << c << ": slice " << zs << " row " << ys;
+        }
+      }
+    std::printf("[ figures  ] %s: %llu of %llu inside samples left out\n", c.c_str(),
+                (unsigned long long)left_out, (unsigned long long)inside);
+    EXPECT_GT(left_out, 0u) << c << ": the case must leave samples out";
+  }
+}
+
+// Cut-plane leaping in the chip: a thin oblique slab (an MPR, hard edges) keeps few samples,
+// and the Sequencer leaves out the rest (row ends, whole rows and slices): fewer cycles and
+// fewer voxel bursts than the same chip with the leap switched off (ChipFaults::cut_leap_off,
+// every weight-0 sample stepped and dropped as the VP1000 does), both bit-identical to the
+// functional tier with the same processed and skipped counts. Leaving out one sample more at
+// each shortened row (ChipFaults::cut_leap_one_more, a sample of weight > 0) changes the image.
+TEST(CutCropCycle, TheSequencerLeapsOverCutPlaneWeightZero) {
+  const Scene s = default_scene(base({"camera.azimuth=25", "camera.elevation=15",
+                                      "cut_planes=[{plane: [1, 0.5, 0.3, -22], thickness: 2}]"}));
+  const sequencer::ChipConfig cfg = sequencer::ChipConfig::load("", {});
+  sequencer::ChipConfig off = cfg;
+  off.faults.cut_leap_off = true;
+  const FunctionalResult f = render_functional(s, {});
+  sequencer::Chip a(s, cfg, pipelines::DatapathConfig{});
+  sequencer::Chip b(s, off, pipelines::DatapathConfig{});
+  const sequencer::FrameReport ra = a.run(), rb = b.run();
+  auto v = [](const sequencer::Chip& c, const char* k) {
+    return c.stats().value(c.frame_stats(), k);
+  };
+  const std::uint64_t left_out = v(a, "chip.leap.cut_plane_positions");
+  std::printf(
+      "[ figures  ] leap: %llu cycles, %llu bursts, %llu of %llu samples left out; off: %llu "
+      "cycles, %llu bursts\n",
+      (unsigned long long)ra.cycles, (unsigned long long)v(a, "chip.voxel_stepper.bursts"),
+      (unsigned long long)left_out, (unsigned long long)ra.samples,
+      (unsigned long long)rb.cycles, (unsigned long long)v(b, "chip.voxel_stepper.bursts"));
+  for (const sequencer::Chip* c : {&a, &b}) EXPECT_EQ(c->image().codes, f.codes);
+  for (const sequencer::FrameReport* r : {&ra, &rb}) {
+    EXPECT_EQ(r->samples, f.stats.samples);
+    EXPECT_EQ(r->skipped_ert, f.stats.samples_skipped_ert);
+    EXPECT_EQ(r->samples + r->skipped_ert + r->skipped_leap, r->positions);
+  }
+  EXPECT_GT(2 * left_out, ra.samples);  // most inside positions are left out
+  EXPECT_EQ(v(a, "chip.leap.samples_skipped"), left_out);  // every one for its weight 0
+  EXPECT_EQ(a.stats().formula_value(a.frame_stats(), "chip.leap.cut_plane_planned_positions"),
+            double(left_out));
+  EXPECT_LT(ra.cycles, rb.cycles);
+  EXPECT_LT(v(a, "chip.voxel_stepper.bursts"), v(b, "chip.voxel_stepper.bursts"));
+  EXPECT_LT(v(a, "chip.zinterp.voxels"), v(b, "chip.zinterp.voxels"));
+  EXPECT_FALSE(b.stats().has("chip.leap.cut_plane_positions"));
+  // Through the command stream too (the chip built from the configuration alone).
+  CycleOptions quiet;
+  quiet.quiet = true;
+  quiet.progress = false;
+  EXPECT_EQ(digest_hex(run_cycle(s, cfg, quiet, {}).result.digest), digest_hex(f.digest));
+  sequencer::ChipConfig more = cfg;
+  more.faults.cut_leap_one_more = true;
+  sequencer::Chip m(s, more, pipelines::DatapathConfig{});
+  m.run();
+  EXPECT_NE(m.image().codes, f.codes);
 }
 
 // MIP and MinIP give the kept sample's colour premultiplied by its alpha, as the composite

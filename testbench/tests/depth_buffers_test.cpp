@@ -23,6 +23,7 @@
 #include "pipelines/dda.h"
 #include "pipelines/depth_test.h"
 #include "sequencer/chip.h"
+#include "sequencer/space_leaping.h"
 #include "sim/error.h"
 #include "testbench/cycle/check/identity_check.h"
 #include "testbench/functional/functional.h"
@@ -588,7 +589,25 @@ TEST(DepthChip, ANearFarBoundSavesCyclesAndBursts) {
   EXPECT_LT(rq.cycles, ra.cycles);
   EXPECT_LT(v(q, "chip.voxel_stepper.bursts"), v(a, "chip.voxel_stepper.bursts"));
   EXPECT_LE(v(b, "chip.voxel_stepper.bursts"), v(a, "chip.voxel_stepper.bursts"));
-  EXPECT_GT(v(q, "chip.ert.sections_ended"), v(a, "chip.ert.sections_ended"));
+  // The saving is the depth tests': the scene has no ERT, so every section that ends early
+  // ends by the stop rule, and its slices, slabs and bursts are counted under chip.depth.*,
+  // none under chip.ert.*; the bursts not sent are the bursts the frame does not read.
+  ASSERT_FALSE(quarter.ert.enabled);
+  EXPECT_GT(v(q, "chip.depth.sections_ended"), 0u);
+  EXPECT_GT(v(q, "chip.depth.slices_skipped"), 0u);
+  EXPECT_GT(v(q, "chip.depth.bursts_skipped"), 0u);
+  EXPECT_GT(v(q, "chip.depth.zinterp_cycles_saved"), 0u);
+  EXPECT_EQ(q.stats().formula_value(q.frame_stats(), "chip.depth.bytes_saved"),
+            double(v(q, "chip.depth.bursts_skipped") * cfg.memory.geometry().burst_bytes()));
+  EXPECT_EQ(v(a, "chip.voxel_stepper.bursts") - v(q, "chip.voxel_stepper.bursts"),
+            v(q, "chip.depth.bursts_skipped"));
+  for (const char* k : {"chip.ert.sections_ended", "chip.ert.slices_skipped",
+                        "chip.ert.slabs_skipped", "chip.ert.bursts_skipped",
+                        "chip.ert.bursts_discarded", "chip.ert.zinterp_cycles_saved",
+                        "chip.samples.skipped_ert"})
+    EXPECT_EQ(v(q, k), 0u) << k;
+  EXPECT_EQ(rq.sections_ended, 0u);
+  EXPECT_EQ(rq.sections_ended_depth, v(q, "chip.depth.sections_ended"));
   EXPECT_GT(rb.rays_stopped_depth, 0u);
   EXPECT_EQ(ra.rays_stopped_depth, 0u);
   const uint64_t stamps =
@@ -607,13 +626,62 @@ TEST(DepthChip, ANearFarBoundSavesCyclesAndBursts) {
   EXPECT_GT(cycle_check::check_scene(half), 0);
 }
 
-// What the chip does not do with depth buffers is refused by name: space leaping with depth
-// tests (its leaped positions would go untested).
-TEST(DepthChip, SpaceLeapingWithDepthTestsIsRefusedByName) {
-  Scene s = uniform_scene(205, 8);
-  s.depth.buffer[1].test = DepthTest::Less;
+// Space leaping with depth tests (docs/cycle-model.md, "Leaping and the depth tests"): exact
+// under the zero-alpha rule, so the chip with blocks of 4 gives the functional image for a far
+// bound and for a depth slab on a 32³ phantom with empty margins, leaving samples out; its depth
+// counts are those of the samples it tested (at most the functional tier's), and positions are
+// conserved. Cut planes leave samples out with depth tests too.
+TEST(DepthChip, SpaceLeapingWithDepthTestsIsExact) {
+  const std::vector<std::string> view = {
+      "volume.phantom.size=[32,32,32]", "camera.image=[32,32]", "camera.azimuth=30",
+      "camera.elevation=20", "shading.enabled=false", "early_ray_termination.enabled=false"};
+  struct Case {
+    const char* name;
+    std::vector<std::string> more;
+    const char* hw;
+  };
+  const Case cases[] = {
+      {"far bound", {"depth_buffers.d1.test=less", "depth_buffers.d1.clear=8388608"},
+       "space_leaping.block=4"},
+      {"slab",
+       {"depth_buffers.d0.test=greater_equal", "depth_buffers.d0.clear=6710886",
+        "depth_buffers.d1.test=less", "depth_buffers.d1.clear=10066329"},
+       "space_leaping.block=4"},
+      {"slab, cut plane",
+       {"depth_buffers.d0.test=greater_equal", "depth_buffers.d0.clear=6710886",
+        "depth_buffers.d1.test=less", "depth_buffers.d1.clear=10066329",
+        "cut_planes=[{plane: [1, 0.5, 0.3, -22], thickness: 4}]"},
+       "space_leaping.block=off"}};
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    std::vector<std::string> o = view;
+    o.insert(o.end(), c.more.begin(), c.more.end());
+    const Scene s = default_scene(o);
+    const FunctionalResult f = render_functional(s, {});
+    sequencer::Chip chip(s, sequencer::ChipConfig::load("", {c.hw}), pipelines::DatapathConfig{});
+    const sequencer::FrameReport r = chip.run();
+    EXPECT_EQ(chip.image().codes, f.codes);
+    EXPECT_GT(chip.stats().value(chip.frame_stats(), "chip.leap.samples_skipped"), 0u);
+    EXPECT_GT(r.samples_failed_depth, 0u);
+    EXPECT_LE(r.samples_failed_depth, f.stats.samples_failed_depth);
+    EXPECT_LE(r.rays_stopped_depth, f.stats.rays_stopped_depth);
+    EXPECT_EQ(r.samples + r.skipped_ert + r.skipped_depth,
+              f.stats.samples + f.stats.samples_skipped_ert + f.stats.samples_skipped_depth);
+    EXPECT_EQ(r.samples + r.skipped_ert + r.skipped_depth + r.skipped_leap, r.positions);
+  }
+}
+
+// What leaping cannot do exactly with depth tests is refused by name: the MIP rule (a ray
+// whose first sample fails the test holds no sample, so a left-out sample could be its first).
+TEST(DepthChip, MipSpaceLeapingWithDepthTestsIsRefusedByName) {
+  const Scene s = default_scene({"volume.phantom.size=[8,8,8]", "camera.image=[16,16]",
+                                 "shading.enabled=false", "blend.mode=mip",
+                                 "classification.order=interpolate_first",
+                                 "classification.table.points=[[0,0,0,0,0],[1,1,1,1,1]]",
+                                 "depth_buffers.d1.test=less"});
+  ASSERT_EQ(sequencer::leap_rule(sequencer::chip_setup(s, {})), sequencer::LeapBitmap::Rule::MipRepeat);
   const sequencer::ChipConfig cfg = sequencer::ChipConfig::load("", {"space_leaping.block=8"});
-  test::expect_error("NotSupported", {"space_leaping.block", "depth tests"},
+  test::expect_error("NotSupported", {"space_leaping.block", "depth tests", "mip"},
                      [&] { sequencer::Chip c(s, cfg, pipelines::DatapathConfig{}); });
 }
 

@@ -6,6 +6,7 @@
 #include <cstdlib>
 
 #include "sequencer/chip.h"
+#include "sequencer/space_leaping.h"
 #include "sim/error.h"
 #include "testbench/cycle/cycle.h"
 #include "testbench/functional/functional.h"
@@ -67,28 +68,45 @@ int check_scene(const Scene& s, const pipelines::DatapathConfig& dp) {
   quiet.quiet = true;
   quiet.progress = false;
   int runs = 0;
-  const bool depth_tests = sequencer::chip_setup(s, dp).depth.testing();
+  const sequencer::DatapathSetup setup = sequencer::chip_setup(s, dp);
+  const bool depth_tests = setup.depth.testing();
   for (const auto& o : configurations()) {
-    // Space leaping would leave out positions the depth unit tests: the chip refuses the pair.
-    if (depth_tests && std::find(o.begin(), o.end(), "space_leaping.block=8") != o.end()) continue;
+    const bool bitmap = std::find(o.begin(), o.end(), "space_leaping.block=8") != o.end();
+    // The MIP leaping rule with depth tests: the chip refuses the pair.
+    if (depth_tests && bitmap && sequencer::leap_rule(setup) == sequencer::LeapBitmap::Rule::MipRepeat)
+      continue;
+    // Leaping with depth tests (docs/cycle-model.md, "Leaping and the depth tests"): a
+    // left-out position is not depth-tested, so the chip's failed samples and stopped rays are
+    // those it tested (at most the functional tier's), and a ray stopped later counts the
+    // positions in between as processed rather than skipped by depth.
+    const bool untested = depth_tests && (bitmap || setup.cut_planes > 0);
     std::string name;
     for (const auto& k : o) name += k + " ";
     SCOPED_TRACE(s.name + ": " + (name.empty() ? "defaults" : name));
     const ChipConfig cfg = ChipConfig::load("", o);
     const CycleRun r = run_cycle(s, cfg, quiet, dp);
     EXPECT_EQ(digest_hex(r.result.digest), digest_hex(f.digest));
-    EXPECT_EQ(r.report.samples, f.stats.samples);
-    // Positions of depth-stopped rays: the functional tier counts each one as skipped by depth;
-    // the chip counts those its stepper passes so, and a section ended early counts the rest
-    // of its positions as skipped by termination, whatever ended each ray. Their sum agrees.
-    EXPECT_EQ(r.report.skipped_ert + r.report.skipped_depth,
-              f.stats.samples_skipped_ert + f.stats.samples_skipped_depth);
+    if (untested) {
+      EXPECT_GE(r.report.samples, f.stats.samples);
+      EXPECT_EQ(r.report.samples + r.report.skipped_ert + r.report.skipped_depth,
+                f.stats.samples + f.stats.samples_skipped_ert + f.stats.samples_skipped_depth);
+      EXPECT_LE(r.report.samples_failed_depth, f.stats.samples_failed_depth);
+      EXPECT_LE(r.report.rays_stopped_depth, f.stats.rays_stopped_depth);
+    } else {
+      EXPECT_EQ(r.report.samples, f.stats.samples);
+      // Positions of depth-stopped rays: the functional tier counts each one as skipped by
+      // depth; the chip counts those its stepper passes so, and a section ended early counts
+      // the rest of its positions by the section's cause (depth when the stop rule ended one
+      // of its rays, else termination). Their sum agrees.
+      EXPECT_EQ(r.report.skipped_ert + r.report.skipped_depth,
+                f.stats.samples_skipped_ert + f.stats.samples_skipped_depth);
+      EXPECT_EQ(r.report.samples_failed_depth, f.stats.samples_failed_depth);
+      EXPECT_EQ(r.report.rays_stopped_depth, f.stats.rays_stopped_depth);
+    }
     if (!depth_tests) {
       EXPECT_EQ(r.report.skipped_ert, f.stats.samples_skipped_ert);
     }
     EXPECT_EQ(r.report.rays_terminated, f.stats.rays_terminated);
-    EXPECT_EQ(r.report.samples_failed_depth, f.stats.samples_failed_depth);
-    EXPECT_EQ(r.report.rays_stopped_depth, f.stats.rays_stopped_depth);
     EXPECT_EQ(r.report.shaded_zero_gradient, f.stats.shaded_zero_gradient);
     EXPECT_EQ(
         r.report.samples + r.report.skipped_ert + r.report.skipped_depth + r.report.skipped_leap,

@@ -23,8 +23,10 @@ std::vector<std::vector<std::string>> configurations();
 // For every configuration: the chip's image digest equals the functional one, and so do the
 // processed and ERT-skipped sample counts (with depth tests: the samples failed, the rays
 // stopped and the sum of positions skipped by termination and by depth); positions are
-// conserved. Space leaping is left out for a scene with depth tests (the chip refuses the
-// pair). Returns the runs made.
+// conserved. With depth tests and leaping (the bitmap, or cut planes) the chip's depth counts
+// are at most the functional ones (left-out positions are not depth-tested) and the sum of
+// processed and skipped samples agrees; space leaping under the MIP rule is left out for a
+// scene with depth tests (the chip refuses the pair). Returns the runs made.
 int check_scene(const Scene& s, const pipelines::DatapathConfig& dp = {});
 
 // The scene with early ray termination switched on (front-to-back scenes; threshold 0.9) so
