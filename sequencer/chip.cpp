@@ -76,7 +76,7 @@ Chip::Chip(const ChipConfig& cfg, DatapathSetup setup, const VolumeFormat& forma
     fail("NotSupported",
          "cycle tier: space_leaping.block = {} with depth tests and blend.mode mip: the MIP "
          "leaping rule needs every ray to hold a sample, which a failed depth test breaks; set "
-         "space_leaping.block to 0 or leave the depth tests off",
+         "space_leaping.block to off or leave the depth tests off",
          cfg_.space_leaping_block);
   depth_in_ = std::move(table_image_.depth);
   for (int b = 0; b < 2; ++b)

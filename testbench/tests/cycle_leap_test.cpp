@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "sequencer/chip.h"
+#include "sequencer/space_leaping.h"
 #include "sim/error.h"
 #include "testbench/cycle/cycle.h"
 #include "testbench/functional/functional.h"
@@ -64,11 +65,26 @@ TEST_P(CycleLeapBitTrue, LeapingOnEqualsLeapingOffAndFunctional) {
   const FunctionalResult f = render_functional(s, dp);
   const CycleRun off = run_cycle(s, ChipConfig::load(""), quiet(), dp);
   EXPECT_EQ(digest_hex(off.result.digest), digest_hex(f.digest));
-  if (sequencer::chip_setup(s, dp).depth.testing()) {
-    // Leaped positions would go untested by the depth unit: the chip refuses the pair.
-    test::expect_error("NotSupported", {"space_leaping.block", "depth tests"}, [&] {
-      (void)run_cycle(s, ChipConfig::load("", {"space_leaping.block=8"}), quiet(), dp);
-    });
+  const sequencer::DatapathSetup setup = sequencer::chip_setup(s, dp);
+  if (setup.depth.testing()) {
+    if (sequencer::leap_rule(setup) == sequencer::LeapBitmap::Rule::MipRepeat) {
+      // The MIP rule needs every ray to hold a sample, which a failed depth test breaks.
+      test::expect_error("NotSupported", {"space_leaping.block", "depth tests", "mip"}, [&] {
+        (void)run_cycle(s, ChipConfig::load("", {"space_leaping.block=8"}), quiet(), dp);
+      });
+      return;
+    }
+    // Exact under the zero-alpha rule (docs/cycle-model.md, "Leaping and the depth tests"):
+    // the image equals; left-out positions are not depth-tested.
+    for (const char* b : {"4", "8", "32"}) {
+      SCOPED_TRACE(std::string("space_leaping.block=") + b);
+      const CycleRun on = run_cycle(
+          s, ChipConfig::load("", {std::string("space_leaping.block=") + b}), quiet(), dp);
+      EXPECT_EQ(digest_hex(on.result.digest), digest_hex(f.digest));
+      EXPECT_LE(on.report.samples_failed_depth, f.stats.samples_failed_depth);
+      EXPECT_LE(on.report.rays_stopped_depth, f.stats.rays_stopped_depth);
+      EXPECT_EQ(on.report.rays_terminated, f.stats.rays_terminated);
+    }
     return;
   }
   for (const char* b : {"4", "8", "32"}) {
