@@ -23,8 +23,11 @@ std::vector<std::vector<std::string>> configurations();
 // For every configuration: the chip's image digest (with the written depth buffers' codes)
 // equals the functional one, and so do the processed and ERT-skipped sample counts (with depth
 // tests: the samples failed, the rays stopped and the sum of positions skipped by termination
-// and by depth); positions are conserved. Space leaping is left out for a scene with depth
-// tests or written depth buffers (the chip refuses the pair). Returns the runs made.
+// and by depth); positions are conserved. With depth tests and leaping (the bitmap, or cut
+// planes) the chip's depth counts are at most the functional ones (left-out positions are not
+// depth-tested) and the sum of processed and skipped samples agrees. Space leaping is left out
+// for a scene with written depth buffers, and under the MIP rule for a scene with depth tests
+// (the chip refuses both pairs). Returns the runs made.
 int check_scene(const Scene& s, const pipelines::DatapathConfig& dp = {});
 // The same over configurations()[i] for each i of `which` only (cheap tests); the written
 // depth buffers are compared code for code too (check_scene does as well).
