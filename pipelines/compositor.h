@@ -65,18 +65,63 @@ inline int64_t depth_code(int64_t d, const CompositorConfig& k) {
   return q > hi ? hi : static_cast<int64_t>(q);
 }
 
+// The colour and alpha stages of the blend modes on U1.F accumulator channels acc (R, G, B, A)
+// with a sample s (R, G, B, A); `weighted`: the blend weights the sample colour by its alpha.
+// Shared by composite() and the last blend (last_blend below).
+[[gnu::always_inline]] inline void blend_front_to_back(int64_t* acc, const int64_t* s,
+                                                       bool weighted, int f) {
+  const int64_t one = int64_t{1} << f;
+  const int64_t t = one - acc[3];
+  const int64_t ta = mul_round(t, s[3], f);
+  const int64_t w = weighted ? ta : t;
+  for (int i = 0; i < 3; ++i) acc[i] = saturate(acc[i] + mul_round(w, s[i], f), 0, one);
+  acc[3] = saturate(acc[3] + ta, 0, one);
+}
+[[gnu::always_inline]] inline void blend_back_to_front(int64_t* acc, const int64_t* s,
+                                                       bool weighted, int f) {
+  const int64_t one = int64_t{1} << f;
+  const int64_t a = s[3];
+  const int64_t t = one - a;
+  for (int i = 0; i < 3; ++i)
+    acc[i] = saturate((weighted ? mul_round(a, s[i], f) : s[i]) + mul_round(t, acc[i], f), 0, one);
+  acc[3] = saturate(a + mul_round(t, acc[3], f), 0, one);
+}
+[[gnu::always_inline]] inline void blend_replace(int64_t* acc, const int64_t* s, bool weighted,
+                                                 int f) {
+  for (int i = 0; i < 3; ++i) acc[i] = weighted ? mul_round(s[3], s[i], f) : s[i];
+  acc[3] = s[3];
+}
+
+// The last blend (sim/scene.h LastBlend; docs/datapath.md row 28d): the back layer's entry b
+// (U1.F codes, pipelines::layer_code) is the sample, the ray's result c the accumulator, in
+// the blend modes' own stages. VLI's pre-weighted modes (front_to_back, back_to_front; the
+// layer is premultiplied) are the stages without weighting, the unweighted ones weight C_b by
+// A_b; replace takes the entry as it is.
+inline void last_blend(int64_t c[4], const int64_t b[4], LastBlend m, int f) {
+  switch (m) {
+    case LastBlend::FrontToBack:
+    case LastBlend::FrontToBackUnweighted:
+      blend_front_to_back(c, b, m == LastBlend::FrontToBackUnweighted, f);
+      break;
+    case LastBlend::BackToFront:
+    case LastBlend::BackToFrontUnweighted:
+      blend_back_to_front(c, b, m == LastBlend::BackToFrontUnweighted, f);
+      break;
+    case LastBlend::Replace:
+      blend_replace(c, b, false, f);
+      break;
+    case LastBlend::None:
+      break;
+  }
+}
+
 // Composites one classified, shaded, corrected sample; returns true when the ray terminates.
 [[gnu::always_inline]] inline bool composite(RayAccumulator& px, const Rgba& c, int64_t depth,
                                              const CompositorConfig& k) {
-  const int64_t one = int64_t{1} << k.f;
   const int64_t a = c[3];
   switch (k.mode) {
     case BlendMode::FrontToBack: {
-      const int64_t t = one - px.c[3];
-      const int64_t ta = mul_round(t, a, k.f);
-      const int64_t w = k.weighted ? ta : t;
-      for (int i = 0; i < 3; ++i) px.c[i] = saturate(px.c[i] + mul_round(w, c[i], k.f), 0, one);
-      px.c[3] = saturate(px.c[3] + ta, 0, one);
+      blend_front_to_back(px.c, c.data(), k.weighted, k.f);
       if (k.depth_mode == DepthOutput::Termination || (!px.have_depth && a > 0)) {
         px.depth = depth_code(depth, k);
         px.have_depth = true;
@@ -89,11 +134,7 @@ inline int64_t depth_code(int64_t d, const CompositorConfig& k) {
       return false;
     }
     case BlendMode::BackToFront: {
-      const int64_t t = one - a;
-      for (int i = 0; i < 3; ++i)
-        px.c[i] = saturate(
-            (k.weighted ? mul_round(a, c[i], k.f) : c[i]) + mul_round(t, px.c[i], k.f), 0, one);
-      px.c[3] = saturate(a + mul_round(t, px.c[3], k.f), 0, one);
+      blend_back_to_front(px.c, c.data(), k.weighted, k.f);
       if (k.depth_mode == DepthOutput::Termination) {
         if (!px.have_depth) {
           px.depth = depth_code(depth, k);
@@ -116,7 +157,7 @@ inline int64_t depth_code(int64_t d, const CompositorConfig& k) {
       break;
     }
     case BlendMode::SumAndCount: {
-      const int64_t a12 = (a * 4095 + (one >> 1)) >> k.f;
+      const int64_t a12 = (a * 4095 + (int64_t{1} << (k.f - 1))) >> k.f;
       px.c[0] = saturate(px.c[0] + a12, 0, k.sum_max);
       px.c[1] = saturate(px.c[1] + 1, 0, k.count_max);
       break;
@@ -124,8 +165,7 @@ inline int64_t depth_code(int64_t d, const CompositorConfig& k) {
     case BlendMode::None:
       break;
     case BlendMode::Replace:
-      for (int i = 0; i < 3; ++i) px.c[i] = k.weighted ? mul_round(a, c[i], k.f) : c[i];
-      px.c[3] = a;
+      blend_replace(px.c, c.data(), k.weighted, k.f);
       px.have_sample = true;
       break;
   }

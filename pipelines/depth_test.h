@@ -152,13 +152,4 @@ inline int64_t layer_code(double v, int f) {
   return static_cast<int64_t>(x < 0.0 ? 0.0 : x > one ? one : x);
 }
 
-// Last blend (front-to-back, premultiplied): the back layer behind the ray's accumulated
-// colour, in the compositor's arithmetic: t = 1 − A; C += RHE(t·C_back); A += RHE(t·A_back);
-// each sum saturated at 1.0.
-inline void blend_back(int64_t c[4], const int64_t back[4], int f) {
-  const int64_t one = int64_t{1} << f;
-  const int64_t t = one - c[3];
-  for (int k = 0; k < 4; ++k) c[k] = saturate(c[k] + round_shift_half_even(t * back[k], f), 0, one);
-}
-
 }  // namespace vpsim::pipelines

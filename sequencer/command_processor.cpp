@@ -261,6 +261,7 @@ ChipProgram program_from(const std::vector<std::uint64_t>& regs, const TableDma 
   s.depth_in = (r(DEPTH_LAYERS) & 1) != 0;
   s.depth_back = (r(DEPTH_LAYERS) & 2) != 0;
   s.depth_layers = s.depth_in || s.depth_back;
+  s.last_blend = static_cast<LastBlend>(r.in(LAST_BLEND_MODE, 0, 5, "a last blend mode"));
   if ((dk.testing() || dk.writing()) && c.depth_bits != 24)
     fail("BadDatapath",
          "DEPTH_BITS = {} with depth tests or writes (DEPTH_TEST0/1, DEPTH_WRITE0/1): they take "

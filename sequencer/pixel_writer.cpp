@@ -37,10 +37,10 @@ void PixelWriter::pack_stamp(const SectionDone& d, const Section& s) {
     const std::uint64_t addr = std::uint64_t(d.set) * std::uint64_t(cfg_.accumulator_rays) +
                                std::uint64_t((y - s.y0) * w + (x - s.x0));
     pipelines::RayAccumulator a = acc_.read(addr, std::uint32_t(s.index) + 1);
-    if (stamps_) {  // the last blend: the back layer behind the ray
+    if (stamps_) {  // the last blend: the back layer combined with the ray (LAST_BLEND_MODE)
       std::int64_t back[4];
       stamps_->colour(d.set, s, x, y, 3, back);
-      pipelines::blend_back(a.c, back, cf);
+      pipelines::last_blend(a.c, back, host_.last_blend, cf);
     }
     std::uint64_t code[4];
     for (int k = 0; k < 4; ++k)

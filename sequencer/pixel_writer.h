@@ -6,8 +6,8 @@
 // stamp (BlockLayouts of the two buffers), up to issue_per_cycle bursts per core cycle,
 // waiting on channel back-pressure. The accumulator set is free again when its last stamp is
 // sent; its words are released. With a back colour layer (colour_back) each ray's
-// accumulator is blended over its entry of the depth stamp buffer first (the last blend,
-// pipelines::blend_back, in the compositor's arithmetic).
+// accumulator is first combined with its entry of the depth stamp buffer (the last blend in
+// the mode LAST_BLEND_MODE holds, pipelines::last_blend, in the compositor's stages).
 #pragma once
 
 #include <deque>

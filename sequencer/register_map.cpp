@@ -235,6 +235,10 @@ const std::vector<RegisterInfo> kMap = {
      H(u(s.comp.ert_code))},
     {DEPTH_MODE, "DEPTH_MODE", 1, false, "0 first non-zero sample, 1 termination",
      H(u(static_cast<int>(s.comp.depth_mode)))},
+    {LAST_BLEND_MODE, "LAST_BLEND_MODE", 3, false,
+     "last blend of colour_back: 0 front to back, 1 front to back unweighted, 2 back to front, "
+     "3 back to front unweighted, 4 replace, 5 none; 6, 7 are refused",
+     H(u(static_cast<int>(s.last_blend)))},
     // Face filter block.
     {FILTER_FACE, "FILTER_FACE", 2, false,
      "0 off, 1 front (D·z_s step > 0), 2 back (< 0); 3 is refused",

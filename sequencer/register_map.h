@@ -178,6 +178,7 @@ enum Reg : std::uint32_t {
   ERT_ENABLE = 0x758,
   ERT_THRESHOLD = 0x760,
   DEPTH_MODE = 0x768,
+  LAST_BLEND_MODE = 0x770,  // sim/scene.h LastBlend: 0 front_to_back .. 5 none (colour_back)
   // Face filter block.
   FILTER_FACE = 0x900,  // 0 off, 1 front, 2 back
   // Depth unit (pipelines/depth_test.h; the buffers by DMA spaces 13..16).

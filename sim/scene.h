@@ -268,9 +268,9 @@ struct Border {
 // of the visible surface; Termination, the first sample after which the accumulated alpha
 // reaches the early-ray-termination threshold — picking), or keeps its entry where no sample
 // was selected. The rays start from `colour_in` (the front layer, premultiplied RGBA; empty =
-// transparent black) and `colour_back` (the back layer) is blended behind each ray's result at
-// the end of the frame (VLI's last blend, front to back, opacity-weighted). Colour layers and
-// Termination writes need front-to-back blending.
+// transparent black) and `colour_back` (the back layer) is combined with each ray's result at
+// the end of the frame by the last blend (VLI SetLastBlendMode; `last_blend`, below). Colour
+// layers and Termination writes need front-to-back blending.
 constexpr uint32_t kMaxDepthCode = 0xFFFFFF;  // VLI: kVLIMaxDepthValue
 enum class DepthTest { Never, Less, LessEqual, Equal, GreaterEqual, Greater, NotEqual, Always };
 enum class DepthCombine { All, And, Or, Xor };
@@ -282,11 +282,33 @@ struct DepthBuffer {
   DepthWrite write = DepthWrite::None;
   uint32_t at(std::size_t pixel) const { return codes.empty() ? clear : codes[pixel]; }
 };
+// The last blend (VLI SetLastBlendMode: only the first six blend modes): how the back layer's
+// entry B = (C_b, A_b) is combined with a ray's result (C, A) — the result is the accumulator,
+// B the sample the blend mode is given (docs/scene.md, "Last blend"):
+//   FrontToBack (kVLIBlendFTBPreWeighted)            C += (1 − A)·C_b,      A += (1 − A)·A_b
+//   FrontToBackUnweighted (kVLIBlendFTBNotWeighted)  C += (1 − A)·A_b·C_b,  A += (1 − A)·A_b
+//   BackToFront (kVLIBlendBTFPreWeighted)            C = C_b + (1 − A_b)·C, A = A_b + (1 − A_b)·A
+//   BackToFrontUnweighted (kVLIBlendBTFNotWeighted)  C = A_b·C_b + (1 − A_b)·C, A as BackToFront
+//   Replace (kVLIBlendReplace)                       C = C_b, A = A_b
+//   None (kVLIBlendNone)                             the result is kept
+// "Weighted" as VLI means it: the layer's colour is already weighted by its alpha
+// (premultiplied); unweighted colour is weighted by A_b in the blend. Without colour_back the
+// mode has nothing to combine and changes nothing. Enumerator order = LAST_BLEND_MODE code.
+enum class LastBlend {
+  FrontToBack,
+  FrontToBackUnweighted,
+  BackToFront,
+  BackToFrontUnweighted,
+  Replace,
+  None
+};
 struct DepthBuffers {
   DepthBuffer buffer[2];  // D0 (normally the near bound), D1 (normally the far bound)
   DepthCombine combine = DepthCombine::And;
   std::vector<double> colour_in;    // 4 per pixel, premultiplied, [0, 1]; empty = none
-  std::vector<double> colour_back;  // 4 per pixel, premultiplied, [0, 1]; empty = none
+  std::vector<double> colour_back;  // 4 per pixel, [0, 1] (premultiplied unless last_blend is
+                                    // an unweighted mode); empty = none
+  LastBlend last_blend = LastBlend::FrontToBack;
 };
 
 // Embedded polygons (paper §4; docs/geometry.md): meshes rasterised on the host with OpenGL

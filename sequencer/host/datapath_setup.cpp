@@ -155,6 +155,7 @@ DatapathSetup make_datapath_setup(const Scene& s, const DatapathConfig& cfg) {
     dk.depth_grows = btf ? p.dDz < 0 : p.dDz > 0;
     p.depth_in = !db.colour_in.empty();
     p.depth_back = !db.colour_back.empty();
+    p.last_blend = db.last_blend;
     p.depth_layers = p.depth_in || p.depth_back;
     if ((dk.testing() || dk.writing()) && cfg.depth_bits != 24)
       fail("BadDatapath",

@@ -81,6 +81,7 @@ struct DatapathSetup {
   pipelines::DepthTestConfig depth;
   bool depth_layers = false;  // the scene has colour_in or colour_back (last blend)
   bool depth_in = false, depth_back = false;  // which of the two
+  LastBlend last_blend = LastBlend::FrontToBack;  // how colour_back is combined (LAST_BLEND_MODE)
   double depth_far = 1.0;     // viewport depth of the far plane
   std::int64_t far_code = 0;  // its depth code: the depth of rays that record none
   // Fixed-point DDA registers (Fig. 6): origin and increments, pf fraction bits; depth DDA

@@ -1215,12 +1215,12 @@ FunctionalResult render_functional(const Scene& scene, const DatapathConfig& con
     for (const auto& bz : band_z) m = std::max(m, bz[z]);
     st.z_multiplies += m;
   }
-  // Last blend: the back layer behind each ray (pipelines::blend_back).
+  // Last blend: the back layer combined with each ray's result (pipelines::last_blend).
   if (const std::vector<double>& back = scene.depth.colour_back; !back.empty())
     for (std::size_t i = 0; i < px.size(); ++i) {
       int64_t b[4];
       for (int c = 0; c < 4; ++c) b[c] = layer_code(back[4 * i + c], p.cf);
-      blend_back(px[i].c, b, p.cf);
+      last_blend(px[i].c, b, p.last_blend, p.cf);
     }
   finish_result(p, scene, config, px, rec, res);
   res.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

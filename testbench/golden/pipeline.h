@@ -870,6 +870,34 @@ inline void add_band_stats(const std::vector<GoldenStats>& bands, GoldenStats& s
   }
 }
 
+// The last blend (sim/scene.h LastBlend; docs/golden.md): the back layer's entry b, the sample
+// the mode is given, combined with a ray's result c (the accumulator), in double.
+inline void last_blend(double c[4], const double b[4], LastBlend m) {
+  switch (m) {
+    case LastBlend::FrontToBack:
+    case LastBlend::FrontToBackUnweighted: {
+      const double t = 1.0 - c[3];
+      const double w = m == LastBlend::FrontToBack ? t : t * b[3];
+      for (int k = 0; k < 3; ++k) c[k] += w * b[k];
+      c[3] += t * b[3];
+      break;
+    }
+    case LastBlend::BackToFront:
+    case LastBlend::BackToFrontUnweighted: {
+      const double t = 1.0 - b[3];
+      const double w = m == LastBlend::BackToFront ? 1.0 : b[3];
+      for (int k = 0; k < 3; ++k) c[k] = w * b[k] + t * c[k];
+      c[3] = b[3] + t * c[3];
+      break;
+    }
+    case LastBlend::Replace:
+      for (int k = 0; k < 4; ++k) c[k] = b[k];
+      break;
+    case LastBlend::None:
+      break;
+  }
+}
+
 // Writes the accumulators into an image with metadata.
 inline Image finish_image(const Pipeline& p, const std::vector<Pixel>& px, int w, int h,
                           const char* mode, const GoldenStats& st) {
@@ -879,11 +907,8 @@ inline Image finish_image(const Pipeline& p, const std::vector<Pixel>& px, int w
     if (p.depth->buffer[k].write != DepthWrite::None) img.depth_written[k].resize(px.size());
   for (std::size_t i = 0; i < px.size(); ++i) {
     for (int k = 0; k < 4; ++k) img.rgba[4 * i + k] = px[i].c[k];
-    // Last blend: the back layer behind the ray, front to back, premultiplied.
-    if (!back.empty()) {
-      const double t = 1.0 - px[i].c[3];
-      for (int k = 0; k < 4; ++k) img.rgba[4 * i + k] += t * back[4 * i + k];
-    }
+    // Last blend: the back layer combined with the ray's result.
+    if (!back.empty()) last_blend(&img.rgba[4 * i], &back[4 * i], p.depth->last_blend);
     for (int k = 0; k < 2; ++k) {
       const DepthWrite wr = p.depth->buffer[k].write;
       if (wr == DepthWrite::None) continue;

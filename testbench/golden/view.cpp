@@ -51,6 +51,11 @@ void check_depth_buffers(const Scene& s) {
   if (static_cast<unsigned>(d.combine) > static_cast<unsigned>(DepthCombine::Xor))
     fail("BadDepthBuffer", "depth_buffers.combine: value {} is not all, and, or or xor",
          static_cast<unsigned>(d.combine));
+  if (static_cast<unsigned>(d.last_blend) > static_cast<unsigned>(LastBlend::None))
+    fail("BadColourLayer",
+         "last_blend: value {} is not front_to_back, front_to_back_unweighted, back_to_front, "
+         "back_to_front_unweighted, replace or none (0..5)",
+         static_cast<unsigned>(d.last_blend));
   const std::pair<const std::vector<double>*, const char*> layers[2] = {
       {&d.colour_in, "colour_in"}, {&d.colour_back, "colour_back"}};
   for (const auto& [v, name] : layers) {

@@ -21,6 +21,7 @@ using vpsim::DepthOutput;
 using vpsim::dmat4;
 using vpsim::dvec3;
 using vpsim::FaceFilter;
+using vpsim::LastBlend;
 using vpsim::Field;
 using vpsim::FieldFormat;
 using vpsim::FilterRange;
@@ -378,6 +379,18 @@ PYBIND11_MODULE(_vpsim, m) {
                                           "extremum channel")));
           },
           py::arg("mode"), py::arg("opacity_weighted") = true, py::arg("channel") = "a")
+      .def("set_last_blend",
+           [](Context& c, const std::string& mode) {
+             check(c.set_last_blend(choose<LastBlend>(
+                 mode,
+                 {{"front_to_back", LastBlend::FrontToBack},
+                  {"front_to_back_unweighted", LastBlend::FrontToBackUnweighted},
+                  {"back_to_front", LastBlend::BackToFront},
+                  {"back_to_front_unweighted", LastBlend::BackToFrontUnweighted},
+                  {"replace", LastBlend::Replace},
+                  {"none", LastBlend::None}},
+                 "last blend")));
+           })
       .def(
           "set_early_ray_termination",
           [](Context& c, bool enabled, double threshold) {

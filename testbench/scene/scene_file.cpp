@@ -662,6 +662,18 @@ std::string to_string(BlendMode m) {
   return "?";
 }
 
+const std::vector<std::string>& last_blend_names() {
+  static const std::vector<std::string> names = {"front_to_back", "front_to_back_unweighted",
+                                                 "back_to_front", "back_to_front_unweighted",
+                                                 "replace",       "none"};
+  return names;
+}
+
+std::string to_string(LastBlend m) {
+  const auto i = static_cast<std::size_t>(m);
+  return i < last_blend_names().size() ? last_blend_names()[i] : "?";
+}
+
 namespace {
 
 // The scene document with the overrides applied.
@@ -769,6 +781,10 @@ void read_depth(MapReader& top, const fs::path& base, Scene& s) {
   if (top.has("colour_in")) s.depth.colour_in = read_colour_layer(top, "colour_in", base, s.camera);
   if (top.has("colour_back"))
     s.depth.colour_back = read_colour_layer(top, "colour_back", base, s.camera);
+  // The last blend (docs/scene.md "Last blend"); without colour_back it has nothing to combine.
+  const std::vector<std::string>& lb = last_blend_names();
+  const std::string m = top.choice("last_blend", lb, lb[0]);
+  s.depth.last_blend = static_cast<LastBlend>(std::find(lb.begin(), lb.end(), m) - lb.begin());
   const bool termination = s.depth.buffer[0].write == DepthWrite::Termination ||
                            s.depth.buffer[1].write == DepthWrite::Termination;
   if ((termination || !s.depth.colour_in.empty() || !s.depth.colour_back.empty()) &&
@@ -818,7 +834,7 @@ void read_geometry(MapReader& top, const fs::path& base, Scene& s) {
     fail("ConflictingKeys", "{}: give meshes (geometry) or layer files (geometry_layers), not both",
          top.at("geometry_layers"));
   // The multi-pass driver sets the depth buffers and colour layers of every pass itself.
-  for (const char* key : {"depth_buffers", "colour_in", "colour_back"})
+  for (const char* key : {"depth_buffers", "colour_in", "colour_back", "last_blend"})
     if ((top.has("geometry") || top.has("geometry_layers")) && top.has(key))
       fail("ConflictingKeys",
            "{}: embedded geometry sets the depth buffers and colour layers of each pass "

@@ -68,6 +68,9 @@ Scene default_scene(const std::vector<std::string>& overrides = {});
 std::string describe_scene(const Scene& s);
 
 std::string to_string(BlendMode m);
+// LastBlend names as the scene file spells them (docs/scene.md, "Last blend"), in enum order.
+std::string to_string(LastBlend m);
+const std::vector<std::string>& last_blend_names();
 // A light direction normalised as the reader does: a vector already of unit length to
 // rounding (|d.d - 1| <= 4 epsilon) is kept as it is, so a normalised direction written out
 // reads back unchanged; any other is glm::normalize(d).

@@ -145,7 +145,11 @@ const std::vector<SceneKey>& scene_keys() {
       {"colour_in", "EXR", "", "the image's size; RGBA in 0..1",
        "front layer (premultiplied): the rays start from it"},
       {"colour_back", "EXR", "", "the image's size; RGBA in 0..1",
-       "back layer (premultiplied), blended behind the rays at the end"},
+       "back layer, combined with the rays at the end by last_blend"},
+      {"last_blend", "", "front_to_back",
+       "front_to_back | front_to_back_unweighted | back_to_front | back_to_front_unweighted | "
+       "replace | none",
+       "how colour_back is combined with each ray's result (VLI last blend)"},
       {"gradient_filter", "", "central", "central | forward", "gradient estimate"},
       {"border.mode", "", "value", "value | edge",
        "the one-voxel frame around the volume along x_v, y_v"},

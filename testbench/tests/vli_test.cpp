@@ -180,6 +180,8 @@ TEST(VliErrors, SceneRefusalsComeBackAsNamedStatuses) {
 // 16-bit volume whose word holds up to four fields.
 struct RandomContext {
   std::mt19937_64 rng;
+  int made = 0;  // contexts made: the last blend mode cycles with it (not drawn from rng, so
+                 // the other fields' sequence is the one the combinations were checked with)
   explicit RandomContext(uint64_t seed) : rng(seed) {}
   double uni(double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); }
   int pick(int lo, int hi) { return std::uniform_int_distribution<int>(lo, hi)(rng); }
@@ -280,6 +282,7 @@ struct RandomContext {
                                    coin() ? 0.0 : uni(0.5, 10),
                                    coin()})
                       .ok());
+    EXPECT_TRUE(c.set_last_blend(LastBlend(made++ % 6)).ok());
     return c;
   }
 };
@@ -340,6 +343,32 @@ TEST(VliRoundTrip, SceneDifferencesSeesEveryKindOfChange) {
             "shading.material.specular_color[1] ");
   EXPECT_EQ(changed([](Scene& b) { b.gradient_modulation.table.push_back(0.5); }),
             "gradient_modulation.table ");
+  EXPECT_EQ(changed([](Scene& b) {
+              b.depth.last_blend =
+                  b.depth.last_blend == LastBlend::None ? LastBlend::Replace : LastBlend::None;
+            }),
+            "last_blend ");
+}
+
+// Every last blend mode round-trips by name (scene key last_blend); a value outside the six is
+// refused by the setter, and the context keeps its mode.
+TEST(VliRoundTrip, EveryLastBlendModeRoundTrips) {
+  const Volume v = phantom("shepp-logan", 16, 8);
+  Context c;
+  Camera cam;
+  ASSERT_TRUE(Camera::orbit(v, 16, 16, 30, 20, 0, 1, cam).ok());
+  ASSERT_TRUE(c.set_camera(cam).ok());
+  for (int m = 0; m <= 5; ++m) {
+    ASSERT_TRUE(c.set_last_blend(LastBlend(m)).ok());
+    std::string text;
+    EXPECT_EQ(joined(round_trip(v, c, &text)), "") << m;
+    EXPECT_NE(text.find("last_blend: " + to_string(LastBlend(m)) + "\n"), std::string::npos)
+        << text;
+  }
+  const Result r = c.set_last_blend(LastBlend(6));
+  EXPECT_EQ(r.status, Status::BadArgument);
+  EXPECT_NE(r.message.find("last blend mode 6"), std::string::npos) << r.message;
+  EXPECT_EQ(c.scene().depth.last_blend, LastBlend::None);
 }
 
 // YAML -> context -> YAML for every regression scene: the scene read from the file and the one

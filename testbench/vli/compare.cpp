@@ -101,6 +101,7 @@ std::vector<std::string> scene_differences(const Scene& a, const Scene& b) {
   d.eq("blend.mode", a.blend.mode, b.blend.mode);
   d.eq("blend.opacity_weighted", a.blend.opacity_weighted, b.blend.opacity_weighted);
   d.eq("blend.extremum_channel", a.blend.extremum_channel, b.blend.extremum_channel);
+  d.eq("last_blend", a.depth.last_blend, b.depth.last_blend);
   d.eq("ert.enabled", a.ert.enabled, b.ert.enabled);
   d.eq("ert.threshold", a.ert.threshold, b.ert.threshold);
   d.eq("opacity_correction.enabled", a.opacity_correction.enabled, b.opacity_correction.enabled);

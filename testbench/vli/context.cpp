@@ -270,6 +270,14 @@ Result Context::set_blend(BlendMode mode, bool opacity_weighted, int extremum_ch
   return {};
 }
 
+Result Context::set_last_blend(LastBlend mode) {
+  if (static_cast<unsigned>(mode) > static_cast<unsigned>(LastBlend::None))
+    return bad(fmt::format("last blend mode {} (0 = front_to_back .. 5 = none)",
+                           static_cast<unsigned>(mode)));
+  scene_.depth.last_blend = mode;
+  return {};
+}
+
 Result Context::set_early_ray_termination(bool enabled, double threshold) {
   scene_.ert = {enabled, threshold};
   return {};

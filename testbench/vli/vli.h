@@ -198,6 +198,10 @@ class Context {
   Result set_gradient_filter(GradientFilter filter);
 
   Result set_blend(BlendMode mode, bool opacity_weighted = true, int extremum_channel = 3);
+  // VLI SetLastBlendMode: how the back layer (colour1) is combined with each ray's result
+  // (docs/scene.md "Last blend"; scene key last_blend). A value outside the six modes is
+  // BadArgument.
+  Result set_last_blend(LastBlend mode);
   Result set_early_ray_termination(bool enabled, double threshold);
   Result set_opacity_correction(bool enabled, double reference_spacing = 0.0);
   Result set_z_sampling(double samples_per_voxel);

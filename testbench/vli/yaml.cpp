@@ -98,6 +98,7 @@ std::string scene_text(const Volume& volume, const Context& context, bool with_v
   y += fmt::format("blend: {{mode: {}, opacity_weighted: {}, channel: {}}}\n",
                    to_string(s.blend.mode), flag(s.blend.opacity_weighted),
                    "rgba"[s.blend.extremum_channel & 3]);
+  y += fmt::format("last_blend: {}\n", to_string(s.depth.last_blend));
   y += fmt::format("early_ray_termination: {{enabled: {}, threshold: {}}}\n", flag(s.ert.enabled),
                    num(s.ert.threshold));
   y += fmt::format("opacity_correction: {{enabled: {}, reference_spacing: {}}}\n",
