@@ -317,6 +317,16 @@ TEST(CommandStream, BlendModesNoneAndReplaceReachTheChipAndSevenIsRefused) {
     EXPECT_EQ(e.code(), "RegisterRange") << e.what();
     EXPECT_NE(std::string(e.what()).find("FILTER_FACE"), std::string::npos) << e.what();
   }
+  // LAST_BLEND_MODE: 6 (beyond the six last-blend modes) is refused naming the register.
+  try {
+    replay_cycle(t.write("last6.vpcs", p.with_register(sequencer::LAST_BLEND_MODE, 6)).string(),
+                 {}, quiet());
+    ADD_FAILURE() << "LAST_BLEND_MODE 6 was accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), "RegisterRange") << e.what();
+    EXPECT_NE(std::string(e.what()).find("LAST_BLEND_MODE"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("0..5"), std::string::npos) << e.what();
+  }
 }
 
 TEST(CommandStream, TheChipMakesTheBorderRecordOfTheBorderRegister) {

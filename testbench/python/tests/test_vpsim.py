@@ -131,6 +131,18 @@ def test_context_yaml_round_trip_renders_the_same():
     assert re.search(r"^digest (\w+)$", log, re.M).group(1) == a
 
 
+def test_last_blend_is_set_by_name_and_round_trips():
+    vol = vpsim.Volume.phantom("shepp-logan", (16, 16, 16), bits=8)
+    ctx = context_for(vol)
+    ctx.set_last_blend("back_to_front_unweighted")
+    text = ctx.to_yaml(vol)
+    assert "last_blend: back_to_front_unweighted\n" in text
+    assert vpsim.context_from_yaml(text, vol).to_yaml(vol) == text
+    with pytest.raises(vpsim.Error) as e:
+        ctx.set_last_blend("sideways")
+    assert e.value.code == "BadValue" and "front_to_back_unweighted" in str(e.value)
+
+
 def test_readme_example_runs():
     """The README's Python example, extracted from README.md and run as it is."""
     readme = (ROOT / "README.md").read_text()
