@@ -371,20 +371,7 @@ void Chip::bind_stats() {
   r.counter("chip.ert.sections_ended", stepper_->sections_ended, "sections",
             "sections ended early by ERT: every ray that meets the volume had terminated, none "
             "by the depth stop rule (those: chip.depth.sections_ended)");
-  r.counter("chip.ert.slices_skipped", zi_->slices_skipped[0], "slices",
-            "slices of sections ended by ERT the z-interpolator did not make");
-  r.counter("chip.ert.zinterp_cycles_saved", zi_->cycles_saved[0], "cycles",
-            "z-interpolator busy cycles the skipped slices would have taken");
-  r.counter("chip.ert.slabs_skipped", voxel_->slabs_skipped[0], "slabs",
-            "slabs of sections ended by ERT never fetched");
-  r.counter("chip.ert.bursts_skipped", voxel_->bursts_skipped[0], "bursts",
-            "read bursts of sections ended by ERT never sent");
-  r.counter("chip.ert.bursts_discarded", voxel_->bursts_discarded[0], "bursts",
-            "read bursts in flight when their section ended by ERT, discarded on arrival");
-  r.formula("chip.ert.bytes_saved", "bytes", "voxel bytes not read because sections ended early",
-            [b = mem_->burst_bytes()](const StatsView& v) {
-              return double(v["chip.ert.bursts_skipped"]) * double(b);
-            });
+  bind_section_end_stats("chip.ert", 0, "ERT");
   r.counter("chip.model_errors", errors_.count, "errors",
             "model errors counted (fault-injection runs that go on after the first)");
   // The load happens before the frame's region of interest starts, so its figures are
@@ -480,6 +467,28 @@ void Chip::bind_stats() {
   if (setup_.depth.testing() || stamps_->on()) bind_depth_stats();
 }
 
+// The savings of sections ended early by one cause (0: ERT, 1: the depth stop rule; the
+// units' counters are indexed so), under `prefix`.
+void Chip::bind_section_end_stats(const std::string& prefix, int cause, const std::string& by) {
+  StatsRegistry& r = stats_;
+  const auto c = static_cast<std::size_t>(cause);
+  r.counter(prefix + ".slices_skipped", zi_->slices_skipped[c], "slices",
+            "slices of sections ended by " + by + " the z-interpolator did not make");
+  r.counter(prefix + ".zinterp_cycles_saved", zi_->cycles_saved[c], "cycles",
+            "z-interpolator busy cycles those slices would have taken");
+  r.counter(prefix + ".slabs_skipped", voxel_->slabs_skipped[c], "slabs",
+            "slabs of sections ended by " + by + " never fetched");
+  r.counter(prefix + ".bursts_skipped", voxel_->bursts_skipped[c], "bursts",
+            "read bursts of sections ended by " + by + " never sent");
+  r.counter(prefix + ".bursts_discarded", voxel_->bursts_discarded[c], "bursts",
+            "read bursts in flight when " + by + " ended their section, discarded on arrival");
+  r.formula(prefix + ".bytes_saved", "bytes",
+            "voxel bytes not read because " + by + " ended sections early",
+            [b = mem_->burst_bytes(), k = prefix + ".bursts_skipped"](const StatsView& v) {
+              return double(v[k]) * double(b);
+            });
+}
+
 void Chip::bind_depth_stats() {
   StatsRegistry& r = stats_;
   r.counter("chip.depth.samples_failed", stepper_->samples_failed_depth, "samples",
@@ -493,22 +502,7 @@ void Chip::bind_depth_stats() {
   r.counter("chip.depth.sections_ended", stepper_->sections_ended_depth, "sections",
             "sections ended early with at least one ray stopped by the depth stop rule (every "
             "ray that meets the volume had terminated; not in chip.ert.sections_ended)");
-  r.counter("chip.depth.slices_skipped", zi_->slices_skipped[1], "slices",
-            "slices of sections the depth stop rule ended the z-interpolator did not make");
-  r.counter("chip.depth.zinterp_cycles_saved", zi_->cycles_saved[1], "cycles",
-            "z-interpolator busy cycles those slices would have taken");
-  r.counter("chip.depth.slabs_skipped", voxel_->slabs_skipped[1], "slabs",
-            "slabs of sections the depth stop rule ended never fetched");
-  r.counter("chip.depth.bursts_skipped", voxel_->bursts_skipped[1], "bursts",
-            "read bursts of sections the depth stop rule ended never sent");
-  r.counter("chip.depth.bursts_discarded", voxel_->bursts_discarded[1], "bursts",
-            "read bursts in flight when the depth stop rule ended their section, discarded on "
-            "arrival");
-  r.formula("chip.depth.bytes_saved", "bytes",
-            "voxel bytes not read because the depth stop rule ended sections early",
-            [b = mem_->burst_bytes()](const StatsView& v) {
-              return double(v["chip.depth.bursts_skipped"]) * double(b);
-            });
+  bind_section_end_stats("chip.depth", 1, "the depth stop rule");
   r.counter("chip.depth.stamp_bursts", stamps_->bursts_read, "bursts",
             "read bursts of depth-buffer and colour-layer stamps");
   r.counter("chip.depth.stamp_bytes", stamps_->bytes_read, "bytes",

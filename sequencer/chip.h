@@ -144,6 +144,7 @@ class Chip final : public Clocked {
  private:
   void bind_stats();
   void bind_depth_stats();
+  void bind_section_end_stats(const std::string& prefix, int cause, const std::string& by);
   void bind_leap_stats();
   void on_completion(const memory::Completion& c);
   void trace(Cycle c);
