@@ -3,10 +3,9 @@
 // functional image against the golden computed in double from the scene, the cycle-accurate
 // chip bit-identical to the functional model, the Sequencer's geometry-based space leaping
 // over what the crop excludes and over cut-plane weight 0, and the refusals of values the
-// registers cannot hold. Faults injected: the planner leaving out one sample of weight > 0 per
+// registers cannot hold. Fault injected: the planner leaving out one sample of weight > 0 per
 // shortened row (ChipFaults::cut_leap_one_more: TheSequencerLeapsOverCutPlaneWeightZero checks
-// it changes the image); the bound's kept distance range one code too narrow at its upper end
-// in cut_plane_keep (TheBoundLeavesOutOnlyWeightZeroAndIsTightForOnePlane fails).
+// that it changes the image).
 #include <gtest/gtest.h>
 
 #include <cstdio>

@@ -11,10 +11,7 @@
 // injected in the chip: a stamp-buffer entry read one pixel off in x (DepthStamps::offset;
 // CycleIsFunctionalBitForBit fails), the stop rule's Stop taken as a plain fail in the sample
 // stepper (CycleIsFunctionalBitForBit and ANearFarBoundSavesCyclesAndBursts fail), the pixel
-// writer's colour_back blend dropped (CycleIsFunctionalBitForBit fails); every early-ended
-// section attributed to ERT (ANearFarBoundSavesCyclesAndBursts fails); a ray's first sample
-// after left-out positions passed without its depth test (SpaceLeapingWithDepthTestsIsExact
-// fails); the MIP refusal removed (MipSpaceLeapingWithDepthTestsIsRefusedByName fails).
+// writer's colour_back blend dropped (CycleIsFunctionalBitForBit fails).
 #include <gtest/gtest.h>
 
 #include <array>
