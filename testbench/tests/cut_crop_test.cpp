@@ -2,7 +2,10 @@
 // cut planes") in the three tiers: the presets' truth tables against their definitions, the
 // functional image against the golden computed in double from the scene, the cycle-accurate
 // chip bit-identical to the functional model, the Sequencer's geometry-based space leaping
-// over what the crop excludes, and the refusals of values the registers cannot hold.
+// over what the crop excludes and over cut-plane weight 0, and the refusals of values the
+// registers cannot hold. Fault injected: the planner leaving out one sample of weight > 0 per
+// shortened row (ChipFaults::cut_leap_one_more: TheSequencerLeapsOverCutPlaneWeightZero checks
+// that it changes the image).
 #include <gtest/gtest.h>
 
 #include <cstdio>
