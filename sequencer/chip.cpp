@@ -44,6 +44,14 @@ TableImage host_tables(const Scene& scene, const ChipConfig& cfg, const Datapath
 }
 }  // namespace
 
+namespace {
+// The subvolume_base_x fault: the chip's active sub-volume base one voxel further along x.
+DatapathSetup with_base_fault(DatapathSetup s, const ChipFaults& f) {
+  if (f.subvolume_base_x) ++s.view.volume_base[0];
+  return s;
+}
+}  // namespace
+
 Chip::Chip(const Scene& scene, const ChipConfig& cfg, DatapathSetup setup)
     : Chip(cfg, setup, VolumeFormat{scene.volume->dims, scene.volume->word_bits},
            host_tables(scene, cfg, setup), scene.volume.get()) {}
@@ -51,7 +59,7 @@ Chip::Chip(const Scene& scene, const ChipConfig& cfg, DatapathSetup setup)
 Chip::Chip(const ChipConfig& cfg, DatapathSetup setup, const VolumeFormat& format,
            TableImage tables, const Volume* volume)
     : cfg_(cfg),
-      setup_(std::move(setup)),
+      setup_(with_base_fault(std::move(setup), cfg.faults)),
       geo_(setup_),
       units_(SceneUnits::of(setup_, cfg.all_units)),
       core_(ClockDomain::from_mhz("core", cfg.core_mhz)),
@@ -83,7 +91,7 @@ Chip::Chip(const ChipConfig& cfg, DatapathSetup setup, const VolumeFormat& forma
   if (cfg_.space_leaping_block > 0) {
     // The host's bitmap, from the table image (by DMA, or built by the host for a chip driven
     // directly: Chip(scene, ...)).
-    leap_ = leap_bitmap_of(format.dims, cfg_.space_leaping_block, setup_,
+    leap_ = leap_bitmap_of(setup_.view.volume_dims, cfg_.space_leaping_block, setup_,
                            std::move(table_image_.leap));
     leap_.host_seconds = table_image_.leap_host_seconds;
     if (cfg_.faults.leap_all_ones) {
@@ -287,6 +295,7 @@ FrameReport Chip::run(const VcdOptions& vcd, const std::function<void(int, int)>
   r.shaded_zero_gradient = stepper_->shaded_zero_gradient();
   r.sections_ended = stepper_->sections_ended;
   r.bytes_read = voxel_->bytes_read;
+  r.voxel_bursts = voxel_->bursts_read;
   r.model_errors = errors_.count;
   r.samples_per_cycle = cycles_ ? double(r.samples) / double(cycles_) : 0.0;
   const auto v = [&](const std::string& n) { return double(stats_.value(frame_, n)); };

@@ -53,6 +53,7 @@ struct FrameReport {
   std::uint64_t shaded_zero_gradient = 0;  // lit by the emissive term only (docs/datapath.md)
   std::uint64_t sections_ended = 0;  // sections ended early by a full termination bitmap
   std::uint64_t bytes_read = 0;      // voxel bytes read in the frame
+  std::uint64_t voxel_bursts = 0;    // voxel read bursts sent in the frame
   std::uint64_t model_errors = 0;    // counted only when faults.keep_going
   double samples_per_cycle = 0.0;    // all pipelines
   double ddr_utilisation = 0.0;      // data-bus busy / elapsed, all channels, frame

@@ -61,13 +61,16 @@ struct ChipFaults {
   // not.
   bool leap_all_ones = false;
   std::int64_t leap_clear_block = -1;
+  // The active sub-volume's base one voxel further along x than SUBVOL_BASE_X says (the fetch
+  // and the decode read the box shifted by a voxel).
+  bool subvolume_base_x = false;
   // Count model errors and finish the frame (so the faulty image can be compared) instead of
   // stopping at the first.
   bool keep_going = false;
   bool any() const {
     return release_slab_early || fetch_address_bit >= 0 || consume_burst_early ||
            zslice_swap_late >= 0 || accumulator_read_before_write || leap_all_ones ||
-           leap_clear_block >= 0;
+           leap_clear_block >= 0 || subvolume_base_x;
   }
 };
 

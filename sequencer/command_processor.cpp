@@ -124,7 +124,16 @@ ChipProgram program_from(const std::vector<std::uint64_t>& regs, const TableDma 
   out.volume = volume_format(r, "");
   const VolumeFormat& vf = out.volume;
   ViewSetup& v = s.view;
-  v.volume_dims = vf.dims;
+  // The active sub-volume: a box of the stored volume, base and size in range of VOLUME_X/Y/Z.
+  for (int a = 0; a < 3; ++a) {
+    const std::uint32_t o = 8 * std::uint32_t(a);
+    const int base = r.in(SUBVOL_BASE_X + o, 0, vf.dims[std::size_t(a)] - 1,
+                          "an active sub-volume's first voxel (0..VOLUME - 1)");
+    v.volume_base[std::size_t(a)] = base;
+    v.volume_dims[std::size_t(a)] =
+        r.in(SUBVOL_X + o, 1, vf.dims[std::size_t(a)] - base,
+             "an active sub-volume's size (1..VOLUME - SUBVOL_BASE)");
+  }
   const std::uint64_t perm = r(PERMUTATION);
   bool seen[3] = {false, false, false};
   for (int a = 0; a < 3; ++a) {
@@ -134,7 +143,7 @@ ChipProgram program_from(const std::vector<std::uint64_t>& regs, const TableDma 
            std::uint32_t(PERMUTATION), perm);
     seen[axis] = true;
     v.axis[std::size_t(a)] = axis;
-    v.permuted_dims[std::size_t(a)] = vf.dims[std::size_t(axis)];
+    v.permuted_dims[std::size_t(a)] = v.volume_dims[std::size_t(axis)];
   }
   v.flip[2] = r.on(FLIP_Z);
   v.last_column = r.in(IMAGE_WIDTH, 1, kMaxSize, "an image size");
@@ -438,7 +447,14 @@ void CommandProcessor::leap_write(std::uint64_t addr, const std::uint8_t* data, 
          static_cast<std::uint32_t>(DmaSpace::LeapBitmap));
   if (leap_.bytes.empty()) {
     int nb[3];
-    leap_blocks(volume_dims(Registers{regs_}, " (written before the bitmap's DMA)"), block, nb);
+    // Blocks of the active sub-volume (SUBVOL_X/Y/Z, range-checked at RENDER_START).
+    const Registers r{regs_};
+    const std::array<int, 3> stored = volume_dims(r, " (written before the bitmap's DMA)");
+    std::array<int, 3> box{};
+    for (int a = 0; a < 3; ++a)
+      box[std::size_t(a)] = r.in(SUBVOL_X + 8 * std::uint32_t(a), 1, stored[std::size_t(a)],
+                                 "an active sub-volume's size (written before the bitmap's DMA)");
+    leap_blocks(box, block, nb);
     leap_.bytes.assign(std::size_t(nb[0]) * std::size_t(nb[1]) * std::size_t(nb[2]), 0);
     leap_.written.assign(leap_.bytes.size(), false);
   }

@@ -79,6 +79,14 @@ enum Reg : std::uint32_t {
   SLICES = 0x040,
   PERMUTATION = 0x048,
   FLIP_Z = 0x050,
+  // Active sub-volume: its first voxel in the stored VOLUME_X/Y/Z volume and its size (the
+  // box the view's voxel coordinates, the fetch and the border see).
+  SUBVOL_BASE_X = 0x058,
+  SUBVOL_BASE_Y = 0x060,
+  SUBVOL_BASE_Z = 0x068,
+  SUBVOL_X = 0x070,
+  SUBVOL_Y = 0x078,
+  SUBVOL_Z = 0x080,
   // DDA (Fig. 6).
   ORIGIN_XV = 0x100,
   ORIGIN_YV = 0x108,

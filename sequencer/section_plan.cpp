@@ -192,14 +192,15 @@ void plan_section(const SampleGeometry& geo, const FetchGrid& grid, bool gradien
       plo[a] = std::clamp(plo[a], 0, n[a] - 1);
       phi[a] = std::clamp(phi[a], 0, n[a] - 1);
     }
-    // Unpermuted fetch-unit box.
+    // Unpermuted fetch-unit box, in the stored volume's grid: the active sub-volume's voxel
+    // u is stored voxel volume_base + u, so an odd base straddles fetch units.
     int ulo[3], uhi[3];
     for (int a = 0; a < 3; ++a) {
       int lo = plo[a], hi = phi[a];
       if (a == 2 && v.flip[2]) std::tie(lo, hi) = std::pair(n[2] - 1 - hi, n[2] - 1 - lo);
       const int ua = v.axis[a];
-      ulo[ua] = lo / grid.unit_voxels[ua];
-      uhi[ua] = hi / grid.unit_voxels[ua];
+      ulo[ua] = (lo + v.volume_base[ua]) / grid.unit_voxels[ua];
+      uhi[ua] = (hi + v.volume_base[ua]) / grid.unit_voxels[ua];
     }
     SliceWork sw;
     sw.zs = zs;

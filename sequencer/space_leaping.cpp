@@ -78,8 +78,11 @@ LeapBitmap build_leap_bitmap(const Volume& vol, const DatapathSetup& host, int b
   LeapBitmap m;
   m.block = block;
   m.rule = leap_rule(host);
-  const int n[3] = {vol.dims[0], vol.dims[1], vol.dims[2]};
-  leap_blocks(vol.dims, block, m.nblocks);
+  // Over the active sub-volume (the view's volume: its size, its voxels from volume_base).
+  const auto& box = host.view.volume_dims;
+  const auto& base = host.view.volume_base;
+  const int n[3] = {box[0], box[1], box[2]};
+  leap_blocks(box, block, m.nblocks);
   const std::size_t nb = std::size_t(m.nblocks[0]) * std::size_t(m.nblocks[1]) *
                          std::size_t(m.nblocks[2]);
   if (m.rule == LeapBitmap::Rule::None) {
@@ -110,8 +113,7 @@ LeapBitmap build_leap_bitmap(const Volume& vol, const DatapathSetup& host, int b
     for (int y = 0; y < n[1]; ++y) {
       int by[2];
       const int ky = blocks_of(y, 1, by);
-      const std::uint16_t* row =
-          vol.words.data() + (std::size_t(z) * std::size_t(n[1]) + std::size_t(y)) * std::size_t(n[0]);
+      const std::uint16_t* row = vol.words.data() + vol.index(base[0], base[1] + y, base[2] + z);
       for (int bx = 0; bx < m.nblocks[0]; ++bx) {
         const int x0 = bx * block, x1 = std::min(x0 + block, n[0] - 1);
         std::uint16_t mn = 0xFFFF, mx = 0;

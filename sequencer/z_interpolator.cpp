@@ -79,13 +79,17 @@ const ZInterpolator::DecodedSlab& ZInterpolator::decode(int slab) {
                            .slabs[static_cast<std::size_t>(st.slab)];
   const FetchGrid& g = f.plan->grid;
   const ViewSetup& v = host_.view;
+  // The active sub-volume (the whole volume without one): the slab's units are in the stored
+  // volume's grid, its stored voxel s is the box's s - vb; voxels outside the box are not
+  // decoded.
   const auto& dims = v.volume_dims;
+  const auto& vb = v.volume_base;
   const int a0 = v.axis[0], a1 = v.axis[1], a2 = v.axis[2];
-  // Unpermuted voxel range of the slab, clipped to the volume.
+  // Unpermuted voxel range of the slab in the box's coordinates, clipped to the box.
   int vlo[3], vhi[3];
   for (int a = 0; a < 3; ++a) {
-    vlo[a] = sw.lo[a] * g.unit_voxels[a];
-    vhi[a] = std::min(dims[a] - 1, (sw.hi[a] + 1) * g.unit_voxels[a] - 1);
+    vlo[a] = std::max(0, sw.lo[a] * g.unit_voxels[a] - vb[a]);
+    vhi[a] = std::min(dims[a] - 1, (sw.hi[a] + 1) * g.unit_voxels[a] - 1 - vb[a]);
   }
   d.owner = tag;
   d.x0 = vlo[a0];
@@ -126,18 +130,24 @@ const ZInterpolator::DecodedSlab& ZInterpolator::decode(int slab) {
               voxels_.peek(base + unit * std::uint64_t(wpu) + std::uint64_t(j), tag);
           std::copy_n(w.b, 16, bytes + 16 * j);
         }
-        const int u0[3] = {ux * g.unit_voxels[0], uy * 2, uz * 2};
-        std::uint16_t* dst = out + (u0[0] - vlo[0]) * stride[0] + (u0[1] - vlo[1]) * stride[1] +
-                             (u0[2] - vlo[2]) * stride[2];
-        // Units on the volume's far faces are partly padding (odd sizes): voxel by voxel.
-        const bool whole =
-            u0[0] + g.unit_voxels[0] <= dims[0] && u0[1] + 2 <= dims[1] && u0[2] + 2 <= dims[2];
+        // The unit's first voxel in the box's coordinates (negative below an odd base).
+        const int u0[3] = {ux * g.unit_voxels[0] - vb[0], uy * 2 - vb[1], uz * 2 - vb[2]};
+        // Its index in the decoded layers (negative off the box's low faces: only the voxels
+        // inside the box are written).
+        const std::ptrdiff_t dst = (u0[0] - vlo[0]) * stride[0] + (u0[1] - vlo[1]) * stride[1] +
+                                   (u0[2] - vlo[2]) * stride[2];
+        // Units on the box's faces are partly outside it (padding of odd sizes, voxels beyond
+        // the active sub-volume): voxel by voxel.
+        const bool whole = u0[0] >= 0 && u0[1] >= 0 && u0[2] >= 0 &&
+                           u0[0] + g.unit_voxels[0] <= dims[0] && u0[1] + 2 <= dims[1] &&
+                           u0[2] + 2 <= dims[2];
         for (int k = 0; k < per_unit; ++k) {
           const Voxel& vox = voxels[std::size_t(k)];
-          if (!whole &&
-              (u0[0] + vox.vx >= dims[0] || u0[1] + vox.vy >= dims[1] || u0[2] + vox.vz >= dims[2]))
+          if (!whole && (u0[0] + vox.vx < 0 || u0[1] + vox.vy < 0 || u0[2] + vox.vz < 0 ||
+                         u0[0] + vox.vx >= dims[0] || u0[1] + vox.vy >= dims[1] ||
+                         u0[2] + vox.vz >= dims[2]))
             continue;
-          dst[vox.offset] =
+          out[dst + vox.offset] =
               wide ? std::uint16_t(bytes[vox.byte] | (bytes[vox.byte + 1] << 8)) : bytes[vox.byte];
         }
       }
@@ -152,7 +162,7 @@ ZInterpolator::PlaneView ZInterpolator::plane(const SliceRef& r, int zv) {
   const ViewSetup& v = host_.view;
   const int a2 = v.axis[2];
   const int u2 = v.flip[2] ? host_.nz - 1 - zv : zv;
-  const int unit = u2 / g.unit_voxels[a2];
+  const int unit = (u2 + v.volume_base[a2]) / g.unit_voxels[a2];  // in the stored grid
   for (int s = r.first_slab; s <= r.last_slab; ++s) {
     const SlabState& st = f_.slabs[static_cast<std::size_t>(s)];
     const SlabWork& sw = f_.plan->sections[static_cast<std::size_t>(st.section)]

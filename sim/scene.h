@@ -255,6 +255,19 @@ struct Border {
   uint32_t value = 0;  // voxel word, 0 .. 2^word_bits - 1
 };
 
+// Active sub-volume (VLI: VLIVolume::SetActiveSubVolume, "that portion of the volume to be
+// used for rendering"): the box of voxels lo..hi (unpermuted, inclusive) acts as the volume.
+// Rays, the voxel fetch, the border and the gradients see only the box (a neighbour outside it
+// is read as the border, exactly as beyond the volume's faces), and every other voxel-space
+// key (crop, cut planes) counts from the box's corner lo. The box stays where it is in the
+// world: its voxel u is the volume's voxel lo + u (Scene::active_correction). The volume's
+// data are not copied (docs/scene.md, "Active sub-volume").
+struct ActiveSubVolume {
+  bool enabled = false;
+  std::array<int, 3> lo{0, 0, 0};
+  std::array<int, 3> hi{0, 0, 0};
+};
+
 // Depth buffers and colour layers (VLI Render(context, colour0, depth0, colour1, depth1);
 // paper §4 and Fig. 10; docs/scene.md, "Depth buffers"). Each depth buffer holds one 24-bit
 // code per pixel (0 .. kMaxDepthCode = the viewport's near .. far depth, row y_i = 0 first).
@@ -341,9 +354,27 @@ struct Scene {
   Geometry geometry;   // embedded polygons (vpsim render's multi-pass driver; none by default)
   GradientFilter gradient_filter = GradientFilter::CentralDifference;
   Border border;
+  ActiveSubVolume active;
 
-  // VP * P * V * M * C (voxel -> image), Eq. 1's left-hand side.
-  dmat4 voxel_to_image() const { return camera.object_to_image() * correction; }
+  // The box's first voxel (in the volume) and its size; the whole volume when not enabled.
+  std::array<int, 3> active_lo() const {
+    return active.enabled ? active.lo : std::array<int, 3>{0, 0, 0};
+  }
+  std::array<int, 3> active_dims() const {
+    if (!active.enabled) return volume ? volume->dims : std::array<int, 3>{0, 0, 0};
+    return {active.hi[0] - active.lo[0] + 1, active.hi[1] - active.lo[1] + 1,
+            active.hi[2] - active.lo[2] + 1};
+  }
+  // Box voxel -> object: C * translate(lo) (C when not enabled).
+  dmat4 active_correction() const {
+    if (!active.enabled) return correction;
+    dmat4 t(1.0);
+    t[3] = dvec4(active.lo[0], active.lo[1], active.lo[2], 1.0);
+    return correction * t;
+  }
+  // VP * P * V * M * C (voxel -> image), Eq. 1's left-hand side; with an active sub-volume the
+  // voxel is the box's (C * translate(lo)).
+  dmat4 voxel_to_image() const { return camera.object_to_image() * active_correction(); }
 };
 
 }  // namespace vpsim

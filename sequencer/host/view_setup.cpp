@@ -156,7 +156,14 @@ ViewSetup derive_view(const Scene& scene) {
   if (!(scene.z_sampling >= 0.5 && scene.z_sampling <= 8.0))
     fail("BadSamplingFactor", "Z sampling factor {} is outside [0.5, 8]", scene.z_sampling);
   if (!scene.volume) fail("InvalidVolume", "the scene has no volume");
-  const auto& dims = scene.volume->dims;
+  if (scene.active.enabled)
+    for (int a = 0; a < 3; ++a)
+      if (scene.active.lo[a] < 0 || scene.active.hi[a] < scene.active.lo[a] ||
+          scene.active.hi[a] >= scene.volume->dims[a])
+        fail("BadValue", "active_subvolume {} = {}..{}: 0 <= lo <= hi <= {} (the volume's size - 1)",
+             "xyz"[a], scene.active.lo[a], scene.active.hi[a], scene.volume->dims[a] - 1);
+  // With an active sub-volume the box is the volume (sim/scene.h, ActiveSubVolume).
+  const std::array<int, 3> dims = scene.active_dims();
   if (dims[0] <= 0 || dims[1] <= 0 || dims[2] <= 0)
     fail("InvalidVolume", "volume dimensions {}×{}×{} are not all positive", dims[0], dims[1],
          dims[2]);
@@ -178,10 +185,11 @@ ViewSetup derive_view(const Scene& scene) {
 
   ViewSetup v;
   v.volume_dims = dims;
+  v.volume_base = scene.active_lo();
   v.width = cam.width;
   v.height = cam.height;
   v.z_sampling = scene.z_sampling;
-  v.voxel_to_image = cam.viewport * cam.projection * cam.view * cam.model * scene.correction;
+  v.voxel_to_image = cam.viewport * cam.projection * cam.view * cam.model * scene.active_correction();
   const dmat3 l = linear_part(v.voxel_to_image);
   if (!(singularity_ratio(l) > kSingularRatio)) {
     std::string which = "the product";

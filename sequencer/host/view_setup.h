@@ -21,6 +21,9 @@ namespace vpsim {
 struct ViewSetup {
   // --- Inputs, as used -------------------------------------------------------------------
   std::array<int, 3> volume_dims{0, 0, 0};  // voxel x, y, z (unpermuted)
+  // The first voxel of the active sub-volume in the stored volume (unpermuted; 0 = the whole
+  // volume): volume_dims are then the box's and voxel u of the view is stored voxel base + u.
+  std::array<int, 3> volume_base{0, 0, 0};
   int width = 0;                            // image size in pixels
   int height = 0;
   double z_sampling = 1.0;    // samples per permuted-voxel step along z_v (0.5..8)

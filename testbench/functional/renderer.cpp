@@ -171,7 +171,21 @@ void make_block_bounds(Datapath& p, const Scene& s, const DatapathConfig& cfg) {
     p.skip = Datapath::Skip::Mip;
   else
     return;
-  const Volume& vol = *s.volume;
+  // The bounds are over the active sub-volume's voxels (a copy of the box's words for the
+  // bound passes only; the render reads the stored volume).
+  Volume box;
+  if (s.active.enabled) {
+    const Volume& whole = *s.volume;
+    box.dims = s.active_dims();
+    box.words.reserve(std::size_t(box.dims[0]) * std::size_t(box.dims[1]) * std::size_t(box.dims[2]));
+    for (int z = 0; z < box.dims[2]; ++z)
+      for (int y = 0; y < box.dims[1]; ++y) {
+        const auto row = whole.words.begin() + static_cast<std::ptrdiff_t>(whole.index(
+                                                   s.active.lo[0], s.active.lo[1] + y, s.active.lo[2] + z));
+        box.words.insert(box.words.end(), row, row + box.dims[0]);
+      }
+  }
+  const Volume& vol = s.active.enabled ? box : *s.volume;
   for (int a = 0; a < 3; ++a) p.nblocks[a] = (vol.dims[a] - 1) / kBlock + 1;
   std::vector<uint16_t> lo, hi;
   block_min_max(vol, p.value_of, p.nblocks, lo, hi);
@@ -387,7 +401,10 @@ class FunctionalRenderer {
                                       static_cast<std::ptrdiff_t>(vol_.dims[0]) * vol_.dims[1]};
     const std::ptrdiff_t sx = stride[ax[0]], sy = stride[ax[1]];
     const int uz = p_.view.flip[2] ? p_.nz - 1 - zv : zv;
-    const uint16_t* words = vol_.words.data() + uz * stride[ax[2]];
+    // The active sub-volume's voxel (0, 0, 0) is the stored volume's volume_base.
+    const auto& vb = p_.view.volume_base;
+    const uint16_t* words = vol_.words.data() + vb[0] * stride[0] + vb[1] * stride[1] +
+                            vb[2] * stride[2] + uz * stride[ax[2]];
     const uint16_t* val = p_.grad_value_of.data();
     const int nx = p_.nx;
     pl.box = extend(have, want, [&](int yv, int xa, int xb) {

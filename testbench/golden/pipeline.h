@@ -119,6 +119,7 @@ struct Pipeline {
   const Volume* vol = nullptr;
   std::array<int, 3> dims{0, 0, 0};
   std::array<std::ptrdiff_t, 3> stride{1, 0, 0};
+  std::ptrdiff_t base = 0;  // word index of voxel (0, 0, 0) (the active sub-volume's lo)
   std::vector<double> value_of;  // field value of each voxel word
   std::vector<Rec> rgba_of;      // classify-first: classified (weighted) RGBA of each word
 
@@ -291,8 +292,12 @@ inline Pipeline make_pipeline(const Scene& s, const ViewSetup& view) {
   p.view = view;
   const Volume& vol = *s.volume;
   p.vol = &vol;
-  p.dims = vol.dims;
+  // The active sub-volume (the whole volume when not set): its size, the stored volume's
+  // strides, and its first voxel's word.
+  p.dims = s.active_dims();
   p.stride = {1, vol.dims[0], static_cast<std::ptrdiff_t>(vol.dims[0]) * vol.dims[1]};
+  const std::array<int, 3> lo = s.active_lo();
+  p.base = static_cast<std::ptrdiff_t>(vol.index(lo[0], lo[1], lo[2]));
 
   const Field& f = s.fields[s.classification.field];
   const uint32_t mask = (f.bits >= 32) ? ~0u : ((1u << f.bits) - 1u);
@@ -433,7 +438,7 @@ inline Pipeline make_pipeline(const Scene& s, const ViewSetup& view) {
 
 // Field value at voxel (x, y, z), and its central-difference gradient (clamp to edge).
 inline void voxel_record(const Pipeline& p, int x, int y, int z, Rec& out) {
-  const uint16_t* w = p.vol->words.data();
+  const uint16_t* w = p.vol->words.data() + p.base;
   const std::ptrdiff_t i = x * p.stride[0] + y * p.stride[1] + z * p.stride[2];
   const double* val = p.value_of.data();
   const double* gval = p.grad_value_of.data();

@@ -74,6 +74,12 @@ void check_scene(const Scene& s) {
   if (!s.volume) fail("NoVolume", "golden: scene '{}' has no volume", s.name);
   s.volume->validate();
   const Volume& vol = *s.volume;
+  if (s.active.enabled)
+    for (int a = 0; a < 3; ++a)
+      if (s.active.lo[a] < 0 || s.active.hi[a] < s.active.lo[a] || s.active.hi[a] >= vol.dims[a])
+        fail("BadValue",
+             "golden: active_subvolume {} = {}..{}: 0 <= lo <= hi <= {} (the volume's size - 1)",
+             "xyz"[a], s.active.lo[a], s.active.hi[a], vol.dims[a] - 1);
   const int nf = static_cast<int>(s.fields.size());
   if (s.classification.field < 0 || s.classification.field >= nf)
     fail("BadField", "golden: classification uses field {} but the scene has {} field(s)",
@@ -175,7 +181,8 @@ void check_scene(const Scene& s) {
 
   // Orthographic only: the bottom row of T must be (0, 0, 0, w), w != 0.
   const dmat4 t = s.voxel_to_image();
-  const double extent = std::max({vol.dims[0], vol.dims[1], vol.dims[2]});
+  const std::array<int, 3> dims = s.active_dims();  // the active sub-volume's, if any
+  const double extent = std::max({dims[0], dims[1], dims[2]});
   const double w = t[3][3];
   const double persp = std::max({std::abs(t[0][3]), std::abs(t[1][3]), std::abs(t[2][3])});
   if (w == 0.0 || persp * extent > 1e-12 * std::abs(w))
@@ -190,7 +197,6 @@ void check_scene(const Scene& s) {
 
 ViewSetup make_view_setup(const Scene& s) {
   check_scene(s);
-  const Volume& vol = *s.volume;
   ViewSetup v;
   dmat4 t = s.voxel_to_image();
   t = t * (1.0 / t[3][3]);
@@ -210,7 +216,9 @@ ViewSetup make_view_setup(const Scene& s) {
     zax = 1;
   v.axis = {(zax + 1) % 3, (zax + 2) % 3, zax};
   v.flip_z = v.ray_dir_voxel[zax] < 0.0;
-  for (int k = 0; k < 3; ++k) v.dims_p[k] = vol.dims[v.axis[k]];
+  // The active sub-volume is the volume (sim/scene.h): its size, its voxels from base.
+  const std::array<int, 3> dims = s.active_dims();
+  for (int k = 0; k < 3; ++k) v.dims_p[k] = dims[v.axis[k]];
 
   dmat4 p(0.0);  // voxel -> permuted voxel; m[col][row]
   p[v.axis[0]][0] = 1.0;

@@ -812,6 +812,30 @@ std::string geometry_file(MapReader& r, const std::string& key, const fs::path& 
   return p.string();
 }
 
+// active_subvolume: {lo: [x, y, z], hi: [x, y, z]}, inclusive voxel indices of the volume,
+// each lo[a] <= hi[a] <= size[a] - 1 (the chip's SUBVOL_BASE and SUBVOL_SIZE registers hold
+// any such box: docs/command-stream.md).
+void read_active_subvolume(MapReader a, const Volume& vol, Scene& s) {
+  s.active.enabled = true;
+  for (const char* key : {"lo", "hi"}) {
+    if (!a.has(key))
+      fail("BadValue", "{}: active_subvolume.{} is missing ([x, y, z] voxel indices, 0..size-1)",
+           a.here(key), key);
+    const YAML::Node n = a.raw(key);
+    if (!n.IsSequence() || n.size() != 3)
+      fail("BadValue", "{}: active_subvolume.{} must be a list of 3 voxel indices [x, y, z]",
+           a.at(key), key);
+    const bool is_lo = key[0] == 'l';
+    for (std::size_t i = 0; i < 3; ++i) {
+      const long long lo = is_lo ? 0 : s.active.lo[i];
+      const long long v = a.ranged_integer(
+          key, n[i], lo, vol.dims[i] - 1);  // hi: lo..size-1 (an empty or reversed box fails)
+      (is_lo ? s.active.lo : s.active.hi)[i] = static_cast<int>(v);
+    }
+  }
+  a.finish();
+}
+
 void read_geometry(MapReader& top, const fs::path& base, Scene& s) {
   Geometry& g = s.geometry;
   if (top.has("geometry") && top.has("geometry_layers"))
@@ -1040,6 +1064,7 @@ Scene parse_scene_text(const std::string& text, const std::string& source, const
         b.integer("value", 0, 0, (1ll << vol.word_bits) - 1));  // a voxel word of this volume
     b.finish();
   }
+  if (top.has("active_subvolume")) read_active_subvolume(top.section("active_subvolume"), vol, s);
   read_geometry(top, base, s);
   top.finish();
   return s;

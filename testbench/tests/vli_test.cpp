@@ -174,6 +174,19 @@ TEST(VliErrors, SceneRefusalsComeBackAsNamedStatuses) {
   EXPECT_EQ(t.set_lookup_table(2, lut, 0).status, Status::BadArgument);  // table 1 not set
 }
 
+// The active sub-volume (VLIVolume::SetActiveSubVolume: size and origin) and its refusals.
+TEST(VliVolume, ActiveSubVolumeIsSizeAndOriginInsideTheVolume) {
+  Volume v;
+  ASSERT_TRUE(Volume::phantom("shepp-logan", {16, 16, 16}, 8, v).ok());
+  EXPECT_EQ(v.set_active_sub_volume({4, 4, 4}, {13, 0, 0}).code, "BadArgument");  // 13 + 4 > 16
+  EXPECT_EQ(v.set_active_sub_volume({0, 4, 4}, {0, 0, 0}).code, "BadArgument");   // empty
+  EXPECT_EQ(v.set_active_sub_volume({4, 4, 4}, {0, 16, 0}).code, "BadArgument");  // origin outside
+  EXPECT_FALSE(v.active_sub_volume().enabled);
+  ASSERT_TRUE(v.set_active_sub_volume({5, 6, 7}, {1, 2, 3}).ok());
+  EXPECT_EQ(v.active_sub_volume().lo, (std::array<int, 3>{1, 2, 3}));
+  EXPECT_EQ(v.active_sub_volume().hi, (std::array<int, 3>{5, 7, 9}));
+}
+
 // ---- round trip ---------------------------------------------------------------------------
 
 // A context with every parameter drawn from its accepted range (docs/scene.md, Ranges), on a
@@ -280,8 +293,24 @@ struct RandomContext {
                                    coin() ? 0.0 : uni(0.5, 10),
                                    coin()})
                       .ok());
+    // Half the volumes with an active sub-volume (its own generator: the draws above are
+    // those of the contexts before the key existed).
+    std::uniform_int_distribution<int> bit(0, 1);
+    if (bit(box_rng)) {
+      std::array<int, 3> size{}, origin{};
+      for (int a = 0; a < 3; ++a) {
+        const int n = v.data().dims[std::size_t(a)];
+        origin[std::size_t(a)] = std::uniform_int_distribution<int>(0, n - 1)(box_rng);
+        size[std::size_t(a)] =
+            std::uniform_int_distribution<int>(1, n - origin[std::size_t(a)])(box_rng);
+      }
+      EXPECT_TRUE(v.set_active_sub_volume(size, origin).ok());
+    } else {
+      v.clear_active_sub_volume();
+    }
     return c;
   }
+  std::mt19937_64 box_rng{17};
 };
 
 TEST(VliRoundTrip, ContextToYamlToContextIsIdentity) {
@@ -336,6 +365,7 @@ TEST(VliRoundTrip, SceneDifferencesSeesEveryKindOfChange) {
   EXPECT_EQ(changed([](Scene& b) { b.classification.table.entries[5].a ^= 1; }),
             "classification.table[5] ");
   EXPECT_EQ(changed([](Scene& b) { b.border.value ^= 1; }), "border.value ");
+  EXPECT_EQ(changed([](Scene& b) { b.active.hi[2] += 1; }), "active_subvolume.hi ");
   EXPECT_EQ(changed([](Scene& b) { b.shading.material.specular_color.y += 0.5; }),
             "shading.material.specular_color[1] ");
   EXPECT_EQ(changed([](Scene& b) { b.gradient_modulation.table.push_back(0.5); }),

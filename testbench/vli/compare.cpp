@@ -140,6 +140,9 @@ std::vector<std::string> scene_differences(const Scene& a, const Scene& b) {
   d.eq("gradient_filter", a.gradient_filter, b.gradient_filter);
   d.eq("border.mode", a.border.mode, b.border.mode);
   d.eq("border.value", a.border.value, b.border.value);
+  d.eq("active_subvolume.enabled", a.active.enabled, b.active.enabled);
+  d.eq("active_subvolume.lo", a.active.lo, b.active.lo);
+  d.eq("active_subvolume.hi", a.active.hi, b.active.hi);
   return d.out;
 }
 

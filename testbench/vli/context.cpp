@@ -121,6 +121,26 @@ Result Volume::set_correction(const dmat4& voxel_to_object) {
   return {};
 }
 
+Result Volume::set_active_sub_volume(std::array<int, 3> size, std::array<int, 3> origin) {
+  if (!valid()) return fail_result("NoVolume", "set_active_sub_volume needs a volume");
+  const auto& d = data_->dims;
+  for (int a = 0; a < 3; ++a) {
+    if (origin[a] < 0 || origin[a] >= d[a])
+      return bad(fmt::format("active sub-volume origin[{}] = {} (0..{}, the volume's size - 1)",
+                             a, origin[a], d[a] - 1));
+    if (size[a] < 1 || size[a] > d[a] - origin[a])
+      return bad(fmt::format("active sub-volume size[{}] = {} (1..{}: inside the volume from "
+                             "origin {})",
+                             a, size[a], d[a] - origin[a], origin[a]));
+  }
+  active_.enabled = true;
+  for (int a = 0; a < 3; ++a) {
+    active_.lo[a] = origin[a];
+    active_.hi[a] = origin[a] + size[a] - 1;
+  }
+  return {};
+}
+
 // ---- LookupTable, Camera --------------------------------------------------------------------
 
 Result LookupTable::from_entries(const std::vector<ClassTable::Entry>& entries, LookupTable& out) {
@@ -372,6 +392,7 @@ Scene combine(const Volume& volume, const Context& context) {
   s.volume = volume.shared();
   s.fields = volume.fields();
   s.correction = volume.correction();
+  s.active = volume.active_sub_volume();
   return s;
 }
 

@@ -89,6 +89,13 @@ class Volume {
   // VLI field layout: 1..4 fields of 4..16 bits inside the voxel word (checked on render).
   Result set_fields(const std::vector<Field>& fields);
   Result set_correction(const dmat4& voxel_to_object);
+  // VLIVolume::SetActiveSubVolume(VLIVolumeRange): the box of `size` voxels from `origin`
+  // (inclusive lo = origin, hi = origin + size - 1) is the part rendered, acting as the volume
+  // (docs/scene.md, "Active sub-volume"); it must lie inside the volume (BadArgument otherwise).
+  // clear_active_sub_volume() renders the whole volume again.
+  Result set_active_sub_volume(std::array<int, 3> size, std::array<int, 3> origin);
+  void clear_active_sub_volume() { active_ = {}; }
+  const ActiveSubVolume& active_sub_volume() const { return active_; }
 
   bool valid() const { return data_ != nullptr; }
   const vpsim::Volume& data() const { return *data_; }
@@ -105,6 +112,7 @@ class Volume {
   std::shared_ptr<const vpsim::Volume> data_;
   std::vector<Field> fields_;
   dmat4 correction_{1.0};
+  ActiveSubVolume active_;
   std::string description_;
 };
 

@@ -65,6 +65,9 @@ std::string scene_text(const Volume& volume, const Context& context, bool with_v
                      f.format == FieldFormat::UnsignedInteger ? "unsigned_integer"
                                                               : "unsigned_fraction");
   y += fmt::format("correction: {}\n", matrix(volume.correction()));
+  if (const ActiveSubVolume& a = volume.active_sub_volume(); a.enabled)
+    y += fmt::format("active_subvolume: {{lo: [{}, {}, {}], hi: [{}, {}, {}]}}\n", a.lo[0], a.lo[1],
+                     a.lo[2], a.hi[0], a.hi[1], a.hi[2]);
   const Camera c{s.camera.model,      s.camera.view,  s.camera.projection,
                  s.camera.viewport,   s.camera.width, s.camera.height};
   y += fmt::format(
@@ -163,6 +166,7 @@ Result context_from_yaml(const std::string& yaml, Volume& volume, Context& conte
     Scene s = parse_scene_over(yaml, source, std::filesystem::current_path(), volume.shared());
     volume.fields_ = s.fields;
     volume.correction_ = s.correction;
+    volume.active_ = s.active;
     s.fields = {};
     s.volume.reset();
     context.scene_ = std::move(s);
@@ -179,6 +183,7 @@ Result load_scene(const std::filesystem::path& file, Volume& volume, Context& co
     v.data_ = s.volume;
     v.fields_ = s.fields;
     v.correction_ = s.correction;
+    v.active_ = s.active;
     s.fields = {};
     s.volume.reset();
     volume = std::move(v);
