@@ -130,9 +130,8 @@ ChipProgram program_from(const std::vector<std::uint64_t>& regs, const TableDma 
     const int base = r.in(SUBVOL_BASE_X + o, 0, vf.dims[std::size_t(a)] - 1,
                           "an active sub-volume's first voxel (0..VOLUME - 1)");
     v.volume_base[std::size_t(a)] = base;
-    v.volume_dims[std::size_t(a)] =
-        r.in(SUBVOL_X + o, 1, vf.dims[std::size_t(a)] - base,
-             "an active sub-volume's size (1..VOLUME - SUBVOL_BASE)");
+    v.volume_dims[std::size_t(a)] = r.in(SUBVOL_X + o, 1, vf.dims[std::size_t(a)] - base,
+                                         "an active sub-volume's size (1..VOLUME - SUBVOL_BASE)");
   }
   const std::uint64_t perm = r(PERMUTATION);
   bool seen[3] = {false, false, false};

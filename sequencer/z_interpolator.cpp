@@ -143,9 +143,9 @@ const ZInterpolator::DecodedSlab& ZInterpolator::decode(int slab) {
                            u0[2] + 2 <= dims[2];
         for (int k = 0; k < per_unit; ++k) {
           const Voxel& vox = voxels[std::size_t(k)];
-          if (!whole && (u0[0] + vox.vx < 0 || u0[1] + vox.vy < 0 || u0[2] + vox.vz < 0 ||
-                         u0[0] + vox.vx >= dims[0] || u0[1] + vox.vy >= dims[1] ||
-                         u0[2] + vox.vz >= dims[2]))
+          if (!whole &&
+              (u0[0] + vox.vx < 0 || u0[1] + vox.vy < 0 || u0[2] + vox.vz < 0 ||
+               u0[0] + vox.vx >= dims[0] || u0[1] + vox.vy >= dims[1] || u0[2] + vox.vz >= dims[2]))
             continue;
           out[dst + vox.offset] =
               wide ? std::uint16_t(bytes[vox.byte] | (bytes[vox.byte + 1] << 8)) : bytes[vox.byte];

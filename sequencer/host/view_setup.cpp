@@ -160,8 +160,9 @@ ViewSetup derive_view(const Scene& scene) {
     for (int a = 0; a < 3; ++a)
       if (scene.active.lo[a] < 0 || scene.active.hi[a] < scene.active.lo[a] ||
           scene.active.hi[a] >= scene.volume->dims[a])
-        fail("BadValue", "active_subvolume {} = {}..{}: 0 <= lo <= hi <= {} (the volume's size - 1)",
-             "xyz"[a], scene.active.lo[a], scene.active.hi[a], scene.volume->dims[a] - 1);
+        fail("BadValue",
+             "active_subvolume {} = {}..{}: 0 <= lo <= hi <= {} (the volume's size - 1)", "xyz"[a],
+             scene.active.lo[a], scene.active.hi[a], scene.volume->dims[a] - 1);
   // With an active sub-volume the box is the volume (sim/scene.h, ActiveSubVolume).
   const std::array<int, 3> dims = scene.active_dims();
   if (dims[0] <= 0 || dims[1] <= 0 || dims[2] <= 0)
@@ -189,7 +190,8 @@ ViewSetup derive_view(const Scene& scene) {
   v.width = cam.width;
   v.height = cam.height;
   v.z_sampling = scene.z_sampling;
-  v.voxel_to_image = cam.viewport * cam.projection * cam.view * cam.model * scene.active_correction();
+  v.voxel_to_image =
+      cam.viewport * cam.projection * cam.view * cam.model * scene.active_correction();
   const dmat3 l = linear_part(v.voxel_to_image);
   if (!(singularity_ratio(l) > kSingularRatio)) {
     std::string which = "the product";

@@ -177,11 +177,13 @@ void make_block_bounds(Datapath& p, const Scene& s, const DatapathConfig& cfg) {
   if (s.active.enabled) {
     const Volume& whole = *s.volume;
     box.dims = s.active_dims();
-    box.words.reserve(std::size_t(box.dims[0]) * std::size_t(box.dims[1]) * std::size_t(box.dims[2]));
+    box.words.reserve(std::size_t(box.dims[0]) * std::size_t(box.dims[1]) *
+                      std::size_t(box.dims[2]));
     for (int z = 0; z < box.dims[2]; ++z)
       for (int y = 0; y < box.dims[1]; ++y) {
-        const auto row = whole.words.begin() + static_cast<std::ptrdiff_t>(whole.index(
-                                                   s.active.lo[0], s.active.lo[1] + y, s.active.lo[2] + z));
+        const auto row =
+            whole.words.begin() + static_cast<std::ptrdiff_t>(whole.index(
+                                      s.active.lo[0], s.active.lo[1] + y, s.active.lo[2] + z));
         box.words.insert(box.words.end(), row, row + box.dims[0]);
       }
   }

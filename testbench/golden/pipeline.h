@@ -119,7 +119,7 @@ struct Pipeline {
   const Volume* vol = nullptr;
   std::array<int, 3> dims{0, 0, 0};
   std::array<std::ptrdiff_t, 3> stride{1, 0, 0};
-  std::ptrdiff_t base = 0;  // word index of voxel (0, 0, 0) (the active sub-volume's lo)
+  std::ptrdiff_t base = 0;       // word index of voxel (0, 0, 0) (the active sub-volume's lo)
   std::vector<double> value_of;  // field value of each voxel word
   std::vector<Rec> rgba_of;      // classify-first: classified (weighted) RGBA of each word
 

@@ -34,8 +34,8 @@ std::vector<std::string> base(const std::vector<std::string>& more) {
 
 std::string box(std::array<int, 3> lo, std::array<int, 3> hi) {
   return "active_subvolume={lo: [" + std::to_string(lo[0]) + ", " + std::to_string(lo[1]) + ", " +
-         std::to_string(lo[2]) + "], hi: [" + std::to_string(hi[0]) + ", " +
-         std::to_string(hi[1]) + ", " + std::to_string(hi[2]) + "]}";
+         std::to_string(lo[2]) + "], hi: [" + std::to_string(hi[0]) + ", " + std::to_string(hi[1]) +
+         ", " + std::to_string(hi[2]) + "]}";
 }
 
 // The reference: a plain copy of the box's voxels, the correction translated by lo, no box.
@@ -99,8 +99,7 @@ TEST(ActiveSubVolume, GoldenEqualsTheExtractedTranslatedVolume) {
     const Scene r = extracted(s);
     const double d = max_abs_diff(render_golden(s), render_golden(r));
     const double dr = max_abs_diff(render_raycast(s), render_raycast(r));
-    std::printf("[ figures  ] %s: golden max |d| %.3g, raycast %.3g\n", box(lo, hi).c_str(), d,
-                dr);
+    std::printf("[ figures  ] %s: golden max |d| %.3g, raycast %.3g\n", box(lo, hi).c_str(), d, dr);
     EXPECT_LE(d, 1e-9) << box(lo, hi);
     EXPECT_LE(dr, 1e-9) << box(lo, hi);
   }
@@ -164,13 +163,13 @@ std::string refusal(const std::vector<std::string>& o) {
 
 TEST(ActiveSubVolume, ImpossibleBoxesAreRefusedNamingTheKeyAndTheRange) {
   const std::vector<std::string> bad = {
-      box({4, 4, 4}, {3, 10, 10}),                      // reversed (empty) along x
-      box({0, 0, 0}, {31, 32, 31}),                     // outside the volume along y
-      box({-1, 0, 0}, {10, 10, 10}),                    // negative
-      box({40, 0, 0}, {41, 10, 10}),                    // both beyond the volume
-      "active_subvolume={lo: [0, 0], hi: [1, 1, 1]}",   // two coordinates
+      box({4, 4, 4}, {3, 10, 10}),                          // reversed (empty) along x
+      box({0, 0, 0}, {31, 32, 31}),                         // outside the volume along y
+      box({-1, 0, 0}, {10, 10, 10}),                        // negative
+      box({40, 0, 0}, {41, 10, 10}),                        // both beyond the volume
+      "active_subvolume={lo: [0, 0], hi: [1, 1, 1]}",       // two coordinates
       "active_subvolume={lo: [0.5, 0, 0], hi: [9, 9, 9]}",  // not a voxel index
-      "active_subvolume={lo: [0, 0, 0]}",               // no hi
+      "active_subvolume={lo: [0, 0, 0]}",                   // no hi
       "active_subvolume={lo: [0, 0, 0], hi: [9, 9, 9], size: [1, 1, 1]}"};  // unknown key
   for (const std::string& o : bad) {
     const std::string m = refusal({o});

@@ -126,12 +126,13 @@ Result Volume::set_active_sub_volume(std::array<int, 3> size, std::array<int, 3>
   const auto& d = data_->dims;
   for (int a = 0; a < 3; ++a) {
     if (origin[a] < 0 || origin[a] >= d[a])
-      return bad(fmt::format("active sub-volume origin[{}] = {} (0..{}, the volume's size - 1)",
-                             a, origin[a], d[a] - 1));
+      return bad(fmt::format("active sub-volume origin[{}] = {} (0..{}, the volume's size - 1)", a,
+                             origin[a], d[a] - 1));
     if (size[a] < 1 || size[a] > d[a] - origin[a])
-      return bad(fmt::format("active sub-volume size[{}] = {} (1..{}: inside the volume from "
-                             "origin {})",
-                             a, size[a], d[a] - origin[a], origin[a]));
+      return bad(
+          fmt::format("active sub-volume size[{}] = {} (1..{}: inside the volume from "
+                      "origin {})",
+                      a, size[a], d[a] - origin[a], origin[a]));
   }
   active_.enabled = true;
   for (int a = 0; a < 3; ++a) {
