@@ -65,11 +65,14 @@ struct ChipFaults {
   // pixel off in x), or the first write-back burst that changes an entry is not sent.
   bool depth_write_shift = false;
   bool depth_write_drop = false;
-  // Cut-plane leaping: off (every sample of weight 0 stepped and dropped, as the VP1000 does),
+  // Cut-plane leaping: off (every sample of weight 0 stepped and dropped),
   // or leaving out one sample more at the start of each row it shortens (a sample of weight
   // above 0).
   bool cut_leap_off = false;
   bool cut_leap_one_more = false;
+  // The active sub-volume's base one voxel further along x than SUBVOL_BASE_X says (the fetch
+  // and the decode read the box shifted by a voxel).
+  bool subvolume_base_x = false;
   // Count model errors and finish the frame (so the faulty image can be compared) instead of
   // stopping at the first.
   bool keep_going = false;
@@ -77,7 +80,7 @@ struct ChipFaults {
     return release_slab_early || fetch_address_bit >= 0 || consume_burst_early ||
            zslice_swap_late >= 0 || accumulator_read_before_write || leap_all_ones ||
            leap_clear_block >= 0 || depth_write_shift || depth_write_drop || cut_leap_off ||
-           cut_leap_one_more;
+           cut_leap_one_more || subvolume_base_x;
   }
 };
 

@@ -269,7 +269,7 @@ TEST(CutPlaneLeap, TheBoundLeavesOutOnlyWeightZeroAndIsTightForOnePlane) {
 // Cut-plane leaping in the chip: a thin oblique slab (an MPR, hard edges) keeps few samples,
 // and the Sequencer leaves out the rest (row ends, whole rows and slices): fewer cycles and
 // fewer voxel bursts than the same chip with the leap switched off (ChipFaults::cut_leap_off,
-// every weight-0 sample stepped and dropped as the VP1000 does), both bit-identical to the
+// every weight-0 sample stepped and dropped), both bit-identical to the
 // functional tier with the same processed and skipped counts. Leaving out one sample more at
 // each shortened row (ChipFaults::cut_leap_one_more, a sample of weight > 0) changes the image.
 TEST(CutCropCycle, TheSequencerLeapsOverCutPlaneWeightZero) {
