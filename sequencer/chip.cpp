@@ -658,13 +658,21 @@ std::string Chip::table(const FrameReport& r) const {
       v("chip.ert.slabs_skipped"), v("chip.ert.bursts_skipped"),
       v("chip.ert.bursts_skipped") * mem_->burst_bytes(), v("chip.ert.bursts_discarded"),
       v("chip.ert.zinterp_cycles_saved"));
-  if (setup_.depth.testing() || stamps_->on())
+  if (setup_.depth.testing() || stamps_->on()) {
     os << fmt::format(
         "  depth unit: {} samples failed, {} rays stopped ({} positions passed); {} stamps in {} "
         "bursts ({} bytes) read, {} cycles waiting for them; stamp buffer {} bits\n",
         r.samples_failed_depth, r.rays_stopped_depth, r.skipped_depth,
         v("chip.depth.stamps"), v("chip.depth.stamp_bursts"), v("chip.depth.stamp_bytes"),
         v("chip.depth.stall_cycles"), stamps_->buffer.bytes() * 8);
+    os << fmt::format(
+        "  depth skipping: {} sections ended by the stop rule ({} slices, {} slabs and {} bursts "
+        "= {} bytes not read, {} bursts discarded in flight, {} z-interpolator cycles saved)\n",
+        v("chip.depth.sections_ended"), v("chip.depth.slices_skipped"),
+        v("chip.depth.slabs_skipped"), v("chip.depth.bursts_skipped"),
+        v("chip.depth.bursts_skipped") * mem_->burst_bytes(), v("chip.depth.bursts_discarded"),
+        v("chip.depth.zinterp_cycles_saved"));
+  }
   if (setup_.depth.writing())
     os << fmt::format(
         "  depth write-back: {} stamps in {} bursts ({} bytes) written; depth record SRAM {} "

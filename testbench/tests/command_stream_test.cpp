@@ -329,6 +329,36 @@ TEST(CommandStream, BlendModesNoneAndReplaceReachTheChipAndSevenIsRefused) {
   }
 }
 
+// The active sub-volume's registers are range-checked at RENDER_START against the stored
+// volume (VOLUME_X/Y/Z = 24 x 20 x 18 here): a base at VOLUME_X, a size beyond VOLUME_Y - base
+// and a size 0 are each refused naming the register; the recorded stream itself replays to the
+// functional image of its box.
+TEST(CommandStream, ImpossibleSubVolumeRegistersAreRefusedByName) {
+  const Scene s = small({"active_subvolume={lo: [3, 2, 1], hi: [20, 17, 16]}"});
+  TempDir t("cmdstream");
+  CycleOptions o = quiet();
+  o.record = (t.path() / "a.vpcs").string();
+  run_cycle(s, {}, o);
+  EXPECT_EQ(replay_cycle(o.record, {}, quiet()).result.digest, render_functional(s, {}).digest);
+  const Packets p(test::file_bytes(o.record));
+  struct Bad {
+    std::uint32_t reg;
+    std::uint64_t value;
+    const char* name;
+  };
+  for (const Bad& b : {Bad{sequencer::SUBVOL_BASE_X, 24, "SUBVOL_BASE_X"},
+                       Bad{sequencer::SUBVOL_Y, 19, "SUBVOL_Y"},  // base 2: at most 18
+                       Bad{sequencer::SUBVOL_Z, 0, "SUBVOL_Z"}}) {
+    try {
+      replay_cycle(t.write("bad.vpcs", p.with_register(b.reg, b.value)).string(), {}, quiet());
+      ADD_FAILURE() << b.name << " = " << b.value << " was accepted";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), "RegisterRange") << e.what();
+      EXPECT_NE(std::string(e.what()).find(b.name), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(CommandStream, TheChipMakesTheBorderRecordOfTheBorderRegister) {
   // The regression cases all have border value 0; here a non-zero border word with two
   // fields, interpolated first (the record holds both leaves' values) and classified first
