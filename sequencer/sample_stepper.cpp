@@ -10,13 +10,13 @@
 namespace vpsim::sequencer {
 
 namespace {
-constexpr std::uint32_t kInert = 1;
+constexpr std::uint32_t kInert = 1;  // token flag: an inert sample (SampleDatapath)
 
 // The positions of left-out part `p` of a row outside the part its cut planes keep.
 std::uint64_t cut_plane_positions(const Section::RowKeep& k, int x0, const RowSpan& p) {
   const int first = std::max(p.first, x0 + k.cut_first), last = std::min(p.last, x0 + k.cut_last);
   return std::uint64_t(p.size() - RowSpan{first, last}.size());
-}  // token flag: an inert sample (SampleDatapath)
+}
 
 // The scene's stages, the compositor last, over the banks of both accumulator sets.
 pipelines::TimedPipelines make_pipelines(const ChipConfig& cfg, const SceneUnits& units) {
@@ -68,9 +68,9 @@ void SampleStepper::model_error(const std::string& m) {
 void SampleStepper::set_depth(DepthStamps* d) {
   stamps_ = d && d->on() ? d : nullptr;
   depth_on_ = host_.depth.testing();
-  for (int k = 0; k < 2; ++k) reads_[k] = stamps_ && stamps_->used(k);
+  // A buffer sent only to be written back is held, not tested.
+  for (int k = 0; k < 2; ++k) reads_[k] = stamps_ && stamps_->used(k) && host_.depth.reads(k);
   layer_in_ = stamps_ && stamps_->used(2);
-  for (int k = 0; k < 2; ++k) reads_[k] = reads_[k] && host_.depth.reads(k);
   if (host_.depth.writing() && !records_) {
     // One word per ray of both sets: a valid bit and a 24-bit code per filter in use.
     const int filters = (host_.depth.write[0] == DepthWrite::FirstHit ||
@@ -183,7 +183,8 @@ void SampleStepper::start_row() {
       row_cut_ = 1;
       span_ = RowSpan{first, last};
     }
-    cut_plane_part_ = cut_plane_positions(*k, s.x0, cut_[0]) + cut_plane_positions(*k, s.x0, cut_[1]);
+    cut_plane_part_ =
+        cut_plane_positions(*k, s.x0, cut_[0]) + cut_plane_positions(*k, s.x0, cut_[1]);
     xs_ = span_.first;
   }
   if (span_.empty()) {

@@ -68,8 +68,9 @@ RowSpan cut_plane_keep(const SampleGeometry& geo, const DatapathSetup& host, int
     // below 1 (w = 1 - w_in). Here as the kept s interval [lo, hi] (inside) or the weight-0
     // interval (outside).
     const bool inside = c.keep_inside;
-    const std::int64_t e = inside ? first_true(1, emax, [&](std::int64_t x) { return w_in(x) == 0; })
-                                  : first_true(1, emax, [&](std::int64_t x) { return w_in(x) < one; });
+    const std::int64_t e = inside
+                               ? first_true(1, emax, [&](std::int64_t x) { return w_in(x) == 0; })
+                               : first_true(1, emax, [&](std::int64_t x) { return w_in(x) < one; });
     std::int64_t lo = 0, hi = 0;
     if (e == kNone) {
       if (inside) continue;  // no weight 0 anywhere: the plane keeps the whole row
@@ -84,26 +85,30 @@ RowSpan cut_plane_keep(const SampleGeometry& geo, const DatapathSetup& host, int
     // non-decreasing, so s is monotone in x_s and {x_s : lo <= s <= hi} is one interval.
     auto s_at = [&](std::int64_t x) {
       std::int64_t u[3];
-      host.unpermute(geo.xv(static_cast<int>(x), ys, zs), geo.yv(static_cast<int>(x), ys, zs),
-                     zv, u);
+      host.unpermute(geo.xv(static_cast<int>(x), ys, zs), geo.yv(static_cast<int>(x), ys, zs), zv,
+                     u);
       return pipelines::cut_distance(c, u);
     };
     const bool up = s_at(sp.first) <= s_at(sp.last);
     RowSpan in_range;
     if (up) {
-      in_range.first = static_cast<int>(
-          std::min<std::int64_t>(first_true(sp.first, sp.last, [&](std::int64_t x) { return s_at(x) >= lo; }),
-                                 sp.last + 1));
-      in_range.last = static_cast<int>(
-          std::min<std::int64_t>(first_true(sp.first, sp.last, [&](std::int64_t x) { return s_at(x) > hi; }),
-                                 sp.last + 1)) - 1;
+      in_range.first = static_cast<int>(std::min<std::int64_t>(
+          first_true(sp.first, sp.last, [&](std::int64_t x) { return s_at(x) >= lo; }),
+          sp.last + 1));
+      in_range.last =
+          static_cast<int>(std::min<std::int64_t>(
+              first_true(sp.first, sp.last, [&](std::int64_t x) { return s_at(x) > hi; }),
+              sp.last + 1)) -
+          1;
     } else {
-      in_range.first = static_cast<int>(
-          std::min<std::int64_t>(first_true(sp.first, sp.last, [&](std::int64_t x) { return s_at(x) <= hi; }),
-                                 sp.last + 1));
-      in_range.last = static_cast<int>(
-          std::min<std::int64_t>(first_true(sp.first, sp.last, [&](std::int64_t x) { return s_at(x) < lo; }),
-                                 sp.last + 1)) - 1;
+      in_range.first = static_cast<int>(std::min<std::int64_t>(
+          first_true(sp.first, sp.last, [&](std::int64_t x) { return s_at(x) <= hi; }),
+          sp.last + 1));
+      in_range.last =
+          static_cast<int>(std::min<std::int64_t>(
+              first_true(sp.first, sp.last, [&](std::int64_t x) { return s_at(x) < lo; }),
+              sp.last + 1)) -
+          1;
     }
     if (inside) {
       sp = in_range;  // the samples of non-zero weight

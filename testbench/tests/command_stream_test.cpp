@@ -319,8 +319,8 @@ TEST(CommandStream, BlendModesNoneAndReplaceReachTheChipAndSevenIsRefused) {
   }
   // LAST_BLEND_MODE: 6 (beyond the six last-blend modes) is refused naming the register.
   try {
-    replay_cycle(t.write("last6.vpcs", p.with_register(sequencer::LAST_BLEND_MODE, 6)).string(),
-                 {}, quiet());
+    replay_cycle(t.write("last6.vpcs", p.with_register(sequencer::LAST_BLEND_MODE, 6)).string(), {},
+                 quiet());
     ADD_FAILURE() << "LAST_BLEND_MODE 6 was accepted";
   } catch (const Error& e) {
     EXPECT_EQ(e.code(), "RegisterRange") << e.what();
