@@ -15,9 +15,11 @@ using vpsim::BlendMode;
 using vpsim::BorderMode;
 using vpsim::ClassifyOrder;
 using vpsim::ClassTable;
-using vpsim::CombineOp;
 using vpsim::combine_op_name;
+using vpsim::CombineOp;
+using vpsim::DepthCombine;
 using vpsim::DepthOutput;
+using vpsim::DepthWrite;
 using vpsim::dmat4;
 using vpsim::dvec3;
 using vpsim::FaceFilter;
@@ -46,8 +48,8 @@ PyObject* error_type = nullptr;  // vpsim.Error (set in __init__.py: a class wit
 
 void check(const Result& r) {
   if (r.ok()) return;
-  py::object e = py::reinterpret_borrow<py::object>(error_type)(
-      vpsim::vli::status_name(r.status), r.code, r.message);
+  py::object e = py::reinterpret_borrow<py::object>(error_type)(vpsim::vli::status_name(r.status),
+                                                                r.code, r.message);
   PyErr_SetObject(error_type, e.ptr());
   throw py::error_already_set();
 }
@@ -80,9 +82,9 @@ dvec3 to_vec3(const std::array<double, 3>& v) {
 }
 
 BlendMode blend_mode(const std::string& s) {
-  for (BlendMode m : {BlendMode::FrontToBack, BlendMode::BackToFront, BlendMode::Mip,
-                      BlendMode::MinIp, BlendMode::SumAndCount, BlendMode::None,
-                      BlendMode::Replace})
+  for (BlendMode m :
+       {BlendMode::FrontToBack, BlendMode::BackToFront, BlendMode::Mip, BlendMode::MinIp,
+        BlendMode::SumAndCount, BlendMode::None, BlendMode::Replace})
     if (vpsim::to_string(m) == s) return m;
   refuse("BadValue", "blend mode '" + s +
                          "' (front_to_back, back_to_front, mip, minip, sum_and_count, none, "
@@ -114,8 +116,8 @@ Volume volume_from_words(const py::array& a, std::array<double, 3> spacing, int 
   std::array<int, 3> dims{};
   for (int i = 0; i < 3; ++i) {
     if (a.shape(2 - i) < 1 || a.shape(2 - i) > 65536)
-      refuse("ImpossibleSize", "array axis of " + std::to_string(a.shape(2 - i)) +
-                                   " voxels (1..65536 per axis)");
+      refuse("ImpossibleSize",
+             "array axis of " + std::to_string(a.shape(2 - i)) + " voxels (1..65536 per axis)");
     dims[i] = static_cast<int>(a.shape(2 - i));
   }
   std::vector<uint16_t> words(static_cast<std::size_t>(a.size()));
@@ -142,12 +144,17 @@ py::dict render_py(const Volume& v, const Context& c, const std::string& tier,
   o.hw_config = hw_config;
   o.hw_overrides = hw;
   RenderBuffers in;
-  // Any given input buffer is refused by render (NotSupported) before it is read.
+  // Input buffers: colour (H, W, 4) and depth (H, W) arrays of any float dtype (as float32,
+  // row 0 = the image's bottom, as the output); render checks their sizes and values.
   for (auto [obj, buf] : {std::pair{&colour0, &in.colour0_in},
                           {&depth0, &in.depth0_in},
                           {&colour1, &in.colour1_in},
                           {&depth1, &in.depth1_in}})
-    if (!obj->is_none()) buf->push_back(0.0f);
+    if (!obj->is_none()) {
+      auto a = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(*obj);
+      if (!a) refuse("BadValue", "an input buffer must be a numeric array");
+      buf->assign(a.data(), a.data() + a.size());
+    }
   RenderOutput out;
   Result r;
   {
@@ -164,6 +171,28 @@ py::dict render_py(const Volume& v, const Context& c, const std::string& tier,
   d["depth"] = depth;
   d["stats"] = out.stats;
   d["digest"] = out.digest;
+  // Written depth buffers (None when the buffer has no update filter): depth (H, W) in [0, 1],
+  // and for the bit-true tiers the 24-bit codes (H, W) uint32.
+  for (int k = 0; k < 2; ++k) {
+    const std::string key = "depth" + std::to_string(k) + "_written";
+    if (out.depth_written[k].empty()) {
+      d[key.c_str()] = py::none();
+      d[(key + "_codes").c_str()] = py::none();
+      continue;
+    }
+    py::array_t<float> w({out.height, out.width});
+    std::memcpy(w.mutable_data(), out.depth_written[k].data(),
+                out.depth_written[k].size() * sizeof(float));
+    d[key.c_str()] = w;
+    if (out.depth_written_codes[k].empty()) {
+      d[(key + "_codes").c_str()] = py::none();
+    } else {
+      py::array_t<uint32_t> codes({out.height, out.width});
+      std::memcpy(codes.mutable_data(), out.depth_written_codes[k].data(),
+                  out.depth_written_codes[k].size() * sizeof(uint32_t));
+      d[(key + "_codes").c_str()] = codes;
+    }
+  }
   return d;
 }
 
@@ -171,9 +200,7 @@ py::dict render_py(const Volume& v, const Context& c, const std::string& tier,
 
 PYBIND11_MODULE(_vpsim, m) {
   m.doc() = "vpsim host API in the shape of VLI (docs/host-api.md)";
-  m.def("_set_error_type", [](py::object t) {
-    error_type = t.release().ptr();
-  });
+  m.def("_set_error_type", [](py::object t) { error_type = t.release().ptr(); });
   m.def("status_names", [] {
     std::vector<std::string> n;
     for (int s = 0; s <= static_cast<int>(Status::Internal); ++s)
@@ -223,11 +250,12 @@ PYBIND11_MODULE(_vpsim, m) {
           [](Volume& v, const std::vector<std::tuple<int, int, std::string>>& fields) {
             std::vector<Field> out;
             for (const auto& [pos, bits, fmt] : fields)
-              out.push_back({pos, bits,
-                             choose<FieldFormat>(fmt,
-                                                 {{"unsigned_fraction", FieldFormat::UnsignedFraction},
-                                                  {"unsigned_integer", FieldFormat::UnsignedInteger}},
-                                                 "field format")});
+              out.push_back(
+                  {pos, bits,
+                   choose<FieldFormat>(fmt,
+                                       {{"unsigned_fraction", FieldFormat::UnsignedFraction},
+                                        {"unsigned_integer", FieldFormat::UnsignedInteger}},
+                                       "field format")});
             check(v.set_fields(out));
           },
           py::arg("fields"))
@@ -235,7 +263,8 @@ PYBIND11_MODULE(_vpsim, m) {
            [](Volume& v, const py::array_t<double, py::array::c_style | py::array::forcecast>& a) {
              check(v.set_correction(to_mat(a, "correction")));
            })
-      .def_property_readonly("correction", [](const Volume& v) { return from_mat(v.correction()); });
+      .def_property_readonly("correction",
+                             [](const Volume& v) { return from_mat(v.correction()); });
 
   py::class_<LookupTable>(m, "LookupTable")
       .def_static(
@@ -292,11 +321,11 @@ PYBIND11_MODULE(_vpsim, m) {
           py::arg("elevation") = 0.0, py::arg("roll") = 0.0, py::arg("zoom") = 1.0)
       .def_readwrite("width", &Camera::width)
       .def_readwrite("height", &Camera::height)
-#define VPSIM_MATRIX(name)                                                                   \
-  def_property(                                                                              \
-      #name, [](const Camera& c) { return from_mat(c.name); },                               \
+#define VPSIM_MATRIX(name)                                                                     \
+  def_property(                                                                                \
+      #name, [](const Camera& c) { return from_mat(c.name); },                                 \
       [](Camera& c, const py::array_t<double, py::array::c_style | py::array::forcecast>& a) { \
-        c.name = to_mat(a, #name);                                                           \
+        c.name = to_mat(a, #name);                                                             \
       })
       .VPSIM_MATRIX(model)
       .VPSIM_MATRIX(view)
@@ -486,6 +515,31 @@ PYBIND11_MODULE(_vpsim, m) {
              };
              check(c.set_depth_tests(test(t0), test(t1)));
            })
+      .def("set_depth_combine",
+           [](Context& c, const std::string& f) {
+             check(c.set_depth_combine(choose<DepthCombine>(f,
+                                                            {{"all", DepthCombine::All},
+                                                             {"and", DepthCombine::And},
+                                                             {"or", DepthCombine::Or},
+                                                             {"xor", DepthCombine::Xor}},
+                                                            "depth combine function")));
+           })
+      .def("set_depth_update_filter",
+           [](Context& c, int buffer, const std::string& w) {
+             check(c.set_depth_update_filter(
+                 buffer, choose<DepthWrite>(w,
+                                            {{"none", DepthWrite::None},
+                                             {"first_hit", DepthWrite::FirstHit},
+                                             {"termination", DepthWrite::Termination}},
+                                            "depth update filter")));
+           })
+      .def("set_depth_clear",
+           [](Context& c, int buffer, int64_t code) {
+             if (code < 0 || code > int64_t(vpsim::kMaxDepthCode))
+               refuse("BadArgument", "depth clear code " + std::to_string(code) + " (0 .. " +
+                                         std::to_string(vpsim::kMaxDepthCode) + ")");
+             check(c.set_depth_clear(buffer, uint32_t(code)));
+           })
       .def(
           "to_yaml",
           [](const Context& c, const Volume& v, bool with_volume) {
@@ -513,9 +567,9 @@ PYBIND11_MODULE(_vpsim, m) {
         return c;
       },
       py::arg("text"), py::arg("volume"));
-  m.def("render", &render_py, py::arg("volume"), py::arg("context"),
-        py::arg("tier") = "functional", py::arg("datapath") = std::vector<std::string>{},
-        py::arg("hw_config") = "", py::arg("hw") = std::vector<std::string>{},
-        py::arg("colour0") = py::none(), py::arg("depth0") = py::none(),
-        py::arg("colour1") = py::none(), py::arg("depth1") = py::none());
+  m.def("render", &render_py, py::arg("volume"), py::arg("context"), py::arg("tier") = "functional",
+        py::arg("datapath") = std::vector<std::string>{}, py::arg("hw_config") = "",
+        py::arg("hw") = std::vector<std::string>{}, py::arg("colour0") = py::none(),
+        py::arg("depth0") = py::none(), py::arg("colour1") = py::none(),
+        py::arg("depth1") = py::none());
 }

@@ -167,7 +167,9 @@ void recode(Volume& v, MapReader& r) {
   v.mapping.offset = double(off);
   v.mapping.description = fmt::format("code = value {} {} ({}, volume.code_offset)",
                                       off > 0 ? '-' : '+', std::llabs(off), v.native_type);
-  v.value_bits = v.word_bits == 8 ? 8 : std::max(1, static_cast<int>(std::bit_width(static_cast<uint32_t>(hi))));
+  v.value_bits = v.word_bits == 8
+                     ? 8
+                     : std::max(1, static_cast<int>(std::bit_width(static_cast<uint32_t>(hi))));
 }
 
 std::shared_ptr<Volume> read_volume(MapReader r, const fs::path& base) {
@@ -662,6 +664,42 @@ std::string to_string(BlendMode m) {
   return "?";
 }
 
+std::vector<uint32_t> depth_codes_of(const std::vector<double>& depth, int width,
+                                     const std::string& what) {
+  std::vector<uint32_t> codes(depth.size());
+  const std::size_t w = static_cast<std::size_t>(std::max(width, 1));
+  for (std::size_t i = 0; i < depth.size(); ++i) {
+    const double v = depth[i];
+    if (!(v >= 0.0 && v <= 1.0))
+      fail("ValueOutOfRange",
+           "{}: depth {} at pixel ({}, {}) is outside [0, 1] (the viewport depth range)", what, v,
+           i % w, i / w);
+    codes[i] = static_cast<uint32_t>(std::nearbyint(v * kMaxDepthCode));
+  }
+  return codes;
+}
+
+const std::vector<double>& checked_colour_layer(const std::vector<double>& rgba, int width,
+                                                const std::string& what) {
+  const std::size_t w = static_cast<std::size_t>(std::max(width, 1));
+  for (std::size_t i = 0; i < rgba.size(); ++i)
+    if (!(rgba[i] >= 0.0 && rgba[i] <= 1.0))
+      fail("ValueOutOfRange", "{}: channel {} of pixel ({}, {}) is {}, outside [0, 1]", what,
+           "RGBA"[i % 4], (i / 4) % w, (i / 4) / w, rgba[i]);
+  return rgba;
+}
+
+void check_depth_needs(const Scene& s, const std::string& where) {
+  const bool termination = s.depth.buffer[0].write == DepthWrite::Termination ||
+                           s.depth.buffer[1].write == DepthWrite::Termination;
+  if ((termination || !s.depth.colour_in.empty() || !s.depth.colour_back.empty()) &&
+      s.blend.mode != BlendMode::FrontToBack)
+    fail("DepthNeedsFrontToBack",
+         "{}: colour layers (colour_in, colour_back) and depth writes 'termination' need blend "
+         "mode front_to_back",
+         where);
+}
+
 const std::vector<std::string>& last_blend_names() {
   static const std::vector<std::string> names = {"front_to_back", "front_to_back_unweighted",
                                                  "back_to_front", "back_to_front_unweighted",
@@ -734,15 +772,7 @@ DepthBuffer read_depth_buffer(MapReader b, const fs::path& base, const Camera& c
   d.clear = static_cast<uint32_t>(b.integer("clear", kMaxDepthCode, 0, kMaxDepthCode));
   if (b.has("file")) {
     const Image img = read_layer(b, "file", base, cam, true);
-    d.codes.resize(img.depth.size());
-    for (std::size_t i = 0; i < img.depth.size(); ++i) {
-      const double v = img.depth[i];
-      if (!(v >= 0.0 && v <= 1.0))
-        fail("ValueOutOfRange",
-             "{}: depth {} at pixel ({}, {}) is outside [0, 1] (the viewport depth range)",
-             b.at("file"), v, i % std::size_t(img.width), i / std::size_t(img.width));
-      d.codes[i] = static_cast<uint32_t>(std::nearbyint(v * kMaxDepthCode));
-    }
+    d.codes = depth_codes_of(img.depth, img.width, b.at("file"));
   }
   const std::string w = b.choice("write", {"none", "first_hit", "termination"}, "none");
   d.write = w == "first_hit"     ? DepthWrite::FirstHit
@@ -756,12 +786,7 @@ DepthBuffer read_depth_buffer(MapReader b, const fs::path& base, const Camera& c
 std::vector<double> read_colour_layer(MapReader& top, const std::string& key, const fs::path& base,
                                       const Camera& cam) {
   const Image img = read_layer(top, key, base, cam, false);
-  for (std::size_t i = 0; i < img.rgba.size(); ++i)
-    if (!(img.rgba[i] >= 0.0 && img.rgba[i] <= 1.0))
-      fail("ValueOutOfRange", "{}: channel {} of pixel ({}, {}) is {}, outside [0, 1]", top.at(key),
-           "RGBA"[i % 4], (i / 4) % std::size_t(img.width), (i / 4) / std::size_t(img.width),
-           img.rgba[i]);
-  return img.rgba;
+  return checked_colour_layer(img.rgba, img.width, top.at(key));
 }
 
 void read_depth(MapReader& top, const fs::path& base, Scene& s) {
@@ -785,14 +810,7 @@ void read_depth(MapReader& top, const fs::path& base, Scene& s) {
   const std::vector<std::string>& lb = last_blend_names();
   const std::string m = top.choice("last_blend", lb, lb[0]);
   s.depth.last_blend = static_cast<LastBlend>(std::find(lb.begin(), lb.end(), m) - lb.begin());
-  const bool termination = s.depth.buffer[0].write == DepthWrite::Termination ||
-                           s.depth.buffer[1].write == DepthWrite::Termination;
-  if ((termination || !s.depth.colour_in.empty() || !s.depth.colour_back.empty()) &&
-      s.blend.mode != BlendMode::FrontToBack)
-    fail("DepthNeedsFrontToBack",
-         "{}: colour layers (colour_in, colour_back) and depth writes 'termination' need blend "
-         "mode front_to_back",
-         top.file());
+  check_depth_needs(s, top.file());
 }
 
 std::string text_of(const fs::path& file) {
@@ -1075,7 +1093,7 @@ Scene parse_scene_text(const std::string& text, const std::string& source, const
   if (top.has("border")) {
     MapReader b = top.section("border");
     s.border.mode = b.choice("mode", {"value", "edge"}, "value") == "edge" ? BorderMode::Edge
-                                                                          : BorderMode::Value;
+                                                                           : BorderMode::Value;
     s.border.value = static_cast<uint32_t>(
         b.integer("value", 0, 0, (1ll << vol.word_bits) - 1));  // a voxel word of this volume
     b.finish();
@@ -1093,8 +1111,8 @@ Scene parse_scene(const std::string& text, const std::string& source, const fs::
   return parse_scene_text(text, source, base, overrides, nullptr);
 }
 
-Scene parse_scene_over(const std::string& text, const std::string& source,
-                       const fs::path& base_dir, std::shared_ptr<const Volume> volume) {
+Scene parse_scene_over(const std::string& text, const std::string& source, const fs::path& base_dir,
+                       std::shared_ptr<const Volume> volume) {
   if (!volume) fail("NoVolume", "{}: no volume given", source);
   volume->validate();
   return parse_scene_text(text, source, base_dir, {}, std::move(volume));

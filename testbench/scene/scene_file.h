@@ -49,6 +49,24 @@ SceneVolume parse_scene_volume(const std::string& yaml_text, const std::string& 
 // "0: bits 0..11 (12 bits), unsigned_fraction; 1: ..."
 std::string describe_fields(const std::vector<Field>& fields);
 
+// ---- depth buffers and colour layers (docs/scene.md, "Depth buffers") ----------------------
+// The conversions a scene file's layer files go through, shared with the host API's render
+// buffers (docs/host-api.md), so both paths give the same codes from the same values.
+
+// Per-pixel depth D in [0, 1] (the viewport depth range; pixel i at (i % width, i / width))
+// as 24-bit depth codes round(D·(2^24 − 1)), rounded half to even (std::nearbyint in the
+// default rounding mode) from the double of the value. A NaN or a value outside [0, 1] is
+// ValueOutOfRange "`what`: depth D at pixel (x, y) is outside [0, 1] ...".
+std::vector<uint32_t> depth_codes_of(const std::vector<double>& depth, int width,
+                                     const std::string& what);
+// A colour layer's R, G, B, A per pixel, each in [0, 1] (ValueOutOfRange naming `what`, the
+// channel and the pixel otherwise); returned as given.
+const std::vector<double>& checked_colour_layer(const std::vector<double>& rgba, int width,
+                                                const std::string& what);
+// What a scene's depth settings need of the rest of it: colour layers and 'termination'
+// writes need blend mode front_to_back (DepthNeedsFrontToBack naming `where`).
+void check_depth_needs(const Scene& s, const std::string& where);
+
 // The text of the embedded default scene (a procedural phantom; no files needed).
 const std::string& default_scene_text();
 // Bytes a scene's volume (16-bit words) and its two output images (40 B per pixel each) take;

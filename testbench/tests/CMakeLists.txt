@@ -18,7 +18,7 @@ foreach(src ${TEST_SRCS})
   if(name MATCHES "^geometry_")  # embedded polygons (testbench/geometry)
     target_link_libraries(${name} PRIVATE vpsim_geometry)
   endif()
-  if(name STREQUAL "vli_test")  # the host API (testbench/vli)
+  if(name MATCHES "^vli_")  # the host API (testbench/vli)
     target_link_libraries(${name} PRIVATE vpsim_vli)
   endif()
   if(name STREQUAL "memory_bench_figures_test")  # measures with mem-bench's own code

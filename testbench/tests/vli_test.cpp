@@ -30,7 +30,8 @@ Volume phantom(const std::string& kind, int n, int bits) {
 }
 
 // context -> YAML -> context; the differences of the two scenes (empty = identity).
-std::vector<std::string> round_trip(const Volume& v, const Context& c, std::string* text = nullptr) {
+std::vector<std::string> round_trip(const Volume& v, const Context& c,
+                                    std::string* text = nullptr) {
   std::string yaml;
   Result r = to_yaml(v, c, yaml);
   EXPECT_TRUE(r.ok()) << r.code << ": " << r.message;
@@ -112,25 +113,13 @@ TEST(VliNotSupported, CallsAreAcceptedAnsweredAndChangeNothing) {
   Camera cam;
   ASSERT_TRUE(Camera::orbit(v, 32, 32, 10, 20, 0, 1, cam).ok());
   ASSERT_TRUE(c.set_camera(cam).ok());
-  const Scene before = combine(v, c);
-  EXPECT_EQ(c.set_depth_tests(DepthTest::Less, DepthTest::Pass).status, Status::NotSupported);
-  EXPECT_TRUE(c.set_depth_tests(DepthTest::Pass, DepthTest::Pass).ok());
-  EXPECT_TRUE(scene_differences(before, combine(v, c)).empty());
-  RenderOutput out;
-  for (int k = 0; k < 4; ++k) {
-    RenderBuffers in;
-    (k == 0 ? in.colour0_in : k == 1 ? in.depth0_in : k == 2 ? in.colour1_in : in.depth1_in)
-        .assign(32 * 32, 0.5f);
-    const Result r = render(v, c, {}, out, in);
-    EXPECT_EQ(r.status, Status::NotSupported) << k;
-    EXPECT_EQ(out.width, 0) << "nothing rendered";
-  }
   Volume from_memory;
-  ASSERT_TRUE(Volume::from_words({2, 2, 2}, 8, std::vector<uint16_t>(8, 1), {1, 1, 1}, 0,
-                                 from_memory)
-                  .ok());
+  ASSERT_TRUE(
+      Volume::from_words({2, 2, 2}, 8, std::vector<uint16_t>(8, 1), {1, 1, 1}, 0, from_memory)
+          .ok());
   std::string yaml;
   EXPECT_EQ(to_yaml(from_memory, c, yaml, /*with_volume=*/true).status, Status::NotSupported);
+  EXPECT_TRUE(yaml.empty());
 }
 
 // ---- refusals from the scene layer --------------------------------------------------------
@@ -239,17 +228,18 @@ struct RandomContext {
       for (auto& op : ops) op = CombineOp(pick(0, u == 2 ? 63 : 31));
       EXPECT_TRUE(c.set_combine(u, ops).ok());
     }
-    EXPECT_TRUE(c.set_classify_order(coin() ? ClassifyOrder::ClassifyFirst
-                                            : ClassifyOrder::InterpolateFirst,
-                                     coin())
-                    .ok());
+    EXPECT_TRUE(
+        c.set_classify_order(
+             coin() ? ClassifyOrder::ClassifyFirst : ClassifyOrder::InterpolateFirst, coin())
+            .ok());
     EXPECT_TRUE(c.set_gradient_field(pick(-1, nf - 1)).ok());
     std::vector<DirectionalLight> lights(pick(0, 3));
     for (auto& l : lights) l = {{uni(-5, 5), uni(-5, 5), uni(-5, 5)}, uni(0, 15)};
     EXPECT_TRUE(c.set_lights(lights).ok());
-    EXPECT_TRUE(c.set_material({uni(0, 15), uni(0, 15), uni(0, 15), uni(1, 4096),
-                                {uni(0, 1), uni(0, 1), uni(0, 1)}})
-                    .ok());
+    EXPECT_TRUE(
+        c.set_material(
+             {uni(0, 15), uni(0, 15), uni(0, 15), uni(1, 4096), {uni(0, 1), uni(0, 1), uni(0, 1)}})
+            .ok());
     EXPECT_TRUE(c.set_shading(coin(), coin()).ok());
     GradientModulation g{coin(), coin(), coin(), coin(), uni(1e-3, 1e3), {}};
     for (int i = pick(2, 9); i > 0; --i) g.table.push_back(uni(0, 1));
@@ -270,11 +260,11 @@ struct RandomContext {
         *r = {true, std::min(a, b), std::max(a, b)};
       }
     EXPECT_TRUE(c.set_filters(f).ok());
-    EXPECT_TRUE(c.set_border({coin() ? BorderMode::Edge : BorderMode::Value,
-                              uint32_t(pick(0, 65535))})
-                    .ok());
-    EXPECT_TRUE(c.set_depth_output(coin() ? DepthOutput::Termination : DepthOutput::FirstNonZero)
-                    .ok());
+    EXPECT_TRUE(
+        c.set_border({coin() ? BorderMode::Edge : BorderMode::Value, uint32_t(pick(0, 65535))})
+            .ok());
+    EXPECT_TRUE(
+        c.set_depth_output(coin() ? DepthOutput::Termination : DepthOutput::FirstNonZero).ok());
     if (coin()) {
       Crop k;
       for (int a = 0; a < 3; ++a) {

@@ -76,8 +76,7 @@ std::vector<std::string> scene_differences(const Scene& a, const Scene& b) {
   d.eq("classification.tables.size", ca.more.size(), cb.more.size());
   for (std::size_t i = 0; i < std::min(ca.more.size(), cb.more.size()); ++i) {
     d.eq(fmt::format("classification.tables[{}].field", i), ca.more[i].field, cb.more[i].field);
-    d.table(fmt::format("classification.tables[{}].table", i), ca.more[i].table,
-            cb.more[i].table);
+    d.table(fmt::format("classification.tables[{}].table", i), ca.more[i].table, cb.more[i].table);
   }
   for (int u = 0; u < 3; ++u)
     for (int c = 0; c < 4; ++c)
@@ -102,6 +101,17 @@ std::vector<std::string> scene_differences(const Scene& a, const Scene& b) {
   d.eq("blend.opacity_weighted", a.blend.opacity_weighted, b.blend.opacity_weighted);
   d.eq("blend.extremum_channel", a.blend.extremum_channel, b.blend.extremum_channel);
   d.eq("last_blend", a.depth.last_blend, b.depth.last_blend);
+  for (int k = 0; k < 2; ++k) {
+    const std::string n = fmt::format("depth_buffers.d{}", k);
+    const DepthBuffer &x = a.depth.buffer[k], &y = b.depth.buffer[k];
+    d.eq(n + ".test", x.test, y.test);
+    d.eq(n + ".clear", x.clear, y.clear);
+    d.eq(n + ".write", x.write, y.write);
+    d.eq(n + ".codes", x.codes, y.codes);
+  }
+  d.eq("depth_buffers.combine", a.depth.combine, b.depth.combine);
+  d.eq("colour_in", a.depth.colour_in, b.depth.colour_in);
+  d.eq("colour_back", a.depth.colour_back, b.depth.colour_back);
   d.eq("ert.enabled", a.ert.enabled, b.ert.enabled);
   d.eq("ert.threshold", a.ert.threshold, b.ert.threshold);
   d.eq("opacity_correction.enabled", a.opacity_correction.enabled, b.opacity_correction.enabled);

@@ -146,8 +146,8 @@ Result Volume::set_active_sub_volume(std::array<int, 3> size, std::array<int, 3>
 
 Result LookupTable::from_entries(const std::vector<ClassTable::Entry>& entries, LookupTable& out) {
   if (entries.size() != 256 && entries.size() != 4096)
-    return fail_result("BadValue", fmt::format("{} entries (a lookup table has 256 or 4096)",
-                                               entries.size()));
+    return fail_result("BadValue",
+                       fmt::format("{} entries (a lookup table has 256 or 4096)", entries.size()));
   for (std::size_t i = 0; i < entries.size(); ++i)
     if (entries[i].a > 4095)
       return fail_result("BadValue",
@@ -201,8 +201,8 @@ Context::Context() {
 Result Context::set_camera(const Camera& camera) {
   if (camera.width < 1 || camera.height < 1)
     return bad(fmt::format("camera image {}x{} is empty", camera.width, camera.height));
-  scene_.camera = {camera.model,     camera.view,  camera.projection,
-                   camera.viewport,  camera.width, camera.height};
+  scene_.camera = {camera.model,    camera.view,  camera.projection,
+                   camera.viewport, camera.width, camera.height};
   return {};
 }
 
@@ -390,9 +390,74 @@ Result Context::clear_cut_planes() {
   return {};
 }
 
+namespace {
+
+Result check_buffer(int buffer) {
+  if (buffer < 0 || buffer > 1)
+    return bad(
+        fmt::format("depth buffer {} (0 = depth0, the near bound; 1 = depth1, the far "
+                    "bound)",
+                    buffer));
+  return {};
+}
+
+Result check_test(int buffer, DepthTest test) {
+  if (static_cast<unsigned>(test) > static_cast<unsigned>(DepthTest::Pass))
+    return bad(
+        fmt::format("depth test {} for buffer {} (0 = fail, 1 = less, 2 = less_equal, "
+                    "3 = equal, 4 = greater_equal, 5 = greater, 6 = not_equal, 7 = pass)",
+                    static_cast<unsigned>(test), buffer));
+  return {};
+}
+
+// VLI's numbering is the scene's (Fail = Never .. Pass = Always).
+vpsim::DepthTest scene_test(DepthTest t) {
+  return static_cast<vpsim::DepthTest>(static_cast<int>(t));
+}
+
+}  // namespace
+
 Result Context::set_depth_tests(DepthTest test0, DepthTest test1) {
-  if (test0 != DepthTest::Pass || test1 != DepthTest::Pass)
-    return Result::not_supported("a depth test other than pass");
+  for (Result r : {check_test(0, test0), check_test(1, test1)})
+    if (!r.ok()) return r;
+  scene_.depth.buffer[0].test = scene_test(test0);
+  scene_.depth.buffer[1].test = scene_test(test1);
+  return {};
+}
+
+Result Context::set_depth_test(int buffer, DepthTest test) {
+  for (Result r : {check_buffer(buffer), check_test(buffer, test)})
+    if (!r.ok()) return r;
+  scene_.depth.buffer[buffer].test = scene_test(test);
+  return {};
+}
+
+Result Context::set_depth_combine(DepthCombine combine) {
+  if (static_cast<unsigned>(combine) > static_cast<unsigned>(DepthCombine::Xor))
+    return bad(fmt::format("depth combine function {} (0 = all, 1 = and, 2 = or, 3 = xor)",
+                           static_cast<unsigned>(combine)));
+  scene_.depth.combine = combine;
+  return {};
+}
+
+Result Context::set_depth_update_filter(int buffer, DepthWrite write) {
+  if (Result r = check_buffer(buffer); !r.ok()) return r;
+  if (static_cast<unsigned>(write) > static_cast<unsigned>(DepthWrite::Termination))
+    return bad(
+        fmt::format("depth update filter {} for buffer {} (0 = none, 1 = first_hit, "
+                    "2 = termination)",
+                    static_cast<unsigned>(write), buffer));
+  scene_.depth.buffer[buffer].write = write;
+  return {};
+}
+
+Result Context::set_depth_clear(int buffer, uint32_t code) {
+  if (Result r = check_buffer(buffer); !r.ok()) return r;
+  if (code > kMaxDepthCode)
+    return bad(fmt::format("depth clear code {} for buffer {} (0 .. {}, the near .. far plane)",
+                           code, buffer, kMaxDepthCode));
+  scene_.depth.buffer[buffer].clear = code;
+  scene_.depth.buffer[buffer].codes.clear();
   return {};
 }
 

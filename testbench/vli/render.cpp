@@ -16,11 +16,18 @@
 namespace vpsim::vli {
 namespace {
 
-void copy_image(const Image& img, RenderOutput& out) {
+// The image, its depth and the written depth buffers (Image::depth_written: depth in [0, 1],
+// code / (2^24 - 1) for the bit-true tiers); `codes` the bit-true tiers' written codes.
+void copy_image(const Image& img, RenderOutput& out,
+                const std::vector<uint32_t> (*codes)[2] = nullptr) {
   out.width = img.width;
   out.height = img.height;
   out.rgba.assign(img.rgba.begin(), img.rgba.end());
   out.depth.assign(img.depth.begin(), img.depth.end());
+  for (int k = 0; k < 2; ++k) {
+    out.depth_written[k].assign(img.depth_written[k].begin(), img.depth_written[k].end());
+    out.depth_written_codes[k] = codes ? (*codes)[k] : std::vector<uint32_t>{};
+  }
 }
 
 void functional_stats(const FunctionalStats& s, std::map<std::string, double>& m) {
@@ -70,7 +77,7 @@ void render_checked(const Scene& scene, const RenderOptions& o, RenderOutput& ou
     const HostTimer timer;
     const FunctionalResult res = render_functional(scene, cfg);
     out.stats["host_cpu_seconds"] = timer.cpu();
-    copy_image(res.image, out);
+    copy_image(res.image, out, &res.depth_written);
     out.digest = digest_hex(res.digest);
     functional_stats(res.stats, out.stats);
     return;
@@ -80,7 +87,7 @@ void render_checked(const Scene& scene, const RenderOptions& o, RenderOutput& ou
   co.progress = false;
   const sequencer::ChipConfig hw = sequencer::ChipConfig::load(o.hw_config, o.hw_overrides);
   const CycleRun r = run_cycle(scene, hw, co, cfg);
-  copy_image(r.result.image, out);
+  copy_image(r.result.image, out, &r.result.depth_written);
   out.digest = digest_hex(r.result.digest);
   functional_stats(r.result.stats, out.stats);
   const sequencer::FrameReport& f = r.report;
@@ -127,16 +134,8 @@ Result parse_tier(const std::string& name, Tier& out) {
 
 Result render(const Volume& volume, const Context& context, const RenderOptions& options,
               RenderOutput& out, const RenderBuffers& buffers) {
-  if (!buffers.colour0_in.empty())
-    return Result::not_supported("an input colour buffer (colour0: the front layer)");
-  if (!buffers.depth0_in.empty())
-    return Result::not_supported("an input depth buffer (depth0: the near bound)");
-  if (!buffers.colour1_in.empty())
-    return Result::not_supported("an input colour buffer (colour1: the back layer)");
-  if (!buffers.depth1_in.empty())
-    return Result::not_supported("an input depth buffer (depth1: the far bound)");
   Scene scene;
-  Result r = check_scene(volume, context, &scene);
+  Result r = check_scene(volume, context, buffers, &scene);
   if (!r.ok()) return r;
   return guarded([&] { render_checked(scene, options, out); });
 }

@@ -108,7 +108,7 @@ class Volume {
   friend Result context_from_yaml(const std::string& yaml, Volume& volume, Context& context,
                                   const std::string& source);
   friend Result load_scene(const std::filesystem::path& file, Volume& volume, Context& context,
-                  const std::vector<std::string>& overrides);
+                           const std::vector<std::string>& overrides);
   std::shared_ptr<const vpsim::Volume> data_;
   std::vector<Field> fields_;
   dmat4 correction_{1.0};
@@ -178,7 +178,10 @@ struct Crop {
   bool invert_output = false;
 };
 
-// VLI depth tests (one per depth buffer) and how their results combine.
+// VLIContext::DepthTest (one per depth buffer), in VLI's order and numbering (kDepthTestFail
+// = 0 .. kDepthTestPass = 7; the scene's never .. always). How the two results combine is
+// vpsim::DepthCombine (VLIContext::DepthCombineFunction: All, And, Or, Xor = 0..3), what a
+// buffer records vpsim::DepthWrite (None, FirstHit, Termination; sim/scene.h).
 enum class DepthTest { Fail, Less, LessEqual, Equal, GreaterEqual, Greater, NotEqual, Pass };
 
 // ---- context ------------------------------------------------------------------------------
@@ -222,9 +225,21 @@ class Context {
   // Up to 4 cut planes (kMaxCutPlanes; TooManyCutPlanes beyond); clear_cut_planes removes all.
   Result add_cut_plane(const CutPlane& plane);
   Result clear_cut_planes();
-  // DepthTest::Pass on both buffers (the default, no depth test) is accepted; anything else
-  // is NotSupported.
+  // Depth buffers (docs/host-api.md "Depth buffers"; scene keys depth_buffers.d0/d1). VLI
+  // SetDepthTest(buffer, test) for both buffers at once or for one (buffer 0 = depth0, the
+  // near bound; 1 = depth1, the far bound); a test outside Fail..Pass or a buffer other than
+  // 0 or 1 is BadArgument naming the range, and the context is left unchanged.
   Result set_depth_tests(DepthTest test0, DepthTest test1);
+  Result set_depth_test(int buffer, DepthTest test);
+  // VLI SetDepthCombineFunction: All (the tests ignored), And (the default), Or, Xor.
+  Result set_depth_combine(DepthCombine combine);
+  // VLI SetDepthUpdateFilter(buffer, ...): what the buffer records (None, the default;
+  // FirstHit; Termination). VLI's FilterTest bits per buffer are not modelled: the context's
+  // sample filters (set_filters) gate blending and depth writes alike.
+  Result set_depth_update_filter(int buffer, DepthWrite write);
+  // The code every entry of a buffer holds when render is given no buffer for it (scene key
+  // depth_buffers.dK.clear; 0 .. kMaxDepthCode, default kMaxDepthCode = the far plane).
+  Result set_depth_clear(int buffer, uint32_t code);
 
   void set_name(const std::string& name) { scene_.name = name; }
   // The scene this context stands for (volume, fields and correction unset).
@@ -234,7 +249,7 @@ class Context {
   friend Result context_from_yaml(const std::string& yaml, Volume& volume, Context& context,
                                   const std::string& source);
   friend Result load_scene(const std::filesystem::path& file, Volume& volume, Context& context,
-                  const std::vector<std::string>& overrides);
+                           const std::vector<std::string>& overrides);
   Scene scene_;
 };
 
@@ -253,6 +268,11 @@ Result to_yaml(const Volume& volume, const Context& context, std::string& yaml,
                bool with_volume = false);
 // Checks volume + context by the scene file's rules (what render does before rendering).
 Result check_scene(const Volume& volume, const Context& context, Scene* checked = nullptr);
+struct RenderBuffers;
+// The same with render's input buffers in place (sizes, values, and what they need of the
+// context: colour layers need blend mode front_to_back).
+Result check_scene(const Volume& volume, const Context& context, const RenderBuffers& buffers,
+                   Scene* checked);
 
 // ---- render -----------------------------------------------------------------------------
 
@@ -260,9 +280,18 @@ enum class Tier { Golden, Raycast, Functional, Cycle };
 Result parse_tier(const std::string& name, Tier& out);  // golden | raycast | functional | cycle
 const char* tier_name(Tier t);
 
-// Buffers of the render call: volume.Render(context, colour0, depth0, colour1, depth1). An
-// empty input buffer is absent; vpsim accepts none yet (the front layer in colour0, the near
-// and far depth bounds, the back layer): a non-empty one is NotSupported.
+// Input buffers of the render call: volume.Render(context, colour0, depth0, colour1, depth1)
+// (docs/host-api.md "Input and output buffers"). Pixel i is (i % width, i / width), row
+// y = 0 at the bottom, as RenderOutput; an empty buffer is absent.
+//   colour0_in: the front layer, 4 floats per pixel (premultiplied R, G, B, A in [0, 1]); the
+//               rays start from it (scene key colour_in).
+//   depth0_in:  the near bound, 1 float per pixel, depth in [0, 1] (the viewport depth range):
+//               depth buffer D0's entries (depth_buffers.d0), code round(D·(2^24 − 1)).
+//   colour1_in: the back layer, 4 floats per pixel, combined by the last blend (colour_back).
+//   depth1_in:  the far bound: depth buffer D1's entries (depth_buffers.d1).
+// A buffer not of the image's size is ImageSizeMismatch, a NaN or out-of-range value
+// ValueOutOfRange, each naming the buffer (status BadArgument). A depth buffer given here
+// replaces the context's entries for that buffer (its clear code, or a scene file's file).
 struct RenderBuffers {
   std::vector<float> colour0_in, depth0_in, colour1_in, depth1_in;
 };
@@ -270,19 +299,25 @@ struct RenderBuffers {
 // The render's output: RGBA per pixel (4 floats, row y = 0 at the bottom, as sim/image.h) and
 // one depth per pixel in the viewport depth range; the bit-true tiers' digest (hex; empty for
 // golden and raycast); counters by name (docs/host-api.md lists them).
+// depth_written[k]: depth buffer D_k after the frame when the context gives it a write filter
+// (set_depth_update_filter; empty otherwise), 1 float per pixel in [0, 1]: code / (2^24 − 1)
+// for the bit-true tiers, which also return the 24-bit codes in depth_written_codes[k] (the
+// codes the digest covers); a float read back as depth0_in/depth1_in gives the same code.
 struct RenderOutput {
   int width = 0, height = 0;
   std::vector<float> rgba;
   std::vector<float> depth;
+  std::vector<float> depth_written[2];
+  std::vector<uint32_t> depth_written_codes[2];
   std::string digest;
   std::map<std::string, double> stats;
 };
 
 struct RenderOptions {
   Tier tier = Tier::Functional;
-  std::vector<std::string> datapath;     // functional/cycle: name=value (docs/datapath.md)
-  std::string hw_config;                 // cycle: hardware YAML ("" = defaults)
-  std::vector<std::string> hw_overrides; // cycle: key=value
+  std::vector<std::string> datapath;      // functional/cycle: name=value (docs/datapath.md)
+  std::string hw_config;                  // cycle: hardware YAML ("" = defaults)
+  std::vector<std::string> hw_overrides;  // cycle: key=value
 };
 
 Result render(const Volume& volume, const Context& context, const RenderOptions& options,

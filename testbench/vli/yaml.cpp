@@ -3,6 +3,7 @@
 // context is checked by the rules of docs/scene.md.
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <filesystem>
 
 #include "sim/error.h"
@@ -61,19 +62,18 @@ std::string scene_text(const Volume& volume, const Context& context, bool with_v
   if (with_volume) y += fmt::format("volume: {}\n", volume.description());
   y += "fields:\n";
   for (const Field& f : volume.fields())
-    y += fmt::format("  - {{position: {}, bits: {}, format: {}}}\n", f.position, f.bits,
-                     f.format == FieldFormat::UnsignedInteger ? "unsigned_integer"
-                                                              : "unsigned_fraction");
+    y += fmt::format(
+        "  - {{position: {}, bits: {}, format: {}}}\n", f.position, f.bits,
+        f.format == FieldFormat::UnsignedInteger ? "unsigned_integer" : "unsigned_fraction");
   y += fmt::format("correction: {}\n", matrix(volume.correction()));
   if (const ActiveSubVolume& a = volume.active_sub_volume(); a.enabled)
     y += fmt::format("active_subvolume: {{lo: [{}, {}, {}], hi: [{}, {}, {}]}}\n", a.lo[0], a.lo[1],
                      a.lo[2], a.hi[0], a.hi[1], a.hi[2]);
-  const Camera c{s.camera.model,      s.camera.view,  s.camera.projection,
-                 s.camera.viewport,   s.camera.width, s.camera.height};
+  const Camera c{s.camera.model,    s.camera.view,  s.camera.projection,
+                 s.camera.viewport, s.camera.width, s.camera.height};
   y += fmt::format(
       "camera:\n  image: [{}, {}]\n  model: {}\n  view: {}\n  projection: {}\n  viewport: {}\n",
-      c.width, c.height, matrix(c.model), matrix(c.view), matrix(c.projection),
-      matrix(c.viewport));
+      c.width, c.height, matrix(c.model), matrix(c.view), matrix(c.projection), matrix(c.viewport));
   const Classification& k = s.classification;
   y += fmt::format(
       "classification:\n  order: {}\n  field: {}\n  opacity_weighted: {}\n  gradient_field: "
@@ -85,8 +85,8 @@ std::string scene_text(const Volume& volume, const Context& context, bool with_v
     for (const ClassLeaf& l : k.more)
       y += fmt::format("    - {{field: {}, table: {}}}\n", l.field, table(l.table));
   }
-  y += fmt::format("  combine: {{unit0: {}, unit1: {}, final: {}}}\n", ops(k.ops[0]),
-                   ops(k.ops[1]), ops(k.ops[2]));
+  y += fmt::format("  combine: {{unit0: {}, unit1: {}, final: {}}}\n", ops(k.ops[0]), ops(k.ops[1]),
+                   ops(k.ops[2]));
   const Shading& sh = s.shading;
   y += fmt::format("shading:\n  enabled: {}\n  bidirectional: {}\n  lights: [", flag(sh.enabled),
                    flag(sh.bidirectional));
@@ -102,6 +102,20 @@ std::string scene_text(const Volume& volume, const Context& context, bool with_v
                    to_string(s.blend.mode), flag(s.blend.opacity_weighted),
                    "rgba"[s.blend.extremum_channel & 3]);
   y += fmt::format("last_blend: {}\n", to_string(s.depth.last_blend));
+  // The depth buffers' tests, clear codes and write filters (their entries from memory are not
+  // text: to_yaml refuses them, check_scene puts them back after reading).
+  static const char* const kTests[] = {"never",         "less",    "less_equal", "equal",
+                                       "greater_equal", "greater", "not_equal",  "always"};
+  static const char* const kWrites[] = {"none", "first_hit", "termination"};
+  static const char* const kCombines[] = {"all", "and", "or", "xor"};
+  y += "depth_buffers:\n";
+  for (int k = 0; k < 2; ++k) {
+    const DepthBuffer& b = s.depth.buffer[k];
+    y += fmt::format("  d{}: {{test: {}, clear: {}, write: {}}}\n", k,
+                     kTests[static_cast<int>(b.test) & 7], b.clear,
+                     kWrites[std::min(static_cast<int>(b.write), 2)]);
+  }
+  y += fmt::format("  combine: {}\n", kCombines[static_cast<int>(s.depth.combine) & 3]);
   y += fmt::format("early_ray_termination: {{enabled: {}, threshold: {}}}\n", flag(s.ert.enabled),
                    num(s.ert.threshold));
   y += fmt::format("opacity_correction: {{enabled: {}, reference_spacing: {}}}\n",
@@ -140,8 +154,8 @@ std::string scene_text(const Volume& volume, const Context& context, bool with_v
                         {"sample_alpha", &s.filters.sample_alpha},
                         {"accumulated_alpha", &s.filters.accumulated_alpha}})
     if (r->enabled)
-      filters += fmt::format("{}{}: [{}, {}]", filters.empty() ? "" : ", ", key, num(r->lo),
-                             num(r->hi));
+      filters +=
+          fmt::format("{}{}: [{}, {}]", filters.empty() ? "" : ", ", key, num(r->lo), num(r->hi));
   if (s.filters.face != FaceFilter::Off)
     filters += fmt::format("{}face: {}", filters.empty() ? "" : ", ",
                            s.filters.face == FaceFilter::Front ? "front" : "back");
@@ -151,8 +165,63 @@ std::string scene_text(const Volume& volume, const Context& context, bool with_v
 
 }  // namespace
 
+namespace {
+
+// Entries the context holds in memory (a scene file's depth_buffers.dK.file, colour_in,
+// colour_back): not writable as scene text.
+std::string in_memory_layer(const Scene& s) {
+  for (int k = 0; k < 2; ++k)
+    if (!s.depth.buffer[k].codes.empty()) return fmt::format("depth buffer D{}'s entries", k);
+  if (!s.depth.colour_in.empty()) return "the front colour layer (colour_in)";
+  if (!s.depth.colour_back.empty()) return "the back colour layer (colour_back)";
+  return {};
+}
+
+// A render buffer's size against the image's (ImageSizeMismatch naming both).
+template <typename T>
+void check_size(const std::vector<T>& b, std::size_t per_pixel, const std::string& name,
+                const vpsim::Camera& cam) {
+  const std::size_t want = per_pixel * std::size_t(cam.width) * std::size_t(cam.height);
+  if (b.size() != want)
+    fail("ImageSizeMismatch",
+         "{}: {} values; the image is {}x{} pixels (camera.image), {} value{} per pixel = {}", name,
+         b.size(), cam.width, cam.height, per_pixel, per_pixel == 1 ? "" : "s", want);
+}
+
+// The render's input buffers in the checked scene: the conversions of the scene file's layer
+// files (depth_codes_of, checked_colour_layer), from the buffers' floats.
+void put_buffers(const RenderBuffers& in, Scene& s) {
+  const vpsim::Camera& cam = s.camera;
+  const std::vector<float>* depth[2] = {&in.depth0_in, &in.depth1_in};
+  const char* depth_name[2] = {"depth0_in (the near bound, depth buffer D0)",
+                               "depth1_in (the far bound, depth buffer D1)"};
+  for (int k = 0; k < 2; ++k) {
+    if (depth[k]->empty()) continue;
+    check_size(*depth[k], 1, depth_name[k], cam);
+    const std::vector<double> d(depth[k]->begin(), depth[k]->end());
+    s.depth.buffer[k].codes = depth_codes_of(d, cam.width, depth_name[k]);
+  }
+  const std::vector<float>* colour[2] = {&in.colour0_in, &in.colour1_in};
+  const char* colour_name[2] = {"colour0_in (the front layer, colour_in)",
+                                "colour1_in (the back layer, colour_back)"};
+  std::vector<double>* layer[2] = {&s.depth.colour_in, &s.depth.colour_back};
+  for (int k = 0; k < 2; ++k) {
+    if (colour[k]->empty()) continue;
+    check_size(*colour[k], 4, colour_name[k], cam);
+    const std::vector<double> c(colour[k]->begin(), colour[k]->end());
+    *layer[k] = checked_colour_layer(c, cam.width, colour_name[k]);
+  }
+}
+
+}  // namespace
+
 Result to_yaml(const Volume& volume, const Context& context, std::string& yaml, bool with_volume) {
   if (!volume.valid()) return fail_result("NoVolume", "to_yaml needs a volume");
+  if (const std::string m = in_memory_layer(context.scene()); !m.empty())
+    return Result::not_supported(
+        m +
+        " held in memory (from a scene file's layer file): scene text names files, and "
+        "these have none; pass them to render as buffers");
   if (with_volume && volume.description().empty())
     return Result::not_supported(
         "writing the volume section of a volume made from memory (it has no file; save it, "
@@ -193,11 +262,34 @@ Result load_scene(const std::filesystem::path& file, Volume& volume, Context& co
 }
 
 Result check_scene(const Volume& volume, const Context& context, Scene* checked) {
-  std::string text;
-  Result r = to_yaml(volume, context, text);
-  if (!r.ok()) return r;
+  return check_scene(volume, context, RenderBuffers{}, checked);
+}
+
+Result check_scene(const Volume& volume, const Context& context, const RenderBuffers& buffers,
+                   Scene* checked) {
+  if (!volume.valid()) return fail_result("NoVolume", "check_scene needs a volume");
   return guarded([&] {
+    const std::string text = scene_text(volume, context, false);
     Scene s = parse_scene_over(text, "<context>", std::filesystem::current_path(), volume.shared());
+    // The entries the text cannot hold, as the context has them (a scene file's layer files,
+    // already checked when it was read), then the render's buffers over them.
+    const Scene& c = context.scene();
+    for (int k = 0; k < 2; ++k) {
+      s.depth.buffer[k].codes = c.depth.buffer[k].codes;
+      if (!s.depth.buffer[k].codes.empty())
+        check_size(s.depth.buffer[k].codes, 1,
+                   fmt::format("depth buffer D{}'s entries (from a scene file)", k), s.camera);
+    }
+    s.depth.colour_in = c.depth.colour_in;
+    s.depth.colour_back = c.depth.colour_back;
+    if (!s.depth.colour_in.empty())
+      check_size(s.depth.colour_in, 4, "the front colour layer (colour_in, from a scene file)",
+                 s.camera);
+    if (!s.depth.colour_back.empty())
+      check_size(s.depth.colour_back, 4, "the back colour layer (colour_back, from a scene file)",
+                 s.camera);
+    put_buffers(buffers, s);
+    check_depth_needs(s, "<context>");
     if (checked) *checked = std::move(s);
   });
 }

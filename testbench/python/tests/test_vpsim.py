@@ -85,15 +85,38 @@ def test_errors_carry_the_status_name_and_code():
     assert set(vpsim.STATUS_NAMES) >= {"OK", "NotSupported", "CantSubsample", "TooLarge"}
 
 
-def test_not_supported_calls_raise_not_supported():
+def test_depth_tests_and_buffers_in_and_out():
     vol = vpsim.volume_from_array(sphere_array())
     ctx = context_for(vol)
-    for call in (lambda: ctx.set_depth_tests("less", "pass"),
-                 lambda: vpsim.render(vol, ctx, depth1=np.ones((64, 64), np.float32))):
+    ctx.set_depth_tests("greater_equal", "less")
+    ctx.set_depth_combine("and")
+    ctx.set_depth_update_filter(1, "first_hit")
+    y, x = np.mgrid[0:64, 0:64]
+    near = np.zeros((64, 64), np.float32)
+    far = (0.3 + 0.4 * x / 63).astype(np.float32)  # a far bound through the sphere
+    outs = {t: vpsim.render(vol, ctx, tier=t, depth0=near, depth1=far)
+            for t in ("functional", "cycle")}
+    assert outs["functional"]["digest"] == outs["cycle"]["digest"]
+    codes = outs["functional"]["depth1_written_codes"]
+    assert codes.shape == (64, 64) and codes.dtype == np.uint32
+    assert np.array_equal(codes, outs["cycle"]["depth1_written_codes"])
+    assert outs["functional"]["depth0_written"] is None
+    # the far bound changes the image: without it the sphere is whole
+    whole = vpsim.render(vol, ctx, tier="functional", depth0=near)
+    assert whole["digest"] != outs["functional"]["digest"]
+    for kwargs, code, name in ((dict(depth1=np.ones((32, 64), np.float32)), "ImageSizeMismatch",
+                                "depth1_in"),
+                               (dict(depth0=np.full((64, 64), np.nan, np.float32)),
+                                "ValueOutOfRange", "depth0_in"),
+                               (dict(colour0=np.full((64, 64, 4), 2, np.float32)),
+                                "ValueOutOfRange", "colour0_in")):
         with pytest.raises(vpsim.Error) as e:
-            call()
-        assert e.value.status == "NotSupported"
-    ctx.set_depth_tests("pass", "pass")  # no depth test: accepted
+            vpsim.render(vol, ctx, **kwargs)
+        assert e.value.status == "BadArgument" and e.value.code == code
+        assert name in e.value.message
+    with pytest.raises(vpsim.Error) as e:
+        ctx.set_depth_tests("sometimes", "pass")
+    assert e.value.code == "BadValue"
 
 
 def test_crop_presets_and_cut_planes_are_accepted_and_refused_by_name():
