@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <string>
 #include <vector>
@@ -150,6 +151,24 @@ TEST(ActiveSubVolumeCycle, ABaseOffByOneVoxelIsCaught) {
   cfg.faults.subvolume_base_x = true;
   const CycleRun r = run_cycle(s, cfg, quiet(), {});
   EXPECT_NE(r.result.digest, render_functional(s, {}).digest);
+}
+
+// The bit-true case phantom_active_subvolume_depth (a box inside a depth slab, D0 written):
+// the chip's base off by a voxel, or its depth write-back one pixel off or missing a burst,
+// changes the digest the regression loops check (image and written codes).
+TEST(ActiveSubVolumeCycle, TheDepthCaseCatchesBoxAndWriteBackFaults) {
+  const std::filesystem::path dir = std::filesystem::path(VPSIM_SOURCE_ROOT) / "testbench" /
+                                    "regress_bittrue" / "phantom_active_subvolume_depth";
+  const Scene s = load_scene(dir / "scene.yaml");
+  const uint64_t good = render_functional(s, {}).digest;
+  EXPECT_EQ(run_cycle(s, sequencer::ChipConfig::load("", {}), quiet(), {}).result.digest, good);
+  for (int f = 0; f < 3; ++f) {
+    sequencer::ChipConfig cfg = sequencer::ChipConfig::load("", {});
+    (f == 0   ? cfg.faults.subvolume_base_x
+     : f == 1 ? cfg.faults.depth_write_shift
+              : cfg.faults.depth_write_drop) = true;
+    EXPECT_NE(run_cycle(s, cfg, quiet(), {}).result.digest, good) << "fault " << f;
+  }
 }
 
 std::string refusal(const std::vector<std::string>& o) {

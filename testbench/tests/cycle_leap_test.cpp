@@ -37,8 +37,8 @@ TEST(CycleLeap, BlockSizeIsOffOrAPowerOfTwoFrom2To64) {
   EXPECT_EQ(ChipConfig::load("").space_leaping_block, 0);  // the VP1000: off
   EXPECT_EQ(ChipConfig::load("", {"space_leaping.block=off"}).space_leaping_block, 0);
   for (int b : {2, 4, 8, 16, 32, 64})
-    EXPECT_EQ(ChipConfig::load("", {"space_leaping.block=" + std::to_string(b)}).space_leaping_block,
-              b);
+    EXPECT_EQ(
+        ChipConfig::load("", {"space_leaping.block=" + std::to_string(b)}).space_leaping_block, b);
   for (const char* bad : {"0", "1", "3", "12", "128", "-8", "eight", "8.0", ""}) {
     SCOPED_TRACE(bad);
     try {
@@ -66,6 +66,14 @@ TEST_P(CycleLeapBitTrue, LeapingOnEqualsLeapingOffAndFunctional) {
   const CycleRun off = run_cycle(s, ChipConfig::load(""), quiet(), dp);
   EXPECT_EQ(digest_hex(off.result.digest), digest_hex(f.digest));
   const sequencer::DatapathSetup setup = sequencer::chip_setup(s, dp);
+  if (setup.depth.writing()) {
+    // Leaped positions would not reach the depth write filters: refused, with or without
+    // depth tests (phantom_active_subvolume_depth tests and writes).
+    test::expect_error("NotSupported", {"space_leaping.block", "written depth buffer"}, [&] {
+      (void)run_cycle(s, ChipConfig::load("", {"space_leaping.block=8"}), quiet(), dp);
+    });
+    return;
+  }
   if (setup.depth.testing()) {
     if (sequencer::leap_rule(setup) == sequencer::LeapBitmap::Rule::MipRepeat) {
       // The MIP rule needs every ray to hold a sample, which a failed depth test breaks.
@@ -85,13 +93,6 @@ TEST_P(CycleLeapBitTrue, LeapingOnEqualsLeapingOffAndFunctional) {
       EXPECT_LE(on.report.rays_stopped_depth, f.stats.rays_stopped_depth);
       EXPECT_EQ(on.report.rays_terminated, f.stats.rays_terminated);
     }
-    return;
-  }
-  if (sequencer::chip_setup(s, dp).depth.writing()) {
-    // Leaped positions would not reach the depth write filters: refused too.
-    test::expect_error("NotSupported", {"space_leaping.block", "written depth buffer"}, [&] {
-      (void)run_cycle(s, ChipConfig::load("", {"space_leaping.block=8"}), quiet(), dp);
-    });
     return;
   }
   for (const char* b : {"4", "8", "32"}) {
@@ -139,8 +140,8 @@ Frame run_chip(const Scene& s, const ChipConfig& cfg) {
 
 // The embedded phantom in a larger image: empty margins around the head, empty space inside.
 Scene empty_space_scene() {
-  return default_scene({"volume.phantom.size=[64,64,64]", "camera.image=[96,96]",
-                        "camera.azimuth=30"});
+  return default_scene(
+      {"volume.phantom.size=[64,64,64]", "camera.image=[96,96]", "camera.azimuth=30"});
 }
 
 TEST(CycleLeap, SavesCyclesAndBurstsOnAnEmptySpaceSceneAndNoneWithAnAllOnesBitmap) {
@@ -189,8 +190,8 @@ TEST(CycleLeap, MipLeavesOutRowsOfRaysThatHoldASample) {
 // in it at the ends of rows are left out, and the image identity catches it. A 16^3 phantom in
 // blocks of 8: each of its 8 blocks holds a visible octant of the head.
 TEST(CycleLeap, ABlockMarkedEmptyThatIsNotIsCaughtByTheImageIdentity) {
-  const Scene s = default_scene({"volume.phantom.size=[16,16,16]", "camera.image=[32,32]",
-                                 "camera.azimuth=30"});
+  const Scene s = default_scene(
+      {"volume.phantom.size=[16,16,16]", "camera.image=[32,32]", "camera.azimuth=30"});
   const FunctionalResult f = render_functional(s, pipelines::DatapathConfig{});
   ChipConfig cfg = ChipConfig::load("", {"space_leaping.block=8"});
   const Frame clean = run_chip(s, cfg);
