@@ -65,6 +65,14 @@ TEST(GeometrySubVolume, PassesHaveTheirDigestsChipEqualsFunctionalGoldenWithinBu
   EXPECT_LE(e.rmse, 0.35 * n);
   std::printf("phantom_quads_subvolume: functional vs golden max %.3f LSB, RMSE %.4f LSB\n",
               e.max_lsb, e.rmse);
+  // The chip's box base one voxel off along x changes a pass's digest (the check can fail).
+  sequencer::ChipConfig bad = sequencer::ChipConfig::load("");
+  bad.faults.subvolume_base_x = true;
+  CycleOptions o;
+  o.quiet = true;
+  o.progress = false;
+  const Scene p0 = geometry::pass_scene(s, layers, 0, nullptr);
+  EXPECT_NE(digest_hex(run_cycle(p0, bad, o, {}).result.digest), kPassDigests[0]);
 }
 
 }  // namespace
