@@ -263,7 +263,9 @@ Scene combine(const Volume& volume, const Context& context);
 // gives are set on `volume`, the rest fills `context`.
 // (declared above; source names the text in messages, e.g. "<context>").
 // The context (and the volume's fields and correction) as scene text; with_volume adds the
-// volume's section (NotSupported for a volume made from memory, which has no file).
+// volume's section (NotSupported for a volume made from memory, which has no file). The depth
+// buffers' settings are written as depth_buffers; entries the context holds in memory (a scene
+// file's layer files, read by load_scene) have no text: NotSupported.
 Result to_yaml(const Volume& volume, const Context& context, std::string& yaml,
                bool with_volume = false);
 // Checks volume + context by the scene file's rules (what render does before rendering).
