@@ -120,6 +120,18 @@ TEST(VliNotSupported, CallsAreAcceptedAnsweredAndChangeNothing) {
   std::string yaml;
   EXPECT_EQ(to_yaml(from_memory, c, yaml, /*with_volume=*/true).status, Status::NotSupported);
   EXPECT_TRUE(yaml.empty());
+  // A scene with embedded polygons: refused, not rendered without them.
+  Volume gv;
+  Context gc;
+  ASSERT_TRUE(load_scene(test::source_root() / "testbench/geometry/scenes/phantom_quads/scene.yaml",
+                         gv, gc, {})
+                  .ok());
+  RenderOutput out;
+  const Result r = render(gv, gc, {}, out);
+  EXPECT_EQ(r.status, Status::NotSupported);
+  EXPECT_NE(r.message.find("embedded polygons"), std::string::npos) << r.message;
+  EXPECT_EQ(out.width, 0);
+  EXPECT_EQ(to_yaml(gv, gc, yaml).status, Status::NotSupported);
 }
 
 // ---- refusals from the scene layer --------------------------------------------------------

@@ -170,6 +170,7 @@ namespace {
 // Entries the context holds in memory (a scene file's depth_buffers.dK.file, colour_in,
 // colour_back): not writable as scene text.
 std::string in_memory_layer(const Scene& s) {
+  if (s.geometry.any()) return "embedded polygons (a scene file's geometry or geometry_layers)";
   for (int k = 0; k < 2; ++k)
     if (!s.depth.buffer[k].codes.empty()) return fmt::format("depth buffer D{}'s entries", k);
   if (!s.depth.colour_in.empty()) return "the front colour layer (colour_in)";
@@ -268,6 +269,11 @@ Result check_scene(const Volume& volume, const Context& context, Scene* checked)
 Result check_scene(const Volume& volume, const Context& context, const RenderBuffers& buffers,
                    Scene* checked) {
   if (!volume.valid()) return fail_result("NoVolume", "check_scene needs a volume");
+  // The multi-pass driver of embedded polygons is the CLI's (docs/geometry.md), not the API's.
+  if (context.scene().geometry.any())
+    return Result::not_supported(
+        "embedded polygons (a scene file's geometry or geometry_layers) through the host API: "
+        "render that scene with vpsim render");
   return guarded([&] {
     const std::string text = scene_text(volume, context, false);
     Scene s = parse_scene_over(text, "<context>", std::filesystem::current_path(), volume.shared());
