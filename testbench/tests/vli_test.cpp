@@ -313,9 +313,22 @@ struct RandomContext {
     } else {
       v.clear_active_sub_volume();
     }
+    // Depth settings (their own generator, as the box): tests, combine, write filters (no
+    // termination write: it needs front-to-back blending, which the blend drawn may not be)
+    // and clear codes.
+    auto draw = [&](int lo, int hi) {
+      return std::uniform_int_distribution<int>(lo, hi)(depth_rng);
+    };
+    EXPECT_TRUE(c.set_depth_tests(DepthTest(draw(0, 7)), DepthTest(draw(0, 7))).ok());
+    EXPECT_TRUE(c.set_depth_combine(DepthCombine(draw(0, 3))).ok());
+    for (int k = 0; k < 2; ++k) {
+      EXPECT_TRUE(c.set_depth_update_filter(k, DepthWrite(draw(0, 1))).ok());
+      EXPECT_TRUE(c.set_depth_clear(k, uint32_t(draw(0, int(kMaxDepthCode)))).ok());
+    }
     return c;
   }
   std::mt19937_64 box_rng{17};
+  std::mt19937_64 depth_rng{29};
 };
 
 TEST(VliRoundTrip, ContextToYamlToContextIsIdentity) {
@@ -380,6 +393,16 @@ TEST(VliRoundTrip, SceneDifferencesSeesEveryKindOfChange) {
                   b.depth.last_blend == LastBlend::None ? LastBlend::Replace : LastBlend::None;
             }),
             "last_blend ");
+  EXPECT_EQ(changed([](Scene& b) { b.depth.buffer[1].clear ^= 1; }), "depth_buffers.d1.clear ");
+  EXPECT_EQ(changed([](Scene& b) {
+              b.depth.buffer[0].test = b.depth.buffer[0].test == vpsim::DepthTest::Less
+                                           ? vpsim::DepthTest::Greater
+                                           : vpsim::DepthTest::Less;
+            }),
+            "depth_buffers.d0.test ");
+  EXPECT_EQ(changed([](Scene& b) { b.depth.buffer[0].codes.push_back(7); }),
+            "depth_buffers.d0.codes ");
+  EXPECT_EQ(changed([](Scene& b) { b.depth.colour_back.push_back(0.5); }), "colour_back ");
 }
 
 // Every last blend mode round-trips by name (scene key last_blend); a value outside the six is
