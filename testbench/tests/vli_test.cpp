@@ -30,7 +30,8 @@ Volume phantom(const std::string& kind, int n, int bits) {
 }
 
 // context -> YAML -> context; the differences of the two scenes (empty = identity).
-std::vector<std::string> round_trip(const Volume& v, const Context& c, std::string* text = nullptr) {
+std::vector<std::string> round_trip(const Volume& v, const Context& c,
+                                    std::string* text = nullptr) {
   std::string yaml;
   Result r = to_yaml(v, c, yaml);
   EXPECT_TRUE(r.ok()) << r.code << ": " << r.message;
@@ -112,25 +113,25 @@ TEST(VliNotSupported, CallsAreAcceptedAnsweredAndChangeNothing) {
   Camera cam;
   ASSERT_TRUE(Camera::orbit(v, 32, 32, 10, 20, 0, 1, cam).ok());
   ASSERT_TRUE(c.set_camera(cam).ok());
-  const Scene before = combine(v, c);
-  EXPECT_EQ(c.set_depth_tests(DepthTest::Less, DepthTest::Pass).status, Status::NotSupported);
-  EXPECT_TRUE(c.set_depth_tests(DepthTest::Pass, DepthTest::Pass).ok());
-  EXPECT_TRUE(scene_differences(before, combine(v, c)).empty());
-  RenderOutput out;
-  for (int k = 0; k < 4; ++k) {
-    RenderBuffers in;
-    (k == 0 ? in.colour0_in : k == 1 ? in.depth0_in : k == 2 ? in.colour1_in : in.depth1_in)
-        .assign(32 * 32, 0.5f);
-    const Result r = render(v, c, {}, out, in);
-    EXPECT_EQ(r.status, Status::NotSupported) << k;
-    EXPECT_EQ(out.width, 0) << "nothing rendered";
-  }
   Volume from_memory;
-  ASSERT_TRUE(Volume::from_words({2, 2, 2}, 8, std::vector<uint16_t>(8, 1), {1, 1, 1}, 0,
-                                 from_memory)
-                  .ok());
+  ASSERT_TRUE(
+      Volume::from_words({2, 2, 2}, 8, std::vector<uint16_t>(8, 1), {1, 1, 1}, 0, from_memory)
+          .ok());
   std::string yaml;
   EXPECT_EQ(to_yaml(from_memory, c, yaml, /*with_volume=*/true).status, Status::NotSupported);
+  EXPECT_TRUE(yaml.empty());
+  // A scene with embedded polygons: refused, not rendered without them.
+  Volume gv;
+  Context gc;
+  ASSERT_TRUE(load_scene(test::source_root() / "testbench/geometry/scenes/phantom_quads/scene.yaml",
+                         gv, gc, {})
+                  .ok());
+  RenderOutput out;
+  const Result r = render(gv, gc, {}, out);
+  EXPECT_EQ(r.status, Status::NotSupported);
+  EXPECT_NE(r.message.find("embedded polygons"), std::string::npos) << r.message;
+  EXPECT_EQ(out.width, 0);
+  EXPECT_EQ(to_yaml(gv, gc, yaml).status, Status::NotSupported);
 }
 
 // ---- refusals from the scene layer --------------------------------------------------------
@@ -239,17 +240,18 @@ struct RandomContext {
       for (auto& op : ops) op = CombineOp(pick(0, u == 2 ? 63 : 31));
       EXPECT_TRUE(c.set_combine(u, ops).ok());
     }
-    EXPECT_TRUE(c.set_classify_order(coin() ? ClassifyOrder::ClassifyFirst
-                                            : ClassifyOrder::InterpolateFirst,
-                                     coin())
-                    .ok());
+    EXPECT_TRUE(
+        c.set_classify_order(
+             coin() ? ClassifyOrder::ClassifyFirst : ClassifyOrder::InterpolateFirst, coin())
+            .ok());
     EXPECT_TRUE(c.set_gradient_field(pick(-1, nf - 1)).ok());
     std::vector<DirectionalLight> lights(pick(0, 3));
     for (auto& l : lights) l = {{uni(-5, 5), uni(-5, 5), uni(-5, 5)}, uni(0, 15)};
     EXPECT_TRUE(c.set_lights(lights).ok());
-    EXPECT_TRUE(c.set_material({uni(0, 15), uni(0, 15), uni(0, 15), uni(1, 4096),
-                                {uni(0, 1), uni(0, 1), uni(0, 1)}})
-                    .ok());
+    EXPECT_TRUE(
+        c.set_material(
+             {uni(0, 15), uni(0, 15), uni(0, 15), uni(1, 4096), {uni(0, 1), uni(0, 1), uni(0, 1)}})
+            .ok());
     EXPECT_TRUE(c.set_shading(coin(), coin()).ok());
     GradientModulation g{coin(), coin(), coin(), coin(), uni(1e-3, 1e3), {}};
     for (int i = pick(2, 9); i > 0; --i) g.table.push_back(uni(0, 1));
@@ -270,11 +272,11 @@ struct RandomContext {
         *r = {true, std::min(a, b), std::max(a, b)};
       }
     EXPECT_TRUE(c.set_filters(f).ok());
-    EXPECT_TRUE(c.set_border({coin() ? BorderMode::Edge : BorderMode::Value,
-                              uint32_t(pick(0, 65535))})
-                    .ok());
-    EXPECT_TRUE(c.set_depth_output(coin() ? DepthOutput::Termination : DepthOutput::FirstNonZero)
-                    .ok());
+    EXPECT_TRUE(
+        c.set_border({coin() ? BorderMode::Edge : BorderMode::Value, uint32_t(pick(0, 65535))})
+            .ok());
+    EXPECT_TRUE(
+        c.set_depth_output(coin() ? DepthOutput::Termination : DepthOutput::FirstNonZero).ok());
     if (coin()) {
       Crop k;
       for (int a = 0; a < 3; ++a) {
@@ -311,9 +313,22 @@ struct RandomContext {
     } else {
       v.clear_active_sub_volume();
     }
+    // Depth settings (their own generator, as the box): tests, combine, write filters (no
+    // termination write: it needs front-to-back blending, which the blend drawn may not be)
+    // and clear codes.
+    auto draw = [&](int lo, int hi) {
+      return std::uniform_int_distribution<int>(lo, hi)(depth_rng);
+    };
+    EXPECT_TRUE(c.set_depth_tests(DepthTest(draw(0, 7)), DepthTest(draw(0, 7))).ok());
+    EXPECT_TRUE(c.set_depth_combine(DepthCombine(draw(0, 3))).ok());
+    for (int k = 0; k < 2; ++k) {
+      EXPECT_TRUE(c.set_depth_update_filter(k, DepthWrite(draw(0, 1))).ok());
+      EXPECT_TRUE(c.set_depth_clear(k, uint32_t(draw(0, int(kMaxDepthCode)))).ok());
+    }
     return c;
   }
   std::mt19937_64 box_rng{17};
+  std::mt19937_64 depth_rng{29};
 };
 
 TEST(VliRoundTrip, ContextToYamlToContextIsIdentity) {
@@ -378,6 +393,16 @@ TEST(VliRoundTrip, SceneDifferencesSeesEveryKindOfChange) {
                   b.depth.last_blend == LastBlend::None ? LastBlend::Replace : LastBlend::None;
             }),
             "last_blend ");
+  EXPECT_EQ(changed([](Scene& b) { b.depth.buffer[1].clear ^= 1; }), "depth_buffers.d1.clear ");
+  EXPECT_EQ(changed([](Scene& b) {
+              b.depth.buffer[0].test = b.depth.buffer[0].test == vpsim::DepthTest::Less
+                                           ? vpsim::DepthTest::Greater
+                                           : vpsim::DepthTest::Less;
+            }),
+            "depth_buffers.d0.test ");
+  EXPECT_EQ(changed([](Scene& b) { b.depth.buffer[0].codes.push_back(7); }),
+            "depth_buffers.d0.codes ");
+  EXPECT_EQ(changed([](Scene& b) { b.depth.colour_back.push_back(0.5); }), "colour_back ");
 }
 
 // Every last blend mode round-trips by name (scene key last_blend); a value outside the six is
