@@ -69,23 +69,14 @@ Chip::Chip(const ChipConfig& cfg, DatapathSetup setup, const VolumeFormat& forma
       make_fetch_grid(format.dims, format.word_bits, static_cast<int>(mem_->burst_bytes()));
   host_ =
       std::make_unique<HostDriver>(*mem_, grid, format, volume, geo_.width(), geo_.height(), pixel);
-  // Leaping with depth tests is exact under the zero-alpha rule (docs/cycle-model.md,
-  // "Leaping and the depth tests"), not under the MIP rule: a ray whose first sample fails the
-  // depth test holds no sample, so a left-out sample could have been its first.
-  if (cfg_.space_leaping_block > 0 && setup_.depth.testing() &&
-      leap_rule(setup_) == LeapBitmap::Rule::MipRepeat)
-    fail("NotSupported",
-         "cycle tier: space_leaping.block = {} with depth tests and blend.mode mip: the MIP "
-         "leaping rule needs every ray to hold a sample, which a failed depth test breaks; set "
-         "space_leaping.block to off or leave the depth tests off",
-         cfg_.space_leaping_block);
-  if (cfg_.space_leaping_block > 0 && setup_.depth.writing())
-    fail("NotSupported",
-         "cycle tier: space_leaping.block = {} with a written depth buffer "
-         "(depth_buffers.d0/d1.write): the leaped positions would not reach the write filters "
-         "(under MIP a leaped sample can have alpha > 0, and termination can record a sample of "
-         "alpha 0); set space_leaping.block to 0",
-         cfg_.space_leaping_block);
+  // Leaping with the depth unit is exact except in the cases leap_depth_conflict names
+  // (docs/cycle-model.md, "Leaping and the depth tests"); those are refused by name.
+  if (cfg_.space_leaping_block > 0 && !cfg_.faults.leap_depth_unchecked)
+    if (const std::string why = leap_depth_conflict(setup_, table_image_.depth.colour_in);
+        !why.empty())
+      fail("NotSupported",
+           "cycle tier: space_leaping.block = {} with {}; set space_leaping.block to off",
+           cfg_.space_leaping_block, why);
   depth_in_ = std::move(table_image_.depth);
   for (int b = 0; b < 2; ++b)
     if (setup_.depth.holds(b) != depth_in_.used(b))

@@ -61,6 +61,9 @@ struct ChipFaults {
   // not.
   bool leap_all_ones = false;
   std::int64_t leap_clear_block = -1;
+  // Space leaping with the depth unit: the programmings leap_depth_conflict names (where a
+  // left-out sample can change the image or a written depth code) accepted and leaped.
+  bool leap_depth_unchecked = false;
   // Depth-buffer write-back: each written code lands in the other pixel of its stamp row (one
   // pixel off in x), or the first write-back burst that changes an entry is not sent.
   bool depth_write_shift = false;
@@ -79,7 +82,7 @@ struct ChipFaults {
   bool any() const {
     return release_slab_early || fetch_address_bit >= 0 || consume_burst_early ||
            zslice_swap_late >= 0 || accumulator_read_before_write || leap_all_ones ||
-           leap_clear_block >= 0 || depth_write_shift || depth_write_drop || cut_leap_off ||
+           leap_clear_block >= 0 || leap_depth_unchecked || depth_write_shift || depth_write_drop || cut_leap_off ||
            cut_leap_one_more || subvolume_base_x;
   }
 };

@@ -9,6 +9,7 @@ namespace vpsim::sequencer {
 
 using vpsim::BlendMode;
 using vpsim::DepthOutput;
+using vpsim::DepthWrite;
 
 const char* leap_rule_name(LeapBitmap::Rule r) {
   switch (r) {
@@ -43,6 +44,60 @@ LeapBitmap::Rule leap_rule(const DatapathSetup& host) {
       !host.filters.any && host.cut_planes == 0 && first_nonzero)
     return LeapBitmap::Rule::MipRepeat;
   return LeapBitmap::Rule::None;
+}
+
+std::string leap_depth_conflict(const DatapathSetup& setup,
+                                const std::vector<std::int64_t>& colour_in) {
+  const LeapBitmap::Rule rule = leap_rule(setup);
+  if (rule == LeapBitmap::Rule::None) return {};  // nothing is left out
+  const pipelines::DepthTestConfig& d = setup.depth;
+  const pipelines::CompositorConfig& k = setup.comp;
+  const bool mip = rule == LeapBitmap::Rule::MipRepeat;
+  // MIP: a left-out sample has alpha 0 and extremum 0. A ray holding a sample never takes it;
+  // one holding none (its first sample failed the depth test) would, and without leaping it
+  // then holds that sample instead of none. With the extremum channel alpha, an opacity-
+  // weighted output (colour times alpha) and the accumulators starting empty (no colour_in)
+  // and blended with nothing behind (no colour_back), both output 0 and take the same later
+  // samples (any of alpha > 0); otherwise the left-out sample's colour can show.
+  if (mip && d.testing() && (k.ext != 3 || !k.weighted || setup.depth_layers))
+    return fmt::format(
+        "depth tests (depth_buffers.d0/d1.test) and blend.mode mip with {}: a ray whose first "
+        "sample fails its test holds no sample, so a left-out sample (alpha 0, extremum 0) "
+        "could have been its first, and its colour shown",
+        k.ext != 3       ? "blend.channel other than a"
+        : !k.weighted    ? "blend.opacity_weighted false"
+        : setup.depth_in ? "a front colour layer (colour_in)"
+                         : "a back colour layer (colour_back)");
+  // The termination filter records the first composited sample after which the ray's alpha
+  // passes the threshold compare. A left-out sample leaves the alpha as it was, so it can be
+  // that sample only when the compare passed before the ray's first composited sample: at the
+  // ray's start (MIP without depth tests: that first sample is never left out).
+  for (int b = 0; b < 2; ++b) {
+    if (d.write[b] != DepthWrite::Termination || k.mode == BlendMode::BackToFront) continue;
+    if (mip && !d.testing()) continue;
+    const auto passes = [&](std::int64_t a) {
+      return static_cast<__int128>(a) * ((std::int64_t{1} << k.ert_bits) - 1) >=
+             static_cast<__int128>(k.ert_code) << k.f;
+    };
+    // With early termination on, a ray that starts at or above the threshold is done before
+    // its first sample and records nothing, leaped or not.
+    if (k.ert) continue;
+    if (passes(0))
+      return fmt::format(
+          "depth_buffers.d{}.write = termination with early_ray_termination.threshold 0 "
+          "(termination off): every ray records its first composited sample, whatever its "
+          "alpha, which may be a left-out one",
+          b);
+    for (std::size_t i = 3; i < colour_in.size(); i += 4)
+      if (passes(colour_in[i]))
+        return fmt::format(
+            "depth_buffers.d{}.write = termination with a front colour layer (colour_in) whose "
+            "alpha at pixel {} is at or above early_ray_termination.threshold (termination "
+            "off): that ray records its first composited sample, whatever its alpha, which may "
+            "be a left-out one",
+            b, i / 4);
+  }
+  return {};
 }
 
 void leap_blocks(const std::array<int, 3>& dims, int block, int (&nblocks)[3]) {

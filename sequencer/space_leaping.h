@@ -17,6 +17,9 @@
 //    channel 0, and the ray already holds a sample (the planner never leaves out a ray's
 //    first inside sample of its section), so the compositor keeps what it has.
 // Other datapaths get no rule (every bit set: nothing is left out).
+//
+// With the depth unit (docs/cycle-model.md, "Leaping and the depth tests") the rules stay
+// exact except in the cases leap_depth_conflict names, which the chip refuses.
 #pragma once
 
 #include <array>
@@ -66,5 +69,20 @@ LeapBitmap::Rule leap_rule(const DatapathSetup& host);
 LeapBitmap build_leap_bitmap(const Volume& vol, const DatapathSetup& host, int block);
 
 const char* leap_rule_name(LeapBitmap::Rule r);
+
+// Why leaving samples out under the rule of `setup` could change a code with its depth unit's
+// programming (empty: it cannot; docs/cycle-model.md, "Leaping and the depth tests"), naming
+// the keys. `colour_in`: the front layer's U1.F codes the host sends (R, G, B, A per pixel;
+// empty: none). The cases:
+//  - the MIP rule with depth tests, unless the extremum channel is alpha, the blend is
+//    opacity-weighted and there are no colour layers (a ray whose first sample fails holds no
+//    sample, and only then is a left-out sample, of alpha 0, taken as its first and output as
+//    nothing at all);
+//  - a termination write filter (front to back, or MIP with depth tests) where a ray can start
+//    at or above the threshold and still take samples (early termination off, threshold 0 or
+//    a colour_in alpha at or above it): it records the ray's first composited sample, whatever
+//    its alpha, which may be a left-out one.
+std::string leap_depth_conflict(const DatapathSetup& setup,
+                                const std::vector<std::int64_t>& colour_in);
 
 }  // namespace vpsim::sequencer

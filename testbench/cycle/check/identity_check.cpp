@@ -78,17 +78,16 @@ int check_scene(const Scene& s, const pipelines::DatapathConfig& dp,
   int runs = 0;
   const sequencer::DatapathSetup setup = sequencer::chip_setup(s, dp);
   const bool depth_tests = setup.depth.testing();
+  const std::string leap_conflict =
+      sequencer::leap_depth_conflict(setup, sequencer::depth_inputs(s, setup).colour_in);
   for (const std::size_t i : which) {
     if (i >= configs.size())
       fail("BadParam", "identity check: configuration {} of {}", i, configs.size());
     const std::vector<std::string>& o = configs[i];
     const bool bitmap = std::find(o.begin(), o.end(), "space_leaping.block=8") != o.end();
-    // Written depth buffers with the bitmap, and the MIP leaping rule with depth tests: the
-    // chip refuses the pair.
-    if (bitmap &&
-        (setup.depth.writing() ||
-         (depth_tests && sequencer::leap_rule(setup) == sequencer::LeapBitmap::Rule::MipRepeat)))
-      continue;
+    // The bitmap with a depth-unit programming it cannot leave samples out of exactly
+    // (sequencer::leap_depth_conflict): the chip refuses the pair.
+    if (bitmap && !leap_conflict.empty()) continue;
     // Leaping with depth tests (docs/cycle-model.md, "Leaping and the depth tests"): a
     // left-out position is not depth-tested, so the chip's failed samples and stopped rays are
     // those it tested (at most the functional tier's), and a ray stopped later counts the

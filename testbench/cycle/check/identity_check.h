@@ -26,8 +26,8 @@ std::vector<std::vector<std::string>> configurations();
 // and by depth); positions are conserved. With depth tests and leaping (the bitmap, or cut
 // planes) the chip's depth counts are at most the functional ones (left-out positions are not
 // depth-tested) and the sum of processed and skipped samples agrees. Space leaping is left out
-// for a scene with written depth buffers, and under the MIP rule for a scene with depth tests
-// (the chip refuses both pairs). Returns the runs made.
+// for a scene whose depth-unit programming it cannot leave samples out of exactly
+// (sequencer::leap_depth_conflict: the chip refuses the pair). Returns the runs made.
 int check_scene(const Scene& s, const pipelines::DatapathConfig& dp = {});
 // The same over configurations()[i] for each i of `which` only (cheap tests); the written
 // depth buffers are compared code for code too (check_scene does as well).
