@@ -82,8 +82,8 @@ struct ChipFaults {
   bool any() const {
     return release_slab_early || fetch_address_bit >= 0 || consume_burst_early ||
            zslice_swap_late >= 0 || accumulator_read_before_write || leap_all_ones ||
-           leap_clear_block >= 0 || leap_depth_unchecked || depth_write_shift || depth_write_drop || cut_leap_off ||
-           cut_leap_one_more || subvolume_base_x;
+           leap_clear_block >= 0 || leap_depth_unchecked || depth_write_shift || depth_write_drop ||
+           cut_leap_off || cut_leap_one_more || subvolume_base_x;
   }
 };
 
@@ -121,7 +121,7 @@ struct ChipConfig {
   bool all_units = false;  // units: all (build every unit, for measurement)
   std::uint64_t deadlock_limit = 200000;
   std::uint64_t epoch_cycles = 10000;  // epoch counters in stats.json every this many cycles
-  bool timed_load = true;  // simulate the host's volume load through the DDR model
+  bool timed_load = true;              // simulate the host's volume load through the DDR model
   // Simulation speed only: skip the arithmetic of samples that cannot change their ray
   // (sequencer/sample_datapath.h, "Inert samples"); results and counters are identical.
   bool skip_inert = true;

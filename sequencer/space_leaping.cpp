@@ -102,7 +102,8 @@ std::string leap_depth_conflict(const DatapathSetup& setup,
 
 void leap_blocks(const std::array<int, 3>& dims, int block, int (&nblocks)[3]) {
   // Cells 0 .. N-2 per axis; block b holds cells [bB, bB + B) and so voxels [bB, bB + B].
-  for (int a = 0; a < 3; ++a) nblocks[a] = std::max(1, (dims[std::size_t(a)] - 1 + block - 1) / block);
+  for (int a = 0; a < 3; ++a)
+    nblocks[a] = std::max(1, (dims[std::size_t(a)] - 1 + block - 1) / block);
 }
 
 LeapBitmap leap_bitmap_of(const std::array<int, 3>& dims, int block, const DatapathSetup& setup,
@@ -111,11 +112,13 @@ LeapBitmap leap_bitmap_of(const std::array<int, 3>& dims, int block, const Datap
   m.block = block;
   m.rule = leap_rule(setup);
   leap_blocks(dims, block, m.nblocks);
-  const std::size_t nb = std::size_t(m.nblocks[0]) * std::size_t(m.nblocks[1]) *
-                         std::size_t(m.nblocks[2]);
+  const std::size_t nb =
+      std::size_t(m.nblocks[0]) * std::size_t(m.nblocks[1]) * std::size_t(m.nblocks[2]);
   if (bits.size() != nb)
-    fail("NoTable", "the space-leaping bitmap has {} bits; blocks of {} cells of a {}x{}x{} volume "
-         "need {}", bits.size(), block, dims[0], dims[1], dims[2], nb);
+    fail("NoTable",
+         "the space-leaping bitmap has {} bits; blocks of {} cells of a {}x{}x{} volume "
+         "need {}",
+         bits.size(), block, dims[0], dims[1], dims[2], nb);
   for (std::size_t i = 0; i < nb; ++i)
     if (bits[i] > 1)
       fail("BadTableEntry", "space-leaping bitmap byte {} is {} (a bit: 0 or 1)", i, bits[i]);
@@ -138,8 +141,8 @@ LeapBitmap build_leap_bitmap(const Volume& vol, const DatapathSetup& host, int b
   const auto& base = host.view.volume_base;
   const int n[3] = {box[0], box[1], box[2]};
   leap_blocks(box, block, m.nblocks);
-  const std::size_t nb = std::size_t(m.nblocks[0]) * std::size_t(m.nblocks[1]) *
-                         std::size_t(m.nblocks[2]);
+  const std::size_t nb =
+      std::size_t(m.nblocks[0]) * std::size_t(m.nblocks[1]) * std::size_t(m.nblocks[2]);
   if (m.rule == LeapBitmap::Rule::None) {
     m.bits.assign(nb, 1);
     m.set = nb;
@@ -204,10 +207,9 @@ LeapBitmap build_leap_bitmap(const Volume& vol, const DatapathSetup& host, int b
           if (bx > 0 && bx + 1 < m.nblocks[0] && by > 0 && by + 1 < m.nblocks[1] && bz > 0 &&
               bz + 1 < m.nblocks[2])
             continue;
-          const std::size_t b =
-              (std::size_t(bz) * std::size_t(m.nblocks[1]) + std::size_t(by)) *
-                  std::size_t(m.nblocks[0]) +
-              std::size_t(bx);
+          const std::size_t b = (std::size_t(bz) * std::size_t(m.nblocks[1]) + std::size_t(by)) *
+                                    std::size_t(m.nblocks[0]) +
+                                std::size_t(bx);
           lo[b] = std::min(lo[b], bv);
           hi[b] = std::max(hi[b], bv);
         }

@@ -35,8 +35,8 @@ namespace vpsim::sequencer {
 struct LeapBitmap {
   enum class Rule { None, ZeroAlpha, MipRepeat };
   Rule rule = Rule::None;
-  int block = 0;                // cells per block edge (0: no bitmap)
-  int nblocks[3] = {0, 0, 0};   // unpermuted axes: ceil((N - 1) / B), at least 1
+  int block = 0;                   // cells per block edge (0: no bitmap)
+  int nblocks[3] = {0, 0, 0};      // unpermuted axes: ceil((N - 1) / B), at least 1
   std::vector<std::uint8_t> bits;  // x fastest; 1: the block may contribute
   double host_seconds = 0.0;       // host CPU time of the build
   std::uint64_t set = 0;           // bits set

@@ -37,8 +37,8 @@ TEST(CycleLeap, BlockSizeIsOffOrAPowerOfTwoFrom2To64) {
   EXPECT_EQ(ChipConfig::load("").space_leaping_block, 0);  // the VP1000: off
   EXPECT_EQ(ChipConfig::load("", {"space_leaping.block=off"}).space_leaping_block, 0);
   for (int b : {2, 4, 8, 16, 32, 64})
-    EXPECT_EQ(ChipConfig::load("", {"space_leaping.block=" + std::to_string(b)}).space_leaping_block,
-              b);
+    EXPECT_EQ(
+        ChipConfig::load("", {"space_leaping.block=" + std::to_string(b)}).space_leaping_block, b);
   for (const char* bad : {"0", "1", "3", "12", "128", "-8", "eight", "8.0", ""}) {
     SCOPED_TRACE(bad);
     try {
@@ -66,32 +66,57 @@ TEST_P(CycleLeapBitTrue, LeapingOnEqualsLeapingOffAndFunctional) {
   const CycleRun off = run_cycle(s, ChipConfig::load(""), quiet(), dp);
   EXPECT_EQ(digest_hex(off.result.digest), digest_hex(f.digest));
   const sequencer::DatapathSetup setup = sequencer::chip_setup(s, dp);
-  if (setup.depth.testing()) {
-    if (sequencer::leap_rule(setup) == sequencer::LeapBitmap::Rule::MipRepeat) {
-      // The MIP rule needs every ray to hold a sample, which a failed depth test breaks.
-      test::expect_error("NotSupported", {"space_leaping.block", "depth tests", "mip"}, [&] {
-        (void)run_cycle(s, ChipConfig::load("", {"space_leaping.block=8"}), quiet(), dp);
-      });
-      return;
-    }
-    // Exact under the zero-alpha rule (docs/cycle-model.md, "Leaping and the depth tests"):
-    // the image equals; left-out positions are not depth-tested.
+  const std::vector<std::int64_t> colour_in = sequencer::depth_inputs(s, setup).colour_in;
+  if (!sequencer::leap_depth_conflict(setup, colour_in).empty()) {
+    // A depth-unit programming a left-out sample could change: refused, naming both keys.
+    test::expect_error("NotSupported", {"space_leaping.block", "depth_buffers.d"}, [&] {
+      (void)run_cycle(s, ChipConfig::load("", {"space_leaping.block=8"}), quiet(), dp);
+    });
+    return;
+  }
+  if (setup.depth.testing() || setup.depth.writing()) {
+    // Exact with depth tests and written buffers (docs/cycle-model.md, "Leaping and the depth
+    // tests"): the image and the written codes equal the functional tier's and the chip's
+    // without leaping; left-out positions are not depth-tested. The chip driven directly gives
+    // the leaping's counters at blocks of 4 and 8 (blocks of 32 hold the 24^3 and 40^3
+    // volumes in one or two blocks per axis, none of them clear).
     for (const char* b : {"4", "8", "32"}) {
       SCOPED_TRACE(std::string("space_leaping.block=") + b);
-      const CycleRun on = run_cycle(
-          s, ChipConfig::load("", {std::string("space_leaping.block=") + b}), quiet(), dp);
+      const ChipConfig cfg = ChipConfig::load("", {std::string("space_leaping.block=") + b});
+      const CycleRun on = run_cycle(s, cfg, quiet(), dp);
       EXPECT_EQ(digest_hex(on.result.digest), digest_hex(f.digest));
+      EXPECT_EQ(on.result.codes, off.result.codes);
+      for (int k = 0; k < 2; ++k) {
+        EXPECT_EQ(on.result.depth_written[k], f.depth_written[k]) << "D" << k;
+        EXPECT_EQ(on.result.depth_written[k], off.result.depth_written[k]) << "D" << k;
+      }
       EXPECT_LE(on.report.samples_failed_depth, f.stats.samples_failed_depth);
       EXPECT_LE(on.report.rays_stopped_depth, f.stats.rays_stopped_depth);
       EXPECT_EQ(on.report.rays_terminated, f.stats.rays_terminated);
+      EXPECT_EQ(on.report.samples + on.report.skipped_ert + on.report.skipped_depth,
+                f.stats.samples + f.stats.samples_skipped_ert + f.stats.samples_skipped_depth);
+      if (!setup.depth.testing()) {
+        EXPECT_EQ(on.report.samples, f.stats.samples);
+      }
+      if (std::string(b) != "32" &&
+          sequencer::leap_rule(setup) != sequencer::LeapBitmap::Rule::None) {
+        Chip chip(s, cfg, dp);
+        chip.run();
+        EXPECT_EQ(chip.image().codes, f.codes);
+        for (int k = 0; k < 2; ++k)
+          EXPECT_EQ(chip.depth_written(k), f.depth_written[k]) << "D" << k;
+        // Samples are left out where the bitmap has clear blocks (the written case has; the
+        // depth-tested phantoms' tables give alpha 0 only to the value 0, so no block of
+        // theirs is clear and they are leaped with nothing left out).
+        const sequencer::LeapBitmap& m = chip.leap_bitmap();
+        if (GetParam() == "phantom_depth_first_hit_write") {
+          EXPECT_LT(m.set, m.size());
+        }
+        if (m.set < m.size()) {
+          EXPECT_GT(chip.stats().value(chip.frame_stats(), "chip.leap.samples_skipped"), 0u);
+        }
+      }
     }
-    return;
-  }
-  if (sequencer::chip_setup(s, dp).depth.writing()) {
-    // Leaped positions would not reach the depth write filters: refused too.
-    test::expect_error("NotSupported", {"space_leaping.block", "written depth buffer"}, [&] {
-      (void)run_cycle(s, ChipConfig::load("", {"space_leaping.block=8"}), quiet(), dp);
-    });
     return;
   }
   for (const char* b : {"4", "8", "32"}) {
@@ -139,8 +164,8 @@ Frame run_chip(const Scene& s, const ChipConfig& cfg) {
 
 // The embedded phantom in a larger image: empty margins around the head, empty space inside.
 Scene empty_space_scene() {
-  return default_scene({"volume.phantom.size=[64,64,64]", "camera.image=[96,96]",
-                        "camera.azimuth=30"});
+  return default_scene(
+      {"volume.phantom.size=[64,64,64]", "camera.image=[96,96]", "camera.azimuth=30"});
 }
 
 TEST(CycleLeap, SavesCyclesAndBurstsOnAnEmptySpaceSceneAndNoneWithAnAllOnesBitmap) {
@@ -189,8 +214,8 @@ TEST(CycleLeap, MipLeavesOutRowsOfRaysThatHoldASample) {
 // in it at the ends of rows are left out, and the image identity catches it. A 16^3 phantom in
 // blocks of 8: each of its 8 blocks holds a visible octant of the head.
 TEST(CycleLeap, ABlockMarkedEmptyThatIsNotIsCaughtByTheImageIdentity) {
-  const Scene s = default_scene({"volume.phantom.size=[16,16,16]", "camera.image=[32,32]",
-                                 "camera.azimuth=30"});
+  const Scene s = default_scene(
+      {"volume.phantom.size=[16,16,16]", "camera.image=[32,32]", "camera.azimuth=30"});
   const FunctionalResult f = render_functional(s, pipelines::DatapathConfig{});
   ChipConfig cfg = ChipConfig::load("", {"space_leaping.block=8"});
   const Frame clean = run_chip(s, cfg);
@@ -204,6 +229,31 @@ TEST(CycleLeap, ABlockMarkedEmptyThatIsNotIsCaughtByTheImageIdentity) {
     const Frame bad = run_chip(s, cfg);
     EXPECT_NE(bad.codes, f.codes);
   }
+}
+
+// Leaping with written depth buffers (bit-true case phantom_depth_first_hit_write, blocks of
+// 8): a block marked empty that is not leaves out samples of alpha > 0 that the write filters
+// would have recorded, and the written codes catch it (for some of the blocks: the others are
+// caught by the image alone, or hold no ray's first hit).
+TEST(CycleLeap, ABlockMarkedEmptyThatIsNotIsCaughtByTheWrittenDepthCodes) {
+  const fs::path dir = test::bittrue_dir() / "phantom_depth_first_hit_write";
+  VPSIM_REQUIRE_DATA(test::data_dir());
+  const pipelines::DatapathConfig dp = test::bittrue_datapath(dir);
+  const Scene s = load_scene(dir / "scene.yaml");
+  const FunctionalResult f = render_functional(s, dp);
+  ChipConfig cfg = ChipConfig::load("", {"space_leaping.block=8"});
+  Chip probe(s, cfg, dp);
+  const std::int64_t set = static_cast<std::int64_t>(probe.leap_bitmap().set);
+  ASSERT_GT(set, 0);
+  int caught = 0;
+  for (std::int64_t k = 0; k < set; ++k) {
+    cfg.faults.leap_clear_block = k;
+    Chip bad(s, cfg, dp);
+    bad.run();
+    caught +=
+        bad.depth_written(0) != f.depth_written[0] || bad.depth_written(1) != f.depth_written[1];
+  }
+  EXPECT_GT(caught, 0);
 }
 
 }  // namespace

@@ -605,10 +605,10 @@ TEST(DepthChip, ANearFarBoundSavesCyclesAndBursts) {
             double(v(q, "chip.depth.bursts_skipped") * cfg.memory.geometry().burst_bytes()));
   EXPECT_EQ(v(a, "chip.voxel_stepper.bursts") - v(q, "chip.voxel_stepper.bursts"),
             v(q, "chip.depth.bursts_skipped"));
-  for (const char* k : {"chip.ert.sections_ended", "chip.ert.slices_skipped",
-                        "chip.ert.slabs_skipped", "chip.ert.bursts_skipped",
-                        "chip.ert.bursts_discarded", "chip.ert.zinterp_cycles_saved",
-                        "chip.samples.skipped_ert"})
+  for (const char* k :
+       {"chip.ert.sections_ended", "chip.ert.slices_skipped", "chip.ert.slabs_skipped",
+        "chip.ert.bursts_skipped", "chip.ert.bursts_discarded", "chip.ert.zinterp_cycles_saved",
+        "chip.samples.skipped_ert"})
     EXPECT_EQ(v(q, k), 0u) << k;
   EXPECT_EQ(rq.sections_ended, 0u);
   EXPECT_EQ(rq.sections_ended_depth, v(q, "chip.depth.sections_ended"));
@@ -630,43 +630,110 @@ TEST(DepthChip, ANearFarBoundSavesCyclesAndBursts) {
   EXPECT_GT(cycle_check::check_scene(half), 0);
 }
 
-// Space leaping with depth tests (docs/cycle-model.md, "Leaping and the depth tests"): exact
-// under the zero-alpha rule, so the chip with blocks of 4 gives the functional image for a far
-// bound and for a depth slab on a 32³ phantom with empty margins, leaving samples out; its depth
-// counts are those of the samples it tested (at most the functional tier's), and positions are
-// conserved. Cut planes leave samples out with depth tests too.
+// Space leaping with the depth unit (docs/cycle-model.md, "Leaping and the depth tests"): exact
+// under the zero-alpha rule and, with the extremum channel alpha, an opacity-weighted blend and
+// no colour layers, under the MIP rule; the written buffers' first_hit and termination filters
+// too where no ray starts at or above the threshold and takes samples. On a 32³ phantom with
+// empty margins the chip with blocks of 4 gives the functional image and written codes and the
+// chip's without leaping, leaving samples out: a far bound and a depth slab; both filters
+// written with a far bound and early termination on; termination written with a front layer
+// below the threshold (termination off), and above it on every third pixel with termination on
+// (those rays take no sample); MIP with a depth slab and both filters written; back to front
+// with a far bound and first_hit written. Its depth counts are those of the samples it tested
+// (at most the functional tier's), and positions are conserved. Cut planes leave samples out
+// with depth tests too.
 TEST(DepthChip, SpaceLeapingWithDepthTestsIsExact) {
-  const std::vector<std::string> view = {
-      "volume.phantom.size=[32,32,32]", "camera.image=[32,32]", "camera.azimuth=30",
-      "camera.elevation=20", "shading.enabled=false", "early_ray_termination.enabled=false"};
+  const std::vector<std::string> view = {"volume.phantom.size=[32,32,32]",
+                                         "camera.image=[32,32]",
+                                         "camera.azimuth=30",
+                                         "camera.elevation=20",
+                                         "shading.enabled=false",
+                                         "early_ray_termination.enabled=false"};
+  const std::vector<std::string> slab = {
+      "depth_buffers.d0.test=greater_equal", "depth_buffers.d0.clear=6710886",
+      "depth_buffers.d1.test=less", "depth_buffers.d1.clear=10066329"};
+  const std::vector<std::string> far = {"depth_buffers.d1.test=less",
+                                        "depth_buffers.d1.clear=8388608"};
+  const std::vector<std::string> written = {"depth_buffers.d0.write=first_hit",
+                                            "depth_buffers.d1.write=termination"};
+  auto cat = [](std::initializer_list<std::vector<std::string>> parts) {
+    std::vector<std::string> o;
+    for (const auto& p : parts) o.insert(o.end(), p.begin(), p.end());
+    return o;
+  };
   struct Case {
     const char* name;
     std::vector<std::string> more;
     const char* hw;
+    double colour_in = -1.0;  // >= 0: a front layer of this value on every third pixel
+    int rule = 1;             // chip.leap.rule: 1 zero alpha, 2 MIP
   };
   const Case cases[] = {
-      {"far bound", {"depth_buffers.d1.test=less", "depth_buffers.d1.clear=8388608"},
+      {"far bound", far, "space_leaping.block=4"},
+      {"slab", slab, "space_leaping.block=4"},
+      {"slab, cut plane", cat({slab, {"cut_planes=[{plane: [1, 0.5, 0.3, -22], thickness: 4}]"}}),
+       "space_leaping.block=off", -1.0, 0},
+      {"far bound, both filters written, termination on",
+       cat({far,
+            written,
+            {"early_ray_termination.enabled=true", "early_ray_termination.threshold=0.6"}}),
        "space_leaping.block=4"},
-      {"slab",
-       {"depth_buffers.d0.test=greater_equal", "depth_buffers.d0.clear=6710886",
-        "depth_buffers.d1.test=less", "depth_buffers.d1.clear=10066329"},
-       "space_leaping.block=4"},
-      {"slab, cut plane",
-       {"depth_buffers.d0.test=greater_equal", "depth_buffers.d0.clear=6710886",
-        "depth_buffers.d1.test=less", "depth_buffers.d1.clear=10066329",
-        "cut_planes=[{plane: [1, 0.5, 0.3, -22], thickness: 4}]"},
-       "space_leaping.block=off"}};
+      {"termination written, front layer below the threshold",
+       {"depth_buffers.d0.write=termination", "early_ray_termination.threshold=0.8"},
+       "space_leaping.block=4",
+       0.3},
+      {"termination written, front layer above the threshold, termination on",
+       {"depth_buffers.d0.write=termination", "early_ray_termination.enabled=true",
+        "early_ray_termination.threshold=0.6"},
+       "space_leaping.block=4",
+       0.7},
+      {"mip, slab, first_hit written",
+       cat({slab,
+            {"depth_buffers.d0.write=first_hit", "blend.mode=mip",
+             "classification.order=interpolate_first"}}),
+       "space_leaping.block=4", -1.0, 2},
+      {"back to front, far bound, first_hit written",
+       cat({far, {"blend.mode=back_to_front", "depth_buffers.d1.write=first_hit"}}),
+       "space_leaping.block=4"}};
   for (const Case& c : cases) {
     SCOPED_TRACE(c.name);
-    std::vector<std::string> o = view;
-    o.insert(o.end(), c.more.begin(), c.more.end());
-    const Scene s = default_scene(o);
+    Scene s = default_scene(cat({view, c.more}));
+    if (c.colour_in >= 0.0) {
+      const std::size_t np = static_cast<std::size_t>(s.camera.width) * s.camera.height;
+      s.depth.colour_in.assign(4 * np, 0.0);
+      for (std::size_t i = 0; i < np; i += 3)
+        for (int k = 0; k < 4; ++k) s.depth.colour_in[4 * i + k] = c.colour_in;
+    }
     const FunctionalResult f = render_functional(s, {});
-    sequencer::Chip chip(s, sequencer::ChipConfig::load("", {c.hw}), pipelines::DatapathConfig{});
+    const sequencer::ChipConfig cfg = sequencer::ChipConfig::load("", {c.hw});
+    sequencer::Chip chip(s, cfg, pipelines::DatapathConfig{});
     const sequencer::FrameReport r = chip.run();
+    sequencer::Chip off(s, sequencer::ChipConfig::load("", {}), pipelines::DatapathConfig{});
+    off.run();
     EXPECT_EQ(chip.image().codes, f.codes);
+    EXPECT_EQ(chip.image().codes, off.image().codes);
+    for (int k = 0; k < 2; ++k) {
+      EXPECT_EQ(chip.depth_written(k), f.depth_written[k]) << "D" << k;
+      EXPECT_EQ(chip.depth_written(k), off.depth_written(k)) << "D" << k;
+    }
+    if (s.depth.buffer[0].write != DepthWrite::None) {
+      // The written buffer has entries both written and kept (both paths exercised).
+      std::size_t kept = 0;
+      for (std::size_t i = 0; i < f.depth_written[0].size(); ++i)
+        kept += f.depth_written[0][i] == s.depth.buffer[0].at(i) ? 1 : 0;
+      EXPECT_GT(kept, 0u);
+      EXPECT_LT(kept, f.depth_written[0].size());
+    }
     EXPECT_GT(chip.stats().value(chip.frame_stats(), "chip.leap.samples_skipped"), 0u);
-    EXPECT_GT(r.samples_failed_depth, 0u);
+    if (c.rule > 0) {
+      EXPECT_EQ(chip.stats().formula_value(chip.frame_stats(), "chip.leap.rule"), c.rule);
+    }
+    const bool tested = sequencer::chip_setup(s, {}).depth.testing();
+    if (tested) {
+      EXPECT_GT(r.samples_failed_depth, 0u);
+    } else {
+      EXPECT_EQ(r.samples, f.stats.samples);
+    }
     EXPECT_LE(r.samples_failed_depth, f.stats.samples_failed_depth);
     EXPECT_LE(r.rays_stopped_depth, f.stats.rays_stopped_depth);
     EXPECT_EQ(r.samples + r.skipped_ert + r.skipped_depth,
@@ -675,18 +742,92 @@ TEST(DepthChip, SpaceLeapingWithDepthTestsIsExact) {
   }
 }
 
-// What leaping cannot do exactly with depth tests is refused by name: the MIP rule (a ray
-// whose first sample fails the test holds no sample, so a left-out sample could be its first).
-TEST(DepthChip, MipSpaceLeapingWithDepthTestsIsRefusedByName) {
-  const Scene s = default_scene({"volume.phantom.size=[8,8,8]", "camera.image=[16,16]",
-                                 "shading.enabled=false", "blend.mode=mip",
-                                 "classification.order=interpolate_first",
-                                 "classification.table.points=[[0,0,0,0,0],[1,1,1,1,1]]",
-                                 "depth_buffers.d1.test=less"});
-  ASSERT_EQ(sequencer::leap_rule(sequencer::chip_setup(s, {})), sequencer::LeapBitmap::Rule::MipRepeat);
-  const sequencer::ChipConfig cfg = sequencer::ChipConfig::load("", {"space_leaping.block=8"});
-  test::expect_error("NotSupported", {"space_leaping.block", "depth tests", "mip"},
-                     [&] { sequencer::Chip c(s, cfg, pipelines::DatapathConfig{}); });
+// What leaping cannot do exactly with the depth unit is refused by name (both keys), and each
+// refusal is needed: with the refusal off (ChipFaults::leap_depth_unchecked) the chip leaps and
+// a code changes. MIP with depth tests and the extremum channel red (a table whose red is 0
+// everywhere): a ray whose samples before a near bound fail holds no sample, and a left-out
+// sample (alpha 0) taken as its first keeps out every later one, so that the ray shows
+// nothing; leaped, it shows its first stepped sample (3 pixels of this view); unweighted is
+// refused too (refusal only). Termination written with a front layer above the threshold and
+// termination off: those rays record their first composited sample, of alpha 0 outside the
+// phantom, which is left out. Termination written with threshold 0: every ray does.
+TEST(DepthChip, SpaceLeapingTheDepthUnitCannotMakeExactIsRefusedByName) {
+  const std::vector<std::string> view = {"volume.phantom.size=[32,32,32]",
+                                         "camera.image=[32,32]",
+                                         "camera.azimuth=30",
+                                         "camera.elevation=20",
+                                         "shading.enabled=false",
+                                         "early_ray_termination.enabled=false"};
+  const std::vector<std::string> mip = {
+      "blend.mode=mip", "classification.order=interpolate_first",
+      "classification.table.points=[[0,0,0,0,0],[0.05,0,0,0,0],[0.06,0,0.8,0.6,0.5],"
+      "[1,0,1,1,1]]",
+      "depth_buffers.d0.test=greater_equal", "depth_buffers.d0.clear=5033164"};
+  struct Case {
+    const char* name;
+    std::vector<std::string> more;
+    std::vector<std::string> words;
+    double colour_in = -1.0;  // >= 0: a front layer of this value on every third pixel
+    bool image = false;       // the fault shows in the image (else in the written codes)
+    bool fault = true;        // the fault is shown to change a code
+  };
+  const Case cases[] = {
+      {"mip, channel r", {"blend.channel=r"}, {"depth tests", "mip", "blend.channel"}, -1.0, true},
+      {"mip, unweighted",
+       {"blend.opacity_weighted=false"},
+       {"depth tests", "mip", "blend.opacity_weighted"},
+       -1.0,
+       true,
+       false},
+      {"termination, front layer above the threshold",
+       {"depth_buffers.d0.write=termination", "early_ray_termination.threshold=0.6"},
+       {"depth_buffers.d0.write", "colour_in", "early_ray_termination.threshold"},
+       0.7},
+      {"termination, threshold 0",
+       {"depth_buffers.d1.write=termination", "early_ray_termination.threshold=0"},
+       {"depth_buffers.d1.write", "early_ray_termination.threshold"}}};
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    std::vector<std::string> o = view;
+    const bool mip_case = std::string(c.name).rfind("mip", 0) == 0;
+    if (mip_case) o.insert(o.end(), mip.begin(), mip.end());
+    o.insert(o.end(), c.more.begin(), c.more.end());
+    Scene s = default_scene(o);
+    if (c.colour_in >= 0.0) {
+      const std::size_t np = static_cast<std::size_t>(s.camera.width) * s.camera.height;
+      s.depth.colour_in.assign(4 * np, 0.0);
+      for (std::size_t i = 0; i < np; i += 3)
+        for (int k = 0; k < 4; ++k) s.depth.colour_in[4 * i + k] = c.colour_in;
+    }
+    ASSERT_NE(sequencer::leap_rule(sequencer::chip_setup(s, {})),
+              sequencer::LeapBitmap::Rule::None);
+    // Blocks of 2 for MIP: the rays it changes (a handful) need fine blocks.
+    sequencer::ChipConfig cfg = sequencer::ChipConfig::load(
+        "", {mip_case ? "space_leaping.block=2" : "space_leaping.block=4"});
+    try {
+      sequencer::Chip chip(s, cfg, pipelines::DatapathConfig{});
+      ADD_FAILURE() << "accepted";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), "NotSupported");
+      const std::string m = e.what();
+      EXPECT_NE(m.find("space_leaping.block"), std::string::npos) << m;
+      for (const std::string& w : c.words)
+        EXPECT_NE(m.find(w), std::string::npos) << w << ": " << m;
+    }
+    if (!c.fault) continue;
+    cfg.faults.leap_depth_unchecked = true;
+    sequencer::Chip bad(s, cfg, pipelines::DatapathConfig{});
+    bad.run();
+    const FunctionalResult f = render_functional(s, {});
+    EXPECT_GT(bad.stats().value(bad.frame_stats(), "chip.leap.samples_skipped"), 0u);
+    if (c.image) {
+      EXPECT_NE(bad.image().codes, f.codes);
+    } else {
+      EXPECT_EQ(bad.image().codes, f.codes);
+      EXPECT_TRUE(bad.depth_written(0) != f.depth_written[0] ||
+                  bad.depth_written(1) != f.depth_written[1]);
+    }
+  }
 }
 
 // ---- the cycle tier writes depth buffers back ----------------------------------------------
@@ -828,16 +969,6 @@ TEST(DepthChipWrite, WriteBackCountersAndTheFaultsItCatches) {
     EXPECT_TRUE(c.depth_written(0) != f.depth_written[0] ||
                 c.depth_written(1) != f.depth_written[1]);
   }
-}
-
-// What is still refused with written buffers: space leaping (the leaped positions would not
-// reach the write filters), by name.
-TEST(DepthChipWrite, SpaceLeapingWithWrittenBuffersIsRefusedByName) {
-  Scene s = write_scene();
-  s.depth.buffer[0].write = DepthWrite::FirstHit;
-  const sequencer::ChipConfig cfg = sequencer::ChipConfig::load("", {"space_leaping.block=8"});
-  test::expect_error("NotSupported", {"space_leaping.block", "written depth buffer"},
-                     [&] { sequencer::Chip c(s, cfg, pipelines::DatapathConfig{}); });
 }
 
 }  // namespace
