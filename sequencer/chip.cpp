@@ -69,23 +69,14 @@ Chip::Chip(const ChipConfig& cfg, DatapathSetup setup, const VolumeFormat& forma
       make_fetch_grid(format.dims, format.word_bits, static_cast<int>(mem_->burst_bytes()));
   host_ =
       std::make_unique<HostDriver>(*mem_, grid, format, volume, geo_.width(), geo_.height(), pixel);
-  // Leaping with depth tests is exact under the zero-alpha rule (docs/cycle-model.md,
-  // "Leaping and the depth tests"), not under the MIP rule: a ray whose first sample fails the
-  // depth test holds no sample, so a left-out sample could have been its first.
-  if (cfg_.space_leaping_block > 0 && setup_.depth.testing() &&
-      leap_rule(setup_) == LeapBitmap::Rule::MipRepeat)
-    fail("NotSupported",
-         "cycle tier: space_leaping.block = {} with depth tests and blend.mode mip: the MIP "
-         "leaping rule needs every ray to hold a sample, which a failed depth test breaks; set "
-         "space_leaping.block to off or leave the depth tests off",
-         cfg_.space_leaping_block);
-  if (cfg_.space_leaping_block > 0 && setup_.depth.writing())
-    fail("NotSupported",
-         "cycle tier: space_leaping.block = {} with a written depth buffer "
-         "(depth_buffers.d0/d1.write): the leaped positions would not reach the write filters "
-         "(under MIP a leaped sample can have alpha > 0, and termination can record a sample of "
-         "alpha 0); set space_leaping.block to 0",
-         cfg_.space_leaping_block);
+  // Leaping with the depth unit is exact except in the cases leap_depth_conflict names
+  // (docs/cycle-model.md, "Leaping and the depth tests"); those are refused by name.
+  if (cfg_.space_leaping_block > 0 && !cfg_.faults.leap_depth_unchecked)
+    if (const std::string why = leap_depth_conflict(setup_, table_image_.depth.colour_in);
+        !why.empty())
+      fail("NotSupported",
+           "cycle tier: space_leaping.block = {} with {}; set space_leaping.block to off",
+           cfg_.space_leaping_block, why);
   depth_in_ = std::move(table_image_.depth);
   for (int b = 0; b < 2; ++b)
     if (setup_.depth.holds(b) != depth_in_.used(b))
@@ -430,15 +421,16 @@ void Chip::bind_stats() {
   r.counter("chip.sample_stepper.lerps", stepper_->xy_lerps(), "lerps",
             "bilinear x-y lerps (one multiply each): 3 per channel of the record per sample "
             "(docs/exploration.md, Table 1)");
-  r.formula("chip.interp_multiplies_per_sample", "multiplies/sample",
-            "interpolation multiplies per channel per processed sample: (z lerps + x-y "
-            "lerps) / channels / samples (paper Table 1: 4)",
-            [nc = layout_.channels()](const StatsView& v) {
-              const double s = double(v["chip.samples.processed"]) * nc;
-              return s > 0 ? (double(v["chip.zinterp.lerps"]) +
-                              double(v["chip.sample_stepper.lerps"])) / s
-                           : 0.0;
-            });
+  r.formula(
+      "chip.interp_multiplies_per_sample", "multiplies/sample",
+      "interpolation multiplies per channel per processed sample: (z lerps + x-y "
+      "lerps) / channels / samples (paper Table 1: 4)",
+      [nc = layout_.channels()](const StatsView& v) {
+        const double s = double(v["chip.samples.processed"]) * nc;
+        return s > 0
+                   ? (double(v["chip.zinterp.lerps"]) + double(v["chip.sample_stepper.lerps"])) / s
+                   : 0.0;
+      });
   r.counter("chip.zinterp.port_limited_cycles", zi_->port_limited_cycles, "cycles",
             "busy cycles added by the voxel slice buffer's read ports");
   r.counter("chip.voxel_stepper.write_port_waits", voxel_->write_port_waits, "cycles",
@@ -637,9 +629,8 @@ std::string Chip::table(const FrameReport& r) const {
         "{} rows and {} slices left out, {} rows shortened ({} samples), {} bursts "
         "not fetched, {} bitmap lookups\n",
         leap_.block, leap_rule_name(leap_.rule), leap_.size(), leap_.set,
-        r.load.leap_host_seconds > 0
-            ? fmt::format(" in {:.3f} CPU s", r.load.leap_host_seconds)
-            : std::string(" and written by DMA"),
+        r.load.leap_host_seconds > 0 ? fmt::format(" in {:.3f} CPU s", r.load.leap_host_seconds)
+                                     : std::string(" and written by DMA"),
         v("chip.leap.rows_skipped"), v("chip.leap.slices_skipped"), v("chip.leap.rows_trimmed"),
         v("chip.leap.samples_skipped"),
         (plan_.units_without_leap - plan_.units) * host_->volume_layout().bursts_per_block(),
@@ -662,9 +653,9 @@ std::string Chip::table(const FrameReport& r) const {
     os << fmt::format(
         "  depth unit: {} samples failed, {} rays stopped ({} positions passed); {} stamps in {} "
         "bursts ({} bytes) read, {} cycles waiting for them; stamp buffer {} bits\n",
-        r.samples_failed_depth, r.rays_stopped_depth, r.skipped_depth,
-        v("chip.depth.stamps"), v("chip.depth.stamp_bursts"), v("chip.depth.stamp_bytes"),
-        v("chip.depth.stall_cycles"), stamps_->buffer.bytes() * 8);
+        r.samples_failed_depth, r.rays_stopped_depth, r.skipped_depth, v("chip.depth.stamps"),
+        v("chip.depth.stamp_bursts"), v("chip.depth.stamp_bytes"), v("chip.depth.stall_cycles"),
+        stamps_->buffer.bytes() * 8);
     os << fmt::format(
         "  depth skipping: {} sections ended by the stop rule ({} slices, {} slabs and {} bursts "
         "= {} bytes not read, {} bursts discarded in flight, {} z-interpolator cycles saved)\n",
