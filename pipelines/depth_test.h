@@ -121,6 +121,95 @@ inline DepthVerdict depth_verdict(const DepthTestConfig& k, uint32_t sample, uin
   return DepthVerdict::Fail;
 }
 
+// Whether every sample whose code lies in [lo, hi] fails the combined test, with verdict Fail
+// and never Stop, against every entry pair b0 in [b_lo[0], b_hi[0]], b1 in [b_lo[1], b_hi[1]]
+// (docs/cycle-model.md "Near-bound skipping"). Sufficient, not necessary: the sample codes and
+// the entries are taken to vary independently over their ranges, so a true result holds for
+// every real (sample, entry) pair inside them. Per buffer the outcomes its test can give over
+// the ranges (pass, fail) are found exactly from the range ends; the combine then fails for
+// every possible pair of outcomes. The stop rule (And only) must not apply to any of those
+// samples: a skipped sample that the chip would have stopped its ray at would change the
+// counters (rays_stopped, samples_skipped), so such ranges are not skipped.
+inline bool depth_range_fails(const DepthTestConfig& k, uint32_t lo, uint32_t hi,
+                              const uint32_t b_lo[2], const uint32_t b_hi[2]) {
+  if (!k.testing() || lo > hi) return false;
+  bool can_pass[2], can_fail[2];
+  for (int i = 0; i < 2; ++i) {
+    const uint32_t bl = b_lo[i], bh = b_hi[i];
+    const bool meet = lo <= bh && bl <= hi;                    // some s == b possible
+    const bool single = lo == hi && bl == bh && lo == bl;      // s == b for every pair
+    bool p = false, f = false;
+    switch (k.test[i]) {
+      case DepthTest::Never:
+        f = true;
+        break;
+      case DepthTest::Always:
+        p = true;
+        break;
+      case DepthTest::Less:  // pass s < b
+        p = lo < bh;
+        f = hi >= bl;
+        break;
+      case DepthTest::LessEqual:
+        p = lo <= bh;
+        f = hi > bl;
+        break;
+      case DepthTest::Greater:
+        p = hi > bl;
+        f = lo <= bh;
+        break;
+      case DepthTest::GreaterEqual:
+        p = hi >= bl;
+        f = lo < bh;
+        break;
+      case DepthTest::Equal:
+        p = meet;
+        f = !single;
+        break;
+      case DepthTest::NotEqual:
+        p = !single;
+        f = meet;
+        break;
+    }
+    can_pass[i] = p;
+    can_fail[i] = f;
+  }
+  for (int a = 0; a < 2; ++a)
+    for (int b = 0; b < 2; ++b) {
+      const bool t0 = a == 1, t1 = b == 1;
+      if ((t0 ? can_pass[0] : can_fail[0]) && (t1 ? can_pass[1] : can_fail[1]) &&
+          depth_combine(k.combine, t0, t1))
+        return false;
+    }
+  if (k.combine != DepthCombine::And) return true;  // the stop rule is And's only
+  // depth_verdict's Stop: a failed test i beyond its entry (Never at once).
+  for (int i = 0; i < 2; ++i) {
+    const uint32_t bl = b_lo[i], bh = b_hi[i];
+    switch (k.test[i]) {
+      case DepthTest::Never:
+        return false;
+      case DepthTest::Less:  // fails and beyond: s >= b (growing)
+        if (k.depth_grows && hi >= bl) return false;
+        break;
+      case DepthTest::LessEqual:  // s > b (growing)
+        if (k.depth_grows && hi > bl) return false;
+        break;
+      case DepthTest::Greater:  // s <= b (shrinking)
+        if (!k.depth_grows && lo <= bh) return false;
+        break;
+      case DepthTest::GreaterEqual:  // s < b (shrinking)
+        if (!k.depth_grows && lo < bh) return false;
+        break;
+      case DepthTest::Equal:  // s > b growing, s < b shrinking
+        if (k.depth_grows ? hi > bl : lo < bh) return false;
+        break;
+      default:
+        break;
+    }
+  }
+  return true;
+}
+
 // Per ray, what the write filters record (codes; -1 = nothing recorded: the written buffer
 // keeps its input entry).
 struct DepthRecord {

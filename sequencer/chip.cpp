@@ -114,9 +114,19 @@ Chip::Chip(const ChipConfig& cfg, DatapathSetup setup, const VolumeFormat& forma
     }
     leap_sram_ = cfg_.leap_sram(leap_.size());
   }
+  // Near-bound skipping (docs/cycle-model.md "Near-bound skipping"): the host's per-section
+  // bounds of the depth buffers it sends.
+  NearSkip near;
+  near.host = &setup_;
+  for (int k = 0; k < 2; ++k) near.depth[k] = &depth_in_.depth[k];
+  near.width = geo_.width();
+  near.height = geo_.height();
+  near.depth_bits = setup_.cfg.depth_bits;
+  near.one_more = cfg_.faults.depth_near_one_more;
   plan_ = plan_sections(geo_, cfg_, grid, units_.gradients, mode == BlendMode::BackToFront,
                         leap_.on() ? &leap_ : nullptr,
-                        setup_.cut_planes > 0 && !cfg_.faults.cut_leap_off ? &setup_ : nullptr);
+                        setup_.cut_planes > 0 && !cfg_.faults.cut_leap_off ? &setup_ : nullptr,
+                        cfg_.faults.depth_near_off ? nullptr : &near);
 
   // Flatten the plan into the global fetch and processing orders.
   f_.plan = &plan_;
@@ -300,6 +310,8 @@ FrameReport Chip::run(const VcdOptions& vcd, const std::function<void(int, int)>
   r.samples_failed_depth = stepper_->samples_failed_depth;
   r.rays_stopped_depth = stepper_->rays_stopped_depth;
   r.skipped_depth = stepper_->skipped_depth;
+  r.near_samples = stepper_->near_samples;
+  r.near_slices = stepper_->near_slices;
   r.shaded_zero_gradient = stepper_->shaded_zero_gradient();
   r.sections_ended = stepper_->sections_ended;
   r.sections_ended_depth = stepper_->sections_ended_depth;
@@ -515,6 +527,7 @@ void Chip::bind_depth_stats() {
             "sections ended early with at least one ray stopped by the depth stop rule (every "
             "ray that meets the volume had terminated; not in chip.ert.sections_ended)");
   bind_section_end_stats("chip.depth", 1, "the depth stop rule");
+  if (plan_.near_skipping) bind_near_stats();
   r.counter("chip.depth.stamp_bursts", stamps_->bursts_read, "bursts",
             "read bursts of depth-buffer and colour-layer stamps");
   r.counter("chip.depth.stamp_bytes", stamps_->bytes_read, "bytes",
@@ -549,6 +562,51 @@ void Chip::bind_depth_stats() {
             "stamp bursts written into the depth stamp buffer");
   r.formula("chip.sram.depth_stamps.bits", "bits", "depth stamp buffer size (SRAM bits)",
             [b = stamps_->buffer.bytes() * 8](const StatsView&) { return double(b); });
+}
+
+void Chip::bind_near_stats() {
+  StatsRegistry& r = stats_;
+  const SectionPlan& p = plan_;
+  auto constant = [&](const std::string& key, const char* unit, const std::string& what,
+                      double value) {
+    r.formula(key, unit, what, [value](const StatsView&) { return value; });
+  };
+  const double bpu = double(host_->volume_layout().bursts_per_block());
+  int buffers = 0;
+  for (int k = 0; k < 2; ++k) buffers += setup_.depth.reads(k) ? 1 : 0;
+  r.counter("chip.depth.near_slices", stepper_->near_slices, "slices",
+            "slices left out in front of their section's near depth bound (every inside sample "
+            "fails the depth tests): not fetched, z-interpolated or stepped");
+  r.counter("chip.depth.near_samples", stepper_->near_samples, "samples",
+            "their inside positions of rays live at the section's start: failed samples not "
+            "examined (counted in chip.samples.processed and chip.depth.samples_failed)");
+  constant("chip.depth.near_planned_slices", "slices", "slices the plan leaves out for it",
+           double(p.near_slices));
+  constant("chip.depth.near_planned_positions", "samples",
+           "inside positions of those slices (of live rays: chip.depth.near_samples)",
+           double(p.near_positions));
+  constant("chip.depth.near_slabs_skipped", "slabs",
+           "slabs of the plan without near skipping that the plan with it does not fetch",
+           double(p.slabs_without_near - p.slabs));
+  constant("chip.depth.near_bursts_skipped", "bursts",
+           "read bursts of the plan without near skipping that the plan with it does not send",
+           double(p.units_without_near - p.units) * bpu);
+  constant("chip.depth.near_bytes_saved", "bytes", "voxel bytes of those bursts",
+           double(p.units_without_near - p.units) * bpu * double(mem_->burst_bytes()));
+  constant("chip.depth.near_zinterp_voxels_saved", "voxels",
+           "z-interpolated voxels of the plan without near skipping that it does not make",
+           double(p.voxels_without_near - p.voxels));
+  std::uint64_t zc = 0;
+  for (const SliceWork& w : p.near_work) zc += zi_->slice_cycles(w);
+  constant("chip.depth.near_zinterp_cycles_saved", "cycles",
+           "z-interpolator busy cycles of the slices left out", double(zc));
+  constant("chip.sram.depth_bounds.bits", "bits",
+           "depth bounds register file: per section and tested buffer, its least and greatest "
+           "entry (2 x depth_bits)",
+           double(p.sections.size()) * buffers * 2 * setup_.cfg.depth_bits);
+  constant("chip.load.depth_bound_words", "words",
+           "depth bound words the host wrote (one per section and tested buffer; load)",
+           double(p.sections.size()) * buffers);
 }
 
 void Chip::bind_leap_stats() {
@@ -672,6 +730,18 @@ std::string Chip::table(const FrameReport& r) const {
         v("chip.depth.slabs_skipped"), v("chip.depth.bursts_skipped"),
         v("chip.depth.bursts_skipped") * mem_->burst_bytes(), v("chip.depth.bursts_discarded"),
         v("chip.depth.zinterp_cycles_saved"));
+    const auto fv = [&](const std::string& n) {
+      return static_cast<std::uint64_t>(stats_.formula_value(frame_, n));
+    };
+    if (plan_.near_skipping)
+      os << fmt::format(
+          "  near-bound skipping: {} slices in front of their section's depth bound left out "
+          "({} failed samples not examined; {} slabs and {} bursts = {} bytes not read, {} "
+          "z-interpolator cycles saved); bounds register {} bits\n",
+          v("chip.depth.near_slices"), v("chip.depth.near_samples"),
+          fv("chip.depth.near_slabs_skipped"), fv("chip.depth.near_bursts_skipped"),
+          fv("chip.depth.near_bytes_saved"), fv("chip.depth.near_zinterp_cycles_saved"),
+          fv("chip.sram.depth_bounds.bits"));
   }
   if (setup_.depth.writing())
     os << fmt::format(

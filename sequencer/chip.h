@@ -50,6 +50,9 @@ struct FrameReport {
   // Depth unit: samples failed (counted in samples), rays stopped, positions of stopped rays
   // passed and of sections the depth stop rule ended (not in skipped_ert).
   std::uint64_t samples_failed_depth = 0, rays_stopped_depth = 0, skipped_depth = 0;
+  // Near-bound skipping: failed samples not examined (in samples and samples_failed_depth),
+  // slices left out.
+  std::uint64_t near_samples = 0, near_slices = 0;
   std::uint64_t shaded_zero_gradient = 0;  // lit by the emissive term only (docs/datapath.md)
   // Sections ended early by a full termination bitmap: by ERT, and by the depth stop rule
   // (some ray of the section stopped by it).
@@ -151,6 +154,7 @@ class Chip final : public Clocked {
  private:
   void bind_stats();
   void bind_depth_stats();
+  void bind_near_stats();
   void bind_section_end_stats(const std::string& prefix, int cause, const std::string& by);
   void bind_leap_stats();
   void on_completion(const memory::Completion& c);

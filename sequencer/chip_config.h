@@ -70,6 +70,10 @@ struct ChipFaults {
   // above 0).
   bool cut_leap_off = false;
   bool cut_leap_one_more = false;
+  // Near-bound skipping: one slice (with an inside sample) more left out after the slices in
+  // front of a section's near bound, or near-bound skipping off (every sample tested).
+  bool depth_near_one_more = false;
+  bool depth_near_off = false;
   // The active sub-volume's base one voxel further along x than SUBVOL_BASE_X says (the fetch
   // and the decode read the box shifted by a voxel).
   bool subvolume_base_x = false;
@@ -80,7 +84,7 @@ struct ChipFaults {
     return release_slab_early || fetch_address_bit >= 0 || consume_burst_early ||
            zslice_swap_late >= 0 || accumulator_read_before_write || leap_all_ones ||
            leap_clear_block >= 0 || depth_write_shift || depth_write_drop || cut_leap_off ||
-           cut_leap_one_more || subvolume_base_x;
+           cut_leap_one_more || depth_near_one_more || depth_near_off || subvolume_base_x;
   }
 };
 

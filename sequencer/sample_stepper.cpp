@@ -150,6 +150,26 @@ bool SampleStepper::start_section(Cycle c) {
   xs_ = 0;
   end_early_ = false;
   skipped_leap += s.leaped_slice_samples;
+  // Slices left out in front of the section's near bound: every inside sample of them fails
+  // the depth tests (with verdict Fail) and none precedes another sample of the section, so
+  // each of a ray live at the start counts as the processed, failed sample the chip without
+  // near skipping would have examined; those of rays terminated at the start (a front colour
+  // layer's alpha) as skipped by termination. Not stepped: no cycle, no budget.
+  for (const Section::LeapedSlice& l : s.near) {
+    std::uint64_t live = 0, ert = 0;
+    for (int y = s.y0; y <= s.y1; ++y) {
+      const RowSpans sp = geo_.row_spans(l.zs, y, s.x0, s.x1);
+      skipped_leap += std::uint64_t(width_ - sp.size());
+      const bool* t = term_ + std::ptrdiff_t(y - s.y0) * width_ - s.x0;
+      for (int i = 0; i < sp.n; ++i)
+        for (int x = sp.span[i].first; x <= sp.span[i].last; ++x) ++(t[x] ? ert : live);
+    }
+    samples += live;
+    samples_failed_depth += live;
+    near_samples += live;
+    skipped_ert += ert;
+    ++near_slices;
+  }
   if (s.slices.empty() && s.leaped.empty()) {  // nothing to sample (space leaping): final at once
     a.issued_all = true;
     finish(a, c);

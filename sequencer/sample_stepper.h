@@ -110,6 +110,10 @@ class SampleStepper {
   // rays passed, cycles a section start waited for its stamps.
   std::uint64_t samples_failed_depth = 0, rays_stopped_depth = 0, skipped_depth = 0;
   std::uint64_t depth_stall_cycles = 0;
+  // Near-bound skipping: slices left out in front of their section's near bound, and their
+  // inside positions of rays live at the section's start (in samples and
+  // samples_failed_depth as well).
+  std::uint64_t near_slices = 0, near_samples = 0;
   pipelines::TimedPipelines pipes;
   rtl::DataSram<pipelines::RayAccumulator> accumulators;  // two sets
   rtl::Sram bitmap;

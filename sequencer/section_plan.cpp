@@ -7,6 +7,8 @@
 
 #include <fmt/format.h>
 
+#include "pipelines/compositor.h"
+#include "pipelines/depth_test.h"
 #include "pipelines/interpolate.h"
 #include "rtl_models/sram.h"
 #include "sim/error.h"
@@ -208,12 +210,75 @@ class RowScan {
   bool last_set_ = true;
 };
 
+// Near-bound skipping: the section's bounds register (the host's reduction of each read
+// buffer over the section's rays) and the number of leading slices, in processing order,
+// whose every inside sample fails the depth tests against any entries within those bounds
+// (pipelines::depth_range_fails; slices without an inside sample count as passed). The depth
+// of sample x_s of row y_s of slice z_s is the DDA's d0 + z_s dDz + y_s dDy + x_s dDx, affine
+// in x_s, and depth_code is non-decreasing, so a row's least and greatest code are those of
+// its span's ends (two evaluations per row, no per-sample scan).
+int near_prefix(const SampleGeometry& geo, const NearSkip& nk, bool btf, Section& s) {
+  const DatapathSetup& h = *nk.host;
+  const std::uint32_t mask = (std::uint32_t{1} << nk.depth_bits) - 1;
+  for (int k = 0; k < 2; ++k) {
+    s.depth_lo[k] = 0;
+    s.depth_hi[k] = mask;
+    if (!h.depth.reads(k)) continue;
+    std::uint32_t lo = mask, hi = 0;
+    const std::vector<std::uint32_t>& d = *nk.depth[k];
+    for (int y = s.y0; y <= s.y1; ++y)
+      for (int x = s.x0; x <= s.x1; ++x) {
+        const std::uint32_t e = d[std::size_t(y) * std::size_t(nk.width) + std::size_t(x)] & mask;
+        lo = std::min(lo, e);
+        hi = std::max(hi, e);
+      }
+    s.depth_lo[k] = lo;
+    s.depth_hi[k] = hi;
+  }
+  const int slices = geo.slices();
+  int k = 0;
+  for (; k < slices; ++k) {
+    const int zs = btf ? slices - 1 - k : k;
+    std::int64_t dlo = std::numeric_limits<std::int64_t>::max(),
+                 dhi = std::numeric_limits<std::int64_t>::min();
+    for (int ys = s.y0; ys <= s.y1; ++ys) {
+      const RowSpan sp = geo.row_span(zs, ys, s.x0, s.x1);
+      if (sp.empty()) continue;
+      const std::int64_t base = h.d0 + std::int64_t(zs) * h.dDz + std::int64_t(ys) * h.dDy;
+      const std::int64_t a = base + std::int64_t(sp.first) * h.dDx,
+                         b = base + std::int64_t(sp.last) * h.dDx;
+      dlo = std::min({dlo, a, b});
+      dhi = std::max({dhi, a, b});
+    }
+    if (dlo > dhi) continue;  // no inside sample
+    const auto lo = static_cast<std::uint32_t>(pipelines::depth_code(dlo, h.comp)),
+               hi = static_cast<std::uint32_t>(pipelines::depth_code(dhi, h.comp));
+    if (!pipelines::depth_range_fails(h.depth, lo, hi, s.depth_lo, s.depth_hi)) break;
+  }
+  if (nk.one_more && k > 0 && k < slices) {
+    // The fault: the next slice with an inside sample is left out too.
+    for (; k < slices; ++k) {
+      const int zs = btf ? slices - 1 - k : k;
+      bool any = false;
+      for (int ys = s.y0; ys <= s.y1 && !any; ++ys)
+        any = !geo.row_span(zs, ys, s.x0, s.x1).empty();
+      if (any) {
+        ++k;
+        break;
+      }
+    }
+  }
+  return k;
+}
+
 void plan_section(const SampleGeometry& geo, const FetchGrid& grid, bool gradients, bool btf,
-                  const LeapBitmap* leap, const CutLeap& cuts, LeapCounts& lc, Section& s) {
+                  const LeapBitmap* leap, const CutLeap& cuts, const NearSkip* near,
+                  LeapCounts& lc, Section& s) {
   const ViewSetup& v = geo.view();
   const int pf = geo.frac(), g = gradients ? 1 : 0;
   const int n[3] = {geo.nx(), geo.ny(), geo.nz()};
   const int slices = geo.slices();
+  const int near_slices = near ? near_prefix(geo, *near, btf, s) : 0;
   std::vector<int> slab_of(static_cast<std::size_t>(grid.units[v.axis[2]]), -1);
   const int w = s.x1 - s.x0 + 1, h = s.y1 - s.y0 + 1;
   // Rays with an inside sample: per row, +1 at a span's first ray and -1 after its last.
@@ -242,6 +307,7 @@ void plan_section(const SampleGeometry& geo, const FetchGrid& grid, bool gradien
         ++row[spans.span[i].first - s.x0];
         --row[spans.span[i].last - s.x0 + 1];
       }
+      if (k < near_slices) continue;  // left out whole below: no trimming, no footprint
       // Leaping trims the row's hull (with a crop of several spans per row the chip has no
       // bitmap rule, leap_rule, and the cut planes trim only rows of one span, so nothing is
       // trimmed there).
@@ -295,6 +361,11 @@ void plan_section(const SampleGeometry& geo, const FetchGrid& grid, bool gradien
     }
     if (!any) {
       s.leaped_slice_samples += std::uint64_t(s.rays());
+      continue;
+    }
+    if (k < near_slices) {  // in front of the section's near bound: left out whole
+      s.near.push_back({zs, 0, inside});
+      s.near_inside += inside;
       continue;
     }
     lc.rows += left_out;
@@ -389,7 +460,7 @@ namespace {
 
 SectionPlan plan_fixed(const SampleGeometry& geo, int sw, int sh, const FetchGrid& grid,
                        bool gradients, bool back_to_front, const LeapBitmap* leap = nullptr,
-                       const CutLeap& cuts = {}) {
+                       const CutLeap& cuts = {}, const NearSkip* near = nullptr) {
   LeapCounts lc;
   SectionPlan p;
   p.grid = grid;
@@ -408,7 +479,7 @@ SectionPlan plan_fixed(const SampleGeometry& geo, int sw, int sh, const FetchGri
       s.y0 = sy * sh;
       s.x1 = std::min(w, s.x0 + sw) - 1;
       s.y1 = std::min(h, s.y0 + sh) - 1;
-      plan_section(geo, grid, gradients, back_to_front, leap, cuts, lc, s);
+      plan_section(geo, grid, gradients, back_to_front, leap, cuts, near, lc, s);
       for (const auto& sl : s.slabs) {
         p.max_slab_units = std::max(p.max_slab_units, sl.units());
         p.units += sl.units();
@@ -420,6 +491,8 @@ SectionPlan plan_fixed(const SampleGeometry& geo, int sw, int sh, const FetchGri
         p.max_slabs_per_slice = std::max(p.max_slabs_per_slice, sl.slab_last - sl.slab_first + 1);
       }
       p.max_rays = std::max(p.max_rays, s.rays());
+      p.near_slices += s.near.size();
+      p.near_positions += s.near_inside;
       p.sections.push_back(std::move(s));
     }
   p.leaping = leap != nullptr;
@@ -432,6 +505,10 @@ SectionPlan plan_fixed(const SampleGeometry& geo, int sw, int sh, const FetchGri
   p.cut_rows = lc.cut_rows;
   p.units_without_leap = p.units;
   p.voxels_without_leap = p.voxels;
+  p.near_skipping = near != nullptr;
+  p.slabs_without_near = p.slabs;
+  p.units_without_near = p.units;
+  p.voxels_without_near = p.voxels;
   return p;
 }
 
@@ -482,7 +559,7 @@ std::pair<int, int> choose_section(const SampleGeometry& geo, const ChipConfig& 
 
 SectionPlan plan_sections(const SampleGeometry& geo, const ChipConfig& cfg, const FetchGrid& grid,
                           bool gradients, bool back_to_front, const LeapBitmap* leap,
-                          const DatapathSetup* cuts) {
+                          const DatapathSetup* cuts, const NearSkip* near) {
   int sw = cfg.section_width, sh = cfg.section_height;
   if (sw == 0 || sh == 0) {
     const auto [w, h] = choose_section(geo, cfg, grid, gradients, back_to_front);
@@ -512,17 +589,50 @@ SectionPlan plan_sections(const SampleGeometry& geo, const ChipConfig& cfg, cons
   }
   p.auto_size = cfg.section_width == 0 || cfg.section_height == 0;
   if (cuts && cuts->cut_planes == 0) cuts = nullptr;
-  if (leap || cuts) {
-    // The same sections with rows left out: every footprint is a subset of the one above,
-    // so the plan fits the same buffers.
-    SectionPlan l = plan_fixed(geo, sw, sh, grid, gradients, back_to_front, leap,
-                               CutLeap{cuts, cfg.faults.cut_leap_one_more});
+  if (near && !near_skip_applies(*near)) near = nullptr;
+  if (leap || cuts || near) {
+    // The same sections with rows and slices left out: every footprint is a subset of the one
+    // above, so the plan fits the same buffers.
+    const CutLeap cl{cuts, cfg.faults.cut_leap_one_more};
+    SectionPlan l = plan_fixed(geo, sw, sh, grid, gradients, back_to_front, leap, cl, near);
     l.auto_size = p.auto_size;
     l.units_without_leap = p.units;
     l.voxels_without_leap = p.voxels;
+    if (near) {
+      // What near-bound skipping saves: against the same plan without it.
+      const SectionPlan w =
+          leap || cuts ? plan_fixed(geo, sw, sh, grid, gradients, back_to_front, leap, cl) : p;
+      l.slabs_without_near = w.slabs;
+      for (std::size_t i = 0; i < l.sections.size(); ++i) {
+        const std::vector<SliceWork>& all = w.sections[i].slices;
+        const std::size_t left = all.size() - l.sections[i].slices.size();
+        l.near_work.insert(l.near_work.end(), all.begin(), all.begin() + std::ptrdiff_t(left));
+      }
+      l.units_without_near = w.units;
+      l.voxels_without_near = w.voxels;
+      // The leaping counters compare with the plan without leaping, near skipping included.
+      const SectionPlan nl =
+          leap || cuts ? plan_fixed(geo, sw, sh, grid, gradients, back_to_front, nullptr, {}, near)
+                       : l;
+      l.units_without_leap = nl.units;
+      l.voxels_without_leap = nl.voxels;
+    }
     return l;
   }
   return p;
+}
+
+bool near_skip_applies(const NearSkip& n) {
+  if (!n.host || !n.host->depth.testing()) return false;
+  bool any = false;
+  for (int k = 0; k < 2; ++k) {
+    if (!n.host->depth.reads(k)) continue;
+    if (!n.depth[k] || n.depth[k]->size() != std::size_t(n.width) * std::size_t(n.height))
+      return false;  // refused later by the host (BadDepthInput)
+    any = true;
+  }
+  // Never/Always alone: nothing to bound (a Never is the stop rule's, ending rays at once).
+  return any;
 }
 
 std::string plan_shortfall(const SectionPlan& p, const ChipConfig& cfg) {

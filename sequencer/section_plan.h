@@ -92,6 +92,14 @@ struct Section {
   std::vector<RowKeep> row_keep;
   std::vector<LeapedSlice> leaped;
   std::vector<RowKeep> leaped_keep;
+  // Near-bound skipping (docs/cycle-model.md "Near-bound skipping"): the leading slices (in
+  // processing order) whose every inside sample fails the depth tests against the section's
+  // depth bounds, left out of `slices` (nothing fetched, z-interpolated or stepped); `before`
+  // is 0. Their positions are counted at the section's start. `depth_lo`, `depth_hi`: the
+  // section's bounds register (the least and greatest entry of D0, D1 over its rays).
+  std::vector<LeapedSlice> near;
+  std::uint64_t near_inside = 0;
+  std::uint32_t depth_lo[2] = {0, 0}, depth_hi[2] = {0, 0};
   const RowKeep* keep(std::size_t slice, int ys) const {
     return row_keep.empty() ? nullptr
                             : &row_keep[slice * std::size_t(y1 - y0 + 1) + std::size_t(ys - y0)];
@@ -127,7 +135,32 @@ struct SectionPlan {
   // whose every inside sample has weight 0.
   bool cut_leaping = false;
   std::uint64_t cut_positions = 0, cut_rows = 0;
+  // Near-bound skipping: whether the plan uses the sections' depth bounds, the slices and
+  // inside positions it leaves out for them, and the same plan's slabs, fetch units and
+  // z-interpolated voxels without it.
+  bool near_skipping = false;
+  std::uint64_t near_slices = 0, near_positions = 0;
+  std::uint64_t slabs_without_near = 0, units_without_near = 0, voxels_without_near = 0;
+  // The slices the plan without near skipping has and this one leaves out (their footprints
+  // and slab ranges, for the z-interpolator cycles they would have taken).
+  std::vector<SliceWork> near_work;
 };
+
+// Near-bound skipping's inputs: the depth unit's registers and the depth buffers the host
+// sends (row-major, one 24-bit code per pixel, `width` pixels a row; an empty buffer is not
+// read), from which the host computes each section's bounds register (the least and greatest
+// entry over the section's rays, as the stamp reader will read them: masked to `depth_bits`).
+// `one_more`: ChipFaults::depth_near_one_more (one more slice left out).
+struct NearSkip {
+  const DatapathSetup* host = nullptr;
+  const std::vector<std::uint32_t>* depth[2] = {nullptr, nullptr};
+  int width = 0, height = 0, depth_bits = 24;
+  bool one_more = false;
+};
+
+// Whether near-bound skipping applies to this programming: some depth test decides something
+// and every buffer it reads has one entry per pixel.
+bool near_skip_applies(const NearSkip& n);
 
 // The part of row span `sp` of row y_s of slice z_s whose samples' cut-plane product weight
 // (DatapathSetup::cut_weight at their DDA positions) may be non-zero: every sample of `sp`
@@ -145,7 +178,7 @@ RowSpan cut_plane_keep(const SampleGeometry& geo, const DatapathSetup& host, int
 // 0 are left out, whole rows and slices too (Section::row_keep, Section::leaped).
 SectionPlan plan_sections(const SampleGeometry& geo, const ChipConfig& cfg, const FetchGrid& grid,
                           bool gradients, bool back_to_front, const LeapBitmap* leap = nullptr,
-                          const DatapathSetup* cuts = nullptr);
+                          const DatapathSetup* cuts = nullptr, const NearSkip* near = nullptr);
 
 // The largest section (even sizes; the auto dimensions of cfg, both equal when both are auto)
 // whose plan fits the buffers for this view, voxel size and k; {0, 0} when none does.

@@ -79,6 +79,10 @@ class ZInterpolator {
   // the busy cycles they would have taken.
   std::uint64_t slices_skipped[2] = {0, 0};
   std::uint64_t cycles_saved[2] = {0, 0};
+  // The busy cycles slice `w` of the plan takes (its footprint over its slabs).
+  std::uint64_t slice_cycles(const SliceWork& w) const {
+    return slice_cost(w, SliceRef{0, 0, w.slab_first, w.slab_last}).cycles();
+  }
   rtl::DataSram<ZRecord> buffer;          // the z-slice buffer: two halves
 
  private:

@@ -123,6 +123,10 @@ int check_scene(const Scene& s, const pipelines::DatapathConfig& dp,
     if (!depth_tests) {
       EXPECT_EQ(r.report.skipped_ert, f.stats.samples_skipped_ert);
     }
+    // Near-bound skipping: the positions it leaves out are failed samples the chip did not
+    // examine, counted as processed and failed like the ones it did (docs/cycle-model.md
+    // "Near-bound skipping"), so the comparisons above hold as they are.
+    EXPECT_LE(r.report.near_samples, r.report.samples_failed_depth);
     EXPECT_EQ(r.report.rays_terminated, f.stats.rays_terminated);
     EXPECT_EQ(r.report.shaded_zero_gradient, f.stats.shaded_zero_gradient);
     EXPECT_EQ(
