@@ -136,8 +136,8 @@ inline bool depth_range_fails(const DepthTestConfig& k, uint32_t lo, uint32_t hi
   bool can_pass[2], can_fail[2];
   for (int i = 0; i < 2; ++i) {
     const uint32_t bl = b_lo[i], bh = b_hi[i];
-    const bool meet = lo <= bh && bl <= hi;                    // some s == b possible
-    const bool single = lo == hi && bl == bh && lo == bl;      // s == b for every pair
+    const bool meet = lo <= bh && bl <= hi;                // some s == b possible
+    const bool single = lo == hi && bl == bh && lo == bl;  // s == b for every pair
     bool p = false, f = false;
     switch (k.test[i]) {
       case DepthTest::Never:

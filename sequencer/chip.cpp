@@ -442,15 +442,16 @@ void Chip::bind_stats() {
   r.counter("chip.sample_stepper.lerps", stepper_->xy_lerps(), "lerps",
             "bilinear x-y lerps (one multiply each): 3 per channel of the record per sample "
             "(docs/exploration.md, Table 1)");
-  r.formula("chip.interp_multiplies_per_sample", "multiplies/sample",
-            "interpolation multiplies per channel per processed sample: (z lerps + x-y "
-            "lerps) / channels / samples (paper Table 1: 4)",
-            [nc = layout_.channels()](const StatsView& v) {
-              const double s = double(v["chip.samples.processed"]) * nc;
-              return s > 0 ? (double(v["chip.zinterp.lerps"]) +
-                              double(v["chip.sample_stepper.lerps"])) / s
-                           : 0.0;
-            });
+  r.formula(
+      "chip.interp_multiplies_per_sample", "multiplies/sample",
+      "interpolation multiplies per channel per processed sample: (z lerps + x-y "
+      "lerps) / channels / samples (paper Table 1: 4)",
+      [nc = layout_.channels()](const StatsView& v) {
+        const double s = double(v["chip.samples.processed"]) * nc;
+        return s > 0
+                   ? (double(v["chip.zinterp.lerps"]) + double(v["chip.sample_stepper.lerps"])) / s
+                   : 0.0;
+      });
   r.counter("chip.zinterp.port_limited_cycles", zi_->port_limited_cycles, "cycles",
             "busy cycles added by the voxel slice buffer's read ports");
   r.counter("chip.voxel_stepper.write_port_waits", voxel_->write_port_waits, "cycles",
@@ -695,9 +696,8 @@ std::string Chip::table(const FrameReport& r) const {
         "{} rows and {} slices left out, {} rows shortened ({} samples), {} bursts "
         "not fetched, {} bitmap lookups\n",
         leap_.block, leap_rule_name(leap_.rule), leap_.size(), leap_.set,
-        r.load.leap_host_seconds > 0
-            ? fmt::format(" in {:.3f} CPU s", r.load.leap_host_seconds)
-            : std::string(" and written by DMA"),
+        r.load.leap_host_seconds > 0 ? fmt::format(" in {:.3f} CPU s", r.load.leap_host_seconds)
+                                     : std::string(" and written by DMA"),
         v("chip.leap.rows_skipped"), v("chip.leap.slices_skipped"), v("chip.leap.rows_trimmed"),
         v("chip.leap.samples_skipped"),
         (plan_.units_without_leap - plan_.units) * host_->volume_layout().bursts_per_block(),
@@ -720,9 +720,9 @@ std::string Chip::table(const FrameReport& r) const {
     os << fmt::format(
         "  depth unit: {} samples failed, {} rays stopped ({} positions passed); {} stamps in {} "
         "bursts ({} bytes) read, {} cycles waiting for them; stamp buffer {} bits\n",
-        r.samples_failed_depth, r.rays_stopped_depth, r.skipped_depth,
-        v("chip.depth.stamps"), v("chip.depth.stamp_bursts"), v("chip.depth.stamp_bytes"),
-        v("chip.depth.stall_cycles"), stamps_->buffer.bytes() * 8);
+        r.samples_failed_depth, r.rays_stopped_depth, r.skipped_depth, v("chip.depth.stamps"),
+        v("chip.depth.stamp_bursts"), v("chip.depth.stamp_bytes"), v("chip.depth.stall_cycles"),
+        stamps_->buffer.bytes() * 8);
     os << fmt::format(
         "  depth skipping: {} sections ended by the stop rule ({} slices, {} slabs and {} bursts "
         "= {} bytes not read, {} bursts discarded in flight, {} z-interpolator cycles saved)\n",

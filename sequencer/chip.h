@@ -57,12 +57,12 @@ struct FrameReport {
   // Sections ended early by a full termination bitmap: by ERT, and by the depth stop rule
   // (some ray of the section stopped by it).
   std::uint64_t sections_ended = 0, sections_ended_depth = 0;
-  std::uint64_t bytes_read = 0;      // voxel bytes read in the frame
-  std::uint64_t voxel_bursts = 0;    // voxel read bursts sent in the frame
-  std::uint64_t model_errors = 0;    // counted only when faults.keep_going
-  double samples_per_cycle = 0.0;    // all pipelines
-  double ddr_utilisation = 0.0;      // data-bus busy / elapsed, all channels, frame
-  double ddr_efficiency = 0.0;       // bytes moved / (frame time x peak)
+  std::uint64_t bytes_read = 0;    // voxel bytes read in the frame
+  std::uint64_t voxel_bursts = 0;  // voxel read bursts sent in the frame
+  std::uint64_t model_errors = 0;  // counted only when faults.keep_going
+  double samples_per_cycle = 0.0;  // all pipelines
+  double ddr_utilisation = 0.0;    // data-bus busy / elapsed, all channels, frame
+  double ddr_efficiency = 0.0;     // bytes moved / (frame time x peak)
   double row_hit_rate = 0.0;
 };
 

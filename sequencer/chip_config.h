@@ -122,7 +122,7 @@ struct ChipConfig {
   bool all_units = false;  // units: all (build every unit, for measurement)
   std::uint64_t deadlock_limit = 200000;
   std::uint64_t epoch_cycles = 10000;  // epoch counters in stats.json every this many cycles
-  bool timed_load = true;  // simulate the host's volume load through the DDR model
+  bool timed_load = true;              // simulate the host's volume load through the DDR model
   // Simulation speed only: skip the arithmetic of samples that cannot change their ray
   // (sequencer/sample_datapath.h, "Inert samples"); results and counters are identical.
   bool skip_inert = true;

@@ -189,14 +189,14 @@ class SampleStepper {
   bool* term_ = nullptr;           // the current set's termination bitmap and in-flight bits
   bool* busy_ = nullptr;
   AccumulatorSet sets_[2];
-  bool end_early_ = false;     // the current section's bitmap became full
-  int row_cut_ = 0;            // parts of the current row left out, not yet passed: 1 ends, 2 whole
-  RowSpan cut_[2];             // those parts (space leaping)
+  bool end_early_ = false;  // the current section's bitmap became full
+  int row_cut_ = 0;         // parts of the current row left out, not yet passed: 1 ends, 2 whole
+  RowSpan cut_[2];          // those parts (space leaping)
   std::uint64_t cut_plane_part_ = 0;  // their positions of cut-plane weight 0
-  std::size_t leap_next_ = 0;  // next entry of the section's leaped slices
-  int leap_ys_ = 0;            // its next row
-  std::uint64_t seq_ = 0;      // tokens issued (issue order)
-  bool leap_moved_ = false;    // rows were left out this cycle (progress)
+  std::size_t leap_next_ = 0;         // next entry of the section's leaped slices
+  int leap_ys_ = 0;                   // its next row
+  std::uint64_t seq_ = 0;             // tokens issued (issue order)
+  bool leap_moved_ = false;           // rows were left out this cycle (progress)
   Cycle now_ = 0;
   int hand_over_ = 0;  // next section to hand to the pixel writer (sections go in order)
   Cause last_ = Cause::Idle;

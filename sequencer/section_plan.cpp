@@ -260,8 +260,7 @@ int near_prefix(const SampleGeometry& geo, const NearSkip& nk, bool btf, Section
     for (; k < slices; ++k) {
       const int zs = btf ? slices - 1 - k : k;
       bool any = false;
-      for (int ys = s.y0; ys <= s.y1 && !any; ++ys)
-        any = !geo.row_span(zs, ys, s.x0, s.x1).empty();
+      for (int ys = s.y0; ys <= s.y1 && !any; ++ys) any = !geo.row_span(zs, ys, s.x0, s.x1).empty();
       if (any) {
         ++k;
         break;
@@ -272,8 +271,8 @@ int near_prefix(const SampleGeometry& geo, const NearSkip& nk, bool btf, Section
 }
 
 void plan_section(const SampleGeometry& geo, const FetchGrid& grid, bool gradients, bool btf,
-                  const LeapBitmap* leap, const CutLeap& cuts, const NearSkip* near,
-                  LeapCounts& lc, Section& s) {
+                  const LeapBitmap* leap, const CutLeap& cuts, const NearSkip* near, LeapCounts& lc,
+                  Section& s) {
   const ViewSetup& v = geo.view();
   const int pf = geo.frac(), g = gradients ? 1 : 0;
   const int n[3] = {geo.nx(), geo.ny(), geo.nz()};

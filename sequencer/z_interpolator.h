@@ -83,7 +83,7 @@ class ZInterpolator {
   std::uint64_t slice_cycles(const SliceWork& w) const {
     return slice_cost(w, SliceRef{0, 0, w.slab_first, w.slab_last}).cycles();
   }
-  rtl::DataSram<ZRecord> buffer;          // the z-slice buffer: two halves
+  rtl::DataSram<ZRecord> buffer;  // the z-slice buffer: two halves
 
  private:
   // A slab as decoded from its slot: the voxel words of its layers along z_v, x_v fastest.

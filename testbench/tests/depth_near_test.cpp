@@ -27,14 +27,13 @@
 namespace vpsim {
 namespace {
 
-
 // Every (sample, b0, b1) of the ranges, over codes 0..5 and every range in them, under every
 // pair of tests, combine and direction: a range the rule skips holds only samples whose
 // verdict is Fail (never Pass, never Stop). And the rule skips something for a near bound.
 TEST(DepthNear, RangeRuleIsSufficient) {
-  const DepthTest tests[] = {DepthTest::Never,        DepthTest::Less,    DepthTest::LessEqual,
-                             DepthTest::Equal,        DepthTest::Greater, DepthTest::GreaterEqual,
-                             DepthTest::NotEqual,     DepthTest::Always};
+  const DepthTest tests[] = {DepthTest::Never,    DepthTest::Less,    DepthTest::LessEqual,
+                             DepthTest::Equal,    DepthTest::Greater, DepthTest::GreaterEqual,
+                             DepthTest::NotEqual, DepthTest::Always};
   const DepthCombine combines[] = {DepthCombine::All, DepthCombine::And, DepthCombine::Or,
                                    DepthCombine::Xor};
   constexpr uint32_t kN = 5;
@@ -61,8 +60,8 @@ TEST(DepthNear, RangeRuleIsSufficient) {
                         for (uint32_t b1 = blo[1]; b1 <= bhi[1]; ++b1)
                           ASSERT_EQ(pipelines::depth_verdict(k, s, b0, b1),
                                     pipelines::DepthVerdict::Fail)
-                              << int(t0) << " " << int(t1) << " " << int(c) << " " << grows
-                              << " s " << s << " b " << b0 << " " << b1;
+                              << int(t0) << " " << int(t1) << " " << int(c) << " " << grows << " s "
+                              << s << " b " << b0 << " " << b1;
                   }
         }
   EXPECT_GT(skipped, 0u);
@@ -116,8 +115,8 @@ TEST(DepthChip, ANearBoundSkipsTheSlicesInFrontOfIt) {
   more.faults.depth_near_one_more = true;
   for (const char* clear : {"4194304", "8388608"}) {
     SCOPED_TRACE(clear);
-    const Scene s = load_scene(path, {"depth_buffers.d0.test=greater",
-                                      std::string("depth_buffers.d0.clear=") + clear});
+    const Scene s = load_scene(
+        path, {"depth_buffers.d0.test=greater", std::string("depth_buffers.d0.clear=") + clear});
     ASSERT_FALSE(s.ert.enabled);
     std::unique_ptr<sequencer::Chip> chip;
     const ChipRun on = run_chip(s, cfg, &chip);
