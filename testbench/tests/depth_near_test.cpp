@@ -195,5 +195,50 @@ TEST(DepthChip, APerPixelNearBoundIsExact) {
   EXPECT_NE(bad.codes, f.codes);
 }
 
+// The rule is not D0's alone: a near bound on D1 with a far bound on D0 (and), a near bound
+// under or with the other buffer never, xor with D1 greater than the far plane (never passing),
+// on a 32³ oblique phantom
+// in 8×8 sections. Each identical to the functional tier (image, processed, failed, stopped,
+// skipped) and to the chip without the skipping, with slices left out.
+TEST(DepthChip, NearBoundsOnEitherBufferAndEveryCombineAreExact) {
+  const std::vector<std::string> view = {"volume.phantom.size=[32,32,32]",
+                                         "camera.image=[32,32]",
+                                         "camera.azimuth=30",
+                                         "camera.elevation=20",
+                                         "shading.enabled=false",
+                                         "early_ray_termination.enabled=false"};
+  const std::vector<std::vector<std::string>> cases = {
+      {"depth_buffers.d1.test=greater_equal", "depth_buffers.d1.clear=7549747",
+       "depth_buffers.d0.test=less", "depth_buffers.d0.clear=10066329"},
+      {"depth_buffers.d0.test=greater", "depth_buffers.d0.clear=7549747",
+       "depth_buffers.d1.test=never", "depth_buffers.combine=or"},
+      {"depth_buffers.d0.test=greater", "depth_buffers.d0.clear=7549747",
+       "depth_buffers.d1.test=greater", "depth_buffers.d1.clear=16777215",
+       "depth_buffers.combine=xor"}};
+  const sequencer::ChipConfig cfg =
+      sequencer::ChipConfig::load("", {"section.width=8", "section.height=8"});
+  sequencer::ChipConfig off = cfg;
+  off.faults.depth_near_off = true;
+  for (const auto& c : cases) {
+    std::vector<std::string> o = view;
+    o.insert(o.end(), c.begin(), c.end());
+    SCOPED_TRACE(c[0] + " " + c[2]);
+    const Scene s = default_scene(o);
+    const FunctionalResult f = render_functional(s, {});
+    const ChipRun on = run_chip(s, cfg), without = run_chip(s, off);
+    EXPECT_GT(on.r.near_slices, 0u);
+    EXPECT_LT(on.bursts, without.bursts);
+    EXPECT_EQ(on.codes, f.codes);
+    EXPECT_EQ(on.codes, without.codes);
+    EXPECT_EQ(on.r.samples, f.stats.samples);
+    EXPECT_EQ(on.r.samples_failed_depth, f.stats.samples_failed_depth);
+    EXPECT_EQ(on.r.rays_stopped_depth, f.stats.rays_stopped_depth);
+    EXPECT_EQ(on.r.skipped_ert + on.r.skipped_depth,
+              f.stats.samples_skipped_ert + f.stats.samples_skipped_depth);
+    EXPECT_EQ(on.r.samples + on.r.skipped_ert + on.r.skipped_depth + on.r.skipped_leap,
+              on.r.positions);
+  }
+}
+
 }  // namespace
 }  // namespace vpsim
