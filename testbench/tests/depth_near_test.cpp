@@ -197,8 +197,7 @@ TEST(DepthChip, APerPixelNearBoundIsExact) {
 
 // The rule is not D0's alone: a near bound on D1 with a far bound on D0 (and), a near bound
 // under or with the other buffer never, xor with D1 greater than the far plane (never passing),
-// on a 32³ oblique phantom
-// in 8×8 sections. Each identical to the functional tier (image, processed, failed, stopped,
+// on a 32³ oblique phantom in 8×8 sections. Each identical to the functional tier (image, processed, failed, stopped,
 // skipped) and to the chip without the skipping, with slices left out.
 TEST(DepthChip, NearBoundsOnEitherBufferAndEveryCombineAreExact) {
   const std::vector<std::string> view = {"volume.phantom.size=[32,32,32]",
