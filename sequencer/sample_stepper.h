@@ -110,6 +110,10 @@ class SampleStepper {
   // rays passed, cycles a section start waited for its stamps.
   std::uint64_t samples_failed_depth = 0, rays_stopped_depth = 0, skipped_depth = 0;
   std::uint64_t depth_stall_cycles = 0;
+  // Near-bound skipping: slices left out in front of their section's near bound, and their
+  // inside positions of rays live at the section's start (in samples and
+  // samples_failed_depth as well).
+  std::uint64_t near_slices = 0, near_samples = 0;
   pipelines::TimedPipelines pipes;
   rtl::DataSram<pipelines::RayAccumulator> accumulators;  // two sets
   rtl::Sram bitmap;
@@ -185,14 +189,14 @@ class SampleStepper {
   bool* term_ = nullptr;           // the current set's termination bitmap and in-flight bits
   bool* busy_ = nullptr;
   AccumulatorSet sets_[2];
-  bool end_early_ = false;     // the current section's bitmap became full
-  int row_cut_ = 0;            // parts of the current row left out, not yet passed: 1 ends, 2 whole
-  RowSpan cut_[2];             // those parts (space leaping)
+  bool end_early_ = false;  // the current section's bitmap became full
+  int row_cut_ = 0;         // parts of the current row left out, not yet passed: 1 ends, 2 whole
+  RowSpan cut_[2];          // those parts (space leaping)
   std::uint64_t cut_plane_part_ = 0;  // their positions of cut-plane weight 0
-  std::size_t leap_next_ = 0;  // next entry of the section's leaped slices
-  int leap_ys_ = 0;            // its next row
-  std::uint64_t seq_ = 0;      // tokens issued (issue order)
-  bool leap_moved_ = false;    // rows were left out this cycle (progress)
+  std::size_t leap_next_ = 0;         // next entry of the section's leaped slices
+  int leap_ys_ = 0;                   // its next row
+  std::uint64_t seq_ = 0;             // tokens issued (issue order)
+  bool leap_moved_ = false;           // rows were left out this cycle (progress)
   Cycle now_ = 0;
   int hand_over_ = 0;  // next section to hand to the pixel writer (sections go in order)
   Cause last_ = Cause::Idle;
