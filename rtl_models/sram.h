@@ -124,7 +124,8 @@ class DataSram : public Sram {
       : Sram(geometry),
         unit_(std::move(reader)),
         owner_(std::move(owner)),
-        cells_(static_cast<std::size_t>(geometry.words())) {}
+        cells_(static_cast<std::size_t>(geometry.words())),
+        size_(cells_.size()) {}
 
   // The cycle reported in model errors (the chip's current core cycle) and where they go.
   void set_clock(const Cycle* now) { now_ = now; }
@@ -205,7 +206,7 @@ class DataSram : public Sram {
 
  private:
   Cell& cell(std::uint64_t addr, const char* what) {
-    if (addr >= cells_.size()) [[unlikely]] {
+    if (addr >= size_) [[unlikely]] {
       // Beyond the SRAM: never carried on, whatever the error policy (there is no word).
       fail("ModelError", "{}: {} of word {} of SRAM '{}' (cycle {}), which has {} words", unit_,
            what, addr, name(), now_ ? *now_ : 0, cells_.size());
@@ -227,6 +228,7 @@ class DataSram : public Sram {
   }
   std::string unit_ = "unit", owner_ = "owner";
   std::vector<Cell> cells_;
+  std::uint64_t size_ = 0;  // cells_.size(), kept for the bounds test of every access
   const Cycle* now_ = nullptr;
   ModelErrors* errors_ = nullptr;
 };

@@ -105,14 +105,6 @@ void SampleDatapath::tables_loaded() {
       zero_alpha_[v >> 6] |= std::uint64_t{1} << (v & 63);
 }
 
-void SampleDatapath::count_inert() {
-  // The reads the later stages make for an inert sample: the modulation factor, the
-  // opacity-correction entry of alpha 0 (which is 0) and the reflectance-map texels.
-  if (host_.need_magnitude && host_.gm.any()) tables_.count_gm();
-  if (host_.correct) tables_.count_opacity();
-  if (host_.shade) tables_.count_texels(std::uint64_t(texels_));
-}
-
 void SampleDatapath::gradient(SampleRegs& r) {
   if (!grad_ || r.inert) return;
   const std::int32_t* d = r.s + ncol_;

@@ -86,8 +86,14 @@ class SampleDatapath {
   void interpolate_early(SampleRegs& r, const ZRecord& r00, const ZRecord& r01, const ZRecord& r10,
                          const ZRecord& r11, std::int32_t wx, std::int32_t wy);
   // The table reads the stages after classification make for an inert sample, counted at
-  // issue (the stages then skip it altogether; the totals are the same).
-  void count_inert();
+  // issue (the stages then skip it altogether; the totals are the same): the modulation
+  // factor, the opacity-correction entry of alpha 0 (which is 0) and the reflectance-map
+  // texels.
+  void count_inert() {
+    if (host_.need_magnitude && host_.gm.any()) tables_.count_gm();
+    if (host_.correct) tables_.count_opacity();
+    if (host_.shade) tables_.count_texels(std::uint64_t(texels_));
+  }
   // After the host's table load: for one field classified after interpolation, the set of
   // interpolated values whose table entry has alpha 0 (a cache of what the LUT SRAM returns,
   // so that an inert sample's lookup is a bit test; the lookup is still counted).

@@ -217,7 +217,7 @@ void SampleStepper::finish(AccumulatorSet& a, Cycle ready) {
   a.ready = ready;
 }
 
-void SampleStepper::grant(pipelines::Token& t) {
+[[gnu::always_inline]] inline void SampleStepper::grant(pipelines::Token& t) {
   const AccumulatorSet& a = sets_[t.set];
   const std::uint64_t addr = std::uint64_t(t.set) * std::uint64_t(cfg_.accumulator_rays) + t.ray;
   const std::uint32_t tag = std::uint32_t(a.section) + 1;
@@ -244,7 +244,7 @@ void SampleStepper::record(SampleRegs& r, std::int64_t a, std::int64_t acc) cons
                           acc, k.mode == BlendMode::BackToFront, k.ert_code, k.ert_bits, host_.cf);
 }
 
-void SampleStepper::retire(const pipelines::Token& t, Cycle c) {
+[[gnu::always_inline]] inline void SampleStepper::retire(const pipelines::Token& t, Cycle c) {
   AccumulatorSet& a = sets_[t.set];
   const SampleRegs& r = regs_[t.data];
   const std::uint64_t addr = std::uint64_t(t.set) * std::uint64_t(cfg_.accumulator_rays) + t.ray;
@@ -584,7 +584,17 @@ bool SampleStepper::tick(Cycle c, Cause upstream, std::vector<SectionDone>& out)
       ++held;
       continue;
     }
-    std::size_t ray = 0;
+    // The common case first (next_sample's own first test, without its call): the next
+    // position of the current row, of a live ray whose previous sample has retired.
+    std::size_t ray = std::size_t(row_base_ + xs_);
+    if (!starved && xs_ <= span_.last && have_slice_ && budget > 0 && !depth_on_ && !term_[ray] &&
+        (!busy_[ray] || cfg_.faults.accumulator_read_before_write)) {
+      issue(p, ray);
+      --budget;
+      ++issued;
+      pc.add(Cause::Busy);
+      continue;
+    }
     while (!starved && !next_sample(upstream, ray, cause, budget)) {
       if (cause == Cause::SectionSwitch && !active_ && section_ < f_.plan->sections.size() &&
           start_section(c))
