@@ -12,6 +12,7 @@
 // a silent value.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -173,6 +174,22 @@ class DataSram : public Sram {
     const Word& w = peek(addr, tag);
     Sram::read(1);
     return w;
+  }
+  // Four reads of one cycle (a sample's 2 x 2 records): when every address is inside the SRAM
+  // and every word holds `tag`'s data, their words (counted as four reads) and true; else
+  // false and nothing is done (the caller then makes the four reads one by one, which report
+  // what is wrong as they always do).
+  bool read4(const std::uint64_t (&addr)[4], std::uint32_t tag, const Word* (&out)[4]) {
+    if (std::max(std::max(addr[0], addr[1]), std::max(addr[2], addr[3])) >= size_) return false;
+    const Cell* c = cells_.data();
+    const Cell &c0 = c[addr[0]], &c1 = c[addr[1]], &c2 = c[addr[2]], &c3 = c[addr[3]];
+    if (((c0.tag ^ tag) | (c1.tag ^ tag) | (c2.tag ^ tag) | (c3.tag ^ tag)) != 0) return false;
+    out[0] = &c0.w;
+    out[1] = &c1.w;
+    out[2] = &c2.w;
+    out[3] = &c3.w;
+    Sram::read(4);
+    return true;
   }
   // The same check without counting an access: for a model's own copies of words it has
   // already counted (a decoded slab), so that the counters stay the hardware's reads.

@@ -526,15 +526,22 @@ void SampleStepper::issue(int p, std::size_t ray) {
       if (value_border && (i < 0 || i >= nx || j < 0 || j >= ny)) return border_;
       return zbuf_.read(row + std::uint64_t(i), ztag_);
     };
-    const ZRecord& r00 = rec(row0, cx.i0, cy.i0);
-    const ZRecord& r01 = rec(row0, cx.i1, cy.i0);
-    const ZRecord& r10 = rec(row1, cx.i0, cy.i1);
-    const ZRecord& r11 = rec(row1, cx.i1, cy.i1);
+    // No border register: the four reads at once (one bounds and tag test); anything amiss,
+    // or a border read, and they are made one by one.
+    const std::uint64_t a[4] = {row0 + std::uint64_t(cx.i0), row0 + std::uint64_t(cx.i1),
+                                row1 + std::uint64_t(cx.i0), row1 + std::uint64_t(cx.i1)};
+    const ZRecord* q[4];
+    if (value_border || !zbuf_.read4(a, ztag_, q)) [[unlikely]] {
+      q[0] = &rec(row0, cx.i0, cy.i0);
+      q[1] = &rec(row0, cx.i1, cy.i0);
+      q[2] = &rec(row1, cx.i0, cy.i1);
+      q[3] = &rec(row1, cx.i1, cy.i1);
+    }
     if (dp_.early_classify()) {
-      dp_.interpolate_early(r, r00, r01, r10, r11, cx.w, cy.w);
+      dp_.interpolate_early(r, *q[0], *q[1], *q[2], *q[3], cx.w, cy.w);
       if (r.inert) dp_.count_inert();
     } else {
-      dp_.interpolate(r, r00, r01, r10, r11, cx.w, cy.w);
+      dp_.interpolate(r, *q[0], *q[1], *q[2], *q[3], cx.w, cy.w);
     }
   }
   pipelines::Token t;
