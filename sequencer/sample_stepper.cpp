@@ -237,7 +237,7 @@ void SampleStepper::finish(AccumulatorSet& a, Cycle ready) {
   a.ready = ready;
 }
 
-void SampleStepper::grant(pipelines::Token& t) {
+[[gnu::always_inline]] inline void SampleStepper::grant(pipelines::Token& t) {
   const AccumulatorSet& a = sets_[t.set];
   const std::uint64_t addr = std::uint64_t(t.set) * std::uint64_t(cfg_.accumulator_rays) + t.ray;
   const std::uint32_t tag = std::uint32_t(a.section) + 1;
@@ -264,7 +264,7 @@ void SampleStepper::record(SampleRegs& r, std::int64_t a, std::int64_t acc) cons
                           acc, k.mode == BlendMode::BackToFront, k.ert_code, k.ert_bits, host_.cf);
 }
 
-void SampleStepper::retire(const pipelines::Token& t, Cycle c) {
+[[gnu::always_inline]] inline void SampleStepper::retire(const pipelines::Token& t, Cycle c) {
   AccumulatorSet& a = sets_[t.set];
   const SampleRegs& r = regs_[t.data];
   const std::uint64_t addr = std::uint64_t(t.set) * std::uint64_t(cfg_.accumulator_rays) + t.ray;
@@ -546,15 +546,22 @@ void SampleStepper::issue(int p, std::size_t ray) {
       if (value_border && (i < 0 || i >= nx || j < 0 || j >= ny)) return border_;
       return zbuf_.read(row + std::uint64_t(i), ztag_);
     };
-    const ZRecord& r00 = rec(row0, cx.i0, cy.i0);
-    const ZRecord& r01 = rec(row0, cx.i1, cy.i0);
-    const ZRecord& r10 = rec(row1, cx.i0, cy.i1);
-    const ZRecord& r11 = rec(row1, cx.i1, cy.i1);
+    // No border register: the four reads at once (one bounds and tag test); anything amiss,
+    // or a border read, and they are made one by one.
+    const std::uint64_t a[4] = {row0 + std::uint64_t(cx.i0), row0 + std::uint64_t(cx.i1),
+                                row1 + std::uint64_t(cx.i0), row1 + std::uint64_t(cx.i1)};
+    const ZRecord* q[4];
+    if (value_border || !zbuf_.read4(a, ztag_, q)) [[unlikely]] {
+      q[0] = &rec(row0, cx.i0, cy.i0);
+      q[1] = &rec(row0, cx.i1, cy.i0);
+      q[2] = &rec(row1, cx.i0, cy.i1);
+      q[3] = &rec(row1, cx.i1, cy.i1);
+    }
     if (dp_.early_classify()) {
-      dp_.interpolate_early(r, r00, r01, r10, r11, cx.w, cy.w);
+      dp_.interpolate_early(r, *q[0], *q[1], *q[2], *q[3], cx.w, cy.w);
       if (r.inert) dp_.count_inert();
     } else {
-      dp_.interpolate(r, r00, r01, r10, r11, cx.w, cy.w);
+      dp_.interpolate(r, *q[0], *q[1], *q[2], *q[3], cx.w, cy.w);
     }
   }
   pipelines::Token t;
@@ -604,7 +611,17 @@ bool SampleStepper::tick(Cycle c, Cause upstream, std::vector<SectionDone>& out)
       ++held;
       continue;
     }
-    std::size_t ray = 0;
+    // The common case first (next_sample's own first test, without its call): the next
+    // position of the current row, of a live ray whose previous sample has retired.
+    std::size_t ray = std::size_t(row_base_ + xs_);
+    if (!starved && xs_ <= span_.last && have_slice_ && budget > 0 && !depth_on_ && !term_[ray] &&
+        (!busy_[ray] || cfg_.faults.accumulator_read_before_write)) {
+      issue(p, ray);
+      --budget;
+      ++issued;
+      pc.add(Cause::Busy);
+      continue;
+    }
     while (!starved && !next_sample(upstream, ray, cause, budget)) {
       if (cause == Cause::SectionSwitch && !active_ && section_ < f_.plan->sections.size() &&
           start_section(c))
