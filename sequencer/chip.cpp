@@ -38,6 +38,12 @@ TableImage host_tables(const Scene& scene, const ChipConfig& cfg, const Datapath
 }  // namespace
 
 namespace {
+// A counter whose value the plan fixes before the frame (the plan's and the load's figures).
+void add_constant(StatsRegistry& r, const std::string& key, const char* unit,
+                  const std::string& what, double value) {
+  r.formula(key, unit, what, [value](const StatsView&) { return value; });
+}
+
 // The subvolume_base_x fault: the chip's active sub-volume base one voxel further along x.
 DatapathSetup with_base_fault(DatapathSetup s, const ChipFaults& f) {
   if (f.subvolume_base_x) ++s.view.volume_base[0];
@@ -559,10 +565,8 @@ void Chip::bind_depth_stats() {
 void Chip::bind_near_stats() {
   StatsRegistry& r = stats_;
   const SectionPlan& p = plan_;
-  auto constant = [&](const std::string& key, const char* unit, const std::string& what,
-                      double value) {
-    r.formula(key, unit, what, [value](const StatsView&) { return value; });
-  };
+  auto constant = [&r](const std::string& key, const char* unit, const std::string& what,
+                       double value) { add_constant(r, key, unit, what, value); };
   const double bpu = double(host_->volume_layout().bursts_per_block());
   int buffers = 0;
   for (int k = 0; k < 2; ++k) buffers += setup_.depth.reads(k) ? 1 : 0;
@@ -604,10 +608,8 @@ void Chip::bind_near_stats() {
 void Chip::bind_leap_stats() {
   StatsRegistry& r = stats_;
   const SectionPlan& p = plan_;
-  auto constant = [&](const std::string& key, const char* unit, const std::string& what,
-                      double value) {
-    r.formula(key, unit, what, [value](const StatsView&) { return value; });
-  };
+  auto constant = [&r](const std::string& key, const char* unit, const std::string& what,
+                       double value) { add_constant(r, key, unit, what, value); };
   if (leap_.on()) {
     constant("chip.leap.block", "cells", "edge of a space-leaping block (space_leaping.block)",
              double(leap_.block));

@@ -643,12 +643,7 @@ TEST(DepthChip, ANearFarBoundSavesCyclesAndBursts) {
 // (at most the functional tier's), and positions are conserved. Cut planes leave samples out
 // with depth tests too.
 TEST(DepthChip, SpaceLeapingWithDepthTestsIsExact) {
-  const std::vector<std::string> view = {"volume.phantom.size=[32,32,32]",
-                                         "camera.image=[32,32]",
-                                         "camera.azimuth=30",
-                                         "camera.elevation=20",
-                                         "shading.enabled=false",
-                                         "early_ray_termination.enabled=false"};
+  const std::vector<std::string> view = test::oblique_phantom_view();
   const std::vector<std::string> slab = {
       "depth_buffers.d0.test=greater_equal", "depth_buffers.d0.clear=6710886",
       "depth_buffers.d1.test=less", "depth_buffers.d1.clear=10066329"};
@@ -752,12 +747,7 @@ TEST(DepthChip, SpaceLeapingWithDepthTestsIsExact) {
 // termination off: those rays record their first composited sample, of alpha 0 outside the
 // phantom, which is left out. Termination written with threshold 0: every ray does.
 TEST(DepthChip, SpaceLeapingTheDepthUnitCannotMakeExactIsRefusedByName) {
-  const std::vector<std::string> view = {"volume.phantom.size=[32,32,32]",
-                                         "camera.image=[32,32]",
-                                         "camera.azimuth=30",
-                                         "camera.elevation=20",
-                                         "shading.enabled=false",
-                                         "early_ray_termination.enabled=false"};
+  const std::vector<std::string> view = test::oblique_phantom_view();
   const std::vector<std::string> mip = {
       "blend.mode=mip", "classification.order=interpolate_first",
       "classification.table.points=[[0,0,0,0,0],[0.05,0,0,0,0],[0.06,0,0.8,0.6,0.5],"

@@ -197,15 +197,10 @@ TEST(DepthChip, APerPixelNearBoundIsExact) {
 
 // The rule is not D0's alone: a near bound on D1 with a far bound on D0 (and), a near bound
 // under or with the other buffer never, xor with D1 greater than the far plane (never passing),
-// on a 32³ oblique phantom in 8×8 sections. Each identical to the functional tier (image, processed, failed, stopped,
-// skipped) and to the chip without the skipping, with slices left out.
+// on a 32³ oblique phantom in 8×8 sections. Each identical to the functional tier (image,
+// processed, failed, stopped, skipped) and to the chip without the skipping, with slices left out.
 TEST(DepthChip, NearBoundsOnEitherBufferAndEveryCombineAreExact) {
-  const std::vector<std::string> view = {"volume.phantom.size=[32,32,32]",
-                                         "camera.image=[32,32]",
-                                         "camera.azimuth=30",
-                                         "camera.elevation=20",
-                                         "shading.enabled=false",
-                                         "early_ray_termination.enabled=false"};
+  const std::vector<std::string> view = test::oblique_phantom_view();
   const std::vector<std::vector<std::string>> cases = {
       {"depth_buffers.d1.test=greater_equal", "depth_buffers.d1.clear=7549747",
        "depth_buffers.d0.test=less", "depth_buffers.d0.clear=10066329"},

@@ -7,9 +7,10 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 #include <initializer_list>
+#include <iterator>
 #include <string>
+#include <vector>
 
 #include "sim/error.h"
 
@@ -75,6 +76,17 @@ void expect_error(const std::string& code, std::initializer_list<std::string> wo
 inline std::string file_bytes(const std::filesystem::path& p) {
   std::ifstream in(p, std::ios::binary);
   return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+// Scene overrides of the depth tests' small oblique view: a 32³ phantom into 32², azimuth 30,
+// elevation 20, unshaded, early termination off.
+inline std::vector<std::string> oblique_phantom_view() {
+  return {"volume.phantom.size=[32,32,32]",
+          "camera.image=[32,32]",
+          "camera.azimuth=30",
+          "camera.elevation=20",
+          "shading.enabled=false",
+          "early_ray_termination.enabled=false"};
 }
 
 }  // namespace vpsim::test

@@ -176,3 +176,4 @@ def test_readme_example_runs():
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert "image (64, 64, 4)" in r.stdout, r.stdout
+    assert "BadArgument" in r.stdout, r.stdout  # the refusal the example's comment names
