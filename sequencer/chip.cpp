@@ -120,6 +120,8 @@ Chip::Chip(const ChipConfig& cfg, DatapathSetup setup, const VolumeFormat& forma
   near.height = geo_.height();
   near.depth_bits = setup_.cfg.depth_bits;
   near.one_more = cfg_.faults.depth_near_one_more;
+  near.row_one_more = cfg_.faults.depth_near_row_one_more;
+  near.rows = !cfg_.faults.depth_near_rows_off;
   plan_ = plan_sections(geo_, cfg_, grid, units_.gradients, mode == BlendMode::BackToFront,
                         leap_.on() ? &leap_ : nullptr,
                         setup_.cut_planes > 0 && !cfg_.faults.cut_leap_off ? &setup_ : nullptr,
@@ -309,6 +311,7 @@ FrameReport Chip::run(const VcdOptions& vcd, const std::function<void(int, int)>
   r.skipped_depth = stepper_->skipped_depth;
   r.near_samples = stepper_->near_samples;
   r.near_slices = stepper_->near_slices;
+  r.near_rows = stepper_->near_rows;
   r.shaded_zero_gradient = stepper_->shaded_zero_gradient();
   r.sections_ended = stepper_->sections_ended;
   r.sections_ended_depth = stepper_->sections_ended_depth;
@@ -573,14 +576,21 @@ void Chip::bind_near_stats() {
   r.counter("chip.depth.near_slices", stepper_->near_slices, "slices",
             "slices left out in front of their section's near depth bound (every inside sample "
             "fails the depth tests): not fetched, z-interpolated or stepped");
+  r.counter("chip.depth.near_rows", stepper_->near_rows, "rows",
+            "rows of the other slices left out for the near bound (every inside sample fails) "
+            "as the sample stepper passed them (one examined position each)");
   r.counter("chip.depth.near_samples", stepper_->near_samples, "samples",
-            "their inside positions of rays live at the section's start: failed samples not "
-            "examined (counted in chip.samples.processed and chip.depth.samples_failed)");
+            "inside positions of those slices and rows of rays live where they lie: failed "
+            "samples not examined (counted in chip.samples.processed and "
+            "chip.depth.samples_failed)");
   constant("chip.depth.near_planned_slices", "slices", "slices the plan leaves out for it",
            double(p.near_slices));
-  constant("chip.depth.near_planned_positions", "samples",
-           "inside positions of those slices (of live rays: chip.depth.near_samples)",
+  constant("chip.depth.near_planned_positions", "samples", "inside positions of those slices",
            double(p.near_positions));
+  constant("chip.depth.near_planned_rows", "rows",
+           "rows of the other slices the plan leaves out for it", double(p.near_rows));
+  constant("chip.depth.near_planned_row_positions", "samples", "inside positions of those rows",
+           double(p.near_row_positions));
   constant("chip.depth.near_slabs_skipped", "slabs",
            "slabs of the plan without near skipping that the plan with it does not fetch",
            double(p.slabs_without_near - p.slabs));
@@ -592,10 +602,15 @@ void Chip::bind_near_stats() {
   constant("chip.depth.near_zinterp_voxels_saved", "voxels",
            "z-interpolated voxels of the plan without near skipping that it does not make",
            double(p.voxels_without_near - p.voxels));
+  // The busy cycles of the plan without near skipping less those of this one.
   std::uint64_t zc = 0;
   for (const SliceWork& w : p.near_work) zc += zi_->slice_cycles(w);
+  for (const Section& s : p.sections)
+    for (const SliceWork& w : s.slices) zc -= zi_->slice_cycles(w);
   constant("chip.depth.near_zinterp_cycles_saved", "cycles",
-           "z-interpolator busy cycles of the slices left out", double(zc));
+           "z-interpolator busy cycles of the plan without near skipping that it does not spend "
+           "(slices left out, footprints narrowed by rows left out)",
+           double(zc));
   constant("chip.sram.depth_bounds.bits", "bits",
            "depth bounds register file: per section and tested buffer, its least and greatest "
            "entry (2 x depth_bits)",
@@ -728,10 +743,10 @@ std::string Chip::table(const FrameReport& r) const {
     };
     if (plan_.near_skipping)
       os << fmt::format(
-          "  near-bound skipping: {} slices in front of their section's depth bound left out "
-          "({} failed samples not examined; {} slabs and {} bursts = {} bytes not read, {} "
-          "z-interpolator cycles saved); bounds register {} bits\n",
-          v("chip.depth.near_slices"), v("chip.depth.near_samples"),
+          "  near-bound skipping: {} slices and {} rows in front of their section's depth bound "
+          "left out ({} failed samples not examined; {} slabs and {} bursts = {} bytes not "
+          "read, {} z-interpolator cycles saved); bounds register {} bits\n",
+          v("chip.depth.near_slices"), v("chip.depth.near_rows"), v("chip.depth.near_samples"),
           fv("chip.depth.near_slabs_skipped"), fv("chip.depth.near_bursts_skipped"),
           fv("chip.depth.near_bytes_saved"), fv("chip.depth.near_zinterp_cycles_saved"),
           fv("chip.sram.depth_bounds.bits"));

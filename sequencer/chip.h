@@ -51,8 +51,8 @@ struct FrameReport {
   // passed and of sections the depth stop rule ended (not in skipped_ert).
   std::uint64_t samples_failed_depth = 0, rays_stopped_depth = 0, skipped_depth = 0;
   // Near-bound skipping: failed samples not examined (in samples and samples_failed_depth),
-  // slices left out.
-  std::uint64_t near_samples = 0, near_slices = 0;
+  // slices left out, rows of the other slices left out.
+  std::uint64_t near_samples = 0, near_slices = 0, near_rows = 0;
   std::uint64_t shaded_zero_gradient = 0;  // lit by the emissive term only (docs/datapath.md)
   // Sections ended early by a full termination bitmap: by ERT, and by the depth stop rule
   // (some ray of the section stopped by it).

@@ -74,8 +74,13 @@ struct ChipFaults {
   bool cut_leap_off = false;
   bool cut_leap_one_more = false;
   // Near-bound skipping: one slice (with an inside sample) more left out after the slices in
-  // front of a section's near bound, or near-bound skipping off (every sample tested).
+  // front of a section's near bound, or near-bound skipping off (every sample tested);
+  // one row (with an inside sample) more left out after the first row that a slice leaves
+  // out for the bound (the next row the rule keeps).
   bool depth_near_one_more = false;
+  bool depth_near_row_one_more = false;
+  // Near-bound skipping of the leading slices alone (no row of a later slice left out).
+  bool depth_near_rows_off = false;
   bool depth_near_off = false;
   // The active sub-volume's base one voxel further along x than SUBVOL_BASE_X says (the fetch
   // and the decode read the box shifted by a voxel).
@@ -88,6 +93,7 @@ struct ChipFaults {
            zslice_swap_late >= 0 || accumulator_read_before_write || leap_all_ones ||
            leap_clear_block >= 0 || leap_depth_unchecked || depth_write_shift || depth_write_drop ||
            cut_leap_off || cut_leap_one_more || depth_near_one_more || depth_near_off ||
+           depth_near_row_one_more || depth_near_rows_off ||
            subvolume_base_x;
   }
 };

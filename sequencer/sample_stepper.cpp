@@ -47,6 +47,8 @@ SampleStepper::SampleStepper(const ChipConfig& cfg, FrameState& f, const SampleG
     s.terminated = std::make_unique<bool[]>(static_cast<std::size_t>(cfg.accumulator_rays));
     s.busy = std::make_unique<bool[]>(static_cast<std::size_t>(cfg.accumulator_rays));
     s.pending = std::make_unique<std::uint32_t[]>(static_cast<std::size_t>(cfg.accumulator_rays));
+    s.pending_failed =
+        std::make_unique<std::uint32_t[]>(static_cast<std::size_t>(cfg.accumulator_rays));
     s.stopped = std::make_unique<bool[]>(static_cast<std::size_t>(cfg.accumulator_rays));
   }
   // The stages with a function between interpolation (at issue) and the compositor.
@@ -111,6 +113,7 @@ bool SampleStepper::start_section(Cycle c) {
   for (int i = 0; i < s.rays(); ++i) a.terminated[i] = !s.lit[static_cast<std::size_t>(i)];
   std::fill_n(a.busy.get(), s.rays(), false);
   std::fill_n(a.pending.get(), s.rays(), 0u);
+  std::fill_n(a.pending_failed.get(), s.rays(), 0u);
   std::fill_n(a.stopped.get(), s.rays(), false);
   a.any_stopped = false;
   leap_next_ = 0;
@@ -195,7 +198,7 @@ void SampleStepper::start_row() {
     const int first = s.x0 + k->first, last = s.x0 + k->last;
     if (first > last) {
       cut_[0] = span_;
-      row_cut_ = 2;
+      row_cut_ = k->near ? 3 : 2;
       span_.last = span_.first - 1;
     } else if (first > span_.first || last < span_.last) {
       cut_[0] = RowSpan{span_.first, first - 1};
@@ -203,8 +206,9 @@ void SampleStepper::start_row() {
       row_cut_ = 1;
       span_ = RowSpan{first, last};
     }
-    cut_plane_part_ =
-        cut_plane_positions(*k, s.x0, cut_[0]) + cut_plane_positions(*k, s.x0, cut_[1]);
+    cut_plane_part_ = k->near ? 0
+                              : cut_plane_positions(*k, s.x0, cut_[0]) +
+                                    cut_plane_positions(*k, s.x0, cut_[1]);
     xs_ = span_.first;
   }
   if (span_.empty()) {
@@ -228,10 +232,15 @@ void SampleStepper::step_x(int n) {
 void SampleStepper::finish(AccumulatorSet& a, Cycle ready) {
   // Every sample has retired: the positions left out since each ray's last sample are
   // processed samples, or skipped by termination if that sample terminated the ray.
+  // Those of near rows of a live ray are failed samples as well.
   for (int i = 0; i < a.rays; ++i)
     if (const std::uint32_t n = a.pending[i]) {
-      (!a.terminated[i] ? samples : a.stopped[i] ? skipped_depth : skipped_ert) += n;
+      if (!a.terminated[i])
+        settle_live(a, std::size_t(i));
+      else
+        (a.stopped[i] ? skipped_depth : skipped_ert) += n;
       a.pending[i] = 0;
+      a.pending_failed[i] = 0;
     }
   a.finished = true;
   a.ready = ready;
@@ -412,10 +421,11 @@ bool SampleStepper::next_sample(Cause upstream, std::size_t& ray, Cause& cause, 
           return false;
         }
         --budget;
-        leave_out(cut_[0], row_base_);
-        leave_out(cut_[1], row_base_);
+        const bool near = row_cut_ == 3;
+        leave_out(cut_[0], row_base_, near);
+        leave_out(cut_[1], row_base_, near);
         leap_cut_positions += cut_plane_part_;
-        ++(row_cut_ == 2 ? leap_rows : leap_trims);
+        ++(near ? near_rows : row_cut_ == 2 ? leap_rows : leap_trims);
         row_cut_ = 0;
       }
       if (ys_ < s.y1) {
@@ -459,8 +469,8 @@ bool SampleStepper::depth_pass(std::size_t ray, int& budget) {
   const pipelines::DepthVerdict v = pipelines::depth_verdict(host_.depth, code, b0, b1);
   if (v == pipelines::DepthVerdict::Pass) return true;
   AccumulatorSet& a = sets_[set_];
-  samples += 1 + a.pending[ray];  // a processed sample that contributes nothing
-  a.pending[ray] = 0;
+  ++samples;  // a processed sample that contributes nothing
+  if (a.pending[ray]) settle_live(a, ray);
   ++samples_failed_depth;
   --budget;
   if (v == pipelines::DepthVerdict::Stop) {  // the ray is done: its bit of the bitmap
@@ -475,11 +485,26 @@ bool SampleStepper::depth_pass(std::size_t ray, int& budget) {
   return false;
 }
 
-void SampleStepper::leave_out(const RowSpan& sp, std::ptrdiff_t row_base) {
+void SampleStepper::leave_out(const RowSpan& sp, std::ptrdiff_t row_base, bool near) {
   std::uint32_t* pending = sets_[set_].pending.get();
   for (int x = sp.first; x <= sp.last; ++x) ++pending[row_base + x];
-  leap_positions += std::uint64_t(sp.size());
+  if (near) {
+    std::uint32_t* failed = sets_[set_].pending_failed.get();
+    for (int x = sp.first; x <= sp.last; ++x) ++failed[row_base + x];
+  } else {
+    leap_positions += std::uint64_t(sp.size());
+  }
   leap_moved_ = true;
+}
+
+void SampleStepper::settle_live(AccumulatorSet& a, std::size_t ray) {
+  samples += a.pending[ray];
+  a.pending[ray] = 0;
+  if (const std::uint32_t n = a.pending_failed[ray]) {
+    samples_failed_depth += n;
+    near_samples += n;
+    a.pending_failed[ray] = 0;
+  }
 }
 
 bool SampleStepper::leap_slices_before(std::size_t upto, int& budget) {
@@ -491,9 +516,14 @@ bool SampleStepper::leap_slices_before(std::size_t upto, int& budget) {
       if (!sp.empty()) {
         if (budget == 0) return false;
         --budget;
-        leave_out(sp, std::ptrdiff_t(leap_ys_ - s.y0) * width_ - s.x0);
-        leap_cut_positions += cut_plane_positions(*s.leaped_row(leap_next_, leap_ys_), s.x0, sp);
-        ++leap_rows;
+        const Section::RowKeep& k = *s.leaped_row(leap_next_, leap_ys_);
+        leave_out(sp, std::ptrdiff_t(leap_ys_ - s.y0) * width_ - s.x0, k.near);
+        if (k.near) {
+          ++near_rows;
+        } else {
+          leap_cut_positions += cut_plane_positions(k, s.x0, sp);
+          ++leap_rows;
+        }
       }
       skipped_leap += std::uint64_t(width_ - sp.size());
     }
@@ -578,8 +608,8 @@ void SampleStepper::issue(int p, std::size_t ray) {
   ++a.in_flight;
   // Positions left out since the ray's last sample: it had not terminated (else this position
   // would be skipped), and that sample has retired (the interlock).
-  samples += 1 + a.pending[ray];
-  a.pending[ray] = 0;
+  ++samples;
+  if (a.pending[ray]) settle_live(a, ray);
   step_x(1);
 }
 

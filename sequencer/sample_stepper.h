@@ -110,10 +110,11 @@ class SampleStepper {
   // rays passed, cycles a section start waited for its stamps.
   std::uint64_t samples_failed_depth = 0, rays_stopped_depth = 0, skipped_depth = 0;
   std::uint64_t depth_stall_cycles = 0;
-  // Near-bound skipping: slices left out in front of their section's near bound, and their
-  // inside positions of rays live at the section's start (in samples and
+  // Near-bound skipping: slices left out in front of their section's near bound, rows of the
+  // later slices left out for it as the stepper passes them, and the inside positions of both
+  // of rays live when the chip without the skipping would have examined them (in samples and
   // samples_failed_depth as well).
-  std::uint64_t near_slices = 0, near_samples = 0;
+  std::uint64_t near_slices = 0, near_rows = 0, near_samples = 0;
   pipelines::TimedPipelines pipes;
   rtl::DataSram<pipelines::RayAccumulator> accumulators;  // two sets
   rtl::Sram bitmap;
@@ -135,6 +136,9 @@ class SampleStepper {
     // the interlock makes that known when the ray's next sample issues, and at the section's
     // end (every sample retired).
     std::unique_ptr<std::uint32_t[]> pending;
+    // Of pending, the positions of rows left out for the near bound: failed samples if the
+    // ray had not terminated by then.
+    std::unique_ptr<std::uint32_t[]> pending_failed;
   };
   bool start_section(Cycle c);
   void start_row();
@@ -155,7 +159,12 @@ class SampleStepper {
   // `upto` of the section), one examined position per row with inside samples; false when
   // the budget ran out first.
   bool leap_slices_before(std::size_t upto, int& budget);
-  void leave_out(const RowSpan& sp, std::ptrdiff_t row_base);
+  // Leaves out the positions of `sp` (pending their rays' state); `near`: a row left out for
+  // the near bound (failed samples, not leaped ones).
+  void leave_out(const RowSpan& sp, std::ptrdiff_t row_base, bool near = false);
+  // The pending positions of ray `ray` of set `a` that count as processed (its state is
+  // known: live): the near rows' among them as failed samples.
+  void settle_live(AccumulatorSet& a, std::size_t ray);
   void model_error(const std::string& m);
   const ChipConfig& cfg_;
   FrameState& f_;
@@ -190,7 +199,9 @@ class SampleStepper {
   bool* busy_ = nullptr;
   AccumulatorSet sets_[2];
   bool end_early_ = false;  // the current section's bitmap became full
-  int row_cut_ = 0;         // parts of the current row left out, not yet passed: 1 ends, 2 whole
+  // Parts of the current row left out, not yet passed: 1 ends, 2 whole, 3 whole for the near
+  // bound.
+  int row_cut_ = 0;
   RowSpan cut_[2];          // those parts (space leaping)
   std::uint64_t cut_plane_part_ = 0;  // their positions of cut-plane weight 0
   std::size_t leap_next_ = 0;         // next entry of the section's leaped slices

@@ -146,6 +146,7 @@ struct Box {
 struct LeapCounts {
   std::uint64_t lookups = 0, rows = 0, trims = 0, slices = 0;
   std::uint64_t cut_positions = 0, cut_rows = 0;  // left out for their cut-plane weight 0
+  std::uint64_t near_rows = 0, near_row_positions = 0;  // left out for the near bound
 };
 
 // Cut-plane leaping: the planes' registers, and the fault that leaves out one sample more
@@ -210,6 +211,26 @@ class RowScan {
   bool last_set_ = true;
 };
 
+// The least and greatest DDA depth of row span `sp` of row y_s of slice z_s (widening [lo, hi]):
+// the depth d0 + z_s dDz + y_s dDy + x_s dDx is affine in x_s, so they are its ends'.
+void span_depths(const DatapathSetup& h, int zs, int ys, RowSpan sp, std::int64_t& lo,
+                 std::int64_t& hi) {
+  const std::int64_t base = h.d0 + std::int64_t(zs) * h.dDz + std::int64_t(ys) * h.dDy;
+  const std::int64_t a = base + std::int64_t(sp.first) * h.dDx,
+                     b = base + std::int64_t(sp.last) * h.dDx;
+  lo = std::min({lo, a, b});
+  hi = std::max({hi, a, b});
+}
+
+// Whether every sample of depths [dlo, dhi] fails the depth tests (verdict Fail) against any
+// entries within the section's bounds: depth_code is non-decreasing, so the codes of the ends
+// bound the samples' codes (pipelines::depth_range_fails).
+bool near_fails(const DatapathSetup& h, const Section& s, std::int64_t dlo, std::int64_t dhi) {
+  const auto lo = static_cast<std::uint32_t>(pipelines::depth_code(dlo, h.comp)),
+             hi = static_cast<std::uint32_t>(pipelines::depth_code(dhi, h.comp));
+  return pipelines::depth_range_fails(h.depth, lo, hi, s.depth_lo, s.depth_hi);
+}
+
 // Near-bound skipping: the section's bounds register (the host's reduction of each read
 // buffer over the section's rays) and the number of leading slices, in processing order,
 // whose every inside sample fails the depth tests against any entries within those bounds
@@ -243,17 +264,10 @@ int near_prefix(const SampleGeometry& geo, const NearSkip& nk, bool btf, Section
                  dhi = std::numeric_limits<std::int64_t>::min();
     for (int ys = s.y0; ys <= s.y1; ++ys) {
       const RowSpan sp = geo.row_span(zs, ys, s.x0, s.x1);
-      if (sp.empty()) continue;
-      const std::int64_t base = h.d0 + std::int64_t(zs) * h.dDz + std::int64_t(ys) * h.dDy;
-      const std::int64_t a = base + std::int64_t(sp.first) * h.dDx,
-                         b = base + std::int64_t(sp.last) * h.dDx;
-      dlo = std::min({dlo, a, b});
-      dhi = std::max({dhi, a, b});
+      if (!sp.empty()) span_depths(h, zs, ys, sp, dlo, dhi);
     }
     if (dlo > dhi) continue;  // no inside sample
-    const auto lo = static_cast<std::uint32_t>(pipelines::depth_code(dlo, h.comp)),
-               hi = static_cast<std::uint32_t>(pipelines::depth_code(dhi, h.comp));
-    if (!pipelines::depth_range_fails(h.depth, lo, hi, s.depth_lo, s.depth_hi)) break;
+    if (!near_fails(h, s, dlo, dhi)) break;
   }
   if (nk.one_more && k > 0 && k < slices) {
     // The fault: the next slice with an inside sample is left out too.
@@ -286,8 +300,10 @@ void plan_section(const SampleGeometry& geo, const FetchGrid& grid, bool gradien
   // of each ray is never left out, so the ray holds a sample when a later one is).
   const bool mip = leap && leap->rule == LeapBitmap::Rule::MipRepeat;
   std::vector<std::uint8_t> seen(mip ? std::size_t(w) * std::size_t(h) : 0, 0);
-  const bool trim = leap || cuts.host;
+  // Near-bound skipping of rows goes through the same per-row plan (row_keep).
+  const bool trim = leap || cuts.host || (near && near->rows);
   std::vector<Section::RowKeep> rows(trim ? std::size_t(h) : 0);
+  auto rel = [&](int x) { return static_cast<std::int16_t>(x - s.x0); };
   for (int k = 0; k < slices; ++k) {
     const int zs = btf ? slices - 1 - k : k;
     Box b;
@@ -295,6 +311,9 @@ void plan_section(const SampleGeometry& geo, const FetchGrid& grid, bool gradien
     std::uint64_t inside = 0, left_out = 0, trimmed = 0;
     std::optional<RowScan> scan;
     if (leap) scan.emplace(geo, *leap, zs);
+    // ChipFaults::depth_near_row_one_more: 0 before the slice's first near row, 1 until the
+    // next row the rule keeps (left out too), then 2.
+    int row_fault = near && near->row_one_more ? 0 : 2;
     for (int ys = s.y0; ys <= s.y1; ++ys) {
       const RowSpans spans = geo.row_spans(zs, ys, s.x0, s.x1);
       if (trim) rows[std::size_t(ys - s.y0)] = {};
@@ -311,6 +330,29 @@ void plan_section(const SampleGeometry& geo, const FetchGrid& grid, bool gradien
       // bitmap rule, leap_rule, and the cut planes trim only rows of one span, so nothing is
       // trimmed there).
       RowSpan sp = spans.hull();
+      if (near && near->rows && spans.n == 1) {
+        // Near-bound skipping of a row of a kept slice: the slice rule on the row's one span
+        // (its depth extremes are its ends), before the cut planes or the bitmap trim it. Left
+        // out whole (the stepper's row-leaving machinery); its samples all fail with verdict
+        // Fail, so, as a near slice's, they are not trimmed, scanned or marked seen (MIP).
+        std::int64_t dlo = std::numeric_limits<std::int64_t>::max(),
+                     dhi = std::numeric_limits<std::int64_t>::min();
+        span_depths(*near->host, zs, ys, sp, dlo, dhi);
+        bool out = near_fails(*near->host, s, dlo, dhi);
+        if (out && row_fault == 0) {
+          row_fault = 1;
+        } else if (!out && row_fault == 1) {
+          out = true;  // the fault: a row the rule keeps
+          row_fault = 2;
+        }
+        if (out) {
+          rows[std::size_t(ys - s.y0)] = {rel(sp.first), rel(sp.first - 1), rel(sp.first),
+                                          rel(sp.last), true};
+          ++lc.near_rows;
+          lc.near_row_positions += std::uint64_t(sp.size());
+          continue;
+        }
+      }
       if (trim) {
         // The part of non-zero cut-plane weight, then within it (space leaping) from the
         // first sample that may change its ray to the last.
@@ -344,9 +386,8 @@ void plan_section(const SampleGeometry& geo, const FetchGrid& grid, bool gradien
           for (int i = sp.first; i <= sp.last; ++i) r[i - s.x0] = 1;
         if (ck.empty()) ck = RowSpan{sp.first, sp.first - 1};
         if (keep.empty()) keep = RowSpan{sp.first, sp.first - 1};
-        auto rel = [&](int x) { return static_cast<std::int16_t>(x - s.x0); };
         rows[std::size_t(ys - s.y0)] = {rel(keep.first), rel(keep.last), rel(ck.first),
-                                        rel(ck.last)};
+                                        rel(ck.last), false};
         if (keep.empty()) {
           ++left_out;
           continue;
@@ -499,6 +540,8 @@ SectionPlan plan_fixed(const SampleGeometry& geo, int sw, int sh, const FetchGri
   p.leap_rows = lc.rows;
   p.leap_trims = lc.trims;
   p.leap_slices = lc.slices;
+  p.near_rows = lc.near_rows;
+  p.near_row_positions = lc.near_row_positions;
   p.cut_leaping = cuts.host != nullptr;
   p.cut_positions = lc.cut_positions;
   p.cut_rows = lc.cut_rows;
@@ -602,11 +645,8 @@ SectionPlan plan_sections(const SampleGeometry& geo, const ChipConfig& cfg, cons
       const SectionPlan w =
           leap || cuts ? plan_fixed(geo, sw, sh, grid, gradients, back_to_front, leap, cl) : p;
       l.slabs_without_near = w.slabs;
-      for (std::size_t i = 0; i < l.sections.size(); ++i) {
-        const std::vector<SliceWork>& all = w.sections[i].slices;
-        const std::size_t left = all.size() - l.sections[i].slices.size();
-        l.near_work.insert(l.near_work.end(), all.begin(), all.begin() + std::ptrdiff_t(left));
-      }
+      for (const Section& ws : w.sections)
+        l.near_work.insert(l.near_work.end(), ws.slices.begin(), ws.slices.end());
       l.units_without_near = w.units;
       l.voxels_without_near = w.voxels;
       // The leaping counters compare with the plan without leaping, near skipping included.

@@ -79,10 +79,14 @@ struct Section {
   // counted as left out by the cut planes, the others as left out by the bitmap. Empty
   // without leaping. Slices whose every row is left out are not in `slices` (nothing fetched
   // or z-interpolated) but in `leaped`, each with the index in `slices` of the slice it
-  // precedes, their rows in `leaped_keep` (slice-major, as row_keep).
+  // precedes, their rows in `leaped_keep` (slice-major, as row_keep). Near-bound skipping
+  // leaves out rows the same way (`near`: the whole row is left out because its every inside
+  // sample fails the depth tests against the section's bounds; first > last); without leaping
+  // row_keep is then filled for every slice (rows not left out keep their whole span).
   struct RowKeep {
     std::int16_t first = 0, last = -1;
     std::int16_t cut_first = 0, cut_last = -1;
+    bool near = false;
   };
   struct LeapedSlice {
     int zs = 0;
@@ -96,7 +100,9 @@ struct Section {
   // processing order) whose every inside sample fails the depth tests against the section's
   // depth bounds, left out of `slices` (nothing fetched, z-interpolated or stepped); `before`
   // is 0. Their positions are counted at the section's start. `depth_lo`, `depth_hi`: the
-  // section's bounds register (the least and greatest entry of D0, D1 over its rays).
+  // section's bounds register (the least and greatest entry of D0, D1 over its rays). Rows of
+  // the later slices whose every inside sample fails by the same rule are left out through
+  // row_keep (RowKeep::near).
   std::vector<LeapedSlice> near;
   std::uint64_t near_inside = 0;
   std::uint32_t depth_lo[2] = {0, 0}, depth_hi[2] = {0, 0};
@@ -135,14 +141,17 @@ struct SectionPlan {
   // whose every inside sample has weight 0.
   bool cut_leaping = false;
   std::uint64_t cut_positions = 0, cut_rows = 0;
-  // Near-bound skipping: whether the plan uses the sections' depth bounds, the slices and
-  // inside positions it leaves out for them, and the same plan's slabs, fetch units and
-  // z-interpolated voxels without it.
+  // Near-bound skipping: whether the plan uses the sections' depth bounds, the leading slices
+  // and inside positions it leaves out for them, the rows of later slices it leaves out and
+  // their inside positions, and the same plan's slabs, fetch units and z-interpolated voxels
+  // without it.
   bool near_skipping = false;
   std::uint64_t near_slices = 0, near_positions = 0;
+  std::uint64_t near_rows = 0, near_row_positions = 0;
   std::uint64_t slabs_without_near = 0, units_without_near = 0, voxels_without_near = 0;
-  // The slices the plan without near skipping has and this one leaves out (their footprints
-  // and slab ranges, for the z-interpolator cycles they would have taken).
+  // The slices of the plan without near skipping (their footprints and slab ranges, for the
+  // z-interpolator cycles they would have taken: the slices left out, and the larger
+  // footprints of those whose rows near skipping leaves out).
   std::vector<SliceWork> near_work;
 };
 
@@ -150,12 +159,16 @@ struct SectionPlan {
 // sends (row-major, one 24-bit code per pixel, `width` pixels a row; an empty buffer is not
 // read), from which the host computes each section's bounds register (the least and greatest
 // entry over the section's rays, as the stamp reader will read them: masked to `depth_bits`).
-// `one_more`: ChipFaults::depth_near_one_more (one more slice left out).
+// `one_more`: ChipFaults::depth_near_one_more (one more slice left out); `row_one_more`:
+// ChipFaults::depth_near_row_one_more (one more row left out in each slice that leaves out
+// rows); `rows` false: only the leading slices are left out.
 struct NearSkip {
   const DatapathSetup* host = nullptr;
   const std::vector<std::uint32_t>* depth[2] = {nullptr, nullptr};
   int width = 0, height = 0, depth_bits = 24;
   bool one_more = false;
+  bool row_one_more = false;
+  bool rows = true;  // rows of the later slices too (ChipFaults::depth_near_rows_off: not)
 };
 
 // Whether near-bound skipping applies to this programming: some depth test decides something
