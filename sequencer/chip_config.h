@@ -93,8 +93,7 @@ struct ChipFaults {
            zslice_swap_late >= 0 || accumulator_read_before_write || leap_all_ones ||
            leap_clear_block >= 0 || leap_depth_unchecked || depth_write_shift || depth_write_drop ||
            cut_leap_off || cut_leap_one_more || depth_near_one_more || depth_near_off ||
-           depth_near_row_one_more || depth_near_rows_off ||
-           subvolume_base_x;
+           depth_near_row_one_more || depth_near_rows_off || subvolume_base_x;
   }
 };
 

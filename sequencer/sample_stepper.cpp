@@ -206,9 +206,9 @@ void SampleStepper::start_row() {
       row_cut_ = 1;
       span_ = RowSpan{first, last};
     }
-    cut_plane_part_ = k->near ? 0
-                              : cut_plane_positions(*k, s.x0, cut_[0]) +
-                                    cut_plane_positions(*k, s.x0, cut_[1]);
+    cut_plane_part_ =
+        k->near ? 0
+                : cut_plane_positions(*k, s.x0, cut_[0]) + cut_plane_positions(*k, s.x0, cut_[1]);
     xs_ = span_.first;
   }
   if (span_.empty()) {

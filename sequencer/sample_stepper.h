@@ -202,7 +202,7 @@ class SampleStepper {
   // Parts of the current row left out, not yet passed: 1 ends, 2 whole, 3 whole for the near
   // bound.
   int row_cut_ = 0;
-  RowSpan cut_[2];          // those parts (space leaping)
+  RowSpan cut_[2];                    // those parts (space leaping)
   std::uint64_t cut_plane_part_ = 0;  // their positions of cut-plane weight 0
   std::size_t leap_next_ = 0;         // next entry of the section's leaped slices
   int leap_ys_ = 0;                   // its next row

@@ -145,7 +145,7 @@ struct Box {
 // Space leaping: bitmap bits read, rows left out whole or shortened, slices left out.
 struct LeapCounts {
   std::uint64_t lookups = 0, rows = 0, trims = 0, slices = 0;
-  std::uint64_t cut_positions = 0, cut_rows = 0;  // left out for their cut-plane weight 0
+  std::uint64_t cut_positions = 0, cut_rows = 0;        // left out for their cut-plane weight 0
   std::uint64_t near_rows = 0, near_row_positions = 0;  // left out for the near bound
 };
 

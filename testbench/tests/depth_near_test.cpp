@@ -1,15 +1,17 @@
 // Near-bound skipping (docs/cycle-model.md "Near-bound skipping"): the Sequencer leaves out
 // the leading slices of a section whose every inside sample fails the depth tests against the
-// section's depth bounds. The range rule (pipelines::depth_range_fails) against every sample
-// and entry of small ranges under every test, combine and direction; on neghip with a near
-// bound at a quarter and at half depth, fewer cycles and voxel bursts than the chip without the
-// skipping (ChipFaults::depth_near_off), the image identical to it and to the functional
-// tier's, the near counters equal to what the frame did not read; a per-pixel D0 (the first-hit
-// depth of a functional render, the back layer of phantom_colour_layers) too.
-// Faults injected to show the tests fail: ChipFaults::depth_near_one_more (one slice more left
-// out: the failed-sample count differs from the functional tier's on neghip, the image on the
-// per-pixel case); the range rule's `greater` taken as passing only from max code > hi
-// (RangeRuleIsSufficient fails).
+// section's depth bounds, and the rows of its later slices that do. The range rule
+// (pipelines::depth_range_fails) against every sample and entry of small ranges under every test,
+// combine and direction; on neghip with a near bound at a quarter and at half depth, fewer cycles
+// and voxel bursts than the chip without the skipping (ChipFaults::depth_near_off), the image
+// identical to it and to the functional tier's, the near counters equal to what the frame did not
+// read; a per-pixel D0 (the first-hit depth of a functional render, the back layer of
+// phantom_colour_layers) too. Rows: fewer cycles than the leading slices alone
+// (ChipFaults::depth_near_rows_off), the same image and counts. Faults injected to show the tests
+// fail: ChipFaults::depth_near_one_more (one slice more left out: the failed-sample count differs
+// from the functional tier's on neghip, the image on the per-pixel case),
+// ChipFaults::depth_near_row_one_more (one row more: likewise); the range rule's `greater` taken as
+// passing only from max code > hi (RangeRuleIsSufficient fails).
 #include <gtest/gtest.h>
 
 #include <cstdint>
@@ -103,8 +105,9 @@ ChipRun run_chip(const Scene& s, const sequencer::ChipConfig& cfg,
 // without the skipping: fewer cycles and bursts, the same image, processed and failed counts;
 // the bursts, z-interpolated slices, voxels and busy cycles it does not spend are the near
 // counters (no section ends early: nothing else differs). Identical to the functional tier
-// over every identity configuration at half depth. One slice more left out
-// (depth_near_one_more) counts passing samples as failed.
+// over every identity configuration at half depth. Rows of the later slices left out too:
+// fewer cycles than the leading slices alone, the same image and counts. One slice or one row
+// more left out (depth_near_one_more, depth_near_row_one_more) counts passing samples as failed.
 TEST(DepthChip, ANearBoundSkipsTheSlicesInFrontOfIt) {
   VPSIM_REQUIRE_DATA(test::data_dir() / "neghip" / "neghip.slc");
   const auto path = test::source_root() / "testbench" / "regress" / "neghip" / "scene.yaml";
@@ -113,6 +116,10 @@ TEST(DepthChip, ANearBoundSkipsTheSlicesInFrontOfIt) {
   off.faults.depth_near_off = true;
   sequencer::ChipConfig more = cfg;
   more.faults.depth_near_one_more = true;
+  sequencer::ChipConfig slices_only = cfg;
+  slices_only.faults.depth_near_rows_off = true;
+  sequencer::ChipConfig row_more = cfg;
+  row_more.faults.depth_near_row_one_more = true;
   for (const char* clear : {"4194304", "8388608"}) {
     SCOPED_TRACE(clear);
     const Scene s = load_scene(
@@ -121,6 +128,7 @@ TEST(DepthChip, ANearBoundSkipsTheSlicesInFrontOfIt) {
     std::unique_ptr<sequencer::Chip> chip;
     const ChipRun on = run_chip(s, cfg, &chip);
     const ChipRun without = run_chip(s, off);
+    const ChipRun slices = run_chip(s, slices_only);
     auto v = [&](const char* k) { return chip->stats().value(chip->frame_stats(), k); };
     auto fv = [&](const char* k) {
       return static_cast<uint64_t>(chip->stats().formula_value(chip->frame_stats(), k));
@@ -128,6 +136,17 @@ TEST(DepthChip, ANearBoundSkipsTheSlicesInFrontOfIt) {
     EXPECT_LT(on.r.cycles, without.r.cycles);
     EXPECT_LT(on.bursts, without.bursts);
     EXPECT_EQ(on.codes, without.codes);
+    // Rows of the kept slices: fewer cycles than the leading slices alone, the same slices
+    // left out, the same image and counts.
+    EXPECT_GT(on.r.near_rows, 0u);
+    EXPECT_EQ(slices.r.near_rows, 0u);
+    EXPECT_EQ(on.r.near_slices, slices.r.near_slices);
+    EXPECT_LT(on.r.cycles, slices.r.cycles);
+    EXPECT_LE(on.bursts, slices.bursts);
+    EXPECT_EQ(on.codes, slices.codes);
+    EXPECT_EQ(on.r.samples, slices.r.samples);
+    EXPECT_EQ(on.r.samples_failed_depth, slices.r.samples_failed_depth);
+    EXPECT_GT(on.r.near_samples, slices.r.near_samples);
     EXPECT_EQ(on.r.samples, without.r.samples);
     EXPECT_EQ(on.r.samples_failed_depth, without.r.samples_failed_depth);
     EXPECT_EQ(on.r.rays_stopped_depth, 0u);
@@ -145,10 +164,12 @@ TEST(DepthChip, ANearBoundSkipsTheSlicesInFrontOfIt) {
               fv("chip.depth.near_bursts_skipped") * cfg.memory.geometry().burst_bytes());
     EXPECT_EQ(fv("chip.depth.near_zinterp_voxels_saved"), without.zvoxels - on.zvoxels);
     EXPECT_EQ(fv("chip.depth.near_zinterp_cycles_saved"), without.zbusy - on.zbusy);
-    // Every left-out position is a failed sample of a live ray (no colour_in layer) and the
-    // samples the chip examined and failed are the rest.
+    // Every left-out position is a failed sample of a live ray (no colour_in layer, no ERT)
+    // and the samples the chip examined and failed are the rest.
     EXPECT_GT(on.r.near_samples, 0u);
-    EXPECT_EQ(on.r.near_samples, fv("chip.depth.near_planned_positions"));
+    EXPECT_EQ(v("chip.depth.near_rows"), fv("chip.depth.near_planned_rows"));
+    EXPECT_EQ(on.r.near_samples, fv("chip.depth.near_planned_positions") +
+                                     fv("chip.depth.near_planned_row_positions"));
     EXPECT_LE(on.r.near_samples, on.r.samples_failed_depth);
     EXPECT_EQ(fv("chip.sram.depth_bounds.bits"), 4u * 2u * 24u);
     const FunctionalResult f = render_functional(s, {});
@@ -161,6 +182,10 @@ TEST(DepthChip, ANearBoundSkipsTheSlicesInFrontOfIt) {
     // image is then unchanged; the per-pixel case below shows an image caught).
     const ChipRun bad = run_chip(s, more);
     EXPECT_GT(bad.r.samples_failed_depth, f.stats.samples_failed_depth);
+    // One row more left out after each slice's first near row: a row the rule keeps holds a
+    // sample that may pass, counted as failed.
+    const ChipRun bad_row = run_chip(s, row_more);
+    EXPECT_GT(bad_row.r.samples_failed_depth, f.stats.samples_failed_depth);
     if (std::string(clear) == "8388608") {
       EXPECT_GT(cycle_check::check_scene(s), 0);
     }
@@ -170,7 +195,8 @@ TEST(DepthChip, ANearBoundSkipsTheSlicesInFrontOfIt) {
 // A per-pixel D0: the first-hit depth (the EXR's Z channel) of the functional render behind
 // phantom_colour_layers' back layer, D0 greater, in 8×8 sections, with the case's colour
 // layers: each section's bound is its own least entry. Identical to the functional tier
-// and to the chip without the skipping, slices left out, the fault caught.
+// and to the chip without the skipping, slices and rows left out (fewer cycles than the slices
+// alone), the faults caught.
 TEST(DepthChip, APerPixelNearBoundIsExact) {
   const auto path = test::source_root() / "testbench" / "regress_bittrue" /
                     "phantom_colour_layers" / "scene.yaml";
@@ -182,9 +208,20 @@ TEST(DepthChip, APerPixelNearBoundIsExact) {
   off.faults.depth_near_off = true;
   sequencer::ChipConfig more = cfg;
   more.faults.depth_near_one_more = true;
+  sequencer::ChipConfig slices_only = cfg;
+  slices_only.faults.depth_near_rows_off = true;
   const FunctionalResult f = render_functional(s, {});
   const ChipRun on = run_chip(s, cfg), without = run_chip(s, off), bad = run_chip(s, more);
+  const ChipRun slices = run_chip(s, slices_only);
   EXPECT_GT(on.r.near_slices, 0u);
+  // Rows of kept slices are left out too; in 8×8 sections they save no frame cycle here
+  // (measured: 6609 cycles with and without them), hence <=.
+  EXPECT_GT(on.r.near_rows, 0u);
+  EXPECT_LE(on.r.cycles, slices.r.cycles);
+  EXPECT_EQ(on.codes, slices.codes);
+  EXPECT_EQ(on.r.samples + on.r.skipped_ert + on.r.skipped_depth + on.r.skipped_leap,
+            on.r.positions);
+  EXPECT_LE(on.r.near_samples, on.r.samples_failed_depth);
   EXPECT_EQ(on.codes, f.codes);
   EXPECT_EQ(on.codes, without.codes);
   EXPECT_LT(on.bursts, without.bursts);
@@ -198,7 +235,8 @@ TEST(DepthChip, APerPixelNearBoundIsExact) {
 // The rule is not D0's alone: a near bound on D1 with a far bound on D0 (and), a near bound
 // under or with the other buffer never, xor with D1 greater than the far plane (never passing),
 // on a 32³ oblique phantom in 8×8 sections. Each identical to the functional tier (image,
-// processed, failed, stopped, skipped) and to the chip without the skipping, with slices left out.
+// processed, failed, stopped, skipped) and to the chip without the skipping, with slices and
+// rows left out (fewer cycles than the slices alone); one row more left out caught.
 TEST(DepthChip, NearBoundsOnEitherBufferAndEveryCombineAreExact) {
   const std::vector<std::string> view = test::oblique_phantom_view();
   const std::vector<std::vector<std::string>> cases = {
@@ -213,6 +251,10 @@ TEST(DepthChip, NearBoundsOnEitherBufferAndEveryCombineAreExact) {
       sequencer::ChipConfig::load("", {"section.width=8", "section.height=8"});
   sequencer::ChipConfig off = cfg;
   off.faults.depth_near_off = true;
+  sequencer::ChipConfig slices_only = cfg;
+  slices_only.faults.depth_near_rows_off = true;
+  sequencer::ChipConfig row_more = cfg;
+  row_more.faults.depth_near_row_one_more = true;
   for (const auto& c : cases) {
     std::vector<std::string> o = view;
     o.insert(o.end(), c.begin(), c.end());
@@ -220,10 +262,17 @@ TEST(DepthChip, NearBoundsOnEitherBufferAndEveryCombineAreExact) {
     const Scene s = default_scene(o);
     const FunctionalResult f = render_functional(s, {});
     const ChipRun on = run_chip(s, cfg), without = run_chip(s, off);
+    const ChipRun slices = run_chip(s, slices_only), bad_row = run_chip(s, row_more);
     EXPECT_GT(on.r.near_slices, 0u);
     EXPECT_LT(on.bursts, without.bursts);
     EXPECT_EQ(on.codes, f.codes);
     EXPECT_EQ(on.codes, without.codes);
+    // Rows of the kept slices: fewer cycles than the leading slices alone, the same image;
+    // one row more left out (depth_near_row_one_more) counts passing samples as failed.
+    EXPECT_GT(on.r.near_rows, 0u);
+    EXPECT_LT(on.r.cycles, slices.r.cycles);
+    EXPECT_EQ(on.codes, slices.codes);
+    EXPECT_GT(bad_row.r.samples_failed_depth, f.stats.samples_failed_depth);
     EXPECT_EQ(on.r.samples, f.stats.samples);
     EXPECT_EQ(on.r.samples_failed_depth, f.stats.samples_failed_depth);
     EXPECT_EQ(on.r.rays_stopped_depth, f.stats.rays_stopped_depth);
