@@ -14,7 +14,7 @@ bash scripts/install_packages.sh clang libclang-rt-14-dev libomp-14-dev  # libom
 SECONDS_EACH=${VPSIM_FUZZ_SECONDS:-30}
 if [ ! -f build-fuzz/build.ninja ]; then
   CC=clang CXX=clang++ cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-    -DVPSIM_FUZZ=ON -DCMAKE_CXX_FLAGS="-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -DFUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION"
+    -DVPSIM_FUZZ=ON -DCMAKE_CXX_FLAGS="-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined"
 fi
 # --input-tests (CI) leaves the command-stream harness out: it would build the chip under the
 # sanitizers (its seeds are replayed by the gcc suite's fuzz_replay_stream test).

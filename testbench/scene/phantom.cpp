@@ -62,6 +62,11 @@ double gaussians(double x, double y, double z) {
 
 }  // namespace
 
+std::int64_t& phantom_voxel_limit() {
+  static std::int64_t limit = std::int64_t{4096} * 4096 * 4096;
+  return limit;
+}
+
 Volume make_phantom(const PhantomSpec& spec) {
   for (int a = 0; a < 3; ++a)
     if (spec.dims[a] < 2 || spec.dims[a] > 4096)
@@ -69,14 +74,9 @@ Volume make_phantom(const PhantomSpec& spec) {
            "xyz"[a], spec.dims[a]);
   if (spec.bits != 8 && spec.bits != 16)
     fail("BadValue", "phantom '{}': bits = {} (8 or 16)", spec.kind, spec.bits);
-#ifdef FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION
-  // Fuzz builds only (scripts/fuzz.sh, libFuzzer's convention): a mutated scene that drops a
-  // phantom's size gets the default 128^3, which takes longer than the fuzzer's per-input
-  // timeout to generate under the sanitizers; the generator's code is the same at 64^3.
-  if (std::int64_t(spec.dims[0]) * spec.dims[1] * spec.dims[2] > 64 * 64 * 64)
-    fail("TooLarge", "phantom '{}': {} x {} x {} voxels (fuzz builds: at most 64^3)", spec.kind,
-         spec.dims[0], spec.dims[1], spec.dims[2]);
-#endif
+  if (std::int64_t(spec.dims[0]) * spec.dims[1] * spec.dims[2] > phantom_voxel_limit())
+    fail("TooLarge", "phantom '{}': {} x {} x {} voxels (this process allows at most {})",
+         spec.kind, spec.dims[0], spec.dims[1], spec.dims[2], phantom_voxel_limit());
 
   double (*fn)(double, double, double) = nullptr;
   bool supersample = false;

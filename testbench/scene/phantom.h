@@ -8,6 +8,7 @@
 // Values are quantised to codes round(v·(2^bits − 1)) in `bits`-bit words (8 or 16).
 #pragma once
 
+#include <cstdint>
 #include <array>
 #include <string>
 
@@ -22,6 +23,11 @@ struct PhantomSpec {
   dvec3 spacing{1.0, 1.0, 1.0};
   double radius = 0.8;  // sphere only
 };
+
+// The most voxels make_phantom generates (default: every size it accepts). The scene fuzz
+// harness lowers it to 64^3: a mutated scene without a size gets the default 128^3, which
+// takes longer than the fuzzer's per-input timeout under the sanitizers.
+std::int64_t& phantom_voxel_limit();
 
 Volume make_phantom(const PhantomSpec& spec);
 
