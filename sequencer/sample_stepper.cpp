@@ -118,7 +118,7 @@ bool SampleStepper::start_section(Cycle c) {
   a.any_stopped = false;
   leap_next_ = 0;
   leap_ys_ = s.y0;
-  row_cut_ = 0;
+  row_cut_ = RowCut::None;
   // Flash clear of the set's accumulators (per-word valid bits): every word holds an empty
   // ray of this section.
   const std::uint64_t base = std::uint64_t(set_) * std::uint64_t(cfg_.accumulator_rays);
@@ -198,12 +198,12 @@ void SampleStepper::start_row() {
     const int first = s.x0 + k->first, last = s.x0 + k->last;
     if (first > last) {
       cut_[0] = span_;
-      row_cut_ = k->near ? 3 : 2;
+      row_cut_ = k->near ? RowCut::WholeNear : RowCut::Whole;
       span_.last = span_.first - 1;
     } else if (first > span_.first || last < span_.last) {
       cut_[0] = RowSpan{span_.first, first - 1};
       cut_[1] = RowSpan{last + 1, span_.last};
-      row_cut_ = 1;
+      row_cut_ = RowCut::Ends;
       span_ = RowSpan{first, last};
     }
     cut_plane_part_ =
@@ -218,8 +218,7 @@ void SampleStepper::start_row() {
   // The DDA registers at the row's first inside sample (Fig. 6).
   xv_ = geo_.xv(xs_, ys_, zs_);
   yv_ = geo_.yv(xs_, ys_, zs_);
-  d_ = host_.d0 + std::int64_t(zs_) * host_.dDz + std::int64_t(ys_) * host_.dDy +
-       std::int64_t(xs_) * host_.dDx;
+  d_ = host_.depth_at(xs_, ys_, zs_);
 }
 
 void SampleStepper::step_x(int n) {
@@ -300,8 +299,9 @@ void SampleStepper::end_section_early() {
   if (have_slice_) {
     if (xs_ <= span_.last) ert += std::uint64_t(span_.last - xs_ + 1);
     for (int i = span_index_ + 1; i < spans_.n; ++i) ert += std::uint64_t(spans_.span[i].size());
-    if (row_cut_) ert += std::uint64_t(cut_[0].size() + cut_[1].size());  // not yet passed
-    row_cut_ = 0;
+    if (row_cut_ != RowCut::None)
+      ert += std::uint64_t(cut_[0].size() + cut_[1].size());  // not yet passed
+    row_cut_ = RowCut::None;
     for (int y = ys_ + 1; y <= s.y1; ++y) {
       const RowSpans sp = geo_.row_spans(zs_, y, s.x0, s.x1);
       ert += std::uint64_t(sp.size());
@@ -415,18 +415,19 @@ bool SampleStepper::next_sample(Cause upstream, std::size_t& ray, Cause& cause, 
         step_x(span_.first - xs_);
         continue;
       }
-      if (row_cut_) {  // a row left out or shortened: one examined position (its bitmap test)
+      if (row_cut_ !=
+          RowCut::None) {  // a row left out or shortened: one examined position (its bitmap test)
         if (budget == 0) {
           cause = Cause::Terminated;
           return false;
         }
         --budget;
-        const bool near = row_cut_ == 3;
+        const bool near = row_cut_ == RowCut::WholeNear;
         leave_out(cut_[0], row_base_, near);
         leave_out(cut_[1], row_base_, near);
         leap_cut_positions += cut_plane_part_;
-        ++(near ? near_rows : row_cut_ == 2 ? leap_rows : leap_trims);
-        row_cut_ = 0;
+        ++(near ? near_rows : row_cut_ == RowCut::Whole ? leap_rows : leap_trims);
+        row_cut_ = RowCut::None;
       }
       if (ys_ < s.y1) {
         ++ys_;

@@ -199,9 +199,9 @@ class SampleStepper {
   bool* busy_ = nullptr;
   AccumulatorSet sets_[2];
   bool end_early_ = false;  // the current section's bitmap became full
-  // Parts of the current row left out, not yet passed: 1 ends, 2 whole, 3 whole for the near
-  // bound.
-  int row_cut_ = 0;
+  // Parts of the current row left out, not yet passed.
+  enum class RowCut { None, Ends, Whole, WholeNear };  // WholeNear: for the near bound
+  RowCut row_cut_ = RowCut::None;
   RowSpan cut_[2];                    // those parts (space leaping)
   std::uint64_t cut_plane_part_ = 0;  // their positions of cut-plane weight 0
   std::size_t leap_next_ = 0;         // next entry of the section's leaped slices

@@ -212,12 +212,10 @@ class RowScan {
 };
 
 // The least and greatest DDA depth of row span `sp` of row y_s of slice z_s (widening [lo, hi]):
-// the depth d0 + z_s dDz + y_s dDy + x_s dDx is affine in x_s, so they are its ends'.
+// the depth (DatapathSetup::depth_at) is affine in x_s, so they are its ends'.
 void span_depths(const DatapathSetup& h, int zs, int ys, RowSpan sp, std::int64_t& lo,
                  std::int64_t& hi) {
-  const std::int64_t base = h.d0 + std::int64_t(zs) * h.dDz + std::int64_t(ys) * h.dDy;
-  const std::int64_t a = base + std::int64_t(sp.first) * h.dDx,
-                     b = base + std::int64_t(sp.last) * h.dDx;
+  const std::int64_t a = h.depth_at(sp.first, ys, zs), b = h.depth_at(sp.last, ys, zs);
   lo = std::min({lo, a, b});
   hi = std::max({hi, a, b});
 }

@@ -89,6 +89,10 @@ struct DatapathSetup {
   std::int64_t ox = 0, oy = 0, oz = 0, dxx = 0, dxy = 0, dxz = 0, dyx = 0, dyy = 0, dyz = 0,
                dzz = 0;
   std::int64_t d0 = 0, dDx = 0, dDy = 0, dDz = 0;
+  // The depth DDA at sample (x_s, y_s) of slice z_s (Eq. 8): affine in each index.
+  std::int64_t depth_at(int xs, int ys, int zs) const {
+    return d0 + std::int64_t(zs) * dDz + std::int64_t(ys) * dDy + std::int64_t(xs) * dDx;
+  }
   std::int64_t zmax = 0;  // (N_z - 1) << pf
   // Border (Scene::border, docs/datapath.md "Border"): a sample is inside along x_v (y_v) when
   // -2^pf < x_v < N·2^pf, i.e. x_v in [xlo, xhi]; a cell index -1 or N reads the border

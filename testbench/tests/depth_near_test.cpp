@@ -79,6 +79,12 @@ TEST(DepthNear, RangeRuleIsSufficient) {
   EXPECT_FALSE(pipelines::depth_range_fails(far, 30, 40, blo, bhi));
 }
 
+// `cfg` with one test-only fault switched on.
+sequencer::ChipConfig with_fault(sequencer::ChipConfig cfg, bool sequencer::ChipFaults::*fault) {
+  cfg.faults.*fault = true;
+  return cfg;
+}
+
 struct ChipRun {
   sequencer::FrameReport r;
   std::vector<uint64_t> codes;
@@ -112,14 +118,12 @@ TEST(DepthChip, ANearBoundSkipsTheSlicesInFrontOfIt) {
   VPSIM_REQUIRE_DATA(test::data_dir() / "neghip" / "neghip.slc");
   const auto path = test::source_root() / "testbench" / "regress" / "neghip" / "scene.yaml";
   const sequencer::ChipConfig cfg = sequencer::ChipConfig::load("", {});
-  sequencer::ChipConfig off = cfg;
-  off.faults.depth_near_off = true;
-  sequencer::ChipConfig more = cfg;
-  more.faults.depth_near_one_more = true;
-  sequencer::ChipConfig slices_only = cfg;
-  slices_only.faults.depth_near_rows_off = true;
-  sequencer::ChipConfig row_more = cfg;
-  row_more.faults.depth_near_row_one_more = true;
+  const sequencer::ChipConfig off = with_fault(cfg, &sequencer::ChipFaults::depth_near_off);
+  const sequencer::ChipConfig more = with_fault(cfg, &sequencer::ChipFaults::depth_near_one_more);
+  const sequencer::ChipConfig slices_only =
+      with_fault(cfg, &sequencer::ChipFaults::depth_near_rows_off);
+  const sequencer::ChipConfig row_more =
+      with_fault(cfg, &sequencer::ChipFaults::depth_near_row_one_more);
   for (const char* clear : {"4194304", "8388608"}) {
     SCOPED_TRACE(clear);
     const Scene s = load_scene(
@@ -204,12 +208,10 @@ TEST(DepthChip, APerPixelNearBoundIsExact) {
       load_scene(path, {"depth_buffers.d0.test=greater", "depth_buffers.d0.file=layer_back.exr"});
   const sequencer::ChipConfig cfg =
       sequencer::ChipConfig::load("", {"section.width=8", "section.height=8"});
-  sequencer::ChipConfig off = cfg;
-  off.faults.depth_near_off = true;
-  sequencer::ChipConfig more = cfg;
-  more.faults.depth_near_one_more = true;
-  sequencer::ChipConfig slices_only = cfg;
-  slices_only.faults.depth_near_rows_off = true;
+  const sequencer::ChipConfig off = with_fault(cfg, &sequencer::ChipFaults::depth_near_off);
+  const sequencer::ChipConfig more = with_fault(cfg, &sequencer::ChipFaults::depth_near_one_more);
+  const sequencer::ChipConfig slices_only =
+      with_fault(cfg, &sequencer::ChipFaults::depth_near_rows_off);
   const FunctionalResult f = render_functional(s, {});
   const ChipRun on = run_chip(s, cfg), without = run_chip(s, off), bad = run_chip(s, more);
   const ChipRun slices = run_chip(s, slices_only);
@@ -249,12 +251,11 @@ TEST(DepthChip, NearBoundsOnEitherBufferAndEveryCombineAreExact) {
        "depth_buffers.combine=xor"}};
   const sequencer::ChipConfig cfg =
       sequencer::ChipConfig::load("", {"section.width=8", "section.height=8"});
-  sequencer::ChipConfig off = cfg;
-  off.faults.depth_near_off = true;
-  sequencer::ChipConfig slices_only = cfg;
-  slices_only.faults.depth_near_rows_off = true;
-  sequencer::ChipConfig row_more = cfg;
-  row_more.faults.depth_near_row_one_more = true;
+  const sequencer::ChipConfig off = with_fault(cfg, &sequencer::ChipFaults::depth_near_off);
+  const sequencer::ChipConfig slices_only =
+      with_fault(cfg, &sequencer::ChipFaults::depth_near_rows_off);
+  const sequencer::ChipConfig row_more =
+      with_fault(cfg, &sequencer::ChipFaults::depth_near_row_one_more);
   for (const auto& c : cases) {
     std::vector<std::string> o = view;
     o.insert(o.end(), c.begin(), c.end());
