@@ -4,9 +4,15 @@ include(GoogleTest)
 set(VPSIM_INPUT_LAYER_TESTS volume_io_test volume_io_robust_test volume_io_formats_test scene_test
     scene_ranges_test image_io_test sim_core_test sim_stats_params_test memory_refresh_bound_test)
 file(GLOB TEST_SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+# The tests' own code is compiled at -O1 in optimised builds (the libraries they test keep the
+# build type's -O3 or -O2): half the compile time of the template-heavy test files, which are
+# most of a clean build, for test code that spends its time in the libraries (docs/testing.md).
+set(VPSIM_TEST_OPT_FLAGS "-O1" CACHE STRING
+    "Optimisation flags of the test executables' own code in Release and RelWithDebInfo builds")
 foreach(src ${TEST_SRCS})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
+  target_compile_options(${name} PRIVATE $<$<CONFIG:Release,RelWithDebInfo>:${VPSIM_TEST_OPT_FLAGS}>)
   if(name IN_LIST VPSIM_INPUT_LAYER_TESTS)  # only the input layer, so its builds stay small
     target_link_libraries(${name} PRIVATE vpsim_scene vpsim_image_io vpsim_volume_io vpsim_memory
                           GTest::gtest GTest::gtest_main)
