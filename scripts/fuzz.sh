@@ -13,7 +13,11 @@ cd "$(dirname "$0")/.."
 bash scripts/install_packages.sh clang libclang-rt-14-dev libomp-14-dev  # libomp: OpenMP for clang (the renderers' threads)
 SECONDS_EACH=${VPSIM_FUZZ_SECONDS:-30}
 if [ ! -f build-fuzz/build.ninja ]; then
+  # Line tables only: sanitizer reports keep file:line, the tree compiles in about 20 % less time
+  # than with full debug information (dicom.cpp 13.2 -> 10.6 CPU s).
   CC=clang CXX=clang++ cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -gline-tables-only -DNDEBUG" \
+    -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O2 -gline-tables-only -DNDEBUG" \
     -DVPSIM_FUZZ=ON -DCMAKE_CXX_FLAGS="-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined"
 fi
 # --input-tests (CI) leaves the command-stream harness out: it would build the chip under the
