@@ -24,6 +24,7 @@
 // grant(token): the caller reads the accumulator there.
 #pragma once
 
+#include <bit>
 #include <cstdint>
 #include <ostream>
 #include <string>
@@ -73,13 +74,14 @@ class TimedPipelines {
   // pipeline p's input register is free this cycle.
   template <class Grant, class Retire>
   void advance(Grant&& grant, Retire&& retire);
-  bool can_accept(int p) const { return pipe_[static_cast<std::size_t>(p)].accept; }
+  bool can_accept(int p) const { return !(input_held_ >> p & 1); }
   // Puts a token into pipeline p's input register (only after advance() and if can_accept).
   void issue(int p, const Token& t) {
-    Slot& in = slot(p, 0);
-    if (!can_accept(p) || in.valid) overrun(p);
-    in.t = t;
-    in.valid = true;
+    const std::uint64_t bit = std::uint64_t{1} << p;
+    std::uint64_t& in = valid_[std::size_t(head_)];
+    if ((input_held_ | in) & bit) overrun(p);
+    token(std::size_t(head_), p) = t;
+    in |= bit;
     ++in_flight_;
     ++c_[static_cast<std::size_t>(p)].entered;
   }
@@ -89,41 +91,44 @@ class TimedPipelines {
 
   // Waveforms and reports: whether register r (0 = input) of pipeline p holds a token, the
   // number of valid tokens in stage s, and whether p's input held this cycle.
-  bool valid(int p, int r) const { return slot(p, r).valid; }
+  bool valid(int p, int r) const { return valid_[row(r)] >> p & 1; }
   int stage_occupancy(int p, int s) const;
   bool stalled(int p) const { return !can_accept(p); }
   const PipelineCounters& counters(int p) const { return c_[static_cast<std::size_t>(p)]; }
   void describe(std::ostream& os) const;
 
  private:
-  struct Slot {
-    Token t;
-    bool valid = false;
-  };
-  struct PipeState {
-    int head = 0;        // ring index of register 0
-    bool accept = true;  // input register free this cycle
-  };
-  // Register r of pipeline p: a ring per pipeline, rotated by one per full shift.
-  std::size_t index(int p, int r) const {
-    int i = pipe_[std::size_t(p)].head + r;
+  // The registers are a ring of `depth` rows, one row per register and one column per
+  // pipeline: register r of every pipeline is in row (head_ + r) mod depth. A cycle in which
+  // a pipeline moves on turns the ring by one row (register r's token is then in register
+  // r + 1) without moving a token; the ring turns for all pipelines together, so a held
+  // pipeline copies the tokens that stay back by one row (hold).
+  std::size_t row(int r) const {
+    int i = head_ + r;
     if (i >= depth_) i -= depth_;
-    return std::size_t(p) * std::size_t(depth_) + std::size_t(i);
+    return std::size_t(i);
   }
-  Slot& slot(int p, int r) { return ring_[index(p, r)]; }
-  const Slot& slot(int p, int r) const { return ring_[index(p, r)]; }
+  Token& token(std::size_t row, int p) {
+    return tokens_[row * std::size_t(n_) + static_cast<std::size_t>(p)];
+  }
   [[noreturn]] void overrun(int p) const;
-  // A held token before the compositor: drains the compositor behind it and closes the
-  // registers before it up to the nearest bubble; returns whether the input is free.
-  bool hold(int p);
+  // The exact arbitration of the waiting tokens (bit p of `waiting`: pipeline p's token
+  // `wait[p]` requests its bank): the pipelines whose request lost, as bits.
+  std::uint64_t arbitrate(std::uint64_t waiting, const Token* wait);
+  // Pipeline p's waiting token lost (before the ring turns): the compositor drains behind it
+  // and the registers before it close up to the nearest bubble, if there is one; else its
+  // input holds.
+  void hold(int p);
 
   int n_ = 0, depth_ = 0, banks_ = 1;
-  int wait_reg_ = 0;  // the last register before the compositor (-1: compositor is first)
+  int wait_reg_ = 0;  // the last register before the compositor
   std::vector<StageSpec> stages_;
   std::vector<int> stage_first_;  // first register of each stage
-  std::vector<Slot> ring_;
-  std::vector<PipeState> pipe_;
-  // Per bank, this cycle's arbitration: claimed when the stamp is the epoch; oldest request.
+  int head_ = 0;                  // the ring row of register 0
+  std::vector<Token> tokens_;     // row by row
+  std::vector<std::uint64_t> valid_;  // per row: bit p, whether pipeline p's register is valid
+  std::uint64_t input_held_ = 0;      // bit p: pipeline p's input register is held this cycle
+  // Per bank, the exact arbitration: claimed when the stamp is the epoch; oldest request.
   std::uint64_t epoch_ = 0;
   std::vector<std::uint64_t> bank_epoch_, bank_seq_;
   std::vector<int> bank_winner_;
@@ -133,54 +138,43 @@ class TimedPipelines {
 
 template <class Grant, class Retire>
 void TimedPipelines::advance(Grant&& grant, Retire&& retire) {
-  if (in_flight_ == 0) {  // nothing moves; every input register is free
-    for (auto& ps : pipe_) ps.accept = true;
-    return;
+  input_held_ = 0;
+  if (in_flight_ == 0) return;  // nothing moves; every input register is free
+  const std::size_t out_row = row(depth_ - 1), wait_row = row(wait_reg_);
+  const std::uint64_t retiring = valid_[out_row], waiting = valid_[wait_row];
+  Token* out = &tokens_[out_row * std::size_t(n_)];
+  Token* wait = &tokens_[wait_row * std::size_t(n_)];
+  // Arbitration for the accumulator read ports: the oldest request per bank wins. When no two
+  // waiting tokens' banks agree modulo 64 every bank is asked for once and every request is
+  // granted; otherwise the exact arbitration decides (it also grants all when the banks only
+  // agree modulo 64).
+  std::uint64_t asked = 0, lost = 0;
+  bool shared = false;
+  for (std::uint64_t m = waiting; m; m &= m - 1) {
+    const std::uint64_t b = std::uint64_t{1} << (wait[std::countr_zero(m)].bank & 63);
+    shared |= (asked & b) != 0;
+    asked |= b;
   }
-  Slot* ring = ring_.data();
-  // Arbitration for the accumulator read ports: the oldest request per bank wins. A bank is
-  // claimed this cycle when its stamp equals the cycle's epoch; `conflict` records whether
-  // any bank was asked for twice (otherwise every request is granted).
-  ++epoch_;
-  bool conflict = false;
-  for (int p = 0; p < n_; ++p) {
-    const Slot& w = ring[index(p, wait_reg_)];
-    if (!w.valid) continue;
-    const std::size_t b = w.t.bank;
-    if (bank_epoch_[b] == epoch_) {
-      conflict = true;
-      if (w.t.seq >= bank_seq_[b]) continue;
-    }
-    bank_epoch_[b] = epoch_;
-    bank_seq_[b] = w.t.seq;
-    bank_winner_[b] = p;
-  }
-  // Move.
-  for (int p = 0; p < n_; ++p) {
-    const std::size_t pi = static_cast<std::size_t>(p);
-    PipeState& ps = pipe_[pi];
-    const int next_head = ps.head == 0 ? depth_ - 1 : ps.head - 1;  // = the last register
-    Slot& out = ring[pi * std::size_t(depth_) + std::size_t(next_head)];
-    if (out.valid) {  // leaves the compositor: the accumulator is written
-      out.valid = false;
+  if (shared) [[unlikely]]
+    lost = arbitrate(waiting, wait);
+  // Move, pipeline by pipeline: retire the token leaving the compositor, then either hold or
+  // let the token that moves into the compositor read its accumulator. The ring turns after:
+  // the freed row of the last registers becomes the input registers.
+  valid_[out_row] = 0;
+  for (std::uint64_t m = retiring | waiting; m; m &= m - 1) {
+    const int p = std::countr_zero(m);
+    const std::uint64_t bit = m & -m;
+    if (retiring & bit) {  // leaves the compositor: the accumulator is written
       --in_flight_;
-      ++c_[pi].retired;
-      retire(out.t);
+      ++c_[static_cast<std::size_t>(p)].retired;
+      retire(out[p]);
     }
-    if (conflict) {
-      const Slot& w = ring[index(p, wait_reg_)];
-      if (w.valid && bank_winner_[w.t.bank] != p) {
-        ps.accept = hold(p);
-        continue;
-      }
-    }
-    // Every register moves on: rotate the ring; the freed last register becomes the input.
-    ps.head = next_head;
-    ps.accept = true;
-    // The token that moved from the wait register into the compositor has its read granted.
-    Slot& g = ring[index(p, wait_reg_ + 1)];
-    if (g.valid) grant(g.t);
+    if (lost & bit) [[unlikely]]
+      hold(p);
+    else if (waiting & bit)
+      grant(wait[p]);
   }
+  head_ = static_cast<int>(out_row);
 }
 
 }  // namespace vpsim::pipelines

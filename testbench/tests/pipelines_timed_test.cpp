@@ -138,6 +138,7 @@ TEST(TimedPipelines, BubblesAreSqueezedBeforeTheInputHolds) {
 
 TEST(TimedPipelines, RefusesImpossibleShapes) {
   EXPECT_THROW(TimedPipelines(0, {{"a", 1}, {"c", 1}}, 1, 1), Error);
+  EXPECT_THROW(TimedPipelines(65, {{"a", 1}, {"c", 1}}, 1, 1), Error);  // a valid bit each
   EXPECT_THROW(TimedPipelines(1, {{"a", 1}, {"c", 1}}, 1, 0), Error);
   EXPECT_THROW(TimedPipelines(1, {{"a", 0}, {"c", 1}}, 1, 1), Error);
   EXPECT_THROW(TimedPipelines(1, {{"c", 1}}, 0, 1), Error);  // nothing before the compositor
