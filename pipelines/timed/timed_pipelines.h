@@ -147,12 +147,13 @@ void TimedPipelines::advance(Grant&& grant, Retire&& retire) {
   // Arbitration for the accumulator read ports: the oldest request per bank wins. When no two
   // waiting tokens' banks agree modulo 64 every bank is asked for once and every request is
   // granted; otherwise the exact arbitration decides (it also grants all when the banks only
-  // agree modulo 64).
-  std::uint64_t asked = 0, lost = 0;
-  bool shared = false;
+  // agree modulo 64). Either way the requests that win are the arbitration's, so the holds,
+  // the callbacks and the counters are too (the pipelines report no model error but an issue
+  // into a held input, tested in issue() as before).
+  std::uint64_t asked = 0, shared = 0, lost = 0;
   for (std::uint64_t m = waiting; m; m &= m - 1) {
     const std::uint64_t b = std::uint64_t{1} << (wait[std::countr_zero(m)].bank & 63);
-    shared |= (asked & b) != 0;
+    shared |= asked & b;
     asked |= b;
   }
   if (shared) [[unlikely]]
