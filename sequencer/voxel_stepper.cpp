@@ -47,6 +47,8 @@ void VoxelStepper::on_read(const BurstOwner& o, Tick ready_ps, const std::uint8_
 }
 
 void VoxelStepper::retire(Tick now_ps, bool& progress) {
+  // Arrivals are in ready order: none due this cycle or the next, nothing to do.
+  if (arrivals_.empty() || arrivals_.front().ready > now_ps + period_ps_) return;
   // Fault: the slab's counters see an arrival one cycle before its words are written.
   if (cfg_.faults.consume_burst_early)
     for (Arrival& a : arrivals_) {
@@ -109,6 +111,15 @@ bool VoxelStepper::skip_dropped() {
 
 bool VoxelStepper::tick(Cycle c, Tick now_ps) {
   (void)c;
+  // Still waiting for a free slab slot (the last cycle stopped there before sending anything,
+  // so no slab is open), with no burst in flight to write and the slab not dropped: retire()
+  // and skip_dropped() would do nothing and the loop would stop at the same full slots.
+  if (last_ == Cause::BufferFull && arrivals_.empty() &&
+      f_.slabs_started - f_.slabs_released >= f_.slots &&
+      !f_.section_ended[static_cast<std::size_t>(f_.slabs[next_slab_].section)]) {
+    cycles.add(Cause::BufferFull);
+    return false;
+  }
   bool progress = false;
   retire(now_ps, progress);
   progress |= skip_dropped();

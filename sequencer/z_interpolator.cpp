@@ -38,6 +38,11 @@ ZInterpolator::ZInterpolator(const ChipConfig& cfg, FrameState& f, const Datapat
   value_of_ = table_of(host.field);
   grad_of_ = table_of(host.grad_field);
   for (const FieldExtractor& lx : host.leaf_fields) leaf_of_.push_back(table_of(lx));
+  for (const SlabState& st : f.slabs) {
+    const Section& sec = f.plan->sections[static_cast<std::size_t>(st.section)];
+    last_slice_.push_back(std::size_t(f.first_slice[static_cast<std::size_t>(st.section)]) +
+                          std::size_t(sec.slabs[static_cast<std::size_t>(st.slab)].last_use));
+  }
   rec0_.resize(std::size_t(f.plan->max_slice_voxels));
   rec1_.resize(std::size_t(f.plan->max_slice_voxels));
 }
@@ -331,11 +336,8 @@ void ZInterpolator::release() {
   std::uint64_t released = 0;
   while (f_.slabs_released < f_.slabs_started) {
     const SlabState& s = f_.slabs[f_.slabs_released];
-    const Section& sec = f_.plan->sections[static_cast<std::size_t>(s.section)];
-    const std::size_t last = std::size_t(f_.first_slice[static_cast<std::size_t>(s.section)]) +
-                             std::size_t(sec.slabs[static_cast<std::size_t>(s.slab)].last_use);
     const bool ended = f_.section_ended[static_cast<std::size_t>(s.section)] != 0;
-    const bool free = ended ? s.sent == s.done : last < next_;
+    const bool free = ended ? s.sent == s.done : last_slice_[f_.slabs_released] < next_;
     if (!free) break;
     release_slab();
     ++released;
@@ -374,12 +376,14 @@ bool ZInterpolator::tick(Cycle c, Tick now_ps) {
   if (f_.slabs_released != before) progress = true;
   if (remaining_ == 0 && next_ < f_.slices.size()) {
     const SliceRef& r = f_.slices[next_];
-    bool ready = true;
-    for (int s = r.first_slab; s <= r.last_slab && ready; ++s)
-      ready = f_.slabs[static_cast<std::size_t>(s)].resident(now_ps);
+    auto resident = [&] {
+      for (int s = r.first_slab; s <= r.last_slab; ++s)
+        if (!f_.slabs[static_cast<std::size_t>(s)].resident(now_ps)) return false;
+      return true;
+    };
     if (f_.zslices.size() >= 2) {
       cause = Cause::BufferFull;
-    } else if (!ready) {
+    } else if (!resident()) {
       cause = r.slice == 0 ? Cause::SectionSwitch : Cause::Memory;
     } else {
       const SliceWork& w = f_.plan->sections[static_cast<std::size_t>(r.section)]

@@ -139,6 +139,8 @@ class ZInterpolator {
   std::uint64_t swaps_ = 0;
   Cause last_ = Cause::Idle;
   std::vector<DecodedSlab> decoded_;  // per slab slot
+  // Per slab (fetch order): the global index of the last slice that reads it (release()).
+  std::vector<std::size_t> last_slice_;
   // Per-word field values (pure functions of the word: FieldExtractor).
   std::vector<std::uint16_t> value_of_, grad_of_;
   std::vector<std::vector<std::uint16_t>> leaf_of_;
