@@ -334,17 +334,20 @@ void ZInterpolator::release() {
   // In fetch order: a slab goes when every slice that reads it has been made (or skipped),
   // or when its section ended early and none of its bursts is still in flight.
   std::uint64_t released = 0;
-  while (f_.slabs_released < f_.slabs_started) {
-    const SlabState& s = f_.slabs[f_.slabs_released];
-    const bool ended = f_.section_ended[static_cast<std::size_t>(s.section)] != 0;
-    const bool free = ended ? s.sent == s.done : last_slice_[f_.slabs_released] < next_;
-    if (!free) break;
+  while (next_slab_free()) {
     release_slab();
     ++released;
   }
   // Fault: one slab more than may go, each time some go.
   if (released > 0 && cfg_.faults.release_slab_early && f_.slabs_released < f_.slabs_started)
     release_slab();
+}
+
+bool ZInterpolator::next_slab_free() const {
+  if (f_.slabs_released >= f_.slabs_started) return false;
+  const SlabState& s = f_.slabs[f_.slabs_released];
+  const bool ended = f_.section_ended[static_cast<std::size_t>(s.section)] != 0;
+  return ended ? s.sent == s.done : last_slice_[f_.slabs_released] < next_;
 }
 
 void ZInterpolator::release_slab() {
@@ -354,8 +357,7 @@ void ZInterpolator::release_slab() {
 }
 
 void ZInterpolator::skip_ended() {
-  while (remaining_ == 0 && next_ < f_.slices.size() &&
-         f_.section_ended[static_cast<std::size_t>(f_.slices[next_].section)]) {
+  while (remaining_ == 0 && next_ < f_.slices.size() && next_slice_ended()) {
     const SliceRef& r = f_.slices[next_];
     const SliceWork& w = f_.plan->sections[static_cast<std::size_t>(r.section)]
                              .slices[static_cast<std::size_t>(r.slice)];
@@ -368,6 +370,13 @@ void ZInterpolator::skip_ended() {
 
 bool ZInterpolator::tick(Cycle c, Tick now_ps) {
   now_ = c;
+  // Still waiting for a free z-slice half (the last cycle stopped there with no slice under
+  // way), with nothing to skip or release: the cycle is the last one again.
+  if (last_ == Cause::BufferFull && f_.zslices.size() >= 2 && !next_slice_ended() &&
+      !next_slab_free()) {
+    cycles.add(Cause::BufferFull);
+    return false;
+  }
   Cause cause = Cause::Idle;
   bool progress = false;
   const std::uint64_t before = f_.slabs_released;

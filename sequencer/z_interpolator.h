@@ -110,7 +110,14 @@ class ZInterpolator {
   void finish(Cycle c);
   void release();
   void release_slab();
+  // Whether the oldest slab not yet released may go now (release()).
+  bool next_slab_free() const;
   void skip_ended();
+  // Whether the section of the next slice to start has ended early (skip_ended(); needs
+  // next_ < f_.slices.size()).
+  bool next_slice_ended() const {
+    return f_.section_ended[static_cast<std::size_t>(f_.slices[next_].section)] != 0;
+  }
   const DecodedSlab& decode(int slab);
   PlaneView plane(const SliceRef& r, int zv);
   // The records of the footprint of `w` at the voxel slice whose planes are given; record i
