@@ -111,7 +111,6 @@ const ZInterpolator::DecodedSlab& ZInterpolator::decode(int slab) {
   stride[a0] = 1;
   stride[a1] = d.w;
   stride[a2] = std::ptrdiff_t(d.h) * d.w;
-  const int per_unit = g.unit_voxels[0] * 4;
   struct Voxel {
     int byte;
     std::ptrdiff_t offset;
@@ -146,8 +145,11 @@ const ZInterpolator::DecodedSlab& ZInterpolator::decode(int slab) {
         const bool whole = u0[0] >= 0 && u0[1] >= 0 && u0[2] >= 0 &&
                            u0[0] + g.unit_voxels[0] <= dims[0] && u0[1] + 2 <= dims[1] &&
                            u0[2] + 2 <= dims[2];
-        for (int k = 0; k < per_unit; ++k) {
-          const Voxel& vox = voxels[std::size_t(k)];
+        if (whole && !wide) {  // the common case, without the per-voxel tests
+          for (const Voxel& vox : voxels) out[dst + vox.offset] = bytes[vox.byte];
+          continue;
+        }
+        for (const Voxel& vox : voxels) {
           if (!whole &&
               (u0[0] + vox.vx < 0 || u0[1] + vox.vy < 0 || u0[2] + vox.vz < 0 ||
                u0[0] + vox.vx >= dims[0] || u0[1] + vox.vy >= dims[1] || u0[2] + vox.vz >= dims[2]))
