@@ -38,6 +38,11 @@ ZInterpolator::ZInterpolator(const ChipConfig& cfg, FrameState& f, const Datapat
   value_of_ = table_of(host.field);
   grad_of_ = table_of(host.grad_field);
   for (const FieldExtractor& lx : host.leaf_fields) leaf_of_.push_back(table_of(lx));
+  for (const SlabState& st : f.slabs) {
+    const Section& sec = f.plan->sections[static_cast<std::size_t>(st.section)];
+    last_slice_.push_back(std::size_t(f.first_slice[static_cast<std::size_t>(st.section)]) +
+                          std::size_t(sec.slabs[static_cast<std::size_t>(st.slab)].last_use));
+  }
   rec0_.resize(std::size_t(f.plan->max_slice_voxels));
   rec1_.resize(std::size_t(f.plan->max_slice_voxels));
 }
@@ -106,7 +111,6 @@ const ZInterpolator::DecodedSlab& ZInterpolator::decode(int slab) {
   stride[a0] = 1;
   stride[a1] = d.w;
   stride[a2] = std::ptrdiff_t(d.h) * d.w;
-  const int per_unit = g.unit_voxels[0] * 4;
   struct Voxel {
     int byte;
     std::ptrdiff_t offset;
@@ -141,8 +145,11 @@ const ZInterpolator::DecodedSlab& ZInterpolator::decode(int slab) {
         const bool whole = u0[0] >= 0 && u0[1] >= 0 && u0[2] >= 0 &&
                            u0[0] + g.unit_voxels[0] <= dims[0] && u0[1] + 2 <= dims[1] &&
                            u0[2] + 2 <= dims[2];
-        for (int k = 0; k < per_unit; ++k) {
-          const Voxel& vox = voxels[std::size_t(k)];
+        if (whole && !wide) {  // the common case, without the per-voxel tests
+          for (const Voxel& vox : voxels) out[dst + vox.offset] = bytes[vox.byte];
+          continue;
+        }
+        for (const Voxel& vox : voxels) {
           if (!whole &&
               (u0[0] + vox.vx < 0 || u0[1] + vox.vy < 0 || u0[2] + vox.vz < 0 ||
                u0[0] + vox.vx >= dims[0] || u0[1] + vox.vy >= dims[1] || u0[2] + vox.vz >= dims[2]))
@@ -329,20 +336,20 @@ void ZInterpolator::release() {
   // In fetch order: a slab goes when every slice that reads it has been made (or skipped),
   // or when its section ended early and none of its bursts is still in flight.
   std::uint64_t released = 0;
-  while (f_.slabs_released < f_.slabs_started) {
-    const SlabState& s = f_.slabs[f_.slabs_released];
-    const Section& sec = f_.plan->sections[static_cast<std::size_t>(s.section)];
-    const std::size_t last = std::size_t(f_.first_slice[static_cast<std::size_t>(s.section)]) +
-                             std::size_t(sec.slabs[static_cast<std::size_t>(s.slab)].last_use);
-    const bool ended = f_.section_ended[static_cast<std::size_t>(s.section)] != 0;
-    const bool free = ended ? s.sent == s.done : last < next_;
-    if (!free) break;
+  while (next_slab_free()) {
     release_slab();
     ++released;
   }
   // Fault: one slab more than may go, each time some go.
   if (released > 0 && cfg_.faults.release_slab_early && f_.slabs_released < f_.slabs_started)
     release_slab();
+}
+
+bool ZInterpolator::next_slab_free() const {
+  if (f_.slabs_released >= f_.slabs_started) return false;
+  const SlabState& s = f_.slabs[f_.slabs_released];
+  const bool ended = f_.section_ended[static_cast<std::size_t>(s.section)] != 0;
+  return ended ? s.sent == s.done : last_slice_[f_.slabs_released] < next_;
 }
 
 void ZInterpolator::release_slab() {
@@ -352,8 +359,7 @@ void ZInterpolator::release_slab() {
 }
 
 void ZInterpolator::skip_ended() {
-  while (remaining_ == 0 && next_ < f_.slices.size() &&
-         f_.section_ended[static_cast<std::size_t>(f_.slices[next_].section)]) {
+  while (remaining_ == 0 && next_ < f_.slices.size() && next_slice_ended()) {
     const SliceRef& r = f_.slices[next_];
     const SliceWork& w = f_.plan->sections[static_cast<std::size_t>(r.section)]
                              .slices[static_cast<std::size_t>(r.slice)];
@@ -366,6 +372,13 @@ void ZInterpolator::skip_ended() {
 
 bool ZInterpolator::tick(Cycle c, Tick now_ps) {
   now_ = c;
+  // Still waiting for a free z-slice half (the last cycle stopped there with no slice under
+  // way), with nothing to skip or release: the cycle is the last one again.
+  if (last_ == Cause::BufferFull && f_.zslices.size() >= 2 && !next_slice_ended() &&
+      !next_slab_free()) {
+    cycles.add(Cause::BufferFull);
+    return false;
+  }
   Cause cause = Cause::Idle;
   bool progress = false;
   const std::uint64_t before = f_.slabs_released;
@@ -374,12 +387,14 @@ bool ZInterpolator::tick(Cycle c, Tick now_ps) {
   if (f_.slabs_released != before) progress = true;
   if (remaining_ == 0 && next_ < f_.slices.size()) {
     const SliceRef& r = f_.slices[next_];
-    bool ready = true;
-    for (int s = r.first_slab; s <= r.last_slab && ready; ++s)
-      ready = f_.slabs[static_cast<std::size_t>(s)].resident(now_ps);
+    auto resident = [&] {
+      for (int s = r.first_slab; s <= r.last_slab; ++s)
+        if (!f_.slabs[static_cast<std::size_t>(s)].resident(now_ps)) return false;
+      return true;
+    };
     if (f_.zslices.size() >= 2) {
       cause = Cause::BufferFull;
-    } else if (!ready) {
+    } else if (!resident()) {
       cause = r.slice == 0 ? Cause::SectionSwitch : Cause::Memory;
     } else {
       const SliceWork& w = f_.plan->sections[static_cast<std::size_t>(r.section)]

@@ -110,7 +110,14 @@ class ZInterpolator {
   void finish(Cycle c);
   void release();
   void release_slab();
+  // Whether the oldest slab not yet released may go now (release()).
+  bool next_slab_free() const;
   void skip_ended();
+  // Whether the section of the next slice to start has ended early (skip_ended(); needs
+  // next_ < f_.slices.size()).
+  bool next_slice_ended() const {
+    return f_.section_ended[static_cast<std::size_t>(f_.slices[next_].section)] != 0;
+  }
   const DecodedSlab& decode(int slab);
   PlaneView plane(const SliceRef& r, int zv);
   // The records of the footprint of `w` at the voxel slice whose planes are given; record i
@@ -139,6 +146,8 @@ class ZInterpolator {
   std::uint64_t swaps_ = 0;
   Cause last_ = Cause::Idle;
   std::vector<DecodedSlab> decoded_;  // per slab slot
+  // Per slab (fetch order): the global index of the last slice that reads it (release()).
+  std::vector<std::size_t> last_slice_;
   // Per-word field values (pure functions of the word: FieldExtractor).
   std::vector<std::uint16_t> value_of_, grad_of_;
   std::vector<std::vector<std::uint16_t>> leaf_of_;
