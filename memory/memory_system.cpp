@@ -162,10 +162,6 @@ void MemorySystem::vcd_flush(Cycle now) {
     }
 }
 
-Cycle MemorySystem::next_event(Cycle now) const {
-  return next_ == kNever ? kNever : std::max(next_, now);
-}
-
 Cycle MemorySystem::drain(Cycle now) {
   Cycle last = now;
   DeadlockDetector dd(100000);

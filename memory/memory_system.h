@@ -71,7 +71,9 @@ class MemorySystem final : public Clocked {
   // whose refreshes leave no time for a request issues them forever (docs/memory.md).
   bool advanced(bool) const override { return served_last_; }
   bool served_last_tick() const { return served_last_; }
-  Cycle next_event(Cycle now) const override;
+  Cycle next_event(Cycle now) const override {
+    return next_ == kNever ? kNever : std::max(next_, now);
+  }
   bool busy() const override { return queued_ != 0; }
   void describe(std::ostream& os) const override;
   // Runs from `now` until every queue is empty; returns the cycle of the last command + 1.

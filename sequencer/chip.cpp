@@ -277,7 +277,7 @@ FrameReport Chip::run(const VcdOptions& vcd, const std::function<void(int, int)>
   driver.add(this, &core_);
   driver.add(mem_.get(), &mem_->clock());
   // The driver starts at time 0; the chip's first event is its start cycle.
-  driver.run();
+  driver.run_as<Chip, memory::MemorySystem>();
   longest_idle_ = std::max(dd_.longest_idle(), driver.detector().longest_idle());
 
   const Tick end_ps = std::max(core_.time_of(done_cycle_), last_data_ps_);

@@ -97,27 +97,41 @@ class ClockedDriver {
 
   // Runs until every unit is idle (not busy) or time would pass `until`. Returns the time
   // of the last step taken.
-  Tick run(Tick until = kTickMax) {
+  Tick run(Tick until = kTickMax) { return run_as<>(until); }
+  // The same, with the static types of the first units (in add() order) named: their
+  // next_event, busy, tick and advanced are called directly (inlined where the class is
+  // final) instead of through the vtable. The steps are run()'s, call for call.
+  template <class... Units>
+  Tick run_as(Tick until = kTickMax) {
+    check_types<Units...>();
+    const std::size_t n = entries_.size();
     while (true) {
       // Every entry's cached edge is the first one the next step may use (after now_).
       Tick next = kTickMax;
-      for (const Entry& e : entries_) {
-        Cycle c = e.unit->next_event(e.edge_cycle);
-        if (c != kNever) next = std::min(next, c <= e.edge_cycle ? e.edge_time : c * e.period);
+      bool any_busy = false;
+      for (std::size_t i = 0; i < n; ++i) {
+        const Entry& e = entries_[i];
+        visit<Units...>(i, [&](auto& u) {
+          const Cycle c = u.next_event(e.edge_cycle);
+          if (c != kNever) next = std::min(next, c <= e.edge_cycle ? e.edge_time : c * e.period);
+        });
       }
-      bool any_busy = std::any_of(entries_.begin(), entries_.end(),
-                                  [](const Entry& e) { return e.unit->busy(); });
+      for (std::size_t i = 0; i < n && !any_busy; ++i)
+        visit<Units...>(i, [&](auto& u) { any_busy = u.busy(); });
       if (!any_busy || next > until) break;
       if (next == kTickMax)  // busy, yet no unit expects any event: nothing can ever move
         fail("Deadlock", "{}", detector_.report(now_));
       now_ = next;
       started_ = true;
       bool progress = false;
-      for (Entry& e : entries_) {
+      for (std::size_t i = 0; i < n; ++i) {
+        Entry& e = entries_[i];
         e.seek(now_);
         if (e.edge_time != now_) continue;  // now_ is not an edge of this domain
         const Cycle c = e.edge_cycle;
-        if (e.unit->next_event(c) <= c) progress |= e.unit->advanced(e.unit->tick(c));
+        visit<Units...>(i, [&](auto& u) {
+          if (u.next_event(c) <= c) progress |= u.advanced(u.tick(c));
+        });
         e.seek(now_ + 1);
       }
       detector_.observe(progress, now_);
@@ -152,6 +166,21 @@ class ClockedDriver {
       edge_time = edge_cycle * period;
     }
   };
+  // Calls f(unit) with entry i's unit as the i-th of Units when there is one, else as Clocked.
+  template <class... Units, class F>
+  void visit(std::size_t i, F&& f) {
+    std::size_t k = 0;
+    Clocked& u = *entries_[i].unit;
+    const bool named = ((k++ == i && (f(static_cast<Units&>(u)), true)) || ...);
+    if (!named) f(u);
+  }
+  // The named types must be those of the units added first.
+  template <class... Units>
+  void check_types() const {
+    std::size_t k = 0;
+    const bool ok = ((k < entries_.size() && dynamic_cast<Units*>(entries_[k++].unit)) && ...);
+    if (!ok) fail("BadDriver", "run_as: the units added first are not of the types named");
+  }
   std::vector<Entry> entries_;
   DeadlockDetector detector_;
   Tick now_ = 0;
