@@ -41,20 +41,20 @@ SampleDatapath::SampleDatapath(DatapathSetup& host, TableMemories& tables,
     key_first_ = 0, key_count_ = host.multi ? 4 : 1;
   }
   texels_ = host.cfg.rmap_bilinear ? 4 : 1;
+  // An inert sample has had only its key channels interpolated; the hardware's interpolation
+  // channels make the others' lerps too.
+  inert_lerps_ = std::uint64_t(kBilinearLerps * (nc_ - key_count_));
 }
 
-void SampleDatapath::interpolate_early(SampleRegs& r, const ZRecord& r00, const ZRecord& r01,
-                                       const ZRecord& r10, const ZRecord& r11, std::int32_t wx,
-                                       std::int32_t wy) {
+void SampleDatapath::interpolate_cell(SampleRegs& r, const ZRecord& r00, const ZRecord& r01,
+                                      const ZRecord& r10, const ZRecord& r11, std::int32_t wx,
+                                      std::int32_t wy) {
   const int wb = host_.wb;
   if (!zero_alpha_.empty()) {  // one field: the value, then its alpha by the cache
     bilinear_range<0, 1>(r, r00, r01, r10, r11, wx, wy, wb);
     const auto v = static_cast<std::uint32_t>(r.s[0]);
     if ((zero_alpha_[v >> 6] >> (v & 63)) & 1) {
-      tables_.count_lut(0);
-      r.classified = true;
-      r.inert = true;
-      count_inert_lerps();
+      inert_by_table(r);
       return;
     }
     classify_colour(r);
@@ -73,7 +73,7 @@ void SampleDatapath::interpolate_early(SampleRegs& r, const ZRecord& r00, const 
   r.classified = true;
   r.inert = r.c[3] == 0;
   if (r.inert) {
-    count_inert_lerps();
+    xy_lerps += inert_lerps_;
     return;
   }
   if (host_.classify_first) {
@@ -88,14 +88,9 @@ void SampleDatapath::interpolate_early(SampleRegs& r, const ZRecord& r00, const 
   }
 }
 
-void SampleDatapath::count_inert_lerps() {
-  // An inert sample has had only its key channels interpolated; the hardware's interpolation
-  // channels make the others' lerps too.
-  xy_lerps += std::uint64_t(kBilinearLerps * (nc_ - key_count_));
-}
-
 void SampleDatapath::tables_loaded() {
   zero_alpha_.clear();
+  zero_below_ = 0;
   if (!early_ || host_.classify_first || host_.multi || host_.up > 8) return;
   const std::vector<Rgba>& lut = tables_.lut_words(0);
   const std::size_t values = std::size_t{1} << (16 + host_.up);
@@ -103,6 +98,8 @@ void SampleDatapath::tables_loaded() {
   for (std::size_t v = 0; v < values; ++v)
     if (lut[std::size_t(host_.classifier.index(std::int64_t(v)))][3] == 0)
       zero_alpha_[v >> 6] |= std::uint64_t{1} << (v & 63);
+  while (zero_below_ < values && ((zero_alpha_[zero_below_ >> 6] >> (zero_below_ & 63)) & 1))
+    ++zero_below_;
 }
 
 void SampleDatapath::gradient(SampleRegs& r) {

@@ -20,6 +20,7 @@
 // writes, and the data's path through the SRAMs. docs/datapath.md gives every width.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <vector>
@@ -84,7 +85,23 @@ class SampleDatapath {
   // alpha), then classification; false (inert) when alpha is 0, else the remaining channels
   // are interpolated too.
   void interpolate_early(SampleRegs& r, const ZRecord& r00, const ZRecord& r01, const ZRecord& r10,
-                         const ZRecord& r11, std::int32_t wx, std::int32_t wy);
+                         const ZRecord& r11, std::int32_t wx, std::int32_t wy) {
+    // One field (zero_below_ > 0): each lerp rounds a number between its operands' codes times
+    // 2^wb to a code between them, so the interpolated value lies between the least and the
+    // greatest of the four records' values. When every value up to the greatest has alpha 0,
+    // the sample is inert whatever its weights, and its value is not needed (no stage reads
+    // an inert sample's channels); otherwise it is interpolated and its own alpha tested.
+    const auto top = std::max({static_cast<std::uint32_t>(r00.c[0]),
+                               static_cast<std::uint32_t>(r01.c[0]),
+                               static_cast<std::uint32_t>(r10.c[0]),
+                               static_cast<std::uint32_t>(r11.c[0])});
+    if (top < zero_below_) {
+      xy_lerps += kBilinearLerps;  // the value's lerps, which the hardware makes
+      inert_by_table(r);
+      return;
+    }
+    interpolate_cell(r, r00, r01, r10, r11, wx, wy);
+  }
   // The table reads the stages after classification make for an inert sample, counted at
   // issue (the stages then skip it altogether; the totals are the same): the modulation
   // factor, the opacity-correction entry of alpha 0 (which is 0) and the reflectance-map
@@ -171,8 +188,17 @@ class SampleDatapath {
       r.s[k] = static_cast<std::int32_t>(
           lerp(lerp(r00.c[k], r01.c[k], wx), lerp(r10.c[k], r11.c[k], wx), wy));
   }
+  // interpolate_early's interpolation, key channels first.
+  void interpolate_cell(SampleRegs& r, const ZRecord& r00, const ZRecord& r01, const ZRecord& r10,
+                        const ZRecord& r11, std::int32_t wx, std::int32_t wy);
   void classify_colour(SampleRegs& r);
-  void count_inert_lerps();
+  // One field: a sample whose value's table entry has alpha 0 (the lookup is counted).
+  void inert_by_table(SampleRegs& r) {
+    tables_.count_lut(0);
+    r.classified = true;
+    r.inert = true;
+    xy_lerps += inert_lerps_;
+  }
   void modulate(SampleRegs& r);
   DatapathSetup& host_;
   TableMemories& tables_;
@@ -182,6 +208,8 @@ class SampleDatapath {
   int key_first_ = 0, key_count_ = 1;      // the channels classification reads
   int texels_ = 4;                         // texels of each reflectance map per shaded sample
   std::vector<std::uint64_t> zero_alpha_;  // bit v: the table entry of value v has alpha 0
+  std::uint32_t zero_below_ = 0;           // values below this all have alpha 0 (one field)
+  std::uint64_t inert_lerps_ = 0;          // the lerps an inert sample's other channels make
 };
 
 }  // namespace vpsim::sequencer

@@ -2,6 +2,7 @@
 // tolerances derived in docs/datapath.md.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -151,6 +152,29 @@ TEST(Interpolator, BilinearErrorWithinPositionAndRoundingBound) {
     const double pos_err = std::ldexp(1.0, -(wb + 1)) + std::ldexp(1.0, -(pf + 1));
     const double bound = 2 * pos_err * 65535.0 + 1.0 * std::ldexp(1.0, -up);
     ASSERT_LE(std::abs(std::ldexp(static_cast<double>(r), -up) - ex), bound);
+  }
+}
+
+// The cycle tier's inert test without interpolation (SampleDatapath::interpolate_early) rests
+// on this: a bilinear interpolation's result lies between the least and the greatest of its
+// four corners, for every weight, with the three RHE roundings.
+TEST(Interpolator, BilinearLiesBetweenItsCorners) {
+  std::mt19937 rng(13);
+  for (int wb : {1, 2, 12, 16, 24}) {
+    const int32_t wmax = (1 << wb) - 1;
+    std::uniform_int_distribution<int32_t> wd(0, wmax);
+    for (int64_t range : {int64_t{3}, int64_t{1} << 20, int64_t{1} << 28}) {
+      std::uniform_int_distribution<int64_t> val(0, range);
+      for (int t = 0; t < 20000; ++t) {
+        int64_t v[4];
+        for (int64_t& x : v) x = t % 3 == 0 ? range * (val(rng) & 1) : val(rng);  // ends too
+        const int64_t wx = t % 5 == 0 ? wmax : wd(rng), wy = t % 7 == 0 ? wmax : wd(rng);
+        const int64_t r = lerp_code(lerp_code(v[0], v[1], wx, wb), lerp_code(v[2], v[3], wx, wb),
+                                    wy, wb);
+        ASSERT_GE(r, std::min({v[0], v[1], v[2], v[3]})) << wb << " " << t;
+        ASSERT_LE(r, std::max({v[0], v[1], v[2], v[3]})) << wb << " " << t;
+      }
+    }
   }
 }
 
