@@ -86,11 +86,11 @@ class SampleDatapath {
   // are interpolated too.
   void interpolate_early(SampleRegs& r, const ZRecord& r00, const ZRecord& r01, const ZRecord& r10,
                          const ZRecord& r11, std::int32_t wx, std::int32_t wy) {
-    // One field (zero_below_ > 0): each lerp rounds a number between its operands' codes times
-    // 2^wb to a code between them, so the interpolated value lies between the least and the
-    // greatest of the four records' values. When every value up to the greatest has alpha 0,
-    // the sample is inert whatever its weights, and its value is not needed (no stage reads
-    // an inert sample's channels); otherwise it is interpolated and its own alpha tested.
+    // One field (zero_below_ > 0): a lerp rounds a number between its operands' codes·2^wb to
+    // a code between them, so the value lies between the least and greatest of the records'.
+    // When all values up to the greatest have alpha 0 the sample is inert whatever its weights
+    // and its value is not needed (no stage reads an inert sample's channels; the records were
+    // read, tags checked, before: no fault is skipped). Else it is interpolated and tested.
     const auto top = std::max({static_cast<std::uint32_t>(r00.c[0]),
                                static_cast<std::uint32_t>(r01.c[0]),
                                static_cast<std::uint32_t>(r10.c[0]),
