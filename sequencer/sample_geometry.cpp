@@ -105,4 +105,25 @@ RowSpans SampleGeometry::row_spans(int zs, int ys, int x0, int x1) const {
   return out;
 }
 
+RowSpan SampleGeometry::cells_within(int zs, int ys, int x0, int x1, const int (&lo)[2],
+                                     const int (&hi)[2]) const {
+  const std::int64_t row[2] = {xv(0, ys, zs), yv(0, ys, zs)}, step[2] = {dxx_, dyx_};
+  std::int64_t first = x0, last = x1;
+  for (int a = 0; a < 2; ++a) {
+    // pipelines::cell_weight splits the position rounded to wb fraction bits, q, into
+    // i0·2^wb + w: i0 >= lo exactly when q >= lo·2^wb, and i1 (i0, or i0 + 1 when w > 0)
+    // <= hi exactly when q <= hi·2^wb. q does not decrease with the position, and with
+    // rounding (pf > wb, half to even) the ties half an LSB below lo·2^wb and above hi·2^wb
+    // round to those even numbers: the positions are [plo, phi].
+    const std::int64_t qlo = std::int64_t(lo[a]) << wb_, qhi = std::int64_t(hi[a]) << wb_;
+    const int s = pf_ - wb_;
+    const std::int64_t half = s > 0 ? std::int64_t{1} << (s - 1) : 0;
+    const std::int64_t plo = (qlo << s) - half, phi = (qhi << s) + half;
+    if (plo > phi) return {};
+    clip(row[a], step[a], plo, phi, first, last);
+  }
+  if (first > last) return {};
+  return {static_cast<int>(first), static_cast<int>(last)};
+}
+
 }  // namespace vpsim::sequencer

@@ -69,6 +69,11 @@ class SampleGeometry {
   std::int64_t yv(int xs, int ys, int zs) const {
     return oy_ + std::int64_t(zs) * dyz_ + std::int64_t(ys) * dyy_ + std::int64_t(xs) * dyx_;
   }
+  // The x_s in [x0, x1] of row y_s of slice z_s whose sample's cells (both indices of
+  // pipelines::cell_weight) lie in [lo[0], hi[0]] along x_v and in [lo[1], hi[1]] along y_v:
+  // one span, since the indices are monotone along a row.
+  RowSpan cells_within(int zs, int ys, int x0, int x1, const int (&lo)[2],
+                       const int (&hi)[2]) const;
 
  private:
   ViewSetup v_;

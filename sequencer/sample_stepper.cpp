@@ -185,6 +185,7 @@ bool SampleStepper::start_section(Cycle c) {
 void SampleStepper::start_row() {
   const Section& s = f_.plan->sections[section_];
   spans_ = geo_.row_spans(zs_, ys_, s.x0, s.x1);
+  clean_ = RowSpan{};  // set below with the DDA registers
   span_index_ = 0;
   span_ = spans_.empty() ? RowSpan{} : spans_.span[0];
   skipped_leap += std::uint64_t(width_ - spans_.size());
@@ -219,6 +220,12 @@ void SampleStepper::start_row() {
   xv_ = geo_.xv(xs_, ys_, zs_);
   yv_ = geo_.yv(xs_, ys_, zs_);
   d_ = host_.depth_at(xs_, ys_, zs_);
+  // The row's samples whose four cells are neither border cells nor outside the slice's
+  // footprint (for issue; the x_v, y_v registers step along the row as geo_'s do).
+  const SliceWork& w = *work_;
+  const int lo[2] = {std::max(0, w.x0), std::max(0, w.y0)};
+  const int hi[2] = {std::min(host_.nx - 1, w.x1), std::min(host_.ny - 1, w.y1)};
+  clean_ = geo_.cells_within(zs_, ys_, s.x0, s.x1, lo, hi);
 }
 
 void SampleStepper::step_x(int n) {
@@ -535,6 +542,58 @@ bool SampleStepper::leap_slices_before(std::size_t upto, int& budget) {
   return true;
 }
 
+void SampleStepper::cell_addresses(const pipelines::CellWeight& cx,
+                                   const pipelines::CellWeight& cy, std::uint64_t (&a)[4]) const {
+  const SliceWork& w = *work_;
+  const std::uint64_t bw = std::uint64_t(w.x1 - w.x0 + 1);
+  const std::uint64_t row0 = zbase_ + std::uint64_t(cy.i0 - w.y0) * bw - std::uint64_t(w.x0);
+  const std::uint64_t row1 = zbase_ + std::uint64_t(cy.i1 - w.y0) * bw - std::uint64_t(w.x0);
+  a[0] = row0 + std::uint64_t(cx.i0);
+  a[1] = row0 + std::uint64_t(cx.i1);
+  a[2] = row1 + std::uint64_t(cx.i0);
+  a[3] = row1 + std::uint64_t(cx.i1);
+}
+
+bool SampleStepper::read_cells(pipelines::CellWeight cx, pipelines::CellWeight cy,
+                               const ZRecord* (&q)[4]) {
+  // A cell index -1 or N is the border: the border register (border mode value) or the
+  // nearest edge record (edge), selected in front of the z-slice buffer's read ports.
+  const SliceWork& w = *work_;
+  const int nx = host_.nx, ny = host_.ny;
+  const bool border = pipelines::outside(cx, nx) || pipelines::outside(cy, ny);
+  if (border && host_.border_edge) {
+    pipelines::clamp_to_edge(cx, nx);
+    pipelines::clamp_to_edge(cy, ny);
+  }
+  const bool value_border = border && !host_.border_edge;
+  auto in_footprint = [&](int i, int lo, int hi, int n) {
+    return (value_border && (i < 0 || i >= n)) || (i >= lo && i <= hi);
+  };
+  if (!in_footprint(cx.i0, w.x0, w.x1, nx) || !in_footprint(cx.i1, w.x0, w.x1, nx) ||
+      !in_footprint(cy.i0, w.y0, w.y1, ny) || !in_footprint(cy.i1, w.y0, w.y1, ny)) {
+    model_error(
+        fmt::format("sample ({}, {}, {}) reads cells x_v {}..{}, y_v {}..{}, outside the slice's "
+                    "z-interpolated footprint x_v {}..{}, y_v {}..{}",
+                    xs_, ys_, zs_, cx.i0, cx.i1, cy.i0, cy.i1, w.x0, w.x1, w.y0, w.y1));
+    return false;
+  }
+  std::uint64_t a[4];
+  cell_addresses(cx, cy, a);
+  // No border register: the four reads at once (one bounds and tag test); anything amiss,
+  // or a border read, and they are made one by one.
+  if (value_border || !zbuf_.read4(a, ztag_, q)) {
+    auto rec = [&](std::uint64_t addr, int i, int j) -> const ZRecord* {
+      if (value_border && (i < 0 || i >= nx || j < 0 || j >= ny)) return &border_;
+      return &zbuf_.read(addr, ztag_);
+    };
+    q[0] = rec(a[0], cx.i0, cy.i0);
+    q[1] = rec(a[1], cx.i1, cy.i0);
+    q[2] = rec(a[2], cx.i0, cy.i1);
+    q[3] = rec(a[3], cx.i1, cy.i1);
+  }
+  return true;
+}
+
 void SampleStepper::issue(int p, std::size_t ray) {
   const std::uint32_t slot = free_[--free_top_];
   SampleRegs& r = regs_[slot];
@@ -548,46 +607,21 @@ void SampleStepper::issue(int p, std::size_t ray) {
   // The cut planes' weight of the DDA position (the sampleStepper's plane-distance unit).
   if (host_.cut_planes > 0) r.cut = host_.cut_weight(xv_, yv_, geo_.zv(zs_));
   // Interpolation: the cell weights of the DDA position and the four records around it.
-  const SliceWork& w = *work_;
-  pipelines::CellWeight cx = pipelines::cell_weight(xv_, host_.pf, host_.wb, host_.nx);
-  pipelines::CellWeight cy = pipelines::cell_weight(yv_, host_.pf, host_.wb, host_.ny);
-  // A cell index -1 or N is the border: the border register (border mode value) or the
-  // nearest edge record (edge), selected in front of the z-slice buffer's read ports.
-  const int nx = host_.nx, ny = host_.ny;
-  const bool border = pipelines::outside(cx, nx) || pipelines::outside(cy, ny);
-  if (border && host_.border_edge) {
-    pipelines::clamp_to_edge(cx, nx);
-    pipelines::clamp_to_edge(cy, ny);
-  }
-  const bool value_border = border && !host_.border_edge;
-  auto in_footprint = [&](int i, int lo, int hi, int n) {
-    return (value_border && (i < 0 || i >= n)) || (i >= lo && i <= hi);
-  };
-  if (!in_footprint(cx.i0, w.x0, w.x1, nx) || !in_footprint(cx.i1, w.x0, w.x1, nx) ||
-      !in_footprint(cy.i0, w.y0, w.y1, ny) || !in_footprint(cy.i1, w.y0, w.y1, ny)) [[unlikely]] {
-    model_error(
-        fmt::format("sample ({}, {}, {}) reads cells x_v {}..{}, y_v {}..{}, outside the slice's "
-                    "z-interpolated footprint x_v {}..{}, y_v {}..{}",
-                    xs_, ys_, zs_, cx.i0, cx.i1, cy.i0, cy.i1, w.x0, w.x1, w.y0, w.y1));
-  } else {
-    const std::uint64_t bw = std::uint64_t(w.x1 - w.x0 + 1);
-    const std::uint64_t row0 = zbase_ + std::uint64_t(cy.i0 - w.y0) * bw - std::uint64_t(w.x0);
-    const std::uint64_t row1 = zbase_ + std::uint64_t(cy.i1 - w.y0) * bw - std::uint64_t(w.x0);
-    auto rec = [&](std::uint64_t row, int i, int j) -> const ZRecord& {
-      if (value_border && (i < 0 || i >= nx || j < 0 || j >= ny)) return border_;
-      return zbuf_.read(row + std::uint64_t(i), ztag_);
-    };
-    // No border register: the four reads at once (one bounds and tag test); anything amiss,
-    // or a border read, and they are made one by one.
-    const std::uint64_t a[4] = {row0 + std::uint64_t(cx.i0), row0 + std::uint64_t(cx.i1),
-                                row1 + std::uint64_t(cx.i0), row1 + std::uint64_t(cx.i1)};
-    const ZRecord* q[4];
-    if (value_border || !zbuf_.read4(a, ztag_, q)) [[unlikely]] {
-      q[0] = &rec(row0, cx.i0, cy.i0);
-      q[1] = &rec(row0, cx.i1, cy.i0);
-      q[2] = &rec(row1, cx.i0, cy.i1);
-      q[3] = &rec(row1, cx.i1, cy.i1);
-    }
+  const pipelines::CellWeight cx = pipelines::cell_weight(xv_, host_.pf, host_.wb, host_.nx);
+  const pipelines::CellWeight cy = pipelines::cell_weight(yv_, host_.pf, host_.wb, host_.ny);
+  // In the row's clean part (start_row) no cell is a border cell and every one lies in the
+  // footprint, so read_cells' border and footprint tests pass and it makes read4's four
+  // reads: read4 is made at once. When read4 finds anything amiss (an address beyond the
+  // SRAM, a word without the slice's tag) it does nothing and read_cells makes the reads
+  // one by one, which report it as they always do.
+  const ZRecord* q[4];
+  std::uint64_t addr[4];
+  const bool clean = xs_ >= clean_.first && xs_ <= clean_.last;
+  if (clean) cell_addresses(cx, cy, addr);
+  bool read = true;
+  if (!clean || !zbuf_.read4(addr, ztag_, q)) [[unlikely]]
+    read = read_cells(cx, cy, q);
+  if (read) {
     if (dp_.early_classify()) {
       dp_.interpolate_early(r, *q[0], *q[1], *q[2], *q[3], cx.w, cy.w);
       if (r.inert) dp_.count_inert();

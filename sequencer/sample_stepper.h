@@ -146,6 +146,13 @@ class SampleStepper {
   // Walks to the next sample that can issue; false with the cause when there is none.
   bool next_sample(Cause upstream, std::size_t& ray, Cause& cause, int& budget);
   void issue(int p, std::size_t ray);
+  // The z-slice buffer addresses of cells (i0, i1) of cx and cy in the current slice's half.
+  void cell_addresses(const pipelines::CellWeight& cx, const pipelines::CellWeight& cy,
+                      std::uint64_t (&a)[4]) const;
+  // A sample's four records of cells cx, cy (border cells, the footprint test, the tagged
+  // reads); false, with the model error reported, when a cell is outside the footprint.
+  [[gnu::noinline]] bool read_cells(pipelines::CellWeight cx, pipelines::CellWeight cy,
+                                    const ZRecord* (&q)[4]);
   // The depth test of the current position's sample (ray `ray`): true when it passes; else
   // the position is passed (counted, the ray's bit set by the stop rule).
   bool depth_pass(std::size_t ray, int& budget);
@@ -185,6 +192,7 @@ class SampleStepper {
   int zs_ = 0, ys_ = 0, xs_ = 0;
   RowSpan span_;    // the current inside span of the row
   RowSpans spans_;  // the row's inside spans (span_ is spans_.span[span_index_])
+  RowSpan clean_;   // the row's samples that read no border cell and only footprint cells
   int span_index_ = 0;
   std::int64_t xv_ = 0, yv_ = 0, d_ = 0;  // DDA registers at (xs_, ys_, zs_)
   const SliceWork* work_ = nullptr;       // the current slice

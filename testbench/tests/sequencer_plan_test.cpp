@@ -68,6 +68,40 @@ TEST(SequencerPlan, RowSpansAreTheInsideTest) {
   }
 }
 
+TEST(SequencerPlan, CellsWithinIsThePerSampleCellTest) {
+  // Weights with and without rounding of the position (pf > wb, pf = wb).
+  const int bits[3][2] = {{20, 12}, {13, 12}, {12, 12}};
+  for (const Case& c : cases())
+    for (const auto& b : bits) {
+      const Scene s = default_scene(c.overrides);
+      pipelines::DatapathConfig dc;
+      dc.position_frac = b[0];
+      dc.weight_bits = b[1];
+      const DatapathSetup h = make_datapath_setup(s, dc);
+      const SampleGeometry g(h);
+      const int n[2] = {g.nx(), g.ny()};
+      // Cell ranges: the volume, a footprint inside it, one cell, and none.
+      const int ranges[4][2][2] = {{{0, n[0] - 1}, {0, n[1] - 1}},
+                                   {{3, n[0] - 6}, {5, n[1] - 4}},
+                                   {{n[0] / 2, n[0] / 2}, {0, n[1] - 1}},
+                                   {{4, 3}, {0, n[1] - 1}}};
+      for (const auto& r : ranges) {
+        const int lo[2] = {r[0][0], r[1][0]}, hi[2] = {r[0][1], r[1][1]};
+        for (int zs = 0; zs < g.slices(); zs += 3)
+          for (int ys = 0; ys < g.height(); ++ys) {
+            const RowSpan sp = g.cells_within(zs, ys, 2, g.width() - 3, lo, hi);
+            for (int xs = 2; xs <= g.width() - 3; ++xs) {
+              const auto cx = pipelines::cell_weight(g.xv(xs, ys, zs), g.frac(), g.weight_bits(), n[0]);
+              const auto cy = pipelines::cell_weight(g.yv(xs, ys, zs), g.frac(), g.weight_bits(), n[1]);
+              const bool in = cx.i0 >= lo[0] && cx.i1 <= hi[0] && cy.i0 >= lo[1] && cy.i1 <= hi[1];
+              ASSERT_EQ(in, xs >= sp.first && xs <= sp.last)
+                  << "sample " << xs << "," << ys << "," << zs << " bits " << b[0] << "," << b[1];
+            }
+          }
+      }
+    }
+}
+
 TEST(SequencerPlan, SlabsCoverEveryVoxelASampleReads) {
   for (const Case& c : cases()) {
     const Scene s = default_scene(c.overrides);
