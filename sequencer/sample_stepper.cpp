@@ -146,6 +146,7 @@ bool SampleStepper::start_section(Cycle c) {
     for (int i = 0; i < s.rays(); ++i)
       records_->write(base + std::uint64_t(i), pipelines::DepthRecord{},
                       std::uint32_t(s.index) + 1);
+  set_state_ = &a;
   term_ = a.terminated.get();
   busy_ = a.busy.get();
   bank_base_ = set_ * banks_;
@@ -411,7 +412,10 @@ bool SampleStepper::next_sample(Cause upstream, std::size_t& ray, Cause& cause, 
       have_slice_ = true;
       work_ = &s.slices[slice_];
       zs_ = work_->zs;
-      zbase_ = std::uint64_t(z.half) * (zbuf_.words() / 2);
+      // The word of cell (0, 0) of the slice's half, modulo 2^64 (for cell_addresses).
+      zpitch_ = std::uint64_t(work_->x1 - work_->x0 + 1);
+      zorigin_ = std::uint64_t(z.half) * (zbuf_.words() / 2) -
+                 std::uint64_t(work_->y0) * zpitch_ - std::uint64_t(work_->x0);
       ztag_ = std::uint32_t(z.slice) + 1;
       ys_ = s.y0;
       start_row();
@@ -544,10 +548,8 @@ bool SampleStepper::leap_slices_before(std::size_t upto, int& budget) {
 
 void SampleStepper::cell_addresses(const pipelines::CellWeight& cx,
                                    const pipelines::CellWeight& cy, std::uint64_t (&a)[4]) const {
-  const SliceWork& w = *work_;
-  const std::uint64_t bw = std::uint64_t(w.x1 - w.x0 + 1);
-  const std::uint64_t row0 = zbase_ + std::uint64_t(cy.i0 - w.y0) * bw - std::uint64_t(w.x0);
-  const std::uint64_t row1 = zbase_ + std::uint64_t(cy.i1 - w.y0) * bw - std::uint64_t(w.x0);
+  const std::uint64_t row0 = zorigin_ + std::uint64_t(cy.i0) * zpitch_;
+  const std::uint64_t row1 = zorigin_ + std::uint64_t(cy.i1) * zpitch_;
   a[0] = row0 + std::uint64_t(cx.i0);
   a[1] = row0 + std::uint64_t(cx.i1);
   a[2] = row1 + std::uint64_t(cx.i0);
@@ -639,7 +641,7 @@ void SampleStepper::issue(int p, std::size_t ray) {
   t.flags = r.inert ? kInert : 0;
   pipes.issue(p, t);
   busy_[ray] = true;
-  AccumulatorSet& a = sets_[set_];
+  AccumulatorSet& a = *set_state_;
   ++a.in_flight;
   // Positions left out since the ray's last sample: it had not terminated (else this position
   // would be skipped), and that sample has retired (the interlock).

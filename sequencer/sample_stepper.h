@@ -196,13 +196,14 @@ class SampleStepper {
   int span_index_ = 0;
   std::int64_t xv_ = 0, yv_ = 0, d_ = 0;  // DDA registers at (xs_, ys_, zs_)
   const SliceWork* work_ = nullptr;       // the current slice
-  std::uint64_t zbase_ = 0;               // its z-slice half's first word
+  std::uint64_t zorigin_ = 0, zpitch_ = 0;  // its cell (0, 0)'s word (mod 2^64), row pitch
   std::uint32_t ztag_ = 0;                // its words' owner tag
   int width_ = 0;                         // section width in rays
   int set_ = 0;                           // accumulator set of the current section
   std::size_t bank_mask_ = 0;      // banks - 1 when the bank count is a power of two (else 0)
   int banks_ = 1, bank_base_ = 0;  // banks per set; first bank of the current set
   std::ptrdiff_t row_base_ = 0;    // ray index of (x_s = 0) in the current row
+  AccumulatorSet* set_state_ = nullptr;  // sets_[set_]
   bool* term_ = nullptr;           // the current set's termination bitmap and in-flight bits
   bool* busy_ = nullptr;
   AccumulatorSet sets_[2];
