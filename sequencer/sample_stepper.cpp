@@ -12,6 +12,8 @@ namespace vpsim::sequencer {
 namespace {
 constexpr std::uint32_t kInert = 1;  // token flag: an inert sample (SampleDatapath)
 
+constexpr std::uint32_t stage_bit(StageKind k) { return 1u << static_cast<int>(k); }
+
 // The positions of left-out part `p` of a row outside the part its cut planes keep.
 std::uint64_t cut_plane_positions(const Section::RowKeep& k, int x0, const RowSpan& p) {
   const int first = std::max(p.first, x0 + k.cut_first), last = std::min(p.last, x0 + k.cut_last);
@@ -51,10 +53,15 @@ SampleStepper::SampleStepper(const ChipConfig& cfg, FrameState& f, const SampleG
         std::make_unique<std::uint32_t[]>(static_cast<std::size_t>(cfg.accumulator_rays));
     s.stopped = std::make_unique<bool[]>(static_cast<std::size_t>(cfg.accumulator_rays));
   }
-  // The stages with a function between interpolation (at issue) and the compositor.
+  // The stages with a function between interpolation (at issue) and the compositor, which
+  // come in StageKind's order (ChipConfig::stages).
+  int last = -1;
   for (const auto& st : pipes.stages()) {
     const StageKind k = stage_kind(st.name);
-    if (k != StageKind::Interpolation && k != StageKind::Compositing) pure_.push_back(k);
+    if (static_cast<int>(k) <= last)
+      fail("BadParam", "sample stepper: stage '{}' out of the pipeline's order", st.name);
+    last = static_cast<int>(k);
+    if (k != StageKind::Interpolation && k != StageKind::Compositing) pure_ |= stage_bit(k);
   }
   // One register file entry per stage register: no more tokens can be in flight.
   const std::size_t entries = std::size_t(cfg.pipelines) * std::size_t(pipes.depth());
@@ -268,7 +275,12 @@ void SampleStepper::finish(AccumulatorSet& a, Cycle ready) {
   }
   // The stages between interpolation and the compositor (pure functions of the token's data
   // and of table SRAMs that are constant during the frame), in stage order.
-  for (const StageKind k : pure_) dp_.run(k, r);
+  // Tested one by one in their order rather than dispatched from a list.
+  if (pure_ & stage_bit(StageKind::Gradient)) dp_.gradient(r);
+  if (pure_ & stage_bit(StageKind::Classification)) dp_.classify(r);
+  if (pure_ & stage_bit(StageKind::OpacityCorrection)) dp_.correct_opacity(r);
+  if (pure_ & stage_bit(StageKind::Filters)) dp_.filter(r);
+  if (pure_ & stage_bit(StageKind::Shading)) dp_.shade(r);
   // The granted accumulator read; the write-back happens at retire.
   dp_.composite(r, accumulators.read_for_update(addr, tag));
   if (records_ && !r.drop) record(r, r.c[3], r.acc.c[3]);

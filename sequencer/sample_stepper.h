@@ -181,7 +181,7 @@ class SampleStepper {
   rtl::DataSram<ZRecord>& zbuf_;
   ZRecord border_{};  // the border register (DatapathSetup::border_record)
   rtl::ModelErrors* errors_ = nullptr;
-  std::vector<StageKind> pure_;      // the stages between interpolation and compositing
+  std::uint32_t pure_ = 0;  // bit k: stage kind k is between interpolation and compositing
   std::vector<SampleRegs> regs_;     // the sample register file (one entry per token)
   std::vector<std::uint32_t> free_;  // free entries: free_[0, free_top_)
   std::size_t free_top_ = 0;
