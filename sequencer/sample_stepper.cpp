@@ -274,8 +274,8 @@ void SampleStepper::finish(AccumulatorSet& a, Cycle ready) {
     return;
   }
   // The stages between interpolation and the compositor (pure functions of the token's data
-  // and of table SRAMs that are constant during the frame), in stage order.
-  // Tested one by one in their order rather than dispatched from a list.
+  // and of table SRAMs that are constant during the frame), in stage order (StageKind's),
+  // each a test of its bit rather than a dispatch.
   if (pure_ & stage_bit(StageKind::Gradient)) dp_.gradient(r);
   if (pure_ & stage_bit(StageKind::Classification)) dp_.classify(r);
   if (pure_ & stage_bit(StageKind::OpacityCorrection)) dp_.correct_opacity(r);
@@ -626,8 +626,9 @@ void SampleStepper::issue(int p, std::size_t ray) {
   // In the row's clean part (start_row) no cell is a border cell and every one lies in the
   // footprint, so read_cells' border and footprint tests pass and it makes read4's four
   // reads: read4 is made at once. When read4 finds anything amiss (an address beyond the
-  // SRAM, a word without the slice's tag) it does nothing and read_cells makes the reads
-  // one by one, which report it as they always do.
+  // SRAM, a word without the slice's tag, as when a faulty z-interpolator overwrote the
+  // half) it does nothing and read_cells makes the reads one by one, which report it as
+  // they always do: same message, same cycle, same counts.
   const ZRecord* q[4];
   std::uint64_t addr[4];
   const bool clean = xs_ >= clean_.first && xs_ <= clean_.last;
