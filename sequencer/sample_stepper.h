@@ -146,6 +146,13 @@ class SampleStepper {
   // Walks to the next sample that can issue; false with the cause when there is none.
   bool next_sample(Cause upstream, std::size_t& ray, Cause& cause, int& budget);
   void issue(int p, std::size_t ray);
+  // The z-slice buffer addresses of cells (i0, i1) of cx and cy in the current slice's half.
+  void cell_addresses(const pipelines::CellWeight& cx, const pipelines::CellWeight& cy,
+                      std::uint64_t (&a)[4]) const;
+  // A sample's four records of cells cx, cy (border cells, the footprint test, the tagged
+  // reads); false, with the model error reported, when a cell is outside the footprint.
+  [[gnu::noinline]] bool read_cells(pipelines::CellWeight cx, pipelines::CellWeight cy,
+                                    const ZRecord* (&q)[4]);
   // The depth test of the current position's sample (ray `ray`): true when it passes; else
   // the position is passed (counted, the ray's bit set by the stop rule).
   bool depth_pass(std::size_t ray, int& budget);
@@ -174,7 +181,7 @@ class SampleStepper {
   rtl::DataSram<ZRecord>& zbuf_;
   ZRecord border_{};  // the border register (DatapathSetup::border_record)
   rtl::ModelErrors* errors_ = nullptr;
-  std::vector<StageKind> pure_;      // the stages between interpolation and compositing
+  std::uint32_t pure_ = 0;  // bit k: stage kind k is between interpolation and compositing
   std::vector<SampleRegs> regs_;     // the sample register file (one entry per token)
   std::vector<std::uint32_t> free_;  // free entries: free_[0, free_top_)
   std::size_t free_top_ = 0;
@@ -185,16 +192,18 @@ class SampleStepper {
   int zs_ = 0, ys_ = 0, xs_ = 0;
   RowSpan span_;    // the current inside span of the row
   RowSpans spans_;  // the row's inside spans (span_ is spans_.span[span_index_])
+  RowSpan clean_;   // the row's samples that read no border cell and only footprint cells
   int span_index_ = 0;
   std::int64_t xv_ = 0, yv_ = 0, d_ = 0;  // DDA registers at (xs_, ys_, zs_)
   const SliceWork* work_ = nullptr;       // the current slice
-  std::uint64_t zbase_ = 0;               // its z-slice half's first word
+  std::uint64_t zorigin_ = 0, zpitch_ = 0;  // its cell (0, 0)'s word (mod 2^64), row pitch
   std::uint32_t ztag_ = 0;                // its words' owner tag
   int width_ = 0;                         // section width in rays
   int set_ = 0;                           // accumulator set of the current section
   std::size_t bank_mask_ = 0;      // banks - 1 when the bank count is a power of two (else 0)
   int banks_ = 1, bank_base_ = 0;  // banks per set; first bank of the current set
   std::ptrdiff_t row_base_ = 0;    // ray index of (x_s = 0) in the current row
+  AccumulatorSet* set_state_ = nullptr;  // sets_[set_]
   bool* term_ = nullptr;           // the current set's termination bitmap and in-flight bits
   bool* busy_ = nullptr;
   AccumulatorSet sets_[2];
