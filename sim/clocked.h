@@ -179,7 +179,7 @@ class ClockedDriver {
   void check_types() const {
     std::size_t k = 0;
     const bool ok = ((k < entries_.size() && dynamic_cast<Units*>(entries_[k++].unit)) && ...);
-    if (!ok) fail("BadDriver", "run_as: the units added first are not of the types named");
+    if (!ok) fail("Internal", "run_as: the units added first are not of the types named");
   }
   std::vector<Entry> entries_;
   DeadlockDetector detector_;
