@@ -45,6 +45,7 @@ enum class StageKind : std::uint8_t {
   Compositing
 };
 StageKind stage_kind(const std::string& name);  // "interpolation", ... (BadParam otherwise)
+constexpr std::uint32_t stage_bit(StageKind k) { return 1u << static_cast<int>(k); }
 
 // The values a sample's stage registers hold.
 struct SampleRegs {
@@ -149,27 +150,15 @@ class SampleDatapath {
   // them, so the count is the same with compute.
   std::uint64_t xy_lerps = 0;
 
-  void run(StageKind k, SampleRegs& r) {
-    switch (k) {
-      case StageKind::Gradient:
-        gradient(r);
-        break;
-      case StageKind::Classification:
-        classify(r);
-        break;
-      case StageKind::OpacityCorrection:
-        correct_opacity(r);
-        break;
-      case StageKind::Filters:
-        filter(r);
-        break;
-      case StageKind::Shading:
-        shade(r);
-        break;
-      case StageKind::Interpolation:
-      case StageKind::Compositing:
-        break;  // at issue / at the granted accumulator read
-    }
+  // The stages of `stages` (bit stage_bit(k) for kind k) between interpolation and the
+  // compositor, in StageKind's order (the pipeline's, ChipConfig::stages): each a test of its
+  // bit rather than a dispatch per stage.
+  void run_stages(std::uint32_t stages, SampleRegs& r) {
+    if (stages & stage_bit(StageKind::Gradient)) gradient(r);
+    if (stages & stage_bit(StageKind::Classification)) classify(r);
+    if (stages & stage_bit(StageKind::OpacityCorrection)) correct_opacity(r);
+    if (stages & stage_bit(StageKind::Filters)) filter(r);
+    if (stages & stage_bit(StageKind::Shading)) shade(r);
   }
 
  private:

@@ -12,8 +12,6 @@ namespace vpsim::sequencer {
 namespace {
 constexpr std::uint32_t kInert = 1;  // token flag: an inert sample (SampleDatapath)
 
-constexpr std::uint32_t stage_bit(StageKind k) { return 1u << static_cast<int>(k); }
-
 // The positions of left-out part `p` of a row outside the part its cut planes keep.
 std::uint64_t cut_plane_positions(const Section::RowKeep& k, int x0, const RowSpan& p) {
   const int first = std::max(p.first, x0 + k.cut_first), last = std::min(p.last, x0 + k.cut_last);
@@ -274,13 +272,8 @@ void SampleStepper::finish(AccumulatorSet& a, Cycle ready) {
     return;
   }
   // The stages between interpolation and the compositor (pure functions of the token's data
-  // and of table SRAMs that are constant during the frame), in stage order (StageKind's),
-  // each a test of its bit rather than a dispatch.
-  if (pure_ & stage_bit(StageKind::Gradient)) dp_.gradient(r);
-  if (pure_ & stage_bit(StageKind::Classification)) dp_.classify(r);
-  if (pure_ & stage_bit(StageKind::OpacityCorrection)) dp_.correct_opacity(r);
-  if (pure_ & stage_bit(StageKind::Filters)) dp_.filter(r);
-  if (pure_ & stage_bit(StageKind::Shading)) dp_.shade(r);
+  // and of table SRAMs that are constant during the frame), in stage order.
+  dp_.run_stages(pure_, r);
   // The granted accumulator read; the write-back happens at retire.
   dp_.composite(r, accumulators.read_for_update(addr, tag));
   if (records_ && !r.drop) record(r, r.c[3], r.acc.c[3]);
