@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <cstring>
-#include <iterator>
 
 #include "sim/error.h"
 
@@ -29,29 +28,36 @@ VoxelStepper::VoxelStepper(const ChipConfig& cfg, FrameState& f, memory::MemoryS
   slot_owner_.assign(static_cast<std::size_t>(f.slots), 0);
 }
 
+void VoxelStepper::grow_ring() {
+  if (arrivals_ >= std::size_t(cfg_.request_queue))
+    fail("Internal", "voxel stepper: more than {} bursts arrived", cfg_.request_queue);
+  std::rotate(ring_.begin(), ring_.begin() + std::ptrdiff_t(head_), ring_.end());
+  head_ = 0;
+  ring_.resize(2 * ring_.size());
+  mask_ = ring_.size() - 1;
+}
+
 void VoxelStepper::on_read(const BurstOwner& o, Tick ready_ps, const std::uint8_t* data) {
+  if (arrivals_ > mask_) [[unlikely]]
+    grow_ring();
   // Reads complete in the order the memory issued them (one latency for every read), so
   // this is an append; a completion out of that order is inserted in its place.
-  Arrival a;
+  std::size_t i = arrivals_++;
+  for (; i > 0 && arrival(i - 1).ready > ready_ps; --i) arrival(i) = arrival(i - 1);
+  Arrival& a = arrival(i);
   a.ready = ready_ps;
   a.owner = o;
   a.announced = false;
-  std::memcpy(a.data, data, mem_.burst_bytes());
-  if (arrivals_.empty() || arrivals_.back().ready <= ready_ps) {
-    arrivals_.push_back(a);
-    return;
-  }
-  auto it = arrivals_.end();
-  while (it != arrivals_.begin() && std::prev(it)->ready > ready_ps) --it;
-  arrivals_.insert(it, a);
+  for (int j = 0; j < words_per_burst_; ++j) std::memcpy(a.words[j].b, data + 16 * j, 16);
 }
 
 void VoxelStepper::retire(Tick now_ps, bool& progress) {
   // Arrivals are in ready order: none due this cycle or the next, nothing to do.
-  if (arrivals_.empty() || arrivals_.front().ready > now_ps + period_ps_) return;
+  if (arrivals_ == 0 || arrival(0).ready > now_ps + period_ps_) return;
   // Fault: the slab's counters see an arrival one cycle before its words are written.
   if (cfg_.faults.consume_burst_early)
-    for (Arrival& a : arrivals_) {
+    for (std::size_t i = 0; i < arrivals_; ++i) {
+      Arrival& a = arrival(i);
       if (a.ready > now_ps + period_ps_) break;
       if (a.announced) continue;
       a.announced = true;
@@ -60,8 +66,8 @@ void VoxelStepper::retire(Tick now_ps, bool& progress) {
       s.ready_ps = now_ps;  // "readable" now, one cycle before the write
     }
   int ports = cfg_.voxel_slice_write_ports;
-  while (!arrivals_.empty() && arrivals_.front().ready <= now_ps) {
-    const Arrival& a = arrivals_.front();
+  while (arrivals_ != 0 && arrival(0).ready <= now_ps) {
+    const Arrival& a = arrival(0);
     SlabState& s = f_.slabs[static_cast<std::size_t>(a.owner.slab)];
     if (s.dropped) {  // its section ended: discarded at the input, no write port used
       ++bursts_discarded[by_depth(s.section)];
@@ -73,17 +79,15 @@ void VoxelStepper::retire(Tick now_ps, bool& progress) {
       --ports;
       const std::uint64_t slot = std::uint64_t(a.owner.slab) % f_.slots;
       const std::uint32_t tag = std::uint32_t(a.owner.slab) + 1;
-      for (int j = 0; j < words_per_burst_; ++j) {
-        VoxelWord w;
-        std::memcpy(w.b, a.data + 16 * j, 16);
-        buffer.write(slot * f_.max_slab_words + a.owner.word + std::uint64_t(j), w, tag);
-      }
+      for (int j = 0; j < words_per_burst_; ++j)
+        buffer.write(slot * f_.max_slab_words + a.owner.word + std::uint64_t(j), a.words[j], tag);
     }
     if (!a.announced) {
       ++s.done;
       s.ready_ps = now_ps + period_ps_;  // written this cycle, readable from the next
     }
-    arrivals_.pop_front();
+    head_ = (head_ + 1) & mask_;
+    --arrivals_;
     --outstanding_;
     progress = true;
   }
@@ -114,7 +118,7 @@ bool VoxelStepper::tick(Cycle c, Tick now_ps) {
   // Still waiting for a free slab slot (the last cycle stopped there before sending anything,
   // so no slab is open), with no burst in flight to write and the slab not dropped: retire()
   // and skip_dropped() would do nothing and the loop would stop at the same full slots.
-  if (last_ == Cause::BufferFull && arrivals_.empty() &&
+  if (last_ == Cause::BufferFull && arrivals_ == 0 &&
       f_.slabs_started - f_.slabs_released >= f_.slots &&
       !f_.section_ended[static_cast<std::size_t>(f_.slabs[next_slab_].section)]) {
     cycles.add(Cause::BufferFull);

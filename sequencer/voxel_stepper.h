@@ -14,7 +14,6 @@
 // the last of them has arrived.
 #pragma once
 
-#include <deque>
 #include <ostream>
 #include <vector>
 
@@ -59,8 +58,12 @@ class VoxelStepper {
     Tick ready;
     BurstOwner owner;
     bool announced;  // its slab's counters already include it (the early-consume fault)
-    std::uint8_t data[64];
+    VoxelWord words[4];  // the burst's bytes, as the buffer's words (copied once, at on_read)
   };
+  // Arrivals in ready order, in a ring of a power of two entries that grows while more than
+  // it holds are outstanding (at most request_queue): no arrival allocates.
+  Arrival& arrival(std::size_t i) { return ring_[(head_ + i) & mask_]; }
+  void grow_ring();
   void retire(Tick now_ps, bool& progress);
   bool skip_dropped();
   // 1 when section `s` ended by the depth stop rule, else 0 (the index of the counters above).
@@ -79,7 +82,8 @@ class VoxelStepper {
   std::uint32_t unit_ = 0;  // fetch units of the open slab sent so far
   int words_per_burst_ = 1, words_per_unit_ = 1;
   std::uint64_t outstanding_ = 0;
-  std::deque<Arrival> arrivals_;           // by ready time
+  std::vector<Arrival> ring_ = std::vector<Arrival>(16);
+  std::size_t mask_ = 15, head_ = 0, arrivals_ = 0;  // ring size - 1; oldest entry; arrivals
   std::vector<std::uint32_t> slot_owner_;  // per slot: 1 + the slab fetched into it (0: none)
   Cause last_ = Cause::Idle;
 };
