@@ -36,6 +36,9 @@ void MemorySystem::attach_store() {
 }
 
 void MemorySystem::refuse(std::uint64_t addr, bool write) const {
+  if (addr >= total_bytes_)
+    fail("BadAddress", "address 0x{:x} is beyond the {} bytes of memory", addr,
+         map_->geometry().total_bytes());
   if (addr & burst_mask_)
     fail("BadRequest", "{} at 0x{:x} is not aligned to the {}-byte burst (the memory holds data)",
          write ? "write" : "read", addr, burst_bytes());
@@ -51,19 +54,6 @@ void MemorySystem::poke(std::uint64_t addr, const std::uint8_t* data, std::size_
 void MemorySystem::peek(std::uint64_t addr, std::uint8_t* out, std::size_t n) const {
   if (!store_) fail("NoStore", "peek of {} bytes at 0x{:x}: the memory has no store", n, addr);
   store_->read(addr, out, n);
-}
-
-bool MemorySystem::send(std::uint64_t addr, bool write, Cycle now, const std::uint8_t* data) {
-  if (addr >= total_bytes_) [[unlikely]]
-    fail("BadAddress", "address 0x{:x} is beyond the {} bytes of memory", addr,
-         map_->geometry().total_bytes());
-  // Two copies of the body: the timing-only one has no data to look at.
-  if (store_) [[unlikely]] {
-    if ((addr & burst_mask_) || (write && !data)) [[unlikely]]
-      refuse(addr, write);
-    return admit<true>(addr, write, now, write ? data : nullptr);
-  }
-  return admit<false>(addr, write, now, nullptr);
 }
 
 template <bool kData>
@@ -95,6 +85,10 @@ bool MemorySystem::admit(std::uint64_t addr, bool write, Cycle now, const std::u
     write_request_line(*req_trace_, req_trace_how_, map_->geometry(), addr, r.loc, write, now);
   return true;
 }
+
+// send() is inline in the header; these are its two bodies.
+template bool MemorySystem::admit<true>(std::uint64_t, bool, Cycle, const std::uint8_t*);
+template bool MemorySystem::admit<false>(std::uint64_t, bool, Cycle, const std::uint8_t*);
 
 bool MemorySystem::tick(Cycle t) {
   bool progress = false;

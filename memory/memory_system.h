@@ -54,7 +54,18 @@ class MemorySystem final : public Clocked {
   // One burst at physical address `addr`, arriving at memory cycle `now`. With a store
   // attached the address must be burst-aligned and a write must carry burst_bytes() of
   // `data` (BadRequest otherwise); without one `data` is ignored.
-  bool send(std::uint64_t addr, bool write, Cycle now, const std::uint8_t* data = nullptr);
+  // Inline: the checks are a few compares, and the queueing is one call from the sender.
+  bool send(std::uint64_t addr, bool write, Cycle now, const std::uint8_t* data = nullptr) {
+    if (addr >= total_bytes_) [[unlikely]]
+      refuse(addr, write);
+    // Two copies of the body: the timing-only one has no data to look at.
+    if (store_) [[unlikely]] {
+      if ((addr & burst_mask_) || (write && !data)) [[unlikely]]
+        refuse(addr, write);
+      return admit<true>(addr, write, now, write ? data : nullptr);
+    }
+    return admit<false>(addr, write, now, nullptr);
+  }
   // Untimed host access to the store (NoStore without one): placing a volume, reading an
   // image back. Neither sees nor disturbs queued requests (a queued write still commits at
   // its column command). peek() of a burst never written fails with UnwrittenMemory.
@@ -117,7 +128,8 @@ class MemorySystem final : public Clocked {
   std::ostream* req_trace_ = nullptr;
   RequestTrace req_trace_how_;
   std::uint64_t next_id_ = 0;
-  // send() with a store refuses an unaligned address or a write without data.
+  // send() refuses an address beyond the memory and, with a store, an unaligned address or a
+  // write without data.
   [[noreturn]] void refuse(std::uint64_t addr, bool write) const;
   // send() after the checks: queues the request (with `data` when kData).
   template <bool kData>
