@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "sim/clock.h"
@@ -104,36 +105,29 @@ class ClockedDriver {
   template <class... Units>
   Tick run_as(Tick until = kTickMax) {
     check_types<Units...>();
-    const std::size_t n = entries_.size();
     while (true) {
       // Every entry's cached edge is the first one the next step may use (after now_).
       Tick next = kTickMax;
-      bool any_busy = false;
-      for (std::size_t i = 0; i < n; ++i) {
-        const Entry& e = entries_[i];
-        visit<Units...>(i, [&](auto& u) {
-          const Cycle c = u.next_event(e.edge_cycle);
-          if (c != kNever) next = std::min(next, c <= e.edge_cycle ? e.edge_time : c * e.period);
-        });
-      }
-      for (std::size_t i = 0; i < n && !any_busy; ++i)
-        visit<Units...>(i, [&](auto& u) { any_busy = u.busy(); });
+      each<Units...>([&](const Entry& e, auto& u) {
+        const Cycle c = u.next_event(e.edge_cycle);
+        if (c != kNever) next = std::min(next, c <= e.edge_cycle ? e.edge_time : c * e.period);
+        return false;
+      });
+      const bool any_busy = each<Units...>([](const Entry&, auto& u) { return u.busy(); });
       if (!any_busy || next > until) break;
       if (next == kTickMax)  // busy, yet no unit expects any event: nothing can ever move
         fail("Deadlock", "{}", detector_.report(now_));
       now_ = next;
       started_ = true;
       bool progress = false;
-      for (std::size_t i = 0; i < n; ++i) {
-        Entry& e = entries_[i];
+      each<Units...>([&](Entry& e, auto& u) {
         e.seek(now_);
-        if (e.edge_time != now_) continue;  // now_ is not an edge of this domain
+        if (e.edge_time != now_) return false;  // now_ is not an edge of this domain
         const Cycle c = e.edge_cycle;
-        visit<Units...>(i, [&](auto& u) {
-          if (u.next_event(c) <= c) progress |= u.advanced(u.tick(c));
-        });
+        if (u.next_event(c) <= c) progress |= u.advanced(u.tick(c));
         e.seek(now_ + 1);
-      }
+        return false;
+      });
       detector_.observe(progress, now_);
     }
     return now_;
@@ -166,13 +160,17 @@ class ClockedDriver {
       edge_time = edge_cycle * period;
     }
   };
-  // Calls f(unit) with entry i's unit as the i-th of Units when there is one, else as Clocked.
+  // Calls f(entry, unit) for every entry in add() order until f returns true, the first
+  // units as the types named (an unrolled sequence), the rest as Clocked; whether one did.
   template <class... Units, class F>
-  void visit(std::size_t i, F&& f) {
-    std::size_t k = 0;
-    Clocked& u = *entries_[i].unit;
-    const bool named = ((k++ == i && (f(static_cast<Units&>(u)), true)) || ...);
-    if (!named) f(u);
+  bool each(F&& f) {
+    const bool stopped = [&]<std::size_t... I>(std::index_sequence<I...>) {
+      return (f(entries_[I], static_cast<Units&>(*entries_[I].unit)) || ...);
+    }(std::index_sequence_for<Units...>{});
+    if (stopped) return true;
+    for (std::size_t i = sizeof...(Units); i < entries_.size(); ++i)
+      if (f(entries_[i], *entries_[i].unit)) return true;
+    return false;
   }
   // The named types must be those of the units added first.
   template <class... Units>
