@@ -109,12 +109,7 @@ void PixelWriter::pack_stamp(const SectionDone& d, const Section& s) {
   }
 }
 
-bool PixelWriter::tick(Cycle c, Tick now_ps) {
-  if (queue_.empty()) {  // the common case: nothing to write
-    cycles.add(Cause::Idle);
-    last_ = Cause::Idle;
-    return false;
-  }
+bool PixelWriter::write(Cycle c, Tick now_ps) {
   Cause cause = Cause::Idle;
   int sent = 0;
   const Cycle mcycle = mem_.clock().cycle_at_or_after(now_ps);

@@ -44,7 +44,14 @@ class PixelWriter {
   // D1), from the rays' records and the old entries of `stamps`.
   void set_depth_write(rtl::DataSram<pipelines::DepthRecord>* records, DepthStamps* stamps,
                        const std::array<const memory::BlockLayout*, 4>& layouts);
-  bool tick(Cycle c, Tick now_ps);
+  bool tick(Cycle c, Tick now_ps) {
+    if (queue_.empty()) {  // the common case: nothing to write (inline: no call per cycle)
+      cycles.add(Cause::Idle);
+      last_ = Cause::Idle;
+      return false;
+    }
+    return write(c, now_ps);
+  }
   bool done() const { return queue_.empty(); }
   void describe(std::ostream& os) const;
   Cause last() const { return last_; }
@@ -55,6 +62,8 @@ class PixelWriter {
   std::uint64_t depth_stamps = 0, depth_bursts = 0, depth_bytes = 0;
 
  private:
+  // tick() with a section queued.
+  bool write(Cycle c, Tick now_ps);
   void pack_stamp(const SectionDone& d, const Section& s);
   void pack_written(const SectionDone& d, const Section& s);
   // Write-back burst j of the stamp (after the colour and depth bursts): its buffer and burst.

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 
 #include "pipelines/combiner.h"
 #include "pipelines/field.h"
@@ -11,6 +12,28 @@
 namespace vpsim::sequencer {
 
 using namespace pipelines;
+
+namespace {
+// Voxel j of a fetch unit's bytes (little-endian words when 16-bit).
+std::uint16_t voxel_of(const std::uint8_t* b, std::size_t j, bool wide) {
+  return wide ? std::uint16_t(b[2 * j] | (b[2 * j + 1] << 8)) : std::uint16_t(b[j]);
+}
+
+// A whole fetch unit's voxels (no face tests): voxel j of its bytes to out[offset[j]]. The
+// common counts (one 16-byte word of 8-bit or 16-bit voxels) as constants, for the loop to
+// unroll.
+template <bool Wide>
+void place_unit(std::uint16_t* out, const std::ptrdiff_t* offset, const std::uint8_t* b,
+                std::size_t n) {
+  auto put = [&](std::size_t j) { out[offset[j]] = voxel_of(b, j, Wide); };
+  constexpr std::size_t kWord = Wide ? 8 : 16;
+  if (n == kWord) {
+    for (std::size_t j = 0; j < kWord; ++j) put(j);
+    return;
+  }
+  for (std::size_t j = 0; j < n; ++j) put(j);
+}
+}  // namespace
 
 ZInterpolator::ZInterpolator(const ChipConfig& cfg, FrameState& f, const DatapathSetup& host,
                              const RecordLayout& layout, rtl::DataSram<VoxelWord>& voxels,
@@ -105,59 +128,63 @@ const ZInterpolator::DecodedSlab& ZInterpolator::decode(int slab) {
   d.words.assign(std::size_t(d.layers) * std::size_t(d.h) * std::size_t(d.w), 0);
   const int wpu = g.unit_bytes / 16;
   // Where each voxel of a unit goes in the decoded layers: the destination strides of the
-  // unpermuted axes (x_v: 1, y_v: w, layer: h x w) and, per voxel of the unit, its byte and
-  // its offset from the unit's first voxel.
+  // unpermuted axes (x_v: 1, y_v: w, layer: h x w) and, per voxel of the unit in the order of
+  // its bytes (voxel j at byte j x voxel_bytes: FetchGrid::byte_of numbers a unit's voxels
+  // without a gap), its offset from the unit's first voxel and its place in the unit.
   std::ptrdiff_t stride[3];
   stride[a0] = 1;
   stride[a1] = d.w;
   stride[a2] = std::ptrdiff_t(d.h) * d.w;
-  struct Voxel {
-    int byte;
-    std::ptrdiff_t offset;
-    int vx, vy, vz;
-  };
-  std::vector<Voxel> voxels;
+  const int uvx = g.unit_voxels[0];
+  const std::size_t nvox = std::size_t(g.unit_bytes / g.voxel_bytes);
+  std::vector<std::ptrdiff_t> offset(nvox);
+  std::vector<std::array<int, 3>> place(nvox);
   for (int vz = 0; vz < 2; ++vz)
     for (int vy = 0; vy < 2; ++vy)
-      for (int vx = 0; vx < g.unit_voxels[0]; ++vx)
-        voxels.push_back(
-            {g.byte_of(vx, vy, vz), vx * stride[0] + vy * stride[1] + vz * stride[2], vx, vy, vz});
+      for (int vx = 0; vx < uvx; ++vx) {
+        const std::size_t j = std::size_t(g.byte_of(vx, vy, vz) / g.voxel_bytes);
+        offset[j] = vx * stride[0] + vy * stride[1] + vz * stride[2];
+        place[j] = {vx, vy, vz};
+      }
   const bool wide = g.voxel_bytes == 2;
   std::uint16_t* out = d.words.data();
   std::uint8_t bytes[64];
   std::uint64_t unit = 0;
   for (int uz = sw.lo[2]; uz <= sw.hi[2]; ++uz)
-    for (int uy = sw.lo[1]; uy <= sw.hi[1]; ++uy)
+    for (int uy = sw.lo[1]; uy <= sw.hi[1]; ++uy) {
+      // The first voxel of the row's units along y and z in the box's coordinates (negative
+      // below an odd base), whether those of the row lie inside the box, and the row's index
+      // in the decoded layers (negative off the box's low faces: only the voxels inside the
+      // box are written).
+      const int uy0 = uy * 2 - vb[1], uz0 = uz * 2 - vb[2];
+      const bool row_inside = uy0 >= 0 && uz0 >= 0 && uy0 + 2 <= dims[1] && uz0 + 2 <= dims[2];
+      const std::ptrdiff_t row = (uy0 - vlo[1]) * stride[1] + (uz0 - vlo[2]) * stride[2];
       for (int ux = sw.lo[0]; ux <= sw.hi[0]; ++ux, ++unit) {
         for (int j = 0; j < wpu; ++j) {
           const VoxelWord& w =
               voxels_.peek(base + unit * std::uint64_t(wpu) + std::uint64_t(j), tag);
           std::copy_n(w.b, 16, bytes + 16 * j);
         }
-        // The unit's first voxel in the box's coordinates (negative below an odd base).
-        const int u0[3] = {ux * g.unit_voxels[0] - vb[0], uy * 2 - vb[1], uz * 2 - vb[2]};
-        // Its index in the decoded layers (negative off the box's low faces: only the voxels
-        // inside the box are written).
-        const std::ptrdiff_t dst = (u0[0] - vlo[0]) * stride[0] + (u0[1] - vlo[1]) * stride[1] +
-                                   (u0[2] - vlo[2]) * stride[2];
+        const int ux0 = ux * uvx - vb[0];
+        const std::ptrdiff_t dst = row + (ux0 - vlo[0]) * stride[0];
         // Units on the box's faces are partly outside it (padding of odd sizes, voxels beyond
         // the active sub-volume): voxel by voxel.
-        const bool whole = u0[0] >= 0 && u0[1] >= 0 && u0[2] >= 0 &&
-                           u0[0] + g.unit_voxels[0] <= dims[0] && u0[1] + 2 <= dims[1] &&
-                           u0[2] + 2 <= dims[2];
-        if (whole && !wide) {  // the common case, without the per-voxel tests
-          for (const Voxel& vox : voxels) out[dst + vox.offset] = bytes[vox.byte];
+        if (row_inside && ux0 >= 0 && ux0 + uvx <= dims[0]) {  // the common case, no tests
+          if (wide)
+            place_unit<true>(out + dst, offset.data(), bytes, nvox);
+          else
+            place_unit<false>(out + dst, offset.data(), bytes, nvox);
           continue;
         }
-        for (const Voxel& vox : voxels) {
-          if (!whole &&
-              (u0[0] + vox.vx < 0 || u0[1] + vox.vy < 0 || u0[2] + vox.vz < 0 ||
-               u0[0] + vox.vx >= dims[0] || u0[1] + vox.vy >= dims[1] || u0[2] + vox.vz >= dims[2]))
+        for (std::size_t j = 0; j < nvox; ++j) {
+          const auto [vx, vy, vz] = place[j];
+          if (ux0 + vx < 0 || uy0 + vy < 0 || uz0 + vz < 0 || ux0 + vx >= dims[0] ||
+              uy0 + vy >= dims[1] || uz0 + vz >= dims[2])
             continue;
-          out[dst + vox.offset] =
-              wide ? std::uint16_t(bytes[vox.byte] | (bytes[vox.byte + 1] << 8)) : bytes[vox.byte];
+          out[dst + offset[j]] = voxel_of(bytes, j, wide);
         }
       }
+    }
   // Permuted z of layer l: u2 = vlo[a2] + l, z_v = u2 (or N - 1 - u2 when z_v is flipped).
   d.z0 = v.flip[2] ? host_.nz - 1 - vlo[a2] : vlo[a2];
   d.zstep = v.flip[2] ? -1 : 1;
@@ -244,8 +271,10 @@ void ZInterpolator::records(const SliceWork& w, const PlaneView& pc, const Plane
                             const PlaneView& pd, Out&& out_of) {
   const int nx = host_.nx, ny = host_.ny, up = host_.up, cf = host_.cf;
   const bool fw = host_.forward_gradient;
-  const int a0 = host_.view.axis[0], a1 = host_.view.axis[1], a2 = host_.view.axis[2];
   constexpr int ncol = Kind == 0 ? 1 : 4;
+  // The record channels of the differences along x_v, y_v and z_v (the unpermuted axes').
+  const int kx = ncol + host_.view.axis[0], ky = ncol + host_.view.axis[1],
+            kz = ncol + host_.view.axis[2];
   const std::uint16_t* value_of = value_of_.data();
   const std::uint16_t* grad_of = grad_of_.data();
   // Offsets into the planes' voxel words of row y (plus x).
@@ -280,11 +309,9 @@ void ZInterpolator::records(const SliceWork& w, const PlaneView& pc, const Plane
       }
       if constexpr (Grad) {
         const int xu = x + 1 < nx ? x + 1 : x, xd = fw ? x : (x > 0 ? x - 1 : x);
-        std::int32_t d[3];
-        d[a0] = central_difference(grad_of[bc[rc + xu]], grad_of[bc[rc + xd]]);
-        d[a1] = central_difference(grad_of[bc[ryu + x]], grad_of[bc[ryd + x]]);
-        d[a2] = central_difference(grad_of[bu[ru + x]], grad_of[bd[rd + x]]);
-        for (int a = 0; a < 3; ++a) out[ncol + a] = d[a] << up;
+        out[kx] = central_difference(grad_of[bc[rc + xu]], grad_of[bc[rc + xd]]) << up;
+        out[ky] = central_difference(grad_of[bc[ryu + x]], grad_of[bc[ryd + x]]) << up;
+        out[kz] = central_difference(grad_of[bu[ru + x]], grad_of[bd[rd + x]]) << up;
       }
     }
   }
@@ -345,13 +372,6 @@ void ZInterpolator::release() {
     release_slab();
 }
 
-bool ZInterpolator::next_slab_free() const {
-  if (f_.slabs_released >= f_.slabs_started) return false;
-  const SlabState& s = f_.slabs[f_.slabs_released];
-  const bool ended = f_.section_ended[static_cast<std::size_t>(s.section)] != 0;
-  return ended ? s.sent == s.done : last_slice_[f_.slabs_released] < next_;
-}
-
 void ZInterpolator::release_slab() {
   const std::uint64_t slot = f_.slabs_released % f_.slots;
   voxels_.release(slot * f_.max_slab_words, f_.max_slab_words);
@@ -370,15 +390,7 @@ void ZInterpolator::skip_ended() {
   }
 }
 
-bool ZInterpolator::tick(Cycle c, Tick now_ps) {
-  now_ = c;
-  // Still waiting for a free z-slice half (the last cycle stopped there with no slice under
-  // way), with nothing to skip or release: the cycle is the last one again.
-  if (last_ == Cause::BufferFull && f_.zslices.size() >= 2 && !next_slice_ended() &&
-      !next_slab_free()) {
-    cycles.add(Cause::BufferFull);
-    return false;
-  }
+bool ZInterpolator::step(Cycle c, Tick now_ps) {
   Cause cause = Cause::Idle;
   bool progress = false;
   const std::uint64_t before = f_.slabs_released;

@@ -59,7 +59,26 @@ class ZInterpolator {
   ZInterpolator(const ChipConfig& cfg, FrameState& f, const DatapathSetup& host,
                 const RecordLayout& layout, rtl::DataSram<VoxelWord>& voxels,
                 const std::vector<std::uint32_t>& slot_owner, TableMemories& tables);
-  bool tick(Cycle c, Tick now_ps);
+  bool tick(Cycle c, Tick now_ps) {
+    now_ = c;
+    // Inline, without a call: two cycles that change nothing but the count of the cycle.
+    // Still waiting for a free z-slice half (the last cycle stopped there with no slice under
+    // way), with nothing to skip or release: the cycle is the last one again.
+    if (last_ == Cause::BufferFull && f_.zslices.size() >= 2 && !next_slice_ended() &&
+        !next_slab_free()) {
+      cycles.add(Cause::BufferFull);
+      return false;
+    }
+    // Inside a slice, not its last cycle, with no slab to release: step() would skip nothing
+    // (a slice is under way), release nothing, and count one more busy cycle.
+    if (remaining_ > 1 && !next_slab_free()) {
+      --remaining_;
+      cycles.add(Cause::Busy);
+      last_ = Cause::Busy;
+      return true;
+    }
+    return step(c, now_ps);
+  }
   bool done() const { return next_ >= f_.slices.size() && remaining_ == 0; }
   Cause last() const { return last_; }
   void describe(std::ostream& os) const;
@@ -111,7 +130,14 @@ class ZInterpolator {
   void release();
   void release_slab();
   // Whether the oldest slab not yet released may go now (release()).
-  bool next_slab_free() const;
+  bool next_slab_free() const {
+    if (f_.slabs_released >= f_.slabs_started) return false;
+    const SlabState& s = f_.slabs[f_.slabs_released];
+    const bool ended = f_.section_ended[static_cast<std::size_t>(s.section)] != 0;
+    return ended ? s.sent == s.done : last_slice_[f_.slabs_released] < next_;
+  }
+  // tick() past its inline fast paths.
+  bool step(Cycle c, Tick now_ps);
   void skip_ended();
   // Whether the section of the next slice to start has ended early (skip_ended(); needs
   // next_ < f_.slices.size()).
