@@ -211,7 +211,8 @@ bool Chip::tick(Cycle c) {
   progress |= voxel_->tick(c, now);
   if (vcd_.writer) trace(c);
   dd_.observe(progress, now);
-  if (stepper_->done() && writer_->done() && voxel_->done() && zi_->done() && stamps_->done()) {
+  // The z-interpolator's test first: the cheapest of those false until the frame's end.
+  if (zi_->done() && voxel_->done() && stepper_->done() && writer_->done() && stamps_->done()) {
     finished_ = true;
     done_cycle_ = c + 1;
   }

@@ -281,11 +281,11 @@ void ZInterpolator::records(const SliceWork& w, const PlaneView& pc, const Plane
   auto row = [](const PlaneView& p, int y) { return std::ptrdiff_t(y - p.y0) * p.w - p.x0; };
   const std::uint16_t *bc = pc.base, *bu = pu.base, *bd = pd.base;
   std::uint32_t i = 0;
-  for (int y = w.y0; y <= w.y1; ++y) {
+  for (int y = w.y0, y1 = w.y1, x1 = w.x1; y <= y1; ++y) {
     const int yu = y + 1 < ny ? y + 1 : y, yd = fw ? y : (y > 0 ? y - 1 : y);
     const std::ptrdiff_t rc = row(pc, y), ryu = row(pc, yu), ryd = row(pc, yd);
     const std::ptrdiff_t ru = row(pu, y), rd = row(pd, y);
-    for (int x = w.x0; x <= w.x1; ++x) {
+    for (int x = w.x0; x <= x1; ++x) {
       std::int32_t* out = out_of(i++).c;
       const std::uint16_t word = bc[rc + x];
       if constexpr (Kind == 2) {

@@ -64,7 +64,7 @@ class ZInterpolator {
     // Inline, without a call: two cycles that change nothing but the count of the cycle.
     // Still waiting for a free z-slice half (the last cycle stopped there with no slice under
     // way), with nothing to skip or release: the cycle is the last one again.
-    if (last_ == Cause::BufferFull && f_.zslices.size() >= 2 && !next_slice_ended() &&
+    if (last_ == Cause::BufferFull && both_halves_full() && !next_slice_ended() &&
         !next_slab_free()) {
       cycles.add(Cause::BufferFull);
       return false;
@@ -129,6 +129,11 @@ class ZInterpolator {
   void finish(Cycle c);
   void release();
   void release_slab();
+  // f_.zslices.size() >= 2 without the deque's size arithmetic: two entries differ in their
+  // slice.
+  bool both_halves_full() const {
+    return !f_.zslices.empty() && f_.zslices.front().slice != f_.zslices.back().slice;
+  }
   // Whether the oldest slab not yet released may go now (release()).
   bool next_slab_free() const {
     if (f_.slabs_released >= f_.slabs_started) return false;
