@@ -70,7 +70,8 @@ class ZInterpolator {
       return false;
     }
     // Inside a slice, not its last cycle, with no slab to release: step() would skip nothing
-    // (a slice is under way), release nothing, and count one more busy cycle.
+    // (a slice is under way), release nothing (the release_slab_early fault acts only when
+    // some slab goes), report nothing, and count one more busy cycle.
     if (remaining_ > 1 && !next_slab_free()) {
       --remaining_;
       cycles.add(Cause::Busy);
