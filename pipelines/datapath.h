@@ -10,6 +10,7 @@
 
 #include <cstdint>
 #include <string>
+#include <type_traits>
 
 #include "rtl_models/rounding.h"
 
@@ -62,6 +63,16 @@ struct DatapathConfig {
   // One line: every width, for reports and image metadata.
   std::string describe() const;
 };
+
+// The default widths (DatapathConfig's initialisers), which the stage code specialises for.
+inline constexpr DatapathConfig kDefaultWidths{};
+
+// A width known when compiling. The stage functions that take their widths as a template type
+// take an int or a Width<N>: the same expressions, which with Width<N> shift by immediates and
+// fold their constants. A caller passes Width<N> only where the run-time width is N (one test,
+// the int form otherwise), so the results are the same numbers either way.
+template <int N>
+using Width = std::integral_constant<int, N>;
 
 // Sets one field from "name=value" (e.g. "weight_bits=10"); throws BadDatapath on an unknown
 // name or a value out of range.

@@ -30,15 +30,23 @@ struct CellWeight {
 // Cell and weight of position `pos` (pf fraction bits; the caller's inside test, which takes
 // the one-voxel border along x_v and y_v: -2^pf < pos < n·2^pf) on an axis of n voxels, with
 // wb-bit weights. i0 = -1 or i1 = n is a border cell (DatapathSetup::border_record).
-[[gnu::always_inline]] inline CellWeight cell_weight(int64_t pos, int pf, int wb, [[maybe_unused]] int n) {
-  // n only names the axis: the inside test bounds pos (a one-voxel axis has a border cell on
-  // either side, like any other).
+// Pf, Wb: int or Width<N> (pipelines/datapath.h).
+template <class Pf, class Wb>
+[[gnu::always_inline]] inline CellWeight cell_weight_at(int64_t pos, Pf pf, Wb wb) {
   const int64_t q = pf > wb ? round_shift_half_even(pos, pf - wb) : pos;
   CellWeight r;
   r.i0 = static_cast<int>(q >> wb);  // arithmetic shift: floor, -1 in the lower border
   r.w = static_cast<int32_t>(q & ((int64_t{1} << wb) - 1));
   r.i1 = r.w ? r.i0 + 1 : r.i0;
   return r;
+}
+[[gnu::always_inline]] inline CellWeight cell_weight(int64_t pos, int pf, int wb, [[maybe_unused]] int n) {
+  // n only names the axis: the inside test bounds pos (a one-voxel axis has a border cell on
+  // either side, like any other). The default widths as constants (the sample stepper splits
+  // two positions per sample).
+  constexpr int kPf = kDefaultWidths.position_frac, kWb = kDefaultWidths.weight_bits;
+  if (pf == kPf && wb == kWb) return cell_weight_at(pos, Width<kPf>{}, Width<kWb>{});
+  return cell_weight_at(pos, pf, wb);
 }
 
 // Whether a cell reaches outside an axis of n voxels (a border sample).

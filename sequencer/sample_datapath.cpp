@@ -49,9 +49,8 @@ SampleDatapath::SampleDatapath(DatapathSetup& host, TableMemories& tables,
 void SampleDatapath::interpolate_cell(SampleRegs& r, const ZRecord& r00, const ZRecord& r01,
                                       const ZRecord& r10, const ZRecord& r11, std::int32_t wx,
                                       std::int32_t wy) {
-  const int wb = host_.wb;
   if (!zero_alpha_.empty()) {  // one field: the value, then its alpha by the cache
-    bilinear_range<0, 1>(r, r00, r01, r10, r11, wx, wy, wb);
+    bilinear_range<0, 1>(r, r00, r01, r10, r11, wx, wy);
     const auto v = static_cast<std::uint32_t>(r.s[0]);
     if ((zero_alpha_[v >> 6] >> (v & 63)) & 1) {
       inert_by_table(r);
@@ -59,16 +58,16 @@ void SampleDatapath::interpolate_cell(SampleRegs& r, const ZRecord& r00, const Z
     }
     classify_colour(r);
     r.classified = true;
-    if (grad_) bilinear_range<1, 4>(r, r00, r01, r10, r11, wx, wy, wb);
+    if (grad_) bilinear_range<1, 4>(r, r00, r01, r10, r11, wx, wy);
     return;
   }
   // The key channels first (value; interpolated alpha; the field values), then the rest.
   if (host_.classify_first)
-    bilinear_range<3, 4>(r, r00, r01, r10, r11, wx, wy, wb);
+    bilinear_range<3, 4>(r, r00, r01, r10, r11, wx, wy);
   else if (host_.multi)
-    bilinear_range<0, 4>(r, r00, r01, r10, r11, wx, wy, wb);
+    bilinear_range<0, 4>(r, r00, r01, r10, r11, wx, wy);
   else
-    bilinear_range<0, 1>(r, r00, r01, r10, r11, wx, wy, wb);
+    bilinear_range<0, 1>(r, r00, r01, r10, r11, wx, wy);
   classify_colour(r);
   r.classified = true;
   r.inert = r.c[3] == 0;
@@ -77,14 +76,14 @@ void SampleDatapath::interpolate_cell(SampleRegs& r, const ZRecord& r00, const Z
     return;
   }
   if (host_.classify_first) {
-    bilinear_range<0, 3>(r, r00, r01, r10, r11, wx, wy, wb);
+    bilinear_range<0, 3>(r, r00, r01, r10, r11, wx, wy);
     classify_colour(r);  // the colour divider needs R, G, B
   }
   if (grad_) {
     if (ncol_ == 1)
-      bilinear_range<1, 4>(r, r00, r01, r10, r11, wx, wy, wb);
+      bilinear_range<1, 4>(r, r00, r01, r10, r11, wx, wy);
     else
-      bilinear_range<4, 7>(r, r00, r01, r10, r11, wx, wy, wb);
+      bilinear_range<4, 7>(r, r00, r01, r10, r11, wx, wy);
   }
 }
 

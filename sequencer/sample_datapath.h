@@ -123,13 +123,13 @@ class SampleDatapath {
     // The channel count as a constant (1, 4 or 7: RecordLayout), so the loop unrolls.
     switch (nc_) {
       case 1:
-        bilinear_range<0, 1>(r, r00, r01, r10, r11, wx, wy, host_.wb);
+        bilinear_range<0, 1>(r, r00, r01, r10, r11, wx, wy);
         break;
       case 4:
-        bilinear_range<0, 4>(r, r00, r01, r10, r11, wx, wy, host_.wb);
+        bilinear_range<0, 4>(r, r00, r01, r10, r11, wx, wy);
         break;
       default:
-        bilinear_range<0, 7>(r, r00, r01, r10, r11, wx, wy, host_.wb);
+        bilinear_range<0, 7>(r, r00, r01, r10, r11, wx, wy);
     }
   }
   void gradient(SampleRegs& r);
@@ -163,10 +163,20 @@ class SampleDatapath {
 
  private:
   // Channels [First, Last) in x then y: pipelines::lerp_code with no extra bits,
-  // a + w (b - a) with wb-bit weights, round half even.
+  // a + w (b - a) with wb-bit weights, round half even; the default wb as a constant.
   template <int First, int Last>
   void bilinear_range(SampleRegs& r, const ZRecord& r00, const ZRecord& r01, const ZRecord& r10,
-                      const ZRecord& r11, std::int32_t wx, std::int32_t wy, int wb) {
+                      const ZRecord& r11, std::int32_t wx, std::int32_t wy) {
+    constexpr int kWb = pipelines::kDefaultWidths.weight_bits;
+    if (host_.wb == kWb)
+      bilinear_at<First, Last>(r, r00, r01, r10, r11, wx, wy, pipelines::Width<kWb>{});
+    else
+      bilinear_at<First, Last>(r, r00, r01, r10, r11, wx, wy, host_.wb);
+  }
+  // Wb: int or pipelines::Width<N>.
+  template <int First, int Last, class Wb>
+  void bilinear_at(SampleRegs& r, const ZRecord& r00, const ZRecord& r01, const ZRecord& r10,
+                   const ZRecord& r11, std::int32_t wx, std::int32_t wy, Wb wb) {
     xy_lerps += std::uint64_t(kBilinearLerps * (Last - First));  // the lerp calls below
     const std::int64_t half = (std::int64_t{1} << (wb - 1)) - 1;
     auto lerp = [&](std::int64_t a, std::int64_t b, std::int64_t w) {

@@ -135,6 +135,23 @@ TEST(Interpolator, CellWeightRoundsThePositionAndCarries) {
 
 // Trilinear interpolation bound: position error e_p (weights: 2^-(wb+1), plus DDA drift)
 // moves the value by at most e_p·|Δ| per axis; each of the 3 lerp levels rounds by 1/2 LSB.
+// cell_weight takes the default widths as constants (Width<N>): the numbers of its definition,
+// the position rounded half even to wb fraction bits, split into cell and weight.
+TEST(Interpolator, CellWeightAtTheDefaultWidthsIsThePlainRounding) {
+  constexpr int pf = kDefaultWidths.position_frac, wb = kDefaultWidths.weight_bits;
+  std::mt19937_64 rng(11);
+  std::uniform_int_distribution<int64_t> pos(-(int64_t{1} << pf), int64_t{4096} << pf);
+  for (int t = 0; t < 200000; ++t) {
+    int64_t p = pos(rng);
+    if (t % 4 == 0) p = ((p >> (pf - wb)) << (pf - wb)) + (int64_t{1} << (pf - wb - 1));  // a tie
+    const int64_t q = rtl::detail::shift_right_round<rtl::Rounding::RoundHalfEven>(p, pf - wb);
+    const CellWeight c = cell_weight(p, pf, wb, 4096);
+    ASSERT_EQ(c.i0, q >> wb) << p;
+    ASSERT_EQ(c.w, q & ((int64_t{1} << wb) - 1)) << p;
+    ASSERT_EQ(c.i1, c.w ? c.i0 + 1 : c.i0) << p;
+  }
+}
+
 TEST(Interpolator, BilinearErrorWithinPositionAndRoundingBound) {
   std::mt19937 rng(11);
   std::uniform_int_distribution<int32_t> val(0, 65535);
