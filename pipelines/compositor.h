@@ -115,26 +115,28 @@ inline void last_blend(int64_t c[4], const int64_t b[4], LastBlend m, int f) {
   }
 }
 
-// Composites one classified, shaded, corrected sample; returns true when the ray terminates.
-[[gnu::always_inline]] inline bool composite(RayAccumulator& px, const Rgba& c, int64_t depth,
-                                             const CompositorConfig& k) {
+// composite's arithmetic with the colour fraction f = k.f, an int or a Width<N> (pipelines/
+// datapath.h).
+template <class F>
+[[gnu::always_inline]] inline bool composite_at(RayAccumulator& px, const Rgba& c, int64_t depth,
+                                                const CompositorConfig& k, F f) {
   const int64_t a = c[3];
   switch (k.mode) {
     case BlendMode::FrontToBack: {
-      blend_front_to_back(px.c, c.data(), k.weighted, k.f);
+      blend_front_to_back(px.c, c.data(), k.weighted, f);
       if (k.depth_mode == DepthOutput::Termination || (!px.have_depth && a > 0)) {
         px.depth = depth_code(depth, k);
         px.have_depth = true;
       }
       if (k.ert && static_cast<__int128>(px.c[3]) * ((int64_t{1} << k.ert_bits) - 1) >=
-                       static_cast<__int128>(k.ert_code) << k.f) {
+                       static_cast<__int128>(k.ert_code) << f) {
         px.done = true;
         return true;
       }
       return false;
     }
     case BlendMode::BackToFront: {
-      blend_back_to_front(px.c, c.data(), k.weighted, k.f);
+      blend_back_to_front(px.c, c.data(), k.weighted, f);
       if (k.depth_mode == DepthOutput::Termination) {
         if (!px.have_depth) {
           px.depth = depth_code(depth, k);
@@ -157,7 +159,7 @@ inline void last_blend(int64_t c[4], const int64_t b[4], LastBlend m, int f) {
       break;
     }
     case BlendMode::SumAndCount: {
-      const int64_t a12 = (a * 4095 + (int64_t{1} << (k.f - 1))) >> k.f;
+      const int64_t a12 = (a * 4095 + (int64_t{1} << (f - 1))) >> f;
       px.c[0] = saturate(px.c[0] + a12, 0, k.sum_max);
       px.c[1] = saturate(px.c[1] + 1, 0, k.count_max);
       break;
@@ -165,7 +167,7 @@ inline void last_blend(int64_t c[4], const int64_t b[4], LastBlend m, int f) {
     case BlendMode::None:
       break;
     case BlendMode::Replace:
-      blend_replace(px.c, c.data(), k.weighted, k.f);
+      blend_replace(px.c, c.data(), k.weighted, f);
       px.have_sample = true;
       break;
   }
@@ -174,6 +176,15 @@ inline void last_blend(int64_t c[4], const int64_t b[4], LastBlend m, int f) {
     px.have_depth = true;
   }
   return false;
+}
+
+// Composites one classified, shaded, corrected sample; returns true when the ray terminates.
+// The default colour fraction as a constant.
+[[gnu::always_inline]] inline bool composite(RayAccumulator& px, const Rgba& c, int64_t depth,
+                                             const CompositorConfig& k) {
+  constexpr int kF = kDefaultWidths.color_frac;
+  if (k.f == kF) return composite_at(px, c, depth, k, Width<kF>{});
+  return composite_at(px, c, depth, k, k.f);
 }
 
 // The value the output takes of channel k of a ray (U1.F): the accumulator, except that MIP

@@ -96,7 +96,12 @@ class ReflectanceMap {
   // The same with the texels read through read_texel(i), i = (face · S + j) · S + i_u: the chip
   // reads them from its reflectance-map SRAM (loaded with texels()).
   template <class Texel>
-  Reflectance lookup(const std::array<int32_t, 3>& n, Texel&& read_texel);
+  Reflectance lookup(const std::array<int32_t, 3>& n, Texel&& read_texel) {
+    // The default coordinate fraction and map size as constants.
+    constexpr int kCf = kDefaultWidths.rmap_coord_frac, kS = kDefaultWidths.rmap_size;
+    if (cf_ == kCf && s_ == kS) return lookup_at(n, read_texel, Width<kCf>{}, Width<kS>{});
+    return lookup_at(n, read_texel, cf_, s_);
+  }
   const std::vector<Reflectance>& texels() const { return map_; }
 
   int size() const { return s_; }
@@ -112,10 +117,15 @@ class ReflectanceMap {
   int cf_ = 8;
   std::vector<Reflectance> map_;
   Recip recip_;
+  // lookup's arithmetic with cf = cf_ and s = s_, each an int or a Width<N> (pipelines/
+  // datapath.h).
+  template <class Texel, class Cf, class S>
+  Reflectance lookup_at(const std::array<int32_t, 3>& n, Texel& read_texel, Cf cf, S s);
 };
 
-template <class Texel>
-Reflectance ReflectanceMap::lookup(const std::array<int32_t, 3>& n, Texel&& read_texel) {
+template <class Texel, class Cf, class S>
+Reflectance ReflectanceMap::lookup_at(const std::array<int32_t, 3>& n, Texel& read_texel, Cf cf,
+                                      S s) {
   const int32_t ax = n[0] < 0 ? -n[0] : n[0], ay = n[1] < 0 ? -n[1] : n[1],
                 az = n[2] < 0 ? -n[2] : n[2];
   int a = 0;
@@ -131,32 +141,30 @@ Reflectance ReflectanceMap::lookup(const std::array<int32_t, 3>& n, Texel&& read
   const int face = 2 * a + (n[a] < 0 ? 1 : 0);
   const rtl::ScaledValue r = recip_.scaled(RecipIn::from_raw(m));
   // t = (u + 1)(S - 1)/2 with cf fraction bits; half = (S - 1) · 2^(cf - 1).
-  const int64_t half = static_cast<int64_t>(s_ - 1) << (cf_ - 1);
+  const int64_t half = static_cast<int64_t>(s - 1) << (cf - 1);
   const int64_t y = static_cast<int64_t>(r.y);
   auto coord = [&](int32_t nb) {
     const int64_t t = round_shift<rtl::Rounding::RoundHalfEven>(nb * y * half, r.frac) + half;
     return saturate(t, 0, 2 * half);
   };
   const int64_t tu = coord(n[(a + 1) % 3]), tv = coord(n[(a + 2) % 3]);
-  const std::size_t f = static_cast<std::size_t>(face) * std::size_t(s_) * std::size_t(s_);
+  const std::size_t f = static_cast<std::size_t>(face) * std::size_t(s) * std::size_t(s);
   if (!bilinear_) {
-    const int64_t i = round_shift<rtl::Rounding::RoundHalfUp>(tu, cf_);
-    const int64_t j = round_shift<rtl::Rounding::RoundHalfUp>(tv, cf_);
-    return read_texel(f + std::size_t(j * s_ + i));
+    const int64_t i = round_shift<rtl::Rounding::RoundHalfUp>(tu, cf);
+    const int64_t j = round_shift<rtl::Rounding::RoundHalfUp>(tv, cf);
+    return read_texel(f + std::size_t(j * s + i));
   }
-  const int64_t mask = (int64_t{1} << cf_) - 1;
-  const int i0 = static_cast<int>(tu >> cf_), j0 = static_cast<int>(tv >> cf_);
+  const int64_t mask = (int64_t{1} << cf) - 1;
+  const int i0 = static_cast<int>(tu >> cf), j0 = static_cast<int>(tv >> cf);
   const int64_t wu = tu & mask, wv = tv & mask;
   const int i1 = wu ? i0 + 1 : i0, j1 = wv ? j0 + 1 : j0;
-  const Reflectance p00 = read_texel(f + std::size_t(j0 * s_ + i0));
-  const Reflectance p01 = read_texel(f + std::size_t(j0 * s_ + i1));
-  const Reflectance p10 = read_texel(f + std::size_t(j1 * s_ + i0));
-  const Reflectance p11 = read_texel(f + std::size_t(j1 * s_ + i1));
+  const Reflectance p00 = read_texel(f + std::size_t(j0 * s + i0));
+  const Reflectance p01 = read_texel(f + std::size_t(j0 * s + i1));
+  const Reflectance p10 = read_texel(f + std::size_t(j1 * s + i0));
+  const Reflectance p11 = read_texel(f + std::size_t(j1 * s + i1));
   Reflectance out;
-  out.kd =
-      lerp_code(lerp_code(p00.kd, p01.kd, wu, cf_), lerp_code(p10.kd, p11.kd, wu, cf_), wv, cf_);
-  out.ks =
-      lerp_code(lerp_code(p00.ks, p01.ks, wu, cf_), lerp_code(p10.ks, p11.ks, wu, cf_), wv, cf_);
+  out.kd = lerp_code(lerp_code(p00.kd, p01.kd, wu, cf), lerp_code(p10.kd, p11.kd, wu, cf), wv, cf);
+  out.ks = lerp_code(lerp_code(p00.ks, p01.ks, wu, cf), lerp_code(p10.ks, p11.ks, wu, cf), wv, cf);
   return out;
 }
 

@@ -164,15 +164,24 @@ void SampleDatapath::filter(SampleRegs& r) const {
 
 void SampleDatapath::shade(SampleRegs& r) {
   if (!host_.shade || r.inert) return;
+  // The default widths as constants.
+  constexpr int kRf = kDefaultWidths.rmap_frac, kCf = kDefaultWidths.color_frac;
+  if (host_.cfg.rmap_frac == kRf && host_.cf == kCf)
+    shade_at(r, Width<kRf>{}, Width<kCf>{});
+  else
+    shade_at(r, host_.cfg.rmap_frac, host_.cf);
+}
+
+template <class Rf, class Cf>
+void SampleDatapath::shade_at(SampleRegs& r, Rf rf, Cf cf) {
   // Every sample reads its texels of both maps (a zero gradient reads and discards them).
   tables_.count_texels(std::uint64_t(texels_));
-  const int rf = host_.cfg.rmap_frac;
   const Reflectance sums =
       r.nonzero ? host_.rmap.lookup(r.n, [this](std::size_t i) { return tables_.texel(i); })
                 : Reflectance{};
   const Reflectance k = apply_material(sums, host_.material, r.fe, r.fd, r.fs, rf,
                                        GradientMagnitudeUnit::kFactorFrac);
-  for (int c = 0; c < 3; ++c) r.c[c] = shade_channel(r.c[c], host_.spec_color[c], k, host_.cf, rf);
+  for (int c = 0; c < 3; ++c) r.c[c] = shade_channel(r.c[c], host_.spec_color[c], k, cf, rf);
 }
 
 void SampleDatapath::composite(SampleRegs& r, const RayAccumulator& acc) {

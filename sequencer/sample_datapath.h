@@ -199,6 +199,10 @@ class SampleDatapath {
     xy_lerps += inert_lerps_;
   }
   void modulate(SampleRegs& r);
+  // shade's arithmetic with the reflectance and colour fractions rf, cf: each an int or a
+  // pipelines::Width<N>.
+  template <class Rf, class Cf>
+  void shade_at(SampleRegs& r, Rf rf, Cf cf);
   DatapathSetup& host_;
   TableMemories& tables_;
   int nc_ = 1, ncol_ = 1;

@@ -438,6 +438,35 @@ TEST(Compositor, MipKeepsTheFirstOfEqualSamples) {
   EXPECT_EQ(px.c[3], 3);
 }
 
+// composite takes the default colour fraction as a constant (Width<16>): the same accumulators
+// and terminations as its arithmetic with the fraction as a run-time int, in every blend mode.
+TEST(Compositor, DefaultColourFractionAsAConstantIsTheRunTimeOne) {
+  volatile int run_time_f = kDefaultWidths.color_frac;
+  std::mt19937_64 rng(12);
+  std::uniform_int_distribution<int64_t> code(0, 65536);
+  for (int t = 0; t < 60000; ++t) {
+    CompositorConfig k;
+    k.mode = BlendMode(t % 7);
+    k.weighted = t % 3 != 0;
+    k.ert = k.mode == BlendMode::FrontToBack && t % 5 == 0;
+    k.ert_code = code(rng) >> 4;
+    k.depth_mode = t % 2 ? DepthOutput::FirstNonZero : DepthOutput::Termination;
+    RayAccumulator a;
+    for (int64_t& v : a.c) v = code(rng);
+    a.have_depth = t % 4 == 0;
+    a.have_sample = t % 3 == 0;
+    RayAccumulator b = a;
+    const Rgba c{code(rng), code(rng), code(rng), t % 8 ? code(rng) : 0};
+    const int64_t depth = int64_t(code(rng)) << 24;
+    ASSERT_EQ(composite(a, c, depth, k), composite_at(b, c, depth, k, int{run_time_f}));
+    for (int i = 0; i < 4; ++i) ASSERT_EQ(a.c[i], b.c[i]) << t;
+    ASSERT_EQ(a.depth, b.depth);
+    ASSERT_EQ(a.done, b.done);
+    ASSERT_EQ(a.have_depth, b.have_depth);
+    ASSERT_EQ(a.have_sample, b.have_sample);
+  }
+}
+
 TEST(Compositor, OutputAndDepthCodes) {
   EXPECT_EQ(output_code(65536, 16, 8), 255);
   EXPECT_EQ(output_code(0, 16, 8), 0);
