@@ -135,6 +135,23 @@ TEST(Interpolator, CellWeightRoundsThePositionAndCarries) {
 
 // Trilinear interpolation bound: position error e_p (weights: 2^-(wb+1), plus DDA drift)
 // moves the value by at most e_p·|Δ| per axis; each of the 3 lerp levels rounds by 1/2 LSB.
+// cell_weight takes the default widths as constants (Width<N>): the numbers of its definition,
+// the position rounded half even to wb fraction bits, split into cell and weight.
+TEST(Interpolator, CellWeightAtTheDefaultWidthsIsThePlainRounding) {
+  constexpr int pf = kDefaultWidths.position_frac, wb = kDefaultWidths.weight_bits;
+  std::mt19937_64 rng(11);
+  std::uniform_int_distribution<int64_t> pos(-(int64_t{1} << pf), int64_t{4096} << pf);
+  for (int t = 0; t < 200000; ++t) {
+    int64_t p = pos(rng);
+    if (t % 4 == 0) p = ((p >> (pf - wb)) << (pf - wb)) + (int64_t{1} << (pf - wb - 1));  // a tie
+    const int64_t q = rtl::detail::shift_right_round<rtl::Rounding::RoundHalfEven>(p, pf - wb);
+    const CellWeight c = cell_weight(p, pf, wb, 4096);
+    ASSERT_EQ(c.i0, q >> wb) << p;
+    ASSERT_EQ(c.w, q & ((int64_t{1} << wb) - 1)) << p;
+    ASSERT_EQ(c.i1, c.w ? c.i0 + 1 : c.i0) << p;
+  }
+}
+
 TEST(Interpolator, BilinearErrorWithinPositionAndRoundingBound) {
   std::mt19937 rng(11);
   std::uniform_int_distribution<int32_t> val(0, 65535);
@@ -419,6 +436,35 @@ TEST(Compositor, MipKeepsTheFirstOfEqualSamples) {
   k.mode = BlendMode::MinIp;
   composite(px, Rgba{5, 5, 5, 3}, 0, k);
   EXPECT_EQ(px.c[3], 3);
+}
+
+// composite takes the default colour fraction as a constant (Width<16>): the same accumulators
+// and terminations as its arithmetic with the fraction as a run-time int, in every blend mode.
+TEST(Compositor, DefaultColourFractionAsAConstantIsTheRunTimeOne) {
+  volatile int run_time_f = kDefaultWidths.color_frac;
+  std::mt19937_64 rng(12);
+  std::uniform_int_distribution<int64_t> code(0, 65536);
+  for (int t = 0; t < 60000; ++t) {
+    CompositorConfig k;
+    k.mode = BlendMode(t % 7);
+    k.weighted = t % 3 != 0;
+    k.ert = k.mode == BlendMode::FrontToBack && t % 5 == 0;
+    k.ert_code = code(rng) >> 4;
+    k.depth_mode = t % 2 ? DepthOutput::FirstNonZero : DepthOutput::Termination;
+    RayAccumulator a;
+    for (int64_t& v : a.c) v = code(rng);
+    a.have_depth = t % 4 == 0;
+    a.have_sample = t % 3 == 0;
+    RayAccumulator b = a;
+    const Rgba c{code(rng), code(rng), code(rng), t % 8 ? code(rng) : 0};
+    const int64_t depth = int64_t(code(rng)) << 24;
+    ASSERT_EQ(composite(a, c, depth, k), composite_at(b, c, depth, k, int{run_time_f}));
+    for (int i = 0; i < 4; ++i) ASSERT_EQ(a.c[i], b.c[i]) << t;
+    ASSERT_EQ(a.depth, b.depth);
+    ASSERT_EQ(a.done, b.done);
+    ASSERT_EQ(a.have_depth, b.have_depth);
+    ASSERT_EQ(a.have_sample, b.have_sample);
+  }
 }
 
 TEST(Compositor, OutputAndDepthCodes) {
