@@ -43,7 +43,9 @@ SampleStepper::SampleStepper(const ChipConfig& cfg, FrameState& f, const SampleG
   banks_ = cfg.banks();
   const auto banks = static_cast<std::size_t>(banks_);
   bank_mask_ = (banks & (banks - 1)) == 0 ? banks - 1 : 0;
-  for (AccumulatorSet& s : sets_) {
+  for (int i = 0; i < 2; ++i) {
+    AccumulatorSet& s = sets_[i];
+    s.base = std::uint64_t(i) * std::uint64_t(cfg.accumulator_rays);
     s.terminated = std::make_unique<bool[]>(static_cast<std::size_t>(cfg.accumulator_rays));
     s.busy = std::make_unique<bool[]>(static_cast<std::size_t>(cfg.accumulator_rays));
     s.pending = std::make_unique<std::uint32_t[]>(static_cast<std::size_t>(cfg.accumulator_rays));
@@ -111,6 +113,7 @@ bool SampleStepper::start_section(Cycle c) {
   set_ = static_cast<int>(section_ % 2);
   AccumulatorSet& a = sets_[set_];
   a.section = s.index;
+  a.tag = std::uint32_t(s.index) + 1;
   a.in_flight = 0;
   a.issued_all = false;
   a.rays = s.rays();
@@ -126,11 +129,10 @@ bool SampleStepper::start_section(Cycle c) {
   row_cut_ = RowCut::None;
   // Flash clear of the set's accumulators (per-word valid bits): every word holds an empty
   // ray of this section.
-  const std::uint64_t base = std::uint64_t(set_) * std::uint64_t(cfg_.accumulator_rays);
   const pipelines::RayAccumulator empty;
   if (!layer_in_) {
     for (int i = 0; i < s.rays(); ++i)
-      accumulators.write(base + std::uint64_t(i), empty, std::uint32_t(s.index) + 1);
+      accumulators.write(a.base + std::uint64_t(i), empty, a.tag);
   } else {
     // The front layer: each ray starts from its colour_in entry; one whose alpha already
     // reaches the termination threshold is terminated before its first sample.
@@ -138,7 +140,7 @@ bool SampleStepper::start_section(Cycle c) {
     for (int i = 0; i < s.rays(); ++i) {
       pipelines::RayAccumulator r;
       stamps_->colour(set_, s, s.x0 + i % width_, s.y0 + i / width_, 2, r.c);
-      accumulators.write(base + std::uint64_t(i), r, std::uint32_t(s.index) + 1);
+      accumulators.write(a.base + std::uint64_t(i), r, a.tag);
       if (k.ert && !a.terminated[i] &&
           static_cast<__int128>(r.c[3]) * ((std::int64_t{1} << k.ert_bits) - 1) >=
               static_cast<__int128>(k.ert_code) << k.f) {
@@ -149,8 +151,7 @@ bool SampleStepper::start_section(Cycle c) {
   }
   if (records_)  // flash clear: every ray of the section has recorded nothing
     for (int i = 0; i < s.rays(); ++i)
-      records_->write(base + std::uint64_t(i), pipelines::DepthRecord{},
-                      std::uint32_t(s.index) + 1);
+      records_->write(a.base + std::uint64_t(i), pipelines::DepthRecord{}, a.tag);
   set_state_ = &a;
   term_ = a.terminated.get();
   busy_ = a.busy.get();
@@ -260,8 +261,8 @@ void SampleStepper::finish(AccumulatorSet& a, Cycle ready) {
 
 [[gnu::always_inline]] inline void SampleStepper::grant(pipelines::Token& t) {
   const AccumulatorSet& a = sets_[t.set];
-  const std::uint64_t addr = std::uint64_t(t.set) * std::uint64_t(cfg_.accumulator_rays) + t.ray;
-  const std::uint32_t tag = std::uint32_t(a.section) + 1;
+  const std::uint64_t addr = a.base + t.ray;
+  const std::uint32_t tag = a.tag;
   SampleRegs& r = regs_[t.data];
   // The depth record beside the accumulator word (same grant); written back at retire.
   if (records_) r.rec = records_->read_for_update(addr, tag);
@@ -288,12 +289,12 @@ void SampleStepper::record(SampleRegs& r, std::int64_t a, std::int64_t acc) cons
 [[gnu::always_inline]] inline void SampleStepper::retire(const pipelines::Token& t, Cycle c) {
   AccumulatorSet& a = sets_[t.set];
   const SampleRegs& r = regs_[t.data];
-  const std::uint64_t addr = std::uint64_t(t.set) * std::uint64_t(cfg_.accumulator_rays) + t.ray;
+  const std::uint64_t addr = a.base + t.ray;
   if (t.flags & kInert)
-    accumulators.fill(addr, std::uint32_t(a.section) + 1);  // the word as it was
+    accumulators.fill(addr, a.tag);  // the word as it was
   else
-    accumulators.write(addr, r.acc, std::uint32_t(a.section) + 1);
-  if (records_) records_->write(addr, r.rec, std::uint32_t(a.section) + 1);
+    accumulators.write(addr, r.acc, a.tag);
+  if (records_) records_->write(addr, r.rec, a.tag);
   a.busy[t.ray] = false;
   if (r.terminated && !a.terminated[t.ray]) {
     a.terminated[t.ray] = true;
@@ -677,7 +678,28 @@ bool SampleStepper::tick(Cycle c, Cause upstream, std::vector<SectionDone>& out)
   int budget = cfg_.positions_per_cycle();
   Cause cause = Cause::Idle;
   bool starved = false;
-  for (int p = 0; p < n; ++p) {
+  // The steady state: every input register is free and the row's next n positions are of
+  // live rays whose previous samples have retired. The loop below would then take its
+  // common case for each pipeline in turn, with the same tests on the same state: an issue
+  // moves x_s on by one and marks only its own ray busy, so position p of the run is the one
+  // pipeline p would find; the tests are made once for the n of them.
+  int p = 0;
+  if (pipes.all_accept() && have_slice_ && !depth_on_ && budget >= n && xs_ + n - 1 <= span_.last) {
+    const std::size_t first = std::size_t(row_base_ + xs_);
+    const bool interlock = !cfg_.faults.accumulator_read_before_write;
+    bool blocked = false;
+    for (std::size_t r = first; r < first + std::size_t(n); ++r)
+      blocked |= term_[r] | (interlock & busy_[r]);
+    if (!blocked) {
+      for (; p < n; ++p) {
+        issue(p, first + std::size_t(p));
+        pipeline[static_cast<std::size_t>(p)].add(Cause::Busy);
+      }
+      budget -= n;
+      issued = n;
+    }
+  }
+  for (; p < n; ++p) {
     UnitCycles& pc = pipeline[static_cast<std::size_t>(p)];
     if (!pipes.can_accept(p)) {
       pc.add(Cause::Downstream);

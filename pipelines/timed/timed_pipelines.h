@@ -75,6 +75,8 @@ class TimedPipelines {
   template <class Grant, class Retire>
   void advance(Grant&& grant, Retire&& retire);
   bool can_accept(int p) const { return !(input_held_ >> p & 1); }
+  // Whether every pipeline's input register is free this cycle.
+  bool all_accept() const { return input_held_ == 0; }
   // Puts a token into pipeline p's input register (only after advance() and if can_accept).
   void issue(int p, const Token& t) {
     const std::uint64_t bit = std::uint64_t{1} << p;
