@@ -131,8 +131,7 @@ bool SampleStepper::start_section(Cycle c) {
   // ray of this section.
   const pipelines::RayAccumulator empty;
   if (!layer_in_) {
-    for (int i = 0; i < s.rays(); ++i)
-      accumulators.write(a.base + std::uint64_t(i), empty, a.tag);
+    for (int i = 0; i < s.rays(); ++i) accumulators.write(a.base + std::uint64_t(i), empty, a.tag);
   } else {
     // The front layer: each ray starts from its colour_in entry; one whose alpha already
     // reaches the termination threshold is terminated before its first sample.
@@ -615,8 +614,7 @@ void SampleStepper::issue(int p, std::size_t ray) {
   // The cut planes' weight of the DDA position (the sampleStepper's plane-distance unit).
   if (host_.cut_planes > 0) r.cut = host_.cut_weight(xv_, yv_, geo_.zv(zs_));
   // Interpolation: the cell weights of the DDA position and the four records around it.
-  const pipelines::CellWeight cx = pipelines::cell_weight(xv_, host_.pf, host_.wb, host_.nx);
-  const pipelines::CellWeight cy = pipelines::cell_weight(yv_, host_.pf, host_.wb, host_.ny);
+  const pipelines::CellWeight cx = geo_.cell(xv_), cy = geo_.cell(yv_);
   // In the row's clean part (start_row) no cell is a border cell and every one lies in the
   // footprint, so read_cells' border and footprint tests pass and it makes read4's four
   // reads: read4 is made at once. When read4 finds anything amiss (an address beyond the

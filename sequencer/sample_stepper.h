@@ -123,8 +123,8 @@ class SampleStepper {
   // Ray-accumulator set state: the section using it, samples in flight, per-ray bits.
   struct AccumulatorSet {
     int section = -1;
-    std::uint32_t tag = 0;    // its words' owner tag (section + 1)
-    std::uint64_t base = 0;   // the word of its ray 0
+    std::uint32_t tag = 0;   // its words' owner tag (section + 1)
+    std::uint64_t base = 0;  // the word of its ray 0
     std::uint64_t in_flight = 0;
     bool issued_all = false;
     bool finished = false;  // every sample retired; waiting to be handed over in order
