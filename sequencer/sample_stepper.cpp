@@ -730,8 +730,9 @@ bool SampleStepper::tick(Cycle c, Cause upstream, std::vector<SectionDone>& out)
     ++issued;
     pc.add(Cause::Busy);
   }
-  // Hand finished sections to the pixel writer in section order.
-  for (bool more = true; more;) {
+  // Hand finished sections to the pixel writer in section order (none when no set is
+  // finished: the walk is skipped).
+  for (bool more = sets_[0].finished || sets_[1].finished; more;) {
     more = false;
     for (int i = 0; i < 2; ++i) {
       AccumulatorSet& a = sets_[i];
