@@ -680,7 +680,8 @@ bool SampleStepper::tick(Cycle c, Cause upstream, std::vector<SectionDone>& out)
   // live rays whose previous samples have retired. The loop below would then take its
   // common case for each pipeline in turn, with the same tests on the same state: an issue
   // moves x_s on by one and marks only its own ray busy, so position p of the run is the one
-  // pipeline p would find; the tests are made once for the n of them.
+  // pipeline p would find; the tests are made once for the n of them. The issues are the
+  // loop's, in its order, so a fault they report (a tag, the footprint) is reported as before.
   int p = 0;
   if (pipes.all_accept() && have_slice_ && !depth_on_ && budget >= n && xs_ + n - 1 <= span_.last) {
     const std::size_t first = std::size_t(row_base_ + xs_);
