@@ -38,10 +38,6 @@ void clip(std::int64_t a, std::int64_t b, std::int64_t lo, std::int64_t hi, std:
 
 SampleGeometry::SampleGeometry(const DatapathSetup& h) : v_(h.view), pf_(h.pf), wb_(h.wb) {
   for (int a = 0; a < 3; ++a) n_[a] = v_.permuted_dims[a];
-  shift_ = std::max(pf_ - wb_, 0);
-  round_ = shift_ > 0 ? (std::int64_t{1} << (shift_ - 1)) - 1 : 0;
-  odd_ = shift_ > 0 ? 1 : 0;
-  wmask_ = (std::int64_t{1} << wb_) - 1;
   ox_ = h.ox, oy_ = h.oy, oz_ = h.oz;
   dxx_ = h.dxx, dxy_ = h.dxy, dxz_ = h.dxz;
   dyx_ = h.dyx, dyy_ = h.dyy, dyz_ = h.dyz;

@@ -13,7 +13,6 @@
 
 #include <cstdint>
 
-#include "pipelines/interpolate.h"
 #include "sequencer/host/datapath_setup.h"
 
 namespace vpsim::sequencer {
@@ -75,26 +74,11 @@ class SampleGeometry {
   // one span, since the indices are monotone along a row.
   RowSpan cells_within(int zs, int ys, int x0, int x1, const int (&lo)[2],
                        const int (&hi)[2]) const;
-  // pipelines::cell_weight(pos, frac(), weight_bits(), n) with its shift amounts and masks
-  // made once: the same expressions. With pf > wb the position is rounded by
-  // round_shift_half_even's floor((pos + 2^(s-1) - 1 + (floor(pos / 2^s) & 1)) / 2^s),
-  // s = pf - wb; with pf = wb (the datapath refuses wb > pf) s, round_ and odd_ are 0 and the
-  // position is taken as it is (SequencerPlan.CellIsCellWeight).
-  pipelines::CellWeight cell(std::int64_t pos) const {
-    const std::int64_t q = (pos + round_ + ((pos >> shift_) & odd_)) >> shift_;
-    pipelines::CellWeight c;
-    c.i0 = static_cast<int>(q >> wb_);
-    c.w = static_cast<std::int32_t>(q & wmask_);
-    c.i1 = c.w ? c.i0 + 1 : c.i0;
-    return c;
-  }
 
  private:
   ViewSetup v_;
   int pf_ = 20;
   int wb_ = 12;
-  int shift_ = 8;  // cell(): pf - wb, and its rounding term, parity mask and weight mask
-  std::int64_t round_ = 127, odd_ = 1, wmask_ = 4095;
   int n_[3] = {1, 1, 1};
   std::int64_t ox_ = 0, oy_ = 0, oz_ = 0, dxx_ = 0, dxy_ = 0, dxz_ = 0, dyx_ = 0, dyy_ = 0,
                dyz_ = 0, dzz_ = 0;

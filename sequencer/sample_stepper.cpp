@@ -614,7 +614,8 @@ void SampleStepper::issue(int p, std::size_t ray) {
   // The cut planes' weight of the DDA position (the sampleStepper's plane-distance unit).
   if (host_.cut_planes > 0) r.cut = host_.cut_weight(xv_, yv_, geo_.zv(zs_));
   // Interpolation: the cell weights of the DDA position and the four records around it.
-  const pipelines::CellWeight cx = geo_.cell(xv_), cy = geo_.cell(yv_);
+  const pipelines::CellWeight cx = pipelines::cell_weight(xv_, host_.pf, host_.wb, host_.nx);
+  const pipelines::CellWeight cy = pipelines::cell_weight(yv_, host_.pf, host_.wb, host_.ny);
   // In the row's clean part (start_row) no cell is a border cell and every one lies in the
   // footprint, so read_cells' border and footprint tests pass and it makes read4's four
   // reads: read4 is made at once. When read4 finds anything amiss (an address beyond the

@@ -7,7 +7,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <random>
 
 #include "pipelines/interpolate.h"
 #include "sequencer/chip_config.h"
@@ -99,37 +98,6 @@ TEST(SequencerPlan, CellsWithinIsThePerSampleCellTest) {
                   << "sample " << xs << "," << ys << "," << zs << " bits " << b[0] << "," << b[1];
             }
           }
-      }
-    }
-}
-
-TEST(SequencerPlan, CellIsCellWeight) {
-  // Every position_frac and weight_bits the datapath accepts; positions around each tie of
-  // the rounding (2^s (k + 1/2) and its neighbours) and at random, over the border and the
-  // volume of 256 cells and beyond.
-  const Scene s = default_scene({"volume.phantom.size=[16,16,16]", "camera.image=[16,16]"});
-  std::mt19937_64 rng(7);
-  for (int pf = 8; pf <= 40; ++pf)
-    for (int wb = 1; wb <= std::min(24, pf); ++wb) {
-      pipelines::DatapathConfig dc;
-      dc.position_frac = pf;
-      dc.weight_bits = wb;
-      const SampleGeometry g(make_datapath_setup(s, dc));
-      const int sh = pf - wb;
-      std::vector<std::int64_t> pos;
-      for (std::int64_t k = -6; k <= 6; ++k)
-        for (std::int64_t d = -1; d <= 1; ++d) {
-          const std::int64_t tie = sh > 0 ? (k << sh) + (std::int64_t{1} << (sh - 1)) : k;
-          pos.push_back(tie + d);
-          pos.push_back((std::int64_t{256} << pf) + tie + d);
-        }
-      std::uniform_int_distribution<std::int64_t> any(-(std::int64_t{2} << pf),
-                                                      std::int64_t{258} << pf);
-      for (int i = 0; i < 2000; ++i) pos.push_back(any(rng));
-      for (const std::int64_t p : pos) {
-        const pipelines::CellWeight a = g.cell(p), b = pipelines::cell_weight(p, pf, wb, 256);
-        ASSERT_TRUE(a.i0 == b.i0 && a.i1 == b.i1 && a.w == b.w)
-            << "position " << p << " pf " << pf << " wb " << wb;
       }
     }
 }
