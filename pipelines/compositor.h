@@ -182,9 +182,8 @@ template <class F>
 // The default colour fraction as a constant.
 [[gnu::always_inline]] inline bool composite(RayAccumulator& px, const Rgba& c, int64_t depth,
                                              const CompositorConfig& k) {
-  constexpr int kF = kDefaultWidths.color_frac;
-  if (k.f == kF) return composite_at(px, c, depth, k, Width<kF>{});
-  return composite_at(px, c, depth, k, k.f);
+  return at_widths<kDefaultWidths.color_frac>(
+      [&](auto f) { return composite_at(px, c, depth, k, f); }, k.f);
 }
 
 // The value the output takes of channel k of a ray (U1.F): the accumulator, except that MIP

@@ -74,6 +74,15 @@ inline constexpr DatapathConfig kDefaultWidths{};
 template <int N>
 using Width = std::integral_constant<int, N>;
 
+// f(Width<N>{}...) when every width w is its N (the defaults: one test), else f(w...): how a
+// stage function picks the constant form of its widths.
+template <int... N, class F, class... W>
+[[gnu::always_inline]] inline decltype(auto) at_widths(F&& f, W... w) {
+  static_assert(sizeof...(N) == sizeof...(W), "one width N per width w");
+  if (((w == N) && ...)) return f(Width<N>{}...);
+  return f(w...);
+}
+
 // Sets one field from "name=value" (e.g. "weight_bits=10"); throws BadDatapath on an unknown
 // name or a value out of range.
 void set_datapath_param(DatapathConfig& c, const std::string& assignment);

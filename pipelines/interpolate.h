@@ -44,9 +44,8 @@ template <class Pf, class Wb>
   // n only names the axis: the inside test bounds pos (a one-voxel axis has a border cell on
   // either side, like any other). The default widths as constants (the sample stepper splits
   // two positions per sample).
-  constexpr int kPf = kDefaultWidths.position_frac, kWb = kDefaultWidths.weight_bits;
-  if (pf == kPf && wb == kWb) return cell_weight_at(pos, Width<kPf>{}, Width<kWb>{});
-  return cell_weight_at(pos, pf, wb);
+  return at_widths<kDefaultWidths.position_frac, kDefaultWidths.weight_bits>(
+      [pos](auto pf_, auto wb_) { return cell_weight_at(pos, pf_, wb_); }, pf, wb);
 }
 
 // Whether a cell reaches outside an axis of n voxels (a border sample).

@@ -98,9 +98,8 @@ class ReflectanceMap {
   template <class Texel>
   Reflectance lookup(const std::array<int32_t, 3>& n, Texel&& read_texel) {
     // The default coordinate fraction and map size as constants.
-    constexpr int kCf = kDefaultWidths.rmap_coord_frac, kS = kDefaultWidths.rmap_size;
-    if (cf_ == kCf && s_ == kS) return lookup_at(n, read_texel, Width<kCf>{}, Width<kS>{});
-    return lookup_at(n, read_texel, cf_, s_);
+    return at_widths<kDefaultWidths.rmap_coord_frac, kDefaultWidths.rmap_size>(
+        [&](auto cf, auto s) { return lookup_at(n, read_texel, cf, s); }, cf_, s_);
   }
   const std::vector<Reflectance>& texels() const { return map_; }
 

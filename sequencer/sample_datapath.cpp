@@ -165,11 +165,8 @@ void SampleDatapath::filter(SampleRegs& r) const {
 void SampleDatapath::shade(SampleRegs& r) {
   if (!host_.shade || r.inert) return;
   // The default widths as constants.
-  constexpr int kRf = kDefaultWidths.rmap_frac, kCf = kDefaultWidths.color_frac;
-  if (host_.cfg.rmap_frac == kRf && host_.cf == kCf)
-    shade_at(r, Width<kRf>{}, Width<kCf>{});
-  else
-    shade_at(r, host_.cfg.rmap_frac, host_.cf);
+  at_widths<kDefaultWidths.rmap_frac, kDefaultWidths.color_frac>(
+      [&](auto rf, auto cf) { shade_at(r, rf, cf); }, host_.cfg.rmap_frac, host_.cf);
 }
 
 template <class Rf, class Cf>

@@ -167,11 +167,8 @@ class SampleDatapath {
   template <int First, int Last>
   void bilinear_range(SampleRegs& r, const ZRecord& r00, const ZRecord& r01, const ZRecord& r10,
                       const ZRecord& r11, std::int32_t wx, std::int32_t wy) {
-    constexpr int kWb = pipelines::kDefaultWidths.weight_bits;
-    if (host_.wb == kWb)
-      bilinear_at<First, Last>(r, r00, r01, r10, r11, wx, wy, pipelines::Width<kWb>{});
-    else
-      bilinear_at<First, Last>(r, r00, r01, r10, r11, wx, wy, host_.wb);
+    pipelines::at_widths<pipelines::kDefaultWidths.weight_bits>(
+        [&](auto wb) { bilinear_at<First, Last>(r, r00, r01, r10, r11, wx, wy, wb); }, host_.wb);
   }
   // Wb: int or pipelines::Width<N>.
   template <int First, int Last, class Wb>
