@@ -404,7 +404,7 @@ bool ZInterpolator::step(Cycle c, Tick now_ps) {
         if (!f_.slabs[static_cast<std::size_t>(s)].resident(now_ps)) return false;
       return true;
     };
-    if (f_.zslices.size() >= 2) {
+    if (both_halves_full()) {
       cause = Cause::BufferFull;
     } else if (!resident()) {
       cause = r.slice == 0 ? Cause::SectionSwitch : Cause::Memory;

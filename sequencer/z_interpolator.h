@@ -130,8 +130,8 @@ class ZInterpolator {
   void finish(Cycle c);
   void release();
   void release_slab();
-  // f_.zslices.size() >= 2 without the deque's size arithmetic: two entries differ in their
-  // slice.
+  // Both z-slice halves hold a slice not yet sampled (f_.zslices.size() >= 2, the entries
+  // being distinct slices) without the deque's size arithmetic: two entries differ in slice.
   bool both_halves_full() const {
     return !f_.zslices.empty() && f_.zslices.front().slice != f_.zslices.back().slice;
   }
