@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -33,13 +34,16 @@ inline bool in_ci() {
 }
 
 // A scratch folder per test (under the system temp folder, named by `prefix`, the run's seed
-// and the test), emptied on creation and removed at the end.
+// and the test), emptied on creation and removed at the end. A parameterised test's name has a
+// '/' ("Name/3"), which is replaced: the folder must be one level, or its parent would stay.
 class TempDir {
  public:
   explicit TempDir(const std::string& prefix) {
+    std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    std::replace(test.begin(), test.end(), '/', '_');
     path_ = std::filesystem::temp_directory_path() /
             (prefix + "_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
-             "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+             "_" + test);
     std::filesystem::remove_all(path_);
     std::filesystem::create_directories(path_);
   }
