@@ -656,6 +656,95 @@ void SampleStepper::issue(int p, std::size_t ray) {
   step_x(1);
 }
 
+int SampleStepper::issue_run(int n) {
+  return pipelines::at_widths<pipelines::kDefaultWidths.position_frac,
+                              pipelines::kDefaultWidths.weight_bits>(
+      [&](auto pf, auto wb) { return issue_run_at(n, pf, wb); }, host_.pf, host_.wb);
+}
+
+// issue() for the n positions in turn, the same steps in the same order on the same state,
+// with what does not change during the run held in locals (the stores into the register
+// file and the counters would otherwise make the compiler load it again for every sample):
+// the slice's addressing and tag, the DDA increments, the set's arrays, the free list; the
+// DDA registers step by adds as step_x's do. Ray first + p is in bank (bank of first + p)
+// mod banks, stepped with a wrap. The counters issue() adds to one by one (samples, the
+// set's in flight, seq_, the registers' entries) are added once for the k samples issued:
+// nothing reads them in between. The cut-plane weight is not set (no cut planes), and the
+// clean part's reads are read4's (see issue()): when read4 refuses, the run stops before that
+// sample, with every register as issue() leaves it after the samples before, and issue()
+// makes it, reporting what is wrong as it always does.
+template <class Pf, class Wb>
+int SampleStepper::issue_run_at(int n, Pf pf, Wb wb) {
+  const std::int64_t dxx = host_.dxx, dyx = host_.dyx, dDx = host_.dDx;
+  std::int64_t xv = xv_, yv = yv_, d = d_;
+  const std::uint64_t zorigin = zorigin_, zpitch = zpitch_;
+  const std::uint32_t ztag = ztag_;
+  const bool early = dp_.early_classify();
+  const std::size_t first = std::size_t(row_base_ + xs_);
+  const std::size_t banks = std::size_t(banks_);
+  std::size_t bank = bank_mask_ ? (first & bank_mask_) : first % banks;
+  const auto bank_base = std::uint32_t(bank_base_), set = std::uint32_t(set_);
+  const std::uint32_t* free = free_.data();
+  std::size_t top = free_top_;
+  SampleRegs* regs = regs_.data();
+  bool* busy = busy_;
+  AccumulatorSet& a = *set_state_;
+  const std::uint32_t* pending = a.pending.get();
+  pipelines::Token* in = pipes.inputs(n);
+  const std::uint64_t seq = seq_;
+  int k = 0;
+  for (; k < n; ++k) {
+    const std::size_t ray = first + std::size_t(k);
+    const pipelines::CellWeight cx = pipelines::cell_weight_at(xv, pf, wb);
+    const pipelines::CellWeight cy = pipelines::cell_weight_at(yv, pf, wb);
+    const std::uint64_t row0 = zorigin + std::uint64_t(cy.i0) * zpitch;
+    const std::uint64_t row1 = zorigin + std::uint64_t(cy.i1) * zpitch;
+    const std::uint64_t addr[4] = {row0 + std::uint64_t(cx.i0), row0 + std::uint64_t(cx.i1),
+                                   row1 + std::uint64_t(cx.i0), row1 + std::uint64_t(cx.i1)};
+    const ZRecord* q[4];
+    if (!zbuf_.read4(addr, ztag, q)) [[unlikely]]
+      break;
+    const std::uint32_t slot = free[--top];
+    SampleRegs& r = regs[slot];
+    r.drop = false;
+    r.terminated = false;
+    r.nonzero = false;
+    r.classified = false;
+    r.inert = false;
+    r.u = 0;
+    r.depth = d;
+    if (early) {
+      dp_.interpolate_early(r, *q[0], *q[1], *q[2], *q[3], cx.w, cy.w);
+      if (r.inert) dp_.count_inert();
+    } else {
+      dp_.interpolate(r, *q[0], *q[1], *q[2], *q[3], cx.w, cy.w);
+    }
+    pipelines::Token& t = in[k];
+    t.seq = seq + std::uint64_t(k);
+    t.ray = static_cast<std::uint32_t>(ray);
+    t.bank = bank_base + static_cast<std::uint32_t>(bank);
+    t.set = set;
+    t.data = slot;
+    t.flags = r.inert ? kInert : 0;
+    busy[ray] = true;
+    if (pending[ray]) settle_live(a, ray);
+    if (++bank == banks) bank = 0;
+    xv += dxx;
+    yv += dyx;
+    d += dDx;
+  }
+  pipes.entered(k);
+  free_top_ = top;
+  seq_ = seq + std::uint64_t(k);
+  a.in_flight += std::uint64_t(k);
+  samples += std::uint64_t(k);
+  xs_ += k;
+  xv_ = xv;
+  yv_ = yv;
+  d_ = d;
+  return k;
+}
+
 bool SampleStepper::tick(Cycle c, Cause upstream, std::vector<SectionDone>& out) {
   now_ = c;
   bool moved = false;
@@ -691,10 +780,10 @@ bool SampleStepper::tick(Cycle c, Cause upstream, std::vector<SectionDone>& out)
     for (std::size_t r = first; r < first + std::size_t(n); ++r)
       blocked |= term_[r] | (interlock & busy_[r]);
     if (!blocked) {
-      for (; p < n; ++p) {
-        issue(p, first + std::size_t(p));
-        pipeline[static_cast<std::size_t>(p)].add(Cause::Busy);
-      }
+      if (host_.cut_planes == 0 && xs_ >= clean_.first && xs_ + n - 1 <= clean_.last)
+        p = issue_run(n);
+      for (; p < n; ++p) issue(p, first + std::size_t(p));
+      for (p = 0; p < n; ++p) pipeline[static_cast<std::size_t>(p)].add(Cause::Busy);
       budget -= n;
       issued = n;
     }

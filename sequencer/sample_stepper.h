@@ -148,6 +148,13 @@ class SampleStepper {
   // Walks to the next sample that can issue; false with the cause when there is none.
   bool next_sample(Cause upstream, std::size_t& ray, Cause& cause, int& budget);
   void issue(int p, std::size_t ray);
+  // tick's steady state in the row's clean part, without cut planes: the samples of
+  // positions x_s .. x_s + n - 1 issued into pipelines 0 .. n - 1 as issue() would issue
+  // them, with the run's invariants loaded once; returns how many it issued (fewer than n
+  // when a sample's z-slice reads are refused: that one and the rest are issue()'s).
+  int issue_run(int n);
+  template <class Pf, class Wb>
+  int issue_run_at(int n, Pf pf, Wb wb);
   // The z-slice buffer addresses of cells (i0, i1) of cx and cy in the current slice's half.
   void cell_addresses(const pipelines::CellWeight& cx, const pipelines::CellWeight& cy,
                       std::uint64_t (&a)[4]) const;

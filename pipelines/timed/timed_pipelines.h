@@ -87,6 +87,23 @@ class TimedPipelines {
     ++in_flight_;
     ++c_[static_cast<std::size_t>(p)].entered;
   }
+  // A run of issues into pipelines 0 .. n-1 at once (n <= pipelines(), only after advance()
+  // and when all_accept()): inputs(n) gives their input registers, which the caller fills
+  // with the tokens of pipelines 0, 1, ..., then entered(k) puts the first k in, as issue(p,
+  // token) for p = 0 .. k-1 in turn would (the overrun test, made here for the n of them,
+  // names the first pipeline issue() would have named).
+  Token* inputs(int n) {
+    const std::uint64_t bits = n == 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << n) - 1;
+    if (const std::uint64_t bad = (input_held_ | valid_[std::size_t(head_)]) & bits) [[unlikely]]
+      overrun(std::countr_zero(bad));
+    return &token(std::size_t(head_), 0);
+  }
+  void entered(int k) {
+    if (k == 0) return;
+    valid_[std::size_t(head_)] |= k == 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << k) - 1;
+    in_flight_ += std::uint64_t(k);
+    for (int p = 0; p < k; ++p) ++c_[static_cast<std::size_t>(p)].entered;
+  }
   // Whether any token is in flight.
   bool empty() const { return in_flight_ == 0; }
   std::uint64_t in_flight() const { return in_flight_; }
