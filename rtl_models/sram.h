@@ -181,6 +181,11 @@ class DataSram : public Sram {
   // what is wrong as they always do).
   bool read4(const std::uint64_t (&addr)[4], std::uint32_t tag, const Word* (&out)[4]) {
     if (std::max(std::max(addr[0], addr[1]), std::max(addr[2], addr[3])) >= size_) return false;
+    return read4_inside(addr, tag, out);
+  }
+  // read4 of four addresses the caller knows to be inside the SRAM (below words()): the bounds
+  // test, which they would pass, is not made.
+  bool read4_inside(const std::uint64_t (&addr)[4], std::uint32_t tag, const Word* (&out)[4]) {
     const Cell* c = cells_.data();
     const Cell &c0 = c[addr[0]], &c1 = c[addr[1]], &c2 = c[addr[2]], &c3 = c[addr[3]];
     if (((c0.tag ^ tag) | (c1.tag ^ tag) | (c2.tag ^ tag) | (c3.tag ^ tag)) != 0) return false;

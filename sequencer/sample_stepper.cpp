@@ -422,6 +422,15 @@ bool SampleStepper::next_sample(Cause upstream, std::size_t& ray, Cause& cause, 
       zorigin_ = std::uint64_t(z.half) * (zbuf_.words() / 2) -
                  std::uint64_t(work_->y0) * zpitch_ - std::uint64_t(work_->x0);
       ztag_ = std::uint32_t(z.slice) + 1;
+      // Cell (x, y) of the footprint (x0 <= x <= x1, y0 <= y <= y1) has word
+      // half · words / 2 + (y - y0) · pitch + (x - x0), at most that of (x1, y1): when that one
+      // is inside the buffer, so is every word the clean part reads (its cells lie in the
+      // footprint, start_row), and read4's bounds test would pass for each of its samples.
+      zinside_ = work_->y1 >= work_->y0 && work_->x1 >= work_->x0 &&
+                 std::uint64_t(z.half) * (zbuf_.words() / 2) +
+                         std::uint64_t(work_->y1 - work_->y0) * zpitch_ +
+                         std::uint64_t(work_->x1 - work_->x0) <
+                     zbuf_.words();
       ys_ = s.y0;
       start_row();
     }
@@ -670,9 +679,10 @@ int SampleStepper::issue_run(int n) {
 // mod banks, stepped with a wrap. The counters issue() adds to one by one (samples, the
 // set's in flight, seq_, the registers' entries) are added once for the k samples issued:
 // nothing reads them in between. The cut-plane weight is not set (no cut planes), and the
-// clean part's reads are read4's (see issue()): when read4 refuses, the run stops before that
-// sample, with every register as issue() leaves it after the samples before, and issue()
-// makes it, reporting what is wrong as it always does.
+// clean part's reads are read4's (see issue()), without its bounds test, which they pass
+// (zinside_): when a tag is not the slice's, the run stops before that sample, with every
+// register as issue() leaves it after the samples before, and issue() makes it, reporting
+// what is wrong as it always does.
 template <class Pf, class Wb>
 int SampleStepper::issue_run_at(int n, Pf pf, Wb wb) {
   const std::int64_t dxx = host_.dxx, dyx = host_.dyx, dDx = host_.dDx;
@@ -702,7 +712,7 @@ int SampleStepper::issue_run_at(int n, Pf pf, Wb wb) {
     const std::uint64_t addr[4] = {row0 + std::uint64_t(cx.i0), row0 + std::uint64_t(cx.i1),
                                    row1 + std::uint64_t(cx.i0), row1 + std::uint64_t(cx.i1)};
     const ZRecord* q[4];
-    if (!zbuf_.read4(addr, ztag, q)) [[unlikely]]
+    if (!zbuf_.read4_inside(addr, ztag, q)) [[unlikely]]
       break;
     const std::uint32_t slot = free[--top];
     SampleRegs& r = regs[slot];
@@ -780,7 +790,7 @@ bool SampleStepper::tick(Cycle c, Cause upstream, std::vector<SectionDone>& out)
     for (std::size_t r = first; r < first + std::size_t(n); ++r)
       blocked |= term_[r] | (interlock & busy_[r]);
     if (!blocked) {
-      if (host_.cut_planes == 0 && xs_ >= clean_.first && xs_ + n - 1 <= clean_.last)
+      if (zinside_ && host_.cut_planes == 0 && xs_ >= clean_.first && xs_ + n - 1 <= clean_.last)
         p = issue_run(n);
       for (; p < n; ++p) issue(p, first + std::size_t(p));
       for (p = 0; p < n; ++p) pipeline[static_cast<std::size_t>(p)].add(Cause::Busy);

@@ -148,7 +148,8 @@ class SampleStepper {
   // Walks to the next sample that can issue; false with the cause when there is none.
   bool next_sample(Cause upstream, std::size_t& ray, Cause& cause, int& budget);
   void issue(int p, std::size_t ray);
-  // tick's steady state in the row's clean part, without cut planes: the samples of
+  // tick's steady state in the row's clean part of a slice whose footprint's words are all
+  // inside the z-slice buffer (zinside_), without cut planes: the samples of
   // positions x_s .. x_s + n - 1 issued into pipelines 0 .. n - 1 as issue() would issue
   // them, with the run's invariants loaded once; returns how many it issued (fewer than n
   // when a sample's z-slice reads are refused: that one and the rest are issue()'s).
@@ -207,6 +208,7 @@ class SampleStepper {
   const SliceWork* work_ = nullptr;       // the current slice
   std::uint64_t zorigin_ = 0, zpitch_ = 0;  // its cell (0, 0)'s word (mod 2^64), row pitch
   std::uint32_t ztag_ = 0;                // its words' owner tag
+  bool zinside_ = false;  // every cell of its footprint has a word inside the z-slice buffer
   int width_ = 0;                         // section width in rays
   int set_ = 0;                           // accumulator set of the current section
   std::size_t bank_mask_ = 0;      // banks - 1 when the bank count is a power of two (else 0)
