@@ -16,7 +16,8 @@ VoxelStepper::VoxelStepper(const ChipConfig& cfg, FrameState& f, memory::MemoryS
       cfg_(cfg),
       f_(f),
       mem_(mem),
-      layout_(layout) {
+      layout_(layout),
+      skewed_(dynamic_cast<const memory::SkewedBlockLayout*>(&layout)) {
   const std::uint64_t bb = mem.burst_bytes();
   if (bb % 16 != 0 || bb > 64)
     fail("BadParam",
@@ -52,8 +53,6 @@ void VoxelStepper::on_read(const BurstOwner& o, Tick ready_ps, const std::uint8_
 }
 
 void VoxelStepper::retire(Tick now_ps, bool& progress) {
-  // Arrivals are in ready order: none due this cycle or the next, nothing to do.
-  if (arrivals_ == 0 || arrival(0).ready > now_ps + period_ps_) return;
   // Fault: the slab's counters see an arrival one cycle before its words are written.
   if (cfg_.faults.consume_burst_early)
     for (std::size_t i = 0; i < arrivals_; ++i) {
@@ -113,20 +112,13 @@ bool VoxelStepper::skip_dropped() {
   return skipped;
 }
 
-bool VoxelStepper::tick(Cycle c, Tick now_ps) {
-  (void)c;
-  // Still waiting for a free slab slot (the last cycle stopped there before sending anything,
-  // so no slab is open), with no burst in flight to write and the slab not dropped: retire()
-  // and skip_dropped() would do nothing and the loop would stop at the same full slots.
-  if (last_ == Cause::BufferFull && arrivals_ == 0 &&
-      f_.slabs_started - f_.slabs_released >= f_.slots &&
-      !f_.section_ended[static_cast<std::size_t>(f_.slabs[next_slab_].section)]) {
-    cycles.add(Cause::BufferFull);
-    return false;
-  }
+bool VoxelStepper::step(Tick now_ps) {
   bool progress = false;
-  retire(now_ps, progress);
-  progress |= skip_dropped();
+  // Arrivals are in ready order: none due this cycle or the next, nothing to retire.
+  if (arrivals_ != 0 && arrival(0).ready <= now_ps + period_ps_) retire(now_ps, progress);
+  if (next_slab_ < f_.slabs.size() &&
+      f_.section_ended[static_cast<std::size_t>(f_.slabs[next_slab_].section)])
+    progress |= skip_dropped();
   Cycle mcycle = kNever;  // memory cycle of this edge, computed when first needed
   const int bpb = layout_.bursts_per_block();
   Cause cause = Cause::Idle;
@@ -151,7 +143,8 @@ bool VoxelStepper::tick(Cycle c, Tick now_ps) {
       cause = Cause::Memory;
       break;
     }
-    std::uint64_t addr = layout_.burst_address(cur_[0], cur_[1], cur_[2], burst_);
+    std::uint64_t addr = skewed_ ? skewed_->burst_address(cur_[0], cur_[1], cur_[2], burst_)
+                                 : layout_.burst_address(cur_[0], cur_[1], cur_[2], burst_);
     if (cfg_.faults.fetch_address_bit >= 0)
       addr ^= std::uint64_t{1} << cfg_.faults.fetch_address_bit;
     if (mcycle == kNever) mcycle = mem_.clock().cycle_at_or_after(now_ps);

@@ -31,8 +31,21 @@ class VoxelStepper {
  public:
   VoxelStepper(const ChipConfig& cfg, FrameState& f, memory::MemorySystem& mem,
                const memory::BlockLayout& layout, Tick core_period_ps);
-  // One core cycle at time now_ps; true if a burst was sent or data arrived.
-  bool tick(Cycle c, Tick now_ps);
+  // One core cycle at time now_ps; true if a burst was sent or data arrived. Inline: the
+  // repeated wait for a free slab slot, the most common cycle, costs no call.
+  bool tick(Cycle c, Tick now_ps) {
+    (void)c;
+    // Still waiting for a free slab slot (the last cycle stopped there before sending anything,
+    // so no slab is open), with no burst in flight to write and the slab not dropped: retire()
+    // and skip_dropped() would do nothing and step() would stop at the same full slots.
+    if (last_ == Cause::BufferFull && arrivals_ == 0 &&
+        f_.slabs_started - f_.slabs_released >= f_.slots &&
+        !f_.section_ended[static_cast<std::size_t>(f_.slabs[next_slab_].section)]) {
+      cycles.add(Cause::BufferFull);
+      return false;
+    }
+    return step(now_ps);
+  }
   // A read burst of slab `o.slab` completes at `ready_ps` with `data` (burst_bytes bytes;
   // from the memory callback, which reports the burst when its column command issues).
   void on_read(const BurstOwner& o, Tick ready_ps, const std::uint8_t* data);
@@ -64,7 +77,11 @@ class VoxelStepper {
   // it holds are outstanding (at most request_queue): no arrival allocates.
   Arrival& arrival(std::size_t i) { return ring_[(head_ + i) & mask_]; }
   void grow_ring();
+  // tick() past the repeated wait: retire arrivals, skip dropped slabs, send bursts.
+  bool step(Tick now_ps);
+  // Writes the arrivals due (called only when the oldest is due this cycle or the next).
   void retire(Tick now_ps, bool& progress);
+  // Drops the slabs of ended sections from next_slab_ on (called only when there is one).
   bool skip_dropped();
   // 1 when section `s` ended by the depth stop rule, else 0 (the index of the counters above).
   int by_depth(int s) const {
@@ -75,6 +92,8 @@ class VoxelStepper {
   FrameState& f_;
   memory::MemorySystem& mem_;
   const memory::BlockLayout& layout_;
+  // The default layout, called directly (its class is final: the address is computed inline).
+  const memory::SkewedBlockLayout* skewed_;
   std::size_t next_slab_ = 0;
   bool slab_open_ = false;  // the slab at next_slab_ holds a buffer slot
   int cur_[3] = {0, 0, 0};  // next fetch unit of the slab being fetched
