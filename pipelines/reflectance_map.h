@@ -53,6 +53,15 @@ inline Reflectance apply_material(const Reflectance& sums, const MaterialRegiste
   return r;
 }
 
+// apply_material with the three factors 1.0 (2^gf: no modulation): round(x · 2^gf · 2^-gf) = x
+// exactly, so kd = E + round(K_d·D) and ks = round(K_s·S), the same numbers
+// (Shader.UnmodulatedMaterialIsTheModulatedOneAtOne).
+inline Reflectance apply_material_unmodulated(const Reflectance& sums, const MaterialRegisters& m,
+                                              int rf) {
+  return {m.emissive + round_shift_half_even(m.diffuse * sums.kd, rf),
+          round_shift_half_even(m.specular * sums.ks, rf)};
+}
+
 // Whether a sample's light depends on the direction of its normal at these modulation
 // factors (a diffuse or specular term survives). Such a sample with a zero gradient is lit by
 // the emissive term alone, while any non-zero gradient, however tiny, gets the full direction:

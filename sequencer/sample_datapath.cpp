@@ -44,6 +44,10 @@ SampleDatapath::SampleDatapath(DatapathSetup& host, TableMemories& tables,
   // An inert sample has had only its key channels interpolated; the hardware's interpolation
   // channels make the others' lerps too.
   inert_lerps_ = std::uint64_t(kBilinearLerps * (nc_ - key_count_));
+  if (host.need_magnitude)
+    stages_ = host.shade ? &stages_as<true, true> : &stages_as<true, false>;
+  else
+    stages_ = host.shade ? &stages_as<false, true> : &stages_as<false, false>;
 }
 
 void SampleDatapath::interpolate_cell(SampleRegs& r, const ZRecord& r00, const ZRecord& r01,
@@ -56,7 +60,7 @@ void SampleDatapath::interpolate_cell(SampleRegs& r, const ZRecord& r00, const Z
       inert_by_table(r);
       return;
     }
-    classify_colour(r);
+    classify_one(r);
     r.classified = true;
     if (grad_) bilinear_range<1, 4>(r, r00, r01, r10, r11, wx, wy);
     return;
@@ -101,17 +105,29 @@ void SampleDatapath::tables_loaded() {
     ++zero_below_;
 }
 
-void SampleDatapath::gradient(SampleRegs& r) {
-  if (!grad_ || r.inert) return;
-  const std::int32_t* d = r.s + ncol_;
-  r.nonzero = block_normalise(host_.gcorr.apply(d), r.n, &r.shift);
-  r.u = host_.need_magnitude && r.nonzero ? host_.gmu.relative_magnitude(r.n, r.shift) : 0;
+template <bool Magnitude, bool Shade>
+void SampleDatapath::stages_as(SampleDatapath& d, std::uint32_t stages, SampleRegs& r) {
+  // No stage changes an inert sample (its table reads are counted at issue: count_inert).
+  if (r.inert) return;
+  if (stages & stage_bit(StageKind::Gradient)) d.gradient<Magnitude>(r);
+  if (stages & stage_bit(StageKind::Classification)) d.classify<Magnitude>(r);
+  if (stages & stage_bit(StageKind::OpacityCorrection)) d.correct_opacity(r);
+  if (stages & stage_bit(StageKind::Filters)) d.filter(r);
+  if (Shade && (stages & stage_bit(StageKind::Shading))) d.shade<Magnitude>(r);
 }
 
+template <bool Magnitude>
+void SampleDatapath::gradient(SampleRegs& r) {
+  if (!grad_) return;
+  const std::int32_t* d = r.s + ncol_;
+  r.nonzero = block_normalise(host_.gcorr.apply(d), r.n, &r.shift);
+  r.u = Magnitude && r.nonzero ? host_.gmu.relative_magnitude(r.n, r.shift) : 0;
+}
+
+template <bool Magnitude>
 void SampleDatapath::classify(SampleRegs& r) {
-  if (r.inert) return;  // its reads are counted at issue (count_inert)
   if (!r.classified) classify_colour(r);
-  modulate(r);
+  modulate<Magnitude>(r);
 }
 
 void SampleDatapath::classify_colour(SampleRegs& r) {
@@ -128,16 +144,17 @@ void SampleDatapath::classify_colour(SampleRegs& r) {
     }
     r.c = combine_tree(host_.cls, leaf, host_.leaves, cf);
   } else {
-    r.c = tables_.lut(0, std::size_t(host_.classifier.index(r.s[0])));
+    classify_one(r);
   }
 }
 
 // Gradient-magnitude modulation of the opacity and of the shading terms.
+template <bool Magnitude>
 void SampleDatapath::modulate(SampleRegs& r) {
   constexpr int kF = GradientMagnitudeUnit::kFactorFrac;
   constexpr std::int64_t kOne = std::int64_t{1} << kF;
   r.fe = r.fd = r.fs = kOne;
-  if (host_.need_magnitude) {
+  if constexpr (Magnitude) {
     const GradientModulation& gm = host_.gm;
     const std::int64_t f = gm.any() ? tables_.gm(host_.gmu.index(r.u)) : kOne;
     if (gm.opacity) r.c[3] = round_shift_half_even(r.c[3] * f, kF);
@@ -148,12 +165,11 @@ void SampleDatapath::modulate(SampleRegs& r) {
 }
 
 void SampleDatapath::correct_opacity(SampleRegs& r) {
-  if (!host_.correct || r.inert) return;
+  if (!host_.correct) return;
   r.c[3] = tables_.opacity(host_.opacity.index(r.c[3]));
 }
 
 void SampleDatapath::filter(SampleRegs& r) const {
-  if (r.inert) return;
   const FilterRegisters& f = host_.filters;
   // The accumulated-alpha range needs the ray accumulator: the compositor tests it.
   if ((f.gm && (r.u < f.gm_lo || r.u > f.gm_hi)) ||
@@ -162,22 +178,25 @@ void SampleDatapath::filter(SampleRegs& r) const {
     r.drop = true;
 }
 
+template <bool Magnitude>
 void SampleDatapath::shade(SampleRegs& r) {
-  if (!host_.shade || r.inert) return;
   // The default widths as constants.
   at_widths<kDefaultWidths.rmap_frac, kDefaultWidths.color_frac>(
-      [&](auto rf, auto cf) { shade_at(r, rf, cf); }, host_.cfg.rmap_frac, host_.cf);
+      [&](auto rf, auto cf) { shade_at<Magnitude>(r, rf, cf); }, host_.cfg.rmap_frac, host_.cf);
 }
 
-template <class Rf, class Cf>
+template <bool Magnitude, class Rf, class Cf>
 void SampleDatapath::shade_at(SampleRegs& r, Rf rf, Cf cf) {
   // Every sample reads its texels of both maps (a zero gradient reads and discards them).
   tables_.count_texels(std::uint64_t(texels_));
   const Reflectance sums =
       r.nonzero ? host_.rmap.lookup(r.n, [this](std::size_t i) { return tables_.texel(i); })
                 : Reflectance{};
-  const Reflectance k = apply_material(sums, host_.material, r.fe, r.fd, r.fs, rf,
-                                       GradientMagnitudeUnit::kFactorFrac);
+  // Without modulation the factors are 1.0 (modulate; classification precedes shading in
+  // every pipeline, ChipConfig::stages), which apply_material_unmodulated folds exactly.
+  const Reflectance k = Magnitude ? apply_material(sums, host_.material, r.fe, r.fd, r.fs, rf,
+                                                   GradientMagnitudeUnit::kFactorFrac)
+                                  : apply_material_unmodulated(sums, host_.material, rf);
   for (int c = 0; c < 3; ++c) r.c[c] = shade_channel(r.c[c], host_.spec_color[c], k, cf, rf);
 }
 

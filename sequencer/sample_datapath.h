@@ -132,11 +132,6 @@ class SampleDatapath {
         bilinear_range<0, 7>(r, r00, r01, r10, r11, wx, wy);
     }
   }
-  void gradient(SampleRegs& r);
-  void classify(SampleRegs& r);
-  void correct_opacity(SampleRegs& r);
-  void filter(SampleRegs& r) const;
-  void shade(SampleRegs& r);
   // Compositing: `acc` is the ray accumulator as read; the result goes to r.acc.
   void composite(SampleRegs& r, const pipelines::RayAccumulator& acc);
   // Composited shaded samples with alpha > 0 and a zero gradient while a diffuse or specular
@@ -152,16 +147,24 @@ class SampleDatapath {
 
   // The stages of `stages` (bit stage_bit(k) for kind k) between interpolation and the
   // compositor, in StageKind's order (the pipeline's, ChipConfig::stages): each a test of its
-  // bit rather than a dispatch per stage.
-  void run_stages(std::uint32_t stages, SampleRegs& r) {
-    if (stages & stage_bit(StageKind::Gradient)) gradient(r);
-    if (stages & stage_bit(StageKind::Classification)) classify(r);
-    if (stages & stage_bit(StageKind::OpacityCorrection)) correct_opacity(r);
-    if (stages & stage_bit(StageKind::Filters)) filter(r);
-    if (stages & stage_bit(StageKind::Shading)) shade(r);
-  }
+  // bit rather than a dispatch per stage, in one call of the setup's form (stages_as).
+  void run_stages(std::uint32_t stages, SampleRegs& r) { stages_(*this, stages, r); }
 
  private:
+  // run_stages with the setup's choices, fixed for the datapath's life, as constants:
+  // Magnitude = host_.need_magnitude (the gradient magnitude and the modulation table are
+  // used), Shade = host_.shade. The stages' own tests of them then fold away; the stage
+  // functions are the same.
+  template <bool Magnitude, bool Shade>
+  static void stages_as(SampleDatapath& d, std::uint32_t stages, SampleRegs& r);
+  template <bool Magnitude>
+  [[gnu::always_inline]] inline void gradient(SampleRegs& r);
+  template <bool Magnitude>
+  void classify(SampleRegs& r);
+  void correct_opacity(SampleRegs& r);
+  void filter(SampleRegs& r) const;
+  template <bool Magnitude>
+  void shade(SampleRegs& r);
   // Channels [First, Last) in x then y: pipelines::lerp_code with no extra bits,
   // a + w (b - a) with wb-bit weights, round half even; the default wb as a constant.
   template <int First, int Last>
@@ -188,6 +191,11 @@ class SampleDatapath {
   void interpolate_cell(SampleRegs& r, const ZRecord& r00, const ZRecord& r01, const ZRecord& r10,
                         const ZRecord& r11, std::int32_t wx, std::int32_t wy);
   void classify_colour(SampleRegs& r);
+  // classify_colour of one field classified after interpolation (neither classify-first nor
+  // several fields), inline where the one-field case is known.
+  void classify_one(SampleRegs& r) {
+    r.c = tables_.lut(0, std::size_t(host_.classifier.index(r.s[0])));
+  }
   // One field: a sample whose value's table entry has alpha 0 (the lookup is counted).
   void inert_by_table(SampleRegs& r) {
     tables_.count_lut(0);
@@ -195,12 +203,14 @@ class SampleDatapath {
     r.inert = true;
     xy_lerps += inert_lerps_;
   }
+  template <bool Magnitude>
   void modulate(SampleRegs& r);
   // shade's arithmetic with the reflectance and colour fractions rf, cf: each an int or a
   // pipelines::Width<N>.
-  template <class Rf, class Cf>
+  template <bool Magnitude, class Rf, class Cf>
   void shade_at(SampleRegs& r, Rf rf, Cf cf);
   DatapathSetup& host_;
+  void (*stages_)(SampleDatapath&, std::uint32_t, SampleRegs&) = nullptr;  // a stages_as
   TableMemories& tables_;
   int nc_ = 1, ncol_ = 1;
   bool grad_ = false;

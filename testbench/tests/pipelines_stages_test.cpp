@@ -506,6 +506,29 @@ TEST(Shader, MaterialAndModulationFactors) {
   EXPECT_EQ(h.ks, int64_t{1} << 9);
 }
 
+// apply_material_unmodulated is apply_material at factors 1.0: material registers and light
+// sums over their whole U4.rf range, every rf, random cases and the ends.
+TEST(Shader, UnmodulatedMaterialIsTheModulatedOneAtOne) {
+  constexpr int kGf = GradientMagnitudeUnit::kFactorFrac;
+  const int64_t one = int64_t{1} << kGf;
+  std::mt19937_64 rng(41);
+  for (int rf = 4; rf <= 20; ++rf) {
+    const int64_t hi = (int64_t{16} << rf) - 1;
+    std::uniform_int_distribution<int64_t> u4(0, hi);
+    for (int t = 0; t < 20000; ++t) {
+      const bool end = t < 16;  // 0 and the maximum of each operand
+      const MaterialRegisters m{end && (t & 1) ? hi : end ? 0 : u4(rng),
+                                end && (t & 2) ? hi : end ? 0 : u4(rng),
+                                end && (t & 4) ? hi : end ? 0 : u4(rng)};
+      const Reflectance sums{end && (t & 8) ? hi : end ? 0 : u4(rng), u4(rng)};
+      const Reflectance a = apply_material(sums, m, one, one, one, rf, kGf);
+      const Reflectance b = apply_material_unmodulated(sums, m, rf);
+      ASSERT_EQ(a.kd, b.kd) << rf << " " << t;
+      ASSERT_EQ(a.ks, b.ks) << rf << " " << t;
+    }
+  }
+}
+
 TEST(GradientMagnitudeUnit, MagnitudeAndFactorNearExact) {
   GradientModulation gm;
   gm.opacity = true;
