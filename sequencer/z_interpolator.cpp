@@ -285,7 +285,8 @@ void ZInterpolator::records(const SliceWork& w, const PlaneView& pc, const Plane
     const int yu = y + 1 < ny ? y + 1 : y, yd = fw ? y : (y > 0 ? y - 1 : y);
     const std::ptrdiff_t rc = row(pc, y), ryu = row(pc, yu), ryd = row(pc, yd);
     const std::ptrdiff_t ru = row(pu, y), rd = row(pd, y);
-    for (int x = w.x0; x <= x1; ++x) {
+    // The record of x, its neighbours along x_v at xu and xd (for the gradient).
+    const auto put = [&](int x, int xu, int xd) {
       std::int32_t* out = out_of(i++).c;
       const std::uint16_t word = bc[rc + x];
       if constexpr (Kind == 2) {
@@ -308,11 +309,24 @@ void ZInterpolator::records(const SliceWork& w, const PlaneView& pc, const Plane
         out[0] = std::int32_t(value_of[word]) << up;
       }
       if constexpr (Grad) {
-        const int xu = x + 1 < nx ? x + 1 : x, xd = fw ? x : (x > 0 ? x - 1 : x);
         out[kx] = central_difference(grad_of[bc[rc + xu]], grad_of[bc[rc + xd]]) << up;
         out[ky] = central_difference(grad_of[bc[ryu + x]], grad_of[bc[ryd + x]]) << up;
         out[kz] = central_difference(grad_of[bu[ru + x]], grad_of[bd[rd + x]]) << up;
       }
+    };
+    if constexpr (Grad) {
+      // The neighbours clamped at the volume's faces (x itself beyond them; the forward
+      // difference's lower one is x); inside, x + 1 and x - 1 (or x) without the tests.
+      const auto face = [&](int x) {
+        put(x, x + 1 < nx ? x + 1 : x, fw ? x : (x > 0 ? x - 1 : x));
+      };
+      const int lo = std::max(w.x0, 1), hi = std::min(x1, nx - 2), down = fw ? 0 : 1;
+      int x = w.x0;
+      for (; x <= x1 && x < lo; ++x) face(x);
+      for (; x <= hi; ++x) put(x, x + 1, x - down);
+      for (; x <= x1; ++x) face(x);
+    } else {
+      for (int x = w.x0; x <= x1; ++x) put(x, x, x);
     }
   }
 }
