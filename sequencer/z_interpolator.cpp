@@ -269,6 +269,9 @@ void ZInterpolator::make_records(const SliceWork& w, const PlaneView* pl, Out&& 
 template <int Kind, bool Grad, class Out>
 void ZInterpolator::records(const SliceWork& w, const PlaneView& pc, const PlaneView& pu,
                             const PlaneView& pd, Out&& out_of) {
+  // A copy of the record sink: its own, it stays in registers (the records' stores could
+  // otherwise be to the caller's and it would be reloaded for every record).
+  std::decay_t<Out> record_at = out_of;
   const int nx = host_.nx, ny = host_.ny, up = host_.up, cf = host_.cf;
   const bool fw = host_.forward_gradient;
   constexpr int ncol = Kind == 0 ? 1 : 4;
@@ -287,7 +290,7 @@ void ZInterpolator::records(const SliceWork& w, const PlaneView& pc, const Plane
     const std::ptrdiff_t ru = row(pu, y), rd = row(pd, y);
     // The record of x, its neighbours along x_v at xu and xd (for the gradient).
     const auto put = [&](int x, int xu, int xd) {
-      std::int32_t* out = out_of(i++).c;
+      std::int32_t* out = record_at(i++).c;
       const std::uint16_t word = bc[rc + x];
       if constexpr (Kind == 2) {
         Rgba leaf[4];
@@ -357,12 +360,12 @@ void ZInterpolator::start(const SliceRef& r, const SliceWork& w) {
   planes_at(cz.i0, pl);
   auto run = buffer.write_run(base, w.voxels, tag);
   if (cz.w == 0) {  // the slice lies on a voxel slice: its records as they are
-    make_records(w, pl, [&](std::uint32_t i) -> ZRecord& { return run[i]; });
+    make_records(w, pl, [run](std::uint32_t i) mutable -> ZRecord& { return run[i]; });
     return;
   }
-  make_records(w, pl, [&](std::uint32_t i) -> ZRecord& { return rec0_[i]; });
+  make_records(w, pl, [r = rec0_.data()](std::uint32_t i) -> ZRecord& { return r[i]; });
   planes_at(cz.i1, pl);
-  make_records(w, pl, [&](std::uint32_t i) -> ZRecord& { return rec1_[i]; });
+  make_records(w, pl, [r = rec1_.data()](std::uint32_t i) -> ZRecord& { return r[i]; });
   const int nc = layout_.channels();
   z_lerps += std::uint64_t(w.voxels) * std::uint64_t(nc);  // the loop's lerp_code calls
   for (std::uint32_t i = 0; i < w.voxels; ++i) {
