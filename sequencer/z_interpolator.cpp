@@ -149,6 +149,18 @@ const ZInterpolator::DecodedSlab& ZInterpolator::decode(int slab) {
   const bool wide = g.voxel_bytes == 2;
   std::uint16_t* out = d.words.data();
   std::uint8_t bytes[64];
+  // A unit's bytes (every word's tag checked, in order): a one-word unit's as the word holds
+  // them, a longer unit's copied together.
+  const auto unit_bytes = [&](std::uint64_t first) -> const std::uint8_t* {
+    if (wpu == 1) return voxels_.peek(first, tag).b;
+    for (int j = 0; j < wpu; ++j)
+      std::copy_n(voxels_.peek(first + std::uint64_t(j), tag).b, 16, bytes + 16 * j);
+    return bytes;
+  };
+  // The x bounds in locals: the peeks' error path is a call, after which members and the
+  // host's fields would be read again for every unit.
+  const int ux_lo = sw.lo[0], ux_hi = sw.hi[0], vb0 = vb[0], dims0 = dims[0];
+  const std::ptrdiff_t sx = stride[0], dx0 = std::ptrdiff_t(vlo[0]) * sx;
   std::uint64_t unit = 0;
   for (int uz = sw.lo[2]; uz <= sw.hi[2]; ++uz)
     for (int uy = sw.lo[1]; uy <= sw.hi[1]; ++uy) {
@@ -158,22 +170,18 @@ const ZInterpolator::DecodedSlab& ZInterpolator::decode(int slab) {
       // box are written).
       const int uy0 = uy * 2 - vb[1], uz0 = uz * 2 - vb[2];
       const bool row_inside = uy0 >= 0 && uz0 >= 0 && uy0 + 2 <= dims[1] && uz0 + 2 <= dims[2];
-      const std::ptrdiff_t row = (uy0 - vlo[1]) * stride[1] + (uz0 - vlo[2]) * stride[2];
-      for (int ux = sw.lo[0]; ux <= sw.hi[0]; ++ux, ++unit) {
-        for (int j = 0; j < wpu; ++j) {
-          const VoxelWord& w =
-              voxels_.peek(base + unit * std::uint64_t(wpu) + std::uint64_t(j), tag);
-          std::copy_n(w.b, 16, bytes + 16 * j);
-        }
-        const int ux0 = ux * uvx - vb[0];
-        const std::ptrdiff_t dst = row + (ux0 - vlo[0]) * stride[0];
+      const std::ptrdiff_t row = (uy0 - vlo[1]) * stride[1] + (uz0 - vlo[2]) * stride[2] - dx0;
+      for (int ux = ux_lo; ux <= ux_hi; ++ux, ++unit) {
+        const std::uint8_t* b = unit_bytes(base + unit * std::uint64_t(wpu));
+        const int ux0 = ux * uvx - vb0;
+        const std::ptrdiff_t dst = row + ux0 * sx;
         // Units on the box's faces are partly outside it (padding of odd sizes, voxels beyond
         // the active sub-volume): voxel by voxel.
-        if (row_inside && ux0 >= 0 && ux0 + uvx <= dims[0]) {  // the common case, no tests
+        if (row_inside && ux0 >= 0 && ux0 + uvx <= dims0) {  // the common case, no tests
           if (wide)
-            place_unit<true>(out + dst, offset.data(), bytes, nvox);
+            place_unit<true>(out + dst, offset.data(), b, nvox);
           else
-            place_unit<false>(out + dst, offset.data(), bytes, nvox);
+            place_unit<false>(out + dst, offset.data(), b, nvox);
           continue;
         }
         for (std::size_t j = 0; j < nvox; ++j) {
@@ -181,7 +189,7 @@ const ZInterpolator::DecodedSlab& ZInterpolator::decode(int slab) {
           if (ux0 + vx < 0 || uy0 + vy < 0 || uz0 + vz < 0 || ux0 + vx >= dims[0] ||
               uy0 + vy >= dims[1] || uz0 + vz >= dims[2])
             continue;
-          out[dst + offset[j]] = voxel_of(bytes, j, wide);
+          out[dst + offset[j]] = voxel_of(b, j, wide);
         }
       }
     }
