@@ -106,6 +106,8 @@ class ClockedDriver {
   Tick run_as(Tick until = kTickMax) {
     check_types<Units...>();
     while (true) {
+      if constexpr (sizeof...(Units) == 2)
+        if (entries_.size() == 2) run_first<Units...>(until);
       // Every entry's cached edge is the first one the next step may use (after now_).
       Tick next = kTickMax;
       each<Units...>([&](const Entry& e, auto& u) {
@@ -135,6 +137,45 @@ class ClockedDriver {
   const DeadlockDetector& detector() const { return detector_; }
 
  private:
+  // With two units, both named (the chip and its memory): the steps that only the first unit
+  // takes, one after another without the general step's search. A step at the first unit's
+  // cached edge t is such a step when its next event is that edge, some unit is busy, t is
+  // not past `until`, the second unit's next event is later than t (it is never earlier
+  // than its cached edge, so only a cached edge at or before t needs the test) and t is not
+  // an edge of the second unit's domain. The general step would then take t too (the
+  // earlier of the two next events), tick the first unit alone, move the second unit's cache
+  // to its first edge after t without a tick and observe the first unit's progress: this
+  // loop does the same, in that order. Any other step is left to the general step, with
+  // both caches as it would find them. The entries and the time are locals here, which no
+  // tick can reach, so they stay in registers across the ticks.
+  template <class A, class B>
+  void run_first(Tick until) {
+    Entry ea = entries_[0], eb = entries_[1];
+    A& a = static_cast<A&>(*ea.unit);
+    B& b = static_cast<B&>(*eb.unit);
+    Tick now = now_;
+    while (true) {
+      const Cycle c = ea.edge_cycle;
+      const Tick t = ea.edge_time;
+      if (a.next_event(c) > c || t > until || !(a.busy() || b.busy())) break;
+      if (eb.edge_time <= t) {
+        const Cycle cb = b.next_event(eb.edge_cycle);
+        if (cb != kNever && (cb <= eb.edge_cycle ? eb.edge_time : cb * eb.period) <= t) break;
+        Entry moved = eb;
+        moved.seek(t);
+        if (moved.edge_time == t) break;  // an edge of both domains
+        eb = moved;
+      }
+      now = t;
+      started_ = true;
+      const bool progress = a.advanced(a.tick(c));
+      ea.seek(now + 1);
+      detector_.observe(progress, now);
+    }
+    entries_[0] = ea;
+    entries_[1] = eb;
+    now_ = now;
+  }
   // A unit, its domain's period and a cache of the domain's first edge at or after the
   // time last sought. Time only moves forward and mostly by less than a period, so
   // seek() advances the cache by one edge instead of dividing picoseconds by the period
