@@ -149,6 +149,18 @@ const ZInterpolator::DecodedSlab& ZInterpolator::decode(int slab) {
   const bool wide = g.voxel_bytes == 2;
   std::uint16_t* out = d.words.data();
   std::uint8_t bytes[64];
+  // A unit's bytes (every word's tag checked, in order): a one-word unit's as the word holds
+  // them, a longer unit's copied together.
+  const auto unit_bytes = [&](std::uint64_t first) -> const std::uint8_t* {
+    if (wpu == 1) return voxels_.peek(first, tag).b;
+    for (int j = 0; j < wpu; ++j)
+      std::copy_n(voxels_.peek(first + std::uint64_t(j), tag).b, 16, bytes + 16 * j);
+    return bytes;
+  };
+  // The x bounds in locals: the peeks' error path is a call, after which members and the
+  // host's fields would be read again for every unit.
+  const int ux_lo = sw.lo[0], ux_hi = sw.hi[0], vb0 = vb[0], dims0 = dims[0];
+  const std::ptrdiff_t sx = stride[0], dx0 = std::ptrdiff_t(vlo[0]) * sx;
   std::uint64_t unit = 0;
   for (int uz = sw.lo[2]; uz <= sw.hi[2]; ++uz)
     for (int uy = sw.lo[1]; uy <= sw.hi[1]; ++uy) {
@@ -158,22 +170,18 @@ const ZInterpolator::DecodedSlab& ZInterpolator::decode(int slab) {
       // box are written).
       const int uy0 = uy * 2 - vb[1], uz0 = uz * 2 - vb[2];
       const bool row_inside = uy0 >= 0 && uz0 >= 0 && uy0 + 2 <= dims[1] && uz0 + 2 <= dims[2];
-      const std::ptrdiff_t row = (uy0 - vlo[1]) * stride[1] + (uz0 - vlo[2]) * stride[2];
-      for (int ux = sw.lo[0]; ux <= sw.hi[0]; ++ux, ++unit) {
-        for (int j = 0; j < wpu; ++j) {
-          const VoxelWord& w =
-              voxels_.peek(base + unit * std::uint64_t(wpu) + std::uint64_t(j), tag);
-          std::copy_n(w.b, 16, bytes + 16 * j);
-        }
-        const int ux0 = ux * uvx - vb[0];
-        const std::ptrdiff_t dst = row + (ux0 - vlo[0]) * stride[0];
+      const std::ptrdiff_t row = (uy0 - vlo[1]) * stride[1] + (uz0 - vlo[2]) * stride[2] - dx0;
+      for (int ux = ux_lo; ux <= ux_hi; ++ux, ++unit) {
+        const std::uint8_t* b = unit_bytes(base + unit * std::uint64_t(wpu));
+        const int ux0 = ux * uvx - vb0;
+        const std::ptrdiff_t dst = row + ux0 * sx;
         // Units on the box's faces are partly outside it (padding of odd sizes, voxels beyond
         // the active sub-volume): voxel by voxel.
-        if (row_inside && ux0 >= 0 && ux0 + uvx <= dims[0]) {  // the common case, no tests
+        if (row_inside && ux0 >= 0 && ux0 + uvx <= dims0) {  // the common case, no tests
           if (wide)
-            place_unit<true>(out + dst, offset.data(), bytes, nvox);
+            place_unit<true>(out + dst, offset.data(), b, nvox);
           else
-            place_unit<false>(out + dst, offset.data(), bytes, nvox);
+            place_unit<false>(out + dst, offset.data(), b, nvox);
           continue;
         }
         for (std::size_t j = 0; j < nvox; ++j) {
@@ -181,7 +189,7 @@ const ZInterpolator::DecodedSlab& ZInterpolator::decode(int slab) {
           if (ux0 + vx < 0 || uy0 + vy < 0 || uz0 + vz < 0 || ux0 + vx >= dims[0] ||
               uy0 + vy >= dims[1] || uz0 + vz >= dims[2])
             continue;
-          out[dst + offset[j]] = voxel_of(bytes, j, wide);
+          out[dst + offset[j]] = voxel_of(b, j, wide);
         }
       }
     }
@@ -269,6 +277,9 @@ void ZInterpolator::make_records(const SliceWork& w, const PlaneView* pl, Out&& 
 template <int Kind, bool Grad, class Out>
 void ZInterpolator::records(const SliceWork& w, const PlaneView& pc, const PlaneView& pu,
                             const PlaneView& pd, Out&& out_of) {
+  // A copy of the record sink: its own, it stays in registers (the records' stores could
+  // otherwise be to the caller's and it would be reloaded for every record).
+  std::decay_t<Out> record_at = out_of;
   const int nx = host_.nx, ny = host_.ny, up = host_.up, cf = host_.cf;
   const bool fw = host_.forward_gradient;
   constexpr int ncol = Kind == 0 ? 1 : 4;
@@ -285,8 +296,9 @@ void ZInterpolator::records(const SliceWork& w, const PlaneView& pc, const Plane
     const int yu = y + 1 < ny ? y + 1 : y, yd = fw ? y : (y > 0 ? y - 1 : y);
     const std::ptrdiff_t rc = row(pc, y), ryu = row(pc, yu), ryd = row(pc, yd);
     const std::ptrdiff_t ru = row(pu, y), rd = row(pd, y);
-    for (int x = w.x0; x <= x1; ++x) {
-      std::int32_t* out = out_of(i++).c;
+    // The record of x, its neighbours along x_v at xu and xd (for the gradient).
+    const auto put = [&](int x, int xu, int xd) {
+      std::int32_t* out = record_at(i++).c;
       const std::uint16_t word = bc[rc + x];
       if constexpr (Kind == 2) {
         Rgba leaf[4];
@@ -308,11 +320,24 @@ void ZInterpolator::records(const SliceWork& w, const PlaneView& pc, const Plane
         out[0] = std::int32_t(value_of[word]) << up;
       }
       if constexpr (Grad) {
-        const int xu = x + 1 < nx ? x + 1 : x, xd = fw ? x : (x > 0 ? x - 1 : x);
         out[kx] = central_difference(grad_of[bc[rc + xu]], grad_of[bc[rc + xd]]) << up;
         out[ky] = central_difference(grad_of[bc[ryu + x]], grad_of[bc[ryd + x]]) << up;
         out[kz] = central_difference(grad_of[bu[ru + x]], grad_of[bd[rd + x]]) << up;
       }
+    };
+    if constexpr (Grad) {
+      // The neighbours clamped at the volume's faces (x itself beyond them; the forward
+      // difference's lower one is x); inside, x + 1 and x - 1 (or x) without the tests.
+      const auto face = [&](int x) {
+        put(x, x + 1 < nx ? x + 1 : x, fw ? x : (x > 0 ? x - 1 : x));
+      };
+      const int lo = std::max(w.x0, 1), hi = std::min(x1, nx - 2), down = fw ? 0 : 1;
+      int x = w.x0;
+      for (; x <= x1 && x < lo; ++x) face(x);
+      for (; x <= hi; ++x) put(x, x + 1, x - down);
+      for (; x <= x1; ++x) face(x);
+    } else {
+      for (int x = w.x0; x <= x1; ++x) put(x, x, x);
     }
   }
 }
@@ -343,12 +368,12 @@ void ZInterpolator::start(const SliceRef& r, const SliceWork& w) {
   planes_at(cz.i0, pl);
   auto run = buffer.write_run(base, w.voxels, tag);
   if (cz.w == 0) {  // the slice lies on a voxel slice: its records as they are
-    make_records(w, pl, [&](std::uint32_t i) -> ZRecord& { return run[i]; });
+    make_records(w, pl, [run](std::uint32_t i) mutable -> ZRecord& { return run[i]; });
     return;
   }
-  make_records(w, pl, [&](std::uint32_t i) -> ZRecord& { return rec0_[i]; });
+  make_records(w, pl, [r = rec0_.data()](std::uint32_t i) -> ZRecord& { return r[i]; });
   planes_at(cz.i1, pl);
-  make_records(w, pl, [&](std::uint32_t i) -> ZRecord& { return rec1_[i]; });
+  make_records(w, pl, [r = rec1_.data()](std::uint32_t i) -> ZRecord& { return r[i]; });
   const int nc = layout_.channels();
   z_lerps += std::uint64_t(w.voxels) * std::uint64_t(nc);  // the loop's lerp_code calls
   for (std::uint32_t i = 0; i < w.voxels; ++i) {
