@@ -37,7 +37,15 @@ void clip(std::int64_t a, std::int64_t b, std::int64_t lo, std::int64_t hi, std:
 }  // namespace
 
 SampleGeometry::SampleGeometry(const DatapathSetup& h) : v_(h.view), pf_(h.pf), wb_(h.wb) {
-  for (int a = 0; a < 3; ++a) n_[a] = v_.permuted_dims[a];
+  // The dimensions from the host's registers (h.nx..nz, which both producers of a setup set
+  // to view.permuted_dims), like every other field here, not from the copy v_ just made: with
+  // -flto GCC 12.2 inlines this into Chip::Chip (h = setup_, in the same Chip) and its
+  // post-reload scheduler moved the vector load of v_.permuted_dims[0..1] above the rep movsq
+  // that fills v_, so nx() and ny() were the allocation's stale bytes (0) and every section
+  // footprint collapsed. A read of the copy's source is correct in any order against the copy.
+  n_[0] = h.nx;
+  n_[1] = h.ny;
+  n_[2] = h.nz;
   ox_ = h.ox, oy_ = h.oy, oz_ = h.oz;
   dxx_ = h.dxx, dxy_ = h.dxy, dxz_ = h.dxz;
   dyx_ = h.dyx, dyy_ = h.dyy, dyz_ = h.dyz;
