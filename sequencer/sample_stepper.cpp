@@ -610,16 +610,31 @@ bool SampleStepper::read_cells(pipelines::CellWeight cx, pipelines::CellWeight c
   return true;
 }
 
-void SampleStepper::issue(int p, std::size_t ray) {
-  const std::uint32_t slot = free_[--free_top_];
-  SampleRegs& r = regs_[slot];
+[[gnu::always_inline]] inline void SampleStepper::clear_regs(SampleRegs& r, std::int64_t depth) {
   r.drop = false;
   r.terminated = false;
   r.nonzero = false;
   r.classified = false;
   r.inert = false;
   r.u = 0;
-  r.depth = d_;
+  r.depth = depth;
+}
+
+[[gnu::always_inline]] inline void SampleStepper::interpolate(SampleRegs& r,
+                                                              const ZRecord* const (&q)[4],
+                                                              std::int32_t wx, std::int32_t wy) {
+  if (dp_.early_classify()) {
+    dp_.interpolate_early(r, *q[0], *q[1], *q[2], *q[3], wx, wy);
+    if (r.inert) dp_.count_inert();
+  } else {
+    dp_.interpolate(r, *q[0], *q[1], *q[2], *q[3], wx, wy);
+  }
+}
+
+void SampleStepper::issue(int p, std::size_t ray) {
+  const std::uint32_t slot = free_[--free_top_];
+  SampleRegs& r = regs_[slot];
+  clear_regs(r, d_);
   // The cut planes' weight of the DDA position (the sampleStepper's plane-distance unit).
   if (host_.cut_planes > 0) r.cut = host_.cut_weight(xv_, yv_, geo_.zv(zs_));
   // Interpolation: the cell weights of the DDA position and the four records around it.
@@ -638,14 +653,7 @@ void SampleStepper::issue(int p, std::size_t ray) {
   bool read = true;
   if (!clean || !zbuf_.read4(addr, ztag_, q)) [[unlikely]]
     read = read_cells(cx, cy, q);
-  if (read) {
-    if (dp_.early_classify()) {
-      dp_.interpolate_early(r, *q[0], *q[1], *q[2], *q[3], cx.w, cy.w);
-      if (r.inert) dp_.count_inert();
-    } else {
-      dp_.interpolate(r, *q[0], *q[1], *q[2], *q[3], cx.w, cy.w);
-    }
-  }
+  if (read) interpolate(r, q, cx.w, cy.w);
   pipelines::Token t;
   t.seq = seq_++;
   t.ray = static_cast<std::uint32_t>(ray);
@@ -689,7 +697,6 @@ int SampleStepper::issue_run_at(int n, Pf pf, Wb wb) {
   std::int64_t xv = xv_, yv = yv_, d = d_;
   const std::uint64_t zorigin = zorigin_, zpitch = zpitch_;
   const std::uint32_t ztag = ztag_;
-  const bool early = dp_.early_classify();
   const std::size_t first = std::size_t(row_base_ + xs_);
   const std::size_t banks = std::size_t(banks_);
   std::size_t bank = bank_mask_ ? (first & bank_mask_) : first % banks;
@@ -716,19 +723,8 @@ int SampleStepper::issue_run_at(int n, Pf pf, Wb wb) {
       break;
     const std::uint32_t slot = free[--top];
     SampleRegs& r = regs[slot];
-    r.drop = false;
-    r.terminated = false;
-    r.nonzero = false;
-    r.classified = false;
-    r.inert = false;
-    r.u = 0;
-    r.depth = d;
-    if (early) {
-      dp_.interpolate_early(r, *q[0], *q[1], *q[2], *q[3], cx.w, cy.w);
-      if (r.inert) dp_.count_inert();
-    } else {
-      dp_.interpolate(r, *q[0], *q[1], *q[2], *q[3], cx.w, cy.w);
-    }
+    clear_regs(r, d);
+    interpolate(r, q, cx.w, cy.w);
     pipelines::Token& t = in[k];
     t.seq = seq + std::uint64_t(k);
     t.ray = static_cast<std::uint32_t>(ray);

@@ -148,6 +148,10 @@ class SampleStepper {
   // Walks to the next sample that can issue; false with the cause when there is none.
   bool next_sample(Cause upstream, std::size_t& ray, Cause& cause, int& budget);
   void issue(int p, std::size_t ray);
+  // A sample's registers at issue: the flags of the later stages cleared, its depth; then its
+  // interpolation from its four records (and its classification when that decides alpha).
+  static void clear_regs(SampleRegs& r, std::int64_t depth);
+  void interpolate(SampleRegs& r, const ZRecord* const (&q)[4], std::int32_t wx, std::int32_t wy);
   // tick's steady state in the row's clean part of a slice whose footprint's words are all
   // inside the z-slice buffer (zinside_), without cut planes: the samples of
   // positions x_s .. x_s + n - 1 issued into pipelines 0 .. n - 1 as issue() would issue
