@@ -93,6 +93,9 @@ struct MultiCase {
   const char* combine;
 };
 
+// The case as gtest prints it (the discovered test's name carries it), not its bytes.
+void PrintTo(const MultiCase& c, std::ostream* os) { *os << c.order << " " << c.combine; }
+
 class MultiField : public ::testing::TestWithParam<MultiCase> {};
 
 TEST_P(MultiField, GoldenAgreesAndFunctionalWithinBudget) {
@@ -141,7 +144,12 @@ INSTANTIATE_TEST_SUITE_P(
                       MultiCase{"interpolate_first", "{final: [b, b, b, one_minus_mul1_1a_1b]}"},
                       MultiCase{"classify_first", "{final: [min_1a_b, a, b, max_a_b]}"},
                       MultiCase{"classify_first", "{final: [xor, or, and, a_minus_b]}"},
-                      MultiCase{"interpolate_first", "{final: [a, b, and, max_a_b]}"}));
+                      MultiCase{"interpolate_first", "{final: [a, b, and, max_a_b]}"}),
+    // Names from the case, not from the parameter's bytes (two pointers, which differ from
+    // build to build and would make the discovered test names differ too; PrintTo above).
+    [](const ::testing::TestParamInfo<MultiCase>& i) {
+      return std::string(i.param.order) + "_" + std::to_string(i.index);
+    });
 
 TEST(MultiField, FourTablesAndAGradientField) {
   const std::string leaves = std::string(kTables) + R"(    - field: 0
