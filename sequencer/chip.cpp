@@ -207,7 +207,7 @@ bool Chip::tick(Cycle c) {
       progress_(static_cast<int>(stepper_->sections_done), static_cast<int>(plan_.sections.size()));
   }
   progress |= zi_->tick(c, now);
-  if (stamps_->on()) progress |= stamps_->tick(c, now);  // off, its tick does nothing
+  progress |= stamps_->tick(c, now);
   progress |= voxel_->tick(c, now);
   if (vcd_.writer) trace(c);
   dd_.observe(progress, now);

@@ -55,8 +55,7 @@ DepthStamps::DepthStamps(const ChipConfig& cfg, FrameState& f, memory::MemorySys
   sent_all_.assign(sections_, 0);
 }
 
-bool DepthStamps::tick(Cycle, Tick now_ps) {
-  if (!on_ || next_ >= sections_) return false;
+bool DepthStamps::send(Cycle, Tick now_ps) {
   int sent = 0;
   Cycle mcycle = kNever;
   while (sent < cfg_.pixel_issue_per_cycle && next_ < sections_) {

@@ -44,8 +44,9 @@ class DepthStamps {
               Tick core_period_ps);
   bool on() const { return on_; }
   bool used(int b) const { return layouts_[static_cast<std::size_t>(b)] != nullptr; }
-  // One core cycle: sends the next stamp read bursts. Returns whether any was sent.
-  bool tick(Cycle c, Tick now_ps);
+  // One core cycle: sends the next stamp read bursts. Returns whether any was sent. Inline:
+  // off, or with every stamp sent, it does nothing and costs no call.
+  bool tick(Cycle c, Tick now_ps) { return on_ && next_ < sections_ && send(c, now_ps); }
   // A stamp read burst (BurstOwner::slab == kStampOwner) completed at `ready_ps`.
   void on_read(const BurstOwner& o, Tick ready_ps, const std::uint8_t* data);
   // Section `section`'s stamps are all in the buffer at cycle c.
@@ -62,6 +63,8 @@ class DepthStamps {
   std::uint64_t queue_high_water = 0;
 
  private:
+  // tick() with stamps left to send.
+  bool send(Cycle c, Tick now_ps);
   std::size_t offset(int set, int b, const Section& s, int x, int y) const;
   const ChipConfig& cfg_;
   FrameState& f_;

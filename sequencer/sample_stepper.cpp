@@ -560,10 +560,11 @@ bool SampleStepper::leap_slices_before(std::size_t upto, int& budget) {
   return true;
 }
 
-void SampleStepper::cell_addresses(const pipelines::CellWeight& cx,
-                                   const pipelines::CellWeight& cy, std::uint64_t (&a)[4]) const {
-  const std::uint64_t row0 = zorigin_ + std::uint64_t(cy.i0) * zpitch_;
-  const std::uint64_t row1 = zorigin_ + std::uint64_t(cy.i1) * zpitch_;
+void SampleStepper::cell_addresses(std::uint64_t origin, std::uint64_t pitch,
+                                   const pipelines::CellWeight& cx,
+                                   const pipelines::CellWeight& cy, std::uint64_t (&a)[4]) {
+  const std::uint64_t row0 = origin + std::uint64_t(cy.i0) * pitch;
+  const std::uint64_t row1 = origin + std::uint64_t(cy.i1) * pitch;
   a[0] = row0 + std::uint64_t(cx.i0);
   a[1] = row0 + std::uint64_t(cx.i1);
   a[2] = row1 + std::uint64_t(cx.i0);
@@ -594,7 +595,7 @@ bool SampleStepper::read_cells(pipelines::CellWeight cx, pipelines::CellWeight c
     return false;
   }
   std::uint64_t a[4];
-  cell_addresses(cx, cy, a);
+  cell_addresses(zorigin_, zpitch_, cx, cy, a);
   // No border register: the four reads at once (one bounds and tag test); anything amiss,
   // or a border read, and they are made one by one.
   if (value_border || !zbuf_.read4(a, ztag_, q)) {
@@ -649,7 +650,7 @@ void SampleStepper::issue(int p, std::size_t ray) {
   const ZRecord* q[4];
   std::uint64_t addr[4];
   const bool clean = xs_ >= clean_.first && xs_ <= clean_.last;
-  if (clean) cell_addresses(cx, cy, addr);
+  if (clean) cell_addresses(zorigin_, zpitch_, cx, cy, addr);
   bool read = true;
   if (!clean || !zbuf_.read4(addr, ztag_, q)) [[unlikely]]
     read = read_cells(cx, cy, q);
@@ -657,8 +658,7 @@ void SampleStepper::issue(int p, std::size_t ray) {
   pipelines::Token t;
   t.seq = seq_++;
   t.ray = static_cast<std::uint32_t>(ray);
-  const std::size_t bank = bank_mask_ ? (ray & bank_mask_) : ray % std::size_t(banks_);
-  t.bank = static_cast<std::uint32_t>(std::size_t(bank_base_) + bank);
+  t.bank = static_cast<std::uint32_t>(std::size_t(bank_base_) + bank_of(ray));
   t.set = static_cast<std::uint32_t>(set_);
   t.data = slot;
   t.flags = r.inert ? kInert : 0;
@@ -699,7 +699,7 @@ int SampleStepper::issue_run_at(int n, Pf pf, Wb wb) {
   const std::uint32_t ztag = ztag_;
   const std::size_t first = std::size_t(row_base_ + xs_);
   const std::size_t banks = std::size_t(banks_);
-  std::size_t bank = bank_mask_ ? (first & bank_mask_) : first % banks;
+  std::size_t bank = bank_of(first);
   const auto bank_base = std::uint32_t(bank_base_), set = std::uint32_t(set_);
   const std::uint32_t* free = free_.data();
   std::size_t top = free_top_;
@@ -714,10 +714,8 @@ int SampleStepper::issue_run_at(int n, Pf pf, Wb wb) {
     const std::size_t ray = first + std::size_t(k);
     const pipelines::CellWeight cx = pipelines::cell_weight_at(xv, pf, wb);
     const pipelines::CellWeight cy = pipelines::cell_weight_at(yv, pf, wb);
-    const std::uint64_t row0 = zorigin + std::uint64_t(cy.i0) * zpitch;
-    const std::uint64_t row1 = zorigin + std::uint64_t(cy.i1) * zpitch;
-    const std::uint64_t addr[4] = {row0 + std::uint64_t(cx.i0), row0 + std::uint64_t(cx.i1),
-                                   row1 + std::uint64_t(cx.i0), row1 + std::uint64_t(cx.i1)};
+    std::uint64_t addr[4];
+    cell_addresses(zorigin, zpitch, cx, cy, addr);
     const ZRecord* q[4];
     if (!zbuf_.read4_inside(addr, ztag, q)) [[unlikely]]
       break;

@@ -160,9 +160,15 @@ class SampleStepper {
   int issue_run(int n);
   template <class Pf, class Wb>
   int issue_run_at(int n, Pf pf, Wb wb);
-  // The z-slice buffer addresses of cells (i0, i1) of cx and cy in the current slice's half.
-  void cell_addresses(const pipelines::CellWeight& cx, const pipelines::CellWeight& cy,
-                      std::uint64_t (&a)[4]) const;
+  // The z-slice buffer addresses of cells (i0, i1) of cx and cy in a slice's half whose cell
+  // (0, 0) is word `origin` (mod 2^64) with rows `pitch` words apart (zorigin_, zpitch_).
+  static void cell_addresses(std::uint64_t origin, std::uint64_t pitch,
+                             const pipelines::CellWeight& cx, const pipelines::CellWeight& cy,
+                             std::uint64_t (&a)[4]);
+  // The accumulator bank of ray `ray` within its set.
+  std::size_t bank_of(std::size_t ray) const {
+    return bank_mask_ ? (ray & bank_mask_) : ray % std::size_t(banks_);
+  }
   // A sample's four records of cells cx, cy (border cells, the footprint test, the tagged
   // reads); false, with the model error reported, when a cell is outside the footprint.
   [[gnu::noinline]] bool read_cells(pipelines::CellWeight cx, pipelines::CellWeight cy,
