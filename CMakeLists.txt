@@ -20,6 +20,20 @@ add_compile_options(-fno-semantic-interposition)
 if(VPSIM_WERROR)
   add_compile_options(-Werror)
 endif()
+# Profile-guided optimisation (scripts/build_pgo.sh; docs/performance.md, "Profile-guided
+# build"): "generate" builds an instrumented vpsim that writes its profile next to the object
+# files when it runs, "use" builds from that profile. Functions the training runs did not
+# reach keep the normal optimisation (-fprofile-partial-training), and so do the objects of a
+# library that vpsim does not link (they have no profile: -Wno-missing-profile).
+set(VPSIM_PGO "" CACHE STRING "Profile-guided optimisation: empty (off), generate or use")
+if(VPSIM_PGO STREQUAL "generate")
+  add_compile_options(-fprofile-generate -fprofile-update=prefer-atomic)
+  add_link_options(-fprofile-generate)
+elseif(VPSIM_PGO STREQUAL "use")
+  add_compile_options(-fprofile-use -fprofile-partial-training -Wno-missing-profile)
+elseif(NOT VPSIM_PGO STREQUAL "")
+  message(FATAL_ERROR "VPSIM_PGO is '${VPSIM_PGO}': it must be empty (off), generate or use")
+endif()
 
 # Third-party libraries: all Debian packages (see scripts/setup.sh).
 find_package(glm REQUIRED)

@@ -76,6 +76,13 @@ target_link_libraries(vpsim PRIVATE vpsim_scene vpsim_geometry vpsim_golden vpsi
                       vpsim_sequencer vpsim_functional vpsim_cycle vpsim_membench vpsim_board CLI11::CLI11
                       nlohmann_json::nlohmann_json)
 set_target_properties(vpsim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+if(VPSIM_PGO STREQUAL "use")
+  # With profile feedback GCC 12 inlines nlohmann::json's destructor (the stack vector of its
+  # non-recursive destroy) far enough to warn that it frees a non-heap object; the vector is
+  # heap-allocated (a false positive of -Wfree-nonheap-object in a third-party header).
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/cli/describe.cpp PROPERTIES
+                              COMPILE_OPTIONS -Wno-free-nonheap-object)
+endif()
 
 # table1/: the paper's Table 1 (interpolation multiplies per sample), counted
 # (`vpsim-table1`, docs/exploration.md).

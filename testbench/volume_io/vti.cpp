@@ -310,7 +310,7 @@ Volume load_vti(const fs::path& file, const LoadOptions& options) {
   }
   if (!array.found()) fail("MalformedFile", "{}: <PointData> holds no <DataArray>", source);
   const std::string name = array.get("Name");
-  Scalar type;
+  Scalar type = Scalar::u8;  // set by vti_type, or the file is refused
   if (!vti_type(array.get("type"), type))
     fail("UnsupportedType", "{}: array '{}' type '{}' not supported", source, name,
          array.get("type"));
