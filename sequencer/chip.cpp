@@ -145,6 +145,16 @@ Chip::Chip(const ChipConfig& cfg, DatapathSetup setup, const VolumeFormat& forma
                            base + s.slices[i].slab_last});
   }
   f_.section_ended.assign(plan_.sections.size(), 0);
+  // One owner entry per burst the frame sends, reserved for the plan's voxel bursts and the
+  // image's colour and depth stamp writes, so that those sends never grow (and copy) the
+  // vector; the depth unit's stamp reads and write-backs, when on, may still grow it.
+  std::uint64_t bursts = 0;
+  for (const SlabState& st : f_.slabs) bursts += st.bursts;
+  for (const memory::BlockLayout* l : {&host_->image_layout(), &host_->depth_layout()}) {
+    const memory::BlockGrid& g = l->grid();
+    bursts += std::uint64_t(g.nx) * std::uint64_t(g.ny) * std::uint64_t(l->bursts_per_block());
+  }
+  f_.burst_owner.reserve(bursts);
   f_.max_slab_words = plan_.max_slab_units * std::uint64_t(std::max(1, grid.unit_bytes / 16));
   f_.slots = std::uint64_t(cfg_.slabs_ahead) + 1;
   voxel_ =
