@@ -59,7 +59,8 @@ void DdrController::admit(int slot, Cycle now) {
   nonempty_ |= std::uint64_t{1} << bank;
   ++count_;
   c_.queue_max = std::max<std::uint64_t>(c_.queue_max, count_);
-  const bool hit = dev_.open_row(bank) == r.loc.row;
+  const int open = dev_.open_row(bank);
+  const bool hit = open == r.loc.row;
   if (hit) {
     ++q.hits;
     if (r.write) ++q.write_hits;
@@ -71,11 +72,8 @@ void DdrController::admit(int slot, Cycle now) {
     plan_dirty_ = true;  // the planned PRE would now close a row this request hits
   } else if (window_ > 1 || count_ == 1) {
     // The newcomer is the youngest: it wins only by being ready earlier or by priority.
-    DdrCmd cmd;
-    Cycle at;
-    bool h;
-    candidate(slot, now, cmd, at, h);
-    offer(plan_, slot, cmd, at, h ? prio_hit_ : prio_other_);
+    const Candidate k = candidate(r, open, now);
+    offer(plan_, slot, k.cmd, k.at, k.hit ? prio_hit_ : prio_other_);
   }
   next_ = plan_dirty_ ? now : std::min(next_, plan_.at);
 }
@@ -149,20 +147,6 @@ bool DdrController::refresh_step(Cycle t) {
   return true;
 }
 
-void DdrController::candidate(int slot, Cycle from, DdrCmd& cmd, Cycle& at, bool& hit) const {
-  const Entry& e = slots_[static_cast<std::size_t>(slot)];
-  const DramAddr& a = e.req.loc;
-  const int open = dev_.open_row(a.bank);
-  hit = open == a.row;
-  if (hit)
-    cmd = e.req.write ? DdrCmd::WR : DdrCmd::RD;
-  else
-    cmd = open < 0 ? DdrCmd::ACT : DdrCmd::PRE;
-  at = std::max(from, dev_.earliest(cmd, a.bank));
-  if (cmd == DdrCmd::PRE && protect_ && banks_[static_cast<std::size_t>(a.bank)].hits > 0)
-    at = kNever;
-}
-
 void DdrController::replan(Cycle from) {
   plan_dirty_ = false;
   Plan best;  // built in registers, stored once
@@ -178,11 +162,9 @@ void DdrController::replan(Cycle from) {
           slots_[static_cast<std::size_t>(s)].seq < slots_[static_cast<std::size_t>(oldest)].seq)
         oldest = s;
     }
-    DdrCmd cmd;
-    Cycle at;
-    bool h;
-    candidate(oldest, from, cmd, at, h);
-    offer(best, oldest, cmd, at, h ? prio_hit_ : prio_other_);
+    const MemRequest& r = slots_[static_cast<std::size_t>(oldest)].req;
+    const Candidate k = candidate(r, dev_.open_row(r.loc.bank), from);
+    offer(best, oldest, k.cmd, k.at, k.hit ? prio_hit_ : prio_other_);
     plan_ = best;
     return;
   }

@@ -184,8 +184,23 @@ class DdrController {
   void capture(int slot, const std::uint8_t* data);
   const std::uint8_t* transfer(std::size_t i, Cycle t);
   bool refresh_step(Cycle t);
-  // Next command of the request in `slot` and the cycle it can issue (>= from).
-  void candidate(int slot, Cycle from, DdrCmd& cmd, Cycle& at, bool& hit) const;
+  // Next command of request `r`, whose bank has row `open` open (-1: none), and the cycle it
+  // can issue (>= from); `hit`: a column access to the open row. Returned by value and given
+  // the row the caller has read: at admit() it stays in registers (no stores through
+  // references, no second look at the bank).
+  struct Candidate {
+    DdrCmd cmd;
+    Cycle at;
+    bool hit;
+  };
+  Candidate candidate(const MemRequest& r, int open, Cycle from) const {
+    const bool hit = open == r.loc.row;
+    const DdrCmd cmd =
+        hit ? (r.write ? DdrCmd::WR : DdrCmd::RD) : (open < 0 ? DdrCmd::ACT : DdrCmd::PRE);
+    if (cmd == DdrCmd::PRE && protect_ && banks_[static_cast<std::size_t>(r.loc.bank)].hits > 0)
+      return {cmd, kNever, hit};
+    return {cmd, std::max(from, dev_.earliest(cmd, r.loc.bank)), hit};
+  }
   void replan(Cycle from);
   // Makes `slot`'s command the plan `p` if it goes first.
   void offer(Plan& p, int slot, DdrCmd cmd, Cycle at, int prio) const {
