@@ -202,7 +202,10 @@ void Chip::on_completion(const memory::Completion& c) {
     stamps_->on_read(owner, t, c.data);
 }
 
-bool Chip::tick(Cycle c) {
+// Inline into the driver's loop (ClockedDriver::run_as<Chip, ...>, instantiated in run()
+// below): a cycle then costs no call and no save and restore of the registers the units'
+// inline cycles use. Only the driver calls it (and the vtable, through the out-of-line copy).
+[[gnu::always_inline]] inline bool Chip::tick(Cycle c) {
   now_ = c;
   if (c >= epochs_.next()) [[unlikely]]
     epochs_.sample(c);  // epochs that ended before cycle c
