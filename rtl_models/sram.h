@@ -138,13 +138,6 @@ class DataSram : public Sram {
     c.w = w;
     Sram::write(1);
   }
-  // A write whose data the caller fills in place (the returned word, until the next access).
-  Word& fill(std::uint64_t addr, std::uint32_t tag) {
-    Cell& c = cell(addr, "write");
-    c.tag = tag;
-    Sram::write(1);
-    return c.w;
-  }
   // A run of writes, words [first, first + n) with `tag`, their data filled in place through
   // run[i] (one range check and one count for the run).
   class WriteRun {
@@ -207,13 +200,53 @@ class DataSram : public Sram {
   // A read whose write-back follows (read-modify-write): until write() the word is pending,
   // and any other read of it is a read-before-write model error.
   const Word& read_for_update(std::uint64_t addr, std::uint32_t tag) {
-    Cell& c = cell(addr, "read");
-    if (c.tag != tag) [[unlikely]]
-      mismatch(addr, tag, c.tag);
-    c.tag |= kWritePending;
-    Sram::read(1);
-    return c.w;
+    Accesses a(*this);
+    const Word& w = a.read_for_update(addr, tag);
+    a.done();
+    return w;
   }
+  // A cycle's accesses made in a loop (a row of pipelines' grants or retirements): each is
+  // the DataSram access of its name, with the same bounds test, tag test and model error,
+  // but with the cells and size held here (in registers: the SRAM's own would be loaded
+  // again after every store of a word) and the reads and writes counted at done(), which the
+  // caller makes after the loop. Nothing reads the counts in between; an access beyond the
+  // SRAM throws whatever the error policy (as it always did), and then no count of the
+  // frame is reported.
+  class Accesses {
+   public:
+    explicit Accesses(DataSram& s) : s_(s), cells_(s.cells_.data()), size_(s.size_) {}
+    const Word& read_for_update(std::uint64_t addr, std::uint32_t tag) {
+      Cell& c = cell(addr, "read");
+      if (c.tag != tag) [[unlikely]]
+        s_.mismatch(addr, tag, c.tag);
+      c.tag |= kWritePending;
+      ++reads_;
+      return c.w;
+    }
+    void write(std::uint64_t addr, const Word& w, std::uint32_t tag) { fill(addr, tag) = w; }
+    // A write whose data the caller fills in place (the returned word, until the next access).
+    Word& fill(std::uint64_t addr, std::uint32_t tag) {
+      Cell& c = cell(addr, "write");
+      c.tag = tag;
+      ++writes_;
+      return c.w;
+    }
+    void done() {
+      s_.Sram::read(reads_);
+      s_.Sram::write(writes_);
+    }
+
+   private:
+    Cell& cell(std::uint64_t addr, const char* what) {
+      if (addr >= size_) [[unlikely]]
+        s_.beyond(addr, what);
+      return cells_[static_cast<std::size_t>(addr)];
+    }
+    DataSram& s_;
+    Cell* cells_;
+    std::uint64_t size_;
+    std::uint64_t reads_ = 0, writes_ = 0;
+  };
   // Whether word `addr` holds `tag`'s data (no access: for checks that are not reads).
   bool holds(std::uint64_t addr, std::uint32_t tag) const {
     return addr < cells_.size() && cells_[static_cast<std::size_t>(addr)].tag == tag;
@@ -228,12 +261,14 @@ class DataSram : public Sram {
 
  private:
   Cell& cell(std::uint64_t addr, const char* what) {
-    if (addr >= size_) [[unlikely]] {
-      // Beyond the SRAM: never carried on, whatever the error policy (there is no word).
-      fail("ModelError", "{}: {} of word {} of SRAM '{}' (cycle {}), which has {} words", unit_,
-           what, addr, name(), now_ ? *now_ : 0, cells_.size());
-    }
+    if (addr >= size_) [[unlikely]]
+      beyond(addr, what);
     return cells_[static_cast<std::size_t>(addr)];
+  }
+  // Beyond the SRAM: never carried on, whatever the error policy (there is no word).
+  [[noreturn]] void beyond(std::uint64_t addr, const char* what) const {
+    fail("ModelError", "{}: {} of word {} of SRAM '{}' (cycle {}), which has {} words", unit_,
+         what, addr, name(), now_ ? *now_ : 0, cells_.size());
   }
   std::string describe(std::uint32_t tag) const {
     if (tag == kNoOwner) return "nothing (never written, or released)";

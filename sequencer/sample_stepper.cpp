@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <bit>
 
 #include "pipelines/depth_test.h"
 #include "pipelines/interpolate.h"
@@ -258,25 +259,33 @@ void SampleStepper::finish(AccumulatorSet& a, Cycle ready) {
   a.ready = ready;
 }
 
-[[gnu::always_inline]] inline void SampleStepper::grant(pipelines::Token& t) {
-  const AccumulatorSet& a = sets_[t.set];
-  const std::uint64_t addr = a.base + t.ray;
-  const std::uint32_t tag = a.tag;
-  SampleRegs& r = regs_[t.data];
-  // The depth record beside the accumulator word (same grant); written back at retire.
-  if (records_) r.rec = records_->read_for_update(addr, tag);
-  if (t.flags & kInert) {  // the read happens; the ray stays as it is (written back at retire)
-    // Alpha 0 (inert samples exist only without a termination filter): first_hit records
-    // nothing, the record goes back as it was.
-    accumulators.read_for_update(addr, tag);
-    return;
+[[gnu::always_inline]] inline void SampleStepper::grant_row(const pipelines::Token* row,
+                                                            std::uint64_t mask) {
+  rtl::DataSram<pipelines::RayAccumulator>::Accesses acc(accumulators);
+  rtl::DataSram<pipelines::DepthRecord>* const records = records_.get();
+  SampleRegs* const regs = regs_.data();
+  for (; mask; mask &= mask - 1) {
+    const pipelines::Token& t = row[std::countr_zero(mask)];
+    const AccumulatorSet& a = sets_[t.set];
+    const std::uint64_t addr = a.base + t.ray;
+    const std::uint32_t tag = a.tag;
+    // The depth record beside the accumulator word (same grant); written back at retire.
+    if (records) regs[t.data].rec = records->read_for_update(addr, tag);
+    if (t.flags & kInert) {  // the read happens; the ray stays as it is (written back at retire)
+      // Alpha 0 (inert samples exist only without a termination filter): first_hit records
+      // nothing, the record goes back as it was.
+      acc.read_for_update(addr, tag);
+      continue;
+    }
+    SampleRegs& r = regs[t.data];
+    // The stages between interpolation and the compositor (pure functions of the token's data
+    // and of table SRAMs that are constant during the frame), in stage order.
+    dp_.run_stages(pure_, r);
+    // The granted accumulator read; the write-back happens at retire.
+    dp_.composite(r, acc.read_for_update(addr, tag));
+    if (records && !r.drop) record(r, r.c[3], r.acc.c[3]);
   }
-  // The stages between interpolation and the compositor (pure functions of the token's data
-  // and of table SRAMs that are constant during the frame), in stage order.
-  dp_.run_stages(pure_, r);
-  // The granted accumulator read; the write-back happens at retire.
-  dp_.composite(r, accumulators.read_for_update(addr, tag));
-  if (records_ && !r.drop) record(r, r.c[3], r.acc.c[3]);
+  acc.done();
 }
 
 void SampleStepper::record(SampleRegs& r, std::int64_t a, std::int64_t acc) const {
@@ -285,24 +294,50 @@ void SampleStepper::record(SampleRegs& r, std::int64_t a, std::int64_t acc) cons
                           acc, k.mode == BlendMode::BackToFront, k.ert_code, k.ert_bits, host_.cf);
 }
 
-[[gnu::always_inline]] inline void SampleStepper::retire(const pipelines::Token& t, Cycle c) {
-  AccumulatorSet& a = sets_[t.set];
-  const SampleRegs& r = regs_[t.data];
-  const std::uint64_t addr = a.base + t.ray;
-  if (t.flags & kInert)
-    accumulators.fill(addr, a.tag);  // the word as it was
-  else
-    accumulators.write(addr, r.acc, a.tag);
-  if (records_) records_->write(addr, r.rec, a.tag);
-  a.busy[t.ray] = false;
-  if (r.terminated && !a.terminated[t.ray]) {
-    a.terminated[t.ray] = true;
-    ++rays_terminated;
-    bitmap.write(1);
-    if (++a.bits_set == a.rays && active_ && &a == &sets_[set_]) end_early_ = true;
+[[gnu::always_inline]] inline void SampleStepper::retire_row(const pipelines::Token* row,
+                                                             std::uint64_t mask, Cycle c) {
+  rtl::DataSram<pipelines::RayAccumulator>::Accesses acc(accumulators);
+  rtl::DataSram<pipelines::DepthRecord>* const records = records_.get();
+  const SampleRegs* const regs = regs_.data();
+  std::uint32_t* const free = free_.data();
+  std::size_t top = free_top_;
+  for (; mask; mask &= mask - 1) {
+    const pipelines::Token& t = row[std::countr_zero(mask)];
+    AccumulatorSet& a = sets_[t.set];
+    const std::uint64_t addr = a.base + t.ray;
+    if (t.flags & kInert) {
+      // The word as it was. No stage ran on the sample and clear_regs left it not terminated:
+      // its registers are read only for the depth record.
+      acc.fill(addr, a.tag);
+      if (records) records->write(addr, regs[t.data].rec, a.tag);
+      a.busy[t.ray] = false;
+    } else {
+      const SampleRegs& r = regs[t.data];
+      acc.write(addr, r.acc, a.tag);
+      if (records) records->write(addr, r.rec, a.tag);
+      a.busy[t.ray] = false;
+      if (r.terminated && !a.terminated[t.ray]) {
+        a.terminated[t.ray] = true;
+        ++rays_terminated;
+        bitmap.write(1);
+        if (++a.bits_set == a.rays && active_ && &a == &sets_[set_]) end_early_ = true;
+      }
+    }
+    free[top++] = t.data;
+    if (--a.in_flight == 0 && a.issued_all) finish(a, c + 1);
   }
-  free_[free_top_++] = t.data;
-  if (--a.in_flight == 0 && a.issued_all) finish(a, c + 1);
+  free_top_ = top;
+  acc.done();
+}
+
+bool SampleStepper::advance_in_order(Cycle c) {
+  bool moved = false;
+  pipes.advance([&](const pipelines::Token& t) { grant_row(&t, 1); },
+                [&](const pipelines::Token& t) {
+                  retire_row(&t, 1, c);
+                  moved = true;
+                });
+  return moved;
 }
 
 // The bitmap of the current section is full: every ray that meets the volume has terminated.
@@ -753,11 +788,25 @@ bool SampleStepper::tick(Cycle c, Cause upstream, std::vector<SectionDone>& out)
   now_ = c;
   bool moved = false;
   leap_moved_ = false;
-  pipes.advance([&](pipelines::Token& t) { grant(t); },
-                [&](const pipelines::Token& t) {
-                  retire(t, c);
-                  moved = true;
-                });
+  // With the interlock a ray has one sample in flight, so the cycle's retiring and granted
+  // tokens are of different rays: different accumulator and depth record words, register
+  // file entries, busy and termination bits. A grant reads none of what a retirement
+  // changes (the free list, the set's count and finish, the bitmap) and a retirement nothing
+  // a grant changes (the datapath's counters, the words' pending bits), so the rows'
+  // calls, every retirement first, do what advance()'s do. (A retirement reports nothing but
+  // a word beyond the SRAM, which a ray's word base + ray never is, so no report changes
+  // order either.) Without the interlock (the read-before-write fault) a ray's next sample
+  // may be granted in the cycle its previous one retires, and the order decides whether the
+  // read finds the word still pending: pipeline by pipeline, as always.
+  if (!cfg_.faults.accumulator_read_before_write) [[likely]] {
+    pipes.advance_rows([&](const pipelines::Token* row, std::uint64_t m) { grant_row(row, m); },
+                       [&](const pipelines::Token* row, std::uint64_t m) {
+                         retire_row(row, m, c);
+                         moved = true;
+                       });
+  } else {
+    moved = advance_in_order(c);
+  }
   if (end_early_) {
     end_early_ = false;
     if (active_) {

@@ -176,8 +176,14 @@ class SampleStepper {
   // The depth test of the current position's sample (ray `ray`): true when it passes; else
   // the position is passed (counted, the ray's bit set by the stop rule).
   bool depth_pass(std::size_t ray, int& budget);
-  void grant(pipelines::Token& t);
-  void retire(const pipelines::Token& t, Cycle c);
+  // A row of the pipelines' tokens (bit p of mask: row[p]) granted their accumulator reads,
+  // in pipeline order: the later stages and the compositor run.
+  void grant_row(const pipelines::Token* row, std::uint64_t mask);
+  // A row of tokens leaving the compositor in cycle c, in pipeline order: the write-backs.
+  void retire_row(const pipelines::Token* row, std::uint64_t mask, Cycle c);
+  // The pipelines' cycle with its retirements and grants pipeline by pipeline (without the
+  // interlock, see tick); whether a sample retired.
+  [[gnu::noinline]] bool advance_in_order(Cycle c);
   void finish(AccumulatorSet& a, Cycle ready);
   // The write filters on a composited sample: `a` its alpha, `acc` the ray's alpha after it.
   void record(SampleRegs& r, std::int64_t a, std::int64_t acc) const;

@@ -74,6 +74,15 @@ class TimedPipelines {
   // pipeline p's input register is free this cycle.
   template <class Grant, class Retire>
   void advance(Grant&& grant, Retire&& retire);
+  // The same cycle with the callbacks given rows: retire(row, mask) once with the tokens
+  // leaving the compositor (bit p of mask: token row[p] of pipeline p), then, after the
+  // holds, grant(row, mask) once with the tokens moving into it. The tokens and the pipelines'
+  // state are advance()'s; the calls are advance()'s in another order (every retirement
+  // before every grant instead of pipeline by pipeline), which is the same only when a
+  // retirement and a grant of different pipelines touch nothing in common (the caller's to
+  // know).
+  template <class GrantRow, class RetireRow>
+  void advance_rows(GrantRow&& grant, RetireRow&& retire);
   bool can_accept(int p) const { return !(input_held_ >> p & 1); }
   // Whether every pipeline's input register is free this cycle.
   bool all_accept() const { return input_held_ == 0; }
@@ -134,6 +143,14 @@ class TimedPipelines {
   // The exact arbitration of the waiting tokens (bit p of `waiting`: pipeline p's token
   // `wait[p]` requests its bank): the pipelines whose request lost, as bits.
   std::uint64_t arbitrate(std::uint64_t waiting, const Token* wait);
+  // The start of a cycle (advance): the rows of the last registers and of the waiting ones,
+  // their tokens, and the waiting tokens' lost requests. False when nothing is in flight.
+  struct Turn {
+    std::size_t out_row = 0;
+    std::uint64_t retiring = 0, waiting = 0, lost = 0;
+    Token *out = nullptr, *wait = nullptr;
+  };
+  bool begin(Turn& t);
   // Pipeline p's waiting token lost (before the ring turns): the compositor drains behind it
   // and the registers before it close up to the nearest bubble, if there is one; else its
   // input holds.
@@ -155,46 +172,72 @@ class TimedPipelines {
   std::uint64_t in_flight_ = 0;
 };
 
-template <class Grant, class Retire>
-void TimedPipelines::advance(Grant&& grant, Retire&& retire) {
+inline bool TimedPipelines::begin(Turn& t) {
   input_held_ = 0;
-  if (in_flight_ == 0) return;  // nothing moves; every input register is free
-  const std::size_t out_row = row(depth_ - 1), wait_row = row(wait_reg_);
-  const std::uint64_t retiring = valid_[out_row], waiting = valid_[wait_row];
-  Token* out = &tokens_[out_row * std::size_t(n_)];
-  Token* wait = &tokens_[wait_row * std::size_t(n_)];
+  if (in_flight_ == 0) return false;  // nothing moves; every input register is free
+  t.out_row = row(depth_ - 1);
+  const std::size_t wait_row = row(wait_reg_);
+  t.retiring = valid_[t.out_row];
+  t.waiting = valid_[wait_row];
+  t.out = &tokens_[t.out_row * std::size_t(n_)];
+  t.wait = &tokens_[wait_row * std::size_t(n_)];
   // Arbitration for the accumulator read ports: the oldest request per bank wins. When no two
   // waiting tokens' banks agree modulo 64 every bank is asked for once and every request is
   // granted; otherwise the exact arbitration decides (it also grants all when the banks only
   // agree modulo 64). Either way the requests that win are the arbitration's, so the holds,
   // the callbacks and the counters are too (the pipelines report no model error but an issue
   // into a held input, tested in issue() as before).
-  std::uint64_t asked = 0, shared = 0, lost = 0;
-  for (std::uint64_t m = waiting; m; m &= m - 1) {
-    const std::uint64_t b = std::uint64_t{1} << (wait[std::countr_zero(m)].bank & 63);
+  std::uint64_t asked = 0, shared = 0;
+  for (std::uint64_t m = t.waiting; m; m &= m - 1) {
+    const std::uint64_t b = std::uint64_t{1} << (t.wait[std::countr_zero(m)].bank & 63);
     shared |= asked & b;
     asked |= b;
   }
-  if (shared) [[unlikely]]
-    lost = arbitrate(waiting, wait);
+  t.lost = shared ? arbitrate(t.waiting, t.wait) : 0;
+  // The freed row of the last registers becomes the input registers when the ring turns.
+  valid_[t.out_row] = 0;
+  return true;
+}
+
+template <class Grant, class Retire>
+void TimedPipelines::advance(Grant&& grant, Retire&& retire) {
+  Turn t;
+  if (!begin(t)) return;
   // Move, pipeline by pipeline: retire the token leaving the compositor, then either hold or
-  // let the token that moves into the compositor read its accumulator. The ring turns after:
-  // the freed row of the last registers becomes the input registers.
-  valid_[out_row] = 0;
-  for (std::uint64_t m = retiring | waiting; m; m &= m - 1) {
+  // let the token that moves into the compositor read its accumulator. The ring turns after.
+  for (std::uint64_t m = t.retiring | t.waiting; m; m &= m - 1) {
     const int p = std::countr_zero(m);
     const std::uint64_t bit = m & -m;
-    if (retiring & bit) {  // leaves the compositor: the accumulator is written
+    if (t.retiring & bit) {  // leaves the compositor: the accumulator is written
       --in_flight_;
       ++c_[static_cast<std::size_t>(p)].retired;
-      retire(out[p]);
+      retire(t.out[p]);
     }
-    if (lost & bit) [[unlikely]]
+    if (t.lost & bit) [[unlikely]]
       hold(p);
-    else if (waiting & bit)
-      grant(wait[p]);
+    else if (t.waiting & bit)
+      grant(t.wait[p]);
   }
-  head_ = static_cast<int>(out_row);
+  head_ = static_cast<int>(t.out_row);
+}
+
+template <class GrantRow, class RetireRow>
+[[gnu::always_inline]] inline void TimedPipelines::advance_rows(GrantRow&& grant, RetireRow&& retire) {
+  Turn t;
+  if (!begin(t)) return;
+  // A hold copies its own pipeline's tokens only, after that pipeline's retirement (it may
+  // overwrite its last register), as in advance().
+  if (t.retiring) {
+    in_flight_ -= std::uint64_t(std::popcount(t.retiring));
+    for (std::uint64_t m = t.retiring; m; m &= m - 1)
+      ++c_[static_cast<std::size_t>(std::countr_zero(m))].retired;
+    retire(static_cast<const Token*>(t.out), t.retiring);
+  }
+  if (t.lost) [[unlikely]]
+    for (std::uint64_t m = t.lost; m; m &= m - 1) hold(std::countr_zero(m));
+  if (const std::uint64_t granted = t.waiting & ~t.lost)
+    grant(static_cast<const Token*>(t.wait), granted);
+  head_ = static_cast<int>(t.out_row);
 }
 
 }  // namespace vpsim::pipelines

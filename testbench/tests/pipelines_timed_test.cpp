@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <bit>
 #include <numeric>
 #include <optional>
 #include <random>
@@ -222,7 +223,8 @@ class ReferencePipelines {
 // banks) and random traffic (issue rates, issue orders across the pipelines, bank patterns
 // from one shared bank to banks that agree modulo 64): every cycle the callbacks come in the
 // reference model's order with its tokens, and every register, input, occupancy and counter
-// is the reference model's.
+// is the reference model's. Every other shape moves with advance_rows, whose calls are the
+// reference's with every retirement first (each kind in the reference's order).
 TEST(TimedPipelines, RandomTrafficMovesAsThePlainModel) {
   std::mt19937_64 rng(2026);
   auto uniform = [&](int lo, int hi) { return std::uniform_int_distribution<int>(lo, hi)(rng); };
@@ -238,16 +240,27 @@ TEST(TimedPipelines, RandomTrafficMovesAsThePlainModel) {
     TimedPipelines tp(n, stages, compositor, banks);
     ReferencePipelines ref(n, stages, compositor);
     std::vector<ReferencePipelines::Call> got, want;
-    auto grant = [&](Token& t) { got.push_back({true, t.seq, t.bank, t.data}); };
+    auto grant = [&](const Token& t) { got.push_back({true, t.seq, t.bank, t.data}); };
     auto retire = [&](const Token& t) { got.push_back({false, t.seq, t.bank, t.data}); };
+    auto each = [](auto& call) {
+      return [&call](const Token* row, std::uint64_t m) {
+        for (; m; m &= m - 1) call(row[std::countr_zero(m)]);
+      };
+    };
+    const bool rows = shape % 2 == 1;
     std::vector<int> order(static_cast<std::size_t>(n));
     std::iota(order.begin(), order.end(), 0);
     std::uint64_t seq = 0, in_flight = 0;
     for (int cycle = 0; cycle < 200; ++cycle) {
       got.clear();
       want.clear();
-      tp.advance(grant, retire);
+      if (rows)
+        tp.advance_rows(each(grant), each(retire));
+      else
+        tp.advance(grant, retire);
       ref.advance(want);
+      if (rows)
+        std::stable_partition(want.begin(), want.end(), [](const auto& c) { return !c.grant; });
       ASSERT_EQ(got, want) << "shape " << shape << ", cycle " << cycle;
       for (const auto& c : want) in_flight -= c.grant ? 0 : 1;
       std::shuffle(order.begin(), order.end(), rng);
