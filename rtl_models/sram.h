@@ -267,8 +267,8 @@ class DataSram : public Sram {
   }
   // Beyond the SRAM: never carried on, whatever the error policy (there is no word).
   [[noreturn]] void beyond(std::uint64_t addr, const char* what) const {
-    fail("ModelError", "{}: {} of word {} of SRAM '{}' (cycle {}), which has {} words", unit_,
-         what, addr, name(), now_ ? *now_ : 0, cells_.size());
+    fail("ModelError", "{}: {} of word {} of SRAM '{}' (cycle {}), which has {} words", unit_, what,
+         addr, name(), now_ ? *now_ : 0, cells_.size());
   }
   std::string describe(std::uint32_t tag) const {
     if (tag == kNoOwner) return "nothing (never written, or released)";

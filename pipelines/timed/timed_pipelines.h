@@ -222,7 +222,8 @@ void TimedPipelines::advance(Grant&& grant, Retire&& retire) {
 }
 
 template <class GrantRow, class RetireRow>
-[[gnu::always_inline]] inline void TimedPipelines::advance_rows(GrantRow&& grant, RetireRow&& retire) {
+[[gnu::always_inline]] inline void TimedPipelines::advance_rows(GrantRow&& grant,
+                                                                RetireRow&& retire) {
   Turn t;
   if (!begin(t)) return;
   // A hold copies its own pipeline's tokens only, after that pipeline's retirement (it may
