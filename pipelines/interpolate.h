@@ -19,6 +19,10 @@
 
 #include "pipelines/datapath.h"
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace vpsim::pipelines {
 
 struct CellWeight {
@@ -64,6 +68,65 @@ inline int64_t lerp_code(int64_t a, int64_t b, int64_t w, int wb, int up = 0) {
   const int64_t num = (a << wb) + w * (b - a);
   const int d = wb - up;
   return d > 0 ? round_shift_half_even(num, d) : num << (-d);
+}
+
+// The bilinear interpolation of one channel, as the sample stepper makes it: lerp_code with no
+// extra bits in x between the cell's records c00 -> c01 and c10 -> c11 by wx, then in y by wy.
+// Wb: int or Width<N> (the default width as a constant: shifts by immediates). The definition
+// of bilinear4 (its scalar twin).
+template <class Wb>
+[[gnu::always_inline]] inline int32_t bilinear_code(int64_t c00, int64_t c01, int64_t c10,
+                                                    int64_t c11, int64_t wx, int64_t wy, Wb wb) {
+  const int64_t half = (int64_t{1} << (wb - 1)) - 1;
+  auto lerp = [&](int64_t a, int64_t b, int64_t w) {
+    const int64_t num = (a << wb) + w * (b - a);
+    return (num + half + ((num >> wb) & 1)) >> wb;  // = round_shift_half_even(num, wb)
+  };
+  return static_cast<int32_t>(lerp(lerp(c00, c01, wx), lerp(c10, c11, wx), wy));
+}
+
+// bilinear_code of four consecutive channels, out[k] of c00[k], c01[k], c10[k], c11[k]
+// (k = 0..3), for any int32 codes, weights in [0, 2^wb) and wb in [1, 24]: with SSE2 (the
+// x86-64 baseline) two channels per operation, else channel by channel. The same numbers
+// (Interpolator.Bilinear4IsBilinearCodeInEveryChannel): with u = c + 2^31 (c's bits with the
+// sign flipped, in [0, 2^32)) a lerp's numerator u_a (2^wb - w) + u_b w is the scalar's
+// a·2^wb + w (b - a) plus 2^31·2^wb, non-negative and below 2^56, exact in a 64-bit lane (the
+// products are pmuludq's, 32 × 32 -> 64 bits of the lanes' low halves). Floor and half-even
+// rounding of it by 2^wb (the scalar's formula, with logical shifts) give the scalar's result
+// plus 2^31, an even number, which keeps the parity the rounding tests; that result, a number
+// between the lerp's operands, is again in [0, 2^32), the y lerp's u, and flipping its sign
+// bit back gives the code.
+template <class Wb>
+[[gnu::always_inline]] inline void bilinear4(const int32_t* c00, const int32_t* c01,
+                                             const int32_t* c10, const int32_t* c11, int32_t wx,
+                                             int32_t wy, Wb wb, int32_t* out) {
+#if defined(__SSE2__)
+  const __m128i flip = _mm_set1_epi32(INT32_MIN);
+  const __m128i count = _mm_cvtsi32_si128(wb);
+  const __m128i half = _mm_set1_epi64x((int64_t{1} << (wb - 1)) - 1);
+  const __m128i lsb = _mm_set1_epi64x(1);
+  const int64_t one = int64_t{1} << wb;
+  const __m128i x0 = _mm_set1_epi64x(one - wx), x1 = _mm_set1_epi64x(wx);
+  const __m128i y0 = _mm_set1_epi64x(one - wy), y1 = _mm_set1_epi64x(wy);
+  // The lerps of the channels in the low halves of a's and b's two 64-bit lanes.
+  auto lerp = [&](__m128i a, __m128i b, __m128i w0, __m128i w1) {
+    const __m128i num = _mm_add_epi64(_mm_mul_epu32(a, w0), _mm_mul_epu32(b, w1));
+    const __m128i q0 = _mm_and_si128(_mm_srl_epi64(num, count), lsb);
+    return _mm_srl_epi64(_mm_add_epi64(_mm_add_epi64(num, half), q0), count);
+  };
+  auto load = [&](const int32_t* p) {
+    return _mm_xor_si128(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p)), flip);
+  };
+  auto high = [](__m128i v) { return _mm_srli_epi64(v, 32); };  // the odd channels, moved down
+  const __m128i u00 = load(c00), u01 = load(c01), u10 = load(c10), u11 = load(c11);
+  const __m128i even = lerp(lerp(u00, u01, x0, x1), lerp(u10, u11, x0, x1), y0, y1);
+  const __m128i odd = lerp(lerp(high(u00), high(u01), x0, x1),
+                           lerp(high(u10), high(u11), x0, x1), y0, y1);
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(out),
+                   _mm_xor_si128(_mm_or_si128(even, _mm_slli_epi64(odd, 32)), flip));
+#else
+  for (int k = 0; k < 4; ++k) out[k] = bilinear_code(c00[k], c01[k], c10[k], c11[k], wx, wy, wb);
+#endif
 }
 
 }  // namespace vpsim::pipelines

@@ -53,8 +53,10 @@ SampleDatapath::SampleDatapath(DatapathSetup& host, TableMemories& tables,
 void SampleDatapath::interpolate_cell(SampleRegs& r, const ZRecord& r00, const ZRecord& r01,
                                       const ZRecord& r10, const ZRecord& r11, std::int32_t wx,
                                       std::int32_t wy) {
-  if (!zero_alpha_.empty()) {  // one field: the value, then its alpha by the cache
-    bilinear_range<0, 1>(r, r00, r01, r10, r11, wx, wy);
+  if (!zero_alpha_.empty()) {
+    // One field: every channel (the value and the gradient in one bilinear4; an inert sample's
+    // gradient is not read), then the value's alpha by the cache.
+    interpolate(r, r00, r01, r10, r11, wx, wy);
     const auto v = static_cast<std::uint32_t>(r.s[0]);
     if ((zero_alpha_[v >> 6] >> (v & 63)) & 1) {
       inert_by_table(r);
@@ -62,7 +64,6 @@ void SampleDatapath::interpolate_cell(SampleRegs& r, const ZRecord& r00, const Z
     }
     classify_one(r);
     r.classified = true;
-    if (grad_) bilinear_range<1, 4>(r, r00, r01, r10, r11, wx, wy);
     return;
   }
   // The key channels first (value; interpolated alpha; the field values), then the rest.

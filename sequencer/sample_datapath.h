@@ -97,7 +97,7 @@ class SampleDatapath {
                                static_cast<std::uint32_t>(r10.c[0]),
                                static_cast<std::uint32_t>(r11.c[0])});
     if (top < zero_below_) {
-      xy_lerps += kBilinearLerps;  // the value's lerps, which the hardware makes
+      xy_lerps += std::uint64_t(kBilinearLerps * nc_);  // every channel's, as the hardware makes
       inert_by_table(r);
       return;
     }
@@ -174,18 +174,27 @@ class SampleDatapath {
         [&](auto wb) { bilinear_at<First, Last>(r, r00, r01, r10, r11, wx, wy, wb); }, host_.wb);
   }
   // Wb: int or pipelines::Width<N>.
+  // Three or more channels four at a time by pipelines::bilinear4 (the same numbers as
+  // bilinear_code's); a block of three takes lanes of the four channels at `base`, which lie
+  // inside the record.
   template <int First, int Last, class Wb>
   void bilinear_at(SampleRegs& r, const ZRecord& r00, const ZRecord& r01, const ZRecord& r10,
                    const ZRecord& r11, std::int32_t wx, std::int32_t wy, Wb wb) {
-    xy_lerps += std::uint64_t(kBilinearLerps * (Last - First));  // the lerp calls below
-    const std::int64_t half = (std::int64_t{1} << (wb - 1)) - 1;
-    auto lerp = [&](std::int64_t a, std::int64_t b, std::int64_t w) {
-      const std::int64_t num = (a << wb) + w * (b - a);
-      return (num + half + ((num >> wb) & 1)) >> wb;  // = pipelines::round_shift_half_even
-    };
-    for (int k = First; k < Last; ++k)
-      r.s[k] = static_cast<std::int32_t>(
-          lerp(lerp(r00.c[k], r01.c[k], wx), lerp(r10.c[k], r11.c[k], wx), wy));
+    if constexpr (Last - First > 4) {
+      bilinear_at<First, First + 4>(r, r00, r01, r10, r11, wx, wy, wb);
+      bilinear_at<First + 4, Last>(r, r00, r01, r10, r11, wx, wy, wb);
+      return;
+    }
+    xy_lerps += std::uint64_t(kBilinearLerps * (Last - First));  // the lerps below
+    if constexpr (Last - First >= 3) {
+      constexpr int base = std::min(First, kMaxChannels - 4);
+      std::int32_t v[4];
+      pipelines::bilinear4(r00.c + base, r01.c + base, r10.c + base, r11.c + base, wx, wy, wb, v);
+      for (int k = First; k < Last; ++k) r.s[k] = v[k - base];
+    } else {
+      for (int k = First; k < Last; ++k)
+        r.s[k] = pipelines::bilinear_code(r00.c[k], r01.c[k], r10.c[k], r11.c[k], wx, wy, wb);
+    }
   }
   // interpolate_early's interpolation, key channels first.
   void interpolate_cell(SampleRegs& r, const ZRecord& r00, const ZRecord& r01, const ZRecord& r10,
@@ -201,7 +210,6 @@ class SampleDatapath {
     tables_.count_lut(0);
     r.classified = true;
     r.inert = true;
-    xy_lerps += inert_lerps_;
   }
   template <bool Magnitude>
   void modulate(SampleRegs& r);

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "pipelines/classifier.h"
@@ -190,6 +191,46 @@ TEST(Interpolator, BilinearLiesBetweenItsCorners) {
                                     wy, wb);
         ASSERT_GE(r, std::min({v[0], v[1], v[2], v[3]})) << wb << " " << t;
         ASSERT_LE(r, std::max({v[0], v[1], v[2], v[3]})) << wb << " " << t;
+      }
+    }
+  }
+}
+
+// The sample stepper's bilinear interpolation four channels at a time (bilinear4, SSE2 where
+// the target has it) against its scalar definition, bilinear_code, and that against lerp_code
+// (docs/datapath.md's formula): every weight width, codes over the whole int32 range (records
+// hold at most 2^28 in magnitude; the four-lane form is exact for any code), the extremes of
+// the codes and the weights, and the default width as a constant.
+TEST(Interpolator, Bilinear4IsBilinearCodeInEveryChannel) {
+  std::mt19937_64 rng(17);
+  constexpr int32_t kLo = std::numeric_limits<int32_t>::min();
+  constexpr int32_t kHi = std::numeric_limits<int32_t>::max();
+  const int32_t extremes[] = {kLo, kLo + 1, -(1 << 20), -1, 0, 1, (1 << 20) - 1, kHi - 1, kHi};
+  std::uniform_int_distribution<int32_t> any(kLo, kHi);
+  std::uniform_int_distribution<int32_t> record(-(1 << 21), 1 << 21);
+  std::uniform_int_distribution<int> pick(0, 8);
+  for (int wb = 1; wb <= 24; ++wb) {
+    const int32_t wmax = (1 << wb) - 1;
+    std::uniform_int_distribution<int32_t> wd(0, wmax);
+    for (int t = 0; t < 20000; ++t) {
+      int32_t c[4][4];
+      for (auto& rec : c)
+        for (int32_t& v : rec)
+          v = t % 4 == 0 ? extremes[pick(rng)] : (t % 4 == 1 ? any(rng) : record(rng));
+      const int32_t wx = t % 5 == 0 ? wmax : (t % 7 == 0 ? 0 : wd(rng));
+      const int32_t wy = t % 3 == 0 ? wmax : (t % 11 == 0 ? 0 : wd(rng));
+      int32_t out[4], out12[4];
+      bilinear4(c[0], c[1], c[2], c[3], wx, wy, wb, out);
+      if (wb == 12) bilinear4(c[0], c[1], c[2], c[3], wx, wy, Width<12>{}, out12);
+      for (int k = 0; k < 4; ++k) {
+        const int64_t r = lerp_code(lerp_code(c[0][k], c[1][k], wx, wb),
+                                    lerp_code(c[2][k], c[3][k], wx, wb), wy, wb);
+        ASSERT_EQ(bilinear_code(c[0][k], c[1][k], c[2][k], c[3][k], wx, wy, wb), r)
+            << wb << " " << t << " " << k;
+        ASSERT_EQ(out[k], r) << wb << " " << t << " " << k;
+        if (wb == 12) {
+          ASSERT_EQ(out12[k], r) << t << " " << k;
+        }
       }
     }
   }
