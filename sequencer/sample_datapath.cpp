@@ -50,13 +50,26 @@ SampleDatapath::SampleDatapath(DatapathSetup& host, TableMemories& tables,
     stages_ = host.shade ? &stages_as<false, true> : &stages_as<false, false>;
 }
 
+void SampleDatapath::interpolate_wide(SampleRegs& r, const ZRecord& r00, const ZRecord& r01,
+                                      const ZRecord& r10, const ZRecord& r11, std::int32_t wx,
+                                      std::int32_t wy) {
+  if (nc_ == 4)
+    bilinear_range<0, 4>(r, r00, r01, r10, r11, wx, wy);
+  else
+    bilinear_range<0, 7>(r, r00, r01, r10, r11, wx, wy);
+}
+
 void SampleDatapath::interpolate_cell(SampleRegs& r, const ZRecord& r00, const ZRecord& r01,
                                       const ZRecord& r10, const ZRecord& r11, std::int32_t wx,
                                       std::int32_t wy) {
   if (!zero_alpha_.empty()) {
-    // One field: every channel (the value and the gradient in one bilinear4; an inert sample's
-    // gradient is not read), then the value's alpha by the cache.
-    interpolate(r, r00, r01, r10, r11, wx, wy);
+    // One field (nc_ 1, or 4 with the gradient): every channel (the value and the gradient in
+    // one bilinear4; an inert sample's gradient is not read), then the value's alpha by the
+    // cache.
+    if (grad_)
+      bilinear_range<0, 4>(r, r00, r01, r10, r11, wx, wy);
+    else
+      bilinear_range<0, 1>(r, r00, r01, r10, r11, wx, wy);
     const auto v = static_cast<std::uint32_t>(r.s[0]);
     if ((zero_alpha_[v >> 6] >> (v & 63)) & 1) {
       inert_by_table(r);
@@ -131,21 +144,19 @@ void SampleDatapath::classify(SampleRegs& r) {
   modulate<Magnitude>(r);
 }
 
-void SampleDatapath::classify_colour(SampleRegs& r) {
+void SampleDatapath::classify_fields(SampleRegs& r) {
   const int cf = host_.cf;
   if (host_.classify_first) {
     for (int k = 0; k < 4; ++k) r.c[k] = r.s[k];
     if (host_.cf_weighted)
       for (int k = 0; k < 3; ++k) r.c[k] = unweight_color(r.s[k], r.s[3], cf);
-  } else if (host_.multi) {
+  } else {
     Rgba leaf[4];
     for (int l = 0; l < host_.leaves; ++l) {
       const Classifier& cl = l == 0 ? host_.classifier : host_.leaf_classifier[std::size_t(l - 1)];
       leaf[l] = tables_.lut(l, std::size_t(cl.index(r.s[l])));
     }
     r.c = combine_tree(host_.cls, leaf, host_.leaves, cf);
-  } else {
-    classify_one(r);
   }
 }
 

@@ -118,19 +118,14 @@ class SampleDatapath {
   void tables_loaded();
 
   // Interpolation: records r00 (x0, y0), r01 (x1, y0), r10 (x0, y1), r11 (x1, y1), weights.
+  // The channel count as a constant (1, 4 or 7: RecordLayout): one channel (an unshaded
+  // scene's value) inline where the sample stepper issues, the wider records out of line.
   void interpolate(SampleRegs& r, const ZRecord& r00, const ZRecord& r01, const ZRecord& r10,
                    const ZRecord& r11, std::int32_t wx, std::int32_t wy) {
-    // The channel count as a constant (1, 4 or 7: RecordLayout), so the loop unrolls.
-    switch (nc_) {
-      case 1:
-        bilinear_range<0, 1>(r, r00, r01, r10, r11, wx, wy);
-        break;
-      case 4:
-        bilinear_range<0, 4>(r, r00, r01, r10, r11, wx, wy);
-        break;
-      default:
-        bilinear_range<0, 7>(r, r00, r01, r10, r11, wx, wy);
-    }
+    if (nc_ == 1)
+      bilinear_range<0, 1>(r, r00, r01, r10, r11, wx, wy);
+    else
+      interpolate_wide(r, r00, r01, r10, r11, wx, wy);
   }
   // Compositing: `acc` is the ray accumulator as read; the result goes to r.acc.
   void composite(SampleRegs& r, const pipelines::RayAccumulator& acc);
@@ -162,7 +157,7 @@ class SampleDatapath {
   template <bool Magnitude>
   void classify(SampleRegs& r);
   void correct_opacity(SampleRegs& r);
-  void filter(SampleRegs& r) const;
+  [[gnu::always_inline]] inline void filter(SampleRegs& r) const;
   template <bool Magnitude>
   void shade(SampleRegs& r);
   // Channels [First, Last) in x then y: pipelines::lerp_code with no extra bits,
@@ -196,12 +191,23 @@ class SampleDatapath {
         r.s[k] = pipelines::bilinear_code(r00.c[k], r01.c[k], r10.c[k], r11.c[k], wx, wy, wb);
     }
   }
+  // interpolate of 4 or 7 channels.
+  void interpolate_wide(SampleRegs& r, const ZRecord& r00, const ZRecord& r01, const ZRecord& r10,
+                        const ZRecord& r11, std::int32_t wx, std::int32_t wy);
   // interpolate_early's interpolation, key channels first.
   void interpolate_cell(SampleRegs& r, const ZRecord& r00, const ZRecord& r01, const ZRecord& r10,
                         const ZRecord& r11, std::int32_t wx, std::int32_t wy);
-  void classify_colour(SampleRegs& r);
+  // Classification's colour and alpha: one field classified after interpolation inline, the
+  // classify-first and several-field forms out of line.
+  void classify_colour(SampleRegs& r) {
+    if (host_.classify_first || host_.multi)
+      classify_fields(r);
+    else
+      classify_one(r);
+  }
+  void classify_fields(SampleRegs& r);
   // classify_colour of one field classified after interpolation (neither classify-first nor
-  // several fields), inline where the one-field case is known.
+  // several fields).
   void classify_one(SampleRegs& r) {
     r.c = tables_.lut(0, std::size_t(host_.classifier.index(r.s[0])));
   }
