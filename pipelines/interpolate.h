@@ -120,8 +120,8 @@ template <class Wb>
   auto high = [](__m128i v) { return _mm_srli_epi64(v, 32); };  // the odd channels, moved down
   const __m128i u00 = load(c00), u01 = load(c01), u10 = load(c10), u11 = load(c11);
   const __m128i even = lerp(lerp(u00, u01, x0, x1), lerp(u10, u11, x0, x1), y0, y1);
-  const __m128i odd = lerp(lerp(high(u00), high(u01), x0, x1),
-                           lerp(high(u10), high(u11), x0, x1), y0, y1);
+  const __m128i odd =
+      lerp(lerp(high(u00), high(u01), x0, x1), lerp(high(u10), high(u11), x0, x1), y0, y1);
   _mm_storeu_si128(reinterpret_cast<__m128i*>(out),
                    _mm_xor_si128(_mm_or_si128(even, _mm_slli_epi64(odd, 32)), flip));
 #else
