@@ -229,9 +229,11 @@ template <class GrantRow, class RetireRow>
   // A hold copies its own pipeline's tokens only, after that pipeline's retirement (it may
   // overwrite its last register), as in advance().
   if (t.retiring) {
-    in_flight_ -= std::uint64_t(std::popcount(t.retiring));
-    for (std::uint64_t m = t.retiring; m; m &= m - 1)
+    // The tokens counted in the loop (std::popcount is a library call without -mpopcnt).
+    for (std::uint64_t m = t.retiring; m; m &= m - 1) {
       ++c_[static_cast<std::size_t>(std::countr_zero(m))].retired;
+      --in_flight_;
+    }
     retire(static_cast<const Token*>(t.out), t.retiring);
   }
   if (t.lost) [[unlikely]]
