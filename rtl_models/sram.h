@@ -133,10 +133,9 @@ class DataSram : public Sram {
   void set_errors(ModelErrors* e) { errors_ = e; }
 
   void write(std::uint64_t addr, const Word& w, std::uint32_t tag) {
-    Cell& c = cell(addr, "write");
-    c.tag = tag;
-    c.w = w;
-    Sram::write(1);
+    Accesses a(*this);
+    a.write(addr, w, tag);
+    a.done();
   }
   // A run of writes, words [first, first + n) with `tag`, their data filled in place through
   // run[i] (one range check and one count for the run).

@@ -305,6 +305,8 @@ void SampleStepper::record(SampleRegs& r, std::int64_t a, std::int64_t acc) cons
     const pipelines::Token& t = row[std::countr_zero(mask)];
     AccumulatorSet& a = sets_[t.set];
     const std::uint64_t addr = a.base + t.ray;
+    // Both branches write the depth record and clear the busy bit (the same steps after the
+    // branch make GCC 12's loop 0.3-0.5 % of ct_head_headsq's frame longer).
     if (t.flags & kInert) {
       // The word as it was. No stage ran on the sample and clear_regs left it not terminated:
       // its registers are read only for the depth record.
